@@ -22,6 +22,13 @@ option(BB_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OF
 option(BB_BUILD_PYTHON "Build the Python extension outside scikit-build-core" OFF)
 option(BB_WERROR "Treat compiler warnings as errors" ${_bb_dev_default})
 
+# Developers' rebuilds (and sibling worktrees, with CCACHE_BASEDIR) reuse
+# objects when ccache is installed; nothing requires it.
+find_program(BB_CCACHE ccache)
+if(BB_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${BB_CCACHE})
+endif()
+
 include(cmake/warnings.cmake)
 include(cmake/dependencies.cmake)
 

@@ -2,32 +2,49 @@
 # Both first install whatever is missing (Debian packages, Python tools,
 # the project itself); when everything is in place that costs a second.
 
+# PYTHON is only the interpreter the project's virtual environment is made
+# from; everything runs inside $(VENV), so a stock Debian/Ubuntu system Python
+# (PEP 668, "externally-managed-environment") is never pip-installed into.
 PYTHON    ?= python3
+VENV      ?= .venv
+VPY       := $(VENV)/bin/python
 BUILD     ?= build/release
 ASAN      ?= build/asan
 OUT       ?= out
 JOBS      ?= $(shell nproc 2>/dev/null || echo 2)
-PIP       := $(PYTHON) -m pip
+PIP       := $(VPY) -m pip
 STAMPS    := build/stamps
+# cmake and ninja may come from the environment (pip), so its bin/ goes first.
+export PATH := $(abspath $(VENV))/bin:$(PATH)
+# ccache (when installed) names sources relative to the checkout, so
+# worktrees of the same commit share compiled objects.
+export CCACHE_BASEDIR := $(CURDIR)
 CMAKE_GEN := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
 
 # Everything the installed package is built from.
 SOURCES := $(shell find cpp python cmake -type f -not -path '*/__pycache__/*' -not -path '*/.mypy_cache/*' \
              -not -name '*.so' 2>/dev/null) CMakeLists.txt pyproject.toml
 
-.PHONY: all deps install build build-asan run test test-cpp test-asan test-py bench lint clean
+.PHONY: all venv deps install distclean build build-asan run test test-cpp test-asan test-py bench lint clean
 
 all: build
 
-deps:
+venv: $(VPY)
+$(VPY):
 	@tools/ensure_apt_packages.sh
-	@PYTHON=$(PYTHON) tools/ensure_python_packages.sh
+	@echo "creating the project's virtual environment in $(VENV) (from $(PYTHON))"
+	@$(PYTHON) -m venv $(VENV)
+	@$(VPY) -m pip install -q --upgrade pip
+
+deps: venv
+	@tools/ensure_apt_packages.sh
+	@PYTHON=$(VPY) tools/ensure_python_packages.sh
 
 # The Python package (and cartpole_sim on PATH), rebuilt only when a source changed.
 install: deps $(STAMPS)/installed
-$(STAMPS)/installed: $(SOURCES)
+$(STAMPS)/installed: $(SOURCES) $(VPY)
 	@echo "installing blockbridge (pip) ..."
-	@$(PIP) install -q --no-build-isolation --root-user-action=ignore .
+	@$(PIP) install -q --no-build-isolation ".[test]"
 	@mkdir -p $(STAMPS) && touch $@
 
 build: deps
@@ -39,7 +56,7 @@ build-asan: deps
 	@cmake --build $(ASAN) --parallel $(JOBS)
 
 run: install
-	$(PYTHON) -m blockbridge.cli run --out $(OUT)
+	$(VPY) -m blockbridge.cli run --out $(OUT)
 	@echo "plots: $(OUT)/angle.png (Fig. 6), $(OUT)/actuator.png (Fig. 7), $(OUT)/cart.png; log: $(OUT)/log.csv"
 
 test: install lint test-cpp test-asan test-py
@@ -52,17 +69,20 @@ test-asan: build-asan
 	  ctest --output-on-failure --parallel $(JOBS)
 
 test-py: install build
-	BB_CARTPOLE_SIM=$(BUILD)/cpp/apps/cartpole_sim $(PYTHON) -m pytest -q tests/python
+	BB_CARTPOLE_SIM=$(BUILD)/cpp/apps/cartpole_sim $(VPY) -m pytest -q tests/python
 
 bench: install build
 	$(BUILD)/bench/bench_engine
-	$(PYTHON) bench/bench_python.py
-	$(PYTHON) bench/bench_transport.py
-	$(PYTHON) bench/bench_vs_mujoco.py  # prints a note and skips without `pip install mujoco`
+	$(VPY) bench/bench_python.py
+	$(VPY) bench/bench_transport.py
+	$(VPY) bench/bench_vs_mujoco.py  # prints a note and skips without `pip install mujoco`
 
 lint:
-	$(PYTHON) -m ruff check python tests examples bench
-	cd python && $(PYTHON) -m mypy blockbridge --ignore-missing-imports --cache-dir ../build/mypy-cache
+	$(VPY) -m ruff check python tests examples bench
+	cd python && $(abspath $(VPY)) -m mypy blockbridge --ignore-missing-imports --cache-dir ../build/mypy-cache
 
 clean:
 	rm -rf build $(OUT)
+
+distclean: clean
+	rm -rf $(VENV)
