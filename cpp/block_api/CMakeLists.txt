@@ -5,6 +5,7 @@ add_library(bb_block_api STATIC
   src/diagram.cpp
   src/engine.cpp
   src/errors.cpp
+  src/interrupt.cpp
   src/log.cpp
   src/sample_time.cpp)
 target_include_directories(bb_block_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -4,6 +4,7 @@
 
 #include "bb/engine.hpp"
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
 #include "recording_block.hpp"
 
 using bbtest::callbacks_of;
@@ -26,6 +27,25 @@ struct Chain {
     diagram.connect(*src, "y", *mid, "u");
     diagram.connect(*mid, "y", *sink, "u");
   }
+};
+
+// At a given step, either raises the process-wide interrupt (as a SIGINT
+// handler would) or throws RunInterrupted (as a block waiting on a peer does).
+class Interrupter : public bb::Block {
+ public:
+  enum class How { Request, Throw };
+  Interrupter(std::int64_t at, How how) : bb::Block("interrupter"), at_(at), how_(how) { declare_output("y", 1); }
+  void outputs(bb::Context& ctx, const bb::Inputs&, const bb::Outputs&) override {
+    if (ctx.step() != at_) return;
+    if (how_ == How::Throw) throw bb::RunInterrupted();
+    bb::request_interrupt();
+  }
+  void terminate(bb::Context&) override { terminated = true; }
+  bool terminated = false;
+
+ private:
+  std::int64_t at_;
+  How how_;
 };
 
 // Requests a stop at a given step.
@@ -189,6 +209,33 @@ TEST(Engine, InterruptFlagInterruptsAndTerminates) {
   EXPECT_EQ(r.kind, bb::StopKind::Interrupted);
   EXPECT_EQ(r.steps, 1);
   EXPECT_EQ(callbacks_of(c.journal, "src").back(), "terminate@0");
+}
+
+TEST(Engine, ProcessInterruptEndsTheRunAfterTheStepItWasRaisedIn) {
+  bb::Diagram d;
+  auto& b = d.emplace<Interrupter>(4, Interrupter::How::Request);
+  bb::Engine engine(d, {0.1});
+  engine.log_output(b, "y");
+  bb::clear_interrupt();
+  const bb::RunResult r = engine.run_steps(100);
+  bb::clear_interrupt();
+  EXPECT_EQ(r.kind, bb::StopKind::Interrupted);
+  EXPECT_EQ(r.steps, 5);
+  EXPECT_EQ(engine.log().rows(), 5u);
+  EXPECT_TRUE(b.terminated);
+}
+
+TEST(Engine, RunInterruptedFromABlockIsAnInterruptNotAnError) {
+  bb::Diagram d;
+  auto& b = d.emplace<Interrupter>(3, Interrupter::How::Throw);
+  bb::Engine engine(d, {0.1});
+  engine.log_output(b, "y");
+  bb::RunResult r;
+  EXPECT_NO_THROW(r = engine.run_steps(100));
+  EXPECT_EQ(r.kind, bb::StopKind::Interrupted);
+  EXPECT_EQ(r.steps, 3);  // step 3 never completed
+  EXPECT_EQ(engine.log().rows(), 3u);
+  EXPECT_TRUE(b.terminated);
 }
 
 TEST(Engine, RunTwiceGivesTheSameLog) {

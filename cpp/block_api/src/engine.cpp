@@ -6,6 +6,7 @@
 
 #include "bb/denormals.hpp"
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
 
 namespace bb {
 
@@ -204,12 +205,17 @@ RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
         result_.block = blocks[stop_block_]->name();
         break;
       }
-      if (monitor != nullptr && monitor->after_step(k, t)) {
+      if (interrupt_requested() || (monitor != nullptr && monitor->after_step(k, t))) {
         result_.kind = StopKind::Interrupted;
         result_.reason = "interrupted";
         break;
       }
     }
+  } catch (const RunInterrupted&) {
+    // A block gave up waiting (e.g. on a transport peer): the step did not
+    // complete, so the log ends at the previous one.
+    result_.kind = StopKind::Interrupted;
+    result_.reason = "interrupted";
   } catch (...) {
     failure = std::current_exception();
   }
