@@ -193,7 +193,13 @@ def write_outputs(case: CaseRun, out: Path, *, animate: bool = False) -> list[Pa
     summary = dict(case.summary, controller=case.controller_note, config=case.config.source)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     written.append(out / "summary.json")
-    written += plots.case_study_plots(case.result, out, lpf_hz=case.config.lpf_hz)
+    written += plots.case_study_plots(
+        case.result,
+        out,
+        lpf_hz=case.config.lpf_hz,
+        disturbances=[_disturbance(d) for d in case.config.disturbances],
+        track_limit=case.config.plant.get("track_limit"),
+    )
     if animate:
         length = case.config.plant.get("l", models.CartPoleParams().l)
         written.append(plots.animate(case.result, out / "cartpole.gif", length))

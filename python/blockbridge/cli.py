@@ -17,6 +17,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -96,13 +97,19 @@ def _tune(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
+    import matplotlib.pyplot as plt
+
     from . import case_study
     from .compare import compare
 
     cfg = config.load(args.config)
     params = models.CartPoleParams(**_params(cfg))
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
-    options = {k: v for k, v in cfg.plant.items() if k not in models.CartPoleParams.__dataclass_fields__}
+    options: dict[str, Any] = {
+        k: v for k, v in cfg.plant.items() if k not in models.CartPoleParams.__dataclass_fields__
+    }
+    if cfg.sensors:
+        options["sensors"] = {name: _core.Sensor(**s) for name, s in cfg.sensors.items()}
     result = compare(
         controller,
         params,
@@ -114,8 +121,15 @@ def _compare(args: argparse.Namespace) -> int:
     )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    result.plot().savefig(out / "compare.png", dpi=100)
+    figure = result.plot()
+    figure.savefig(out / "compare.png", dpi=100)
+    plt.close(figure)
     print(note)
+    for plant, err in result.errors.items():
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        t = result[plant].t
+        when = f"t = {t[-1]:.4g} s, kept up to there" if len(t) else "the first step"
+        print(f"  the {plant} run failed at {when}: {first}", file=sys.stderr)
     for (a, b), diff in result.differences("phi").items():
         print(f"  max |phi_{a} - phi_{b}| = {diff:.3e} rad")
     print(f"wrote {out / 'compare.png'}")

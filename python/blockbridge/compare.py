@@ -8,7 +8,7 @@ one call, with the same disturbances, and says how far the runs drift apart.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -22,17 +22,31 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 PLANTS = ("linear", "nonlinear", "ode")
+PLANT_LABELS = {"linear": "linear model", "nonlinear": "nonlinear model", "ode": "ODE plant"}
 ControllerFactory = Callable[[], Block | _core.NativeBlock]
 
 
 @dataclass(frozen=True)
 class Comparison:
-    """The runs of one controller on each plant, keyed "linear", "nonlinear", "ode"."""
+    """The runs of one controller on each plant, keyed "linear", "nonlinear", "ode".
+
+    A run that failed (the nonlinear model diverging, say) does not take the
+    others with it: ``results`` holds its log up to the failure (``stop`` is
+    "error") and ``errors`` the exception, by plant.
+    """
 
     results: dict[str, Result]
+    errors: dict[str, Exception] = field(default_factory=dict)
+    disturbances: tuple[_core.Disturbance, ...] = ()
+    sensors: dict[str, _core.Sensor] = field(default_factory=dict)
 
     def __getitem__(self, plant: str) -> Result:
         return self.results[plant]
+
+    @property
+    def failed(self) -> list[str]:
+        """The plants whose run raised."""
+        return list(self.errors)
 
     def difference(self, a: str, b: str, signal: str = "phi") -> float:
         """max |a - b| of `signal` over the steps both runs completed."""
@@ -44,29 +58,17 @@ class Comparison:
         names = list(self.results)
         return {(a, b): self.difference(a, b, signal) for i, a in enumerate(names) for b in names[i + 1 :]}
 
-    def plot(self, signals: Sequence[str] = ("phi", "force")) -> Figure:
-        """One figure: each signal on the three plants, overlaid."""
-        import matplotlib
+    def plot(self, signals: Sequence[str] = ("phi", "x", "force")) -> Figure:
+        """One figure: each signal on every plant, overlaid, with the disturbances and sensor noise.
 
-        matplotlib.use("Agg", force=False)
+        A pyplot figure, so a notebook shows it; ``fig.savefig(path)`` writes it.
+        """
         import matplotlib.pyplot as plt
 
-        fig, axes = plt.subplots(len(signals), 1, sharex=True, figsize=(8, 2.6 * len(signals)), squeeze=False)
-        styles = {"linear": ":", "nonlinear": "--", "ode": "-"}
-        for ax, signal in zip(axes[:, 0], signals, strict=True):
-            for name, result in self.results.items():
-                ax.plot(
-                    result.t,
-                    result[signal],
-                    styles.get(name, "-"),
-                    label=f"{name} model" if name != "ode" else "ODE plant",
-                )
-            ax.set_ylabel(signal)
-            ax.grid(True, alpha=0.3)
-        axes[0, 0].legend(loc="upper right")
-        axes[-1, 0].set_xlabel("t [s]")
-        fig.tight_layout()
-        return fig
+        from .plots import draw_comparison
+
+        fig = plt.figure(figsize=(11, 1.4 + 2.4 * len(signals)), layout="constrained")
+        return draw_comparison(fig, self, signals)
 
 
 def compare(
@@ -90,6 +92,11 @@ def compare(
         params: the plant parameters shared by all three plants.
         disturbances: applied identically to every plant.
         plant_options: more bb.CartPole options (phi0, force_limit, sensors, ...).
+
+    A run that fails while running (it raises with a ``partial_result``) is
+    kept as far as it got and its error recorded in ``Comparison.errors``;
+    the other plants still run. A bad diagram or parameter fails every plant
+    alike, so it raises.
     """
     if isinstance(controller, Block | _core.NativeBlock) or not callable(controller):
         raise TypeError("compare: pass a factory that makes the controller, e.g. lambda: MyController()")
@@ -102,11 +109,19 @@ def compare(
         "nonlinear": lambda **o: models.nonlinear_plant(p, **o),
         "ode": lambda **o: p.plant(**o),
     }
-    results = {}
+    results: dict[str, Result] = {}
+    errors: dict[str, Exception] = {}
     for name in plants:
         plant = makers[name](dt=dt, disturbances=list(disturbances), name="plant", **plant_options)
-        results[name] = _run(plant, controller(), lpf_hz, duration)
-    return Comparison(results)
+        try:
+            results[name] = _run(plant, controller(), lpf_hz, duration)
+        except Exception as err:
+            partial = getattr(err, "partial_result", None)
+            if not isinstance(partial, Result):
+                raise  # not a run that went wrong but a diagram that cannot run
+            results[name], errors[name] = partial, err
+    sensors = dict(plant_options.get("sensors") or {})
+    return Comparison(results, errors, tuple(disturbances), sensors)
 
 
 def _run(

@@ -1,58 +1,237 @@
-"""The case study's figures (the seed paper's Figs. 6 and 7) and a side-view animation."""
+"""The figures: the case study's (the seed paper's Figs. 6 and 7, and the cart),
+a result's signals, a comparison of plants, and a side-view animation.
+
+Figures are ``matplotlib.figure.Figure`` objects, not pyplot's: writing files
+needs no display and leaves the caller's backend (a notebook's) alone. Every
+axis has its unit; legends sit outside the axes, so they hide no data.
+"""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only; no display needed
-import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from PIL import Image
 
+from . import units
+from ._core import Disturbance, Sensor
+from .disturbances import describe
 from .result import Result
 
+if TYPE_CHECKING:
+    from .compare import Comparison
 
-def case_study_plots(result: Result, out: Path, *, lpf_hz: float = 0.0) -> list[Path]:
+DPI = 100
+TIME_LABEL = f"t [{units.TIME_UNIT}]"
+# The zoom panels of actuator.png: from just before a disturbance to when the
+# low-pass has long caught up with the controller (its time constant at 20 Hz is 8 ms).
+ZOOM_BEFORE_S = 0.02
+ZOOM_AFTER_S = 0.15
+GIF_MAX_FPS = 50  # GIF delays are whole centiseconds; viewers slow down delays under 2 cs
+
+
+def case_study_plots(
+    result: Result,
+    out: Path,
+    *,
+    lpf_hz: float = 0.0,
+    disturbances: Sequence[Disturbance] = (),
+    track_limit: float | None = None,
+) -> list[Path]:
     """angle.png (Fig. 6), actuator.png (Fig. 7) and cart.png in `out`."""
-    t = result.t
+    figures = {
+        "angle.png": angle_figure(result, disturbances),
+        "actuator.png": actuator_figure(result, lpf_hz=lpf_hz, disturbances=disturbances),
+        "cart.png": cart_figure(result, track_limit=track_limit, disturbances=disturbances),
+    }
     paths = []
-
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(t, np.degrees(result["phi"]), label="pendulum angle (sensor)")
-    ax.plot(t, np.zeros_like(t), "--", label="desired angle")
-    ax.set(xlabel="t [s]", ylabel="phi [deg]", title="Pendulum (sensor value) and desired (input) angle")
-    paths.append(_save(fig, ax, out / "angle.png"))
-
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    if "controller_force" in result:
-        ax.plot(t, result["controller_force"], alpha=0.6, label="controller output (before the filter)")
-    label = f"applied force (after the {lpf_hz:g} Hz low-pass)" if lpf_hz > 0 else "applied force"
-    ax.plot(t, result["force"], label=label)
-    ax.set(xlabel="t [s]", ylabel="force [N]", title="Actuator outputs")
-    paths.append(_save(fig, ax, out / "actuator.png"))
-
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.plot(t, result["x"], label="cart position")
-    ax.set(xlabel="t [s]", ylabel="x [m]", title="Cart position")
-    paths.append(_save(fig, ax, out / "cart.png"))
+    for name, fig in figures.items():
+        fig.savefig(out / name, dpi=DPI)
+        paths.append(out / name)
     return paths
 
 
-def animate(result: Result, path: Path, pendulum_length: float, *, fps: int = 15) -> Path:
-    """A side view of cart and pendulum over the run, as a GIF (pillow; no ffmpeg).
+def angle_figure(result: Result, disturbances: Sequence[Disturbance] = ()) -> Figure:
+    """The pendulum angle as measured, and the desired angle (the seed paper's Fig. 6)."""
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(result.t, np.degrees(result["phi"]), label="pendulum angle (sensor)")
+    ax.axhline(0.0, ls="--", color="tab:orange", label="desired angle")
+    _mark_disturbances(ax, disturbances)
+    ax.set(xlabel=TIME_LABEL, ylabel="phi [deg]", title="Pendulum (sensor value) and desired (input) angle")
+    _finish(ax)
+    return fig
 
-    The view follows the cart; the marks on the track, every 0.25 m, show it moving.
+
+def actuator_figure(
+    result: Result, *, lpf_hz: float = 0.0, disturbances: Sequence[Disturbance] = ()
+) -> Figure:
+    """The force before and after the low-pass (the seed paper's Fig. 7), and a zoom on each disturbance.
+
+    Over the whole run the filter's lag is a fraction of a line's width; the
+    zoom panels below show it where the controller moves fastest.
     """
+    t = result.t
+    end = float(t[-1]) if len(t) else 0.0
+    hits = [d for d in disturbances if len(t) and t[0] <= d.time <= end]
+    windows = [(d.time - ZOOM_BEFORE_S, d.time + ZOOM_AFTER_S) for d in hits] or [(0.0, ZOOM_AFTER_S)]
+    titles = [f"zoom: {describe(d)}" for d in hits] or ["zoom: the start"]
+    fig = Figure(figsize=(10, 6.5), layout="constrained")
+    grid = fig.add_gridspec(2, len(windows), height_ratios=(1.2, 1.0))
+    top = fig.add_subplot(grid[0, :])
+    zooms = [fig.add_subplot(grid[1, i]) for i in range(len(windows))]
+    after = f"applied force (after the {lpf_hz:g} Hz low-pass)" if lpf_hz > 0 else "applied force"
+    for ax in (top, *zooms):
+        if "controller_force" in result:
+            ax.plot(
+                t,
+                result["controller_force"],
+                lw=1.0,
+                color="tab:blue",
+                alpha=0.7,
+                label="controller output (before the filter)",
+            )
+        ax.plot(t, result["force"], lw=1.6, color="tab:red", label=after)
+    for i, (lo, hi) in enumerate(windows):
+        top.axvspan(lo, hi, color="0.85", zorder=0, label="zoomed below" if i == 0 else None)
+    _mark_disturbances(top, hits)
+    top.set(xlabel=TIME_LABEL, ylabel=units.label("force"), title="Actuator outputs")
+    _finish(top)
+    for ax, (lo, hi), title in zip(zooms, windows, titles, strict=True):
+        _zoom(ax, lo, hi)
+        _mark_disturbances(ax, [d for d in hits if lo <= d.time <= hi], label=False)
+        ax.set(xlabel=TIME_LABEL, ylabel=units.label("force"))
+        ax.set_title(title, fontsize="medium")
+        ax.grid(True, alpha=0.3)
+    return fig
+
+
+def cart_figure(
+    result: Result, *, track_limit: float | None = None, disturbances: Sequence[Disturbance] = ()
+) -> Figure:
+    """The cart position, with the track's limits (dashed, when it has any)."""
+    fig = Figure(figsize=(10, 3.8), layout="constrained")
+    ax = fig.add_subplot()
+    ax.plot(result.t, result["x"], label="cart position")
+    if track_limit is not None and math.isfinite(track_limit):
+        for sign in (1.0, -1.0):
+            ax.axhline(
+                sign * track_limit,
+                ls="--",
+                color="tab:red",
+                label=f"track limit ±{track_limit:g} m" if sign > 0 else None,
+            )
+    _mark_disturbances(ax, disturbances)
+    ax.set(xlabel=TIME_LABEL, ylabel=units.label("x"), title="Cart position")
+    _finish(ax)
+    return fig
+
+
+def draw_signals(fig: Figure, result: Result, signals: Sequence[str] | None = None) -> Figure:
+    """`signals` (default: all) against time on `fig`, one axis per unit.
+
+    Signals with the same unit share an axis; a signal of unknown unit gets
+    an axis of its own (two unknowns need not be comparable).
+    """
+    names = list(result.names if signals is None else signals)
+    if not names:
+        raise ValueError("plot: no signals to plot (the result logged none)")
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        unit = units.unit_of(name)
+        groups.setdefault(unit or f"?{name}", []).append(name)
+    axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
+    for ax, members in zip(axes, groups.values(), strict=True):
+        for name in members:
+            values = result[name]
+            columns = [values] if values.ndim == 1 else list(values.T)
+            for i, column in enumerate(columns):
+                ax.plot(result.t, column, label=name if values.ndim == 1 else f"{name}[{i}]")
+        ax.set_ylabel(units.label(", ".join(members), units.unit_of(members[0])))
+        _finish(ax, legend=len(ax.lines) > 1)  # one line: the y label names it
+    axes[-1].set_xlabel(TIME_LABEL)
+    span = f"{len(result.t)} steps to t = {result.t[-1]:g} s" if len(result.t) else "no steps"
+    stop = result.stop + (f": {result.reason}" if result.reason else "")
+    fig.suptitle(f"{span}, {stop}", fontsize="medium")
+    return fig
+
+
+def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str]) -> Figure:
+    """Each signal on every plant, overlaid, on `fig`; a failed run ends in an x."""
+    from .compare import PLANT_LABELS
+
+    styles = {"linear": ":", "nonlinear": "--", "ode": "-"}
+    axes = fig.subplots(len(signals), 1, sharex=True, squeeze=False)[:, 0]
+    for row, (ax, signal) in enumerate(zip(axes, signals, strict=True)):
+        kept = []  # what the y range is fitted to: the runs that completed, when any did
+        for name, result in comparison.results.items():
+            label = PLANT_LABELS.get(name, name)
+            error = comparison.errors.get(name)
+            if error is not None:
+                when = f" at t = {result.t[-1]:.3g} s" if len(result.t) else " before the first step"
+                label += f" (failed{when}: {type(error).__name__})"
+            (line,) = ax.plot(result.t, result[signal], styles.get(name, "-"), lw=1.4, label=label)
+            if error is None:
+                kept.append(result[signal])
+            elif len(result.t):
+                # Where it failed, whatever the y range: a diverging run leaves the axes.
+                ax.axvline(result.t[-1], color=line.get_color(), ls="-.", lw=1.0)
+        if comparison.errors and kept:
+            _fit_ylim(ax, np.concatenate(kept))
+        _mark_disturbances(ax, comparison.disturbances, label=row == 0)
+        ax.set_ylabel(units.label(signal))
+        ax.grid(True, alpha=0.3)
+    _legend(axes[0])
+    axes[-1].set_xlabel(TIME_LABEL)
+    disturbed = "; ".join(describe(d) for d in comparison.disturbances) or "none"
+    fig.suptitle(
+        "One controller on the linear model, the nonlinear model and the ODE plant\n"
+        f"disturbances: {disturbed}   sensor noise: {sensor_noise(comparison.sensors)}",
+        fontsize="medium",
+    )
+    return fig
+
+
+def sensor_noise(sensors: Mapping[str, Sensor]) -> str:
+    """The sensors' noise and quantization in words, with units ("none" for exact sensors)."""
+    parts = []
+    for name, sensor in sensors.items():
+        unit = units.unit_of(name)
+        unit = f" {unit}" if unit else ""
+        if sensor.noise_std > 0:
+            parts.append(f"{name} noise std {sensor.noise_std:g}{unit}")
+        if sensor.quantum > 0:
+            parts.append(f"{name} quantum {sensor.quantum:g}{unit}")
+    return ", ".join(parts) or "none"
+
+
+def animate(result: Result, path: Path, pendulum_length: float, *, fps: int = 15) -> Path:
+    """A side view of cart and pendulum over the run, as a GIF that plays at the real speed.
+
+    The view follows the cart; the marks on the track, every 0.25 m, show it
+    moving. Frame ``i`` shows the run at ``i / fps`` s and starts at that time
+    when played: GIF delays are whole centiseconds, so they alternate (70, 70,
+    60 ms at 15 fps) rather than all rounding the same way.
+    """
+    if not 0 < fps <= GIF_MAX_FPS:
+        raise ValueError(f"animate: fps = {fps}; expected 1 .. {GIF_MAX_FPS} (GIF delays are centiseconds)")
     t, x, phi = result.t, result["x"], result["phi"]
-    frames = np.searchsorted(t, np.arange(0.0, t[-1] + 1e-12, 1.0 / fps))
+    if not len(t):
+        raise ValueError("animate: the result has no steps to show")
+    frames = np.minimum(np.searchsorted(t, np.arange(0.0, t[-1] + 1e-12, 1.0 / fps)), len(t) - 1)
     rod = 2.0 * pendulum_length  # the pendulum's centre of mass is at l; its tip at 2 l
     half_width = 2.0 * rod
-    fig, ax = plt.subplots(figsize=(6, 3))
+    fig = Figure(figsize=(6, 3))
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     ax.set_aspect("equal")
-    ax.set(ylim=(-0.6 * rod, 1.3 * rod), xlabel="x [m]")
+    ax.set(ylim=(-0.6 * rod, 1.3 * rod), xlabel="x [m]", ylabel="height [m]")
     marks = np.arange(np.floor(x.min()) - 2 * half_width, np.ceil(x.max()) + 2 * half_width, 0.25)
     ax.plot(marks, np.full_like(marks, -0.08 * rod), "|", color="0.5", ms=8)
     ax.axhline(-0.08 * rod, color="0.6", lw=1)
@@ -60,25 +239,56 @@ def animate(result: Result, path: Path, pendulum_length: float, *, fps: int = 15
     (pole,) = ax.plot([], [], "-", lw=3, color="tab:red")
     label = ax.text(0.02, 0.9, "", transform=ax.transAxes)
     fig.tight_layout()
-
-    def draw(i: int) -> None:
-        k = frames[i]
+    images = []
+    for k in frames:
         tip = (x[k] - rod * math.sin(phi[k]), rod * math.cos(phi[k]))  # phi > 0 leans towards -x
         ax.set_xlim(x[k] - half_width, x[k] + half_width)
         cart.set_data([x[k]], [0.0])
         pole.set_data([x[k], tip[0]], [0.0, tip[1]])
         label.set_text(f"t = {t[k]:.2f} s   phi = {math.degrees(phi[k]):+6.1f} deg")
-
-    animation = FuncAnimation(fig, draw, frames=len(frames), blit=False)
-    animation.save(path, writer=PillowWriter(fps=fps))
-    plt.close(fig)
+        canvas.draw()
+        images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3]).quantize(colors=64))
+    images[0].save(
+        path, save_all=True, append_images=images[1:], duration=gif_delays_ms(len(images), fps), loop=0
+    )
     return path
 
 
-def _save(fig: plt.Figure, ax: plt.Axes, path: Path) -> Path:
+def gif_delays_ms(frames: int, fps: float) -> list[int]:
+    """Per-frame GIF delays (ms, whole centiseconds) whose running sum stays within 5 ms of i / fps."""
+    ends = np.round(np.arange(1, frames + 1) * 100.0 / fps).astype(int)
+    return [int(v) * 10 for v in np.diff(ends, prepend=0)]
+
+
+def _mark_disturbances(ax: Axes, disturbances: Sequence[Disturbance], *, label: bool = True) -> None:
+    for d in disturbances:
+        ax.axvline(d.time, color="0.3", ls=":", lw=1.3, label=describe(d) if label else None)
+
+
+def _zoom(ax: Axes, lo: float, hi: float) -> None:
+    """Limits to [lo, hi] s, the y range fitted to what is visible there."""
+    ax.set_xlim(lo, hi)
+    visible = [np.zeros(0)]
+    for line in ax.get_lines():
+        xs, ys = (np.asarray(v, dtype=float) for v in line.get_data())
+        visible.append(ys[(xs >= lo) & (xs <= hi)])
+    _fit_ylim(ax, np.concatenate(visible))
+
+
+def _fit_ylim(ax: Axes, values: np.ndarray) -> None:
+    values = values[np.isfinite(values)]
+    if values.size:
+        bottom, top = float(values.min()), float(values.max())
+        pad = 0.08 * (top - bottom) or 0.5
+        ax.set_ylim(bottom - pad, top + pad)
+
+
+def _legend(ax: Axes) -> None:
+    # Outside the axes, to the right: a legend drawn inside would hide data somewhere.
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize="small")
+
+
+def _finish(ax: Axes, *, legend: bool = True) -> None:
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    if legend:
+        _legend(ax)

@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import html
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from . import units
+
+if TYPE_CHECKING:
+    import pandas
+    from matplotlib.figure import Figure
 
 
 @dataclass(frozen=True)
@@ -71,6 +79,59 @@ class Result:
         arrays.update(self.signals)
         np.savez(path, **arrays)
         return path
+
+    def to_pandas(self) -> pandas.DataFrame:
+        """A DataFrame indexed by ``t``, one column per signal (``name[i]`` for vectors).
+
+        Needs pandas, which blockbridge itself does not: ``pip install pandas``.
+        """
+        try:
+            import pandas
+        except ImportError as err:
+            raise ImportError(
+                "Result.to_pandas needs pandas, which is not installed: pip install pandas"
+            ) from err
+        header, data = self.columns()
+        index = pandas.Index(data[:, 0], name=header[0])
+        return pandas.DataFrame(data[:, 1:], index=index, columns=header[1:])
+
+    def plot(self, signals: Sequence[str] | None = None) -> Figure:
+        """`signals` (default: every logged one) against time, one axis per unit; returns the figure.
+
+        A pyplot figure, so a notebook shows it; ``fig.savefig(path)`` writes it.
+        """
+        import matplotlib.pyplot as plt
+
+        from .plots import draw_signals
+
+        count = len({units.unit_of(n) or n for n in (self.names if signals is None else signals)})
+        fig = plt.figure(figsize=(9, 1.2 + 2.0 * max(count, 1)), layout="constrained")
+        return draw_signals(fig, self, signals)
+
+    def _repr_html_(self) -> str:
+        """A notebook's view: the stop reason, then per signal its unit, range and final value."""
+        stop = html.escape(self.stop)
+        if self.reason:
+            stop += f": {html.escape(self.reason)}"
+        if self.block:
+            stop += f" (block {html.escape(self.block)})"
+        span = f"t = {self.t[0]:g} .. {self.t[-1]:g} s" if len(self.t) else "no steps"
+        rows = []
+        for name, values in self.signals.items():
+            if len(values):
+                low, high, last = (
+                    np.array2string(np.asarray(v), precision=4, separator=", ")
+                    for v in (values.min(axis=0), values.max(axis=0), values[-1])
+                )
+            else:
+                low = high = last = "-"
+            cells = (name, units.unit_of(name), low, high, last)
+            rows.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in cells) + "</tr>")
+        head = "".join(f"<th>{h}</th>" for h in ("signal", "unit", "min", "max", "final"))
+        return (
+            f"<div><p><b>Result</b>: {self.steps} steps, {span}; stop: {stop}</p>"
+            f"<table><thead><tr>{head}</tr></thead><tbody>{''.join(rows)}</tbody></table></div>"
+        )
 
     def __repr__(self) -> str:
         span = f"t = 0 .. {self.t[-1]:g} s" if len(self.t) else "no steps"
