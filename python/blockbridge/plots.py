@@ -216,8 +216,8 @@ def animate(result: Result, path: Path, pendulum_length: float, *, fps: int = 15
 
     The view follows the cart; the marks on the track, every 0.25 m, show it
     moving. Frame ``i`` shows the run at ``i / fps`` s and starts at that time
-    when played: GIF delays are whole centiseconds, so they alternate (70, 70,
-    60 ms at 15 fps) rather than all rounding the same way.
+    when played: GIF delays are whole centiseconds, so they alternate (70, 60,
+    70 ms at 15 fps) rather than all rounding the same way.
     """
     if not 0 < fps <= GIF_MAX_FPS:
         raise ValueError(f"animate: fps = {fps}; expected 1 .. {GIF_MAX_FPS} (GIF delays are centiseconds)")
@@ -227,7 +227,7 @@ def animate(result: Result, path: Path, pendulum_length: float, *, fps: int = 15
     frames = np.minimum(np.searchsorted(t, np.arange(0.0, t[-1] + 1e-12, 1.0 / fps)), len(t) - 1)
     rod = 2.0 * pendulum_length  # the pendulum's centre of mass is at l; its tip at 2 l
     half_width = 2.0 * rod
-    fig = Figure(figsize=(6, 3))
+    fig = Figure(figsize=(6, 3), layout="constrained")
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     ax.set_aspect("equal")
@@ -238,7 +238,9 @@ def animate(result: Result, path: Path, pendulum_length: float, *, fps: int = 15
     (cart,) = ax.plot([], [], "s", ms=16, color="tab:blue")
     (pole,) = ax.plot([], [], "-", lw=3, color="tab:red")
     label = ax.text(0.02, 0.9, "", transform=ax.transAxes)
-    fig.tight_layout()
+    ax.set_xlim(x[0] - half_width, x[0] + half_width)  # the span every frame has
+    canvas.draw()  # lays the axes out once (room for the labels); every frame keeps that layout
+    fig.set_layout_engine("none")
     images = []
     for k in frames:
         tip = (x[k] - rod * math.sin(phi[k]), rod * math.cos(phi[k]))  # phi > 0 leans towards -x

@@ -119,10 +119,7 @@ class Result:
         rows = []
         for name, values in self.signals.items():
             if len(values):
-                low, high, last = (
-                    np.array2string(np.asarray(v), precision=4, separator=", ")
-                    for v in (values.min(axis=0), values.max(axis=0), values[-1])
-                )
+                low, high, last = (_number(v) for v in (values.min(axis=0), values.max(axis=0), values[-1]))
             else:
                 low = high = last = "-"
             cells = (name, units.unit_of(name), low, high, last)
@@ -136,3 +133,11 @@ class Result:
     def __repr__(self) -> str:
         span = f"t = 0 .. {self.t[-1]:g} s" if len(self.t) else "no steps"
         return f"<Result {self.steps} steps, {span}, {self.stop}, signals {self.names}>"
+
+
+def _number(value: np.ndarray | np.floating) -> str:
+    """4 significant digits; a vector as [a, b]."""
+    array = np.asarray(value)
+    if array.ndim == 0:
+        return f"{float(array):.4g}"
+    return "[" + ", ".join(f"{float(v):.4g}" for v in array.ravel()) + "]"

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import matplotlib
+import matplotlib.pyplot as plt
 import pytest
 
 import blockbridge as bb
-from blockbridge.compare import compare
+from blockbridge import design
+from blockbridge.compare import PLANT_LABELS, compare
 
 matplotlib.use("Agg")
 
@@ -41,7 +43,10 @@ def test_comparison_plots_and_rejects_a_block_instance() -> None:
     c = compare(pid, disturbances=[bb.impulse(0.5, 0.2)], duration=1.0, lpf_hz=20.0, phi0=0.05)
     assert set(c.results) == {"linear", "nonlinear", "ode"} and all(r.completed for r in c.results.values())
     fig = c.plot()
-    assert len(fig.axes) == 2 and len(fig.axes[0].lines) == 3
+    assert [ax.get_ylabel() for ax in fig.axes] == ["phi [rad]", "x [m]", "force [N]"]
+    plants = [line for line in fig.axes[0].lines if line.get_label() in PLANT_LABELS.values()]
+    assert len(plants) == 3
+    plt.close(fig)
     with pytest.raises(TypeError, match="factory"):
         compare(pid())  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="unknown plants"):
@@ -52,3 +57,36 @@ def test_compare_is_reachable_as_design_compare() -> None:
     from blockbridge import design
 
     assert design.compare is compare
+
+
+def test_one_failed_run_keeps_the_others_and_is_marked_with_its_error() -> None:
+    # Issue 10.4: the nonlinear model diverges (NaN force at t = 1.466 s) under
+    # this LQR; the linear model and the ODE plant complete, and are kept.
+    c = bb.compare(lambda: design.lqr().block(), None, [bb.impulse(1.0, 0.2)], duration=2.0)
+    assert c.failed == ["nonlinear"]
+    assert isinstance(c.errors["nonlinear"], bb.NonFiniteSignalError)
+    assert c["linear"].completed and c["ode"].completed and len(c["ode"].t) == 2001
+    partial = c["nonlinear"]  # the log up to the failure, marked as an error
+    assert partial.stop == "error" and "nan" in str(c.errors["nonlinear"]), partial
+    assert 1000 < len(partial.t) < 2001 and abs(partial.t[-1] - 1.465) < 2e-3
+
+    fig = c.plot()
+    labels = [text.get_text() for text in fig.axes[0].get_legend().get_texts()]
+    assert "linear model" in labels and "ODE plant" in labels
+    assert any(
+        label.startswith("nonlinear model (failed at t = 1.47 s: NonFiniteSignalError") for label in labels
+    ), labels
+    # Where it failed is drawn on every axis, and the y range follows the runs that completed.
+    for ax in fig.axes:
+        assert any(list(line.get_xdata()) == [partial.t[-1]] * 2 for line in ax.lines)
+    low, high = fig.axes[0].get_ylim()
+    kept = [c[p]["phi"] for p in ("linear", "ode")]
+    assert low <= min(k.min() for k in kept) and high >= max(k.max() for k in kept)
+    assert high - low < 10 * max(abs(k).max() for k in kept)  # not stretched by the diverging run
+    plt.close(fig)
+
+
+def test_a_diagram_that_cannot_run_still_raises() -> None:
+    # Only failures while running are kept; a controller without a force output fails every plant alike.
+    with pytest.raises(bb.DiagramError):
+        compare(lambda: bb.blocks.Constant([0.0]), duration=0.1)
