@@ -133,7 +133,7 @@ def _compare(args: argparse.Namespace) -> int:
     for (a, b), diff in result.differences("phi").items():
         print(f"  max |phi_{a} - phi_{b}| = {diff:.3e} rad")
     print(f"wrote {out / 'compare.png'}")
-    return 0
+    return EXIT_STOPPED if result.errors else 0
 
 
 def _params(cfg: config.CaseConfig) -> dict[str, float]:

@@ -163,7 +163,7 @@ def draw_signals(fig: Figure, result: Result, signals: Sequence[str] | None = No
 
 
 def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str]) -> Figure:
-    """Each signal on every plant, overlaid, on `fig`; a failed run ends in an x."""
+    """Each signal on every plant, overlaid, on `fig`; the legend says which run failed or stopped."""
     from .compare import PLANT_LABELS
 
     styles = {"linear": ":", "nonlinear": "--", "ode": "-"}
@@ -173,9 +173,11 @@ def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str])
         for name, result in comparison.results.items():
             label = PLANT_LABELS.get(name, name)
             error = comparison.errors.get(name)
+            when = f" at t = {result.t[-1]:.3g} s" if len(result.t) else " before the first step"
             if error is not None:
-                when = f" at t = {result.t[-1]:.3g} s" if len(result.t) else " before the first step"
                 label += f" (failed{when}: {type(error).__name__})"
+            elif not result.completed:
+                label += f" (stopped{when}: {result.stop})"
             (line,) = ax.plot(result.t, result[signal], styles.get(name, "-"), lw=1.4, label=label)
             if error is None:
                 kept.append(result[signal])

@@ -219,3 +219,31 @@ def test_extra_block_errors_name_the_key(
     path.write_text(EXTRA.replace(*change))
     assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_compare_command_passes_the_sensors_and_reports_a_failed_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import blockbridge as bb
+    from blockbridge import design
+
+    compare_module = sys.modules["blockbridge.compare"]
+    real = compare_module.compare
+    calls = []
+
+    def failing_case(*args: object, **options: object) -> object:
+        # Records what the command asked for, and answers with the issue-10.4 case (nonlinear run fails).
+        calls.append(options)
+        return real(lambda: design.lqr().block(), None, [bb.impulse(1.0, 0.2)], duration=2.0)
+
+    monkeypatch.setattr(compare_module, "compare", failing_case)
+    path = tmp_path / "noisy.toml"
+    path.write_text("[plant]\nsensors = { phi = { noise_std = 0.002 } }\n")
+    assert cli.main(["compare", str(path), "--out", str(tmp_path)]) == cli.EXIT_STOPPED
+    (options,) = calls
+    assert options["sensors"]["phi"].noise_std == 0.002  # the config's sensor noise reaches the plants
+    captured = capsys.readouterr()
+    assert "the nonlinear run failed at t = 1.465 s, kept up to there: " in captured.err
+    assert "input 'force' is -nan at t = 1.466 s" in captured.err
+    assert "max |phi_linear - phi_ode|" in captured.out  # the runs that succeeded are still compared
+    assert (tmp_path / "compare.png").stat().st_size > 0
