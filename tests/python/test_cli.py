@@ -238,7 +238,9 @@ def test_compare_command_passes_the_sensors_and_reports_a_failed_run(
 
     monkeypatch.setattr(compare_module, "compare", failing_case)
     path = tmp_path / "noisy.toml"
-    path.write_text("[plant]\nsensors = { phi = { noise_std = 0.002 } }\n")
+    path.write_text(  # gains given, so nothing is tuned: the runs come from failing_case
+        '[plant]\nsensors = { phi = { noise_std = 0.002 } }\n[controller]\ntype = "pid"\nkp = 100.0\n'
+    )
     assert cli.main(["compare", str(path), "--out", str(tmp_path)]) == cli.EXIT_STOPPED
     (options,) = calls
     assert options["sensors"]["phi"].noise_std == 0.002  # the config's sensor noise reaches the plants
