@@ -167,6 +167,8 @@ def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str])
     from .compare import PLANT_LABELS
 
     styles = {"linear": ":", "nonlinear": "--", "ode": "-"}
+    # The solid ODE line goes underneath, so the dashed models stay visible where the runs agree.
+    layers = {"ode": 2.0, "nonlinear": 2.1, "linear": 2.2}
     axes = fig.subplots(len(signals), 1, sharex=True, squeeze=False)[:, 0]
     for row, (ax, signal) in enumerate(zip(axes, signals, strict=True)):
         kept = []  # what the y range is fitted to: the runs that completed, when any did
@@ -178,7 +180,10 @@ def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str])
                 label += f" (failed{when}: {type(error).__name__})"
             elif not result.completed:
                 label += f" (stopped{when}: {result.stop})"
-            (line,) = ax.plot(result.t, result[signal], styles.get(name, "-"), lw=1.4, label=label)
+            style = styles.get(name, "-")
+            (line,) = ax.plot(
+                result.t, result[signal], style, lw=1.4, zorder=layers.get(name, 2.0), label=label
+            )
             if error is None:
                 kept.append(result[signal])
             elif len(result.t):
