@@ -95,8 +95,9 @@ def compare(
 
     A run that fails while running (it raises with a ``partial_result``) is
     kept as far as it got and its error recorded in ``Comparison.errors``;
-    the other plants still run. A bad diagram or parameter fails every plant
-    alike, so it raises.
+    the other plants still run. When every run fails, the first one's error
+    is raised (with its ``partial_result``), and a bad diagram or parameter,
+    which fails every plant alike, raises at once.
     """
     if isinstance(controller, Block | _core.NativeBlock) or not callable(controller):
         raise TypeError("compare: pass a factory that makes the controller, e.g. lambda: MyController()")
@@ -120,6 +121,8 @@ def compare(
             if not isinstance(partial, Result):
                 raise  # not a run that went wrong but a diagram that cannot run
             results[name], errors[name] = partial, err
+    if errors and len(errors) == len(results):
+        raise next(iter(errors.values()))  # nothing ran through: a broken controller must not pass silently
     sensors = dict(plant_options.get("sensors") or {})
     return Comparison(results, errors, tuple(disturbances), sensors)
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -21,11 +20,9 @@ from PIL import Image
 
 from . import units
 from ._core import Disturbance, Sensor
+from .compare import PLANT_LABELS, Comparison
 from .disturbances import describe
 from .result import Result
-
-if TYPE_CHECKING:
-    from .compare import Comparison
 
 DPI = 100
 TIME_LABEL = f"t [{units.TIME_UNIT}]"
@@ -142,12 +139,9 @@ def draw_signals(fig: Figure, result: Result, signals: Sequence[str] | None = No
     names = list(result.names if signals is None else signals)
     if not names:
         raise ValueError("plot: no signals to plot (the result logged none)")
-    groups: dict[str, list[str]] = {}
-    for name in names:
-        unit = units.unit_of(name)
-        groups.setdefault(unit or f"?{name}", []).append(name)
+    groups = unit_groups(names)
     axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
-    for ax, members in zip(axes, groups.values(), strict=True):
+    for ax, members in zip(axes, groups, strict=True):
         for name in members:
             values = result[name]
             columns = [values] if values.ndim == 1 else list(values.T)
@@ -162,10 +156,16 @@ def draw_signals(fig: Figure, result: Result, signals: Sequence[str] | None = No
     return fig
 
 
+def unit_groups(names: Sequence[str]) -> list[list[str]]:
+    """`names` grouped by unit, in order of first appearance; each unknown-unit name alone."""
+    groups: dict[str, list[str]] = {}
+    for name in names:
+        groups.setdefault(units.unit_of(name) or f"?{name}", []).append(name)
+    return list(groups.values())
+
+
 def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str]) -> Figure:
     """Each signal on every plant, overlaid, on `fig`; the legend says which run failed or stopped."""
-    from .compare import PLANT_LABELS
-
     styles = {"linear": ":", "nonlinear": "--", "ode": "-"}
     # The solid ODE line goes underneath, so the dashed models stay visible where the runs agree.
     layers = {"ode": 2.0, "nonlinear": 2.1, "linear": 2.2}

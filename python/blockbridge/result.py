@@ -102,9 +102,9 @@ class Result:
         """
         import matplotlib.pyplot as plt
 
-        from .plots import draw_signals
+        from .plots import draw_signals, unit_groups
 
-        count = len({units.unit_of(n) or n for n in (self.names if signals is None else signals)})
+        count = len(unit_groups(self.names if signals is None else signals))
         fig = plt.figure(figsize=(9, 1.2 + 2.0 * max(count, 1)), layout="constrained")
         return draw_signals(fig, self, signals)
 

@@ -90,3 +90,23 @@ def test_a_diagram_that_cannot_run_still_raises() -> None:
     # Only failures while running are kept; a controller without a force output fails every plant alike.
     with pytest.raises(bb.DiagramError):
         compare(lambda: bb.blocks.Constant([0.0]), duration=0.1)
+
+
+class Exploding(bb.Block):
+    """Balances like a PD controller until t = 0.1 s, then raises: every plant's run fails."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs={"phi": 1, "phi_dot": 1}, outputs={"force": 1})
+
+    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
+        if ctx.t > 0.1:
+            raise ValueError("controller bug")
+        y["force"][0] = 100.0 * u["phi"].item() + 20.0 * u["phi_dot"].item()
+
+
+def test_when_every_run_fails_the_first_error_is_raised() -> None:
+    # Nothing to compare, and a broken controller must not pass silently.
+    with pytest.raises(ValueError, match="controller bug") as caught:
+        compare(Exploding, duration=0.5, phi0=0.05)
+    partial = caught.value.partial_result  # type: ignore[attr-defined]
+    assert partial.stop == "error" and abs(partial.t[-1] - 0.1) < 2e-3  # the linear model's, up to the failure
