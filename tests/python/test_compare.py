@@ -109,5 +109,5 @@ def test_when_every_run_fails_the_first_error_is_raised() -> None:
     with pytest.raises(ValueError, match="controller bug") as caught:
         compare(Exploding, duration=0.5, phi0=0.05)
     partial = caught.value.partial_result  # type: ignore[attr-defined]
-    # the linear model's run, up to the failure
+    # The linear model's run (the first), up to the failure.
     assert partial.stop == "error" and abs(partial.t[-1] - 0.1) < 2e-3
