@@ -32,14 +32,16 @@ void bind_blocks(py::module_& m) {
                        "Discrete PID, parallel form: kp*e + ki*integral(e) + kd*n*s/(s+n) e, e = setpoint - "
                        "measurement; backward-Euler derivative filter, forward-Euler integral, clamping "
                        "anti-windup, output limits.")
-      .def(py::init([](double kp, double ki, double kd, double n, double u_min, double u_max, double setpoint,
-                       bool setpoint_input, std::optional<double> sample_time, const std::string& input,
-                       const std::string& output, const std::string& name) {
+      .def(py::init([](double kp, double ki, double kd, double n, double b, double c, double u_min, double u_max,
+                       double setpoint, bool setpoint_input, std::optional<double> sample_time,
+                       const std::string& input, const std::string& output, const std::string& name) {
              bl::PidOptions o;
              o.kp = kp;
              o.ki = ki;
              o.kd = kd;
              o.n = n;
+             o.b = b;
+             o.c = c;
              o.u_min = u_min;
              o.u_max = u_max;
              o.setpoint = setpoint;
@@ -50,7 +52,8 @@ void bind_blocks(py::module_& m) {
              return std::make_shared<bl::Pid>(o, name);
            }),
            py::arg("kp") = 0.0, py::arg("ki") = 0.0, py::arg("kd") = 0.0, py::arg("n") = 100.0,
-           py::arg("u_min") = -kInf, py::arg("u_max") = kInf, py::arg("setpoint") = 0.0,
+           py::arg("b") = 1.0, py::arg("c") = 1.0, py::arg("u_min") = -kInf, py::arg("u_max") = kInf,
+           py::arg("setpoint") = 0.0,
            py::arg("setpoint_input") = false, py::arg("sample_time") = py::none(), py::arg("input") = "phi",
            py::arg("output") = "force", py::arg("name") = "pid");
 

@@ -181,6 +181,8 @@ class PID(NativeBlock):
         ki: float = 0.0,
         kd: float = 0.0,
         n: float = 100.0,
+        b: float = 1.0,
+        c: float = 1.0,
         u_min: float = ...,
         u_max: float = ...,
         setpoint: float = 0.0,

@@ -18,9 +18,11 @@ from .block import Block
 from .config import BLOCK_TYPES, CaseConfig, ConfigError
 from .disturbances import force_step, impulse
 from .result import Result
+from .settling import settling_time
 from .simulation import Simulation
 
 CONTROLLER = "controller"
+POSITION_LOOP = "position"  # a cascade's outer block; its output "phi_ref" is the controller's setpoint
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,11 @@ def build(config: CaseConfig) -> tuple[Simulation, str]:
     )
     sim = Simulation(plant, dt=config.dt)
     controller, note = make_controller(config, models.params_of(plant))
+    if isinstance(controller, tuple):  # a cascade: the position loop feeds the angle loop's setpoint
+        outer, controller = controller
+        sim.add(outer)
+        sim.connect(plant.output("x"), outer.input("x"))
+        sim.log(outer.output("phi_ref"), "phi_ref")
     sim.add(controller)
     # With [[connections]] the config wires everything; the low-pass is there if it is wired.
     wired = {end.split(".")[0] for pair in config.connections for end in pair}
@@ -54,7 +61,10 @@ def build(config: CaseConfig) -> tuple[Simulation, str]:
         _wire(sim, config.connections)  # the config wires everything itself
     else:
         for port in _inputs(controller):
-            sim.connect(plant.output(port), controller.input(port))
+            if port == "setpoint":
+                sim.connect(outer.output("phi_ref"), controller.input(port))
+            else:
+                sim.connect(plant.output(port), controller.input(port))
         if lpf is not None:
             sim.connect(controller.output("force"), lpf.input("u"))
             sim.connect(lpf.output("y"), plant.input("force"))
@@ -99,23 +109,31 @@ def make_controller(config: CaseConfig, params: models.CartPoleParams) -> tuple[
 
 
 def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tuple[Callable[[], Any], str]:
-    """Makes fresh controller blocks of a config (gains designed once), and the note on them."""
+    """Makes fresh controller blocks of a config (gains designed once), and the note on them.
+
+    A cascade's factory makes a pair (position loop, angle loop)."""
     c = config.controller
+    limit = config.plant.get("force_limit", math.inf)
     if c.type == "pid":
-        if c.tune:
-            tuned = design.tune_pid(params, n=c.n, lpf_hz=config.lpf_hz, **c.tune)
+        if c.kp is None and c.ki is None and c.kd is None:  # tune (no goals: the tuner's defaults)
+            goals, disturbance = _tuning_disturbance(config)
+            tuned = design.tune_pid(params, n=c.n, lpf_hz=config.lpf_hz, **goals, **disturbance)
             gains = {"kp": tuned.kp, "ki": tuned.ki, "kd": tuned.kd}
             note = (
-                f"PID tuned on the linear model for {c.tune}: kp={tuned.kp:.4g} ki={tuned.ki:.4g} "
-                f"kd={tuned.kd:.4g} (linear-model peak |phi| {tuned.peak_phi:.4f} rad, "
-                f"settling {tuned.settling_time:.2f} s)"
+                f"angle PID tuned on the linear model for {goals} after {tuned.disturbance()}"
+                f"{_differs(config, tuned.impulse, tuned.at)}: kp={tuned.kp:.4g} ki={tuned.ki:.4g} "
+                f"kd={tuned.kd:.4g}; the linear model predicts peak |phi| {tuned.peak_phi:.4f} rad, "
+                f"settling {tuned.settling_time:.2f} s, and the cart {tuned.peak_x:.3g} m away within 10 s "
+                f"(this loop does not hold the cart); {tuned.margins.describe()}"
             )
         else:
             gains = {"kp": c.kp or 0.0, "ki": c.ki or 0.0, "kd": c.kd or 0.0}
             note = f"PID kp={gains['kp']:g} ki={gains['ki']:g} kd={gains['kd']:g}"
-        limit = config.plant.get("force_limit", math.inf)
-        options = {"n": c.n, "u_min": -limit, "u_max": limit, "sample_time": c.sample_time, **gains}
+        options = {"n": c.n, "b": c.b, "c": c.c, "u_min": -limit, "u_max": limit, "sample_time": c.sample_time}
+        options.update(gains)
         return (lambda: _core.PID(name=CONTROLLER, **options)), note
+    if c.type == "cascade":
+        return _cascade(config, params, limit)
     if c.type == "lqr":
         if c.k is not None:
             k, nbar, note = list(c.k), 0.0, f"state feedback K={list(c.k)}"
@@ -133,6 +151,48 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
     return (lambda: _python_controller(c.type, c.args)), f"Python block {c.type}"
 
 
+def _tuning_disturbance(config: CaseConfig) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(the design goals, the disturbance to tune for): the config's tune.impulse / tune.at, or
+    else the largest impulse the run applies (the Control Tutorials' 1 N*s on the cart if none)."""
+    goals = {k: v for k, v in config.controller.tune.items() if k not in ("impulse", "at")}
+    kicks = [d for d in config.disturbances if d.kind == "impulse"]
+    largest = max(kicks, key=lambda d: abs(d.value), default=None)
+    applied = {"impulse": abs(largest.value), "at": largest.at} if largest else {"impulse": 1.0, "at": "cart"}
+    return goals, {**applied, **{k: config.controller.tune[k] for k in ("impulse", "at") if k in config.controller.tune}}
+
+
+def _differs(config: CaseConfig, impulse_ns: float, at: str) -> str:
+    """Says plainly when the disturbance tuned for is not the one the run applies."""
+    applied = {(abs(d.value), d.at) for d in config.disturbances if d.kind == "impulse"}
+    if not config.disturbances or (impulse_ns, at) in applied:
+        return ""
+    kinds = ", ".join(f"{d.value:g} {'N*s' if d.kind == 'impulse' else 'N'} at the {d.at}" for d in config.disturbances)
+    return f" (NOT the disturbance the run applies: {kinds})"
+
+
+def _cascade(config: CaseConfig, params: models.CartPoleParams, limit: float) -> tuple[Callable[[], Any], str]:
+    c = config.controller
+    track = config.plant.get("track_limit", math.inf)
+    if not (math.isfinite(limit) and math.isfinite(track)):
+        raise ConfigError(
+            "config [controller] type = 'cascade' is designed for a rig: set [plant] force_limit (N) and "
+            "track_limit (m)"
+        )
+    goals, disturbance = _tuning_disturbance(config)
+    d = design.tune_cascade(
+        params, n=c.n, lpf_hz=config.lpf_hz, force_limit=limit, track_limit=track, **goals, **disturbance
+    )
+    o, i = d.outer, d.inner
+    note = (
+        f"cascade tuned on the linear model for {d.disturbance()}{_differs(config, d.impulse, d.at)} "
+        f"within +-{limit:g} N and +-{track:g} m: position loop kp={o.kp:.4g} rad/m kd={o.kd:.4g} rad*s/m -> "
+        f"angle PID kp={i.kp:.4g} ki={i.ki:.4g} kd={i.kd:.4g} (derivative on measurement); the linear "
+        f"model predicts peak |phi| {d.peak_phi:.3f} rad, peak |x| {d.peak_x:.3f} m, peak force "
+        f"{d.peak_force:.1f} N, settling {d.settling_time:.2f} s; {d.margins.describe()}"
+    )
+    return (lambda: d.blocks(u_min=-limit, u_max=limit)), note
+
+
 def run(config: CaseConfig, *, progress: bool = False) -> CaseRun:
     sim, note = build(config)
     start = time.perf_counter()
@@ -142,40 +202,56 @@ def run(config: CaseConfig, *, progress: bool = False) -> CaseRun:
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:
-    """Settling after each disturbance, peaks, force RMS, steps, timing, why it stopped."""
-    t, phi, force = result.t, result["phi"], result["force"]
+    """Recovery after each disturbance, the rig's limits, peaks, force RMS, steps, timing, why it stopped.
+
+    "within_rig_limits": the cart stayed on the track (|x| < track_limit) and the controller
+    never asked for more than the force limit, for the whole run, which completed."""
+    t, phi, x, force = result.t, result["phi"], result["x"], result["force"]
+    demanded = result["controller_force"] if "controller_force" in result else force
     band = config.settle_band
+    track = config.plant.get("track_limit", math.inf)
+    limit = config.plant.get("force_limit", math.inf)
     times = sorted(d.time for d in config.disturbances)
-    settling = []
+    recovery = []
     for d in config.disturbances:
         # The window runs to the next disturbance (or the end of the run).
-        end = next((x for x in times if x > d.time), math.inf)
+        end = next((v for v in times if v > d.time), math.inf)
         window = (t >= d.time) & (t < end)
-        outside = window & (np.abs(phi) > band)
-        last_outside = float(t[outside].max()) if outside.any() else d.time
         reached = bool(window.any())
-        settled = reached and not (np.abs(phi[window][-1:]) > band).any()
-        settling.append(
+        settle = settling_time(t[window], phi[window], band) if reached else math.inf
+        on_track = reached and bool(np.all(np.abs(x[window]) < track))
+        recovery.append(
             {
                 "time": d.time,
                 "kind": d.kind,
                 "at": d.at,
                 "value": d.value,
-                "settling_time": round(last_outside - d.time, 6) if settled else None,
+                "settling_time": round(settle, 6) if math.isfinite(settle) else None,
+                "peak_abs_x_m": float(np.abs(x[window]).max()) if reached else None,
+                "recovered": reached and math.isfinite(settle) and on_track,
                 "reached": reached,
             }
         )
     simulated = float(t[-1]) if len(t) else 0.0
+    peak_x = float(np.abs(x).max()) if len(t) else 0.0
+    peak_demand = float(np.abs(demanded).max()) if len(t) else 0.0
+    within = result.stop == "completed" and peak_x < track and peak_demand <= limit
     return {
         "stop": result.stop,
         "reason": result.reason,
         "upright": result.stop == "completed" and bool(np.all(np.abs(phi) < math.pi / 2)),
+        "within_rig_limits": within,
+        "track_limit_m": track if math.isfinite(track) else None,
+        "force_limit_n": limit if math.isfinite(limit) else None,
+        "track_used": round(peak_x / track, 6) if math.isfinite(track) else None,
+        "force_used": round(peak_demand / limit, 6) if math.isfinite(limit) else None,
         "settle_band_rad": band,
-        "disturbances": settling,
+        "disturbances": recovery,
         "peak_abs_phi_rad": float(np.abs(phi).max()) if len(phi) else 0.0,
-        "peak_abs_x_m": float(np.abs(result["x"]).max()) if len(phi) else 0.0,
+        "peak_abs_x_m": peak_x,
         "rms_force_n": float(np.sqrt(np.mean(force**2))) if len(force) else 0.0,
         "peak_abs_force_n": float(np.abs(force).max()) if len(force) else 0.0,
+        "peak_abs_controller_force_n": peak_demand,
         "steps": result.steps,
         "wall_seconds": round(wall_seconds, 6),
         "real_time_factor": round(simulated / wall_seconds, 3) if wall_seconds > 0 else None,
@@ -193,7 +269,8 @@ def write_outputs(case: CaseRun, out: Path, *, animate: bool = False) -> list[Pa
     summary = dict(case.summary, controller=case.controller_note, config=case.config.source)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     written.append(out / "summary.json")
-    written += plots.case_study_plots(case.result, out, lpf_hz=case.config.lpf_hz)
+    track = case.config.plant.get("track_limit")
+    written += plots.case_study_plots(case.result, out, lpf_hz=case.config.lpf_hz, track_limit=track)
     if animate:
         length = case.config.plant.get("l", models.CartPoleParams().l)
         written.append(plots.animate(case.result, out / "cartpole.gif", length))

@@ -4,7 +4,7 @@ show the model, tune a controller, compare plants.
     blockbridge run [CONFIG.toml] [--out DIR] [--animate] [--realtime [FACTOR]]
     blockbridge config --default
     blockbridge model [CONFIG.toml]
-    blockbridge tune pid|lqr [CONFIG.toml]
+    blockbridge tune pid|cascade|lqr [CONFIG.toml]
     blockbridge compare [CONFIG.toml] [--out DIR]
 
 Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
@@ -71,22 +71,15 @@ def _model(args: argparse.Namespace) -> int:
 def _tune(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
     params = models.CartPoleParams(**_params(cfg))
-    if args.kind == "pid":
-        goals = cfg.controller.tune or {}
-        d = design.tune_pid(params, n=cfg.controller.n, lpf_hz=cfg.lpf_hz, **goals)
-        lpf = f", with the {cfg.lpf_hz:g} Hz actuator low-pass in the loop" if cfg.lpf_hz > 0 else ""
-        print(f"PID for {goals or 'the default goals'}{lpf}:")
-        print(f"  kp={d.kp:.4g} ki={d.ki:.4g} kd={d.kd:.4g} n={d.n:g}")
-        print(f"  closed-loop poles: {np.round(d.closed_loop_poles, 3)}")
-        print(
-            f"  margins: gain {d.gain_margin:.3g} at {d.phase_crossover:.3g} rad/s, "
-            f"phase {d.phase_margin_deg:.3g} deg at {d.gain_crossover:.3g} rad/s"
-        )
-        print(
-            f"  after a {d.impulse:g} N*s impulse: peak |phi| {d.peak_phi:.4f} rad, "
-            f"settles (|phi| < {d.settle_band:g} rad) in {d.settling_time:.3f} s, "
-            f"peak force {d.peak_force:.1f} N"
-        )
+    if args.kind in ("pid", "cascade"):
+        from . import case_study
+
+        kind = args.kind
+        if cfg.controller.type != kind:  # the config's rig and disturbances, the tuner's default goals
+            controller = config.Controller(type=kind, n=cfg.controller.n)
+            cfg = config.CaseConfig(**{**cfg.__dict__, "controller": controller})
+        _, note = case_study.controller_factory(cfg, params)
+        print(note)
         return 0
     c = cfg.controller
     lq = design.lqr(params, np.diag(c.q), c.r)
@@ -101,6 +94,11 @@ def _compare(args: argparse.Namespace) -> int:
 
     cfg = config.load(args.config)
     params = models.CartPoleParams(**_params(cfg))
+    if cfg.controller.type == "cascade":
+        raise config.ConfigError(
+            "blockbridge compare runs a single controller block; [controller] type = 'cascade' is two "
+            "(position loop and angle PID): compare a 'pid' or 'lqr' config"
+        )
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
     options = {k: v for k, v in cfg.plant.items() if k not in models.CartPoleParams.__dataclass_fields__}
     result = compare(
@@ -132,12 +130,16 @@ def _print_summary(case: object, written: list[Path]) -> None:
     rows = [
         ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
         ("peak |phi|", f"{s['peak_abs_phi_rad']:.4f} rad"),
-        ("peak |x|", f"{s['peak_abs_x_m']:.3f} m"),
+        ("peak |x|", _against(s["peak_abs_x_m"], s["track_limit_m"], "m", "of the track")),
         ("force RMS / peak", f"{s['rms_force_n']:.2f} / {s['peak_abs_force_n']:.2f} N"),
+        ("peak force asked", _against(s["peak_abs_controller_force_n"], s["force_limit_n"], "N", "of the limit")),
+        ("within the rig's limits", "yes" if s["within_rig_limits"] else "NO"),
         ("steps", f"{s['steps']} in {s['wall_seconds']:.3f} s wall ({s['real_time_factor']}x real time)"),
     ]
     for d in s["disturbances"]:
         settle = "not settled" if d["settling_time"] is None else f"settled in {d['settling_time']:.3f} s"
+        settle += f", peak |x| {d['peak_abs_x_m']:.3f} m" if d["reached"] else ""
+        settle += "" if d["recovered"] else " - NOT recovered"
         settle = settle if d["reached"] else "not reached (the run ended first)"
         rows.append((f"{d['kind']} at {d['at']}, t={d['time']:g} s", settle))
     if s["realtime_overruns"]:
@@ -148,6 +150,12 @@ def _print_summary(case: object, written: list[Path]) -> None:
     for key, value in rows:
         print(f"  {key:<{width}}  {value}")
     print(f"wrote {', '.join(str(p) for p in written)}")
+
+
+def _against(value: float, limit: float | None, unit: str, what: str) -> str:
+    if limit is None:
+        return f"{value:.3f} {unit}"
+    return f"{value:.3f} {unit} of +-{limit:g} {unit} ({100 * value / limit:.0f} % {what})"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -178,8 +186,10 @@ def _parser() -> argparse.ArgumentParser:
     model.add_argument("config", nargs="?")
     model.set_defaults(command=_model)
 
-    tune = sub.add_parser("tune", help="PID or LQR gains and margins for the config's plant")
-    tune.add_argument("kind", choices=["pid", "lqr"])
+    tune = sub.add_parser(
+        "tune", help="angle PID, cascade or LQR gains, margins and the predicted response for the config"
+    )
+    tune.add_argument("kind", choices=["pid", "cascade", "lqr"])
     tune.add_argument("config", nargs="?")
     tune.set_defaults(command=_tune)
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ._core import ParameterError
+from .settling import SETTLE_BAND_RAD
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -42,12 +43,14 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class Controller:
-    type: str = "pid"  # pid | lqr | none | "package.module:ClassName"
+    type: str = "pid"  # pid | cascade | lqr | none | "package.module:ClassName"
     kp: float | None = None
     ki: float | None = None
     kd: float | None = None
     n: float = 100.0
-    tune: dict[str, float] = field(default_factory=dict)
+    b: float = 1.0  # PID setpoint weights (bb.blocks.PID)
+    c: float = 1.0
+    tune: dict[str, Any] = field(default_factory=dict)  # design goals; "at" is "cart" | "tip"
     q: tuple[float, ...] = (5000.0, 0.0, 100.0, 0.0)
     r: float = 1.0
     k: tuple[float, ...] | None = None
@@ -84,7 +87,7 @@ BLOCK_TYPES = {
 class CaseConfig:
     duration: float = 10.0
     dt: float = 1e-3
-    settle_band: float = 0.01
+    settle_band: float = SETTLE_BAND_RAD
     realtime: float = 0.0
     plant: dict[str, Any] = field(default_factory=dict)
     sensors: dict[str, dict[str, float]] = field(default_factory=dict)
@@ -161,7 +164,7 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
     return CaseConfig(
         duration=_number(run, "run", "duration", 10.0, minimum=0.0),
         dt=_number(run, "run", "dt", 1e-3, positive=True),
-        settle_band=_number(run, "run", "settle_band", 0.01, positive=True),
+        settle_band=_number(run, "run", "settle_band", SETTLE_BAND_RAD, positive=True),
         realtime=_number(run, "run", "realtime", 0.0, minimum=0.0),
         plant=_plant(plant),
         sensors=_sensors(plant.get("sensors", {})),
@@ -211,13 +214,14 @@ def _sensors(sensors: Any) -> dict[str, dict[str, float]]:
 
 def _controller(c: dict[str, Any]) -> Controller:
     kind = c.get("type", "pid")
-    if not isinstance(kind, str) or not (kind in ("pid", "lqr", "none") or _is_reference(kind)):
+    if not isinstance(kind, str) or not (kind in CONTROLLER_TYPES or _is_reference(kind)):
         raise ConfigError(
-            f"config [controller] type = {kind!r}: expected 'pid', 'lqr', 'none' or a Python block "
-            "as 'package.module:ClassName'"
+            f"config [controller] type = {kind!r}: expected 'pid', 'cascade', 'lqr', 'none' or a Python "
+            "block as 'package.module:ClassName'"
         )
     allowed = {"type", "sample_time"} | {
-        "pid": {"kp", "ki", "kd", "n", "tune"},
+        "pid": {"kp", "ki", "kd", "n", "b", "c", "tune"},
+        "cascade": {"n", "tune"},
         "lqr": {"q", "r", "k"},
         "none": set(),
     }.get(kind, {"args"})
@@ -225,11 +229,7 @@ def _controller(c: dict[str, Any]) -> Controller:
     sample_time = _number(c, "controller", "sample_time", 0.0, minimum=0.0) or None
     if kind == "pid":
         gains = {g: _number(c, "controller", g, 0.0) for g in ("kp", "ki", "kd") if g in c}
-        tune = c.get("tune", {})
-        if not isinstance(tune, dict):
-            raise ConfigError(f"config [controller] tune = {tune!r}: expected a table of design goals")
-        _only(tune, "controller.tune", {"peak_phi", "settling_time", "impulse", "gain_margin_db"})
-        goals = {k: _number(tune, "controller.tune", k, 0.0, positive=True) for k in tune}
+        goals = _tune(c, TUNE_GOALS["pid"])
         if not gains and not goals:
             raise ConfigError("config [controller]: a pid needs kp/ki/kd or tune = { ... }")
         if gains and goals:
@@ -237,11 +237,20 @@ def _controller(c: dict[str, Any]) -> Controller:
         return Controller(
             type=kind,
             n=_number(c, "controller", "n", 100.0, positive=True),
+            b=_number(c, "controller", "b", 1.0),
+            c=_number(c, "controller", "c", 1.0),
             tune=goals,
             sample_time=sample_time,
             kp=gains.get("kp"),
             ki=gains.get("ki"),
             kd=gains.get("kd"),
+        )
+    if kind == "cascade":
+        return Controller(
+            type=kind,
+            n=_number(c, "controller", "n", 100.0, positive=True),
+            tune=_tune(c, TUNE_GOALS["cascade"]),
+            sample_time=sample_time,
         )
     if kind == "lqr":
         k = _vector(c, "controller", "k", 4) if "k" in c else None
@@ -255,6 +264,31 @@ def _controller(c: dict[str, Any]) -> Controller:
     if not isinstance(args, dict):
         raise ConfigError(f"config [controller] args = {args!r}: expected a table of keyword arguments")
     return Controller(type=kind, args=dict(args), sample_time=sample_time)
+
+
+CONTROLLER_TYPES = ("pid", "cascade", "lqr", "none")
+# [controller] tune keys per controller type (all numbers > 0, except "at": "cart" | "tip").
+# impulse and at default to the largest impulse in [[disturbances]]: the tuner designs for
+# the disturbance the run applies.
+TUNE_GOALS = {
+    "pid": {"peak_phi", "settling_time", "impulse", "at", "gain_margin_db"},
+    "cascade": {"settling_time", "headroom", "impulse", "at", "gain_margin_db"},
+}
+
+
+def _tune(c: dict[str, Any], known: set[str]) -> dict[str, Any]:
+    tune = c.get("tune", {})
+    if not isinstance(tune, dict):
+        raise ConfigError(f"config [controller] tune = {tune!r}: expected a table of design goals")
+    _only(tune, "controller.tune", known)
+    goals: dict[str, Any] = {
+        k: _number(tune, "controller.tune", k, 0.0, positive=True) for k in tune if k != "at"
+    }
+    if "at" in tune:
+        if tune["at"] not in ("tip", "cart"):
+            raise ConfigError(f"config [controller.tune] at = {tune['at']!r}: expected 'tip' or 'cart'")
+        goals["at"] = tune["at"]
+    return goals
 
 
 def _disturbance(d: Any, i: int) -> Disturbance:

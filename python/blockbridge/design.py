@@ -22,7 +22,6 @@ from __future__ import annotations
 import itertools
 import math
 import numbers
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -30,13 +29,16 @@ from typing import Any
 import control
 import numpy as np
 
-from . import _core, blocks, models
+from . import _core, blocks, closed_loop, models
 from ._core import ParameterError
+from .closed_loop import DISTURBANCE_INPUTS, PidGains
 from .compare import Comparison, compare  # noqa: F401 - re-exported: design.compare(...)
+from .margins import LoopMargins, loop_margins
 from .models import ParamsLike
+from .settling import SETTLE_BAND_RAD, settling_time
 
 RESPONSE_DT = 1e-3  # s: the time grid of the impulse responses (the plant's base step)
-DEFAULT_SETTLE_BAND = 1e-3  # rad: 2 % of the Control Tutorials' 0.05 rad allowance
+DEFAULT_SETTLE_BAND = SETTLE_BAND_RAD  # rad: the one settling band (blockbridge.settling)
 DEFAULT_Q = np.diag([5000.0, 0.0, 100.0, 0.0])  # the Control Tutorials' LQR weights
 OBSERVER_INPUTS = ("force", "x", "phi")
 OBSERVER_OUTPUTS = ("x_hat", "x_dot_hat", "phi_hat", "phi_dot_hat")
@@ -53,7 +55,8 @@ class PidDesign:
     """A PID on phi and how the CTMS loop T = P_pend / (1 + P_pend C) behaves with it.
 
     C(s) = kp + ki/s + kd n s/(s + n), the form of ``bb.blocks.PID``; the
-    disturbance is a force impulse of ``impulse`` N*s on the plant input.
+    disturbance is an impulse of ``impulse`` N*s at ``at``: on the cart (the
+    Control Tutorials' disturbance) or at the pendulum tip (the case study's).
 
     Attributes:
         kp, ki, kd, n: the gains and the derivative filter coefficient (rad/s).
@@ -64,18 +67,15 @@ class PidDesign:
             reading ramps the force), one reason a PID on phi alone cannot
             hold the cart.
         stable: every pole of ``closed_loop_poles`` has a negative real part.
-        gain_margin, phase_margin_deg, gain_crossover, phase_crossover (rad/s):
-            control.stability_margins of L = P_pend C, as it reports them.
-            P_pend has a right-half-plane pole, so the loop is conditionally
-            stable: a gain margin below 1 is a *lower* margin (scaling the loop
-            gain down by that factor destabilizes it; for the defaults the
-            phase crossover at 0 rad/s gives b*g/ki). Judge stability by
-            ``stable``, not by the margins' signs.
+        margins: the lower and upper gain margins and the phase margin of the
+            loop broken at the actuator (see blockbridge.margins; for the
+            tutorials' gains the lower one is b*g/ki at 0 rad/s).
         peak_phi: max |phi| (rad) of the impulse response.
         settling_time: the last time (s) |phi| exceeds ``settle_band``; inf if
             unstable or still outside the band at the end of the horizon.
         peak_force: max |controller force| (N) during the response.
-        impulse, settle_band: the disturbance (N*s) and band (rad) used.
+        peak_x: max |x| (m) during the response (the angle-only loop lets the cart drift).
+        impulse, at, settle_band: the disturbance (N*s, "cart" or "tip") and band (rad) used.
     """
 
     kp: float
@@ -84,30 +84,22 @@ class PidDesign:
     n: float
     closed_loop_poles: np.ndarray
     stable: bool
-    gain_margin: float
-    phase_margin_deg: float
-    gain_crossover: float
-    phase_crossover: float
+    margins: LoopMargins
     peak_phi: float
     settling_time: float
     peak_force: float
+    peak_x: float
     impulse: float
+    at: str
     settle_band: float
+
+    def disturbance(self) -> str:
+        """The disturbance designed for, in words."""
+        return f"a {self.impulse:g} N*s impulse at the {'pendulum tip' if self.at == 'tip' else 'cart'}"
 
     def block(self, **kwargs: Any) -> _core.PID:
         """``bb.blocks.PID`` with these gains; kwargs (u_min, sample_time, name, ...) pass through."""
         return blocks.PID(kp=self.kp, ki=self.ki, kd=self.kd, n=self.n, **kwargs)
-
-
-@dataclass(frozen=True)
-class _Response:
-    """One evaluated set of gains (internal)."""
-
-    poles: np.ndarray
-    loop: control.TransferFunction
-    t: np.ndarray
-    phi: np.ndarray  # for a 1 N*s impulse
-    force: np.ndarray
 
 
 def pid_metrics(
@@ -118,6 +110,7 @@ def pid_metrics(
     *,
     n: float = 100.0,
     impulse: float = 1.0,
+    at: str = "cart",
     settle_band: float = DEFAULT_SETTLE_BAND,
     horizon: float = 10.0,
     lpf_hz: float = 0.0,
@@ -127,7 +120,8 @@ def pid_metrics(
     Args:
         params: CartPoleParams, a bb.CartPole, or None (defaults).
         kp, ki, kd: the gains; n: derivative filter coefficient, rad/s.
-        impulse: the force impulse on the cart, N*s (> 0; the response scales with it).
+        impulse: the disturbance impulse, N*s (> 0; the response scales with it).
+        at: where it strikes: "cart" (the Control Tutorials') or "tip" (of the pendulum).
         settle_band: |phi| band for the settling time, rad (> 0).
         horizon: simulated time, s, on a 1 ms grid.
         lpf_hz: the cutoff of a first-order low-pass between the PID and the
@@ -135,11 +129,10 @@ def pid_metrics(
     """
     _check_gains(kp=kp, ki=ki, kd=kd)
     _check_positive("pid_metrics", n=n, impulse=impulse, settle_band=settle_band, horizon=horizon)
-    pend = _pendulum(params, lpf_hz)
-    pid = _pid_tf(kp, ki, kd, n)
-    loop = control.minreal(pend * pid, verbose=False)
-    response = _respond(pend, pid, loop, _time_grid(horizon, RESPONSE_DT))
-    return _design(response, kp, ki, kd, n, impulse, settle_band)
+    _check_at("pid_metrics", at)
+    loop = control.minreal(_pendulum(params, lpf_hz) * _pid_tf(kp, ki, kd, n), verbose=False)
+    t = _time_grid(horizon, RESPONSE_DT)
+    return _design(params, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
 
 
 def tune_pid(
@@ -148,6 +141,7 @@ def tune_pid(
     peak_phi: float = 0.05,
     settling_time: float = 5.0,
     impulse: float = 1.0,
+    at: str = "cart",
     n: float = 100.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
     gain_margin_db: float = 6.0,
@@ -162,7 +156,8 @@ def tune_pid(
     loop is conditionally stable, so margin is needed both ways), has at
     least ``phase_margin_deg`` of phase margin (room for the block's sampling
     delay and derivative discretization, which the continuous loop lacks), and after
-    an ``impulse`` N*s kick peak |phi| <= peak_phi and settling_time (band
+    an ``impulse`` N*s kick at ``at`` ("cart" or "tip": design for the disturbance the
+    run applies) peak |phi| <= peak_phi and settling_time (band
     ``settle_band``) <= settling_time. Among those it returns the one asking
     the least peak force of the actuator. ``lpf_hz`` > 0 puts the actuator's
     first-order low-pass into the loop, so the gains allow for its lag.
@@ -184,6 +179,7 @@ def tune_pid(
         settle_band=settle_band,
         horizon=horizon,
     )
+    _check_at("tune_pid", at)
     if not (_is_number(gain_margin_db) and gain_margin_db >= 0.0):
         raise ParameterError(f"tune_pid: gain_margin_db = {gain_margin_db!r} is invalid: expected >= 0 dB")
     if not (_is_number(phase_margin_deg) and 0.0 <= phase_margin_deg < 90.0):
@@ -201,7 +197,7 @@ def tune_pid(
         key = tuple(round(v, 9) for v in logs)
         if key not in cache:
             gains = 10.0 ** np.array(key)
-            cache[key] = _score(pend, t_search, gains, n, impulse, settle_band, margins, goals)
+            cache[key] = _score(params, pend, t_search, gains, (n, lpf_hz, impulse, at, settle_band), margins, goals)
         return cache[key][0]
 
     grid = np.arange(-1.0, 2.51, 0.5)
@@ -214,6 +210,7 @@ def tune_pid(
         goals,
         n=n,
         impulse=impulse,
+        at=at,
         settle_band=settle_band,
         horizon=horizon,
         lpf_hz=lpf_hz,
@@ -227,7 +224,7 @@ def _confirm(
     goals: dict[str, float],
     *,
     margins: tuple[float, float],
-    **options: float,
+    **options: Any,
 ) -> PidDesign:
     """The best searched gains that also meet the goals on the 1 ms grid."""
     for key in sorted(cache, key=lambda k: cache[k][0]):  # best first
@@ -242,24 +239,24 @@ def _confirm(
 
 
 def _score(
+    params: ParamsLike,
     pend: control.TransferFunction,
     t: np.ndarray,
     gains: np.ndarray,
-    n: float,
-    impulse: float,
-    settle_band: float,
+    case: tuple[float, float, float, str, float],
     margins: tuple[np.ndarray, float],
     goals: dict[str, float],
 ) -> tuple[tuple[int, float], PidDesign | None]:
     """Ranks gains: (0, peak force) if they meet the goals, (1, worst goal ratio) if not,
-    (2, inf) without the margins; min() of the ranks is the best design."""
+    (2, inf) without the margins; min() of the ranks is the best design.
+    ``case``: (n, lpf_hz, impulse, at, settle_band)."""
+    n, lpf_hz, impulse, at, settle_band = case
     kp, ki, kd = (float(g) for g in gains)
-    pid = _pid_tf(kp, ki, kd, n)
-    loop = control.minreal(pend * pid, verbose=False)
+    loop = control.minreal(pend * _pid_tf(kp, ki, kd, n), verbose=False)
     scales, phase_margin = margins
-    if not all(_stable(_loop_poles(scale * loop)) for scale in scales) or _margins(loop)[1] < phase_margin:
+    if not all(_stable(_loop_poles(scale * loop)) for scale in scales) or _phase_margin(loop) < phase_margin:
         return (2, math.inf), None
-    found = _design(_respond(pend, pid, loop, t), kp, ki, kd, n, impulse, settle_band)
+    found = _design(params, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
     return _rank(found, goals), found
 
 
@@ -306,69 +303,241 @@ def _stable(poles: np.ndarray) -> bool:
     return bool(np.all(poles.real < 0.0))
 
 
-def _respond(
-    pend: control.TransferFunction,
-    pid: control.TransferFunction,
+def _design(
+    params: ParamsLike,
     loop: control.TransferFunction,
     t: np.ndarray,
-) -> _Response:
-    """The response to a 1 N*s force impulse: phi and the controller's force."""
-    poles = _loop_poles(loop)
-    plant_ss, pid_ss = control.ss(pend), control.ss(pid)
-    # feedback() stacks the states as [plant; controller]: the controller's own
-    # states give its force u = -(C_c x_c + D_c phi) from the same response.
-    closed = control.feedback(plant_ss, pid_ss)
-    with np.errstate(all="ignore"):  # an unstable loop may overflow; it is reported, not raised
-        response = control.impulse_response(closed, T=t, return_x=True)
-        phi = np.asarray(response.outputs).reshape(-1)
-        x_pid = np.asarray(response.states).reshape(closed.nstates, -1)[plant_ss.nstates :]
-        force = -(pid_ss.C @ x_pid + pid_ss.D @ phi[None, :]).reshape(-1)
-    return _Response(poles=poles, loop=loop, t=t, phi=phi, force=force)
-
-
-def _design(
-    r: _Response, kp: float, ki: float, kd: float, n: float, impulse: float, settle_band: float
+    gains: PidGains,
+    lpf_hz: float,
+    impulse: float,
+    at: str,
+    settle_band: float,
 ) -> PidDesign:
-    stable = _stable(r.poles)
-    phi = np.abs(r.phi) * impulse
-    gm, pm, wpc, wgc = _margins(r.loop)
+    """The angle-only loop's metrics: poles of ``loop`` (P_pend C, origin pairs cancelled), margins
+    at the actuator, and the response to the impulse on the full linear plant."""
+    poles = _loop_poles(loop)
+    stable = _stable(poles)
+    r = closed_loop.impulse_response(closed_loop.closed_loop(params, gains, lpf_hz=lpf_hz), impulse, at, t)
     return PidDesign(
-        kp=float(kp),
-        ki=float(ki),
-        kd=float(kd),
-        n=float(n),
-        closed_loop_poles=r.poles,
+        kp=gains.kp,
+        ki=gains.ki,
+        kd=gains.kd,
+        n=gains.n,
+        closed_loop_poles=poles,
         stable=stable,
-        gain_margin=gm,
-        phase_margin_deg=pm,
-        gain_crossover=wgc,
-        phase_crossover=wpc,
-        peak_phi=float(np.nanmax(phi)) if np.isfinite(phi).any() else math.inf,
-        settling_time=_settling_time(r.t, phi, settle_band) if stable else math.inf,
-        peak_force=float(np.nanmax(np.abs(r.force)) * impulse) if np.isfinite(r.force).any() else math.inf,
+        margins=loop_margins(closed_loop.actuator_loop(params, gains, lpf_hz=lpf_hz)),
+        peak_phi=_peak(r.phi),
+        settling_time=settling_time(t, r.phi, settle_band) if stable else math.inf,
+        peak_force=_peak(r.controller_force),
+        peak_x=_peak(r.x),
         impulse=float(impulse),
+        at=at,
         settle_band=float(settle_band),
     )
 
 
-def _margins(loop: control.TransferFunction) -> tuple[float, float, float, float]:
-    """(gm, pm in degrees, phase crossover, gain crossover) of python-control."""
-    with warnings.catch_warnings(), np.errstate(all="ignore"):
-        warnings.simplefilter("ignore", RuntimeWarning)  # nan crossings of a conditionally stable loop
-        gm, pm, _, wpc, wgc, _ = control.stability_margins(loop)
-    return float(gm), float(pm), float(wpc), float(wgc)
+def _peak(signal: np.ndarray) -> float:
+    return float(np.nanmax(np.abs(signal))) if np.isfinite(signal).any() else math.inf
 
 
-def _settling_time(t: np.ndarray, abs_phi: np.ndarray, band: float) -> float:
-    """The last sample time with |phi| > band (0 if none; inf if the last sample is outside)."""
-    outside = np.flatnonzero(~(abs_phi <= band))  # nan counts as outside
-    if outside.size == 0:
-        return 0.0
-    return math.inf if outside[-1] == t.size - 1 else float(t[outside[-1]])
+def _phase_margin(loop: control.TransferFunction) -> float:
+    return loop_margins(loop).phase_deg
 
 
 def _time_grid(horizon: float, step: float) -> np.ndarray:
     return np.arange(round(horizon / step) + 1) * step
+
+
+# ---------------------------------------------------------------------------------------------
+# Cascade: an outer position loop around the angle PID, so the cart stays on a finite track
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class CascadeDesign:
+    """An outer PD on the cart position x making the angle reference r of the inner angle PID.
+
+    outer: r = kp_o (0 - x) + kd_o n s/(s+n) (0 - x), a ``bb.blocks.PID`` on x whose output
+    is the inner PID's setpoint; both its gains are negative (to bring the cart back towards
+    -x the pendulum must first lean that way: phi > 0). inner: the seed paper's PID on phi,
+    u = kp (r - phi) + ki int(r - phi) - kd n s/(s+n) phi, i.e. with derivative on measurement
+    (c = 0): r carries the cart velocity, and differentiating it asks for spikes of force.
+
+    The gains come from an LQR on the linear model (Q = diag(q_x, 0, 0, 0), R = 1): with
+    u = -K s, the inner kp = K3, kd = K4 and the outer kp_o = K1/K3, kd_o = K2/K3 make the
+    same feedback; ``ki`` adds the angle PID's integral. Every candidate is then evaluated on
+    the exact loop (filtered derivatives, the actuator low-pass) for the disturbance the run
+    applies.
+
+    Attributes:
+        outer, inner: the two PIDs' gains (closed_loop.PidGains).
+        q_x: the LQR position weight the gains came from.
+        closed_loop_poles, stable: of the whole loop.
+        margins: of the loop broken at the actuator (blockbridge.margins).
+        peak_phi (rad), peak_x (m), peak_force (N, applied), settling_time (s, |phi| <
+            settle_band): the response to ``impulse`` N*s at ``at``.
+        force_limit (N), track_limit (m): the rig's, designed against.
+    """
+
+    outer: PidGains
+    inner: PidGains
+    q_x: float
+    closed_loop_poles: np.ndarray
+    stable: bool
+    margins: LoopMargins
+    peak_phi: float
+    peak_x: float
+    peak_force: float
+    settling_time: float
+    impulse: float
+    at: str
+    settle_band: float
+    force_limit: float
+    track_limit: float
+
+    def disturbance(self) -> str:
+        """The disturbance designed for, in words."""
+        return f"a {self.impulse:g} N*s impulse at the {'pendulum tip' if self.at == 'tip' else 'cart'}"
+
+    def blocks(self, *, u_min: float = -math.inf, u_max: float = math.inf) -> tuple[_core.PID, _core.PID]:
+        """(outer, inner) ``bb.blocks.PID``: the outer reads "x" and writes "phi_ref"; the inner
+        reads "phi" and "setpoint" (wire phi_ref to it) and writes "force"."""
+        o, i = self.outer, self.inner
+        outer = blocks.PID(kp=o.kp, ki=o.ki, kd=o.kd, n=o.n, input="x", output="phi_ref", name="position")
+        inner = blocks.PID(
+            kp=i.kp, ki=i.ki, kd=i.kd, n=i.n, b=i.b, c=i.c, setpoint_input=True, u_min=u_min, u_max=u_max
+        )
+        return outer, inner
+
+
+def cascade_metrics(
+    params: ParamsLike,
+    outer: PidGains,
+    inner: PidGains,
+    *,
+    impulse: float,
+    at: str = "tip",
+    lpf_hz: float = 0.0,
+    settle_band: float = DEFAULT_SETTLE_BAND,
+    horizon: float = 10.0,
+    force_limit: float = math.inf,
+    track_limit: float = math.inf,
+    q_x: float = math.nan,
+    _step: float = RESPONSE_DT,
+) -> CascadeDesign:
+    """Evaluates given cascade gains on the linear loop (see :class:`CascadeDesign`); the
+    responses on a 1 ms grid over ``horizon`` s, the limits only recorded."""
+    _check_positive("cascade_metrics", impulse=impulse, settle_band=settle_band, horizon=horizon)
+    _check_at("cascade_metrics", at)
+    loop = closed_loop.closed_loop(params, inner, outer, lpf_hz=lpf_hz)
+    poles = closed_loop.poles(loop)
+    stable = _stable(poles)
+    t = _time_grid(horizon, _step)
+    r = closed_loop.impulse_response(loop, impulse, at, t)
+    return CascadeDesign(
+        outer=outer,
+        inner=inner,
+        q_x=float(q_x),
+        closed_loop_poles=poles,
+        stable=stable,
+        margins=loop_margins(closed_loop.actuator_loop(params, inner, outer, lpf_hz=lpf_hz)),
+        peak_phi=_peak(r.phi),
+        peak_x=_peak(r.x),
+        peak_force=_peak(r.force),
+        settling_time=settling_time(t, r.phi, settle_band) if stable else math.inf,
+        impulse=float(impulse),
+        at=at,
+        settle_band=float(settle_band),
+        force_limit=float(force_limit),
+        track_limit=float(track_limit),
+    )
+
+
+CASCADE_Q_X = tuple(float(q) for q in np.geomspace(0.1, 1e4, 21))  # the LQR position weights searched
+# inner ki / kp searched, 1/s: the angle loop keeps the paper's integral (ki > 0)
+CASCADE_KI_RATIOS = (0.05, 0.1, 0.25, 0.5)
+
+
+def tune_cascade(
+    params: ParamsLike = None,
+    *,
+    impulse: float,
+    at: str = "tip",
+    force_limit: float,
+    track_limit: float,
+    settling_time: float = 3.0,
+    headroom: float = 0.8,
+    lpf_hz: float = 0.0,
+    n: float = 100.0,
+    settle_band: float = DEFAULT_SETTLE_BAND,
+    gain_margin_db: float = 6.0,
+    phase_margin_deg: float = 30.0,
+    horizon: float = 10.0,
+) -> CascadeDesign:
+    """Cascade gains for a rig: the least track used after the disturbance, within its limits.
+
+    Candidates: the LQR-derived gains (see :class:`CascadeDesign`) for each q_x in
+    ``CASCADE_Q_X`` and inner integral ki = ratio * kp for each ratio in
+    ``CASCADE_KI_RATIOS``. Kept: stable, gain margins of at least ``gain_margin_db`` down and
+    up and ``phase_margin_deg`` (at the actuator), and after ``impulse`` N*s at ``at`` a peak
+    force <= headroom * force_limit, peak |x| <= headroom * track_limit and |phi| settled
+    (``settle_band``) within ``settling_time`` s; the headroom leaves room for what the
+    linear model leaves out. Returned: the kept design with the smallest peak |x|.
+
+    Raises:
+        bb.ParameterError: when no candidate meets them, with the closest one's figures.
+    """
+    _check_positive(
+        "tune_cascade",
+        impulse=impulse,
+        force_limit=force_limit,
+        track_limit=track_limit,
+        settling_time=settling_time,
+        headroom=headroom,
+        n=n,
+        settle_band=settle_band,
+        horizon=horizon,
+    )
+    _check_at("tune_cascade", at)
+    gm = 10 ** (gain_margin_db / 20)
+    limits = {"force_limit": force_limit, "track_limit": track_limit}
+    options = {"impulse": impulse, "at": at, "lpf_hz": lpf_hz, "settle_band": settle_band, **limits}
+    best: CascadeDesign | None = None
+    closest: tuple[float, CascadeDesign] | None = None
+    for q_x in CASCADE_Q_X:
+        k = lqr(params, Q=[q_x, 0.0, 0.0, 0.0], R=1.0).K
+        outer = PidGains(k[0] / k[2], 0.0, k[1] / k[2], n)
+        for ratio in CASCADE_KI_RATIOS:
+            inner = PidGains(k[2], ratio * k[2], k[3], n, b=1.0, c=0.0)
+            # the search runs on a 2 ms grid (a response costs its length); the result is
+            # evaluated again on the 1 ms grid below
+            d = cascade_metrics(params, outer, inner, q_x=q_x, horizon=horizon, **options, _step=2 * RESPONSE_DT)
+            m = d.margins
+            if not (d.stable and m.lower <= 1 / gm and m.upper >= gm and m.phase_deg >= phase_margin_deg):
+                continue
+            worst = max(
+                d.peak_force / (headroom * force_limit),
+                d.peak_x / (headroom * track_limit),
+                d.settling_time / settling_time,
+            )
+            if worst <= 1.0 and (best is None or d.peak_x < best.peak_x):
+                best = d
+            if closest is None or worst < closest[0]:
+                closest = (worst, d)
+    if best is not None:
+        return cascade_metrics(params, best.outer, best.inner, q_x=best.q_x, horizon=horizon, **options)
+    if closest is None:
+        raise ParameterError(
+            f"tune_cascade: no cascade gains with +-{gain_margin_db:g} dB of gain margin and "
+            f"{phase_margin_deg:g} deg of phase margin; check the plant"
+        )
+    c = closest[1]
+    raise ParameterError(
+        f"tune_cascade: no cascade keeps {c.disturbance()} within the rig: the closest reaches peak force "
+        f"{c.peak_force:.3g} N (limit {headroom:g} x {force_limit:g} N), peak |x| {c.peak_x:.3g} m "
+        f"(limit {headroom:g} x {track_limit:g} m), settling {c.settling_time:.3g} s (goal "
+        f"{settling_time:g} s); use a smaller disturbance (impulse) or a bigger rig"
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -673,6 +842,11 @@ def _check_positive(owner: str, **values: float) -> None:
     for key, value in values.items():
         if not (_is_number(value) and value > 0):
             raise ParameterError(f"{owner}: {key} = {value!r} is invalid: expected a finite value > 0")
+
+
+def _check_at(owner: str, at: object) -> None:
+    if at not in DISTURBANCE_INPUTS:
+        raise ParameterError(f"{owner}: at = {at!r} is invalid: expected 'cart' or 'tip'")
 
 
 def _check_gains(**gains: float) -> None:

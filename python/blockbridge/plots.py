@@ -15,8 +15,11 @@ from matplotlib.animation import FuncAnimation, PillowWriter
 from .result import Result
 
 
-def case_study_plots(result: Result, out: Path, *, lpf_hz: float = 0.0) -> list[Path]:
-    """angle.png (Fig. 6), actuator.png (Fig. 7) and cart.png in `out`."""
+def case_study_plots(
+    result: Result, out: Path, *, lpf_hz: float = 0.0, track_limit: float | None = None
+) -> list[Path]:
+    """angle.png (Fig. 6), actuator.png (Fig. 7) and cart.png (with the track's ends at
+    +-track_limit, when given) in `out`."""
     t = result.t
     paths = []
 
@@ -36,6 +39,9 @@ def case_study_plots(result: Result, out: Path, *, lpf_hz: float = 0.0) -> list[
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(t, result["x"], label="cart position")
+    if track_limit is not None:
+        for end in (-track_limit, track_limit):
+            ax.axhline(end, color="tab:red", ls="--", lw=1, label=f"track ends (+-{track_limit:g} m)" if end > 0 else None)
     ax.set(xlabel="t [s]", ylabel="x [m]", title="Cart position")
     paths.append(_save(fig, ax, out / "cart.png"))
     return paths

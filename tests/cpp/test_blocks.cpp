@@ -132,6 +132,64 @@ TEST(Pid, SetpointInputAndOutputLimits) {
   EXPECT_EQ(engine.log().column("pid.u"), (std::vector<double>{-3.0, -3.0, 5.0, 5.0}));
 }
 
+// A setpoint step r: 0 -> 1 at t = 0.2 s with y held at 0.3, through the 2-DOF PID.
+std::vector<double> pid_setpoint_step(double b, double c) {
+  auto o = pid_options(2.0, 0.0, 0.5);
+  o.n = 20.0;
+  o.b = b;
+  o.c = c;
+  o.setpoint_input = true;
+  bb::Diagram d;
+  auto& r = d.emplace<Step>(0.2, 0.0, 1.0, "r");
+  auto& y = d.emplace<Constant>(std::vector<double>{0.3}, "y");
+  auto& pid = d.emplace<Pid>(o);
+  d.connect(r, "y", pid, "setpoint");
+  d.connect(y, "y", pid, "measurement");
+  bb::Engine engine(d, {0.1});
+  engine.log_output(pid, "u");
+  engine.run_steps(6);
+  return engine.log().column("pid.u");
+}
+
+TEST(Pid, SetpointWeightsFollowTheTextbookTwoDegreeOfFreedomLaw) {
+  // u = kp (b r - y) + kd n s/(s+n) (c r - y): at the step (k = 2) the derivative sees a jump of c,
+  // D = kd n c / (1 + n Ts) = 0.5 * 20 * c / 3, and then decays by 1 / (1 + n Ts) = 1/3 per hit.
+  const double kp = 2.0, y = 0.3;
+  for (const double b : {1.0, 0.5, 0.0}) {
+    for (const double c : {1.0, 0.0}) {
+      const auto u = pid_setpoint_step(b, c);
+      const double kick = 0.5 * 20.0 * c / 3.0;
+      const std::vector<double> want{-kp * y, -kp * y, kp * (b - y) + kick, kp * (b - y) + kick / 3.0,
+                                     kp * (b - y) + kick / 9.0, kp * (b - y) + kick / 27.0};
+      ASSERT_EQ(u.size(), want.size());
+      for (std::size_t k = 0; k < u.size(); ++k) EXPECT_NEAR(u[k], want[k], 1e-12) << "b=" << b << " c=" << c << " k=" << k;
+    }
+  }
+}
+
+TEST(Pid, DerivativeOnMeasurementStillDifferentiatesTheMeasurement) {
+  // c = 0 must not turn the derivative off: for y = -t (r = 0) it is the same as c = 1.
+  const double kd = 2.0, n = 50.0, dt = 1e-3;
+  auto o = pid_options(0, 0, kd);
+  o.n = n;
+  const auto one = respond([](double t) { return -t; }, std::make_shared<Pid>(o), "measurement", "u", dt, 300);
+  o.c = 0.0;
+  const auto zero = respond([](double t) { return -t; }, std::make_shared<Pid>(o), "measurement", "u", dt, 300);
+  EXPECT_EQ(one, zero);
+  EXPECT_NEAR(zero.back(), kd * (1.0 - std::exp(-n * 0.299)), 0.02 * kd);
+}
+
+TEST(Pid, IntegralActsOnTheUnweightedError) {
+  // b = c = 0 with a constant setpoint: the integral still drives r - y.
+  auto o = pid_options(1.0, 0.5, 1.0);
+  o.b = 0.0;
+  o.c = 0.0;
+  o.setpoint = 1.0;
+  const auto u = respond([](double) { return 0.0; }, std::make_shared<Pid>(o), "measurement", "u", 1e-3, 1001);
+  EXPECT_NEAR(u[1000], 0.5 * 1.0 * 1.0, 1e-9);  // ki * (r - y) * t, nothing from P or D
+  EXPECT_EQ(u[0], 0.0);
+}
+
 TEST(StateFeedback, IsNbarRMinusKx) {
   StateFeedbackOptions o;
   o.k = {1.0, -2.0};
@@ -196,6 +254,8 @@ TEST(BlockParameters, BadValuesNameTheParameter) {
   expect_msg([] { LowPassOptions o; o.cutoff_hz = 0.0; LowPass lp(o); }, "'cutoff_hz'");
   expect_msg([] { auto o = pid_options(1, 0, 1); o.n = -1; Pid p(o); }, "'n'");
   expect_msg([] { auto o = pid_options(NAN, 0, 1); Pid p(o); }, "'kp'");
+  expect_msg([] { auto o = pid_options(1, 0, 1); o.c = NAN; Pid p(o); }, "'c'");
+  expect_msg([] { auto o = pid_options(1, 0, 1); o.b = INFINITY; Pid p(o); }, "'b'");
   expect_msg([] { auto o = pid_options(1, 0, 0); o.u_min = 2; o.u_max = 1; Pid p(o); }, "'u_min'");
   expect_msg([] { Saturation s(1.0, -1.0); }, "'upper'");
   expect_msg([] { Sum s("+*"); }, "'signs'");

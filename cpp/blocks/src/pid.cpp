@@ -12,6 +12,8 @@ Pid::Pid(const PidOptions& options, std::string name) : Block(std::move(name)), 
   require_finite(owner, "ki", options_.ki);
   require_finite(owner, "kd", options_.kd);
   require_positive(owner, "n", options_.n);
+  require_finite(owner, "b", options_.b);
+  require_finite(owner, "c", options_.c);
   require_finite(owner, "setpoint", options_.setpoint);
   require_non_negative(owner, "sample_period", options_.sample_period);
   if (!(options_.u_min < options_.u_max)) {
@@ -25,20 +27,22 @@ Pid::Pid(const PidOptions& options, std::string name) : Block(std::move(name)), 
   set_sample_time(SampleTime{options_.sample_period, 0.0});
 }
 
-void Pid::initialize(Context& /*ctx*/) { e_ = d_ = v_ = 0.0; }
+void Pid::initialize(Context& /*ctx*/) { e_ = e_d_ = d_ = v_ = 0.0; }
 
-double Pid::error(const Inputs& u) const {
-  const double r = options_.setpoint_input ? u[in_setpoint_][0] : options_.setpoint;
-  return r - u[in_measurement_][0];
+double Pid::setpoint(const Inputs& u) const {
+  return options_.setpoint_input ? u[in_setpoint_][0] : options_.setpoint;
 }
 
 void Pid::outputs(Context& ctx, const Inputs& u, const Outputs& y) {
   Span<double> s = ctx.state();
   const double ts = ctx.sample_period();
-  e_ = error(u);
-  const double e_prev = s[kStarted] != 0.0 ? s[kPrevError] : e_;
-  d_ = (s[kDerivative] + options_.kd * options_.n * (e_ - e_prev)) / (1.0 + options_.n * ts);
-  v_ = options_.kp * e_ + s[kIntegral] + d_;
+  const double r = setpoint(u);
+  const double y_meas = u[in_measurement_][0];
+  e_ = r - y_meas;
+  e_d_ = options_.c * r - y_meas;
+  const double e_d_prev = s[kStarted] != 0.0 ? s[kPrevDerivativeError] : e_d_;
+  d_ = (s[kDerivative] + options_.kd * options_.n * (e_d_ - e_d_prev)) / (1.0 + options_.n * ts);
+  v_ = options_.kp * (options_.b * r - y_meas) + s[kIntegral] + d_;
   y[0][0] = std::clamp(v_, options_.u_min, options_.u_max);
 }
 
@@ -48,7 +52,7 @@ void Pid::update(Context& ctx, const Inputs& /*u*/) {
   const bool winding_up = (v_ > options_.u_max && step > 0.0) || (v_ < options_.u_min && step < 0.0);
   if (!winding_up) s[kIntegral] += step;
   s[kDerivative] = d_;
-  s[kPrevError] = e_;
+  s[kPrevDerivativeError] = e_d_;
   s[kStarted] = 1.0;
 }
 

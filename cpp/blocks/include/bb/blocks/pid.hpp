@@ -1,11 +1,18 @@
-// Discrete PID in parallel form with a filtered derivative and clamping anti-windup.
+// Discrete two-degree-of-freedom PID in parallel form (Simulink's PID block, ISA form with
+// setpoint weights b and c), with a filtered derivative and clamping anti-windup.
 //
-// With e = r - y and the block's period Ts, at each hit k:
-//   D[k] = (D[k-1] + kd*n*(e[k] - e[k-1])) / (1 + n*Ts)   backward-Euler filter of kd*n*s/(s+n)
-//   v    = kp*e[k] + I[k] + D[k]
+// With the block's period Ts, at each hit k:
+//   e    = r - y              the integral's error (unweighted: the loop still removes offsets)
+//   e_p  = b*r - y            the proportional term's error
+//   e_d  = c*r - y            the derivative term's error
+//   D[k] = (D[k-1] + kd*n*(e_d[k] - e_d[k-1])) / (1 + n*Ts)   backward-Euler filter of kd*n*s/(s+n)
+//   v    = kp*e_p[k] + I[k] + D[k]
 //   u    = clamp(v, u_min, u_max)                         the output
 //   I[k+1] = I[k] + ki*Ts*e[k], unless v is past a limit and e pushes further past it
-// On the first hit e[k-1] = e[k] (no derivative kick), D = 0, I = 0.
+// On the first hit e_d[k-1] = e_d[k] (no derivative kick), D = 0, I = 0.
+// b = c = 1 is the one-degree-of-freedom PID on e; c = 0 is derivative on measurement, which a
+// cascade's inner loop needs: its reference comes from another controller and is not smooth
+// (differentiating it turns every step of the outer loop into a force spike).
 #pragma once
 
 #include <limits>
@@ -20,6 +27,8 @@ struct PidOptions {
   double ki = 0.0;
   double kd = 0.0;
   double n = 100.0;  // derivative filter coefficient, rad/s
+  double b = 1.0;    // setpoint weight of the proportional term
+  double c = 1.0;    // setpoint weight of the derivative term (0: derivative on measurement)
   double u_min = -std::numeric_limits<double>::infinity();
   double u_max = std::numeric_limits<double>::infinity();
   double setpoint = 0.0;        // used when setpoint_input is false
@@ -39,14 +48,15 @@ class Pid : public Block {
 
  private:
   // Discrete state layout.
-  enum : std::size_t { kIntegral, kDerivative, kPrevError, kStarted, kStateSize };
-  double error(const Inputs& u) const;
+  enum : std::size_t { kIntegral, kDerivative, kPrevDerivativeError, kStarted, kStateSize };
+  double setpoint(const Inputs& u) const;
 
   PidOptions options_;
   std::size_t in_measurement_ = 0;
   std::size_t in_setpoint_ = 0;
   // Values of the current hit, from outputs() to update().
-  double e_ = 0.0;
+  double e_ = 0.0;    // r - y, for the integral
+  double e_d_ = 0.0;  // c*r - y, for the derivative
   double d_ = 0.0;
   double v_ = 0.0;
 };
