@@ -47,11 +47,17 @@ class LoopMargins:
 
     def describe(self) -> str:
         """One line, every margin named with its unit."""
-        return (
-            f"gain margin down x{self.lower:.3g} ({self.lower_db:+.1f} dB) at {self.lower_rad_s:.3g} rad/s, "
-            f"up x{self.upper:.3g} ({self.upper_db:+.1f} dB) at {self.upper_rad_s:.3g} rad/s; "
-            f"phase margin {self.phase_deg:.1f} deg at {self.phase_rad_s:.3g} rad/s"
+        down = (
+            f"down x{self.lower:.3g} ({self.lower_db:+.1f} dB) at {self.lower_rad_s:.3g} rad/s"
+            if self.lower > 0.0
+            else "down: none (stable at any lower gain)"
         )
+        up = (
+            f"up x{self.upper:.3g} ({self.upper_db:+.1f} dB) at {self.upper_rad_s:.3g} rad/s"
+            if math.isfinite(self.upper)
+            else "up: none (stable at any higher gain)"
+        )
+        return f"gain margin {down}, {up}; phase margin {self.phase_deg:.1f} deg at {self.phase_rad_s:.3g} rad/s"
 
 
 def loop_margins(loop: control.LTI) -> LoopMargins:
@@ -62,9 +68,14 @@ def loop_margins(loop: control.LTI) -> LoopMargins:
         gms, pms, _, wpcs, wgcs, _ = control.stability_margins(loop, returnall=True)
     gms, wpcs = np.atleast_1d(np.asarray(gms, dtype=float)), np.atleast_1d(np.asarray(wpcs, dtype=float))
     pms, wgcs = np.atleast_1d(np.asarray(pms, dtype=float)), np.atleast_1d(np.asarray(wgcs, dtype=float))
+    wpcs = np.where(np.abs(wpcs) < 1e-6, 0.0, wpcs)  # a crossing at DC is found numerically near 0
+    # The cart-pole's angle loops often cross -180 deg at DC itself (P_pend's zero at the origin
+    # meets the PID's integrator), which the frequency search may miss: L(0+) real and negative.
+    at_dc = complex(np.asarray(loop(1e-6j)).reshape(-1)[0])
+    if at_dc.real < 0.0 and abs(at_dc.imag) < 1e-4 * abs(at_dc.real) and not (wpcs == 0.0).any():
+        gms, wpcs = np.append(gms, 1.0 / abs(at_dc)), np.append(wpcs, 0.0)
     ok = np.isfinite(gms) & (gms > 0)
     below, above = ok & (gms < 1.0), ok & (gms >= 1.0)
-    wpcs = np.where(np.abs(wpcs) < 1e-6, 0.0, wpcs)  # a crossing at DC is found numerically near 0
     lower = (float(gms[below].max()), float(wpcs[below][gms[below].argmax()])) if below.any() else (0.0, math.nan)
     upper = (float(gms[above].min()), float(wpcs[above][gms[above].argmin()])) if above.any() else (math.inf, math.nan)
     finite = np.isfinite(pms)

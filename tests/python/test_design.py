@@ -89,6 +89,20 @@ def pid_loop_poles(kp: float, ki: float, kd: float, n: float = 100.0) -> np.ndar
     return np.array(full[2:])
 
 
+def pid_loop_poles_lpf(scale: float, kp: float, ki: float, kd: float, n: float, tau: float) -> np.ndarray:
+    """Poles of the CTMS loop with the loop gain scaled and a low-pass 1/(tau s + 1) before the plant,
+    less the two modes at the origin."""
+    a, force, b = pid_closed_loop(scale * kp, scale * ki, scale * kd, n)
+    size = a.shape[0] + 1
+    a_f = np.zeros((size, size))
+    a_f[:-1, :-1] = a - b @ force[None, :]  # the plant now gets the filter's output f, not u
+    a_f[:4, -1] = b[:4, 0]
+    a_f[-1, :-1] = force / tau
+    a_f[-1, -1] = -1.0 / tau
+    full = sorted(np.linalg.eigvals(a_f), key=abs)
+    return np.array(full[2:])
+
+
 def settling(t: np.ndarray, phi: np.ndarray, band: float = design.DEFAULT_SETTLE_BAND) -> float:
     outside = np.flatnonzero(np.abs(phi) > band)
     return float(t[outside[-1]]) if outside.size else 0.0
@@ -181,12 +195,38 @@ def test_closed_loop_poles_are_the_loops_own_less_the_two_modes_at_the_origin() 
 def test_margins_are_those_of_the_loop_evaluated_independently() -> None:
     kp, ki, kd, n = 100.0, 1.0, 20.0, 100.0
     d = design.pid_metrics(None, kp, ki, kd, n=n)
-    at_crossover = loop_at(d.gain_crossover, kp, ki, kd, n)
+    m = d.margins
+    at_crossover = loop_at(m.phase_rad_s, kp, ki, kd, n)
     assert abs(at_crossover) == pytest.approx(1.0, rel=1e-6)
-    assert np.degrees(np.angle(at_crossover)) + 180.0 == pytest.approx(d.phase_margin_deg, abs=1e-6)
+    assert np.degrees(np.angle(at_crossover)) + 180.0 == pytest.approx(m.phase_deg, abs=1e-6)
     # the binding crossing is at DC: L(0) = -ki/(b g), a lower gain margin b g/ki = 0.98
-    assert d.phase_crossover == 0.0
-    assert d.gain_margin == pytest.approx(PARAMS.b * PARAMS.g / ki, rel=1e-9)
+    assert m.lower_rad_s == 0.0
+    assert m.lower == pytest.approx(PARAMS.b * PARAMS.g / ki, rel=1e-6)
+    assert m.lower_db == pytest.approx(20 * math.log10(PARAMS.b * PARAMS.g / ki), rel=1e-6)
+
+
+def test_both_gain_margins_are_reported_where_the_loop_gain_may_fall_and_rise() -> None:
+    # With the 20 Hz actuator low-pass the loop also has an upper limit: the case study's loop.
+    kp, ki, kd, n, tau = 100.0, 20.0, 20.0, 100.0, 1 / (2 * math.pi * 20.0)
+    m = design.pid_metrics(None, kp, ki, kd, n=n, lpf_hz=20.0).margins
+    assert 0.0 < m.lower < 1.0 < m.upper < math.inf
+    for factor, w in ((m.lower, m.lower_rad_s), (m.upper, m.upper_rad_s)):
+        at = loop_at(w, kp, ki, kd, n) / (1j * w * tau + 1)  # L(jw) with the low-pass
+        assert at.real == pytest.approx(-1.0 / factor, rel=1e-5)  # -180 deg, |L| = 1/factor
+        assert abs(at.imag) < 1e-5 * abs(at.real)
+        # the definition itself: the loop goes unstable just beyond each margin, not just inside
+        assert np.max(pid_loop_poles_lpf(factor * 1.01 ** np.sign(factor - 1), kp, ki, kd, n, tau).real) > 0
+        assert np.max(pid_loop_poles_lpf(factor / 1.01 ** np.sign(factor - 1), kp, ki, kd, n, tau).real) < 0
+    text = m.describe()
+    assert f"down x{m.lower:.3g} ({m.lower_db:+.1f} dB)" in text and f"up x{m.upper:.3g} ({m.upper_db:+.1f} dB)" in text
+    assert "phase margin" in text and "rad/s" in text
+
+
+def test_one_settling_band_everywhere() -> None:
+    from blockbridge import config, settling
+
+    assert design.DEFAULT_SETTLE_BAND == settling.SETTLE_BAND_RAD == config.load().settle_band
+    assert design.tune_pid.__kwdefaults__["settle_band"] == settling.SETTLE_BAND_RAD
 
 
 def test_an_integral_gain_below_b_g_leaves_the_loop_unstable() -> None:
@@ -220,7 +260,7 @@ def test_tuned_gains_have_the_default_margins(tuned: design.PidDesign) -> None:
     for scale in (0.5, 0.6, 0.75, 1.0, 1.3, 1.6, 2.0):  # +-6 dB of loop gain
         gains = scale * np.array([tuned.kp, tuned.ki, tuned.kd])
         assert np.max(pid_loop_poles(*gains, tuned.n).real) < 0, scale
-    at_crossover = loop_at(tuned.gain_crossover, tuned.kp, tuned.ki, tuned.kd, tuned.n)
+    at_crossover = loop_at(tuned.margins.phase_rad_s, tuned.kp, tuned.ki, tuned.kd, tuned.n)
     assert abs(at_crossover) == pytest.approx(1.0, rel=1e-6)
     assert np.degrees(np.angle(at_crossover)) + 180.0 >= 30.0
 
