@@ -166,7 +166,9 @@ def _differs(config: CaseConfig, impulse_ns: float, at: str) -> str:
     applied = {(abs(d.value), d.at) for d in config.disturbances if d.kind == "impulse"}
     if not config.disturbances or (impulse_ns, at) in applied:
         return ""
-    kinds = ", ".join(f"{d.value:g} {'N*s' if d.kind == 'impulse' else 'N'} at the {d.at}" for d in config.disturbances)
+    kinds = ", ".join(
+        dict.fromkeys(f"{d.value:g} {'N*s' if d.kind == 'impulse' else 'N'} at the {d.at}" for d in config.disturbances)
+    )
     return f" (NOT the disturbance the run applies: {kinds})"
 
 

@@ -62,6 +62,54 @@ def test_default_run_stays_upright_and_settles_after_each_impulse(default_run: t
     assert summary["steps"] == 10001 and summary["real_time_factor"] > 1
 
 
+def test_default_run_stays_within_the_rigs_limits_and_recovers_after_each_tap(default_run: tuple) -> None:
+    proc, out = default_run
+    summary = json.loads((out / "summary.json").read_text())
+    data = np.load(out / "log.npz")
+    t, x = data["t"], data["x"]
+    # the rig (case_study.toml): +-0.4 m of track, 15 N of force
+    assert summary["track_limit_m"] == 0.4 and summary["force_limit_n"] == 15.0
+    assert np.abs(x).max() < 0.4 and np.abs(data["controller_force"]).max() <= 15.0
+    assert summary["within_rig_limits"] is True
+    assert summary["track_used"] == pytest.approx(np.abs(x).max() / 0.4, abs=1e-6)
+    for d in summary["disturbances"]:
+        assert d["recovered"] is True, d
+    for hit in (2.0, 6.0):  # the cart is back at the centre before the next tap
+        assert np.abs(x[(t > hit) & (t < hit + 0.5)]).max() > 0.1  # the tap moved it
+        assert np.all(np.abs(x[(t > hit + 3.0) & (t < hit + 4.0)]) < 0.02)
+    assert "within the rig's limits  yes" in proc.stdout and "of the track" in proc.stdout
+    # tuned for the disturbance that is applied, and the note says which
+    assert "for a 0.05 N*s impulse at the pendulum tip" in summary["controller"]
+    assert "NOT the disturbance" not in summary["controller"]
+
+
+def test_the_papers_angle_only_loop_drifts_off_the_track(tmp_path: Path) -> None:
+    config_path = Path(__file__).resolve().parents[2] / "examples" / "paper_angle_only.toml"
+    proc = blockbridge("run", str(config_path), "--out", str(tmp_path), "--no-progress")
+    assert proc.returncode == 1, proc.stderr  # a stop condition: the end of the track
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["within_rig_limits"] is False
+    assert summary["reason"].startswith("track limit")
+    assert summary["disturbances"][0]["recovered"] is False
+    assert "does not hold the cart" in summary["controller"]
+    assert "within the rig's limits  NO" in proc.stdout
+
+
+def test_tuning_for_another_disturbance_says_so(tmp_path: Path) -> None:
+    path = tmp_path / "other.toml"
+    path.write_text("[controller]\ntype = 'pid'\ntune = { peak_phi = 0.1, settling_time = 2.0, impulse = 1.0, at = 'cart' }\n")
+    proc = blockbridge("tune", "pid", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert "1 N*s impulse at the cart (NOT the disturbance the run applies: 0.05 N*s at the tip" in proc.stdout
+
+
+def test_tune_pid_prints_both_gain_margins_named_with_units() -> None:
+    proc = blockbridge("tune", "pid")
+    assert proc.returncode == 0, proc.stderr
+    assert "gain margin down x" in proc.stdout and " dB) at " in proc.stdout and "up x" in proc.stdout
+    assert "phase margin" in proc.stdout and "deg at" in proc.stdout
+
+
 def test_plots_are_real_images(default_run: tuple) -> None:
     _, out = default_run
     for name in ("angle.png", "actuator.png", "cart.png"):
@@ -158,8 +206,14 @@ def test_model_tune_and_compare_commands(tmp_path: Path) -> None:
     lqr = blockbridge("tune", "lqr")
     assert lqr.returncode == 0 and "-70.7107" in lqr.stdout
     pid = blockbridge("tune", "pid")
-    assert pid.returncode == 0 and "kp=" in pid.stdout and "settles" in pid.stdout
-    compare = blockbridge("compare", "--out", str(tmp_path))
+    assert pid.returncode == 0 and "kp=" in pid.stdout and "settling" in pid.stdout
+    cascade = blockbridge("tune", "cascade")
+    assert cascade.returncode == 0 and "position loop kp=" in cascade.stdout and "peak |x|" in cascade.stdout
+    # compare runs one controller block; the default cascade is two, and it says so
+    refused = blockbridge("compare", "--out", str(tmp_path))
+    assert refused.returncode == 2 and "type = 'cascade'" in refused.stderr
+    paper = Path(__file__).resolve().parents[2] / "examples" / "paper_angle_only.toml"
+    compare = blockbridge("compare", str(paper), "--out", str(tmp_path))
     assert compare.returncode == 0, compare.stderr
     assert (tmp_path / "compare.png").stat().st_size > 0
 

@@ -553,3 +553,57 @@ def test_observer_and_lqr_balance_the_ode_plant_on_x_and_phi_only(factory: Calla
 def test_bad_observer_arguments_are_named(kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(bb.ParameterError, match=match):
         design.observer(**kwargs)
+
+
+# -- the disturbance designed for, and the cascade ---------------------------------------------
+
+
+def test_a_tip_impulse_is_designed_for_as_applied() -> None:
+    # The case study kicks the pendulum tip; the tuner must predict that, not a cart impulse.
+    d = design.pid_metrics(None, 100.0, 20.0, 20.0, impulse=0.05, at="tip")
+    cart = design.pid_metrics(None, 100.0, 20.0, 20.0, impulse=0.05, at="cart")
+    plant = bb.CartPole(disturbances=[bb.impulse(0.0, 0.05, at="tip")])
+    sim = bb.Simulation(plant)
+    sim.close_loop(bb.blocks.PID(kp=100.0, ki=20.0, kd=20.0))
+    result = sim.run(3.0)
+    measured = np.abs(result["phi"]).max()
+    assert d.peak_phi == pytest.approx(measured, rel=0.03)
+    assert abs(cart.peak_phi - measured) > 0.2 * measured  # the cart impulse is another disturbance
+    assert "0.05 N*s impulse at the pendulum tip" in d.disturbance()
+
+
+@pytest.fixture(scope="module")
+def rig_cascade() -> design.CascadeDesign:
+    return design.tune_cascade(impulse=0.05, at="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0)
+
+
+def test_the_cascade_keeps_the_rig_within_its_limits_on_the_ode_plant(rig_cascade: design.CascadeDesign) -> None:
+    d = rig_cascade
+    assert d.stable and d.peak_force <= 0.8 * 15.0 and d.peak_x <= 0.8 * 0.4 and d.settling_time <= 3.0
+    assert d.inner.c == 0.0 and d.inner.ki > 0.0  # the angle PID, derivative on measurement
+    assert d.outer.kp < 0.0 and d.outer.kd < 0.0  # to bring the cart back, lean the pendulum first
+    assert d.margins.lower <= 0.5 and d.margins.upper >= 2.0 and d.margins.phase_deg >= 30.0
+    plant = bb.CartPole(force_limit=15.0, track_limit=0.4, disturbances=[bb.impulse(0.0, 0.05, at="tip")])
+    sim = bb.Simulation(plant)
+    outer, inner = d.blocks(u_min=-15.0, u_max=15.0)
+    sim.add(outer)
+    sim.add(inner)
+    low_pass = sim.add(bb.blocks.LowPass(20.0))
+    sim.connect(plant.output("x"), outer.input("x"))
+    sim.connect(outer.output("phi_ref"), inner.input("setpoint"))
+    sim.connect(plant.output("phi"), inner.input("phi"))
+    sim.connect(inner.output("force"), low_pass.input("u"))
+    sim.connect(low_pass.output("y"), plant.input("force"))
+    result = sim.run(5.0)
+    assert result.completed
+    x, phi = result["x"], result["phi"]
+    # the linear design predicts the ODE run (the nonlinear terms add a few %)
+    assert np.abs(x).max() == pytest.approx(d.peak_x, rel=0.05)
+    assert np.abs(phi).max() == pytest.approx(d.peak_phi, rel=0.05)
+    assert np.abs(result["force"]).max() == pytest.approx(d.peak_force, rel=0.05)
+    assert np.all(np.abs(phi[result.t > 3.0]) < 0.01) and np.all(np.abs(x[result.t > 4.0]) < 0.02)  # recovered
+
+
+def test_a_disturbance_the_rig_cannot_take_is_named() -> None:
+    with pytest.raises(bb.ParameterError, match=r"no cascade keeps a 0\.2 N\*s impulse at the pendulum tip"):
+        design.tune_cascade(impulse=0.2, at="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0)
