@@ -129,7 +129,14 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
         else:
             gains = {"kp": c.kp or 0.0, "ki": c.ki or 0.0, "kd": c.kd or 0.0}
             note = f"PID kp={gains['kp']:g} ki={gains['ki']:g} kd={gains['kd']:g}"
-        options = {"n": c.n, "b": c.b, "c": c.c, "u_min": -limit, "u_max": limit, "sample_time": c.sample_time}
+        options = {
+            "n": c.n,
+            "b": c.b,
+            "c": c.c,
+            "u_min": -limit,
+            "u_max": limit,
+            "sample_time": c.sample_time,
+        }
         options.update(gains)
         return (lambda: _core.PID(name=CONTROLLER, **options)), note
     if c.type == "cascade":
@@ -158,7 +165,10 @@ def _tuning_disturbance(config: CaseConfig) -> tuple[dict[str, Any], dict[str, A
     kicks = [d for d in config.disturbances if d.kind == "impulse"]
     largest = max(kicks, key=lambda d: abs(d.value), default=None)
     applied = {"impulse": abs(largest.value), "at": largest.at} if largest else {"impulse": 1.0, "at": "cart"}
-    return goals, {**applied, **{k: config.controller.tune[k] for k in ("impulse", "at") if k in config.controller.tune}}
+    return goals, {
+        **applied,
+        **{k: config.controller.tune[k] for k in ("impulse", "at") if k in config.controller.tune},
+    }
 
 
 def _differs(config: CaseConfig, impulse_ns: float, at: str) -> str:
@@ -167,12 +177,16 @@ def _differs(config: CaseConfig, impulse_ns: float, at: str) -> str:
     if not config.disturbances or (impulse_ns, at) in applied:
         return ""
     kinds = ", ".join(
-        dict.fromkeys(f"{d.value:g} {'N*s' if d.kind == 'impulse' else 'N'} at the {d.at}" for d in config.disturbances)
+        dict.fromkeys(
+            f"{d.value:g} {'N*s' if d.kind == 'impulse' else 'N'} at the {d.at}" for d in config.disturbances
+        )
     )
     return f" (NOT the disturbance the run applies: {kinds})"
 
 
-def _cascade(config: CaseConfig, params: models.CartPoleParams, limit: float) -> tuple[Callable[[], Any], str]:
+def _cascade(
+    config: CaseConfig, params: models.CartPoleParams, limit: float
+) -> tuple[Callable[[], Any], str]:
     c = config.controller
     track = config.plant.get("track_limit", math.inf)
     if not (math.isfinite(limit) and math.isfinite(track)):
@@ -209,7 +223,7 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
     "within_rig_limits": the cart stayed on the track (|x| < track_limit) and the controller
     never asked for more than the force limit, for the whole run, which completed."""
     t, phi, x, force = result.t, result["phi"], result["x"], result["force"]
-    demanded = result["controller_force"] if "controller_force" in result else force
+    demanded = result["controller_force"]  # what the controller asked, before the clamp (build logs it)
     band = config.settle_band
     track = config.plant.get("track_limit", math.inf)
     limit = config.plant.get("force_limit", math.inf)

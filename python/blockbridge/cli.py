@@ -132,7 +132,10 @@ def _print_summary(case: object, written: list[Path]) -> None:
         ("peak |phi|", f"{s['peak_abs_phi_rad']:.4f} rad"),
         ("peak |x|", _against(s["peak_abs_x_m"], s["track_limit_m"], "m", "of the track")),
         ("force RMS / peak", f"{s['rms_force_n']:.2f} / {s['peak_abs_force_n']:.2f} N"),
-        ("peak force asked", _against(s["peak_abs_controller_force_n"], s["force_limit_n"], "N", "of the limit")),
+        (
+            "peak force asked",
+            _against(s["peak_abs_controller_force_n"], s["force_limit_n"], "N", "of the limit"),
+        ),
         ("within the rig's limits", "yes" if s["within_rig_limits"] else "NO"),
         ("steps", f"{s['steps']} in {s['wall_seconds']:.3f} s wall ({s['real_time_factor']}x real time)"),
     ]

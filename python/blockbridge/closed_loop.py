@@ -86,7 +86,9 @@ def closed_loop(
             np.hstack([k.d_f @ c, k.c_f]),
         ]
     )
-    return control.ss(a_cl, b_cl, c_cl, np.zeros((4, 2)), inputs=list(DISTURBANCE_INPUTS), outputs=list(OUTPUTS))
+    return control.ss(
+        a_cl, b_cl, c_cl, np.zeros((4, 2)), inputs=list(DISTURBANCE_INPUTS), outputs=list(OUTPUTS)
+    )
 
 
 def actuator_loop(

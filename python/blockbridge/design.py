@@ -197,7 +197,9 @@ def tune_pid(
         key = tuple(round(v, 9) for v in logs)
         if key not in cache:
             gains = 10.0 ** np.array(key)
-            cache[key] = _score(params, pend, t_search, gains, (n, lpf_hz, impulse, at, settle_band), margins, goals)
+            cache[key] = _score(
+                params, pend, t_search, gains, (n, lpf_hz, impulse, at, settle_band), margins, goals
+            )
         return cache[key][0]
 
     grid = np.arange(-1.0, 2.51, 0.5)
@@ -423,16 +425,16 @@ def cascade_metrics(
     force_limit: float = math.inf,
     track_limit: float = math.inf,
     q_x: float = math.nan,
-    _step: float = RESPONSE_DT,
+    step: float = RESPONSE_DT,
 ) -> CascadeDesign:
-    """Evaluates given cascade gains on the linear loop (see :class:`CascadeDesign`); the
-    responses on a 1 ms grid over ``horizon`` s, the limits only recorded."""
+    """Evaluates given cascade gains on the linear loop (see :class:`CascadeDesign`): the
+    response on a grid of ``step`` s over ``horizon`` s; the limits are only recorded."""
     _check_positive("cascade_metrics", impulse=impulse, settle_band=settle_band, horizon=horizon)
     _check_at("cascade_metrics", at)
     loop = closed_loop.closed_loop(params, inner, outer, lpf_hz=lpf_hz)
     poles = closed_loop.poles(loop)
     stable = _stable(poles)
-    t = _time_grid(horizon, _step)
+    t = _time_grid(horizon, step)
     r = closed_loop.impulse_response(loop, impulse, at, t)
     return CascadeDesign(
         outer=outer,
@@ -501,7 +503,13 @@ def tune_cascade(
     _check_at("tune_cascade", at)
     gm = 10 ** (gain_margin_db / 20)
     limits = {"force_limit": force_limit, "track_limit": track_limit}
-    options = {"impulse": impulse, "at": at, "lpf_hz": lpf_hz, "settle_band": settle_band, **limits}
+    options: dict[str, Any] = {
+        "impulse": impulse,
+        "at": at,
+        "lpf_hz": lpf_hz,
+        "settle_band": settle_band,
+        **limits,
+    }
     best: CascadeDesign | None = None
     closest: tuple[float, CascadeDesign] | None = None
     for q_x in CASCADE_Q_X:
@@ -511,7 +519,9 @@ def tune_cascade(
             inner = PidGains(k[2], ratio * k[2], k[3], n, b=1.0, c=0.0)
             # the search runs on a 2 ms grid (a response costs its length); the result is
             # evaluated again on the 1 ms grid below
-            d = cascade_metrics(params, outer, inner, q_x=q_x, horizon=horizon, **options, _step=2 * RESPONSE_DT)
+            d = cascade_metrics(
+                params, outer, inner, q_x=q_x, horizon=horizon, **options, step=2 * RESPONSE_DT
+            )
             m = d.margins
             if not (d.stable and m.lower <= 1 / gm and m.upper >= gm and m.phase_deg >= phase_margin_deg):
                 continue

@@ -57,7 +57,9 @@ class LoopMargins:
             if math.isfinite(self.upper)
             else "up: none (stable at any higher gain)"
         )
-        return f"gain margin {down}, {up}; phase margin {self.phase_deg:.1f} deg at {self.phase_rad_s:.3g} rad/s"
+        return (
+            f"gain margin {down}, {up}; phase margin {self.phase_deg:.1f} deg at {self.phase_rad_s:.3g} rad/s"
+        )
 
 
 def loop_margins(loop: control.LTI) -> LoopMargins:
@@ -76,8 +78,14 @@ def loop_margins(loop: control.LTI) -> LoopMargins:
         gms, wpcs = np.append(gms, 1.0 / abs(at_dc)), np.append(wpcs, 0.0)
     ok = np.isfinite(gms) & (gms > 0)
     below, above = ok & (gms < 1.0), ok & (gms >= 1.0)
-    lower = (float(gms[below].max()), float(wpcs[below][gms[below].argmax()])) if below.any() else (0.0, math.nan)
-    upper = (float(gms[above].min()), float(wpcs[above][gms[above].argmin()])) if above.any() else (math.inf, math.nan)
+    lower = (
+        (float(gms[below].max()), float(wpcs[below][gms[below].argmax()])) if below.any() else (0.0, math.nan)
+    )
+    upper = (
+        (float(gms[above].min()), float(wpcs[above][gms[above].argmin()]))
+        if above.any()
+        else (math.inf, math.nan)
+    )
     finite = np.isfinite(pms)
     if finite.any():
         worst = int(np.argmin(np.where(finite, np.abs(pms), np.inf)))

@@ -41,7 +41,13 @@ def case_study_plots(
     ax.plot(t, result["x"], label="cart position")
     if track_limit is not None:
         for end in (-track_limit, track_limit):
-            ax.axhline(end, color="tab:red", ls="--", lw=1, label=f"track ends (±{track_limit:g} m)" if end > 0 else None)
+            ax.axhline(
+                end,
+                color="tab:red",
+                ls="--",
+                lw=1,
+                label=f"track ends (±{track_limit:g} m)" if end > 0 else None,
+            )
     ax.set(xlabel="t [s]", ylabel="x [m]", title="Cart position")
     paths.append(_save(fig, ax, out / "cart.png"))
     return paths

@@ -97,10 +97,13 @@ def test_the_papers_angle_only_loop_drifts_off_the_track(tmp_path: Path) -> None
 
 def test_tuning_for_another_disturbance_says_so(tmp_path: Path) -> None:
     path = tmp_path / "other.toml"
-    path.write_text("[controller]\ntype = 'pid'\ntune = { peak_phi = 0.1, settling_time = 2.0, impulse = 1.0, at = 'cart' }\n")
+    tune = "tune = { peak_phi = 0.1, settling_time = 2.0, impulse = 1.0, at = 'cart' }"
+    path.write_text(f"[controller]\ntype = 'pid'\n{tune}\n")
     proc = blockbridge("tune", "pid", str(path))
     assert proc.returncode == 0, proc.stderr
-    assert "1 N*s impulse at the cart (NOT the disturbance the run applies: 0.05 N*s at the tip" in proc.stdout
+    assert (
+        "1 N*s impulse at the cart (NOT the disturbance the run applies: 0.05 N*s at the tip" in proc.stdout
+    )
 
 
 def test_tune_pid_prints_both_gain_margins_named_with_units() -> None:

@@ -218,7 +218,10 @@ def test_both_gain_margins_are_reported_where_the_loop_gain_may_fall_and_rise() 
         assert np.max(pid_loop_poles_lpf(factor * 1.01 ** np.sign(factor - 1), kp, ki, kd, n, tau).real) > 0
         assert np.max(pid_loop_poles_lpf(factor / 1.01 ** np.sign(factor - 1), kp, ki, kd, n, tau).real) < 0
     text = m.describe()
-    assert f"down x{m.lower:.3g} ({m.lower_db:+.1f} dB)" in text and f"up x{m.upper:.3g} ({m.upper_db:+.1f} dB)" in text
+    assert (
+        f"down x{m.lower:.3g} ({m.lower_db:+.1f} dB)" in text
+        and f"up x{m.upper:.3g} ({m.upper_db:+.1f} dB)" in text
+    )
     assert "phase margin" in text and "rad/s" in text
 
 
@@ -577,7 +580,9 @@ def rig_cascade() -> design.CascadeDesign:
     return design.tune_cascade(impulse=0.05, at="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0)
 
 
-def test_the_cascade_keeps_the_rig_within_its_limits_on_the_ode_plant(rig_cascade: design.CascadeDesign) -> None:
+def test_the_cascade_keeps_the_rig_within_its_limits_on_the_ode_plant(
+    rig_cascade: design.CascadeDesign,
+) -> None:
     d = rig_cascade
     assert d.stable and d.peak_force <= 0.8 * 15.0 and d.peak_x <= 0.8 * 0.4 and d.settling_time <= 3.0
     assert d.inner.c == 0.0 and d.inner.ki > 0.0  # the angle PID, derivative on measurement
@@ -601,7 +606,9 @@ def test_the_cascade_keeps_the_rig_within_its_limits_on_the_ode_plant(rig_cascad
     assert np.abs(x).max() == pytest.approx(d.peak_x, rel=0.05)
     assert np.abs(phi).max() == pytest.approx(d.peak_phi, rel=0.05)
     assert np.abs(result["force"]).max() == pytest.approx(d.peak_force, rel=0.05)
-    assert np.all(np.abs(phi[result.t > 3.0]) < 0.01) and np.all(np.abs(x[result.t > 4.0]) < 0.02)  # recovered
+    assert np.all(np.abs(phi[result.t > 3.0]) < 0.01) and np.all(
+        np.abs(x[result.t > 4.0]) < 0.02
+    )  # recovered
 
 
 def test_a_disturbance_the_rig_cannot_take_is_named() -> None:
