@@ -13,6 +13,7 @@ import numpy as np
 
 import blockbridge as bb
 from blockbridge import design
+from blockbridge.settling import settling_time
 
 
 def report(label: str, d: design.PidDesign) -> None:
@@ -24,10 +25,7 @@ def report(label: str, d: design.PidDesign) -> None:
         f"    peak |phi| = {d.peak_phi:.4f} rad, settling (|phi| < {d.settle_band:g} rad) "
         f"= {d.settling_time:.3f} s, peak force = {d.peak_force:.1f} N"
     )
-    print(
-        f"    margins: gm = {d.gain_margin:.3g} (at {d.phase_crossover:.3g} rad/s), "
-        f"pm = {d.phase_margin_deg:.1f} deg (at {d.gain_crossover:.1f} rad/s)"
-    )
+    print(f"    {d.margins.describe()}")
     print(f"    closed-loop poles: {poles}")
 
 
@@ -43,8 +41,7 @@ def main() -> None:
     tuned = design.tune_pid(peak_phi=0.05, settling_time=2.0)
     report("tune_pid(peak_phi=0.05, settling_time=2.0)", tuned)
     result = run_on_ode(tuned)
-    outside = np.flatnonzero(np.abs(result["phi"]) > tuned.settle_band)
-    settled = result.t[outside[-1]] if outside.size else 0.0
+    settled = settling_time(result.t, result["phi"], tuned.settle_band)
     print(
         f"tuned block on the ODE plant: peak |phi| = {np.abs(result['phi']).max():.4f} rad, "
         f"settled at {settled:.3f} s, peak force = {np.abs(result['force']).max():.1f} N, {result.stop}"

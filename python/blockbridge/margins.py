@@ -25,6 +25,11 @@ import control
 import numpy as np
 
 
+# A crossover asking more than 120 dB of loop gain is round-off far above any real bandwidth
+# (an ideal derivative's phase creeps to -180 deg near 1e10 rad/s): no margin.
+MAX_GAIN_MARGIN = 1e6
+
+
 @dataclass(frozen=True)
 class LoopMargins:
     """Lower and upper gain margins (factors, with their phase-crossover frequencies in rad/s)
@@ -76,7 +81,7 @@ def loop_margins(loop: control.LTI) -> LoopMargins:
     at_dc = complex(np.asarray(loop(1e-6j)).reshape(-1)[0])
     if at_dc.real < 0.0 and abs(at_dc.imag) < 1e-4 * abs(at_dc.real) and not (wpcs == 0.0).any():
         gms, wpcs = np.append(gms, 1.0 / abs(at_dc)), np.append(wpcs, 0.0)
-    ok = np.isfinite(gms) & (gms > 0)
+    ok = np.isfinite(gms) & (gms > 0) & (gms < MAX_GAIN_MARGIN)
     below, above = ok & (gms < 1.0), ok & (gms >= 1.0)
     lower = (
         (float(gms[below].max()), float(wpcs[below][gms[below].argmax()])) if below.any() else (0.0, math.nan)

@@ -25,7 +25,9 @@ def case_study_plots(
 
     fig, ax = plt.subplots(figsize=(8, 3.5))
     ax.plot(t, np.degrees(result["phi"]), label="pendulum angle (sensor)")
-    ax.plot(t, np.zeros_like(t), "--", label="desired angle")
+    # a cascade's angle reference comes from its position loop (logged as phi_ref); else it is 0
+    desired = result["phi_ref"] if "phi_ref" in result else np.zeros_like(t)
+    ax.plot(t, np.degrees(desired), "--", label="desired angle")
     ax.set(xlabel="t [s]", ylabel="phi [deg]", title="Pendulum (sensor value) and desired (input) angle")
     paths.append(_save(fig, ax, out / "angle.png"))
 
