@@ -120,7 +120,7 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
             tuned = design.tune_pid(params, n=c.n, lpf_hz=config.lpf_hz, **goals, **disturbance)
             gains = {"kp": tuned.kp, "ki": tuned.ki, "kd": tuned.kd}
             note = (
-                f"angle PID tuned on the linear model for {goals} after {tuned.disturbance()}"
+                f"angle PID tuned on the linear model for {_goals(goals)} after {tuned.disturbance()}"
                 f"{_differs(config, tuned.impulse, tuned.at)}: kp={tuned.kp:.4g} ki={tuned.ki:.4g} "
                 f"kd={tuned.kd:.4g}; the linear model predicts peak |phi| {tuned.peak_phi:.4f} rad, "
                 f"settling {tuned.settling_time:.2f} s, and the cart {tuned.peak_x:.3g} m away within 10 s "
@@ -156,6 +156,12 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
     if c.type == "none":
         return (lambda: _core.Constant([0.0], name=CONTROLLER)), "no controller (zero force)"
     return (lambda: _python_controller(c.type, c.args)), f"Python block {c.type}"
+
+
+def _goals(goals: dict[str, Any]) -> str:
+    named = {"peak_phi": "peak |phi| <= {:g} rad", "settling_time": "settling <= {:g} s"}
+    text = [named[k].format(v) if k in named else f"{k} = {v:g}" for k, v in goals.items()]
+    return ", ".join(text) or "the tuner's default goals"
 
 
 def _tuning_disturbance(config: CaseConfig) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -206,7 +212,7 @@ def _cascade(
         f"model predicts peak |phi| {d.peak_phi:.3f} rad, peak |x| {d.peak_x:.3f} m, peak force "
         f"{d.peak_force:.1f} N, settling {d.settling_time:.2f} s; {d.margins.describe()}"
     )
-    return (lambda: d.blocks(u_min=-limit, u_max=limit)), note
+    return (lambda: d.blocks(u_min=-limit, u_max=limit, sample_time=c.sample_time)), note
 
 
 def run(config: CaseConfig, *, progress: bool = False) -> CaseRun:

@@ -401,13 +401,33 @@ class CascadeDesign:
         """The disturbance designed for, in words."""
         return f"a {self.impulse:g} N*s impulse at the {'pendulum tip' if self.at == 'tip' else 'cart'}"
 
-    def blocks(self, *, u_min: float = -math.inf, u_max: float = math.inf) -> tuple[_core.PID, _core.PID]:
+    def blocks(
+        self, *, u_min: float = -math.inf, u_max: float = math.inf, sample_time: float | None = None
+    ) -> tuple[_core.PID, _core.PID]:
         """(outer, inner) ``bb.blocks.PID``: the outer reads "x" and writes "phi_ref"; the inner
-        reads "phi" and "setpoint" (wire phi_ref to it) and writes "force"."""
+        reads "phi" and "setpoint" (wire phi_ref to it) and writes "force" within [u_min, u_max]."""
         o, i = self.outer, self.inner
-        outer = blocks.PID(kp=o.kp, ki=o.ki, kd=o.kd, n=o.n, input="x", output="phi_ref", name="position")
+        outer = blocks.PID(
+            kp=o.kp,
+            ki=o.ki,
+            kd=o.kd,
+            n=o.n,
+            input="x",
+            output="phi_ref",
+            name="position",
+            sample_time=sample_time,
+        )
         inner = blocks.PID(
-            kp=i.kp, ki=i.ki, kd=i.kd, n=i.n, b=i.b, c=i.c, setpoint_input=True, u_min=u_min, u_max=u_max
+            kp=i.kp,
+            ki=i.ki,
+            kd=i.kd,
+            n=i.n,
+            b=i.b,
+            c=i.c,
+            setpoint_input=True,
+            u_min=u_min,
+            u_max=u_max,
+            sample_time=sample_time,
         )
         return outer, inner
 

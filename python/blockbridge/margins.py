@@ -24,7 +24,6 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-
 # A crossover asking more than 120 dB of loop gain is round-off far above any real bandwidth
 # (an ideal derivative's phase creeps to -180 deg near 1e10 rad/s): no margin.
 MAX_GAIN_MARGIN = 1e6
