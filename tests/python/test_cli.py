@@ -106,13 +106,6 @@ def test_tuning_for_another_disturbance_says_so(tmp_path: Path) -> None:
     )
 
 
-def test_tune_pid_prints_both_gain_margins_named_with_units() -> None:
-    proc = blockbridge("tune", "pid")
-    assert proc.returncode == 0, proc.stderr
-    assert "gain margin down x" in proc.stdout and " dB) at " in proc.stdout and "up x" in proc.stdout
-    assert "phase margin" in proc.stdout and "deg at" in proc.stdout
-
-
 def test_plots_are_real_images(default_run: tuple) -> None:
     _, out = default_run
     for name in ("angle.png", "actuator.png", "cart.png"):
@@ -210,6 +203,9 @@ def test_model_tune_and_compare_commands(tmp_path: Path) -> None:
     assert lqr.returncode == 0 and "-70.7107" in lqr.stdout
     pid = blockbridge("tune", "pid")
     assert pid.returncode == 0 and "kp=" in pid.stdout and "settling" in pid.stdout
+    # both gain margins, named, as factors and in dB with their frequencies; the phase margin
+    assert "gain margin down x" in pid.stdout and " dB) at " in pid.stdout and ", up x" in pid.stdout
+    assert "phase margin" in pid.stdout and " deg at " in pid.stdout
     cascade = blockbridge("tune", "cascade")
     assert cascade.returncode == 0 and "position loop kp=" in cascade.stdout and "peak |x|" in cascade.stdout
     # compare runs one controller block; the default cascade is two, and it says so
