@@ -59,7 +59,10 @@ def angle_figure(result: Result, disturbances: Sequence[Disturbance] = ()) -> Fi
     fig = Figure(figsize=(10, 3.8), layout="constrained")
     ax = fig.add_subplot()
     ax.plot(result.t, np.degrees(result["phi"]), label="pendulum angle (sensor)")
-    ax.axhline(0.0, ls="--", color="tab:orange", label="desired angle")
+    if "phi_ref" in result:  # a cascade's angle reference comes from its position loop
+        ax.plot(result.t, np.degrees(result["phi_ref"]), ls="--", color="tab:orange", label="desired angle")
+    else:
+        ax.axhline(0.0, ls="--", color="tab:orange", label="desired angle")
     _mark_disturbances(ax, disturbances)
     ax.set(xlabel=TIME_LABEL, ylabel="phi [deg]", title="Pendulum (sensor value) and desired (input) angle")
     _finish(ax)
