@@ -97,11 +97,6 @@ def _compare(args: argparse.Namespace) -> int:
 
     cfg = config.load(args.config)
     params = models.CartPoleParams(**_params(cfg))
-    if cfg.controller.type == "cascade":
-        raise config.ConfigError(
-            "blockbridge compare runs a single controller block; [controller] type = 'cascade' is two "
-            "(position loop and angle PID): compare a 'pid' or 'lqr' config"
-        )
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
     options: dict[str, Any] = {
         k: v for k, v in cfg.plant.items() if k not in models.CartPoleParams.__dataclass_fields__

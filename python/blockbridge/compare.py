@@ -23,7 +23,11 @@ if TYPE_CHECKING:
 
 PLANTS = ("linear", "nonlinear", "ode")
 PLANT_LABELS = {"linear": "linear model", "nonlinear": "nonlinear model", "ode": "ODE plant"}
-ControllerFactory = Callable[[], Block | _core.NativeBlock]
+AnyBlock = Block | _core.NativeBlock
+# A factory makes one controller block, or a cascade's pair (position loop,
+# angle loop): the position loop reads "x" and its "phi_ref" is the angle
+# loop's "setpoint", as in the case study.
+ControllerFactory = Callable[[], AnyBlock | tuple[AnyBlock, AnyBlock]]
 
 
 @dataclass(frozen=True)
@@ -89,6 +93,9 @@ def compare(
             simulation), e.g. ``lambda: bb.blocks.PID(kp=100, ki=20, kd=20)``.
             Its inputs are wired to the same-named plant outputs and its
             ``force`` output to the plant (through a low-pass if `lpf_hz`).
+            A factory may instead return a cascade's pair (position loop,
+            angle loop): the position loop reads ``x`` and its ``phi_ref``
+            feeds the angle loop's ``setpoint`` (and is logged as phi_ref).
         params: the plant parameters shared by all three plants.
         disturbances: applied identically to every plant.
         plant_options: more bb.CartPole options (phi0, force_limit, sensors, ...).
@@ -127,21 +134,37 @@ def compare(
     return Comparison(results, errors, tuple(disturbances), sensors)
 
 
+def _input_names(block: AnyBlock) -> list[str]:
+    return list(block.input_widths) if isinstance(block, Block) else [n for n, _, _ in block.inputs]
+
+
 def _run(
-    plant: _core.CartPoleBase, controller: Block | _core.NativeBlock, lpf_hz: float | None, duration: float
+    plant: _core.CartPoleBase,
+    controller: AnyBlock | tuple[AnyBlock, AnyBlock],
+    lpf_hz: float | None,
+    duration: float,
 ) -> Result:
     sim = Simulation(plant)
-    if lpf_hz is None:
+    outer: AnyBlock | None = None
+    if isinstance(controller, tuple):
+        outer, controller = controller
+    if lpf_hz is None and outer is None:
         sim.close_loop(controller)
     else:
+        if outer is not None:
+            sim.add(outer)
+            for port in _input_names(outer):
+                sim.connect(plant.output(port), outer.input(port))
+            sim.log(outer.output("phi_ref"), "phi_ref")
         sim.add(controller)
-        inputs = (
-            controller.input_widths
-            if isinstance(controller, Block)
-            else {n: w for n, w, _ in controller.inputs}
-        )
-        for port in inputs:
-            sim.connect(plant.output(port), controller.input(port))
+        for port in _input_names(controller):
+            if port == "setpoint" and outer is not None:
+                sim.connect(outer.output("phi_ref"), controller.input(port))
+            else:
+                sim.connect(plant.output(port), controller.input(port))
+        if lpf_hz is None:
+            sim.connect(controller.output("force"), plant.input("force"))
+            return sim.run(duration)
         lpf = sim.add(_core.LowPass(lpf_hz))
         sim.connect(controller.output("force"), lpf.input("u"))
         sim.connect(lpf.output("y"), plant.input("force"))

@@ -208,9 +208,10 @@ def test_model_tune_and_compare_commands(tmp_path: Path) -> None:
     assert "phase margin" in pid.stdout and " deg at " in pid.stdout
     cascade = blockbridge("tune", "cascade")
     assert cascade.returncode == 0 and "position loop kp=" in cascade.stdout and "peak |x|" in cascade.stdout
-    # compare runs one controller block; the default cascade is two, and it says so
-    refused = blockbridge("compare", "--out", str(tmp_path))
-    assert refused.returncode == 2 and "type = 'cascade'" in refused.stderr
+    # the default cascade (two blocks) compares like any controller
+    default = blockbridge("compare", "--out", str(tmp_path / "default"))
+    assert default.returncode == 0, default.stderr
+    assert (tmp_path / "default" / "compare.png").stat().st_size > 0
     paper = Path(__file__).resolve().parents[2] / "examples" / "paper_angle_only.toml"
     compare = blockbridge("compare", str(paper), "--out", str(tmp_path))
     assert compare.returncode == 0, compare.stderr

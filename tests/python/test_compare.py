@@ -111,3 +111,26 @@ def test_when_every_run_fails_the_first_error_is_raised() -> None:
     partial = caught.value.partial_result  # type: ignore[attr-defined]
     # The linear model's run (the first), up to the failure.
     assert partial.stop == "error" and abs(partial.t[-1] - 0.1) < 2e-3
+
+
+def test_a_cascade_pair_runs_on_every_plant_and_its_reference_is_logged() -> None:
+    # The case study's controller is two blocks: the factory returns (position loop, angle loop).
+    tuned = design.tune_cascade(impulse=0.05, at="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0)
+    runs = compare(
+        lambda: tuned.blocks(u_min=-15.0, u_max=15.0),
+        None,
+        [bb.impulse(1.0, 0.05)],
+        duration=4.0,
+        lpf_hz=20.0,
+        substeps=10,
+        force_limit=15.0,
+    )
+    assert not runs.failed
+    for plant in ("linear", "nonlinear", "ode"):
+        result = runs[plant]
+        assert result.stop == "completed"
+        assert "phi_ref" in result and abs(result["phi_ref"]).max() > 0.01  # the outer loop acted
+        assert abs(result["x"][-1]) < 0.05  # and brought the cart back to the centre
+    # the prediction the tuner made on the linear model is what the linear run shows
+    assert abs(runs["linear"]["x"]).max() == pytest.approx(tuned.peak_x, rel=0.05)
+    assert runs.difference("ode", "nonlinear") < 1e-3
