@@ -4,6 +4,7 @@ find_package(pybind11 CONFIG REQUIRED)
 
 pybind11_add_module(_core MODULE
   module.cpp
+  arg_convert.cpp
   bind_blocks.cpp
   bind_engine.cpp
   bind_errors.cpp
@@ -12,6 +13,7 @@ pybind11_add_module(_core MODULE
   bind_transport_bench.cpp
   numpy_views.cpp
   python_block.cpp
+  run_claim.cpp
   run_guard.cpp)
 target_link_libraries(_core PRIVATE bb_plant_model bb_plant_ode bb_blocks bb_transport bb_block_api bb_warnings)
 # pybind11's headers trip -Wold-style-cast/-Wshadow; keep our own flags otherwise.

@@ -31,7 +31,13 @@ void bind_blocks(py::module_& m) {
   NativeClass<bl::Pid>(m, "PID",
                        "Discrete PID, parallel form: kp*e + ki*integral(e) + kd*n*s/(s+n) e, e = setpoint - "
                        "measurement; backward-Euler derivative filter, forward-Euler integral, clamping "
-                       "anti-windup, output limits.")
+                       "anti-windup, output limits.\n\n"
+                       "Ports: input `input` (width 1, the measurement, default 'phi', rad), plus 'setpoint' "
+                       "(width 1) when setpoint_input=True; output `output` (width 1, default 'force', N). "
+                       "Direct feedthrough.\n"
+                       "Parameters: kp, ki (1/s), kd (s) gains; n: derivative filter coefficient, rad/s; "
+                       "u_min, u_max: output limits; setpoint: used unless setpoint_input; sample_time: "
+                       "period in s (None: every base step).")
       .def(py::init([](double kp, double ki, double kd, double n, double u_min, double u_max, double setpoint,
                        bool setpoint_input, std::optional<double> sample_time, const std::string& input,
                        const std::string& output, const std::string& name) {
@@ -54,7 +60,14 @@ void bind_blocks(py::module_& m) {
            py::arg("setpoint_input") = false, py::arg("sample_time") = py::none(), py::arg("input") = "phi",
            py::arg("output") = "force", py::arg("name") = "pid");
 
-  NativeClass<bl::StateFeedback>(m, "StateFeedback", "u = nbar*r - K x, one scalar input per state.")
+  NativeClass<bl::StateFeedback>(m, "StateFeedback",
+                                 "State feedback u = nbar*r - K x.\n\n"
+                                 "Ports: one width-1 input per name in `states` (default 'x' m, 'x_dot' m/s, "
+                                 "'phi' rad, 'phi_dot' rad/s, in the order of k), plus 'reference' (width 1) "
+                                 "when reference_input=True; output `output` (width 1, default 'force', N). "
+                                 "Direct feedthrough.\n"
+                                 "Parameters: k: one gain per state; nbar: reference gain; reference: r "
+                                 "unless reference_input; sample_time: period in s (None: every base step).")
       .def(py::init([](std::vector<double> k, double nbar, double reference, bool reference_input,
                        std::vector<std::string> states, std::optional<double> sample_time, const std::string& output,
                        const std::string& name) {
@@ -74,7 +87,11 @@ void bind_blocks(py::module_& m) {
 
   NativeClass<bl::LowPass>(m, "LowPass",
                            "First-order low-pass 1/(tau s + 1), tau = 1/(2 pi cutoff_hz), exact (ZOH) "
-                           "discretization; not direct feedthrough.")
+                           "discretization; not direct feedthrough (it breaks algebraic loops).\n\n"
+                           "Ports: input `input` (default 'u') -> output `output` (default 'y'), both of "
+                           "width `width`, the input's units.\n"
+                           "Parameters: cutoff_hz: -3 dB frequency, Hz; initial: the output before the first "
+                           "hit; sample_time: period in s (None: every base step).")
       .def(py::init([](double cutoff_hz, std::size_t width, double initial, std::optional<double> sample_time,
                        const std::string& input, const std::string& output, const std::string& name) {
              bl::LowPassOptions o;
@@ -91,7 +108,12 @@ void bind_blocks(py::module_& m) {
 
   NativeClass<bl::StateSpace>(m, "StateSpace",
                               "Discrete state space x[k+1] = A x + B u, y = C x + D u, scalar named ports; "
-                              "an input is direct feedthrough iff its column of D is nonzero.")
+                              "an input is direct feedthrough iff its column of D is nonzero.\n\n"
+                              "Ports: one width-1 input per name in `inputs` (u, in order) and one width-1 "
+                              "output per name in `outputs` (y, in order).\n"
+                              "Parameters: A (n x n), B (n x m), C (p x n), D (p x m) as nested lists; x0: "
+                              "initial state (None: zeros); sample_time: period in s (None: every base "
+                              "step). Discretize continuous systems first (blockbridge.models does).")
       .def(py::init([](std::vector<std::vector<double>> a, std::vector<std::vector<double>> b,
                        std::vector<std::vector<double>> c, std::vector<std::vector<double>> d,
                        std::vector<std::string> inputs, std::vector<std::string> outputs,
@@ -105,24 +127,39 @@ void bind_blocks(py::module_& m) {
            py::arg("A"), py::arg("B"), py::arg("C"), py::arg("D"), py::arg("inputs"), py::arg("outputs"),
            py::arg("x0") = py::none(), py::arg("sample_time") = py::none(), py::arg("name") = "state_space");
 
-  NativeClass<bl::Saturation>(m, "Saturation", "y = clamp(u, lower, upper); ports 'u' -> 'y'.")
+  NativeClass<bl::Saturation>(m, "Saturation",
+                              "y = clamp(u, lower, upper), element-wise.\n\n"
+                              "Ports: input 'u' -> output 'y', both of width `width`. Direct feedthrough.")
       .def(py::init<double, double, std::size_t, std::string>(), py::arg("lower"), py::arg("upper"),
            py::arg("width") = 1, py::arg("name") = "saturation");
-  NativeClass<bl::Gain>(m, "Gain", "y = k u; ports 'u' -> 'y'.")
+  NativeClass<bl::Gain>(m, "Gain",
+                        "y = k u, element-wise.\n\nPorts: input 'u' -> output 'y', both of width `width`. "
+                        "Direct feedthrough.")
       .def(py::init<double, std::size_t, std::string>(), py::arg("k"), py::arg("width") = 1,
            py::arg("name") = "gain");
-  NativeClass<bl::Sum>(m, "Sum", "y = sum of signs[i] * in<i>, signs like '+-'.")
+  NativeClass<bl::Sum>(m, "Sum",
+                       "y = sum of signs[i] * in<i>, signs a string of '+' and '-' like '+-'.\n\n"
+                       "Ports: inputs 'in0', 'in1', ... (one per sign) -> output 'y', all of width `width`. "
+                       "Direct feedthrough.")
       .def(py::init<const std::string&, std::size_t, std::string>(), py::arg("signs"), py::arg("width") = 1,
            py::arg("name") = "sum");
-  NativeClass<bl::Constant>(m, "Constant", "y = value.")
+  NativeClass<bl::Constant>(m, "Constant",
+                            "y = value, always.\n\nPorts: output 'y', of width len(value); no inputs.")
       .def(py::init<std::vector<double>, std::string>(), py::arg("value"), py::arg("name") = "constant");
-  NativeClass<bl::Step>(m, "Step", "y = initial before `time`, final from `time` on.")
+  NativeClass<bl::Step>(m, "Step",
+                        "y = initial before `time` (s), final from `time` on.\n\n"
+                        "Ports: output 'y' (width 1); no inputs. Evaluated every base step.")
       .def(py::init<double, double, double, std::string>(), py::arg("time"), py::arg("initial") = 0.0,
            py::arg("final") = 1.0, py::arg("name") = "step");
-  NativeClass<bl::Pulse>(m, "Pulse", "y = amplitude during [delay + j period, delay + j period + width).")
+  NativeClass<bl::Pulse>(m, "Pulse",
+                         "y = amplitude during [delay + j period, delay + j period + width) for j = 0, 1, "
+                         "...; else 0. period, width and delay in s.\n\n"
+                         "Ports: output 'y' (width 1); no inputs. Evaluated every base step.")
       .def(py::init<double, double, double, double, std::string>(), py::arg("amplitude"), py::arg("period"),
            py::arg("width"), py::arg("delay") = 0.0, py::arg("name") = "pulse");
-  NativeClass<bl::Sine>(m, "Sine", "y = bias + amplitude sin(2 pi frequency_hz t + phase).")
+  NativeClass<bl::Sine>(m, "Sine",
+                        "y = bias + amplitude sin(2 pi frequency_hz t + phase), phase in rad.\n\n"
+                        "Ports: output 'y' (width 1); no inputs. Evaluated every base step.")
       .def(py::init<double, double, double, double, std::string>(), py::arg("amplitude"), py::arg("frequency_hz"),
            py::arg("phase") = 0.0, py::arg("bias") = 0.0, py::arg("name") = "sine");
 }

@@ -10,6 +10,7 @@
 #include "bind_errors.hpp"
 #include "port_ref.hpp"
 #include "python_block.hpp"
+#include "run_claim.hpp"
 #include "run_guard.hpp"
 
 namespace bbpy {
@@ -17,13 +18,20 @@ namespace bbpy {
 namespace {
 // An Engine bound to the Python diagram object that it references.
 struct PyEngine {
-  PyEngine(const bb::Diagram& d, double dt, bool flush) : engine(d, bb::EngineOptions{dt, flush}) {
+  PyEngine(const bb::Diagram& d, double dt, bool flush) : engine(d, bb::EngineOptions{dt, flush}), diagram(d) {
     for (const auto& b : d.blocks()) {
       if (dynamic_cast<const PythonBlock*>(b.get()) != nullptr) has_python_blocks = true;
     }
   }
+  // The log's layout is fixed while this engine runs (other engines of the
+  // same diagram may add channels: their runs are refused, not their logs).
+  void require_idle(const char* what) const {
+    if (running) throw SimulationBusy(std::string("cannot ") + what + " while this engine is running");
+  }
   bb::Engine engine;
+  const bb::Diagram& diagram;
   bool has_python_blocks = false;
+  bool running = false;  // read and written with the GIL held
 };
 
 py::tuple sample_time_tuple(const bb::SampleTime& st) { return py::make_tuple(st.period, st.offset); }
@@ -42,8 +50,17 @@ py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress) {
     throw bb::ParameterError("run", "realtime", realtime, "a factor >= 0 (0 = as fast as possible)");
   }
   PacingStats pacing;
-  py::dict d = run_result_dict(run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress},
-                                               pacing));
+  bb::RunResult r;
+  {
+    const RunClaim claim(e.diagram);  // refuses a re-entrant or concurrent run before anything is touched
+    e.running = true;
+    struct ClearOnExit {
+      bool& flag;
+      ~ClearOnExit() { flag = false; }
+    } clear_running{e.running};
+    r = run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress}, pacing);
+  }
+  py::dict d = run_result_dict(r);
   d["overruns"] = pacing.overruns;
   d["worst_lateness"] = pacing.worst_lateness;
   return d;
@@ -116,25 +133,49 @@ void bind_engine(py::module_& m) {
       .def("set_parameter", &PythonBlock::set_parameter, py::arg("key"), py::arg("value"))
       .def_property_readonly("impl", &PythonBlock::impl);
 
-  py::class_<PyContext>(m, "Context", "What a Python block's callbacks see as `ctx`.")
-      .def_property_readonly("t", [](const PyContext& c) { return c.ctx->time(); }, "Simulation time, s.")
-      .def_property_readonly("step", [](const PyContext& c) { return c.ctx->step(); }, "Major step index k.")
-      .def_property_readonly("dt", [](const PyContext& c) { return c.ctx->base_dt(); }, "The base step, s.")
-      .def_property_readonly("sample_period", [](const PyContext& c) { return c.ctx->sample_period(); },
+  py::class_<PyContext>(m, "Context",
+                        "What a Python block's callbacks see as `ctx`: valid inside the callbacks of the run "
+                        "that passed it; kept past that run, any use raises ContextExpiredError.")
+      .def_property_readonly("t", [](const PyContext& c) { return c.live().time(); }, "Simulation time, s.")
+      .def_property_readonly("step", [](const PyContext& c) { return c.live().step(); }, "Major step index k.")
+      .def_property_readonly("dt", [](const PyContext& c) { return c.live().base_dt(); }, "The base step, s.")
+      .def_property_readonly("sample_period", [](const PyContext& c) { return c.live().sample_period(); },
                              "This block's period, s (the base step when inherited).")
-      .def_readonly("state", &PyContext::state, "The block's discrete state (float64 view, reset each run).")
-      .def_readonly("params", &PyContext::params, "The block's parameters: name -> float64 array.")
+      .def_property_readonly(
+          "state",
+          [](const PyContext& c) {
+            c.live();
+            return c.state;
+          },
+          "The block's discrete state (float64 view, reset each run).")
+      .def_property_readonly(
+          "params",
+          [](const PyContext& c) {
+            c.live();
+            return c.params;
+          },
+          "The block's parameters: name -> float64 array.")
       .def(
-          "request_stop", [](PyContext& c, const std::string& reason) { c.ctx->request_stop(reason); },
+          "request_stop", [](const PyContext& c, const std::string& reason) { c.live().request_stop(reason); },
           py::arg("reason"), "End the run after this step (a stop condition, not an error).");
 
   py::class_<bb::Diagram>(m, "Diagram", "Blocks and wires; see blockbridge.Simulation for the friendly API.")
       .def(py::init<>())
-      .def("add", [](bb::Diagram& d, std::shared_ptr<bb::Block> b) { d.add(std::move(b)); }, py::arg("block"))
-      .def("connect",
-           py::overload_cast<const bb::Block&, const std::string&, const bb::Block&, const std::string&>(
-               &bb::Diagram::connect),
-           py::arg("src"), py::arg("output"), py::arg("dst"), py::arg("input"))
+      .def(
+          "add",
+          [](bb::Diagram& d, std::shared_ptr<bb::Block> b) {
+            RunClaim::require_idle(d, "add a block");
+            d.add(std::move(b));
+          },
+          py::arg("block"))
+      .def(
+          "connect",
+          [](bb::Diagram& d, const bb::Block& src, const std::string& output, const bb::Block& dst,
+             const std::string& input) {
+            RunClaim::require_idle(d, "connect blocks");
+            d.connect(src, output, dst, input);
+          },
+          py::arg("src"), py::arg("output"), py::arg("dst"), py::arg("input"))
       .def("contains", &bb::Diagram::contains, py::arg("block"))
       .def("check_connected", &bb::Diagram::check_connected)
       .def("execution_order", [](const bb::Diagram& d) {
@@ -147,12 +188,15 @@ void bind_engine(py::module_& m) {
       .def(py::init<const bb::Diagram&, double, bool>(), py::arg("diagram"), py::arg("dt"),
            py::arg("flush_denormals") = true, py::keep_alive<1, 2>())
       .def("log_output", [](PyEngine& e, const bb::Block& b, const std::string& port, const std::string& name) {
+        e.require_idle("add a log channel");
         e.engine.log_output(b, port, name);
       })
       .def("log_input", [](PyEngine& e, const bb::Block& b, const std::string& port, const std::string& name) {
+        e.require_idle("add a log channel");
         e.engine.log_input(b, port, name);
       })
       .def("log_probe", [](PyEngine& e, const bb::Block& b, const std::string& probe, const std::string& name) {
+        e.require_idle("add a log channel");
         e.engine.log_probe(b, probe, name);
       })
       .def_property_readonly("has_python_blocks", [](const PyEngine& e) { return e.has_python_blocks; })

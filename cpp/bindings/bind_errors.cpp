@@ -2,6 +2,9 @@
 
 #include <cstdio>
 
+#include "python_block.hpp"
+#include "run_claim.hpp"
+
 namespace bbpy {
 
 namespace {
@@ -9,6 +12,9 @@ PyObject* g_diagram_error = nullptr;
 PyObject* g_parameter_error = nullptr;
 PyObject* g_block_error = nullptr;
 PyObject* g_non_finite_error = nullptr;
+PyObject* g_simulation_error = nullptr;
+PyObject* g_busy_error = nullptr;
+PyObject* g_context_expired_error = nullptr;
 
 PyObject* new_exception(py::module_& m, const char* name, PyObject* base, const char* doc) {
   const std::string qualified = std::string("blockbridge.") + name;
@@ -64,6 +70,16 @@ void bind_errors(py::module_& m) {
                                 "A C++ block failed during a run; .block, .callback and .time say where.");
   g_non_finite_error = new_exception(m, "NonFiniteSignalError", g_block_error,
                                      "A signal that must be finite (e.g. the plant's force) was NaN or inf.");
+  g_simulation_error = new_exception(m, "SimulationError", PyExc_RuntimeError,
+                                     "A simulation was used in a way its runs cannot allow; see "
+                                     "SimulationBusyError and ContextExpiredError.");
+  g_busy_error = new_exception(m, "SimulationBusyError", g_simulation_error,
+                               "run() (or a change to the diagram) was refused because the simulation is "
+                               "running: called from inside one of its callbacks or from another thread. "
+                               "The running run is not disturbed.");
+  g_context_expired_error = new_exception(m, "ContextExpiredError", g_simulation_error,
+                                          "A block's ctx was used after its run ended; ctx is valid only "
+                                          "inside the callbacks of the run that passed it.");
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -77,6 +93,10 @@ void bind_errors(py::module_& m) {
       PyErr_SetString(g_diagram_error, e.what());
     } catch (const bb::ParameterError& e) {
       PyErr_SetString(g_parameter_error, e.what());
+    } catch (const SimulationBusy& e) {
+      PyErr_SetString(g_busy_error, e.what());
+    } catch (const ContextExpired& e) {
+      PyErr_SetString(g_context_expired_error, e.what());
     }
   });
 }

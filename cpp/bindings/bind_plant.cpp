@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <iterator>
 #include <map>
 #include <limits>
@@ -12,7 +13,9 @@
 #include "bb/cartpole_linearize.hpp"
 #include "bb/denormals.hpp"
 #include "bb/errors.hpp"
+#include "arg_convert.hpp"
 #include "bind_engine.hpp"
+#include "loose_arg.hpp"
 
 namespace bbpy {
 
@@ -65,60 +68,173 @@ py::dict params_dict(const bb::CartPoleParams& p) {
   return d;
 }
 
-// Plant options from keyword arguments: unknown keys and wrong types are
-// errors that name the key.
-bb::CartPoleOptions options_from_kwargs(const std::string& owner, const py::kwargs& kw, std::string& name) {
-  bb::CartPoleOptions o;
-  auto number = [&](const std::string& key, const py::handle& value) {
-    try {
-      return value.cast<double>();
-    } catch (const py::cast_error&) {
-      throw bb::ParameterError(owner, key, "must be a number, got " + std::string(py::str(py::type::of(value).attr("__name__"))));
-    }
+// The plant's numeric keywords, in signature order: the one list the
+// bindings, their signatures and their docstrings are made from. Defaults
+// are read from bb::CartPoleOptions{}, never written here.
+struct NumberKeyword {
+  const char* key;
+  double& (*field)(bb::CartPoleOptions&);
+  const char* meaning;
+};
+const NumberKeyword kNumbers[] = {
+    {"M", [](bb::CartPoleOptions& o) -> double& { return o.params.M; }, "cart mass, kg"},
+    {"m", [](bb::CartPoleOptions& o) -> double& { return o.params.m; }, "pendulum mass, kg"},
+    {"b", [](bb::CartPoleOptions& o) -> double& { return o.params.b; }, "cart viscous friction, N/(m/s)"},
+    {"l", [](bb::CartPoleOptions& o) -> double& { return o.params.l; },
+     "pivot to pendulum centre of mass, m (the tip is 2 l from the pivot)"},
+    {"I", [](bb::CartPoleOptions& o) -> double& { return o.params.I; },
+     "pendulum inertia about its centre of mass, kg m^2"},
+    {"g", [](bb::CartPoleOptions& o) -> double& { return o.params.g; }, "gravity, m/s^2"},
+    {"dt", [](bb::CartPoleOptions& o) -> double& { return o.dt; },
+     "plant period, s: one physics advance per hit (a whole multiple of the simulation's dt)"},
+    {"force_limit", [](bb::CartPoleOptions& o) -> double& { return o.force_limit; },
+     "|force| is clamped to this, N (inf: no clamp)"},
+    {"track_limit", [](bb::CartPoleOptions& o) -> double& { return o.track_limit; },
+     "the run stops (a stop condition) once |x| exceeds this, m"},
+    {"phi_limit", [](bb::CartPoleOptions& o) -> double& { return o.phi_limit; },
+     "the run stops once |phi| exceeds this, rad"},
+    {"x0", [](bb::CartPoleOptions& o) -> double& { return o.initial.x; }, "initial cart position, m"},
+    {"x_dot0", [](bb::CartPoleOptions& o) -> double& { return o.initial.x_dot; }, "initial cart velocity, m/s"},
+    {"phi0", [](bb::CartPoleOptions& o) -> double& { return o.initial.phi; },
+     "initial angle, rad (0 upright, > 0 leaning towards -x)"},
+    {"phi_dot0", [](bb::CartPoleOptions& o) -> double& { return o.initial.phi_dot; },
+     "initial angular velocity, rad/s"},
+};
+constexpr std::size_t kNumberCount = std::size(kNumbers);
+constexpr long long kMaxSubsteps = 1000000;
+
+using Num = Loose<AsFloat>;
+
+// Every keyword's name, for the message about one that is not.
+std::string known_keywords() {
+  std::string out;
+  for (const NumberKeyword& k : kNumbers) out += std::string(out.empty() ? "" : ", ") + k.key;
+  return out + ", substeps, sensors, seed, disturbances, name";
+}
+
+std::string format_number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+// The keyword section of a plant class's docstring, defaults formatted
+// from bb::CartPoleOptions{}.
+std::string keywords_doc(const std::string& default_name) {
+  bb::CartPoleOptions d;
+  std::string doc = "Keywords (all optional, keyword-only; any other keyword is a ParameterError naming it):\n";
+  auto line = [&doc](const std::string& key, const std::string& value, const std::string& meaning) {
+    std::string head = "  " + key + " = " + value;
+    if (head.size() < 22) head.resize(22, ' ');
+    doc += head + "  " + meaning + "\n";
   };
-  double* numbers[] = {&o.params.M, &o.params.m, &o.params.b, &o.params.l, &o.params.I, &o.params.g, &o.dt,
-                       &o.force_limit, &o.track_limit, &o.phi_limit, &o.initial.x, &o.initial.x_dot,
-                       &o.initial.phi, &o.initial.phi_dot};
-  const char* number_keys[] = {"M", "m", "b", "l", "I", "g", "dt", "force_limit", "track_limit", "phi_limit",
-                               "x0", "x_dot0", "phi0", "phi_dot0"};
-  for (const auto& item : kw) {
-    const std::string key = py::str(item.first);
-    const py::handle value = item.second;
-    bool done = false;
-    for (std::size_t i = 0; i < std::size(number_keys) && !done; ++i) {
-      if (key == number_keys[i]) {
-        *numbers[i] = number(key, value);
-        done = true;
-      }
-    }
-    if (done) continue;
-    if (key == "substeps") {
-      const double v = number(key, value);
-      if (v != std::floor(v) || v < 1 || v > 1e6) throw bb::ParameterError(owner, key, v, "a whole number >= 1");
-      o.substeps = static_cast<int>(v);
-    } else if (key == "seed") {
-      o.seed = value.cast<std::uint64_t>();
-    } else if (key == "name") {
-      name = value.cast<std::string>();
-    } else if (key == "disturbances") {
-      o.disturbances = value.cast<std::vector<bb::Disturbance>>();
-    } else if (key == "sensors") {
-      for (const auto& [sensor_key, sensor] : value.cast<std::map<std::string, bb::SensorModel>>()) {
-        std::size_t i = 0;
-        while (i < 4 && sensor_key != kSensorNames[i]) ++i;
-        if (i == 4) {
-          throw bb::ParameterError(owner, "sensors", "'" + sensor_key + "' is not an output (x, x_dot, phi, phi_dot)");
-        }
-        o.sensors[i] = sensor;
-      }
-    } else {
-      throw bb::ParameterError(owner, key,
-                               "is not a parameter (known: M, m, b, l, I, g, dt, substeps, force_limit, "
-                               "track_limit, phi_limit, x0, x_dot0, phi0, phi_dot0, sensors, seed, "
-                               "disturbances, name)");
+  for (std::size_t i = 0; i < kNumberCount; ++i) {
+    line(kNumbers[i].key, format_number(kNumbers[i].field(d)), kNumbers[i].meaning);
+    if (std::string(kNumbers[i].key) == "dt") {
+      line("substeps", std::to_string(d.substeps),
+           "integration steps per plant period (ODE world steps; RK4 steps in the nonlinear model)");
     }
   }
-  return o;
+  line("sensors", "None",
+       "output name ('x', 'x_dot', 'phi', 'phi_dot') -> bb.Sensor(noise_std, quantum); outputs not named are "
+       "exact");
+  line("seed", std::to_string(d.seed), "sensor-noise seed, an integer in [0, 2**64)");
+  line("disturbances", "None",
+       "a list of bb.Disturbance (bb.impulse, bb.force_step): forces along +x on the cart or at the pendulum "
+       "tip, 2 l from the pivot");
+  line("name", "'" + default_name + "'", "the block's name in its simulation");
+  return doc;
+}
+
+const char* const kPortsDoc =
+    "Ports: input 'force' (width 1, N on the cart; NaN/inf is an error; clamped to force_limit); outputs "
+    "'x' (m), 'x_dot' (m/s), 'phi' (rad), 'phi_dot' (rad/s), each width 1, after the sensor model; probe "
+    "'force_applied' (N, what the step applied). Not direct feedthrough. phi = 0 upright, phi > 0 leaning "
+    "towards -x.";
+
+std::vector<bb::Disturbance> disturbances_from(const std::string& owner, const py::handle& value) {
+  std::vector<bb::Disturbance> out;
+  if (value.is_none()) return out;
+  static const char* const kExpected = "a list of bb.Disturbance (made with bb.impulse / bb.force_step)";
+  if (!py::isinstance<py::sequence>(value) || PyUnicode_Check(value.ptr()) != 0) {
+    reject(owner, "disturbances", value, kExpected);
+  }
+  const py::sequence items = py::reinterpret_borrow<py::sequence>(value);
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const py::object item = items[i];
+    if (!py::isinstance<bb::Disturbance>(item)) {
+      reject(owner, "disturbances[" + std::to_string(i) + "]", item,
+             "a bb.Disturbance (made with bb.impulse / bb.force_step)");
+    }
+    out.push_back(item.cast<bb::Disturbance>());
+  }
+  return out;
+}
+
+void sensors_into(const std::string& owner, const py::handle& value, bb::CartPoleOptions& o) {
+  if (value.is_none()) return;
+  static const char* const kExpected = "a dict of output name ('x', 'x_dot', 'phi', 'phi_dot') -> bb.Sensor";
+  if (!py::hasattr(value, "items") || PyUnicode_Check(value.ptr()) != 0) reject(owner, "sensors", value, kExpected);
+  for (const py::handle pair : value.attr("items")()) {
+    const py::tuple kv = py::reinterpret_borrow<py::tuple>(pair);
+    const py::object key = kv[0];
+    const py::object sensor = kv[1];
+    std::size_t i = 0;
+    const std::string name = PyUnicode_Check(key.ptr()) != 0 ? key.cast<std::string>() : std::string();
+    while (i < 4 && name != kSensorNames[i]) ++i;
+    if (i == 4) {
+      throw bb::ParameterError(owner, "sensors",
+                               std::string(py::repr(key)) + " is not an output (x, x_dot, phi, phi_dot)");
+    }
+    if (!py::isinstance<bb::SensorModel>(sensor)) {
+      reject(owner, "sensors['" + name + "']", sensor, "a bb.Sensor(noise_std, quantum)");
+    }
+    o.sensors[i] = sensor.cast<bb::SensorModel>();
+  }
+}
+
+template <class... Lead>
+struct Leading {};
+
+// Defines `cls`'s constructor with the plant keywords: real keyword-only
+// arguments (so help() lists them with their defaults), converted with
+// errors naming the keyword. `make(lead..., options, name)` builds the plant;
+// `Lead...` are positional arguments before the keywords (`lead_args` their
+// py::arg).
+template <class Class, class Make, class... Lead, class... LeadArgs>
+void def_plant_init(Class& cls, const std::string& owner, const char* default_name, Make make, Leading<Lead...>,
+                    const std::string& doc, LeadArgs... lead_args) {
+  static_assert(kNumberCount == 14, "the constructor below takes one argument per entry of kNumbers, in order");
+  bb::CartPoleOptions d;
+  auto number_arg = [&d](std::size_t i) { return py::arg(kNumbers[i].key) = kNumbers[i].field(d); };
+  cls.def(py::init([owner, make](Lead... lead, Num M, Num m, Num b, Num l, Num I, Num g, Num dt,
+                                 Loose<AsInt> substeps, Num force_limit, Num track_limit, Num phi_limit, Num x0,
+                                 Num x_dot0, Num phi0, Num phi_dot0, Loose<AsSensors> sensors, Loose<AsInt> seed,
+                                 Loose<AsDisturbances> disturbances, Loose<AsStr> name, const py::kwargs& extra) {
+            for (const auto& item : extra) {
+              throw bb::ParameterError(owner, py::str(item.first),
+                                       "is not a parameter (known: " + known_keywords() + ")");
+            }
+            bb::CartPoleOptions o;
+            const py::object numbers[kNumberCount] = {M.object,           m.object,           b.object,
+                                                      l.object,           I.object,           g.object,
+                                                      dt.object,          force_limit.object, track_limit.object,
+                                                      phi_limit.object,   x0.object,          x_dot0.object,
+                                                      phi0.object,        phi_dot0.object};
+            for (std::size_t i = 0; i < kNumberCount; ++i) {
+              kNumbers[i].field(o) = to_number(owner, kNumbers[i].key, numbers[i]);
+            }
+            o.substeps = static_cast<int>(to_whole(owner, "substeps", substeps.object, 1, kMaxSubsteps));
+            sensors_into(owner, sensors.object, o);
+            o.seed = to_uint64(owner, "seed", seed.object);
+            o.disturbances = disturbances_from(owner, disturbances.object);
+            return make(std::move(lead)..., o, to_str(owner, "name", name.object));
+          }),
+          lead_args..., py::kw_only(), number_arg(0), number_arg(1), number_arg(2), number_arg(3), number_arg(4),
+          number_arg(5), number_arg(6), py::arg("substeps") = d.substeps, number_arg(7), number_arg(8),
+          number_arg(9), number_arg(10), number_arg(11), number_arg(12), number_arg(13),
+          py::arg("sensors") = py::none(), py::arg("seed") = d.seed, py::arg("disturbances") = py::none(),
+          py::arg("name") = default_name, doc.c_str());
 }
 }  // namespace
 
@@ -161,38 +277,60 @@ void bind_plant(py::module_& m) {
       .def("state", [](const bb::CartPoleShell& p) { return state_tuple(p.state()); },
            "The true physics state (x, x_dot, phi, phi_dot), no sensor model.")
       .def("set_state", [](bb::CartPoleShell& p, const std::vector<double>& s) { p.set_state(state_from(s)); },
-           py::arg("state"));
+           py::arg("state"),
+           "Sets the true physics state (x m, x_dot m/s, phi rad, phi_dot rad/s), e.g. before step(). A run "
+           "starts from x0, x_dot0, phi0, phi_dot0 whatever was set here.");
 
-  py::class_<bb::CartPole, bb::CartPoleShell, std::shared_ptr<bb::CartPole>>(
-      m, "CartPole", "The cart-pole on ODE: a cart on a slider, a pendulum on a hinge, friction b on the cart.")
-      .def(py::init([](const py::kwargs& kw) {
-        std::string name = "plant";
-        const bb::CartPoleOptions o = options_from_kwargs("CartPole", kw, name);
-        return std::make_shared<bb::CartPole>(o, name);
-      }))
-      .def("step", &bb::CartPole::step, py::arg("force"),
-           "One plant step with this cart force, outside any diagram (no sensors, limits or disturbances).")
-      .def("energy", &bb::CartPole::energy)
-      .def("momentum_x", &bb::CartPole::momentum_x);
-
-  py::class_<bb::CartPoleNonlinearModel, bb::CartPoleShell, std::shared_ptr<bb::CartPoleNonlinearModel>>(
-      m, "CartPoleNonlinearModel", "The nonlinear equations of motion (RK4 at dt/substeps), as a plant block.")
-      .def(py::init([](const py::kwargs& kw) {
-        std::string name = "nonlinear_model";
-        const bb::CartPoleOptions o = options_from_kwargs("CartPoleNonlinearModel", kw, name);
-        return std::make_shared<bb::CartPoleNonlinearModel>(o, name);
-      }));
-
-  py::class_<bb::CartPoleLinearModel, bb::CartPoleShell, std::shared_ptr<bb::CartPoleLinearModel>>(
-      m, "CartPoleLinearModel",
-      "The linear model as a plant block: x[k+1] = ad x + bd [cart_force; tip_force] (ZOH-discretized).")
-      .def(py::init([](const bb::CartPoleLinearModel::Matrix4& ad, const bb::CartPoleLinearModel::Input4x2& bd,
-                       const py::kwargs& kw) {
-             std::string name = "linear_model";
-             const bb::CartPoleOptions o = options_from_kwargs("CartPoleLinearModel", kw, name);
-             return std::make_shared<bb::CartPoleLinearModel>(ad, bd, o, name);
-           }),
-           py::arg("ad"), py::arg("bd"));
+  {
+    py::class_<bb::CartPole, bb::CartPoleShell, std::shared_ptr<bb::CartPole>> cls(
+        m, "CartPole",
+        (std::string("The cart-pole on ODE: a cart on a slider along x, a pendulum on a hinge, viscous "
+                     "friction b on the cart.\n\n") +
+         kPortsDoc)
+            .c_str());
+    def_plant_init(
+        cls, "CartPole", "plant",
+        [](const bb::CartPoleOptions& o, const std::string& name) { return std::make_shared<bb::CartPole>(o, name); },
+        Leading<>{}, keywords_doc("plant"));
+    cls.def("step", &bb::CartPole::step, py::arg("force"),
+            "Advances the physics by one plant period dt (substeps ODE steps) with `force` N on the cart, "
+            "outside any diagram: no sensors, force limit, disturbances or stop conditions. Read the result "
+            "with state().")
+        .def("energy", &bb::CartPole::energy,
+             "Kinetic + potential energy of cart and pendulum, J (potential zero at the pivot height).")
+        .def("momentum_x", &bb::CartPole::momentum_x, "Total x momentum of cart and pendulum, kg m/s.");
+  }
+  {
+    py::class_<bb::CartPoleNonlinearModel, bb::CartPoleShell, std::shared_ptr<bb::CartPoleNonlinearModel>> cls(
+        m, "CartPoleNonlinearModel",
+        (std::string("The nonlinear equations of motion (RK4, substeps steps per dt) as a plant block, with "
+                     "bb.CartPole's ports, sensors, disturbances and limits.\n\n") +
+         kPortsDoc)
+            .c_str());
+    def_plant_init(
+        cls, "CartPoleNonlinearModel", "nonlinear_model",
+        [](const bb::CartPoleOptions& o, const std::string& name) {
+          return std::make_shared<bb::CartPoleNonlinearModel>(o, name);
+        },
+        Leading<>{}, keywords_doc("nonlinear_model"));
+  }
+  {
+    py::class_<bb::CartPoleLinearModel, bb::CartPoleShell, std::shared_ptr<bb::CartPoleLinearModel>> cls(
+        m, "CartPoleLinearModel",
+        (std::string("The linear model as a plant block: x[k+1] = ad x + bd [cart_force; tip_force] "
+                     "(ZOH-discretized at dt; state x, x_dot, phi, phi_dot), with bb.CartPole's ports, sensors, "
+                     "disturbances and limits. blockbridge.models.linear_plant makes one from parameters.\n\n") +
+         kPortsDoc)
+            .c_str());
+    def_plant_init(
+        cls, "CartPoleLinearModel", "linear_model",
+        [](bb::CartPoleLinearModel::Matrix4 ad, bb::CartPoleLinearModel::Input4x2 bd, const bb::CartPoleOptions& o,
+           const std::string& name) { return std::make_shared<bb::CartPoleLinearModel>(ad, bd, o, name); },
+        Leading<bb::CartPoleLinearModel::Matrix4, bb::CartPoleLinearModel::Input4x2>{},
+        "ad: 4x4 discrete state matrix; bd: 4x2 discrete input matrix (columns: cart force, tip force).\n\n" +
+            keywords_doc("linear_model"),
+        py::arg("ad"), py::arg("bd"));
+  }
 
   m.def(
       "linearize_numerically",

@@ -22,9 +22,19 @@ PythonBlock::PythonBlock(py::object impl, std::string name, const std::vector<Po
   terminate_fn_ = callback("terminate");
 }
 
+bb::Context& PyContext::live() const {
+  if (ctx == nullptr) {
+    throw ContextExpired("the ctx of block '" + block +
+                         "' was used after its run ended; ctx is valid only inside the callbacks of the run "
+                         "that passed it (copy what you need, e.g. t = ctx.t, inside the callback)");
+  }
+  return *ctx;
+}
+
 PythonBlock::~PythonBlock() {
   // The diagram may be destroyed from any thread; Python references need the GIL.
   py::gil_scoped_acquire gil;
+  expire_context();
   ctx_object_ = py::object();
   u_ = y_ = py::object();
   initialize_fn_ = outputs_fn_ = update_fn_ = terminate_fn_ = py::object();
@@ -49,14 +59,26 @@ void PythonBlock::call(const py::object& fn, PyObject* a, PyObject* b, PyObject*
   Py_DECREF(result);
 }
 
+void PythonBlock::expire_context() {
+  if (py_ctx_ != nullptr) py_ctx_->ctx = nullptr;
+}
+
 void PythonBlock::initialize(bb::Context& ctx) {
+  expire_context();  // a ctx kept from an earlier run stays expired
   py::dict params;
   for (const auto& [key, value] : parameters()) params[py::str(key)] = py::array_t<double>(value.size(), value.data());
   auto state = view_of(bb::Span<const double>(ctx.state().data(), ctx.state().size()), ctx.buffer_owner(), true);
-  ctx_object_ = py::cast(PyContext{&ctx, state, params});
+  ctx_object_ = py::cast(PyContext{&ctx, state, params, name()});
   py_ctx_ = ctx_object_.cast<PyContext*>();
   views_ready_ = false;
-  if (!initialize_fn_.is_none()) call(initialize_fn_, ctx_object_.ptr(), nullptr, nullptr, 2);
+  if (initialize_fn_.is_none()) return;
+  try {
+    call(initialize_fn_, ctx_object_.ptr(), nullptr, nullptr, 2);
+  } catch (...) {
+    // A block whose initialize failed gets no terminate: its run ends here.
+    expire_context();
+    throw;
+  }
 }
 
 void PythonBlock::build_views(bb::Context& ctx, const bb::Inputs& u, const bb::Outputs& y) {
@@ -97,6 +119,11 @@ void PythonBlock::update(bb::Context& ctx, const bb::Inputs& /*u*/) {
 }
 
 void PythonBlock::terminate(bb::Context& /*ctx*/) {
+  // The run ends with this callback, whether or not it raises.
+  struct ExpireOnExit {
+    PythonBlock& block;
+    ~ExpireOnExit() { block.expire_context(); }
+  } expire{*this};
   if (!terminate_fn_.is_none()) call(terminate_fn_, ctx_object_.ptr(), nullptr, nullptr, 2);
 }
 

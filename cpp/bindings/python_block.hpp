@@ -9,6 +9,7 @@
 
 #include <pybind11/pybind11.h>
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -24,11 +25,24 @@ struct PortSpec {
   bool direct_feedthrough;
 };
 
-// What Python sees as `ctx`.
+// Raised as blockbridge.ContextExpiredError.
+class ContextExpired : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// What Python sees as `ctx`. It points into the engine of one run; when that
+// run ends (terminate returned, or initialize failed) the block expires it,
+// so a ctx kept past its run raises ContextExpired instead of reaching into
+// an engine that is gone or belongs to another run.
 struct PyContext {
-  bb::Context* ctx = nullptr;
-  py::object state;   // float64 view of the discrete state
-  py::object params;  // dict name -> float64 array (copies)
+  bb::Context* ctx = nullptr;  // null once expired
+  py::object state;            // float64 view of the discrete state
+  py::object params;           // dict name -> float64 array (copies)
+  std::string block;           // for the message
+
+  // The live context; throws ContextExpired naming the block once expired.
+  bb::Context& live() const;
 };
 
 class PythonBlock : public bb::Block {
@@ -51,6 +65,8 @@ class PythonBlock : public bb::Block {
   void build_views(bb::Context& ctx, const bb::Inputs& u, const bb::Outputs& y);
   void call(const py::object& fn, PyObject* a, PyObject* b, PyObject* c, std::size_t nargs);
   [[noreturn]] void report_non_finite(const bb::Context& ctx, std::size_t port, double value) const;
+  // Ends the current ctx's validity (see PyContext).
+  void expire_context();
 
   py::object impl_;
   py::object port_map_type_;

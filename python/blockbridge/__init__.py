@@ -17,6 +17,7 @@ from ._core import (
     BlockError,
     CartPole,
     Context,
+    ContextExpiredError,
     DiagramError,
     Disturbance,
     NativeBlock,
@@ -24,6 +25,8 @@ from ._core import (
     ParameterError,
     PortRef,
     Sensor,
+    SimulationBusyError,
+    SimulationError,
     linearize_numerically,
 )
 from .block import Block
@@ -43,6 +46,7 @@ __all__ = [
     "CartPole",
     "Comparison",
     "Context",
+    "ContextExpiredError",
     "DiagramError",
     "Disturbance",
     "NativeBlock",
@@ -52,6 +56,8 @@ __all__ = [
     "Result",
     "Sensor",
     "Simulation",
+    "SimulationBusyError",
+    "SimulationError",
     "__version__",
     "blocks",
     "compare",

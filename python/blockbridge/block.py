@@ -6,6 +6,8 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from . import _core
 from ._core import DiagramError, ParameterError
 
@@ -19,6 +21,21 @@ def _noop(fn: Any) -> Any:
     """Marks a base-class callback as a no-op the engine may skip calling."""
     fn._bb_noop = True
     return fn
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float | np.number) and not isinstance(value, bool)
+
+
+def _numbers(spec: object, where: str, expected: str) -> list[float]:
+    """Floats from a sequence of numbers; else a ParameterError naming `where`."""
+    if isinstance(spec, str | bytes | Mapping) or not isinstance(spec, Iterable):
+        raise ParameterError(f"{where} = {spec!r} is not valid: expected {expected}")
+    values = list(spec)
+    for i, value in enumerate(values):
+        if not _is_number(value):
+            raise ParameterError(f"{where}[{i}] = {value!r} is not valid: expected a number")
+    return [float(v) for v in values]
 
 
 def _snake_case(name: str) -> str:
@@ -52,9 +69,12 @@ class Block:
         direct_feedthrough: whether ``outputs`` reads the inputs (True, the
             default), False, or the names of the inputs it reads. Inputs not
             read in ``outputs`` break algebraic loops.
-        state: initial discrete state (``ctx.state``, reset every run), or
-            its size (zeros).
-        params: name -> value(s), read as ``ctx.params[name]``.
+        state: the initial discrete state: a flat sequence of numbers, e.g.
+            ``[0.0, 1.0]``, or an int n for n zeros. ``ctx.state`` is a
+            float64 array of that length, writable in the callbacks and reset
+            to these values at the start of every run.
+        params: name -> a number or a sequence of numbers, read in the
+            callbacks as ``ctx.params[name]`` (a float64 array).
         name: unique in its simulation; default: the class name in snake_case.
     """
 
@@ -189,16 +209,30 @@ class Block:
     def _initial_state(self, spec: Sequence[float] | int | None) -> list[float]:
         if spec is None:
             return []
-        if isinstance(spec, int):
+        if isinstance(spec, int) and not isinstance(spec, bool):
             if spec < 0:
                 raise ParameterError(f"block {self._name!r}: state size {spec} is negative")
             return [0.0] * spec
-        return [float(v) for v in spec]
+        return _numbers(
+            spec, f"block {self._name!r}: state",
+            "a sequence of numbers (the initial ctx.state) or a size (that many zeros)",
+        )
 
     def _parameters(self, spec: Mapping[str, float | Sequence[float]] | None) -> dict[str, list[float]]:
+        if spec is None:
+            return {}
+        if not isinstance(spec, Mapping):
+            raise ParameterError(
+                f"block {self._name!r}: params = {spec!r} is not valid: expected a mapping of "
+                "name -> number or sequence of numbers"
+            )
         out: dict[str, list[float]] = {}
-        for key, value in (spec or {}).items():
-            out[key] = [float(value)] if isinstance(value, int | float) else [float(v) for v in value]
+        for key, value in spec.items():
+            where = f"block {self._name!r}: params[{key!r}]"
+            if not isinstance(key, str):
+                raise ParameterError(f"{where}: parameter names must be strings")
+            expected = "a number or a sequence of numbers"
+            out[key] = _numbers([value] if _is_number(value) else value, where, expected)
         return out
 
     def __repr__(self) -> str:

@@ -101,6 +101,21 @@ TEST(Engine, DurationIncludesBothEnds) {
   EXPECT_DOUBLE_EQ(engine.log().time().back(), 0.01);
 }
 
+TEST(Engine, DurationsBeyondTwoToThe53StepsAreRefusedNotOverflowed) {
+  Chain c;
+  bb::Engine engine(c.diagram, {1e-3});
+  EXPECT_EQ(engine.steps_for(9.0e12), 9000000000000001);
+  // 1e16 s at 1 ms is 1e19 steps: past int64, it used to come back negative.
+  for (double duration : {1e16, 9.3e15, 1e300}) {
+    try {
+      const std::int64_t steps = engine.steps_for(duration);
+      ADD_FAILURE() << duration << " s gave " << steps << " steps";
+    } catch (const bb::ParameterError& e) {
+      EXPECT_NE(std::string(e.what()).find("at most 2**53 steps"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Engine, StopConditionEndsAfterTheStepAndTerminates) {
   Journal j;
   bb::Diagram d;

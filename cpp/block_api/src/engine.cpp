@@ -152,7 +152,18 @@ std::int64_t Engine::steps_for(double duration) const {
   if (!(std::isfinite(duration) && duration >= 0.0)) {
     throw ParameterError("run", "duration", duration, "a finite value >= 0 (seconds)");
   }
-  return static_cast<std::int64_t>(std::round(duration / options_.dt)) + 1;
+  // Step k runs at t = k * dt, exact only while k is a whole double (< 2**53);
+  // far past any run the log could hold, and far inside int64 (a longer
+  // duration used to overflow it into a negative step count).
+  constexpr double kMaxSteps = 9007199254740992.0;  // 2**53
+  const double steps = std::round(duration / options_.dt) + 1.0;
+  if (!(steps <= kMaxSteps)) {
+    std::ostringstream expected;
+    expected << "at most 2**53 steps: duration <= " << (kMaxSteps - 1.0) * options_.dt << " s at dt = " << options_.dt
+             << " s";
+    throw ParameterError("run", "duration", duration, expected.str());
+  }
+  return static_cast<std::int64_t>(steps);
 }
 
 RunResult Engine::run(double duration, StepMonitor* monitor) { return run_steps(steps_for(duration), monitor); }

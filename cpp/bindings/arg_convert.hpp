@@ -1,0 +1,30 @@
+// Conversions of Python arguments whose failures name the parameter.
+//
+// Each throws bb::ParameterError "<owner>: parameter '<key>': got <repr>
+// (<type>); expected <what>", which Python sees as blockbridge.ParameterError.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+#include <cstdint>
+#include <string>
+
+namespace bbpy {
+
+// "<repr> (<type>)", the repr cut to a readable length.
+std::string describe(const pybind11::handle& value);
+
+[[noreturn]] void reject(const std::string& owner, const std::string& key, const pybind11::handle& value,
+                         const std::string& expected);
+
+// A real number: int, float or anything with __float__/__index__ (numpy
+// scalars); not a str, bytes or bool.
+double to_number(const std::string& owner, const std::string& key, const pybind11::handle& value);
+// An integer (int, numpy integer; not a float or bool) in [0, 2**64).
+std::uint64_t to_uint64(const std::string& owner, const std::string& key, const pybind11::handle& value);
+// A whole number in [lo, hi]: an int, or a float with no fraction.
+long long to_whole(const std::string& owner, const std::string& key, const pybind11::handle& value, long long lo,
+                   long long hi);
+std::string to_str(const std::string& owner, const std::string& key, const pybind11::handle& value);
+
+}  // namespace bbpy
