@@ -333,6 +333,20 @@ void bind_plant(py::module_& m) {
   }
 
   m.def(
+      "plant_defaults",
+      [] {
+        bb::CartPoleOptions d;
+        py::dict out;
+        for (const NumberKeyword& k : kNumbers) out[k.key] = k.field(d);
+        out["substeps"] = d.substeps;
+        out["seed"] = d.seed;
+        out["sensors"] = py::none();
+        out["disturbances"] = py::none();
+        return out;
+      },
+      "The cart-pole plants' keyword defaults (bb::CartPoleOptions{}), without name: keyword -> value.");
+
+  m.def(
       "linearize_numerically",
       [](const std::map<std::string, double>& params, const std::vector<double>& op, double force, double eps,
          double h) {

@@ -1,10 +1,11 @@
 """Type stubs for blockbridge._core, the pybind11 extension."""
 
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 import numpy.typing as npt
+from typing_extensions import Unpack
 
 class DiagramError(ValueError): ...
 class ParameterError(ValueError): ...
@@ -15,6 +16,9 @@ class BlockError(RuntimeError):
     time: float
 
 class NonFiniteSignalError(BlockError): ...
+class SimulationError(RuntimeError): ...
+class SimulationBusyError(SimulationError): ...
+class ContextExpiredError(SimulationError): ...
 
 class PortRef:
     def __init__(self, block: Any, port: str, is_output: bool) -> None: ...
@@ -129,40 +133,43 @@ class CartPoleBase(NativeBlock):
     def state(self) -> tuple[float, float, float, float]: ...
     def set_state(self, state: Sequence[float]) -> None: ...
 
+class PlantOptions(TypedDict, total=False):
+    """The keywords every cart-pole plant takes; defaults: help(bb.CartPole)."""
+
+    M: float
+    m: float
+    b: float
+    l: float
+    I: float
+    g: float
+    dt: float
+    substeps: int
+    force_limit: float
+    track_limit: float
+    phi_limit: float
+    x0: float
+    x_dot0: float
+    phi0: float
+    phi_dot0: float
+    sensors: Mapping[str, Sensor] | None
+    seed: int
+    disturbances: Sequence[Disturbance] | None
+    name: str
+
+def plant_defaults() -> dict[str, Any]: ...
+
 class CartPole(CartPoleBase):
-    def __init__(
-        self,
-        *,
-        M: float = 0.5,
-        m: float = 0.2,
-        b: float = 0.1,
-        l: float = 0.3,
-        I: float = 0.006,
-        g: float = 9.8,
-        dt: float = 0.001,
-        substeps: int = 1,
-        force_limit: float = ...,
-        track_limit: float = ...,
-        phi_limit: float = ...,
-        x0: float = 0.0,
-        x_dot0: float = 0.0,
-        phi0: float = 0.0,
-        phi_dot0: float = 0.0,
-        sensors: Mapping[str, Sensor] = ...,
-        seed: int = 0,
-        disturbances: Sequence[Disturbance] = ...,
-        name: str = "plant",
-    ) -> None: ...
+    def __init__(self, **options: Unpack[PlantOptions]) -> None: ...
     def step(self, force: float) -> None: ...
     def energy(self) -> float: ...
     def momentum_x(self) -> float: ...
 
 class CartPoleNonlinearModel(CartPoleBase):
-    def __init__(self, **options: Any) -> None: ...
+    def __init__(self, **options: Unpack[PlantOptions]) -> None: ...
 
 class CartPoleLinearModel(CartPoleBase):
     def __init__(
-        self, ad: Sequence[Sequence[float]], bd: Sequence[Sequence[float]], **options: Any
+        self, ad: Sequence[Sequence[float]], bd: Sequence[Sequence[float]], **options: Unpack[PlantOptions]
     ) -> None: ...
 
 def linearize_numerically(

@@ -214,7 +214,8 @@ class Block:
                 raise ParameterError(f"block {self._name!r}: state size {spec} is negative")
             return [0.0] * spec
         return _numbers(
-            spec, f"block {self._name!r}: state",
+            spec,
+            f"block {self._name!r}: state",
             "a sequence of numbers (the initial ctx.state) or a size (that many zeros)",
         )
 

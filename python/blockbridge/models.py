@@ -17,15 +17,20 @@ and about the upright, with p = I (M + m) + M m l^2 (ERRATA.md, item 2),
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import control
 import numpy as np
 
 from . import _core
 from ._core import ParameterError
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
+    from ._core import PlantOptions
 
 STATE_NAMES = ("x", "x_dot", "phi", "phi_dot")
 MEASURED = ("x", "phi")
@@ -188,28 +193,52 @@ def tip_force_input(params: ParamsLike = None) -> np.ndarray:
     return np.array([[0.0], [ax], [0.0], [aphi]])
 
 
-def linear_plant(params: ParamsLike = None, **options: Any) -> _core.CartPoleLinearModel:
+def linear_plant(params: ParamsLike = None, **options: Unpack[PlantOptions]) -> _core.CartPoleLinearModel:
     """The linear model as a plant block with bb.CartPole's ports, sensors,
     disturbances and limits; discretized exactly (ZOH) at ``dt``.
 
-    Options are bb.CartPole's (dt, phi0, force_limit, disturbances, ...).
+    ``options`` are bb.CartPole's keywords except the physical parameters
+    (dt, substeps, limits, x0 ... phi_dot0, sensors, seed, disturbances,
+    name); see ``help(bb.CartPole)`` for each one's unit and default.
     """
     p = params_of(params)
-    dt = float(options.get("dt", 1e-3))
+    given_dt = options.get("dt", _core.plant_defaults()["dt"])
+    try:
+        dt = float(given_dt)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"linear_plant: parameter 'dt' = {given_dt!r} is invalid: expected seconds > 0"
+        ) from None
     if not dt > 0.0:
         raise ParameterError(f"linear_plant: parameter 'dt' = {dt!r} is invalid: expected seconds > 0")
     lin = linearize(p)
     inputs = np.hstack([lin.B, tip_force_input(p)])
     discrete = control.sample_system(control.ss(lin.A, inputs, np.eye(4), np.zeros((4, 2))), dt, method="zoh")
-    options.setdefault("name", "linear_model")
-    return _core.CartPoleLinearModel(discrete.A.tolist(), discrete.B.tolist(), **p.as_dict(), **options)
+    return _core.CartPoleLinearModel(
+        discrete.A.tolist(), discrete.B.tolist(), **_plant_keywords("linear_plant", p, options)
+    )
 
 
-def nonlinear_plant(params: ParamsLike = None, **options: Any) -> _core.CartPoleNonlinearModel:
+def nonlinear_plant(
+    params: ParamsLike = None, **options: Unpack[PlantOptions]
+) -> _core.CartPoleNonlinearModel:
     """The nonlinear equations of motion as a plant block (RK4 at dt/substeps),
-    with bb.CartPole's ports, sensors, disturbances and limits."""
-    options.setdefault("name", "nonlinear_model")
-    return _core.CartPoleNonlinearModel(**params_of(params).as_dict(), **options)
+    with bb.CartPole's ports, sensors, disturbances and limits.
+
+    ``options`` are bb.CartPole's keywords except the physical parameters;
+    see ``help(bb.CartPole)`` for each one's unit and default.
+    """
+    return _core.CartPoleNonlinearModel(**_plant_keywords("nonlinear_plant", params_of(params), options))
+
+
+def _plant_keywords(owner: str, params: CartPoleParams, options: Mapping[str, Any]) -> dict[str, Any]:
+    """The plant's keywords: the parameters from `params`, the rest from `options`."""
+    twice = sorted(set(params.as_dict()) & set(options))
+    if twice:
+        raise ParameterError(
+            f"{owner}: give {', '.join(twice)} through params= (CartPoleParams), not as keywords"
+        )
+    return {**params.as_dict(), **options}
 
 
 def state_space_block(

@@ -15,10 +15,31 @@ from blockbridge import _core
 PLANTS = {
     "CartPole": lambda **kw: bb.CartPole(**kw),
     "CartPoleNonlinearModel": lambda **kw: _core.CartPoleNonlinearModel(**kw),
-    "CartPoleLinearModel": lambda **kw: _core.CartPoleLinearModel(np.eye(4).tolist(), np.zeros((4, 2)).tolist(), **kw),
+    "CartPoleLinearModel": lambda **kw: _core.CartPoleLinearModel(
+        np.eye(4).tolist(), np.zeros((4, 2)).tolist(), **kw
+    ),
 }
-KEYWORDS = ["M", "m", "b", "l", "I", "g", "dt", "substeps", "force_limit", "track_limit", "phi_limit", "x0",
-            "x_dot0", "phi0", "phi_dot0", "sensors", "seed", "disturbances", "name"]
+KEYWORDS = [
+    "M",
+    "m",
+    "b",
+    "l",
+    "I",
+    "g",
+    "dt",
+    "substeps",
+    "force_limit",
+    "track_limit",
+    "phi_limit",
+    "x0",
+    "x_dot0",
+    "phi0",
+    "phi_dot0",
+    "sensors",
+    "seed",
+    "disturbances",
+    "name",
+]
 
 
 def signature_of(cls: type) -> str:
@@ -48,9 +69,19 @@ def test_plant_methods_and_blocks_document_units_and_ports() -> None:
     text = pydoc.render_doc(bb.CartPole, renderer=pydoc.plaintext)
     assert re.search(r"step\(self.*force: .*\n.*\n.*one plant period dt .* N on the cart", text)
     assert re.search(r"set_state\(self.*\n.*\n.*x m, x_dot m/s, phi rad, phi_dot rad/s", text)
-    for block in (bb.blocks.PID, bb.blocks.StateFeedback, bb.blocks.LowPass, bb.blocks.Saturation, bb.blocks.Gain,
-                  bb.blocks.Sum, bb.blocks.Constant, bb.blocks.Step, bb.blocks.Pulse, bb.blocks.Sine,
-                  bb.blocks.StateSpace):
+    for block in (
+        bb.blocks.PID,
+        bb.blocks.StateFeedback,
+        bb.blocks.LowPass,
+        bb.blocks.Saturation,
+        bb.blocks.Gain,
+        bb.blocks.Sum,
+        bb.blocks.Constant,
+        bb.blocks.Step,
+        bb.blocks.Pulse,
+        bb.blocks.Sine,
+        bb.blocks.StateSpace,
+    ):
         assert "Ports:" in (block.__doc__ or ""), block.__name__
     assert "default 'phi', rad" in (bb.blocks.PID.__doc__ or "")
     assert "'in0', 'in1'" in (bb.blocks.Sum.__doc__ or "")
@@ -75,9 +106,14 @@ BAD_KEYWORDS: list[tuple[dict[str, Any], str]] = [
 
 
 @pytest.mark.parametrize("plant", PLANTS)
-@pytest.mark.parametrize(("kwargs", "message"), BAD_KEYWORDS, ids=[next(iter(k)) + "=" + repr(next(iter(k.values())))
-                                                                   for k, _ in BAD_KEYWORDS])
-def test_a_bad_plant_keyword_is_a_parameter_error_naming_it(plant: str, kwargs: dict[str, Any], message: str) -> None:
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    BAD_KEYWORDS,
+    ids=[next(iter(k)) + "=" + repr(next(iter(k.values()))) for k, _ in BAD_KEYWORDS],
+)
+def test_a_bad_plant_keyword_is_a_parameter_error_naming_it(
+    plant: str, kwargs: dict[str, Any], message: str
+) -> None:
     with pytest.raises(bb.ParameterError) as info:
         PLANTS[plant](**kwargs)
     assert str(info.value).startswith(f"{plant}: {message}"), str(info.value)
@@ -87,7 +123,9 @@ def test_plant_keywords_take_numpy_scalars_and_reach_the_plant() -> None:
     plant = bb.CartPole(M=np.float64(0.7), substeps=np.int64(3), seed=np.uint64(2**64 - 1), phi0=1, name="p")
     assert plant.params["M"] == 0.7 and plant.substeps == 3 and plant.name == "p"
     assert plant.initial_state == (0.0, 0.0, 1.0, 0.0)
-    model = _core.CartPoleNonlinearModel(l=0.5, disturbances=[bb.impulse(0.1, 0.2)], sensors={"x": bb.Sensor(0.1)})
+    model = _core.CartPoleNonlinearModel(
+        l=0.5, disturbances=[bb.impulse(0.1, 0.2)], sensors={"x": bb.Sensor(0.1)}
+    )
     assert model.params["l"] == 0.5 and len(model.disturbances) == 1
 
 

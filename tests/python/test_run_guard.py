@@ -69,8 +69,12 @@ def test_the_diagram_cannot_change_while_it_runs() -> None:
 
     def edit(ctx: bb.Context) -> None:
         sim = holder["sim"]
-        for change in (lambda: sim.add(bb.blocks.Constant([1.0])), lambda: sim.connect(
-                sim.plant.output("x"), next(b for b in sim.blocks if b.name == "proportional").input("phi"))):
+        for change in (
+            lambda: sim.add(bb.blocks.Constant([1.0])),
+            lambda: sim.connect(
+                sim.plant.output("x"), next(b for b in sim.blocks if b.name == "proportional").input("phi")
+            ),
+        ):
             try:
                 change()
             except bb.SimulationBusyError as err:
@@ -134,12 +138,13 @@ def udp_loop_result(intrude_at: int | None) -> tuple[bb.Result, list[str]]:
     with transport.Server(udp_local_port=0) as server:
         served: dict[str, Any] = {}
         peer = threading.Thread(
-            target=lambda: served.update(stats=server.serve(Intruder(kp=100.0, ki=1.0, kd=20.0), idle_timeout=10))
+            target=lambda: served.update(
+                stats=server.serve(Intruder(kp=100.0, ki=1.0, kd=20.0), idle_timeout=10)
+            )
         )
         peer.start()
         sim = holder["sim"] = bb.Simulation(bb.CartPole(phi0=0.1))
         sim.close_loop(bb.blocks.UdpController(("127.0.0.1", server.port)))
-        assert not sim._engine_blocks or True
         result = sim.run(0.3)
         peer.join(10)
     return result, refused
@@ -155,7 +160,9 @@ def test_a_run_from_another_thread_is_refused_while_a_native_diagram_runs() -> N
 
 def test_separate_simulations_still_run_side_by_side_in_threads() -> None:
     results: dict[int, bb.Result] = {}
-    threads = [threading.Thread(target=lambda i=i: results.__setitem__(i, python_loop().run(0.2))) for i in range(3)]
+    threads = [
+        threading.Thread(target=lambda i=i: results.__setitem__(i, python_loop().run(0.2))) for i in range(3)
+    ]
     for t in threads:
         t.start()
     for t in threads:
@@ -200,7 +207,9 @@ def test_a_ctx_kept_past_its_run_raises_on_any_use(use: str) -> None:
         EXPIRED_USES[use](ctx)
     # Another simulation's engine now sits where this ctx's engine was; it is not touched.
     other = bb.Simulation(dt=1e-3)
-    other.add(Keeper(), )
+    other.add(
+        Keeper(),
+    )
     with pytest.raises(bb.ContextExpiredError):
         EXPIRED_USES[use](ctx)
     assert other.run(0.01).stop == "completed"
@@ -219,7 +228,7 @@ def test_a_ctx_from_an_earlier_run_is_expired_during_the_next() -> None:
                 seen.append(f"live t={ctx.t:.3f}")
 
     sim = bb.Simulation(dt=1e-3)
-    prober = sim.add(Prober())
+    sim.add(Prober())
     sim.run(0.01)
     result = sim.run(0.01)
     assert seen == ["expired", "live t=0.003"]
@@ -232,4 +241,4 @@ def test_a_ctx_expires_when_its_blocks_initialize_fails() -> None:
     with pytest.raises(RuntimeError, match="on purpose"):
         sim.run(0.01)
     with pytest.raises(bb.ContextExpiredError):
-        keeper.kept[0].t
+        _ = keeper.kept[0].t
