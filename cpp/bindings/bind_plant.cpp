@@ -6,7 +6,6 @@
 #include <cstdio>
 #include <iterator>
 #include <map>
-#include <limits>
 
 #include "bb/cartpole.hpp"
 #include "bb/cartpole_models.hpp"
@@ -22,7 +21,6 @@ namespace bbpy {
 namespace py = pybind11;
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 const char* kSensorNames[4] = {"x", "x_dot", "phi", "phi_dot"};
 
 bb::DisturbanceKind parse_kind(const std::string& kind) {
@@ -240,8 +238,13 @@ void def_plant_init(Class& cls, const std::string& owner, const char* default_na
 
 void bind_plant(py::module_& m) {
   py::class_<bb::SensorModel>(m, "Sensor", "Sensor model of one output: seeded Gaussian noise, then quantization.")
-      .def(py::init([](double noise_std, double quantum) { return bb::SensorModel{noise_std, quantum}; }),
-           py::arg("noise_std") = 0.0, py::arg("quantum") = 0.0)
+      .def(py::init([](Num noise_std, Num quantum) {
+             return bb::SensorModel{to_number("Sensor", "noise_std", noise_std.object),
+                                    to_number("Sensor", "quantum", quantum.object)};
+           }),
+           py::arg("noise_std") = bb::SensorModel{}.noise_std, py::arg("quantum") = bb::SensorModel{}.quantum,
+           "noise_std: standard deviation of the Gaussian noise added, in the output's units; quantum: the "
+           "resolution it is then rounded to (0: none). The plant checks both are >= 0.")
       .def_readonly("noise_std", &bb::SensorModel::noise_std)
       .def_readonly("quantum", &bb::SensorModel::quantum)
       .def("__repr__", [](const bb::SensorModel& s) {
@@ -249,10 +252,16 @@ void bind_plant(py::module_& m) {
       });
 
   py::class_<bb::Disturbance>(m, "Disturbance", "A scheduled force on the cart or at the pendulum tip, along +x.")
-      .def(py::init([](const std::string& kind, double time, double value, double duration) {
-             return bb::Disturbance{parse_kind(kind), time, value, duration};
+      .def(py::init([](Loose<AsStr> kind, Num time, Num value, Num duration) {
+             return bb::Disturbance{parse_kind(to_str("Disturbance", "kind", kind.object)),
+                                    to_number("Disturbance", "time", time.object),
+                                    to_number("Disturbance", "value", value.object),
+                                    to_number("Disturbance", "duration", duration.object)};
            }),
-           py::arg("kind"), py::arg("time"), py::arg("value"), py::arg("duration") = kInf)
+           py::arg("kind"), py::arg("time"), py::arg("value"), py::arg("duration") = bb::Disturbance{}.duration,
+           "kind: 'cart_impulse' / 'tip_impulse' (value in N s, over the base step holding `time`) or "
+           "'cart_force' / 'tip_force' (value in N from `time` for `duration` s); time in s; along +x. The tip "
+           "is the pendulum's far end, 2 l from the pivot. bb.impulse and bb.force_step make these.")
       .def_property_readonly("kind", [](const bb::Disturbance& d) { return kind_name(d.kind); })
       .def_readonly("time", &bb::Disturbance::time)
       .def_readonly("value", &bb::Disturbance::value)

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._core import DiagramError, ParameterError
+from ._core import DiagramError, ParameterError, SimulationBusyError
 from .block import Block
 from .result import Result
 
@@ -142,11 +142,18 @@ class Simulation:
         naming the block, callback and time, and ``partial_result`` holding
         the log up to the last completed step. Ctrl-C does the same with
         KeyboardInterrupt.
+
+        A simulation does one run at a time: called again from inside one of
+        its callbacks, or from another thread while it runs, ``run`` raises
+        ``bb.SimulationBusyError`` (without ``partial_result``: nothing ran)
+        and the running run goes on undisturbed.
         """
         engine = _core.Engine(self._diagram, self.dt, self._flush)
         self._add_log_channels(engine, log)
         try:
             info = engine.run(float(duration), float(realtime or 0.0), progress)
+        except SimulationBusyError:
+            raise  # refused before it started: nothing ran, so there is no partial result
         except BaseException as err:
             info = engine.last_result()
             if isinstance(err, KeyboardInterrupt):

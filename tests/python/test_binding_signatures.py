@@ -153,3 +153,18 @@ def test_a_duration_past_two_to_the_53_steps_is_refused_before_running() -> None
         with pytest.raises(bb.ParameterError, match=r"'duration' = .* expected at most 2\*\*53 steps"):
             sim.run(duration)
     assert sim.run(0.01).steps == 11
+
+
+def test_sensor_and_disturbance_arguments_are_named_when_wrong() -> None:
+    cases: list[tuple[Any, str]] = [
+        (lambda: bb.Sensor(noise_std="x"), "Sensor: parameter 'noise_std': got 'x' (str); expected a number"),
+        (lambda: bb.Sensor(0.1, quantum=[1]), "Sensor: parameter 'quantum': got [1] (list)"),
+        (lambda: bb.impulse("1", 0.5), "Disturbance: parameter 'time': got '1' (str); expected a number"),
+        (lambda: bb.force_step(1.0, None), "Disturbance: parameter 'value': got None (NoneType)"),
+        (lambda: bb.Disturbance(3, 1.0, 1.0), "Disturbance: parameter 'kind': got 3 (int); expected a str"),
+    ]
+    for make, message in cases:
+        with pytest.raises(bb.ParameterError) as info:
+            make()
+        assert str(info.value).startswith(message), str(info.value)
+    assert bb.Sensor().noise_std == 0.0 and bb.force_step(1.0, 2.0).duration == float("inf")

@@ -106,7 +106,7 @@ def test_a_run_from_another_thread_is_refused_while_python_blocks_run() -> None:
     finally:
         tried.set()
         worker.join(10)
-    assert info.value.partial_result.steps == 0
+    assert not hasattr(info.value, "partial_result")  # refused before it started
     same_log(outcome["result"], python_loop().run(0.2))
 
 
