@@ -148,10 +148,12 @@ class Simulation:
         ``bb.SimulationBusyError`` (without ``partial_result``: nothing ran)
         and the running run goes on undisturbed.
         """
+        seconds = _number("duration", duration, "simulated seconds >= 0")
+        factor = _number("realtime", 0.0 if realtime is None else realtime, "a factor >= 0, or None")
         engine = _core.Engine(self._diagram, self.dt, self._flush)
         self._add_log_channels(engine, log)
         try:
-            info = engine.run(float(duration), float(realtime or 0.0), progress)
+            info = engine.run(seconds, factor, progress)
         except SimulationBusyError:
             raise  # refused before it started: nothing ran, so there is no partial result
         except BaseException as err:
@@ -237,6 +239,13 @@ class Simulation:
                 "worst_lateness": float(info.get("worst_lateness", 0.0)),
             },
         )
+
+
+def _number(key: str, value: object, expected: str) -> float:
+    """``float(value)`` for a real number; else a ParameterError naming `key`."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+        raise ParameterError(f"run: parameter {key!r} = {value!r} is invalid: expected {expected}")
+    return float(value)
 
 
 def _input_names(block: AnyBlock) -> list[str]:

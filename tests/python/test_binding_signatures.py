@@ -152,6 +152,10 @@ def test_a_duration_past_two_to_the_53_steps_is_refused_before_running() -> None
     for duration in (1e16, 9.3e15):
         with pytest.raises(bb.ParameterError, match=r"'duration' = .* expected at most 2\*\*53 steps"):
             sim.run(duration)
+    with pytest.raises(bb.ParameterError, match=r"run: parameter 'duration' = '1' is invalid: expected"):
+        sim.run("1")  # type: ignore[arg-type]
+    with pytest.raises(bb.ParameterError, match=r"parameter 'realtime' = 'fast' is invalid"):
+        sim.run(0.01, realtime="fast")  # type: ignore[arg-type]
     assert sim.run(0.01).steps == 11
 
 
