@@ -154,10 +154,10 @@ class Simulation:
         self._add_log_channels(engine, log)
         try:
             info = engine.run(seconds, factor, progress)
-        except SimulationBusyError:
-            raise  # refused before it started: nothing ran, so there is no partial result
         except BaseException as err:
             info = engine.last_result()
+            if isinstance(err, SimulationBusyError) and info["kind"] != "error":
+                raise  # this run was refused before it started: nothing ran, there is no partial result
             if isinstance(err, KeyboardInterrupt):
                 info["kind"] = "interrupted"  # raised in a callback or between steps alike
             err.partial_result = self._result(engine, info)  # type: ignore[attr-defined]

@@ -63,6 +63,17 @@ def test_a_run_started_from_inside_a_callback_is_refused_and_the_run_goes_on() -
     same_log(sim.run(0.2), result)  # the simulation runs again once the run returned
 
 
+def test_a_refusal_a_callback_does_not_catch_ends_its_run_with_the_log_kept() -> None:
+    holder: dict[str, bb.Simulation] = {}
+    sim = holder["sim"] = python_loop(at=20, hook=lambda ctx: holder["sim"].run(0.05))
+    with pytest.raises(bb.SimulationBusyError, match="already running on this thread") as info:
+        sim.run(0.2)
+    assert "raised in block 'proportional', callback outputs(), at t = 0.02 s" in info.value.__notes__
+    partial = info.value.partial_result
+    assert partial.stop == "error" and partial.steps == 20  # steps 0..19 completed
+    np.testing.assert_array_equal(partial["phi"], python_loop().run(0.019)["phi"])
+
+
 def test_the_diagram_cannot_change_while_it_runs() -> None:
     errors: list[str] = []
     holder: dict[str, bb.Simulation] = {}
