@@ -273,16 +273,22 @@ void bind_plant(py::module_& m) {
 
   py::class_<bb::CartPoleShell, bb::Block, std::shared_ptr<bb::CartPoleShell>>(
       m, "CartPoleBase",
-      "What every cart-pole plant shares: input 'force' (N); outputs 'x', 'x_dot', 'phi', 'phi_dot'; "
-      "probe 'force_applied'; sensors, disturbances and limits. phi = 0 upright, phi > 0 leaning to -x.")
+      (std::string("What every cart-pole plant (bb.CartPole and the model plants) shares: sensors, "
+                   "disturbances, limits and the ports.\n\n") +
+       kPortsDoc)
+          .c_str())
       .def_property_readonly("params", [](const bb::CartPoleShell& p) { return params_dict(p.options().params); },
-                             "M, m, b, l, I, g as a dict.")
-      .def_property_readonly("dt", [](const bb::CartPoleShell& p) { return p.options().dt; })
-      .def_property_readonly("substeps", [](const bb::CartPoleShell& p) { return p.options().substeps; })
-      .def_property_readonly("force_limit", [](const bb::CartPoleShell& p) { return p.options().force_limit; })
+                             "M, m, b, l, I, g as a dict (kg, kg, N/(m/s), m, kg m^2, m/s^2).")
+      .def_property_readonly("dt", [](const bb::CartPoleShell& p) { return p.options().dt; }, "Plant period, s.")
+      .def_property_readonly("substeps", [](const bb::CartPoleShell& p) { return p.options().substeps; },
+                             "Integration steps per plant period.")
+      .def_property_readonly("force_limit", [](const bb::CartPoleShell& p) { return p.options().force_limit; },
+                             "|force| clamp, N (inf: none).")
       .def_property_readonly("initial_state",
-                             [](const bb::CartPoleShell& p) { return state_tuple(p.options().initial); })
-      .def_property_readonly("disturbances", [](const bb::CartPoleShell& p) { return p.options().disturbances; })
+                             [](const bb::CartPoleShell& p) { return state_tuple(p.options().initial); },
+                             "(x0, x_dot0, phi0, phi_dot0): where every run starts; m, m/s, rad, rad/s.")
+      .def_property_readonly("disturbances", [](const bb::CartPoleShell& p) { return p.options().disturbances; },
+                             "The scheduled disturbances, a list of bb.Disturbance.")
       .def("state", [](const bb::CartPoleShell& p) { return state_tuple(p.state()); },
            "The true physics state (x, x_dot, phi, phi_dot), no sensor model.")
       .def("set_state", [](bb::CartPoleShell& p, const std::vector<double>& s) { p.set_state(state_from(s)); },
