@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import blockbridge as bb
-from blockbridge import transport
+from blockbridge import _core, transport
 
 PEERS = Path(__file__).with_name("transport_peers.py")
 
@@ -72,6 +72,30 @@ def test_a_refusal_a_callback_does_not_catch_ends_its_run_with_the_log_kept() ->
     partial = info.value.partial_result
     assert partial.stop == "error" and partial.steps == 20  # steps 0..19 completed
     np.testing.assert_array_equal(partial["phi"], python_loop().run(0.019)["phi"])
+
+
+def test_a_block_shared_with_another_diagram_cannot_run_there_meanwhile() -> None:
+    """bb.Simulation keeps a block in one simulation; the raw _core API does
+    not, so the claim is also per block."""
+    refused: list[str] = []
+    holder: dict[str, Any] = {}
+
+    def run_the_plant_elsewhere(ctx: bb.Context) -> None:
+        diagram = _core.Diagram()
+        push = _core.Constant([1.0])
+        diagram.add(holder["plant"])
+        diagram.add(push)
+        diagram.connect(push, "y", holder["plant"], "force")
+        try:
+            _core.Engine(diagram, 1e-3).run(0.01)
+        except bb.SimulationBusyError as err:
+            refused.append(str(err))
+
+    sim = python_loop(at=10, hook=run_the_plant_elsewhere)
+    holder["plant"] = sim.plant
+    result = sim.run(0.1)
+    assert len(refused) == 1 and refused[0].startswith("block 'plant' is already running on this thread"), refused
+    same_log(result, python_loop().run(0.1))
 
 
 def test_the_diagram_cannot_change_while_it_runs() -> None:
