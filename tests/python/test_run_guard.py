@@ -94,7 +94,8 @@ def test_a_block_shared_with_another_diagram_cannot_run_there_meanwhile() -> Non
     sim = python_loop(at=10, hook=run_the_plant_elsewhere)
     holder["plant"] = sim.plant
     result = sim.run(0.1)
-    assert len(refused) == 1 and refused[0].startswith("block 'plant' is already running on this thread"), refused
+    assert len(refused) == 1, refused
+    assert refused[0].startswith("block 'plant' is already running on this thread")
     same_log(result, python_loop().run(0.1))
 
 
