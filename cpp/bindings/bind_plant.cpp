@@ -66,9 +66,11 @@ py::dict params_dict(const bb::CartPoleParams& p) {
   return d;
 }
 
-// The plant's numeric keywords, in signature order: the one list the
-// bindings, their signatures and their docstrings are made from. Defaults
-// are read from bb::CartPoleOptions{}, never written here.
+// The plant's numeric keywords, in signature order (substeps, an integer,
+// follows dt): the one list the bindings, their signatures, their
+// docstrings and plant_defaults() are made from. Defaults are read from
+// bb::CartPoleOptions{}, never written here. A new numeric option is one
+// more entry here and one more argument in def_plant_init.
 struct NumberKeyword {
   const char* key;
   double& (*field)(bb::CartPoleOptions&);
