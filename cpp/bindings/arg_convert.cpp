@@ -66,6 +66,17 @@ long long to_whole(const std::string& owner, const std::string& key, const py::h
   return static_cast<long long>(v);
 }
 
+std::vector<double> to_numbers(const std::string& owner, const std::string& key, const py::handle& value) {
+  if (PyUnicode_Check(value.ptr()) != 0 || PyBytes_Check(value.ptr()) != 0 || !py::hasattr(value, "__len__") ||
+      !py::hasattr(value, "__iter__")) {
+    reject(owner, key, value, "a sequence of numbers");
+  }
+  std::vector<double> out;
+  std::size_t i = 0;
+  for (const py::handle item : value) out.push_back(to_number(owner, key + "[" + std::to_string(i++) + "]", item));
+  return out;
+}
+
 std::string to_str(const std::string& owner, const std::string& key, const py::handle& value) {
   if (PyUnicode_Check(value.ptr()) == 0) reject(owner, key, value, "a str");
   return value.cast<std::string>();

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace bbpy {
 
@@ -25,6 +26,8 @@ std::uint64_t to_uint64(const std::string& owner, const std::string& key, const 
 // A whole number in [lo, hi]: an int, or a float with no fraction.
 long long to_whole(const std::string& owner, const std::string& key, const pybind11::handle& value, long long lo,
                    long long hi);
+// A sequence of numbers (list, tuple, numpy array); items named key[i].
+std::vector<double> to_numbers(const std::string& owner, const std::string& key, const pybind11::handle& value);
 std::string to_str(const std::string& owner, const std::string& key, const pybind11::handle& value);
 
 }  // namespace bbpy

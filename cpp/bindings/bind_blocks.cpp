@@ -12,7 +12,9 @@
 #include "bb/blocks/state_feedback.hpp"
 #include "bb/blocks/state_space.hpp"
 #include "bb/blocks/sum.hpp"
+#include "arg_convert.hpp"
 #include "bind_engine.hpp"
+#include "loose_arg.hpp"
 
 namespace bbpy {
 
@@ -25,6 +27,17 @@ double period_of(std::optional<double> sample_time) { return sample_time.value_o
 
 template <class B>
 using NativeClass = py::class_<B, bb::Block, std::shared_ptr<B>>;
+
+// The simple blocks take Loose arguments, so a wrong type is a
+// ParameterError naming the block and the parameter (see loose_arg.hpp).
+using Num = Loose<AsFloat>;
+using Int = Loose<AsInt>;
+using Str = Loose<AsStr>;
+double number(const char* owner, const char* key, const Num& v) { return to_number(owner, key, v.object); }
+std::string text(const char* owner, const char* key, const Str& v) { return to_str(owner, key, v.object); }
+std::size_t port_width(const char* owner, const Int& v) {
+  return static_cast<std::size_t>(to_whole(owner, "width", v.object, 1, std::numeric_limits<int>::max()));
+}
 }  // namespace
 
 void bind_blocks(py::module_& m) {
@@ -130,38 +143,66 @@ void bind_blocks(py::module_& m) {
   NativeClass<bl::Saturation>(m, "Saturation",
                               "y = clamp(u, lower, upper), element-wise.\n\n"
                               "Ports: input 'u' -> output 'y', both of width `width`. Direct feedthrough.")
-      .def(py::init<double, double, std::size_t, std::string>(), py::arg("lower"), py::arg("upper"),
-           py::arg("width") = 1, py::arg("name") = "saturation");
+      .def(py::init([](Num lower, Num upper, Int width, Str name) {
+             return std::make_shared<bl::Saturation>(number("Saturation", "lower", lower),
+                                                     number("Saturation", "upper", upper),
+                                                     port_width("Saturation", width), text("Saturation", "name", name));
+           }),
+           py::arg("lower"), py::arg("upper"), py::arg("width") = 1, py::arg("name") = "saturation");
   NativeClass<bl::Gain>(m, "Gain",
                         "y = k u, element-wise.\n\nPorts: input 'u' -> output 'y', both of width `width`. "
                         "Direct feedthrough.")
-      .def(py::init<double, std::size_t, std::string>(), py::arg("k"), py::arg("width") = 1,
-           py::arg("name") = "gain");
+      .def(py::init([](Num k, Int width, Str name) {
+             return std::make_shared<bl::Gain>(number("Gain", "k", k), port_width("Gain", width),
+                                               text("Gain", "name", name));
+           }),
+           py::arg("k"), py::arg("width") = 1, py::arg("name") = "gain");
   NativeClass<bl::Sum>(m, "Sum",
                        "y = sum of signs[i] * in<i>, signs a string of '+' and '-' like '+-'.\n\n"
                        "Ports: inputs 'in0', 'in1', ... (one per sign) -> output 'y', all of width `width`. "
                        "Direct feedthrough.")
-      .def(py::init<const std::string&, std::size_t, std::string>(), py::arg("signs"), py::arg("width") = 1,
-           py::arg("name") = "sum");
+      .def(py::init([](Str signs, Int width, Str name) {
+             return std::make_shared<bl::Sum>(text("Sum", "signs", signs), port_width("Sum", width),
+                                              text("Sum", "name", name));
+           }),
+           py::arg("signs"), py::arg("width") = 1, py::arg("name") = "sum");
   NativeClass<bl::Constant>(m, "Constant",
                             "y = value, always.\n\nPorts: output 'y', of width len(value); no inputs.")
-      .def(py::init<std::vector<double>, std::string>(), py::arg("value"), py::arg("name") = "constant");
+      .def(py::init([](Loose<AsFloats> value, Str name) {
+             return std::make_shared<bl::Constant>(to_numbers("Constant", "value", value.object),
+                                                   text("Constant", "name", name));
+           }),
+           py::arg("value"), py::arg("name") = "constant");
   NativeClass<bl::Step>(m, "Step",
                         "y = initial before `time` (s), final from `time` on.\n\n"
                         "Ports: output 'y' (width 1); no inputs. Evaluated every base step.")
-      .def(py::init<double, double, double, std::string>(), py::arg("time"), py::arg("initial") = 0.0,
-           py::arg("final") = 1.0, py::arg("name") = "step");
+      .def(py::init([](Num time, Num initial, Num final_value, Str name) {
+             return std::make_shared<bl::Step>(number("Step", "time", time), number("Step", "initial", initial),
+                                               number("Step", "final", final_value), text("Step", "name", name));
+           }),
+           py::arg("time"), py::arg("initial") = 0.0, py::arg("final") = 1.0, py::arg("name") = "step");
   NativeClass<bl::Pulse>(m, "Pulse",
                          "y = amplitude during [delay + j period, delay + j period + width) for j = 0, 1, "
                          "...; else 0. period, width and delay in s.\n\n"
                          "Ports: output 'y' (width 1); no inputs. Evaluated every base step.")
-      .def(py::init<double, double, double, double, std::string>(), py::arg("amplitude"), py::arg("period"),
-           py::arg("width"), py::arg("delay") = 0.0, py::arg("name") = "pulse");
+      .def(py::init([](Num amplitude, Num period, Num width, Num delay, Str name) {
+             return std::make_shared<bl::Pulse>(number("Pulse", "amplitude", amplitude),
+                                                number("Pulse", "period", period), number("Pulse", "width", width),
+                                                number("Pulse", "delay", delay), text("Pulse", "name", name));
+           }),
+           py::arg("amplitude"), py::arg("period"), py::arg("width"), py::arg("delay") = 0.0,
+           py::arg("name") = "pulse");
   NativeClass<bl::Sine>(m, "Sine",
                         "y = bias + amplitude sin(2 pi frequency_hz t + phase), phase in rad.\n\n"
                         "Ports: output 'y' (width 1); no inputs. Evaluated every base step.")
-      .def(py::init<double, double, double, double, std::string>(), py::arg("amplitude"), py::arg("frequency_hz"),
-           py::arg("phase") = 0.0, py::arg("bias") = 0.0, py::arg("name") = "sine");
+      .def(py::init([](Num amplitude, Num frequency_hz, Num phase, Num bias, Str name) {
+             return std::make_shared<bl::Sine>(number("Sine", "amplitude", amplitude),
+                                               number("Sine", "frequency_hz", frequency_hz),
+                                               number("Sine", "phase", phase), number("Sine", "bias", bias),
+                                               text("Sine", "name", name));
+           }),
+           py::arg("amplitude"), py::arg("frequency_hz"), py::arg("phase") = 0.0, py::arg("bias") = 0.0,
+           py::arg("name") = "sine");
 }
 
 }  // namespace bbpy

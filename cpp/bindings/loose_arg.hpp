@@ -24,6 +24,9 @@ struct AsFloat {
 struct AsInt {
   static constexpr auto name = pybind11::detail::const_name("int");
 };
+struct AsFloats {
+  static constexpr auto name = pybind11::detail::const_name("Sequence[float]");
+};
 struct AsStr {
   static constexpr auto name = pybind11::detail::const_name("str");
 };

@@ -172,3 +172,27 @@ def test_sensor_and_disturbance_arguments_are_named_when_wrong() -> None:
             make()
         assert str(info.value).startswith(message), str(info.value)
     assert bb.Sensor().noise_std == 0.0 and bb.force_step(1.0, 2.0).duration == float("inf")
+
+
+def test_simple_blocks_name_a_mistyped_argument() -> None:
+    blocks = bb.blocks
+    cases: list[tuple[Any, str]] = [
+        (lambda: blocks.Gain("x"), "Gain: parameter 'k': got 'x' (str); expected a number"),
+        (lambda: blocks.Gain(2.0, width=0), "Gain: parameter 'width': got 0 (int); expected a whole number"),
+        (lambda: blocks.Saturation(-1.0, [1]), "Saturation: parameter 'upper': got [1] (list)"),
+        (lambda: blocks.Sum(1), "Sum: parameter 'signs': got 1 (int); expected a str"),
+        (lambda: blocks.Constant([1.0, "a"]), "Constant: parameter 'value[1]': got 'a' (str); expected a"),
+        (lambda: blocks.Constant(3.0), "Constant: parameter 'value': got 3.0 (float); expected a sequence"),
+        (lambda: blocks.Step(None), "Step: parameter 'time': got None (NoneType)"),
+        (lambda: blocks.Pulse(1.0, "1", 0.5), "Pulse: parameter 'period': got '1' (str)"),
+        (lambda: blocks.Sine(1.0, 2.0, name=5), "Sine: parameter 'name': got 5 (int); expected a str"),
+    ]
+    for make, message in cases:
+        with pytest.raises(bb.ParameterError) as info:
+            make()
+        assert str(info.value).startswith(message), str(info.value)
+    assert blocks.Gain(np.float64(2.0), width=np.int64(3)).inputs == [("u", 3, True)]
+    assert blocks.Constant(np.array([1.0, 2.0])).outputs == [("y", 2)]
+    assert "__init__(self: blockbridge._core.Gain, k: float, width: int = 1, name: str = 'gain')" in (
+        blocks.Gain.__init__.__doc__ or ""
+    )
