@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._core import DiagramError, ParameterError
+from ._core import DiagramError, ParameterError, SimulationBusyError
 from .block import Block
 from .result import Result
 
@@ -142,13 +142,22 @@ class Simulation:
         naming the block, callback and time, and ``partial_result`` holding
         the log up to the last completed step. Ctrl-C does the same with
         KeyboardInterrupt.
+
+        A simulation does one run at a time: called again from inside one of
+        its callbacks, or from another thread while it runs, ``run`` raises
+        ``bb.SimulationBusyError`` (without ``partial_result``: nothing ran)
+        and the running run goes on undisturbed.
         """
+        seconds = _number("duration", duration, "simulated seconds >= 0")
+        factor = _number("realtime", 0.0 if realtime is None else realtime, "a factor >= 0, or None")
         engine = _core.Engine(self._diagram, self.dt, self._flush)
         self._add_log_channels(engine, log)
         try:
-            info = engine.run(float(duration), float(realtime or 0.0), progress)
+            info = engine.run(seconds, factor, progress)
         except BaseException as err:
             info = engine.last_result()
+            if isinstance(err, SimulationBusyError) and info["kind"] != "error":
+                raise  # this run was refused before it started: nothing ran, there is no partial result
             if isinstance(err, KeyboardInterrupt):
                 info["kind"] = "interrupted"  # raised in a callback or between steps alike
             err.partial_result = self._result(engine, info)  # type: ignore[attr-defined]
@@ -230,6 +239,13 @@ class Simulation:
                 "worst_lateness": float(info.get("worst_lateness", 0.0)),
             },
         )
+
+
+def _number(key: str, value: object, expected: str) -> float:
+    """``float(value)`` for a real number; else a ParameterError naming `key`."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.number):
+        raise ParameterError(f"run: parameter {key!r} = {value!r} is invalid: expected {expected}")
+    return float(value)
 
 
 def _input_names(block: AnyBlock) -> list[str]:
