@@ -140,7 +140,7 @@ class CartPole(CartPoleBase):
         I: float = 0.006,
         g: float = 9.8,
         dt: float = 0.001,
-        substeps: int = 1,
+        substeps: int = ...,
         force_limit: float = ...,
         track_limit: float = ...,
         phi_limit: float = ...,

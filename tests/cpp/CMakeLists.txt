@@ -13,12 +13,13 @@ target_link_libraries(test_block_api PRIVATE bb_block_api)
 bb_add_test(test_blocks test_blocks.cpp)
 target_link_libraries(test_blocks PRIVATE bb_blocks)
 
-bb_add_test(test_plant_model test_models.cpp)
+bb_add_test(test_plant_model test_models.cpp test_cartpole_divergence.cpp)
 target_link_libraries(test_plant_model PRIVATE bb_plant_model bb_blocks)
 
 bb_add_test(test_plant_ode test_cartpole_physics.cpp test_cartpole_linearization.cpp
             test_cartpole_params.cpp test_cartpole_io.cpp test_cartpole_control.cpp)
-target_link_libraries(test_plant_ode PRIVATE bb_plant_ode bb_blocks)
+# ODE itself too: a test drives ODE into an internal error directly.
+target_link_libraries(test_plant_ode PRIVATE bb_plant_ode bb_blocks PkgConfig::ODE)
 
 # Allocation counting interposes malloc, which the sanitizers own.
 if(NOT BB_SANITIZE)

@@ -1,8 +1,8 @@
 // cartpole_sim: the ODE cart-pole with C++ controller blocks, no Python.
 //
 // Exit status: 0 the run completed; 1 a stop condition ended it (|phi| or
-// |x| past its limit); 2 bad arguments (the message names the flag);
-// 3 the run failed (e.g. a non-finite force).
+// |x| past its limit, or the state diverged); 2 bad arguments (the message
+// names the flag); 3 the run failed (e.g. a non-finite or absurd force).
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -45,9 +45,9 @@ bb::Disturbance parse_impulse(const std::string& flag, const std::string& text, 
 
 int main(int argc, char** argv) {
   bb::app::SimConfig config;
+  // Every plant default (substeps, limits, ...) is bb::CartPoleOptions'.
   bb::CartPoleOptions& plant = config.plant;
   plant.initial.phi = 0.1;
-  plant.phi_limit = M_PI / 2.0;
 
   CLI::App app{"cartpole_sim: the cart-pole on ODE with C++ controller blocks"};
   std::string controller = "pid";

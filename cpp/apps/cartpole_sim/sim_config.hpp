@@ -29,7 +29,7 @@ struct SimConfig {
   // (bb::transport::ExternalController) instead of `controller`.
   std::optional<transport::ExternalControllerOptions> external;
   double duration = 10.0;
-  double dt = 1e-3;
+  double dt = CartPoleOptions{}.dt;
   CartPoleOptions plant;
 };
 

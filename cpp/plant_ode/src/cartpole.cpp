@@ -6,8 +6,12 @@
 #include <climits>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
+#include <string>
+#include <vector>
 
 #include "bb/errors.hpp"
+#include "bb/physics_engine_error.hpp"
 #include "ode_runtime.hpp"
 
 namespace bb {
@@ -40,9 +44,39 @@ struct CartPole::World {
   }
 };
 
-CartPole::CartPole(CartPoleOptions opts, std::string name)
-    : CartPoleShell(std::move(opts), std::move(name)), world_(std::make_unique<World>()) {
+CartPole::CartPole(CartPoleOptions opts, std::string name) : CartPoleShell(std::move(opts), std::move(name)) {
+  build_world();
+  set_state(options().initial);
+}
+
+CartPole::~CartPole() {
+  if (world_failed_) keep_failed_world();
+}
+
+namespace {
+// Worlds whose step ODE abandoned with an error. Destroying one trips
+// another of ODE's assertions (its step's job list was never emptied), so
+// they are kept, never stepped nor freed: a few kilobytes per failed run,
+// still reachable (not a leak to the sanitizers).
+std::vector<CartPole::World*>& failed_worlds() {
+  static auto* worlds = new std::vector<CartPole::World*>();
+  return *worlds;
+}
+std::mutex failed_worlds_mutex;
+}  // namespace
+
+void CartPole::keep_failed_world() {
+  const std::lock_guard<std::mutex> lock(failed_worlds_mutex);
+  failed_worlds().push_back(world_.release());
+  world_failed_ = false;
+}
+
+void CartPole::build_world() {
   ensure_ode_ready();
+  if (world_failed_) keep_failed_world();
+  world_.reset();
+  world_ = std::make_unique<World>();
+  world_failed_ = false;
   const CartPoleParams& p = options().params;
 
   World& w = *world_;
@@ -77,11 +111,7 @@ CartPole::CartPole(CartPoleOptions opts, std::string name)
   dJointAttach(w.hinge, w.cart, w.pendulum);
   dJointSetHingeAnchor(w.hinge, 0.0, 0.0, 0.0);
   dJointSetHingeAxis(w.hinge, kAxis[0], kAxis[1], kAxis[2]);
-
-  set_state(options().initial);
 }
-
-CartPole::~CartPole() = default;
 
 CartPoleState CartPole::state() const {
   const World& w = *world_;
@@ -97,6 +127,20 @@ CartPoleState CartPole::state() const {
 }
 
 void CartPole::set_state(const CartPoleState& s) {
+  // ODE is never handed a state it cannot represent: NaN or huge values
+  // trip its internal assertions (e.g. normalizing the rotation).
+  const double values[] = {s.x, s.x_dot, s.phi, s.phi_dot};
+  static const char* names[] = {"x", "x_dot", "phi", "phi_dot"};
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (!(std::fabs(values[i]) <= options().divergence_bound)) {
+      throw ParameterError(name(), std::string("state.") + names[i], values[i],
+                           "a finite value within +-divergence_bound (" + std::to_string(options().divergence_bound) +
+                               ")");
+    }
+  }
+  // A world that failed mid-step is rebuilt (see advance()); the new state
+  // replaces all of the old one anyway.
+  if (world_failed_) build_world();
   ensure_ode_ready();
   const World& w = *world_;
   const double l = options().params.l;
@@ -134,13 +178,36 @@ void CartPole::apply_forces(double cart_force, double tip_force) {
   }
 }
 
+void CartPole::step(double force) {
+  if (!(std::fabs(force) <= max_force())) {
+    throw ParameterError(name(), "force", force,
+                         "a finite force within +-max_force() = +-" + std::to_string(max_force()) + " N");
+  }
+  advance(force, 0.0);
+}
+
 void CartPole::advance(double cart_force, double tip_force) {
+  if (world_failed_) {
+    throw PhysicsEngineError("plant '" + name() +
+                             "': its ODE world failed in an earlier step; set_state() or a new run rebuilds it");
+  }
   ensure_ode_ready();
   const World& w = *world_;
   const double h = options().dt / options().substeps;
-  for (int i = 0; i < options().substeps; ++i) {
-    apply_forces(cart_force, tip_force);
-    dWorldStep(w.world, h);
+  try {
+    for (int i = 0; i < options().substeps; ++i) {
+      apply_forces(cart_force, tip_force);
+      dWorldStep(w.world, h);
+    }
+  } catch (const PhysicsEngineError& e) {
+    // ODE's handlers throw from inside dWorldStep (ode_runtime.cpp): the
+    // world is half-updated and its step memory in an unknown state, so it
+    // never steps again; it is rebuilt before the next run.
+    world_failed_ = true;
+    char where[160];
+    std::snprintf(where, sizeof where, "plant '%s': %s (at cart force %g N, tip force %g N)", name().c_str(), e.what(),
+                  cart_force, tip_force);
+    throw PhysicsEngineError(where);
   }
   // Unwrap: one step never turns the pendulum by pi.
   const dReal* rot = dBodyGetRotation(w.pendulum);

@@ -1,44 +1,101 @@
 #include "bb/cartpole_params.hpp"
 
 #include <cmath>
+#include <sstream>
 
 #include "bb/errors.hpp"
 
 namespace bb {
 
+namespace {
+
+const char* const kOwner = "CartPole";
+
+// Physical ranges. Far outside them double-precision physics means nothing
+// (M = 1e308: 1/M is nearly denormal and ODE's constraint solve breaks
+// down); inside them every corner is tested to run (test_cartpole_params).
+constexpr double kMinMass = 1e-6, kMaxMass = 1e6;      // kg
+constexpr double kMinLength = 1e-4, kMaxLength = 1e3;  // m
+constexpr double kMaxInertia = 1e6;                    // kg m^2
+constexpr double kMaxFriction = 1e6;                   // N s/m
+constexpr double kMaxGravity = 1e3;                    // m/s^2
+constexpr double kMinDt = 1e-7, kMaxDt = 1.0;          // s
+constexpr double kMinBound = 1.0, kMaxBound = 1e12;    // divergence_bound
+
+std::string range(double lo, double hi, const char* unit) {
+  std::ostringstream os;
+  os << "a value in [" << lo << ", " << hi << "] " << unit;
+  return os.str();
+}
+
+void require_range(const std::string& parameter, double value, double lo, double hi, const char* unit) {
+  if (!(value >= lo && value <= hi)) throw ParameterError(kOwner, parameter, value, range(lo, hi, unit));
+}
+
+}  // namespace
+
+double CartPoleOptions::max_force() const {
+  // Generalized coordinates (x, phi): mass matrix [[M + m, -m l cos(phi)],
+  // [-m l cos(phi), I + m l^2]], generalized force (F, 0) on the cart or
+  // (F, -2 l cos(phi) F) at the tip, so |acceleration| <= F sqrt(1 + 4 l^2)
+  // / lambda_min. lambda_min is smallest at cos(phi) = 1; det / lambda_max
+  // computes it without cancellation when the masses are far apart.
+  const CartPoleParams& p = params;
+  const double a = p.M + p.m, c = p.I + p.m * p.l * p.l, b = p.m * p.l;
+  const double det = p.M * (p.I + p.m * p.l * p.l) + p.m * p.I;
+  const double lambda_max = 0.5 * (a + c + std::hypot(a - c, 2.0 * b));
+  const double lambda_min = det / lambda_max;
+  return divergence_bound * lambda_min / (dt * std::sqrt(1.0 + 4.0 * p.l * p.l));
+}
+
 void CartPoleParams::validate() const {
-  const std::string owner = "CartPole";
-  require_positive(owner, "M (cart mass, kg)", M);
-  require_positive(owner, "m (pendulum mass, kg)", m);
-  require_non_negative(owner, "b (cart friction, N s/m)", b);
-  require_positive(owner, "l (pivot to centre of mass, m)", l);
-  require_non_negative(owner, "I (pendulum inertia, kg m^2)", I);
-  require_non_negative(owner, "g (gravity, m/s^2)", g);
+  require_range("M (cart mass, kg)", M, kMinMass, kMaxMass, "kg");
+  require_range("m (pendulum mass, kg)", m, kMinMass, kMaxMass, "kg");
+  require_range("b (cart friction, N s/m)", b, 0.0, kMaxFriction, "N s/m");
+  require_range("l (pivot to centre of mass, m)", l, kMinLength, kMaxLength, "m");
+  require_range("I (pendulum inertia, kg m^2)", I, 0.0, kMaxInertia, "kg m^2");
+  require_range("g (gravity, m/s^2)", g, 0.0, kMaxGravity, "m/s^2");
 }
 
 void CartPoleOptions::validate() const {
   params.validate();
-  const std::string owner = "CartPole";
-  require_positive(owner, "dt (plant step, s)", dt);
+  const std::string owner = kOwner;
+  require_range("dt (plant step, s)", dt, kMinDt, kMaxDt, "s");
   if (substeps < 1) throw ParameterError(owner, "substeps", substeps, "an integer >= 1");
   if (!(force_limit > 0.0)) throw ParameterError(owner, "force_limit", force_limit, "> 0 (inf = none)");
   if (!(track_limit > 0.0)) throw ParameterError(owner, "track_limit", track_limit, "> 0 (inf = none)");
   if (!(phi_limit > 0.0)) throw ParameterError(owner, "phi_limit", phi_limit, "> 0 (inf = none)");
-  require_finite(owner, "initial.x", initial.x);
-  require_finite(owner, "initial.x_dot", initial.x_dot);
-  require_finite(owner, "initial.phi", initial.phi);
-  require_finite(owner, "initial.phi_dot", initial.phi_dot);
+  require_range("divergence_bound", divergence_bound, kMinBound, kMaxBound, "(m, m/s, rad, rad/s)");
+  const double initial_values[] = {initial.x, initial.x_dot, initial.phi, initial.phi_dot};
   static const char* names[] = {"x", "x_dot", "phi", "phi_dot"};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const double v = initial_values[i];
+    if (!(std::fabs(v) <= divergence_bound)) {
+      throw ParameterError(owner, std::string("initial.") + names[i], v,
+                           "a finite value within +-divergence_bound (" + std::to_string(divergence_bound) + ")");
+    }
+  }
   for (std::size_t i = 0; i < sensors.size(); ++i) {
     require_non_negative(owner, std::string("sensors.") + names[i] + ".noise_std", sensors[i].noise_std);
     require_non_negative(owner, std::string("sensors.") + names[i] + ".quantum", sensors[i].quantum);
   }
+  const double most = max_force();
   for (std::size_t i = 0; i < disturbances.size(); ++i) {
     const Disturbance& d = disturbances[i];
     const std::string key = "disturbances[" + std::to_string(i) + "]";
     require_non_negative(owner, key + ".time", d.time);
     require_finite(owner, key + ".value", d.value);
     if (!(d.duration > 0.0)) throw ParameterError(owner, key + ".duration", d.duration, "> 0 (inf = forever)");
+    // An impulse acts as value / dt over one plant step.
+    const bool impulse = d.kind == DisturbanceKind::CartImpulse || d.kind == DisturbanceKind::TipImpulse;
+    const double largest = impulse ? most * dt : most;
+    if (!(std::fabs(d.value) <= largest)) {
+      std::ostringstream os;
+      os << "|value| <= " << largest << (impulse ? " N s" : " N")
+         << ", what the physics can take (max_force() = " << most
+         << " N: one step of it changes a velocity by divergence_bound)";
+      throw ParameterError(owner, key + ".value", d.value, os.str());
+    }
   }
 }
 

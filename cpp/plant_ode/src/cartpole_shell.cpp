@@ -15,11 +15,18 @@ std::int64_t to_step(double seconds, double dt) {
   if (!std::isfinite(seconds)) return INT64_MAX;
   return static_cast<std::int64_t>(std::llround(seconds / dt));
 }
+
+struct StateSignal {
+  const char* name;
+  const char* unit;
+};
+constexpr StateSignal kSignals[4] = {{"x", "m"}, {"x_dot", "m/s"}, {"phi", "rad"}, {"phi_dot", "rad/s"}};
 }  // namespace
 
 CartPoleShell::CartPoleShell(CartPoleOptions opts, std::string name)
     : Block(std::move(name)), options_(std::move(opts)) {
   options_.validate();
+  max_force_ = options_.max_force();
   in_force_ = declare_input("force", 1, /*direct_feedthrough=*/false);
   declare_output("x", 1);
   declare_output("x_dot", 1);
@@ -49,6 +56,7 @@ void CartPoleShell::initialize(Context& ctx) {
   rng_.seed(options_.seed);
   normal_.reset();
   probe(force_probe_)[0] = 0.0;
+  diverged_ = false;
 }
 
 double CartPoleShell::disturbance(DisturbanceKind impulse, DisturbanceKind force) const {
@@ -70,6 +78,16 @@ void CartPoleShell::outputs(Context& ctx, const Inputs& /*u*/, const Outputs& y)
     y[i][0] = v;
   }
   char reason[160];
+  // "Not within" rather than "beyond", so that NaN diverges too.
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (!(std::fabs(truth[i]) <= options_.divergence_bound)) {
+      std::snprintf(reason, sizeof reason, "diverged: |%s| = %.6g %s exceeds %.6g at t = %.6g s", kSignals[i].name,
+                    std::fabs(truth[i]), kSignals[i].unit, options_.divergence_bound, ctx.time());
+      ctx.request_stop(reason);
+      diverged_ = true;  // nor is it stepped again: see update()
+      return;
+    }
+  }
   if (std::fabs(s.phi) > options_.phi_limit) {
     std::snprintf(reason, sizeof reason, "phi limit: |phi| = %.6g rad > %.6g rad at t = %.6g s",
                   std::fabs(s.phi), options_.phi_limit, ctx.time());
@@ -83,6 +101,14 @@ void CartPoleShell::outputs(Context& ctx, const Inputs& /*u*/, const Outputs& y)
 
 void CartPoleShell::update(Context& ctx, const Inputs& u) {
   const double requested = u[in_force_][0];
+  const double applied = std::clamp(requested, -options_.force_limit, options_.force_limit);
+  // The run ends after this step; a diverged state is never integrated
+  // further, so the physics never meets an overflow. The log's last row
+  // still shows the force asked for.
+  if (diverged_) {
+    if (std::isfinite(applied)) probe(force_probe_)[0] = applied;
+    return;
+  }
   if (!std::isfinite(requested)) {
     char msg[200];
     std::snprintf(msg, sizeof msg,
@@ -91,8 +117,20 @@ void CartPoleShell::update(Context& ctx, const Inputs& u) {
                   name().c_str(), requested, ctx.time());
     throw NonFiniteSignalError(msg);
   }
-  const double applied = std::clamp(requested, -options_.force_limit, options_.force_limit);
   probe(force_probe_)[0] = applied;
+  // A force the physics cannot take: a controller that has lost the
+  // pendulum (its force grows with the state) or an absurd one. Like a
+  // diverged state, it ends the run and is never applied.
+  if (!(std::fabs(applied) <= max_force_)) {
+    char reason[200];
+    std::snprintf(reason, sizeof reason,
+                  "diverged: |force| = %.6g N exceeds %.6g N at t = %.6g s (one step of it could throw the "
+                  "state past divergence_bound)",
+                  std::fabs(applied), max_force_, ctx.time());
+    ctx.request_stop(reason);
+    diverged_ = true;
+    return;
+  }
   advance(applied + disturbance(DisturbanceKind::CartImpulse, DisturbanceKind::CartForce),
           disturbance(DisturbanceKind::TipImpulse, DisturbanceKind::TipForce));
   ++step_;

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -23,7 +24,9 @@ struct CartPoleParams {
   double I = 0.006;  // pendulum inertia about its centre of mass, kg m^2
   double g = 9.8;    // gravity, m/s^2
 
-  // Throws ParameterError naming the first invalid parameter.
+  // Throws ParameterError naming the first invalid parameter: each must lie
+  // in its physical range (cartpole_params.cpp), inside which the plant is
+  // tested to run without a failure.
   void validate() const;
 };
 
@@ -54,17 +57,39 @@ struct Disturbance {
   double duration = std::numeric_limits<double>::infinity();  // forces only
 };
 
+// The defaults below are the only ones: bb.CartPole, the model plants,
+// cartpole_sim, bb.compare and the case study's config all take theirs from
+// here.
 struct CartPoleOptions {
   CartPoleParams params;
-  double dt = 1e-3;   // plant period: one physics advance per hit
-  int substeps = 1;   // ODE world steps per plant step
+  double dt = 1e-3;  // plant period: one physics advance per hit
+  // Physics steps per plant step (ODE world steps; RK4 steps in the
+  // nonlinear model). ODE's integrator is first order: over the case study
+  // (peak |phi| 0.68 rad) the ODE plant is 2.0e-2 rad off the exact
+  // equations at 1 and 7.7e-4 rad at 25, the least with a margin under
+  // 1e-3 rad, at ~23x the cost of a step (bench/bench_substeps.py, README).
+  int substeps = 25;
   double force_limit = std::numeric_limits<double>::infinity();  // |force| clamp
   double track_limit = std::numeric_limits<double>::infinity();  // stop when |x| exceeds
-  double phi_limit = std::numeric_limits<double>::infinity();    // stop when |phi| exceeds
+  // Stop when |phi| exceeds: pi/2, the pendulum has fallen to horizontal.
+  double phi_limit = M_PI / 2.0;
+  // Stop as "diverged" when |x| (m), |x_dot| (m/s), |phi| (rad) or |phi_dot|
+  // (rad/s) exceeds it, or a state is not finite, whatever the limits
+  // above: no cart-pole run gets there (1000 km, 1000 km/s, 160 000 turns),
+  // and it is far enough below overflow that ODE never sees a non-finite
+  // number. It also bounds the force (max_force()).
+  double divergence_bound = 1e6;
   CartPoleState initial;
   std::array<SensorModel, 4> sensors{};  // x, x_dot, phi, phi_dot
   std::uint64_t seed = 0;
   std::vector<Disturbance> disturbances;
+
+  // The largest |force| (cart or tip, N) the plant applies: one plant step
+  // of it changes neither x_dot nor phi_dot by more than divergence_bound,
+  // whatever phi. A controller asking for more ends the run as "diverged",
+  // a disturbance beyond it is a ParameterError; force_limit clamps the
+  // controller's force before this check.
+  double max_force() const;
 
   void validate() const;
 };

@@ -6,7 +6,10 @@
 // Input "force" (N, on the cart; non-finite is an error, never applied;
 // clamped to force_limit). Outputs "x", "x_dot", "phi", "phi_dot" (sensor
 // values). Probe "force_applied": the force applied during the step that
-// follows. Not direct feedthrough.
+// follows. Not direct feedthrough. Stop conditions, whatever the limits
+// first: "diverged" (a true state beyond divergence_bound or not finite, or
+// a force beyond max_force(); the physics is not stepped again), then the
+// phi and track limits.
 #pragma once
 
 #include <cstdint>
@@ -31,6 +34,8 @@ class CartPoleShell : public Block {
   virtual CartPoleState state() const = 0;
   virtual void set_state(const CartPoleState& s) = 0;
   const CartPoleOptions& options() const { return options_; }
+  // options().max_force(), computed once.
+  double max_force() const { return max_force_; }
 
  protected:
   // One plant step of options().dt with a force on the cart and a
@@ -47,12 +52,14 @@ class CartPoleShell : public Block {
   double disturbance(DisturbanceKind impulse, DisturbanceKind force) const;
 
   CartPoleOptions options_;
+  double max_force_ = 0.0;  // options_.max_force(), once
   std::vector<Window> windows_;
   std::int64_t step_ = 0;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::size_t in_force_ = 0;
   std::size_t force_probe_ = 0;
+  bool diverged_ = false;
 };
 
 }  // namespace bb
