@@ -34,9 +34,12 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// One ODE step per plant step: these loops measure the overhead over the
+// physics step (bench_substeps.py measures accuracy against sub-steps).
 bb::CartPoleOptions plant_options() {
   bb::CartPoleOptions o;
   o.initial.phi = 0.1;
+  o.substeps = 1;
   return o;
 }
 

@@ -36,7 +36,7 @@ class DoNothing(bb.Block):
 
 def closed_loop(controller: Callable[[], bb.Block | bb.NativeBlock]) -> Callable[[int], float]:
     def run(steps: int) -> float:
-        sim = bb.Simulation(bb.CartPole(phi0=0.1))
+        sim = bb.Simulation(bb.CartPole(phi0=0.1, substeps=1))
         sim.close_loop(controller())
         start = time.perf_counter()
         sim.run((steps - 1) * sim.dt, log=[])
@@ -46,7 +46,7 @@ def closed_loop(controller: Callable[[], bb.Block | bb.NativeBlock]) -> Callable
 
 
 def bare(steps: int) -> float:
-    return _core._bench_bare_ode_steps(bb.CartPole(phi0=0.1), steps) / steps * 1e9
+    return _core._bench_bare_ode_steps(bb.CartPole(phi0=0.1, substeps=1), steps) / steps * 1e9
 
 
 def main() -> None:

@@ -90,7 +90,7 @@ def closed_loop(
     make: Callable[[], bb.Block | bb.NativeBlock], steps: int
 ) -> tuple[np.ndarray | None, np.ndarray, float]:
     """One run: (round trips or None, per-step times, mean ns per step)."""
-    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim = bb.Simulation(bb.CartPole(phi0=0.1, substeps=1))
     clock = sim.add(_core._StepClock(steps))
     ctrl = make()
     sim.close_loop(ctrl)
@@ -153,7 +153,7 @@ def main() -> None:
     }
     try:
         for _ in range(repeats):  # interleaved, so a change in machine load hits every row alike
-            bare = _core._bench_bare_ode_steps(bb.CartPole(phi0=0.1), steps) / steps * 1e9
+            bare = _core._bench_bare_ode_steps(bb.CartPole(phi0=0.1, substeps=1), steps) / steps * 1e9
             rows["bare ODE step (floor)"].add(None, None, bare)
             for name, make in loops.items():
                 rtt, step_times, mean_ns = closed_loop(make, steps)

@@ -76,7 +76,7 @@ def mujoco_loop(mujoco: Any, steps: int, with_controller: bool) -> tuple[float, 
 
 
 def blockbridge_loop(steps: int) -> tuple[float, float]:
-    plant = bb.CartPole(phi0=0.1)
+    plant = bb.CartPole(phi0=0.1, substeps=1)
     sim = bb.Simulation(plant)
     sim.close_loop(PythonPID(**GAINS))
     start = time.perf_counter()
@@ -95,7 +95,9 @@ def main() -> None:
     runs: dict[str, list[float]] = {k: [] for k in ("ode", "mj", "mj_pid", "bb_pid")}
     finals: dict[str, float] = {}
     for _ in range(5):
-        runs["ode"].append(_core._bench_bare_ode_steps(bb.CartPole(phi0=0.1), steps) / steps * 1e9)
+        runs["ode"].append(
+            _core._bench_bare_ode_steps(bb.CartPole(phi0=0.1, substeps=1), steps) / steps * 1e9
+        )
         runs["mj"].append(mujoco_loop(mujoco, steps, False)[0])
         ns, finals["mj_pid"] = mujoco_loop(mujoco, steps, True)
         runs["mj_pid"].append(ns)

@@ -231,8 +231,9 @@ def test_tuned_block_meets_the_goals_on_the_ode_plant(tuned: design.PidDesign) -
     sim.close_loop(tuned.block())
     result = sim.run(10.0)
     assert result.completed
-    # the discrete PID and the nonlinear plant add about 2 % to the design's peak
-    assert np.abs(result["phi"]).max() == pytest.approx(tuned.peak_phi, rel=0.03)
+    # the discrete PID and the impulse held over one 1 ms step add about 5 % to the
+    # continuous design's peak (the ZOH-discretized linear plant gives the same 0.0483)
+    assert np.abs(result["phi"]).max() == pytest.approx(tuned.peak_phi, rel=0.06)
     assert np.abs(result["phi"]).max() <= 0.05
     assert settling(result.t, result["phi"]) == pytest.approx(tuned.settling_time, abs=0.02)
 

@@ -43,7 +43,7 @@ def test_exception_in_a_callback_keeps_its_type_and_names_where(callback: str) -
 
 
 def test_note_gives_the_simulation_time() -> None:
-    plant = bb.CartPole()
+    plant = bb.CartPole(phi_limit=math.inf)  # the ramping force topples it before t = 0.25 s
     sim = bb.Simulation(plant)
     ctrl = sim.add(Recorder("ctrl", [], fail_in="outputs", fail_at=250))
     sim.connect(plant.output("phi"), ctrl.input("u"))

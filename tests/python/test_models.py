@@ -75,7 +75,7 @@ def test_nonlinear_model_block_matches_scipy() -> None:
         atol=1e-12,
         method="DOP853",
     )
-    sim = bb.Simulation(models.nonlinear_plant(OTHER, phi0=0.2))
+    sim = bb.Simulation(models.nonlinear_plant(OTHER, phi0=0.2, phi_limit=np.inf))  # it falls over: follow it
     push = sim.add(bb.blocks.Constant([0.3]))
     sim.connect(push.output("y"), sim.plant.input("force"))
     result = sim.run(1.0)

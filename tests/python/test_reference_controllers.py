@@ -13,8 +13,13 @@ lqr_example = load_example("python_lqr")
 
 
 def case_study_plant() -> bb.CartPole:
+    # With the 20 Hz low-pass and a 30 N limit the pendulum falls: the two
+    # controllers are compared all the way regardless (no phi limit).
     return bb.CartPole(
-        phi0=0.1, force_limit=40.0, disturbances=[bb.impulse(1.0, 0.5), bb.impulse(3.0, -0.3, at="cart")]
+        phi0=0.1,
+        force_limit=40.0,
+        phi_limit=np.inf,
+        disturbances=[bb.impulse(1.0, 0.5), bb.impulse(3.0, -0.3, at="cart")],
     )
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import math
 import os
 import signal
 import threading
@@ -24,7 +25,9 @@ def send_sigint_after(seconds: float) -> threading.Timer:
 
 def test_ctrl_c_stops_a_python_block_run_within_a_step() -> None:
     journal: list = []
-    plant = bb.CartPole(phi0=0.05)
+    # Recorder's force ramps up: clamped to 1 N and without a phi limit, the
+    # run neither falls nor diverges within the hour.
+    plant = bb.CartPole(phi0=0.05, phi_limit=math.inf, force_limit=1.0)
     sim = bb.Simulation(plant)
     ctrl = sim.add(Recorder("ctrl", journal))
     sim.connect(plant.output("phi"), ctrl.input("u"))
@@ -64,7 +67,7 @@ def test_ctrl_c_stops_a_native_only_run() -> None:
 
 
 def closed_loop_result(phi0: float, duration: float) -> np.ndarray:
-    sim = bb.Simulation(bb.CartPole(phi0=phi0))
+    sim = bb.Simulation(bb.CartPole(phi0=phi0, substeps=1))  # one ODE step: threading is tested, not accuracy
     sim.close_loop(bb.blocks.PID(kp=100.0, ki=20.0, kd=20.0))
     return sim.run(duration)["phi"]
 
@@ -133,7 +136,7 @@ def test_no_leak_over_many_steps() -> None:
             ctx.state[0] = ctx.t
 
     def run_once() -> None:
-        sim = bb.Simulation(bb.CartPole(phi0=0.0))
+        sim = bb.Simulation(bb.CartPole(phi0=0.0, substeps=1))  # one ODE step: memory is tested, not accuracy
         sim.close_loop(Pd())
         sim.run(100.0, log=[])  # 1e5 steps
 
