@@ -8,6 +8,9 @@
 #include <vector>
 
 #include <ode/ode.h>
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
 
 #include "bb/cartpole.hpp"
 #include "bb/engine.hpp"
@@ -167,11 +170,21 @@ class UncheckedCartPole : public bb::CartPole {
  public:
   using bb::CartPole::advance;
 };
+
+// An exception out of ODE's step unwinds past the frames that own ODE's job
+// records (2 x 80 bytes per failure): the one known leak of a failed step.
+// The leak checker is told so for the steps these tests make fail.
+#if defined(__SANITIZE_ADDRESS__)
+using ExpectedOdeLeak = __lsan::ScopedDisabler;
+#else
+struct ExpectedOdeLeak {};
+#endif
 }  // namespace
 
 TEST(OdeRuntime, AWorldThatFailedIsNeverSteppedAgainAndIsRebuilt) {
   UncheckedCartPole plant;
   try {
+    const ExpectedOdeLeak leak;
     plant.advance(1e300, 1e300);  // overflows inside ODE's step
     FAIL() << "ODE took a 1e300 N force";
   } catch (const bb::PhysicsEngineError& e) {
@@ -195,7 +208,10 @@ TEST(OdeRuntime, AWorldThatFailedIsNeverSteppedAgainAndIsRebuilt) {
 
 TEST(OdeRuntime, APlantDestroyedAfterAFailureDoesNotCrash) {
   auto plant = std::make_unique<UncheckedCartPole>();
-  EXPECT_THROW(plant->advance(1e300, 1e300), bb::PhysicsEngineError);
+  {
+    const ExpectedOdeLeak leak;
+    EXPECT_THROW(plant->advance(1e300, 1e300), bb::PhysicsEngineError);
+  }
   plant.reset();  // destroying a failed world would trip ODE again: it is kept
   bb::CartPole next;
   next.step(1.0);

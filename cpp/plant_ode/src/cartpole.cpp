@@ -57,7 +57,8 @@ namespace {
 // Worlds whose step ODE abandoned with an error. Destroying one trips
 // another of ODE's assertions (its step's job list was never emptied), so
 // they are kept, never stepped nor freed: a few kilobytes per failed run,
-// still reachable (not a leak to the sanitizers).
+// still reachable. (ODE's two 80-byte job records of the abandoned step
+// are lost with its frames: the one true leak, once per failure.)
 std::vector<CartPole::World*>& failed_worlds() {
   static auto* worlds = new std::vector<CartPole::World*>();
   return *worlds;
@@ -74,9 +75,7 @@ void CartPole::keep_failed_world() {
 void CartPole::build_world() {
   ensure_ode_ready();
   if (world_failed_) keep_failed_world();
-  world_.reset();
   world_ = std::make_unique<World>();
-  world_failed_ = false;
   const CartPoleParams& p = options().params;
 
   World& w = *world_;
