@@ -177,7 +177,9 @@ class UncheckedCartPole : public bb::CartPole {
 #if defined(__SANITIZE_ADDRESS__)
 using ExpectedOdeLeak = __lsan::ScopedDisabler;
 #else
-struct ExpectedOdeLeak {};
+struct ExpectedOdeLeak {
+  ExpectedOdeLeak() {}  // user-provided, as the sanitizer's: a scope guard, not an unused variable
+};
 #endif
 }  // namespace
 
