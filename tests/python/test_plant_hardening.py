@@ -108,6 +108,20 @@ def test_a_python_block_asking_for_an_absurd_force_stops_the_run() -> None:
     assert np.isfinite(plant.state()).all()
 
 
+def test_a_udp_peer_replying_an_absurd_force_stops_the_run() -> None:
+    from test_transport import HostilePeer  # a framed peer in a thread, answering `force`
+
+    peer = HostilePeer(lambda seq, k: [], force=1e300)
+    try:
+        sim = bb.Simulation(bb.CartPole(phi0=0.01))
+        sim.close_loop(bb.blocks.UdpController(peer.at))
+        r = sim.run(0.1)
+    finally:
+        peer.close()
+    assert r.stop == "stop condition" and r.steps == 1
+    assert r.reason.startswith("diverged: |force| = 1e+300 N exceeds "), r.reason
+
+
 # -- the config: kp = 1e300 and M = 1e308 used to abort `blockbridge run`
 def test_config_with_an_absurd_gain_stops_as_diverged() -> None:
     run = case_study.run(case_config(controller={"type": "pid", "kp": 1e300, "ki": 0.0, "kd": 0.0}))
