@@ -22,6 +22,13 @@ namespace {
 // pendulum's +z axis towards -x: phi > 0 leans towards -x.
 constexpr double kAxis[3] = {0.0, -1.0, 0.0};
 
+// "what is allowed" for a ParameterError: `prefix` then `bound` in %g.
+std::string within(const char* prefix, double bound, const char* unit) {
+  char text[120];
+  std::snprintf(text, sizeof text, "%s%g%s", prefix, bound, unit);
+  return text;
+}
+
 double wrap_pi(double a) { return std::remainder(a, 2.0 * M_PI); }
 
 }  // namespace
@@ -133,8 +140,7 @@ void CartPole::set_state(const CartPoleState& s) {
   for (std::size_t i = 0; i < 4; ++i) {
     if (!(std::fabs(values[i]) <= options().divergence_bound)) {
       throw ParameterError(name(), std::string("state.") + names[i], values[i],
-                           "a finite value within +-divergence_bound (" + std::to_string(options().divergence_bound) +
-                               ")");
+                           within("a finite value within +-divergence_bound = +-", options().divergence_bound, ""));
     }
   }
   // A world that failed mid-step is rebuilt (see advance()); the new state
@@ -180,7 +186,7 @@ void CartPole::apply_forces(double cart_force, double tip_force) {
 void CartPole::step(double force) {
   if (!(std::fabs(force) <= max_force())) {
     throw ParameterError(name(), "force", force,
-                         "a finite force within +-max_force() = +-" + std::to_string(max_force()) + " N");
+                         within("a finite force within +-max_force() = +-", max_force(), " N"));
   }
   advance(force, 0.0);
 }

@@ -71,8 +71,9 @@ void CartPoleOptions::validate() const {
   for (std::size_t i = 0; i < 4; ++i) {
     const double v = initial_values[i];
     if (!(std::fabs(v) <= divergence_bound)) {
-      throw ParameterError(owner, std::string("initial.") + names[i], v,
-                           "a finite value within +-divergence_bound (" + std::to_string(divergence_bound) + ")");
+      std::ostringstream os;
+      os << "a finite value within +-divergence_bound = +-" << divergence_bound;
+      throw ParameterError(owner, std::string("initial.") + names[i], v, os.str());
     }
   }
   for (std::size_t i = 0; i < sensors.size(); ++i) {
