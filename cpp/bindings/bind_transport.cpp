@@ -39,13 +39,20 @@ void common_options(bt::ExternalControllerOptions& o, double timeout_ms, double 
   o.record_round_trips = record_round_trips;
 }
 
-std::string remote_text(const py::object& remote) {
+// 'HOST:PORT' from a str or a (str, int) tuple; anything else is a
+// ParameterError naming `remote` and what it got (not pybind's cast error).
+std::string remote_text(const py::object& remote, const std::string& owner) {
   if (py::isinstance<py::str>(remote)) return remote.cast<std::string>();
   if (py::isinstance<py::tuple>(remote) && py::len(remote) == 2) {
     const py::tuple t = remote.cast<py::tuple>();
-    return t[0].cast<std::string>() + ":" + std::to_string(t[1].cast<long>());
+    const bool port_is_int = py::isinstance<py::int_>(t[1]) && !py::isinstance<py::bool_>(t[1]);
+    if (py::isinstance<py::str>(t[0]) && port_is_int) {
+      // The port's decimal text: parse_endpoint checks its range (any size of int).
+      return t[0].cast<std::string>() + ":" + py::str(t[1]).cast<std::string>();
+    }
   }
-  throw bb::ParameterError("UdpController", "remote", "must be 'HOST:PORT' or (host, port)");
+  throw bb::ParameterError(owner, "remote",
+                           "must be 'HOST:PORT' or (host: str, port: int), got " + py::repr(remote).cast<std::string>());
 }
 
 py::dict counters_dict(const bt::ExternalController& b) {
@@ -94,7 +101,7 @@ void bind_transport(py::module_& m) {
                       std::size_t record_round_trips, const std::string& name) {
              bt::ExternalControllerOptions o;
              o.transport = bt::TransportKind::Udp;
-             o.remote = remote_text(remote);
+             o.remote = remote_text(remote, "UdpController '" + name + "'");
              o.local = local_host + ":" + std::to_string(local_port);
              o.framed = framed;
              o.accept_any_port = accept_any_port;

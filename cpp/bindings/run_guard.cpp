@@ -1,5 +1,7 @@
 #include "run_guard.hpp"
 
+#include "bb/interrupt.hpp"
+
 #include <pybind11/pybind11.h>
 
 #include <algorithm>
@@ -106,19 +108,60 @@ class Monitors : public bb::StepMonitor {
 std::atomic<bb::InterruptFlag*> g_sigint_target{nullptr};
 
 extern "C" void raise_interrupt_flag(int /*signal*/) {
+  bb::request_interrupt();  // also wakes a transport block waiting on its peer
   if (bb::InterruptFlag* flag = g_sigint_target.load()) flag->raise();
 }
+
+// Python's own C-level SIGINT handler, while ChainedSigint is installed.
+void (*g_python_sigint)(int) = nullptr;
+
+extern "C" void request_then_python(int signal) {
+  bb::request_interrupt();
+  if (g_python_sigint != nullptr) g_python_sigint(signal);
+}
+
+bool python_handles_sigint_here() {
+  py::module_ threading = py::module_::import("threading");
+  py::module_ signal = py::module_::import("signal");
+  const bool main_thread = threading.attr("current_thread")().is(threading.attr("main_thread")());
+  return main_thread && signal.attr("getsignal")(signal.attr("SIGINT")).is(signal.attr("default_int_handler"));
+}
+
+// For diagrams holding the GIL (Python blocks): Python keeps handling Ctrl-C
+// (its KeyboardInterrupt), and a C handler chained in front of it also
+// raises bb::request_interrupt(), so a transport block waiting on its peer
+// inside a C++ call (no bytecode runs there) gives up too.
+class ChainedSigint {
+ public:
+  ChainedSigint() {
+    if (!python_handles_sigint_here()) return;
+    struct sigaction current {};
+    if (sigaction(SIGINT, nullptr, &current) != 0 || (current.sa_flags & SA_SIGINFO) != 0 ||
+        current.sa_handler == SIG_DFL || current.sa_handler == SIG_IGN) {
+      return;
+    }
+    g_python_sigint = current.sa_handler;
+    struct sigaction action = current;
+    action.sa_handler = request_then_python;
+    active_ = sigaction(SIGINT, &action, &saved_) == 0;
+  }
+  ~ChainedSigint() {
+    if (active_) sigaction(SIGINT, &saved_, nullptr);
+  }
+  ChainedSigint(const ChainedSigint&) = delete;
+  ChainedSigint& operator=(const ChainedSigint&) = delete;
+
+ private:
+  bool active_ = false;
+  struct sigaction saved_ {};
+};
 
 // Routes SIGINT to `flag` while alive, if this is the main thread and
 // Python's own handler is installed; restores the previous handler.
 class ScopedSigint {
  public:
   explicit ScopedSigint(bb::InterruptFlag& flag) {
-    py::module_ threading = py::module_::import("threading");
-    py::module_ signal = py::module_::import("signal");
-    const bool main_thread = threading.attr("current_thread")().is(threading.attr("main_thread")());
-    const bool python_handler = signal.attr("getsignal")(signal.attr("SIGINT")).is(signal.attr("default_int_handler"));
-    if (!main_thread || !python_handler) return;
+    if (!python_handles_sigint_here()) return;
     struct sigaction action {};
     action.sa_handler = raise_interrupt_flag;
     sigemptyset(&action.sa_mask);
@@ -147,11 +190,23 @@ bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_p
   if (options.realtime_factor > 0.0) monitors.add(&pacer.emplace(options.realtime_factor, engine.dt(), pacing));
   if (options.progress) monitors.add(&progress.emplace(steps));
 
+  bb::clear_interrupt();  // a Ctrl-C meant for an earlier run does not end this one
   if (has_python_blocks) {
     PythonSignals signals;
     monitors.add(&signals);
-    const bb::RunResult r = engine.run_steps(steps, &monitors);
+    bb::RunResult r;
+    {
+      ChainedSigint chain;
+      r = engine.run_steps(steps, &monitors);
+    }
     if (signals.pending) throw *signals.pending;
+    if (r.kind == bb::StopKind::Interrupted) {
+      // Seen by the engine or a waiting block before Python ran its handler:
+      // let it raise now (KeyboardInterrupt), or raise one.
+      if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+      throw py::error_already_set();
+    }
     return r;
   }
   bb::InterruptFlag flag;

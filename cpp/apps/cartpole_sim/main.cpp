@@ -2,9 +2,11 @@
 //
 // Exit status: 0 the run completed; 1 a stop condition ended it (|phi| or
 // |x| past its limit); 2 bad arguments (the message names the flag);
-// 3 the run failed (e.g. a non-finite force).
+// 3 the run failed (e.g. a non-finite force); 130 interrupted (Ctrl-C: the
+// CSV holds the steps done).
 #include <CLI/CLI.hpp>
 
+#include <csignal>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -12,6 +14,8 @@
 #include <vector>
 
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
+#include "bb/transport/errors.hpp"
 #include "sim_config.hpp"
 #include "transport_flags.hpp"
 
@@ -20,6 +24,11 @@ namespace {
 constexpr int kExitStopped = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitFailed = 3;
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT, as a shell reports it
+
+// Ctrl-C ends the run after the current step, or at once when a transport
+// waits on its peer; the engine stops, the CSV is written, exit 130.
+extern "C" void on_sigint(int /*signal*/) { bb::request_interrupt(); }
 
 // "T:NS" -> a tip impulse; throws CLI::ValidationError naming the flag.
 bb::Disturbance parse_impulse(const std::string& flag, const std::string& text, bb::DisturbanceKind kind) {
@@ -126,6 +135,10 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
   }
+  struct sigaction action {};
+  action.sa_handler = on_sigint;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
   try {
     config.external = bb::app::external_options(transport_flags);
     const bb::app::SimSummary summary =
@@ -135,7 +148,14 @@ int main(int argc, char** argv) {
     }
     if (summary.transport) std::cout << bb::app::format_transport(summary) << "\n";
     std::cout << bb::app::format_summary(summary) << std::endl;
+    if (summary.result.kind == bb::StopKind::Interrupted) {
+      std::cerr << "cartpole_sim: interrupted after " << summary.result.steps << " steps\n";
+      return kExitInterrupted;
+    }
     return summary.result.kind == bb::StopKind::Completed ? 0 : kExitStopped;
+  } catch (const bb::transport::BindError& e) {
+    std::cerr << "cartpole_sim: --udp-local: " << e.what() << "\n";
+    return kExitUsage;
   } catch (const bb::ParameterError& e) {
     std::cerr << "cartpole_sim: " << e.what() << "\n";
     return kExitUsage;

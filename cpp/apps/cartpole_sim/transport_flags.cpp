@@ -4,10 +4,21 @@
 
 namespace bb::app {
 
+namespace {
+// An empty value would silently mean "no external controller" (the built-in one runs).
+CLI::Validator non_empty(const std::string& what) {
+  return CLI::Validator(
+      [what](std::string& value) { return value.empty() ? "must not be empty: give " + what : std::string(); },
+      what);
+}
+}  // namespace
+
 void add_transport_flags(CLI::App& app, TransportFlags& f) {
   auto* remote = app.add_option("--udp-remote", f.udp_remote,
-                                "external controller over UDP at HOST:PORT (replaces --controller)");
-  auto* shm = app.add_option("--shm", f.shm, "external controller over shared memory segment NAME (replaces --controller)");
+                                "external controller over UDP at HOST:PORT (replaces --controller)")
+                     ->check(non_empty("HOST:PORT"));
+  auto* shm = app.add_option("--shm", f.shm, "external controller over shared memory segment NAME (replaces --controller)")
+                  ->check(non_empty("NAME"));
   remote->excludes(shm);
   app.add_option("--udp-local", f.udp_local, "UDP port (or HOST:PORT) to bind; 127.0.0.1, any free port by default")
       ->needs(remote)

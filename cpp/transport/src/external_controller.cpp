@@ -7,6 +7,8 @@
 #include <cstdio>
 
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
+#include "bb/transport/deadline.hpp"
 #include "bb/transport/errors.hpp"
 #include "bb/transport/shm_channel.hpp"
 #include "link.hpp"
@@ -17,10 +19,6 @@ namespace bb::transport {
 
 namespace {
 const char* kInputs[kSensorCount] = {"x", "x_dot", "phi", "phi_dot"};
-
-Clock::duration seconds(double s) {
-  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
-}
 
 // Sequence numbers start somewhere new for every block, so replies meant for
 // another (an earlier process on the same port) never match.
@@ -95,7 +93,7 @@ void ExternalController::initialize(Context& /*ctx*/) {
   missed_in_a_row_ = 0;
   first_hit_ = true;
   opened_ = false;
-  link_->open(Clock::now() + seconds(options_.startup_timeout));
+  link_->open(deadline_after(Clock::now(), options_.startup_timeout));
   opened_ = true;
 }
 
@@ -131,7 +129,7 @@ void ExternalController::outputs(Context& ctx, const Inputs& u, const Outputs& y
 
   const Clock::time_point t0 = Clock::now();
   const Clock::time_point deadline =
-      t0 + seconds(first ? std::max(options_.timeout, options_.startup_timeout) : options_.timeout);
+      deadline_after(t0, first ? std::max(options_.timeout, options_.startup_timeout) : options_.timeout);
   Reply reply;
   const detail::Outcome outcome = link_->exchange(r, deadline, first, reply, counters_);
   if (outcome == detail::Outcome::Reply) {
@@ -167,6 +165,10 @@ void ExternalController::outputs(Context& ctx, const Inputs& u, const Outputs& y
       ++counters_.refused;
       missed(ctx, y, "the controller is gone (its process exited or closed the segment)");
       return;
+    case detail::Outcome::Interrupted:
+      // Ctrl-C while waiting: the step did not complete; the engine ends the
+      // run as interrupted (terminate runs, the log ends at the last step).
+      throw RunInterrupted();
     case detail::Outcome::Reply:
       break;
   }

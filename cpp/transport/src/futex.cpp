@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <ctime>
 
+#include "bb/interrupt.hpp"
+
 namespace bb::transport {
 
 namespace {
@@ -45,6 +47,7 @@ WaitStatus wait_for_change(std::atomic<std::uint32_t>& word, std::uint32_t old, 
       if (word.load(std::memory_order_acquire) != old) return WaitStatus::Changed;
     }
   }
+  if (interrupt_requested()) return WaitStatus::Interrupted;
   waiting.store(1, std::memory_order_seq_cst);
   WaitStatus status = WaitStatus::Changed;
   while (word.load(std::memory_order_seq_cst) == old) {
@@ -55,6 +58,10 @@ WaitStatus wait_for_change(std::atomic<std::uint32_t>& word, std::uint32_t old, 
     }
     futex_wait(&word, old, std::min(left, kSliceNs));
     if (word.load(std::memory_order_acquire) != old) break;
+    if (interrupt_requested()) {
+      status = WaitStatus::Interrupted;
+      break;
+    }
     if (alive != nullptr && !alive(context)) {
       status = WaitStatus::PeerGone;
       break;

@@ -9,13 +9,15 @@
 
 namespace bb::transport::detail {
 
-enum class Outcome { Reply, Timeout, Refused, PeerGone };
+// Interrupted: bb::interrupt_requested() (Ctrl-C) ended the wait.
+enum class Outcome { Reply, Timeout, Refused, PeerGone, Interrupted };
 
 class Link {
  public:
   virtual ~Link() = default;
   // Before a run: reach the peer (shared memory: wait for the segment until
-  // `deadline`). Throws TransportError naming the peer.
+  // `deadline`). Throws TransportError naming the peer, or bb::RunInterrupted
+  // when an interrupt is requested while it waits.
   virtual void open(Clock::time_point deadline) = 0;
   // Sends `r` and waits until `deadline` for its reply; everything else that
   // arrives meanwhile is counted and dropped. `first`: the peer may still be

@@ -4,12 +4,14 @@
 #include <algorithm>
 #include <chrono>
 
+#include "bb/transport/deadline.hpp"
 #include "bb/transport/server.hpp"
 
 namespace bb::transport::detail {
 
-inline Clock::duration seconds(double s) {
-  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+// The idle deadline, saturating (an idle_timeout of 1e300 s waits forever).
+inline Clock::time_point idle_deadline_from_now(const ServeLimits& limits) {
+  return deadline_after(Clock::now(), limits.idle_timeout);
 }
 
 // How long the next wait for a request may last: until the idle deadline, or

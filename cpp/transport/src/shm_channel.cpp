@@ -226,6 +226,7 @@ ShmPlantEnd::Wait ShmPlantEnd::wait_reply(std::uint32_t n, Clock::time_point dea
     const WaitStatus w = wait_for_change(s.rep_seq, seen, s.rep_waiting, deadline, spin_ns, controller_alive, &s);
     if (w == WaitStatus::Timeout) return Wait::Timeout;
     if (w == WaitStatus::PeerGone) return Wait::ControllerGone;
+    if (w == WaitStatus::Interrupted) return Wait::Interrupted;
     seen = s.rep_seq.load(std::memory_order_acquire);
     look(seen);
   }
@@ -254,6 +255,7 @@ ShmControllerEnd::Wait ShmControllerEnd::wait_request(Clock::time_point deadline
     const WaitStatus w = wait_for_change(s.req_seq, last_, s.req_waiting, deadline, spin_ns, plant_alive, &s);
     if (w == WaitStatus::Timeout) return Wait::Timeout;
     if (w == WaitStatus::PeerGone) return Wait::PlantGone;
+    if (w == WaitStatus::Interrupted) return Wait::Interrupted;
     const std::uint32_t seq = s.req_seq.load(std::memory_order_acquire);
     out.kind = s.req_kind == static_cast<std::uint32_t>(MessageKind::Bye) ? MessageKind::Bye : MessageKind::Step;
     out.flags = static_cast<std::uint8_t>(s.req_flags);

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <thread>
 
+#include "bb/interrupt.hpp"
 #include "bb/transport/errors.hpp"
 
 namespace bb::transport::detail {
@@ -25,6 +26,7 @@ void ShmLink::open(Clock::time_point deadline) {
                            " (start it first, e.g. python -m blockbridge.transport --shm " + name_.substr(1) +
                            " --controller MODULE:CLASS)");
     }
+    if (interrupt_requested()) throw RunInterrupted();
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
 }
@@ -39,6 +41,8 @@ Outcome ShmLink::exchange(const Request& r, Clock::time_point deadline, bool /*f
       return Outcome::Reply;
     case ShmPlantEnd::Wait::Timeout:
       return Outcome::Timeout;
+    case ShmPlantEnd::Wait::Interrupted:
+      return Outcome::Interrupted;
     case ShmPlantEnd::Wait::ControllerGone:
       break;
   }

@@ -8,14 +8,14 @@
 namespace bb::transport {
 
 using detail::next_wait;
-using detail::seconds;
+using detail::idle_deadline_from_now;
 
 ServeStats ShmServer::serve(Controller& controller, const ServeLimits& limits) {
   ServeStats stats;
   std::uint64_t byes = 0;
   bool in_run = false;
   const auto spin_ns = static_cast<std::int64_t>(std::llround(limits.spin * 1e9));
-  Clock::time_point idle_deadline = Clock::now() + seconds(limits.idle_timeout);
+  Clock::time_point idle_deadline = idle_deadline_from_now(limits);
   auto finish = [&](ServeEnd e) {
     if (in_run) controller.stop();
     stats.end = e;
@@ -28,11 +28,12 @@ ServeStats ShmServer::serve(Controller& controller, const ServeLimits& limits) {
     std::uint32_t n = 0;
     const ShmControllerEnd::Wait w = end_.wait_request(wait_until, spin_ns, r, n);
     if (w == ShmControllerEnd::Wait::PlantGone) return finish(ServeEnd::PlantGone);
+    if (w == ShmControllerEnd::Wait::Interrupted) return finish(ServeEnd::Interrupted);
     if (w == ShmControllerEnd::Wait::Timeout) {
       if (Clock::now() >= idle_deadline) return finish(ServeEnd::Idle);
       continue;
     }
-    idle_deadline = Clock::now() + seconds(limits.idle_timeout);
+    idle_deadline = idle_deadline_from_now(limits);
     if (r.kind == MessageKind::Bye) {
       if (!in_run) continue;
       controller.stop();

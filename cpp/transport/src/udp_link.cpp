@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <thread>
 
+#include "bb/interrupt.hpp"
+
 namespace bb::transport::detail {
 
 namespace {
@@ -82,6 +84,7 @@ Outcome UdpLink::exchange(const Request& r, Clock::time_point deadline, bool fir
           return Outcome::Refused;
         }
         std::this_thread::sleep_for(kRefusedPause);
+        if (interrupt_requested()) return Outcome::Interrupted;
         if (Clock::now() >= deadline) {
           note_missed(r.seq);
           return Outcome::Refused;
@@ -94,6 +97,7 @@ Outcome UdpLink::exchange(const Request& r, Clock::time_point deadline, bool fir
     Endpoint from;
     const Clock::time_point until = framed_ ? std::min(deadline, next_probe) : deadline;
     const UdpSocket::Status s = socket_.receive(in_.data(), in_.size(), n, from, until);
+    if (s == UdpSocket::Status::Interrupted) return Outcome::Interrupted;
     if (s == UdpSocket::Status::Timeout) {
       if (until == deadline) {
         note_missed(r.seq);

@@ -19,12 +19,14 @@ const char* to_string(ServeEnd e) {
       return "plant gone";
     case ServeEnd::Cancelled:
       return "cancelled";
+    case ServeEnd::Interrupted:
+      return "interrupted";
   }
   return "?";
 }
 
 using detail::next_wait;
-using detail::seconds;
+using detail::idle_deadline_from_now;
 
 ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
   ServeStats stats;
@@ -35,7 +37,8 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
   bool in_run = false, answered = false;
   std::uint64_t last_seq = 0;
   std::int64_t raw_step = 0;
-  Clock::time_point idle_deadline = Clock::now() + seconds(limits.idle_timeout);
+  Endpoint plant;  // the peer of the live run: nobody else may start one while it lasts
+  Clock::time_point idle_deadline = idle_deadline_from_now(limits);
   auto finish = [&](ServeEnd e) {
     if (in_run) controller.stop();
     in_run = false;
@@ -48,6 +51,7 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
     std::size_t n = 0;
     Endpoint from;
     const UdpSocket::Status s = socket_.receive(in.data(), in.size(), n, from, wait_until);
+    if (s == UdpSocket::Status::Interrupted) return finish(ServeEnd::Interrupted);
     if (s != UdpSocket::Status::Ok) {
       if (Clock::now() >= idle_deadline) return finish(ServeEnd::Idle);
       continue;  // a refusal of an earlier reply, or a cancel poll
@@ -59,7 +63,11 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
       continue;
     }
     if (r.kind == MessageKind::Probe) continue;  // it only checks that this port is open
-    idle_deadline = Clock::now() + seconds(limits.idle_timeout);
+    if (in_run && from != plant) {
+      ++stats.dropped.foreign;  // a first hit too: a run is not taken over
+      continue;
+    }
+    idle_deadline = idle_deadline_from_now(limits);
     if (r.kind == MessageKind::Bye) {
       if (!in_run) continue;
       controller.stop();
@@ -87,6 +95,7 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
       if (in_run) controller.stop();
       controller.start(r);
       in_run = true;
+      plant = from;
       ++stats.runs;
     }
     Reply reply;

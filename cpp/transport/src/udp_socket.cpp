@@ -4,10 +4,12 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <ctime>
 #include <utility>
 
+#include "bb/interrupt.hpp"
 #include "bb/transport/errors.hpp"
 
 namespace bb::transport {
@@ -21,7 +23,7 @@ UdpSocket::UdpSocket(const Endpoint& local) : local_(local) {
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
     const int error = errno;
     close();
-    throw TransportError(errno_message("udp bind " + local.to_string(), error));
+    throw BindError(errno_message("udp bind " + local.to_string(), error));
   }
   sockaddr_in bound{};
   socklen_t len = sizeof bound;
@@ -107,10 +109,14 @@ UdpSocket::Status UdpSocket::receive(std::uint8_t* buffer, std::size_t capacity,
                                      Clock::time_point deadline) {
   // Poll first: this is called right after a send, before the reply can be there.
   for (;;) {
+    if (interrupt_requested()) return Status::Interrupted;
     const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - Clock::now()).count();
     if (left <= 0) return receive_now(buffer, capacity, size, from);  // one last look
+    // A signal delivered to this thread ends ppoll with EINTR; one delivered
+    // to another thread does not, so the wait is cut into slices.
+    const std::int64_t slice = std::min<std::int64_t>(left, kInterruptPollNs);
     pollfd p{fd_, POLLIN, 0};
-    const timespec ts{static_cast<time_t>(left / 1000000000), static_cast<long>(left % 1000000000)};
+    const timespec ts{static_cast<time_t>(slice / 1000000000), static_cast<long>(slice % 1000000000)};
     const int r = ::ppoll(&p, 1, &ts, nullptr);
     if (r < 0 && errno != EINTR) throw TransportError(errno_message("udp poll on " + local_.to_string(), errno));
     if (r > 0) {

@@ -13,6 +13,13 @@ class TransportError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A local UDP endpoint could not be bound (in use, not an address of this
+// machine): the caller's configuration, not the peer, is at fault.
+class BindError : public TransportError {
+ public:
+  using TransportError::TransportError;
+};
+
 // "what: strerror(errno)" for the current errno.
 std::string errno_message(const std::string& what, int error);
 

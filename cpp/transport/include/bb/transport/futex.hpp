@@ -37,13 +37,15 @@ inline void cpu_relax() {
 void futex_wait(std::atomic<std::uint32_t>* word, std::uint32_t expected, std::int64_t timeout_ns);
 void futex_wake(std::atomic<std::uint32_t>* word);
 
-enum class WaitStatus { Changed, Timeout, PeerGone };
+enum class WaitStatus { Changed, Timeout, PeerGone, Interrupted };
 
 // Returns false when the peer is gone (checked between sleep slices).
 using PeerAlive = bool (*)(const void* context);
 
-// Waits until word != old (Changed), the deadline passes (Timeout) or
-// `alive` says the peer is gone (PeerGone). Spins up to spin_ns first (the
+// Waits until word != old (Changed), the deadline passes (Timeout),
+// `alive` says the peer is gone (PeerGone) or bb::interrupt_requested()
+// (Interrupted: Ctrl-C; looked at between sleep slices, and a signal ends a
+// slice at once). Spins up to spin_ns first (the
 // first kPauseSpinNs with the pause instruction, then yielding the core).
 WaitStatus wait_for_change(std::atomic<std::uint32_t>& word, std::uint32_t old, std::atomic<std::uint32_t>& waiting,
                            Clock::time_point deadline, std::int64_t spin_ns, PeerAlive alive = nullptr,

@@ -4,7 +4,9 @@
 //
 // Per request: a first hit (framed/shm flag; raw: the first request seen)
 // starts a run (Controller::start), then Controller::force answers it. A
-// bye ends the run (Controller::stop). A framed request repeating the seq
+// bye ends the run (Controller::stop). UDP: a run belongs to the address
+// that started it; anything from another address while it lasts, a first
+// hit included, is counted as foreign and dropped. A framed request repeating the seq
 // just answered gets the same reply again, without calling the controller.
 // Malformed, non-finite and stale requests are counted and dropped.
 #pragma once
@@ -38,7 +40,8 @@ struct ServeLimits {
   const std::atomic<bool>* cancel = nullptr;  // polled every few ms
 };
 
-enum class ServeEnd { Bye, MaxRequests, Idle, PlantGone, Cancelled };
+// Interrupted: bb::interrupt_requested() (Ctrl-C) while waiting for a request.
+enum class ServeEnd { Bye, MaxRequests, Idle, PlantGone, Cancelled, Interrupted };
 const char* to_string(ServeEnd e);
 
 struct ServeStats {

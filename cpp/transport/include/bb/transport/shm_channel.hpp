@@ -129,7 +129,7 @@ bool process_alive(std::int32_t pid);
 // The plant's side of the protocol.
 class ShmPlantEnd {
  public:
-  enum class Wait { Reply, Timeout, ControllerGone };
+  enum class Wait { Reply, Timeout, ControllerGone, Interrupted };
   // Attaches (plant_pid); TransportError if another live plant is attached.
   explicit ShmPlantEnd(ShmSegment segment);
   ~ShmPlantEnd();  // detaches
@@ -138,7 +138,8 @@ class ShmPlantEnd {
 
   // Writes the request and wakes the controller; returns its number n.
   std::uint32_t post(const Request& r);
-  // Waits for the reply to request n; counts late replies.
+  // Waits for the reply to request n; counts late replies. Interrupted:
+  // bb::interrupt_requested() (Ctrl-C) while it waited.
   Wait wait_reply(std::uint32_t n, Clock::time_point deadline, std::int64_t spin_ns, Reply& out,
                   TransportCounters& counters);
   const ShmSegment& segment() const { return segment_; }
@@ -152,7 +153,7 @@ class ShmPlantEnd {
 // The controller's side of the protocol.
 class ShmControllerEnd {
  public:
-  enum class Wait { Request, Timeout, PlantGone };
+  enum class Wait { Request, Timeout, PlantGone, Interrupted };
   explicit ShmControllerEnd(const std::string& name);  // creates the segment
   ~ShmControllerEnd();                                 // state closed, wakes the plant
   ShmControllerEnd(const ShmControllerEnd&) = delete;

@@ -4,6 +4,10 @@
 // IP_RECVERR is set, so an ICMP "port unreachable" for a datagram this
 // socket sent (nothing listening at the peer, e.g. a controller that
 // exited) comes back as Status::Refused instead of a silent timeout.
+//
+// receive() gives up with Status::Interrupted once bb::interrupt_requested()
+// (Ctrl-C): a signal to this thread wakes it at once (EINTR), one delivered
+// to another thread within kInterruptPollNs.
 #pragma once
 
 #include <chrono>
@@ -16,12 +20,16 @@ namespace bb::transport {
 
 using Clock = std::chrono::steady_clock;
 
+// The longest a wait sleeps before it looks at bb::interrupt_requested().
+constexpr std::int64_t kInterruptPollNs = 20'000'000;  // 20 ms
+
 class UdpSocket {
  public:
-  enum class Status { Ok, Timeout, Refused };
+  enum class Status { Ok, Timeout, Refused, Interrupted };
 
   // Binds `local` (port 0: any free port). Throws TransportError (naming
-  // the endpoint) when the socket cannot be made or bound.
+  // the endpoint) when the socket cannot be made, BindError when it cannot
+  // be bound (e.g. the port is in use).
   explicit UdpSocket(const Endpoint& local = {});
   ~UdpSocket();
   UdpSocket(UdpSocket&& other) noexcept;
@@ -39,6 +47,7 @@ class UdpSocket {
   Status send_to(const void* data, std::size_t size, const Endpoint& to);
   // Waits until `deadline` for one datagram. Ok: `size` is its full length
   // (it may exceed `capacity`; the rest was cut), `from` its sender.
+  // Interrupted: an interrupt was requested (bb/interrupt.hpp) before one came.
   Status receive(std::uint8_t* buffer, std::size_t capacity, std::size_t& size, Endpoint& from,
                  Clock::time_point deadline);
   // Ok with a queued datagram, else Timeout at once.
