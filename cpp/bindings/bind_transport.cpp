@@ -77,7 +77,7 @@ template <class B>
 void external_properties(py::class_<B, bt::ExternalController, std::shared_ptr<B>>& c) {
   c.def_property_readonly("counters", [](const B& b) { return counters_dict(b); },
                           "What the link saw in the last run: requests, replies, timeouts, refused, late, "
-                          "duplicate, out_of_order, foreign, non_finite, malformed (and its classes).")
+                          "duplicate, out_of_order, unmatched (raw UDP), foreign, non_finite, malformed (and its classes).")
       .def_property_readonly("peer", &B::peer, "The link, in words (transport, peer, local end).")
       .def_property_readonly("round_trips_ns", [](const B& b) { return round_trips(b); },
                              "Send-to-reply times of the first record_round_trips replies of the last run, ns.");
@@ -161,12 +161,13 @@ void bind_transport(py::module_& m) {
       py::arg("dt"), py::arg("sensors"), py::arg("framed"));
   m.def(
       "_transport_encode_reply",
-      [](int flags, std::uint64_t seq, double force, bool framed) {
+      [](int flags, std::uint64_t seq, double force, bool framed, double period) {
         std::uint8_t buf[bt::kMaxDatagram];
-        const std::size_t n = bt::encode_reply(bt::Reply{static_cast<std::uint8_t>(flags), seq, force}, framed, buf);
+        const std::size_t n =
+            bt::encode_reply(bt::Reply{static_cast<std::uint8_t>(flags), seq, force, period}, framed, buf);
         return py::bytes(reinterpret_cast<const char*>(buf), n);
       },
-      py::arg("flags"), py::arg("seq"), py::arg("force"), py::arg("framed"));
+      py::arg("flags"), py::arg("seq"), py::arg("force"), py::arg("framed"), py::arg("period") = 0.0);
   m.def(
       "_transport_decode_request",
       [](const py::bytes& data, bool framed) {
@@ -186,7 +187,7 @@ void bind_transport(py::module_& m) {
         const bt::Decode d = bt::decode_reply(reinterpret_cast<const std::uint8_t*>(s.data()), s.size(), framed, r);
         const bool decoded = d == bt::Decode::Ok || d == bt::Decode::NonFinite;
         return py::make_tuple(bt::to_string(d),
-                              decoded ? py::object(py::make_tuple(r.flags, r.seq, r.force)) : py::object(py::none()));
+                              decoded ? py::object(py::make_tuple(r.flags, r.seq, r.force, r.period)) : py::object(py::none()));
       },
       py::arg("data"), py::arg("framed"));
   m.def("_transport_shm_layout", [] {
@@ -212,6 +213,7 @@ void bind_transport(py::module_& m) {
     BB_OFFSET(rep_waiting);
     BB_OFFSET(rep_flags);
     BB_OFFSET(force);
+    BB_OFFSET(rep_period);
 #undef BB_OFFSET
     d["sizeof"] = sizeof(bt::ShmLayout);
     d["magic_value"] = bt::kShmMagic;

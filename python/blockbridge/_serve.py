@@ -24,6 +24,10 @@ from .block import Block
 PLANT_SIGNALS = ("x", "x_dot", "phi", "phi_dot")
 _HEAD = struct.Struct("<IHBBQqddd")  # the framed request without its sensors
 RAW_NEW_RUN_GAP = 0.5  # s: raw UDP, a request after this much silence starts a new run
+# s: framed UDP, a run whose plant went silent this long without a bye (it
+# died) may be replaced by a first hit from another address.
+SESSION_SILENCE = 2.0
+_POLL = 0.05  # s: the longest a UDP wait lasts before Python looks at signals (Ctrl-C)
 
 
 class ServeContext:
@@ -54,7 +58,8 @@ class ServeStats:
     "idle" (no request for ``idle_timeout``) or "plant gone" (shm: the
     plant's process exited). ``dropped`` counts requests that were not
     answered, by class: "short", "long", "bad magic", "bad version",
-    "bad kind", "non-finite", "foreign" (another sender mid-run) and
+    "bad kind", "non-finite", "foreign" (another sender while a run is
+    live, a first hit included: a run is never taken over) and
     "stale" (a sequence number older than the last answered).
     """
 
@@ -216,13 +221,13 @@ def _serve_udp(
     served = _Served(block, sensors)
     expected = _wire.FRAMED_REQUEST_SIZE if framed else _wire.RAW_REQUEST_SIZE
     other_size = _wire.RAW_REQUEST_SIZE if framed else _wire.FRAMED_REQUEST_SIZE
-    hinted = False
+    hinted = warned_foreign = False
     sock.settimeout(None)
-    if limits.idle is not None:
-        idle = max(limits.idle, 1e-3)
-        sock.setsockopt(
-            socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", int(idle), int(idle % 1 * 1e6))
-        )
+    # Waits are cut into slices so a Ctrl-C delivered to another thread is
+    # seen (Python runs its handler, KeyboardInterrupt) within _POLL.
+    poll = max(min(limits.idle if limits.idle is not None else _POLL, _POLL), 1e-3)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", int(poll), int(poll % 1 * 1e6)))
+    session_silence = SESSION_SILENCE if framed else RAW_NEW_RUN_GAP
     recv, send = sock.recvfrom_into, sock.sendto
     head, isfinite, magic, version = _HEAD.unpack_from, math.isfinite, _wire.MAGIC, _wire.VERSION
     encode_reply = _wire.encode_reply
@@ -292,8 +297,19 @@ def _serve_udp(
             ) or (framed and not (isfinite(t) and isfinite(period) and isfinite(dt))):
                 stats.drop(_wire.NON_FINITE)
                 continue
-            if served.running and not first and sender != plant:
+            if served.running and sender != plant and time.monotonic() - idle_since < session_silence:
+                # The run belongs to the address that started it (see the
+                # trust model in README): a first hit from anyone else
+                # does not take it over.
                 stats.drop("foreign")
+                if first and not warned_foreign:
+                    warned_foreign = True
+                    warnings.warn(
+                        f"serve: refused a new run from {sender[0]}:{sender[1]} while the run of "
+                        f"{plant[0]}:{plant[1]} is live (counted as foreign)",
+                        RuntimeWarning,
+                        stacklevel=3,
+                    )
                 continue
             idle_since = time.monotonic()
             if kind == _wire.KIND_BYE:

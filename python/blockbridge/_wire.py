@@ -84,6 +84,15 @@ def encode_reply(flags: int, seq: int, force: float, framed: bool) -> bytes:
     return REPLY.pack(MAGIC, VERSION, KIND_REPLY, flags, seq, force)
 
 
+def _size(data: bytes | bytearray | memoryview, size: int | None) -> int:
+    """The datagram's size: ``size`` (what recv reported) or all of ``data``."""
+    if size is None:
+        return len(data)
+    if not 0 <= size <= len(data):
+        raise ValueError(f"size {size} is outside the {len(data)} bytes of data given")
+    return size
+
+
 def _check_framed(data: bytes | bytearray | memoryview, size: int, expected: int) -> str:
     if size < expected:
         return SHORT
@@ -102,11 +111,14 @@ def decode_request(
 ) -> tuple[str, Request | None]:
     """Classifies the first ``size`` bytes of ``data`` (all by default) as a request.
 
+    ``size`` larger than ``data`` (or negative) is a ValueError: the bytes
+    to classify are not there.
+
     Returns (status, request); the request is None unless the status is "ok"
     or "non-finite". A bye (the run ended) or a probe (not to be answered)
     is "ok" with kind KIND_BYE or KIND_PROBE.
     """
-    n = len(data) if size is None else size
+    n = _size(data, size)
     if not framed:
         if n < RAW_REQUEST_SIZE:
             return SHORT, None
@@ -131,7 +143,7 @@ def decode_reply(
     data: bytes | bytearray | memoryview, framed: bool, size: int | None = None
 ) -> tuple[str, Reply | None]:
     """Classifies the first ``size`` bytes of ``data`` as a reply; see decode_request."""
-    n = len(data) if size is None else size
+    n = _size(data, size)
     if not framed:
         if n < RAW_REPLY_SIZE:
             return SHORT, None

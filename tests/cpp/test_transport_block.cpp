@@ -134,7 +134,7 @@ class ScriptedPeer {
     out[0] ^= 0x5a;
     out[4] = 9;
     socket_->send_to(out, n, to);       // bad version
-    out[4] = 1;
+    out[4] = bt::kVersion;
     out[6] = 1;
     socket_->send_to(out, n, to);       // bad kind
     out[6] = 3;

@@ -51,7 +51,7 @@ TEST(TransportCodec, FramedHeaderLayout) {
   std::uint8_t buf[bt::kMaxDatagram];
   ASSERT_EQ(bt::encode_request(sample_request(), true, buf), 80u);
   EXPECT_EQ(std::memcmp(buf, "BBX1", 4), 0);
-  EXPECT_EQ(buf[4], 1);  // version, little-endian u16
+  EXPECT_EQ(buf[4], 2);  // version, little-endian u16
   EXPECT_EQ(buf[5], 0);
   EXPECT_EQ(buf[6], 1);  // kind step
   EXPECT_EQ(buf[7], bt::kFlagFirstHit);
@@ -61,11 +61,12 @@ TEST(TransportCodec, FramedHeaderLayout) {
   EXPECT_EQ(le_double(buf + 24), 1.234);
   EXPECT_EQ(le_double(buf + 48 + 16), 0.3 + 1e-17);
 
-  bt::Reply rep{bt::kFlagStopRequested, 42, -7.25};
-  ASSERT_EQ(bt::encode_reply(rep, true, buf), 24u);
+  bt::Reply rep{bt::kFlagStopRequested, 42, -7.25, 0.01};
+  ASSERT_EQ(bt::encode_reply(rep, true, buf), 32u);
   EXPECT_EQ(buf[6], 3);
   EXPECT_EQ(buf[7], bt::kFlagStopRequested);
   EXPECT_EQ(le_double(buf + 16), -7.25);
+  EXPECT_EQ(le_double(buf + 24), 0.01);  // the controller's sample period
   ASSERT_EQ(bt::encode_reply(rep, false, buf), 8u);
   EXPECT_EQ(le_double(buf), -7.25);
 }
@@ -120,9 +121,9 @@ TEST(TransportCodec, EveryMalformedClass) {
   buf[0] ^= 0xff;
   EXPECT_EQ(bt::decode_request(buf, n, true, req), bt::Decode::BadMagic);
   buf[0] ^= 0xff;
-  buf[4] = 2;
+  buf[4] = 1;  // version 1: replies without the controller's sample period
   EXPECT_EQ(bt::decode_request(buf, n, true, req), bt::Decode::BadVersion);
-  buf[4] = 1;
+  buf[4] = bt::kVersion;
   buf[6] = 3;  // a reply where a request belongs
   EXPECT_EQ(bt::decode_request(buf, n, true, req), bt::Decode::BadKind);
   buf[6] = 0;
@@ -178,7 +179,7 @@ TEST(TransportCodec, RandomBytesNeverDecodeOkUnlessWellFormed) {
   for (int i = 0; i < 20000; ++i) {
     const std::size_t n = next() % bt::kMaxDatagram;
     for (std::size_t j = 0; j < n; ++j) buf[j] = static_cast<std::uint8_t>(next());
-    if (i % 3 == 0 && n >= 8) std::memcpy(buf, "BBX1\x01\x00", 6);
+    if (i % 3 == 0 && n >= 8) std::memcpy(buf, "BBX1\x02\x00", 6);  // the current version
     bt::Request req;
     bt::Reply rep;
     const bt::Decode dq = bt::decode_request(buf, n, true, req);
@@ -189,7 +190,7 @@ TEST(TransportCodec, RandomBytesNeverDecodeOkUnlessWellFormed) {
     }
     if (dp == bt::Decode::Ok) {
       EXPECT_EQ(n, bt::kFramedReplySize);
-      EXPECT_TRUE(std::isfinite(rep.force));
+      EXPECT_TRUE(std::isfinite(rep.force) && std::isfinite(rep.period));
     }
   }
 }

@@ -98,6 +98,7 @@ std::size_t encode_reply(const Reply& r, bool framed, std::uint8_t* out) {
   }
   put_header(out, MessageKind::Reply, r.flags, r.seq);
   put_f64(out + 16, r.force);
+  put_f64(out + 24, r.period);
   return kFramedReplySize;
 }
 
@@ -139,13 +140,15 @@ Decode decode_reply(const std::uint8_t* data, std::size_t size, bool framed, Rep
     if (data[6] != static_cast<std::uint8_t>(MessageKind::Reply)) return Decode::BadKind;
     out.flags = data[7];
     out.seq = get_u64(data + 8);
+    out.period = get_f64(data + 24);
     payload = data + 16;
   } else {
     if (size < kRawReplySize) return Decode::Short;
     if (size > kRawReplySize) return Decode::Long;
   }
   out.force = get_f64(payload);
-  return std::isfinite(out.force) ? Decode::Ok : Decode::NonFinite;
+  const bool finite = std::isfinite(out.force) && (!framed || std::isfinite(out.period));
+  return finite ? Decode::Ok : Decode::NonFinite;
 }
 
 }  // namespace bb::transport

@@ -37,6 +37,7 @@ std::vector<std::pair<std::string, std::uint64_t>> TransportCounters::items() co
           {"late", late},
           {"duplicate", duplicate},
           {"out_of_order", out_of_order},
+          {"unmatched", unmatched},
           {"foreign", foreign},
           {"non_finite", non_finite},
           {"malformed", malformed()},

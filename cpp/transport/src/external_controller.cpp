@@ -91,6 +91,9 @@ void ExternalController::initialize(Context& /*ctx*/) {
   round_trips_.clear();
   round_trips_.reserve(options_.record_round_trips);
   missed_in_a_row_ = 0;
+  run_period_ = 0.0;
+  steps_per_hit_ = 1;
+  period_settled_ = false;
   first_hit_ = true;
   opened_ = false;
   link_->open(deadline_after(Clock::now(), options_.startup_timeout));
@@ -113,14 +116,59 @@ void ExternalController::missed(const Context& ctx, const Outputs& y, const char
   // Hold: the output buffer keeps the last force.
 }
 
+void ExternalController::settle_period(const Context& ctx, double controller_period) {
+  char what[320];
+  if (!(std::isfinite(controller_period) && controller_period >= 0.0)) {
+    std::snprintf(what, sizeof what, "the controller reported sample time %g s", controller_period);
+    fail(ctx, what);
+  }
+  const bool adopts = options_.sample_period == 0.0 && options_.transport_carries_period();
+  if (!adopts) {
+    // Raw replies carry no period (0): nothing to check.
+    const double mine = ctx.sample_period();
+    if (controller_period > 0.0 && std::fabs(controller_period - mine) > 1e-9 * mine) {
+      std::snprintf(what, sizeof what,
+                    "the controller runs at sample time %.9g s, this block at %.9g s (sample_time); give "
+                    "sample_time=%.9g, or none to adopt the controller's",
+                    controller_period, mine, controller_period);
+      fail(ctx, what);
+    }
+    run_period_ = mine;
+    period_settled_ = true;
+    return;
+  }
+  const double dt = ctx.base_dt();
+  period_settled_ = true;
+  if (controller_period == 0.0) {  // the controller has no period of its own
+    run_period_ = dt;
+    return;
+  }
+  const double ratio = controller_period / dt;
+  const double n = std::round(ratio);
+  if (n < 1.0 || std::fabs(n - ratio) > 1e-9 * ratio) {
+    std::snprintf(what, sizeof what,
+                  "the controller's sample time %.9g s is not a whole multiple of the base step %.9g s",
+                  controller_period, dt);
+    fail(ctx, what);
+  }
+  run_period_ = controller_period;
+  steps_per_hit_ = static_cast<std::int64_t>(n);
+}
+
 void ExternalController::outputs(Context& ctx, const Inputs& u, const Outputs& y) {
+  // An adopted period: hits where the engine would give a block of that
+  // period one (offset 0); between them the force holds. Until the first
+  // reply tells the period, every base step asks.
+  if (steps_per_hit_ > 1 && ctx.step() % steps_per_hit_ != 0) return;
   Request r;
   r.kind = MessageKind::Step;
   r.flags = first_hit_ ? kFlagFirstHit : 0;
   r.seq = next_seq_++;
   r.step = ctx.step();
   r.t = ctx.time();
-  r.period = ctx.sample_period();
+  // 0 until a block that adopts the controller's period has heard it.
+  const bool adopts = options_.sample_period == 0.0 && options_.transport_carries_period();
+  r.period = period_settled_ ? run_period_ : adopts ? 0.0 : ctx.sample_period();
   r.dt = ctx.base_dt();
   for (std::size_t i = 0; i < kSensorCount; ++i) r.sensors[i] = u[i][0];
   const bool first = first_hit_;
@@ -138,6 +186,7 @@ void ExternalController::outputs(Context& ctx, const Inputs& u, const Outputs& y
     ++counters_.replies;
     missed_in_a_row_ = 0;
     if ((reply.flags & kFlagControllerFailed) != 0) fail(ctx, "the controller failed (it reported an error)");
+    if (!period_settled_) settle_period(ctx, reply.period);
     if (!std::isfinite(reply.force)) {
       char msg[320];
       std::snprintf(msg, sizeof msg,

@@ -14,6 +14,17 @@ inline Clock::time_point idle_deadline_from_now(const ServeLimits& limits) {
   return deadline_after(Clock::now(), limits.idle_timeout);
 }
 
+// The period a controller computes with: its own, else the one the plant
+// asks at (0 from a plant that adopts the controller's), else the base step.
+inline void settle_request_period(Request& r, const Controller& controller) {
+  const double own = controller.sample_period();
+  if (own > 0.0) {
+    r.period = own;
+  } else if (!(r.period > 0.0)) {
+    r.period = r.dt;
+  }
+}
+
 // How long the next wait for a request may last: until the idle deadline, or
 // 5 ms when a cancel flag must be polled.
 inline Clock::time_point next_wait(Clock::time_point idle_deadline, const ServeLimits& limits) {

@@ -27,6 +27,7 @@ static_assert(offsetof(ShmLayout, t) == 96 && offsetof(ShmLayout, dt) == 112, "l
 static_assert(offsetof(ShmLayout, sensors) == 120, "layout");
 static_assert(offsetof(ShmLayout, rep_seq) == 192 && offsetof(ShmLayout, rep_waiting) == 196, "layout");
 static_assert(offsetof(ShmLayout, rep_flags) == 200 && offsetof(ShmLayout, force) == 208, "layout");
+static_assert(offsetof(ShmLayout, rep_period) == 216, "layout");
 
 namespace {
 ShmLayout* map_segment(int fd, const std::string& name) {
@@ -125,7 +126,25 @@ std::optional<ShmSegment> ShmSegment::open_if_exists(const std::string& name) {
   if (fd < 0 && errno == ENOENT) return std::nullopt;
   if (fd < 0) throw TransportError(errno_message("shared memory '" + name + "': shm_open", errno));
   struct stat st {};
-  if (::fstat(fd, &st) == 0 && st.st_size == 0) {  // its controller is still creating it
+  if (::fstat(fd, &st) != 0) {
+    const int error = errno;
+    ::close(fd);
+    throw TransportError(errno_message("shared memory '" + name + "': fstat", error));
+  }
+  // Whoever can write the segment can forge the controller's replies: only
+  // one this user made, private to it, is trusted.
+  const uid_t me = ::geteuid();
+  if (st.st_uid != me || (st.st_mode & 077) != 0) {
+    ::close(fd);
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    const std::string why = st.st_uid != me ? "it belongs to uid " + std::to_string(st.st_uid) +
+                                                  ", not to this process's uid " + std::to_string(me)
+                                            : std::string("its mode is ") + mode + ", so other users may open it";
+    throw TransportError("shared memory '" + name + "' is refused: " + why +
+                         " (a blockbridge controller makes it mode 0600, owned by the user that runs it)");
+  }
+  if (st.st_size == 0) {  // its controller is still creating it
     ::close(fd);
     return std::nullopt;
   }
@@ -233,6 +252,7 @@ ShmPlantEnd::Wait ShmPlantEnd::wait_reply(std::uint32_t n, Clock::time_point dea
   out.flags = static_cast<std::uint8_t>(s.rep_flags);
   out.seq = n;
   out.force = s.force;
+  out.period = s.rep_period;
   return Wait::Reply;
 }
 
@@ -277,6 +297,7 @@ void ShmControllerEnd::reply(std::uint32_t n, const Reply& r) {
   ShmLayout& s = segment_.layout();
   s.rep_flags = r.flags;
   s.force = r.force;
+  s.rep_period = r.period;
   store_and_wake(s.rep_seq, n, s.rep_waiting);
 }
 

@@ -41,6 +41,7 @@ ServeStats ShmServer::serve(Controller& controller, const ServeLimits& limits) {
       if (++byes >= limits.max_runs) return finish(ServeEnd::Bye);
       continue;
     }
+    detail::settle_request_period(r, controller);
     if ((r.flags & kFlagFirstHit) != 0 || !in_run) {
       if (in_run) controller.stop();
       controller.start(r);
@@ -49,6 +50,7 @@ ServeStats ShmServer::serve(Controller& controller, const ServeLimits& limits) {
     }
     Reply reply;
     reply.force = controller.force(r);
+    reply.period = controller.sample_period();
     end_.reply(n, reply);
     if (++stats.requests >= limits.max_requests) return finish(ServeEnd::MaxRequests);
   }

@@ -52,8 +52,9 @@ void UdpLink::count_other(std::uint64_t seq, std::uint64_t awaited, TransportCou
 
 void UdpLink::drain_stale(TransportCounters& counters) {
   // Raw replies carry no sequence: whatever is queued before a request is
-  // sent answers an earlier one, which timed out. Bounded: a flood cannot
-  // hold the plant here.
+  // sent answers an earlier one (a duplicate, or a reply after its timeout:
+  // no telling which, so neither is claimed). Bounded: a flood cannot hold
+  // the plant here.
   for (int i = 0; i < 256; ++i) {
     std::size_t n = 0;
     Endpoint from;
@@ -63,7 +64,7 @@ void UdpLink::drain_stale(TransportCounters& counters) {
     if (!from_peer(from)) {
       ++counters.foreign;
     } else if (d == Decode::Ok || d == Decode::NonFinite) {
-      ++counters.late;
+      ++counters.unmatched;
     } else {
       counters.count(d);
     }

@@ -91,6 +91,7 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
       r.t = static_cast<double>(r.step) * limits.raw_period;
       if (!in_run) r.flags = kFlagFirstHit;
     }
+    if (framed_) detail::settle_request_period(r, controller);
     if ((r.flags & kFlagFirstHit) != 0 || !in_run) {
       if (in_run) controller.stop();
       controller.start(r);
@@ -101,6 +102,7 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
     Reply reply;
     reply.seq = r.seq;
     reply.force = controller.force(r);
+    reply.period = controller.sample_period();
     out_size = encode_reply(reply, framed_, out.data());
     socket_.send_to(out.data(), out_size, from);
     answered = true;

@@ -4,10 +4,10 @@
 //   request  32 bytes: x, x_dot, phi, phi_dot as float64 little-endian
 //   reply     8 bytes: force as float64 little-endian
 //
-// Framed mode, version 1: a 16-byte header, then the body.
+// Framed mode, version 2: a 16-byte header, then the body.
 //   off size  field
 //     0   4   magic   0x31584242 (the bytes "BBX1")
-//     4   2   version 1 (u16)
+//     4   2   version 2 (u16); version 1 had no sample period in the reply
 //     6   1   kind    1 step request, 2 bye (the run ended), 3 reply,
 //                     4 probe ("still there?": not answered; a dead peer's
 //                     port refuses it) (u8)
@@ -18,14 +18,21 @@
 //   request / bye / probe body (64 bytes, 80 in all; zeros in a bye or probe):
 //    16   8   step    i64, the major step index k
 //    24   8   t       f64, simulation time t_k (the step time), s
-//    32   8   period  f64, the block's sample period, s
+//    32   8   period  f64, the plant block's sample period, s; 0 on a first
+//                     hit when the block adopts the controller's period
 //    40   8   dt      f64, the engine's base step, s
 //    48  32   x, x_dot, phi, phi_dot  f64
-//   reply body (8 bytes, 24 in all):
+//   reply body (16 bytes, 32 in all):
 //    16   8   force   f64
+//    24   8   period  f64, the controller's own sample period, s (0: it has
+//                     none and runs at the plant's); the plant adopts it or
+//                     refuses a mismatch at the first hit
 // Integers are unsigned little-endian unless noted; f64 is IEEE 754
 // binary64 in little-endian byte order. Python's struct formats:
-// request "<IHBBQqddd4d", reply "<IHBBQd".
+// request "<IHBBQqddd4d", reply "<IHBBQdd".
+//
+// Raw mode has no header, so it carries no sample period: the plant's
+// sample_time is the only one, and the controller must be told its own.
 #pragma once
 
 #include <array>
@@ -35,13 +42,13 @@
 namespace bb::transport {
 
 constexpr std::uint32_t kMagic = 0x31584242u;  // "BBX1"
-constexpr std::uint16_t kVersion = 1;
+constexpr std::uint16_t kVersion = 2;
 constexpr std::size_t kSensorCount = 4;
 constexpr std::size_t kRawRequestSize = 8 * kSensorCount;  // 32
 constexpr std::size_t kRawReplySize = 8;
 constexpr std::size_t kHeaderSize = 16;
 constexpr std::size_t kFramedRequestSize = kHeaderSize + 32 + 8 * kSensorCount;  // 80
-constexpr std::size_t kFramedReplySize = kHeaderSize + 8;                         // 24
+constexpr std::size_t kFramedReplySize = kHeaderSize + 16;                        // 32
 // Large enough for any datagram this codec writes, with room to see that a
 // received one is too long.
 constexpr std::size_t kMaxDatagram = 128;
@@ -67,6 +74,7 @@ struct Reply {
   std::uint8_t flags = 0;
   std::uint64_t seq = 0;
   double force = 0.0;
+  double period = 0.0;  // the controller's sample period, s (framed; 0: none)
 };
 
 // What decoding a datagram found. Anything but Ok means: count and drop

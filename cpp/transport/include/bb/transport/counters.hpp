@@ -18,6 +18,12 @@ struct TransportCounters {
   std::uint64_t late = 0;          // replies to a request that had already timed out
   std::uint64_t duplicate = 0;     // replies to a request already answered
   std::uint64_t out_of_order = 0;  // replies to a request not yet sent (seq ahead)
+  // Raw UDP: replies found queued before a request was sent (drained). Raw
+  // replies carry no seq, so each is a duplicate or a reply that came after
+  // its timeout, and which one cannot be told; nor can a duplicate that
+  // arrives after the next request went out be told from that request's
+  // reply (it is taken, and the real reply is counted here one hit later).
+  std::uint64_t unmatched = 0;
   std::uint64_t foreign = 0;       // datagrams from an address other than the peer
   std::uint64_t non_finite = 0;    // replies carrying NaN or inf
   // Malformed datagrams, by class; malformed() is their sum.

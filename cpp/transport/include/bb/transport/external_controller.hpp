@@ -15,6 +15,19 @@
 // closed port refuses; shared memory checks the controller's process
 // between its 2 ms sleep slices. Raw UDP only sees the timeout.
 //
+// Sample time: framed UDP and shared memory carry the controller's own
+// period in every reply. With sample_period 0 (not given) the block adopts
+// it at the first hit: it is called every base step and asks the
+// controller only every period/dt steps (holding the force between), as
+// the engine runs a block of that period; a period that is not a multiple
+// of the base step is an error. With sample_period given, a controller
+// that reports another period is an error naming both. Raw UDP carries no
+// period: sample_period (default every base step) is the only one.
+//
+// Ctrl-C: every wait gives up once bb::interrupt_requested() (within
+// ~20 ms, at once when the signal hits the waiting thread) and throws
+// bb::RunInterrupted, which ends the run as interrupted, not as an error.
+//
 // Nothing allocates per hit: buffers are preallocated, and round-trip
 // times are kept only up to `record_round_trips` (reserved at initialize).
 #pragma once
@@ -55,8 +68,11 @@ struct ExternalControllerOptions {
   TimeoutPolicy on_timeout = TimeoutPolicy::Abort;
   std::uint64_t max_missed = 0;  // hold/zero: abort after this many misses in a row (0: never)
   double spin = 50e-6;           // shm: s of spinning before sleeping on the futex
-  double sample_period = 0.0;    // s; 0: every base step
+  double sample_period = 0.0;    // s; 0: the controller's (framed, shm) or every base step (raw)
   std::size_t record_round_trips = 0;  // keep the first N round-trip times, ns
+
+  // Framed UDP and shared memory carry the controller's sample period; raw UDP does not.
+  bool transport_carries_period() const { return transport == TransportKind::Shm || framed; }
 };
 
 class ExternalController : public Block {
@@ -79,10 +95,15 @@ class ExternalController : public Block {
   std::string peer() const;
   // The bound UDP port (0 for shared memory).
   std::uint16_t local_port() const;
+  // The period the last run asked the controller at, s: sample_period, or
+  // the one adopted from the controller (0 before a run's first hit).
+  double run_period() const { return run_period_; }
 
  private:
   [[noreturn]] void fail(const Context& ctx, const std::string& what) const;
   void missed(const Context& ctx, const Outputs& y, const char* why);
+  // At the first reply of a run: adopts the controller's period or refuses a mismatch.
+  void settle_period(const Context& ctx, double controller_period);
 
   ExternalControllerOptions options_;
   std::unique_ptr<detail::Link> link_;
@@ -91,6 +112,9 @@ class ExternalController : public Block {
   std::vector<double> round_trips_;
   std::uint64_t next_seq_ = 0;
   std::uint64_t missed_in_a_row_ = 0;
+  double run_period_ = 0.0;       // what requests carry as their period
+  std::int64_t steps_per_hit_ = 1;  // adopted period / base step
+  bool period_settled_ = false;     // a reply of this run told the controller's period
   bool first_hit_ = true;
   bool opened_ = false;
 };

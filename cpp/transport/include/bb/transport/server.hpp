@@ -29,6 +29,9 @@ class Controller {
   virtual void start(const Request& /*first*/) {}
   virtual double force(const Request& r) = 0;
   virtual void stop() {}
+  // The controller's own sample period, s, sent in every reply (framed,
+  // shm): the plant adopts it or refuses a mismatch. 0: none of its own.
+  virtual double sample_period() const { return 0.0; }
 };
 
 struct ServeLimits {

@@ -7,7 +7,7 @@
 // the machine's byte order (both ends run on one machine), offsets in bytes:
 //
 //     0 u32 magic        0x31534242 ("BBS1")
-//     4 u32 version      1
+//     4 u32 version      2 (version 1 had no rep_period)
 //     8 u32 size         256
 //    12 u32 state        0 being created, 1 ready, 2 closed (controller gone)
 //    16 i32 controller_pid
@@ -28,6 +28,8 @@
 //   196 u32 rep_waiting  1 while the plant sleeps on rep_seq
 //   200 u32 rep_flags    bit0 stop requested, bit1 controller failed
 //   208 f64 force
+//   216 f64 rep_period   the controller's own sample period, s (0: none);
+//                        the plant adopts it or refuses a mismatch
 //
 // Protocol (n counts requests, wrapping at 2^32; the first is req_seq + 1):
 //   plant:      req_begin = n; [release fence]; write kind, flags, step, t,
@@ -57,7 +59,7 @@
 namespace bb::transport {
 
 constexpr std::uint32_t kShmMagic = 0x31534242u;  // "BBS1"
-constexpr std::uint32_t kShmVersion = 1;
+constexpr std::uint32_t kShmVersion = 2;
 enum ShmState : std::uint32_t { kShmCreating = 0, kShmReady = 1, kShmClosed = 2 };
 
 struct ShmLayout {
@@ -87,7 +89,8 @@ struct ShmLayout {
   std::uint32_t rep_flags;
   std::uint32_t pad3;
   double force;
-  std::uint8_t pad4[40];
+  double rep_period;
+  std::uint8_t pad4[32];
 };
 
 // "/name" from "name" or "/name"; ParameterError naming `owner` unless it is
@@ -100,8 +103,9 @@ class ShmSegment {
   // The controller's end: a new segment, state ready. A leftover segment
   // whose controller is dead is replaced; a live one is a TransportError.
   static ShmSegment create(const std::string& name);
-  // The plant's end: TransportError if `name` does not exist (yet) or is
-  // not a blockbridge segment of this version.
+  // The plant's end: TransportError if `name` does not exist (yet), is
+  // not a blockbridge segment of this version, or is not private to this
+  // user (owned by another uid, or group/other permission bits set).
   static ShmSegment open(const std::string& name);
   // As open(), but an empty optional when `name` does not exist.
   static std::optional<ShmSegment> open_if_exists(const std::string& name);
