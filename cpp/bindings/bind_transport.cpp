@@ -79,6 +79,9 @@ void external_properties(py::class_<B, bt::ExternalController, std::shared_ptr<B
                           "What the link saw in the last run: requests, replies, timeouts, refused, late, "
                           "duplicate, out_of_order, unmatched (raw UDP), foreign, non_finite, malformed (and its classes).")
       .def_property_readonly("peer", &B::peer, "The link, in words (transport, peer, local end).")
+      .def_property_readonly("sample_period", &B::run_period,
+                             "The period the last run asked the controller at, s: sample_time, or the "
+                             "controller's own period adopted at the first reply (framed UDP, shm; 0 before).")
       .def_property_readonly("round_trips_ns", [](const B& b) { return round_trips(b); },
                              "Send-to-reply times of the first record_round_trips replies of the last run, ns.");
 }
@@ -94,7 +97,9 @@ void bind_transport(py::module_& m) {
       "External controller over UDP: inputs x, x_dot, phi, phi_dot, output force. At each hit it sends the "
       "inputs to `remote` and waits up to timeout_ms for the force. framed=False: Simulink-style raw "
       "float64 payloads (32 bytes out, 8 back); framed=True: a header with magic, version, sequence number "
-      "and step time, so a reply is matched to its request.");
+      "and step time, so a reply is matched to its request. sample_time=None: framed, the controller's own "
+      "period (adopted at the first reply); raw, every base step. Given, a framed controller with another "
+      "period is an error.");
   udp.def(py::init([](const py::object& remote, int local_port, bool framed, double timeout_ms,
                       const std::string& on_timeout, std::optional<double> sample_time, const std::string& local_host,
                       double startup_timeout_ms, std::uint64_t max_missed, bool accept_any_port,

@@ -109,6 +109,13 @@ class _Served:
             )
         if outputs[force_port] != 1:
             raise ValueError(f"block {block.name!r}: output {force_port!r} must have width 1")
+        if block._offset != 0.0:
+            raise ValueError(
+                f"block {block.name!r}: sample_time offset {block._offset} cannot be served: the plant "
+                "learns only the period (serve a block with offset 0)"
+            )
+        # Sent in every reply (framed, shm): the plant adopts it or refuses a mismatch.
+        self.own_period = float(block._period)
         views = {}
         for name in inputs:
             i = PLANT_SIGNALS.index(name)
@@ -125,6 +132,13 @@ class _Served:
         self._update = _callback(block, "update")
         self._terminate = _callback(block, "terminate")
         self.running = False
+
+    def period_for(self, requested: float, dt: float) -> float:
+        """ctx.sample_period: the block's own period, else the plant's (0 from
+        a plant that adopts the block's), else the base step."""
+        if self.own_period > 0.0:
+            return self.own_period
+        return requested if requested > 0.0 else dt
 
     def begin(self, period: float, dt: float) -> None:
         ctx = self.ctx
@@ -234,8 +248,10 @@ def _serve_udp(
     plant: Any = None
     last_seq = -1
 
+    own_period = served.own_period
+
     def tell_failed() -> None:  # reads this iteration's seq and sender
-        send(encode_reply(_wire.FLAG_CONTROLLER_FAILED, seq, 0.0, True), reply_to or sender)
+        send(encode_reply(_wire.FLAG_CONTROLLER_FAILED, seq, 0.0, True, own_period), reply_to or sender)
 
     last_reply = b""
     raw_step = 0
@@ -333,8 +349,10 @@ def _serve_udp(
                 served.end()
                 plant = sender
                 stats.runs += 1
+            if framed:
+                period = served.period_for(period, dt)
             force = _outputs(served, starts, t, step, period, dt, tell_failed if framed else None)
-            last_reply = encode_reply(served.reply_flags(), seq, force, framed)
+            last_reply = encode_reply(served.reply_flags(), seq, force, framed, own_period)
             send(last_reply, reply_to or sender)
             last_seq = seq
             raw_step += 1
@@ -354,7 +372,7 @@ def _serve_shm(ep: ShmEndpoint, block: Block, limits: _Limits, stats: ServeStats
     forever = math.inf
 
     def tell_failed() -> None:  # reads this iteration's slot n
-        ep.reply(n, _wire.FLAG_CONTROLLER_FAILED, 0.0)
+        ep.reply(n, _wire.FLAG_CONTROLLER_FAILED, 0.0, served.own_period)
 
     try:
         while True:
@@ -379,8 +397,9 @@ def _serve_shm(ep: ShmEndpoint, block: Block, limits: _Limits, stats: ServeStats
             if starts:
                 served.end()
                 stats.runs += 1
+            period = served.period_for(period, dt)
             force = _outputs(served, bool(starts), t, step, period, dt, tell_failed)
-            ep.reply(n, served.reply_flags(), force)
+            ep.reply(n, served.reply_flags(), force, served.own_period)
             _update(served)
             stats.requests += 1
             if limits.steps is not None and stats.requests >= limits.steps:

@@ -28,7 +28,7 @@ import numpy as np
 
 SIZE = 256
 SHM_MAGIC = 0x31534242  # "BBS1"
-SHM_VERSION = 1
+SHM_VERSION = 2  # 1 had no rep_period
 STATE_READY, STATE_CLOSED = 1, 2
 KIND_BYE = 2
 
@@ -54,8 +54,10 @@ LAYOUT = {
     "rep_waiting": 196,
     "rep_flags": 200,
     "force": 208,
+    "rep_period": 216,
 }
-_U32 = {k: v // 4 for k, v in LAYOUT.items() if k not in ("step", "t", "period", "dt", "sensors", "force")}
+_WIDE = ("step", "t", "period", "dt", "sensors", "force", "rep_period")
+_U32 = {k: v // 4 for k, v in LAYOUT.items() if k not in _WIDE}
 _SLICE = 0.002  # s: a sleep is cut into slices to look at the plant between them
 _PAUSE_SPIN = 5e-6  # s of plain spinning before yielding between looks
 
@@ -238,11 +240,13 @@ class ShmEndpoint:
             u[waiting_i] = 0
         return None
 
-    def reply(self, n: int, flags: int, force: float) -> None:
-        """Writes the reply to request n and wakes the plant if it sleeps."""
+    def reply(self, n: int, flags: int, force: float, period: float = 0.0) -> None:
+        """Writes the reply to request n (``period``: the controller's own
+        sample period, 0 for none) and wakes the plant if it sleeps."""
         u = self._u32
         u[_U32["rep_flags"]] = flags
         self._f64[LAYOUT["force"] // 8] = force
+        self._f64[LAYOUT["rep_period"] // 8] = period
         u[_U32["rep_seq"]] = n
         self._fence_lock.acquire()  # a locked instruction: orders the store above before the load below
         self._fence_lock.release()

@@ -3,9 +3,10 @@
 
 Raw mode (Simulink-compatible, no header): a request is x, x_dot, phi,
 phi_dot as four little-endian float64 (32 bytes), a reply one float64 force
-(8 bytes). Framed mode: a 16-byte header (magic "BBX1", version 1, kind,
+(8 bytes). Framed mode: a 16-byte header (magic "BBX1", version 2, kind,
 flags, sequence number), then step, t, period, dt and the four sensors
-(request, 80 bytes) or the force (reply, 24 bytes).
+(request, 80 bytes) or the force and the controller's own sample period
+(reply, 32 bytes; 0: it has none). Raw mode carries no period.
 
 Decoding returns a status string, the same as the C++ ``to_string(Decode)``:
 "ok", "short", "long", "bad magic", "bad version", "bad kind" or "non-finite"
@@ -19,7 +20,7 @@ import struct
 from typing import NamedTuple
 
 MAGIC = 0x31584242  # the bytes "BBX1"
-VERSION = 1
+VERSION = 2  # 1 had no sample period in the reply
 KIND_STEP, KIND_BYE, KIND_REPLY, KIND_PROBE = 1, 2, 3, 4
 FLAG_FIRST_HIT = 0x01  # request
 FLAG_STOP_REQUESTED = 0x01  # reply
@@ -28,11 +29,11 @@ FLAG_CONTROLLER_FAILED = 0x02  # reply
 RAW_REQUEST_SIZE = 32
 RAW_REPLY_SIZE = 8
 FRAMED_REQUEST_SIZE = 80
-FRAMED_REPLY_SIZE = 24
+FRAMED_REPLY_SIZE = 32
 MAX_DATAGRAM = 128
 
 REQUEST = struct.Struct("<IHBBQqddd4d")
-REPLY = struct.Struct("<IHBBQd")
+REPLY = struct.Struct("<IHBBQdd")
 RAW_REQUEST = struct.Struct("<4d")
 RAW_REPLY = struct.Struct("<d")
 _HEADER = struct.Struct("<IHBB")
@@ -63,11 +64,16 @@ class Request(NamedTuple):
 
 
 class Reply(NamedTuple):
-    """One reply (controller -> plant). Raw mode carries only ``force``."""
+    """One reply (controller -> plant). Raw mode carries only ``force``.
+
+    ``period``: the controller's own sample period, s (0: none), which the
+    plant adopts or refuses if it differs from its own.
+    """
 
     flags: int
     seq: int
     force: float
+    period: float = 0.0
 
 
 def encode_request(r: Request, framed: bool) -> bytes:
@@ -77,11 +83,12 @@ def encode_request(r: Request, framed: bool) -> bytes:
     return REQUEST.pack(MAGIC, VERSION, r.kind, r.flags, r.seq, r.step, r.t, r.period, r.dt, *r.sensors)
 
 
-def encode_reply(flags: int, seq: int, force: float, framed: bool) -> bytes:
-    """The datagram for a reply: 24 bytes framed, 8 raw."""
+def encode_reply(flags: int, seq: int, force: float, framed: bool, period: float = 0.0) -> bytes:
+    """The datagram for a reply: 32 bytes framed (``period``: the
+    controller's sample period, 0 for none), 8 raw (no period)."""
     if not framed:
         return RAW_REPLY.pack(force)
-    return REPLY.pack(MAGIC, VERSION, KIND_REPLY, flags, seq, force)
+    return REPLY.pack(MAGIC, VERSION, KIND_REPLY, flags, seq, force, period)
 
 
 def _size(data: bytes | bytearray | memoryview, size: int | None) -> int:
@@ -154,7 +161,8 @@ def decode_reply(
     status = _check_framed(data, n, FRAMED_REPLY_SIZE)
     if status != OK:
         return status, None
-    _, _, kind, flags, seq, force = REPLY.unpack_from(data, 0)
+    _, _, kind, flags, seq, force, period = REPLY.unpack_from(data, 0)
     if kind != KIND_REPLY:
         return BAD_KIND, None
-    return (OK if math.isfinite(force) else NON_FINITE), Reply(flags, seq, force)
+    finite = math.isfinite(force) and math.isfinite(period)
+    return (OK if finite else NON_FINITE), Reply(flags, seq, force, period)

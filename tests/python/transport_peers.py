@@ -71,3 +71,16 @@ class FullStateRecorder(bb.Block):
     def update(self, ctx: bb.Context, u: dict) -> None:
         ctx.state[0] += 1.0
         ctx.state[1] = ctx.t
+
+
+class HangsAt(PythonPID):
+    """The example PID that stops answering at step `step` (it sleeps, alive)."""
+
+    def __init__(self, *, step: int, **gains: Any) -> None:
+        super().__init__(**gains)
+        self.hang_at = step
+
+    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
+        if ctx.step == self.hang_at:
+            time.sleep(60.0)
+        super().outputs(ctx, u, y)
