@@ -19,10 +19,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-import blockbridge as bb
-from blockbridge import _shm, _wire
-from conftest import load_example
 from test_transport import (
     GAINS,
     PEERS,
@@ -36,6 +32,10 @@ from test_transport import (
     shm_name,
     unlink_segment,
 )
+
+import blockbridge as bb
+from blockbridge import _shm, _wire
+from conftest import load_example
 
 pid_example = load_example("python_pid")
 HANG_AT = 50  # the controller stops answering at this step
@@ -83,7 +83,9 @@ class Forger(bb.Block):
 
     def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
         if 100 <= ctx.step < 105:
-            forged = _wire.Request(_wire.KIND_STEP, _wire.FLAG_FIRST_HIT, 1, 0, 0.0, 1e-3, 1e-3, (0.0, 0.0, 0.5, 0.0))
+            forged = _wire.Request(
+                _wire.KIND_STEP, _wire.FLAG_FIRST_HIT, 1, 0, 0.0, 1e-3, 1e-3, (0.0, 0.0, 0.5, 0.0)
+            )
             self.sock.sendto(_wire.encode_request(forged, True), self.target)
             self.sent += 1
 
@@ -176,7 +178,9 @@ def test_ctrl_c_stops_cartpole_sim_waiting_on_its_peer(cartpole_sim: Path, tmp_p
             text=True,
         )
         sent: list[float] = []
-        thread = threading.Timer(1.0, lambda: (sent.append(time.monotonic()), proc.send_signal(signal.SIGINT)))
+        thread = threading.Timer(
+            1.0, lambda: (sent.append(time.monotonic()), proc.send_signal(signal.SIGINT))
+        )
         thread.start()
         try:
             _, err = proc.communicate(timeout=15)
@@ -214,8 +218,10 @@ def test_the_shm_plant_refuses_a_segment_that_is_not_private(how: str) -> None:
         unlink_segment(name)
     message = str(err.value)
     assert err.value.callback == "initialize", message
-    expected = f"it belongs to uid 54321, not to this process's uid {os.geteuid()}" if how == "other-owner" else (
-        "its mode is 0666, so other users may open it"
+    expected = (
+        f"it belongs to uid 54321, not to this process's uid {os.geteuid()}"
+        if how == "other-owner"
+        else ("its mode is 0666, so other users may open it")
     )
     assert f"shared memory '/{name}' is refused: {expected}" in message, message
 
@@ -238,7 +244,9 @@ def test_the_plant_adopts_a_served_controllers_sample_time(mode: str) -> None:
 
 
 def test_a_sample_time_that_differs_from_the_controllers_is_refused() -> None:
-    with controller_process(["--udp-local", "0", "--framed"], served_pid(), {**GAINS, "sample_time": 0.01}) as (
+    with controller_process(
+        ["--udp-local", "0", "--framed"], served_pid(), {**GAINS, "sample_time": 0.01}
+    ) as (
         _,
         at,
     ):
