@@ -13,6 +13,8 @@
 #include "bb/cartpole.hpp"
 #include "bb/engine.hpp"
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
+#include "bb/transport/deadline.hpp"
 #include "bb/transport/errors.hpp"
 #include "bb/transport/external_controller.hpp"
 #include "transport_peers.hpp"
@@ -104,6 +106,7 @@ struct Action {
   double force = 0.0;
   std::chrono::milliseconds delay{0};
   bool junk = false;  // send every kind of bad datagram first
+  bool duplicate = false;  // send the answer twice
 };
 
 class ScriptedPeer {
@@ -119,6 +122,8 @@ class ScriptedPeer {
   bt::Endpoint endpoint() const { return at_; }
   // From the script: close the socket after this answer (as if the process died).
   void die() { closed_.store(true); }
+  // How many requests were answered (every copy sent).
+  std::int64_t answered() const { return answered_.load(); }
 
  private:
   void send_junk(const bt::Request& r, const bt::Endpoint& to) {
@@ -160,6 +165,8 @@ class ScriptedPeer {
       if (a.delay.count() > 0) std::this_thread::sleep_for(a.delay);
       const std::size_t m = bt::encode_reply(bt::Reply{0, r.seq, a.force}, framed_, out);
       socket_->send_to(out, m, from);
+      if (a.duplicate) socket_->send_to(out, m, from);
+      answered_.fetch_add(1);
       std::memcpy(last_, out, m);
       has_last_ = true;
       if (closed_.load()) {
@@ -178,6 +185,7 @@ class ScriptedPeer {
   bool has_last_ = false;
   std::atomic<bool> stop_{false};
   std::atomic<bool> closed_{false};
+  std::atomic<std::int64_t> answered_{0};
   std::thread thread_;
 };
 
@@ -465,4 +473,196 @@ TEST(ExternalController, SharedMemoryControllerThatGoesAway) {
   EXPECT_LT(bt::Clock::now() - t0, 2s) << "noticed at once, not at the 5 s timeout";
   EXPECT_EQ(loop->engine->log().rows(), 5u);
   EXPECT_EQ(loop->external->counters().refused, 1u);
+}
+
+// -- hardening ---------------------------------------------------------------
+
+namespace {
+// Fed the external controller's force (direct feedthrough, so it runs right
+// after it in the same step): holds the step until the peer has sent every
+// copy of this step's answer, so a duplicate is queued before the next
+// request goes out, whatever the scheduler does.
+class WaitForPeer : public bb::Block {
+ public:
+  explicit WaitForPeer(const ScriptedPeer& peer) : bb::Block("wait_for_peer"), peer_(peer) {
+    declare_input("u", 1, /*direct_feedthrough=*/true);
+  }
+  void outputs(bb::Context& ctx, const bb::Inputs& /*u*/, const bb::Outputs& /*y*/) override {
+    const auto give_up = bt::Clock::now() + 5s;
+    while (peer_.answered() < ctx.step() + 1 && bt::Clock::now() < give_up) std::this_thread::yield();
+  }
+
+ private:
+  const ScriptedPeer& peer_;
+};
+}  // namespace
+
+TEST(ExternalController, RawDuplicatesAreDrainedAndCountedAsUnmatched) {
+  // Raw replies carry no seq: a copy queued before the next request is
+  // drained and counted as unmatched (it is not claimed to be a duplicate or
+  // a late reply: raw cannot tell); the run uses only the real answers.
+  ScriptedPeer peer(
+      [](std::int64_t k) {
+        Action a;
+        a.force = force_of(k);
+        a.duplicate = true;
+        return a;
+      },
+      /*framed=*/false);
+  auto loop = std::make_unique<Loop>();
+  loop->plant = &loop->d.emplace<bb::CartPole>(plant_options());
+  loop->external = &loop->d.emplace<bt::ExternalController>(udp_to(peer.endpoint(), false), "ext");
+  for (const char* s : {"x", "x_dot", "phi", "phi_dot"}) loop->d.connect(*loop->plant, s, *loop->external, s);
+  auto& wait = loop->d.emplace<WaitForPeer>(peer);
+  loop->d.connect(*loop->external, "force", wait, "u");
+  finish(*loop, *loop->external, "force");
+  constexpr std::int64_t n = 200;
+  ASSERT_EQ(loop->engine->run_steps(n).kind, bb::StopKind::Completed);
+  const std::vector<double> f = loop->engine->log().column("force");
+  for (std::int64_t k = 0; k < n; ++k) ASSERT_EQ(f[static_cast<std::size_t>(k)], force_of(k)) << "step " << k;
+  const bt::TransportCounters& c = loop->external->counters();
+  EXPECT_EQ(c.replies, static_cast<std::uint64_t>(n));
+  EXPECT_EQ(c.unmatched, static_cast<std::uint64_t>(n - 1)) << c.summary();  // the last copy is never drained
+  EXPECT_EQ(c.late + c.duplicate + c.timeouts, 0u) << c.summary();
+}
+
+TEST(ExternalController, AnInterruptEndsAWaitOnTheUdpPeerAsInterrupted) {
+  bb::clear_interrupt();
+  ScriptedPeer peer([](std::int64_t k) {
+    Action a;
+    a.answer = k < 20;  // then silent: the block waits for step 20's answer
+    a.force = force_of(k);
+    return a;
+  });
+  bt::ExternalControllerOptions o = udp_to(peer.endpoint(), true);
+  o.timeout = 30.0;
+  auto loop = external(o);
+  std::atomic<bool> raised{false};
+  bt::Clock::time_point raised_at{};
+  std::thread ctrl_c([&] {
+    while (peer.answered() < 20) std::this_thread::sleep_for(1ms);
+    std::this_thread::sleep_for(100ms);  // well inside the wait for step 20
+    raised_at = bt::Clock::now();
+    raised.store(true);
+    bb::request_interrupt();  // what a SIGINT handler does, from another thread (no EINTR here)
+  });
+  const bb::RunResult r = loop->engine->run_steps(1000);
+  const auto ended = bt::Clock::now();
+  ctrl_c.join();
+  bb::clear_interrupt();
+  ASSERT_TRUE(raised.load());
+  EXPECT_EQ(r.kind, bb::StopKind::Interrupted);
+  EXPECT_EQ(r.steps, 20);  // step 20 did not complete
+  EXPECT_EQ(loop->engine->log().rows(), 20u);
+  EXPECT_LT(ended - raised_at, 500ms) << "seen within a poll slice, not at the 30 s timeout";
+}
+
+TEST(ExternalController, AnInterruptEndsAWaitOnTheShmPeerAsInterrupted) {
+  bb::clear_interrupt();
+  const std::string name = "/bb_test_interrupt_" + std::to_string(::getpid());
+  bt::ShmControllerEnd controller(name);  // made, never answers
+  bt::ExternalControllerOptions o;
+  o.transport = bt::TransportKind::Shm;
+  o.shm_name = name;
+  o.timeout = 30.0;
+  auto loop = external(o);
+  bt::Clock::time_point raised_at{};
+  std::thread ctrl_c([&] {
+    std::this_thread::sleep_for(200ms);
+    raised_at = bt::Clock::now();
+    bb::request_interrupt();
+  });
+  const bb::RunResult r = loop->engine->run_steps(1000);
+  const auto ended = bt::Clock::now();
+  ctrl_c.join();
+  bb::clear_interrupt();
+  EXPECT_EQ(r.kind, bb::StopKind::Interrupted);
+  EXPECT_EQ(r.steps, 0);
+  EXPECT_LT(ended - raised_at, 500ms);
+}
+
+namespace {
+// PidLaw at its own sample period (a 100 Hz controller).
+struct PidAt100Hz : PidLaw {
+  double sample_period() const override { return 0.01; }
+};
+}  // namespace
+
+TEST(ExternalController, AdoptsTheControllersSampleTimeOrRefusesAMismatch) {
+  // The in-process reference: the same PID as a 100 Hz block.
+  auto reference = std::make_unique<Loop>();
+  reference->plant = &reference->d.emplace<bb::CartPole>(plant_options());
+  bb::blocks::PidOptions po;
+  po.kp = 100;
+  po.ki = 20;
+  po.kd = 20;
+  po.n = 80;
+  po.u_min = -30;
+  po.u_max = 30;
+  po.measurement_port = "phi";
+  po.output_port = "force";
+  po.sample_period = 0.01;
+  auto& pid = reference->d.emplace<bb::blocks::Pid>(po);
+  reference->d.connect(*reference->plant, "phi", pid, "phi");
+  finish(*reference, pid, "force");
+  reference->engine->run_steps(kSteps);
+
+  bt::UdpServer server(bt::Endpoint{}, true);
+  PidAt100Hz controller;
+  ServerThread<bt::UdpServer> serving(server, controller);
+  auto loop = external(udp_to(server.local(), true));  // no sample_period: adopt the controller's
+  ASSERT_EQ(loop->engine->run_steps(kSteps).kind, bb::StopKind::Completed);
+  expect_same_bits(reference->engine->log(), loop->engine->log());
+  EXPECT_EQ(loop->external->run_period(), 0.01);
+  EXPECT_EQ(loop->external->counters().requests, 201u);  // 0, 10, ..., 2000 ms
+
+  bt::ExternalControllerOptions o = udp_to(server.local(), true);
+  o.sample_period = 0.002;
+  auto mismatched = external(o);
+  try {
+    mismatched->engine->run_steps(10);
+    FAIL() << "a mismatched sample time must end the run";
+  } catch (const bb::BlockError& e) {
+    const std::string inner = nested_message(e);
+    EXPECT_NE(inner.find("the controller runs at sample time 0.01 s, this block at 0.002 s"), std::string::npos)
+        << inner;
+  }
+}
+
+TEST(UdpServer, AFirstHitFromAnotherAddressDoesNotTakeOverALiveRun) {
+  bt::UdpServer server(bt::Endpoint{}, true);
+  PidLaw pid;
+  ServerThread<bt::UdpServer> serving(server, pid);
+  bt::UdpSocket plant, forger;
+  std::uint8_t buf[bt::kMaxDatagram];
+  auto ask = [&](bt::UdpSocket& from, std::uint64_t seq, bool first, bt::Reply& reply) {
+    bt::Request r;
+    r.flags = first ? bt::kFlagFirstHit : 0;
+    r.seq = seq;
+    r.period = r.dt = 1e-3;
+    r.sensors = {0.0, 0.0, 0.1, 0.0};
+    from.send_to(buf, bt::encode_request(r, true, buf), server.local());
+    std::uint8_t in[bt::kMaxDatagram];
+    std::size_t n = 0;
+    bt::Endpoint sender;
+    if (from.receive(in, sizeof in, n, sender, bt::Clock::now() + 200ms) != bt::UdpSocket::Status::Ok) return false;
+    return bt::decode_reply(in, n, true, reply) == bt::Decode::Ok;
+  };
+  bt::Reply reply;
+  ASSERT_TRUE(ask(plant, 1, true, reply));
+  EXPECT_FALSE(ask(forger, 7, true, reply)) << "the forger got an answer";
+  ASSERT_TRUE(ask(plant, 2, false, reply)) << "the real plant was dropped";
+  EXPECT_EQ(reply.seq, 2u);
+  const bt::ServeStats& stats = serving.join();
+  EXPECT_EQ(stats.runs, 1u);
+  EXPECT_EQ(stats.requests, 2u);
+  EXPECT_EQ(stats.dropped.foreign, 1u);
+}
+
+TEST(TransportDeadline, SaturatesInsteadOfOverflowing) {
+  const bt::Clock::time_point now = bt::Clock::now();
+  EXPECT_EQ(bt::deadline_after(now, 1.5) - now, std::chrono::milliseconds(1500));
+  EXPECT_EQ(bt::deadline_after(now, 1e10), bt::Clock::time_point::max());  // 1e13 ms: ~317 years
+  EXPECT_EQ(bt::deadline_after(now, HUGE_VAL), bt::Clock::time_point::max());
+  EXPECT_GT(bt::deadline_after(now, 1e9), now + std::chrono::hours(24 * 365 * 31));
 }

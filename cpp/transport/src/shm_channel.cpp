@@ -54,15 +54,17 @@ bool process_alive(std::int32_t pid) {
   if (pid <= 0 || (::kill(pid, 0) != 0 && errno != EPERM)) return false;
   // A process that exited but was not reaped yet (a zombie) still answers
   // kill(); /proc says what it is: "PID (comm) STATE ...".
+  // Plain syscalls, not stdio: this runs between sleep slices of a wait,
+  // and fopen would allocate (the hot path allocates nothing).
   char path[32];
   std::snprintf(path, sizeof path, "/proc/%d/stat", static_cast<int>(pid));
-  std::FILE* f = std::fopen(path, "r");
-  if (f == nullptr) return true;
+  const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return true;
   char line[512] = {};
-  const std::size_t n = std::fread(line, 1, sizeof line - 1, f);
-  std::fclose(f);
-  const char* close_paren = std::strrchr(line, ')');
-  if (n == 0 || close_paren == nullptr || close_paren[1] == '\0') return true;
+  const ssize_t n = ::read(fd, line, sizeof line - 1);
+  ::close(fd);
+  const char* close_paren = n > 0 ? std::strrchr(line, ')') : nullptr;
+  if (close_paren == nullptr || close_paren[1] == '\0') return true;
   const char state = close_paren[2];
   return state != 'Z' && state != 'X';
 }
