@@ -14,7 +14,7 @@ import sys
 import threading
 import time
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +23,6 @@ from test_transport import (
     GAINS,
     PEERS,
     SIGNALS,
-    SLOW,
     assert_bit_identical,
     case_study_plant,
     controller_process,
@@ -264,18 +263,29 @@ def test_a_sample_time_that_differs_from_the_controllers_is_refused() -> None:
 # -- 9.9: parameters at the edges ---------------------------------------------------
 @pytest.mark.parametrize("mode", ["udp", "shm"])
 def test_timeouts_too_long_for_the_clock_mean_wait(mode: str) -> None:
-    """1e13 ms overflowed the clock's int64 nanoseconds: the wait gave up at once."""
+    """1e13 ms overflowed the clock's int64 nanoseconds into a past deadline:
+    a plant whose controller was not up yet gave up at once. The controller
+    here starts 0.3 s after the plant."""
     name = shm_name("long")
-    where = ["--shm", name] if mode == "shm" else ["--udp-local", "0", "--framed"]
-    try:
-        slow_first = {**SLOW, "slow": [0], "delay": 0.2}
-        with controller_process(where, f"{PEERS}:SlowPID", slow_first) as (_, at):
-            ctrl = external(mode, name if mode == "shm" else at, timeout_ms=1e13, startup_timeout_ms=1e16)
-            sim = bb.Simulation(case_study_plant())
-            sim.close_loop(ctrl)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]  # free, and nothing listens there until the controller starts
+    where = ["--shm", name] if mode == "shm" else ["--udp-local", str(port), "--framed"]
+    ctrl = external(
+        mode, name if mode == "shm" else f"127.0.0.1:{port}", timeout_ms=1e13, startup_timeout_ms=1e13
+    )
+    sim = bb.Simulation(case_study_plant())
+    sim.close_loop(ctrl)
+    with ExitStack() as later:
+        timer = threading.Timer(
+            0.3, lambda: later.enter_context(controller_process(where, served_pid(), GAINS))
+        )
+        timer.start()
+        try:
             result = sim.run(0.05)
-    finally:
-        unlink_segment(name)
+        finally:
+            timer.join()
+            unlink_segment(name)
     assert result.completed and ctrl.counters["replies"] == 51 and ctrl.counters["timeouts"] == 0
 
 
