@@ -25,7 +25,11 @@ force is ``y["force"]`` (or the block's only output). ``ctx`` has ``t``,
 called in ``update``, after the force went back, it rides on the next reply).
 
 Framed mode and shared memory carry the step time, so ``ctx`` is exact and
-results are bit-identical to the same block in-process. Raw mode carries
+results are bit-identical to the same block in-process; every reply carries
+the block's own sample period (its ``sample_time``), which a plant block
+without one adopts and one with another refuses. A run belongs to the
+address that started it: requests from any other address, a first hit
+included, are dropped as "foreign" while it lasts. Raw mode carries
 only the four sensors: ``ctx.t = step * sample_period`` with ``step``
 counted here, a reply cannot be matched to its request, and a run starts
 at the first request after half a second of silence.
@@ -245,17 +249,21 @@ def main(argv: list[str] | None = None) -> int:
     # the shared-memory segment unlinked on the way out.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(128 + signal.SIGTERM))
     block = load_controller(a.controller, json.loads(a.args))
-    stats = serve(
-        block,
-        udp=(a.udp_host, a.udp_local) if a.udp_local is not None else None,
-        shm=a.shm,
-        framed=a.framed,
-        steps=a.steps,
-        runs=a.runs or None,
-        sample_period=a.sample_period,
-        idle_timeout=a.idle_timeout,
-        ready=lambda s: print(f"ready {s.where}", flush=True),
-    )
+    try:
+        stats = serve(
+            block,
+            udp=(a.udp_host, a.udp_local) if a.udp_local is not None else None,
+            shm=a.shm,
+            framed=a.framed,
+            steps=a.steps,
+            runs=a.runs or None,
+            sample_period=a.sample_period,
+            idle_timeout=a.idle_timeout,
+            ready=lambda s: print(f"ready {s.where}", flush=True),
+        )
+    except KeyboardInterrupt:  # Ctrl-C: the run ended (terminate ran), the segment is unlinked
+        print("served: interrupted", file=sys.stderr, flush=True)
+        return 128 + signal.SIGINT
     dropped = " ".join(f"{k.replace(' ', '_')}={v}" for k, v in sorted(stats.dropped.items())) or "none"
     print(
         f"served: runs={stats.runs} requests={stats.requests} resent={stats.resent} end={stats.end} "

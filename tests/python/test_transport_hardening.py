@@ -7,6 +7,7 @@ edges. Each test failed before its fix.
 from __future__ import annotations
 
 import os
+import select
 import signal
 import socket
 import subprocess
@@ -193,6 +194,27 @@ def test_ctrl_c_stops_cartpole_sim_waiting_on_its_peer(cartpole_sim: Path, tmp_p
     assert f"interrupted after {HANG_AT} steps" in err, err
     rows = np.loadtxt(csv, delimiter=",", skiprows=1)
     assert rows.shape == (HANG_AT, 6) and rows[-1, 0] == pytest.approx((HANG_AT - 1) * 1e-3)
+
+
+@pytest.mark.parametrize("mode", ["udp", "shm"])
+def test_ctrl_c_stops_a_served_controller_waiting_for_its_plant(mode: str) -> None:
+    name = shm_name("serve")
+    where = ["--shm", name] if mode == "shm" else ["--udp-local", "0", "--framed"]
+    try:
+        with controller_process(where, served_pid(), GAINS) as (proc, _):
+            time.sleep(0.2)  # inside its wait for a request
+            sent = time.monotonic()
+            proc.send_signal(signal.SIGINT)
+            assert proc.stderr is not None
+            readable, _, _ = select.select([proc.stderr], [], [], 10.0)
+            said = time.monotonic()  # the interpreter's teardown after it is not timed
+            line = proc.stderr.readline() if readable else ""
+            _, err = proc.communicate(timeout=10)
+        assert proc.returncode == 130 and line == "served: interrupted\n", (proc.returncode, line, err)
+        assert said - sent < 0.5, f"the controller went on waiting {said - sent:.3f} s after Ctrl-C"
+        assert not os.path.exists(_shm.segment_path(name)), "the segment is unlinked"
+    finally:
+        unlink_segment(name)
 
 
 # -- 9.8: a segment another user could write is refused ----------------------------
