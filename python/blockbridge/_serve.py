@@ -25,7 +25,8 @@ PLANT_SIGNALS = ("x", "x_dot", "phi", "phi_dot")
 _HEAD = struct.Struct("<IHBBQqddd")  # the framed request without its sensors
 RAW_NEW_RUN_GAP = 0.5  # s: raw UDP, a request after this much silence starts a new run
 # s: framed UDP, a run whose plant went silent this long without a bye (it
-# died) may be replaced by a first hit from another address.
+# died) may be replaced by a first hit from another address. (The C++
+# UdpServer: the same values, cpp/transport/src/serve_timing.hpp.)
 SESSION_SILENCE = 2.0
 _POLL = 0.05  # s: the longest a UDP wait lasts before Python looks at signals (Ctrl-C)
 

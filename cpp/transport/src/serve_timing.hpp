@@ -14,6 +14,13 @@ inline Clock::time_point idle_deadline_from_now(const ServeLimits& limits) {
   return deadline_after(Clock::now(), limits.idle_timeout);
 }
 
+// A run belongs to the address that started it until its plant says bye
+// or goes silent this long (it died): then another address may start one.
+// Raw UDP has no bye, so only the silence ends its run. (Python's serve:
+// SESSION_SILENCE and RAW_NEW_RUN_GAP in _serve.py, the same values.)
+constexpr auto kSessionSilenceFramed = std::chrono::seconds(2);
+constexpr auto kSessionSilenceRaw = std::chrono::milliseconds(500);
+
 // The period a controller computes with: its own, else the one the plant
 // asks at (0 from a plant that adopts the controller's), else the base step.
 inline void settle_request_period(Request& r, const Controller& controller) {

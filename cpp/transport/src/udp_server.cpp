@@ -38,6 +38,9 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
   std::uint64_t last_seq = 0;
   std::int64_t raw_step = 0;
   Endpoint plant;  // the peer of the live run: nobody else may start one while it lasts
+  Clock::time_point heard{};  // when the plant last sent something
+  const Clock::duration silence =
+      framed_ ? Clock::duration(detail::kSessionSilenceFramed) : Clock::duration(detail::kSessionSilenceRaw);
   Clock::time_point idle_deadline = idle_deadline_from_now(limits);
   auto finish = [&](ServeEnd e) {
     if (in_run) controller.stop();
@@ -63,10 +66,12 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
       continue;
     }
     if (r.kind == MessageKind::Probe) continue;  // it only checks that this port is open
-    if (in_run && from != plant) {
-      ++stats.dropped.foreign;  // a first hit too: a run is not taken over
+    if (in_run && from != plant && Clock::now() - heard < silence) {
+      ++stats.dropped.foreign;  // a first hit too: a live run is not taken over
       continue;
     }
+    const bool new_plant = !in_run || from != plant;
+    heard = Clock::now();
     idle_deadline = idle_deadline_from_now(limits);
     if (r.kind == MessageKind::Bye) {
       if (!in_run) continue;
@@ -86,10 +91,13 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
       continue;
     }
     if (!framed_) {
+      if (new_plant) {
+        raw_step = 0;
+        r.flags = kFlagFirstHit;
+      }
       r.step = raw_step++;
       r.period = r.dt = limits.raw_period;
       r.t = static_cast<double>(r.step) * limits.raw_period;
-      if (!in_run) r.flags = kFlagFirstHit;
     }
     if (framed_) detail::settle_request_period(r, controller);
     if ((r.flags & kFlagFirstHit) != 0 || !in_run) {

@@ -6,7 +6,8 @@
 // starts a run (Controller::start), then Controller::force answers it. A
 // bye ends the run (Controller::stop). UDP: a run belongs to the address
 // that started it; anything from another address while it lasts, a first
-// hit included, is counted as foreign and dropped. A framed request repeating the seq
+// hit included, is counted as foreign and dropped. A run whose plant went
+// silent (2 s framed, 0.5 s raw: it died) may be taken by another address. A framed request repeating the seq
 // just answered gets the same reply again, without calling the controller.
 // Malformed, non-finite and stale requests are counted and dropped.
 #pragma once
