@@ -287,6 +287,14 @@ def _serve_udp(
                     continue
                 if v != version:
                     stats.drop(_wire.BAD_VERSION)
+                    if not hinted:
+                        hinted = True
+                        warnings.warn(
+                            f"serve got protocol version {v} requests (this is version {version}): "
+                            "update blockbridge at both ends",
+                            RuntimeWarning,
+                            stacklevel=3,
+                        )
                     continue
                 if kind != _wire.KIND_STEP and kind != _wire.KIND_BYE:
                     if kind != _wire.KIND_PROBE:

@@ -37,6 +37,7 @@ REPLY = struct.Struct("<IHBBQdd")
 RAW_REQUEST = struct.Struct("<4d")
 RAW_REPLY = struct.Struct("<d")
 _HEADER = struct.Struct("<IHBB")
+_MAGIC_VERSION = struct.Struct("<IH")
 
 OK, SHORT, LONG, BAD_MAGIC, BAD_VERSION, BAD_KIND, NON_FINITE = (
     "ok",
@@ -101,6 +102,11 @@ def _size(data: bytes | bytearray | memoryview, size: int | None) -> int:
 
 
 def _check_framed(data: bytes | bytearray | memoryview, size: int, expected: int) -> str:
+    # Another version of this protocol first (its sizes differ), then size, magic.
+    if size >= _MAGIC_VERSION.size:
+        magic, version = _MAGIC_VERSION.unpack_from(data, 0)
+        if magic == MAGIC and version != VERSION:
+            return BAD_VERSION
     if size < expected:
         return SHORT
     if size > expected:

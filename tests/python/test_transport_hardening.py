@@ -6,10 +6,12 @@ edges. Each test failed before its fix.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import select
 import signal
 import socket
+import struct
 import subprocess
 import sys
 import threading
@@ -34,7 +36,7 @@ from test_transport import (
 )
 
 import blockbridge as bb
-from blockbridge import _shm, _wire
+from blockbridge import _shm, _wire, transport
 from conftest import load_example
 
 pid_example = load_example("python_pid")
@@ -340,3 +342,39 @@ def test_cartpole_sim_with_its_udp_port_taken_is_a_usage_error(cartpole_sim: Pat
         )
     assert proc.returncode == 2, proc.stderr
     assert f"--udp-local: udp bind 127.0.0.1:{port}: Address already in use" in proc.stderr, proc.stderr
+
+
+def test_a_peer_of_another_protocol_version_is_named_in_the_timeout() -> None:
+    """Version 1 replies (no sample period) are dropped, and the error says why none was taken."""
+    peer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    peer.bind(("127.0.0.1", 0))
+    peer.settimeout(5.0)
+
+    def answer_in_version_1() -> None:
+        with contextlib.suppress(OSError):
+            data, sender = peer.recvfrom(256)
+            _, request = _wire.decode_request(data, True)
+            assert request is not None
+            v1 = struct.pack("<IHBBQd", _wire.MAGIC, 1, _wire.KIND_REPLY, 0, request.seq, 1.0)
+            peer.sendto(v1, sender)
+
+    thread = threading.Thread(target=answer_in_version_1)
+    thread.start()
+    try:
+        ctrl = bb.blocks.UdpController(peer.getsockname(), timeout_ms=300, startup_timeout_ms=300)
+        sim = bb.Simulation(bb.CartPole(phi0=0.01))
+        sim.close_loop(ctrl)
+        with pytest.raises(bb.BlockError) as err:
+            sim.run(0.01)
+    finally:
+        thread.join(10)
+        peer.close()
+    assert "no reply within 300 ms (the peer answers in another protocol version" in str(err.value), err.value
+    assert ctrl.counters["bad_version"] == 1
+
+
+def test_serve_refuses_a_block_with_a_sample_offset() -> None:
+    """Only the period travels: a block with an offset would be called at the wrong steps."""
+    block = pid_example.PythonPID(kp=1.0, sample_time=(0.01, 0.005))
+    with pytest.raises(ValueError, match=r"sample_time offset 0.005 cannot be served"):
+        transport.serve(block, udp_local_port=0, idle_timeout=0.1)

@@ -47,8 +47,10 @@ void put_header(std::uint8_t* p, MessageKind kind, std::uint8_t flags, std::uint
   put_u64(p + 8, seq);
 }
 
-// Size first (short before anything else), then magic, version, kind.
+// Another version of this protocol first (its sizes differ, and "bad
+// version" says what is wrong), then size, magic, kind.
 Decode check_framed(const std::uint8_t* p, std::size_t size, std::size_t expected) {
+  if (size >= 6 && get_u32(p) == kMagic && get_u16(p + 4) != kVersion) return Decode::BadVersion;
   if (size < expected) return Decode::Short;
   if (size > expected) return Decode::Long;
   if (get_u32(p) != kMagic) return Decode::BadMagic;

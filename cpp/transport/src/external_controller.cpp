@@ -202,8 +202,10 @@ void ExternalController::outputs(Context& ctx, const Inputs& u, const Outputs& y
   switch (outcome) {
     case detail::Outcome::Timeout:
       ++counters_.timeouts;
-      std::snprintf(why, sizeof why, "no reply within %.6g ms",
-                    (first ? std::max(options_.timeout, options_.startup_timeout) : options_.timeout) * 1e3);
+      std::snprintf(why, sizeof why, "no reply within %.6g ms%s",
+                    (first ? std::max(options_.timeout, options_.startup_timeout) : options_.timeout) * 1e3,
+                    counters_.bad_version > 0 ? " (the peer answers in another protocol version: update both ends)"
+                                              : "");
       missed(ctx, y, why);
       return;
     case detail::Outcome::Refused:
