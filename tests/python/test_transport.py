@@ -423,7 +423,8 @@ def test_parameters_are_checked() -> None:
 def test_serve_drops_bad_requests_and_answers_the_good_ones() -> None:
     result: dict[str, transport.ServeStats] = {}
     block = pid_example.PythonPID(kp=2.0)
-    with transport.Server(udp_local_port=0) as server:
+    version_hint = pytest.warns(RuntimeWarning, match="serve got protocol version 9 requests")
+    with version_hint, transport.Server(udp_local_port=0) as server:
         thread = threading.Thread(target=lambda: result.update(stats=server.serve(block, idle_timeout=10)))
         thread.start()
         plant = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
