@@ -39,13 +39,20 @@ void common_options(bt::ExternalControllerOptions& o, double timeout_ms, double 
   o.record_round_trips = record_round_trips;
 }
 
-std::string remote_text(const py::object& remote) {
+// 'HOST:PORT' from a str or a (str, int) tuple; anything else is a
+// ParameterError naming `remote` and what it got (not pybind's cast error).
+std::string remote_text(const py::object& remote, const std::string& owner) {
   if (py::isinstance<py::str>(remote)) return remote.cast<std::string>();
   if (py::isinstance<py::tuple>(remote) && py::len(remote) == 2) {
     const py::tuple t = remote.cast<py::tuple>();
-    return t[0].cast<std::string>() + ":" + std::to_string(t[1].cast<long>());
+    const bool port_is_int = py::isinstance<py::int_>(t[1]) && !py::isinstance<py::bool_>(t[1]);
+    if (py::isinstance<py::str>(t[0]) && port_is_int) {
+      // The port's decimal text: parse_endpoint checks its range (any size of int).
+      return t[0].cast<std::string>() + ":" + py::str(t[1]).cast<std::string>();
+    }
   }
-  throw bb::ParameterError("UdpController", "remote", "must be 'HOST:PORT' or (host, port)");
+  throw bb::ParameterError(owner, "remote",
+                           "must be 'HOST:PORT' or (host: str, port: int), got " + py::repr(remote).cast<std::string>());
 }
 
 py::dict counters_dict(const bt::ExternalController& b) {
@@ -70,8 +77,11 @@ template <class B>
 void external_properties(py::class_<B, bt::ExternalController, std::shared_ptr<B>>& c) {
   c.def_property_readonly("counters", [](const B& b) { return counters_dict(b); },
                           "What the link saw in the last run: requests, replies, timeouts, refused, late, "
-                          "duplicate, out_of_order, foreign, non_finite, malformed (and its classes).")
+                          "duplicate, out_of_order, unmatched (raw UDP), foreign, non_finite, malformed (and its classes).")
       .def_property_readonly("peer", &B::peer, "The link, in words (transport, peer, local end).")
+      .def_property_readonly("sample_period", &B::run_period,
+                             "The period the last run asked the controller at, s: sample_time, or the "
+                             "controller's own period adopted at the first reply (framed UDP, shm; 0 before).")
       .def_property_readonly("round_trips_ns", [](const B& b) { return round_trips(b); },
                              "Send-to-reply times of the first record_round_trips replies of the last run, ns.");
 }
@@ -87,14 +97,16 @@ void bind_transport(py::module_& m) {
       "External controller over UDP: inputs x, x_dot, phi, phi_dot, output force. At each hit it sends the "
       "inputs to `remote` and waits up to timeout_ms for the force. framed=False: Simulink-style raw "
       "float64 payloads (32 bytes out, 8 back); framed=True: a header with magic, version, sequence number "
-      "and step time, so a reply is matched to its request.");
+      "and step time, so a reply is matched to its request. sample_time=None: framed, the controller's own "
+      "period (adopted at the first reply); raw, every base step. Given, a framed controller with another "
+      "period is an error.");
   udp.def(py::init([](const py::object& remote, int local_port, bool framed, double timeout_ms,
                       const std::string& on_timeout, std::optional<double> sample_time, const std::string& local_host,
                       double startup_timeout_ms, std::uint64_t max_missed, bool accept_any_port,
                       std::size_t record_round_trips, const std::string& name) {
              bt::ExternalControllerOptions o;
              o.transport = bt::TransportKind::Udp;
-             o.remote = remote_text(remote);
+             o.remote = remote_text(remote, "UdpController '" + name + "'");
              o.local = local_host + ":" + std::to_string(local_port);
              o.framed = framed;
              o.accept_any_port = accept_any_port;
@@ -154,12 +166,13 @@ void bind_transport(py::module_& m) {
       py::arg("dt"), py::arg("sensors"), py::arg("framed"));
   m.def(
       "_transport_encode_reply",
-      [](int flags, std::uint64_t seq, double force, bool framed) {
+      [](int flags, std::uint64_t seq, double force, bool framed, double period) {
         std::uint8_t buf[bt::kMaxDatagram];
-        const std::size_t n = bt::encode_reply(bt::Reply{static_cast<std::uint8_t>(flags), seq, force}, framed, buf);
+        const std::size_t n =
+            bt::encode_reply(bt::Reply{static_cast<std::uint8_t>(flags), seq, force, period}, framed, buf);
         return py::bytes(reinterpret_cast<const char*>(buf), n);
       },
-      py::arg("flags"), py::arg("seq"), py::arg("force"), py::arg("framed"));
+      py::arg("flags"), py::arg("seq"), py::arg("force"), py::arg("framed"), py::arg("period") = 0.0);
   m.def(
       "_transport_decode_request",
       [](const py::bytes& data, bool framed) {
@@ -179,7 +192,7 @@ void bind_transport(py::module_& m) {
         const bt::Decode d = bt::decode_reply(reinterpret_cast<const std::uint8_t*>(s.data()), s.size(), framed, r);
         const bool decoded = d == bt::Decode::Ok || d == bt::Decode::NonFinite;
         return py::make_tuple(bt::to_string(d),
-                              decoded ? py::object(py::make_tuple(r.flags, r.seq, r.force)) : py::object(py::none()));
+                              decoded ? py::object(py::make_tuple(r.flags, r.seq, r.force, r.period)) : py::object(py::none()));
       },
       py::arg("data"), py::arg("framed"));
   m.def("_transport_shm_layout", [] {
@@ -205,6 +218,7 @@ void bind_transport(py::module_& m) {
     BB_OFFSET(rep_waiting);
     BB_OFFSET(rep_flags);
     BB_OFFSET(force);
+    BB_OFFSET(rep_period);
 #undef BB_OFFSET
     d["sizeof"] = sizeof(bt::ShmLayout);
     d["magic_value"] = bt::kShmMagic;

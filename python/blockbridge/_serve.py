@@ -24,6 +24,11 @@ from .block import Block
 PLANT_SIGNALS = ("x", "x_dot", "phi", "phi_dot")
 _HEAD = struct.Struct("<IHBBQqddd")  # the framed request without its sensors
 RAW_NEW_RUN_GAP = 0.5  # s: raw UDP, a request after this much silence starts a new run
+# s: framed UDP, a run whose plant went silent this long without a bye (it
+# died) may be replaced by a first hit from another address. (The C++
+# UdpServer: the same values, cpp/transport/src/serve_timing.hpp.)
+SESSION_SILENCE = 2.0
+_POLL = 0.05  # s: the longest a UDP wait lasts before Python looks at signals (Ctrl-C)
 
 
 class ServeContext:
@@ -54,7 +59,8 @@ class ServeStats:
     "idle" (no request for ``idle_timeout``) or "plant gone" (shm: the
     plant's process exited). ``dropped`` counts requests that were not
     answered, by class: "short", "long", "bad magic", "bad version",
-    "bad kind", "non-finite", "foreign" (another sender mid-run) and
+    "bad kind", "non-finite", "foreign" (another sender while a run is
+    live, a first hit included: a run is never taken over) and
     "stale" (a sequence number older than the last answered).
     """
 
@@ -104,6 +110,13 @@ class _Served:
             )
         if outputs[force_port] != 1:
             raise ValueError(f"block {block.name!r}: output {force_port!r} must have width 1")
+        if block._offset != 0.0:
+            raise ValueError(
+                f"block {block.name!r}: sample_time offset {block._offset} cannot be served: the plant "
+                "learns only the period (serve a block with offset 0)"
+            )
+        # Sent in every reply (framed, shm): the plant adopts it or refuses a mismatch.
+        self.own_period = float(block._period)
         views = {}
         for name in inputs:
             i = PLANT_SIGNALS.index(name)
@@ -120,6 +133,13 @@ class _Served:
         self._update = _callback(block, "update")
         self._terminate = _callback(block, "terminate")
         self.running = False
+
+    def period_for(self, requested: float, dt: float) -> float:
+        """ctx.sample_period: the block's own period, else the plant's (0 from
+        a plant that adopts the block's), else the base step."""
+        if self.own_period > 0.0:
+            return self.own_period
+        return requested if requested > 0.0 else dt
 
     def begin(self, period: float, dt: float) -> None:
         ctx = self.ctx
@@ -216,21 +236,23 @@ def _serve_udp(
     served = _Served(block, sensors)
     expected = _wire.FRAMED_REQUEST_SIZE if framed else _wire.RAW_REQUEST_SIZE
     other_size = _wire.RAW_REQUEST_SIZE if framed else _wire.FRAMED_REQUEST_SIZE
-    hinted = False
+    hinted = warned_foreign = False
     sock.settimeout(None)
-    if limits.idle is not None:
-        idle = max(limits.idle, 1e-3)
-        sock.setsockopt(
-            socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", int(idle), int(idle % 1 * 1e6))
-        )
+    # Waits are cut into slices so a Ctrl-C delivered to another thread is
+    # seen (Python runs its handler, KeyboardInterrupt) within _POLL.
+    poll = max(min(limits.idle if limits.idle is not None else _POLL, _POLL), 1e-3)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", int(poll), int(poll % 1 * 1e6)))
+    session_silence = SESSION_SILENCE if framed else RAW_NEW_RUN_GAP
     recv, send = sock.recvfrom_into, sock.sendto
     head, isfinite, magic, version = _HEAD.unpack_from, math.isfinite, _wire.MAGIC, _wire.VERSION
     encode_reply = _wire.encode_reply
     plant: Any = None
     last_seq = -1
 
+    own_period = served.own_period
+
     def tell_failed() -> None:  # reads this iteration's seq and sender
-        send(encode_reply(_wire.FLAG_CONTROLLER_FAILED, seq, 0.0, True), reply_to or sender)
+        send(encode_reply(_wire.FLAG_CONTROLLER_FAILED, seq, 0.0, True, own_period), reply_to or sender)
 
     last_reply = b""
     raw_step = 0
@@ -265,6 +287,14 @@ def _serve_udp(
                     continue
                 if v != version:
                     stats.drop(_wire.BAD_VERSION)
+                    if not hinted:
+                        hinted = True
+                        warnings.warn(
+                            f"serve got protocol version {v} requests (this is version {version}): "
+                            "update blockbridge at both ends",
+                            RuntimeWarning,
+                            stacklevel=3,
+                        )
                     continue
                 if kind != _wire.KIND_STEP and kind != _wire.KIND_BYE:
                     if kind != _wire.KIND_PROBE:
@@ -292,8 +322,19 @@ def _serve_udp(
             ) or (framed and not (isfinite(t) and isfinite(period) and isfinite(dt))):
                 stats.drop(_wire.NON_FINITE)
                 continue
-            if served.running and not first and sender != plant:
+            if served.running and sender != plant and time.monotonic() - idle_since < session_silence:
+                # The run belongs to the address that started it (see the
+                # trust model in README): a first hit from anyone else
+                # does not take it over.
                 stats.drop("foreign")
+                if first and not warned_foreign:
+                    warned_foreign = True
+                    warnings.warn(
+                        f"serve: refused a new run from {sender[0]}:{sender[1]} while the run of "
+                        f"{plant[0]}:{plant[1]} is live (counted as foreign)",
+                        RuntimeWarning,
+                        stacklevel=3,
+                    )
                 continue
             idle_since = time.monotonic()
             if kind == _wire.KIND_BYE:
@@ -317,8 +358,10 @@ def _serve_udp(
                 served.end()
                 plant = sender
                 stats.runs += 1
+            if framed:
+                period = served.period_for(period, dt)
             force = _outputs(served, starts, t, step, period, dt, tell_failed if framed else None)
-            last_reply = encode_reply(served.reply_flags(), seq, force, framed)
+            last_reply = encode_reply(served.reply_flags(), seq, force, framed, own_period)
             send(last_reply, reply_to or sender)
             last_seq = seq
             raw_step += 1
@@ -338,7 +381,7 @@ def _serve_shm(ep: ShmEndpoint, block: Block, limits: _Limits, stats: ServeStats
     forever = math.inf
 
     def tell_failed() -> None:  # reads this iteration's slot n
-        ep.reply(n, _wire.FLAG_CONTROLLER_FAILED, 0.0)
+        ep.reply(n, _wire.FLAG_CONTROLLER_FAILED, 0.0, served.own_period)
 
     try:
         while True:
@@ -363,8 +406,9 @@ def _serve_shm(ep: ShmEndpoint, block: Block, limits: _Limits, stats: ServeStats
             if starts:
                 served.end()
                 stats.runs += 1
+            period = served.period_for(period, dt)
             force = _outputs(served, bool(starts), t, step, period, dt, tell_failed)
-            ep.reply(n, served.reply_flags(), force)
+            ep.reply(n, served.reply_flags(), force, served.own_period)
             _update(served)
             stats.requests += 1
             if limits.steps is not None and stats.requests >= limits.steps:

@@ -47,8 +47,10 @@ void put_header(std::uint8_t* p, MessageKind kind, std::uint8_t flags, std::uint
   put_u64(p + 8, seq);
 }
 
-// Size first (short before anything else), then magic, version, kind.
+// Another version of this protocol first (its sizes differ, and "bad
+// version" says what is wrong), then size, magic, kind.
 Decode check_framed(const std::uint8_t* p, std::size_t size, std::size_t expected) {
+  if (size >= 6 && get_u32(p) == kMagic && get_u16(p + 4) != kVersion) return Decode::BadVersion;
   if (size < expected) return Decode::Short;
   if (size > expected) return Decode::Long;
   if (get_u32(p) != kMagic) return Decode::BadMagic;
@@ -98,6 +100,7 @@ std::size_t encode_reply(const Reply& r, bool framed, std::uint8_t* out) {
   }
   put_header(out, MessageKind::Reply, r.flags, r.seq);
   put_f64(out + 16, r.force);
+  put_f64(out + 24, r.period);
   return kFramedReplySize;
 }
 
@@ -139,13 +142,15 @@ Decode decode_reply(const std::uint8_t* data, std::size_t size, bool framed, Rep
     if (data[6] != static_cast<std::uint8_t>(MessageKind::Reply)) return Decode::BadKind;
     out.flags = data[7];
     out.seq = get_u64(data + 8);
+    out.period = get_f64(data + 24);
     payload = data + 16;
   } else {
     if (size < kRawReplySize) return Decode::Short;
     if (size > kRawReplySize) return Decode::Long;
   }
   out.force = get_f64(payload);
-  return std::isfinite(out.force) ? Decode::Ok : Decode::NonFinite;
+  const bool finite = std::isfinite(out.force) && (!framed || std::isfinite(out.period));
+  return finite ? Decode::Ok : Decode::NonFinite;
 }
 
 }  // namespace bb::transport

@@ -27,6 +27,7 @@ static_assert(offsetof(ShmLayout, t) == 96 && offsetof(ShmLayout, dt) == 112, "l
 static_assert(offsetof(ShmLayout, sensors) == 120, "layout");
 static_assert(offsetof(ShmLayout, rep_seq) == 192 && offsetof(ShmLayout, rep_waiting) == 196, "layout");
 static_assert(offsetof(ShmLayout, rep_flags) == 200 && offsetof(ShmLayout, force) == 208, "layout");
+static_assert(offsetof(ShmLayout, rep_period) == 216, "layout");
 
 namespace {
 ShmLayout* map_segment(int fd, const std::string& name) {
@@ -53,15 +54,17 @@ bool process_alive(std::int32_t pid) {
   if (pid <= 0 || (::kill(pid, 0) != 0 && errno != EPERM)) return false;
   // A process that exited but was not reaped yet (a zombie) still answers
   // kill(); /proc says what it is: "PID (comm) STATE ...".
+  // Plain syscalls, not stdio: this runs between sleep slices of a wait,
+  // and fopen would allocate (the hot path allocates nothing).
   char path[32];
   std::snprintf(path, sizeof path, "/proc/%d/stat", static_cast<int>(pid));
-  std::FILE* f = std::fopen(path, "r");
-  if (f == nullptr) return true;
+  const int fd = ::open(path, O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return true;
   char line[512] = {};
-  const std::size_t n = std::fread(line, 1, sizeof line - 1, f);
-  std::fclose(f);
-  const char* close_paren = std::strrchr(line, ')');
-  if (n == 0 || close_paren == nullptr || close_paren[1] == '\0') return true;
+  const ssize_t n = ::read(fd, line, sizeof line - 1);
+  ::close(fd);
+  const char* close_paren = n > 0 ? std::strrchr(line, ')') : nullptr;
+  if (close_paren == nullptr || close_paren[1] == '\0') return true;
   const char state = close_paren[2];
   return state != 'Z' && state != 'X';
 }
@@ -125,7 +128,25 @@ std::optional<ShmSegment> ShmSegment::open_if_exists(const std::string& name) {
   if (fd < 0 && errno == ENOENT) return std::nullopt;
   if (fd < 0) throw TransportError(errno_message("shared memory '" + name + "': shm_open", errno));
   struct stat st {};
-  if (::fstat(fd, &st) == 0 && st.st_size == 0) {  // its controller is still creating it
+  if (::fstat(fd, &st) != 0) {
+    const int error = errno;
+    ::close(fd);
+    throw TransportError(errno_message("shared memory '" + name + "': fstat", error));
+  }
+  // Whoever can write the segment can forge the controller's replies: only
+  // one this user made, private to it, is trusted.
+  const uid_t me = ::geteuid();
+  if (st.st_uid != me || (st.st_mode & 077) != 0) {
+    ::close(fd);
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", static_cast<unsigned>(st.st_mode & 07777));
+    const std::string why = st.st_uid != me ? "it belongs to uid " + std::to_string(st.st_uid) +
+                                                  ", not to this process's uid " + std::to_string(me)
+                                            : std::string("its mode is ") + mode + ", so other users may open it";
+    throw TransportError("shared memory '" + name + "' is refused: " + why +
+                         " (a blockbridge controller makes it mode 0600, owned by the user that runs it)");
+  }
+  if (st.st_size == 0) {  // its controller is still creating it
     ::close(fd);
     return std::nullopt;
   }
@@ -226,12 +247,14 @@ ShmPlantEnd::Wait ShmPlantEnd::wait_reply(std::uint32_t n, Clock::time_point dea
     const WaitStatus w = wait_for_change(s.rep_seq, seen, s.rep_waiting, deadline, spin_ns, controller_alive, &s);
     if (w == WaitStatus::Timeout) return Wait::Timeout;
     if (w == WaitStatus::PeerGone) return Wait::ControllerGone;
+    if (w == WaitStatus::Interrupted) return Wait::Interrupted;
     seen = s.rep_seq.load(std::memory_order_acquire);
     look(seen);
   }
   out.flags = static_cast<std::uint8_t>(s.rep_flags);
   out.seq = n;
   out.force = s.force;
+  out.period = s.rep_period;
   return Wait::Reply;
 }
 
@@ -254,6 +277,7 @@ ShmControllerEnd::Wait ShmControllerEnd::wait_request(Clock::time_point deadline
     const WaitStatus w = wait_for_change(s.req_seq, last_, s.req_waiting, deadline, spin_ns, plant_alive, &s);
     if (w == WaitStatus::Timeout) return Wait::Timeout;
     if (w == WaitStatus::PeerGone) return Wait::PlantGone;
+    if (w == WaitStatus::Interrupted) return Wait::Interrupted;
     const std::uint32_t seq = s.req_seq.load(std::memory_order_acquire);
     out.kind = s.req_kind == static_cast<std::uint32_t>(MessageKind::Bye) ? MessageKind::Bye : MessageKind::Step;
     out.flags = static_cast<std::uint8_t>(s.req_flags);
@@ -275,6 +299,7 @@ void ShmControllerEnd::reply(std::uint32_t n, const Reply& r) {
   ShmLayout& s = segment_.layout();
   s.rep_flags = r.flags;
   s.force = r.force;
+  s.rep_period = r.period;
   store_and_wake(s.rep_seq, n, s.rep_waiting);
 }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <thread>
 
+#include "bb/interrupt.hpp"
+
 namespace bb::transport::detail {
 
 namespace {
@@ -50,8 +52,9 @@ void UdpLink::count_other(std::uint64_t seq, std::uint64_t awaited, TransportCou
 
 void UdpLink::drain_stale(TransportCounters& counters) {
   // Raw replies carry no sequence: whatever is queued before a request is
-  // sent answers an earlier one, which timed out. Bounded: a flood cannot
-  // hold the plant here.
+  // sent answers an earlier one (a duplicate, or a reply after its timeout:
+  // no telling which, so neither is claimed). Bounded: a flood cannot hold
+  // the plant here.
   for (int i = 0; i < 256; ++i) {
     std::size_t n = 0;
     Endpoint from;
@@ -61,7 +64,7 @@ void UdpLink::drain_stale(TransportCounters& counters) {
     if (!from_peer(from)) {
       ++counters.foreign;
     } else if (d == Decode::Ok || d == Decode::NonFinite) {
-      ++counters.late;
+      ++counters.unmatched;
     } else {
       counters.count(d);
     }
@@ -82,6 +85,7 @@ Outcome UdpLink::exchange(const Request& r, Clock::time_point deadline, bool fir
           return Outcome::Refused;
         }
         std::this_thread::sleep_for(kRefusedPause);
+        if (interrupt_requested()) return Outcome::Interrupted;
         if (Clock::now() >= deadline) {
           note_missed(r.seq);
           return Outcome::Refused;
@@ -94,6 +98,7 @@ Outcome UdpLink::exchange(const Request& r, Clock::time_point deadline, bool fir
     Endpoint from;
     const Clock::time_point until = framed_ ? std::min(deadline, next_probe) : deadline;
     const UdpSocket::Status s = socket_.receive(in_.data(), in_.size(), n, from, until);
+    if (s == UdpSocket::Status::Interrupted) return Outcome::Interrupted;
     if (s == UdpSocket::Status::Timeout) {
       if (until == deadline) {
         note_missed(r.seq);

@@ -4,7 +4,10 @@
 //
 // Per request: a first hit (framed/shm flag; raw: the first request seen)
 // starts a run (Controller::start), then Controller::force answers it. A
-// bye ends the run (Controller::stop). A framed request repeating the seq
+// bye ends the run (Controller::stop). UDP: a run belongs to the address
+// that started it; anything from another address while it lasts, a first
+// hit included, is counted as foreign and dropped. A run whose plant went
+// silent (2 s framed, 0.5 s raw: it died) may be taken by another address. A framed request repeating the seq
 // just answered gets the same reply again, without calling the controller.
 // Malformed, non-finite and stale requests are counted and dropped.
 #pragma once
@@ -27,6 +30,9 @@ class Controller {
   virtual void start(const Request& /*first*/) {}
   virtual double force(const Request& r) = 0;
   virtual void stop() {}
+  // The controller's own sample period, s, sent in every reply (framed,
+  // shm): the plant adopts it or refuses a mismatch. 0: none of its own.
+  virtual double sample_period() const { return 0.0; }
 };
 
 struct ServeLimits {
@@ -38,7 +44,8 @@ struct ServeLimits {
   const std::atomic<bool>* cancel = nullptr;  // polled every few ms
 };
 
-enum class ServeEnd { Bye, MaxRequests, Idle, PlantGone, Cancelled };
+// Interrupted: bb::interrupt_requested() (Ctrl-C) while waiting for a request.
+enum class ServeEnd { Bye, MaxRequests, Idle, PlantGone, Cancelled, Interrupted };
 const char* to_string(ServeEnd e);
 
 struct ServeStats {
