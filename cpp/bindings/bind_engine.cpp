@@ -3,9 +3,12 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <memory>
+#include <optional>
 
 #include "bb/engine.hpp"
 #include "bb/errors.hpp"
+#include "bb/log_sink.hpp"
 #include "bind_engine.hpp"
 #include "bind_errors.hpp"
 #include "port_ref.hpp"
@@ -24,7 +27,21 @@ struct PyEngine {
   }
   bb::Engine engine;
   bool has_python_blocks = false;
+  std::unique_ptr<bb::LogSink> log_sink;  // set by stream_to
 };
+
+// The engine's log as a rows x columns float64 array that owns the log's
+// storage (moved out of the engine, not copied): the result's signals are
+// views of it, so a run's data is in memory once.
+py::array_t<double> take_log_array(PyEngine& e) {
+  const std::size_t rows = e.engine.log().rows();
+  const std::size_t width = e.engine.log().row_width();
+  auto* data = new std::vector<double>(e.engine.take_log_data());
+  py::capsule owner(data, [](void* p) { delete static_cast<std::vector<double>*>(p); });
+  const auto stride = static_cast<py::ssize_t>(sizeof(double));
+  return py::array_t<double>({static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(width)},
+                             {stride * static_cast<py::ssize_t>(width), stride}, data->data(), owner);
+}
 
 py::tuple sample_time_tuple(const bb::SampleTime& st) { return py::make_tuple(st.period, st.offset); }
 
@@ -175,13 +192,26 @@ void bind_engine(py::module_& m) {
              for (const auto& c : e.engine.log().channels()) out.append(py::make_tuple(c.name, c.column + 1, c.width));
              return out;
            })
-      .def("log_array", [](const PyEngine& e) {
-        const bb::Log& log = e.engine.log();
-        py::array_t<double> out({static_cast<py::ssize_t>(log.rows()), static_cast<py::ssize_t>(log.row_width())});
-        std::copy(log.data().begin(), log.data().begin() + static_cast<std::ptrdiff_t>(log.rows() * log.row_width()),
-                  out.mutable_data());
-        return out;
-      });
+      .def("set_log_every", [](PyEngine& e, std::int64_t every) { e.engine.set_log_every(every); },
+           py::arg("every"), "Log every `every`-th step (rows are steps 0, every, 2 every, ...).")
+      .def(
+          "stream_to",
+          [](PyEngine& e, const std::optional<std::string>& path) {
+            e.log_sink = path ? bb::make_file_sink(*path) : nullptr;
+            e.engine.set_log_sink(e.log_sink.get());
+          },
+          py::arg("path"), "Write the log to `path` (.csv or .npy) in chunks during the run; None: in memory.")
+      .def("log_array", &take_log_array,
+           "The log as rows x columns, moved out of the engine (call once per run).");
+
+  // A log that could not be written is an OSError naming the file and why.
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const bb::LogWriteError& e) {
+      PyErr_SetString(PyExc_OSError, e.what());
+    }
+  });
 }
 
 }  // namespace bbpy

@@ -7,6 +7,9 @@ add_library(bb_block_api STATIC
   src/errors.cpp
   src/interrupt.cpp
   src/log.cpp
+  src/log_csv.cpp
+  src/log_npy.cpp
+  src/log_sink.cpp
   src/sample_time.cpp)
 target_include_directories(bb_block_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bb_block_api PRIVATE bb_warnings)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,76 @@ class Result:
     block: str = ""
     steps: int = 0
     metadata: dict[str, object] = field(default_factory=dict)
+    # The rows x columns table (time first) that ``t`` and the signals view,
+    # when they are views of one (a run's log, a loaded file): the data is
+    # held once and ``columns()`` needs no copy.
+    table: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def from_table(
+        cls,
+        table: np.ndarray,
+        channels: Sequence[tuple[str, int, int]],
+        *,
+        stop: str,
+        reason: str = "",
+        block: str = "",
+        steps: int = 0,
+        metadata: dict[str, object] | None = None,
+    ) -> Result:
+        """A result viewing ``table`` (rows x columns, time first, not copied);
+        ``channels`` are (name, first column, width). The views are read-only."""
+        table = table.view()
+        table.flags.writeable = False
+        signals = {
+            name: table[:, column] if width == 1 else table[:, column : column + width]
+            for name, column, width in channels
+        }
+        return cls(
+            t=table[:, 0],
+            signals=signals,
+            stop=stop,
+            reason=reason,
+            block=block,
+            steps=steps,
+            metadata=dict(metadata or {}),
+            table=table,
+        )
+
+    @classmethod
+    def load(cls, path: str | Path, **run: Any) -> Result:
+        """The log written to ``path``: a .npy from ``Simulation.run(stream_to=...)``
+        is memory-mapped (nothing is read until used, so it may be larger than
+        memory); a .csv (``to_csv`` or a stream) is read. ``run`` sets ``stop``,
+        ``reason``, ``block``, ``steps``, ``metadata`` (default: stop "unknown")."""
+        path = Path(path)
+        info: dict[str, Any] = {"stop": "unknown", **run}
+        if path.suffix == ".npy":
+            records = np.load(path, mmap_mode="r")
+            names = records.dtype.names
+            if not names or names[0] != "t":
+                raise ValueError(f"{path}: not a blockbridge log (a structured array with 't' first)")
+            channels, column = [], 1
+            for name in names[1:]:
+                shape = records.dtype.fields[name][0].shape
+                width = int(np.prod(shape)) if shape else 1
+                channels.append((name, column, width))
+                column += width
+            table = records.view(np.float64).reshape(len(records), column)
+            return cls.from_table(table, channels, **info)
+        with path.open() as f:
+            header = f.readline().strip().split(",")
+        if not header or header[0] != "t":
+            raise ValueError(f"{path}: not a blockbridge log (the header starts with 't')")
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2).reshape(-1, len(header))
+        channels = []
+        for column, label in enumerate(header[1:], start=1):
+            name, bracket, _ = label.partition("[")
+            if bracket and channels and channels[-1][0] == name:
+                channels[-1] = (name, channels[-1][1], channels[-1][2] + 1)
+            else:
+                channels.append((name, column, 1))
+        return cls.from_table(data, channels, **info)
 
     def __getitem__(self, name: str) -> np.ndarray:
         try:
@@ -45,7 +116,8 @@ class Result:
         return self.stop == "completed"
 
     def columns(self) -> tuple[list[str], np.ndarray]:
-        """Header and a rows x columns array, time first, vectors flattened."""
+        """Header and a rows x columns array, time first, vectors flattened
+        (the result's own table, not a copy, when it has one)."""
         header = ["t"]
         blocks = [self.t[:, None]]
         for name, values in self.signals.items():
@@ -55,6 +127,8 @@ class Result:
             else:
                 header.extend(f"{name}[{i}]" for i in range(values.shape[1]))
                 blocks.append(values)
+        if self.table is not None and self.table.shape[1] == len(header):
+            return header, self.table
         return header, np.hstack(blocks)
 
     def to_csv(self, path: str | Path) -> Path:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import weakref
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -125,6 +127,8 @@ class Simulation:
         log: Sequence[LogSpec] | None = None,
         realtime: float | None = None,
         progress: bool = False,
+        log_every: int = 1,
+        stream_to: str | os.PathLike[str] | None = None,
     ) -> Result:
         """Runs ``round(duration/dt) + 1`` major steps (t = 0 and t = duration).
 
@@ -136,6 +140,13 @@ class Simulation:
                 real time); overruns are counted in ``result.metadata``.
                 None (default): as fast as possible.
             progress: draw a progress bar on stderr once a run takes > 1 s.
+            log_every: log every n-th step only (decimation): the rows are
+                steps 0, n, 2n, ... exactly as in the full log.
+            stream_to: write the log to this file (``.csv`` or ``.npy``) in
+                chunks during the run instead of keeping it in memory, for
+                runs longer than memory; the 4 GiB limit is then on memory
+                only. The result reads it back: a ``.npy`` is memory-mapped
+                (nothing is loaded until used), a ``.csv`` is read into memory.
 
         A Python callback that raises ends the run: every initialized block's
         ``terminate`` runs, and the original exception reaches you with a note
@@ -143,17 +154,22 @@ class Simulation:
         the log up to the last completed step. Ctrl-C does the same with
         KeyboardInterrupt.
         """
+        every = _log_every(log_every)
+        stream = None if stream_to is None else Path(stream_to)
         engine = _core.Engine(self._diagram, self.dt, self._flush)
         self._add_log_channels(engine, log)
+        engine.set_log_every(every)
+        if stream is not None:
+            engine.stream_to(str(stream))
         try:
             info = engine.run(float(duration), float(realtime or 0.0), progress)
         except BaseException as err:
             info = engine.last_result()
             if isinstance(err, KeyboardInterrupt):
                 info["kind"] = "interrupted"  # raised in a callback or between steps alike
-            err.partial_result = self._result(engine, info)  # type: ignore[attr-defined]
+            err.partial_result = self._result(engine, info, every, stream)  # type: ignore[attr-defined]
             raise
-        return self._result(engine, info)
+        return self._result(engine, info, every, stream)
 
     # -- internals -------------------------------------------------------
     def _engine_block(self, ref: _core.PortRef) -> _core.NativeBlock:
@@ -211,25 +227,34 @@ class Simulation:
         else:
             engine.log_output(engine_block, port, name or signal)
 
-    def _result(self, engine: _core.Engine, info: dict[str, Any]) -> Result:
-        data = engine.log_array()
-        signals: dict[str, np.ndarray] = {}
-        for name, column, width in engine.log_channels():
-            values = data[:, column : column + width]
-            signals[name] = values[:, 0].copy() if width == 1 else values.copy()
-        return Result(
-            t=data[:, 0].copy(),
-            signals=signals,
-            stop=info["kind"],
-            reason=info["reason"],
-            block=info["block"],
-            steps=int(info["steps"]),
-            metadata={
+    def _result(self, engine: _core.Engine, info: dict[str, Any], every: int, stream: Path | None) -> Result:
+        run = {
+            "stop": info["kind"],
+            "reason": info["reason"],
+            "block": info["block"],
+            "steps": int(info["steps"]),
+            "metadata": {
                 "dt": self.dt,
+                "log_every": every,
                 "overruns": int(info.get("overruns", 0)),
                 "worst_lateness": float(info.get("worst_lateness", 0.0)),
             },
-        )
+        }
+        if stream is not None:
+            run["metadata"]["stream"] = str(stream)
+            try:
+                return Result.load(stream, **run)
+            except (OSError, ValueError):  # the stream never opened, or broke off: nothing to read
+                empty = np.zeros((0, 1 + sum(width for _, _, width in engine.log_channels())))
+                return Result.from_table(empty, engine.log_channels(), **run)
+        # The signals are views of the engine's log, moved out of it: no copy.
+        return Result.from_table(engine.log_array(), engine.log_channels(), **run)
+
+
+def _log_every(value: object) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise ParameterError(f"run: log_every = {value!r} is invalid: expected a whole number of steps >= 1")
+    return int(value)
 
 
 def _input_names(block: AnyBlock) -> list[str]:

@@ -196,9 +196,13 @@ RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
         failed_block = b;
         s.block->update(s.ctx, Inputs(s.in.data(), s.in.size()));
       }
-      log_.record(t);
       result_.steps = k + 1;
       result_.t_end = t;
+      if (!log_.record(t)) {
+        result_.kind = StopKind::Error;
+        result_.reason = log_.write_error();
+        break;
+      }
       if (stop_requested_) {
         result_.kind = StopKind::StopRequested;
         result_.reason = stop_reason_;
@@ -221,9 +225,16 @@ RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
   }
 
   terminate_initialized(initialized);
+  // The rows still buffered reach the sink however the run ended.
+  const bool log_written = log_.finish();
 
   if (failure) fail(failure, blocks[failed_block]->name(), failed_callback, failed_time);
   if (terminate_error_) fail(terminate_error_, terminate_error_block_, "terminate", result_.t_end);
+  if (!log_written) {
+    result_.kind = StopKind::Error;
+    result_.reason = log_.write_error();
+    throw LogWriteError(result_.reason);
+  }
   return result_;
 }
 

@@ -1,5 +1,6 @@
 #include "bb/log.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "bb/errors.hpp"
@@ -18,21 +19,76 @@ void Log::add_channel(std::string name, const double* source, std::size_t width)
   row_width_ += width;
 }
 
-void Log::reserve(std::size_t rows) {
+void Log::set_every(std::int64_t every) {
+  if (every < 1) {
+    throw ParameterError("run", "log_every", static_cast<double>(every), "a whole number of steps >= 1");
+  }
+  every_ = static_cast<std::size_t>(every);
+}
+
+void Log::reserve(std::size_t steps) {
   rows_ = 0;
+  total_rows_ = 0;
+  skip_ = 0;
+  write_error_.clear();
+  sink_open_ = false;
+  const std::size_t recorded = steps / every_ + (steps % every_ != 0 ? 1 : 0);
   // With nothing to log, keep no rows at all (a long run must not reserve
   // a time column it does not need).
-  capacity_ = channels_.empty() ? 0 : rows;
+  if (channels_.empty()) {
+    capacity_ = 0;
+  } else if (sink_ != nullptr) {
+    capacity_ = std::min(recorded, std::max<std::size_t>(1, kChunkBytes / (row_width_ * sizeof(double))));
+  } else {
+    capacity_ = recorded;
+  }
   const double bytes = static_cast<double>(capacity_) * static_cast<double>(row_width_) * sizeof(double);
   if (bytes > kMaxBytes) {
-    char msg[256];
+    char msg[320];
     std::snprintf(msg, sizeof msg,
-                  "logging %zu values per step for %zu steps needs %.1f GiB (limit %.0f GiB): log fewer "
-                  "signals or run shorter",
-                  row_width_ - 1, rows, bytes / (1u << 30), kMaxBytes / (1u << 30));
+                  "logging %zu values every %zu step(s) for %zu steps needs %.1f GiB in memory (limit %.0f "
+                  "GiB): log fewer signals, decimate (log_every) or stream the log to a file",
+                  row_width_ - 1, every_, steps, bytes / (1u << 30), kMaxBytes / (1u << 30));
     throw ParameterError("log", "rows", msg);
   }
   data_.assign(capacity_ * row_width_, 0.0);
+  if (sink_ != nullptr) {
+    sink_->begin(channels_, row_width_);  // opens (truncates) the file
+    sink_open_ = true;
+  }
+}
+
+bool Log::flush() {
+  if (!write_error_.empty()) return false;
+  try {
+    if (rows_ != 0) sink_->write(data_.data(), rows_);
+    rows_ = 0;
+    return true;
+  } catch (const LogWriteError& e) {
+    write_error_ = e.what();
+    return false;
+  }
+}
+
+bool Log::finish() {
+  if (sink_ == nullptr || !sink_open_) return true;
+  sink_open_ = false;
+  const bool flushed = flush();
+  try {
+    sink_->finish(total_rows_ - rows_);
+  } catch (const LogWriteError& e) {
+    if (write_error_.empty()) write_error_ = e.what();
+    return false;
+  }
+  return flushed;
+}
+
+std::vector<double> Log::take_data() {
+  std::vector<double> out = std::move(data_);
+  data_.clear();
+  rows_ = 0;
+  capacity_ = 0;
+  return out;
 }
 
 bool Log::has_channel(const std::string& name) const {
@@ -69,23 +125,10 @@ std::vector<double> Log::column(const std::string& name, std::size_t element) co
 }
 
 void Log::write_csv(std::ostream& out) const {
-  out << "t";
-  for (const LogChannel& c : channels_) {
-    if (c.width == 1) {
-      out << ',' << c.name;
-    } else {
-      for (std::size_t i = 0; i < c.width; ++i) out << ',' << c.name << '[' << i << ']';
-    }
-  }
-  out << '\n';
-  char buf[32];
+  out << csv_header(channels_);
+  std::vector<char> line(row_width_ * kCsvCharsPerValue);
   for (std::size_t r = 0; r < rows_; ++r) {
-    for (std::size_t i = 0; i < row_width_; ++i) {
-      std::snprintf(buf, sizeof buf, "%.17g", data_[r * row_width_ + i]);
-      if (i) out << ',';
-      out << buf;
-    }
-    out << '\n';
+    out.write(line.data(), static_cast<std::streamsize>(format_csv_row(&data_[r * row_width_], row_width_, line.data())));
   }
 }
 

@@ -54,7 +54,7 @@ const char* to_string(StopKind kind);
 
 struct RunResult {
   StopKind kind = StopKind::Completed;
-  std::int64_t steps = 0;  // completed major steps (= logged rows)
+  std::int64_t steps = 0;  // completed major steps (logged rows, unless decimated)
   double t_end = 0.0;      // time of the last completed step
   std::string reason;      // stop condition or error message
   std::string block;       // block that requested the stop or failed
@@ -71,6 +71,16 @@ class Engine {
   void log_input(const Block& block, const std::string& port, std::string channel = "");
   void log_probe(const Block& block, const std::string& probe, std::string channel = "");
   void clear_log_channels() { log_.clear_channels(); }
+  // Log every `every`-th step (decimation) from the next run on; rows are
+  // steps 0, every, 2 every, ... (ParameterError unless every >= 1).
+  void set_log_every(std::int64_t every) { log_.set_every(every); }
+  // Send the log to `sink` (not owned; nullptr: keep it in memory) from the
+  // next run on. The run opens it before initialize and closes it after
+  // terminate, however the run ends; a failed write ends the run as an
+  // Error and run() throws LogWriteError (after terminate).
+  void set_log_sink(LogSink* sink) { log_.set_sink(sink); }
+  // Moves the in-memory log's storage out (rows() x row_width(), no copy).
+  std::vector<double> take_log_data() { return log_.take_data(); }
 
   // Runs round(duration/dt) + 1 major steps. `monitor`, if given, is
   // called after every step. A callback that throws ends the run: terminate()
