@@ -28,11 +28,12 @@ before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 start = time.perf_counter()
 kwargs = {"log_every": 10} if mode == "log_every=10" else {"stream_to": path} if mode == "stream" else {}
 result = sim.run(duration, **kwargs)
-peak_phi = float(abs(result["phi"]).max())  # touch the result, as a user would
 wall = time.perf_counter() - start
-rows = len(result.t)
-print(json.dumps({"rows": rows, "baseline_kb": before, "peak_kb":
-    resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "wall_s": wall, "peak_phi": peak_phi}))
+run_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+phi = result["phi"]
+peak_phi = max(float(phi.max()), -float(phi.min()))  # reads every row, makes no temporary
+print(json.dumps({"rows": len(result.t), "baseline_kb": before, "run_kb": run_kb,
+    "read_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "wall_s": wall, "peak_phi": peak_phi}))
 """
 
 
@@ -53,16 +54,18 @@ def main() -> None:
     steps = round(args.duration / 1e-3) + 1
     data_mb = steps * 6 * 8 / 1e6
     print(f"{args.duration:g} s at 1 ms = {steps} steps; full log = {data_mb:.0f} MB (6 float64 columns)")
-    print("| how the run logs | rows | peak RSS | RSS over the interpreter | that / full log data |")
+    print("| how the run logs | rows | peak RSS: run | over the interpreter / full log | after reading phi |")
     print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
         for mode in ("in memory", "log_every=10", "stream"):
             r = measure(args.duration, mode, Path(tmp) / "log.npy")
             if r is None:
                 continue
-            peak, extra = r["peak_kb"] / 1024, (r["peak_kb"] - r["baseline_kb"]) / 1024
+            run_mb, read_mb = r["run_kb"] * 1.024e-3, r["read_kb"] * 1.024e-3
+            extra = (r["run_kb"] - r["baseline_kb"]) * 1.024e-3
             print(
-                f"| {mode} | {r['rows']:.0f} | {peak:.0f} MB | {extra:.0f} MB | {extra * 1.048576 / data_mb:.2f}x |"
+                f"| {mode} | {r['rows']:.0f} | {run_mb:.0f} MB | {extra:.0f} MB = {extra / data_mb:.2f}x "
+                f"| {read_mb:.0f} MB |"
             )
 
 

@@ -1,11 +1,63 @@
 // The step loop allocates nothing: counted at malloc, over a whole closed loop.
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
 
 #include "../../bench/alloc_counter.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/cartpole.hpp"
 #include "bb/engine.hpp"
+
+namespace {
+// plant -> PID -> low-pass -> plant, with sensor noise and a disturbance.
+struct ClosedLoop {
+  bb::Diagram d;
+  std::unique_ptr<bb::Engine> engine;
+  ClosedLoop() {
+    bb::CartPoleOptions o;
+    o.initial.phi = 0.1;
+    o.sensors[2].noise_std = 1e-3;
+    o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 0.5, 0.1});
+    auto& plant = d.emplace<bb::CartPole>(o);
+    bb::blocks::PidOptions po;
+    po.kp = 100;
+    po.kd = 20;
+    po.measurement_port = "phi";
+    auto& pid = d.emplace<bb::blocks::Pid>(po);
+    auto& lpf = d.emplace<bb::blocks::LowPass>(bb::blocks::LowPassOptions{});
+    d.connect(plant, "phi", pid, "phi");
+    d.connect(pid, "u", lpf, "u");
+    d.connect(lpf, "y", plant, "force");
+    engine = std::make_unique<bb::Engine>(d);
+    engine->log_output(plant, "phi");
+    engine->log_probe(plant, "force_applied");
+  }
+};
+}  // namespace
+
+TEST(NoAllocation, StreamingAndDecimatedLogsAllocateNothingPerStep) {
+  ClosedLoop loop;
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("bb_no_alloc_" + std::to_string(::getpid()) + ".csv")).string();
+  bb::CsvFileSink sink(path);
+  loop.engine->set_log_sink(&sink);
+  loop.engine->set_log_every(3);
+  loop.engine->run_steps(10);  // warm-up
+  const std::size_t a0 = bbbench::allocation_count();
+  loop.engine->run_steps(100);
+  const std::size_t a1 = bbbench::allocation_count();
+  // Far past one chunk (1 MiB = 43690 rows of 3 values): chunks are written during the run.
+  loop.engine->run_steps(300100);
+  const std::size_t a2 = bbbench::allocation_count();
+  std::remove(path.c_str());
+  EXPECT_EQ(loop.engine->log().total_rows(), 100034u);
+  EXPECT_EQ(a2 - a1, a1 - a0) << "the step loop allocated " << (a2 - a1) - (a1 - a0) << " times";
+}
 
 TEST(NoAllocation, ClosedLoopStepsAllocateNothing) {
   bb::Diagram d;
