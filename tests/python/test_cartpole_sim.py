@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import signal
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -112,3 +114,65 @@ def test_noisy_run_is_byte_identical_twice(cartpole_sim: Path, tmp_path: Path) -
     assert a.read_bytes() == b.read_bytes()
     assert run(cartpole_sim, *args, "--seed", "4", "--csv", str(c)).returncode == 0
     assert a.read_bytes() != c.read_bytes()
+
+
+def test_bad_numbers_are_refused_before_anything_is_written(cartpole_sim: Path, tmp_path: Path) -> None:
+    keep = tmp_path / "keep.csv"
+    keep.write_text("precious\n")
+    cases = {
+        ("--dt", "-1"): "'dt",
+        ("--lpf-hz", "nan"): "--lpf-hz: 'nan' is not a finite number >= 0",
+        ("--seed", "-1"): "--seed: '-1' is not a whole number >= 0",
+        ("--kp", "nan"): "--kp: 'nan' is not a finite number",
+        ("--phi-limit", "nan"): "--phi-limit: 'nan' is not a number",
+        ("--log-every", "0"): "--log-every: '0' is not a whole number >= 1",
+        ("--duration", "1", "--dt", "0.0015"): "666.667 steps of --dt 0.0015 s: expected a whole number",
+    }
+    for args, message in cases.items():
+        proc = run(cartpole_sim, "--csv", str(keep), *args)
+        assert proc.returncode == 2, (args, proc.stdout, proc.stderr)
+        assert message in proc.stderr, (args, proc.stderr)
+        assert keep.read_text() == "precious\n", args
+
+
+def test_an_unwritable_csv_is_an_error(cartpole_sim: Path, tmp_path: Path) -> None:
+    full = run(cartpole_sim, "--duration", "1", "--csv", "/dev/full")
+    assert full.returncode == 3, (full.stdout, full.stderr)
+    assert "cartpole_sim: --csv: log file '/dev/full': writing failed (No space left on device)" in full.stderr
+    folder = run(cartpole_sim, "--duration", "1", "--csv", str(tmp_path))
+    assert folder.returncode == 2 and "cannot open it for writing (Is a directory)" in folder.stderr
+
+
+def test_log_every_keeps_every_nth_row_of_the_full_log(cartpole_sim: Path, tmp_path: Path) -> None:
+    full, decimated = tmp_path / "full.csv", tmp_path / "every10.csv"
+    args = ["--duration", "2", "--impulse", "0.5:0.5", "--phi-noise", "0.001"]
+    assert run(cartpole_sim, *args, "--csv", str(full)).returncode == 0
+    assert run(cartpole_sim, *args, "--log-every", "10", "--csv", str(decimated)).returncode == 0
+    lines = full.read_text().splitlines()
+    assert decimated.read_text().splitlines() == [lines[0], *lines[1::10]]  # header, steps 0, 10, ..., 2000
+
+
+def test_sigint_writes_the_partial_csv_and_exits_130(cartpole_sim: Path, tmp_path: Path) -> None:
+    csv = tmp_path / "log.csv"
+    proc = subprocess.Popen(
+        [str(cartpole_sim), "--duration", "100000", "--csv", str(csv)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not (csv.exists() and csv.stat().st_size > 0):  # rows reach the file during the run
+            assert proc.poll() is None and time.monotonic() < deadline, "the run never got going"
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, (out, err)
+    assert "interrupted at t = " in err and "stop=interrupted" in out
+    steps = int(out.split("steps=")[1].split()[0])
+    header, data = read_csv(csv)
+    assert header == ["t", "x", "x_dot", "phi", "phi_dot", "force"]
+    assert 0 < steps < 100_000_001 and data.shape == (steps, 6)  # every completed step, the last one whole
+    np.testing.assert_allclose(data[:, 0], np.arange(steps) * 1e-3, rtol=0, atol=1e-9)

@@ -1,17 +1,23 @@
 // cartpole_sim: the ODE cart-pole with C++ controller blocks, no Python.
 //
 // Exit status: 0 the run completed; 1 a stop condition ended it (|phi| or
-// |x| past its limit); 2 bad arguments (the message names the flag);
-// 3 the run failed (e.g. a non-finite force).
+// |x| past its limit); 2 bad arguments (the message names the flag; nothing
+// was run or written); 3 the run failed (e.g. a non-finite force) or its CSV
+// could not be written; 130 interrupted (SIGINT). Whatever ran is in the CSV.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
-#include <fstream>
+#include <csignal>
+#include <cstdlib>
 #include <iostream>
+#include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
+#include "bb/log_sink.hpp"
 #include "sim_config.hpp"
 #include "transport_flags.hpp"
 
@@ -20,6 +26,66 @@ namespace {
 constexpr int kExitStopped = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitFailed = 3;
+constexpr int kExitInterrupted = 128 + SIGINT;
+
+// Ctrl-C asks the run to stop after the current step (a transport waiting on
+// its peer notices too); the handler does nothing else. It fires once: a
+// second Ctrl-C ends the process at once.
+extern "C" void request_interrupt_on_signal(int /*signal*/) { bb::request_interrupt(); }
+
+void install_sigint_handler() {
+  struct sigaction action {};
+  action.sa_handler = request_interrupt_on_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND;  // no SA_RESTART: a blocking wait returns EINTR and looks at the flag
+  sigaction(SIGINT, &action, nullptr);
+}
+
+// Numbers CLI11 would take but the run must not: nan (and inf where a
+// limit is not meant). Text that is no number at all is left to CLI11's own
+// message.
+CLI::Validator number_check(bool (*ok)(double), const char* expected, const char* name) {
+  return CLI::Validator(
+      [ok, expected](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || ok(v)) return std::string();
+        return "'" + text + "' is not " + expected;
+      },
+      name);
+}
+const CLI::Validator kFinite = number_check([](double v) { return std::isfinite(v); }, "a finite number", "FINITE");
+const CLI::Validator kFiniteNonNegative =
+    number_check([](double v) { return std::isfinite(v) && v >= 0.0; }, "a finite number >= 0", "FINITE >= 0");
+const CLI::Validator kNotNan = number_check([](double v) { return !std::isnan(v); }, "a number", "NUMBER");
+// A whole number >= 0 written as digits: CLI11 would wrap "-1" into 2^64 - 1.
+const CLI::Validator kDigits(
+    [](std::string& text) {
+      const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+      return digits ? std::string() : "'" + text + "' is not a whole number >= 0";
+    },
+    "UINT");
+
+const CLI::Validator kPositiveWhole(
+    [](std::string& text) {
+      const bool ok = text.find_first_not_of("0123456789") == std::string::npos &&
+                      text.find_first_not_of('0') != std::string::npos;
+      return ok ? std::string() : "'" + text + "' is not a whole number >= 1";
+    },
+    "N >= 1");
+
+// The run is round(duration / dt) + 1 steps: a duration that is not a whole
+// number of steps would silently run longer or shorter.
+void check_whole_steps(double duration, double dt) {
+  if (!(dt > 0.0) || !std::isfinite(duration) || duration < 0.0) return;  // the engine names these
+  const double steps = duration / dt;
+  if (std::fabs(steps - std::round(steps)) > 1e-9 * std::max(1.0, steps)) {
+    char msg[200];
+    std::snprintf(msg, sizeof msg, "%g s is %.6g steps of --dt %g s: expected a whole number of steps", duration,
+                  steps, dt);
+    throw CLI::ValidationError("--duration", msg);
+  }
+}
 
 // "T:NS" -> a tip impulse; throws CLI::ValidationError naming the flag.
 bb::Disturbance parse_impulse(const std::string& flag, const std::string& text, bb::DisturbanceKind kind) {
@@ -67,7 +133,7 @@ int main(int argc, char** argv) {
       ->delimiter(',')
       ->expected(4);
   app.add_option("--lpf-hz", config.lpf_hz, "low-pass cutoff on the actuator, Hz (0 = off)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(kFiniteNonNegative)
       ->capture_default_str();
   app.add_option("--force-limit", plant.force_limit, "actuator force limit, N (inf = none)")
       ->capture_default_str();
@@ -93,13 +159,25 @@ int main(int argc, char** argv) {
   app.add_option("--phi-noise", plant.sensors[2].noise_std, "phi sensor noise std, rad")
       ->capture_default_str();
   app.add_option("--x-noise", plant.sensors[0].noise_std, "x sensor noise std, m")->capture_default_str();
-  app.add_option("--seed", plant.seed, "sensor noise seed")->capture_default_str();
-  app.add_option("--csv", csv_path, "write t,x,x_dot,phi,phi_dot,force per step to this file");
+  app.add_option("--seed", plant.seed, "sensor noise seed (0 .. 2^64 - 1)")->check(kDigits)->capture_default_str();
+  app.add_option("--csv", csv_path, "write t,x,x_dot,phi,phi_dot,force per logged step to this file");
+  app.add_option("--log-every", config.log_every, "log (and summarize) every n-th step only")
+      ->check(kPositiveWhole)
+      ->capture_default_str();
   bb::app::TransportFlags transport_flags;
   bb::app::add_transport_flags(app, transport_flags);
 
+  // Every other number must be a number (inf only where it means "none").
+  for (const char* flag : {"--kp", "--ki", "--kd", "--pid-n", "--M", "--m", "--b", "--l", "--I", "--g", "--phi0",
+                           "--x0", "--duration", "--dt", "--phi-noise", "--x-noise"}) {
+    app.get_option(flag)->check(kFinite);
+  }
+  for (const char* flag : {"--force-limit", "--phi-limit", "--track-limit"}) app.get_option(flag)->check(kNotNan);
+  app.get_option("--k")->check(kFinite);
+
   try {
     app.parse(argc, argv);
+    check_whole_steps(config.duration, config.dt);
     for (const std::string& s : impulses) {
       plant.disturbances.push_back(parse_impulse("--impulse", s, bb::DisturbanceKind::TipImpulse));
     }
@@ -117,30 +195,54 @@ int main(int argc, char** argv) {
                       : controller == "lqr" ? bb::app::ControllerKind::Lqr
                                             : bb::app::ControllerKind::None;
 
-  bb::app::SimSummary partial;
-  std::ofstream csv_file;
-  if (!csv_path.empty()) {
-    csv_file.open(csv_path);
-    if (!csv_file) {
-      std::cerr << "cartpole_sim: --csv: cannot write '" << csv_path << "'\n";
-      return kExitUsage;
-    }
-  }
+  // Everything is checked (the diagram is built) before the CSV is opened, so
+  // bad arguments never touch an existing file.
+  std::unique_ptr<bb::app::SimRun> sim;
   try {
     config.external = bb::app::external_options(transport_flags);
-    const bb::app::SimSummary summary =
-        bb::app::run_simulation(config, csv_path.empty() ? nullptr : &csv_file, &partial);
+    sim = std::make_unique<bb::app::SimRun>(config);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "cartpole_sim: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::invalid_argument& e) {  // ParameterError
+    std::cerr << "cartpole_sim: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const std::logic_error& e) {  // DiagramError
+    std::cerr << "cartpole_sim: " << e.what() << "\n";
+    return kExitUsage;
+  }
+
+  bb::clear_interrupt();
+  install_sigint_handler();
+  bb::app::SimSummary partial;
+  try {
+    const bb::app::SimSummary summary = sim->run(csv_path, &partial);
     if (summary.result.kind == bb::StopKind::StopRequested) {
       std::cout << "stopped: " << summary.result.reason << "\n";
     }
     if (summary.transport) std::cout << bb::app::format_transport(summary) << "\n";
     std::cout << bb::app::format_summary(summary) << std::endl;
+    if (summary.result.kind == bb::StopKind::Interrupted) {
+      std::cerr << "cartpole_sim: interrupted at t = " << summary.result.t_end << " s"
+                << (csv_path.empty() ? "" : "; the CSV holds the steps up to there") << "\n";
+      return kExitInterrupted;
+    }
     return summary.result.kind == bb::StopKind::Completed ? 0 : kExitStopped;
   } catch (const bb::ParameterError& e) {
     std::cerr << "cartpole_sim: " << e.what() << "\n";
     return kExitUsage;
+  } catch (const bb::LogWriteError& e) {
+    // Not even opened: nothing ran, a bad argument.
+    if (partial.result.steps == 0) {
+      std::cerr << "cartpole_sim: --csv: " << e.what() << "\n";
+      return kExitUsage;
+    }
+    std::cout << bb::app::format_summary(partial) << std::endl;
+    std::cerr << "cartpole_sim: --csv: " << e.what() << "\n";
+    return kExitFailed;
   } catch (const std::exception& e) {
     if (partial.transport) std::cout << bb::app::format_transport(partial) << std::endl;
+    std::cout << bb::app::format_summary(partial) << std::endl;
     std::cerr << "cartpole_sim: run failed: " << e.what() << "\n";
     return kExitFailed;
   }

@@ -12,6 +12,7 @@
 #include "bb/cartpole.hpp"
 #include "bb/diagram.hpp"
 #include "bb/transport/external_controller.hpp"
+#include "summary_sink.hpp"
 
 namespace bb::app {
 
@@ -54,11 +55,19 @@ Block& add_controller(Diagram& d, const SimConfig& c, const CartPole& plant) {
 }
 }  // namespace
 
-SimSummary run_simulation(const SimConfig& config, std::ostream* csv, SimSummary* partial) {
+struct SimRun::Parts {
+  SimConfig config;
+  Diagram diagram;
+  std::unique_ptr<Engine> engine;
+  const transport::ExternalController* external = nullptr;
+};
+
+SimRun::SimRun(const SimConfig& config) : parts_(std::make_unique<Parts>()) {
+  parts_->config = config;
   CartPoleOptions plant_options = config.plant;
   plant_options.dt = config.dt;
 
-  Diagram d;
+  Diagram& d = parts_->diagram;
   auto& plant = d.emplace<CartPole>(plant_options, "plant");
   Block& controller = add_controller(d, config, plant);
   const std::string ctrl_out = controller.output_ports()[0].name;
@@ -72,39 +81,47 @@ SimSummary run_simulation(const SimConfig& config, std::ostream* csv, SimSummary
     d.connect(controller, ctrl_out, plant, "force");
   }
 
-  Engine engine(d, EngineOptions{config.dt});
+  parts_->engine = std::make_unique<Engine>(d, EngineOptions{config.dt});
+  Engine& engine = *parts_->engine;
+  engine.steps_for(config.duration);  // checks the duration now, not when the run starts
+  engine.set_log_every(config.log_every);
   for (const char* s : {"x", "x_dot", "phi", "phi_dot"}) engine.log_output(plant, s, s);
   engine.log_probe(plant, "force_applied", "force");
+  parts_->external = dynamic_cast<const transport::ExternalController*>(&controller);
+}
 
-  const auto* external = dynamic_cast<const transport::ExternalController*>(&controller);
+SimRun::~SimRun() = default;
+
+SimSummary SimRun::run(const std::string& csv_path, SimSummary* partial) {
+  Engine& engine = *parts_->engine;
+  const auto* external = parts_->external;
+  std::unique_ptr<LogSink> csv;
+  if (!csv_path.empty()) csv = std::make_unique<CsvFileSink>(csv_path);
+  // The log streams through the summary into the CSV: never all in memory.
+  SummarySink rows(csv.get());
+  engine.set_log_sink(&rows);
+
   const auto start = std::chrono::steady_clock::now();
-  SimSummary summary;
-  auto note_transport = [external](SimSummary& s) {
+  auto fill = [&](SimSummary& s) {
+    s.final_phi = rows.summary().final_phi;
+    s.max_abs_phi = rows.summary().max_abs_phi;
+    s.max_abs_force = rows.summary().max_abs_force;
+    s.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (external == nullptr) return;
     s.transport = external->counters();
     s.transport_peer = external->peer();
   };
+  SimSummary summary;
   try {
-    summary.result = engine.run(config.duration);
+    summary.result = engine.run(parts_->config.duration);
   } catch (...) {
-    // The log up to the failure survives: write it before reporting.
-    if (csv != nullptr) engine.log().write_csv(*csv);
     if (partial != nullptr) {
       partial->result = engine.last_result();
-      note_transport(*partial);
+      fill(*partial);
     }
     throw;
   }
-  note_transport(summary);
-  summary.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-  const Log& log = engine.log();
-  const std::vector<double> phi = log.column("phi");
-  const std::vector<double> force = log.column("force");
-  for (double v : phi) summary.max_abs_phi = std::max(summary.max_abs_phi, std::fabs(v));
-  for (double v : force) summary.max_abs_force = std::max(summary.max_abs_force, std::fabs(v));
-  summary.final_phi = phi.empty() ? 0.0 : phi.back();
-  if (csv != nullptr) log.write_csv(*csv);
+  fill(summary);
   return summary;
 }
 

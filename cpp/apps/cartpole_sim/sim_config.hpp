@@ -1,6 +1,8 @@
 // cartpole_sim's run: a configuration, the diagram it builds, and the summary.
 #pragma once
 
+#include <cstdint>
+#include <memory>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -30,6 +32,7 @@ struct SimConfig {
   std::optional<transport::ExternalControllerOptions> external;
   double duration = 10.0;
   double dt = 1e-3;
+  std::int64_t log_every = 1;  // log (and summarize) every n-th step
   CartPoleOptions plant;
 };
 
@@ -44,12 +47,29 @@ struct SimSummary {
   std::string transport_peer;
 };
 
-// Builds plant -> controller -> [low-pass] -> plant, runs it, and writes the
-// CSV (t,x,x_dot,phi,phi_dot,force; force = the force applied during the
-// step that follows) to `csv` if given. Throws ParameterError for a bad
-// configuration and BlockError when the run fails; then `partial`, if
-// given, receives what is known (the transport counters).
-SimSummary run_simulation(const SimConfig& config, std::ostream* csv, SimSummary* partial = nullptr);
+// plant -> controller -> [low-pass] -> plant, built (and so every parameter
+// checked: ParameterError, DiagramError) before anything runs or any file is
+// touched.
+class SimRun {
+ public:
+  explicit SimRun(const SimConfig& config);
+  ~SimRun();
+  SimRun(const SimRun&) = delete;
+  SimRun& operator=(const SimRun&) = delete;
+
+  // Runs, streaming the log as CSV (t,x,x_dot,phi,phi_dot,force; force = the
+  // force applied during the step that follows) to `csv_path` unless it is
+  // empty; the file is opened when the run starts and holds every logged row
+  // however the run ends. A stop condition or an interrupt is a result.
+  // Throws BlockError when the run fails and LogWriteError when the CSV
+  // could not be written; then `partial`, if given, receives what is known
+  // (the run so far, its summary figures, the transport counters).
+  SimSummary run(const std::string& csv_path, SimSummary* partial = nullptr);
+
+ private:
+  struct Parts;
+  std::unique_ptr<Parts> parts_;
+};
 
 // One line: final phi, max |phi|, max |force|, steps, wall seconds, stop.
 std::string format_summary(const SimSummary& summary);
