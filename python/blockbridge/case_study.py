@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import json
 import math
 import time
@@ -13,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, design, models
+from . import _core, block_reference, design, models
 from .block import Block
 from .config import BLOCK_TYPES, CaseConfig, ConfigError
 from .disturbances import force_step, impulse
@@ -130,13 +129,24 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
         return (lambda: _core.StateFeedback(k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER)), note
     if c.type == "none":
         return (lambda: _core.Constant([0.0], name=CONTROLLER)), "no controller (zero force)"
-    return (lambda: _python_controller(c.type, c.args)), f"Python block {c.type}"
+    base = Path(config.source).parent if config.source != "<default>" else None
+    return (lambda: _python_controller(c.type, c.args, base)), f"Python block {c.type}"
 
 
 def run(config: CaseConfig, *, progress: bool = False) -> CaseRun:
     sim, note = build(config)
     start = time.perf_counter()
-    result = sim.run(config.duration, realtime=config.realtime or None, progress=progress)
+    try:
+        result = sim.run(
+            config.duration, realtime=config.realtime or None, progress=progress, log_every=config.log_every
+        )
+    except BaseException as err:
+        # What ran is still a case run (summarized with the reason); the caller writes it.
+        partial = getattr(err, "partial_result", None)
+        if partial is not None:
+            summary = summarize(config, partial, time.perf_counter() - start)
+            err.partial_case = CaseRun(config, partial, summary, note)  # type: ignore[attr-defined]
+        raise
     wall = time.perf_counter() - start
     return CaseRun(config, result, summarize(config, result, wall), note)
 
@@ -212,16 +222,13 @@ def _inputs(block: Any) -> list[str]:
     return [name for name, _, _ in block.inputs]
 
 
-def _python_controller(reference: str, args: dict[str, Any]) -> Block:
-    module_name, _, class_name = reference.partition(":")
+def _python_controller(reference: str, args: dict[str, Any], base: Path | None = None) -> Block:
+    class_name = reference.rpartition(":")[2]
     try:
-        module = importlib.import_module(module_name)
-    except ImportError as err:
-        raise ConfigError(
-            f"config [controller] type = {reference!r}: cannot import {module_name!r} ({err})"
-        ) from None
-    cls = getattr(module, class_name, None)
-    if not (isinstance(cls, type) and issubclass(cls, Block)):
+        cls = block_reference.load_class(reference, base)  # beside the config first
+    except block_reference.BlockReferenceError as err:
+        raise ConfigError(f"config [controller] type = {err}") from None
+    if not issubclass(cls, Block):
         raise ConfigError(
             f"config [controller] type = {reference!r}: {class_name!r} is not a bb.Block subclass"
         )

@@ -8,13 +8,17 @@ show the model, tune a controller, compare plants.
     blockbridge compare [CONFIG.toml] [--out DIR]
 
 Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
-argument or config (the message names the key).
+argument or config (the message names the key); 130 interrupted (Ctrl-C).
+A run that ends early still writes what ran: the log, the summary (with the
+reason) and the plots.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -24,6 +28,11 @@ from . import _core, config, design, models
 
 EXIT_STOPPED = 1
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
+
+# What `blockbridge run` writes into --out (case_study.write_outputs).
+RUN_OUTPUTS = ("log.csv", "log.npz", "summary.json", "angle.png", "actuator.png", "cart.png")
+ANIMATION = "cartpole.gif"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -33,6 +42,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (config.ConfigError, _core.ParameterError, _core.DiagramError) as err:
         print(f"blockbridge: {err}", file=sys.stderr)
         return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("blockbridge: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -41,10 +53,56 @@ def _run(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
     if args.realtime is not None:
         cfg = config.CaseConfig(**{**cfg.__dict__, "realtime": args.realtime})
-    case = case_study.run(cfg, progress=not args.no_progress)
-    written = case_study.write_outputs(case, Path(args.out), animate=args.animate)
+    out = Path(args.out)
+    check_out_dir(out, (*RUN_OUTPUTS, ANIMATION) if args.animate else RUN_OUTPUTS)
+    try:
+        case = case_study.run(cfg, progress=not args.no_progress)
+    except BaseException as err:
+        # A failed or interrupted run still leaves what ran: log, summary, plots.
+        partial = getattr(err, "partial_case", None)
+        if partial is None:
+            raise
+        animate = args.animate and len(partial.result.t) > 1
+        written = case_study.write_outputs(partial, out, animate=animate)
+        _print_summary(partial, written)
+        interrupted = isinstance(err, KeyboardInterrupt)
+        what = "interrupted" if interrupted else f"the run failed ({_one_line(err)})"
+        t_end, steps = partial.result.metadata.get("t_end", 0.0), partial.result.steps
+        print(
+            f"blockbridge: {what} at t = {t_end:g} s; wrote the {steps} steps that ran, the summary "
+            f"and the plots to {out}",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED if interrupted else EXIT_STOPPED
+    written = case_study.write_outputs(case, out, animate=args.animate)
     _print_summary(case, written)
     return 0 if case.result.completed else EXIT_STOPPED
+
+
+def check_out_dir(out: Path, names: Sequence[str]) -> None:
+    """Raises ConfigError, before anything runs, unless ``out`` is (or can be
+    made) a folder this process can write ``names`` into."""
+    where = f"--out {str(out)!r}"
+    if out.exists() and not out.is_dir():
+        raise config.ConfigError(f"{where}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        # Writing is the only reliable test (permissions, read-only mounts, root).
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as err:
+        raise config.ConfigError(f"{where}: cannot write there ({err.strerror})") from None
+    for name in names:
+        path = out / name
+        if path.is_dir():
+            raise config.ConfigError(f"{where}: {str(path)!r} is a folder; the run writes a file there")
+        if path.exists() and not os.access(path, os.W_OK):
+            raise config.ConfigError(f"{where}: {str(path)!r} is not writable")
+
+
+def _one_line(err: BaseException) -> str:
+    text = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {text[0]}" if text else type(err).__name__
 
 
 def _config(args: argparse.Namespace) -> int:

@@ -4,8 +4,9 @@ A config file overrides the built-in case study (``blockbridge config
 --default``): [run], [plant] and [actuator] key by key, [controller] and
 [[disturbances]] as a whole. Every error names the section, the key, the
 value and what was expected; unknown keys are errors. A Python controller is
-imported only when the config names it explicitly as
-``"package.module:ClassName"``.
+imported only when the config names it explicitly, as
+``"package.module:ClassName"`` or ``"path/to/file.py:ClassName"`` (both
+found beside the config file first).
 """
 
 from __future__ import annotations
@@ -86,6 +87,7 @@ class CaseConfig:
     dt: float = 1e-3
     settle_band: float = 0.01
     realtime: float = 0.0
+    log_every: int = 1  # log every n-th step
     plant: dict[str, Any] = field(default_factory=dict)
     sensors: dict[str, dict[str, float]] = field(default_factory=dict)
     controller: Controller = field(default_factory=Controller)
@@ -112,6 +114,9 @@ PLANT_NUMBERS = (
     "phi0",
     "phi_dot0",
 )
+LOG_EVERY_MAX = 2**63 - 1  # an int64 in the engine
+SEED_MAX = 2**64 - 1  # the plant's seed is a uint64
+SUBSTEPS_MAX = 2**31 - 1  # an int in the plant
 POSITIVE = {"M", "m", "l", "force_limit", "track_limit", "phi_limit"}
 NON_NEGATIVE = {"b", "I", "g"}
 
@@ -127,9 +132,16 @@ def load(path: str | Path | None = None) -> CaseConfig:
         return parse(tomllib.loads(default_text()), "<default>")
     path = Path(path)
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as err:
         raise ConfigError(f"config {str(path)!r}: cannot read it ({err.strerror})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ConfigError(
+            f"config {str(path)!r}: not a TOML text file (byte 0x{raw[err.start]:02x} at offset {err.start} "
+            "is not UTF-8)"
+        ) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -153,16 +165,18 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
     """Validates a parsed TOML document."""
     _only(data, "", {"run", "plant", "controller", "actuator", "disturbances", "blocks", "connections"})
     run = _table(data, "run")
-    _only(run, "run", {"duration", "dt", "settle_band", "realtime", "log"})
+    _only(run, "run", {"duration", "dt", "settle_band", "realtime", "log", "log_every"})
     plant = _table(data, "plant")
     _only(plant, "plant", {*PLANT_NUMBERS, "substeps", "seed", "sensors"})
     actuator = _table(data, "actuator")
     _only(actuator, "actuator", {"lpf_hz"})
+    duration, dt = _run_length(run)
     return CaseConfig(
-        duration=_number(run, "run", "duration", 10.0, minimum=0.0),
-        dt=_number(run, "run", "dt", 1e-3, positive=True),
+        duration=duration,
+        dt=dt,
         settle_band=_number(run, "run", "settle_band", 0.01, positive=True),
         realtime=_number(run, "run", "realtime", 0.0, minimum=0.0),
+        log_every=_log_every(run),
         plant=_plant(plant),
         sensors=_sensors(plant.get("sensors", {})),
         controller=_controller(_table(data, "controller")),
@@ -173,6 +187,29 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
         connections=tuple(_connection(c, i) for i, c in enumerate(_list(data, "connections"))),
         source=source,
     )
+
+
+def _log_every(run: dict[str, Any]) -> int:
+    if "log_every" not in run:
+        return 1
+    return _integer(run, "run", "log_every", minimum=1, maximum=LOG_EVERY_MAX)
+
+
+def _run_length(run: dict[str, Any]) -> tuple[float, float]:
+    """duration and dt; a run is round(duration / dt) + 1 steps, so a duration
+    that is not a whole number of steps is an error, not a silent rounding."""
+    duration = _number(run, "run", "duration", 10.0, minimum=0.0)
+    dt = _number(run, "run", "dt", 1e-3, positive=True)
+    if not math.isfinite(duration) or not math.isfinite(dt):
+        key, value = ("duration", duration) if not math.isfinite(duration) else ("dt", dt)
+        raise ConfigError(f"config [run] {key} = {value!r}: expected a finite number of seconds")
+    steps = duration / dt
+    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+        raise ConfigError(
+            f"config [run] duration = {duration!r}: is {steps:.6g} steps of dt = {dt!r} s; expected a whole "
+            f"number of steps (e.g. duration = {round(steps) * dt:.6g})"
+        )
+    return duration, dt
 
 
 # -- sections ------------------------------------------------------------------
@@ -189,9 +226,9 @@ def _plant(plant: dict[str, Any]) -> dict[str, Any]:
                 minimum=0.0 if key in NON_NEGATIVE else None,
             )
     if "substeps" in plant:
-        out["substeps"] = _integer(plant, "plant", "substeps", minimum=1)
+        out["substeps"] = _integer(plant, "plant", "substeps", minimum=1, maximum=SUBSTEPS_MAX)
     if "seed" in plant:
-        out["seed"] = _integer(plant, "plant", "seed", minimum=0)
+        out["seed"] = _integer(plant, "plant", "seed", minimum=0, maximum=SEED_MAX)
     return out
 
 
@@ -214,7 +251,7 @@ def _controller(c: dict[str, Any]) -> Controller:
     if not isinstance(kind, str) or not (kind in ("pid", "lqr", "none") or _is_reference(kind)):
         raise ConfigError(
             f"config [controller] type = {kind!r}: expected 'pid', 'lqr', 'none' or a Python block "
-            "as 'package.module:ClassName'"
+            "as 'package.module:ClassName' or 'path/to/file.py:ClassName'"
         )
     allowed = {"type", "sample_time"} | {
         "pid": {"kp", "ki", "kd", "n", "tune"},
@@ -244,6 +281,10 @@ def _controller(c: dict[str, Any]) -> Controller:
             kd=gains.get("kd"),
         )
     if kind == "lqr":
+        if "k" in c and ("q" in c or "r" in c):
+            raise ConfigError(
+                "config [controller]: an lqr takes either k (the gain) or q/r (weights), not both"
+            )
         k = _vector(c, "controller", "k", 4) if "k" in c else None
         q = _vector(c, "controller", "q", 4) if "q" in c else Controller.q
         if any(v < 0 for v in q):
@@ -316,8 +357,13 @@ def _strings(table: dict[str, Any], section: str, key: str) -> tuple[str, ...]:
 
 # -- checks --------------------------------------------------------------------
 def _is_reference(text: str) -> bool:
-    module, _, name = text.partition(":")
-    return bool(module) and name.isidentifier() and all(p.isidentifier() for p in module.split("."))
+    """'package.module:ClassName' or 'path/to/file.py:ClassName' (the transport's forms)."""
+    target, sep, name = text.rpartition(":")
+    if not sep or not name.isidentifier():
+        return False
+    if target.endswith(".py"):
+        return len(target) > 3
+    return bool(target) and all(p.isidentifier() for p in target.split("."))
 
 
 def _table(data: dict[str, Any], key: str) -> dict[str, Any]:
@@ -355,7 +401,16 @@ def _number(
     value = table[key]
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(f"config [{section}] {key} = {value!r}: expected {_NUMBER}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer past 1.8e308 (too long even to print in full)
+        try:
+            digits = len(str(abs(value)))
+        except ValueError:  # past Python's limit on int-to-text conversion
+            digits = int(math.log10(abs(value))) + 1
+        raise ConfigError(
+            f"config [{section}] {key} = an integer of {digits} digits: expected a number below 1.8e308"
+        ) from None
     if math.isnan(value):
         raise ConfigError(f"config [{section}] {key} = nan: expected {_NUMBER}")
     if positive and not value > 0:
@@ -365,10 +420,12 @@ def _number(
     return value
 
 
-def _integer(table: dict[str, Any], section: str, key: str, *, minimum: int) -> int:
+def _integer(table: dict[str, Any], section: str, key: str, *, minimum: int, maximum: int) -> int:
     value = table[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise ConfigError(f"config [{section}] {key} = {value!r}: expected a whole number >= {minimum}")
+    if isinstance(value, bool) or not isinstance(value, int) or not minimum <= value <= maximum:
+        raise ConfigError(
+            f"config [{section}] {key} = {value!r}: expected a whole number from {minimum} to {maximum}"
+        )
     return value
 
 

@@ -230,12 +230,15 @@ class Simulation:
     def _result(self, engine: _core.Engine, info: dict[str, Any], every: int, stream: Path | None) -> Result:
         run = {
             "stop": info["kind"],
-            "reason": info["reason"],
+            # A Python exception's text, without the traceback pybind11 appends
+            # (the exception itself still carries it).
+            "reason": info["reason"].split("\n\nAt:\n")[0],
             "block": info["block"],
             "steps": int(info["steps"]),
             "metadata": {
                 "dt": self.dt,
                 "log_every": every,
+                "t_end": float(info["t_end"]),  # the last completed step (a decimated log may end before it)
                 "overruns": int(info.get("overruns", 0)),
                 "worst_lateness": float(info.get("worst_lateness", 0.0)),
             },

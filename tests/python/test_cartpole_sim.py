@@ -138,7 +138,8 @@ def test_bad_numbers_are_refused_before_anything_is_written(cartpole_sim: Path, 
 def test_an_unwritable_csv_is_an_error(cartpole_sim: Path, tmp_path: Path) -> None:
     full = run(cartpole_sim, "--duration", "1", "--csv", "/dev/full")
     assert full.returncode == 3, (full.stdout, full.stderr)
-    assert "cartpole_sim: --csv: log file '/dev/full': writing failed (No space left on device)" in full.stderr
+    expected = "cartpole_sim: --csv: log file '/dev/full': writing failed (No space left on device)"
+    assert expected in full.stderr
     folder = run(cartpole_sim, "--duration", "1", "--csv", str(tmp_path))
     assert folder.returncode == 2 and "cannot open it for writing (Is a directory)" in folder.stderr
 

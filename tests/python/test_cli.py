@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -219,3 +220,174 @@ def test_extra_block_errors_name_the_key(
     path.write_text(EXTRA.replace(*change))
     assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
     assert message in capsys.readouterr().err
+
+
+# -- runs that end early, --out, and what a config may name ---------------------------------
+CONTROLLER = """
+import math
+import time
+from pathlib import Path
+
+import blockbridge as bb
+
+
+class Pd(bb.Block):
+    def __init__(self, kp=100.0, kd=20.0, fail_at=-1.0, nan_at=-1.0, marker="", pace=0.0):
+        super().__init__(inputs={"phi": 1, "phi_dot": 1}, outputs={"force": 1})
+        self.kp, self.kd, self.fail_at, self.nan_at = kp, kd, fail_at, nan_at
+        self.marker, self.pace = marker, pace
+
+    def outputs(self, ctx, u, y):
+        if 0 <= self.fail_at <= ctx.t:
+            raise ValueError(f"controller gave up at t = {ctx.t:.3f}")
+        if self.marker and ctx.step == 100:
+            Path(self.marker).write_text("running")
+        time.sleep(self.pace)
+        force = -self.kp * u["phi"].item() - self.kd * u["phi_dot"].item()
+        y["force"][0] = math.nan if 0 <= self.nan_at <= ctx.t else force
+"""
+
+
+def console_script(*args: str, cwd: Path) -> subprocess.Popen[str]:
+    """The installed `blockbridge` command, started elsewhere, with no PYTHONPATH."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    exe = Path(sys.executable).with_name("blockbridge")
+    return subprocess.Popen(
+        [str(exe), *args], cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
+def controller_config(folder: Path, controller: str, args: str, duration: float = 2.0) -> Path:
+    (folder / "ctrl.py").write_text(CONTROLLER)
+    path = folder / "case.toml"
+    path.write_text(
+        f"[run]\nduration = {duration}\n[controller]\ntype = '{controller}'\nargs = {{ {args} }}\n"
+    )
+    return path
+
+
+@pytest.mark.parametrize(
+    ("args", "steps", "reason"),
+    [
+        ("fail_at = 1.0", 1000, "ValueError: controller gave up at t = 1.000"),
+        ("nan_at = 0.5", 500, "block 'pd' wrote nan to output 'force' at t = 0.5 s"),
+    ],
+)
+def test_a_failed_run_writes_the_log_summary_and_plots_of_what_ran(
+    tmp_path: Path, args: str, steps: int, reason: str
+) -> None:
+    cfg = controller_config(tmp_path, "ctrl:Pd", args)
+    out = tmp_path / "out"
+    proc = console_script("run", str(cfg), "--out", str(out), "--no-progress", cwd=Path("/"))
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 1, stderr
+    message = stderr.strip().splitlines()
+    assert len(message) == 1 and message[0].startswith("blockbridge: the run failed ("), stderr
+    assert f"wrote the {steps} steps that ran" in message[0]
+    data = np.loadtxt(out / "log.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[:, 0], np.arange(steps) * 1e-3, rtol=0, atol=1e-12)  # up to the failure
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop"] == "error" and summary["reason"].startswith(reason), summary["reason"]
+    assert "\nAt:" not in summary["reason"]  # the reason, not a traceback
+    assert summary["steps"] == steps
+    assert np.load(out / "log.npz")["t"].shape == (steps,)
+    for name in ("angle.png", "actuator.png", "cart.png"):
+        assert matplotlib.image.imread(out / name).shape[0] >= 300, name
+
+
+def test_ctrl_c_writes_what_ran_and_exits_130(tmp_path: Path) -> None:
+    marker = tmp_path / "running"
+    cfg = controller_config(tmp_path, "ctrl.py:Pd", f"marker = '{marker}', pace = 0.001", duration=600.0)
+    out = tmp_path / "out"
+    proc = console_script("run", str(cfg), "--out", str(out), "--no-progress", cwd=Path("/"))
+    try:
+        deadline = time.monotonic() + 60
+        while not marker.exists():
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.01)
+        proc.send_signal(signal.SIGINT)  # a real Ctrl-C
+        stdout, stderr = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    assert stderr.strip().splitlines()[-1].startswith("blockbridge: interrupted at t = "), stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop"] == "interrupted" and 100 < summary["steps"] < 600_001
+    data = np.loadtxt(out / "log.csv", delimiter=",", skiprows=1)
+    assert data.shape[0] == summary["steps"]
+    assert (out / "angle.png").stat().st_size > 0
+
+
+def test_out_is_checked_before_the_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    folder_log = tmp_path / "folder_log"
+    (folder_log / "log.csv").mkdir(parents=True)
+    read_only = tmp_path / "read_only"
+    read_only.mkdir()
+    read_only.chmod(0o555)
+    if os.geteuid() == 0:  # root writes through permissions; /proc is read-only for everyone
+        read_only = Path("/proc/blockbridge-out")
+    cases = {
+        a_file: "exists and is not a folder",
+        folder_log: "log.csv' is a folder; the run writes a file there",
+        read_only: "cannot write there (",
+        a_file / "sub": "cannot write there (Not a directory)",
+    }
+    for out, message in cases.items():
+        start = time.perf_counter()
+        assert cli.main(["run", "--out", str(out), "--no-progress"]) == 2, out
+        err = capsys.readouterr().err
+        assert err.startswith(f"blockbridge: --out {str(out)!r}: ") and message in err, err
+        assert time.perf_counter() - start < 5.0  # refused up front, not after a 10 s run
+
+
+def test_log_every_in_a_config_decimates_the_written_log(tmp_path: Path) -> None:
+    path = tmp_path / "every10.toml"
+    path.write_text("[run]\nduration = 1.0\nlog_every = 10\n[controller]\ntype = 'pid'\nkp = 100\nki = 20\nkd = 20\n")
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
+    data = np.loadtxt(out / "log.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[:, 0], np.arange(0, 1001, 10) * 1e-3, rtol=0, atol=1e-12)
+    assert json.loads((out / "summary.json").read_text())["steps"] == 1001
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[controller]\ntype = 'lqr'\nk = [1, 2, 3, 4]\nq = [1, 1, 1, 1]\n", "either k (the gain) or q/r"),
+        ("[controller]\ntype = 'lqr'\nk = [1, 2, 3, 4]\nr = 2.0\n", "either k (the gain) or q/r"),
+        ("[run]\nduration = 1.0\ndt = 0.0015\n", "[run] duration = 1.0: is 666.667 steps of dt = 0.0015 s"),
+        ("[run]\nlog_every = 0\n", "[run] log_every = 0: expected a whole number from 1"),
+        ("[plant]\nseed = 18446744073709551616\n", "seed = 18446744073709551616: expected a whole number from 0"),
+        ("[plant]\nsubsteps = 9999999999\n", "substeps = 9999999999: expected a whole number from 1"),
+        ("[plant]\nM = " + "9" * 400 + "\n", "M = an integer of 400 digits: expected a number below"),
+        ("[run]\nduration = inf\n", "[run] duration = inf: expected a finite number of seconds"),
+        ("[controller]\ntype = 'nowhere.py:Pd'\n", "no file"),
+        ("[controller]\ntype = 'no_such_module:Pd'\n", "cannot import 'no_such_module'"),
+    ],
+)
+def test_config_gaps_are_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, message: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1, err
+
+
+def test_a_binary_config_is_an_error_not_a_traceback(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "binary.toml"
+    path.write_bytes(b"[run]\nduration = 1.0\n\xff\xfe\x00\x01")
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "not a TOML text file (byte 0xff at offset 21 is not UTF-8)" in err, err
+
+
+def test_a_controller_file_is_found_beside_its_config(tmp_path: Path) -> None:
+    (tmp_path / "controllers").mkdir()
+    cfg = controller_config(tmp_path / "controllers", "ctrl.py:Pd", "kp = 120.0")
+    cfg.write_text(cfg.read_text().replace("ctrl.py:Pd", "../controllers/ctrl.py:Pd"))  # relative to the config
+    proc = console_script("run", str(cfg), "--out", str(tmp_path / "o"), "--no-progress", cwd=Path("/"))
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr
+    assert "Python block ../controllers/ctrl.py:Pd" in stdout

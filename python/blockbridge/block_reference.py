@@ -1,0 +1,77 @@
+"""A Python block named by reference: ``"package.module:ClassName"`` or
+``"path/to/file.py:ClassName"``, the forms a config's [controller] type and
+``python -m blockbridge.transport --controller`` take.
+
+A relative file path is relative to ``base`` (a config's folder), and a
+module is looked for in ``base`` before ``sys.path``, so a controller beside
+its config is found however blockbridge was started.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import sys
+from pathlib import Path
+from types import ModuleType
+
+
+class BlockReferenceError(ImportError):
+    """The reference is malformed, or its module, file or class is not there."""
+
+
+def split(reference: str) -> tuple[str, str]:
+    """(module or file, class name); BlockReferenceError if it is neither form."""
+    target, sep, name = reference.rpartition(":")
+    if not sep or not target or not name.isidentifier():
+        raise BlockReferenceError(
+            f"{reference!r}: expected 'package.module:ClassName' or 'path/to/file.py:ClassName'"
+        )
+    return target, name
+
+
+def load_class(reference: str, base: str | Path | None = None) -> type:
+    """The class a reference names (imported, not yet called)."""
+    target, name = split(reference)
+    if target.endswith(".py"):
+        module = _load_file(reference, target, base)
+    else:
+        module = _import(reference, target, base)
+    cls = getattr(module, name, None)
+    if not isinstance(cls, type):
+        raise BlockReferenceError(f"{reference!r}: {target!r} has no class {name!r}")
+    return cls
+
+
+def _load_file(reference: str, target: str, base: str | Path | None) -> ModuleType:
+    path = Path(target)
+    if not path.is_absolute() and base is not None:
+        path = Path(base) / path
+    if not path.is_file():
+        raise BlockReferenceError(f"{reference!r}: no file {str(path)!r}")
+    # A private module name: the file must not replace an installed module of the same stem.
+    module_name = f"_blockbridge_ref_{abs(hash(str(path.resolve())))}_{path.stem}"
+    spec = importlib.util.spec_from_file_location(module_name, path)
+    if spec is None or spec.loader is None:
+        raise BlockReferenceError(f"{reference!r}: cannot load {str(path)!r}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[module_name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[module_name]
+        raise
+    return module
+
+
+def _import(reference: str, target: str, base: str | Path | None) -> ModuleType:
+    added = base is not None and str(base) not in sys.path
+    if added:
+        sys.path.insert(0, str(base))
+    try:
+        return importlib.import_module(target)
+    except ImportError as err:
+        raise BlockReferenceError(f"{reference!r}: cannot import {target!r} ({err})") from None
+    finally:
+        if added:
+            sys.path.remove(str(base))
