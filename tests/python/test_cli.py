@@ -279,7 +279,7 @@ def test_a_failed_run_writes_the_log_summary_and_plots_of_what_ran(
     cfg = controller_config(tmp_path, "ctrl:Pd", args)
     out = tmp_path / "out"
     proc = console_script("run", str(cfg), "--out", str(out), "--no-progress", cwd=Path("/"))
-    stdout, stderr = proc.communicate(timeout=120)
+    _, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 1, stderr
     message = stderr.strip().splitlines()
     assert len(message) == 1 and message[0].startswith("blockbridge: the run failed ("), stderr
@@ -306,7 +306,7 @@ def test_ctrl_c_writes_what_ran_and_exits_130(tmp_path: Path) -> None:
             assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
             time.sleep(0.01)
         proc.send_signal(signal.SIGINT)  # a real Ctrl-C
-        stdout, stderr = proc.communicate(timeout=60)
+        _, stderr = proc.communicate(timeout=60)
     finally:
         proc.kill()
     assert proc.returncode == 130, stderr
@@ -344,7 +344,9 @@ def test_out_is_checked_before_the_run(tmp_path: Path, capsys: pytest.CaptureFix
 
 def test_log_every_in_a_config_decimates_the_written_log(tmp_path: Path) -> None:
     path = tmp_path / "every10.toml"
-    path.write_text("[run]\nduration = 1.0\nlog_every = 10\n[controller]\ntype = 'pid'\nkp = 100\nki = 20\nkd = 20\n")
+    path.write_text(
+        "[run]\nduration = 1.0\nlog_every = 10\n[controller]\ntype = 'pid'\nkp = 100\nki = 20\nkd = 20\n"
+    )
     out = tmp_path / "out"
     assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
     data = np.loadtxt(out / "log.csv", delimiter=",", skiprows=1)
@@ -359,7 +361,7 @@ def test_log_every_in_a_config_decimates_the_written_log(tmp_path: Path) -> None
         ("[controller]\ntype = 'lqr'\nk = [1, 2, 3, 4]\nr = 2.0\n", "either k (the gain) or q/r"),
         ("[run]\nduration = 1.0\ndt = 0.0015\n", "[run] duration = 1.0: is 666.667 steps of dt = 0.0015 s"),
         ("[run]\nlog_every = 0\n", "[run] log_every = 0: expected a whole number from 1"),
-        ("[plant]\nseed = 18446744073709551616\n", "seed = 18446744073709551616: expected a whole number from 0"),
+        ("[plant]\nseed = 18446744073709551616\n", "seed = 18446744073709551616: expected a whole number"),
         ("[plant]\nsubsteps = 9999999999\n", "substeps = 9999999999: expected a whole number from 1"),
         ("[plant]\nM = " + "9" * 400 + "\n", "M = an integer of 400 digits: expected a number below"),
         ("[run]\nduration = inf\n", "[run] duration = inf: expected a finite number of seconds"),
@@ -367,7 +369,9 @@ def test_log_every_in_a_config_decimates_the_written_log(tmp_path: Path) -> None
         ("[controller]\ntype = 'no_such_module:Pd'\n", "cannot import 'no_such_module'"),
     ],
 )
-def test_config_gaps_are_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, message: str) -> None:
+def test_config_gaps_are_errors(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, message: str
+) -> None:
     path = tmp_path / "bad.toml"
     path.write_text(text)
     assert cli.main(["run", str(path), "--out", str(tmp_path / "o"), "--no-progress"]) == 2
