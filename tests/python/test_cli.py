@@ -379,7 +379,9 @@ def test_config_gaps_are_errors(
     assert message in err and err.count("\n") == 1, err
 
 
-def test_a_binary_config_is_an_error_not_a_traceback(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_binary_config_is_an_error_not_a_traceback(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = tmp_path / "binary.toml"
     path.write_bytes(b"[run]\nduration = 1.0\n\xff\xfe\x00\x01")
     assert cli.main(["run", str(path), "--out", str(tmp_path / "o")]) == 2
@@ -390,7 +392,8 @@ def test_a_binary_config_is_an_error_not_a_traceback(tmp_path: Path, capsys: pyt
 def test_a_controller_file_is_found_beside_its_config(tmp_path: Path) -> None:
     (tmp_path / "controllers").mkdir()
     cfg = controller_config(tmp_path / "controllers", "ctrl.py:Pd", "kp = 120.0")
-    cfg.write_text(cfg.read_text().replace("ctrl.py:Pd", "../controllers/ctrl.py:Pd"))  # relative to the config
+    # Relative to the config file, wherever the command starts.
+    cfg.write_text(cfg.read_text().replace("ctrl.py:Pd", "../controllers/ctrl.py:Pd"))
     proc = console_script("run", str(cfg), "--out", str(tmp_path / "o"), "--no-progress", cwd=Path("/"))
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr
