@@ -324,7 +324,7 @@ def _block(b: Any, i: int) -> ExtraBlock:
     if not isinstance(b, dict):
         raise ConfigError(f"config [{section}] = {b!r}: expected a table")
     kind, name = b.get("type"), b.get("name")
-    if kind not in BLOCK_TYPES:
+    if not isinstance(kind, str) or kind not in BLOCK_TYPES:
         raise ConfigError(f"config [{section}] type = {kind!r}: expected one of {', '.join(BLOCK_TYPES)}")
     if not isinstance(name, str) or not name.isidentifier() or name in ("plant", "controller"):
         raise ConfigError(
