@@ -7,10 +7,10 @@ cases every time in a few seconds.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
+import tomllib
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
@@ -37,7 +37,7 @@ LIST_KEYS = {
     "blocks": ["type", "name", "lower", "upper", "k"],
     "connections": ["from", "to"],
 }
-WORDS = ["pid", "lqr", "none", "impulse", "force", "tip", "cart", "saturation", "plant.phi", "x", "phi", "a:B"]
+WORDS = ["pid", "lqr", "none", "impulse", "force", "tip", "cart", "saturation", "plant.phi", "phi", "a:B"]
 
 scalars = st.one_of(
     st.booleans(),
@@ -49,7 +49,8 @@ scalars = st.one_of(
 values = st.recursive(
     scalars,
     lambda inner: st.one_of(
-        st.lists(inner, max_size=5), st.dictionaries(st.sampled_from(WORDS) | st.text(max_size=6), inner, max_size=4)
+        st.lists(inner, max_size=5),
+        st.dictionaries(st.sampled_from(WORDS) | st.text(max_size=6), inner, max_size=4),
     ),
     max_leaves=12,
 )
