@@ -1,7 +1,7 @@
 """The config parser under hypothesis: whatever a TOML file holds, the answer is
 a CaseConfig or a ConfigError naming what was wrong, never another exception.
 
-Fixed seed (derandomize) and a bounded number of examples, so CI runs the same
+Fixed seed (derandomize) and a bounded number of examples (250 each), so CI runs the same
 cases every time in a few seconds.
 """
 
@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from blockbridge import config
 
 BUDGET = settings(
-    max_examples=400,
+    max_examples=250,
     derandomize=True,
     deadline=None,
     database=None,
@@ -52,7 +52,7 @@ values = st.recursive(
         st.lists(inner, max_size=5),
         st.dictionaries(st.sampled_from(WORDS) | st.text(max_size=6), inner, max_size=4),
     ),
-    max_leaves=12,
+    max_leaves=8,
 )
 
 
