@@ -10,7 +10,8 @@ namespace bb {
 void Log::clear_channels() {
   channels_.clear();
   row_width_ = 1;
-  reserve(0);
+  rows_ = total_rows_ = capacity_ = 0;
+  data_.clear();
 }
 
 void Log::add_channel(std::string name, const double* source, std::size_t width) {
