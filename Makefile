@@ -75,6 +75,7 @@ bench: install build
 	$(BUILD)/bench/bench_engine
 	$(VPY) bench/bench_python.py
 	$(VPY) bench/bench_transport.py
+	$(VPY) bench/bench_log_memory.py
 	$(VPY) bench/bench_vs_mujoco.py  # prints a note and skips without `pip install mujoco`
 
 lint:
