@@ -312,7 +312,8 @@ def test_ctrl_c_writes_what_ran_and_exits_130(tmp_path: Path) -> None:
     assert proc.returncode == 130, stderr
     assert stderr.strip().splitlines()[-1].startswith("blockbridge: interrupted at t = "), stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["stop"] == "interrupted" and 100 < summary["steps"] < 600_001
+    # Steps 0 .. 99 completed before the marker; Ctrl-C may land in step 100 itself.
+    assert summary["stop"] == "interrupted" and 100 <= summary["steps"] < 600_001
     data = np.loadtxt(out / "log.csv", delimiter=",", skiprows=1)
     assert data.shape[0] == summary["steps"]
     assert (out / "angle.png").stat().st_size > 0
