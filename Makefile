@@ -76,6 +76,7 @@ bench: install build
 	$(VPY) bench/bench_python.py
 	$(VPY) bench/bench_transport.py
 	$(VPY) bench/bench_substeps.py
+	$(VPY) bench/bench_log_memory.py
 	$(VPY) bench/bench_vs_mujoco.py  # prints a note and skips without `pip install mujoco`
 
 lint:
