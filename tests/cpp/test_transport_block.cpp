@@ -27,11 +27,11 @@ using namespace std::chrono_literals;
 namespace {
 constexpr std::int64_t kSteps = 2001;  // 2 s at 1 ms
 
-bb::CartPoleOptions plant_options() {
+bb::CartPoleOptions plant_options(double tip_impulse = 0.5) {
   bb::CartPoleOptions o;
   o.initial.phi = 0.1;
   o.force_limit = 40.0;
-  o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 0.5, 0.5});
+  o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 0.5, tip_impulse});
   return o;
 }
 
@@ -67,9 +67,9 @@ std::unique_ptr<Loop> in_process_pid() {
   return loop;
 }
 
-std::unique_ptr<Loop> external(bt::ExternalControllerOptions o) {
+std::unique_ptr<Loop> external(bt::ExternalControllerOptions o, const bb::CartPoleOptions& plant = plant_options()) {
   auto loop = std::make_unique<Loop>();
-  loop->plant = &loop->d.emplace<bb::CartPole>(plant_options());
+  loop->plant = &loop->d.emplace<bb::CartPole>(plant);
   loop->external = &loop->d.emplace<bt::ExternalController>(std::move(o), "ext");
   for (const char* s : {"x", "x_dot", "phi", "phi_dot"}) loop->d.connect(*loop->plant, s, *loop->external, s);
   finish(*loop, *loop->external, "force");
@@ -589,9 +589,11 @@ struct PidAt100Hz : PidLaw {
 }  // namespace
 
 TEST(ExternalController, AdoptsTheControllersSampleTimeOrRefusesAMismatch) {
-  // The in-process reference: the same PID as a 100 Hz block.
+  // The in-process reference: the same PID as a 100 Hz block. At 100 Hz it
+  // loses the pendulum after the default 0.5 N*s kick, so a smaller one.
+  const bb::CartPoleOptions plant = plant_options(0.2);
   auto reference = std::make_unique<Loop>();
-  reference->plant = &reference->d.emplace<bb::CartPole>(plant_options());
+  reference->plant = &reference->d.emplace<bb::CartPole>(plant);
   bb::blocks::PidOptions po;
   po.kp = 100;
   po.ki = 20;
@@ -605,12 +607,12 @@ TEST(ExternalController, AdoptsTheControllersSampleTimeOrRefusesAMismatch) {
   auto& pid = reference->d.emplace<bb::blocks::Pid>(po);
   reference->d.connect(*reference->plant, "phi", pid, "phi");
   finish(*reference, pid, "force");
-  reference->engine->run_steps(kSteps);
+  ASSERT_EQ(reference->engine->run_steps(kSteps).kind, bb::StopKind::Completed);
 
   bt::UdpServer server(bt::Endpoint{}, true);
   PidAt100Hz controller;
   ServerThread<bt::UdpServer> serving(server, controller);
-  auto loop = external(udp_to(server.local(), true));  // no sample_period: adopt the controller's
+  auto loop = external(udp_to(server.local(), true), plant);  // no sample_period: adopt the controller's
   ASSERT_EQ(loop->engine->run_steps(kSteps).kind, bb::StopKind::Completed);
   expect_same_bits(reference->engine->log(), loop->engine->log());
   EXPECT_EQ(loop->external->run_period(), 0.01);
