@@ -4,13 +4,16 @@ find_package(pybind11 CONFIG REQUIRED)
 
 pybind11_add_module(_core MODULE
   module.cpp
+  non_finite.cpp
   bind_blocks.cpp
   bind_engine.cpp
   bind_errors.cpp
   bind_plant.cpp
   bind_transport.cpp
   bind_transport_bench.cpp
+  compiled_block.cpp
   numpy_views.cpp
+  port_access.cpp
   python_block.cpp
   run_guard.cpp)
 target_link_libraries(_core PRIVATE bb_plant_model bb_plant_ode bb_blocks bb_transport bb_block_api bb_warnings)

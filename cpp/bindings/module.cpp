@@ -3,11 +3,15 @@
 
 #include "bind_engine.hpp"
 #include "bind_errors.hpp"
+#include "compiled_block.hpp"
+#include "port_access.hpp"
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "blockbridge's C++ core: block engine, ODE cart-pole, built-in blocks.";
   bbpy::bind_errors(m);
+  bbpy::bind_port_access(m);
   bbpy::bind_engine(m);
+  bbpy::bind_compiled_block(m);
   bbpy::bind_plant(m);
   bbpy::bind_blocks(m);
   bbpy::bind_transport(m);

@@ -1,9 +1,7 @@
 #include "python_block.hpp"
 
-#include <cmath>
-#include <cstdio>
-
 #include "bb/errors.hpp"
+#include "non_finite.hpp"
 #include "numpy_views.hpp"
 
 namespace bbpy {
@@ -76,19 +74,7 @@ void PythonBlock::outputs(bb::Context& ctx, const bb::Inputs& u, const bb::Outpu
   if (!views_ready_) build_views(ctx, u, y);
   if (outputs_fn_.is_none()) return;
   call(outputs_fn_, ctx_object_.ptr(), u_.ptr(), y_.ptr(), 4);
-  // A NaN is caught where it is made, not blocks downstream.
-  for (std::size_t p = 0; p < y.size(); ++p) {
-    for (double v : y[p]) {
-      if (!std::isfinite(v)) report_non_finite(ctx, p, v);
-    }
-  }
-}
-
-void PythonBlock::report_non_finite(const bb::Context& ctx, std::size_t port, double value) const {
-  char msg[256];
-  std::snprintf(msg, sizeof msg, "block '%s' wrote %g to output '%s' at t = %.6g s; outputs must be finite",
-                name().c_str(), value, output_ports()[port].name.c_str(), ctx.time());
-  throw bb::NonFiniteSignalError(msg);
+  check_outputs_finite(*this, ctx, y);
 }
 
 void PythonBlock::update(bb::Context& ctx, const bb::Inputs& /*u*/) {

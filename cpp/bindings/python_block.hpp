@@ -50,7 +50,6 @@ class PythonBlock : public bb::Block {
   py::object callback(const char* name) const;
   void build_views(bb::Context& ctx, const bb::Inputs& u, const bb::Outputs& y);
   void call(const py::object& fn, PyObject* a, PyObject* b, PyObject* c, std::size_t nargs);
-  [[noreturn]] void report_non_finite(const bb::Context& ctx, std::size_t port, double value) const;
 
   py::object impl_;
   py::object port_map_type_;

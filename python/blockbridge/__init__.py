@@ -28,6 +28,7 @@ from ._core import (
 )
 from .block import Block
 from .compare import Comparison, compare
+from .compiled import CompiledBlock, CompileError
 from .disturbances import force_step, impulse
 from .result import Result
 from .simulation import Simulation
@@ -42,6 +43,8 @@ __all__ = [
     "BlockError",
     "CartPole",
     "Comparison",
+    "CompileError",
+    "CompiledBlock",
     "Context",
     "DiagramError",
     "Disturbance",

@@ -57,6 +57,34 @@ class PythonBlock(NativeBlock):
     @property
     def impl(self) -> Any: ...
 
+class CompiledBlock(NativeBlock):
+    def __init__(
+        self,
+        impl: Any,
+        name: str,
+        inputs: Sequence[PortSpec],
+        outputs: Sequence[PortSpec],
+        period: float,
+        offset: float,
+        state: Sequence[float],
+        param_layout: Sequence[tuple[str, int]],
+        initialize: int,
+        outputs_fn: int,
+        update: int,
+        terminate: int,
+        explain: Any,
+    ) -> None: ...
+    def set_parameter(self, key: str, value: Sequence[float]) -> None: ...
+    @property
+    def impl(self) -> Any: ...
+
+class Ports(dict[str, npt.NDArray[np.float64]]):
+    """Port name -> float64 view; by attribute: width-1 ports as floats, wide ports read-only views."""
+
+    def __init__(self, mapping: Mapping[str, npt.NDArray[np.float64]] = ..., /) -> None: ...
+    def __getattr__(self, name: str) -> Any: ...
+    def __setattr__(self, name: str, value: Any) -> None: ...
+
 class Context:
     @property
     def t(self) -> float: ...

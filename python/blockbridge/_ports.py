@@ -1,43 +1,16 @@
-"""The `u` and `y` mappings a Python block's callbacks receive."""
+"""The `u` and `y` mappings a Python block's callbacks receive.
+
+``PortMap`` is the extension's ``Ports`` type (cpp/bindings/port_access.cpp):
+a dict of port name -> float64 numpy view of the engine's buffer, also read
+and written by attribute in C. ``u.phi`` is a width-1 input as a Python float,
+``y.force = value`` stores a float into the buffer, a wide port by attribute
+is a read-only view, ``y.wide = values`` copies a sequence of its width in,
+and ``u["phi"]`` is the numpy view as before. Rebinding a key is an error:
+the views are the buffers.
+"""
 
 from __future__ import annotations
 
-from typing import Any, NoReturn
+from ._core import Ports as PortMap
 
-
-class PortMap(dict):  # type: ignore[type-arg]
-    """Port name -> float64 numpy view of the engine's buffer for that port.
-
-    Made once per run; the arrays are the buffers themselves, so a block
-    writes its outputs into them (``y["force"][0] = f``). Rebinding a name
-    would write nothing, so it is an error. Input views are read-only.
-    """
-
-    __slots__ = ()
-
-    def _fixed(self, key: object = "...") -> NoReturn:
-        raise TypeError(
-            f"port views are fixed: write into the array (y[{key!r}][0] = value, or "
-            f"y[{key!r}][:] = values) instead of assigning to y[{key!r}]"
-        )
-
-    def __setitem__(self, key: Any, value: Any) -> NoReturn:
-        self._fixed(key)
-
-    def __delitem__(self, key: Any) -> NoReturn:
-        self._fixed(key)
-
-    def update(self, *args: Any, **kwargs: Any) -> NoReturn:
-        self._fixed()
-
-    def pop(self, key: Any, *args: Any) -> NoReturn:
-        self._fixed(key)
-
-    def popitem(self) -> NoReturn:
-        self._fixed()
-
-    def clear(self) -> NoReturn:
-        self._fixed()
-
-    def setdefault(self, key: Any, default: Any = None) -> NoReturn:
-        self._fixed(key)
+__all__ = ["PortMap"]

@@ -122,7 +122,7 @@ class Block:
     def output_widths(self) -> dict[str, int]:
         return dict(self._outputs)
 
-    def _engine_block(self) -> _core.PythonBlock:
+    def _engine_block(self) -> _core.NativeBlock:
         """The engine-side adapter (one per Simulation.add)."""
         from ._ports import PortMap
 
