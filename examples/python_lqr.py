@@ -1,7 +1,8 @@
 """LQR state feedback written in Python: u = nbar r - K x on all four states.
 
-The same arithmetic as the C++ ``bb.blocks.StateFeedback``, so the two give the
-same trajectory to 1e-12. The gain is the Control Tutorials' (Q = diag(5000, 0,
+The same arithmetic as the C++ ``bb.blocks.StateFeedback``, so the two give
+bit-identical trajectories. Written in the recommended fast style (``u.phi`` a
+float, ``y.force = value``). The gain is the Control Tutorials' (Q = diag(5000, 0,
 100, 0), R = 1), valid as is in blockbridge's sign convention.
 
     python examples/python_lqr.py
@@ -12,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import blockbridge as bb
+from blockbridge._ports import PortMap
 
 TUTORIAL_K = (-70.7107, -37.8345, 105.5298, 20.9238)
 STATES = ("x", "x_dot", "phi", "phi_dot")
@@ -26,20 +28,19 @@ class PythonLQR(bb.Block):
         *,
         nbar: float = 0.0,
         reference: float = 0.0,
-        output: str = "force",
         name: str | None = None,
     ) -> None:
         if len(k) != len(STATES):
             raise bb.ParameterError(f"PythonLQR: k needs {len(STATES)} gains, got {len(k)}")
-        super().__init__(inputs=dict.fromkeys(STATES, 1), outputs={output: 1}, name=name)
-        self.k = [float(v) for v in k]
-        self.nbar, self.reference, self.output_port = nbar, reference, output
+        super().__init__(inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, name=name)
+        self.k0, self.k1, self.k2, self.k3 = (float(v) for v in k)
+        self.nbar, self.reference = nbar, reference
 
-    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
-        out = self.nbar * self.reference
-        for gain, state in zip(self.k, STATES, strict=True):
-            out -= gain * u[state].item()
-        y[self.output_port][0] = out
+    def outputs(self, ctx: bb.Context, u: PortMap, y: PortMap) -> None:
+        # StateFeedback's order of operations (nbar r, then minus each k_i x_i): bit-identical results.
+        y.force = (
+            self.nbar * self.reference - self.k0 * u.x - self.k1 * u.x_dot - self.k2 * u.phi - self.k3 * u.phi_dot
+        )
 
 
 def main() -> None:

@@ -2,7 +2,9 @@
 
 The same algorithm as the C++ ``bb.blocks.PID`` (parallel form, backward-Euler
 filtered derivative, forward-Euler integral, clamping anti-windup), so the two
-give the same trajectory to 1e-12 (tests/python/test_reference_controllers.py).
+give bit-identical trajectories (tests/python/test_reference_controllers.py).
+Written in the recommended fast style: ``u.phi`` reads the input as a Python
+float and ``y.force = value`` writes the output, with no numpy scalar made.
 
     python examples/python_pid.py
 """
@@ -12,6 +14,7 @@ from __future__ import annotations
 import math
 
 import blockbridge as bb
+from blockbridge._ports import PortMap
 
 
 class PythonPID(bb.Block):
@@ -32,14 +35,11 @@ class PythonPID(bb.Block):
         u_max: float = math.inf,
         setpoint: float = 0.0,
         sample_time: float | None = None,
-        measurement: str = "phi",
-        output: str = "force",
         name: str | None = None,
     ) -> None:
-        super().__init__(inputs={measurement: 1}, outputs={output: 1}, sample_time=sample_time, name=name)
+        super().__init__(inputs={"phi": 1}, outputs={"force": 1}, sample_time=sample_time, name=name)
         self.kp, self.ki, self.kd, self.n = kp, ki, kd, n
         self.u_min, self.u_max, self.setpoint = u_min, u_max, setpoint
-        self.measurement, self.output_port = measurement, output
 
     def initialize(self, ctx: bb.Context) -> None:
         self.ts = ctx.sample_period
@@ -47,17 +47,17 @@ class PythonPID(bb.Block):
         self.derivative = 0.0
         self.started = False
 
-    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
-        # .item() reads a Python float; conditionals instead of min/max: the
-        # body runs every step, and these are the cheap spellings.
-        e = self.setpoint - u[self.measurement].item()
+    def outputs(self, ctx: bb.Context, u: PortMap, y: PortMap) -> None:
+        # u.phi is a float, y.force = stores one; conditionals instead of
+        # min/max: the body runs every step, and these are the cheap spellings.
+        e = self.setpoint - u.phi
         e_prev = self.previous_error if self.started else e
         d = (self.derivative + self.kd * self.n * (e - e_prev)) / (1.0 + self.n * self.ts)
         v = self.kp * e + self.integral + d
-        y[self.output_port][0] = self.u_min if v < self.u_min else (self.u_max if v > self.u_max else v)
+        y.force = self.u_min if v < self.u_min else (self.u_max if v > self.u_max else v)
         self.e, self.d_now, self.v = e, d, v
 
-    def update(self, ctx: bb.Context, u: dict) -> None:
+    def update(self, ctx: bb.Context, u: PortMap) -> None:
         step = self.ki * self.ts * self.e
         winding_up = (self.v > self.u_max and step > 0.0) or (self.v < self.u_min and step < 0.0)
         if not winding_up:

@@ -152,7 +152,7 @@ class CompiledBlock(Block):
         signature = numba.types.int32(f64p, voidp, voidp, f64p, voidp)
         try:
             compiled = numba.cfunc(signature, nogil=True)(scope["wrapper"])
-        except numba.core.errors.NumbaError as exc:
+        except Exception as exc:  # numba's TypingError, or e.g. KeyError for a record field that is not there
             raise CompileError(f"block {self.name!r}: numba cannot compile {name}():\n{exc}") from exc
         _cfunc_cache[key] = (compiled, jitted)
         return _cfunc_cache[key]
