@@ -135,7 +135,8 @@ bool scalar_of(PyObject* value, const PortSlot& s, double& out) {
     out = PyFloat_AS_DOUBLE(value);
     return true;
   }
-  if (PyIndex_Check(value) && !PyBool_Check(value)) {  // int, numpy integers
+  // int and numpy integers (an array also has __index__, but is a sequence)
+  if (PyIndex_Check(value) && !PyBool_Check(value) && !PySequence_Check(value)) {
     PyObject* integer = PyNumber_Index(value);
     if (integer == nullptr) return false;
     out = PyLong_AsDouble(integer);
@@ -148,7 +149,7 @@ bool scalar_of(PyObject* value, const PortSlot& s, double& out) {
 }
 
 int assign_wide(const PortSlot& s, PyObject* value) {
-  if (PyFloat_Check(value) || PyIndex_Check(value)) {
+  if (PyFloat_Check(value) || (PyIndex_Check(value) && !PySequence_Check(value))) {
     PyErr_Format(PyExc_TypeError,
                  "port '%U' has width %zd: assign a sequence of %zd floats, not a scalar "
                  "(or write one element: y['%U'][i] = value)",
@@ -171,8 +172,9 @@ int assign_wide(const PortSlot& s, PyObject* value) {
       PyErr_Clear();
     }
   }
-  PyObject* seq = PySequence_Fast(value, "");
+  PyObject* seq = PySequence_Check(value) ? PySequence_Fast(value, "") : nullptr;
   if (seq == nullptr) {
+    PyErr_Clear();
     PyErr_Format(PyExc_TypeError, "port '%U' has width %zd: assign a sequence of %zd floats, got %.100s", s.name,
                  s.width, s.width, Py_TYPE(value)->tp_name);
     return -1;
@@ -183,15 +185,14 @@ int assign_wide(const PortSlot& s, PyObject* value) {
     PyErr_Format(PyExc_ValueError, "port '%U' has width %zd, got %zd values", s.name, s.width, n);
     return -1;
   }
+  // Every value is checked before any is stored: a bad write leaves the port as it was.
   PyObject** items = PySequence_Fast_ITEMS(seq);
-  for (Py_ssize_t i = 0; i < n; ++i) {
-    if (!scalar_of(items[i], s, s.data[i])) {
-      Py_DECREF(seq);
-      return -1;
-    }
-  }
+  double value_i = 0.0;
+  bool ok = true;
+  for (Py_ssize_t i = 0; i < n && ok; ++i) ok = scalar_of(items[i], s, value_i);
+  for (Py_ssize_t i = 0; i < n && ok; ++i) scalar_of(items[i], s, s.data[i]);
   Py_DECREF(seq);
-  return 0;
+  return ok ? 0 : -1;
 }
 
 PyObject* ports_getattro(PyObject* self, PyObject* name) {
