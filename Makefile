@@ -44,7 +44,7 @@ deps: venv
 install: deps $(STAMPS)/installed
 $(STAMPS)/installed: $(SOURCES) $(VPY)
 	@echo "installing blockbridge (pip) ..."
-	@$(PIP) install -q --no-build-isolation ".[test]"
+	@$(PIP) install -q --no-build-isolation ".[test,jit]"
 	@mkdir -p $(STAMPS) && touch $@
 
 build: deps
@@ -75,7 +75,7 @@ bench: install build
 	$(BUILD)/bench/bench_engine
 	$(VPY) bench/bench_python.py
 	$(VPY) bench/bench_transport.py
-	$(VPY) bench/bench_vs_mujoco.py  # prints a note and skips without `pip install mujoco`
+	$(VPY) bench/bench_vs_peers.py  # skips a peer (MuJoCo, PyBullet, numba) that is not installed, with a note
 
 lint:
 	$(VPY) -m ruff check python tests examples bench

@@ -1,0 +1,279 @@
+"""The same closed loop in each tool's own Python idiom, as ratios to the bare ODE step and to MuJoCo.
+
+The CTMS cart-pole (M=0.5, m=0.2, b=0.1, l=0.3, I=0.006, 1 ms), held upright
+from phi0 = 0.1 rad by the tutorials' 4-state LQR (u = -K x), in 10 s episodes
+(so no run decays to subnormals):
+
+    (a) MuJoCo: its inline Python loop (ctrl[0] = -(k0*qpos[0] + ...); mj_step),
+        the identical model in MJCF
+    (b) PyBullet: its Python loop (getJointStates, setJointMotorControl2, stepSimulation)
+    (c) blockbridge, the block in the numpy style (y["force"][0] = -(k0*u["x"][0] + ...))
+    (d) blockbridge, the block in the fast style (y.force = -(k0*u.x + ...))
+    (e) blockbridge, a compiled block (bb.CompiledBlock, numba)
+    (f) blockbridge, the C++ StateFeedback block
+    and examples/python_pid.py (fast style), the bare ODE step (the floor: plant.step
+    with the LQR inline in a C++ loop), and compiled blocks in one and two threads.
+
+Interleaved, median of 5 runs of `episodes` episodes each; every figure also
+as a ratio to the floor and to MuJoCo; each loop's final |phi| shows it
+balanced. A peer that is not installed (pip install mujoco pybullet numba, or
+"blockbridge[bench,jit]") is skipped with a note.
+
+    python bench/bench_vs_peers.py [episodes]
+"""
+
+from __future__ import annotations
+
+import importlib
+import statistics
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import blockbridge as bb
+from blockbridge import _core
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+from python_pid import PythonPID
+
+K = (-70.7107, -37.8345, 105.5298, 20.9238)  # the tutorials' LQR gain, u = -K x
+STATES = ("x", "x_dot", "phi", "phi_dot")
+EPISODE_S = 10.0
+DT = 1e-3
+STEPS = round(EPISODE_S / DT)
+
+CARTPOLE_MJCF = """
+<mujoco>
+  <option timestep="0.001" gravity="0 0 -9.8" integrator="Euler"/>
+  <worldbody>
+    <body name="cart">
+      <joint name="slide" type="slide" axis="1 0 0" damping="0.1"/>
+      <inertial pos="0 0 0" mass="0.5" diaginertia="0.001 0.001 0.001"/>
+      <body name="pole">
+        <joint name="hinge" type="hinge" axis="0 -1 0"/>
+        <inertial pos="0 0 0.3" mass="0.2" diaginertia="0.006 0.006 0.006"/>
+      </body>
+    </body>
+  </worldbody>
+  <actuator><motor joint="slide" gear="1"/></actuator>
+</mujoco>
+"""
+
+# The same cart-pole for PyBullet: a slider and a hinge (axis -y, so phi > 0 leans towards -x).
+CARTPOLE_URDF = """<?xml version="1.0"?>
+<robot name="cartpole">
+  <link name="world"/>
+  <link name="cart">
+    <inertial><origin xyz="0 0 0"/><mass value="0.5"/>
+      <inertia ixx="0.001" iyy="0.001" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <link name="pole">
+    <inertial><origin xyz="0 0 0.3"/><mass value="0.2"/>
+      <inertia ixx="0.006" iyy="0.006" izz="0.006" ixy="0" ixz="0" iyz="0"/></inertial>
+  </link>
+  <joint name="slide" type="prismatic">
+    <parent link="world"/><child link="cart"/><axis xyz="1 0 0"/>
+    <limit lower="-1000" upper="1000" effort="1000" velocity="1000"/>
+  </joint>
+  <joint name="hinge" type="continuous">
+    <parent link="cart"/><child link="pole"/><axis xyz="0 -1 0"/>
+  </joint>
+</robot>
+"""
+
+
+# -- blockbridge's blocks, each in its style --------------------------------------------------
+class NumpyStyleLQR(bb.Block):
+    """The documented numpy style: ports as numpy views."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs=dict.fromkeys(STATES, 1), outputs={"force": 1})
+        self.k = K
+
+    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+        k0, k1, k2, k3 = self.k
+        y["force"][0] = -(k0 * u["x"][0] + k1 * u["x_dot"][0] + k2 * u["phi"][0] + k3 * u["phi_dot"][0])
+
+
+class FastStyleLQR(bb.Block):
+    """The fast style: width-1 ports as floats, by attribute."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs=dict.fromkeys(STATES, 1), outputs={"force": 1})
+        self.k = K
+
+    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+        k0, k1, k2, k3 = self.k
+        y.force = -(k0 * u.x + k1 * u.x_dot + k2 * u.phi + k3 * u.phi_dot)
+
+
+class CompiledLQR(bb.CompiledBlock):
+    """The fast style's body, compiled by numba: the gains are a parameter."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, params={"k": K})
+
+    @staticmethod
+    def outputs(ctx: Any, u: Any, y: Any) -> None:
+        k = ctx.params.k
+        y.force = -(k[0] * u.x + k[1] * u.x_dot + k[2] * u.phi + k[3] * u.phi_dot)
+
+
+# -- the loops: each returns (seconds, steps, final |phi|) for `episodes` episodes ------------
+Loop = Callable[[int], tuple[float, int, float]]
+
+
+def blockbridge_loop(make_block: Callable[[], Any]) -> Loop:
+    def run(episodes: int) -> tuple[float, int, float]:
+        seconds, steps, phi = 0.0, 0, 0.0
+        for _ in range(episodes):
+            plant = bb.CartPole(phi0=0.1)
+            sim = bb.Simulation(plant)
+            sim.close_loop(make_block())
+            start = time.perf_counter()
+            result = sim.run(EPISODE_S, log=[])
+            seconds += time.perf_counter() - start
+            steps += result.steps
+            phi = abs(plant.state()[2])
+        return seconds, steps, phi
+
+    return run
+
+
+def bare_ode(episodes: int) -> tuple[float, int, float]:
+    seconds, phi = 0.0, 0.0
+    for _ in range(episodes):
+        plant = bb.CartPole(phi0=0.1)
+        seconds += _core._bench_bare_ode_steps(plant, STEPS)
+        phi = abs(plant.state()[2])
+    return seconds, STEPS * episodes, phi
+
+
+def mujoco_loop(mujoco: Any) -> Loop:
+    model = mujoco.MjModel.from_xml_string(CARTPOLE_MJCF)
+
+    def run(episodes: int) -> tuple[float, int, float]:
+        k0, k1, k2, k3 = K
+        seconds = 0.0
+        for _ in range(episodes):
+            data = mujoco.MjData(model)
+            data.qpos[1] = 0.1
+            mj_step, qpos, qvel, ctrl = mujoco.mj_step, data.qpos, data.qvel, data.ctrl
+            start = time.perf_counter()
+            for _ in range(STEPS):
+                ctrl[0] = -(k0 * qpos[0] + k1 * qvel[0] + k2 * qpos[1] + k3 * qvel[1])
+                mj_step(model, data)
+            seconds += time.perf_counter() - start
+        return seconds, STEPS * episodes, abs(float(qpos[1]))
+
+    return run
+
+
+def pybullet_loop(pybullet: Any) -> Loop:
+    client = pybullet.connect(pybullet.DIRECT)
+    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
+        f.write(CARTPOLE_URDF)
+    body = pybullet.loadURDF(f.name, useFixedBase=True, physicsClientId=client)
+    pybullet.setGravity(0, 0, -9.8, physicsClientId=client)
+    pybullet.setTimeStep(DT, physicsClientId=client)
+    for joint in (0, 1):  # PyBullet's default velocity motors would hold the joints
+        pybullet.setJointMotorControl2(body, joint, pybullet.VELOCITY_CONTROL, force=0, physicsClientId=client)
+        pybullet.changeDynamics(body, joint, linearDamping=0, angularDamping=0, physicsClientId=client)
+
+    def run(episodes: int) -> tuple[float, int, float]:
+        k0, k1, k2, k3 = K
+        b = 0.1  # the cart's viscous friction, applied with the force
+        states, motor, step = pybullet.getJointStates, pybullet.setJointMotorControl2, pybullet.stepSimulation
+        torque = pybullet.TORQUE_CONTROL
+        seconds, phi = 0.0, 0.0
+        for _ in range(episodes):
+            pybullet.resetJointState(body, 0, 0.0, 0.0, physicsClientId=client)
+            pybullet.resetJointState(body, 1, 0.1, 0.0, physicsClientId=client)
+            start = time.perf_counter()
+            for _ in range(STEPS):
+                (x, x_dot, _, _), (phi, phi_dot, _, _) = states(body, (0, 1), physicsClientId=client)
+                force = -(k0 * x + k1 * x_dot + k2 * phi + k3 * phi_dot) - b * x_dot
+                motor(body, 0, torque, force=force, physicsClientId=client)
+                step(physicsClientId=client)
+            seconds += time.perf_counter() - start
+        return seconds, STEPS * episodes, abs(phi)
+
+    return run
+
+
+def threaded(loop: Loop, threads: int, episodes: int) -> float:
+    """Steps per second of `threads` copies of `loop` running at once."""
+    done: list[int] = []
+    workers = [threading.Thread(target=lambda: done.append(loop(episodes)[1])) for _ in range(threads)]
+    start = time.perf_counter()
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    return sum(done) / (time.perf_counter() - start)
+
+
+def optional(module: str) -> Any:
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        return None
+
+
+def main() -> None:
+    episodes = int(sys.argv[1]) if len(sys.argv) > 1 else 10
+    loops: dict[str, Loop] = {"bare ODE step, C++ loop, LQR inline (floor)": bare_ode}
+    notes = []
+    mujoco, pybullet, numba = optional("mujoco"), optional("pybullet"), optional("numba")
+    if mujoco is not None:
+        loops["(a) MuJoCo inline Python loop"] = mujoco_loop(mujoco)
+    else:
+        notes.append("MuJoCo is not installed (pip install mujoco): (a) skipped")
+    if pybullet is not None:
+        loops["(b) PyBullet Python loop"] = pybullet_loop(pybullet)
+    else:
+        notes.append("PyBullet is not installed (pip install pybullet): (b) skipped")
+    loops["(c) blockbridge, numpy-style Python block"] = blockbridge_loop(NumpyStyleLQR)
+    loops["(d) blockbridge, fast-style Python block"] = blockbridge_loop(FastStyleLQR)
+    if numba is not None:
+        loops["(e) blockbridge, compiled block (numba)"] = blockbridge_loop(CompiledLQR)
+        blockbridge_loop(CompiledLQR)(1)  # compile outside the timing
+    else:
+        notes.append("numba is not installed (pip install 'blockbridge[jit]'): (e) skipped")
+    loops["(f) blockbridge, C++ StateFeedback block"] = blockbridge_loop(lambda: bb.blocks.StateFeedback(K))
+    loops["blockbridge, examples/python_pid.py (fast style)"] = blockbridge_loop(
+        lambda: PythonPID(kp=100.0, ki=20.0, kd=20.0)
+    )
+
+    ns: dict[str, list[float]] = {name: [] for name in loops}
+    final: dict[str, float] = {}
+    for _ in range(5):
+        for name, loop in loops.items():
+            seconds, steps, final[name] = loop(episodes)
+            ns[name].append(seconds / steps * 1e9)
+    med = {name: statistics.median(v) for name, v in ns.items()}
+    floor = med["bare ODE step, C++ loop, LQR inline (floor)"]
+    mj = med.get("(a) MuJoCo inline Python loop")
+    print(
+        f"cart-pole + 4-state LQR, 1 ms, {episodes} episodes of {EPISODE_S:g} s per run, median of 5"
+        + (f" (MuJoCo {mujoco.__version__})" if mujoco is not None else "")
+    )
+    print(f"  {'loop':<50} {'ns/step':>8} {'/floor':>7} {'/MuJoCo':>8}  final |phi|")
+    for name, value in med.items():
+        vs_mj = f"{value / mj:7.2f}x" if mj else "      -"
+        print(f"  {name:<50} {value:8.0f} {value / floor:6.2f}x {vs_mj}  {final[name]:.1e}")
+    if numba is not None:
+        compiled = blockbridge_loop(CompiledLQR)
+        one = statistics.median(threaded(compiled, 1, episodes) for _ in range(3))
+        two = statistics.median(threaded(compiled, 2, episodes) for _ in range(3))
+        print(f"  compiled blocks in threads: 1 thread {one:,.0f} steps/s, 2 threads {two:,.0f} steps/s ({two / one:.2f}x)")
+    for note in notes:
+        print(f"  note: {note}")
+
+
+if __name__ == "__main__":
+    main()
