@@ -181,7 +181,9 @@ def pybullet_loop(pybullet: Any) -> Loop:
     pybullet.setGravity(0, 0, -9.8, physicsClientId=client)
     pybullet.setTimeStep(DT, physicsClientId=client)
     for joint in (0, 1):  # PyBullet's default velocity motors would hold the joints
-        pybullet.setJointMotorControl2(body, joint, pybullet.VELOCITY_CONTROL, force=0, physicsClientId=client)
+        pybullet.setJointMotorControl2(
+            body, joint, pybullet.VELOCITY_CONTROL, force=0, physicsClientId=client
+        )
         pybullet.changeDynamics(body, joint, linearDamping=0, angularDamping=0, physicsClientId=client)
 
     def run(episodes: int) -> tuple[float, int, float]:
@@ -270,7 +272,10 @@ def main() -> None:
         compiled = blockbridge_loop(CompiledLQR)
         one = statistics.median(threaded(compiled, 1, episodes) for _ in range(3))
         two = statistics.median(threaded(compiled, 2, episodes) for _ in range(3))
-        print(f"  compiled blocks in threads: 1 thread {one:,.0f} steps/s, 2 threads {two:,.0f} steps/s ({two / one:.2f}x)")
+        print(
+            f"  compiled blocks in threads: 1 thread {one:,.0f} steps/s, "
+            f"2 threads {two:,.0f} steps/s ({two / one:.2f}x the throughput)"
+        )
     for note in notes:
         print(f"  note: {note}")
 

@@ -44,7 +44,12 @@ class CompiledPID(bb.CompiledBlock):
     ) -> None:
         params = {"kp": kp, "ki": ki, "kd": kd, "n": n, "u_min": u_min, "u_max": u_max, "setpoint": setpoint}
         super().__init__(
-            inputs={"phi": 1}, outputs={"force": 1}, sample_time=sample_time, state=7, params=params, name=name
+            inputs={"phi": 1},
+            outputs={"force": 1},
+            sample_time=sample_time,
+            state=7,
+            params=params,
+            name=name,
         )
 
     @staticmethod

@@ -39,7 +39,11 @@ class PythonLQR(bb.Block):
     def outputs(self, ctx: bb.Context, u: PortMap, y: PortMap) -> None:
         # StateFeedback's order of operations (nbar r, then minus each k_i x_i): bit-identical results.
         y.force = (
-            self.nbar * self.reference - self.k0 * u.x - self.k1 * u.x_dot - self.k2 * u.phi - self.k3 * u.phi_dot
+            self.nbar * self.reference
+            - self.k0 * u.x
+            - self.k1 * u.x_dot
+            - self.k2 * u.phi
+            - self.k3 * u.phi_dot
         )
 
 

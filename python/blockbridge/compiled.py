@@ -69,7 +69,9 @@ def _record(fields: Mapping[str, int]) -> np.dtype | None:
     """The record of a port (or parameter) set: float64 fields in order; None when empty."""
     if not fields:
         return None
-    return np.dtype([(name, "f8") if width == 1 else (name, "f8", (width,)) for name, width in fields.items()])
+    return np.dtype(
+        [(name, "f8") if width == 1 else (name, "f8", (width,)) for name, width in fields.items()]
+    )
 
 
 class CompiledBlock(Block):

@@ -105,7 +105,9 @@ def test_callbacks_see_ports_state_params_and_time() -> None:
     np.testing.assert_array_equal(r["recorder.force"][hits], 2.0 * phi[hits])
     np.testing.assert_array_equal(seen[hits, 0], r.t[hits])
     np.testing.assert_array_equal(seen[hits, 1], hits)
-    np.testing.assert_allclose(seen[hits, 2], 5.0 + np.concatenate([[0.0], np.cumsum(phi[hits])[:-1]]), rtol=1e-15)
+    np.testing.assert_allclose(
+        seen[hits, 2], 5.0 + np.concatenate([[0.0], np.cumsum(phi[hits])[:-1]]), rtol=1e-15
+    )
     assert np.all(seen[:, 3] == pytest.approx(0.1))
     np.testing.assert_array_equal(seen[1:6:2], seen[0:5:2])  # held between hits
     np.testing.assert_array_equal(r["recorder.echo"][-1], [1.5, 0.5, 5.5])
@@ -269,7 +271,9 @@ def test_compiled_runs_release_the_gil_so_threads_run_concurrently() -> None:
     expected = {phi0: lqr_run(phi0, 50.0)[0] for phi0 in (0.05, -0.1)}
     one = min(lqr_run(0.05, 50.0)[1] for _ in range(2))
     results: dict[float, np.ndarray] = {}
-    threads = [threading.Thread(target=lambda p=p: results.__setitem__(p, lqr_run(p, 50.0)[0])) for p in expected]
+    threads = [
+        threading.Thread(target=lambda p=p: results.__setitem__(p, lqr_run(p, 50.0)[0])) for p in expected
+    ]
     ticks = 0
     started = time.perf_counter()
     for t in threads:

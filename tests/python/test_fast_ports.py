@@ -36,7 +36,9 @@ class NumpyStyleLQR(bb.Block):
 
     def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
         k = self.k
-        y["force"][0] = self.r - k[0] * u["x"][0] - k[1] * u["x_dot"][0] - k[2] * u["phi"][0] - k[3] * u["phi_dot"][0]
+        y["force"][0] = (
+            self.r - k[0] * u["x"][0] - k[1] * u["x_dot"][0] - k[2] * u["phi"][0] - k[3] * u["phi_dot"][0]
+        )
 
 
 def pid_loop(controller: Any) -> bb.Result:
@@ -72,7 +74,9 @@ def test_python_pid_in_either_style_is_bit_identical_to_the_cpp_pid(style: str) 
 def test_python_lqr_in_either_style_is_bit_identical_to_the_cpp_state_feedback(style: str) -> None:
     k, nbar, ref = lqr_example.TUTORIAL_K, -70.7107, 0.2
     cpp = lqr_loop(bb.blocks.StateFeedback(k, nbar=nbar, reference=ref))
-    block = lqr_example.PythonLQR(k, nbar=nbar, reference=ref) if style == "fast" else NumpyStyleLQR(k, nbar, ref)
+    block = (
+        lqr_example.PythonLQR(k, nbar=nbar, reference=ref) if style == "fast" else NumpyStyleLQR(k, nbar, ref)
+    )
     assert_bit_identical(lqr_loop(block), cpp)
 
 
@@ -119,7 +123,11 @@ def test_the_mapping_is_unchanged() -> None:
 @pytest.mark.parametrize(
     ("statement", "error", "message"),
     [
-        ("y.force = 'a lot'", TypeError, "port 'force' takes a float, got str 'a lot' (convert with float(...))"),
+        (
+            "y.force = 'a lot'",
+            TypeError,
+            "port 'force' takes a float, got str 'a lot' (convert with float(...))",
+        ),
         ("y.force = True", TypeError, "port 'force' takes a float, got bool True"),
         ("y.force = [1.0]", TypeError, "port 'force' takes a float, got list [1.0]"),
         ("y.force = np.float32(1.0)", TypeError, "port 'force' takes a float, got numpy.float32"),
@@ -134,10 +142,16 @@ def test_the_mapping_is_unchanged() -> None:
         ("y['force'] = 1.0", TypeError, "port views are fixed: write into the array (y['force'][0] = value"),
         ("y.update(force=np.zeros(1))", TypeError, "port views are fixed"),
         ("PortMap({'a': [1.0]})", TypeError, "port 'a': expected a 1-D contiguous float64 array, got list"),
-        ("PortMap({'a': np.zeros(2, dtype=np.float32)})", TypeError, "port 'a': expected a 1-D contiguous float64"),
+        (
+            "PortMap({'a': np.zeros(2, dtype=np.float32)})",
+            TypeError,
+            "port 'a': expected a 1-D contiguous float64",
+        ),
     ],
 )
-def test_the_fast_path_rejects_what_it_cannot_store_clearly(statement: str, error: type, message: str) -> None:
+def test_the_fast_path_rejects_what_it_cannot_store_clearly(
+    statement: str, error: type, message: str
+) -> None:
     u, y, buffers = ports()
     with pytest.raises(error, match=re.escape(message)):
         exec(statement, {"u": u, "y": y, "np": np, "PortMap": PortMap})
