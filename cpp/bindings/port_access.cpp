@@ -12,7 +12,9 @@ namespace {
 // One port: where its values are, and how it may be used by attribute.
 struct PortSlot {
   PyObject* name;           // interned, so `u.phi` usually matches by pointer
-  double* data;             // the engine's buffer (kept alive by the dict's view)
+  PyObject* array;          // the value it was made from: keeps `data` alive even if
+                            // dict.__setitem__(u, ...) swaps the dict's entry behind our back
+  double* data;             // the engine's buffer
   Py_ssize_t width;
   bool writeable;
   PyObject* read_view;      // what `u.wide` returns: a read-only view (wide ports only)
@@ -29,6 +31,7 @@ PortsObject* as_ports(PyObject* self) { return reinterpret_cast<PortsObject*>(se
 void clear_slots(PortsObject* p) {
   for (Py_ssize_t i = 0; i < p->count; ++i) {
     Py_XDECREF(p->slots[i].name);
+    Py_XDECREF(p->slots[i].array);
     Py_XDECREF(p->slots[i].read_view);
   }
   PyMem_Free(p->slots);
@@ -101,6 +104,8 @@ int build_slots(PortsObject* p) {
     Py_INCREF(key);
     s.name = key;
     PyUnicode_InternInPlace(&s.name);
+    Py_INCREF(value);
+    s.array = value;
     s.data = static_cast<double*>(view.buf);
     s.width = view.shape != nullptr ? view.shape[0] : view.len / 8;
     s.writeable = view.readonly == 0;
