@@ -43,6 +43,8 @@ class PythonPID(bb.Block):
 
     def initialize(self, ctx: bb.Context) -> None:
         self.ts = ctx.sample_period
+        # The products the C++ PID forms first (kd n, 1 + n Ts, ki Ts), made once: same bits, fewer steps.
+        self.kd_n, self.den, self.ki_ts = self.kd * self.n, 1.0 + self.n * self.ts, self.ki * self.ts
         self.integral = 0.0
         self.derivative = 0.0
         self.started = False
@@ -52,18 +54,19 @@ class PythonPID(bb.Block):
         # min/max: the body runs every step, and these are the cheap spellings.
         e = self.setpoint - u.phi
         e_prev = self.previous_error if self.started else e
-        d = (self.derivative + self.kd * self.n * (e - e_prev)) / (1.0 + self.n * self.ts)
+        d = (self.derivative + self.kd_n * (e - e_prev)) / self.den
         v = self.kp * e + self.integral + d
-        y.force = self.u_min if v < self.u_min else (self.u_max if v > self.u_max else v)
+        lo, hi = self.u_min, self.u_max
+        y.force = lo if v < lo else (hi if v > hi else v)
         self.e, self.d_now, self.v = e, d, v
 
     def update(self, ctx: bb.Context, u: PortMap) -> None:
-        step = self.ki * self.ts * self.e
-        winding_up = (self.v > self.u_max and step > 0.0) or (self.v < self.u_min and step < 0.0)
-        if not winding_up:
+        e, v = self.e, self.v
+        step = self.ki_ts * e
+        if not ((v > self.u_max and step > 0.0) or (v < self.u_min and step < 0.0)):  # clamping anti-windup
             self.integral += step
         self.derivative = self.d_now
-        self.previous_error = self.e
+        self.previous_error = e
         self.started = True
 
 
