@@ -13,7 +13,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import blockbridge as bb
-from blockbridge._ports import PortMap
 
 TUTORIAL_K = (-70.7107, -37.8345, 105.5298, 20.9238)
 STATES = ("x", "x_dot", "phi", "phi_dot")
@@ -36,7 +35,7 @@ class PythonLQR(bb.Block):
         self.k0, self.k1, self.k2, self.k3 = (float(v) for v in k)
         self.nbar, self.reference = nbar, reference
 
-    def outputs(self, ctx: bb.Context, u: PortMap, y: PortMap) -> None:
+    def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
         # StateFeedback's order of operations (nbar r, then minus each k_i x_i): bit-identical results.
         y.force = (
             self.nbar * self.reference

@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 
 import blockbridge as bb
-from blockbridge._ports import PortMap
 
 
 class PythonPID(bb.Block):
@@ -49,7 +48,7 @@ class PythonPID(bb.Block):
         self.derivative = 0.0
         self.started = False
 
-    def outputs(self, ctx: bb.Context, u: PortMap, y: PortMap) -> None:
+    def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
         # u.phi is a float, y.force = stores one; conditionals instead of
         # min/max: the body runs every step, and these are the cheap spellings.
         e = self.setpoint - u.phi
@@ -60,7 +59,7 @@ class PythonPID(bb.Block):
         y.force = lo if v < lo else (hi if v > hi else v)
         self.e, self.d_now, self.v = e, d, v
 
-    def update(self, ctx: bb.Context, u: PortMap) -> None:
+    def update(self, ctx: bb.Context, u: bb.Ports) -> None:
         e, v = self.e, self.v
         step = self.ki_ts * e
         if not ((v > self.u_max and step > 0.0) or (v < self.u_min and step < 0.0)):  # clamping anti-windup

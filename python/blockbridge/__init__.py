@@ -23,6 +23,7 @@ from ._core import (
     NonFiniteSignalError,
     ParameterError,
     PortRef,
+    Ports,
     Sensor,
     linearize_numerically,
 )
@@ -52,6 +53,7 @@ __all__ = [
     "NonFiniteSignalError",
     "ParameterError",
     "PortRef",
+    "Ports",
     "Result",
     "Sensor",
     "Simulation",

@@ -38,11 +38,14 @@ class Block:
                 self.kp = kp
 
             def outputs(self, ctx, u, y):
-                y["force"][0] = -self.kp * u["phi"][0]
+                y.force = -self.kp * u.phi
 
-    ``u`` and ``y`` map port names to float64 numpy views of the engine's
-    buffers, made once per run: read ``u``, write into ``y`` (inputs are
-    read-only). Between hits outputs hold their last values.
+    ``u`` and ``y`` (``bb.Ports``) read and write ports by attribute: a
+    width-1 port as a float (``u.phi``, ``y.force = value``), a wider one as
+    a read-only view (assign a sequence to write it). They are also dicts of
+    port name -> float64 numpy view of the engine's buffers, made once per
+    run (``u["phi"][0]``; inputs are read-only). Between hits outputs hold
+    their last values.
 
     Args:
         inputs: port name -> width.
