@@ -83,6 +83,11 @@ class _Served:
             raise TypeError(
                 f"serve takes a bb.Block (that called super().__init__), got {type(block).__name__}"
             )
+        if getattr(block, "_bb_compiled", False):
+            raise TypeError(
+                f"block {block.name!r} is a bb.CompiledBlock, which runs inside a Simulation only; "
+                "serve a bb.Block (the same bodies in the fast style run as one)"
+            )
         self.block = block
         inputs = block.input_widths
         unknown = [n for n in inputs if n not in PLANT_SIGNALS]

@@ -83,6 +83,8 @@ class CompiledBlock(Block):
     ``CompileError`` there, with numba's message and the block and callback.
     """
 
+    _bb_compiled = True  # what transport.serve checks (it runs Python callbacks, which these are not)
+
     def __init_subclass__(cls, **kwargs: Any) -> None:
         # A callback written without @staticmethod takes no self either.
         super().__init_subclass__(**kwargs)

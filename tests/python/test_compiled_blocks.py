@@ -289,3 +289,16 @@ def test_compiled_runs_release_the_gil_so_threads_run_concurrently() -> None:
     idle_cores = (os.cpu_count() or 1) - os.getloadavg()[0]
     if idle_cores >= 2.5:  # the main thread's ticking takes a core too
         assert both < 1.5 * one, f"two threads took {both:.3f} s, one run {one:.3f} s"
+
+
+def test_transport_serve_refuses_a_compiled_block_clearly() -> None:
+    from blockbridge import transport
+
+    block = compiled.CompiledLQR(compiled.TUTORIAL_K)
+    with (
+        transport.Server(udp_local_port=0) as server,
+        pytest.raises(
+            TypeError, match=r"'compiled_lqr' is a bb\.CompiledBlock, which runs inside a Simulation only"
+        ),
+    ):
+        server.serve(block, idle_timeout=0.01)
