@@ -2,7 +2,9 @@
 
 The same algorithm as the C++ ``bb.blocks.PID`` (parallel form, backward-Euler
 filtered derivative, forward-Euler integral, clamping anti-windup), so the two
-give the same trajectory to 1e-12 (tests/python/test_reference_controllers.py).
+give bit-identical trajectories (tests/python/test_reference_controllers.py).
+Written in the recommended fast style: ``u.phi`` reads the input as a Python
+float and ``y.force = value`` writes the output, with no numpy scalar made.
 
     python examples/python_pid.py
 """
@@ -32,38 +34,38 @@ class PythonPID(bb.Block):
         u_max: float = math.inf,
         setpoint: float = 0.0,
         sample_time: float | None = None,
-        measurement: str = "phi",
-        output: str = "force",
         name: str | None = None,
     ) -> None:
-        super().__init__(inputs={measurement: 1}, outputs={output: 1}, sample_time=sample_time, name=name)
+        super().__init__(inputs={"phi": 1}, outputs={"force": 1}, sample_time=sample_time, name=name)
         self.kp, self.ki, self.kd, self.n = kp, ki, kd, n
         self.u_min, self.u_max, self.setpoint = u_min, u_max, setpoint
-        self.measurement, self.output_port = measurement, output
 
     def initialize(self, ctx: bb.Context) -> None:
         self.ts = ctx.sample_period
+        # The products the C++ PID forms first (kd n, 1 + n Ts, ki Ts), made once: same bits, fewer steps.
+        self.kd_n, self.den, self.ki_ts = self.kd * self.n, 1.0 + self.n * self.ts, self.ki * self.ts
         self.integral = 0.0
         self.derivative = 0.0
         self.started = False
 
-    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
-        # .item() reads a Python float; conditionals instead of min/max: the
-        # body runs every step, and these are the cheap spellings.
-        e = self.setpoint - u[self.measurement].item()
+    def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
+        # u.phi is a float, y.force = stores one; conditionals instead of
+        # min/max: the body runs every step, and these are the cheap spellings.
+        e = self.setpoint - u.phi
         e_prev = self.previous_error if self.started else e
-        d = (self.derivative + self.kd * self.n * (e - e_prev)) / (1.0 + self.n * self.ts)
+        d = (self.derivative + self.kd_n * (e - e_prev)) / self.den
         v = self.kp * e + self.integral + d
-        y[self.output_port][0] = self.u_min if v < self.u_min else (self.u_max if v > self.u_max else v)
+        lo, hi = self.u_min, self.u_max
+        y.force = lo if v < lo else (hi if v > hi else v)
         self.e, self.d_now, self.v = e, d, v
 
-    def update(self, ctx: bb.Context, u: dict) -> None:
-        step = self.ki * self.ts * self.e
-        winding_up = (self.v > self.u_max and step > 0.0) or (self.v < self.u_min and step < 0.0)
-        if not winding_up:
+    def update(self, ctx: bb.Context, u: bb.Ports) -> None:
+        e, v = self.e, self.v
+        step = self.ki_ts * e
+        if not ((v > self.u_max and step > 0.0) or (v < self.u_min and step < 0.0)):  # clamping anti-windup
             self.integral += step
         self.derivative = self.d_now
-        self.previous_error = self.e
+        self.previous_error = e
         self.started = True
 
 

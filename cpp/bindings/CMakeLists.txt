@@ -5,13 +5,16 @@ find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(_core MODULE
   module.cpp
   arg_convert.cpp
+  non_finite.cpp
   bind_blocks.cpp
   bind_engine.cpp
   bind_errors.cpp
   bind_plant.cpp
   bind_transport.cpp
   bind_transport_bench.cpp
+  compiled_block.cpp
   numpy_views.cpp
+  port_access.cpp
   python_block.cpp
   run_claim.cpp
   run_guard.cpp)

@@ -64,7 +64,6 @@ class PythonBlock : public bb::Block {
   py::object callback(const char* name) const;
   void build_views(bb::Context& ctx, const bb::Inputs& u, const bb::Outputs& y);
   void call(const py::object& fn, PyObject* a, PyObject* b, PyObject* c, std::size_t nargs);
-  [[noreturn]] void report_non_finite(const bb::Context& ctx, std::size_t port, double value) const;
   // Ends the current ctx's validity (see PyContext).
   void expire_context();
 

@@ -24,6 +24,7 @@ from ._core import (
     NonFiniteSignalError,
     ParameterError,
     PortRef,
+    Ports,
     Sensor,
     SimulationBusyError,
     SimulationError,
@@ -31,6 +32,7 @@ from ._core import (
 )
 from .block import Block
 from .compare import Comparison, compare
+from .compiled import CompiledBlock, CompileError
 from .disturbances import force_step, impulse
 from .result import Result
 from .simulation import Simulation
@@ -45,6 +47,8 @@ __all__ = [
     "BlockError",
     "CartPole",
     "Comparison",
+    "CompileError",
+    "CompiledBlock",
     "Context",
     "ContextExpiredError",
     "DiagramError",
@@ -53,6 +57,7 @@ __all__ = [
     "NonFiniteSignalError",
     "ParameterError",
     "PortRef",
+    "Ports",
     "Result",
     "Sensor",
     "Simulation",
