@@ -153,7 +153,9 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
             note = f"LQR for Q=diag{tuple(c.q)}, R={c.r}: K={[round(v, 4) for v in k]}"
         return (lambda: _core.StateFeedback(k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER)), note
     if c.type == "none":
-        return (lambda: _core.Constant([0.0], name=CONTROLLER)), "no controller (zero force)"
+        # Zero gain on the state: the ports of a controller, a force of exactly 0.
+        zero = (lambda: _core.StateFeedback([0.0, 0.0, 0.0, 0.0], name=CONTROLLER))
+        return zero, "no controller (zero force)"
     base = Path(config.source).parent if config.source != "<default>" else None
     return (lambda: _python_controller(c.type, c.args, base)), f"Python block {c.type}"
 

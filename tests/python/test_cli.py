@@ -280,16 +280,30 @@ def test_compare_command_passes_the_sensors_and_reports_a_failed_run(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import blockbridge as bb
-    from blockbridge import design
 
     compare_module = sys.modules["blockbridge.compare"]
     real = compare_module.compare
     calls = []
 
+    class FailsOnTheNonlinearModel(bb.Block):
+        """A PD controller; the second one made (the nonlinear model's) raises at t = 1.465 s."""
+
+        made = 0
+
+        def __init__(self) -> None:
+            super().__init__(inputs={"phi": 1, "phi_dot": 1}, outputs={"force": 1})
+            FailsOnTheNonlinearModel.made += 1
+            self.fails = FailsOnTheNonlinearModel.made == 2
+
+        def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
+            if self.fails and ctx.t >= 1.465:
+                raise ValueError(f"controller bug at t = {ctx.t:.3f} s")
+            y["force"][0] = -100.0 * u["phi"].item() - 20.0 * u["phi_dot"].item()
+
     def failing_case(*args: object, **options: object) -> object:
-        # Records what the command asked for, and answers with the issue-10.4 case (nonlinear run fails).
+        # Records what the command asked for, and answers with an issue-10.4 case (nonlinear run fails).
         calls.append(options)
-        return real(lambda: design.lqr().block(), None, [bb.impulse(1.0, 0.2)], duration=2.0)
+        return real(FailsOnTheNonlinearModel, None, [bb.impulse(1.0, 0.05)], duration=2.0)
 
     monkeypatch.setattr(compare_module, "compare", failing_case)
     path = tmp_path / "noisy.toml"
@@ -300,8 +314,8 @@ def test_compare_command_passes_the_sensors_and_reports_a_failed_run(
     (options,) = calls
     assert options["sensors"]["phi"].noise_std == 0.002  # the config's sensor noise reaches the plants
     captured = capsys.readouterr()
-    assert "the nonlinear run failed at t = 1.465 s, kept up to there: " in captured.err
-    assert "input 'force' is -nan at t = 1.466 s" in captured.err
+    assert "the nonlinear run failed at t = 1.464 s, kept up to there: " in captured.err  # last full step
+    assert "controller bug at t = 1.465 s" in captured.err
     assert "max |phi_linear - phi_ode|" in captured.out  # the runs that succeeded are still compared
     assert (tmp_path / "compare.png").stat().st_size > 0
 
@@ -483,3 +497,16 @@ def test_a_controller_file_is_found_beside_its_config(tmp_path: Path) -> None:
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr
     assert "Python block ../controllers/ctrl.py:Pd" in stdout
+
+
+def test_no_controller_lets_the_pendulum_fall_with_zero_force(tmp_path: Path) -> None:
+    # type = "none" with the default wiring: zero force, so the pendulum falls from phi0 to the limit.
+    path = tmp_path / "none.toml"
+    path.write_text("[run]\nduration = 3.0\n[controller]\ntype = 'none'\n")
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == cli.EXIT_STOPPED
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop"] == "stop condition" and "phi limit" in summary["reason"], summary
+    data = np.genfromtxt(out / "log.csv", delimiter=",", names=True)
+    assert np.all(data["force"] == 0.0)
+    assert abs(data["phi"][-1]) > 1.5

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import matplotlib
 import matplotlib.pyplot as plt
 import pytest
@@ -60,21 +62,28 @@ def test_compare_is_reachable_as_design_compare() -> None:
 
 
 def test_one_failed_run_keeps_the_others_and_is_marked_with_its_error() -> None:
-    # Issue 10.4: the nonlinear model diverges (NaN force at t = 1.466 s) under
-    # this LQR; the linear model and the ODE plant complete, and are kept.
-    c = bb.compare(lambda: design.lqr().block(), None, [bb.impulse(1.0, 0.2)], duration=2.0)
+    # Issue 10.4: one run fails while running (here the nonlinear model's: its
+    # controller, the second one made, raises at t = 1.2 s); the linear model
+    # and the ODE plant complete, and all three are kept.
+    made: list[bb.Block] = []
+
+    def factory() -> bb.Block:
+        made.append(Exploding(at=1.2) if len(made) == 1 else Exploding(at=math.inf))
+        return made[-1]
+
+    c = bb.compare(factory, None, [bb.impulse(1.0, 0.05)], duration=2.0, phi0=0.05)
     assert c.failed == ["nonlinear"]
-    assert isinstance(c.errors["nonlinear"], bb.NonFiniteSignalError)
+    assert isinstance(c.errors["nonlinear"], ValueError)
     assert c["linear"].completed and c["ode"].completed and len(c["ode"].t) == 2001
     partial = c["nonlinear"]  # the log up to the failure, marked as an error
-    assert partial.stop == "error" and "nan" in str(c.errors["nonlinear"]), partial
-    assert 1000 < len(partial.t) < 2001 and abs(partial.t[-1] - 1.465) < 2e-3
+    assert partial.stop == "error" and "controller bug at t = 1.201" in str(c.errors["nonlinear"]), partial
+    assert len(partial.t) == 1201 and abs(partial.t[-1] - 1.2) < 1e-9
 
     fig = c.plot()
     labels = [text.get_text() for text in fig.axes[0].get_legend().get_texts()]
     assert "linear model" in labels and "ODE plant" in labels
     assert any(
-        label.startswith("nonlinear model (failed at t = 1.47 s: NonFiniteSignalError") for label in labels
+        label.startswith("nonlinear model (failed at t = 1.2 s: ValueError") for label in labels
     ), labels
     # Where it failed is drawn on every axis, and the y range follows the runs that completed.
     for ax in fig.axes:
@@ -93,15 +102,16 @@ def test_a_diagram_that_cannot_run_still_raises() -> None:
 
 
 class Exploding(bb.Block):
-    """Balances like a PD controller until t = 0.1 s, then raises: every plant's run fails."""
+    """Balances like a PD controller until t > `at`, then raises."""
 
-    def __init__(self) -> None:
+    def __init__(self, at: float = 0.1) -> None:
         super().__init__(inputs={"phi": 1, "phi_dot": 1}, outputs={"force": 1})
+        self.at = at
 
     def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
-        if ctx.t > 0.1:
-            raise ValueError("controller bug")
-        y["force"][0] = 100.0 * u["phi"].item() + 20.0 * u["phi_dot"].item()
+        if ctx.t > self.at:
+            raise ValueError(f"controller bug at t = {ctx.t:.3f}")
+        y["force"][0] = -100.0 * u["phi"].item() - 20.0 * u["phi_dot"].item()
 
 
 def test_when_every_run_fails_the_first_error_is_raised() -> None:

@@ -24,7 +24,7 @@ STATES = ("x", "x_dot", "phi", "phi_dot")
 
 def pid_loop(controller: Any, sample_time_lpf: float | None = 20.0) -> bb.Result:
     plant = bb.CartPole(
-        phi0=0.1, force_limit=40.0, disturbances=[bb.impulse(1.0, 0.5), bb.impulse(3.0, -0.3, at="cart")]
+        phi0=0.1, force_limit=40.0, disturbances=[bb.impulse(1.0, 0.3), bb.impulse(3.0, -0.3, at="cart")]
     )
     sim = bb.Simulation(plant)
     sim.add(controller)
@@ -51,7 +51,8 @@ def assert_bit_identical(got: bb.Result, want: bb.Result) -> None:
 def test_compiled_pid_is_bit_identical_to_the_cpp_pid(sample_time: float | None) -> None:
     cpp = pid_loop(bb.blocks.PID(**PID_GAINS, sample_time=sample_time or 0.0))
     jit = pid_loop(compiled.CompiledPID(**PID_GAINS, sample_time=sample_time))
-    assert np.abs(cpp["force"]).max() == pytest.approx(30.0)  # the limits and anti-windup were exercised
+    # the limits and anti-windup were exercised (the low-pass after the PID comes within 1e-3 of them)
+    assert np.abs(cpp["force"]).max() == pytest.approx(30.0, abs=1e-3)
     assert_bit_identical(jit, cpp)
 
 

@@ -78,7 +78,7 @@ def test_bad_weights_are_named() -> None:
         bb.blocks.PID(kp=1.0, c=math.nan)
 
 
-def cascade_peak_force(c: float) -> float:
+def cascade_peak_force(c: float) -> tuple[float, bool]:
     """A position loop on x feeding the angle PID's setpoint (the case-study cascade's gains),
     after a cart impulse, with the derivative on the error (c = 1) or on the measurement (c = 0)."""
     plant = bb.CartPole(disturbances=[bb.impulse(0.5, 0.2, at="cart")])
@@ -90,13 +90,13 @@ def cascade_peak_force(c: float) -> float:
     sim.connect(plant.output("phi"), inner.input("phi"))
     sim.connect(inner.output("force"), plant.input("force"))
     result = sim.run(3.0, log=[inner.output("force")])
-    assert result.completed
-    return float(np.abs(result["angle.force"]).max())
+    return float(np.abs(result["angle.force"]).max()), result.completed
 
 
 def test_derivative_on_measurement_keeps_a_cascade_from_asking_spikes_of_force() -> None:
     # The outer loop's derivative of x makes phi_ref jump with the cart velocity; differentiated
     # again by the inner loop that asks kd n times the jump at once.
-    on_error, on_measurement = cascade_peak_force(1.0), cascade_peak_force(0.0)
-    assert on_measurement < 10.0
+    (on_error, kept_up), (on_measurement, balanced) = cascade_peak_force(1.0), cascade_peak_force(0.0)
+    assert balanced and on_measurement < 10.0
     assert on_error > 5 * on_measurement
+    assert not kept_up  # those spikes (thousands of N) throw the pendulum past its limit

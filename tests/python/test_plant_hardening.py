@@ -124,7 +124,9 @@ def test_a_udp_peer_replying_an_absurd_force_stops_the_run() -> None:
 
 # -- the config: kp = 1e300 and M = 1e308 used to abort `blockbridge run`
 def test_config_with_an_absurd_gain_stops_as_diverged() -> None:
-    run = case_study.run(case_config(controller={"type": "pid", "kp": 1e300, "ki": 0.0, "kd": 0.0}))
+    # Without the rig's force limit (which would clamp it), the absurd force reaches the plant.
+    absurd = {"type": "pid", "kp": 1e300, "ki": 0.0, "kd": 0.0}
+    run = case_study.run(case_config(controller=absurd, plant={"force_limit": math.inf}))
     assert run.result.stop == "stop condition"
     assert run.result.reason.startswith("diverged: |force| = "), run.result.reason
 
@@ -159,22 +161,21 @@ def test_every_entry_point_has_the_same_phi_limit(cartpole_sim: Path, tmp_path: 
 
 # -- the default substeps: integration error under 1e-3 rad over the case study
 def test_at_the_default_substeps_the_ode_plant_follows_the_exact_equations() -> None:
-    """The case study's closed loop (its tuned PID's gains, the 20 Hz low-pass, two 1 N*s tip
-    kicks) on the ODE plant at the defaults, against the nonlinear model by RK4 at 1 ms / 64."""
+    """The case study's closed loop (the rig's cascade, the 20 Hz low-pass, the tip taps) on the
+    ODE plant at the defaults, against the nonlinear model by RK4 at 1 ms / 64."""
     case = config.load()
-    gains = {"kp": 64.94, "ki": 365.2, "kd": 13.34, "n": case.controller.n}  # what the tuner gives here
-    kicks = [bb.impulse(d.time, d.value, at=d.at) for d in case.disturbances]
-    run = dict(duration=case.duration, dt=case.dt, lpf_hz=case.lpf_hz, phi0=case.plant["phi0"])
     params = models.CartPoleParams()
-    ode = bb.compare(lambda: bb.blocks.PID(**gains), params, kicks, plants=("ode",), **run)["ode"]
-    exact = bb.compare(
-        lambda: bb.blocks.PID(**gains), params, kicks, plants=("nonlinear",), substeps=64, **run
-    )
+    factory, _ = case_study.controller_factory(case, params)  # designed once
+    kicks = [bb.impulse(d.time, d.value, at=d.at) for d in case.disturbances]
+    limits = {k: case.plant[k] for k in ("force_limit", "track_limit", "phi0")}
+    run = dict(duration=case.duration, dt=case.dt, lpf_hz=case.lpf_hz, **limits)
+    ode = bb.compare(factory, params, kicks, plants=("ode",), **run)["ode"]
+    exact = bb.compare(factory, params, kicks, plants=("nonlinear",), substeps=64, **run)
     reference = exact["nonlinear"]
     assert ode.completed and reference.completed
-    assert np.abs(reference["phi"]).max() > 0.5  # the kicks really swing it
+    assert np.abs(reference["phi"]).max() > 0.2  # the taps really swing it
     error = np.abs(ode["phi"] - reference["phi"]).max()
-    assert error < 1e-3, error
-    # ... and one sub-step, the old default, is an order of magnitude off: the check can fail.
-    coarse = bb.compare(lambda: bb.blocks.PID(**gains), params, kicks, plants=("ode",), substeps=1, **run)
-    assert np.abs(coarse["ode"]["phi"] - reference["phi"]).max() > 1e-2
+    assert error < 1e-3 / 2, error  # with a margin
+    # ... and one sub-step, the old default, is past the bound: the check can fail.
+    coarse = bb.compare(factory, params, kicks, plants=("ode",), substeps=1, **run)
+    assert np.abs(coarse["ode"]["phi"] - reference["phi"]).max() > 1e-3

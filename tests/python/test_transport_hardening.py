@@ -193,7 +193,7 @@ def test_ctrl_c_stops_cartpole_sim_waiting_on_its_peer(cartpole_sim: Path, tmp_p
         thread.join()
     assert proc.returncode == 130, err
     assert exited - sent[0] < 0.5, f"cartpole_sim went on {exited - sent[0]:.3f} s after Ctrl-C"
-    assert f"interrupted after {HANG_AT} steps" in err, err
+    assert f"interrupted at t = {(HANG_AT - 1) * 1e-3:g} s" in err, err
     rows = np.loadtxt(csv, delimiter=",", skiprows=1)
     assert rows.shape == (HANG_AT, 6) and rows[-1, 0] == pytest.approx((HANG_AT - 1) * 1e-3)
 
@@ -252,13 +252,20 @@ def test_the_shm_plant_refuses_a_segment_that_is_not_private(how: str) -> None:
 # -- 10.5: the controller's sample time -------------------------------------------
 @pytest.mark.parametrize("mode", ["udp", "shm"])
 def test_the_plant_adopts_a_served_controllers_sample_time(mode: str) -> None:
-    reference = run_loop(pid_example.PythonPID(**GAINS, sample_time=0.01), duration=2.0)
+    def run_gently(controller: bb.Block | bb.NativeBlock) -> bb.Result:
+        # At 100 Hz this PID loses the pendulum after the usual 0.5 N*s kick: a smaller one.
+        sim = bb.Simulation(bb.CartPole(phi0=0.1, force_limit=40.0, disturbances=[bb.impulse(1.0, 0.2)]))
+        sim.close_loop(controller)
+        return sim.run(2.0)
+
+    reference = run_gently(pid_example.PythonPID(**GAINS, sample_time=0.01))
+    assert reference.completed
     name = shm_name("rate")
     where = ["--shm", name] if mode == "shm" else ["--udp-local", "0", "--framed"]
     try:
         with controller_process(where, served_pid(), {**GAINS, "sample_time": 0.01}) as (_, at):
             ctrl = external(mode, name if mode == "shm" else at, timeout_ms=5000)
-            result = run_loop(ctrl, duration=2.0)
+            result = run_gently(ctrl)
     finally:
         unlink_segment(name)
     assert_bit_identical(result, reference)

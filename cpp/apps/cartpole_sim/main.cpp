@@ -205,6 +205,9 @@ int main(int argc, char** argv) {
   try {
     config.external = bb::app::external_options(transport_flags);
     sim = std::make_unique<bb::app::SimRun>(config);
+  } catch (const bb::transport::BindError& e) {
+    std::cerr << "cartpole_sim: --udp-local: " << e.what() << "\n";
+    return kExitUsage;
   } catch (const CLI::ParseError& e) {
     std::cerr << "cartpole_sim: " << e.what() << "\n";
     return kExitUsage;

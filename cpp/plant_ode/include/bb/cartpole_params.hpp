@@ -65,10 +65,11 @@ struct CartPoleOptions {
   double dt = 1e-3;  // plant period: one physics advance per hit
   // Physics steps per plant step (ODE world steps; RK4 steps in the
   // nonlinear model). ODE's integrator is first order: over the case study
-  // (peak |phi| 0.68 rad) the ODE plant is 2.0e-2 rad off the exact
-  // equations at 1 and 7.7e-4 rad at 25, the least with a margin under
-  // 1e-3 rad, at ~23x the cost of a step (bench/bench_substeps.py, README).
-  int substeps = 25;
+  // (the rig's cascade and tip taps, peak |phi| 0.23 rad) the ODE plant is
+  // 1.65e-3 rad off the exact equations at 1 sub-step and 4.2e-4 rad at 4,
+  // the fewest with a margin (2.4x) under 1e-3 rad, at ~3.5x the cost of one
+  // (bench/bench_substeps.py, README).
+  int substeps = 4;
   double force_limit = std::numeric_limits<double>::infinity();  // |force| clamp
   double track_limit = std::numeric_limits<double>::infinity();  // stop when |x| exceeds
   // Stop when |phi| exceeds: pi/2, the pendulum has fallen to horizontal.
