@@ -154,8 +154,7 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
         return (lambda: _core.StateFeedback(k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER)), note
     if c.type == "none":
         # Zero gain on the state: the ports of a controller, a force of exactly 0.
-        zero = (lambda: _core.StateFeedback([0.0, 0.0, 0.0, 0.0], name=CONTROLLER))
-        return zero, "no controller (zero force)"
+        return (lambda: _core.StateFeedback([0.0] * 4, name=CONTROLLER)), "no controller (zero force)"
     base = Path(config.source).parent if config.source != "<default>" else None
     return (lambda: _python_controller(c.type, c.args, base)), f"Python block {c.type}"
 
