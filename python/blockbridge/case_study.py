@@ -216,6 +216,14 @@ def _cascade(
     return (lambda: d.blocks(u_min=-limit, u_max=limit, sample_time=c.sample_time)), note
 
 
+def _rms(values: np.ndarray) -> float:
+    """Root mean square, scaled first so that an absurd (diverging) force does not overflow."""
+    peak = float(np.abs(values).max()) if len(values) else 0.0
+    if peak == 0.0 or not math.isfinite(peak):
+        return peak
+    return peak * float(np.sqrt(np.mean((values / peak) ** 2)))
+
+
 def run(config: CaseConfig, *, progress: bool = False) -> CaseRun:
     sim, note = build(config)
     start = time.perf_counter()
@@ -282,7 +290,7 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
         "disturbances": recovery,
         "peak_abs_phi_rad": float(np.abs(phi).max()) if len(phi) else 0.0,
         "peak_abs_x_m": peak_x,
-        "rms_force_n": float(np.sqrt(np.mean(force**2))) if len(force) else 0.0,
+        "rms_force_n": _rms(force),
         "peak_abs_force_n": float(np.abs(force).max()) if len(force) else 0.0,
         "peak_abs_controller_force_n": peak_demand,
         "steps": result.steps,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import subprocess
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -126,7 +127,10 @@ def test_a_udp_peer_replying_an_absurd_force_stops_the_run() -> None:
 def test_config_with_an_absurd_gain_stops_as_diverged() -> None:
     # Without the rig's force limit (which would clamp it), the absurd force reaches the plant.
     absurd = {"type": "pid", "kp": 1e300, "ki": 0.0, "kd": 0.0}
-    run = case_study.run(case_config(controller=absurd, plant={"force_limit": math.inf}))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the summary of an absurd force must not overflow (RMS inf)
+        run = case_study.run(case_config(controller=absurd, plant={"force_limit": math.inf}))
+    assert math.isfinite(run.summary["rms_force_n"]) and run.summary["rms_force_n"] > 1e100
     assert run.result.stop == "stop condition"
     assert run.result.reason.startswith("diverged: |force| = "), run.result.reason
 
