@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import os
 import shutil
+import signal
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -12,6 +13,13 @@ from types import ModuleType
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+
+# A non-interactive shell starts background jobs with SIGINT ignored, and the
+# ignore is inherited through exec. The Ctrl-C tests (real signals, in this
+# process and in the programs it starts) need what a user at a terminal has:
+# Python's KeyboardInterrupt handler here, the default action in children.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session")
