@@ -123,6 +123,11 @@ class CompiledLQR(bb.CompiledBlock):
         y.force = -(k[0] * u.x + k[1] * u.x_dot + k[2] * u.phi + k[3] * u.phi_dot)
 
 
+# One ODE world step per 1 ms plant step, as each peer takes one mj_step /
+# stepSimulation per control step: the same work, and the floor is one dWorldStep.
+ONE_PHYSICS_STEP = 1
+
+
 # -- the loops: each returns (seconds, steps, final |phi|) for `episodes` episodes ------------
 Loop = Callable[[int], tuple[float, int, float]]
 
@@ -131,7 +136,7 @@ def blockbridge_loop(make_block: Callable[[], Any]) -> Loop:
     def run(episodes: int) -> tuple[float, int, float]:
         seconds, steps, phi = 0.0, 0, 0.0
         for _ in range(episodes):
-            plant = bb.CartPole(phi0=0.1)
+            plant = bb.CartPole(phi0=0.1, substeps=ONE_PHYSICS_STEP)
             sim = bb.Simulation(plant)
             sim.close_loop(make_block())
             start = time.perf_counter()
@@ -147,7 +152,7 @@ def blockbridge_loop(make_block: Callable[[], Any]) -> Loop:
 def bare_ode(episodes: int) -> tuple[float, int, float]:
     seconds, phi = 0.0, 0.0
     for _ in range(episodes):
-        plant = bb.CartPole(phi0=0.1)
+        plant = bb.CartPole(phi0=0.1, substeps=ONE_PHYSICS_STEP)
         seconds += _core._bench_bare_ode_steps(plant, STEPS)
         phi = abs(plant.state()[2])
     return seconds, STEPS * episodes, phi
