@@ -11,6 +11,7 @@ in machine load hits every loop alike):
 
 from __future__ import annotations
 
+import math
 import statistics
 import sys
 import time
@@ -34,13 +35,17 @@ class DoNothing(bb.Block):
         pass
 
 
-def closed_loop(controller: Callable[[], bb.Block | bb.NativeBlock]) -> Callable[[int], float]:
+def closed_loop(
+    controller: Callable[[], bb.Block | bb.NativeBlock], phi_limit: float = math.pi / 2
+) -> Callable[[int], float]:
     def run(steps: int) -> float:
-        sim = bb.Simulation(bb.CartPole(phi0=0.1, substeps=1))
+        sim = bb.Simulation(bb.CartPole(phi0=0.1, substeps=1, phi_limit=phi_limit))
         sim.close_loop(controller())
         start = time.perf_counter()
-        sim.run((steps - 1) * sim.dt, log=[])
-        return (time.perf_counter() - start) / steps * 1e9
+        result = sim.run((steps - 1) * sim.dt, log=[])
+        elapsed = time.perf_counter() - start
+        assert result.completed, result.reason  # every loop does all its steps
+        return elapsed / steps * 1e9
 
     return run
 
@@ -55,7 +60,8 @@ def main() -> None:
         "bare ODE cart-pole step (floor)": bare,
         "plant + C++ PID": closed_loop(lambda: bb.blocks.PID(kp=100.0, ki=20.0, kd=20.0)),
         "plant + Python PID block": closed_loop(lambda: PythonPID(kp=100.0, ki=20.0, kd=20.0)),
-        "plant + Python block doing nothing": closed_loop(DoNothing),
+        # With no force the pendulum falls and swings: no angle limit, so it runs every step.
+        "plant + Python block doing nothing": closed_loop(DoNothing, phi_limit=math.inf),
     }
     times: dict[str, list[float]] = {name: [] for name in loops}
     for _ in range(5):
