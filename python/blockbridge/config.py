@@ -18,7 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ._core import ParameterError
+from ._core import ParameterError, plant_defaults
 from .settling import SETTLE_BAND_RAD
 
 if sys.version_info >= (3, 11):
@@ -102,21 +102,8 @@ class CaseConfig:
     source: str = "<default>"
 
 
-PLANT_NUMBERS = (
-    "M",
-    "m",
-    "b",
-    "l",
-    "I",
-    "g",
-    "force_limit",
-    "track_limit",
-    "phi_limit",
-    "x0",
-    "x_dot0",
-    "phi0",
-    "phi_dot0",
-)
+# The plant's numeric keywords, from the plant itself (dt belongs to [run]).
+PLANT_NUMBERS = tuple(k for k, v in plant_defaults().items() if isinstance(v, float) and k != "dt")
 LOG_EVERY_MAX = 2**63 - 1  # an int64 in the engine
 SEED_MAX = 2**64 - 1  # the plant's seed is a uint64
 SUBSTEPS_MAX = 2**31 - 1  # an int in the plant

@@ -38,16 +38,14 @@ at the first request after half a second of silence.
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
 import json
 import signal
 import socket
 import sys
 from collections.abc import Callable, Mapping
-from pathlib import Path
 from typing import Any
 
+from . import block_reference
 from ._core import TransportError
 from ._serve import PLANT_SIGNALS, ServeContext, ServeStats, _Limits, _serve_shm, _serve_udp
 from ._shm import ShmEndpoint
@@ -212,22 +210,9 @@ def serve(
 
 
 def load_controller(spec: str, kwargs: Mapping[str, Any] | None = None) -> Block:
-    """'package.module:ClassName' or 'path/to/file.py:ClassName', called with ``kwargs``."""
-    target, sep, name = spec.rpartition(":")
-    if not sep or not target or not name:
-        raise ValueError(f"--controller {spec!r}: expected MODULE:CLASS or FILE.py:CLASS")
-    if target.endswith(".py"):
-        path = Path(target)
-        module_spec = importlib.util.spec_from_file_location(path.stem, path)
-        if module_spec is None or module_spec.loader is None:
-            raise ValueError(f"--controller {spec!r}: cannot load {path}")
-        module = importlib.util.module_from_spec(module_spec)
-        sys.modules[path.stem] = module
-        module_spec.loader.exec_module(module)
-    else:
-        module = importlib.import_module(target)
-    cls = getattr(module, name)
-    return cls(**dict(kwargs or {}))
+    """'package.module:ClassName' or 'path/to/file.py:ClassName' (the config's forms,
+    :mod:`blockbridge.block_reference`), called with ``kwargs``."""
+    return block_reference.load_class(spec)(**dict(kwargs or {}))  # type: ignore[no-any-return]
 
 
 def main(argv: list[str] | None = None) -> int:
