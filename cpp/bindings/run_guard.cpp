@@ -5,6 +5,7 @@
 #include <pybind11/pybind11.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -114,10 +115,15 @@ extern "C" void raise_interrupt_flag(int /*signal*/) {
 
 // Python's own C-level SIGINT handler, while ChainedSigint is installed.
 void (*g_python_sigint)(int) = nullptr;
+std::atomic<int> g_sigints_this_run{0};
+static_assert(std::atomic<int>::is_always_lock_free, "used from a signal handler");
 
 extern "C" void request_then_python(int signal) {
   bb::request_interrupt();
-  if (g_python_sigint != nullptr) g_python_sigint(signal);
+  // The first Ctrl-C ends the run after its step, so terminate then runs
+  // whole (a KeyboardInterrupt pending in Python would strike inside it); a
+  // second one is Python's at once, for a callback that never returns.
+  if (g_sigints_this_run.fetch_add(1) >= 1 && g_python_sigint != nullptr) g_python_sigint(signal);
 }
 
 bool python_handles_sigint_here() {
@@ -127,10 +133,11 @@ bool python_handles_sigint_here() {
   return main_thread && signal.attr("getsignal")(signal.attr("SIGINT")).is(signal.attr("default_int_handler"));
 }
 
-// For diagrams holding the GIL (Python blocks): Python keeps handling Ctrl-C
-// (its KeyboardInterrupt), and a C handler chained in front of it also
-// raises bb::request_interrupt(), so a transport block waiting on its peer
-// inside a C++ call (no bytecode runs there) gives up too.
+// For diagrams holding the GIL (Python blocks): a C handler in front of
+// Python's raises bb::request_interrupt(), so the engine stops after the
+// step and a transport block waiting on its peer inside a C++ call (no
+// bytecode runs there) gives up too; the run then raises KeyboardInterrupt.
+// A second Ctrl-C goes on to Python's handler.
 class ChainedSigint {
  public:
   ChainedSigint() {
@@ -141,6 +148,7 @@ class ChainedSigint {
       return;
     }
     g_python_sigint = current.sa_handler;
+    g_sigints_this_run.store(0);
     struct sigaction action = current;
     action.sa_handler = request_then_python;
     active_ = sigaction(SIGINT, &action, &saved_) == 0;
