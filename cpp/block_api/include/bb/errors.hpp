@@ -45,6 +45,13 @@ class NonFiniteSignalError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// A mechanism description (URDF) that cannot be simulated: names the file,
+// the link or joint, and why.
+class UrdfError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
 // Throws ParameterError unless value > 0 (and finite).
 void require_positive(const std::string& owner, const std::string& parameter, double value);
 // Throws ParameterError unless value >= 0 (and finite).

@@ -1,0 +1,95 @@
+// What every plant shares, whatever integrates its physics (ODE multibody,
+// model equations, a linear model): ports, the input check and clamp,
+// sensors, scheduled disturbances, stop conditions, state get/set. No ODE
+// here. A plant is a block with no direct feedthrough whose update()
+// advances the physics by one plant period.
+//
+// Ports: one output per state signal (width 1, after the sensor model), one
+// input per plant input (width 1; non-finite is a NonFiniteSignalError and
+// never applied; clamped to the input's limit), one probe
+// "<input>_applied" per input (what the step that follows applies). Stop
+// conditions, whatever the bounds first: "diverged" (a true state value
+// beyond divergence_bound or not finite, or an input beyond max_input(i);
+// the physics is never stepped again), then each StopBound in order.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "bb/block.hpp"
+#include "bb/plant/disturbance.hpp"
+#include "bb/plant/plant_signals.hpp"
+#include "bb/span.hpp"
+
+namespace bb {
+
+struct PlantShellOptions {
+  double dt = 1e-3;  // plant period: one physics advance per hit
+  int substeps = 1;  // physics steps per plant period
+  std::vector<double> initial;       // one per state signal; empty: all zero
+  std::vector<SensorModel> sensors;  // one per state signal; empty: exact
+  std::uint64_t seed = 0;            // sensor noise
+  std::vector<Disturbance> disturbances;
+  std::vector<StopBound> stops;
+  // Stop as "diverged" when a true state value exceeds it in magnitude or is
+  // not finite: far from any real run, far enough below overflow that the
+  // physics never meets a non-finite number.
+  double divergence_bound = 1e6;
+};
+
+class PlantShell : public Block {
+ public:
+  PlantShell(std::vector<PlantSignal> state, std::vector<PlantInput> inputs, PlantShellOptions opts,
+             std::string name);
+
+  void initialize(Context& ctx) override;
+  void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
+  void update(Context& ctx, const Inputs& u) override;
+
+  const std::vector<PlantSignal>& state_signals() const { return state_; }
+  const std::vector<PlantInput>& input_signals() const { return inputs_; }
+  std::size_t state_size() const { return state_.size(); }
+  std::size_t input_size() const { return inputs_.size(); }
+  const PlantShellOptions& shell_options() const { return options_; }
+  // Index of a state signal / input by name; ParameterError listing the
+  // names there are.
+  std::size_t state_index(const std::string& signal) const;
+  std::size_t input_index(const std::string& input) const;
+
+  // The true physics state in state_signals() order (no sensor model).
+  virtual void get_state(Span<double> x) const = 0;
+  // Sets it; a value not finite or beyond divergence_bound is a
+  // ParameterError naming the signal. A run starts from options.initial
+  // whatever was set here.
+  virtual void set_state(Span<const double> x) = 0;
+  // One plant period outside any diagram (tests, linearization, benchmarks):
+  // inputs applied as given, no clamp, sensors, disturbances or stops. An
+  // input not finite or beyond max_input(i) is a ParameterError.
+  void step(Span<const double> u);
+
+  // Resolves a disturbance's `at`: a link of the physics, or a place the
+  // plant names. Throws ParameterError naming `at` and listing what exists.
+  virtual Place resolve_place(const std::string& at) const = 0;
+  // The largest |input i| the physics takes: one plant step of it cannot
+  // throw the state past divergence_bound. Beyond it the run stops as
+  // "diverged" (never applied). Default: divergence_bound.
+  virtual double max_input(std::size_t i) const;
+
+ protected:
+  // One plant period with the (clamped, checked) inputs and the loads of
+  // the disturbances active in this step. Allocates nothing.
+  virtual void advance(const double* u, const Load* loads, std::size_t load_count) = 0;
+  // Checks the disturbances resolve (ParameterError otherwise); derived
+  // constructors call it once their physics exists, so a bad `at` fails at
+  // construction, not at the first run.
+  void check_disturbances() const;
+
+ private:
+  // ... (the implementation's: windows of active disturbances in plant
+  // steps, a preallocated Load buffer, the rng, the probe indices, the
+  // divergence flag)
+};
+
+}  // namespace bb
