@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <iterator>
 #include <optional>
 
 #include "bb/errors.hpp"
@@ -68,9 +69,55 @@ py::array_t<double> round_trips(const bt::ExternalController& b) {
   return out;
 }
 
-py::tuple request_tuple(const bt::Request& r) {
+py::tuple request_tuple(const bt::Request& r, std::size_t sensors) {
   return py::make_tuple(static_cast<int>(r.kind), r.flags, r.seq, r.step, r.t, r.period, r.dt,
-                        std::vector<double>(r.sensors.begin(), r.sensors.end()));
+                        std::vector<double>(r.sensors.begin(), r.sensors.begin() + static_cast<std::ptrdiff_t>(sensors)));
+}
+
+// The counts of a shape given from Python (the codec's own checks assume them in range).
+bt::Shape checked_shape(std::size_t sensors, std::size_t actuators) {
+  for (std::size_t n : {sensors, actuators}) {
+    if (n < 1 || n > bt::kMaxValues) {
+      throw bb::ParameterError("transport codec", "shape", static_cast<double>(n),
+                               "1 to " + std::to_string(bt::kMaxValues) + " values");
+    }
+  }
+  return bt::Shape{sensors, actuators};
+}
+
+py::list fields_list(const bt::wire::Field* begin, const bt::wire::Field* end) {
+  py::list out;
+  for (const bt::wire::Field* f = begin; f != end; ++f) out.append(py::make_tuple(f->name, f->offset, std::string(1, f->code)));
+  return out;
+}
+
+py::tuple names_tuple(const std::vector<std::string>& names) {
+  py::tuple t(names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) t[i] = py::str(names[i]);
+  return t;
+}
+
+std::vector<std::string> names_from(const py::object& names, const std::string& owner, const char* parameter) {
+  // A lone string would split into characters: refuse it.
+  if (py::isinstance<py::str>(names)) {
+    throw bb::ParameterError(owner, parameter,
+                             "must be a sequence of port names, e.g. (" + py::repr(names).cast<std::string>() +
+                                 ",), got the string " + py::repr(names).cast<std::string>());
+  }
+  std::vector<std::string> out;
+  try {
+    for (const py::handle item : py::iter(names)) {
+      if (!py::isinstance<py::str>(item)) throw py::cast_error();
+      out.push_back(item.cast<std::string>());
+    }
+  } catch (const py::error_already_set&) {
+    throw bb::ParameterError(owner, parameter,
+                             "must be a sequence of port names (str), got " + py::repr(names).cast<std::string>());
+  } catch (const py::cast_error&) {
+    throw bb::ParameterError(owner, parameter,
+                             "must be a sequence of port names (str), got " + py::repr(names).cast<std::string>());
+  }
+  return out;
 }
 
 template <class B>
@@ -79,6 +126,10 @@ void external_properties(py::class_<B, bt::ExternalController, std::shared_ptr<B
                           "What the link saw in the last run: requests, replies, timeouts, refused, late, "
                           "duplicate, out_of_order, unmatched (raw UDP), foreign, non_finite, malformed (and its classes).")
       .def_property_readonly("peer", &B::peer, "The link, in words (transport, peer, local end).")
+      .def_property_readonly("sensors", [](const B& b) { return names_tuple(b.options().sensors); },
+                             "The input ports, in the order their values are sent.")
+      .def_property_readonly("actuators", [](const B& b) { return names_tuple(b.options().actuators); },
+                             "The output ports, in the order their values are received.")
       .def_property_readonly("sample_period", &B::run_period,
                              "The period the last run asked the controller at, s: sample_time, or the "
                              "controller's own period adopted at the first reply (framed UDP, shm; 0 before).")
@@ -94,18 +145,23 @@ void bind_transport(py::module_& m) {
 
   py::class_<UdpController, bt::ExternalController, std::shared_ptr<UdpController>> udp(
       m, "UdpController",
-      "External controller over UDP: inputs x, x_dot, phi, phi_dot, output force. At each hit it sends the "
-      "inputs to `remote` and waits up to timeout_ms for the force. framed=False: Simulink-style raw "
-      "float64 payloads (32 bytes out, 8 back); framed=True: a header with magic, version, sequence number "
-      "and step time, so a reply is matched to its request. sample_time=None: framed, the controller's own "
-      "period (adopted at the first reply); raw, every base step. Given, a framed controller with another "
-      "period is an error.");
+      "External controller over UDP: one input per name in `sensors`, one output per name in `actuators` "
+      "(default the cart-pole's: inputs x, x_dot, phi, phi_dot, output force). At each hit it sends the "
+      "inputs to `remote` in that order and waits up to timeout_ms for the actuator values. framed=False: "
+      "Simulink-style raw float64 payloads (8 bytes per sensor out, 8 per actuator back); framed=True: a "
+      "header with magic, version, sequence number, step time and both counts, so a reply is matched to its "
+      "request and a controller of other counts is an error naming both. sample_time=None: framed, the "
+      "controller's own period (adopted at the first reply); raw, every base step. Given, a framed "
+      "controller with another period is an error.");
   udp.def(py::init([](const py::object& remote, int local_port, bool framed, double timeout_ms,
                       const std::string& on_timeout, std::optional<double> sample_time, const std::string& local_host,
                       double startup_timeout_ms, std::uint64_t max_missed, bool accept_any_port,
-                      std::size_t record_round_trips, const std::string& name) {
+                      std::size_t record_round_trips, const std::string& name, const py::object& sensors,
+                      const py::object& actuators) {
              bt::ExternalControllerOptions o;
              o.transport = bt::TransportKind::Udp;
+             o.sensors = names_from(sensors, "UdpController '" + name + "'", "sensors");
+             o.actuators = names_from(actuators, "UdpController '" + name + "'", "actuators");
              o.remote = remote_text(remote, "UdpController '" + name + "'");
              o.local = local_host + ":" + std::to_string(local_port);
              o.framed = framed;
@@ -117,20 +173,26 @@ void bind_transport(py::module_& m) {
            py::arg("remote"), py::arg("local_port") = 0, py::arg("framed") = true, py::arg("timeout_ms") = 1000.0,
            py::arg("on_timeout") = "abort", py::arg("sample_time") = py::none(), py::arg("local_host") = "127.0.0.1",
            py::arg("startup_timeout_ms") = 5000.0, py::arg("max_missed") = 0, py::arg("accept_any_port") = false,
-           py::arg("record_round_trips") = 0, py::arg("name") = "udp_controller")
+           py::arg("record_round_trips") = 0, py::arg("name") = "udp_controller", py::kw_only(),
+           py::arg("sensors") = names_tuple(bt::ExternalControllerOptions{}.sensors),
+           py::arg("actuators") = names_tuple(bt::ExternalControllerOptions{}.actuators))
       .def_property_readonly("local_port", &UdpController::local_port, "The bound local UDP port.");
   external_properties(udp);
 
   py::class_<ShmController, bt::ExternalController, std::shared_ptr<ShmController>> shm(
       m, "ShmController",
       "External controller over a POSIX shared-memory segment made by the controller (blockbridge.transport."
-      "serve(..., shm=segment)): sequence-counter handshake, spin then futex. Inputs x, x_dot, phi, phi_dot, "
-      "output force.");
+      "serve(..., shm=segment)): sequence-counter handshake, spin then futex. One input per name in "
+      "`sensors`, one output per name in `actuators` (default the cart-pole's: x, x_dot, phi, phi_dot -> "
+      "force); a segment made for other counts is refused, naming both.");
   shm.def(py::init([](const std::string& segment, double timeout_ms, const std::string& on_timeout,
                       std::optional<double> sample_time, double startup_timeout_ms, std::uint64_t max_missed,
-                      double spin_us, std::size_t record_round_trips, const std::string& name) {
+                      double spin_us, std::size_t record_round_trips, const std::string& name,
+                      const py::object& sensors, const py::object& actuators) {
              bt::ExternalControllerOptions o;
              o.transport = bt::TransportKind::Shm;
+             o.sensors = names_from(sensors, "ShmController '" + name + "'", "sensors");
+             o.actuators = names_from(actuators, "ShmController '" + name + "'", "actuators");
              o.shm_name = segment;
              o.spin = spin_us * 1e-6;
              common_options(o, timeout_ms, startup_timeout_ms, on_timeout, max_missed, sample_time,
@@ -139,7 +201,9 @@ void bind_transport(py::module_& m) {
            }),
            py::arg("segment"), py::arg("timeout_ms") = 1000.0, py::arg("on_timeout") = "abort",
            py::arg("sample_time") = py::none(), py::arg("startup_timeout_ms") = 5000.0, py::arg("max_missed") = 0,
-           py::arg("spin_us") = 50.0, py::arg("record_round_trips") = 0, py::arg("name") = "shm_controller")
+           py::arg("spin_us") = 50.0, py::arg("record_round_trips") = 0, py::arg("name") = "shm_controller",
+           py::kw_only(), py::arg("sensors") = names_tuple(bt::ExternalControllerOptions{}.sensors),
+           py::arg("actuators") = names_tuple(bt::ExternalControllerOptions{}.actuators))
       .def_property_readonly("segment", [](const ShmController& b) { return b.options().shm_name; },
                              "The segment name, '/name'.");
   external_properties(shm);
@@ -148,7 +212,7 @@ void bind_transport(py::module_& m) {
   m.def(
       "_transport_encode_request",
       [](int kind, int flags, std::uint64_t seq, std::int64_t step, double t, double period, double dt,
-         std::vector<double> sensors, bool framed) {
+         std::vector<double> sensors, bool framed, std::size_t actuators) {
         bt::Request r;
         r.kind = static_cast<bt::MessageKind>(kind);
         r.flags = static_cast<std::uint8_t>(flags);
@@ -157,44 +221,82 @@ void bind_transport(py::module_& m) {
         r.t = t;
         r.period = period;
         r.dt = dt;
-        for (std::size_t i = 0; i < bt::kSensorCount && i < sensors.size(); ++i) r.sensors[i] = sensors[i];
+        r.shape = checked_shape(sensors.size(), actuators);
+        std::copy(sensors.begin(), sensors.end(), r.sensors.begin());
         std::uint8_t buf[bt::kMaxDatagram];
         const std::size_t n = bt::encode_request(r, framed, buf);
         return py::bytes(reinterpret_cast<const char*>(buf), n);
       },
       py::arg("kind"), py::arg("flags"), py::arg("seq"), py::arg("step"), py::arg("t"), py::arg("period"),
-      py::arg("dt"), py::arg("sensors"), py::arg("framed"));
+      py::arg("dt"), py::arg("sensors"), py::arg("framed"), py::arg("actuators") = 1);
   m.def(
       "_transport_encode_reply",
-      [](int flags, std::uint64_t seq, double force, bool framed, double period) {
+      [](int flags, std::uint64_t seq, std::vector<double> actuators, bool framed, double period,
+         std::size_t sensors) {
+        bt::Reply r;
+        r.flags = static_cast<std::uint8_t>(flags);
+        r.seq = seq;
+        r.period = period;
+        r.shape = checked_shape(sensors, actuators.size());
+        std::copy(actuators.begin(), actuators.end(), r.actuators.begin());
         std::uint8_t buf[bt::kMaxDatagram];
-        const std::size_t n =
-            bt::encode_reply(bt::Reply{static_cast<std::uint8_t>(flags), seq, force, period}, framed, buf);
+        const std::size_t n = bt::encode_reply(r, framed, buf);
         return py::bytes(reinterpret_cast<const char*>(buf), n);
       },
-      py::arg("flags"), py::arg("seq"), py::arg("force"), py::arg("framed"), py::arg("period") = 0.0);
+      py::arg("flags"), py::arg("seq"), py::arg("actuators"), py::arg("framed"), py::arg("period") = 0.0,
+      py::arg("sensors") = 4);
   m.def(
       "_transport_decode_request",
-      [](const py::bytes& data, bool framed) {
+      [](const py::bytes& data, bool framed, std::size_t sensors, std::size_t actuators) {
         const std::string s = data;
+        const bt::Shape shape = checked_shape(sensors, actuators);
         bt::Request r;
         const bt::Decode d =
-            bt::decode_request(reinterpret_cast<const std::uint8_t*>(s.data()), s.size(), framed, r);
+            bt::decode_request(reinterpret_cast<const std::uint8_t*>(s.data()), s.size(), framed, shape, r);
         const bool decoded = d == bt::Decode::Ok || d == bt::Decode::NonFinite;
-        return py::make_tuple(bt::to_string(d), decoded ? py::object(request_tuple(r)) : py::object(py::none()));
+        const std::size_t n = r.kind == bt::MessageKind::Step ? sensors : 0;
+        return py::make_tuple(bt::to_string(d), decoded ? py::object(request_tuple(r, n))
+                                                        : py::object(py::none()));
       },
-      py::arg("data"), py::arg("framed"));
+      py::arg("data"), py::arg("framed"), py::arg("sensors") = 4, py::arg("actuators") = 1);
   m.def(
       "_transport_decode_reply",
-      [](const py::bytes& data, bool framed) {
+      [](const py::bytes& data, bool framed, std::size_t sensors, std::size_t actuators) {
         const std::string s = data;
+        const bt::Shape shape = checked_shape(sensors, actuators);
         bt::Reply r;
-        const bt::Decode d = bt::decode_reply(reinterpret_cast<const std::uint8_t*>(s.data()), s.size(), framed, r);
+        const bt::Decode d =
+            bt::decode_reply(reinterpret_cast<const std::uint8_t*>(s.data()), s.size(), framed, shape, r);
         const bool decoded = d == bt::Decode::Ok || d == bt::Decode::NonFinite;
-        return py::make_tuple(bt::to_string(d),
-                              decoded ? py::object(py::make_tuple(r.flags, r.seq, r.force, r.period)) : py::object(py::none()));
+        const std::vector<double> values(r.actuators.begin(),
+                                         r.actuators.begin() + static_cast<std::ptrdiff_t>(actuators));
+        return py::make_tuple(bt::to_string(d), decoded ? py::object(py::make_tuple(r.flags, r.seq, values, r.period))
+                                                        : py::object(py::none()));
       },
-      py::arg("data"), py::arg("framed"));
+      py::arg("data"), py::arg("framed"), py::arg("sensors") = 4, py::arg("actuators") = 1);
+  // The framed layout (codec.hpp), for blockbridge._wire to build its formats from.
+  m.def("_transport_wire_layout", [] {
+    py::dict d;
+    d["magic"] = bt::kMagic;
+    d["version"] = bt::kVersion;
+    d["max_values"] = bt::kMaxValues;
+    d["max_datagram"] = bt::kMaxDatagram;
+    d["header"] = fields_list(std::begin(bt::wire::kHeaderFields), std::end(bt::wire::kHeaderFields));
+    d["request"] = fields_list(std::begin(bt::wire::kRequestFields), std::end(bt::wire::kRequestFields));
+    d["reply"] = fields_list(std::begin(bt::wire::kReplyFields), std::end(bt::wire::kReplyFields));
+    d["sensors_at"] = bt::wire::kSensorsAt;
+    d["actuators_at"] = bt::wire::kActuatorsAt;
+    d["kinds"] = py::dict(py::arg("step") = static_cast<int>(bt::MessageKind::Step),
+                          py::arg("bye") = static_cast<int>(bt::MessageKind::Bye),
+                          py::arg("reply") = static_cast<int>(bt::MessageKind::Reply),
+                          py::arg("probe") = static_cast<int>(bt::MessageKind::Probe));
+    d["flags"] = py::dict(py::arg("first_hit") = bt::kFlagFirstHit, py::arg("stop_requested") = bt::kFlagStopRequested,
+                          py::arg("controller_failed") = bt::kFlagControllerFailed);
+    return d;
+  });
+  // The port names an ExternalController has when given none (the cart-pole's).
+  m.attr("_transport_default_sensors") = names_tuple(bt::ExternalControllerOptions{}.sensors);
+  m.attr("_transport_default_actuators") = names_tuple(bt::ExternalControllerOptions{}.actuators);
   m.def("_transport_shm_layout", [] {
     py::dict d;
 #define BB_OFFSET(field) d[#field] = offsetof(bt::ShmLayout, field)
@@ -204,6 +306,8 @@ void bind_transport(py::module_& m) {
     BB_OFFSET(state);
     BB_OFFSET(controller_pid);
     BB_OFFSET(plant_pid);
+    BB_OFFSET(sensor_count);
+    BB_OFFSET(actuator_count);
     BB_OFFSET(req_begin);
     BB_OFFSET(req_seq);
     BB_OFFSET(req_waiting);
@@ -213,16 +317,18 @@ void bind_transport(py::module_& m) {
     BB_OFFSET(t);
     BB_OFFSET(period);
     BB_OFFSET(dt);
-    BB_OFFSET(sensors);
     BB_OFFSET(rep_seq);
     BB_OFFSET(rep_waiting);
     BB_OFFSET(rep_flags);
-    BB_OFFSET(force);
     BB_OFFSET(rep_period);
+    BB_OFFSET(sensors);
+    BB_OFFSET(actuators);
 #undef BB_OFFSET
     d["sizeof"] = sizeof(bt::ShmLayout);
     d["magic_value"] = bt::kShmMagic;
     d["version_value"] = bt::kShmVersion;
+    d["state_ready"] = static_cast<std::uint32_t>(bt::kShmReady);
+    d["state_closed"] = static_cast<std::uint32_t>(bt::kShmClosed);
     return d;
   });
 

@@ -28,9 +28,9 @@ py::array_t<double> to_array(const std::vector<double>& v) {
 
 // The tutorials' LQR, u = -K x: a C++ controller at the far end.
 struct Lqr : bt::Controller {
-  double force(const bt::Request& r) override {
+  void compute(const bt::Request& r, double* force) override {
     constexpr double k[4] = {-70.7107, -37.8345, 105.5298, 20.9238};
-    return -(k[0] * r.sensors[0] + k[1] * r.sensors[1] + k[2] * r.sensors[2] + k[3] * r.sensors[3]);
+    force[0] = -(k[0] * r.sensors[0] + k[1] * r.sensors[1] + k[2] * r.sensors[2] + k[3] * r.sensors[3]);
   }
 };
 

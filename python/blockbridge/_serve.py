@@ -1,6 +1,7 @@
 """The request loops behind blockbridge.transport.serve: a bb.Block driven by
 a plant's requests over UDP (raw or framed) or shared memory, with the same
-call semantics as inside the engine."""
+call semantics as inside the engine, for any counts of sensor and actuator
+values (the server's port names say how many, and which is which)."""
 
 from __future__ import annotations
 
@@ -8,9 +9,10 @@ import contextlib
 import math
 import socket
 import struct
+import sys
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -21,8 +23,10 @@ from ._ports import PortMap
 from ._shm import ShmEndpoint
 from .block import Block
 
-PLANT_SIGNALS = ("x", "x_dot", "phi", "phi_dot")
-_HEAD = struct.Struct("<IHBBQqddd")  # the framed request without its sensors
+# The port names a server gives its values when told none: the cart-pole's
+# (the C++ ExternalController's defaults).
+PLANT_SIGNALS = _wire.DEFAULT_SENSORS
+ACTUATORS = _wire.DEFAULT_ACTUATORS
 RAW_NEW_RUN_GAP = 0.5  # s: raw UDP, a request after this much silence starts a new run
 # s: framed UDP, a run whose plant went silent this long without a bye (it
 # died) may be replaced by a first hit from another address. (The C++
@@ -59,7 +63,9 @@ class ServeStats:
     "idle" (no request for ``idle_timeout``) or "plant gone" (shm: the
     plant's process exited). ``dropped`` counts requests that were not
     answered, by class: "short", "long", "bad magic", "bad version",
-    "bad kind", "non-finite", "foreign" (another sender while a run is
+    "bad kind", "bad counts" (framed: a plant of other counts of values,
+    answered with this side's counts so that it fails naming both),
+    "non-finite", "foreign" (another sender while a run is
     live, a first hit included: a run is never taken over) and
     "stale" (a sequence number older than the last answered).
     """
@@ -81,10 +87,40 @@ def _callback(block: Block, name: str) -> Callable[..., Any] | None:
     return getattr(block, name)
 
 
-class _Served:
-    """A block driven by requests instead of the engine."""
+def port_names(names: Sequence[str] | None, default: tuple[str, ...], what: str) -> tuple[str, ...]:
+    """The names of a server's sensor or actuator values, checked: 1 to
+    MAX_VALUES distinct, non-empty strings (None: ``default``)."""
+    if names is None:
+        return default
+    if isinstance(names, str):
+        raise ValueError(f"{what} must be a sequence of port names, e.g. ({names!r},), not the string {names!r}")
+    out = tuple(names)
+    if not 1 <= len(out) <= _wire.MAX_VALUES:
+        raise ValueError(f"{what}: {len(out)} names given, expected 1 to {_wire.MAX_VALUES}")
+    for i, name in enumerate(out):
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"{what}: name {i} is {name!r}, expected a non-empty str")
+        if name in out[:i]:
+            raise ValueError(f"{what}: {name!r} is given twice")
+    return out
 
-    def __init__(self, block: Block, sensors: np.ndarray) -> None:
+
+class _Served:
+    """A block driven by requests instead of the engine.
+
+    ``sensors``: the array the request's values land in (one per name in
+    ``sensor_names``, in wire order); the block's inputs are those names.
+    Its outputs named in ``actuator_names`` go back, in that order (one
+    actuator: the block's only output will do as well).
+    """
+
+    def __init__(
+        self,
+        block: Block,
+        sensors: np.ndarray,
+        sensor_names: tuple[str, ...] = PLANT_SIGNALS,
+        actuator_names: tuple[str, ...] = ACTUATORS,
+    ) -> None:
         if not isinstance(block, Block) or not hasattr(block, "_inputs"):
             raise TypeError(
                 f"serve takes a bb.Block (that called super().__init__), got {type(block).__name__}"
@@ -95,26 +131,32 @@ class _Served:
                 "serve a bb.Block (the same bodies in the fast style run as one)"
             )
         self.block = block
+        self.shape = (len(sensor_names), len(actuator_names))
         inputs = block.input_widths
-        unknown = [n for n in inputs if n not in PLANT_SIGNALS]
+        unknown = [n for n in inputs if n not in sensor_names]
         if unknown:
             raise ValueError(
-                f"block {block.name!r}: inputs {unknown} are not plant signals {list(PLANT_SIGNALS)}"
+                f"block {block.name!r}: inputs {unknown} are not among the served sensors "
+                f"{list(sensor_names)} (give the plant's names: sensors=... or --sensors)"
             )
         wide = [n for n, w in inputs.items() if w != 1]
         if wide:
             raise ValueError(f"block {block.name!r}: inputs {wide} must have width 1")
         outputs = block.output_widths
-        if "force" in outputs:
-            force_port = "force"
-        elif len(outputs) == 1:
-            force_port = next(iter(outputs))
+        if len(actuator_names) == 1 and actuator_names[0] not in outputs and len(outputs) == 1:
+            ports = [next(iter(outputs))]  # one value back: the block's only output
         else:
-            raise ValueError(
-                f"block {block.name!r}: needs an output 'force' (or exactly one output), has {list(outputs)}"
-            )
-        if outputs[force_port] != 1:
-            raise ValueError(f"block {block.name!r}: output {force_port!r} must have width 1")
+            missing = [n for n in actuator_names if n not in outputs]
+            if missing:
+                one = " (or exactly one output)" if len(actuator_names) == 1 else ""
+                raise ValueError(
+                    f"block {block.name!r}: needs outputs {list(actuator_names)}{one} for the served "
+                    f"actuators, has {list(outputs)} (give the plant's names: actuators=... or --actuators)"
+                )
+            ports = list(actuator_names)
+        narrow = [n for n in ports if outputs[n] != 1]
+        if narrow:
+            raise ValueError(f"block {block.name!r}: outputs {narrow} must have width 1")
         if block._offset != 0.0:
             raise ValueError(
                 f"block {block.name!r}: sample_time offset {block._offset} cannot be served: the plant "
@@ -124,14 +166,15 @@ class _Served:
         self.own_period = float(block._period)
         views = {}
         for name in inputs:
-            i = PLANT_SIGNALS.index(name)
+            i = sensor_names.index(name)
             view = sensors[i : i + 1]
             view.flags.writeable = False
             views[name] = view
         self.y_arrays = {name: np.zeros(width) for name, width in outputs.items()}
         self.u = PortMap(views)
         self.y = PortMap(self.y_arrays)
-        self.force = self.y_arrays[force_port]
+        self._sent = [self.y_arrays[name] for name in ports]
+        self.values = np.zeros(len(ports))  # the reply's values, gathered after outputs()
         self.ctx = ServeContext()
         self._initialize = _callback(block, "initialize")
         self._outputs = _callback(block, "outputs")
@@ -158,10 +201,13 @@ class _Served:
         if self._initialize is not None:
             self._initialize(ctx)
 
-    def outputs(self) -> float:
+    def outputs(self) -> np.ndarray:
         if self._outputs is not None:
             self._outputs(self.ctx, self.u, self.y)
-        return float(self.force[0])
+        values = self.values
+        for i, array in enumerate(self._sent):
+            values[i] = array[0]
+        return values
 
     def update(self) -> None:
         if self._update is not None:
@@ -205,7 +251,7 @@ def _outputs(
     period: float,
     dt: float,
     notify: Callable[[], object] | None,
-) -> float:
+) -> np.ndarray:
     """One hit's outputs (beginning a run first when `starts`); if a callback
     raises, `notify` tells the plant and the run ends."""
     try:
@@ -233,15 +279,23 @@ def _serve_udp(
     framed: bool,
     reply_to: tuple[str, int] | None,
     block: Block,
+    names: tuple[tuple[str, ...], tuple[str, ...]],
     limits: _Limits,
     stats: ServeStats,
 ) -> None:
+    sensor_names, actuator_names = names
+    shape = (len(sensor_names), len(actuator_names))
+    n_sensors, n_actuators = shape
     buf = bytearray(_wire.MAX_DATAGRAM * 4)
-    sensors = np.frombuffer(buf, dtype="<f8", count=4, offset=48 if framed else 0)
-    served = _Served(block, sensors)
-    expected = _wire.FRAMED_REQUEST_SIZE if framed else _wire.RAW_REQUEST_SIZE
-    other_size = _wire.RAW_REQUEST_SIZE if framed else _wire.FRAMED_REQUEST_SIZE
-    hinted = warned_foreign = False
+    values_at = _wire.SENSORS_AT if framed else 0
+    sensors = np.frombuffer(buf, dtype="<f8", count=n_sensors, offset=values_at)
+    # The same bytes as Python floats, for a fast finite check (native order is the wire's little-endian).
+    little = sys.byteorder == "little"
+    sensor_floats = memoryview(buf)[values_at : values_at + 8 * n_sensors].cast("d")
+    served = _Served(block, sensors, sensor_names, actuator_names)
+    expected = _wire.request_size(shape, framed)
+    other_size = _wire.request_size(shape, not framed)  # a plant in the other mode
+    hinted = warned_foreign = warned_counts = False
     sock.settimeout(None)
     # Waits are cut into slices so a Ctrl-C delivered to another thread is
     # seen (Python runs its handler, KeyboardInterrupt) within _POLL.
@@ -249,15 +303,34 @@ def _serve_udp(
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", int(poll), int(poll % 1 * 1e6)))
     session_silence = SESSION_SILENCE if framed else RAW_NEW_RUN_GAP
     recv, send = sock.recvfrom_into, sock.sendto
-    head, isfinite, magic, version = _HEAD.unpack_from, math.isfinite, _wire.MAGIC, _wire.VERSION
-    encode_reply = _wire.encode_reply
+    header, head = _wire.HEADER.unpack_from, _wire.REQUEST_HEAD.unpack_from
+    isfinite, magic, version = math.isfinite, _wire.MAGIC, _wire.VERSION
+    header_size, control_size = _wire.HEADER_SIZE, _wire.SENSORS_AT
+    own_period = served.own_period
+    if framed:
+        reply = _wire.reply_struct(n_actuators)
+        reply_head = (magic, version, _wire.KIND_REPLY)
+        zeros = (0.0,) * n_actuators
+
+        def encode_reply(flags: int, seq: int, values: Any) -> bytes:
+            return reply.pack(*reply_head, flags, seq, n_sensors, n_actuators, 0, own_period, *values)
+    else:
+        raw_reply = _wire.raw_struct(n_actuators)
+
+        def encode_reply(flags: int, seq: int, values: Any) -> bytes:
+            return raw_reply.pack(*values)
+
     plant: Any = None
     last_seq = -1
 
-    own_period = served.own_period
-
     def tell_failed() -> None:  # reads this iteration's seq and sender
-        send(encode_reply(_wire.FLAG_CONTROLLER_FAILED, seq, 0.0, True, own_period), reply_to or sender)
+        send(encode_reply(_wire.FLAG_CONTROLLER_FAILED, seq, zeros), reply_to or sender)
+
+    def warn_once(message: str) -> None:
+        nonlocal hinted
+        if not hinted:
+            hinted = True
+            warnings.warn(message, RuntimeWarning, stacklevel=4)
 
     last_reply = b""
     raw_step = 0
@@ -274,39 +347,59 @@ def _serve_udp(
                 continue
             except ConnectionRefusedError:  # an ICMP error for an earlier reply: the plant is gone
                 continue
-            if n != expected:
-                stats.drop(_wire.SHORT if n < expected else _wire.LONG)
-                if n == other_size and not hinted:
-                    hinted = True
-                    mode = "framed" if framed else "raw"
-                    warnings.warn(
-                        f"serve ({mode}) got {n}-byte datagrams: is the plant in the other mode?",
-                        RuntimeWarning,
-                        stacklevel=3,
-                    )
-                continue
             if framed:
-                m, v, kind, flags, seq, step, t, period, dt = head(buf)
+                # The C++ decoder's order: another version, a whole header,
+                # magic, kind, counts, then the size for the kind.
+                their_version = _wire.peer_version(buf, n)
+                if their_version not in (0, version):
+                    stats.drop(_wire.BAD_VERSION)
+                    warn_once(
+                        f"serve got protocol version {their_version} requests (this is version {version}): "
+                        "update blockbridge at both ends"
+                    )
+                    continue
+                if n < header_size:
+                    stats.drop(_wire.SHORT)
+                    continue
+                m, _, kind, flags, seq, their_n, their_m, _ = header(buf)
                 if m != magic:
                     stats.drop(_wire.BAD_MAGIC)
-                    continue
-                if v != version:
-                    stats.drop(_wire.BAD_VERSION)
-                    if not hinted:
-                        hinted = True
-                        warnings.warn(
-                            f"serve got protocol version {v} requests (this is version {version}): "
-                            "update blockbridge at both ends",
-                            RuntimeWarning,
-                            stacklevel=3,
-                        )
+                    if n == other_size:
+                        warn_once(f"serve (framed) got {n}-byte datagrams: is the plant in the other mode?")
                     continue
                 if kind != _wire.KIND_STEP and kind != _wire.KIND_BYE:
                     if kind != _wire.KIND_PROBE:
                         stats.drop(_wire.BAD_KIND)
                     continue  # a probe only checks that this port is open
+                if kind == _wire.KIND_STEP and (their_n != n_sensors or their_m != n_actuators):
+                    stats.drop(_wire.BAD_COUNTS)
+                    if not served.running or sender == plant:
+                        # Tell the plant this side's counts: it fails naming both.
+                        send(encode_reply(0, seq, zeros), reply_to or sender)
+                    if not warned_counts:
+                        warned_counts = True
+                        warnings.warn(
+                            f"serve: a plant at {sender[0]}:{sender[1]} exchanges "
+                            f"{_wire.describe((their_n, their_m))}; this server is set up for "
+                            f"{_wire.describe(shape)} (sensors={list(sensor_names)}, "
+                            f"actuators={list(actuator_names)})",
+                            RuntimeWarning,
+                            stacklevel=3,
+                        )
+                    continue
+                size = expected if kind == _wire.KIND_STEP else control_size
+                if n != size:
+                    stats.drop(_wire.SHORT if n < size else _wire.LONG)
+                    continue
+                *_, step, t, period, dt = head(buf)
                 first = flags & _wire.FLAG_FIRST_HIT
+                finite = isfinite(t) and isfinite(period) and isfinite(dt)
             else:
+                if n != expected:
+                    stats.drop(_wire.SHORT if n < expected else _wire.LONG)
+                    if n == other_size:
+                        warn_once(f"serve (raw) got {n}-byte datagrams: is the plant in the other mode?")
+                    continue
                 # No header, no run boundaries: a request after a silence of
                 # RAW_NEW_RUN_GAP (the plant finished a run) starts a new one.
                 first = not served.running or time.monotonic() - idle_since >= RAW_NEW_RUN_GAP
@@ -319,12 +412,13 @@ def _serve_udp(
                     limits.raw_period,
                     limits.raw_period,
                 )
-            if not (
-                isfinite(sensors[0])
-                and isfinite(sensors[1])
-                and isfinite(sensors[2])
-                and isfinite(sensors[3])
-            ) or (framed and not (isfinite(t) and isfinite(period) and isfinite(dt))):
+                finite = True
+            if kind == _wire.KIND_STEP and not (
+                finite and (all(map(isfinite, sensor_floats)) if little else bool(np.isfinite(sensors).all()))
+            ):
+                stats.drop(_wire.NON_FINITE)
+                continue
+            if kind == _wire.KIND_BYE and not finite:
                 stats.drop(_wire.NON_FINITE)
                 continue
             if served.running and sender != plant and time.monotonic() - idle_since < session_silence:
@@ -365,8 +459,8 @@ def _serve_udp(
                 stats.runs += 1
             if framed:
                 period = served.period_for(period, dt)
-            force = _outputs(served, starts, t, step, period, dt, tell_failed if framed else None)
-            last_reply = encode_reply(served.reply_flags(), seq, force, framed, own_period)
+            values = _outputs(served, starts, t, step, period, dt, tell_failed if framed else None)
+            last_reply = encode_reply(served.reply_flags(), seq, values)
             send(last_reply, reply_to or sender)
             last_seq = seq
             raw_step += 1
@@ -379,14 +473,20 @@ def _serve_udp(
         served.end()
 
 
-def _serve_shm(ep: ShmEndpoint, block: Block, limits: _Limits, stats: ServeStats) -> None:
-    served = _Served(block, ep.copy)
+def _serve_shm(
+    ep: ShmEndpoint,
+    block: Block,
+    names: tuple[tuple[str, ...], tuple[str, ...]],
+    limits: _Limits,
+    stats: ServeStats,
+) -> None:
+    served = _Served(block, ep.copy, *names)
     byes = 0
     clock = time.perf_counter
     forever = math.inf
 
     def tell_failed() -> None:  # reads this iteration's slot n
-        ep.reply(n, _wire.FLAG_CONTROLLER_FAILED, 0.0, served.own_period)
+        ep.reply(n, _wire.FLAG_CONTROLLER_FAILED, None, served.own_period)
 
     try:
         while True:
@@ -412,8 +512,8 @@ def _serve_shm(ep: ShmEndpoint, block: Block, limits: _Limits, stats: ServeStats
                 served.end()
                 stats.runs += 1
             period = served.period_for(period, dt)
-            force = _outputs(served, bool(starts), t, step, period, dt, tell_failed)
-            ep.reply(n, served.reply_flags(), force, served.own_period)
+            values = _outputs(served, bool(starts), t, step, period, dt, tell_failed)
+            ep.reply(n, served.reply_flags(), values, served.own_period)
             _update(served)
             stats.requests += 1
             if limits.steps is not None and stats.requests >= limits.steps:

@@ -1,12 +1,15 @@
 """The controller's end of the shared-memory channel, in Python.
 
-The same 256-byte segment and sequence protocol as the C++ channel
-(cpp/transport/include/bb/transport/shm_channel.hpp documents both): this
-side creates ``/dev/shm/NAME`` (what ``shm_open("/NAME")`` opens on Linux),
-waits for ``req_seq`` to change (spinning, then sleeping on a futex through
-``syscall(SYS_futex)`` via ctypes), copies the request and checks
-``req_begin`` (a seqlock), then writes the force and ``rep_seq`` and wakes
-the plant if it sleeps.
+The same segment and sequence protocol as the C++ channel
+(cpp/transport/include/bb/transport/shm_channel.hpp documents both; the
+offsets, size, magic and version come from the C++ struct through
+``_core._transport_shm_layout()``): this side creates ``/dev/shm/NAME``
+(what ``shm_open("/NAME")`` opens on Linux) for its counts of sensor and
+actuator values, waits for ``req_seq`` to change (spinning, then sleeping
+on a futex through ``syscall(SYS_futex)`` via ctypes), copies the request
+and checks ``req_begin`` (a seqlock), then writes the actuator values and
+``rep_seq`` and wakes the plant if it sleeps. A plant of other counts
+refuses the segment, naming both.
 
 Words are read and written through typed memoryviews (one aligned load or
 store each); ordering relies on x86-64's total store order, plus a locked
@@ -21,42 +24,28 @@ import ctypes
 import mmap
 import os
 import platform
+import sys
 import threading
 import time
 
 import numpy as np
 
-SIZE = 256
-SHM_MAGIC = 0x31534242  # "BBS1"
-SHM_VERSION = 2  # 1 had no rep_period
-STATE_READY, STATE_CLOSED = 1, 2
+from . import _core
+from ._wire import DEFAULT_SHAPE, check_shape
+
+_CPP = _core._transport_shm_layout()
+SIZE: int = _CPP["sizeof"]
+SHM_MAGIC: int = _CPP["magic_value"]  # "BBS1"
+SHM_VERSION: int = _CPP["version_value"]
+STATE_READY: int = _CPP["state_ready"]
+STATE_CLOSED: int = _CPP["state_closed"]
 KIND_BYE = 2
 
-# Byte offsets (checked against the C++ struct in the tests).
-LAYOUT = {
-    "magic": 0,
-    "version": 4,
-    "size": 8,
-    "state": 12,
-    "controller_pid": 16,
-    "plant_pid": 20,
-    "req_begin": 64,
-    "req_seq": 68,
-    "req_waiting": 72,
-    "req_kind": 76,
-    "req_flags": 80,
-    "step": 88,
-    "t": 96,
-    "period": 104,
-    "dt": 112,
-    "sensors": 120,
-    "rep_seq": 192,
-    "rep_waiting": 196,
-    "rep_flags": 200,
-    "force": 208,
-    "rep_period": 216,
+# Byte offsets of the fields, the C++ struct's.
+LAYOUT: dict[str, int] = {
+    k: v for k, v in _CPP.items() if k not in ("sizeof", "magic_value", "version_value", "state_ready", "state_closed")
 }
-_WIDE = ("step", "t", "period", "dt", "sensors", "force", "rep_period")
+_WIDE = ("step", "t", "period", "dt", "sensors", "actuators", "rep_period")
 _U32 = {k: v // 4 for k, v in LAYOUT.items() if k not in _WIDE}
 _SLICE = 0.002  # s: a sleep is cut into slices to look at the plant between them
 _PAUSE_SPIN = 5e-6  # s of plain spinning before yielding between looks
@@ -101,7 +90,8 @@ class ShmEndpoint:
 
     TIMEOUT, PLANT_GONE, REQUEST = "timeout", "plant gone", "request"
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, shape: tuple[int, int] = DEFAULT_SHAPE) -> None:
+        self.shape = check_shape(shape)
         machine = platform.machine()
         if machine not in _SYS_FUTEX:
             raise OSError(f"blockbridge's Python shared-memory peer needs x86-64 (this is {machine})")
@@ -117,8 +107,10 @@ class ShmEndpoint:
         self._i32 = memoryview(self._mm).cast("i")
         self._f64 = memoryview(self._mm).cast("d")
         self._i64 = memoryview(self._mm).cast("q")
-        self.sensors = np.frombuffer(self._mm, dtype=np.float64, count=4, offset=LAYOUT["sensors"])
-        self.copy = np.zeros(4)  # the sensors of the last request, copied out of the segment
+        n, m = self.shape
+        self.sensors = np.frombuffer(self._mm, dtype=np.float64, count=n, offset=LAYOUT["sensors"])
+        self.actuators = np.frombuffer(self._mm, dtype=np.float64, count=m, offset=LAYOUT["actuators"])
+        self.copy = np.zeros(n)  # the sensors of the last request, copied out of the segment
         self.head: tuple[int, int, int, float, float, float] = (0, 0, 0, 0.0, 0.0, 0.0)
         self._libc = ctypes.CDLL(None, use_errno=True)
         self._syscall = self._libc.syscall
@@ -133,6 +125,7 @@ class ShmEndpoint:
         u[_U32["version"]] = SHM_VERSION
         u[_U32["size"]] = SIZE
         self._i32[_U32["controller_pid"]] = os.getpid()
+        u[_U32["sensor_count"]], u[_U32["actuator_count"]] = n, m
         self._last = u[_U32["req_seq"]]
         u[_U32["state"]] = STATE_READY  # last: the plant may attach from here on
         self._closed = False
@@ -147,9 +140,10 @@ class ShmEndpoint:
         # file that is not a blockbridge segment, is left alone.
         with open(self.path, "rb") as f:
             head = f.read(24)
-        if len(head) >= 24 and int.from_bytes(head[0:4], "little") == SHM_MAGIC:
-            state = int.from_bytes(head[12:16], "little")
-            pid = int.from_bytes(head[16:20], "little", signed=True)
+        at_state, at_pid = LAYOUT["state"], LAYOUT["controller_pid"]
+        if len(head) >= 24 and int.from_bytes(head[0:4], sys.byteorder) == SHM_MAGIC:
+            state = int.from_bytes(head[at_state : at_state + 4], sys.byteorder)
+            pid = int.from_bytes(head[at_pid : at_pid + 4], sys.byteorder, signed=True)
             if state == STATE_READY and _alive(pid):
                 raise FileExistsError(f"shared memory {self.name!r} is in use by controller process {pid}")
         elif os.path.getsize(self.path) != 0:
@@ -240,12 +234,16 @@ class ShmEndpoint:
             u[waiting_i] = 0
         return None
 
-    def reply(self, n: int, flags: int, force: float, period: float = 0.0) -> None:
-        """Writes the reply to request n (``period``: the controller's own
-        sample period, 0 for none) and wakes the plant if it sleeps."""
+    def reply(self, n: int, flags: int, values: np.ndarray | None, period: float = 0.0) -> None:
+        """Writes the reply to request n: its actuator values (None: zeros;
+        ``period``: the controller's own sample period, 0 for none), and wakes
+        the plant if it sleeps."""
         u = self._u32
         u[_U32["rep_flags"]] = flags
-        self._f64[LAYOUT["force"] // 8] = force
+        if values is None:
+            self.actuators[:] = 0.0
+        else:
+            self.actuators[:] = values
         self._f64[LAYOUT["rep_period"] // 8] = period
         u[_U32["rep_seq"]] = n
         self._fence_lock.acquire()  # a locked instruction: orders the store above before the load below
@@ -260,7 +258,7 @@ class ShmEndpoint:
         self._closed = True
         self._u32[_U32["state"]] = STATE_CLOSED
         self._futex_wake("rep_seq")
-        del self._words, self._addr, self.sensors
+        del self._words, self._addr, self.sensors, self.actuators
         for view in (self._u32, self._i32, self._f64, self._i64):
             view.release()
         with contextlib.suppress(BufferError):  # someone still holds a view; the mapping goes with it

@@ -14,12 +14,29 @@ or from a shell (raw UDP unless ``--framed``, like cartpole_sim)::
     python -m blockbridge.transport --udp-local 9000 --framed \\
         --controller examples/python_pid.py:PythonPID --args '{"kp": 100, "ki": 20, "kd": 20}'
 
+Any plant: the server is told the names of the values the plant sends
+(``sensors``, in wire order) and of those it wants back (``actuators``);
+by default the cart-pole's, ``x, x_dot, phi, phi_dot`` and ``force``. For
+the rotary pendulum::
+
+    transport.serve(block, udp=("127.0.0.1", 9000),
+                    sensors=("theta", "alpha", "theta_dot", "alpha_dot"), actuators=("voltage",))
+
+    python -m blockbridge.transport --udp-local 9000 --framed --controller ctrl.py:Balance \
+        --sensors theta,alpha,theta_dot,alpha_dot --actuators voltage
+
+and on the plant's side ``bb.blocks.UdpController(..., sensors=(...),
+actuators=(...))`` with the same names. Framed UDP and shared memory carry
+both counts: a plant and a server of other counts fail at once, naming
+both sides' counts (raw UDP: its datagrams are of the wrong size).
+
 Per request the block sees what it would inside the engine: ``outputs(ctx,
-u, y)``, the force goes back at once, then ``update(ctx, u)``; the first hit
-of a run calls ``initialize(ctx)`` (state and parameters reset) and the end
-of a run ``terminate(ctx)``. ``u`` maps the block's inputs (any of x, x_dot,
-phi, phi_dot) to read-only float64 arrays, ``y`` its outputs to arrays; the
-force is ``y["force"]`` (or the block's only output). ``ctx`` has ``t``,
+u, y)``, the actuator values go back at once, then ``update(ctx, u)``; the
+first hit of a run calls ``initialize(ctx)`` (state and parameters reset)
+and the end of a run ``terminate(ctx)``. ``u`` maps the block's inputs (any
+of the sensor names) to read-only float64 arrays, ``y`` its outputs to
+arrays; the values sent back are ``y[name]`` for each actuator name (one
+actuator: the block's only output will do as well). ``ctx`` has ``t``,
 ``step``, ``dt``, ``sample_period``, ``state``, ``params`` and
 ``request_stop(reason)`` (framed and shm: the plant stops after that step;
 called in ``update``, after the force went back, it rides on the next reply).
@@ -30,7 +47,7 @@ the block's own sample period (its ``sample_time``), which a plant block
 without one adopts and one with another refuses. A run belongs to the
 address that started it: requests from any other address, a first hit
 included, are dropped as "foreign" while it lasts. Raw mode carries
-only the four sensors: ``ctx.t = step * sample_period`` with ``step``
+only the sensor values: ``ctx.t = step * sample_period`` with ``step``
 counted here, a reply cannot be matched to its request, and a run starts
 at the first request after half a second of silence.
 """
@@ -42,16 +59,26 @@ import json
 import signal
 import socket
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from . import block_reference
 from ._core import TransportError
-from ._serve import PLANT_SIGNALS, ServeContext, ServeStats, _Limits, _serve_shm, _serve_udp
+from ._serve import (
+    ACTUATORS,
+    PLANT_SIGNALS,
+    ServeContext,
+    ServeStats,
+    _Limits,
+    _serve_shm,
+    _serve_udp,
+    port_names,
+)
 from ._shm import ShmEndpoint
 from .block import Block
 
 __all__ = [
+    "ACTUATORS",
     "PLANT_SIGNALS",
     "ServeContext",
     "ServeStats",
@@ -68,8 +95,11 @@ class Server:
 
     Give exactly one of ``udp=(host, port)``, ``udp_local_port=port`` (on
     127.0.0.1; 0 picks a free port) or ``shm="name"``. Replies go to the
-    request's sender unless ``reply_to=(host, port)``. Use as a context
-    manager, or call ``close()`` (which unlinks the segment).
+    request's sender unless ``reply_to=(host, port)``. ``sensors`` /
+    ``actuators``: the names of the values the plant sends and wants back,
+    in wire order (default the cart-pole's, PLANT_SIGNALS and ACTUATORS);
+    their counts go in every framed header and in the segment. Use as a
+    context manager, or call ``close()`` (which unlinks the segment).
     """
 
     def __init__(
@@ -80,16 +110,20 @@ class Server:
         shm: str | None = None,
         framed: bool = True,
         reply_to: tuple[str, int] | None = None,
+        sensors: Sequence[str] | None = None,
+        actuators: Sequence[str] | None = None,
     ) -> None:
         given = [x is not None for x in (udp, udp_local_port, shm)]
         if sum(given) != 1:
             raise ValueError("give exactly one of udp=(host, port), udp_local_port=PORT or shm=NAME")
+        self.sensors = port_names(sensors, PLANT_SIGNALS, "sensors")
+        self.actuators = port_names(actuators, ACTUATORS, "actuators")
         self.framed = bool(framed) if shm is None else True
         self.reply_to = reply_to
         self._sock: socket.socket | None = None
         self._shm: ShmEndpoint | None = None
         if shm is not None:
-            self._shm = ShmEndpoint(shm)
+            self._shm = ShmEndpoint(shm, (len(self.sensors), len(self.actuators)))
             self.where = f"shm {self._shm.name}"
             return
         host, port = udp if udp is not None else ("127.0.0.1", udp_local_port)
@@ -150,10 +184,11 @@ class Server:
             block._period if isinstance(block, Block) and block._period > 0 else 1e-3
         )
         limits = _Limits(steps, runs, idle_timeout, spin_us * 1e-6, float(raw_period))
+        names = (self.sensors, self.actuators)
         if self._shm is not None:
-            _serve_shm(self._shm, block, limits, stats)
+            _serve_shm(self._shm, block, names, limits, stats)
         elif self._sock is not None:
-            _serve_udp(self._sock, self.framed, self.reply_to, block, limits, stats)
+            _serve_udp(self._sock, self.framed, self.reply_to, block, names, limits, stats)
         else:
             raise ValueError("serve on a closed Server")
         return stats
@@ -173,12 +208,15 @@ def serve(
     reply_to: tuple[str, int] | None = None,
     spin_us: float = 50.0,
     ready: Callable[[Server], None] | None = None,
+    sensors: Sequence[str] | None = None,
+    actuators: Sequence[str] | None = None,
 ) -> ServeStats:
     """Runs ``block`` as the external controller of a plant in another process.
 
     Args:
-        block: any ``bb.Block`` whose inputs are plant signals (x, x_dot,
-            phi, phi_dot) and whose output is ``force``.
+        block: any ``bb.Block`` whose inputs are among ``sensors`` and whose
+            outputs include ``actuators`` (one actuator: its only output
+            will do).
         udp: ``(host, port)`` to bind (port 0: any free port), or
         udp_local_port: a port on 127.0.0.1, or
         shm: a shared-memory segment name; this side creates it and
@@ -192,11 +230,22 @@ def serve(
         reply_to: UDP: where replies go (default: each request's sender).
         spin_us: shm: how long to spin before sleeping on the futex.
         ready: called with the Server once it listens (e.g. to print its port).
+        sensors: the names of the values the plant sends, in its order
+            (default the cart-pole's x, x_dot, phi, phi_dot).
+        actuators: the names of the values it wants back (default force).
 
     Returns:
         ServeStats: runs, requests answered, why it ended, dropped requests.
     """
-    with Server(udp=udp, udp_local_port=udp_local_port, shm=shm, framed=framed, reply_to=reply_to) as server:
+    with Server(
+        udp=udp,
+        udp_local_port=udp_local_port,
+        shm=shm,
+        framed=framed,
+        reply_to=reply_to,
+        sensors=sensors,
+        actuators=actuators,
+    ) as server:
         if ready is not None:
             ready(server)
         return server.serve(
@@ -215,6 +264,14 @@ def load_controller(spec: str, kwargs: Mapping[str, Any] | None = None) -> Block
     return block_reference.load_class(spec)(**dict(kwargs or {}))  # type: ignore[no-any-return]
 
 
+def _names(text: str) -> tuple[str, ...]:
+    """'theta,alpha' -> ('theta', 'alpha') (argparse type; blanks around names ignored)."""
+    names = tuple(name.strip() for name in text.split(","))
+    if not all(names):
+        raise argparse.ArgumentTypeError(f"{text!r}: give port names separated by commas, e.g. theta,alpha")
+    return names
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m blockbridge.transport``: serve a controller block over UDP or shm."""
     p = argparse.ArgumentParser(prog="python -m blockbridge.transport", description=main.__doc__)
@@ -229,6 +286,20 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=int, default=1, help="stop after the plant ended this many runs (0: never)")
     p.add_argument("--idle-timeout", type=float, default=None, help="stop after this many idle seconds")
     p.add_argument("--sample-period", type=float, default=None, help="raw UDP: the controller's period, s")
+    p.add_argument(
+        "--sensors",
+        type=_names,
+        default=None,
+        metavar="A,B,...",
+        help=f"the values the plant sends, in its order (default {','.join(PLANT_SIGNALS)})",
+    )
+    p.add_argument(
+        "--actuators",
+        type=_names,
+        default=None,
+        metavar="U,...",
+        help=f"the values the plant wants back, in its order (default {','.join(ACTUATORS)})",
+    )
     a = p.parse_args(argv)
     # SIGTERM ends the process through SystemExit, so the socket is closed and
     # the shared-memory segment unlinked on the way out.
@@ -245,6 +316,8 @@ def main(argv: list[str] | None = None) -> int:
             sample_period=a.sample_period,
             idle_timeout=a.idle_timeout,
             ready=lambda s: print(f"ready {s.where}", flush=True),
+            sensors=a.sensors,
+            actuators=a.actuators,
         )
     except KeyboardInterrupt:  # Ctrl-C: the run ended (terminate ran), the segment is unlinked
         print("served: interrupted", file=sys.stderr, flush=True)

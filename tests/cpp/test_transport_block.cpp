@@ -3,6 +3,8 @@
 // non-finite replies, a peer that dies.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -17,6 +19,7 @@
 #include "bb/transport/deadline.hpp"
 #include "bb/transport/errors.hpp"
 #include "bb/transport/external_controller.hpp"
+#include "bb/transport/shm_channel.hpp"
 #include "transport_peers.hpp"
 
 namespace bt = bb::transport;
@@ -128,7 +131,7 @@ class ScriptedPeer {
  private:
   void send_junk(const bt::Request& r, const bt::Endpoint& to) {
     std::uint8_t out[bt::kMaxDatagram];
-    const bt::Reply good{0, r.seq, 1.0};
+    const bt::Reply good = bbtest::reply_of(r.seq, 1.0);
     const std::size_t n = bt::encode_reply(good, true, out);
     socket_->send_to(out, n - 1, to);   // short
     std::uint8_t big[bt::kMaxDatagram] = {};
@@ -143,7 +146,7 @@ class ScriptedPeer {
     out[6] = 1;
     socket_->send_to(out, n, to);       // bad kind
     out[6] = 3;
-    bt::encode_reply(bt::Reply{0, r.seq + 1000, 1.0}, true, out);
+    bt::encode_reply(bbtest::reply_of(r.seq + 1000, 1.0), true, out);
     socket_->send_to(out, n, to);       // out of order (a seq not yet sent)
     if (has_last_) socket_->send_to(last_, n, to);  // duplicate of the previous reply
     bt::encode_reply(good, true, out);
@@ -158,12 +161,12 @@ class ScriptedPeer {
       bt::Endpoint from;
       if (socket_->receive(in, sizeof in, n, from, bt::Clock::now() + 5ms) != bt::UdpSocket::Status::Ok) continue;
       bt::Request r;
-      if (bt::decode_request(in, n, framed_, r) != bt::Decode::Ok || r.kind != bt::MessageKind::Step) continue;
+      if (bt::decode_request(in, n, framed_, bt::Shape{}, r) != bt::Decode::Ok || r.kind != bt::MessageKind::Step) continue;
       const Action a = script_(k++);
       if (a.junk) send_junk(r, from);
       if (!a.answer) continue;
       if (a.delay.count() > 0) std::this_thread::sleep_for(a.delay);
-      const std::size_t m = bt::encode_reply(bt::Reply{0, r.seq, a.force}, framed_, out);
+      const std::size_t m = bt::encode_reply(bbtest::reply_of(r.seq, a.force), framed_, out);
       socket_->send_to(out, m, from);
       if (a.duplicate) socket_->send_to(out, m, from);
       answered_.fetch_add(1);
@@ -648,7 +651,7 @@ TEST(UdpServer, AFirstHitFromAnotherAddressDoesNotTakeOverALiveRun) {
     std::size_t n = 0;
     bt::Endpoint sender;
     if (from.receive(in, sizeof in, n, sender, bt::Clock::now() + 200ms) != bt::UdpSocket::Status::Ok) return false;
-    return bt::decode_reply(in, n, true, reply) == bt::Decode::Ok;
+    return bt::decode_reply(in, n, true, bt::Shape{}, reply) == bt::Decode::Ok;
   };
   bt::Reply reply;
   ASSERT_TRUE(ask(plant, 1, true, reply));
@@ -667,4 +670,219 @@ TEST(TransportDeadline, SaturatesInsteadOfOverflowing) {
   EXPECT_EQ(bt::deadline_after(now, 1e10), bt::Clock::time_point::max());  // 1e13 ms: ~317 years
   EXPECT_EQ(bt::deadline_after(now, HUGE_VAL), bt::Clock::time_point::max());
   EXPECT_GT(bt::deadline_after(now, 1e9), now + std::chrono::hours(24 * 365 * 31));
+}
+
+// -- any counts of values -------------------------------------------------------
+namespace {
+// Two sensors in (phi, phi_dot), two actuators out: a PD force, and a
+// second value that mixes in the step time (so t travels right too).
+struct TwoByTwo : bt::Controller {
+  void compute(const bt::Request& r, double* out) override {
+    out[0] = -(40.0 * r.sensors[0] + 3.0 * r.sensors[1]);
+    out[1] = 0.5 * r.sensors[0] - r.t;
+  }
+};
+
+// The same law as a block in the diagram: the in-process reference.
+class InProcessLaw : public bb::Block {
+ public:
+  InProcessLaw(bt::Controller& law, const bt::Shape& shape) : bb::Block("law"), law_(law), shape_(shape) {
+    for (const char* s : {"phi", "phi_dot"}) declare_input(s, 1, true);
+    for (const char* a : {"force", "aux"}) declare_output(a, 1);
+  }
+  void outputs(bb::Context& ctx, const bb::Inputs& u, const bb::Outputs& y) override {
+    bt::Request r;
+    r.t = ctx.time();
+    r.step = ctx.step();
+    r.shape = shape_;
+    for (std::size_t i = 0; i < shape_.sensors; ++i) r.sensors[i] = u[i][0];
+    double out[2];
+    law_.compute(r, out);
+    for (std::size_t i = 0; i < shape_.actuators; ++i) y[i][0] = out[i];
+  }
+
+ private:
+  bt::Controller& law_;
+  bt::Shape shape_;
+};
+
+const bt::Shape kTwoByTwo{2, 2};
+
+bt::ExternalControllerOptions two_by_two(bt::ExternalControllerOptions o) {
+  o.sensors = {"phi", "phi_dot"};
+  o.actuators = {"force", "aux"};
+  return o;
+}
+
+// The plant, the controller block `ctrl` (sensors phi, phi_dot; actuators force, aux), logs.
+std::unique_ptr<Loop> two_by_two_loop(const std::function<bb::Block&(bb::Diagram&)>& make) {
+  auto loop = std::make_unique<Loop>();
+  loop->plant = &loop->d.emplace<bb::CartPole>(plant_options());
+  bb::Block& ctrl = make(loop->d);
+  for (const char* s : {"phi", "phi_dot"}) loop->d.connect(*loop->plant, s, ctrl, s);
+  finish(*loop, ctrl, "force");
+  loop->engine->log_output(ctrl, "aux", "aux");
+  return loop;
+}
+
+std::string run_error(Loop& loop, std::int64_t steps) {
+  try {
+    loop.engine->run_steps(steps);
+  } catch (const bb::BlockError& e) {
+    return nested_message(e);
+  }
+  return "(no error)";
+}
+}  // namespace
+
+TEST(ExternalController, PortNamesAndCountsFollowTheOptions) {
+  bt::UdpSocket peer;
+  bt::ExternalControllerOptions o = udp_to(peer.local(), true);
+  o.sensors = {"theta", "alpha", "theta_dot", "alpha_dot"};
+  o.actuators = {"voltage"};
+  bt::ExternalController furuta(o);
+  ASSERT_EQ(furuta.input_ports().size(), 4u);
+  EXPECT_EQ(furuta.input_ports()[1].name, "alpha");
+  ASSERT_EQ(furuta.output_ports().size(), 1u);
+  EXPECT_EQ(furuta.output_ports()[0].name, "voltage");
+  EXPECT_EQ(furuta.shape(), (bt::Shape{4, 1}));
+  bt::ExternalController wide(two_by_two(udp_to(peer.local(), false)));
+  EXPECT_EQ(wide.shape(), kTwoByTwo);
+  EXPECT_EQ(wide.output_ports()[1].name, "aux");
+
+  auto refused = [&](std::vector<std::string> sensors, std::vector<std::string> actuators) {
+    bt::ExternalControllerOptions bad = udp_to(peer.local(), true);
+    bad.sensors = std::move(sensors);
+    bad.actuators = std::move(actuators);
+    try {
+      bt::ExternalController{bad};
+    } catch (const bb::ParameterError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_NE(refused({}, {"u"}).find("sensors"), std::string::npos);
+  EXPECT_NE(refused({"a", "a"}, {"u"}).find("'a' is given twice"), std::string::npos);
+  EXPECT_NE(refused({"a"}, {""}).find("actuators"), std::string::npos);
+  EXPECT_NE(refused(std::vector<std::string>(65, "s"), {"u"}).find("1 to 64"), std::string::npos);
+}
+
+TEST(ExternalController, TwoSensorsTwoActuatorsOverEachTransportAreBitIdenticalToInProcess) {
+  TwoByTwo law;
+  auto reference = two_by_two_loop([&](bb::Diagram& d) -> bb::Block& { return d.emplace<InProcessLaw>(law, kTwoByTwo); });
+  ASSERT_EQ(reference->engine->run_steps(kSteps).kind, bb::StopKind::Completed);
+  const std::vector<double> aux = reference->engine->log().column("aux");
+  ASSERT_NE(aux[100], aux[200]);  // the second value moves
+
+  for (bool framed : {true, false}) {
+    bt::UdpServer server(bt::Endpoint{}, framed, kTwoByTwo);
+    ServerThread<bt::UdpServer> serving(server, law);
+    bt::ExternalController* ext = nullptr;
+    auto loop = two_by_two_loop([&](bb::Diagram& d) -> bb::Block& {
+      ext = &d.emplace<bt::ExternalController>(two_by_two(udp_to(server.local(), framed)), "ext");
+      return *ext;
+    });
+    ASSERT_EQ(loop->engine->run_steps(kSteps).kind, bb::StopKind::Completed);
+    expect_same_bits(reference->engine->log(), loop->engine->log());
+    EXPECT_EQ(ext->counters().replies, static_cast<std::uint64_t>(kSteps)) << ext->counters().summary();
+  }
+  const std::string name = "/bb_test_2x2_" + std::to_string(::getpid());
+  bt::ShmServer server(name, kTwoByTwo);
+  ServerThread<bt::ShmServer> serving(server, law);
+  auto loop = two_by_two_loop([&](bb::Diagram& d) -> bb::Block& {
+    bt::ExternalControllerOptions o;
+    o.transport = bt::TransportKind::Shm;
+    o.shm_name = name;
+    o.timeout = 2.0;
+    return d.emplace<bt::ExternalController>(two_by_two(o), "ext");
+  });
+  ASSERT_EQ(loop->engine->run_steps(kSteps).kind, bb::StopKind::Completed);
+  expect_same_bits(reference->engine->log(), loop->engine->log());
+}
+
+TEST(ExternalController, AControllerOfOtherCountsIsAnErrorNamingBoth) {
+  TwoByTwo law;
+  const std::string both =
+      "2 sensor values and 2 actuator values; this block sends and expects 4 sensor values and 1 actuator value";
+  {  // framed UDP: the server answers with its own counts; the plant fails at once
+    bt::UdpServer server(bt::Endpoint{}, true, kTwoByTwo);
+    ServerThread<bt::UdpServer> serving(server, law);
+    auto loop = external(udp_to(server.local(), true));
+    const auto t0 = bt::Clock::now();
+    const std::string message = run_error(*loop, 10);
+    EXPECT_LT(bt::Clock::now() - t0, 1s) << "not at the timeout";
+    EXPECT_NE(message.find("the controller exchanges " + both), std::string::npos) << message;
+    EXPECT_NE(message.find(server.local().to_string()), std::string::npos) << message;
+    EXPECT_EQ(serving.join().dropped.bad_counts, 1u);
+    EXPECT_EQ(serving.join().runs, 0u) << "no run starts for a plant of other counts";
+  }
+  {  // shared memory: the plant refuses the segment
+    const std::string name = "/bb_test_counts_" + std::to_string(::getpid());
+    bt::ShmServer server(name, kTwoByTwo);
+    bt::ExternalControllerOptions o;
+    o.transport = bt::TransportKind::Shm;
+    o.shm_name = name;
+    auto loop = external(o);
+    const std::string message = run_error(*loop, 10);
+    EXPECT_NE(message.find("the controller made the segment for " + both), std::string::npos) << message;
+  }
+  {  // raw UDP carries no counts: replies of the wrong size, and the timeout says so
+    bt::UdpServer server(bt::Endpoint{}, false, bt::Shape{4, 2});
+    ServerThread<bt::UdpServer> serving(server, law);
+    bt::ExternalControllerOptions o = udp_to(server.local(), false);
+    o.timeout = o.startup_timeout = 0.2;
+    auto loop = external(o);
+    const std::string message = run_error(*loop, 10);
+    EXPECT_NE(message.find("no reply within 200 ms (its replies were 16 bytes; raw replies carry 8 bytes per "
+                           "actuator value and this block expects 1 (8 bytes)"),
+              std::string::npos)
+        << message;
+  }
+}
+
+TEST(ExternalController, APeerOfAnotherVersionIsNamedWithBothVersions) {
+  {  // a framed peer of version 2 (16-byte header, one force)
+    bt::UdpSocket peer;
+    std::atomic<bool> stop{false};
+    std::thread answering([&] {
+      std::uint8_t in[bt::kMaxDatagram];
+      while (!stop.load()) {
+        std::size_t n = 0;
+        bt::Endpoint from;
+        if (peer.receive(in, sizeof in, n, from, bt::Clock::now() + 5ms) != bt::UdpSocket::Status::Ok) continue;
+        std::uint8_t v2[32] = {'B', 'B', 'X', '1', 2, 0, 3, 0};
+        std::memcpy(v2 + 8, in + 8, 8);  // its seq
+        peer.send_to(v2, sizeof v2, from);
+      }
+    });
+    bt::ExternalControllerOptions o = udp_to(peer.local(), true);
+    o.timeout = o.startup_timeout = 0.1;
+    auto loop = external(o);
+    const std::string message = run_error(*loop, 10);
+    stop.store(true);
+    answering.join();
+    EXPECT_NE(message.find("the peer answers in protocol version 2, this block speaks version 3: update "
+                           "blockbridge at both ends"),
+              std::string::npos)
+        << message;
+  }
+  {  // a shared-memory segment of version 2 (256 bytes)
+    const std::string name = "/bb_test_v2_" + std::to_string(::getpid());
+    const int fd = ::shm_open(name.c_str(), O_CREAT | O_EXCL | O_RDWR, 0600);
+    ASSERT_GE(fd, 0);
+    const std::uint32_t head[5] = {bt::kShmMagic, 2, 256, bt::kShmReady, static_cast<std::uint32_t>(::getpid())};
+    ASSERT_EQ(::ftruncate(fd, 256), 0);
+    ASSERT_EQ(::pwrite(fd, head, sizeof head, 0), static_cast<ssize_t>(sizeof head));
+    ::close(fd);
+    bt::ExternalControllerOptions o;
+    o.transport = bt::TransportKind::Shm;
+    o.shm_name = name;
+    auto loop = external(o);
+    const std::string message = run_error(*loop, 10);
+    ::shm_unlink(name.c_str());
+    EXPECT_NE(message.find("is a blockbridge segment of version 2; this end speaks version 3: update blockbridge "
+                           "at both ends"),
+              std::string::npos)
+        << message;
+  }
 }

@@ -15,6 +15,7 @@
 #include "bb/transport/errors.hpp"
 #include "bb/transport/server.hpp"
 #include "bb/transport/shm_channel.hpp"
+#include "transport_peers.hpp"
 
 namespace bt = bb::transport;
 using namespace std::chrono_literals;
@@ -38,7 +39,7 @@ struct Unlink {
 };
 
 struct Tripler : bt::Controller {
-  double force(const bt::Request& r) override { return 3.0 * r.sensors[2] + static_cast<double>(r.step); }
+  void compute(const bt::Request& r, double* out) override { out[0] = 3.0 * r.sensors[2] + static_cast<double>(r.step); }
 };
 
 std::unique_ptr<bt::ShmPlantEnd> attach(const std::string& name, std::chrono::milliseconds within) {
@@ -62,7 +63,7 @@ void exchange_many(bt::ShmPlantEnd& plant, int count) {
     const std::uint32_t n = plant.post(r);
     bt::Reply rep;
     ASSERT_EQ(plant.wait_reply(n, bt::Clock::now() + 5s, 20000, rep, c), bt::ShmPlantEnd::Wait::Reply);
-    ASSERT_EQ(rep.force, 0.75 * i + i);
+    ASSERT_EQ(rep.actuators[0], 0.75 * i + i);
   }
   EXPECT_EQ(c.late, 0u);
 }
@@ -117,7 +118,7 @@ TEST(TransportShm, ReplyTimesOutWithoutAController) {
   std::uint32_t m = 0;
   ASSERT_EQ(controller.wait_request(bt::Clock::now() + 1s, 0, got, m), bt::ShmControllerEnd::Wait::Request);
   const std::uint32_t n2 = plant->post(bt::Request{});
-  controller.reply(m, bt::Reply{0, 0, 1.0});
+  controller.reply(m, bbtest::reply_of(0, 1.0));
   EXPECT_EQ(plant->wait_reply(n2, bt::Clock::now() + 30ms, 1000, rep, c), bt::ShmPlantEnd::Wait::Timeout);
   EXPECT_EQ(c.late, 1u);
 }

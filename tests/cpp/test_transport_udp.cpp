@@ -112,7 +112,7 @@ namespace {
 struct Doubler : bt::Controller {
   int starts = 0, stops = 0;
   void start(const bt::Request&) override { ++starts; }
-  double force(const bt::Request& r) override { return 2.0 * r.sensors[2]; }
+  void compute(const bt::Request& r, double* out) override { out[0] = 2.0 * r.sensors[2]; }
   void stop() override { ++stops; }
 };
 }  // namespace
@@ -134,9 +134,9 @@ TEST(TransportUdp, ServerAnswersFramedRequestsAndARepeatOnce) {
     bt::Endpoint from;
     EXPECT_EQ(plant.receive(in, sizeof in, n, from, bt::Clock::now() + 5s), bt::UdpSocket::Status::Ok);
     bt::Reply rep;
-    EXPECT_EQ(bt::decode_reply(in, n, true, rep), bt::Decode::Ok);
+    EXPECT_EQ(bt::decode_reply(in, n, true, bt::Shape{}, rep), bt::Decode::Ok);
     EXPECT_EQ(rep.seq, seq);
-    return rep.force;
+    return rep.actuators[0];
   };
   EXPECT_EQ(ask(10, 1.5, true), 3.0);
   EXPECT_EQ(ask(11, 2.0, false), 4.0);

@@ -24,7 +24,8 @@ struct PidLaw : bt::Controller {
     integral = derivative = prev = 0.0;
     started = false;
   }
-  double force(const bt::Request& r) override {
+  void compute(const bt::Request& r, double* out) override { out[0] = force(r); }
+  double force(const bt::Request& r) {
     const double ts = r.period;
     const double e = 0.0 - r.sensors[2];
     const double e_prev = started ? prev : e;
@@ -40,6 +41,16 @@ struct PidLaw : bt::Controller {
     return u;
   }
 };
+
+// A reply of the cart-pole's shape: one force.
+inline bt::Reply reply_of(std::uint64_t seq, double force, std::uint8_t flags = 0, double period = 0.0) {
+  bt::Reply r;
+  r.flags = flags;
+  r.seq = seq;
+  r.period = period;
+  r.actuators[0] = force;
+  return r;
+}
 
 // Runs server.serve(controller) in a thread until it returns or this is destroyed.
 template <class Server>

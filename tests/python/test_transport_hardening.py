@@ -376,7 +376,10 @@ def test_a_peer_of_another_protocol_version_is_named_in_the_timeout() -> None:
     finally:
         thread.join(10)
         peer.close()
-    assert "no reply within 300 ms (the peer answers in another protocol version" in str(err.value), err.value
+    assert (
+        "no reply within 300 ms (the peer answers in protocol version 1, this block speaks version 3: "
+        "update blockbridge at both ends)"
+    ) in str(err.value), err.value
     assert ctrl.counters["bad_version"] == 1
 
 

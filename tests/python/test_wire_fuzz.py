@@ -21,25 +21,39 @@ finite = st.floats(allow_nan=False, allow_infinity=False)
 anyfloat = st.floats()
 
 
+shapes = st.tuples(st.integers(1, _wire.MAX_VALUES), st.integers(1, _wire.MAX_VALUES))
+
+
 @settings(FUZZ, max_examples=300)
 @given(
     kind=st.sampled_from([1, 2, 4]),
     flags=st.integers(0, 255),
     seq=st.integers(0, 2**64 - 1),
     step=st.integers(-(2**63), 2**63 - 1),
-    values=st.lists(anyfloat, min_size=8, max_size=8),
+    head=st.lists(anyfloat, min_size=4, max_size=4),
+    shape=shapes,
+    values=st.lists(anyfloat, min_size=2 * _wire.MAX_VALUES, max_size=2 * _wire.MAX_VALUES),
     framed=st.booleans(),
 )
 def test_python_and_cpp_encoders_write_the_same_bytes(
-    kind: int, flags: int, seq: int, step: int, values: list[float], framed: bool
+    kind: int,
+    flags: int,
+    seq: int,
+    step: int,
+    head: list[float],
+    shape: tuple[int, int],
+    values: list[float],
+    framed: bool,
 ) -> None:
-    t, period, dt, controller_period, *sensors = values
-    r = _wire.Request(kind, flags, seq, step, t, period, dt, tuple(sensors))  # type: ignore[arg-type]
+    t, period, dt, controller_period = head
+    n, m = shape
+    sensors, actuators = values[:n], values[_wire.MAX_VALUES : _wire.MAX_VALUES + m]
+    r = _wire.Request(kind, flags, seq, step, t, period, dt, tuple(sensors), m)
     assert _wire.encode_request(r, framed) == _core._transport_encode_request(
-        kind, flags, seq, step, t, period, dt, sensors, framed
+        kind, flags, seq, step, t, period, dt, sensors, framed, m
     )
-    assert _wire.encode_reply(flags, seq, t, framed, controller_period) == _core._transport_encode_reply(
-        flags, seq, t, framed, controller_period
+    assert _wire.encode_reply(flags, seq, actuators, framed, controller_period, n) == _core._transport_encode_reply(
+        flags, seq, actuators, framed, controller_period, n
     )
 
 
@@ -53,14 +67,16 @@ def same(a: object, b: object) -> bool:
 
 
 def near_miss() -> st.SearchStrategy[bytes]:
-    """Datagrams that are almost right: a valid header, then anything."""
+    """Datagrams that are almost right: a valid header (counts 4/1 or 2/3), then anything."""
+    v = _wire.VERSION.to_bytes(2, "little")
     header = st.sampled_from(
         [
-            b"BBX1\x02\x00\x01\x00",
-            b"BBX1\x02\x00\x03\x00",
-            b"BBX1\x02\x00\x02\x01",
-            b"BBX1\x02\x00\x04\x00",
-            b"BBX1\x01\x00\x03\x00",  # version 1
+            b"BBX1" + v + b"\x01\x00" + bytes(8) + b"\x04\x00\x01\x00" + bytes(4),
+            b"BBX1" + v + b"\x03\x00" + bytes(8) + b"\x04\x00\x01\x00" + bytes(4),
+            b"BBX1" + v + b"\x02\x01" + bytes(8) + b"\x02\x00\x03\x00" + bytes(4),
+            b"BBX1" + v + b"\x04\x00" + bytes(8) + b"\x02\x00\x03\x00" + bytes(4),
+            b"BBX1" + v + b"\x03\x00",
+            b"BBX1\x02\x00\x03\x00",  # version 2
             b"BBX1",
         ]
     )
@@ -68,14 +84,18 @@ def near_miss() -> st.SearchStrategy[bytes]:
 
 
 @FUZZ
-@given(data=st.one_of(st.binary(max_size=200), near_miss()), framed=st.booleans())
-def test_fuzz_the_decoders_against_each_other(data: bytes, framed: bool) -> None:
+@given(
+    data=st.one_of(st.binary(max_size=200), near_miss()),
+    framed=st.booleans(),
+    shape=st.sampled_from([(4, 1), (2, 3)]),
+)
+def test_fuzz_the_decoders_against_each_other(data: bytes, framed: bool, shape: tuple[int, int]) -> None:
     for py_decode, cpp_decode in (
         (_wire.decode_request, _core._transport_decode_request),
         (_wire.decode_reply, _core._transport_decode_reply),
     ):
-        status, decoded = py_decode(data, framed)
-        cpp_status, cpp_decoded = cpp_decode(data, framed)
+        status, decoded = py_decode(data, framed, shape=shape)
+        cpp_status, cpp_decoded = cpp_decode(data, framed, *shape)
         assert status == cpp_status, (data, framed)
         if status in (_wire.OK, _wire.NON_FINITE):
             assert decoded is not None and cpp_decoded is not None
@@ -84,7 +104,7 @@ def test_fuzz_the_decoders_against_each_other(data: bytes, framed: bool) -> None
                     assert same(tuple(decoded[:7]), tuple(cpp_decoded[:7]))
                 assert same(list(decoded.sensors), list(cpp_decoded[7]))  # type: ignore[union-attr]
             else:
-                assert same(decoded.force, cpp_decoded[2])  # type: ignore[union-attr]
+                assert same(list(decoded.values), list(cpp_decoded[2]))  # type: ignore[union-attr]
                 if framed:
                     assert decoded[:2] == cpp_decoded[:2]
                     assert same(decoded.period, cpp_decoded[3])  # type: ignore[union-attr]
@@ -92,7 +112,7 @@ def test_fuzz_the_decoders_against_each_other(data: bytes, framed: bool) -> None
             if isinstance(decoded, _wire.Request):
                 floats: tuple[float, ...] = decoded.sensors
             else:
-                floats = (decoded.force, decoded.period)
+                floats = (*decoded.values, decoded.period)
             assert all(math.isfinite(v) for v in floats)
 
 

@@ -21,7 +21,7 @@ namespace {
 Block& add_controller(Diagram& d, const SimConfig& c, const CartPole& plant) {
   if (c.external) {
     auto& ext = d.emplace<transport::ExternalController>(*c.external, "external");
-    for (const char* s : {"x", "x_dot", "phi", "phi_dot"}) d.connect(plant, s, ext, s);
+    for (const std::string& s : c.external->sensors) d.connect(plant, s, ext, s);
     return ext;
   }
   switch (c.controller) {

@@ -39,25 +39,44 @@ double get_f64(const std::uint8_t* p) {
   return v;
 }
 
-void put_header(std::uint8_t* p, MessageKind kind, std::uint8_t flags, std::uint64_t seq) {
-  put_u32(p, kMagic);
-  put_u16(p + 4, kVersion);
-  p[6] = static_cast<std::uint8_t>(kind);
-  p[7] = flags;
-  put_u64(p + 8, seq);
+using namespace wire;
+
+void put_header(std::uint8_t* p, MessageKind kind, std::uint8_t flags, std::uint64_t seq, const Shape& shape) {
+  put_u32(p + kMagicAt, kMagic);
+  put_u16(p + kVersionAt, kVersion);
+  p[kKindAt] = static_cast<std::uint8_t>(kind);
+  p[kFlagsAt] = flags;
+  put_u64(p + kSeqAt, seq);
+  put_u16(p + kSensorCountAt, static_cast<std::uint16_t>(shape.sensors));
+  put_u16(p + kActuatorCountAt, static_cast<std::uint16_t>(shape.actuators));
+  put_u32(p + kReservedAt, 0);
 }
 
-// Another version of this protocol first (its sizes differ, and "bad
-// version" says what is wrong), then size, magic, kind.
-Decode check_framed(const std::uint8_t* p, std::size_t size, std::size_t expected) {
-  if (size >= 6 && get_u32(p) == kMagic && get_u16(p + 4) != kVersion) return Decode::BadVersion;
-  if (size < expected) return Decode::Short;
-  if (size > expected) return Decode::Long;
-  if (get_u32(p) != kMagic) return Decode::BadMagic;
-  if (get_u16(p + 4) != kVersion) return Decode::BadVersion;
+// The checks every framed datagram takes before its kind: another version
+// of this protocol first (its sizes differ, and "bad version" says what is
+// wrong), then a whole header, then magic.
+Decode check_header(const std::uint8_t* p, std::size_t size) {
+  if (peer_version(p, size) != 0 && peer_version(p, size) != kVersion) return Decode::BadVersion;
+  if (size < kHeaderSize) return Decode::Short;
+  if (get_u32(p + kMagicAt) != kMagic) return Decode::BadMagic;
   return Decode::Ok;
 }
+
+Decode check_size(std::size_t size, std::size_t expected) {
+  if (size < expected) return Decode::Short;
+  if (size > expected) return Decode::Long;
+  return Decode::Ok;
+}
+
+Shape header_shape(const std::uint8_t* p) {
+  return Shape{get_u16(p + kSensorCountAt), get_u16(p + kActuatorCountAt)};
+}
 }  // namespace
+
+std::string to_string(const Shape& s) {
+  return std::to_string(s.sensors) + (s.sensors == 1 ? " sensor value and " : " sensor values and ") +
+         std::to_string(s.actuators) + (s.actuators == 1 ? " actuator value" : " actuator values");
+}
 
 const char* to_string(Decode d) {
   switch (d) {
@@ -73,83 +92,115 @@ const char* to_string(Decode d) {
       return "bad version";
     case Decode::BadKind:
       return "bad kind";
+    case Decode::BadCounts:
+      return "bad counts";
     case Decode::NonFinite:
       return "non-finite";
   }
   return "unknown";
 }
 
+std::uint16_t peer_version(const std::uint8_t* data, std::size_t size) {
+  if (size < kVersionAt + 2 || get_u32(data + kMagicAt) != kMagic) return 0;
+  return get_u16(data + kVersionAt);
+}
+
 std::size_t encode_request(const Request& r, bool framed, std::uint8_t* out) {
-  std::uint8_t* payload = out;
+  const std::size_t n = r.shape.sensors;
+  std::uint8_t* values = out;
   if (framed) {
-    put_header(out, r.kind, r.flags, r.seq);
-    put_u64(out + 16, static_cast<std::uint64_t>(r.step));
-    put_f64(out + 24, r.t);
-    put_f64(out + 32, r.period);
-    put_f64(out + 40, r.dt);
-    payload = out + 48;
+    put_header(out, r.kind, r.flags, r.seq, r.shape);
+    put_u64(out + kStepAt, static_cast<std::uint64_t>(r.step));
+    put_f64(out + kTimeAt, r.t);
+    put_f64(out + kPeriodAt, r.period);
+    put_f64(out + kDtAt, r.dt);
+    if (r.kind != MessageKind::Step) return framed_control_size();
+    values = out + kSensorsAt;
   }
-  for (std::size_t i = 0; i < kSensorCount; ++i) put_f64(payload + 8 * i, r.sensors[i]);
-  return framed ? kFramedRequestSize : kRawRequestSize;
+  for (std::size_t i = 0; i < n; ++i) put_f64(values + 8 * i, r.sensors[i]);
+  return framed ? framed_request_size(r.shape) : raw_request_size(r.shape);
 }
 
 std::size_t encode_reply(const Reply& r, bool framed, std::uint8_t* out) {
-  if (!framed) {
-    put_f64(out, r.force);
-    return kRawReplySize;
+  const std::size_t m = r.shape.actuators;
+  std::uint8_t* values = out;
+  if (framed) {
+    put_header(out, MessageKind::Reply, r.flags, r.seq, r.shape);
+    put_f64(out + kReplyPeriodAt, r.period);
+    values = out + kActuatorsAt;
   }
-  put_header(out, MessageKind::Reply, r.flags, r.seq);
-  put_f64(out + 16, r.force);
-  put_f64(out + 24, r.period);
-  return kFramedReplySize;
+  for (std::size_t i = 0; i < m; ++i) put_f64(values + 8 * i, r.actuators[i]);
+  return framed ? framed_reply_size(r.shape) : raw_reply_size(r.shape);
 }
 
-Decode decode_request(const std::uint8_t* data, std::size_t size, bool framed, Request& out) {
-  const std::uint8_t* payload = data;
+Decode decode_request(const std::uint8_t* data, std::size_t size, bool framed, const Shape& expected,
+                      Request& out) {
+  const std::uint8_t* values = data;
   if (framed) {
-    const Decode d = check_framed(data, size, kFramedRequestSize);
+    Decode d = check_header(data, size);
     if (d != Decode::Ok) return d;
-    const std::uint8_t kind = data[6];
+    const std::uint8_t kind = data[kKindAt];
     if (kind != static_cast<std::uint8_t>(MessageKind::Step) && kind != static_cast<std::uint8_t>(MessageKind::Bye) &&
         kind != static_cast<std::uint8_t>(MessageKind::Probe)) {
       return Decode::BadKind;
     }
+    const bool step = kind == static_cast<std::uint8_t>(MessageKind::Step);
+    out.shape = header_shape(data);
     out.kind = static_cast<MessageKind>(kind);
-    out.flags = data[7];
-    out.seq = get_u64(data + 8);
-    out.step = static_cast<std::int64_t>(get_u64(data + 16));
-    out.t = get_f64(data + 24);
-    out.period = get_f64(data + 32);
-    out.dt = get_f64(data + 40);
-    payload = data + 48;
-  } else {
-    if (size < kRawRequestSize) return Decode::Short;
-    if (size > kRawRequestSize) return Decode::Long;
+    out.flags = data[kFlagsAt];
+    out.seq = get_u64(data + kSeqAt);  // a request of other counts is still answered (with ours)
+    if (step && out.shape != expected) return Decode::BadCounts;
+    d = check_size(size, step ? framed_request_size(expected) : framed_control_size());
+    if (d != Decode::Ok) return d;
+    out.step = static_cast<std::int64_t>(get_u64(data + kStepAt));
+    out.t = get_f64(data + kTimeAt);
+    out.period = get_f64(data + kPeriodAt);
+    out.dt = get_f64(data + kDtAt);
+    bool finite = std::isfinite(out.t) && std::isfinite(out.period) && std::isfinite(out.dt);
+    if (!step) return finite ? Decode::Ok : Decode::NonFinite;
+    values = data + kSensorsAt;
+    for (std::size_t i = 0; i < expected.sensors; ++i) {
+      out.sensors[i] = get_f64(values + 8 * i);
+      finite = finite && std::isfinite(out.sensors[i]);
+    }
+    return finite ? Decode::Ok : Decode::NonFinite;
   }
-  bool finite = !framed || (std::isfinite(out.t) && std::isfinite(out.period) && std::isfinite(out.dt));
-  for (std::size_t i = 0; i < kSensorCount; ++i) {
-    out.sensors[i] = get_f64(payload + 8 * i);
+  const Decode d = check_size(size, raw_request_size(expected));
+  if (d != Decode::Ok) return d;
+  out.shape = expected;
+  bool finite = true;
+  for (std::size_t i = 0; i < expected.sensors; ++i) {
+    out.sensors[i] = get_f64(values + 8 * i);
     finite = finite && std::isfinite(out.sensors[i]);
   }
   return finite ? Decode::Ok : Decode::NonFinite;
 }
 
-Decode decode_reply(const std::uint8_t* data, std::size_t size, bool framed, Reply& out) {
-  const std::uint8_t* payload = data;
+Decode decode_reply(const std::uint8_t* data, std::size_t size, bool framed, const Shape& expected, Reply& out) {
+  const std::uint8_t* values = data;
+  bool finite = true;
   if (framed) {
-    const Decode d = check_framed(data, size, kFramedReplySize);
+    Decode d = check_header(data, size);
     if (d != Decode::Ok) return d;
-    if (data[6] != static_cast<std::uint8_t>(MessageKind::Reply)) return Decode::BadKind;
-    out.flags = data[7];
-    out.seq = get_u64(data + 8);
-    out.period = get_f64(data + 24);
-    payload = data + 16;
+    if (data[kKindAt] != static_cast<std::uint8_t>(MessageKind::Reply)) return Decode::BadKind;
+    out.shape = header_shape(data);
+    out.flags = data[kFlagsAt];
+    out.seq = get_u64(data + kSeqAt);  // a reply of other counts is still matched to its request
+    if (out.shape != expected) return Decode::BadCounts;
+    d = check_size(size, framed_reply_size(expected));
+    if (d != Decode::Ok) return d;
+    out.period = get_f64(data + kReplyPeriodAt);
+    finite = std::isfinite(out.period);
+    values = data + kActuatorsAt;
   } else {
-    if (size < kRawReplySize) return Decode::Short;
-    if (size > kRawReplySize) return Decode::Long;
+    const Decode d = check_size(size, raw_reply_size(expected));
+    if (d != Decode::Ok) return d;
+    out.shape = expected;
   }
-  out.force = get_f64(payload);
-  const bool finite = std::isfinite(out.force) && (!framed || std::isfinite(out.period));
+  for (std::size_t i = 0; i < expected.actuators; ++i) {
+    out.actuators[i] = get_f64(values + 8 * i);
+    finite = finite && std::isfinite(out.actuators[i]);
+  }
   return finite ? Decode::Ok : Decode::NonFinite;
 }
 

@@ -21,6 +21,9 @@ void TransportCounters::count(Decode d) {
     case Decode::BadKind:
       ++bad_kind;
       break;
+    case Decode::BadCounts:
+      ++bad_counts;
+      break;
     case Decode::NonFinite:
       ++non_finite;
       break;
@@ -45,7 +48,8 @@ std::vector<std::pair<std::string, std::uint64_t>> TransportCounters::items() co
           {"long", long_datagrams},
           {"bad_magic", bad_magic},
           {"bad_version", bad_version},
-          {"bad_kind", bad_kind}};
+          {"bad_kind", bad_kind},
+          {"bad_counts", bad_counts}};
 }
 
 std::string TransportCounters::summary() const {

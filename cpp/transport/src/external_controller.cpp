@@ -18,7 +18,19 @@
 namespace bb::transport {
 
 namespace {
-const char* kInputs[kSensorCount] = {"x", "x_dot", "phi", "phi_dot"};
+// 1..kMaxValues distinct, non-empty names.
+void check_names(const std::string& owner, const char* parameter, const std::vector<std::string>& names) {
+  if (names.empty() || names.size() > kMaxValues) {
+    throw ParameterError(owner, parameter, static_cast<double>(names.size()),
+                         "1 to " + std::to_string(kMaxValues) + " port names");
+  }
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i].empty()) throw ParameterError(owner, parameter, "name " + std::to_string(i) + " is empty");
+    for (std::size_t j = 0; j < i; ++j) {
+      if (names[j] == names[i]) throw ParameterError(owner, parameter, "'" + names[i] + "' is given twice");
+    }
+  }
+}
 
 // Sequence numbers start somewhere new for every block, so replies meant for
 // another (an earlier process on the same port) never match.
@@ -48,8 +60,13 @@ const char* to_string(TimeoutPolicy p) {
 }
 
 ExternalController::ExternalController(ExternalControllerOptions options, std::string name)
-    : Block(std::move(name)), options_(std::move(options)), next_seq_(initial_seq()) {
+    : Block(std::move(name)),
+      options_(std::move(options)),
+      shape_{options_.sensors.size(), options_.actuators.size()},
+      next_seq_(initial_seq()) {
   const std::string owner = "external controller '" + this->name() + "'";
+  check_names(owner, "sensors", options_.sensors);
+  check_names(owner, "actuators", options_.actuators);
   require_positive(owner, "timeout", options_.timeout);
   require_positive(owner, "startup_timeout", options_.startup_timeout);
   require_non_negative(owner, "spin", options_.spin);
@@ -61,16 +78,17 @@ ExternalController::ExternalController(ExternalControllerOptions options, std::s
   if (options_.transport == TransportKind::Udp) {
     const Endpoint remote = parse_endpoint(options_.remote, owner, "remote");
     const Endpoint local = parse_endpoint(options_.local, owner, "local", /*allow_port_zero=*/true);
-    auto link = std::make_unique<detail::UdpLink>(local, remote, options_.framed, options_.accept_any_port);
+    auto link =
+        std::make_unique<detail::UdpLink>(local, remote, options_.framed, options_.accept_any_port, shape_);
     local_port_ = link->local().port;
     link_ = std::move(link);
   } else {
     options_.shm_name = shm_name(options_.shm_name, owner, "shm_name");
-    link_ = std::make_unique<detail::ShmLink>(options_.shm_name,
-                                              static_cast<std::int64_t>(std::llround(options_.spin * 1e9)));
+    link_ = std::make_unique<detail::ShmLink>(
+        options_.shm_name, static_cast<std::int64_t>(std::llround(options_.spin * 1e9)), shape_);
   }
-  for (const char* in : kInputs) declare_input(in, 1, /*direct_feedthrough=*/true);
-  declare_output("force", 1);
+  for (const std::string& in : options_.sensors) declare_input(in, 1, /*direct_feedthrough=*/true);
+  for (const std::string& out : options_.actuators) declare_output(out, 1);
   set_sample_time(SampleTime{options_.sample_period, 0.0});
 }
 
@@ -102,7 +120,7 @@ void ExternalController::initialize(Context& /*ctx*/) {
 
 void ExternalController::missed(const Context& ctx, const Outputs& y, const char* why) {
   ++missed_in_a_row_;
-  char what[200];
+  char what[512];
   if (options_.on_timeout == TimeoutPolicy::Abort) {
     std::snprintf(what, sizeof what, "%s (on_timeout = abort)", why);
     fail(ctx, what);
@@ -112,8 +130,10 @@ void ExternalController::missed(const Context& ctx, const Outputs& y, const char
                   static_cast<unsigned long long>(missed_in_a_row_));
     fail(ctx, what);
   }
-  if (options_.on_timeout == TimeoutPolicy::Zero) y[0][0] = 0.0;
-  // Hold: the output buffer keeps the last force.
+  if (options_.on_timeout == TimeoutPolicy::Zero) {
+    for (std::size_t i = 0; i < shape_.actuators; ++i) y[i][0] = 0.0;
+  }
+  // Hold: the output buffers keep the last values.
 }
 
 void ExternalController::settle_period(const Context& ctx, double controller_period) {
@@ -170,7 +190,8 @@ void ExternalController::outputs(Context& ctx, const Inputs& u, const Outputs& y
   const bool adopts = options_.sample_period == 0.0 && options_.transport_carries_period();
   r.period = period_settled_ ? run_period_ : adopts ? 0.0 : ctx.sample_period();
   r.dt = ctx.base_dt();
-  for (std::size_t i = 0; i < kSensorCount; ++i) r.sensors[i] = u[i][0];
+  r.shape = shape_;
+  for (std::size_t i = 0; i < shape_.sensors; ++i) r.sensors[i] = u[i][0];
   const bool first = first_hit_;
   first_hit_ = false;
   ++counters_.requests;
@@ -187,27 +208,34 @@ void ExternalController::outputs(Context& ctx, const Inputs& u, const Outputs& y
     missed_in_a_row_ = 0;
     if ((reply.flags & kFlagControllerFailed) != 0) fail(ctx, "the controller failed (it reported an error)");
     if (!period_settled_) settle_period(ctx, reply.period);
-    if (!std::isfinite(reply.force)) {
-      char msg[320];
-      std::snprintf(msg, sizeof msg,
-                    "block '%s' received force %g from its controller (%s) at t = %.6g s; outputs must be finite",
-                    name().c_str(), reply.force, peer().c_str(), ctx.time());
-      throw NonFiniteSignalError(msg);
+    for (std::size_t i = 0; i < shape_.actuators; ++i) {
+      if (!std::isfinite(reply.actuators[i])) {
+        char msg[400];
+        std::snprintf(msg, sizeof msg,
+                      "block '%s' received %s %g from its controller (%s) at t = %.6g s; outputs must be finite",
+                      name().c_str(), options_.actuators[i].c_str(), reply.actuators[i], peer().c_str(),
+                      ctx.time());
+        throw NonFiniteSignalError(msg);
+      }
     }
-    y[0][0] = reply.force;
+    for (std::size_t i = 0; i < shape_.actuators; ++i) y[i][0] = reply.actuators[i];
     if ((reply.flags & kFlagStopRequested) != 0) ctx.request_stop("the external controller requested a stop");
     return;
   }
-  char why[160];
+  char why[400];
   switch (outcome) {
-    case detail::Outcome::Timeout:
+    case detail::Outcome::Timeout: {
       ++counters_.timeouts;
-      std::snprintf(why, sizeof why, "no reply within %.6g ms%s",
+      const std::string hint = link_->hint();
+      std::snprintf(why, sizeof why, "no reply within %.6g ms%s%s%s",
                     (first ? std::max(options_.timeout, options_.startup_timeout) : options_.timeout) * 1e3,
-                    counters_.bad_version > 0 ? " (the peer answers in another protocol version: update both ends)"
-                                              : "");
+                    hint.empty() ? "" : " (", hint.c_str(), hint.empty() ? "" : ")");
       missed(ctx, y, why);
       return;
+    }
+    case detail::Outcome::CountsDiffer:
+      fail(ctx, "the controller exchanges " + to_string(reply.shape) + "; this block sends and expects " +
+                    to_string(shape_) + " (give both ends the same sensors and actuators)");
     case detail::Outcome::Refused:
       ++counters_.refused;
       missed(ctx, y, "nothing listens at the peer (connection refused: is the controller running?)");
@@ -229,6 +257,7 @@ void ExternalController::terminate(Context& /*ctx*/) {
   if (!opened_) return;
   Request r;
   r.seq = next_seq_++;
+  r.shape = shape_;
   link_->bye(r);
   link_->close();
   opened_ = false;

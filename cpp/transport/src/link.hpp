@@ -10,7 +10,9 @@
 namespace bb::transport::detail {
 
 // Interrupted: bb::interrupt_requested() (Ctrl-C) ended the wait.
-enum class Outcome { Reply, Timeout, Refused, PeerGone, Interrupted };
+// CountsDiffer: the controller answered for other counts of values (the
+// reply's shape holds its counts).
+enum class Outcome { Reply, Timeout, Refused, PeerGone, Interrupted, CountsDiffer };
 
 class Link {
  public:
@@ -30,6 +32,9 @@ class Link {
   virtual void close() noexcept = 0;
   // "udp framed, peer 127.0.0.1:9000" / "shm '/name'".
   virtual std::string describe() const = 0;
+  // Why the peer's answers may not have been understood ("" if nothing
+  // suggests it): another protocol version, raw replies of another size.
+  virtual std::string hint() const { return {}; }
 };
 
 }  // namespace bb::transport::detail

@@ -18,16 +18,16 @@
 
 namespace bb::transport {
 
-static_assert(sizeof(ShmLayout) == 256, "the documented segment layout");
+static_assert(sizeof(ShmLayout) == 1216, "the documented segment layout");
 static_assert(offsetof(ShmLayout, state) == 12 && offsetof(ShmLayout, plant_pid) == 20, "layout");
+static_assert(offsetof(ShmLayout, sensor_count) == 24 && offsetof(ShmLayout, actuator_count) == 28, "layout");
 static_assert(offsetof(ShmLayout, req_begin) == 64 && offsetof(ShmLayout, req_seq) == 68, "layout");
 static_assert(offsetof(ShmLayout, req_waiting) == 72 && offsetof(ShmLayout, req_kind) == 76, "layout");
 static_assert(offsetof(ShmLayout, req_flags) == 80 && offsetof(ShmLayout, step) == 88, "layout");
 static_assert(offsetof(ShmLayout, t) == 96 && offsetof(ShmLayout, dt) == 112, "layout");
-static_assert(offsetof(ShmLayout, sensors) == 120, "layout");
-static_assert(offsetof(ShmLayout, rep_seq) == 192 && offsetof(ShmLayout, rep_waiting) == 196, "layout");
-static_assert(offsetof(ShmLayout, rep_flags) == 200 && offsetof(ShmLayout, force) == 208, "layout");
-static_assert(offsetof(ShmLayout, rep_period) == 216, "layout");
+static_assert(offsetof(ShmLayout, rep_seq) == 128 && offsetof(ShmLayout, rep_waiting) == 132, "layout");
+static_assert(offsetof(ShmLayout, rep_flags) == 136 && offsetof(ShmLayout, rep_period) == 144, "layout");
+static_assert(offsetof(ShmLayout, sensors) == 192 && offsetof(ShmLayout, actuators) == 704, "layout");
 
 namespace {
 ShmLayout* map_segment(int fd, const std::string& name) {
@@ -84,7 +84,7 @@ std::string shm_name(const std::string& name, const std::string& owner, const st
   return "/" + bare;
 }
 
-ShmSegment ShmSegment::create(const std::string& name) {
+ShmSegment ShmSegment::create(const std::string& name, const Shape& shape) {
   for (int attempt = 0; attempt < 2; ++attempt) {
     const int fd = ::shm_open(name.c_str(), O_CREAT | O_EXCL | O_RDWR | O_CLOEXEC, 0600);
     if (fd < 0 && errno == EEXIST && attempt == 0) {
@@ -111,6 +111,8 @@ ShmSegment ShmSegment::create(const std::string& name) {
     s->version = kShmVersion;
     s->size = sizeof(ShmLayout);
     s->controller_pid = static_cast<std::int32_t>(::getpid());
+    s->sensor_count = static_cast<std::uint32_t>(shape.sensors);
+    s->actuator_count = static_cast<std::uint32_t>(shape.actuators);
     s->state.store(kShmReady, std::memory_order_release);
     return ShmSegment(name, s, true);
   }
@@ -149,6 +151,15 @@ std::optional<ShmSegment> ShmSegment::open_if_exists(const std::string& name) {
   if (st.st_size == 0) {  // its controller is still creating it
     ::close(fd);
     return std::nullopt;
+  }
+  // Another version first: its size differs too, and the version says what is wrong.
+  std::uint32_t head[2] = {0, 0};
+  if (st.st_size >= static_cast<off_t>(sizeof head) && ::pread(fd, head, sizeof head, 0) == sizeof head &&
+      head[0] == kShmMagic && head[1] != kShmVersion) {
+    ::close(fd);
+    throw TransportError("shared memory '" + name + "' is a blockbridge segment of version " +
+                         std::to_string(head[1]) + "; this end speaks version " + std::to_string(kShmVersion) +
+                         ": update blockbridge at both ends");
   }
   if (st.st_size != static_cast<off_t>(sizeof(ShmLayout))) {
     ::close(fd);
@@ -219,7 +230,7 @@ std::uint32_t ShmPlantEnd::post(const Request& r) {
   s.t = r.t;
   s.period = r.period;
   s.dt = r.dt;
-  for (std::size_t i = 0; i < kSensorCount; ++i) s.sensors[i] = r.sensors[i];
+  for (std::size_t i = 0; i < r.shape.sensors; ++i) s.sensors[i] = r.sensors[i];
   store_and_wake(s.req_seq, n, s.req_waiting);
   last_ = n;
   return n;
@@ -253,14 +264,21 @@ ShmPlantEnd::Wait ShmPlantEnd::wait_reply(std::uint32_t n, Clock::time_point dea
   }
   out.flags = static_cast<std::uint8_t>(s.rep_flags);
   out.seq = n;
-  out.force = s.force;
   out.period = s.rep_period;
+  out.shape = shape();
+  for (std::size_t i = 0; i < out.shape.actuators; ++i) out.actuators[i] = s.actuators[i];
   return Wait::Reply;
 }
 
 // -- controller -------------------------------------------------------------
 
-ShmControllerEnd::ShmControllerEnd(const std::string& name) : segment_(ShmSegment::create(name)) {
+Shape ShmPlantEnd::shape() const {
+  const ShmLayout& s = segment_.layout();
+  return Shape{s.sensor_count, s.actuator_count};
+}
+
+ShmControllerEnd::ShmControllerEnd(const std::string& name, const Shape& shape)
+    : segment_(ShmSegment::create(name, shape)), shape_(shape) {
   last_ = segment_.layout().req_seq.load();
 }
 
@@ -286,7 +304,8 @@ ShmControllerEnd::Wait ShmControllerEnd::wait_request(Clock::time_point deadline
     out.t = s.t;
     out.period = s.period;
     out.dt = s.dt;
-    for (std::size_t i = 0; i < kSensorCount; ++i) out.sensors[i] = s.sensors[i];
+    out.shape = shape_;
+    for (std::size_t i = 0; i < shape_.sensors; ++i) out.sensors[i] = s.sensors[i];
     std::atomic_thread_fence(std::memory_order_acquire);
     if (s.req_begin.load(std::memory_order_relaxed) != seq) continue;  // overwritten while copied: take the newer one
     n = seq;
@@ -298,8 +317,8 @@ ShmControllerEnd::Wait ShmControllerEnd::wait_request(Clock::time_point deadline
 void ShmControllerEnd::reply(std::uint32_t n, const Reply& r) {
   ShmLayout& s = segment_.layout();
   s.rep_flags = r.flags;
-  s.force = r.force;
   s.rep_period = r.period;
+  for (std::size_t i = 0; i < shape_.actuators; ++i) s.actuators[i] = r.actuators[i];
   store_and_wake(s.rep_seq, n, s.rep_waiting);
 }
 

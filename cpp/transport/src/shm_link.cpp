@@ -16,6 +16,12 @@ void ShmLink::open(Clock::time_point deadline) {
     if (segment) {
       const ShmLayout& s = segment->layout();
       if (s.state.load() == kShmReady && process_alive(s.controller_pid)) {
+        const Shape theirs{s.sensor_count, s.actuator_count};
+        if (theirs != shape_) {
+          throw TransportError("shm '" + name_ + "': the controller made the segment for " + to_string(theirs) +
+                               "; this block sends and expects " + to_string(shape_) +
+                               " (give both ends the same sensors and actuators)");
+        }
         end_ = std::make_unique<ShmPlantEnd>(std::move(*segment));
         return;
       }
@@ -37,7 +43,12 @@ Outcome ShmLink::exchange(const Request& r, Clock::time_point deadline, bool /*f
   switch (end_->wait_reply(n, deadline, spin_ns_, out, counters)) {
     case ShmPlantEnd::Wait::Reply:
       out.seq = r.seq;
-      if (!std::isfinite(out.force)) ++counters.non_finite;
+      for (std::size_t i = 0; i < shape_.actuators; ++i) {
+        if (!std::isfinite(out.actuators[i])) {
+          ++counters.non_finite;
+          break;
+        }
+      }
       return Outcome::Reply;
     case ShmPlantEnd::Wait::Timeout:
       return Outcome::Timeout;

@@ -11,7 +11,8 @@ namespace bb::transport::detail {
 
 class ShmLink : public Link {
  public:
-  ShmLink(std::string name, std::int64_t spin_ns) : name_(std::move(name)), spin_ns_(spin_ns) {}
+  ShmLink(std::string name, std::int64_t spin_ns, const Shape& shape)
+      : name_(std::move(name)), spin_ns_(spin_ns), shape_(shape) {}
   void open(Clock::time_point deadline) override;
   Outcome exchange(const Request& r, Clock::time_point deadline, bool first, Reply& out,
                    TransportCounters& counters) override;
@@ -22,6 +23,7 @@ class ShmLink : public Link {
  private:
   std::string name_;
   std::int64_t spin_ns_;
+  Shape shape_;  // this block's counts
   std::unique_ptr<ShmPlantEnd> end_;
 };
 

@@ -49,7 +49,8 @@ ServeStats ShmServer::serve(Controller& controller, const ServeLimits& limits) {
       ++stats.runs;
     }
     Reply reply;
-    reply.force = controller.force(r);
+    reply.shape = end_.shape();
+    controller.compute(r, reply.actuators.data());
     reply.period = controller.sample_period();
     end_.reply(n, reply);
     if (++stats.requests >= limits.max_requests) return finish(ServeEnd::MaxRequests);

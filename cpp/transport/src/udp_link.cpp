@@ -18,8 +18,22 @@ constexpr auto kRefusedPause = std::chrono::milliseconds(5);
 constexpr auto kProbeEvery = std::chrono::milliseconds(20);
 }  // namespace
 
-UdpLink::UdpLink(const Endpoint& local, const Endpoint& remote, bool framed, bool accept_any_port)
-    : socket_(local), remote_(remote), framed_(framed), accept_any_port_(accept_any_port) {}
+UdpLink::UdpLink(const Endpoint& local, const Endpoint& remote, bool framed, bool accept_any_port,
+                 const Shape& shape)
+    : socket_(local), remote_(remote), framed_(framed), accept_any_port_(accept_any_port), shape_(shape) {}
+
+std::string UdpLink::hint() const {
+  if (peer_version_ != 0) {
+    return "the peer answers in protocol version " + std::to_string(peer_version_) + ", this block speaks version " +
+           std::to_string(kVersion) + ": update blockbridge at both ends";
+  }
+  if (odd_size_ != 0) {
+    return "its replies were " + std::to_string(odd_size_) + " bytes; raw replies carry 8 bytes per actuator value " +
+           "and this block expects " + std::to_string(shape_.actuators) + " (" +
+           std::to_string(raw_reply_size(shape_)) + " bytes): give both ends the same actuators";
+  }
+  return {};
+}
 
 std::string UdpLink::describe() const {
   return std::string("udp ") + (framed_ ? "framed" : "raw") + ", peer " + remote_.to_string() + ", local " +
@@ -60,13 +74,14 @@ void UdpLink::drain_stale(TransportCounters& counters) {
     Endpoint from;
     if (socket_.try_receive(in_.data(), in_.size(), n, from) != UdpSocket::Status::Ok) return;
     Reply ignored;
-    const Decode d = decode_reply(in_.data(), n, false, ignored);
+    const Decode d = decode_reply(in_.data(), n, false, shape_, ignored);
     if (!from_peer(from)) {
       ++counters.foreign;
     } else if (d == Decode::Ok || d == Decode::NonFinite) {
       ++counters.unmatched;
     } else {
       counters.count(d);
+      odd_size_ = n;
     }
   }
 }
@@ -127,9 +142,15 @@ Outcome UdpLink::exchange(const Request& r, Clock::time_point deadline, bool fir
       ++counters.foreign;
       continue;
     }
-    const Decode d = decode_reply(in_.data(), n, framed_, out);
+    const Decode d = decode_reply(in_.data(), n, framed_, shape_, out);
+    if (d == Decode::BadCounts && out.seq == r.seq) {
+      counters.count(d);
+      return Outcome::CountsDiffer;  // the controller answered this request, for other counts
+    }
     if (d != Decode::Ok && d != Decode::NonFinite) {
       counters.count(d);
+      if (d == Decode::BadVersion) peer_version_ = peer_version(in_.data(), n);
+      if (!framed_) odd_size_ = n;
       continue;
     }
     if (framed_ && out.seq != r.seq) {
@@ -145,6 +166,7 @@ UdpSocket::Status UdpLink::send_probe(std::uint64_t seq) {
   Request p;
   p.kind = MessageKind::Probe;
   p.seq = seq;
+  p.shape = shape_;
   std::array<std::uint8_t, kMaxDatagram> buf{};
   const std::size_t size = encode_request(p, true, buf.data());
   return socket_.send_to(buf.data(), size, remote_);  // or the refusal shows up at the next receive
@@ -158,7 +180,6 @@ void UdpLink::bye(const Request& r) noexcept {
     b.flags = 0;
     b.step = 0;
     b.t = b.period = b.dt = 0.0;
-    b.sensors = {};
     const std::size_t size = encode_request(b, true, out_.data());
     socket_.send_to(out_.data(), size, remote_);
   } catch (...) {

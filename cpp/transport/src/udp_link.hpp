@@ -11,13 +11,14 @@ namespace bb::transport::detail {
 
 class UdpLink : public Link {
  public:
-  UdpLink(const Endpoint& local, const Endpoint& remote, bool framed, bool accept_any_port);
+  UdpLink(const Endpoint& local, const Endpoint& remote, bool framed, bool accept_any_port, const Shape& shape);
   void open(Clock::time_point /*deadline*/) override {}
   Outcome exchange(const Request& r, Clock::time_point deadline, bool first, Reply& out,
                    TransportCounters& counters) override;
   void bye(const Request& r) noexcept override;
   void close() noexcept override {}
   std::string describe() const override;
+  std::string hint() const override;
   const Endpoint& local() const { return socket_.local(); }
 
  private:
@@ -32,6 +33,9 @@ class UdpLink : public Link {
   Endpoint remote_;
   bool framed_;
   bool accept_any_port_;
+  Shape shape_;                     // this block's counts
+  std::uint16_t peer_version_ = 0;  // framed: the last other version a peer's datagram had
+  std::size_t odd_size_ = 0;        // raw: the size of the last reply of the wrong size
   std::array<std::uint8_t, kMaxDatagram> out_{};
   std::array<std::uint8_t, kMaxDatagram> in_{};
   // The last requests that went unanswered: a reply to one is late, a reply

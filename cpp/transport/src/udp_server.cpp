@@ -60,7 +60,18 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
       continue;  // a refusal of an earlier reply, or a cancel poll
     }
     Request r;
-    const Decode d = decode_request(in.data(), n, framed_, r);
+    const Decode d = decode_request(in.data(), n, framed_, shape_, r);
+    if (framed_ && d == Decode::BadCounts && (!in_run || from == plant)) {
+      // Tell the plant what this side has (it fails naming both); no run starts.
+      stats.dropped.count(d);
+      Reply refusal;
+      refusal.seq = r.seq;
+      refusal.shape = shape_;
+      refusal.period = controller.sample_period();
+      socket_.send_to(out.data(), encode_reply(refusal, true, out.data()), from);
+      answered = false;
+      continue;
+    }
     if (d != Decode::Ok) {
       stats.dropped.count(d);
       continue;
@@ -109,7 +120,8 @@ ServeStats UdpServer::serve(Controller& controller, const ServeLimits& limits) {
     }
     Reply reply;
     reply.seq = r.seq;
-    reply.force = controller.force(r);
+    reply.shape = shape_;
+    controller.compute(r, reply.actuators.data());
     reply.period = controller.sample_period();
     out_size = encode_reply(reply, framed_, out.data());
     socket_.send_to(out.data(), out_size, from);

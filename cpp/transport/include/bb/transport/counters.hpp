@@ -32,8 +32,11 @@ struct TransportCounters {
   std::uint64_t bad_magic = 0;
   std::uint64_t bad_version = 0;
   std::uint64_t bad_kind = 0;
+  std::uint64_t bad_counts = 0;  // framed: a reply for another number of values
 
-  std::uint64_t malformed() const { return short_datagrams + long_datagrams + bad_magic + bad_version + bad_kind; }
+  std::uint64_t malformed() const {
+    return short_datagrams + long_datagrams + bad_magic + bad_version + bad_kind + bad_counts;
+  }
   // Counts a decode failure in its class (Ok and NonFinite are not malformed).
   void count(Decode d);
   // Name -> value, every counter and "malformed", in a fixed order.

@@ -1,13 +1,18 @@
 // ExternalController: a block whose outputs() asks a controller in another
-// process (over UDP or shared memory) for the force, in lockstep.
+// process (over UDP or shared memory) for its actuator values, in lockstep.
 //
-// Inputs "x", "x_dot", "phi", "phi_dot" (direct feedthrough), output
-// "force". At each sample hit outputs() sends the four inputs and waits up
-// to `timeout` for the reply; what else arrives meanwhile (stale, foreign,
-// malformed datagrams) is counted and dropped. A missed reply (timeout, or
-// nothing listening) follows `on_timeout`: hold the last force, zero, or
-// abort the run with a TransportError that names the peer. A non-finite
-// force is an error (NonFiniteSignalError), never passed on. The first hit
+// One input per name in `sensors` (direct feedthrough, width 1, sent in
+// that order) and one output per name in `actuators` (received in that
+// order); by default the cart-pole's: inputs x, x_dot, phi, phi_dot, output
+// force. At each sample hit outputs() sends the inputs and waits up to
+// `timeout` for the reply; what else arrives meanwhile (stale, foreign,
+// malformed datagrams) is counted and dropped. Framed UDP and shared memory
+// carry both counts, and a controller set up for other counts is an error
+// naming both sides' (raw UDP: its replies are of the wrong size, and the
+// timeout says so). A missed reply (timeout, or nothing listening) follows
+// `on_timeout`: hold the last values, zero, or abort the run with a
+// TransportError that names the peer. A non-finite value is an error
+// (NonFiniteSignalError), never passed on. The first hit
 // of a run waits up to `startup_timeout` for a controller that is still
 // starting. terminate() tells the peer the run ended (framed UDP, shm).
 // A peer that dies is noticed before the timeout: framed UDP sends a probe
@@ -38,6 +43,7 @@
 #include <vector>
 
 #include "bb/block.hpp"
+#include "bb/transport/codec.hpp"
 #include "bb/transport/counters.hpp"
 #include "bb/transport/endpoint.hpp"
 
@@ -70,6 +76,11 @@ struct ExternalControllerOptions {
   double spin = 50e-6;           // shm: s of spinning before sleeping on the futex
   double sample_period = 0.0;    // s; 0: the controller's (framed, shm) or every base step (raw)
   std::size_t record_round_trips = 0;  // keep the first N round-trip times, ns
+  // The values sent (this block's inputs) and received (its outputs), in
+  // wire order: 1..kMaxValues distinct non-empty names each. The defaults
+  // are the cart-pole's, so a cart-pole loop needs none.
+  std::vector<std::string> sensors = {"x", "x_dot", "phi", "phi_dot"};
+  std::vector<std::string> actuators = {"force"};
 
   // Framed UDP and shared memory carry the controller's sample period; raw UDP does not.
   bool transport_carries_period() const { return transport == TransportKind::Shm || framed; }
@@ -95,6 +106,8 @@ class ExternalController : public Block {
   std::string peer() const;
   // The bound UDP port (0 for shared memory).
   std::uint16_t local_port() const;
+  // How many values go each way.
+  const Shape& shape() const { return shape_; }
   // The period the last run asked the controller at, s: sample_period, or
   // the one adopted from the controller (0 before a run's first hit).
   double run_period() const { return run_period_; }
@@ -106,6 +119,7 @@ class ExternalController : public Block {
   void settle_period(const Context& ctx, double controller_period);
 
   ExternalControllerOptions options_;
+  Shape shape_;
   std::unique_ptr<detail::Link> link_;
   std::uint16_t local_port_ = 0;
   TransportCounters counters_;

@@ -2,8 +2,12 @@
 // For C++ controllers, tests and benchmarks; blockbridge.transport.serve()
 // is the same in Python.
 //
-// Per request: a first hit (framed/shm flag; raw: the first request seen)
-// starts a run (Controller::start), then Controller::force answers it. A
+// A server is set up for a Shape (N sensor values in, M actuator values
+// out). Per request: a first hit (framed/shm flag; raw: the first request
+// seen) starts a run (Controller::start), then Controller::compute answers
+// it. A framed request of other counts is counted (bad counts) and answered
+// with a reply that carries this server's counts and no run starts, so the
+// plant fails naming both; shared memory: the plant refuses the segment. A
 // bye ends the run (Controller::stop). UDP: a run belongs to the address
 // that started it; anything from another address while it lasts, a first
 // hit included, is counted as foreign and dropped. A run whose plant went
@@ -28,7 +32,8 @@ class Controller {
  public:
   virtual ~Controller() = default;
   virtual void start(const Request& /*first*/) {}
-  virtual double force(const Request& r) = 0;
+  // Writes the r.shape.actuators values of the answer to `actuators`.
+  virtual void compute(const Request& r, double* actuators) = 0;
   virtual void stop() {}
   // The controller's own sample period, s, sent in every reply (framed,
   // shm): the plant adopts it or refuses a mismatch. 0: none of its own.
@@ -58,19 +63,22 @@ struct ServeStats {
 
 class UdpServer {
  public:
-  UdpServer(const Endpoint& local, bool framed) : socket_(local), framed_(framed) {}
+  UdpServer(const Endpoint& local, bool framed, const Shape& shape = {})
+      : socket_(local), framed_(framed), shape_(shape) {}
   const Endpoint& local() const { return socket_.local(); }
+  const Shape& shape() const { return shape_; }
   ServeStats serve(Controller& controller, const ServeLimits& limits = {});
 
  private:
   UdpSocket socket_;
   bool framed_;
+  Shape shape_;
 };
 
 class ShmServer {
  public:
-  // Creates the segment `name` ("/name"), unlinked again when this is destroyed.
-  explicit ShmServer(const std::string& name) : end_(name) {}
+  // Creates the segment `name` ("/name") for `shape`, unlinked again when this is destroyed.
+  explicit ShmServer(const std::string& name, const Shape& shape = {}) : end_(name, shape) {}
   const std::string& name() const { return end_.segment().name(); }
   ServeStats serve(Controller& controller, const ServeLimits& limits = {});
 
