@@ -84,3 +84,36 @@ class HangsAt(PythonPID):
         if ctx.step == self.hang_at:
             time.sleep(60.0)
         super().outputs(ctx, u, y)
+
+
+class StateFeedback(bb.Block):
+    """u = -K x on the named sensors, clamped to +-limit, onto one actuator; counts its hits in ctx.state."""
+
+    def __init__(self, *, k: list[float], sensors: list[str], actuator: str, limit: float) -> None:
+        super().__init__(inputs=dict.fromkeys(sensors, 1), outputs={actuator: 1}, state=1)
+        self.k, self.sensors, self.actuator, self.limit = list(k), list(sensors), actuator, limit
+
+    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
+        v = -sum(k * u[name][0] for k, name in zip(self.k, self.sensors, strict=True))
+        y[self.actuator][0] = min(max(v, -self.limit), self.limit)
+
+    def update(self, ctx: bb.Context, u: dict) -> None:
+        ctx.state[0] += 1.0
+
+
+class TwoPD(bb.Block):
+    """Two sensors in (p1, p2), two actuators out (f1, f2): a PD on each, the
+    derivative a backward difference kept in ctx.state."""
+
+    def __init__(self, kp: float = 30.0, kd: float = 4.0) -> None:
+        super().__init__(inputs={"p1": 1, "p2": 1}, outputs={"f1": 1, "f2": 1}, state=3)
+        self.kp, self.kd = kp, kd
+
+    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
+        s = ctx.state
+        for i, (p, f) in enumerate((("p1", "f1"), ("p2", "f2"))):
+            rate = (u[p][0] - s[i]) / ctx.sample_period if s[2] else 0.0
+            y[f][0] = -self.kp * u[p][0] - self.kd * rate
+
+    def update(self, ctx: bb.Context, u: dict) -> None:
+        ctx.state[0], ctx.state[1], ctx.state[2] = u["p1"][0], u["p2"][0], 1.0
