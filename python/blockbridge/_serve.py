@@ -93,7 +93,9 @@ def port_names(names: Sequence[str] | None, default: tuple[str, ...], what: str)
     if names is None:
         return default
     if isinstance(names, str):
-        raise ValueError(f"{what} must be a sequence of port names, e.g. ({names!r},), not the string {names!r}")
+        raise ValueError(
+            f"{what} must be a sequence of port names, e.g. ({names!r},), not the string {names!r}"
+        )
     out = tuple(names)
     if not 1 <= len(out) <= _wire.MAX_VALUES:
         raise ValueError(f"{what}: {len(out)} names given, expected 1 to {_wire.MAX_VALUES}")

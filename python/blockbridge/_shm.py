@@ -43,7 +43,9 @@ KIND_BYE = 2
 
 # Byte offsets of the fields, the C++ struct's.
 LAYOUT: dict[str, int] = {
-    k: v for k, v in _CPP.items() if k not in ("sizeof", "magic_value", "version_value", "state_ready", "state_closed")
+    k: v
+    for k, v in _CPP.items()
+    if k not in ("sizeof", "magic_value", "version_value", "state_ready", "state_closed")
 }
 _WIDE = ("step", "t", "period", "dt", "sensors", "actuators", "rep_period")
 _U32 = {k: v // 4 for k, v in LAYOUT.items() if k not in _WIDE}

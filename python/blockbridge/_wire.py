@@ -35,9 +35,7 @@ MAGIC: int = _LAYOUT["magic"]  # the bytes "BBX1"
 VERSION: int = _LAYOUT["version"]
 MAX_VALUES: int = _LAYOUT["max_values"]  # per direction
 MAX_DATAGRAM: int = _LAYOUT["max_datagram"]
-KIND_STEP, KIND_BYE, KIND_REPLY, KIND_PROBE = (
-    _LAYOUT["kinds"][k] for k in ("step", "bye", "reply", "probe")
-)
+KIND_STEP, KIND_BYE, KIND_REPLY, KIND_PROBE = (_LAYOUT["kinds"][k] for k in ("step", "bye", "reply", "probe"))
 FLAG_FIRST_HIT = _LAYOUT["flags"]["first_hit"]  # request
 FLAG_STOP_REQUESTED = _LAYOUT["flags"]["stop_requested"]  # reply
 FLAG_CONTROLLER_FAILED = _LAYOUT["flags"]["controller_failed"]  # reply
@@ -114,9 +112,7 @@ def reply_size(shape: tuple[int, int], framed: bool) -> int:
 def describe(shape: tuple[int, int]) -> str:
     """'4 sensor values and 1 actuator value' (the C++ messages' words)."""
     n, m = shape
-    return (
-        f"{n} sensor value{'' if n == 1 else 's'} and {m} actuator value{'' if m == 1 else 's'}"
-    )
+    return f"{n} sensor value{'' if n == 1 else 's'} and {m} actuator value{'' if m == 1 else 's'}"
 
 
 def check_shape(shape: tuple[int, int]) -> tuple[int, int]:
@@ -191,7 +187,9 @@ def encode_reply(
     check_shape((sensors, len(vs)))
     if not framed:
         return raw_struct(len(vs)).pack(*vs)
-    return reply_struct(len(vs)).pack(MAGIC, VERSION, KIND_REPLY, flags, seq, sensors, len(vs), 0, period, *vs)
+    return reply_struct(len(vs)).pack(
+        MAGIC, VERSION, KIND_REPLY, flags, seq, sensors, len(vs), 0, period, *vs
+    )
 
 
 def _size(data: bytes | bytearray | memoryview, size: int | None) -> int:

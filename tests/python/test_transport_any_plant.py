@@ -20,10 +20,10 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
+from test_transport import PEERS, controller_process, load_peers, shm_name, unlink_segment
 
 import blockbridge as bb
 from blockbridge import _shm, _wire, transport
-from test_transport import PEERS, controller_process, load_peers, shm_name, unlink_segment
 
 peers = load_peers()
 DT = 1e-3
@@ -75,7 +75,12 @@ class LinearFuruta(bb.Block):
 
     def __init__(self, alpha0: float = 0.1) -> None:
         x0 = [0.0, alpha0, 0.0, 0.0]
-        super().__init__(inputs={"voltage": 1}, outputs=dict.fromkeys(FURUTA_SENSORS, 1), direct_feedthrough=False, state=x0)
+        super().__init__(
+            inputs={"voltage": 1},
+            outputs=dict.fromkeys(FURUTA_SENSORS, 1),
+            direct_feedthrough=False,
+            state=x0,
+        )
         self.dt = DT
         m = scipy.linalg.expm(np.block([[FURUTA_A, FURUTA_B[:, None]], [np.zeros((1, 5))]]) * DT)
         self.ad, self.bd = m[:4, :4], m[:4, 4]
@@ -180,7 +185,11 @@ def test_two_sensors_two_actuators_are_bit_identical_to_in_process(
     two_by_two_reference: bb.Result, mode: str
 ) -> None:
     segment = shm_name("two")
-    where = {"framed": ["--udp-local", "0", "--framed"], "raw": ["--udp-local", "0"], "shm": ["--shm", segment]}
+    where = {
+        "framed": ["--udp-local", "0", "--framed"],
+        "raw": ["--udp-local", "0"],
+        "shm": ["--shm", segment],
+    }
     try:
         with controller_process(where[mode], f"{PEERS}:TwoPD", {}, *served(**TWO)) as (proc, at):
             if mode == "shm":
@@ -208,7 +217,9 @@ def test_a_udp_and_a_shm_controller_drive_the_furuta_plant_bit_identical_to_in_p
     as the same controller in-process."""
     k = balancing_gain(furuta_plant)
     args = {"k": k, "sensors": list(FURUTA_SENSORS), "actuator": "voltage", "limit": 10.0}
-    reference = closed_loop(furuta_plant(), peers.StateFeedback(**args), FURUTA_SENSORS, FURUTA_ACTUATORS, 2.0)
+    reference = closed_loop(
+        furuta_plant(), peers.StateFeedback(**args), FURUTA_SENSORS, FURUTA_ACTUATORS, 2.0
+    )
     assert reference.completed and abs(reference["alpha"][0]) == pytest.approx(0.1)
     assert np.abs(reference["alpha"][-500:]).max() < 0.01, "the in-process LQR balances it"
     names = ["--sensors", ",".join(FURUTA_SENSORS), "--actuators", "voltage"]
@@ -240,8 +251,13 @@ def run_error(ctrl: Any, sensors: Sequence[str], actuators: Sequence[str]) -> st
 
 
 def test_a_framed_server_of_other_counts_fails_the_plant_at_once_naming_both() -> None:
-    with controller_process(["--udp-local", "0", "--framed"], f"{PEERS}:TwoPD", {}, *served(**TWO)) as (proc, at):
-        ctrl = bb.blocks.UdpController(at, timeout_ms=5000, sensors=FURUTA_SENSORS, actuators=FURUTA_ACTUATORS)
+    with controller_process(["--udp-local", "0", "--framed"], f"{PEERS}:TwoPD", {}, *served(**TWO)) as (
+        proc,
+        at,
+    ):
+        ctrl = bb.blocks.UdpController(
+            at, timeout_ms=5000, sensors=FURUTA_SENSORS, actuators=FURUTA_ACTUATORS
+        )
         start = time.monotonic()
         message = run_error(ctrl, FURUTA_SENSORS, FURUTA_ACTUATORS)
         assert time.monotonic() - start < 2.0, "at once, not at the 5 s timeout"
@@ -273,15 +289,17 @@ def test_a_shm_segment_of_other_counts_is_refused_naming_both() -> None:
 
 def test_raw_udp_of_other_counts_says_what_size_came_back() -> None:
     args = {"k": [1.0, 1.0], "sensors": ["p1", "p2"], "actuator": "f1", "limit": 5.0}
-    with controller_process(["--udp-local", "0"], f"{PEERS}:StateFeedback", args, *served(["p1", "p2"], ["f1"])) as (
+    with controller_process(
+        ["--udp-local", "0"], f"{PEERS}:StateFeedback", args, *served(["p1", "p2"], ["f1"])
+    ) as (
         _,
         at,
     ):
         ctrl = bb.blocks.UdpController(at, framed=False, timeout_ms=300, startup_timeout_ms=300, **TWO)
         message = run_error(ctrl, TWO["sensors"], TWO["actuators"])
     assert (
-        "no reply within 300 ms (its replies were 8 bytes; raw replies carry 8 bytes per actuator value and this "
-        "block expects 2 (16 bytes): give both ends the same actuators)"
+        "no reply within 300 ms (its replies were 8 bytes; raw replies carry 8 bytes per actuator value "
+        "and this block expects 2 (16 bytes): give both ends the same actuators)"
     ) in message, message
 
 
@@ -311,9 +329,15 @@ def test_port_names_are_checked_on_both_ends() -> None:
     with pytest.raises(ValueError, match=r"sensors: 65 names given, expected 1 to 64"):
         transport.Server(udp_local_port=0, sensors=[f"s{i}" for i in range(65)])
     one_output = peers.StateFeedback(k=[1.0, 1.0], sensors=["p1", "p2"], actuator="f1", limit=1.0)
-    with transport.Server(udp_local_port=0, **TWO) as server, pytest.raises(ValueError, match=r"needs outputs \['f1', 'f2'\]"):
+    with (
+        transport.Server(udp_local_port=0, **TWO) as server,
+        pytest.raises(ValueError, match=r"needs outputs \['f1', 'f2'\]"),
+    ):
         server.serve(one_output, idle_timeout=0.01)
-    with transport.Server(udp_local_port=0) as server, pytest.raises(ValueError, match=r"inputs \['p1', 'p2'\] are not among"):
+    with (
+        transport.Server(udp_local_port=0) as server,
+        pytest.raises(ValueError, match=r"inputs \['p1', 'p2'\] are not among"),
+    ):
         server.serve(peers.TwoPD(), idle_timeout=0.01)
     with pytest.raises(SystemExit):  # argparse: "give port names separated by commas"
         transport.main(["--udp-local", "0", "--controller", f"{PEERS}:TwoPD", "--sensors", "p1,,p2"])

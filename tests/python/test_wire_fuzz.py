@@ -52,9 +52,9 @@ def test_python_and_cpp_encoders_write_the_same_bytes(
     assert _wire.encode_request(r, framed) == _core._transport_encode_request(
         kind, flags, seq, step, t, period, dt, sensors, framed, m
     )
-    assert _wire.encode_reply(flags, seq, actuators, framed, controller_period, n) == _core._transport_encode_reply(
+    assert _wire.encode_reply(
         flags, seq, actuators, framed, controller_period, n
-    )
+    ) == _core._transport_encode_reply(flags, seq, actuators, framed, controller_period, n)
 
 
 def same(a: object, b: object) -> bool:
