@@ -482,12 +482,20 @@ def test_serve_rejects_blocks_it_cannot_drive() -> None:
         transport.Server()
 
 
-def test_shared_memory_layout_matches_the_cpp_struct() -> None:
+def test_shared_memory_layout_is_the_documented_one() -> None:
+    """_shm takes its offsets from the C++ struct; they are the ones shm_channel.hpp documents."""
+    documented = {
+        **{"magic": 0, "version": 4, "size": 8, "state": 12, "controller_pid": 16, "plant_pid": 20},
+        **{"sensor_count": 24, "actuator_count": 28},
+        **{"req_begin": 64, "req_seq": 68, "req_waiting": 72, "req_kind": 76, "req_flags": 80},
+        **{"step": 88, "t": 96, "period": 104, "dt": 112},
+        **{"rep_seq": 128, "rep_waiting": 132, "rep_flags": 136, "rep_period": 144},
+        **{"sensors": 192, "actuators": 704},
+    }
+    assert _shm.LAYOUT == documented
+    assert _shm.SIZE == 1216 and _shm.SHM_MAGIC == int.from_bytes(b"BBS1", "little") and _shm.SHM_VERSION == 3
     cpp = _core._transport_shm_layout()
-    assert cpp["sizeof"] == _shm.SIZE
-    assert cpp["magic_value"] == _shm.SHM_MAGIC and cpp["version_value"] == _shm.SHM_VERSION
-    for field, offset in _shm.LAYOUT.items():
-        assert cpp[field] == offset, field
+    assert all(cpp[field] == offset for field, offset in documented.items())
 
 
 def test_a_leftover_segment_of_a_dead_controller_is_replaced() -> None:
