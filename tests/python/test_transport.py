@@ -492,8 +492,8 @@ def test_shared_memory_layout_is_the_documented_one() -> None:
         **{"rep_seq": 128, "rep_waiting": 132, "rep_flags": 136, "rep_period": 144},
         **{"sensors": 192, "actuators": 704},
     }
-    assert _shm.LAYOUT == documented
-    assert _shm.SIZE == 1216 and _shm.SHM_MAGIC == int.from_bytes(b"BBS1", "little") and _shm.SHM_VERSION == 3
+    assert documented == _shm.LAYOUT
+    assert _shm.SIZE == 1216 and int.from_bytes(b"BBS1", "little") == _shm.SHM_MAGIC and _shm.SHM_VERSION == 3
     cpp = _core._transport_shm_layout()
     assert all(cpp[field] == offset for field, offset in documented.items())
 
