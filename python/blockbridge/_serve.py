@@ -176,7 +176,7 @@ class _Served:
         self.u = PortMap(views)
         self.y = PortMap(self.y_arrays)
         self._sent = [self.y_arrays[name] for name in ports]
-        self.values = np.zeros(len(ports))  # the reply's values, gathered after outputs()
+        self.values = [0.0] * len(ports)  # the reply's values (Python floats: they pack fastest)
         self.ctx = ServeContext()
         self._initialize = _callback(block, "initialize")
         self._outputs = _callback(block, "outputs")
@@ -203,12 +203,12 @@ class _Served:
         if self._initialize is not None:
             self._initialize(ctx)
 
-    def outputs(self) -> np.ndarray:
+    def outputs(self) -> list[float]:
         if self._outputs is not None:
             self._outputs(self.ctx, self.u, self.y)
         values = self.values
         for i, array in enumerate(self._sent):
-            values[i] = array[0]
+            values[i] = array.item(0)
         return values
 
     def update(self) -> None:
@@ -253,7 +253,7 @@ def _outputs(
     period: float,
     dt: float,
     notify: Callable[[], object] | None,
-) -> np.ndarray:
+) -> list[float]:
     """One hit's outputs (beginning a run first when `starts`); if a callback
     raises, `notify` tells the plant and the run ends."""
     try:
@@ -305,7 +305,7 @@ def _serve_udp(
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", int(poll), int(poll % 1 * 1e6)))
     session_silence = SESSION_SILENCE if framed else RAW_NEW_RUN_GAP
     recv, send = sock.recvfrom_into, sock.sendto
-    header, head = _wire.HEADER.unpack_from, _wire.REQUEST_HEAD.unpack_from
+    header, fields = _wire.HEADER.unpack_from, _wire.REQUEST_FIELDS.unpack_from
     isfinite, magic, version = math.isfinite, _wire.MAGIC, _wire.VERSION
     header_size, control_size = _wire.HEADER_SIZE, _wire.SENSORS_AT
     own_period = served.own_period
@@ -352,18 +352,18 @@ def _serve_udp(
             if framed:
                 # The C++ decoder's order: another version, a whole header,
                 # magic, kind, counts, then the size for the kind.
-                their_version = _wire.peer_version(buf, n)
-                if their_version not in (0, version):
+                if n < header_size:
+                    their_version = _wire.peer_version(buf, n)
+                    stats.drop(_wire.SHORT if their_version in (0, version) else _wire.BAD_VERSION)
+                    continue
+                m, their_version, kind, flags, seq, their_n, their_m, _ = header(buf)
+                if m == magic and their_version != version:
                     stats.drop(_wire.BAD_VERSION)
                     warn_once(
                         f"serve got protocol version {their_version} requests (this is version {version}): "
                         "update blockbridge at both ends"
                     )
                     continue
-                if n < header_size:
-                    stats.drop(_wire.SHORT)
-                    continue
-                m, _, kind, flags, seq, their_n, their_m, _ = header(buf)
                 if m != magic:
                     stats.drop(_wire.BAD_MAGIC)
                     if n == other_size:
@@ -375,9 +375,6 @@ def _serve_udp(
                     continue  # a probe only checks that this port is open
                 if kind == _wire.KIND_STEP and (their_n != n_sensors or their_m != n_actuators):
                     stats.drop(_wire.BAD_COUNTS)
-                    if not served.running or sender == plant:
-                        # Tell the plant this side's counts: it fails naming both.
-                        send(encode_reply(0, seq, zeros), reply_to or sender)
                     if not warned_counts:
                         warned_counts = True
                         warnings.warn(
@@ -388,12 +385,15 @@ def _serve_udp(
                             RuntimeWarning,
                             stacklevel=3,
                         )
+                    if not served.running or sender == plant:
+                        # Tell the plant this side's counts: it fails naming both.
+                        send(encode_reply(0, seq, zeros), reply_to or sender)
                     continue
                 size = expected if kind == _wire.KIND_STEP else control_size
                 if n != size:
                     stats.drop(_wire.SHORT if n < size else _wire.LONG)
                     continue
-                *_, step, t, period, dt = head(buf)
+                step, t, period, dt = fields(buf, header_size)
                 first = flags & _wire.FLAG_FIRST_HIT
                 finite = isfinite(t) and isfinite(period) and isfinite(dt)
             else:

@@ -27,6 +27,7 @@ import platform
 import sys
 import threading
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -236,7 +237,7 @@ class ShmEndpoint:
             u[waiting_i] = 0
         return None
 
-    def reply(self, n: int, flags: int, values: np.ndarray | None, period: float = 0.0) -> None:
+    def reply(self, n: int, flags: int, values: Sequence[float] | None, period: float = 0.0) -> None:
         """Writes the reply to request n: its actuator values (None: zeros;
         ``period``: the controller's own sample period, 0 for none), and wakes
         the plant if it sleeps."""

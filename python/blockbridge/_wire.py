@@ -62,6 +62,8 @@ HEADER_SIZE = HEADER.size
 # A framed request / reply without its values (a bye or probe is REQUEST_HEAD whole).
 REQUEST_HEAD = struct.Struct(_format([*_LAYOUT["header"], *_LAYOUT["request"]]))
 REPLY_HEAD = struct.Struct(_format([*_LAYOUT["header"], *_LAYOUT["reply"]]))
+# The fixed fields after the header alone (step, t, period, dt), read at HEADER_SIZE.
+REQUEST_FIELDS = struct.Struct(_format(_LAYOUT["request"], HEADER_SIZE))
 SENSORS_AT: int = _LAYOUT["sensors_at"]
 ACTUATORS_AT: int = _LAYOUT["actuators_at"]
 if REQUEST_HEAD.size != SENSORS_AT or REPLY_HEAD.size != ACTUATORS_AT:

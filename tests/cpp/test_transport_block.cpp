@@ -808,9 +808,10 @@ TEST(ExternalController, AControllerOfOtherCountsIsAnErrorNamingBoth) {
     bt::UdpServer server(bt::Endpoint{}, true, kTwoByTwo);
     ServerThread<bt::UdpServer> serving(server, law);
     auto loop = external(udp_to(server.local(), true));
-    const auto t0 = bt::Clock::now();
     const std::string message = run_error(*loop, 10);
-    EXPECT_LT(bt::Clock::now() - t0, 1s) << "not at the timeout";
+    // At once, on the server's answer: not at the timeout.
+    EXPECT_EQ(loop->external->counters().bad_counts, 1u);
+    EXPECT_EQ(loop->external->counters().timeouts, 0u);
     EXPECT_NE(message.find("the controller exchanges " + both), std::string::npos) << message;
     EXPECT_NE(message.find(server.local().to_string()), std::string::npos) << message;
     EXPECT_EQ(serving.join().dropped.bad_counts, 1u);

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import subprocess
-import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -258,10 +257,10 @@ def test_a_framed_server_of_other_counts_fails_the_plant_at_once_naming_both() -
         ctrl = bb.blocks.UdpController(
             at, timeout_ms=5000, sensors=FURUTA_SENSORS, actuators=FURUTA_ACTUATORS
         )
-        start = time.monotonic()
         message = run_error(ctrl, FURUTA_SENSORS, FURUTA_ACTUATORS)
-        assert time.monotonic() - start < 2.0, "at once, not at the 5 s timeout"
         stderr = stop_and_read(proc)
+    # At once, on the server's answer: not at the timeout.
+    assert ctrl.counters["bad_counts"] == 1 and ctrl.counters["timeouts"] == 0, ctrl.counters
     assert (
         "the controller exchanges 2 sensor values and 2 actuator values; this block sends and expects "
         "4 sensor values and 1 actuator value (give both ends the same sensors and actuators)"
