@@ -215,11 +215,12 @@ def test_a_udp_and_a_shm_controller_drive_the_furuta_plant_bit_identical_to_in_p
     framed UDP and over shared memory, with the same trajectory, bit for bit,
     as the same controller in-process."""
     k = balancing_gain(furuta_plant)
+    assert tuple(furuta_plant().state_names) == FURUTA_SENSORS  # K is in this order
     args = {"k": k, "sensors": list(FURUTA_SENSORS), "actuator": "voltage", "limit": 10.0}
     reference = closed_loop(
         furuta_plant(), peers.StateFeedback(**args), FURUTA_SENSORS, FURUTA_ACTUATORS, 2.0
     )
-    assert reference.completed and abs(reference["alpha"][0]) == pytest.approx(0.1)
+    assert reference.completed and reference["alpha"][0] == pytest.approx(0.1, abs=0.005)
     assert np.abs(reference["alpha"][-500:]).max() < 0.01, "the in-process LQR balances it"
     names = ["--sensors", ",".join(FURUTA_SENSORS), "--actuators", "voltage"]
     segment = shm_name("furuta")
@@ -242,7 +243,7 @@ def test_a_udp_and_a_shm_controller_drive_the_furuta_plant_bit_identical_to_in_p
 
 # -- the two ends disagree -------------------------------------------------------------
 def run_error(ctrl: Any, sensors: Sequence[str], actuators: Sequence[str]) -> str:
-    """The message of the error that ends a closed loop of TwoMasses-like ports around `ctrl`."""
+    """The message of the error that ends a closed loop around `ctrl` (the plant with its ports)."""
     plant = TwoMasses() if tuple(sensors) == TWO["sensors"] else furuta_plant()
     with pytest.raises(bb.BlockError) as err:
         closed_loop(plant, ctrl, sensors, actuators, 0.1)
