@@ -40,7 +40,6 @@ SHM_MAGIC: int = _CPP["magic_value"]  # "BBS1"
 SHM_VERSION: int = _CPP["version_value"]
 STATE_READY: int = _CPP["state_ready"]
 STATE_CLOSED: int = _CPP["state_closed"]
-KIND_BYE = 2
 
 # Byte offsets of the fields, the C++ struct's.
 LAYOUT: dict[str, int] = {
