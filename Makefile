@@ -69,7 +69,8 @@ test-asan: build-asan
 	  ctest --output-on-failure --parallel $(JOBS)
 
 test-py: install build
-	BB_CARTPOLE_SIM=$(BUILD)/cpp/apps/cartpole_sim $(VPY) -m pytest -q tests/python
+	BB_CARTPOLE_SIM=$(BUILD)/cpp/apps/cartpole_sim BB_ALLOC_PRELOAD=$(BUILD)/tests/cpp/libbb_alloc_preload.so \
+	  $(VPY) -m pytest -q tests/python
 
 bench: install build
 	$(BUILD)/bench/bench_engine

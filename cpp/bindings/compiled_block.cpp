@@ -31,7 +31,7 @@ CompiledBlock::CompiledBlock(py::object impl, std::string name, const std::vecto
                              const std::vector<PortSpec>& outputs, bb::SampleTime sample_time,
                              std::vector<double> initial_state,
                              std::vector<std::pair<std::string, std::size_t>> param_layout,
-                             CompiledCallbacks callbacks, py::object explain)
+                             CompiledCallbacks callbacks, py::object explain, std::string stop_reason)
     : bb::Block(std::move(name)),
       impl_(std::move(impl)),
       explain_(std::move(explain)),
@@ -40,6 +40,7 @@ CompiledBlock::CompiledBlock(py::object impl, std::string name, const std::vecto
       outputs_fn_(to_function(callbacks.outputs)),
       update_fn_(to_function(callbacks.update)),
       terminate_fn_(to_function(callbacks.terminate)),
+      stop_reason_(std::move(stop_reason)),
       u_(total_width(inputs)),
       y_(total_width(outputs)) {
   for (const PortSpec& p : inputs) declare_input(p.name, p.width, p.direct_feedthrough);
@@ -74,6 +75,7 @@ void CompiledBlock::initialize(bb::Context& ctx) {
   std::fill(y_.begin(), y_.end(), 0.0);
   context_[kDt] = ctx.base_dt();
   context_[kSamplePeriod] = ctx.sample_period();
+  context_[kStopRequested] = context_[kStopCode] = 0.0;
   invoke(initialize_fn_, "initialize", ctx);
 }
 
@@ -87,6 +89,15 @@ void CompiledBlock::invoke(CompiledCallback fn, const char* name, bb::Context& c
   context_[kT] = ctx.time();
   context_[kStep] = static_cast<double>(ctx.step());
   if (fn(context_, u_.data(), y_.data(), ctx.state().data(), params_.data()) != 0) fail(name, ctx);
+  if (context_[kStopRequested] != 0.0) forward_stop(ctx);
+}
+
+void CompiledBlock::forward_stop(bb::Context& ctx) {
+  // The engine keeps the first reason given (the run ends after this step), as for a Python block.
+  char where[96];
+  std::snprintf(where, sizeof where, " (code %g at t = %.6g s)", context_[kStopCode], ctx.time());
+  context_[kStopRequested] = context_[kStopCode] = 0.0;
+  ctx.request_stop("block '" + name() + "': " + stop_reason_ + where);
 }
 
 void CompiledBlock::outputs(bb::Context& ctx, const bb::Inputs& u, const bb::Outputs& y) {
@@ -132,16 +143,17 @@ void bind_compiled_block(py::module_& m) {
                        double period, double offset, std::vector<double> state,
                        std::vector<std::pair<std::string, std::size_t>> param_layout, std::uintptr_t initialize,
                        std::uintptr_t outputs_fn, std::uintptr_t update, std::uintptr_t terminate,
-                       py::object explain) {
+                       py::object explain, std::string stop_reason) {
              return std::make_shared<CompiledBlock>(std::move(impl), std::move(name), inputs, outputs,
                                                     bb::SampleTime{period, offset}, std::move(state),
                                                     std::move(param_layout),
                                                     CompiledCallbacks{initialize, outputs_fn, update, terminate},
-                                                    std::move(explain));
+                                                    std::move(explain), std::move(stop_reason));
            }),
            py::arg("impl"), py::arg("name"), py::arg("inputs"), py::arg("outputs"), py::arg("period"),
            py::arg("offset"), py::arg("state"), py::arg("param_layout"), py::arg("initialize"), py::arg("outputs_fn"),
-           py::arg("update"), py::arg("terminate"), py::arg("explain"))
+           py::arg("update"), py::arg("terminate"), py::arg("explain"),
+           py::arg("stop_reason"))
       .def("set_parameter", &CompiledBlock::set_parameter, py::arg("key"), py::arg("value"))
       .def_property_readonly("impl", &CompiledBlock::impl);
 }

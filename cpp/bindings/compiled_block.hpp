@@ -35,11 +35,12 @@ class CompiledBlock : public bb::Block {
  public:
   // `explain(callback, ctx, u, y, state, params)` is called (with the GIL)
   // when a body failed: it reruns it uncompiled-to-C on copies of the
-  // records to raise numba's exception with its message.
+  // records to raise numba's exception with its message. `stop_reason` is
+  // the text of the run's stop reason when a body calls ctx.request_stop.
   CompiledBlock(py::object impl, std::string name, const std::vector<PortSpec>& inputs,
                 const std::vector<PortSpec>& outputs, bb::SampleTime sample_time, std::vector<double> initial_state,
                 std::vector<std::pair<std::string, std::size_t>> param_layout, CompiledCallbacks callbacks,
-                py::object explain);
+                py::object explain, std::string stop_reason);
   ~CompiledBlock() override;
 
   void initialize(bb::Context& ctx) override;
@@ -50,15 +51,19 @@ class CompiledBlock : public bb::Block {
   const py::object& impl() const { return impl_; }
 
  private:
-  // The context record: t, step, dt, sample_period (all float64).
-  enum { kT, kStep, kDt, kSamplePeriod, kContextSize };
+  // The context record (all float64): t, step, dt, sample_period, then what
+  // ctx.request_stop(code) writes in the body: a flag and the code.
+  enum { kT, kStep, kDt, kSamplePeriod, kStopRequested, kStopCode, kContextSize };
   void invoke(CompiledCallback fn, const char* name, bb::Context& ctx);
+  // Turns a stop the body requested into the engine's, with the reason naming block, code and time.
+  void forward_stop(bb::Context& ctx);
   void gather(const bb::Inputs& u);
   [[noreturn]] void fail(const char* callback, bb::Context& ctx);
 
   py::object impl_, explain_;
   std::vector<std::pair<std::string, std::size_t>> param_layout_;
   CompiledCallback initialize_fn_, outputs_fn_, update_fn_, terminate_fn_;
+  std::string stop_reason_;
   double context_[kContextSize] = {};
   std::vector<double> u_, y_, params_;
 };

@@ -22,8 +22,12 @@ an array (``u.q[2]``, ``y.tau[0] = ...``). ``ctx`` has ``t``, ``step``, ``dt``,
 ``sample_period``, ``state`` (the discrete state, a float64 array, reset each
 run) and ``params`` (by attribute; a one-value parameter is a float, a longer
 one an array). Callbacks: ``initialize(ctx)``, ``outputs(ctx, u, y)``,
-``update(ctx, u)``, ``terminate(ctx)``; ``ctx.request_stop`` does not exist
-in compiled code. Needs numba (``pip install 'blockbridge[jit]'``).
+``update(ctx, u)``, ``terminate(ctx)``. ``ctx.request_stop(code=0)`` ends
+the run after the step, as a Python block's ``request_stop`` does; compiled
+code has no strings, so it takes a number, and the run's reason is the
+block's ``stop_reason`` (declared with the block) with the block, the code
+and the time: "block 'lqr': balanced (code 2 at t = 1.234 s)". Needs numba
+(``pip install 'blockbridge[jit]'``).
 """
 
 from __future__ import annotations
@@ -37,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._core import DiagramError
+from ._core import DiagramError, ParameterError
 from .block import Block
 
 CALLBACKS = ("initialize", "outputs", "update", "terminate")
@@ -45,8 +49,14 @@ CALLBACKS = ("initialize", "outputs", "update", "terminate")
 # What each callback receives after ctx, and the record each name stands for.
 _CALLBACK_ARGS = {"initialize": (), "outputs": ("u", "y"), "update": ("u",), "terminate": ()}
 
-# The context record the engine fills (compiled_block.hpp: t, step, dt, sample_period).
-CompiledContext = collections.namedtuple("CompiledContext", "t step dt sample_period state params")
+# What a body sees as ctx. The engine's context record (compiled_block.hpp) is t, step, dt,
+# sample_period, then the stop request: a flag and a code, which ctx.request_stop writes.
+CONTEXT_SIZE = 6
+CompiledContext = collections.namedtuple(
+    "CompiledContext", "t step dt sample_period state params stop_request"
+)
+
+DEFAULT_STOP_REASON = "requested a stop"
 
 # One compiled C callback per (body, record layouts): numba compiles each once per process.
 _cfunc_cache: dict[tuple[Any, ...], Any] = {}
@@ -62,7 +72,38 @@ def _numba() -> Any:
         import numba
     except ImportError:
         return None
+    _teach_request_stop(numba)
     return numba
+
+
+_request_stop_taught = False
+
+
+def _teach_request_stop(numba: Any) -> None:
+    """Makes ``ctx.request_stop(code=0)`` compile: it sets the context record's stop flag and code,
+    which the engine-side adapter turns into the run's stop after the body returns."""
+    global _request_stop_taught
+    if _request_stop_taught:
+        return
+    _request_stop_taught = True
+    from numba.core.errors import TypingError
+    from numba.extending import overload_method
+
+    @overload_method(numba.types.BaseNamedTuple, "request_stop")
+    def request_stop(ctx: Any, code: Any = 0.0) -> Any:
+        if getattr(ctx, "instance_class", None) is not CompiledContext:
+            return None
+        if not isinstance(code, numba.types.Number | numba.types.Omitted | int | float):
+            raise TypingError(
+                f"ctx.request_stop takes a number (a code), got {code}: compiled code has no strings; "
+                "the run's reason is the block's stop_reason"
+            )
+
+        def impl(ctx: Any, code: Any = 0.0) -> None:
+            ctx.stop_request[0] = 1.0
+            ctx.stop_request[1] = code
+
+        return impl
 
 
 def _record(fields: Mapping[str, int]) -> np.dtype | None:
@@ -77,11 +118,16 @@ def _record(fields: Mapping[str, int]) -> np.dtype | None:
 class CompiledBlock(Block):
     """A block whose callbacks numba compiles to C (see the module docstring).
 
-    Takes ``bb.Block``'s arguments. Port and parameter names must be Python
-    identifiers (they are read by attribute). numba compiles the callbacks
-    when the block is added to a simulation; a body it cannot compile raises
-    ``CompileError`` there, with numba's message and the block and callback.
+    Takes ``bb.Block``'s arguments, and ``stop_reason``: the text of the
+    run's stop reason when a body calls ``ctx.request_stop(code)`` (default:
+    the class attribute ``stop_reason``). Port and parameter names must be
+    Python identifiers (they are read by attribute). numba compiles the
+    callbacks when the block is added to a simulation; a body it cannot
+    compile raises ``CompileError`` there, with numba's message and the
+    block and callback.
     """
+
+    stop_reason: str = DEFAULT_STOP_REASON
 
     _bb_compiled = True  # what transport.serve checks (it runs Python callbacks, which these are not)
 
@@ -93,8 +139,14 @@ class CompiledBlock(Block):
             if inspect.isfunction(fn):
                 setattr(cls, name, staticmethod(fn))
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, stop_reason: str | None = None, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
+        if stop_reason is not None:
+            if not isinstance(stop_reason, str):
+                raise ParameterError(
+                    f"block {self.name!r}: stop_reason = {stop_reason!r} is not valid: expected a string"
+                )
+            self.stop_reason = stop_reason
         if _numba() is None:
             raise ImportError(
                 f"block {self.name!r} is a bb.CompiledBlock, which needs numba (not installed): "
@@ -139,8 +191,8 @@ class CompiledBlock(Block):
         params = "carray(pp, 1, PDT)[0]" if pdt is not None else "()"
         source = (
             "def wrapper(cp, up, yp, sp, pp):\n"
-            "    c = carray(cp, 4)\n"
-            f"    ctx = Ctx(c[0], np.int64(c[1]), c[2], c[3], carray(sp, NS), {params})\n"
+            "    c = carray(cp, NC)\n"
+            f"    ctx = Ctx(c[0], np.int64(c[1]), c[2], c[3], carray(sp, NS), {params}, c[4:6])\n"
             "    try:\n"
             f"        body({', '.join(args)})\n"
             "    except Exception:\n"
@@ -149,7 +201,7 @@ class CompiledBlock(Block):
         )
         scope: dict[str, Any] = {
             "carray": numba.carray, "np": np, "Ctx": CompiledContext, "body": jitted,
-            "UDT": udt, "YDT": ydt, "PDT": pdt, "NS": len(self._state),
+            "UDT": udt, "YDT": ydt, "PDT": pdt, "NS": len(self._state), "NC": CONTEXT_SIZE,
         }  # fmt: skip
         exec(source, scope)
         f64p, voidp = numba.types.CPointer(numba.types.float64), numba.types.voidptr
@@ -172,7 +224,7 @@ class CompiledBlock(Block):
 
         ctx = CompiledContext(
             context[0], int(context[1]), context[2], context[3],
-            np.array(state, dtype=np.float64), record(params, pdt),
+            np.array(state, dtype=np.float64), record(params, pdt), np.array(context[4:6]),
         )  # fmt: skip
         records = {"u": record(u, udt), "y": record(y, ydt)}
         _, jitted = self._compile(name, self._callbacks()[name])
@@ -192,7 +244,7 @@ class CompiledBlock(Block):
         adapter = _core.CompiledBlock(
             self, self._name, inputs, outputs, self._period, self._offset, self._state, layout,
             addresses["initialize"], addresses["outputs"], addresses["update"], addresses["terminate"],
-            self._explain,
+            self._explain, self.stop_reason,
         )  # fmt: skip
         for key, value in self._params.items():
             adapter.set_parameter(key, value)

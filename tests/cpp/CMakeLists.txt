@@ -25,6 +25,9 @@ target_link_libraries(test_plant_ode PRIVATE bb_plant_ode bb_blocks PkgConfig::O
 if(NOT BB_SANITIZE)
   bb_add_test(test_no_alloc test_no_alloc.cpp ${PROJECT_SOURCE_DIR}/bench/alloc_counter.cpp)
   target_link_libraries(test_no_alloc PRIVATE bb_plant_ode bb_blocks)
+  # The same counter preloaded into Python, for the paths run from Python (tests/python/test_no_alloc.py).
+  add_library(bb_alloc_preload SHARED alloc_preload.cpp ${PROJECT_SOURCE_DIR}/bench/alloc_counter.cpp)
+  target_link_libraries(bb_alloc_preload PRIVATE bb_warnings)
 endif()
 
 bb_add_test(test_transport test_transport_codec.cpp test_transport_udp.cpp test_transport_shm.cpp

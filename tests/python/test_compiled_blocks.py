@@ -303,3 +303,126 @@ def test_transport_serve_refuses_a_compiled_block_clearly() -> None:
         ),
     ):
         server.serve(block, idle_timeout=0.01)
+
+
+class CompiledStopper(bb.CompiledBlock):
+    """force = -phi; asks to stop in callback `stop_in` once |phi| < `below`, with code 3 + step % 2."""
+
+    stop_reason = "phi settled"
+
+    def __init__(self, stop_in: str, below: float, **kwargs: Any) -> None:
+        super().__init__(
+            inputs={"phi": 1}, outputs={"force": 1}, name="stopper",
+            params={"stop_in": Failing.CALLBACKS.index(stop_in), "below": below}, **kwargs,
+        )  # fmt: skip
+
+    @staticmethod
+    def initialize(ctx: Any) -> None:
+        if ctx.params.stop_in == 0:
+            ctx.request_stop()
+
+    @staticmethod
+    def outputs(ctx: Any, u: Any, y: Any) -> None:
+        y.force = -10.0 * u.phi
+        if ctx.params.stop_in == 1 and abs(u.phi) < ctx.params.below:
+            ctx.request_stop(3 + ctx.step % 2)
+
+    @staticmethod
+    def update(ctx: Any, u: Any) -> None:
+        if ctx.params.stop_in == 2 and abs(u.phi) < ctx.params.below:
+            ctx.request_stop(3 + ctx.step % 2)
+
+
+class PythonStopper(bb.Block):
+    """CompiledStopper as a Python block, with the reason a compiled block's request_stop gives."""
+
+    def __init__(self, stop_in: str, below: float) -> None:
+        super().__init__(inputs={"phi": 1}, outputs={"force": 1}, name="stopper")
+        self.stop_in, self.below = stop_in, below
+
+    def stop(self, ctx: bb.Context, code: float) -> None:
+        ctx.request_stop(f"block 'stopper': phi settled (code {code:g} at t = {ctx.t:.6g} s)")
+
+    def initialize(self, ctx: bb.Context) -> None:
+        if self.stop_in == "initialize":
+            self.stop(ctx, 0)
+
+    def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
+        y.force = -10.0 * u.phi
+        if self.stop_in == "outputs" and abs(u.phi) < self.below:
+            self.stop(ctx, 3 + ctx.step % 2)
+
+    def update(self, ctx: bb.Context, u: bb.Ports) -> None:
+        if self.stop_in == "update" and abs(u.phi) < self.below:
+            self.stop(ctx, 3 + ctx.step % 2)
+
+
+def stopper_run(controller: Any) -> tuple[bb.Result, list]:
+    from recording import Recorder, calls
+
+    journal: list = []
+    sim = bb.Simulation(bb.CartPole(phi0=-0.1, phi_dot0=2.0))
+    sim.add(Recorder("watcher", journal, has_input=False))
+    sim.close_loop(controller)
+    result = sim.run(1.0)
+    return result, calls(journal, "watcher")
+
+
+@pytest.mark.parametrize("callback", ["initialize", "outputs", "update"])
+def test_request_stop_in_a_compiled_body_ends_the_run_as_a_python_blocks_does(callback: str) -> None:
+    """The pendulum swings through |phi| < 0.02 at some step: both stop after it, with the same rows."""
+    jit, jit_calls = stopper_run(CompiledStopper(callback, 0.02))
+    py, py_calls = stopper_run(PythonStopper(callback, 0.02))
+    assert jit.stop == py.stop == "stop condition" and jit.block == py.block == "stopper"
+    assert jit.reason == py.reason
+    assert jit.steps == py.steps and (jit.steps == 1 if callback == "initialize" else 1 < jit.steps < 1001)
+    np.testing.assert_array_equal(jit.table, py.table)  # the log holds every step up to the stop, whole
+    assert len(jit.t) == jit.steps
+    # terminate ran, after the last step
+    assert jit_calls == py_calls and jit_calls[-1].startswith("terminate")
+    code = 0 if callback == "initialize" else 3 + (jit.steps - 1) % 2
+    t = jit.t[-1]
+    assert jit.reason == f"block 'stopper': phi settled (code {code} at t = {t:.6g} s)"
+
+
+def test_the_first_stop_request_is_kept_and_each_run_starts_without_one() -> None:
+    class Twice(bb.CompiledBlock):
+        def __init__(self) -> None:
+            super().__init__(inputs={"phi": 1}, outputs={"force": 1}, stop_reason="enough")
+
+        @staticmethod
+        def outputs(ctx: Any, u: Any, y: Any) -> None:
+            y.force = 0.0
+            if ctx.step == 4:
+                ctx.request_stop(1)
+
+        @staticmethod
+        def update(ctx: Any, u: Any) -> None:
+            if ctx.step >= 4:
+                ctx.request_stop(2.5)
+
+    sim = bb.Simulation(bb.CartPole())
+    sim.close_loop(Twice())
+    for _ in range(2):
+        result = sim.run(1.0)
+        assert result.steps == 5 and result.reason == "block 'twice': enough (code 1 at t = 0.004 s)"
+
+
+def test_request_stop_takes_a_number_not_a_reason() -> None:
+    class Worded(bb.CompiledBlock):
+        def __init__(self) -> None:
+            super().__init__(inputs={"phi": 1}, outputs={"force": 1})
+
+        @staticmethod
+        def outputs(ctx: Any, u: Any, y: Any) -> None:
+            y.force = 0.0
+            ctx.request_stop("done")
+
+    with pytest.raises(
+        bb.CompileError,
+        match=r"(?s)block 'worded': numba cannot compile outputs\(\).*"
+        r"ctx.request_stop takes a number \(a code\)",
+    ):
+        bb.Simulation(bb.CartPole()).close_loop(Worded())
+    with pytest.raises(bb.ParameterError, match="stop_reason = 3 is not valid: expected a string"):
+        CompiledStopper("outputs", 0.1, stop_reason=3)

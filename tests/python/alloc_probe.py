@@ -1,0 +1,119 @@
+"""Counts what runs of N and 2N steps allocate, for tests/python/test_no_alloc.py.
+
+Run as ``python alloc_probe.py STEPS PATH...`` with bench/alloc_counter.cpp
+preloaded (LD_PRELOAD=libbb_alloc_preload.so); prints one JSON object:
+path -> [[malloc calls, Python blocks left allocated] for N steps, the same for 2N].
+
+Two counts, because Python's allocator has two levels. malloc, calloc and
+realloc calls are the C heap: the engine, ODE, numpy's data buffers, Python
+objects over 512 bytes and the arenas CPython's small-object allocator takes
+(the log's buffer is one call however long the run). Small Python objects made
+and dropped within a step (the float ``u.phi`` returns, a product) come from
+free lists and arenas already there, reach no malloc, and cost no growth;
+``sys.getallocatedblocks()`` counts the small objects alive, so one leaked
+per step shows there.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import blockbridge as bb
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "examples"))
+
+from python_lqr import TUTORIAL_K, PythonLQR
+from python_pid import PythonPID
+
+
+class NumpyStyleLQR(bb.Block):
+    """The numpy style: ports as numpy views, a numpy scalar per read."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs=dict.fromkeys(("x", "x_dot", "phi", "phi_dot"), 1), outputs={"force": 1})
+
+    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+        k0, k1, k2, k3 = TUTORIAL_K
+        y["force"][0] = -(k0 * u["x"][0] + k1 * u["x_dot"][0] + k2 * u["phi"][0] + k3 * u["phi_dot"][0])
+
+
+class AllocatesPerStep(bb.Block):
+    """The probe's control: mallocs an array per step (as a body with np.zeros(1000) in it would)."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs={"phi": 1}, outputs={"force": 1})
+
+    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+        y.force = -10.0 * u.phi + float(np.zeros(1000)[0])
+
+
+class KeepsPerStep(bb.Block):
+    """The other control: keeps a Python object per step (a float appended to a list)."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs={"phi": 1}, outputs={"force": 1})
+        self.kept: list[float] = []
+
+    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+        y.force = -10.0 * u.phi
+        self.kept.append(ctx.t)
+
+
+def _compiled(name: str) -> Callable[[], Any]:
+    def make() -> Any:
+        import compiled_controllers
+
+        if name == "lqr":
+            return compiled_controllers.CompiledLQR(TUTORIAL_K)
+        return compiled_controllers.CompiledPID(kp=100.0, ki=20.0, kd=20.0)
+
+    return make
+
+
+PATHS: dict[str, Callable[[], Any]] = {
+    "fast-style Python LQR": lambda: PythonLQR(TUTORIAL_K),
+    "fast-style Python PID (update, state on self)": lambda: PythonPID(kp=100.0, ki=20.0, kd=20.0),
+    "numpy-style Python LQR": NumpyStyleLQR,
+    "compiled LQR": _compiled("lqr"),
+    "compiled PID (update, ctx.state)": _compiled("pid"),
+    "C++ StateFeedback": lambda: bb.blocks.StateFeedback(TUTORIAL_K),
+}
+# Blocks that do allocate per step: what the counts must show.
+CONTROLS: dict[str, Callable[[], Any]] = {
+    "control: an array per step": AllocatesPerStep,
+    "control: an object kept per step": KeepsPerStep,
+}
+
+
+def measure(make: Callable[[], Any], steps: int) -> list[list[int]]:
+    count = ctypes.CDLL(None).bb_allocation_count  # the preloaded counter's
+    count.restype = ctypes.c_size_t
+    plant = bb.CartPole(phi0=0.1)
+    sim = bb.Simulation(plant)
+    sim.close_loop(make())
+    sim.run(steps * plant.dt)  # warm-up: compiled code, caches, free lists
+    counts = []
+    for n in (steps, 2 * steps):
+        mallocs, blocks = count(), sys.getallocatedblocks()
+        result = sim.run((n - 1) * plant.dt)  # n steps: t = 0 .. (n - 1) dt
+        counts.append([count() - mallocs, sys.getallocatedblocks() - blocks])
+        assert result.completed and result.steps == n, (result.stop, result.reason, result.steps)
+        del result
+    return counts
+
+
+def main() -> None:
+    steps = int(sys.argv[1])
+    paths = PATHS | CONTROLS
+    print(json.dumps({path: measure(paths[path], steps) for path in sys.argv[2:]}))
+
+
+if __name__ == "__main__":
+    main()
