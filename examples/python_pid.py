@@ -41,32 +41,32 @@ class PythonPID(bb.Block):
         self.u_min, self.u_max, self.setpoint = u_min, u_max, setpoint
 
     def initialize(self, ctx: bb.Context) -> None:
-        self.ts = ctx.sample_period
+        ts = ctx.sample_period
         # The products the C++ PID forms first (kd n, 1 + n Ts, ki Ts), made once: same bits, fewer steps.
-        self.kd_n, self.den, self.ki_ts = self.kd * self.n, 1.0 + self.n * self.ts, self.ki * self.ts
+        self.kd_n, self.den, self.ki_ts = self.kd * self.n, 1.0 + self.n * ts, self.ki * ts
         self.integral = 0.0
         self.derivative = 0.0
-        self.started = False
+        self.previous_error: float | None = None  # none before the first hit: no derivative kick
 
     def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
-        # u.phi is a float, y.force = stores one; conditionals instead of
-        # min/max: the body runs every step, and these are the cheap spellings.
+        # u.phi is a float, y.force = stores one; locals and conditionals instead
+        # of min/max: the body runs every step, and these are the cheap spellings.
         e = self.setpoint - u.phi
-        e_prev = self.previous_error if self.started else e
-        d = (self.derivative + self.kd_n * (e - e_prev)) / self.den
-        v = self.kp * e + self.integral + d
+        e_prev = self.previous_error
+        d = (self.derivative + self.kd_n * (e - (e if e_prev is None else e_prev))) / self.den
+        integral = self.integral
+        v = self.kp * e + integral + d
         lo, hi = self.u_min, self.u_max
         y.force = lo if v < lo else (hi if v > hi else v)
-        self.e, self.d_now, self.v = e, d, v
-
-    def update(self, ctx: bb.Context, u: bb.Ports) -> None:
-        e, v = self.e, self.v
+        # The memory advances here, not in update(): the engine calls outputs once per
+        # hit, with update after it (the block contract), and everything the next hit
+        # needs is known now. One Python call per step instead of two is a quarter of
+        # this block's cost. A block whose next state needs inputs that outputs does
+        # not read (not direct feedthrough) keeps that work in update().
         step = self.ki_ts * e
-        if not ((v > self.u_max and step > 0.0) or (v < self.u_min and step < 0.0)):  # clamping anti-windup
-            self.integral += step
-        self.derivative = self.d_now
-        self.previous_error = e
-        self.started = True
+        if not ((v > hi and step > 0.0) or (v < lo and step < 0.0)):  # clamping anti-windup
+            self.integral = integral + step
+        self.derivative, self.previous_error = d, e
 
 
 def main() -> None:

@@ -22,11 +22,14 @@ class NumpyStylePID(pid_example.PythonPID):  # type: ignore[name-defined,misc]
 
     def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
         e = self.setpoint - u["phi"][0]
-        e_prev = self.previous_error if self.started else e
-        d = (self.derivative + self.kd * self.n * (e - e_prev)) / (1.0 + self.n * self.ts)
+        e_prev = e if self.previous_error is None else self.previous_error
+        d = (self.derivative + self.kd_n * (e - e_prev)) / self.den
         v = self.kp * e + self.integral + d
         y["force"][0] = self.u_min if v < self.u_min else (self.u_max if v > self.u_max else v)
-        self.e, self.d_now, self.v = e, d, v
+        step = self.ki_ts * e
+        if not ((v > self.u_max and step > 0.0) or (v < self.u_min and step < 0.0)):
+            self.integral += step
+        self.derivative, self.previous_error = d, e
 
 
 class NumpyStyleLQR(bb.Block):
