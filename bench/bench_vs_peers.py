@@ -12,8 +12,12 @@ from phi0 = 0.1 rad by the tutorials' 4-state LQR (u = -K x), in 10 s episodes
     (e) blockbridge, a compiled block (bb.CompiledBlock, numba)
     (f) blockbridge, the C++ StateFeedback block
     and examples/python_pid.py (fast style), the bare ODE step (the floor: plant.step
-    with the LQR inline in a C++ loop), and compiled blocks in one and two threads.
+    with the LQR inline in a C++ loop), and compiled blocks in one and two threads
+    (one Simulation per thread running episodes one after another, as a user would).
 
+Each loop is timed by the CPU time of the thread running it (time.thread_time):
+on an idle machine that is its wall time, and on a loaded one it is still what
+the loop itself cost, not the time other programs had the core.
 Interleaved, median of 5 runs of `episodes` episodes each; every figure also
 as a ratio to the floor and to MuJoCo; each loop's final |phi| shows it
 balanced. A peer that is not installed (pip install mujoco pybullet numba, or
@@ -25,6 +29,7 @@ balanced. A peer that is not installed (pip install mujoco pybullet numba, or
 from __future__ import annotations
 
 import importlib
+import os
 import statistics
 import sys
 import tempfile
@@ -128,6 +133,10 @@ class CompiledLQR(bb.CompiledBlock):
 ONE_PHYSICS_STEP = 1
 
 
+# The clock of every single-thread figure (see the module docstring).
+clock = time.thread_time
+
+
 # -- the loops: each returns (seconds, steps, final |phi|) for `episodes` episodes ------------
 Loop = Callable[[int], tuple[float, int, float]]
 
@@ -139,9 +148,9 @@ def blockbridge_loop(make_block: Callable[[], Any]) -> Loop:
             plant = bb.CartPole(phi0=0.1, substeps=ONE_PHYSICS_STEP)
             sim = bb.Simulation(plant)
             sim.close_loop(make_block())
-            start = time.perf_counter()
+            start = clock()
             result = sim.run(EPISODE_S, log=[])
-            seconds += time.perf_counter() - start
+            seconds += clock() - start
             steps += result.steps
             phi = abs(plant.state()[2])
         return seconds, steps, phi
@@ -153,7 +162,9 @@ def bare_ode(episodes: int) -> tuple[float, int, float]:
     seconds, phi = 0.0, 0.0
     for _ in range(episodes):
         plant = bb.CartPole(phi0=0.1, substeps=ONE_PHYSICS_STEP)
-        seconds += _core._bench_bare_ode_steps(plant, STEPS)
+        start = clock()
+        _core._bench_bare_ode_steps(plant, STEPS)
+        seconds += clock() - start
         phi = abs(plant.state()[2])
     return seconds, STEPS * episodes, phi
 
@@ -168,11 +179,11 @@ def mujoco_loop(mujoco: Any) -> Loop:
             data = mujoco.MjData(model)
             data.qpos[1] = 0.1
             mj_step, qpos, qvel, ctrl = mujoco.mj_step, data.qpos, data.qvel, data.ctrl
-            start = time.perf_counter()
+            start = clock()
             for _ in range(STEPS):
                 ctrl[0] = -(k0 * qpos[0] + k1 * qvel[0] + k2 * qpos[1] + k3 * qvel[1])
                 mj_step(model, data)
-            seconds += time.perf_counter() - start
+            seconds += clock() - start
         return seconds, STEPS * episodes, abs(float(qpos[1]))
 
     return run
@@ -200,28 +211,51 @@ def pybullet_loop(pybullet: Any) -> Loop:
         for _ in range(episodes):
             pybullet.resetJointState(body, 0, 0.0, 0.0, physicsClientId=client)
             pybullet.resetJointState(body, 1, 0.1, 0.0, physicsClientId=client)
-            start = time.perf_counter()
+            start = clock()
             for _ in range(STEPS):
                 (x, x_dot, _, _), (phi, phi_dot, _, _) = states(body, (0, 1), physicsClientId=client)
                 force = -(k0 * x + k1 * x_dot + k2 * phi + k3 * phi_dot) - b * x_dot
                 motor(body, 0, torque, force=force, physicsClientId=client)
                 step(physicsClientId=client)
-            seconds += time.perf_counter() - start
+            seconds += clock() - start
         return seconds, STEPS * episodes, abs(phi)
 
     return run
 
 
-def threaded(loop: Loop, threads: int, episodes: int) -> float:
-    """Steps per second of `threads` copies of `loop` running at once."""
-    done: list[int] = []
-    workers = [threading.Thread(target=lambda: done.append(loop(episodes)[1])) for _ in range(threads)]
+def compiled_episodes(episodes: int) -> tuple[int, float]:
+    """What a user running simulations in threads does: one Simulation, several episodes.
+
+    Returns (steps, this thread's CPU seconds)."""
+    sim = bb.Simulation(bb.CartPole(phi0=0.1, substeps=ONE_PHYSICS_STEP))
+    sim.close_loop(CompiledLQR())
+    steps, cpu = 0, time.thread_time()
+    for _ in range(episodes):
+        steps += sim.run(EPISODE_S, log=[]).steps
+    return steps, time.thread_time() - cpu
+
+
+def threaded(threads: int, episodes: int) -> tuple[float, float]:
+    """`threads` threads running compiled_episodes at once: (steps per wall second, CPU ns per step).
+
+    The CPU time per step is what each thread's work costs while the others run: the
+    same as one thread's when nothing is shared (no lock, no GIL, no contended cache
+    line), whatever else the machine runs; the wall-clock throughput scales with it
+    only on idle cores."""
+    done: list[tuple[int, float]] = []
+
+    def work() -> None:
+        done.append(compiled_episodes(episodes))
+
+    workers = [threading.Thread(target=work) for _ in range(threads)]
     start = time.perf_counter()
     for w in workers:
         w.start()
     for w in workers:
         w.join()
-    return sum(done) / (time.perf_counter() - start)
+    wall = time.perf_counter() - start
+    steps = sum(n for n, _ in done)
+    return steps / wall, sum(cpu for _, cpu in done) / steps * 1e9
 
 
 def optional(module: str) -> Any:
@@ -274,12 +308,16 @@ def main() -> None:
         vs_mj = f"{value / mj:7.2f}x" if mj else "      -"
         print(f"  {name:<50} {value:8.0f} {value / floor:6.2f}x {vs_mj}  {final[name]:.1e}")
     if numba is not None:
-        compiled = blockbridge_loop(CompiledLQR)
-        one = statistics.median(threaded(compiled, 1, episodes) for _ in range(3))
-        two = statistics.median(threaded(compiled, 2, episodes) for _ in range(3))
+        runs = {n: [threaded(n, episodes) for _ in range(3)] for n in (1, 2)}
+        rate = {n: statistics.median(r for r, _ in runs[n]) for n in runs}
+        cpu = {n: statistics.median(c for _, c in runs[n]) for n in runs}
+        load = os.getloadavg()[0]
         print(
-            f"  compiled blocks in threads: 1 thread {one:,.0f} steps/s, "
-            f"2 threads {two:,.0f} steps/s ({two / one:.2f}x the throughput)"
+            f"  compiled blocks in threads (one Simulation per thread, {episodes} episodes each): "
+            f"1 thread {rate[1]:,.0f} steps/s, 2 threads {rate[2]:,.0f} steps/s "
+            f"({rate[2] / rate[1]:.2f}x the throughput; load average {load:.1f} on {os.cpu_count()} cores);\n"
+            f"  CPU time per step {cpu[1]:.0f} ns in 1 thread, {cpu[2]:.0f} ns in each of 2 "
+            f"({cpu[2] / cpu[1]:.2f}x: 1.00 is no contention, 2x the throughput on 2 idle cores)"
         )
     for note in notes:
         print(f"  note: {note}")

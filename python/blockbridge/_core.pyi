@@ -77,6 +77,7 @@ class CompiledBlock(NativeBlock):
         update: int,
         terminate: int,
         explain: Any,
+        stop_reason: str,
     ) -> None: ...
     def set_parameter(self, key: str, value: Sequence[float]) -> None: ...
     @property
