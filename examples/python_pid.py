@@ -49,22 +49,30 @@ class PythonPID(bb.Block):
         self.previous_error: float | None = None  # none before the first hit: no derivative kick
 
     def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
-        # u.phi is a float, y.force = stores one; locals and conditionals instead
-        # of min/max: the body runs every step, and these are the cheap spellings.
+        # u.phi is a float, y.force = stores one; locals and plain comparisons
+        # instead of min/max: the body runs every step, and these are the cheap spellings.
         e = self.setpoint - u.phi
         e_prev = self.previous_error
         d = (self.derivative + self.kd_n * (e - (e if e_prev is None else e_prev))) / self.den
         integral = self.integral
         v = self.kp * e + integral + d
-        lo, hi = self.u_min, self.u_max
-        y.force = lo if v < lo else (hi if v > hi else v)
         # The memory advances here, not in update(): the engine calls outputs once per
-        # hit, with update after it (the block contract), and everything the next hit
-        # needs is known now. One Python call per step instead of two is a quarter of
-        # this block's cost. A block whose next state needs inputs that outputs does
-        # not read (not direct feedthrough) keeps that work in update().
+        # hit, with update after it (the block contract), and all the next hit needs is
+        # known now; one Python call per step instead of two is a quarter of this
+        # block's cost. (A block whose next state needs an input that outputs does not
+        # read, one not direct feedthrough, keeps that work in update().)
         step = self.ki_ts * e
-        if not ((v > hi and step > 0.0) or (v < lo and step < 0.0)):  # clamping anti-windup
+        # Clamping anti-windup: past a limit, the integral only moves back towards it.
+        if v > self.u_max:
+            y.force = self.u_max
+            if step <= 0.0:
+                self.integral = integral + step
+        elif v < self.u_min:
+            y.force = self.u_min
+            if step >= 0.0:
+                self.integral = integral + step
+        else:
+            y.force = v
             self.integral = integral + step
         self.derivative, self.previous_error = d, e
 

@@ -27,7 +27,7 @@ class NumpyStylePID(pid_example.PythonPID):  # type: ignore[name-defined,misc]
         v = self.kp * e + self.integral + d
         y["force"][0] = self.u_min if v < self.u_min else (self.u_max if v > self.u_max else v)
         step = self.ki_ts * e
-        if not ((v > self.u_max and step > 0.0) or (v < self.u_min and step < 0.0)):
+        if not ((v > self.u_max and step > 0.0) or (v < self.u_min and step < 0.0)):  # anti-windup
             self.integral += step
         self.derivative, self.previous_error = d, e
 
