@@ -42,8 +42,11 @@ class PythonPID(bb.Block):
 
     def initialize(self, ctx: bb.Context) -> None:
         ts = ctx.sample_period
-        # The products the C++ PID forms first (kd n, 1 + n Ts, ki Ts), made once: same bits, fewer steps.
-        self.kd_n, self.den, self.ki_ts = self.kd * self.n, 1.0 + self.n * ts, self.ki * ts
+        # What the body reads every step, in one tuple (one attribute read a step, not
+        # seven), with the products the C++ PID forms first (kd n, 1 + n Ts, ki Ts)
+        # made once: the same bits, fewer steps.
+        kd_n, den, ki_ts = self.kd * self.n, 1.0 + self.n * ts, self.ki * ts
+        self.gains = (self.setpoint, self.kp, kd_n, den, ki_ts, self.u_min, self.u_max)
         self.integral = 0.0
         self.derivative = 0.0
         self.previous_error: float | None = None  # none before the first hit: no derivative kick
@@ -51,24 +54,25 @@ class PythonPID(bb.Block):
     def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
         # u.phi is a float, y.force = stores one; locals and plain comparisons
         # instead of min/max: the body runs every step, and these are the cheap spellings.
-        e = self.setpoint - u.phi
+        setpoint, kp, kd_n, den, ki_ts, lo, hi = self.gains
+        e = setpoint - u.phi
         e_prev = self.previous_error
-        d = (self.derivative + self.kd_n * (e - (e if e_prev is None else e_prev))) / self.den
+        d = (self.derivative + kd_n * (e - (e if e_prev is None else e_prev))) / den
         integral = self.integral
-        v = self.kp * e + integral + d
+        v = kp * e + integral + d
         # The memory advances here, not in update(): the engine calls outputs once per
         # hit, with update after it (the block contract), and all the next hit needs is
         # known now; one Python call per step instead of two is a quarter of this
         # block's cost. (A block whose next state needs an input that outputs does not
         # read, one not direct feedthrough, keeps that work in update().)
-        step = self.ki_ts * e
+        step = ki_ts * e
         # Clamping anti-windup: past a limit, the integral only moves back towards it.
-        if v > self.u_max:
-            y.force = self.u_max
+        if v > hi:
+            y.force = hi
             if step <= 0.0:
                 self.integral = integral + step
-        elif v < self.u_min:
-            y.force = self.u_min
+        elif v < lo:
+            y.force = lo
             if step >= 0.0:
                 self.integral = integral + step
         else:

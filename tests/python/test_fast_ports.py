@@ -21,13 +21,14 @@ class NumpyStylePID(pid_example.PythonPID):  # type: ignore[name-defined,misc]
     """The same PID in the numpy style: u["phi"][0] and y["force"][0] = ..."""
 
     def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
-        e = self.setpoint - u["phi"][0]
+        setpoint, kp, kd_n, den, ki_ts, lo, hi = self.gains
+        e = setpoint - u["phi"][0]
         e_prev = e if self.previous_error is None else self.previous_error
-        d = (self.derivative + self.kd_n * (e - e_prev)) / self.den
-        v = self.kp * e + self.integral + d
-        y["force"][0] = self.u_min if v < self.u_min else (self.u_max if v > self.u_max else v)
-        step = self.ki_ts * e
-        if not ((v > self.u_max and step > 0.0) or (v < self.u_min and step < 0.0)):  # anti-windup
+        d = (self.derivative + kd_n * (e - e_prev)) / den
+        v = kp * e + self.integral + d
+        y["force"][0] = lo if v < lo else (hi if v > hi else v)
+        step = ki_ts * e
+        if not ((v > hi and step > 0.0) or (v < lo and step < 0.0)):  # clamping anti-windup
             self.integral += step
         self.derivative, self.previous_error = d, e
 
