@@ -21,12 +21,16 @@ class NumpyStylePID(pid_example.PythonPID):  # type: ignore[name-defined,misc]
     """The same PID in the numpy style: u["phi"][0] and y["force"][0] = ..."""
 
     def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
-        e = self.setpoint - u["phi"][0]
-        e_prev = self.previous_error if self.started else e
-        d = (self.derivative + self.kd * self.n * (e - e_prev)) / (1.0 + self.n * self.ts)
-        v = self.kp * e + self.integral + d
-        y["force"][0] = self.u_min if v < self.u_min else (self.u_max if v > self.u_max else v)
-        self.e, self.d_now, self.v = e, d, v
+        setpoint, kp, kd_n, den, ki_ts, lo, hi = self.gains
+        e = setpoint - u["phi"][0]
+        e_prev = e if self.previous_error is None else self.previous_error
+        d = (self.derivative + kd_n * (e - e_prev)) / den
+        v = kp * e + self.integral + d
+        y["force"][0] = lo if v < lo else (hi if v > hi else v)
+        step = ki_ts * e
+        if not ((v > hi and step > 0.0) or (v < lo and step < 0.0)):  # clamping anti-windup
+            self.integral += step
+        self.derivative, self.previous_error = d, e
 
 
 class NumpyStyleLQR(bb.Block):
