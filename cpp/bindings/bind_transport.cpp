@@ -88,7 +88,6 @@ void external_properties(py::class_<B, bt::ExternalController, std::shared_ptr<B
 }  // namespace
 
 void bind_transport(py::module_& m) {
-  py::register_exception<bt::TransportError>(m, "TransportError", PyExc_RuntimeError);
   py::class_<bt::ExternalController, bb::Block, std::shared_ptr<bt::ExternalController>>(
       m, "ExternalController", "A controller in another process, over UDP or shared memory, in lockstep.");
 

@@ -14,26 +14,34 @@ from importlib.metadata import PackageNotFoundError, version
 
 from . import blocks, design, models
 from ._core import (
-    BlockError,
     CartPole,
     Context,
-    ContextExpiredError,
-    DiagramError,
     Disturbance,
     NativeBlock,
-    NonFiniteSignalError,
-    ParameterError,
     PortRef,
     Ports,
     Sensor,
-    SimulationBusyError,
-    SimulationError,
     linearize_numerically,
 )
 from .block import Block
 from .compare import Comparison, compare
-from .compiled import CompiledBlock, CompileError
+from .compiled import CompiledBlock
 from .disturbances import force_step, impulse
+from .errors import (
+    BlockError,
+    BlockReferenceError,
+    CompileError,
+    ConfigError,
+    ContextExpiredError,
+    DiagramError,
+    Error,
+    NonFiniteSignalError,
+    ParameterError,
+    SimulationBusyError,
+    SimulationError,
+    TransportError,
+    UrdfError,
+)
 from .result import Result
 from .simulation import Simulation
 
@@ -45,14 +53,17 @@ except PackageNotFoundError:  # running from a source tree
 __all__ = [
     "Block",
     "BlockError",
+    "BlockReferenceError",
     "CartPole",
     "Comparison",
     "CompileError",
     "CompiledBlock",
+    "ConfigError",
     "Context",
     "ContextExpiredError",
     "DiagramError",
     "Disturbance",
+    "Error",
     "NativeBlock",
     "NonFiniteSignalError",
     "ParameterError",
@@ -63,6 +74,8 @@ __all__ = [
     "Simulation",
     "SimulationBusyError",
     "SimulationError",
+    "TransportError",
+    "UrdfError",
     "__version__",
     "blocks",
     "compare",

@@ -15,9 +15,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-
-class BlockReferenceError(ImportError):
-    """The reference is malformed, or its module, file or class is not there."""
+from .errors import BlockReferenceError
 
 
 def split(reference: str) -> tuple[str, str]:

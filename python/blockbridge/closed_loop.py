@@ -124,7 +124,7 @@ def _plant(p: models.CartPoleParams) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return np.asarray(lin.A), np.asarray(lin.B), np.asarray(lin.C)  # C: (x, phi)
 
 
-def _pid_rows(g: PidGains) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def pid_state_space(g: PidGains) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One PID as a state space from (r, y) to u. States: [integral of r - y] (only if ki != 0),
     then the derivative filter w' = -n w + (c r - y), so kd n s/(s+n) e_d = kd n (e_d - n w)."""
     with_integral = g.ki != 0.0
@@ -142,11 +142,11 @@ def _pid_rows(g: PidGains) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
 
 def _controller(inner: PidGains, outer: PidGains | None, lpf_hz: float) -> _Controller:
     """The controller from y = (x, phi) to the force: outer PID (r from x), inner PID, low-pass."""
-    ai, bi, ci, di = _pid_rows(inner)  # inputs (r, phi)
+    ai, bi, ci, di = pid_state_space(inner)  # inputs (r, phi)
     if outer is None:
         ao, bo, co, do = np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), np.zeros((1, 2))
     else:
-        ao, bo_ry, co, do_ry = _pid_rows(outer)  # inputs (0, x): only its y column is used
+        ao, bo_ry, co, do_ry = pid_state_space(outer)  # inputs (0, x): only its y column is used
         bo = np.column_stack([bo_ry[:, 1], np.zeros(len(ao))])
         do = np.array([[do_ry[0, 1], 0.0]])
     no, ni = ao.shape[0], ai.shape[0]

@@ -1,4 +1,5 @@
-"""One controller diagram on the linear model, the nonlinear model and the ODE plant.
+"""One controller diagram on several plants: by default the cart-pole's linear model,
+nonlinear model and ODE plant; or any set of plants that share port names.
 
 The seed paper designs on the linear model ("without Webots") and then runs
 the same controller on the physics ("with Webots"); ``compare`` does both in
@@ -7,7 +8,7 @@ one call, with the same disturbances, and says how far the runs drift apart.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -15,8 +16,10 @@ import numpy as np
 
 from . import _core, models
 from .block import Block
+from .block_ports import input_names
+from .errors import ParameterError
 from .result import Result
-from .simulation import Simulation
+from .simulation import Simulation, plant_feeds
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -28,11 +31,16 @@ AnyBlock = Block | _core.NativeBlock
 # angle loop): the position loop reads "x" and its "phi_ref" is the angle
 # loop's "setpoint", as in the case study.
 ControllerFactory = Callable[[], AnyBlock | tuple[AnyBlock, AnyBlock]]
+# A plant to compare on: a plant block (used once: a block belongs to one simulation) or a
+# factory that makes one when called with no arguments.
+PlantSource = AnyBlock | Callable[[], AnyBlock]
+DEFAULT_SIGNALS = ("phi", "x", "force")
 
 
 @dataclass(frozen=True)
 class Comparison:
-    """The runs of one controller on each plant, keyed "linear", "nonlinear", "ode".
+    """The runs of one controller on each plant, keyed by label ("linear", "nonlinear", "ode"
+    for the cart-pole's three).
 
     A run that failed (the nonlinear model diverging, say) does not take the
     others with it: ``results`` holds its log up to the failure (``stop`` is
@@ -62,17 +70,24 @@ class Comparison:
         names = list(self.results)
         return {(a, b): self.difference(a, b, signal) for i, a in enumerate(names) for b in names[i + 1 :]}
 
-    def plot(self, signals: Sequence[str] = ("phi", "x", "force")) -> Figure:
+    def plot(self, signals: Sequence[str] | None = None) -> Figure:
         """One figure: each signal on every plant, overlaid, with the disturbances and sensor noise.
 
-        A pyplot figure, so a notebook shows it; ``fig.savefig(path)`` writes it.
+        signals: default phi, x and force when every run logged them, else every signal
+        all runs logged. A pyplot figure, so a notebook shows it; ``fig.savefig(path)`` writes it.
         """
         import matplotlib.pyplot as plt
 
         from .plots import draw_comparison
 
+        signals = self._default_signals() if signals is None else signals
         fig = plt.figure(figsize=(11, 1.4 + 2.4 * len(signals)), layout="constrained")
         return draw_comparison(fig, self, signals)
+
+    def _default_signals(self) -> tuple[str, ...]:
+        runs = list(self.results.values())
+        shared = [name for name in runs[0].names if all(name in r for r in runs[1:])] if runs else []
+        return DEFAULT_SIGNALS if set(DEFAULT_SIGNALS) <= set(shared) else tuple(shared)
 
 
 def compare(
@@ -83,7 +98,8 @@ def compare(
     duration: float = 10.0,
     dt: float = 1e-3,
     lpf_hz: float | None = None,
-    plants: Sequence[str] = PLANTS,
+    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource] = PLANTS,
+    labels: Sequence[str] | None = None,
     **plant_options: Any,
 ) -> Comparison:
     """Runs the controller made by `controller()` on each plant in `plants`.
@@ -91,14 +107,22 @@ def compare(
     Args:
         controller: makes a fresh controller block (a block belongs to one
             simulation), e.g. ``lambda: bb.blocks.PID(kp=100, ki=20, kd=20)``.
-            Its inputs are wired to the same-named plant outputs and its
-            ``force`` output to the plant (through a low-pass if `lpf_hz`).
+            It is wired as ``Simulation.close_loop`` wires it (through a
+            low-pass into the plant's single input if `lpf_hz`).
             A factory may instead return a cascade's pair (position loop,
             angle loop): the position loop reads ``x`` and its ``phi_ref``
             feeds the angle loop's ``setpoint`` (and is logged as phi_ref).
-        params: the plant parameters shared by all three plants.
-        disturbances: applied identically to every plant.
-        plant_options: more bb.CartPole options (phi0, force_limit, sensors, ...).
+        params: the cart-pole parameters shared by its three plants.
+        disturbances: applied identically to every cart-pole plant.
+        plants: what to run on: the cart-pole's "linear", "nonlinear", "ode"
+            (built from `params`, `disturbances`, `dt` and `plant_options`),
+            and/or any plants, each a plant block or a factory that makes
+            one (called with no arguments; it brings its own dt and
+            disturbances); a mapping label -> plant gives the labels.
+        labels: the runs' labels, one per entry of `plants` (default: the
+            mapping's keys, the cart-pole plants' names, other plants' ``name``).
+        plant_options: more bb.CartPole options (phi0, force_limit, sensors, ...)
+            for the cart-pole plants.
 
     A run that fails while running (it raises with a ``partial_result``) is
     kept as far as it got and its error recorded in ``Comparison.errors``;
@@ -108,9 +132,13 @@ def compare(
     """
     if isinstance(controller, Block | _core.NativeBlock) or not callable(controller):
         raise TypeError("compare: pass a factory that makes the controller, e.g. lambda: MyController()")
-    unknown = [p for p in plants if p not in PLANTS]
-    if unknown:
-        raise ValueError(f"compare: unknown plants {unknown}; choose from {PLANTS}")
+    entries = _entries(plants, labels)
+    named = [source for _, source in entries if isinstance(source, str)]
+    if not named and (disturbances or plant_options):
+        raise ParameterError(
+            "compare: disturbances and plant options configure the cart-pole plants "
+            f"{PLANTS}; give your own plants theirs when you make them"
+        )
     p = models.params_of(params)
     makers: dict[str, Callable[..., _core.CartPoleBase]] = {
         "linear": lambda **o: models.linear_plant(p, **o),
@@ -119,27 +147,74 @@ def compare(
     }
     results: dict[str, Result] = {}
     errors: dict[str, Exception] = {}
-    for name in plants:
-        plant = makers[name](dt=dt, disturbances=list(disturbances), name="plant", **plant_options)
+    shown = tuple(disturbances)
+    for label, source in entries:
+        if isinstance(source, str):
+            plant: Any = makers[source](dt=dt, disturbances=list(disturbances), name="plant", **plant_options)
+        else:
+            plant = _plant_of(label, source)
+            shown = shown or tuple(getattr(plant, "disturbances", ()) or ())
         try:
-            results[name] = _run(plant, controller(), lpf_hz, duration)
+            results[label] = _run(plant, controller(), lpf_hz, duration)
         except Exception as err:
             partial = getattr(err, "partial_result", None)
             if not isinstance(partial, Result):
                 raise  # not a run that went wrong but a diagram that cannot run
-            results[name], errors[name] = partial, err
+            results[label], errors[label] = partial, err
     if errors and len(errors) == len(results):
         raise next(iter(errors.values()))  # nothing ran through: a broken controller must not pass silently
     sensors = dict(plant_options.get("sensors") or {})
-    return Comparison(results, errors, tuple(disturbances), sensors)
+    return Comparison(results, errors, shown, sensors)
 
 
-def _input_names(block: AnyBlock) -> list[str]:
-    return list(block.input_widths) if isinstance(block, Block) else [n for n, _, _ in block.inputs]
+def _entries(
+    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource], labels: Sequence[str] | None
+) -> list[tuple[str, str | PlantSource]]:
+    """(label, cart-pole plant name or plant source) for each plant, labels unique."""
+    if isinstance(plants, str | Block | _core.NativeBlock) or callable(plants):
+        plants = [plants]  # type: ignore[list-item]
+    if isinstance(plants, Mapping):
+        if labels is not None:
+            raise ParameterError("compare: give labels as the keys of plants or as labels=, not both")
+        pairs: list[tuple[str, str | PlantSource]] = [(str(k), v) for k, v in plants.items()]
+    else:
+        sources = list(plants)
+        if labels is not None and len(labels) != len(sources):
+            raise ParameterError(f"compare: {len(labels)} labels for {len(sources)} plants")
+        names = list(labels) if labels is not None else [_default_label(s, i) for i, s in enumerate(sources)]
+        pairs = list(zip(names, sources, strict=True))
+    unknown = [source for _, source in pairs if isinstance(source, str) and source not in PLANTS]
+    if unknown:
+        raise ValueError(
+            f"compare: unknown plants {unknown}; choose from {PLANTS}, or pass plants or factories"
+        )
+    seen = [label for label, _ in pairs]
+    twice = sorted({label for label in seen if seen.count(label) > 1})
+    if twice:
+        raise ParameterError(f"compare: the labels {twice} name more than one plant; give labels=")
+    if not pairs:
+        raise ParameterError("compare: no plants to run on")
+    return pairs
+
+
+def _default_label(source: str | PlantSource, index: int) -> str:
+    if isinstance(source, str):
+        return source
+    name = getattr(source, "name", None) if isinstance(source, Block | _core.NativeBlock) else None
+    return str(name) if name else getattr(source, "__name__", f"plant_{index + 1}")
+
+
+def _plant_of(label: str, source: PlantSource) -> AnyBlock:
+    plant = source if isinstance(source, Block | _core.NativeBlock) else source()
+    if not isinstance(plant, Block | _core.NativeBlock):
+        raise TypeError(
+            f"compare: plant {label!r}: expected a plant block or a factory of one, got {plant!r}"
+        )
+    return plant
 
 
 def _run(
-    plant: _core.CartPoleBase,
+    plant: AnyBlock,
     controller: AnyBlock | tuple[AnyBlock, AnyBlock],
     lpf_hz: float | None,
     duration: float,
@@ -153,19 +228,26 @@ def _run(
     else:
         if outer is not None:
             sim.add(outer)
-            for port in _input_names(outer):
+            for port in input_names(outer):
                 sim.connect(plant.output(port), outer.input(port))
             sim.log(outer.output("phi_ref"), "phi_ref")
         sim.add(controller)
-        for port in _input_names(controller):
+        for port in input_names(controller):
             if port == "setpoint" and outer is not None:
                 sim.connect(outer.output("phi_ref"), controller.input(port))
             else:
                 sim.connect(plant.output(port), controller.input(port))
+        feeds = plant_feeds(plant, controller)
         if lpf_hz is None:
-            sim.connect(controller.output("force"), plant.input("force"))
+            for plant_input, output in feeds.items():
+                sim.connect(controller.output(output), plant.input(plant_input))
             return sim.run(duration)
+        if len(feeds) != 1:
+            raise ParameterError(
+                f"compare: lpf_hz filters a single plant input; plant {plant.name!r} has {list(feeds)}"
+            )
+        ((plant_input, output),) = feeds.items()
         lpf = sim.add(_core.LowPass(lpf_hz))
-        sim.connect(controller.output("force"), lpf.input("u"))
-        sim.connect(lpf.output("y"), plant.input("force"))
+        sim.connect(controller.output(output), lpf.input("u"))
+        sim.connect(lpf.output("y"), plant.input(plant_input))
     return sim.run(duration)

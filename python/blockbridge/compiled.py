@@ -39,6 +39,7 @@ import numpy as np
 from . import _core
 from ._core import DiagramError
 from .block import Block
+from .errors import CompileError
 
 CALLBACKS = ("initialize", "outputs", "update", "terminate")
 
@@ -51,10 +52,6 @@ CompiledContext = collections.namedtuple("CompiledContext", "t step dt sample_pe
 # One compiled C callback per (body, record layouts): numba compiles each once per process.
 _cfunc_cache: dict[tuple[Any, ...], Any] = {}
 _njit_cache: dict[Any, Any] = {}
-
-
-class CompileError(DiagramError):
-    """numba could not compile a block's callback; the message is numba's, with block and callback."""
 
 
 def _numba() -> Any:

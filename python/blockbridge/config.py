@@ -18,7 +18,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ._core import ParameterError, plant_defaults
+from ._core import plant_defaults
+from .errors import ConfigError
 from .settling import SETTLE_BAND_RAD
 
 if sys.version_info >= (3, 11):
@@ -27,10 +28,6 @@ else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 _NUMBER = "a number"
-
-
-class ConfigError(ParameterError):
-    """A configuration value is missing, unknown, of the wrong type or out of range."""
 
 
 @dataclass(frozen=True)

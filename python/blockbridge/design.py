@@ -1,4 +1,4 @@
-"""Controller design for the cart-pole: PID tuning, LQR and observers, from its linear models.
+"""Controller design: PID tuning, LQR and observers, from linear models.
 
 Everything numerical comes from python-control (impulse responses, feedback,
 margins, Riccati equations, pole placement, ZOH discretization); this module
@@ -11,10 +11,16 @@ with a ``block()`` that builds the matching ``bb.blocks`` controller::
     lqr = design.lqr()                 # the Control Tutorials' K and Nbar
     obs = design.observer()            # estimates x_dot, phi_dot from x and phi
 
-Every function takes ``params``: a ``models.CartPoleParams``, a ``bb.CartPole``
-(its parameters are read) or None (the defaults). Sign convention: the
-plant's, i.e. the Control Tutorials' (phi = 0 upright, phi > 0 leaning to -x),
-so their numbers hold unchanged.
+``tune_pid``, ``pid_metrics``, ``lqr``, ``dlqr`` and ``observer`` take a
+linear system, any ``control.StateSpace`` (e.g. ``models.linearize_plant(plant)``
+of any plant; its state, input and output names name the blocks' ports), or,
+as a convenience for the cart-pole, ``params``: a ``models.CartPoleParams``, a
+``bb.CartPole`` (its parameters are read) or None (the defaults), which means
+``models.linearize(params)`` with the cart-pole's defaults (the Control
+Tutorials' Q, the cart and tip disturbances). The cascade is the cart-pole's
+own. Sign convention on the cart-pole: the plant's, i.e. the Control
+Tutorials' (phi = 0 upright, phi > 0 leaning to -x), so their numbers hold
+unchanged.
 """
 
 from __future__ import annotations
@@ -24,25 +30,29 @@ import math
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeAlias
 
 import control
 import numpy as np
 
-from . import _core, blocks, closed_loop, models
+from . import _core, blocks, closed_loop, models, siso_loop
 from ._core import ParameterError
 from .closed_loop import DISTURBANCE_INPUTS, PidGains
 from .compare import Comparison, compare  # noqa: F401 - re-exported: design.compare(...)
 from .margins import LoopMargins, loop_margins
 from .models import ParamsLike
 from .settling import SETTLE_BAND_RAD, settling_time
+from .siso_loop import SisoPlant
+
+# What a design is made for: a linear system, or the cart-pole's parameters (a convenience).
+Designable: TypeAlias = "ParamsLike | control.StateSpace"
 
 RESPONSE_DT = 1e-3  # s: the time grid of the impulse responses (the plant's base step)
 DEFAULT_SETTLE_BAND = SETTLE_BAND_RAD  # rad: the one settling band (blockbridge.settling)
 DEFAULT_Q = np.diag([5000.0, 0.0, 100.0, 0.0])  # the Control Tutorials' LQR weights
-OBSERVER_INPUTS = ("force", "x", "phi")
-OBSERVER_OUTPUTS = ("x_hat", "x_dot_hat", "phi_hat", "phi_dot_hat")
-_CART_POSITION = np.array([[1.0, 0.0, 0.0, 0.0]])  # C_x: the output a reference r is tracked on
+OBSERVER_INPUTS = ("force", "x", "phi")  # the cart-pole's: its input, then the measured outputs
+OBSERVER_OUTPUTS = ("x_hat", "x_dot_hat", "phi_hat", "phi_dot_hat")  # each state's name + "_hat"
+SYSTEM_DISTURBANCE = "input"  # a system's PID disturbance: an impulse at its (single) input
 
 
 # ---------------------------------------------------------------------------------------------
@@ -57,6 +67,10 @@ class PidDesign:
     C(s) = kp + ki/s + kd n s/(s + n), the form of ``bb.blocks.PID``; the
     disturbance is an impulse of ``impulse`` N*s at ``at``: on the cart (the
     Control Tutorials' disturbance) or at the pendulum tip (the case study's).
+    Designed on a system (a ``control.StateSpace``), "phi" stands for its
+    measured output y and "force" for its input u: ``peak_phi`` is max |y|,
+    ``peak_force`` max |u|, ``settling_time`` that of y, ``at`` is "input"
+    (the impulse, in u's units times s, enters with u) and ``peak_x`` is nan.
 
     Attributes:
         kp, ki, kd, n: the gains and the derivative filter coefficient (rad/s).
@@ -93,55 +107,126 @@ class PidDesign:
     at: str
     settle_band: float
 
+    measured: str = "phi"
+    actuated: str = "force"
+
     def disturbance(self) -> str:
         """The disturbance designed for, in words."""
+        if self.at == SYSTEM_DISTURBANCE:
+            return f"an impulse of {self.impulse:g} at the input {self.actuated!r}"
         return f"a {self.impulse:g} N*s impulse at the {'pendulum tip' if self.at == 'tip' else 'cart'}"
 
     def block(self, **kwargs: Any) -> _core.PID:
-        """``bb.blocks.PID`` with these gains; kwargs (u_min, sample_time, name, ...) pass through."""
-        return blocks.PID(kp=self.kp, ki=self.ki, kd=self.kd, n=self.n, **kwargs)
+        """``bb.blocks.PID`` with these gains, reading the measured output and writing the input
+        designed for; kwargs (u_min, sample_time, name, input, output, ...) pass through."""
+        ports = {"input": self.measured, "output": self.actuated, **kwargs}
+        return blocks.PID(kp=self.kp, ki=self.ki, kd=self.kd, n=self.n, **ports)
+
+
+@dataclass(frozen=True)
+class _PidPlant:
+    """What the PID tuner needs of what it designs for: the cart-pole's CTMS loop
+    (``params``) or a system's single-input loop (``siso``)."""
+
+    params: models.CartPoleParams | None = None
+    siso: SisoPlant | None = None
+
+    @classmethod
+    def of(cls, owner: str, target: Designable, output: str | None) -> _PidPlant:
+        if isinstance(target, control.StateSpace):
+            try:
+                return cls(siso=SisoPlant.of(target, output))
+            except ParameterError as err:
+                raise ParameterError(f"{owner}: {err}") from None
+        if output is not None:
+            raise ParameterError(f"{owner}: output= is for a system; the cart-pole's PID measures phi")
+        return cls(params=models.params_of(target))
+
+    @property
+    def ports(self) -> tuple[str, str]:
+        """(measured output, actuated input)."""
+        return ("phi", "force") if self.siso is None else (self.siso.output, self.siso.input)
+
+    def default_at(self) -> str:
+        return "cart" if self.siso is None else SYSTEM_DISTURBANCE
+
+    def check_at(self, owner: str, at: object) -> None:
+        if self.siso is None:
+            _check_at(owner, at)
+        elif at != SYSTEM_DISTURBANCE:
+            raise ParameterError(
+                f"{owner}: at = {at!r} is invalid for a system: its disturbance enters at its input "
+                f"({SYSTEM_DISTURBANCE!r})"
+            )
+
+    def transfer(self, lpf_hz: float) -> control.TransferFunction:
+        return _pendulum(self.params, lpf_hz) if self.siso is None else self.siso.transfer(lpf_hz)
+
+    def response(
+        self, gains: PidGains, lpf_hz: float, impulse: float, at: str, t: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(y, controller u, x) of the impulse response; x is nan for a system."""
+        if self.siso is None:
+            r = closed_loop.impulse_response(
+                closed_loop.closed_loop(self.params, gains, lpf_hz=lpf_hz), impulse, at, t
+            )
+            return r.phi, r.controller_force, r.x
+        y = siso_loop.impulse_response(siso_loop.closed_loop(self.siso, gains, lpf_hz=lpf_hz), impulse, t)
+        return y[0], y[1], np.full_like(t, math.nan)
+
+    def actuator(self, gains: PidGains, lpf_hz: float) -> control.StateSpace:
+        if self.siso is None:
+            return closed_loop.actuator_loop(self.params, gains, lpf_hz=lpf_hz)
+        return siso_loop.actuator_loop(self.siso, gains, lpf_hz=lpf_hz)
 
 
 def pid_metrics(
-    params: ParamsLike,
+    params: Designable,
     kp: float,
     ki: float,
     kd: float,
     *,
     n: float = 100.0,
     impulse: float = 1.0,
-    at: str = "cart",
+    at: str | None = None,
     settle_band: float = DEFAULT_SETTLE_BAND,
     horizon: float = 10.0,
     lpf_hz: float = 0.0,
+    output: str | None = None,
 ) -> PidDesign:
-    """Evaluates given PID gains on the CTMS loop (see :class:`PidDesign`).
+    """Evaluates given PID gains on the CTMS loop, or a system's loop (see :class:`PidDesign`).
 
     Args:
-        params: CartPoleParams, a bb.CartPole, or None (defaults).
+        params: a ``control.StateSpace`` with one input (the PID's u), or
+            CartPoleParams, a bb.CartPole, or None (the cart-pole's defaults).
         kp, ki, kd: the gains; n: derivative filter coefficient, rad/s.
         impulse: the disturbance impulse, N*s (> 0; the response scales with it).
-        at: where it strikes: "cart" (the Control Tutorials') or "tip" (of the pendulum).
-        settle_band: |phi| band for the settling time, rad (> 0).
+        at: where it strikes: on the cart-pole "cart" (the Control Tutorials',
+            the default) or "tip" (of the pendulum); on a system "input" (the default).
+        settle_band: |phi| (|y|) band for the settling time, rad (> 0).
         horizon: simulated time, s, on a 1 ms grid.
         lpf_hz: the cutoff of a first-order low-pass between the PID and the
             plant (the case study's actuator filter), Hz; 0 = none.
+        output: a system's measured output y (default: its only output).
     """
+    plant = _PidPlant.of("pid_metrics", params, output)
+    at = plant.default_at() if at is None else at
     _check_gains(kp=kp, ki=ki, kd=kd)
     _check_positive("pid_metrics", n=n, impulse=impulse, settle_band=settle_band, horizon=horizon)
-    _check_at("pid_metrics", at)
-    loop = control.minreal(_pendulum(params, lpf_hz) * _pid_tf(kp, ki, kd, n), verbose=False)
+    plant.check_at("pid_metrics", at)
+    loop = control.minreal(plant.transfer(lpf_hz) * _pid_tf(kp, ki, kd, n), verbose=False)
     t = _time_grid(horizon, RESPONSE_DT)
-    return _design(params, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
+    return _design(plant, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
 
 
 def tune_pid(
-    params: ParamsLike = None,
+    params: Designable = None,
     *,
     peak_phi: float = 0.05,
     settling_time: float = 5.0,
     impulse: float = 1.0,
-    at: str = "cart",
+    at: str | None = None,
+    output: str | None = None,
     n: float = 100.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
     gain_margin_db: float = 6.0,
@@ -162,6 +247,11 @@ def tune_pid(
     the least peak force of the actuator. ``lpf_hz`` > 0 puts the actuator's
     first-order low-pass into the loop, so the gains allow for its lag.
 
+    ``params`` may be any ``control.StateSpace`` with one input: the PID
+    measures its output ``output`` (default: its only one) and drives its
+    input; ``peak_phi`` and ``settle_band`` then bound that output, and the
+    impulse enters at the input (``at = "input"``, the default there).
+
     The search is deterministic: a log grid (kp 1..3162, ki and kd 0.1..316,
     half-decade steps), then three rounds of a 3x3x3 grid around the best,
     halving the step each round.
@@ -170,6 +260,8 @@ def tune_pid(
         ValueError (bb.ParameterError): naming the goal(s) no gains met, with
             the closest gains found and what they reach.
     """
+    plant = _PidPlant.of("tune_pid", params, output)
+    at = plant.default_at() if at is None else at
     _check_positive(
         "tune_pid",
         peak_phi=peak_phi,
@@ -179,12 +271,12 @@ def tune_pid(
         settle_band=settle_band,
         horizon=horizon,
     )
-    _check_at("tune_pid", at)
+    plant.check_at("tune_pid", at)
     if not (_is_number(gain_margin_db) and gain_margin_db >= 0.0):
         raise ParameterError(f"tune_pid: gain_margin_db = {gain_margin_db!r} is invalid: expected >= 0 dB")
     if not (_is_number(phase_margin_deg) and 0.0 <= phase_margin_deg < 90.0):
         raise ParameterError(f"tune_pid: phase_margin_deg = {phase_margin_deg!r} is invalid: expected 0..90")
-    pend = _pendulum(params, lpf_hz)
+    pend = plant.transfer(lpf_hz)
     # The search runs on a 2 ms grid (the response costs its length); the result is
     # re-evaluated on the 1 ms grid and must meet the goals there too.
     t_search = _time_grid(horizon, 2 * RESPONSE_DT)
@@ -198,7 +290,7 @@ def tune_pid(
         if key not in cache:
             gains = 10.0 ** np.array(key)
             cache[key] = _score(
-                params, pend, t_search, gains, (n, lpf_hz, impulse, at, settle_band), margins, goals
+                plant, pend, t_search, gains, (n, lpf_hz, impulse, at, settle_band), margins, goals
             )
         return cache[key][0]
 
@@ -210,6 +302,7 @@ def tune_pid(
         params,
         cache,
         goals,
+        output=output,
         n=n,
         impulse=impulse,
         at=at,
@@ -221,7 +314,7 @@ def tune_pid(
 
 
 def _confirm(
-    params: ParamsLike,
+    params: Designable,
     cache: dict[tuple[float, ...], tuple[tuple[int, float], PidDesign | None]],
     goals: dict[str, float],
     *,
@@ -241,7 +334,7 @@ def _confirm(
 
 
 def _score(
-    params: ParamsLike,
+    plant: _PidPlant,
     pend: control.TransferFunction,
     t: np.ndarray,
     gains: np.ndarray,
@@ -258,7 +351,7 @@ def _score(
     scales, phase_margin = margins
     if not all(_stable(_loop_poles(scale * loop)) for scale in scales) or _phase_margin(loop) < phase_margin:
         return (2, math.inf), None
-    found = _design(params, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
+    found = _design(plant, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
     return _rank(found, goals), found
 
 
@@ -306,7 +399,7 @@ def _stable(poles: np.ndarray) -> bool:
 
 
 def _design(
-    params: ParamsLike,
+    plant: _PidPlant,
     loop: control.TransferFunction,
     t: np.ndarray,
     gains: PidGains,
@@ -319,7 +412,8 @@ def _design(
     at the actuator, and the response to the impulse on the full linear plant."""
     poles = _loop_poles(loop)
     stable = _stable(poles)
-    r = closed_loop.impulse_response(closed_loop.closed_loop(params, gains, lpf_hz=lpf_hz), impulse, at, t)
+    y, controller_u, x = plant.response(gains, lpf_hz, impulse, at, t)
+    measured, actuated = plant.ports
     return PidDesign(
         kp=gains.kp,
         ki=gains.ki,
@@ -327,14 +421,16 @@ def _design(
         n=gains.n,
         closed_loop_poles=poles,
         stable=stable,
-        margins=loop_margins(closed_loop.actuator_loop(params, gains, lpf_hz=lpf_hz)),
-        peak_phi=_peak(r.phi),
-        settling_time=settling_time(t, r.phi, settle_band) if stable else math.inf,
-        peak_force=_peak(r.controller_force),
-        peak_x=_peak(r.x),
+        margins=loop_margins(plant.actuator(gains, lpf_hz)),
+        peak_phi=_peak(y),
+        settling_time=settling_time(t, y, settle_band) if stable else math.inf,
+        peak_force=_peak(controller_u),
+        peak_x=_peak(x) if plant.siso is None else math.nan,
         impulse=float(impulse),
         at=at,
         settle_band=float(settle_band),
+        measured=measured,
+        actuated=actuated,
     )
 
 
@@ -579,13 +675,18 @@ def tune_cascade(
 class LqrDesign:
     """State feedback u = nbar r - K x (x = (x, x_dot, phi, phi_dot), r: a cart-position reference).
 
+    Designed on a system: x its states (``states``), u its input(s)
+    (``inputs``), and r a reference for its first output.
+
     Attributes:
-        K: gains, shape (4,).
-        nbar: reference scaling, so that x -> r in steady state (CTMS "rscale").
+        K: gains, shape (n,) for one input (the cart-pole: (4,)), (inputs, n) for more.
+        nbar: reference scaling, so that the first output -> r in steady state (the
+            cart-pole: x; CTMS "rscale"); nan for more than one input.
         closed_loop_poles: eig(A - B K) (continuous) or eig(A_d - B_d K) (discrete).
         S: the Riccati solution.
         discrete: whether designed on the ZOH-discretized model.
         dt: its sample time (s), or None for a continuous design.
+        states, inputs: the names of the states and inputs (the block's ports).
     """
 
     K: np.ndarray
@@ -594,85 +695,154 @@ class LqrDesign:
     S: np.ndarray
     discrete: bool
     dt: float | None
+    states: tuple[str, ...] = models.STATE_NAMES
+    inputs: tuple[str, ...] = ("force",)
 
     def block(self, reference: float = 0.0, **kwargs: Any) -> _core.StateFeedback:
-        """``bb.blocks.StateFeedback`` with K, nbar and (discrete designs) sample_time = dt;
-        kwargs (states, reference_input, name, ...) pass through."""
+        """``bb.blocks.StateFeedback`` with K, nbar and (discrete designs) sample_time = dt,
+        reading the states by name and writing the input; kwargs (states, output,
+        reference_input, name, ...) pass through. One input only."""
+        if self.K.ndim != 1:
+            raise ParameterError(
+                f"LqrDesign.block: bb.blocks.StateFeedback drives one input; this design has "
+                f"{len(self.inputs)} ({list(self.inputs)}): use K directly"
+            )
+        ports: dict[str, Any] = {"states": list(self.states), "output": self.inputs[0], **kwargs}
         return blocks.StateFeedback(
-            [float(k) for k in self.K], nbar=self.nbar, reference=reference, sample_time=self.dt, **kwargs
+            [float(k) for k in self.K], nbar=self.nbar, reference=reference, sample_time=self.dt, **ports
         )
 
 
-def lqr(params: ParamsLike = None, Q: Any = None, R: float = 1.0) -> LqrDesign:  # noqa: N803
-    """Continuous LQR on linearize(params) via control.lqr.
+def lqr(params: Designable = None, Q: Any = None, R: Any = 1.0) -> LqrDesign:  # noqa: N803
+    """Continuous LQR via control.lqr, on a system or on linearize(params).
 
     Args:
-        params: CartPoleParams, a bb.CartPole, or None (defaults).
-        Q: state weight, 4x4 symmetric positive semidefinite, or 4 diagonal
-            entries; None: the Control Tutorials' diag(5000, 0, 100, 0).
-        R: force weight, > 0.
+        params: a continuous ``control.StateSpace``, or CartPoleParams, a
+            bb.CartPole, or None (the cart-pole's defaults).
+        Q: state weight, n x n symmetric positive semidefinite, or n diagonal
+            entries; None: the Control Tutorials' diag(5000, 0, 100, 0) for the
+            cart-pole, the identity for a system.
+        R: input weight: > 0 for one input; m x m positive definite or m
+            diagonal entries for m inputs.
 
-    For the defaults K = [-70.7107, -37.8345, 105.5298, 20.9238] and
+    For the cart-pole's defaults K = [-70.7107, -37.8345, 105.5298, 20.9238] and
     nbar = -70.7107, the Control Tutorials' numbers.
     """
-    q, r = _weights("lqr", Q, R)
-    sys = models.linearize(params)
-    k, s, poles = control.lqr(sys.A, sys.B, q, r)
-    b = np.asarray(sys.B)
-    # Nbar = -1 / (C_x (A - B K)^-1 B): the DC gain from r to x made 1.
-    nbar = -1.0 / (_CART_POSITION @ np.linalg.solve(sys.A - b @ k, b)).item()
-    return LqrDesign(
-        K=np.asarray(k).reshape(-1),
-        nbar=nbar,
-        closed_loop_poles=np.asarray(poles),
-        S=np.asarray(s),
-        discrete=False,
-        dt=None,
-    )
+    sys = _linear_system("lqr", params, continuous=True)
+    q, r = _weights("lqr", Q, R, params)
+    a, b = np.asarray(sys.A), np.asarray(sys.B)
+    k, s, poles = control.lqr(a, b, q, r)
+    # Nbar = -1 / (C_r (A - B K)^-1 B): the DC gain from r to the first output made 1.
+    nbar = _nbar(sys, lambda c_r: c_r @ np.linalg.solve(a - b @ k, b))
+    return _lqr_design(sys, k, nbar, s, poles, None)
 
 
-def dlqr(params: ParamsLike = None, Q: Any = None, R: float = 1.0, dt: float = 1e-3) -> LqrDesign:  # noqa: N803
-    """Discrete LQR: linearize(params) ZOH-discretized at dt (control.sample_system), then control.dlqr.
+def dlqr(params: Designable = None, Q: Any = None, R: Any = 1.0, dt: float | None = None) -> LqrDesign:  # noqa: N803
+    """Discrete LQR via control.dlqr: a continuous system (or linearize(params)) ZOH-discretized
+    at dt (control.sample_system; default 1 ms), or a discrete system at its own dt.
 
     Same Q and R as :func:`lqr`, applied per sample; dt > 0 in s. K tends
     to lqr's K as dt -> 0, to first order in dt (about 1.3 % off at 1 ms for
-    the defaults). The block it makes runs at sample_time = dt.
-    nbar = -1 / (C_x (A_d - B_d K - I)^-1 B_d), so x -> r in the discrete loop.
+    the cart-pole's defaults). The block it makes runs at sample_time = dt.
+    nbar = -1 / (C_r (A_d - B_d K - I)^-1 B_d), so the first output -> r in the discrete loop.
     """
-    _check_positive("dlqr", dt=dt)
-    q, r = _weights("dlqr", Q, R)
-    sysd = control.sample_system(models.linearize(params), dt, method="zoh")
+    if dt is not None:
+        _check_positive("dlqr", dt=dt)
+    sys = _linear_system("dlqr", params, continuous=False)
+    if control.isctime(sys, strict=True):
+        period = RESPONSE_DT if dt is None else float(dt)
+        sysd = control.sample_system(sys, period, method="zoh")
+    else:
+        period = float(sys.dt)
+        if dt is not None and abs(float(dt) - period) > 1e-15:
+            raise ParameterError(f"dlqr: dt = {dt!r} differs from the discrete system's own dt = {period!r}")
+        sysd = sys
+    q, r = _weights("dlqr", Q, R, params)
     ad, bd = np.asarray(sysd.A), np.asarray(sysd.B)
     k, s, poles = control.dlqr(ad, bd, q, r)
-    nbar = -1.0 / (_CART_POSITION @ np.linalg.solve(ad - bd @ k - np.eye(4), bd)).item()
+    nbar = _nbar(sys, lambda c_r: c_r @ np.linalg.solve(ad - bd @ k - np.eye(len(ad)), bd))
+    return _lqr_design(sys, k, nbar, s, poles, period)
+
+
+def _linear_system(owner: str, target: Designable, *, continuous: bool) -> control.StateSpace:
+    """The system designed on: `target` itself, or the cart-pole's linearize(params)."""
+    if isinstance(target, control.StateSpace):
+        if continuous and not control.isctime(target, strict=True):
+            raise ParameterError(
+                f"{owner}: expected a continuous-time system, got one with dt = {target.dt!r}"
+            )
+        if target.dt is True:
+            raise ParameterError(f"{owner}: the system is discrete with an unspecified dt; give it its dt")
+        return target
+    if isinstance(target, control.LTI):
+        raise ParameterError(
+            f"{owner}: expected a control.StateSpace, got {type(target).__name__} (control.ss(...))"
+        )
+    return models.linearize(target)
+
+
+def _nbar(sys: control.StateSpace, dc_gain: Any) -> float:
+    """-1 / dc_gain(C_r) for the first output's row C_r; nan if there is no single input or output."""
+    b, c = np.asarray(sys.B), np.asarray(sys.C)
+    if b.shape[1] != 1 or c.shape[0] == 0:
+        return math.nan
+    with np.errstate(all="ignore"):
+        gain = float(np.asarray(dc_gain(c[:1])).item())
+    return -1.0 / gain if gain != 0.0 and math.isfinite(gain) else math.nan
+
+
+def _lqr_design(
+    sys: control.StateSpace, k: Any, nbar: float, s: Any, poles: Any, dt: float | None
+) -> LqrDesign:
+    gains = np.asarray(k)
     return LqrDesign(
-        K=np.asarray(k).reshape(-1),
+        K=gains.reshape(-1) if gains.shape[0] == 1 else gains,
         nbar=nbar,
         closed_loop_poles=np.asarray(poles),
         S=np.asarray(s),
-        discrete=True,
-        dt=float(dt),
+        discrete=dt is not None,
+        dt=dt,
+        states=tuple(sys.state_labels),
+        inputs=tuple(sys.input_labels),
     )
 
 
-def _weights(owner: str, q_in: Any, r_in: Any) -> tuple[np.ndarray, np.ndarray]:
-    q = DEFAULT_Q.copy() if q_in is None else np.array(q_in, dtype=float)
-    if q.shape == (4,):
+def _weights(owner: str, q_in: Any, r_in: Any, target: Designable) -> tuple[np.ndarray, np.ndarray]:
+    """Q and R checked against the system's sizes; Q defaults to the identity for a system,
+    to the Control Tutorials' weights for the cart-pole."""
+    sys = _linear_system(owner, target, continuous=False)
+    n, m = np.asarray(sys.B).shape
+    q: np.ndarray
+    if q_in is None:
+        q = np.eye(n) if isinstance(target, control.StateSpace) else DEFAULT_Q.copy()
+    else:
+        q = np.array(q_in, dtype=float)
+    if q.shape == (n,):
         q = np.diag(q)
-    if q.shape != (4, 4) or not np.isfinite(q).all():
+    if q.shape != (n, n) or not np.isfinite(q).all():
         raise ParameterError(
-            f"{owner}: Q must be a finite 4x4 matrix or 4 diagonal weights, got shape {np.shape(q_in)}"
+            f"{owner}: Q must be a finite {n}x{n} matrix or {n} diagonal weights, got shape {np.shape(q_in)}"
         )
     if not _symmetric_psd(q):
         raise ParameterError(f"{owner}: Q must be symmetric positive semidefinite, got {q.tolist()}")
-    r = np.array(r_in, dtype=float).reshape(-1)
-    if r.size != 1 or not (math.isfinite(r[0]) and r[0] > 0.0):
-        raise ParameterError(f"{owner}: R = {r_in!r} is invalid: expected one finite weight > 0")
-    return q, r.reshape(1, 1)
+    r = np.array(r_in, dtype=float)
+    if r.size == m and r.ndim <= 1:
+        r = np.diag(r.reshape(-1))
+    if (
+        r.shape != (m, m)
+        or not np.isfinite(r).all()
+        or not _symmetric_psd(r)
+        or np.linalg.eigvalsh(r).min() <= 0
+    ):
+        expected = (
+            "one finite weight > 0" if m == 1 else f"{m} weights > 0 or an {m}x{m} positive definite matrix"
+        )
+        raise ParameterError(f"{owner}: R = {r_in!r} is invalid: expected {expected}")
+    return q, r
 
 
 # ---------------------------------------------------------------------------------------------
-# Observer: the full state from x and phi
+# Observer: the full state from the measured outputs (the cart-pole: x and phi)
 # ---------------------------------------------------------------------------------------------
 
 
@@ -683,14 +853,16 @@ class ObserverDesign:
     As a block (``bb.blocks.StateSpace``): state x_hat, inputs (force, x,
     phi), outputs the four estimates; A = A_d - L_d C, B = [B_d, L_d],
     C = I, D = 0 (no direct feedthrough, so a state feedback on the estimates
-    closes no algebraic loop).
+    closes no algebraic loop). Designed on a system with n states, m inputs
+    and p outputs: inputs (its inputs, then its outputs), outputs the n
+    estimates, L n x p.
 
     Attributes:
         L: the continuous gain (4x2): eig(A - L C) = ``poles``.
         Ld: the discrete gain (4x2) the block uses.
         poles: continuous observer poles (rad/s).
         discrete_poles: eig(A_d - L_d C).
-        A, B, C, D: the block's matrices (4x4, 4x3, 4x4, 4x3).
+        A, B, C, D: the block's matrices (4x4, 4x3, 4x4, 4x3; n x n, n x (m+p), n x n, n x (m+p)).
         dt: sample time, s. inputs, outputs, name: the block's port names and name.
         method: "place" or "kalman".
     """
@@ -729,48 +901,55 @@ class ObserverDesign:
 
 
 def observer(
-    params: ParamsLike = None,
+    params: Designable = None,
     *,
     poles: Sequence[complex] | None = None,
     kalman: tuple[Any, Any] | None = None,
     dt: float = 1e-3,
     name: str = "observer",
-    outputs: Sequence[str] = OBSERVER_OUTPUTS,
+    outputs: Sequence[str] | None = None,
 ) -> ObserverDesign:
-    """An observer of (x, x_dot, phi, phi_dot) from the measured x and phi (see :class:`ObserverDesign`).
+    """An observer of the state from the measured outputs (see :class:`ObserverDesign`):
+    on the cart-pole, of (x, x_dot, phi, phi_dot) from x and phi; on a continuous
+    ``control.StateSpace``, of its states from its outputs (C) and inputs.
 
-    Pole placement (the default): continuous poles ``poles`` (4, Re < 0,
-    complex ones in conjugate pairs, none more than twice); default: 4x and 6x
-    the real parts of the default LQR's closed-loop poles, i.e. real,
-    distinct and 4-6 times faster than the loop they serve (about -19, -29,
-    -34, -51 rad/s for the default plant). L by control.place on (A, C); L_d
-    by control.place on (A_d, C) with the poles mapped to exp(p dt), so the
-    estimation error decays as designed, sample by sample.
+    Pole placement (the default): continuous poles ``poles`` (n, Re < 0,
+    complex ones in conjugate pairs, none repeated more often than there are
+    outputs); default: 4x and 6x the real parts of the default LQR's
+    closed-loop poles (:func:`lqr` with its default Q), i.e. 4-6 times faster
+    than the loop they serve (about -19, -29, -34, -51 rad/s for the default
+    cart-pole). L by control.place on (A, C); L_d by control.place on
+    (A_d, C) with the poles mapped to exp(p dt), so the estimation error
+    decays as designed, sample by sample.
 
     Kalman (``kalman=(Qn, Rn)``): steady-state gains. Qn is the process-noise
-    intensity, 1x1 (noise on the force, G = B) or 4x4 (on each state, G = I);
-    Rn the 2x2 intensity of the (x, phi) sensor noise. L by control.lqe;
-    L_d by control.dlqe on the discretized model with the usual sampled
+    intensity, m x m (noise on the inputs, G = B; the cart-pole: 1x1, on the
+    force) or n x n (on each state, G = I); Rn the p x p intensity of the
+    sensor noise (the cart-pole: 2x2, x and phi). L by control.lqe; L_d by
+    control.dlqe on the discretized model with the usual sampled
     covariances Qn dt and Rn / dt.
 
     Args:
-        params: CartPoleParams, a bb.CartPole, or None (defaults).
+        params: a continuous ``control.StateSpace``, or CartPoleParams, a
+            bb.CartPole, or None (the cart-pole's defaults).
         dt: the observer's sample time, s (> 0).
-        name, outputs: the block's name and its 4 output port names (defaults
-            "x_hat", ... so they do not collide with the plant's in logs).
+        name, outputs: the block's name and its n output port names (default:
+            each state's name + "_hat", "x_hat", ... so they do not collide
+            with the plant's in logs).
     """
     _check_positive("observer", dt=dt)
     if poles is not None and kalman is not None:
         raise ParameterError("observer: give poles or kalman, not both")
-    out_names = _port_names(outputs)
+    sys = _linear_system("observer", params, continuous=True)
+    states = tuple(sys.state_labels)
+    out_names = _port_names(tuple(f"{s}_hat" for s in states) if outputs is None else outputs, len(states))
     if not isinstance(name, str) or not name:
         raise ParameterError(f"observer: name must be a non-empty string, got {name!r}")
-    sys = models.linearize(params)
     a, b, c = (np.asarray(m) for m in (sys.A, sys.B, sys.C))
     sysd = control.sample_system(sys, dt, method="zoh")
     ad, bd = np.asarray(sysd.A), np.asarray(sysd.B)
     if kalman is None:
-        want = _observer_poles(params, poles)
+        want = _observer_poles(params, poles, len(states))
         gain = _place(a, c, want, "poles")
         gain_d = _place(ad, c, np.exp(want * dt), "poles (mapped to exp(p dt))")
         method = "place"
@@ -784,25 +963,25 @@ def observer(
         discrete_poles=np.linalg.eigvals(ad - gain_d @ c),
         A=ad - gain_d @ c,
         B=np.hstack([bd, gain_d]),
-        C=np.eye(4),
-        D=np.zeros((4, 3)),
+        C=np.eye(len(states)),
+        D=np.zeros((len(states), b.shape[1] + c.shape[0])),
         dt=float(dt),
-        inputs=OBSERVER_INPUTS,
+        inputs=(*sys.input_labels, *sys.output_labels),
         outputs=out_names,
         name=name,
         method=method,
     )
 
 
-def _observer_poles(params: ParamsLike, poles: Sequence[complex] | None) -> np.ndarray:
+def _observer_poles(params: Designable, poles: Sequence[complex] | None, n: int) -> np.ndarray:
     if poles is None:
         # sorted, a conjugate pair's two equal real parts are neighbours: 4x and 6x them keeps
-        # the four observer poles real and distinct
+        # the observer poles real and distinct
         sigma = np.sort(lqr(params).closed_loop_poles.real)
-        return (sigma * np.array([4.0, 6.0, 4.0, 6.0])).astype(complex)
+        return (sigma * np.resize([4.0, 6.0], n)).astype(complex)
     want = np.asarray(poles, dtype=complex).reshape(-1)
-    if want.size != 4 or not np.isfinite(want).all() or not np.all(want.real < 0.0):
-        raise ParameterError(f"observer: poles = {poles!r} is invalid: expected 4 finite poles with Re < 0")
+    if want.size != n or not np.isfinite(want).all() or not np.all(want.real < 0.0):
+        raise ParameterError(f"observer: poles = {poles!r} is invalid: expected {n} finite poles with Re < 0")
     if not np.allclose(np.sort_complex(want), np.sort_complex(want.conj())):
         raise ParameterError(f"observer: poles = {poles!r}: complex poles must come in conjugate pairs")
     return want
@@ -823,16 +1002,24 @@ def _kalman(
         qn_in, rn_in = kalman
     except (TypeError, ValueError) as err:
         raise ParameterError(f"observer: kalman must be a pair (Qn, Rn), got {kalman!r}") from err
+    n, m, p = a.shape[0], b.shape[1], c.shape[0]
     qn, rn = np.array(qn_in, dtype=float), np.array(rn_in, dtype=float)
-    if qn.size == 1:  # force noise: G = B
-        qn = qn.reshape(1, 1)
-        if not (np.isfinite(qn).all() and qn[0, 0] >= 0.0):
-            raise ParameterError(f"observer: kalman Qn = {qn_in!r} must be >= 0")
+    if m != n and qn.size == m * m:  # noise on the inputs (the cart-pole: the force): G = B
+        qn = qn.reshape(m, m)
+        if not (np.isfinite(qn).all() and _symmetric_psd(qn)):
+            raise ParameterError(
+                f"observer: kalman Qn = {qn_in!r} must be >= 0 (symmetric positive semidefinite)"
+            )
         qn = b @ qn @ b.T
-    elif qn.shape != (4, 4):
-        raise ParameterError(f"observer: kalman Qn must be 1x1 (force noise) or 4x4, got shape {qn.shape}")
-    if rn.shape != (2, 2):
-        raise ParameterError(f"observer: kalman Rn must be 2x2 (x and phi noise), got shape {rn.shape}")
+    elif qn.shape != (n, n):
+        raise ParameterError(
+            f"observer: kalman Qn must be {m}x{m} (input noise) or {n}x{n} (state noise), "
+            f"got shape {qn.shape}"
+        )
+    if rn.shape != (p, p):
+        raise ParameterError(
+            f"observer: kalman Rn must be {p}x{p} (the measured outputs' noise), got shape {rn.shape}"
+        )
     for label, m in (("Qn", qn), ("Rn", rn)):
         if not (np.isfinite(m).all() and _symmetric_psd(m)):
             raise ParameterError(f"observer: kalman {label} must be symmetric positive semidefinite")
@@ -840,17 +1027,17 @@ def _kalman(
         raise ParameterError("observer: kalman Rn must be positive definite")
     # python-control wants exactly symmetric matrices (G Q G^T rounds asymmetrically): noise on
     # the states with G = I and the symmetrized covariance, the same filter.
-    qn, rn, g = (qn + qn.T) / 2, (rn + rn.T) / 2, np.eye(4)
+    qn, rn, g = (qn + qn.T) / 2, (rn + rn.T) / 2, np.eye(n)
     gain = np.asarray(control.lqe(a, g, c, qn, rn)[0])
     # w held over a sample adds about Qn dt of covariance; v averaged over one, Rn / dt
     gain_d = np.asarray(control.dlqe(ad, g, c, qn * dt, rn / dt)[0])
     return gain, gain_d
 
 
-def _port_names(names: Sequence[str]) -> tuple[str, ...]:
+def _port_names(names: Sequence[str], n: int) -> tuple[str, ...]:
     out = tuple(names) if not isinstance(names, str) else (names,)
-    if len(out) != 4 or len(set(out)) != 4 or not all(isinstance(v, str) and v for v in out):
-        raise ParameterError(f"observer: outputs must be 4 distinct non-empty names, got {names!r}")
+    if len(out) != n or len(set(out)) != n or not all(isinstance(v, str) and v for v in out):
+        raise ParameterError(f"observer: outputs must be {n} distinct non-empty names, got {names!r}")
     return out
 
 

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 import control
 import numpy as np
 
-from . import _core
+from . import _core, linearization
 from ._core import ParameterError
 
 if TYPE_CHECKING:
@@ -161,16 +161,61 @@ def transfer_functions(
     return _clean(p_pend, "P_pend", "phi"), p_cart
 
 
+CARTPOLE_LINEARIZATION_DT = 1e-6  # s: the cart-pole path's plant period (small: ODE's Euler is first order)
+
+
 def linearize_plant(
-    plant: ParamsLike = None, op: Sequence[float] = (0.0, 0.0, 0.0, 0.0), force: float = 0.0
+    plant: Any = None,
+    x0: Sequence[float] | None = None,
+    u0: float | Sequence[float] | None = None,
+    *,
+    op: Sequence[float] | None = None,
+    force: float | None = None,
+    eps: float = 1e-6,
+    du: float = 1e-3,
 ) -> control.StateSpace:
-    """Finite-difference linearization of the ODE plant itself about (op, force)."""
+    """The continuous-time linear model of a plant, from the plant's own steps (finite differences).
+
+    Any plant that follows the plant protocol (``state()``, ``set_state()``,
+    ``step(u)``, ``dt``, ``state_names``, ``input_names``: a C++ plant or a
+    Python ``bb.Block`` plant) linearizes about ``x0`` (default: its state
+    now) and ``u0`` (default: zeros) at its own ``dt``; see
+    ``blockbridge.linearization`` for the method and what is exact. Every
+    state is an output (C = I); states, inputs and outputs carry the plant's
+    names.
+
+    The cart-pole's path: ``plant`` None, a ``CartPoleParams`` or a cart-pole
+    plant (its parameters are read) linearizes the ODE cart-pole with those
+    parameters at dt = 1 us by one step's derivative (``method="difference"``:
+    first order in dt, 5e-5 relative here), about ``x0`` (default upright, at
+    rest) and ``u0`` (the force, default 0), with outputs C = [x; phi] as
+    :func:`linearize`. ``op`` and ``force`` are the older names of ``x0`` and
+    ``u0``.
+    """
+    if op is not None:
+        if x0 is not None:
+            raise ParameterError("linearize_plant: give x0 or op (its older name), not both")
+        x0 = op
+    if force is not None:
+        if u0 is not None:
+            raise ParameterError("linearize_plant: give u0 or force (its older name), not both")
+        u0 = force
+    if plant is not None and not isinstance(plant, CartPoleParams | _core.CartPoleBase):
+        return linearization.linearize(plant, x0, u0, eps=eps, du=du)
     p = params_of(plant)
-    a, b = _core.linearize_numerically(p.as_dict(), list(op), force)
+    ode = p.plant(dt=CARTPOLE_LINEARIZATION_DT, name="cartpole")
+    full = linearization.linearize(
+        ode,
+        (0.0, 0.0, 0.0, 0.0) if x0 is None else x0,
+        0.0 if u0 is None else u0,
+        eps=eps,
+        du=du,
+        method="difference",
+    )
     c = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
     return control.ss(
-        np.array(a),
-        np.array(b).reshape(4, 1),
+        full.A,
+        full.B,
         c,
         np.zeros((2, 1)),
         inputs=["force"],

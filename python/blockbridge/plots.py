@@ -200,8 +200,10 @@ def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str])
     _legend(axes[0])
     axes[-1].set_xlabel(TIME_LABEL)
     disturbed = "; ".join(describe(d) for d in comparison.disturbances) or "none"
+    runs = [f"the {PLANT_LABELS[name]}" if name in PLANT_LABELS else name for name in comparison.results]
+    on = ", ".join(runs[:-1]) + f" and {runs[-1]}" if len(runs) > 1 else "".join(runs)
     fig.suptitle(
-        "One controller on the linear model, the nonlinear model and the ODE plant\n"
+        f"One controller on {on}\n"
         f"disturbances: {disturbed}   sensor noise: {sensor_noise(comparison.sensors)}",
         fontsize="medium",
     )

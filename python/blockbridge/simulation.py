@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 import weakref
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +13,7 @@ import numpy as np
 from . import _core
 from ._core import DiagramError, ParameterError, SimulationBusyError
 from .block import Block
+from .block_ports import input_names, output_names, probe_names
 from .result import Result
 
 AnyBlock = Block | _core.NativeBlock
@@ -21,16 +22,16 @@ LogSpec = _core.PortRef | str
 # block -> the Simulation it belongs to (a block's state belongs to one diagram)
 _owners: weakref.WeakKeyDictionary[Any, weakref.ref[Simulation]] = weakref.WeakKeyDictionary()
 
-PLANT_SIGNALS = ("x", "x_dot", "phi", "phi_dot")
-
 
 class Simulation:
     """Blocks wired to a plant, run in lockstep by the C++ engine.
 
     Args:
-        plant: the plant (e.g. ``bb.CartPole``); its outputs and the force it
-            applied are logged by default as ``x``, ``x_dot``, ``phi``,
-            ``phi_dot`` and ``force``.
+        plant: the plant: a C++ plant (``bb.CartPole``, ...) or any block,
+            a Python ``bb.Block`` too. Logged by default: each of its outputs
+            under its own name, and for each input ``<in>`` the probe
+            ``<in>_applied`` (what the plant applied, after its limits) as
+            ``<in>`` (the cart-pole's ``force``).
         dt: base step in seconds; defaults to the plant's ``dt``.
         flush_denormals: flush subnormal floats to zero during runs (keeps
             the step cost flat as a balanced state decays).
@@ -86,25 +87,45 @@ class Simulation:
             raise DiagramError(f"connect: the destination must be an input (block.input(...)), not {dst!r}")
         self._diagram.connect(self._engine_block(src), src.port, self._engine_block(dst), dst.port)
 
-    def close_loop(self, controller: AnyBlock, *, force: str = "force") -> Any:
-        """The common closed loop in one call: every plant output feeds the
-        controller's input of the same name, and the controller's output
-        `force` feeds the plant's ``force`` input. Adds the controller if needed."""
+    def close_loop(
+        self,
+        controller: AnyBlock,
+        *,
+        force: str | None = None,
+        inputs: Mapping[str, str] | None = None,
+    ) -> Any:
+        """The common closed loop in one call, for any plant; adds the controller if needed.
+
+        - every controller input is fed from the plant output of the same name;
+        - every plant input is fed from the controller output named for it in
+          ``inputs`` (plant input -> controller output), else from the
+          controller output of the same name, else, when the plant has one
+          input and the controller one output, from that output whatever its
+          name (a PID's ``u`` drives a cart-pole's ``force``);
+        - ``force``: the controller output that feeds the plant's single
+          input (kept from when every plant was a cart-pole).
+
+        Raises DiagramError, before wiring anything, naming the controller
+        inputs that are not plant outputs or the plant inputs no controller
+        output feeds, with the ports there are.
+        """
         if self.plant is None:
             raise DiagramError("close_loop needs a Simulation made with a plant")
-        if id(controller) not in self._members:
-            self.add(controller)
-        inputs = _input_names(controller)
-        plant_outputs = [name for name, _ in self.plant.outputs]
-        missing = [name for name in inputs if name not in plant_outputs]
+        plant = self.plant
+        wanted = plant_feeds(plant, controller, force=force, inputs=inputs)
+        plant_outputs = output_names(plant)
+        missing = [name for name in input_names(controller) if name not in plant_outputs]
         if missing:
             raise DiagramError(
-                f"close_loop: controller {controller.name!r} inputs {missing} are not plant outputs "
-                f"({plant_outputs}); connect them yourself"
+                f"close_loop: controller {controller.name!r} inputs {missing} are not outputs of plant "
+                f"{plant.name!r} ({plant_outputs}); connect them yourself"
             )
-        for name in inputs:
-            self.connect(self.plant.output(name), controller.input(name))
-        self.connect(controller.output(force), self.plant.input("force"))
+        if id(controller) not in self._members:
+            self.add(controller)
+        for name in input_names(controller):
+            self.connect(plant.output(name), controller.input(name))
+        for plant_input, controller_output in wanted.items():
+            self.connect(controller.output(controller_output), plant.input(plant_input))
         return controller
 
     def log(self, signal: LogSpec, name: str | None = None) -> None:
@@ -202,10 +223,13 @@ class Simulation:
     def _default_logs(self) -> list[tuple[LogSpec, str | None]]:
         if self.plant is None:
             return []
-        outputs = [name for name, _ in self.plant.outputs]
+        outputs = output_names(self.plant)
         specs: list[tuple[LogSpec, str | None]] = [(self.plant.output(name), name) for name in outputs]
-        if "force_applied" in getattr(self.plant, "probes", []):
-            specs.append((f"{self.plant.name}.force_applied", "force"))
+        probes = probe_names(self.plant)
+        for name in input_names(self.plant):
+            # what the plant applied (after its limits), under the input's own name
+            if f"{name}_applied" in probes and name not in outputs:
+                specs.append((f"{self.plant.name}.{name}_applied", name))
         return specs
 
     def _add_log_channels(self, engine: _core.Engine, log: Sequence[LogSpec] | None) -> None:
@@ -231,7 +255,7 @@ class Simulation:
         if member is None:
             raise DiagramError(f"log {signal!r}: no block named {block_name!r} in this simulation")
         engine_block = self._engine_blocks[id(member)]
-        if port in getattr(engine_block, "probes", []):
+        if port in probe_names(engine_block):
             engine.log_probe(engine_block, port, name or signal)
         else:
             engine.log_output(engine_block, port, name or signal)
@@ -276,7 +300,57 @@ def _number(key: str, value: object, expected: str) -> float:
     return float(value)
 
 
-def _input_names(block: AnyBlock) -> list[str]:
-    if isinstance(block, Block):
-        return list(block.input_widths)
-    return [name for name, _, _ in block.inputs]
+def plant_feeds(
+    plant: AnyBlock,
+    controller: AnyBlock,
+    *,
+    force: str | None = None,
+    inputs: Mapping[str, str] | None = None,
+) -> dict[str, str]:
+    """close_loop's wiring of the plant's inputs: plant input -> the controller output feeding it.
+
+    Each plant input is fed from the output `inputs` names for it, else the
+    controller output of its own name, else, when the plant has one input
+    and the controller one output, from that output; `force` names the
+    output for a plant's single input. DiagramError names what stays unmatched.
+    """
+    plant_inputs = input_names(plant)
+    outputs = output_names(controller)
+    given = dict(inputs or {})
+    if force is not None:
+        if len(plant_inputs) != 1:
+            raise DiagramError(
+                f"close_loop: force={force!r} names the controller output for a plant with one input, "
+                f"but plant {plant.name!r} has {plant_inputs}; give inputs={{plant input: "
+                "controller output}"
+            )
+        if plant_inputs[0] in given and given[plant_inputs[0]] != force:
+            raise DiagramError(f"close_loop: force={force!r} and inputs={given!r} disagree")
+        given[plant_inputs[0]] = force
+    unknown_inputs = [name for name in given if name not in plant_inputs]
+    if unknown_inputs:
+        raise DiagramError(
+            f"close_loop: inputs= names {unknown_inputs}, which are not inputs of plant "
+            f"{plant.name!r} ({plant_inputs})"
+        )
+    unknown_outputs = sorted({out for out in given.values() if out not in outputs})
+    if unknown_outputs:
+        raise DiagramError(
+            f"close_loop: controller {controller.name!r} has no output {unknown_outputs} (it has: {outputs})"
+        )
+    feeds: dict[str, str] = {}
+    for name in plant_inputs:
+        if name in given:
+            feeds[name] = given[name]
+        elif name in outputs:
+            feeds[name] = name
+        elif len(plant_inputs) == 1 and len(outputs) == 1:
+            feeds[name] = outputs[0]
+    unfed = [name for name in plant_inputs if name not in feeds]
+    if unfed:
+        raise DiagramError(
+            f"close_loop: plant {plant.name!r} inputs {unfed} are fed by no output of controller "
+            f"{controller.name!r} (it has: {outputs}); name outputs after them or give "
+            "inputs={plant input: controller output}"
+        )
+    return feeds

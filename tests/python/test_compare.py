@@ -96,9 +96,14 @@ def test_one_failed_run_keeps_the_others_and_is_marked_with_its_error() -> None:
 
 
 def test_a_diagram_that_cannot_run_still_raises() -> None:
-    # Only failures while running are kept; a controller without a force output fails every plant alike.
-    with pytest.raises(bb.DiagramError):
-        compare(lambda: bb.blocks.Constant([0.0]), duration=0.1)
+    # Only failures while running are kept; a controller with no output for the plant's force
+    # (two outputs, neither named force) fails every plant alike.
+    class TwoOutputs(bb.Block):
+        def __init__(self) -> None:
+            super().__init__(inputs={"phi": 1}, outputs={"a": 1, "b": 1})
+
+    with pytest.raises(bb.DiagramError, match=r"inputs \['force'\] are fed by no output"):
+        compare(TwoOutputs, duration=0.1)
 
 
 class Exploding(bb.Block):
