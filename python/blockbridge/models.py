@@ -173,6 +173,7 @@ def linearize_plant(
     force: float | None = None,
     eps: float = 1e-6,
     du: float = 1e-3,
+    method: str | None = None,
 ) -> control.StateSpace:
     """The continuous-time linear model of a plant, from the plant's own steps (finite differences).
 
@@ -182,7 +183,8 @@ def linearize_plant(
     now) and ``u0`` (default: zeros) at its own ``dt``; see
     ``blockbridge.linearization`` for the method and what is exact. Every
     state is an output (C = I); states, inputs and outputs carry the plant's
-    names.
+    names. ``eps``, ``du`` (the differencing steps) and ``method`` ("log",
+    the default, or "difference") as ``linearization.linearize``.
 
     The cart-pole's path: ``plant`` None, a ``CartPoleParams`` or a cart-pole
     plant (its parameters are read) linearizes the ODE cart-pole with those
@@ -201,7 +203,7 @@ def linearize_plant(
             raise ParameterError("linearize_plant: give u0 or force (its older name), not both")
         u0 = force
     if plant is not None and not isinstance(plant, CartPoleParams | _core.CartPoleBase):
-        return linearization.linearize(plant, x0, u0, eps=eps, du=du)
+        return linearization.linearize(plant, x0, u0, eps=eps, du=du, method=method or "log")
     p = params_of(plant)
     ode = p.plant(dt=CARTPOLE_LINEARIZATION_DT, name="cartpole")
     full = linearization.linearize(
@@ -210,7 +212,7 @@ def linearize_plant(
         0.0 if u0 is None else u0,
         eps=eps,
         du=du,
-        method="difference",
+        method=method or "difference",
     )
     c = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
     return control.ss(
