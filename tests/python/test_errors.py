@@ -166,3 +166,59 @@ def test_bad_duration() -> None:
     sim.close_loop(bb.blocks.PID(kp=1))
     with pytest.raises(bb.ParameterError, match="'duration'"):
         sim.run(-1.0)
+
+
+# -- one family --------------------------------------------------------------------------------
+
+FAMILY = {
+    "ParameterError": ValueError,
+    "ConfigError": ValueError,
+    "DiagramError": ValueError,
+    "CompileError": ValueError,
+    "UrdfError": ValueError,
+    "BlockError": RuntimeError,
+    "NonFiniteSignalError": RuntimeError,
+    "SimulationError": RuntimeError,
+    "SimulationBusyError": RuntimeError,
+    "ContextExpiredError": RuntimeError,
+    "TransportError": RuntimeError,
+    "BlockReferenceError": ImportError,
+}
+
+
+@pytest.mark.parametrize(("name", "builtin"), FAMILY.items())
+def test_every_blockbridge_error_is_a_bb_error_and_keeps_its_builtin(name: str, builtin: type) -> None:
+    error = getattr(bb, name)
+    assert issubclass(error, bb.Error) and issubclass(error, builtin)
+    assert error.__module__ == "blockbridge" or error.__module__.startswith("blockbridge.")
+    assert getattr(bb.errors, name) is error  # listed in the one module that registers them
+
+
+def test_the_family_catches_errors_from_the_engine_the_config_and_the_transport() -> None:
+    from blockbridge import config
+
+    for raise_it in (
+        lambda: bb.CartPole(M=-1.0),  # C++ ParameterError
+        lambda: bb.Simulation(bb.CartPole()).connect(None, None),  # type: ignore[arg-type]
+        lambda: config.parse({"run": {"dt": "fast"}}),
+        lambda: bb.blocks.ShmController("a/b"),
+    ):
+        with pytest.raises(bb.Error):
+            raise_it()
+
+
+def test_a_transport_error_in_a_run_keeps_its_type_with_where_and_the_partial_log() -> None:
+    # Before: it arrived as bb.BlockError, its own type lost.
+    ctrl = bb.blocks.ShmController(f"bb_pytest_missing_{id(object())}", startup_timeout_ms=20)
+    sim = bb.Simulation(bb.CartPole())
+    sim.close_loop(ctrl)
+    with pytest.raises(bb.TransportError, match="start it first") as info:
+        sim.run(0.01)
+    err = info.value
+    assert type(err) is bb.TransportError and not isinstance(err, bb.BlockError)
+    assert err.block == ctrl.name and err.callback in ("initialize", "outputs") and err.time == 0.0
+    notes = getattr(err, "__notes__", [])
+    assert any(f"raised in block '{ctrl.name}', callback {err.callback}(), at t = 0 s" in n for n in notes), (
+        notes
+    )
+    assert err.partial_result.stop == "error"  # type: ignore[attr-defined]

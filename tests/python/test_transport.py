@@ -267,7 +267,7 @@ def test_timeout_policies(policy: str) -> None:
         sim = bb.Simulation(plant)
         sim.close_loop(ctrl)
         if policy == "abort":
-            with pytest.raises(bb.BlockError, match="no reply within 80 ms") as err:
+            with pytest.raises(bb.TransportError, match="no reply within 80 ms") as err:
                 sim.run(0.5)
             assert at in str(err.value) and "on_timeout = abort" in str(err.value)
             partial = err.value.partial_result  # type: ignore[attr-defined]
@@ -297,7 +297,7 @@ def test_a_controller_that_dies_mid_run_ends_it_with_a_clear_error(mode: str) ->
             sim = bb.Simulation(case_study_plant())
             sim.close_loop(ctrl)
             start = time.monotonic()
-            with pytest.raises(bb.BlockError) as err:
+            with pytest.raises(bb.TransportError) as err:
                 sim.run(5.0)
             assert time.monotonic() - start < 5.0, "noticed at once, not at the 10 s timeout"
             assert proc.wait(timeout=10) == 7
@@ -415,7 +415,7 @@ def test_parameters_are_checked() -> None:
     ctrl = bb.blocks.ShmController(shm_name("missing"), startup_timeout_ms=20)
     sim = bb.Simulation(bb.CartPole())
     sim.close_loop(ctrl)
-    with pytest.raises(bb.BlockError, match="start it first"):
+    with pytest.raises(bb.TransportError, match="start it first"):
         sim.run(0.01)
 
 
@@ -544,7 +544,7 @@ def test_an_exception_in_the_served_block_fails_the_plant_at_once(mode: str) -> 
             sim = bb.Simulation(bb.CartPole(phi0=0.05))
             sim.close_loop(ctrl)
             start = time.monotonic()
-            with pytest.raises(bb.BlockError, match="the controller failed") as err:
+            with pytest.raises(bb.TransportError, match="the controller failed") as err:
                 sim.run(1.0)
             assert time.monotonic() - start < 5.0
             thread.join(10)

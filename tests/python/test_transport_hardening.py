@@ -234,7 +234,7 @@ def test_the_shm_plant_refuses_a_segment_that_is_not_private(how: str) -> None:
         ctrl = bb.blocks.ShmController(name, timeout_ms=200, startup_timeout_ms=200)
         sim = bb.Simulation(bb.CartPole(phi0=0.01))
         sim.close_loop(ctrl)
-        with pytest.raises(bb.BlockError) as err:
+        with pytest.raises(bb.TransportError) as err:
             sim.run(0.01)
     finally:
         endpoint.close()
@@ -283,7 +283,7 @@ def test_a_sample_time_that_differs_from_the_controllers_is_refused() -> None:
         ctrl = bb.blocks.UdpController(at, sample_time=0.002, timeout_ms=5000)
         sim = bb.Simulation(case_study_plant())
         sim.close_loop(ctrl)
-        with pytest.raises(bb.BlockError) as err:
+        with pytest.raises(bb.TransportError) as err:
             sim.run(1.0)
     message = str(err.value)
     assert "the controller runs at sample time 0.01 s, this block at 0.002 s" in message, message
@@ -371,7 +371,7 @@ def test_a_peer_of_another_protocol_version_is_named_in_the_timeout() -> None:
         ctrl = bb.blocks.UdpController(peer.getsockname(), timeout_ms=300, startup_timeout_ms=300)
         sim = bb.Simulation(bb.CartPole(phi0=0.01))
         sim.close_loop(ctrl)
-        with pytest.raises(bb.BlockError) as err:
+        with pytest.raises(bb.TransportError) as err:
             sim.run(0.01)
     finally:
         thread.join(10)
