@@ -21,6 +21,7 @@ from .settling import settling_time
 from .simulation import Simulation
 
 CONTROLLER = "controller"
+CARTPOLE = "cartpole"  # the [plant] type of the case study
 POSITION_LOOP = "position"  # a cascade's outer block; its output "phi_ref" is the controller's setpoint
 
 
@@ -225,6 +226,11 @@ def _rms(values: np.ndarray) -> float:
 
 
 def run(config: CaseConfig, *, progress: bool = False) -> CaseRun:
+    """Runs a config: the cart-pole case study, or (another [plant] type) mechanism_run's."""
+    if config.plant_type != CARTPOLE:
+        from . import mechanism_run
+
+        return mechanism_run.run(config, progress=progress)  # type: ignore[no-any-return]
     sim, note = build(config)
     start = time.perf_counter()
     try:
@@ -302,8 +308,14 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
 
 
 def write_outputs(case: CaseRun, out: Path, *, animate: bool = False) -> list[Path]:
-    """log.csv, log.npz, summary.json, angle.png, actuator.png, cart.png [, cartpole.gif]."""
+    """log.csv, log.npz, summary.json, angle.png, actuator.png, cart.png [, cartpole.gif];
+    for another [plant] type mechanism_run's (log.csv, log.npz, summary.json, signals.png)."""
     from . import plots
+
+    if case.config.plant_type != CARTPOLE:
+        from . import mechanism_run
+
+        return mechanism_run.write_outputs(case, out)
 
     out.mkdir(parents=True, exist_ok=True)
     written = [case.result.to_csv(out / "log.csv"), case.result.to_npz(out / "log.npz")]

@@ -34,6 +34,8 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 # What `blockbridge run` writes into --out (case_study.write_outputs).
 RUN_OUTPUTS = ("log.csv", "log.npz", "summary.json", "angle.png", "actuator.png", "cart.png")
 ANIMATION = "cartpole.gif"
+# ... and for a [plant] type other than the cart-pole (mechanism_run.write_outputs).
+MECHANISM_OUTPUTS = ("log.csv", "log.npz", "summary.json", "signals.png")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -55,7 +57,14 @@ def _run(args: argparse.Namespace) -> int:
     if args.realtime is not None:
         cfg = config.CaseConfig(**{**cfg.__dict__, "realtime": args.realtime})
     out = Path(args.out)
-    check_out_dir(out, (*RUN_OUTPUTS, ANIMATION) if args.animate else RUN_OUTPUTS)
+    if cfg.plant_type != "cartpole":
+        if args.animate:
+            raise config.ConfigError(
+                f"--animate draws the cart-pole; this config's plant is {cfg.plant_type!r}"
+            )
+        check_out_dir(out, MECHANISM_OUTPUTS)
+    else:
+        check_out_dir(out, (*RUN_OUTPUTS, ANIMATION) if args.animate else RUN_OUTPUTS)
     try:
         case = case_study.run(cfg, progress=not args.no_progress)
     except BaseException as err:
@@ -194,6 +203,9 @@ def _params(cfg: config.CaseConfig) -> dict[str, float]:
 def _print_summary(case: object, written: list[Path]) -> None:
     s = case.summary  # type: ignore[attr-defined]
     print(case.controller_note)  # type: ignore[attr-defined]
+    if "signals" in s:  # another plant than the cart-pole: its signals' peaks
+        _print_rows(_mechanism_rows(s), written)
+        return
     rows = [
         ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
         ("peak |phi|", f"{s['peak_abs_phi_rad']:.4f} rad"),
@@ -216,6 +228,25 @@ def _print_summary(case: object, written: list[Path]) -> None:
         rows.append(
             ("real-time overruns", f"{s['realtime_overruns']} (worst {s['realtime_worst_lateness_s']:.4f} s)")
         )
+    _print_rows(rows, written)
+
+
+def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    from . import units
+
+    rows = [("plant", s["plant"]), ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else ""))]
+    for name, v in s["signals"].items():
+        unit = units.unit_of(name)
+        unit = f" {unit}" if unit else ""
+        if v["peak_abs"] is not None:
+            rows.append((f"peak |{name}|", f"{v['peak_abs']:.4g}{unit} (final {v['final']:.4g}{unit})"))
+    rows.append(
+        ("steps", f"{s['steps']} in {s['wall_seconds']:.3f} s wall ({s['real_time_factor']}x real time)")
+    )
+    return rows
+
+
+def _print_rows(rows: list[tuple[str, str]], written: list[Path]) -> None:
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
         print(f"  {key:<{width}}  {value}")

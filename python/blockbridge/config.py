@@ -18,7 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ._core import plant_defaults
+from . import plants_registry
 from .errors import ConfigError
 from .settling import SETTLE_BAND_RAD
 
@@ -88,6 +88,7 @@ class CaseConfig:
     settle_band: float = SETTLE_BAND_RAD
     realtime: float = 0.0
     log_every: int = 1  # log every n-th step
+    plant_type: str = plants_registry.DEFAULT  # [plant] type (plants_registry)
     plant: dict[str, Any] = field(default_factory=dict)
     sensors: dict[str, dict[str, float]] = field(default_factory=dict)
     controller: Controller = field(default_factory=Controller)
@@ -99,13 +100,12 @@ class CaseConfig:
     source: str = "<default>"
 
 
-# The plant's numeric keywords, from the plant itself (dt belongs to [run]).
-PLANT_NUMBERS = tuple(k for k, v in plant_defaults().items() if isinstance(v, float) and k != "dt")
+# The cart-pole's numeric keywords, from the plant itself (dt belongs to [run]).
+PLANT_NUMBERS = plants_registry.cartpole_numbers()
 LOG_EVERY_MAX = 2**63 - 1  # an int64 in the engine
 SEED_MAX = 2**64 - 1  # the plant's seed is a uint64
 SUBSTEPS_MAX = 2**31 - 1  # an int in the plant
-POSITIVE = {"M", "m", "l", "force_limit", "track_limit", "phi_limit"}
-NON_NEGATIVE = {"b", "I", "g"}
+CARTPOLE_SENSORS = ("x", "x_dot", "phi", "phi_dot")
 
 
 def default_text() -> str:
@@ -133,7 +133,16 @@ def load(path: str | Path | None = None) -> CaseConfig:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"config {str(path)!r}: not valid TOML: {err}") from None
-    return parse(overlay(tomllib.loads(default_text()), data), str(path))
+    return parse(overlay(_base_for(data), data), str(path))
+
+
+def _base_for(data: dict[str, Any]) -> dict[str, Any]:
+    """What a config file overrides: the case study for the cart-pole; for another plant type
+    only its [run] (the case study's plant, controller, actuator and taps are the cart-pole's)."""
+    base = tomllib.loads(default_text())
+    plant = data.get("plant")
+    kind = plant.get("type", plants_registry.DEFAULT) if isinstance(plant, dict) else plants_registry.DEFAULT
+    return base if kind == plants_registry.DEFAULT else {"run": base["run"]}
 
 
 def overlay(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
@@ -154,7 +163,9 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
     run = _table(data, "run")
     _only(run, "run", {"duration", "dt", "settle_band", "realtime", "log", "log_every"})
     plant = _table(data, "plant")
-    _only(plant, "plant", {*PLANT_NUMBERS, "substeps", "seed", "sensors"})
+    kind = plants_registry.plant_type(plant.get("type", plants_registry.DEFAULT))
+    cartpole = kind.name == plants_registry.DEFAULT
+    base = Path(source).parent if source not in ("<default>", "<config>") else None
     actuator = _table(data, "actuator")
     _only(actuator, "actuator", {"lpf_hz"})
     duration, dt = _run_length(run)
@@ -164,11 +175,12 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
         settle_band=_number(run, "run", "settle_band", SETTLE_BAND_RAD, positive=True),
         realtime=_number(run, "run", "realtime", 0.0, minimum=0.0),
         log_every=_log_every(run),
-        plant=_plant(plant),
-        sensors=_sensors(plant.get("sensors", {})),
-        controller=_controller(_table(data, "controller")),
+        plant_type=kind.name,
+        plant=_plant(kind, plant, base),
+        sensors=_sensors(plant.get("sensors", {}), CARTPOLE_SENSORS if cartpole else None),
+        controller=_controller(_table(data, "controller"), cartpole),
         lpf_hz=_number(actuator, "actuator", "lpf_hz", 0.0, minimum=0.0),
-        disturbances=tuple(_disturbance(d, i) for i, d in enumerate(_list(data, "disturbances"))),
+        disturbances=tuple(_disturbance(d, i, cartpole) for i, d in enumerate(_list(data, "disturbances"))),
         log=_strings(run, "run", "log") if "log" in run else None,
         blocks=tuple(_block(b, i) for i, b in enumerate(_list(data, "blocks"))),
         connections=tuple(_connection(c, i) for i, c in enumerate(_list(data, "connections"))),
@@ -200,29 +212,57 @@ def _run_length(run: dict[str, Any]) -> tuple[float, float]:
 
 
 # -- sections ------------------------------------------------------------------
-def _plant(plant: dict[str, Any]) -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for key in PLANT_NUMBERS:
-        if key in plant:
-            out[key] = _number(
-                plant,
-                "plant",
-                key,
-                0.0,
-                positive=key in POSITIVE,
-                minimum=0.0 if key in NON_NEGATIVE else None,
+def _plant(kind: plants_registry.PlantType, plant: dict[str, Any], base: Path | None) -> dict[str, Any]:
+    """The plant's keywords from [plant], each checked by its type's rule (plants_registry)."""
+    if not kind.open_numbers:
+        _only(plant, "plant", {*kind.keys, "type", "sensors"})
+    for key in plants_registry.REQUIRED.get(kind.name, ()):
+        if key not in plant:
+            raise ConfigError(f"config [plant] (type = {kind.name!r}): needs {key} = ...")
+    return {
+        key: _plant_value(plant, key, kind.keys.get(key, "number"), base)
+        for key in plant
+        if key not in ("type", "sensors")
+    }
+
+
+def _plant_value(plant: dict[str, Any], key: str, rule: str, base: Path | None) -> Any:
+    value = plant[key]
+    if rule == "count":
+        return _integer(plant, "plant", key, minimum=1, maximum=SUBSTEPS_MAX)
+    if rule == "seed":
+        return _integer(plant, "plant", key, minimum=0, maximum=SEED_MAX)
+    if rule == "path":
+        if not isinstance(value, str) or not value:
+            raise ConfigError(f"config [plant] {key} = {value!r}: expected the path of a file")
+        path = Path(value)
+        path = path if path.is_absolute() or base is None else base / path
+        if not path.is_file():
+            raise ConfigError(
+                f"config [plant] {key} = {value!r}: no such file {str(path)!r} (a relative path is "
+                "relative to the config file's folder)"
             )
-    if "substeps" in plant:
-        out["substeps"] = _integer(plant, "plant", "substeps", minimum=1, maximum=SUBSTEPS_MAX)
-    if "seed" in plant:
-        out["seed"] = _integer(plant, "plant", "seed", minimum=0, maximum=SEED_MAX)
-    return out
+        return path
+    if rule == "names":
+        if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+            raise ConfigError(f"config [plant] {key} = {value!r}: expected a list of names")
+        return list(value)
+    if rule == "joint_values":
+        if not isinstance(value, dict):
+            raise ConfigError(f"config [plant] {key} = {value!r}: expected a table of joint = value")
+        return {joint: _number(value, f"plant.{key}", joint, 0.0) for joint in value}
+    return _number(
+        plant, "plant", key, 0.0, positive=rule == "positive", minimum=0.0 if rule == "non_negative" else None
+    )
 
 
-def _sensors(sensors: Any) -> dict[str, dict[str, float]]:
+def _sensors(sensors: Any, known: tuple[str, ...] | None) -> dict[str, dict[str, float]]:
+    """[plant.sensors]: one table per measured output (`known`: the outputs there are; None: the
+    plant checks the names itself)."""
     if not isinstance(sensors, dict):
         raise ConfigError(f"config [plant.sensors] = {sensors!r}: expected a table")
-    _only(sensors, "plant.sensors", {"x", "x_dot", "phi", "phi_dot"})
+    if known is not None:
+        _only(sensors, "plant.sensors", set(known))
     out = {}
     for name, table in sensors.items():
         section = f"plant.sensors.{name}"
@@ -233,12 +273,18 @@ def _sensors(sensors: Any) -> dict[str, dict[str, float]]:
     return out
 
 
-def _controller(c: dict[str, Any]) -> Controller:
-    kind = c.get("type", "pid")
+def _controller(c: dict[str, Any], cartpole: bool = True) -> Controller:
+    default = "pid" if cartpole else "none"
+    kind = c.get("type", default)
     if not isinstance(kind, str) or not (kind in CONTROLLER_TYPES or _is_reference(kind)):
         raise ConfigError(
             f"config [controller] type = {kind!r}: expected 'pid', 'cascade', 'lqr', 'none' or a Python "
             "block as 'package.module:ClassName' or 'path/to/file.py:ClassName'"
+        )
+    if not cartpole and kind in CARTPOLE_CONTROLLERS:
+        raise ConfigError(
+            f"config [controller] type = {kind!r} is the cart-pole's (designed on its model); for another "
+            "plant use 'lqr' (on its numerical linearization), 'none' or a Python block"
         )
     allowed = {"type", "sample_time"} | {
         "pid": {"kp", "ki", "kd", "n", "b", "c", "tune"},
@@ -278,8 +324,9 @@ def _controller(c: dict[str, Any]) -> Controller:
             raise ConfigError(
                 "config [controller]: an lqr takes either k (the gain) or q/r (weights), not both"
             )
-        k = _vector(c, "controller", "k", 4) if "k" in c else None
-        q = _vector(c, "controller", "q", 4) if "q" in c else Controller.q
+        size = 4 if cartpole else None  # another plant's state size is checked when it is built
+        k = _vector(c, "controller", "k", size) if "k" in c else None
+        q = _vector(c, "controller", "q", size) if "q" in c else (Controller.q if cartpole else ())
         if any(v < 0 for v in q):
             raise ConfigError(f"config [controller] q = {list(q)}: expected weights >= 0")
         return Controller(
@@ -292,6 +339,7 @@ def _controller(c: dict[str, Any]) -> Controller:
 
 
 CONTROLLER_TYPES = ("pid", "cascade", "lqr", "none")
+CARTPOLE_CONTROLLERS = ("pid", "cascade")  # tuned on the cart-pole's own model
 # [controller] tune keys per controller type (all numbers > 0, except "at": "cart" | "tip").
 # impulse and at default to the largest impulse in [[disturbances]]: the tuner designs for
 # the disturbance the run applies.
@@ -316,7 +364,7 @@ def _tune(c: dict[str, Any], known: set[str]) -> dict[str, Any]:
     return goals
 
 
-def _disturbance(d: Any, i: int) -> Disturbance:
+def _disturbance(d: Any, i: int, cartpole: bool = True) -> Disturbance:
     section = f"disturbances[{i}]"
     if not isinstance(d, dict):
         raise ConfigError(f"config [{section}] = {d!r}: expected a table")
@@ -324,8 +372,12 @@ def _disturbance(d: Any, i: int) -> Disturbance:
     kind, at = d.get("kind", "impulse"), d.get("at", "tip")
     if kind not in ("impulse", "force"):
         raise ConfigError(f"config [{section}] kind = {kind!r}: expected 'impulse' or 'force'")
-    if at not in ("tip", "cart"):
+    if cartpole and at not in ("tip", "cart"):
         raise ConfigError(f"config [{section}] at = {at!r}: expected 'tip' or 'cart'")
+    if not cartpole and not (isinstance(at, str) and at):
+        raise ConfigError(
+            f"config [{section}] at = {at!r}: expected a link name (or a place the plant names)"
+        )
     if "time" not in d or "value" not in d:
         raise ConfigError(f"config [{section}]: needs time (s) and value")
     return Disturbance(
@@ -447,8 +499,8 @@ def _integer(table: dict[str, Any], section: str, key: str, *, minimum: int, max
     return value
 
 
-def _vector(table: dict[str, Any], section: str, key: str, size: int) -> tuple[float, ...]:
+def _vector(table: dict[str, Any], section: str, key: str, size: int | None) -> tuple[float, ...]:
     value = table[key]
-    if not isinstance(value, list) or len(value) != size:
-        raise ConfigError(f"config [{section}] {key} = {value!r}: expected {size} numbers")
+    if not isinstance(value, list) or (len(value) != size if size is not None else not value):
+        raise ConfigError(f"config [{section}] {key} = {value!r}: expected {size or 'one or more'} numbers")
     return tuple(_number({key: v}, section, key, 0.0) for v in value)

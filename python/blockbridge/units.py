@@ -16,6 +16,13 @@ UNITS: dict[str, str] = {
     "force": "N",
     "force_applied": "N",  # the plant's probe: the force after its limit
     "controller_force": "N",  # the case study's controller output, before the low-pass
+    # the rotary pendulum's (bb.RotaryPendulum)
+    "theta": "rad",
+    "theta_dot": "rad/s",
+    "alpha": "rad",
+    "alpha_dot": "rad/s",
+    "voltage": "V",
+    "controller_voltage": "V",
 }
 
 

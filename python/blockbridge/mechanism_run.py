@@ -1,0 +1,247 @@
+"""A config run on a plant other than the cart-pole: ``[plant] type = "furuta" | "urdf"``.
+
+The cart-pole's case study (``case_study``) has its rig, its tuners and its
+figures; any other plant gets the same pipeline with what holds for every
+plant: the plant from the registry (``plants_registry``), the controller
+wired by ``Simulation.close_loop`` (a Python block; ``lqr`` on the plant's
+numerical linearization, ``q`` one weight per state or the identity, or a
+given ``k``; ``none``: zero input), the optional actuator low-pass on a
+single-input plant, ``[[blocks]]``/``[[connections]]`` as for the cart-pole,
+and as outputs the log, a summary (why it stopped, each signal's peak,
+timing) and ``signals.png`` (every logged signal against time).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _core, block_reference, design, models, plants_registry
+from .block import Block
+from .block_ports import input_names, output_names
+from .config import CaseConfig
+from .errors import BlockReferenceError, ConfigError, Error
+from .result import Result
+from .simulation import Simulation, plant_feeds
+
+CONTROLLER = "controller"
+FIGURE = "signals.png"
+
+
+def make_plant(config: CaseConfig) -> Any:
+    """The config's plant, from the registry; a plant's own complaint becomes a ConfigError."""
+    kind = plants_registry.plant_type(config.plant_type)
+    sensors = {name: _core.Sensor(**s) for name, s in config.sensors.items()}
+    # the generic form, bb.Disturbance(kind, time, value, duration, at=...), of the generic plants
+    disturbance: Any = _core.Disturbance
+    disturbances = [disturbance(d.kind, d.time, d.value, d.duration, at=d.at) for d in config.disturbances]
+    try:
+        return kind.make(dict(config.plant), config.dt, sensors, disturbances)
+    except (TypeError, Error) as err:
+        if isinstance(err, ConfigError):
+            raise
+        raise ConfigError(f"config [plant] (type = {kind.name!r}): {str(err).splitlines()[0]}") from err
+
+
+def build(config: CaseConfig) -> tuple[Simulation, str]:
+    """The diagram of a config: plant -> controller -> [low-pass] -> plant."""
+    plant = make_plant(config)
+    sim = Simulation(plant, dt=config.dt)
+    make, note = controller_factory(config, plant)
+    controller = make()
+    if controller is not None:
+        sim.add(controller)
+    wired = {end.split(".")[0] for pair in config.connections for end in pair}
+    wants_lpf = config.lpf_hz > 0 and (not config.connections or "low_pass" in wired)
+    lpf = sim.add(_core.LowPass(config.lpf_hz, name="low_pass")) if wants_lpf else None
+    for extra in config.blocks:
+        from .case_study import _extra_block
+
+        sim.add(_extra_block(extra))
+    if config.connections:
+        from .case_study import _wire
+
+        _wire(sim, config.connections)
+    elif controller is not None:
+        _close(sim, plant, controller, lpf)
+    for signal in config.log or ():
+        sim.log(signal)
+    return sim, note
+
+
+def _close(sim: Simulation, plant: Any, controller: Any, lpf: Any) -> None:
+    if lpf is None:
+        sim.close_loop(controller)
+        return
+    feeds = plant_feeds(plant, controller)
+    if len(feeds) != 1:
+        raise ConfigError(
+            "config [actuator] lpf_hz: the low-pass filters a single plant input; this plant has "
+            f"{list(feeds)}"
+        )
+    for name in input_names(controller):
+        sim.connect(plant.output(name), controller.input(name))
+    ((plant_input, output),) = feeds.items()
+    sim.connect(controller.output(output), lpf.input("u"))
+    sim.connect(lpf.output("y"), plant.input(plant_input))
+    sim.log(controller.output(output), f"controller_{plant_input}")
+
+
+def controller_factory(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
+    """Makes the config's controller for `plant` (None: nothing to add), and a note on it."""
+    c = config.controller
+    inputs = input_names(plant)
+    if c.type == "none":
+        if not inputs:
+            return (lambda: None), "no controller (the plant has no inputs)"
+        return (lambda: _Zero(inputs)), f"no controller (zero {', '.join(inputs)})"
+    if c.type == "lqr":
+        return _lqr(config, plant)
+    base = Path(config.source).parent if config.source != "<default>" else None
+    return (lambda: _python_controller(c.type, c.args, base)), f"Python block {c.type}"
+
+
+class _Zero(Block):
+    """Holds every plant input at 0 (the controller of ``type = "none"``)."""
+
+    def __init__(self, inputs: list[str]) -> None:
+        super().__init__(outputs=dict.fromkeys(inputs, 1), name=CONTROLLER)
+
+
+def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
+    c = config.controller
+    inputs = input_names(plant)
+    if len(inputs) != 1:
+        raise ConfigError(
+            f"config [controller] type = 'lqr': drives one plant input; this plant has {inputs}"
+        )
+    sys = models.linearize_plant(plant)
+    states = list(sys.state_labels)
+    missing = [s for s in states if s not in output_names(plant)]
+    if missing:
+        raise ConfigError(f"config [controller] type = 'lqr': the plant does not output its states {missing}")
+    n = len(states)
+    if c.k is not None:
+        if len(c.k) != n:
+            raise ConfigError(
+                f"config [controller] k = {list(c.k)}: expected {n} gains, one per state {states}"
+            )
+        k, nbar, note = list(c.k), 0.0, f"state feedback K={list(c.k)} on {states}"
+    else:
+        if c.q and len(c.q) != n:
+            raise ConfigError(
+                f"config [controller] q = {list(c.q)}: expected {n} weights, one per state {states}"
+            )
+        q = np.diag(c.q) if c.q else np.eye(n)
+        try:
+            lq = (
+                design.lqr(sys, q, c.r)
+                if c.sample_time is None
+                else design.dlqr(sys, q, c.r, dt=c.sample_time)
+            )
+        except (ValueError, np.linalg.LinAlgError) as err:
+            raise ConfigError(
+                f"config [controller] type = 'lqr': no LQR for this plant's linear model ({err})"
+            ) from None
+        k, nbar = [float(v) for v in lq.K], 0.0
+        note = (
+            f"LQR on the plant's numerical linearization, Q=diag{tuple(np.diag(q))}, R={c.r}: "
+            f"K={[round(v, 4) for v in k]} on {states}"
+        )
+
+    def make() -> Any:
+        return _core.StateFeedback(
+            k, nbar=nbar, states=states, output=inputs[0], sample_time=c.sample_time, name=CONTROLLER
+        )
+
+    return make, note
+
+
+def _python_controller(reference: str, args: dict[str, Any], base: Path | None) -> Block:
+    class_name = reference.rpartition(":")[2]
+    try:
+        cls = block_reference.load_class(reference, base)  # beside the config first
+    except BlockReferenceError as err:
+        raise ConfigError(f"config [controller] type = {err}") from None
+    if not issubclass(cls, Block):
+        raise ConfigError(
+            f"config [controller] type = {reference!r}: {class_name!r} is not a bb.Block subclass"
+        )
+    try:
+        return cls(**args)
+    except TypeError as err:
+        raise ConfigError(
+            f"config [controller] args = {args!r}: {class_name} rejected them ({err})"
+        ) from None
+
+
+def run(config: CaseConfig, *, progress: bool = False) -> Any:
+    """Builds and runs the config; a run that fails still carries what ran (``partial_case``)."""
+    from .case_study import CaseRun
+
+    sim, note = build(config)
+    start = time.perf_counter()
+    try:
+        result = sim.run(
+            config.duration, realtime=config.realtime or None, progress=progress, log_every=config.log_every
+        )
+    except BaseException as err:
+        partial = getattr(err, "partial_result", None)
+        if partial is not None:
+            summary = summarize(config, partial, time.perf_counter() - start)
+            err.partial_case = CaseRun(config, partial, summary, note)  # type: ignore[attr-defined]
+        raise
+    return CaseRun(config, result, summarize(config, result, time.perf_counter() - start), note)
+
+
+def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:
+    """Why it stopped, each logged signal's peak |value| and final value, steps and timing."""
+    simulated = float(result.t[-1]) if len(result.t) else 0.0
+    signals = {}
+    for name in result.names:
+        values = np.asarray(result[name], dtype=float)
+        finite = values[np.isfinite(values)]
+        signals[name] = {
+            "peak_abs": float(np.abs(finite).max()) if finite.size else None,
+            "final": float(values.reshape(len(result.t), -1)[-1, 0]) if len(result.t) else None,
+        }
+    return {
+        "plant": config.plant_type,
+        "stop": result.stop,
+        "reason": result.reason,
+        "signals": signals,
+        "disturbances": [
+            {"time": d.time, "kind": d.kind, "at": d.at, "value": d.value} for d in config.disturbances
+        ],
+        "steps": result.steps,
+        "wall_seconds": round(wall_seconds, 6),
+        "real_time_factor": round(simulated / wall_seconds, 3) if wall_seconds > 0 else None,
+        "realtime_overruns": result.metadata.get("overruns", 0),
+        "realtime_worst_lateness_s": result.metadata.get("worst_lateness", 0.0),
+    }
+
+
+def write_outputs(case: Any, out: Path) -> list[Path]:
+    """log.csv, log.npz, summary.json and signals.png in `out`."""
+    from matplotlib.figure import Figure
+
+    from .plots import DPI, draw_signals, unit_groups
+
+    out.mkdir(parents=True, exist_ok=True)
+    written = [case.result.to_csv(out / "log.csv"), case.result.to_npz(out / "log.npz")]
+    summary = dict(case.summary, controller=case.controller_note, config=case.config.source)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    written.append(out / "summary.json")
+    if case.result.names and len(case.result.t):
+        rows = len(unit_groups(case.result.names))
+        fig = Figure(figsize=(10, 1.2 + 2.0 * rows), layout="constrained")
+        draw_signals(fig, case.result)
+        fig.suptitle(f"{case.config.plant_type} plant: {case.controller_note}", fontsize="medium")
+        fig.savefig(out / FIGURE, dpi=DPI)
+        written.append(out / FIGURE)
+    return written

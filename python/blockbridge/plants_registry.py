@@ -1,0 +1,139 @@
+"""The plants a config's ``[plant] type`` names: each name -> its factory and its keyword check.
+
+Adding a plant to the config and the CLI means its preset folder and one
+entry here, nothing else: ``KEYS`` says which ``[plant]`` keys it takes and
+what each holds, ``make`` builds it from the checked keywords. A plant that
+arrives from an extension built without it (``bb.UrdfPlant``,
+``bb.RotaryPendulum``) is looked up only when a config names it, and its
+absence is a config error saying so.
+
+- ``cartpole`` (the default): ``bb.CartPole``, the case study's plant;
+- ``furuta``: ``bb.RotaryPendulum``, the Quanser QUBE-Servo 2;
+- ``urdf``: ``bb.UrdfPlant`` on the mechanism in ``urdf = "path"`` (relative
+  to the config file), ``actuated = [joint, ...]`` (default: the URDF's
+  ``<transmission>`` elements), ``q0``/``qd0 = { joint = value }``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from . import _core
+from .errors import ConfigError
+
+# What a [plant] key holds (config.py checks a TOML value against it): "number" (a real),
+# "positive" (> 0), "non_negative" (>= 0), "count" (a whole number >= 1), "seed"
+# (0 .. 2**64 - 1), "path" (an existing file, relative to the config's folder), "names" (a
+# list of strings), "joint_values" (a table of name = number).
+KeyRule = str
+KEY_RULES = ("number", "positive", "non_negative", "count", "seed", "path", "names", "joint_values")
+
+
+@dataclass(frozen=True)
+class PlantType:
+    """One [plant] type: the keys it takes and how to build it.
+
+    Attributes:
+        name: the [plant] type, e.g. "urdf".
+        description: what it is, for error messages and docs.
+        keys: [plant] key -> its KeyRule (the keys every plant takes beyond
+            these are the config's own: type, sensors).
+        open_numbers: whether a number under another key goes to the plant
+            as a keyword (its own parameters, checked by the plant itself).
+        make: (checked keywords, dt, sensors, disturbances) -> the plant.
+    """
+
+    name: str
+    description: str
+    keys: Mapping[str, KeyRule]
+    open_numbers: bool
+    make: Callable[[dict[str, Any], float, dict[str, Any], list[Any]], Any]
+
+
+def _cartpole_keys() -> dict[str, KeyRule]:
+    """bb.CartPole's numeric keywords from the plant's own defaults (dt belongs to [run])."""
+    positive = {"M", "m", "l", "force_limit", "track_limit", "phi_limit"}
+    non_negative = {"b", "I", "g"}
+    keys: dict[str, KeyRule] = {}
+    for key, value in _core.plant_defaults().items():
+        if isinstance(value, float) and key != "dt":
+            keys[key] = "positive" if key in positive else "non_negative" if key in non_negative else "number"
+    return {**keys, "substeps": "count", "seed": "seed"}
+
+
+def _extension_class(name: str, plant_type: str) -> Any:
+    cls = getattr(_core, name, None)
+    if cls is None:
+        raise ConfigError(
+            f"config [plant] type = {plant_type!r}: this build of blockbridge has no bb.{name}; "
+            "reinstall it from a source tree that has it"
+        )
+    return cls
+
+
+def _make_cartpole(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturbances: list[Any]) -> Any:
+    return _core.CartPole(dt=dt, sensors=sensors, disturbances=disturbances, **kw)
+
+
+def _with_extras(kw: dict[str, Any], sensors: dict[str, Any], disturbances: list[Any]) -> dict[str, Any]:
+    """The keywords, with sensors and disturbances only when the config gives some."""
+    extras = {"sensors": sensors} if sensors else {}
+    return {**kw, **extras, **({"disturbances": disturbances} if disturbances else {})}
+
+
+def _make_furuta(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturbances: list[Any]) -> Any:
+    cls = _extension_class("RotaryPendulum", "furuta")
+    return cls(dt=dt, **_with_extras(kw, sensors, disturbances))
+
+
+def _make_urdf(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturbances: list[Any]) -> Any:
+    cls = _extension_class("UrdfPlant", "urdf")
+    options = dict(kw)
+    path = options.pop("urdf")
+    return cls(str(path), dt=dt, **_with_extras(options, sensors, disturbances))
+
+
+REGISTRY: dict[str, PlantType] = {
+    plant.name: plant
+    for plant in (
+        PlantType("cartpole", "the cart-pole (bb.CartPole)", _cartpole_keys(), False, _make_cartpole),
+        PlantType(
+            "furuta",
+            "the rotary pendulum, Quanser QUBE-Servo 2 (bb.RotaryPendulum)",
+            {"substeps": "count", "seed": "seed"},
+            True,
+            _make_furuta,
+        ),
+        PlantType(
+            "urdf",
+            "any mechanism from a URDF file (bb.UrdfPlant)",
+            {
+                "urdf": "path",
+                "actuated": "names",
+                "q0": "joint_values",
+                "qd0": "joint_values",
+                "substeps": "count",
+                "seed": "seed",
+            },
+            True,
+            _make_urdf,
+        ),
+    )
+}
+DEFAULT = "cartpole"
+REQUIRED = {"urdf": ("urdf",)}  # keys a type cannot do without
+
+
+def plant_type(name: object) -> PlantType:
+    """The registered type `name`; ConfigError listing the types otherwise."""
+    if not isinstance(name, str) or name not in REGISTRY:
+        raise ConfigError(f"config [plant] type = {name!r}: expected one of {', '.join(map(repr, REGISTRY))}")
+    return REGISTRY[name]
+
+
+def cartpole_numbers() -> tuple[str, ...]:
+    """The cart-pole's numeric [plant] keys (its physical parameters, limits, initial state)."""
+    keys = REGISTRY["cartpole"].keys
+    return tuple(k for k, rule in keys.items() if rule in ("number", "positive", "non_negative"))
