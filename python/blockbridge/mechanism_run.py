@@ -14,6 +14,7 @@ timing) and ``signals.png`` (every logged signal against time).
 from __future__ import annotations
 
 import json
+import textwrap
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -150,8 +151,8 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
             ) from None
         k, nbar = [float(v) for v in lq.K], 0.0
         note = (
-            f"LQR on the plant's numerical linearization, Q=diag{tuple(np.diag(q))}, R={c.r}: "
-            f"K={[round(v, 4) for v in k]} on {states}"
+            f"LQR on the plant's numerical linearization, Q=diag{tuple(float(v) for v in np.diag(q))}, "
+            f"R={c.r}: K={[round(v, 4) for v in k]} on {states}"
         )
 
     def make() -> Any:
@@ -241,7 +242,8 @@ def write_outputs(case: Any, out: Path) -> list[Path]:
         rows = len(unit_groups(case.result.names))
         fig = Figure(figsize=(10, 1.2 + 2.0 * rows), layout="constrained")
         draw_signals(fig, case.result)
-        fig.suptitle(f"{case.config.plant_type} plant: {case.controller_note}", fontsize="medium")
+        title = f"{case.config.plant_type} plant, {case.result.stop}: {case.controller_note}"
+        fig.suptitle(textwrap.fill(title, 120), fontsize="medium")
         fig.savefig(out / FIGURE, dpi=DPI)
         written.append(out / FIGURE)
     return written

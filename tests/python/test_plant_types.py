@@ -1,0 +1,125 @@
+"""Config [plant] type: the plant registry, the keys each type takes, and `blockbridge run` on a
+plant other than the cart-pole (through mechanism_run)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from python_plants import dc_motor
+
+import blockbridge as bb
+from blockbridge import case_study, cli, config, plants_registry
+
+
+def write(tmp_path: Path, text: str, name: str = "run.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_the_cartpole_is_the_default_and_keeps_the_case_study(tmp_path: Path) -> None:
+    default = config.load()
+    assert default.plant_type == "cartpole" and default.controller.type == "cascade"
+    edited = config.load(write(tmp_path, "[plant]\ntype = 'cartpole'\nM = 0.7\n"))
+    assert edited.plant["M"] == 0.7 and edited.plant["phi0"] == 0.1  # merged key by key, as before
+    assert edited.controller.type == "cascade" and len(edited.disturbances) == 2
+
+
+def test_another_plant_type_overrides_only_the_run_section(tmp_path: Path) -> None:
+    cfg = config.load(write(tmp_path, "[run]\nduration = 2.0\n[plant]\ntype = 'furuta'\nalpha0 = 0.1\n"))
+    assert cfg.plant_type == "furuta" and cfg.plant == {"alpha0": 0.1}  # no cart-pole M, m, ... inherited
+    assert cfg.controller.type == "none" and cfg.disturbances == () and cfg.lpf_hz == 0.0
+    assert cfg.duration == 2.0 and cfg.dt == 1e-3
+
+
+def test_a_urdf_path_is_relative_to_the_config_file(tmp_path: Path) -> None:
+    (tmp_path / "arm.urdf").write_text("<robot name='arm'/>")
+    elsewhere = tmp_path / "configs"
+    elsewhere.mkdir()
+    text = "[plant]\ntype = 'urdf'\nurdf = '../arm.urdf'\nactuated = ['shoulder']\nq0 = { shoulder = 0.1 }\n"
+    cfg = config.load(write(elsewhere, text))
+    assert cfg.plant["urdf"] == elsewhere / "../arm.urdf" and cfg.plant["urdf"].is_file()
+    assert cfg.plant["actuated"] == ["shoulder"] and cfg.plant["q0"] == {"shoulder": 0.1}
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[plant]\ntype = 'robot'\n", "[plant] type = 'robot': expected one of 'cartpole', 'furuta', 'urdf'"),
+        ("[plant]\ntype = 'urdf'\n", "[plant] (type = 'urdf'): needs urdf = ..."),
+        ("[plant]\ntype = 'urdf'\nurdf = 'none.urdf'\n", "urdf = 'none.urdf': no such file"),
+        (
+            "[plant]\ntype = 'urdf'\nurdf = 'run.toml'\nactuated = 'a'\n",
+            "actuated = 'a': expected a list of names",
+        ),
+        (
+            "[plant]\ntype = 'urdf'\nurdf = 'run.toml'\nq0 = { a = 'x' }\n",
+            "[plant.q0] a = 'x': expected a number",
+        ),
+        ("[plant]\ntype = 'furuta'\nsubsteps = 0\n", "substeps = 0: expected a whole number from 1"),
+        ("[plant]\ntype = 'furuta'\nRm = 'big'\n", "[plant] Rm = 'big': expected a number"),
+        ("[plant]\ntype = 'furuta'\n[controller]\ntype = 'cascade'\n", "'cascade' is the cart-pole's"),
+        ("[plant]\ntype = 'cartpole'\nalpha0 = 0.1\n", "[plant]: unknown key 'alpha0'"),
+    ],
+)
+def test_plant_type_errors_name_the_key(tmp_path: Path, text: str, message: str) -> None:
+    with pytest.raises(bb.ConfigError) as info:
+        config.load(write(tmp_path, text))
+    assert message in str(info.value)
+
+
+# -- a registered plant runs end to end through mechanism_run ------------------------------------
+
+
+@pytest.fixture
+def motor_type(monkeypatch: pytest.MonkeyPatch) -> plants_registry.PlantType:
+    """A plant type registered for the test: the Python DC motor, from theta0."""
+
+    def make(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturbances: list[Any]) -> Any:
+        return dc_motor(dt=dt, x0=[kw.get("theta0", 0.0), 0.0])
+
+    kind = plants_registry.PlantType("dc_motor", "a DC motor (tests)", {"theta0": "number"}, False, make)
+    monkeypatch.setitem(plants_registry.REGISTRY, kind.name, kind)
+    return kind
+
+
+def test_lqr_on_a_registered_plant_through_blockbridge_run(
+    motor_type: plants_registry.PlantType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write(
+        tmp_path,
+        "[run]\nduration = 3.0\ndt = 0.01\n[plant]\ntype = 'dc_motor'\ntheta0 = 1.0\n"
+        "[controller]\ntype = 'lqr'\nq = [10.0, 0.0]\n",
+    )
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
+    printed = capsys.readouterr().out
+    assert "LQR on the plant's numerical linearization" in printed and "peak |theta|" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["plant"] == "dc_motor" and summary["stop"] == "completed"
+    assert summary["signals"]["theta"]["peak_abs"] == 1.0 and abs(summary["signals"]["theta"]["final"]) < 1e-2
+    for name in cli.MECHANISM_OUTPUTS:
+        assert (out / name).stat().st_size > 0, name
+    header = (out / "log.csv").read_text().splitlines()[0].split(",")
+    assert header == ["t", "theta", "omega"]
+
+
+def test_none_holds_a_registered_plants_inputs_at_zero(motor_type: plants_registry.PlantType) -> None:
+    cfg = config.parse({"run": {"duration": 0.5, "dt": 0.01}, "plant": {"type": "dc_motor", "theta0": 0.3}})
+    case = case_study.run(cfg)
+    assert case.result.completed and np.all(case.result["theta"] == 0.3)  # nothing drives it
+
+
+def test_a_plant_missing_from_this_build_is_a_config_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    if hasattr(bb, "UrdfPlant"):
+        pytest.skip("this build has bb.UrdfPlant (tested in the URDF plant's own tests)")
+    (tmp_path / "arm.urdf").write_text("<robot name='arm'/>")
+    path = write(tmp_path, "[plant]\ntype = 'urdf'\nurdf = 'arm.urdf'\n")
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == cli.EXIT_USAGE
+    assert "this build of blockbridge has no bb.UrdfPlant" in capsys.readouterr().err
