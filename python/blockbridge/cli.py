@@ -124,8 +124,11 @@ def _config(args: argparse.Namespace) -> int:
 
 
 def _model(args: argparse.Namespace) -> int:
-    params = models.CartPoleParams(**_params(config.load(args.config)))
+    cfg = config.load(args.config)
     np.set_printoptions(precision=4, suppress=True)
+    if cfg.plant_type != "cartpole":
+        return _plant_model(cfg)
+    params = models.CartPoleParams(**_params(cfg))
     sys_ = models.linearize(params)
     p_pend, p_cart = models.transfer_functions(params)
     print(f"parameters: {params}")
@@ -136,8 +139,39 @@ def _model(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plant_model(cfg: config.CaseConfig) -> int:
+    """Another plant than the cart-pole: its numerical linearization about its initial state."""
+    from . import mechanism_run
+
+    plant = mechanism_run.make_plant(cfg)
+    sys_ = models.linearize_plant(plant)
+    a, b = (_rounded(np.asarray(m)) for m in (sys_.A, sys_.B))
+    print(f"plant: {cfg.plant_type} {dict(cfg.plant)}")
+    print(
+        "numerical linearization about the initial state "
+        f"(states {list(sys_.state_labels)}, inputs {list(sys_.input_labels)}):"
+    )
+    print(f"A =\n{a}\nB =\n{b}")
+    print(f"open-loop poles: {np.sort_complex(np.linalg.eigvals(sys_.A))}")
+    return 0
+
+
+def _rounded(m: np.ndarray) -> np.ndarray:
+    """m with the finite differences' round-off (|v| < 1e-9 of the largest entry) shown as 0."""
+    return np.where(np.abs(m) < 1e-9 * max(1.0, float(np.abs(m).max())), 0.0, m)
+
+
+def _cartpole_only(cfg: config.CaseConfig, command: str) -> None:
+    if cfg.plant_type != "cartpole":
+        raise config.ConfigError(
+            f"blockbridge {command} designs on the cart-pole's models; this config's plant is "
+            f"{cfg.plant_type!r} (blockbridge model linearizes it; design.lqr takes its linear model)"
+        )
+
+
 def _tune(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
+    _cartpole_only(cfg, "tune")
     params = models.CartPoleParams(**_params(cfg))
     if args.kind in ("pid", "cascade"):
         from . import case_study
@@ -163,6 +197,7 @@ def _compare(args: argparse.Namespace) -> int:
     from .compare import compare
 
     cfg = config.load(args.config)
+    _cartpole_only(cfg, "compare")
     params = models.CartPoleParams(**_params(cfg))
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
     options: dict[str, Any] = {

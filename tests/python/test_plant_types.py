@@ -123,3 +123,17 @@ def test_a_plant_missing_from_this_build_is_a_config_error(
     path = write(tmp_path, "[plant]\ntype = 'urdf'\nurdf = 'arm.urdf'\n")
     assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == cli.EXIT_USAGE
     assert "this build of blockbridge has no bb.UrdfPlant" in capsys.readouterr().err
+
+
+def test_model_linearizes_a_registered_plant_and_tune_refuses_it(
+    motor_type: plants_registry.PlantType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = write(tmp_path, "[plant]\ntype = 'dc_motor'\n")
+    assert cli.main(["model", str(path)]) == 0
+    printed = capsys.readouterr().out
+    assert "(states ['theta', 'omega'], inputs ['voltage'])" in printed
+    assert "[ 0. -4.]]" in printed and "[0.]\n [8.]]" in printed  # omega' = -4 omega + 8 V
+    assert cli.main(["tune", "pid", str(path)]) == cli.EXIT_USAGE
+    assert "blockbridge tune designs on the cart-pole's models; this config's plant is 'dc_motor'" in (
+        capsys.readouterr().err
+    )
