@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _core, block_reference, design, models
 from .block import Block
+from .block_ports import input_names
 from .config import BLOCK_TYPES, CaseConfig, ConfigError
 from .disturbances import force_step, impulse
 from .result import Result
@@ -60,7 +61,7 @@ def build(config: CaseConfig) -> tuple[Simulation, str]:
     if config.connections:
         _wire(sim, config.connections)  # the config wires everything itself
     else:
-        for port in _inputs(controller):
+        for port in input_names(controller):
             if port == "setpoint":
                 sim.connect(outer.output("phi_ref"), controller.input(port))
             else:
@@ -339,12 +340,6 @@ def _disturbance(d: Any) -> _core.Disturbance:
     if d.kind == "impulse":
         return impulse(d.time, d.value, at=d.at)
     return force_step(d.time, d.value, duration=d.duration, at=d.at)
-
-
-def _inputs(block: Any) -> list[str]:
-    if isinstance(block, Block):
-        return list(block.input_widths)
-    return [name for name, _, _ in block.inputs]
 
 
 def _python_controller(reference: str, args: dict[str, Any], base: Path | None = None) -> Block:
