@@ -3,4 +3,4 @@ if(BB_SANITIZE)
   return()  # the sanitizers replace malloc; the counter cannot interpose
 endif()
 add_executable(bench_engine bench_engine.cpp alloc_counter.cpp)
-target_link_libraries(bench_engine PRIVATE bb_plant_ode bb_blocks bb_warnings)
+target_link_libraries(bench_engine PRIVATE bb_cartpole bb_blocks bb_warnings)

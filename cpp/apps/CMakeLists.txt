@@ -1,7 +1,7 @@
 # cartpole_sim: the plant with C++ blocks, no Python.
 add_executable(cartpole_sim cartpole_sim/main.cpp cartpole_sim/sim_config.cpp cartpole_sim/summary_sink.cpp
                cartpole_sim/transport_flags.cpp)
-target_link_libraries(cartpole_sim PRIVATE bb_plant_ode bb_blocks bb_transport CLI11::CLI11 bb_warnings)
+target_link_libraries(cartpole_sim PRIVATE bb_cartpole bb_blocks bb_transport CLI11::CLI11 bb_warnings)
 if(DEFINED SKBUILD)
   install(TARGETS cartpole_sim DESTINATION ${SKBUILD_SCRIPTS_DIR})
 else()

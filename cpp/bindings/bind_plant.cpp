@@ -1,18 +1,18 @@
-// Bindings of the ODE cart-pole, its sensors and disturbances.
+// Bindings of what every plant shares: bb.Sensor, bb.Disturbance and the
+// base class bb.Plant (the plant shell: state get/set, step, port names).
+// The presets (bind_cartpole.cpp, ...) derive from it.
+#include "bind_plant.hpp"
+
 #include <pybind11/stl.h>
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <iterator>
-#include <map>
+#include <string>
+#include <vector>
 
-#include "bb/cartpole.hpp"
-#include "bb/cartpole_models.hpp"
-#include "bb/cartpole_linearize.hpp"
-#include "bb/denormals.hpp"
-#include "bb/errors.hpp"
 #include "arg_convert.hpp"
+#include "bb/errors.hpp"
+#include "bb/plant/plant_shell.hpp"
 #include "bind_engine.hpp"
 #include "loose_arg.hpp"
 
@@ -21,96 +21,41 @@ namespace bbpy {
 namespace py = pybind11;
 
 namespace {
-const char* kSensorNames[4] = {"x", "x_dot", "phi", "phi_dot"};
-
-bb::DisturbanceKind parse_kind(const std::string& kind) {
-  if (kind == "cart_impulse") return bb::DisturbanceKind::CartImpulse;
-  if (kind == "tip_impulse") return bb::DisturbanceKind::TipImpulse;
-  if (kind == "cart_force") return bb::DisturbanceKind::CartForce;
-  if (kind == "tip_force") return bb::DisturbanceKind::TipForce;
-  throw bb::ParameterError("Disturbance", "kind",
-                           "'" + kind + "' is not one of 'cart_impulse', 'tip_impulse', 'cart_force', 'tip_force'");
-}
-
-const char* kind_name(bb::DisturbanceKind k) {
-  switch (k) {
-    case bb::DisturbanceKind::CartImpulse:
-      return "cart_impulse";
-    case bb::DisturbanceKind::TipImpulse:
-      return "tip_impulse";
-    case bb::DisturbanceKind::CartForce:
-      return "cart_force";
-    case bb::DisturbanceKind::TipForce:
-      return "tip_force";
-  }
-  return "?";
-}
-
-py::tuple state_tuple(const bb::CartPoleState& s) { return py::make_tuple(s.x, s.x_dot, s.phi, s.phi_dot); }
-
-bb::CartPoleState state_from(const std::vector<double>& v) {
-  if (v.size() != 4) {
-    throw bb::ParameterError("CartPole", "state", "needs 4 values (x, x_dot, phi, phi_dot), got " + std::to_string(v.size()));
-  }
-  return {v[0], v[1], v[2], v[3]};
-}
-
-py::dict params_dict(const bb::CartPoleParams& p) {
-  py::dict d;
-  d["M"] = p.M;
-  d["m"] = p.m;
-  d["b"] = p.b;
-  d["l"] = p.l;
-  d["I"] = p.I;
-  d["g"] = p.g;
-  return d;
-}
-
-// The plant's numeric keywords, in signature order (substeps, an integer,
-// follows dt): the one list the bindings, their signatures, their
-// docstrings and plant_defaults() are made from. Defaults are read from
-// bb::CartPoleOptions{}, never written here. A new numeric option is one
-// more entry here and one more argument in def_plant_init.
-struct NumberKeyword {
-  const char* key;
-  double& (*field)(bb::CartPoleOptions&);
-  const char* meaning;
-};
-const NumberKeyword kNumbers[] = {
-    {"M", [](bb::CartPoleOptions& o) -> double& { return o.params.M; }, "cart mass, kg"},
-    {"m", [](bb::CartPoleOptions& o) -> double& { return o.params.m; }, "pendulum mass, kg"},
-    {"b", [](bb::CartPoleOptions& o) -> double& { return o.params.b; }, "cart viscous friction, N/(m/s)"},
-    {"l", [](bb::CartPoleOptions& o) -> double& { return o.params.l; },
-     "pivot to pendulum centre of mass, m (the tip is 2 l from the pivot)"},
-    {"I", [](bb::CartPoleOptions& o) -> double& { return o.params.I; },
-     "pendulum inertia about its centre of mass, kg m^2"},
-    {"g", [](bb::CartPoleOptions& o) -> double& { return o.params.g; }, "gravity, m/s^2"},
-    {"dt", [](bb::CartPoleOptions& o) -> double& { return o.dt; },
-     "plant period, s: one physics advance per hit (a whole multiple of the simulation's dt)"},
-    {"force_limit", [](bb::CartPoleOptions& o) -> double& { return o.force_limit; },
-     "|force| is clamped to this, N (inf: no clamp)"},
-    {"track_limit", [](bb::CartPoleOptions& o) -> double& { return o.track_limit; },
-     "the run stops (a stop condition) once |x| exceeds this, m"},
-    {"phi_limit", [](bb::CartPoleOptions& o) -> double& { return o.phi_limit; },
-     "the run stops once |phi| exceeds this, rad"},
-    {"x0", [](bb::CartPoleOptions& o) -> double& { return o.initial.x; }, "initial cart position, m"},
-    {"x_dot0", [](bb::CartPoleOptions& o) -> double& { return o.initial.x_dot; }, "initial cart velocity, m/s"},
-    {"phi0", [](bb::CartPoleOptions& o) -> double& { return o.initial.phi; },
-     "initial angle, rad (0 upright, > 0 leaning towards -x)"},
-    {"phi_dot0", [](bb::CartPoleOptions& o) -> double& { return o.initial.phi_dot; },
-     "initial angular velocity, rad/s"},
-};
-constexpr std::size_t kNumberCount = std::size(kNumbers);
-constexpr long long kMaxSubsteps = 1000000;
 
 using Num = Loose<AsFloat>;
 
-// Every keyword's name, for the message about one that is not.
-std::string known_keywords() {
-  std::string out;
-  for (const NumberKeyword& k : kNumbers) out += std::string(out.empty() ? "" : ", ") + k.key;
-  return out + ", substeps, sensors, seed, disturbances, name";
+struct KindName {
+  const char* name;
+  bb::DisturbanceKind kind;
+  const char* at;  // the place an old cart-pole kind implies; nullptr: given by `at`
+};
+// The generic kinds, then the cart-pole's names from before disturbances
+// were generic (they still parse: each implies its place).
+const KindName kKinds[] = {
+    {"impulse", bb::DisturbanceKind::Impulse, nullptr}, {"force", bb::DisturbanceKind::Force, nullptr},
+    {"cart_impulse", bb::DisturbanceKind::Impulse, "cart"}, {"tip_impulse", bb::DisturbanceKind::Impulse, "tip"},
+    {"cart_force", bb::DisturbanceKind::Force, "cart"},     {"tip_force", bb::DisturbanceKind::Force, "tip"},
+};
+
+const KindName& parse_kind(const std::string& kind) {
+  for (const KindName& k : kKinds) {
+    if (kind == k.name) return k;
+  }
+  throw bb::ParameterError("Disturbance", "kind",
+                           "'" + kind +
+                               "' is not 'impulse' (N s) or 'force' (N) (the cart-pole's 'cart_impulse', "
+                               "'tip_impulse', 'cart_force', 'tip_force' name the place too)");
 }
+
+const char* kind_name(bb::DisturbanceKind k) { return k == bb::DisturbanceKind::Impulse ? "impulse" : "force"; }
+
+std::array<double, 3> vector3(const std::string& key, const py::handle& value) {
+  const std::vector<double> v = to_numbers("Disturbance", key, value);
+  if (v.size() != 3) reject("Disturbance", key, value, "3 numbers (x, y, z)");
+  return {v[0], v[1], v[2]};
+}
+
+py::tuple tuple3(const std::array<double, 3>& v) { return py::make_tuple(v[0], v[1], v[2]); }
 
 std::string format_number(double v) {
   char text[32];
@@ -118,39 +63,24 @@ std::string format_number(double v) {
   return text;
 }
 
-// The keyword section of a plant class's docstring, defaults formatted
-// from bb::CartPoleOptions{}.
-std::string keywords_doc(const std::string& default_name) {
-  bb::CartPoleOptions d;
-  std::string doc = "Keywords (all optional, keyword-only; any other keyword is a ParameterError naming it):\n";
-  auto line = [&doc](const std::string& key, const std::string& value, const std::string& meaning) {
-    std::string head = "  " + key + " = " + value;
-    if (head.size() < 22) head.resize(22, ' ');
-    doc += head + "  " + meaning + "\n";
-  };
-  for (std::size_t i = 0; i < kNumberCount; ++i) {
-    line(kNumbers[i].key, format_number(kNumbers[i].field(d)), kNumbers[i].meaning);
-    if (std::string(kNumbers[i].key) == "dt") {
-      line("substeps", std::to_string(d.substeps),
-           "integration steps per plant period (ODE world steps; RK4 steps in the nonlinear model)");
-    }
-  }
-  line("sensors", "None",
-       "output name ('x', 'x_dot', 'phi', 'phi_dot') -> bb.Sensor(noise_std, quantum); outputs not named are "
-       "exact");
-  line("seed", std::to_string(d.seed), "sensor-noise seed, an integer in [0, 2**64)");
-  line("disturbances", "None",
-       "a list of bb.Disturbance (bb.impulse, bb.force_step): forces along +x on the cart or at the pendulum "
-       "tip, 2 l from the pivot");
-  line("name", "'" + default_name + "'", "the block's name in its simulation");
-  return doc;
+std::string format3(const std::array<double, 3>& v) {
+  return "(" + format_number(v[0]) + ", " + format_number(v[1]) + ", " + format_number(v[2]) + ")";
 }
 
-const char* const kPortsDoc =
-    "Ports: input 'force' (width 1, N on the cart; NaN/inf is an error; clamped to force_limit); outputs "
-    "'x' (m), 'x_dot' (m/s), 'phi' (rad), 'phi_dot' (rad/s), each width 1, after the sensor model; probe "
-    "'force_applied' (N, what the step applied). Not direct feedthrough. phi = 0 upright, phi > 0 leaning "
-    "towards -x.";
+py::tuple values_tuple(const std::vector<double>& v) {
+  py::tuple t(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) t[i] = v[i];
+  return t;
+}
+
+template <class Item>
+py::tuple names_tuple(const std::vector<Item>& items) {
+  py::tuple t(items.size());
+  for (std::size_t i = 0; i < items.size(); ++i) t[i] = items[i].name;
+  return t;
+}
+
+}  // namespace
 
 std::vector<bb::Disturbance> disturbances_from(const std::string& owner, const py::handle& value) {
   std::vector<bb::Disturbance> out;
@@ -171,72 +101,47 @@ std::vector<bb::Disturbance> disturbances_from(const std::string& owner, const p
   return out;
 }
 
-void sensors_into(const std::string& owner, const py::handle& value, bb::CartPoleOptions& o) {
-  if (value.is_none()) return;
-  static const char* const kExpected = "a dict of output name ('x', 'x_dot', 'phi', 'phi_dot') -> bb.Sensor";
-  if (!py::hasattr(value, "items") || PyUnicode_Check(value.ptr()) != 0) reject(owner, "sensors", value, kExpected);
+std::vector<bb::SensorModel> sensors_from(const std::string& owner, const py::handle& value,
+                                          const std::vector<std::string>& outputs) {
+  std::vector<bb::SensorModel> out(outputs.size());
+  if (value.is_none()) return out;
+  std::string listed;
+  for (const std::string& name : outputs) listed += (listed.empty() ? "" : ", ") + name;
+  if (!py::hasattr(value, "items") || PyUnicode_Check(value.ptr()) != 0) {
+    reject(owner, "sensors", value, "a dict of output name (" + listed + ") -> bb.Sensor");
+  }
   for (const py::handle pair : value.attr("items")()) {
     const py::tuple kv = py::reinterpret_borrow<py::tuple>(pair);
     const py::object key = kv[0];
     const py::object sensor = kv[1];
-    std::size_t i = 0;
     const std::string name = PyUnicode_Check(key.ptr()) != 0 ? key.cast<std::string>() : std::string();
-    while (i < 4 && name != kSensorNames[i]) ++i;
-    if (i == 4) {
-      throw bb::ParameterError(owner, "sensors",
-                               std::string(py::repr(key)) + " is not an output (x, x_dot, phi, phi_dot)");
+    std::size_t i = 0;
+    while (i < outputs.size() && name != outputs[i]) ++i;
+    if (i == outputs.size()) {
+      throw bb::ParameterError(owner, "sensors", std::string(py::repr(key)) + " is not an output (" + listed + ")");
     }
     if (!py::isinstance<bb::SensorModel>(sensor)) {
       reject(owner, "sensors['" + name + "']", sensor, "a bb.Sensor(noise_std, quantum)");
     }
-    o.sensors[i] = sensor.cast<bb::SensorModel>();
+    out[i] = sensor.cast<bb::SensorModel>();
   }
+  return out;
 }
 
-template <class... Lead>
-struct Leading {};
-
-// Defines `cls`'s constructor with the plant keywords: real keyword-only
-// arguments (so help() lists them with their defaults), converted with
-// errors naming the keyword. `make(lead..., options, name)` builds the plant;
-// `Lead...` are positional arguments before the keywords (`lead_args` their
-// py::arg).
-template <class Class, class Make, class... Lead, class... LeadArgs>
-void def_plant_init(Class& cls, const std::string& owner, const char* default_name, Make make, Leading<Lead...>,
-                    const std::string& doc, LeadArgs... lead_args) {
-  static_assert(kNumberCount == 14, "the constructor below takes one argument per entry of kNumbers, in order");
-  bb::CartPoleOptions d;
-  auto number_arg = [&d](std::size_t i) { return py::arg(kNumbers[i].key) = kNumbers[i].field(d); };
-  cls.def(py::init([owner, make](Lead... lead, Num M, Num m, Num b, Num l, Num I, Num g, Num dt,
-                                 Loose<AsInt> substeps, Num force_limit, Num track_limit, Num phi_limit, Num x0,
-                                 Num x_dot0, Num phi0, Num phi_dot0, Loose<AsSensors> sensors, Loose<AsInt> seed,
-                                 Loose<AsDisturbances> disturbances, Loose<AsStr> name, const py::kwargs& extra) {
-            for (const auto& item : extra) {
-              throw bb::ParameterError(owner, py::str(item.first),
-                                       "is not a parameter (known: " + known_keywords() + ")");
-            }
-            bb::CartPoleOptions o;
-            const py::object numbers[kNumberCount] = {M.object,           m.object,           b.object,
-                                                      l.object,           I.object,           g.object,
-                                                      dt.object,          force_limit.object, track_limit.object,
-                                                      phi_limit.object,   x0.object,          x_dot0.object,
-                                                      phi0.object,        phi_dot0.object};
-            for (std::size_t i = 0; i < kNumberCount; ++i) {
-              kNumbers[i].field(o) = to_number(owner, kNumbers[i].key, numbers[i]);
-            }
-            o.substeps = static_cast<int>(to_whole(owner, "substeps", substeps.object, 1, kMaxSubsteps));
-            sensors_into(owner, sensors.object, o);
-            o.seed = to_uint64(owner, "seed", seed.object);
-            o.disturbances = disturbances_from(owner, disturbances.object);
-            return make(std::move(lead)..., o, to_str(owner, "name", name.object));
-          }),
-          lead_args..., py::kw_only(), number_arg(0), number_arg(1), number_arg(2), number_arg(3), number_arg(4),
-          number_arg(5), number_arg(6), py::arg("substeps") = d.substeps, number_arg(7), number_arg(8),
-          number_arg(9), number_arg(10), number_arg(11), number_arg(12), number_arg(13),
-          py::arg("sensors") = py::none(), py::arg("seed") = d.seed, py::arg("disturbances") = py::none(),
-          py::arg("name") = default_name, doc.c_str());
+void set_plant_state(bb::PlantShell& plant, Loose<AsFloats> state) {
+  const std::vector<double> x = to_numbers(plant.name(), "state", state.object);
+  plant.set_state(bb::Span<const double>(x.data(), x.size()));
 }
-}  // namespace
+
+void step_plant(bb::PlantShell& plant, const py::object& u) {
+  std::vector<double> values;
+  if (py::hasattr(u, "__len__") && PyUnicode_Check(u.ptr()) == 0) {
+    values = to_numbers(plant.name(), "u", u);
+  } else {
+    values.push_back(to_number(plant.name(), "u", u));
+  }
+  plant.step(bb::Span<const double>(values.data(), values.size()));
+}
 
 void bind_plant(py::module_& m) {
   py::class_<bb::SensorModel>(m, "Sensor", "Sensor model of one output: seeded Gaussian noise, then quantization.")
@@ -253,157 +158,101 @@ void bind_plant(py::module_& m) {
         return "Sensor(noise_std=" + std::to_string(s.noise_std) + ", quantum=" + std::to_string(s.quantum) + ")";
       });
 
-  py::class_<bb::Disturbance>(m, "Disturbance", "A scheduled force on the cart or at the pendulum tip, along +x.")
-      .def(py::init([](Loose<AsStr> kind, Num time, Num value, Num duration) {
-             return bb::Disturbance{parse_kind(to_str("Disturbance", "kind", kind.object)),
-                                    to_number("Disturbance", "time", time.object),
-                                    to_number("Disturbance", "value", value.object),
-                                    to_number("Disturbance", "duration", duration.object)};
+  const bb::Disturbance defaults;
+  py::class_<bb::Disturbance>(m, "Disturbance",
+                              "A scheduled force or impulse at a point of a named link of the plant (or a place it "
+                              "names, such as the cart-pole's 'cart' and 'tip').")
+      .def(py::init([](Loose<AsStr> kind, Num time, Num value, Num duration, const py::object& at,
+                       Loose<AsFloats> offset, Loose<AsFloats> direction) {
+             const KindName& k = parse_kind(to_str("Disturbance", "kind", kind.object));
+             bb::Disturbance d;
+             d.kind = k.kind;
+             d.time = to_number("Disturbance", "time", time.object);
+             d.value = to_number("Disturbance", "value", value.object);
+             d.duration = to_number("Disturbance", "duration", duration.object);
+             if (!at.is_none()) d.at = to_str("Disturbance", "at", at);
+             if (k.at != nullptr) {
+               if (!at.is_none() && d.at != k.at) {
+                 throw bb::ParameterError("Disturbance", "at",
+                                          "'" + d.at + "' contradicts kind '" + k.name + "' (at '" + k.at +
+                                              "'); give kind '" + kind_name(k.kind) + "' with at = '" + d.at + "'");
+               }
+               d.at = k.at;
+             } else if (at.is_none()) {
+               throw bb::ParameterError("Disturbance", "at",
+                                        std::string("is required with kind '") + k.name +
+                                            "': a link of the plant or a place it names (the cart-pole's 'cart', "
+                                            "'tip')");
+             }
+             d.offset = vector3("offset", offset.object);
+             d.direction = vector3("direction", direction.object);
+             return d;
            }),
-           py::arg("kind"), py::arg("time"), py::arg("value"), py::arg("duration") = bb::Disturbance{}.duration,
-           "kind: 'cart_impulse' / 'tip_impulse' (value in N s, over the base step holding `time`) or "
-           "'cart_force' / 'tip_force' (value in N from `time` for `duration` s); time in s; along +x. The tip "
-           "is the pendulum's far end, 2 l from the pivot. bb.impulse and bb.force_step make these.")
-      .def_property_readonly("kind", [](const bb::Disturbance& d) { return kind_name(d.kind); })
+           py::arg("kind"), py::arg("time"), py::arg("value"), py::arg("duration") = defaults.duration, py::kw_only(),
+           py::arg("at") = py::none(), py::arg("offset") = tuple3(defaults.offset),
+           py::arg("direction") = tuple3(defaults.direction),
+           "kind: 'impulse' (value in N s, over the plant step holding `time`) or 'force' (value in N from `time` "
+           "for `duration` s); time in s. at: a link of the plant or a place it names (the cart-pole: 'cart', "
+           "'pole' and 'tip', the pendulum's far end, 2 l from the pivot); offset: from that place, in the link's "
+           "frame, m; direction: of the force in the world frame (normalized; not zero). The cart-pole's kinds "
+           "'cart_impulse', 'tip_impulse', 'cart_force', 'tip_force' still parse and imply `at`. bb.impulse and "
+           "bb.force_step make these.")
+      .def_property_readonly("kind", [](const bb::Disturbance& d) { return kind_name(d.kind); },
+                             "'impulse' (N s) or 'force' (N).")
       .def_readonly("time", &bb::Disturbance::time)
       .def_readonly("value", &bb::Disturbance::value)
       .def_readonly("duration", &bb::Disturbance::duration)
+      .def_readonly("at", &bb::Disturbance::at)
+      .def_property_readonly("offset", [](const bb::Disturbance& d) { return tuple3(d.offset); })
+      .def_property_readonly("direction", [](const bb::Disturbance& d) { return tuple3(d.direction); })
       .def("__repr__", [](const bb::Disturbance& d) {
-        return std::string("Disturbance('") + kind_name(d.kind) + "', time=" + std::to_string(d.time) +
-               ", value=" + std::to_string(d.value) + ")";
+        const bb::Disturbance plain;
+        std::string text = std::string("Disturbance('") + kind_name(d.kind) + "', time=" + format_number(d.time) +
+                           ", value=" + format_number(d.value);
+        if (d.kind == bb::DisturbanceKind::Force) text += ", duration=" + format_number(d.duration);
+        text += ", at='" + d.at + "'";
+        if (d.offset != plain.offset) text += ", offset=" + format3(d.offset);
+        if (d.direction != plain.direction) text += ", direction=" + format3(d.direction);
+        return text + ")";
       });
 
-  py::class_<bb::CartPoleShell, bb::Block, std::shared_ptr<bb::CartPoleShell>>(
-      m, "CartPoleBase",
-      (std::string("What every cart-pole plant (bb.CartPole and the model plants) shares: sensors, "
-                   "disturbances, limits and the ports.\n\n") +
-       kPortsDoc)
-          .c_str())
-      .def_property_readonly("params", [](const bb::CartPoleShell& p) { return params_dict(p.options().params); },
-                             "M, m, b, l, I, g as a dict (kg, kg, N/(m/s), m, kg m^2, m/s^2).")
-      .def_property_readonly("dt", [](const bb::CartPoleShell& p) { return p.options().dt; }, "Plant period, s.")
-      .def_property_readonly("substeps", [](const bb::CartPoleShell& p) { return p.options().substeps; },
-                             "Integration steps per plant period.")
-      .def_property_readonly("force_limit", [](const bb::CartPoleShell& p) { return p.options().force_limit; },
-                             "|force| clamp, N (inf: none).")
-      .def_property_readonly("initial_state",
-                             [](const bb::CartPoleShell& p) { return state_tuple(p.options().initial); },
-                             "(x0, x_dot0, phi0, phi_dot0): where every run starts; m, m/s, rad, rad/s.")
-      .def_property_readonly("disturbances", [](const bb::CartPoleShell& p) { return p.options().disturbances; },
-                             "The scheduled disturbances, a list of bb.Disturbance.")
-      .def("state", [](const bb::CartPoleShell& p) { return state_tuple(p.state()); },
-           "The true physics state (x, x_dot, phi, phi_dot), no sensor model.")
-      .def("set_state", [](bb::CartPoleShell& p, const std::vector<double>& s) { p.set_state(state_from(s)); },
-           py::arg("state"),
-           "Sets the true physics state (x m, x_dot m/s, phi rad, phi_dot rad/s), e.g. before step(). A run "
-           "starts from x0, x_dot0, phi0, phi_dot0 whatever was set here.");
-
-  {
-    py::class_<bb::CartPole, bb::CartPoleShell, std::shared_ptr<bb::CartPole>> cls(
-        m, "CartPole",
-        (std::string("The cart-pole on ODE: a cart on a slider along x, a pendulum on a hinge, viscous "
-                     "friction b on the cart.\n\n") +
-         kPortsDoc)
-            .c_str());
-    def_plant_init(
-        cls, "CartPole", "plant",
-        [](const bb::CartPoleOptions& o, const std::string& name) { return std::make_shared<bb::CartPole>(o, name); },
-        Leading<>{}, keywords_doc("plant"));
-    cls.def("step", &bb::CartPole::step, py::arg("force"),
-            "Advances the physics by one plant period dt (substeps ODE steps) with `force` N on the cart, "
-            "outside any diagram: no sensors, force limit, disturbances or stop conditions. Read the result "
-            "with state().")
-        .def("energy", &bb::CartPole::energy,
-             "Kinetic + potential energy of cart and pendulum, J (potential zero at the pivot height).")
-        .def("momentum_x", &bb::CartPole::momentum_x, "Total x momentum of cart and pendulum, kg m/s.");
-  }
-  {
-    py::class_<bb::CartPoleNonlinearModel, bb::CartPoleShell, std::shared_ptr<bb::CartPoleNonlinearModel>> cls(
-        m, "CartPoleNonlinearModel",
-        (std::string("The nonlinear equations of motion (RK4, substeps steps per dt) as a plant block, with "
-                     "bb.CartPole's ports, sensors, disturbances and limits.\n\n") +
-         kPortsDoc)
-            .c_str());
-    def_plant_init(
-        cls, "CartPoleNonlinearModel", "nonlinear_model",
-        [](const bb::CartPoleOptions& o, const std::string& name) {
-          return std::make_shared<bb::CartPoleNonlinearModel>(o, name);
-        },
-        Leading<>{}, keywords_doc("nonlinear_model"));
-  }
-  {
-    py::class_<bb::CartPoleLinearModel, bb::CartPoleShell, std::shared_ptr<bb::CartPoleLinearModel>> cls(
-        m, "CartPoleLinearModel",
-        (std::string("The linear model as a plant block: x[k+1] = ad x + bd [cart_force; tip_force] "
-                     "(ZOH-discretized at dt; state x, x_dot, phi, phi_dot), with bb.CartPole's ports, sensors, "
-                     "disturbances and limits. blockbridge.models.linear_plant makes one from parameters.\n\n") +
-         kPortsDoc)
-            .c_str());
-    def_plant_init(
-        cls, "CartPoleLinearModel", "linear_model",
-        [](bb::CartPoleLinearModel::Matrix4 ad, bb::CartPoleLinearModel::Input4x2 bd, const bb::CartPoleOptions& o,
-           const std::string& name) { return std::make_shared<bb::CartPoleLinearModel>(ad, bd, o, name); },
-        Leading<bb::CartPoleLinearModel::Matrix4, bb::CartPoleLinearModel::Input4x2>{},
-        "ad: 4x4 discrete state matrix; bd: 4x2 discrete input matrix (columns: cart force, tip force).\n\n" +
-            keywords_doc("linear_model"),
-        py::arg("ad"), py::arg("bd"));
-  }
-
-  m.def(
-      "plant_defaults",
-      [] {
-        bb::CartPoleOptions d;
-        py::dict out;
-        for (const NumberKeyword& k : kNumbers) out[k.key] = k.field(d);
-        out["substeps"] = d.substeps;
-        out["seed"] = d.seed;
-        out["sensors"] = py::none();
-        out["disturbances"] = py::none();
-        return out;
-      },
-      "The cart-pole plants' keyword defaults (bb::CartPoleOptions{}), without name: keyword -> value.");
-
-  m.def(
-      "linearize_numerically",
-      [](const std::map<std::string, double>& params, const std::vector<double>& op, double force, double eps,
-         double h) {
-        bb::CartPoleParams p;
-        for (const auto& [key, value] : params) {
-          if (key == "M") p.M = value;
-          else if (key == "m") p.m = value;
-          else if (key == "b") p.b = value;
-          else if (key == "l") p.l = value;
-          else if (key == "I") p.I = value;
-          else if (key == "g") p.g = value;
-          else throw bb::ParameterError("linearize_numerically", key, "is not a cart-pole parameter (M, m, b, l, I, g)");
-        }
-        p.validate();
-        const bb::LinearModel lm = bb::linearize_numerically(p, state_from(op), force, eps, h);
-        std::vector<std::vector<double>> a(4, std::vector<double>(4));
-        for (std::size_t i = 0; i < 4; ++i) {
-          for (std::size_t j = 0; j < 4; ++j) a[i][j] = lm.A[i][j];
-        }
-        return py::make_tuple(a, std::vector<double>(lm.B.begin(), lm.B.end()));
-      },
-      py::arg("params"), py::arg("op") = std::vector<double>{0, 0, 0, 0}, py::arg("force") = 0.0,
-      py::arg("eps") = 1e-6, py::arg("h") = 1e-6,
-      "Finite-difference A (4x4) and B (4) of the ODE plant about an operating point.");
-
-  m.def(
-      "_bench_bare_ode_steps",
-      [](bb::CartPole& plant, std::int64_t steps) {
-        // The floor for benchmarks: plant.step() in a C++ loop, LQR inline.
-        py::gil_scoped_release release;
-        bb::ScopedFlushDenormals flush;
-        const double k[4] = {-70.7107, -37.8345, 105.5298, 20.9238};
-        const auto t0 = std::chrono::steady_clock::now();
-        for (std::int64_t i = 0; i < steps; ++i) {
-          const bb::CartPoleState s = plant.state();
-          plant.step(-(k[0] * s.x + k[1] * s.x_dot + k[2] * s.phi + k[3] * s.phi_dot));
-        }
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      },
-      py::arg("plant"), py::arg("steps"), "Seconds for `steps` bare plant steps (benchmark floor).");
+  py::class_<bb::PlantShell, bb::Block, std::shared_ptr<bb::PlantShell>>(
+      m, "Plant",
+      "What every C++ plant shares (the plant shell): one output per state value after its sensor model, one "
+      "input per actuator (NaN/inf is an error; clamped to its limit), a probe '<input>_applied' per input, "
+      "scheduled disturbances, stop conditions, and the state outside any diagram. Not direct feedthrough.")
+      .def_property_readonly(
+          "state_names", [](const bb::PlantShell& p) { return names_tuple(p.state_signals()); },
+          "The state's names in state order: the plant's outputs.")
+      .def_property_readonly(
+          "input_names", [](const bb::PlantShell& p) { return names_tuple(p.input_signals()); },
+          "The plant's inputs, in the order step() takes them.")
+      .def_property_readonly("dt", [](const bb::PlantShell& p) { return p.shell_options().dt; }, "Plant period, s.")
+      .def_property_readonly(
+          "substeps", [](const bb::PlantShell& p) { return p.shell_options().substeps; },
+          "Integration steps per plant period.")
+      .def_property_readonly(
+          "initial_state", [](const bb::PlantShell& p) { return values_tuple(p.shell_options().initial); },
+          "Where every run starts, in state order.")
+      .def_property_readonly(
+          "disturbances", [](const bb::PlantShell& p) { return p.shell_options().disturbances; },
+          "The scheduled disturbances, a list of bb.Disturbance.")
+      .def(
+          "state",
+          [](const bb::PlantShell& p) {
+            std::vector<double> x(p.state_size());
+            p.get_state(bb::Span<double>(x.data(), x.size()));
+            return values_tuple(x);
+          },
+          "The true physics state in state order (state_names), no sensor model.")
+      .def("set_state", &set_plant_state,
+          py::arg("state"),
+          "Sets the true physics state, one value per state_names, e.g. before step(). A run starts from "
+          "initial_state whatever was set here.")
+      .def("step", &step_plant, py::arg("u"),
+           "Advances the physics by one plant period dt (substeps integration steps) outside any diagram, with "
+          "`u` applied as given: a float for a plant with one input, else one value per input_names. No sensors, "
+          "input limit, disturbances or stop conditions. Read the result with state().");
 }
 
 }  // namespace bbpy

@@ -13,24 +13,28 @@ target_link_libraries(test_block_api PRIVATE bb_block_api)
 bb_add_test(test_blocks test_blocks.cpp)
 target_link_libraries(test_blocks PRIVATE bb_blocks)
 
+# The generic plant shell, on a physics of the test's own (no ODE).
+bb_add_test(test_plant_shell test_plant_shell.cpp)
+target_link_libraries(test_plant_shell PRIVATE bb_plant_shell)
+
 bb_add_test(test_plant_model test_models.cpp test_cartpole_divergence.cpp)
-target_link_libraries(test_plant_model PRIVATE bb_plant_model bb_blocks)
+target_link_libraries(test_plant_model PRIVATE bb_cartpole bb_blocks)
 
 bb_add_test(test_plant_ode test_cartpole_physics.cpp test_cartpole_linearization.cpp
             test_cartpole_params.cpp test_cartpole_io.cpp test_cartpole_control.cpp)
 # ODE itself too: a test drives ODE into an internal error directly.
-target_link_libraries(test_plant_ode PRIVATE bb_plant_ode bb_blocks PkgConfig::ODE)
+target_link_libraries(test_plant_ode PRIVATE bb_cartpole bb_blocks PkgConfig::ODE)
 
 # Allocation counting interposes malloc, which the sanitizers own.
 if(NOT BB_SANITIZE)
   bb_add_test(test_no_alloc test_no_alloc.cpp ${PROJECT_SOURCE_DIR}/bench/alloc_counter.cpp)
-  target_link_libraries(test_no_alloc PRIVATE bb_plant_ode bb_blocks)
+  target_link_libraries(test_no_alloc PRIVATE bb_cartpole bb_blocks)
 endif()
 
 bb_add_test(test_transport test_transport_codec.cpp test_transport_udp.cpp test_transport_shm.cpp
             test_transport_block.cpp)
-target_link_libraries(test_transport PRIVATE bb_transport bb_plant_ode bb_blocks)
+target_link_libraries(test_transport PRIVATE bb_transport bb_cartpole bb_blocks)
 if(NOT BB_SANITIZE)
   bb_add_test(test_transport_no_alloc test_transport_no_alloc.cpp ${PROJECT_SOURCE_DIR}/bench/alloc_counter.cpp)
-  target_link_libraries(test_transport_no_alloc PRIVATE bb_transport bb_plant_ode)
+  target_link_libraries(test_transport_no_alloc PRIVATE bb_transport bb_cartpole)
 endif()

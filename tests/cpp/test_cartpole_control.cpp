@@ -67,7 +67,7 @@ TEST(CartPoleControl, PidWithLowPassRejectsATipImpulse) {
   bb::CartPoleOptions o;
   o.initial.phi = 0.1;
   o.phi_limit = 1.0;
-  o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 2.0, 1.0});
+  o.disturbances.push_back(bb::tip_impulse(2.0, 1.0));
   // cartpole_sim's default gains: the tutorials' Kp, Kd with Ki = 20 (with
   // Ki = 1 the offset that balances the cart's friction after so large a
   // kick decays over ~100 s).

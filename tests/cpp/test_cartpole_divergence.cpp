@@ -28,7 +28,7 @@ bb::CartPoleOptions unlimited() {
 }
 
 // Each plant kind behind the shared shell, by name.
-std::unique_ptr<bb::CartPoleShell> make_plant(const std::string& kind, const bb::CartPoleOptions& o) {
+std::unique_ptr<bb::CartPolePlant> make_plant(const std::string& kind, const bb::CartPoleOptions& o) {
   if (kind == "ode") return std::make_unique<bb::CartPole>(o, "plant");
   if (kind == "nonlinear") return std::make_unique<bb::CartPoleNonlinearModel>(o, "plant");
   // Linear: every state grows by 2 % a step, and the force does nothing.
@@ -56,7 +56,7 @@ class ForceAt : public bb::Block {
 
 struct Loop {
   bb::Diagram d;
-  bb::CartPoleShell* plant = nullptr;
+  bb::CartPolePlant* plant = nullptr;
   std::unique_ptr<bb::Engine> engine;
   // Negative damping, u = +gain x_dot (state feedback K = [0, -gain, 0, 0]):
   // the cart's speed grows exponentially from x_dot0 = 1 m/s.
@@ -122,7 +122,7 @@ namespace {
 // plant <- ForceAt(bad_at, bad), logging the applied-force probe as "force".
 struct ForcedLoop {
   bb::Diagram d;
-  bb::CartPoleShell* plant = nullptr;
+  bb::CartPolePlant* plant = nullptr;
   ForceAt* ctrl = nullptr;
   std::unique_ptr<bb::Engine> engine;
   ForcedLoop(const std::string& kind, const bb::CartPoleOptions& o, std::int64_t bad_at, double bad) {
@@ -161,7 +161,7 @@ TEST_P(EveryPlant, AForceLimitClampsAnAbsurdForceBeforeTheCheck) {
   o.force_limit = 40.0;
   bb::Diagram d;
   auto owned = make_plant(GetParam(), o);
-  bb::CartPoleShell& plant = *owned;
+  bb::CartPolePlant& plant = *owned;
   d.add(std::move(owned));
   auto& ctrl = d.emplace<ForceAt>(1, 1e300);
   d.connect(ctrl, "force", plant, "force");

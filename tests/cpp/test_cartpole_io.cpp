@@ -64,7 +64,7 @@ TEST(CartPoleSensors, QuantizationRoundsToTheResolution) {
 
 TEST(CartPoleDisturbances, CartImpulseGivesTheImpulseMomentumVelocities) {
   bb::CartPoleOptions o;
-  o.disturbances.push_back({bb::DisturbanceKind::CartImpulse, 0.5, 0.2});
+  o.disturbances.push_back(bb::cart_impulse(0.5, 0.2));
   OpenLoop a(o);
   a.engine->run_steps(502);
   const auto xd = a.engine->log().column("x_dot");
@@ -78,7 +78,7 @@ TEST(CartPoleDisturbances, CartImpulseGivesTheImpulseMomentumVelocities) {
 
 TEST(CartPoleDisturbances, TipImpulseSpinsThePendulumTowardsIt) {
   bb::CartPoleOptions o;
-  o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 0.0, 0.1});
+  o.disturbances.push_back(bb::tip_impulse(0.0, 0.1));
   OpenLoop a(o);
   a.engine->run_steps(2);
   // Generalized impulses (J, -2 l J) on the mass matrix [[M+m, -ml], [-ml, I+ml^2]].
@@ -92,11 +92,11 @@ TEST(CartPoleDisturbances, TipImpulseSpinsThePendulumTowardsIt) {
 }
 
 TEST(CartPoleDisturbances, ForceStepsChangeMomentumByTheirImpulse) {
-  for (auto kind : {bb::DisturbanceKind::CartForce, bb::DisturbanceKind::TipForce}) {
+  for (auto make : {bb::cart_force, bb::tip_force}) {
     bb::CartPoleOptions o;
     o.params.b = 0.0;
     o.initial.phi = 0.02;
-    o.disturbances.push_back({kind, 0.1, 0.3, 0.25});  // 0.3 N for 0.25 s
+    o.disturbances.push_back(make(0.1, 0.3, 0.25));  // 0.3 N for 0.25 s
     OpenLoop a(o, 0.05);                               // plus a 0.05 N actuator force
     const double p0 = a.plant->momentum_x();
     a.engine->run(0.5);  // 501 plant steps

@@ -61,7 +61,7 @@ TEST(CartPoleParams, InvalidValuesNameTheParameter) {
   expect_parameter_error([](auto& o) { o.force_limit = 0.0; }, "force_limit");
   expect_parameter_error([](auto& o) { o.initial.phi = NAN; }, "initial.phi");
   expect_parameter_error([](auto& o) { o.sensors[2].noise_std = -1.0; }, "sensors.phi.noise_std");
-  expect_parameter_error([](auto& o) { o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, -1.0, 1.0}); },
+  expect_parameter_error([](auto& o) { o.disturbances.push_back(bb::tip_impulse(-1.0, 1.0)); },
                          "disturbances[0].time");
 }
 
@@ -78,17 +78,17 @@ TEST(CartPoleParams, AbsurdValuesAreRejectedBeforeTheyReachOde) {
   expect_parameter_error([](auto& o) { o.initial.x_dot = 1e300; }, "initial.x_dot");
   expect_parameter_error([](auto& o) { o.divergence_bound = 1e300; }, "divergence_bound");
   // An impulse acts as value / dt for one step: 1e300 N s would be 1e303 N.
-  expect_parameter_error([](auto& o) { o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 1.0, 1e300}); },
+  expect_parameter_error([](auto& o) { o.disturbances.push_back(bb::tip_impulse(1.0, 1e300)); },
                          "disturbances[0].value");
   expect_parameter_error(
-      [](auto& o) { o.disturbances.push_back({bb::DisturbanceKind::CartForce, 1.0, -1e300, 1.0}); },
+      [](auto& o) { o.disturbances.push_back(bb::cart_force(1.0, -1e300, 1.0)); },
       "disturbances[0].value");
 }
 
 TEST(CartPoleParams, TheLargestImpulseAndForceAreAccepted) {
   bb::CartPoleOptions o;
-  o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 1.0, o.max_force() * o.dt});
-  o.disturbances.push_back({bb::DisturbanceKind::CartForce, 1.0, -o.max_force(), 1.0});
+  o.disturbances.push_back(bb::tip_impulse(1.0, o.max_force() * o.dt));
+  o.disturbances.push_back(bb::cart_force(1.0, -o.max_force(), 1.0));
   EXPECT_NO_THROW(bb::CartPole plant(o));
 }
 
@@ -113,8 +113,7 @@ TEST(CartPoleParams, EveryCornerOfTheRangesRuns) {
       o.phi_limit = std::numeric_limits<double>::infinity();
       corners[i](o);
       const double most = o.max_force() * o.dt * impulse_share;
-      o.disturbances = {{bb::DisturbanceKind::TipImpulse, 2 * o.dt, most},
-                        {bb::DisturbanceKind::CartImpulse, 5 * o.dt, -most}};
+      o.disturbances = {bb::tip_impulse(2 * o.dt, most), bb::cart_impulse(5 * o.dt, -most)};
       bb::Diagram d;
       auto& plant = d.emplace<bb::CartPole>(o);
       auto& ctrl = d.emplace<BadForce>(0, 0.0);
@@ -168,7 +167,11 @@ namespace {
 // Reaches past the plant's checks to its physics step, as nothing else can.
 class UncheckedCartPole : public bb::CartPole {
  public:
-  using bb::CartPole::advance;
+  // One plant step with `cart` N on the cart and `tip` N along +x at the tip.
+  void advance_raw(double cart, double tip) {
+    const bb::Load at_tip{bb::kPoleLink, {0.0, 0.0, 2.0 * options().params.l}, {tip, 0.0, 0.0}};
+    bb::CartPole::advance(&cart, &at_tip, 1);
+  }
 };
 
 // An exception out of ODE's step unwinds past the frames that own ODE's job
@@ -187,13 +190,13 @@ TEST(OdeRuntime, AWorldThatFailedIsNeverSteppedAgainAndIsRebuilt) {
   UncheckedCartPole plant;
   try {
     const ExpectedOdeLeak leak;
-    plant.advance(1e300, 1e300);  // overflows inside ODE's step
+    plant.advance_raw(1e300, 1e300);  // overflows inside ODE's step
     FAIL() << "ODE took a 1e300 N force";
   } catch (const bb::PhysicsEngineError& e) {
     EXPECT_NE(std::string(e.what()).find("plant 'plant': ODE internal error"), std::string::npos) << e.what();
   }
   try {
-    plant.advance(0.0, 0.0);
+    plant.advance_raw(0.0, 0.0);
     FAIL() << "a failed world stepped again";
   } catch (const bb::PhysicsEngineError& e) {
     EXPECT_NE(std::string(e.what()).find("failed in an earlier step"), std::string::npos) << e.what();
@@ -212,7 +215,7 @@ TEST(OdeRuntime, APlantDestroyedAfterAFailureDoesNotCrash) {
   auto plant = std::make_unique<UncheckedCartPole>();
   {
     const ExpectedOdeLeak leak;
-    EXPECT_THROW(plant->advance(1e300, 1e300), bb::PhysicsEngineError);
+    EXPECT_THROW(plant->advance_raw(1e300, 1e300), bb::PhysicsEngineError);
   }
   plant.reset();  // destroying a failed world would trip ODE again: it is kept
   bb::CartPole next;

@@ -22,7 +22,7 @@ struct ClosedLoop {
     bb::CartPoleOptions o;
     o.initial.phi = 0.1;
     o.sensors[2].noise_std = 1e-3;
-    o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 0.5, 0.1});
+    o.disturbances.push_back(bb::tip_impulse(0.5, 0.1));
     auto& plant = d.emplace<bb::CartPole>(o);
     bb::blocks::PidOptions po;
     po.kp = 100;
@@ -64,7 +64,7 @@ TEST(NoAllocation, ClosedLoopStepsAllocateNothing) {
   bb::CartPoleOptions o;
   o.initial.phi = 0.1;
   o.sensors[2].noise_std = 1e-3;
-  o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 0.5, 0.1});
+  o.disturbances.push_back(bb::tip_impulse(0.5, 0.1));
   auto& plant = d.emplace<bb::CartPole>(o);
   bb::blocks::PidOptions po;
   po.kp = 100;

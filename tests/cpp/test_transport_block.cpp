@@ -31,7 +31,7 @@ bb::CartPoleOptions plant_options(double tip_impulse = 0.5) {
   bb::CartPoleOptions o;
   o.initial.phi = 0.1;
   o.force_limit = 40.0;
-  o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 0.5, tip_impulse});
+  o.disturbances.push_back(bb::tip_impulse(0.5, tip_impulse));
   return o;
 }
 

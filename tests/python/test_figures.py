@@ -185,7 +185,8 @@ def test_case_study_passes_its_disturbances_and_track_limit_to_the_plots(
     assert {p.name for p in written} >= {"angle.png", "actuator.png", "cart.png"}
     (options,) = calls
     assert options["track_limit"] == 2.5
-    assert [(d.kind, d.time, d.value) for d in options["disturbances"]] == [("tip_impulse", 0.1, 0.5)]
+    kicks = [(d.kind, d.at, d.time, d.value) for d in options["disturbances"]]
+    assert kicks == [("impulse", "tip", 0.1, 0.5)]
     image = matplotlib.image.imread(tmp_path / "out" / "actuator.png")[..., :3]
     assert_a_real_image(image)
 

@@ -91,15 +91,17 @@ void check_whole_steps(double duration, double dt) {
   }
 }
 
-// "T:NS" -> a tip impulse; throws CLI::ValidationError naming the flag.
-bb::Disturbance parse_impulse(const std::string& flag, const std::string& text, bb::DisturbanceKind kind) {
+// "T:NS" -> an impulse along +x at `at` ("tip" or "cart"); throws
+// CLI::ValidationError naming the flag.
+bb::Disturbance parse_impulse(const std::string& flag, const std::string& text, const char* at) {
   const auto colon = text.find(':');
   try {
     if (colon == std::string::npos) throw std::invalid_argument("no ':'");
     std::size_t used_t = 0, used_v = 0;
     const std::string t = text.substr(0, colon), v = text.substr(colon + 1);
     bb::Disturbance d;
-    d.kind = kind;
+    d.kind = bb::DisturbanceKind::Impulse;
+    d.at = at;
     d.time = std::stod(t, &used_t);
     d.value = std::stod(v, &used_v);
     if (used_t != t.size() || used_v != v.size() || !(d.time >= 0.0) || !std::isfinite(d.value)) {
@@ -183,10 +185,10 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
     check_whole_steps(config.duration, config.dt);
     for (const std::string& s : impulses) {
-      plant.disturbances.push_back(parse_impulse("--impulse", s, bb::DisturbanceKind::TipImpulse));
+      plant.disturbances.push_back(parse_impulse("--impulse", s, "tip"));
     }
     for (const std::string& s : cart_impulses) {
-      plant.disturbances.push_back(parse_impulse("--cart-impulse", s, bb::DisturbanceKind::CartImpulse));
+      plant.disturbances.push_back(parse_impulse("--cart-impulse", s, "cart"));
     }
   } catch (const CLI::CallForHelp& e) {
     return app.exit(e);

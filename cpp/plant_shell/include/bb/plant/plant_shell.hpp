@@ -86,10 +86,42 @@ class PlantShell : public Block {
   // construction, not at the first run.
   void check_disturbances() const;
 
+  // Checks a state for set_state(): each value finite and within
+  // divergence_bound, else a ParameterError naming "state.<signal>".
+  void check_state(Span<const double> x) const;
+  // "plant '<name>'": the owner every ParameterError of the shell names.
+  std::string owner() const;
+
  private:
-  // ... (the implementation's: windows of active disturbances in plant
-  // steps, a preallocated Load buffer, the rng, the probe indices, the
-  // divergence flag)
+  // A disturbance as plant steps [start, end) and the load it applies then.
+  struct Window {
+    std::int64_t start = 0;
+    std::int64_t end = 0;
+    Load load;
+  };
+  void validate() const;
+  // The stop reason of the first StopBound `truth` violates, into `reason`;
+  // false when none is.
+  bool violated_stop(const double* truth, double time, char* reason, std::size_t size) const;
+  // The loads of the windows active at step_, into loads_ (one per link
+  // point: windows on the same point are summed); their count.
+  std::size_t active_loads();
+
+  std::vector<PlantSignal> state_;
+  std::vector<PlantInput> inputs_;
+  PlantShellOptions options_;
+  std::vector<std::size_t> input_ports_;   // declare_input index of each input
+  std::vector<std::size_t> output_ports_;  // declare_output index of each state signal
+  std::vector<std::size_t> probes_;        // "<input>_applied" of each input
+  // Preallocated at construction, so that no plant step allocates.
+  std::vector<Window> windows_;  // one per disturbance, resolved at initialize
+  std::vector<Load> loads_;      // room for every disturbance at once
+  std::vector<double> truth_;    // the true state, one per signal
+  std::vector<double> applied_;  // the clamped inputs, one per input
+  std::int64_t step_ = 0;        // plant steps since initialize
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  bool diverged_ = false;  // never stepped again once set (see update())
 };
 
 }  // namespace bb

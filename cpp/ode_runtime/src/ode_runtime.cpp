@@ -1,4 +1,4 @@
-#include "ode_runtime.hpp"
+#include "bb/ode_runtime.hpp"
 
 #include <ode/ode.h>
 

@@ -9,10 +9,14 @@
 
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
+
+#include "bb/plant/disturbance.hpp"
+#include "bb/plant/plant_signals.hpp"
 
 namespace bb {
 
@@ -37,25 +41,11 @@ struct CartPoleState {
   double phi_dot = 0.0;
 };
 
-// Per-output sensor model: Gaussian noise (seeded), then quantization.
-struct SensorModel {
-  double noise_std = 0.0;  // standard deviation, output units
-  double quantum = 0.0;    // resolution; 0 = none
-};
-
-enum class DisturbanceKind {
-  CartImpulse,  // value in N*s, applied over the base step that holds `time`
-  TipImpulse,   // same, horizontal at the pendulum tip (2 l from the pivot)
-  CartForce,    // value in N from `time` for `duration` seconds
-  TipForce,
-};
-
-struct Disturbance {
-  DisturbanceKind kind = DisturbanceKind::TipImpulse;
-  double time = 0.0;
-  double value = 0.0;  // along +x
-  double duration = std::numeric_limits<double>::infinity();  // forces only
-};
+// The cart-pole's two links, as the physics numbers them: the cart (its
+// frame at the cart's centre, which is the pivot) and the pole (its frame at
+// the pivot, +z along the pole towards the tip).
+constexpr std::size_t kCartLink = 0;
+constexpr std::size_t kPoleLink = 1;
 
 // The defaults below are the only ones: bb.CartPole, the model plants,
 // cartpole_sim, bb.compare and the case study's config all take theirs from
@@ -83,6 +73,8 @@ struct CartPoleOptions {
   CartPoleState initial;
   std::array<SensorModel, 4> sensors{};  // x, x_dot, phi, phi_dot
   std::uint64_t seed = 0;
+  // At "cart", "tip" (2 l from the pivot along the pole) or "pole" (the
+  // pivot), each with an offset in that link's frame (see kCartLink).
   std::vector<Disturbance> disturbances;
 
   // The largest |force| (cart or tip, N) the plant applies: one plant step
@@ -92,7 +84,17 @@ struct CartPoleOptions {
   // controller's force before this check.
   double max_force() const;
 
+  // Throws ParameterError naming the first invalid cart-pole option (the
+  // parameters, the limits); the plant shell checks the rest (dt, substeps,
+  // divergence_bound, initial, sensors, disturbances).
   void validate() const;
 };
+
+// The cart-pole's disturbances as they were named before disturbances
+// were generic, all along +x.
+Disturbance tip_impulse(double time, double value);
+Disturbance cart_impulse(double time, double value);
+Disturbance tip_force(double time, double value, double duration = std::numeric_limits<double>::infinity());
+Disturbance cart_force(double time, double value, double duration = std::numeric_limits<double>::infinity());
 
 }  // namespace bb

@@ -4,12 +4,12 @@
 namespace bb {
 
 CartPoleNonlinearModel::CartPoleNonlinearModel(CartPoleOptions opts, std::string name)
-    : CartPoleShell(std::move(opts), std::move(name)), state_(options().initial) {}
+    : CartPolePlant(std::move(opts), std::move(name)), state_(options().initial) {}
 
-void CartPoleNonlinearModel::advance(double cart_force, double tip_force) {
+void CartPoleNonlinearModel::advance(const double* u, const Load* loads, std::size_t load_count) {
   const double h = options().dt / options().substeps;
   for (int i = 0; i < options().substeps; ++i) {
-    state_ = cartpole_rk4_step(options().params, state_, cart_force, tip_force, h);
+    state_ = cartpole_rk4_step(options().params, state_, u[0], loads, load_count, h);
   }
 }
 

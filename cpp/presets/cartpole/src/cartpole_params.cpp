@@ -19,8 +19,6 @@ constexpr double kMinLength = 1e-4, kMaxLength = 1e3;  // m
 constexpr double kMaxInertia = 1e6;                    // kg m^2
 constexpr double kMaxFriction = 1e6;                   // N s/m
 constexpr double kMaxGravity = 1e3;                    // m/s^2
-constexpr double kMinDt = 1e-7, kMaxDt = 1.0;          // s
-constexpr double kMinBound = 1.0, kMaxBound = 1e12;    // divergence_bound
 
 std::string range(double lo, double hi, const char* unit) {
   std::ostringstream os;
@@ -60,44 +58,34 @@ void CartPoleParams::validate() const {
 void CartPoleOptions::validate() const {
   params.validate();
   const std::string owner = kOwner;
-  require_range("dt (plant step, s)", dt, kMinDt, kMaxDt, "s");
-  if (substeps < 1) throw ParameterError(owner, "substeps", substeps, "an integer >= 1");
   if (!(force_limit > 0.0)) throw ParameterError(owner, "force_limit", force_limit, "> 0 (inf = none)");
   if (!(track_limit > 0.0)) throw ParameterError(owner, "track_limit", track_limit, "> 0 (inf = none)");
   if (!(phi_limit > 0.0)) throw ParameterError(owner, "phi_limit", phi_limit, "> 0 (inf = none)");
-  require_range("divergence_bound", divergence_bound, kMinBound, kMaxBound, "(m, m/s, rad, rad/s)");
-  const double initial_values[] = {initial.x, initial.x_dot, initial.phi, initial.phi_dot};
-  static const char* names[] = {"x", "x_dot", "phi", "phi_dot"};
-  for (std::size_t i = 0; i < 4; ++i) {
-    const double v = initial_values[i];
-    if (!(std::fabs(v) <= divergence_bound)) {
-      std::ostringstream os;
-      os << "a finite value within +-divergence_bound = +-" << divergence_bound;
-      throw ParameterError(owner, std::string("initial.") + names[i], v, os.str());
-    }
-  }
-  for (std::size_t i = 0; i < sensors.size(); ++i) {
-    require_non_negative(owner, std::string("sensors.") + names[i] + ".noise_std", sensors[i].noise_std);
-    require_non_negative(owner, std::string("sensors.") + names[i] + ".quantum", sensors[i].quantum);
-  }
-  const double most = max_force();
-  for (std::size_t i = 0; i < disturbances.size(); ++i) {
-    const Disturbance& d = disturbances[i];
-    const std::string key = "disturbances[" + std::to_string(i) + "]";
-    require_non_negative(owner, key + ".time", d.time);
-    require_finite(owner, key + ".value", d.value);
-    if (!(d.duration > 0.0)) throw ParameterError(owner, key + ".duration", d.duration, "> 0 (inf = forever)");
-    // An impulse acts as value / dt over one plant step.
-    const bool impulse = d.kind == DisturbanceKind::CartImpulse || d.kind == DisturbanceKind::TipImpulse;
-    const double largest = impulse ? most * dt : most;
-    if (!(std::fabs(d.value) <= largest)) {
-      std::ostringstream os;
-      os << "|value| <= " << largest << (impulse ? " N s" : " N")
-         << ", what the physics can take (max_force() = " << most
-         << " N: one step of it changes a velocity by divergence_bound)";
-      throw ParameterError(owner, key + ".value", d.value, os.str());
-    }
-  }
+}
+
+namespace {
+Disturbance along_x(DisturbanceKind kind, const char* at, double time, double value, double duration) {
+  Disturbance d;
+  d.kind = kind;
+  d.time = time;
+  d.value = value;
+  d.duration = duration;
+  d.at = at;
+  return d;
+}
+}  // namespace
+
+Disturbance tip_impulse(double time, double value) {
+  return along_x(DisturbanceKind::Impulse, "tip", time, value, std::numeric_limits<double>::infinity());
+}
+Disturbance cart_impulse(double time, double value) {
+  return along_x(DisturbanceKind::Impulse, "cart", time, value, std::numeric_limits<double>::infinity());
+}
+Disturbance tip_force(double time, double value, double duration) {
+  return along_x(DisturbanceKind::Force, "tip", time, value, duration);
+}
+Disturbance cart_force(double time, double value, double duration) {
+  return along_x(DisturbanceKind::Force, "cart", time, value, duration);
 }
 
 }  // namespace bb

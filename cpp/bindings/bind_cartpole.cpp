@@ -1,0 +1,315 @@
+// Bindings of the cart-pole preset: bb.CartPole (ODE) and its model plants,
+// all bb.Plant (bind_plant.cpp) with the cart-pole's keywords.
+#include <pybind11/stl.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iterator>
+#include <algorithm>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "bb/cartpole.hpp"
+#include "bb/cartpole_models.hpp"
+#include "bb/cartpole_linearize.hpp"
+#include "bb/denormals.hpp"
+#include "bb/errors.hpp"
+#include "arg_convert.hpp"
+#include "bind_engine.hpp"
+#include "bind_plant.hpp"
+#include "loose_arg.hpp"
+
+namespace bbpy {
+
+namespace py = pybind11;
+
+namespace {
+
+bb::CartPoleState state_from(const std::vector<double>& v) {
+  if (v.size() != 4) {
+    throw bb::ParameterError("CartPole", "state", "needs 4 values (x, x_dot, phi, phi_dot), got " + std::to_string(v.size()));
+  }
+  return {v[0], v[1], v[2], v[3]};
+}
+
+// The cart-pole's outputs, the names its sensors may take.
+std::vector<std::string> state_names() {
+  std::vector<std::string> names;
+  for (const bb::PlantSignal& s : bb::cartpole_signals()) names.push_back(s.name);
+  return names;
+}
+
+py::dict params_dict(const bb::CartPoleParams& p) {
+  py::dict d;
+  d["M"] = p.M;
+  d["m"] = p.m;
+  d["b"] = p.b;
+  d["l"] = p.l;
+  d["I"] = p.I;
+  d["g"] = p.g;
+  return d;
+}
+
+// The plant's numeric keywords, in signature order (substeps, an integer,
+// follows dt): the one list the bindings, their signatures, their
+// docstrings and plant_defaults() are made from. Defaults are read from
+// bb::CartPoleOptions{}, never written here. A new numeric option is one
+// more entry here and one more argument in def_plant_init.
+struct NumberKeyword {
+  const char* key;
+  double& (*field)(bb::CartPoleOptions&);
+  const char* meaning;
+};
+const NumberKeyword kNumbers[] = {
+    {"M", [](bb::CartPoleOptions& o) -> double& { return o.params.M; }, "cart mass, kg"},
+    {"m", [](bb::CartPoleOptions& o) -> double& { return o.params.m; }, "pendulum mass, kg"},
+    {"b", [](bb::CartPoleOptions& o) -> double& { return o.params.b; }, "cart viscous friction, N/(m/s)"},
+    {"l", [](bb::CartPoleOptions& o) -> double& { return o.params.l; },
+     "pivot to pendulum centre of mass, m (the tip is 2 l from the pivot)"},
+    {"I", [](bb::CartPoleOptions& o) -> double& { return o.params.I; },
+     "pendulum inertia about its centre of mass, kg m^2"},
+    {"g", [](bb::CartPoleOptions& o) -> double& { return o.params.g; }, "gravity, m/s^2"},
+    {"dt", [](bb::CartPoleOptions& o) -> double& { return o.dt; },
+     "plant period, s: one physics advance per hit (a whole multiple of the simulation's dt)"},
+    {"force_limit", [](bb::CartPoleOptions& o) -> double& { return o.force_limit; },
+     "|force| is clamped to this, N (inf: no clamp)"},
+    {"track_limit", [](bb::CartPoleOptions& o) -> double& { return o.track_limit; },
+     "the run stops (a stop condition) once |x| exceeds this, m"},
+    {"phi_limit", [](bb::CartPoleOptions& o) -> double& { return o.phi_limit; },
+     "the run stops once |phi| exceeds this, rad"},
+    {"x0", [](bb::CartPoleOptions& o) -> double& { return o.initial.x; }, "initial cart position, m"},
+    {"x_dot0", [](bb::CartPoleOptions& o) -> double& { return o.initial.x_dot; }, "initial cart velocity, m/s"},
+    {"phi0", [](bb::CartPoleOptions& o) -> double& { return o.initial.phi; },
+     "initial angle, rad (0 upright, > 0 leaning towards -x)"},
+    {"phi_dot0", [](bb::CartPoleOptions& o) -> double& { return o.initial.phi_dot; },
+     "initial angular velocity, rad/s"},
+};
+constexpr std::size_t kNumberCount = std::size(kNumbers);
+constexpr long long kMaxSubsteps = 1000000;
+
+using Num = Loose<AsFloat>;
+
+// Every keyword's name, for the message about one that is not.
+std::string known_keywords() {
+  std::string out;
+  for (const NumberKeyword& k : kNumbers) out += std::string(out.empty() ? "" : ", ") + k.key;
+  return out + ", substeps, sensors, seed, disturbances, name";
+}
+
+std::string format_number(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+// The keyword section of a plant class's docstring, defaults formatted
+// from bb::CartPoleOptions{}.
+std::string keywords_doc(const std::string& default_name) {
+  bb::CartPoleOptions d;
+  std::string doc = "Keywords (all optional, keyword-only; any other keyword is a ParameterError naming it):\n";
+  auto line = [&doc](const std::string& key, const std::string& value, const std::string& meaning) {
+    std::string head = "  " + key + " = " + value;
+    if (head.size() < 22) head.resize(22, ' ');
+    doc += head + "  " + meaning + "\n";
+  };
+  for (std::size_t i = 0; i < kNumberCount; ++i) {
+    line(kNumbers[i].key, format_number(kNumbers[i].field(d)), kNumbers[i].meaning);
+    if (std::string(kNumbers[i].key) == "dt") {
+      line("substeps", std::to_string(d.substeps),
+           "integration steps per plant period (ODE world steps; RK4 steps in the nonlinear model)");
+    }
+  }
+  line("sensors", "None",
+       "output name ('x', 'x_dot', 'phi', 'phi_dot') -> bb.Sensor(noise_std, quantum); outputs not named are "
+       "exact");
+  line("seed", std::to_string(d.seed), "sensor-noise seed, an integer in [0, 2**64)");
+  line("disturbances", "None",
+       "a list of bb.Disturbance (bb.impulse, bb.force_step) at 'cart', 'pole' (the pivot, in the pole's frame: "
+       "+z up the pole) or 'tip' (the pendulum's far end, 2 l from the pivot)");
+  line("name", "'" + default_name + "'", "the block's name in its simulation");
+  return doc;
+}
+
+const char* const kPortsDoc =
+    "Ports: input 'force' (width 1, N on the cart; NaN/inf is an error; clamped to force_limit); outputs "
+    "'x' (m), 'x_dot' (m/s), 'phi' (rad), 'phi_dot' (rad/s), each width 1, after the sensor model; probe "
+    "'force_applied' (N, what the step applied). Not direct feedthrough. phi = 0 upright, phi > 0 leaning "
+    "towards -x.";
+
+void sensors_into(const std::string& owner, const py::handle& value, bb::CartPoleOptions& o) {
+  static const std::vector<std::string> names = state_names();
+  const std::vector<bb::SensorModel> sensors = sensors_from(owner, value, names);
+  std::copy(sensors.begin(), sensors.end(), o.sensors.begin());
+}
+
+template <class... Lead>
+struct Leading {};
+
+// Defines `cls`'s constructor with the plant keywords: real keyword-only
+// arguments (so help() lists them with their defaults), converted with
+// errors naming the keyword. `make(lead..., options, name)` builds the plant;
+// `Lead...` are positional arguments before the keywords (`lead_args` their
+// py::arg).
+template <class Class, class Make, class... Lead, class... LeadArgs>
+void def_plant_init(Class& cls, const std::string& owner, const char* default_name, Make make, Leading<Lead...>,
+                    const std::string& doc, LeadArgs... lead_args) {
+  static_assert(kNumberCount == 14, "the constructor below takes one argument per entry of kNumbers, in order");
+  bb::CartPoleOptions d;
+  auto number_arg = [&d](std::size_t i) { return py::arg(kNumbers[i].key) = kNumbers[i].field(d); };
+  cls.def(py::init([owner, make](Lead... lead, Num M, Num m, Num b, Num l, Num I, Num g, Num dt,
+                                 Loose<AsInt> substeps, Num force_limit, Num track_limit, Num phi_limit, Num x0,
+                                 Num x_dot0, Num phi0, Num phi_dot0, Loose<AsSensors> sensors, Loose<AsInt> seed,
+                                 Loose<AsDisturbances> disturbances, Loose<AsStr> name, const py::kwargs& extra) {
+            for (const auto& item : extra) {
+              throw bb::ParameterError(owner, py::str(item.first),
+                                       "is not a parameter (known: " + known_keywords() + ")");
+            }
+            bb::CartPoleOptions o;
+            const py::object numbers[kNumberCount] = {M.object,           m.object,           b.object,
+                                                      l.object,           I.object,           g.object,
+                                                      dt.object,          force_limit.object, track_limit.object,
+                                                      phi_limit.object,   x0.object,          x_dot0.object,
+                                                      phi0.object,        phi_dot0.object};
+            for (std::size_t i = 0; i < kNumberCount; ++i) {
+              kNumbers[i].field(o) = to_number(owner, kNumbers[i].key, numbers[i]);
+            }
+            o.substeps = static_cast<int>(to_whole(owner, "substeps", substeps.object, 1, kMaxSubsteps));
+            sensors_into(owner, sensors.object, o);
+            o.seed = to_uint64(owner, "seed", seed.object);
+            o.disturbances = disturbances_from(owner, disturbances.object);
+            return make(std::move(lead)..., o, to_str(owner, "name", name.object));
+          }),
+          lead_args..., py::kw_only(), number_arg(0), number_arg(1), number_arg(2), number_arg(3), number_arg(4),
+          number_arg(5), number_arg(6), py::arg("substeps") = d.substeps, number_arg(7), number_arg(8),
+          number_arg(9), number_arg(10), number_arg(11), number_arg(12), number_arg(13),
+          py::arg("sensors") = py::none(), py::arg("seed") = d.seed, py::arg("disturbances") = py::none(),
+          py::arg("name") = default_name, doc.c_str());
+}
+}  // namespace
+
+void bind_cartpole(py::module_& m) {
+  py::class_<bb::CartPolePlant, bb::PlantShell, std::shared_ptr<bb::CartPolePlant>>(
+      m, "CartPoleBase",
+      (std::string("What every cart-pole plant (bb.CartPole and the model plants) shares: its parameters, "
+                   "force limit and ports, on bb.Plant.\n\n") +
+       kPortsDoc)
+          .c_str())
+      .def_property_readonly("params", [](const bb::CartPolePlant& p) { return params_dict(p.options().params); },
+                             "M, m, b, l, I, g as a dict (kg, kg, N/(m/s), m, kg m^2, m/s^2).")
+      .def_property_readonly("force_limit", [](const bb::CartPolePlant& p) { return p.options().force_limit; },
+                             "|force| clamp, N (inf: none).")
+      .def("set_state", &set_plant_state, py::arg("state"),
+           "Sets the true physics state (x m, x_dot m/s, phi rad, phi_dot rad/s), e.g. before step(). A run "
+           "starts from x0, x_dot0, phi0, phi_dot0 whatever was set here.")
+      .def("step", &step_plant, py::arg("force"),
+           "Advances the physics by one plant period dt (substeps integration steps) with `force` N on the "
+           "cart, outside any diagram: no sensors, force limit, disturbances or stop conditions. Read the result "
+           "with state().");
+
+  {
+    py::class_<bb::CartPole, bb::CartPolePlant, std::shared_ptr<bb::CartPole>> cls(
+        m, "CartPole",
+        (std::string("The cart-pole on ODE: a cart on a slider along x, a pendulum on a hinge, viscous "
+                     "friction b on the cart.\n\n") +
+         kPortsDoc)
+            .c_str());
+    def_plant_init(
+        cls, "CartPole", "plant",
+        [](const bb::CartPoleOptions& o, const std::string& name) { return std::make_shared<bb::CartPole>(o, name); },
+        Leading<>{}, keywords_doc("plant"));
+    cls.def("energy", &bb::CartPole::energy,
+             "Kinetic + potential energy of cart and pendulum, J (potential zero at the pivot height).")
+        .def("momentum_x", &bb::CartPole::momentum_x, "Total x momentum of cart and pendulum, kg m/s.");
+  }
+  {
+    py::class_<bb::CartPoleNonlinearModel, bb::CartPolePlant, std::shared_ptr<bb::CartPoleNonlinearModel>> cls(
+        m, "CartPoleNonlinearModel",
+        (std::string("The nonlinear equations of motion (RK4, substeps steps per dt) as a plant block, with "
+                     "bb.CartPole's ports, sensors, disturbances and limits.\n\n") +
+         kPortsDoc)
+            .c_str());
+    def_plant_init(
+        cls, "CartPoleNonlinearModel", "nonlinear_model",
+        [](const bb::CartPoleOptions& o, const std::string& name) {
+          return std::make_shared<bb::CartPoleNonlinearModel>(o, name);
+        },
+        Leading<>{}, keywords_doc("nonlinear_model"));
+  }
+  {
+    py::class_<bb::CartPoleLinearModel, bb::CartPolePlant, std::shared_ptr<bb::CartPoleLinearModel>> cls(
+        m, "CartPoleLinearModel",
+        (std::string("The linear model as a plant block: x[k+1] = ad x + bd [cart_force; tip_force] "
+                     "(ZOH-discretized at dt; state x, x_dot, phi, phi_dot), with bb.CartPole's ports, sensors, "
+                     "disturbances and limits. blockbridge.models.linear_plant makes one from parameters.\n\n") +
+         kPortsDoc)
+            .c_str());
+    def_plant_init(
+        cls, "CartPoleLinearModel", "linear_model",
+        [](bb::CartPoleLinearModel::Matrix4 ad, bb::CartPoleLinearModel::Input4x2 bd, const bb::CartPoleOptions& o,
+           const std::string& name) { return std::make_shared<bb::CartPoleLinearModel>(ad, bd, o, name); },
+        Leading<bb::CartPoleLinearModel::Matrix4, bb::CartPoleLinearModel::Input4x2>{},
+        "ad: 4x4 discrete state matrix; bd: 4x2 discrete input matrix (columns: cart force, tip force).\n\n" +
+            keywords_doc("linear_model"),
+        py::arg("ad"), py::arg("bd"));
+  }
+
+  m.def(
+      "plant_defaults",
+      [] {
+        bb::CartPoleOptions d;
+        py::dict out;
+        for (const NumberKeyword& k : kNumbers) out[k.key] = k.field(d);
+        out["substeps"] = d.substeps;
+        out["seed"] = d.seed;
+        out["sensors"] = py::none();
+        out["disturbances"] = py::none();
+        return out;
+      },
+      "The cart-pole plants' keyword defaults (bb::CartPoleOptions{}), without name: keyword -> value.");
+
+  m.def(
+      "linearize_numerically",
+      [](const std::map<std::string, double>& params, const std::vector<double>& op, double force, double eps,
+         double h) {
+        bb::CartPoleParams p;
+        for (const auto& [key, value] : params) {
+          if (key == "M") p.M = value;
+          else if (key == "m") p.m = value;
+          else if (key == "b") p.b = value;
+          else if (key == "l") p.l = value;
+          else if (key == "I") p.I = value;
+          else if (key == "g") p.g = value;
+          else throw bb::ParameterError("linearize_numerically", key, "is not a cart-pole parameter (M, m, b, l, I, g)");
+        }
+        p.validate();
+        const bb::LinearModel lm = bb::linearize_numerically(p, state_from(op), force, eps, h);
+        std::vector<std::vector<double>> a(4, std::vector<double>(4));
+        for (std::size_t i = 0; i < 4; ++i) {
+          for (std::size_t j = 0; j < 4; ++j) a[i][j] = lm.A[i][j];
+        }
+        return py::make_tuple(a, std::vector<double>(lm.B.begin(), lm.B.end()));
+      },
+      py::arg("params"), py::arg("op") = std::vector<double>{0, 0, 0, 0}, py::arg("force") = 0.0,
+      py::arg("eps") = 1e-6, py::arg("h") = 1e-6,
+      "Finite-difference A (4x4) and B (4) of the ODE plant about an operating point.");
+
+  m.def(
+      "_bench_bare_ode_steps",
+      [](bb::CartPole& plant, std::int64_t steps) {
+        // The floor for benchmarks: plant.step() in a C++ loop, LQR inline.
+        py::gil_scoped_release release;
+        bb::ScopedFlushDenormals flush;
+        const double k[4] = {-70.7107, -37.8345, 105.5298, 20.9238};
+        const auto t0 = std::chrono::steady_clock::now();
+        for (std::int64_t i = 0; i < steps; ++i) {
+          const bb::CartPoleState s = plant.state();
+          plant.step(-(k[0] * s.x + k[1] * s.x_dot + k[2] * s.phi + k[3] * s.phi_dot));
+        }
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      },
+      py::arg("plant"), py::arg("steps"), "Seconds for `steps` bare plant steps (benchmark floor).");
+}
+
+}  // namespace bbpy
