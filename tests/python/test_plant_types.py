@@ -137,3 +137,29 @@ def test_model_linearizes_a_registered_plant_and_tune_refuses_it(
     assert "blockbridge tune designs on the cart-pole's models; this config's plant is 'dc_motor'" in (
         capsys.readouterr().err
     )
+
+
+def test_a_cpp_plant_through_the_generic_path_takes_its_disturbances(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The cart-pole registered a second time as a plain bb.Plant: lqr on its numerical
+    # linearization, and a generic [[disturbances]] entry (at = a place the plant names).
+    def make(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturbances: list[Any]) -> Any:
+        return bb.CartPole(dt=dt, substeps=10, disturbances=disturbances, **kw)
+
+    kind = plants_registry.PlantType("plain_cartpole", "the cart-pole as any plant", {}, True, make)
+    monkeypatch.setitem(plants_registry.REGISTRY, kind.name, kind)
+    cfg = config.parse(
+        {
+            "run": {"duration": 3.0},
+            "plant": {"type": "plain_cartpole"},
+            "controller": {"type": "lqr", "q": [100.0, 0.0, 100.0, 0.0]},
+            "disturbances": [{"kind": "impulse", "at": "tip", "time": 1.0, "value": 0.02}],
+        }
+    )
+    case = case_study.run(cfg)
+    t, phi = case.result.t, case.result["phi"]
+    assert case.result.completed
+    assert np.all(phi[t < 1.0] == 0.0) and np.abs(phi).max() > 0.01  # still until the tap, then kicked
+    assert abs(phi[-1]) < 0.2 * np.abs(phi).max()  # and held: the LQR brings it back
+    assert case.summary["disturbances"][0]["at"] == "tip"
