@@ -65,7 +65,6 @@ std::unique_ptr<Loop> pid_loop(bool with_filter_and_saturation) {
   po.kp = 100;
   po.ki = 10;
   po.kd = 20;
-  po.measurement_port = "phi";
   auto& pid = loop->d.emplace<bb::blocks::Pid>(po);
   loop->d.connect(plant, "phi", pid, "phi");
   if (with_filter_and_saturation) {
@@ -73,11 +72,11 @@ std::unique_ptr<Loop> pid_loop(bool with_filter_and_saturation) {
     lo.cutoff_hz = 20;
     auto& lpf = loop->d.emplace<bb::blocks::LowPass>(lo);
     auto& sat = loop->d.emplace<bb::blocks::Saturation>(-500.0, 500.0);
-    loop->d.connect(pid, "u", lpf, "u");
+    loop->d.connect(pid, "force", lpf, "u");
     loop->d.connect(lpf, "y", sat, "u");
     loop->d.connect(sat, "y", plant, "force");
   } else {
-    loop->d.connect(pid, "u", plant, "force");
+    loop->d.connect(pid, "force", plant, "force");
   }
   loop->engine = std::make_unique<bb::Engine>(loop->d);
   return loop;

@@ -22,7 +22,6 @@ namespace py = pybind11;
 namespace bl = bb::blocks;
 
 namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
 double period_of(std::optional<double> sample_time) { return sample_time.value_or(0.0); }
 
 template <class B>
@@ -41,6 +40,9 @@ std::size_t port_width(const char* owner, const Int& v) {
 }  // namespace
 
 void bind_blocks(py::module_& m) {
+  const bl::PidOptions pid;
+  const bl::StateFeedbackOptions feedback;
+  const bl::LowPassOptions low_pass;
   NativeClass<bl::Pid>(m, "PID",
                        "Discrete PID, parallel form: kp*e + ki*integral(e) + kd*n*s/(s+n) e, e = setpoint - "
                        "measurement; backward-Euler derivative filter, forward-Euler integral, clamping "
@@ -49,7 +51,8 @@ void bind_blocks(py::module_& m) {
                        "kd n s/(s + n) (c r - y); b = c = 1 is the plain PID, c = 0 is derivative on "
                        "measurement (for cascades, whose reference moves).\n"
                        "Ports: input `input` (width 1, the measurement, default 'phi', rad), plus 'setpoint' "
-                       "(width 1) when setpoint_input=True; output `output` (width 1, default 'force', N). "
+                       "(width 1) when setpoint_input=True; output `output` (width 1, default 'force', N): the "
+                       "cart-pole loop's, as the C++ block's defaults. "
                        "Direct feedthrough.\n"
                        "Parameters: kp, ki (1/s), kd (s) gains; n: derivative filter coefficient, rad/s; "
                        "b, c: setpoint weights of the proportional and derivative terms; "
@@ -74,11 +77,12 @@ void bind_blocks(py::module_& m) {
              o.output_port = output;
              return std::make_shared<bl::Pid>(o, name);
            }),
-           py::arg("kp") = 0.0, py::arg("ki") = 0.0, py::arg("kd") = 0.0, py::arg("n") = 100.0,
-           py::arg("b") = 1.0, py::arg("c") = 1.0, py::arg("u_min") = -kInf, py::arg("u_max") = kInf,
-           py::arg("setpoint") = 0.0,
-           py::arg("setpoint_input") = false, py::arg("sample_time") = py::none(), py::arg("input") = "phi",
-           py::arg("output") = "force", py::arg("name") = "pid");
+           // Every default is the C++ block's (bb::blocks::PidOptions{}).
+           py::arg("kp") = pid.kp, py::arg("ki") = pid.ki, py::arg("kd") = pid.kd, py::arg("n") = pid.n,
+           py::arg("b") = pid.b, py::arg("c") = pid.c, py::arg("u_min") = pid.u_min, py::arg("u_max") = pid.u_max,
+           py::arg("setpoint") = pid.setpoint, py::arg("setpoint_input") = pid.setpoint_input,
+           py::arg("sample_time") = py::none(), py::arg("input") = pid.measurement_port,
+           py::arg("output") = pid.output_port, py::arg("name") = "pid");
 
   NativeClass<bl::StateFeedback>(m, "StateFeedback",
                                  "State feedback u = nbar*r - K x.\n\n"
@@ -101,9 +105,11 @@ void bind_blocks(py::module_& m) {
              o.output_port = output;
              return std::make_shared<bl::StateFeedback>(std::move(o), name);
            }),
-           py::arg("k"), py::arg("nbar") = 0.0, py::arg("reference") = 0.0, py::arg("reference_input") = false,
-           py::arg("states") = std::vector<std::string>{"x", "x_dot", "phi", "phi_dot"},
-           py::arg("sample_time") = py::none(), py::arg("output") = "force", py::arg("name") = "state_feedback");
+           // Every default is the C++ block's (bb::blocks::StateFeedbackOptions{}).
+           py::arg("k"), py::arg("nbar") = feedback.nbar, py::arg("reference") = feedback.reference,
+           py::arg("reference_input") = feedback.reference_input, py::arg("states") = feedback.state_ports,
+           py::arg("sample_time") = py::none(), py::arg("output") = feedback.output_port,
+           py::arg("name") = "state_feedback");
 
   NativeClass<bl::LowPass>(m, "LowPass",
                            "First-order low-pass 1/(tau s + 1), tau = 1/(2 pi cutoff_hz), exact (ZOH) "
@@ -123,8 +129,10 @@ void bind_blocks(py::module_& m) {
              o.output_port = output;
              return std::make_shared<bl::LowPass>(o, name);
            }),
-           py::arg("cutoff_hz"), py::arg("width") = 1, py::arg("initial") = 0.0, py::arg("sample_time") = py::none(),
-           py::arg("input") = "u", py::arg("output") = "y", py::arg("name") = "low_pass");
+           // Every default is the C++ block's (bb::blocks::LowPassOptions{}).
+           py::arg("cutoff_hz"), py::arg("width") = low_pass.width, py::arg("initial") = low_pass.initial,
+           py::arg("sample_time") = py::none(), py::arg("input") = low_pass.input_port,
+           py::arg("output") = low_pass.output_port, py::arg("name") = "low_pass");
 
   NativeClass<bl::StateSpace>(m, "StateSpace",
                               "Discrete state space x[k+1] = A x + B u, y = C x + D u, scalar named ports; "

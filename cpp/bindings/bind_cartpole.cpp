@@ -14,6 +14,7 @@
 #include "bb/cartpole.hpp"
 #include "bb/cartpole_models.hpp"
 #include "bb/cartpole_linearize.hpp"
+#include "bb/cartpole_schema.hpp"
 #include "bb/denormals.hpp"
 #include "bb/errors.hpp"
 #include "arg_convert.hpp"
@@ -53,40 +54,13 @@ py::dict params_dict(const bb::CartPoleParams& p) {
 }
 
 // The plant's numeric keywords, in signature order (substeps, an integer,
-// follows dt): the one list the bindings, their signatures, their
-// docstrings and plant_defaults() are made from. Defaults are read from
-// bb::CartPoleOptions{}, never written here. A new numeric option is one
-// more entry here and one more argument in def_plant_init.
-struct NumberKeyword {
-  const char* key;
-  double& (*field)(bb::CartPoleOptions&);
-  const char* meaning;
-};
-const NumberKeyword kNumbers[] = {
-    {"M", [](bb::CartPoleOptions& o) -> double& { return o.params.M; }, "cart mass, kg"},
-    {"m", [](bb::CartPoleOptions& o) -> double& { return o.params.m; }, "pendulum mass, kg"},
-    {"b", [](bb::CartPoleOptions& o) -> double& { return o.params.b; }, "cart viscous friction, N/(m/s)"},
-    {"l", [](bb::CartPoleOptions& o) -> double& { return o.params.l; },
-     "pivot to pendulum centre of mass, m (the tip is 2 l from the pivot)"},
-    {"I", [](bb::CartPoleOptions& o) -> double& { return o.params.I; },
-     "pendulum inertia about its centre of mass, kg m^2"},
-    {"g", [](bb::CartPoleOptions& o) -> double& { return o.params.g; }, "gravity, m/s^2"},
-    {"dt", [](bb::CartPoleOptions& o) -> double& { return o.dt; },
-     "plant period, s: one physics advance per hit (a whole multiple of the simulation's dt)"},
-    {"force_limit", [](bb::CartPoleOptions& o) -> double& { return o.force_limit; },
-     "|force| is clamped to this, N (inf: no clamp)"},
-    {"track_limit", [](bb::CartPoleOptions& o) -> double& { return o.track_limit; },
-     "the run stops (a stop condition) once |x| exceeds this, m"},
-    {"phi_limit", [](bb::CartPoleOptions& o) -> double& { return o.phi_limit; },
-     "the run stops once |phi| exceeds this, rad"},
-    {"x0", [](bb::CartPoleOptions& o) -> double& { return o.initial.x; }, "initial cart position, m"},
-    {"x_dot0", [](bb::CartPoleOptions& o) -> double& { return o.initial.x_dot; }, "initial cart velocity, m/s"},
-    {"phi0", [](bb::CartPoleOptions& o) -> double& { return o.initial.phi; },
-     "initial angle, rad (0 upright, > 0 leaning towards -x)"},
-    {"phi_dot0", [](bb::CartPoleOptions& o) -> double& { return o.initial.phi_dot; },
-     "initial angular velocity, rad/s"},
-};
-constexpr std::size_t kNumberCount = std::size(kNumbers);
+// follows dt): the cart-pole's schema (bb/cartpole_schema.hpp), from which
+// the bindings, their signatures, their docstrings, plant_defaults() and
+// cartpole_schema() are made. Defaults are read from bb::CartPoleOptions{},
+// never written here. A new numeric option is one more entry there and one
+// more argument in def_plant_init.
+const bb::CartPoleField* const kNumbers = bb::kCartPoleFields;
+constexpr std::size_t kNumberCount = bb::kCartPoleFieldCount;
 constexpr long long kMaxSubsteps = 1000000;
 
 using Num = Loose<AsFloat>;
@@ -94,7 +68,7 @@ using Num = Loose<AsFloat>;
 // Every keyword's name, for the message about one that is not.
 std::string known_keywords() {
   std::string out;
-  for (const NumberKeyword& k : kNumbers) out += std::string(out.empty() ? "" : ", ") + k.key;
+  for (std::size_t i = 0; i < kNumberCount; ++i) out += std::string(out.empty() ? "" : ", ") + kNumbers[i].name;
   return out + ", substeps, sensors, seed, disturbances, name";
 }
 
@@ -115,8 +89,8 @@ std::string keywords_doc(const std::string& default_name) {
     doc += head + "  " + meaning + "\n";
   };
   for (std::size_t i = 0; i < kNumberCount; ++i) {
-    line(kNumbers[i].key, format_number(kNumbers[i].field(d)), kNumbers[i].meaning);
-    if (std::string(kNumbers[i].key) == "dt") {
+    line(kNumbers[i].name, format_number(kNumbers[i].default_value()), kNumbers[i].doc());
+    if (std::string(kNumbers[i].name) == "dt") {
       line("substeps", std::to_string(d.substeps),
            "integration steps per plant period (ODE world steps; RK4 steps in the nonlinear model)");
     }
@@ -157,7 +131,7 @@ void def_plant_init(Class& cls, const std::string& owner, const char* default_na
                     const std::string& doc, LeadArgs... lead_args) {
   static_assert(kNumberCount == 14, "the constructor below takes one argument per entry of kNumbers, in order");
   bb::CartPoleOptions d;
-  auto number_arg = [&d](std::size_t i) { return py::arg(kNumbers[i].key) = kNumbers[i].field(d); };
+  auto number_arg = [](std::size_t i) { return py::arg(kNumbers[i].name) = kNumbers[i].default_value(); };
   cls.def(py::init([owner, make](Lead... lead, Num M, Num m, Num b, Num l, Num I, Num g, Num dt,
                                  Loose<AsInt> substeps, Num force_limit, Num track_limit, Num phi_limit, Num x0,
                                  Num x_dot0, Num phi0, Num phi_dot0, Loose<AsSensors> sensors, Loose<AsInt> seed,
@@ -173,7 +147,7 @@ void def_plant_init(Class& cls, const std::string& owner, const char* default_na
                                                       phi_limit.object,   x0.object,          x_dot0.object,
                                                       phi0.object,        phi_dot0.object};
             for (std::size_t i = 0; i < kNumberCount; ++i) {
-              kNumbers[i].field(o) = to_number(owner, kNumbers[i].key, numbers[i]);
+              kNumbers[i].field(o) = to_number(owner, kNumbers[i].name, numbers[i]);
             }
             o.substeps = static_cast<int>(to_whole(owner, "substeps", substeps.object, 1, kMaxSubsteps));
             sensors_into(owner, sensors.object, o);
@@ -260,7 +234,7 @@ void bind_cartpole(py::module_& m) {
       [] {
         bb::CartPoleOptions d;
         py::dict out;
-        for (const NumberKeyword& k : kNumbers) out[k.key] = k.field(d);
+        for (std::size_t i = 0; i < kNumberCount; ++i) out[kNumbers[i].name] = kNumbers[i].get(d);
         out["substeps"] = d.substeps;
         out["seed"] = d.seed;
         out["sensors"] = py::none();
@@ -270,21 +244,50 @@ void bind_cartpole(py::module_& m) {
       "The cart-pole plants' keyword defaults (bb::CartPoleOptions{}), without name: keyword -> value.");
 
   m.def(
+      "cartpole_schema",
+      [] {
+        py::list out;
+        for (std::size_t i = 0; i < kNumberCount; ++i) {
+          const bb::CartPoleField& f = kNumbers[i];
+          py::dict entry;
+          entry["name"] = f.name;
+          entry["meaning"] = f.meaning;
+          entry["unit"] = f.unit;
+          entry["min"] = f.min;
+          entry["min_open"] = f.min_open;
+          entry["max"] = f.max;
+          entry["physical"] = f.physical;
+          entry["shell_checked"] = f.shell_checked;
+          entry["note"] = f.note;
+          entry["default"] = f.default_value();
+          entry["doc"] = f.doc();
+          out.append(entry);
+        }
+        return out;
+      },
+      "The cart-pole's numeric options as defined once in C++ (bb/cartpole_schema.hpp), in keyword order: each a "
+      "dict of name, meaning, unit, min, min_open (the value must exceed min), max, physical (one of M, m, b, l, "
+      "I, g), shell_checked (dt and the initial state: checked by the plant shell, finite and within "
+      "divergence_bound), note, default and doc.");
+
+  m.def(
       "linearize_numerically",
       [](const std::map<std::string, double>& params, const std::vector<double>& op, double force, double eps,
          double h) {
-        bb::CartPoleParams p;
+        bb::CartPoleOptions o;
         for (const auto& [key, value] : params) {
-          if (key == "M") p.M = value;
-          else if (key == "m") p.m = value;
-          else if (key == "b") p.b = value;
-          else if (key == "l") p.l = value;
-          else if (key == "I") p.I = value;
-          else if (key == "g") p.g = value;
-          else throw bb::ParameterError("linearize_numerically", key, "is not a cart-pole parameter (M, m, b, l, I, g)");
+          const bb::CartPoleField* f = bb::find_cartpole_field(key);
+          if (f == nullptr || !f->physical) {
+            std::string physical;
+            for (std::size_t i = 0; i < kNumberCount; ++i) {
+              if (kNumbers[i].physical) physical += std::string(physical.empty() ? "" : ", ") + kNumbers[i].name;
+            }
+            throw bb::ParameterError("linearize_numerically", key, "is not a cart-pole parameter (" + physical + ")");
+          }
+          f->field(o) = value;
         }
-        p.validate();
-        const bb::LinearModel lm = bb::linearize_numerically(p, state_from(op), force, eps, h);
+        o.params.validate();
+        const bb::LinearModel lm = bb::linearize_numerically(o.params, state_from(op), force, eps, h);
         std::vector<std::vector<double>> a(4, std::vector<double>(4));
         for (std::size_t i = 0; i < 4; ++i) {
           for (std::size_t j = 0; j < 4; ++j) a[i][j] = lm.A[i][j];

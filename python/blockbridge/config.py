@@ -18,7 +18,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ._core import ParameterError, plant_defaults
+from ._core import ParameterError, cartpole_schema
 from .settling import SETTLE_BAND_RAD
 
 if sys.version_info >= (3, 11):
@@ -102,13 +102,13 @@ class CaseConfig:
     source: str = "<default>"
 
 
-# The plant's numeric keywords, from the plant itself (dt belongs to [run]).
-PLANT_NUMBERS = tuple(k for k, v in plant_defaults().items() if isinstance(v, float) and k != "dt")
+# The plant's numeric keywords and their ranges, from the C++ schema
+# (bb/cartpole_schema.hpp; dt belongs to [run]).
+PLANT_SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in cartpole_schema() if f["name"] != "dt"}
+PLANT_NUMBERS = tuple(PLANT_SCHEMA)
 LOG_EVERY_MAX = 2**63 - 1  # an int64 in the engine
 SEED_MAX = 2**64 - 1  # the plant's seed is a uint64
 SUBSTEPS_MAX = 2**31 - 1  # an int in the plant
-POSITIVE = {"M", "m", "l", "force_limit", "track_limit", "phi_limit"}
-NON_NEGATIVE = {"b", "I", "g"}
 
 
 def default_text() -> str:
@@ -207,19 +207,31 @@ def _plant(plant: dict[str, Any]) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key in PLANT_NUMBERS:
         if key in plant:
-            out[key] = _number(
-                plant,
-                "plant",
-                key,
-                0.0,
-                positive=key in POSITIVE,
-                minimum=0.0 if key in NON_NEGATIVE else None,
-            )
+            out[key] = _plant_number(plant, key)
     if "substeps" in plant:
         out["substeps"] = _integer(plant, "plant", "substeps", minimum=1, maximum=SUBSTEPS_MAX)
     if "seed" in plant:
         out["seed"] = _integer(plant, "plant", "seed", minimum=0, maximum=SEED_MAX)
     return out
+
+
+def _plant_number(plant: dict[str, Any], key: str) -> float:
+    """A [plant] number within the schema's range (the initial state: finite; the plant
+    checks it against its divergence bound)."""
+    spec = PLANT_SCHEMA[key]
+    value = _number(plant, "plant", key, 0.0)
+    low, high, unit = spec["min"], spec["max"], spec["unit"]
+    above = value > low if spec["min_open"] else value >= low
+    if math.isinf(low) and math.isinf(high):
+        if not math.isfinite(value):
+            raise ConfigError(f"config [plant] {key} = {value!r}: expected a finite value, {unit}")
+    elif not (above and value <= high):
+        if math.isinf(high):
+            expected = f"a value {'>' if spec['min_open'] else '>='} {low:g} {unit} (inf: none)"
+        else:
+            expected = f"a value in {'(' if spec['min_open'] else '['}{low:g}, {high:g}] {unit}"
+        raise ConfigError(f"config [plant] {key} = {value!r}: expected {expected} ({spec['meaning']})")
+    return value
 
 
 def _sensors(sensors: Any) -> dict[str, dict[str, float]]:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import TYPE_CHECKING, Any
 
 import control
@@ -36,34 +36,47 @@ STATE_NAMES = ("x", "x_dot", "phi", "phi_dot")
 MEASURED = ("x", "phi")
 
 
+# The physical parameters as the C++ schema defines them (name, meaning,
+# unit, range, default: bb/cartpole_schema.hpp), in keyword order.
+_SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in _core.cartpole_schema() if f["physical"]}
+
+
+def _range_text(field: dict[str, Any]) -> str:
+    low = "(" if field["min_open"] else "["
+    return f"a finite value in {low}{field['min']:g}, {field['max']:g}] {field['unit']}"
+
+
 @dataclass(frozen=True)
 class CartPoleParams:
     """M, m, b, l, I, g of the cart-pole (defaults: the Control Tutorials').
 
-    The same object configures the ODE plant (:meth:`plant`) and every model,
-    so the linear model, the nonlinear model and the physics never disagree.
+    Names, units, ranges and defaults are the C++ schema's
+    (``_core.cartpole_schema()``); this class is checked against it at
+    import. The same object configures the ODE plant (:meth:`plant`) and
+    every model, so the linear model, the nonlinear model and the physics
+    never disagree.
     """
 
-    M: float = 0.5  # cart mass, kg
-    m: float = 0.2  # pendulum mass, kg
-    b: float = 0.1  # cart viscous friction, N s/m
-    l: float = 0.3  # pivot to pendulum centre of mass, m  # noqa: E741
-    I: float = 0.006  # pendulum inertia about its centre of mass, kg m^2  # noqa: E741
-    g: float = 9.8  # gravity, m/s^2
+    M: float = _SCHEMA["M"]["default"]
+    m: float = _SCHEMA["m"]["default"]
+    b: float = _SCHEMA["b"]["default"]
+    l: float = _SCHEMA["l"]["default"]  # noqa: E741
+    I: float = _SCHEMA["I"]["default"]  # noqa: E741
+    g: float = _SCHEMA["g"]["default"]
 
     def __post_init__(self) -> None:
-        rules = {"M": "> 0", "m": "> 0", "l": "> 0", "b": ">= 0", "I": ">= 0", "g": ">= 0"}
-        for name, rule in rules.items():
+        for name, spec in _SCHEMA.items():
             value = getattr(self, name)
             ok = (
                 isinstance(value, int | float)
                 and math.isfinite(value)
-                and (value > 0 if rule == "> 0" else value >= 0)
+                and (value > spec["min"] if spec["min_open"] else value >= spec["min"])
+                and value <= spec["max"]
             )
             if not ok:
                 raise ParameterError(
-                    f"CartPoleParams: parameter {name!r} = {value!r} is invalid: "
-                    f"expected a finite value {rule}"
+                    f"CartPoleParams: parameter {name!r} = {value!r} ({spec['meaning']}) is invalid: "
+                    f"expected {_range_text(spec)}"
                 )
 
     @classmethod
@@ -78,6 +91,12 @@ class CartPoleParams:
         arguments: dict[str, Any] = {**self.as_dict(), **options}
         return _core.CartPole(**arguments)
 
+
+if tuple(f.name for f in fields(CartPoleParams)) != tuple(_SCHEMA):
+    raise ImportError(
+        f"blockbridge.models.CartPoleParams has fields {[f.name for f in fields(CartPoleParams)]}, the C++ "
+        f"schema {list(_SCHEMA)}: rebuild blockbridge._core or update CartPoleParams"
+    )
 
 ParamsLike = CartPoleParams | _core.CartPoleBase | None
 

@@ -73,13 +73,13 @@ TEST(LowPass, DiscretizesAtItsOwnSamplePeriod) {
 TEST(Pid, ProportionalActsOnTheError) {
   auto o = pid_options(3.0, 0.0, 0.0);
   o.setpoint = 1.0;
-  const auto u = respond([](double t) { return t; }, std::make_shared<Pid>(o), "measurement", "u", 0.1, 5);
+  const auto u = respond([](double t) { return t; }, std::make_shared<Pid>(o), "phi", "force", 0.1, 5);
   for (std::size_t k = 0; k < u.size(); ++k) EXPECT_NEAR(u[k], 3.0 * (1.0 - 0.1 * static_cast<double>(k)), 1e-12);
 }
 
 TEST(Pid, IntegralOfAConstantErrorIsKiTimesTime) {
   const auto u = respond([](double) { return -2.0; }, std::make_shared<Pid>(pid_options(0, 0.5, 0)),
-                         "measurement", "u", 1e-3, 1001);
+                         "phi", "force", 1e-3, 1001);
   // Forward Euler: u[k] = ki * e * k * Ts.
   EXPECT_NEAR(u[1000], 0.5 * 2.0 * 1.0, 1e-9);
   EXPECT_NEAR(u[0], 0.0, 1e-15);
@@ -90,7 +90,7 @@ TEST(Pid, FilteredDerivativeOfARampApproachesTheContinuousFilter) {
   const double kd = 2.0, n = 50.0, dt = 1e-4;
   auto o = pid_options(0, 0, kd);
   o.n = n;
-  const auto u = respond([](double t) { return -t; }, std::make_shared<Pid>(o), "measurement", "u", dt, 5001);
+  const auto u = respond([](double t) { return -t; }, std::make_shared<Pid>(o), "phi", "force", dt, 5001);
   for (std::size_t k : {100u, 500u, 2000u, 5000u}) {
     const double t = static_cast<double>(k) * dt;
     EXPECT_NEAR(u[k], kd * (1.0 - std::exp(-n * t)), 0.01 * kd) << "t=" << t;
@@ -103,8 +103,8 @@ TEST(Pid, ClampingStopsTheIntegratorWhileSaturated) {
   o.u_min = -1.0;
   o.u_max = 1.0;
   // e = +10 for 1 s, then e = -0.1.
-  const auto u = respond([](double t) { return t < 1.0 ? -10.0 : 0.1; }, std::make_shared<Pid>(o), "measurement",
-                         "u", 1e-3, 1201);
+  const auto u = respond([](double t) { return t < 1.0 ? -10.0 : 0.1; }, std::make_shared<Pid>(o), "phi",
+                         "force", 1e-3, 1201);
   EXPECT_EQ(u[999], 1.0);
   // The integrator froze within one step (0.01) of the limit, so once e < 0
   // the output leaves the limit within 0.1 s; wound up to ~10 it would stay
@@ -125,11 +125,11 @@ TEST(Pid, SetpointInputAndOutputLimits) {
   auto& y = d.emplace<Constant>(std::vector<double>{0.3}, "y");
   auto& pid = d.emplace<Pid>(o);
   d.connect(r, "y", pid, "setpoint");
-  d.connect(y, "y", pid, "measurement");
+  d.connect(y, "y", pid, "phi");
   bb::Engine engine(d, {0.1});
-  engine.log_output(pid, "u");
+  engine.log_output(pid, "force");
   engine.run_steps(4);
-  EXPECT_EQ(engine.log().column("pid.u"), (std::vector<double>{-3.0, -3.0, 5.0, 5.0}));
+  EXPECT_EQ(engine.log().column("pid.force"), (std::vector<double>{-3.0, -3.0, 5.0, 5.0}));
 }
 
 // A setpoint step r: 0 -> 1 at t = 0.2 s with y held at 0.3, through the 2-DOF PID.
@@ -144,11 +144,11 @@ std::vector<double> pid_setpoint_step(double b, double c) {
   auto& y = d.emplace<Constant>(std::vector<double>{0.3}, "y");
   auto& pid = d.emplace<Pid>(o);
   d.connect(r, "y", pid, "setpoint");
-  d.connect(y, "y", pid, "measurement");
+  d.connect(y, "y", pid, "phi");
   bb::Engine engine(d, {0.1});
-  engine.log_output(pid, "u");
+  engine.log_output(pid, "force");
   engine.run_steps(6);
-  return engine.log().column("pid.u");
+  return engine.log().column("pid.force");
 }
 
 TEST(Pid, SetpointWeightsFollowTheTextbookTwoDegreeOfFreedomLaw) {
@@ -172,9 +172,9 @@ TEST(Pid, DerivativeOnMeasurementStillDifferentiatesTheMeasurement) {
   const double kd = 2.0, n = 50.0, dt = 1e-3;
   auto o = pid_options(0, 0, kd);
   o.n = n;
-  const auto one = respond([](double t) { return -t; }, std::make_shared<Pid>(o), "measurement", "u", dt, 300);
+  const auto one = respond([](double t) { return -t; }, std::make_shared<Pid>(o), "phi", "force", dt, 300);
   o.c = 0.0;
-  const auto zero = respond([](double t) { return -t; }, std::make_shared<Pid>(o), "measurement", "u", dt, 300);
+  const auto zero = respond([](double t) { return -t; }, std::make_shared<Pid>(o), "phi", "force", dt, 300);
   EXPECT_EQ(one, zero);
   EXPECT_NEAR(zero.back(), kd * (1.0 - std::exp(-n * 0.299)), 0.02 * kd);
 }
@@ -185,7 +185,7 @@ TEST(Pid, IntegralActsOnTheUnweightedError) {
   o.b = 0.0;
   o.c = 0.0;
   o.setpoint = 1.0;
-  const auto u = respond([](double) { return 0.0; }, std::make_shared<Pid>(o), "measurement", "u", 1e-3, 1001);
+  const auto u = respond([](double) { return 0.0; }, std::make_shared<Pid>(o), "phi", "force", 1e-3, 1001);
   EXPECT_NEAR(u[1000], 0.5 * 1.0 * 1.0, 1e-9);  // ki * (r - y) * t, nothing from P or D
   EXPECT_EQ(u[0], 0.0);
 }
@@ -203,9 +203,9 @@ TEST(StateFeedback, IsNbarRMinusKx) {
   d.connect(a, "y", sf, "a");
   d.connect(b, "y", sf, "b");
   bb::Engine engine(d, {0.1});
-  engine.log_output(sf, "u");
+  engine.log_output(sf, "force");
   engine.run_steps(1);
-  EXPECT_DOUBLE_EQ(engine.log().column("state_feedback.u")[0], 4.0 * 0.5 - (1.0 * 3.0 - 2.0 * 7.0));
+  EXPECT_DOUBLE_EQ(engine.log().column("state_feedback.force")[0], 4.0 * 0.5 - (1.0 * 3.0 - 2.0 * 7.0));
 }
 
 TEST(SimpleBlocks, SaturationGainSum) {
@@ -261,4 +261,19 @@ TEST(BlockParameters, BadValuesNameTheParameter) {
   expect_msg([] { Sum s("+*"); }, "'signs'");
   expect_msg([] { StateFeedbackOptions o; o.k = {1, 2}; StateFeedback s(o); }, "'k'");
   expect_msg([] { Pulse p(1.0, 0.1, 0.2); }, "'width'");
+}
+
+// One fact each: the cart-pole loop's names are the C++ blocks' defaults,
+// which bb.blocks.PID and bb.blocks.StateFeedback take theirs from.
+TEST(DefaultPorts, PidAndStateFeedbackCloseTheCartPoleLoop) {
+  Pid pid(PidOptions{});
+  ASSERT_EQ(pid.input_ports().size(), 1u);
+  EXPECT_EQ(pid.input_ports()[0].name, "phi");
+  EXPECT_EQ(pid.output_ports()[0].name, "force");
+  StateFeedbackOptions o;
+  o.k = {1.0, 2.0, 3.0, 4.0};
+  StateFeedback sf(o);
+  EXPECT_EQ(sf.output_ports()[0].name, "force");
+  ASSERT_EQ(sf.input_ports().size(), 4u);
+  EXPECT_EQ(sf.input_ports()[2].name, "phi");
 }

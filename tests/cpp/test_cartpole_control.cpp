@@ -24,13 +24,12 @@ Trajectory run_pid(double kp, double ki, double kd, double lpf_hz, const bb::Car
   po.kp = kp;
   po.ki = ki;
   po.kd = kd;
-  po.measurement_port = "phi";
   auto& pid = d.emplace<bb::blocks::Pid>(po);
   bb::blocks::LowPassOptions lo;
   lo.cutoff_hz = lpf_hz;
   auto& lpf = d.emplace<bb::blocks::LowPass>(lo);
   d.connect(plant, "phi", pid, "phi");
-  d.connect(pid, "u", lpf, "u");
+  d.connect(pid, "force", lpf, "u");
   d.connect(lpf, "y", plant, "force");
   bb::Engine engine(d);
   engine.log_output(plant, "phi", "phi");
@@ -89,7 +88,7 @@ TEST(CartPoleControl, TutorialLqrGainBalancesAndCentresTheCart) {
   so.k = {-70.7107, -37.8345, 105.5298, 20.9238};  // CTMS, Q = diag(5000,0,100,0), R = 1
   auto& lqr = d.emplace<bb::blocks::StateFeedback>(so, "lqr");
   for (const char* s : {"x", "x_dot", "phi", "phi_dot"}) d.connect(plant, s, lqr, s);
-  d.connect(lqr, "u", plant, "force");
+  d.connect(lqr, "force", plant, "force");
   bb::Engine engine(d);
   engine.log_output(plant, "phi", "phi");
   engine.log_output(plant, "x", "x");

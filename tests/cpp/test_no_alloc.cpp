@@ -27,11 +27,10 @@ struct ClosedLoop {
     bb::blocks::PidOptions po;
     po.kp = 100;
     po.kd = 20;
-    po.measurement_port = "phi";
     auto& pid = d.emplace<bb::blocks::Pid>(po);
     auto& lpf = d.emplace<bb::blocks::LowPass>(bb::blocks::LowPassOptions{});
     d.connect(plant, "phi", pid, "phi");
-    d.connect(pid, "u", lpf, "u");
+    d.connect(pid, "force", lpf, "u");
     d.connect(lpf, "y", plant, "force");
     engine = std::make_unique<bb::Engine>(d);
     engine->log_output(plant, "phi");
@@ -69,11 +68,10 @@ TEST(NoAllocation, ClosedLoopStepsAllocateNothing) {
   bb::blocks::PidOptions po;
   po.kp = 100;
   po.kd = 20;
-  po.measurement_port = "phi";
   auto& pid = d.emplace<bb::blocks::Pid>(po);
   auto& lpf = d.emplace<bb::blocks::LowPass>(bb::blocks::LowPassOptions{});
   d.connect(plant, "phi", pid, "phi");
-  d.connect(pid, "u", lpf, "u");
+  d.connect(pid, "force", lpf, "u");
   d.connect(lpf, "y", plant, "force");
   bb::Engine engine(d);
   engine.log_output(plant, "phi");

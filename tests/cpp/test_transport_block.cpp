@@ -59,8 +59,6 @@ std::unique_ptr<Loop> in_process_pid() {
   o.n = 80;
   o.u_min = -30;
   o.u_max = 30;
-  o.measurement_port = "phi";
-  o.output_port = "force";
   auto& pid = loop->d.emplace<bb::blocks::Pid>(o);
   loop->d.connect(*loop->plant, "phi", pid, "phi");
   finish(*loop, pid, "force");

@@ -140,7 +140,7 @@ def test_config_default_round_trips(tmp_path: Path) -> None:
     [
         ("[plant]\nM = 'heavy'\n", "[plant] M = 'heavy': expected a number"),
         ("[plant]\nmass = 1.0\n", "[plant]: unknown key 'mass'"),
-        ("[plant]\nM = -0.5\n", "[plant] M = -0.5: expected a value > 0"),
+        ("[plant]\nM = -0.5\n", "[plant] M = -0.5: expected a value in [1e-06, 1e+06] kg (cart mass)"),
         ("[controller]\ntype = 'mpc'\n", "[controller] type = 'mpc'"),
         ("[[disturbances]]\nkind = 'kick'\ntime = 1\nvalue = 1\n", "kind = 'kick'"),
         ("[run]\nduration = -1\n", "[run] duration = -1.0"),

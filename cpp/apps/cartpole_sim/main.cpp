@@ -8,6 +8,7 @@
 // Whatever ran is in the CSV.
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <csignal>
 #include <cmath>
 #include <csignal>
@@ -18,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "bb/cartpole_schema.hpp"
 #include "bb/errors.hpp"
 #include "bb/interrupt.hpp"
 #include "bb/transport/errors.hpp"
@@ -141,25 +143,19 @@ int main(int argc, char** argv) {
   app.add_option("--lpf-hz", config.lpf_hz, "low-pass cutoff on the actuator, Hz (0 = off)")
       ->check(kFiniteNonNegative)
       ->capture_default_str();
-  app.add_option("--force-limit", plant.force_limit, "actuator force limit, N (inf = none)")
-      ->capture_default_str();
-  app.add_option("--M", plant.params.M, "cart mass, kg")->capture_default_str();
-  app.add_option("--m", plant.params.m, "pendulum mass, kg")->capture_default_str();
-  app.add_option("--b", plant.params.b, "cart friction, N s/m")->capture_default_str();
-  app.add_option("--l", plant.params.l, "pivot to pendulum centre of mass, m")->capture_default_str();
-  app.add_option("--I", plant.params.I, "pendulum inertia about its centre of mass, kg m^2")
-      ->capture_default_str();
-  app.add_option("--g", plant.params.g, "gravity, m/s^2")->capture_default_str();
-  app.add_option("--phi0", plant.initial.phi, "initial phi, rad (0 upright, > 0 leans to -x)")
-      ->capture_default_str();
-  app.add_option("--x0", plant.initial.x, "initial cart position, m")->capture_default_str();
+  // The plant's numbers, one flag each from the cart-pole's schema ('_'
+  // becomes '-'), except dt: the plant steps at the engine's --dt.
+  for (const bb::CartPoleField& f : bb::kCartPoleFields) {
+    if (std::string(f.name) == "dt") continue;
+    std::string flag = std::string("--") + f.name;
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    // A number, inf only where it means "none" (a limit with no top).
+    const bool inf_is_none = std::isinf(f.max) && !f.shell_checked;
+    app.add_option(flag, f.field(plant), f.doc())->check(inf_is_none ? kNotNan : kFinite)->capture_default_str();
+  }
   app.add_option("--duration", config.duration, "simulated seconds")->capture_default_str();
   app.add_option("--dt", config.dt, "base step, s")->capture_default_str();
   app.add_option("--substeps", plant.substeps, "ODE steps per base step")->capture_default_str();
-  app.add_option("--phi-limit", plant.phi_limit, "stop when |phi| exceeds, rad (inf = never)")
-      ->capture_default_str();
-  app.add_option("--track-limit", plant.track_limit, "stop when |x| exceeds, m (inf = never)")
-      ->capture_default_str();
   app.add_option("--impulse", impulses, "pendulum-tip impulse TIME:NS along +x (repeatable)");
   app.add_option("--cart-impulse", cart_impulses, "cart impulse TIME:NS along +x (repeatable)");
   app.add_option("--phi-noise", plant.sensors[2].noise_std, "phi sensor noise std, rad")
@@ -173,12 +169,10 @@ int main(int argc, char** argv) {
   bb::app::TransportFlags transport_flags;
   bb::app::add_transport_flags(app, transport_flags);
 
-  // Every other number must be a number (inf only where it means "none").
-  for (const char* flag : {"--kp", "--ki", "--kd", "--pid-n", "--M", "--m", "--b", "--l", "--I", "--g", "--phi0",
-                           "--x0", "--duration", "--dt", "--phi-noise", "--x-noise"}) {
+  // Every other number must be a finite number.
+  for (const char* flag : {"--kp", "--ki", "--kd", "--pid-n", "--duration", "--dt", "--phi-noise", "--x-noise"}) {
     app.get_option(flag)->check(kFinite);
   }
-  for (const char* flag : {"--force-limit", "--phi-limit", "--track-limit"}) app.get_option(flag)->check(kNotNan);
   app.get_option("--k")->check(kFinite);
 
   try {

@@ -12,10 +12,10 @@ namespace bb {
 
 namespace {
 
-// Ranges of the options. Outside them double-precision physics means
-// nothing (a 1e-300 s step) or ODE breaks down; inside them the presets are
-// tested to run.
-constexpr double kMinDt = 1e-7, kMaxDt = 1.0;        // s
+// Ranges of the options (dt's: PlantShellOptions). Outside them
+// double-precision physics means nothing or ODE breaks down; inside them
+// the presets are tested to run.
+constexpr double kMinDt = PlantShellOptions::kMinDt, kMaxDt = PlantShellOptions::kMaxDt;
 constexpr double kMinBound = 1.0, kMaxBound = 1e12;  // divergence_bound
 constexpr int kMaxSubsteps = 1000000;
 

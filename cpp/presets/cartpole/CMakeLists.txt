@@ -9,6 +9,7 @@ add_library(bb_cartpole STATIC
   src/cartpole_nonlinear_model.cpp
   src/cartpole_params.cpp
   src/cartpole_plant.cpp
+  src/cartpole_schema.cpp
   src/cartpole_world.cpp)
 target_include_directories(bb_cartpole PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bb_cartpole PUBLIC bb_plant_shell bb_ode_runtime PRIVATE PkgConfig::ODE bb_warnings)

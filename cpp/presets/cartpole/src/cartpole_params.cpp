@@ -1,35 +1,14 @@
 #include "bb/cartpole_params.hpp"
 
 #include <cmath>
-#include <sstream>
 
+#include "bb/cartpole_schema.hpp"
 #include "bb/errors.hpp"
 
 namespace bb {
 
 namespace {
-
 const char* const kOwner = "CartPole";
-
-// Physical ranges. Far outside them double-precision physics means nothing
-// (M = 1e308: 1/M is nearly denormal and ODE's constraint solve breaks
-// down); inside them every corner is tested to run (test_cartpole_params).
-constexpr double kMinMass = 1e-6, kMaxMass = 1e6;      // kg
-constexpr double kMinLength = 1e-4, kMaxLength = 1e3;  // m
-constexpr double kMaxInertia = 1e6;                    // kg m^2
-constexpr double kMaxFriction = 1e6;                   // N s/m
-constexpr double kMaxGravity = 1e3;                    // m/s^2
-
-std::string range(double lo, double hi, const char* unit) {
-  std::ostringstream os;
-  os << "a value in [" << lo << ", " << hi << "] " << unit;
-  return os.str();
-}
-
-void require_range(const std::string& parameter, double value, double lo, double hi, const char* unit) {
-  if (!(value >= lo && value <= hi)) throw ParameterError(kOwner, parameter, value, range(lo, hi, unit));
-}
-
 }  // namespace
 
 double CartPoleOptions::max_force() const {
@@ -47,20 +26,22 @@ double CartPoleOptions::max_force() const {
 }
 
 void CartPoleParams::validate() const {
-  require_range("M (cart mass, kg)", M, kMinMass, kMaxMass, "kg");
-  require_range("m (pendulum mass, kg)", m, kMinMass, kMaxMass, "kg");
-  require_range("b (cart friction, N s/m)", b, 0.0, kMaxFriction, "N s/m");
-  require_range("l (pivot to centre of mass, m)", l, kMinLength, kMaxLength, "m");
-  require_range("I (pendulum inertia, kg m^2)", I, 0.0, kMaxInertia, "kg m^2");
-  require_range("g (gravity, m/s^2)", g, 0.0, kMaxGravity, "m/s^2");
+  CartPoleOptions o;
+  o.params = *this;
+  for (const CartPoleField& f : kCartPoleFields) {
+    if (f.physical && !f.contains(f.get(o))) throw ParameterError(kOwner, f.label(), f.get(o), f.range_text());
+  }
 }
 
 void CartPoleOptions::validate() const {
+  // The physical parameters first, as the user wrote them; dt and the
+  // initial state are the plant shell's to check.
   params.validate();
-  const std::string owner = kOwner;
-  if (!(force_limit > 0.0)) throw ParameterError(owner, "force_limit", force_limit, "> 0 (inf = none)");
-  if (!(track_limit > 0.0)) throw ParameterError(owner, "track_limit", track_limit, "> 0 (inf = none)");
-  if (!(phi_limit > 0.0)) throw ParameterError(owner, "phi_limit", phi_limit, "> 0 (inf = none)");
+  for (const CartPoleField& f : kCartPoleFields) {
+    if (!f.physical && !f.shell_checked && !f.contains(f.get(*this))) {
+      throw ParameterError(kOwner, f.name, f.get(*this), f.range_text());
+    }
+  }
 }
 
 namespace {

@@ -34,8 +34,10 @@ struct PidOptions {
   double setpoint = 0.0;        // used when setpoint_input is false
   bool setpoint_input = false;  // adds an input port "setpoint"
   double sample_period = 0.0;   // 0: every base step
-  std::string measurement_port = "measurement";
-  std::string output_port = "u";
+  // The cart-pole loop's port names (phi in, force out), the defaults of
+  // bb.blocks.PID too; name them for any other loop.
+  std::string measurement_port = "phi";
+  std::string output_port = "force";
 };
 
 class Pid : public Block {

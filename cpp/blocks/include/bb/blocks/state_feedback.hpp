@@ -13,8 +13,10 @@ struct StateFeedbackOptions {
   double nbar = 0.0;      // reference gain
   double reference = 0.0; // used when reference_input is false
   bool reference_input = false;  // adds an input port "reference"
+  // The cart-pole's state and input (the defaults of bb.blocks.StateFeedback
+  // too); name them for any other plant.
   std::vector<std::string> state_ports = {"x", "x_dot", "phi", "phi_dot"};
-  std::string output_port = "u";
+  std::string output_port = "force";
   double sample_period = 0.0;
 };
 

@@ -26,6 +26,10 @@
 namespace bb {
 
 struct PlantShellOptions {
+  // The range of dt, s: outside it double-precision physics means nothing.
+  static constexpr double kMinDt = 1e-7;
+  static constexpr double kMaxDt = 1.0;
+
   double dt = 1e-3;  // plant period: one physics advance per hit
   int substeps = 1;  // physics steps per plant period
   std::vector<double> initial;       // one per state signal; empty: all zero
