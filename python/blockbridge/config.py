@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from . import plants_registry
+from ._core import cartpole_schema
 from .errors import ConfigError
 from .settling import SETTLE_BAND_RAD
 
@@ -100,8 +101,10 @@ class CaseConfig:
     source: str = "<default>"
 
 
-# The cart-pole's numeric keywords, from the plant itself (dt belongs to [run]).
-PLANT_NUMBERS = plants_registry.cartpole_numbers()
+# The cart-pole's numeric keywords and their ranges, from the C++ schema
+# (bb/cartpole_schema.hpp; dt belongs to [run]).
+PLANT_SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in cartpole_schema() if f["name"] != "dt"}
+PLANT_NUMBERS = tuple(PLANT_SCHEMA)
 LOG_EVERY_MAX = 2**63 - 1  # an int64 in the engine
 SEED_MAX = 2**64 - 1  # the plant's seed is a uint64
 SUBSTEPS_MAX = 2**31 - 1  # an int in the plant
@@ -251,9 +254,30 @@ def _plant_value(plant: dict[str, Any], key: str, rule: str, base: Path | None) 
         if not isinstance(value, dict):
             raise ConfigError(f"config [plant] {key} = {value!r}: expected a table of joint = value")
         return {joint: _number(value, f"plant.{key}", joint, 0.0) for joint in value}
+    if rule == "cartpole_schema":
+        return _plant_number(plant, key)
     return _number(
         plant, "plant", key, 0.0, positive=rule == "positive", minimum=0.0 if rule == "non_negative" else None
     )
+
+
+def _plant_number(plant: dict[str, Any], key: str) -> float:
+    """A [plant] number within the schema's range (the initial state: finite; the plant
+    checks it against its divergence bound)."""
+    spec = PLANT_SCHEMA[key]
+    value = _number(plant, "plant", key, 0.0)
+    low, high, unit = spec["min"], spec["max"], spec["unit"]
+    above = value > low if spec["min_open"] else value >= low
+    if math.isinf(low) and math.isinf(high):
+        if not math.isfinite(value):
+            raise ConfigError(f"config [plant] {key} = {value!r}: expected a finite value, {unit}")
+    elif not (above and value <= high):
+        if math.isinf(high):
+            expected = f"a value {'>' if spec['min_open'] else '>='} {low:g} {unit} (inf: none)"
+        else:
+            expected = f"a value in {'(' if spec['min_open'] else '['}{low:g}, {high:g}] {unit}"
+        raise ConfigError(f"config [plant] {key} = {value!r}: expected {expected} ({spec['meaning']})")
+    return value
 
 
 def _sensors(sensors: Any, known: tuple[str, ...] | None) -> dict[str, dict[str, float]]:

@@ -26,9 +26,20 @@ from .errors import ConfigError
 # What a [plant] key holds (config.py checks a TOML value against it): "number" (a real),
 # "positive" (> 0), "non_negative" (>= 0), "count" (a whole number >= 1), "seed"
 # (0 .. 2**64 - 1), "path" (an existing file, relative to the config's folder), "names" (a
-# list of strings), "joint_values" (a table of name = number).
+# list of strings), "joint_values" (a table of name = number), "cartpole_schema" (within the
+# range the cart-pole's C++ schema gives the key).
 KeyRule = str
-KEY_RULES = ("number", "positive", "non_negative", "count", "seed", "path", "names", "joint_values")
+KEY_RULES = (
+    "number",
+    "positive",
+    "non_negative",
+    "count",
+    "seed",
+    "path",
+    "names",
+    "joint_values",
+    "cartpole_schema",
+)
 
 
 @dataclass(frozen=True)
@@ -53,13 +64,10 @@ class PlantType:
 
 
 def _cartpole_keys() -> dict[str, KeyRule]:
-    """bb.CartPole's numeric keywords from the plant's own defaults (dt belongs to [run])."""
-    positive = {"M", "m", "l", "force_limit", "track_limit", "phi_limit"}
-    non_negative = {"b", "I", "g"}
-    keys: dict[str, KeyRule] = {}
-    for key, value in _core.plant_defaults().items():
-        if isinstance(value, float) and key != "dt":
-            keys[key] = "positive" if key in positive else "non_negative" if key in non_negative else "number"
+    """bb.CartPole's numeric keywords from its schema (dt belongs to [run]), then its integers."""
+    keys: dict[str, KeyRule] = {
+        f["name"]: "cartpole_schema" for f in _core.cartpole_schema() if f["name"] != "dt"
+    }
     return {**keys, "substeps": "count", "seed": "seed"}
 
 
@@ -132,8 +140,3 @@ def plant_type(name: object) -> PlantType:
         raise ConfigError(f"config [plant] type = {name!r}: expected one of {', '.join(map(repr, REGISTRY))}")
     return REGISTRY[name]
 
-
-def cartpole_numbers() -> tuple[str, ...]:
-    """The cart-pole's numeric [plant] keys (its physical parameters, limits, initial state)."""
-    keys = REGISTRY["cartpole"].keys
-    return tuple(k for k, rule in keys.items() if rule in ("number", "positive", "non_negative"))
