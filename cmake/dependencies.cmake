@@ -32,3 +32,19 @@ if(BB_BUILD_TESTS)
       "or configure with -DBB_BUILD_TESTS=OFF")
   endif()
 endif()
+
+# URDF: urdfdom parses it; TinyXML (urdfdom's XML parser) reads what urdfdom
+# skips (<transmission>) and reports malformed XML with its line.
+pkg_check_modules(URDFDOM IMPORTED_TARGET urdfdom)
+if(NOT URDFDOM_FOUND)
+  message(FATAL_ERROR
+    "urdfdom (the URDF parser) was not found through pkg-config.\n"
+    "Install it with:  sudo apt-get install liburdfdom-dev   (or run: make deps)")
+endif()
+
+pkg_check_modules(TINYXML IMPORTED_TARGET tinyxml)
+if(NOT TINYXML_FOUND)
+  message(FATAL_ERROR
+    "TinyXML was not found through pkg-config.\n"
+    "Install it with:  sudo apt-get install libtinyxml-dev   (or run: make deps)")
+endif()

@@ -1,0 +1,98 @@
+// A mechanism's ODE world, built from a MultibodyModel.
+//
+// Bodies: one per moving joint (its child link, with every link fixed to it
+// lumped in: masses, centres of mass and inertias combined), placed with the
+// ODE body origin at the lumped centre of mass and the body axes along the
+// child link's frame. The root link and whatever is fixed to it are welded
+// to the world. Joints: revolute and continuous -> ODE hinge, prismatic ->
+// ODE slider, attached (child, parent) so that q > 0 is a positive rotation
+// of the child about (translation along) the URDF axis relative to the
+// parent; the world is built at q = 0, which is where ODE's joint zero is.
+// Limits: <limit lower upper> are ODE joint stops (revolute: only when both
+// lie within +-pi, since ODE's hinge stops act on the angle wrapped to
+// +-pi; a wider range is not enforced). <dynamics damping> is a viscous
+// -damping*qd force/torque each step; <dynamics friction> is Coulomb
+// friction as an ODE joint motor holding zero velocity with at most
+// `friction` of force/torque.
+//
+// Each world has its own ODE threading object, so worlds step on parallel
+// threads. An ODE internal error during a step is a PhysicsEngineError; the
+// failed world is kept (never stepped or freed: destroying it trips ODE's
+// own assertions) and set_state() builds a new one.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bb/multibody/multibody_model.hpp"
+#include "bb/plant/disturbance.hpp"
+#include "bb/span.hpp"
+
+namespace bb {
+
+struct BodyLayout;
+
+class OdeMultibody {
+ public:
+  // Checks the model (validate_model, and that every moving joint moves
+  // some mass: UrdfError) and builds the world at q = 0, qd = 0.
+  explicit OdeMultibody(MultibodyModel model, std::array<double, 3> gravity = {0.0, 0.0, -9.81});
+  ~OdeMultibody();
+  OdeMultibody(const OdeMultibody&) = delete;
+  OdeMultibody& operator=(const OdeMultibody&) = delete;
+
+  const MultibodyModel& model() const { return model_; }
+  // The moving joints, in the model's (URDF document) order: the order of q
+  // and qd everywhere below.
+  std::size_t joint_count() const { return joints_.size(); }
+  const JointSpec& joint(std::size_t i) const;
+  // Index of a moving joint by name, if there is one.
+  std::optional<std::size_t> find_joint(const std::string& name) const;
+  // Index of a link (model.links order) by name, if there is one. A link
+  // lumped into a body moves with it at its own frame offset.
+  std::optional<std::size_t> find_link(const std::string& name) const;
+
+  // Joint positions q (m or rad; hinge angles continuous across +-pi) and
+  // rates qd.
+  void get_state(Span<double> q, Span<double> qd) const;
+  // Places every body by forward kinematics from q, qd (positions,
+  // rotations, centre-of-mass velocities, angular velocities). Finite
+  // values only (the caller checks). Rebuilds a world that failed.
+  void set_state(Span<const double> q, Span<const double> qd);
+  // One ODE step of h seconds: per moving joint its effort (N or N m,
+  // along/about its axis), plus damping, plus the loads (world-frame forces
+  // at points of links). Allocates nothing.
+  void step(double h, const double* efforts, const Load* loads, std::size_t load_count);
+
+  // The world pose of link `link`'s frame (model.links index).
+  Pose link_pose(std::size_t link) const;
+  // Kinetic + potential energy of the moving bodies (potential zero at the
+  // world origin), J.
+  double energy() const;
+  // Total linear momentum of the moving bodies, kg m/s.
+  std::array<double, 3> linear_momentum() const;
+  double total_mass() const;  // of the moving bodies, kg
+
+  // The ODE objects (ode_multibody.cpp); public only so that it can keep
+  // the worlds that failed.
+  struct World;
+
+ private:
+  void build_world();
+  void keep_failed_world();
+  void unwrap_angles();
+
+  MultibodyModel model_;
+  std::array<double, 3> gravity_;
+  std::unique_ptr<BodyLayout> layout_;
+  std::vector<std::size_t> joints_;  // model.joints index of each moving joint
+  std::unique_ptr<World> world_;
+  bool world_failed_ = false;
+  std::vector<double> angle_;  // unwrapped hinge angles (sliders: unused)
+};
+
+}  // namespace bb

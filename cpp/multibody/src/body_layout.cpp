@@ -1,0 +1,137 @@
+#include "body_layout.hpp"
+
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "bb/errors.hpp"
+
+namespace bb {
+
+namespace {
+
+using namespace rigid;
+
+Mat3 inertia_matrix(const Inertial& in) {
+  return {in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz};
+}
+
+// Adds a link's mass properties, given in a frame at `pose` in the body
+// frame, to `body` (mass-weighted centre, parallel-axis inertia).
+void add_mass(BodyLayout::Body& body, const Inertial& in, const Pose& link_in_body) {
+  const Pose com_frame = compose(link_in_body, in.origin);
+  const Mat3 inertia = rotate_tensor(to_matrix(com_frame.quat), inertia_matrix(in));
+  const double total = body.mass + in.mass;
+  const Vec3 com = scale(add(scale(body.com, body.mass), scale(com_frame.xyz, in.mass)), 1.0 / total);
+  // Both parts' inertias moved to the new centre: I + m (|d|^2 E - d d^T).
+  auto shifted = [&](const Mat3& i, double m, const Vec3& at) {
+    const Vec3 d = sub(at, com);
+    Mat3 out = i;
+    const double dd = dot(d, d);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) out[3 * r + c] += m * ((r == c ? dd : 0.0) - d[r] * d[c]);
+    return out;
+  };
+  const Mat3 a = shifted(body.inertia, body.mass, body.com);
+  const Mat3 b = shifted(inertia, in.mass, com_frame.xyz);
+  for (int k = 0; k < 9; ++k) body.inertia[k] = a[k] + b[k];
+  body.mass = total;
+  body.com = com;
+}
+
+Pose joint_motion(const BodyLayout::Joint& j, double q) {
+  Pose motion;
+  if (j.type == JointType::Prismatic) {
+    motion.xyz = scale(j.axis, q);
+  } else {
+    motion.quat = axis_angle(j.axis, q);
+  }
+  return motion;
+}
+
+}  // namespace
+
+BodyLayout layout_bodies(const MultibodyModel& model) {
+  BodyLayout layout;
+  std::map<std::string, std::size_t> link_index;
+  for (std::size_t i = 0; i < model.links.size(); ++i) link_index[model.links[i].name] = i;
+  std::map<std::string, std::vector<std::size_t>> children;  // parent link -> joints
+  std::vector<int> moving_index(model.joints.size(), BodyLayout::kWorld);
+  for (std::size_t j = 0; j < model.joints.size(); ++j) {
+    const JointSpec& spec = model.joints[j];
+    children[spec.parent].push_back(j);
+    if (spec.type != JointType::Fixed) {
+      moving_index[j] = static_cast<int>(layout.joints.size());
+      BodyLayout::Joint joint;
+      joint.spec = j;
+      joint.type = spec.type;
+      joint.axis = spec.axis;
+      layout.joints.push_back(joint);
+    }
+  }
+  layout.bodies.resize(layout.joints.size());
+  layout.links.resize(model.links.size());
+
+  // Depth first from the root: each link's body and pose in it.
+  struct Visit {
+    std::string link;
+    int body;
+    Pose in_body;
+  };
+  std::vector<Visit> stack{{model.root, BodyLayout::kWorld, Pose{}}};
+  while (!stack.empty()) {
+    const Visit v = stack.back();
+    stack.pop_back();
+    BodyLayout::LinkPlace& place = layout.links[link_index.at(v.link)];
+    place.body = v.body;
+    place.in_body = v.in_body;
+    const LinkSpec& link = model.links[link_index.at(v.link)];
+    if (link.inertial && v.body != BodyLayout::kWorld) add_mass(layout.bodies[v.body], *link.inertial, v.in_body);
+    const auto kids = children.find(v.link);
+    if (kids == children.end()) continue;
+    // Reversed so that siblings are visited in document order.
+    for (auto it = kids->second.rbegin(); it != kids->second.rend(); ++it) {
+      const JointSpec& spec = model.joints[*it];
+      const Pose joint_frame = compose(v.in_body, spec.origin);
+      if (spec.type == JointType::Fixed) {
+        stack.push_back({spec.child, v.body, joint_frame});
+      } else {
+        const int k = moving_index[*it];
+        layout.joints[k].parent_body = v.body;
+        layout.joints[k].parent_to_joint = joint_frame;
+        stack.push_back({spec.child, k, Pose{}});
+      }
+    }
+  }
+  // Parents before children: a body's parent body has a smaller depth.
+  std::vector<int> depth(layout.joints.size(), 0);
+  for (std::size_t k = 0; k < layout.joints.size(); ++k) {
+    for (int b = layout.joints[k].parent_body; b != BodyLayout::kWorld; b = layout.joints[b].parent_body) ++depth[k];
+  }
+  for (int d = 0; static_cast<std::size_t>(d) <= layout.joints.size(); ++d) {
+    for (std::size_t k = 0; k < layout.joints.size(); ++k) {
+      if (depth[k] == d) layout.tree_order.push_back(k);
+    }
+  }
+  for (std::size_t k = 0; k < layout.bodies.size(); ++k) {
+    if (!(layout.bodies[k].mass > 0.0)) {
+      const JointSpec& spec = model.joints[layout.joints[k].spec];
+      throw UrdfError(model.source + ": joint '" + spec.name + "' moves link '" + spec.child +
+                      "', which has no mass: it has no <inertial>, nor has any link fixed to it (a massless link is "
+                      "only allowed as a frame on a fixed joint)");
+    }
+  }
+  return layout;
+}
+
+void body_poses(const BodyLayout& layout, const double* q, std::vector<Pose>& poses) {
+  poses.resize(layout.bodies.size());
+  for (std::size_t k : layout.tree_order) {
+    const BodyLayout::Joint& j = layout.joints[k];
+    const Pose joint_in_world =
+        j.parent_body == BodyLayout::kWorld ? j.parent_to_joint : compose(poses[j.parent_body], j.parent_to_joint);
+    poses[k] = compose(joint_in_world, joint_motion(j, q[k]));
+  }
+}
+
+}  // namespace bb

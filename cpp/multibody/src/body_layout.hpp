@@ -1,0 +1,60 @@
+// How a mechanism's links become rigid bodies, before any engine sees it.
+//
+// Every moving joint starts a body: its child link and every link joined to
+// that one by fixed joints, lumped into one rigid body (masses, centres of
+// mass and inertias combined, as Drake, MuJoCo and Bullet do). The root link
+// and everything fixed to it is welded to the world (body kWorld); their
+// mass plays no part. A body's frame is its base link's frame (the moving
+// joint's child link); its centre of mass and inertia are given in it.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "bb/multibody/multibody_model.hpp"
+#include "rigid_math.hpp"
+
+namespace bb {
+
+struct BodyLayout {
+  static constexpr int kWorld = -1;
+
+  struct Body {
+    double mass = 0.0;  // kg
+    rigid::Vec3 com{};  // in the body frame, m
+    rigid::Mat3 inertia{};  // about the centre of mass, body-frame axes, kg m^2
+  };
+  // Where a link's frame is: on which body (or the world) and at what pose
+  // in that body's frame (in the world frame for kWorld).
+  struct LinkPlace {
+    int body = kWorld;
+    Pose in_body;
+  };
+  struct Joint {
+    std::size_t spec = 0;       // index in model.joints
+    int parent_body = kWorld;   // the body the joint's parent link is on
+    Pose parent_to_joint;       // the joint frame in that body's frame
+    rigid::Vec3 axis{};         // in the joint frame (the child body's frame)
+    JointType type = JointType::Revolute;
+  };
+
+  // bodies[k] is the child body of joints[k], the k-th moving joint in the
+  // model's (URDF document) order.
+  std::vector<Body> bodies;
+  std::vector<Joint> joints;
+  std::vector<LinkPlace> links;  // one per model.links entry
+  // Moving-joint indices, parents before children.
+  std::vector<std::size_t> tree_order;
+};
+
+// The model must have passed validate_model(). A moving joint whose body has
+// no mass (its child link has no <inertial>, nor does a link fixed to it) is
+// a UrdfError naming the joint and the link.
+BodyLayout layout_bodies(const MultibodyModel& model);
+
+// The pose of every body's frame in the world, at joint positions q (one per
+// moving joint): `poses` has one entry per body.
+void body_poses(const BodyLayout& layout, const double* q, std::vector<Pose>& poses);
+
+}  // namespace bb

@@ -1,0 +1,108 @@
+#include "bb/multibody/model_checks.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "bb/errors.hpp"
+
+namespace bb {
+
+namespace {
+
+std::string g(double v) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
+
+[[noreturn]] void fail(const MultibodyModel& m, const std::string& what) { throw UrdfError(m.source + ": " + what); }
+
+void check_inertial(const MultibodyModel& m, const LinkSpec& link) {
+  const Inertial& in = *link.inertial;
+  const std::string where = "link '" + link.name + "'";
+  if (!std::isfinite(in.mass) || in.mass <= 0.0) {
+    fail(m, where + ": mass " + g(in.mass) + " kg; a link with <inertial> needs a mass > 0 (leave <inertial> out for a massless frame)");
+  }
+  const double values[] = {in.ixx, in.ixy, in.ixz, in.iyy, in.iyz, in.izz};
+  for (double v : values) {
+    if (!std::isfinite(v)) fail(m, where + ": inertia has a non-finite entry");
+  }
+  // Sylvester's criterion: a symmetric matrix is positive definite iff its
+  // leading principal minors are all > 0.
+  const double m1 = in.ixx;
+  const double m2 = in.ixx * in.iyy - in.ixy * in.ixy;
+  const double m3 = in.ixx * (in.iyy * in.izz - in.iyz * in.iyz) - in.ixy * (in.ixy * in.izz - in.iyz * in.ixz) +
+                    in.ixz * (in.ixy * in.iyz - in.iyy * in.ixz);
+  const std::string inertia = " inertia (ixx=" + g(in.ixx) + " ixy=" + g(in.ixy) + " ixz=" + g(in.ixz) + " iyy=" +
+                              g(in.iyy) + " iyz=" + g(in.iyz) + " izz=" + g(in.izz) + " kg m^2)";
+  if (!(m1 > 0.0)) fail(m, where + ": inertia is not positive definite: ixx = " + g(m1) + " <= 0;" + inertia);
+  if (!(m2 > 0.0)) {
+    fail(m, where + ": inertia is not positive definite: the leading 2x2 minor ixx*iyy - ixy^2 = " + g(m2) + " <= 0;" +
+                inertia);
+  }
+  if (!(m3 > 0.0)) {
+    fail(m, where + ": inertia is not positive definite: its determinant = " + g(m3) + " <= 0;" + inertia);
+  }
+}
+
+void check_joint(const MultibodyModel& m, const JointSpec& j, const std::map<std::string, const LinkSpec*>& links) {
+  const std::string where = "joint '" + j.name + "'";
+  if (links.count(j.parent) == 0) fail(m, where + ": parent link '" + j.parent + "' does not exist");
+  if (links.count(j.child) == 0) fail(m, where + ": child link '" + j.child + "' does not exist");
+  if (j.type == JointType::Fixed) return;
+  const double norm = std::sqrt(j.axis[0] * j.axis[0] + j.axis[1] * j.axis[1] + j.axis[2] * j.axis[2]);
+  if (!std::isfinite(norm) || norm < 1e-12) fail(m, where + ": its axis is zero or not finite");
+  if (std::fabs(norm - 1.0) > 1e-6) fail(m, where + ": its axis has length " + g(norm) + ", not 1");
+  if (!(j.damping >= 0.0) || !std::isfinite(j.damping)) {
+    fail(m, where + ": damping " + g(j.damping) + "; expected a finite value >= 0");
+  }
+  if (!(j.friction >= 0.0) || !std::isfinite(j.friction)) {
+    fail(m, where + ": friction " + g(j.friction) + "; expected a finite value >= 0");
+  }
+  if (!(j.effort > 0.0)) fail(m, where + ": effort limit " + g(j.effort) + "; expected a value > 0 (or none)");
+  if (std::isnan(j.lower) || std::isnan(j.upper) || j.lower > j.upper) {
+    fail(m, where + ": limits lower = " + g(j.lower) + " > upper = " + g(j.upper));
+  }
+}
+
+}  // namespace
+
+void validate_model(const MultibodyModel& m) {
+  std::map<std::string, const LinkSpec*> links;
+  for (const LinkSpec& link : m.links) {
+    if (!links.emplace(link.name, &link).second) fail(m, "link '" + link.name + "' is defined twice");
+    if (link.inertial) check_inertial(m, link);
+  }
+  if (links.count(m.root) == 0) fail(m, "the root link '" + m.root + "' does not exist");
+  std::map<std::string, std::string> parent_joint;  // child link -> joint
+  std::map<std::string, bool> joint_names;
+  for (const JointSpec& j : m.joints) {
+    if (!joint_names.emplace(j.name, true).second) fail(m, "joint '" + j.name + "' is defined twice");
+    check_joint(m, j, links);
+    if (j.child == m.root) fail(m, "joint '" + j.name + "': its child is the root link '" + m.root + "'");
+    const auto [it, added] = parent_joint.emplace(j.child, j.name);
+    if (!added) {
+      fail(m, "link '" + j.child + "' is the child of two joints, '" + it->second + "' and '" + j.name +
+                  "' (a URDF is a tree: closed loops are not supported)");
+    }
+  }
+  // Every link reaches the root through its parents, without a cycle.
+  std::map<std::string, std::string> parent_link;
+  for (const JointSpec& j : m.joints) parent_link[j.child] = j.parent;
+  for (const LinkSpec& link : m.links) {
+    std::string at = link.name;
+    std::size_t hops = 0;
+    while (at != m.root) {
+      const auto up = parent_link.find(at);
+      if (up == parent_link.end()) {
+        fail(m, "link '" + link.name + "' is not connected to the root link '" + m.root + "'");
+      }
+      at = up->second;
+      if (++hops > m.links.size()) fail(m, "link '" + link.name + "' is on a cycle of joints");
+    }
+  }
+}
+
+}  // namespace bb

@@ -1,0 +1,299 @@
+#include "bb/multibody/ode_multibody.hpp"
+
+#include <ode/ode.h>
+
+#include <cmath>
+#include <cstdio>
+#include <mutex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "bb/errors.hpp"
+#include "bb/multibody/model_checks.hpp"
+#include "bb/physics_engine_error.hpp"
+#include "body_layout.hpp"
+#include "ode_runtime.hpp"
+#include "rigid_math.hpp"
+
+namespace bb {
+
+using namespace rigid;
+
+struct OdeMultibody::World {
+  dWorldID world = nullptr;
+  // ODE's default step-threading object is shared by every world and is not
+  // thread safe; each world gets its own so plants can step in parallel.
+  dThreadingImplementationID threading = nullptr;
+  std::vector<dBodyID> bodies;  // one per moving joint (BodyLayout::bodies)
+  std::vector<dJointID> joints;
+  ~World() {
+    if (world != nullptr) {
+      dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
+      dWorldDestroy(world);  // destroys bodies and joints too
+    }
+    if (threading != nullptr) dThreadingFreeImplementation(threading);
+  }
+};
+
+namespace {
+
+// Worlds whose step ODE abandoned with an error. Destroying one trips
+// another of ODE's assertions (its step's job list was never emptied), so
+// they are kept, never stepped nor freed (see CartPole).
+std::vector<OdeMultibody::World*>& failed_worlds() {
+  static auto* worlds = new std::vector<OdeMultibody::World*>();
+  return *worlds;
+}
+std::mutex failed_worlds_mutex;
+
+bool is_hinge(JointType t) { return t == JointType::Revolute || t == JointType::Continuous; }
+
+Vec3 ode_vec(const dReal* v) { return {v[0], v[1], v[2]}; }
+
+// The pose of a body's frame (its base link's frame) from ODE's body, whose
+// origin is the centre of mass.
+Pose body_frame(dBodyID b, const BodyLayout::Body& body) {
+  Pose p;
+  const dReal* q = dBodyGetQuaternion(b);
+  p.quat = {q[0], q[1], q[2], q[3]};
+  p.xyz = sub(ode_vec(dBodyGetPosition(b)), rotate(p.quat, body.com));
+  return p;
+}
+
+}  // namespace
+
+OdeMultibody::OdeMultibody(MultibodyModel model, std::array<double, 3> gravity)
+    : model_(std::move(model)), gravity_(gravity) {
+  validate_model(model_);
+  layout_ = std::make_unique<BodyLayout>(layout_bodies(model_));
+  for (const BodyLayout::Joint& j : layout_->joints) joints_.push_back(j.spec);
+  angle_.assign(joints_.size(), 0.0);
+  build_world();
+}
+
+OdeMultibody::~OdeMultibody() {
+  if (world_failed_) keep_failed_world();
+}
+
+const JointSpec& OdeMultibody::joint(std::size_t i) const { return model_.joints[joints_.at(i)]; }
+
+std::optional<std::size_t> OdeMultibody::find_joint(const std::string& name) const {
+  for (std::size_t i = 0; i < joints_.size(); ++i) {
+    if (model_.joints[joints_[i]].name == name) return i;
+  }
+  return std::nullopt;
+}
+
+std::optional<std::size_t> OdeMultibody::find_link(const std::string& name) const {
+  for (std::size_t i = 0; i < model_.links.size(); ++i) {
+    if (model_.links[i].name == name) return i;
+  }
+  return std::nullopt;
+}
+
+void OdeMultibody::keep_failed_world() {
+  const std::lock_guard<std::mutex> lock(failed_worlds_mutex);
+  failed_worlds().push_back(world_.release());
+  world_failed_ = false;
+}
+
+void OdeMultibody::build_world() {
+  ensure_ode_ready();
+  if (world_failed_) keep_failed_world();
+  world_ = std::make_unique<World>();
+  World& w = *world_;
+  w.world = dWorldCreate();
+  w.threading = dThreadingAllocateSelfThreadedImplementation();
+  dWorldSetStepThreadingImplementation(w.world, dThreadingImplementationGetFunctions(w.threading), w.threading);
+  dWorldSetGravity(w.world, gravity_[0], gravity_[1], gravity_[2]);
+
+  // Bodies at q = 0: ODE takes each joint's zero from the bodies' relative
+  // pose when its axis is set.
+  const std::vector<double> zero(joints_.size(), 0.0);
+  std::vector<Pose> poses;
+  body_poses(*layout_, zero.data(), poses);
+  for (std::size_t k = 0; k < layout_->bodies.size(); ++k) {
+    const BodyLayout::Body& body = layout_->bodies[k];
+    dBodyID b = dBodyCreate(w.world);
+    dMass mass;
+    dMassSetParameters(&mass, body.mass, 0.0, 0.0, 0.0, body.inertia[0], body.inertia[4], body.inertia[8],
+                       body.inertia[1], body.inertia[2], body.inertia[5]);
+    dBodySetMass(b, &mass);
+    const Vec3 com = transform_point(poses[k], body.com);
+    dBodySetPosition(b, com[0], com[1], com[2]);
+    const dQuaternion q = {poses[k].quat[0], poses[k].quat[1], poses[k].quat[2], poses[k].quat[3]};
+    dBodySetQuaternion(b, q);
+    w.bodies.push_back(b);
+  }
+  for (std::size_t k = 0; k < layout_->joints.size(); ++k) {
+    const BodyLayout::Joint& j = layout_->joints[k];
+    const JointSpec& spec = model_.joints[j.spec];
+    dBodyID child = w.bodies[k];
+    dBodyID parent = j.parent_body == BodyLayout::kWorld ? nullptr : w.bodies[j.parent_body];
+    const Vec3 axis = rotate(poses[k].quat, j.axis);
+    dJointID joint = nullptr;
+    if (is_hinge(j.type)) {
+      joint = dJointCreateHinge(w.world, nullptr);
+      dJointAttach(joint, child, parent);
+      dJointSetHingeAnchor(joint, poses[k].xyz[0], poses[k].xyz[1], poses[k].xyz[2]);
+      dJointSetHingeAxis(joint, axis[0], axis[1], axis[2]);
+      if (j.type == JointType::Revolute && spec.lower >= -M_PI && spec.upper <= M_PI) {
+        dJointSetHingeParam(joint, dParamLoStop, spec.lower);
+        dJointSetHingeParam(joint, dParamHiStop, spec.upper);
+      }
+      if (spec.friction > 0.0) {
+        dJointSetHingeParam(joint, dParamVel, 0.0);
+        dJointSetHingeParam(joint, dParamFMax, spec.friction);
+      }
+    } else {
+      joint = dJointCreateSlider(w.world, nullptr);
+      dJointAttach(joint, child, parent);
+      dJointSetSliderAxis(joint, axis[0], axis[1], axis[2]);
+      if (std::isfinite(spec.lower)) dJointSetSliderParam(joint, dParamLoStop, spec.lower);
+      if (std::isfinite(spec.upper)) dJointSetSliderParam(joint, dParamHiStop, spec.upper);
+      if (spec.friction > 0.0) {
+        dJointSetSliderParam(joint, dParamVel, 0.0);
+        dJointSetSliderParam(joint, dParamFMax, spec.friction);
+      }
+    }
+    w.joints.push_back(joint);
+  }
+  std::fill(angle_.begin(), angle_.end(), 0.0);
+}
+
+void OdeMultibody::get_state(Span<double> q, Span<double> qd) const {
+  const World& w = *world_;
+  for (std::size_t k = 0; k < joints_.size(); ++k) {
+    if (is_hinge(layout_->joints[k].type)) {
+      q[k] = angle_[k];
+      qd[k] = dJointGetHingeAngleRate(w.joints[k]);
+    } else {
+      q[k] = dJointGetSliderPosition(w.joints[k]);
+      qd[k] = dJointGetSliderPositionRate(w.joints[k]);
+    }
+  }
+}
+
+void OdeMultibody::set_state(Span<const double> q, Span<const double> qd) {
+  if (world_failed_) build_world();
+  ensure_ode_ready();
+  const World& w = *world_;
+  std::vector<Pose> poses;
+  body_poses(*layout_, q.data(), poses);
+  // Velocities down the tree: each body's frame origin velocity v and
+  // angular velocity omega from its parent's and the joint's rate.
+  std::vector<Vec3> v(poses.size()), omega(poses.size());
+  for (std::size_t k : layout_->tree_order) {
+    const BodyLayout::Joint& j = layout_->joints[k];
+    Vec3 v_joint{}, w_parent{};
+    if (j.parent_body != BodyLayout::kWorld) {
+      const std::size_t p = static_cast<std::size_t>(j.parent_body);
+      const Vec3 joint_origin = transform_point(poses[p], j.parent_to_joint.xyz);
+      w_parent = omega[p];
+      v_joint = add(v[p], cross(w_parent, sub(joint_origin, poses[p].xyz)));
+    }
+    const Vec3 axis = rotate(poses[k].quat, j.axis);  // the same in the joint and child frames
+    if (j.type == JointType::Prismatic) {
+      // The child's origin = joint origin + axis q, carried by the parent's rotation.
+      omega[k] = w_parent;
+      v[k] = add(add(v_joint, cross(w_parent, scale(axis, q[k]))), scale(axis, qd[k]));
+    } else {
+      omega[k] = add(w_parent, scale(axis, qd[k]));
+      v[k] = v_joint;
+    }
+  }
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    dBodyID b = w.bodies[k];
+    const Vec3 arm = rotate(poses[k].quat, layout_->bodies[k].com);
+    const Vec3 com = add(poses[k].xyz, arm);
+    const Vec3 v_com = add(v[k], cross(omega[k], arm));
+    const dQuaternion quat = {poses[k].quat[0], poses[k].quat[1], poses[k].quat[2], poses[k].quat[3]};
+    dBodySetQuaternion(b, quat);
+    dBodySetPosition(b, com[0], com[1], com[2]);
+    dBodySetLinearVel(b, v_com[0], v_com[1], v_com[2]);
+    dBodySetAngularVel(b, omega[k][0], omega[k][1], omega[k][2]);
+  }
+  for (std::size_t k = 0; k < joints_.size(); ++k) angle_[k] = q[k];
+}
+
+void OdeMultibody::step(double h, const double* efforts, const Load* loads, std::size_t load_count) {
+  if (world_failed_) {
+    throw PhysicsEngineError("multibody '" + model_.name +
+                             "': its ODE world failed in an earlier step; set_state() rebuilds it");
+  }
+  ensure_ode_ready();
+  World& w = *world_;
+  for (std::size_t k = 0; k < joints_.size(); ++k) {
+    const JointSpec& spec = model_.joints[joints_[k]];
+    if (is_hinge(layout_->joints[k].type)) {
+      dJointAddHingeTorque(w.joints[k], efforts[k] - spec.damping * dJointGetHingeAngleRate(w.joints[k]));
+    } else {
+      dJointAddSliderForce(w.joints[k], efforts[k] - spec.damping * dJointGetSliderPositionRate(w.joints[k]));
+    }
+  }
+  for (std::size_t i = 0; i < load_count; ++i) {
+    const Load& load = loads[i];
+    const BodyLayout::LinkPlace& place = layout_->links[load.link];
+    if (place.body == BodyLayout::kWorld) continue;  // welded to the world: nothing moves
+    const std::size_t k = static_cast<std::size_t>(place.body);
+    const Vec3 at = transform_point(body_frame(w.bodies[k], layout_->bodies[k]), transform_point(place.in_body, load.point));
+    dBodyAddForceAtPos(w.bodies[k], load.force[0], load.force[1], load.force[2], at[0], at[1], at[2]);
+  }
+  try {
+    dWorldStep(w.world, h);
+  } catch (const PhysicsEngineError& e) {
+    // ODE's handlers throw from inside dWorldStep (ode_runtime.cpp): the
+    // world is half-updated, so it never steps again.
+    world_failed_ = true;
+    throw PhysicsEngineError("multibody '" + model_.name + "': " + e.what());
+  }
+  unwrap_angles();
+}
+
+void OdeMultibody::unwrap_angles() {
+  // One step never turns a joint by pi.
+  for (std::size_t k = 0; k < joints_.size(); ++k) {
+    if (!is_hinge(layout_->joints[k].type)) continue;
+    const double raw = dJointGetHingeAngle(world_->joints[k]);
+    angle_[k] += std::remainder(raw - angle_[k], 2.0 * M_PI);
+  }
+}
+
+Pose OdeMultibody::link_pose(std::size_t link) const {
+  const BodyLayout::LinkPlace& place = layout_->links.at(link);
+  if (place.body == BodyLayout::kWorld) return place.in_body;
+  const std::size_t k = static_cast<std::size_t>(place.body);
+  return compose(body_frame(world_->bodies[k], layout_->bodies[k]), place.in_body);
+}
+
+double OdeMultibody::energy() const {
+  double e = 0.0;
+  for (std::size_t k = 0; k < layout_->bodies.size(); ++k) {
+    dBodyID b = world_->bodies[k];
+    const BodyLayout::Body& body = layout_->bodies[k];
+    const Vec3 v = ode_vec(dBodyGetLinearVel(b));
+    const Vec3 omega = ode_vec(dBodyGetAngularVel(b));
+    const Vec3 x = ode_vec(dBodyGetPosition(b));
+    const dReal* q = dBodyGetQuaternion(b);
+    const Mat3 inertia = rotate_tensor(to_matrix({q[0], q[1], q[2], q[3]}), body.inertia);
+    e += 0.5 * body.mass * dot(v, v) + 0.5 * dot(omega, mul(inertia, omega)) - body.mass * dot(gravity_, x);
+  }
+  return e;
+}
+
+std::array<double, 3> OdeMultibody::linear_momentum() const {
+  Vec3 p{};
+  for (std::size_t k = 0; k < layout_->bodies.size(); ++k) {
+    p = add(p, scale(ode_vec(dBodyGetLinearVel(world_->bodies[k])), layout_->bodies[k].mass));
+  }
+  return p;
+}
+
+double OdeMultibody::total_mass() const {
+  double m = 0.0;
+  for (const BodyLayout::Body& body : layout_->bodies) m += body.mass;
+  return m;
+}
+
+}  // namespace bb

@@ -1,0 +1,229 @@
+// The generic ODE multibody world against independent references: the
+// pendulum's analytic period, viscous decay, joint stops, Coulomb friction,
+// lumped fixed links, and forward kinematics against ODE's own joints.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "bb/multibody/ode_multibody.hpp"
+#include "bb/multibody/urdf_loader.hpp"
+
+namespace {
+
+const std::string kData = BB_TEST_DATA_DIR "/urdf";
+
+struct State {
+  std::vector<double> q, qd;
+};
+
+State state_of(const bb::OdeMultibody& w) {
+  State s{std::vector<double>(w.joint_count()), std::vector<double>(w.joint_count())};
+  w.get_state({s.q.data(), s.q.size()}, {s.qd.data(), s.qd.size()});
+  return s;
+}
+
+void set(bb::OdeMultibody& w, const std::vector<double>& q, const std::vector<double>& qd) {
+  w.set_state({q.data(), q.size()}, {qd.data(), qd.size()});
+}
+
+void run(bb::OdeMultibody& w, double h, int steps, const std::vector<double>& efforts) {
+  for (int i = 0; i < steps; ++i) w.step(h, efforts.data(), nullptr, 0);
+}
+
+// A body on a prismatic joint along x: mass, damping, friction, limits.
+std::string slider(double mass, const std::string& dynamics, const std::string& limit,
+                   const std::string& axis = "1 0 0") {
+  const std::string m = std::to_string(mass);
+  return "<robot name='slider'><link name='rail'/><link name='block'><inertial><mass value='" + m +
+         "'/><inertia ixx='0.1' ixy='0' ixz='0' iyy='0.1' iyz='0' izz='0.1'/></inertial></link>"
+         "<joint name='x' type='prismatic'><parent link='rail'/><child link='block'/><axis xyz='" + axis + "'/>" +
+         limit + dynamics + "</joint></robot>";
+}
+
+}  // namespace
+
+TEST(OdeMultibody, PendulumSmallAnglePeriodMatchesTheCompoundPendulum) {
+  bb::OdeMultibody w(bb::load_urdf(kData + "/pendulum.urdf"));
+  ASSERT_EQ(w.joint_count(), 1u);
+  // I about the pivot = I_com + m d^2 (pendulum.urdf: izz, 0.5 kg, 0.4 m).
+  const double m = 0.5, d = 0.4, g = 9.81;
+  const double i_pivot = 0.004 + m * d * d;
+  const double expected = 2.0 * M_PI * std::sqrt(i_pivot / (m * g * d));
+  set(w, {0.01}, {0.0});
+  const double h = 1e-4;
+  std::vector<double> crossings;  // downward zero crossings of q, interpolated
+  double q_prev = 0.01;
+  for (int i = 1; i <= 80000 && crossings.size() < 6; ++i) {
+    w.step(h, std::vector<double>{0.0}.data(), nullptr, 0);
+    const double q = state_of(w).q[0];
+    if (q_prev > 0.0 && q <= 0.0) crossings.push_back(h * (i - 1 + q_prev / (q_prev - q)));
+    q_prev = q;
+  }
+  ASSERT_EQ(crossings.size(), 6u);
+  const double period = (crossings.back() - crossings.front()) / 5.0;
+  EXPECT_NEAR(period / expected, 1.0, 1e-3) << "period " << period << " s, expected " << expected << " s";
+}
+
+TEST(OdeMultibody, PositiveEffortTurnsTheChildPositivelyAboutTheAxis) {
+  bb::OdeMultibody w(bb::load_urdf(kData + "/pendulum.urdf"), {0.0, 0.0, 0.0});
+  set(w, {0.0}, {0.0});
+  run(w, 1e-3, 100, {0.01});
+  const State s = state_of(w);
+  ASSERT_GT(s.q[0], 0.0);
+  ASSERT_GT(s.qd[0], 0.0);
+  // The hinge axis is the world's -y (pendulum.urdf): the bob's frame is the
+  // joint frame turned by q about it, independently of ODE's hinge angle.
+  const bb::Pose bob = w.link_pose(*w.find_link("bob"));
+  const double half = 0.5 * s.q[0];
+  // joint frame = Rx(pi/2); bob = Rx(pi/2) * Rz(q)
+  const double c = std::cos(M_PI / 4), sn = std::sin(M_PI / 4);
+  const double expected[4] = {c * std::cos(half), sn * std::cos(half), -sn * std::sin(half), c * std::sin(half)};
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(bob.quat[k], expected[k], 1e-9) << k;
+  EXPECT_NEAR(bob.xyz[2], 1.0, 1e-9);  // the link frame stays at the pivot
+}
+
+TEST(OdeMultibody, SetStateGetStateRoundTripAndOdeAgreesWithTheForwardKinematics) {
+  bb::OdeMultibody w(bb::load_urdf(kData + "/chain.urdf"), {0.0, 0.0, 0.0});
+  ASSERT_EQ(w.joint_count(), 3u);  // x, shoulder, elbow; wrist is fixed
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> pos(-3.0, 3.0), vel(-2.0, 2.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const std::vector<double> q{pos(rng) * 0.2, pos(rng), pos(rng)};
+    const std::vector<double> qd{vel(rng), vel(rng), vel(rng)};
+    set(w, q, qd);
+    State s = state_of(w);
+    for (std::size_t k = 0; k < 3; ++k) {
+      EXPECT_NEAR(s.q[k], q[k], 1e-12) << "trial " << trial << " joint " << k;
+      // Rates come from ODE's joints, measured on the bodies' velocities.
+      EXPECT_NEAR(s.qd[k], qd[k], 1e-9) << "trial " << trial << " joint " << k;
+    }
+    // One tiny step: ODE's joint positions (from the bodies the forward
+    // kinematics placed) move on from q by qd h.
+    const double h = 1e-7;
+    run(w, h, 1, {0.0, 0.0, 0.0});
+    s = state_of(w);
+    for (std::size_t k = 0; k < 3; ++k) {
+      EXPECT_NEAR(s.q[k], q[k] + qd[k] * h, 1e-10) << "trial " << trial << " joint " << k;
+    }
+  }
+}
+
+TEST(OdeMultibody, HingeAngleIsContinuousAcrossPi) {
+  bb::OdeMultibody w(bb::load_urdf(kData + "/pendulum.urdf"), {0.0, 0.0, 0.0});
+  set(w, {3.0}, {10.0});
+  run(w, 1e-3, 100, {0.0});  // turns by about 1 rad, past pi: no jump by 2 pi
+  EXPECT_NEAR(state_of(w).q[0], 4.0, 1e-2);
+  set(w, {-3.0}, {-10.0});
+  run(w, 1e-3, 100, {0.0});
+  EXPECT_NEAR(state_of(w).q[0], -4.0, 1e-2);
+}
+
+TEST(OdeMultibody, ViscousDampingDecaysAsExpOfMinusBtOverM) {
+  const double m = 2.0, b = 0.5;
+  bb::OdeMultibody w(bb::load_urdf(slider(m, "<dynamics damping='0.5'/>", "<limit effort='1' velocity='1' lower='-100' upper='100'/>")));
+  set(w, {0.0}, {1.0});
+  run(w, 1e-3, 1000, {0.0});
+  const State s = state_of(w);
+  EXPECT_NEAR(s.qd[0] / std::exp(-b * 1.0 / m), 1.0, 1e-4);
+  EXPECT_NEAR(s.q[0], m / b * (1.0 - std::exp(-b * 1.0 / m)), 1e-3);
+}
+
+TEST(OdeMultibody, JointStopsHold) {
+  // A slider along z falls onto its lower stop at -0.1 m and stays there.
+  bb::OdeMultibody fall(bb::load_urdf(slider(1.0, "", "<limit effort='1' velocity='1' lower='-0.1' upper='1'/>", "0 0 1")));
+  set(fall, {0.0}, {0.0});
+  run(fall, 1e-3, 2000, {0.0});
+  EXPECT_NEAR(state_of(fall).q[0], -0.1, 2e-3);
+  EXPECT_NEAR(state_of(fall).qd[0], 0.0, 1e-3);
+
+  // A pendulum with a stop at +0.5 rad, pushed into it by gravity.
+  const std::string arm =
+      "<robot name='arm'><link name='base'/><link name='arm'><inertial><origin xyz='0.3 0 0'/><mass value='1'/>"
+      "<inertia ixx='0.01' ixy='0' ixz='0' iyy='0.01' iyz='0' izz='0.01'/></inertial></link>"
+      "<joint name='j' type='revolute'><parent link='base'/><child link='arm'/><axis xyz='0 1 0'/>"
+      "<limit effort='1' velocity='1' lower='-0.5' upper='0.5'/></joint></robot>";
+  // Rotation about +y turns +x towards -z: gravity drives q up.
+  bb::OdeMultibody hinge(bb::load_urdf(arm));
+  set(hinge, {0.0}, {0.0});
+  run(hinge, 1e-3, 2000, {0.0});
+  EXPECT_NEAR(state_of(hinge).q[0], 0.5, 1e-2);
+  EXPECT_NEAR(state_of(hinge).qd[0], 0.0, 1e-2);
+}
+
+TEST(OdeMultibody, CoulombFrictionHoldsBelowItAndSubtractsAboveIt) {
+  const std::string urdf = slider(1.0, "<dynamics friction='1.0'/>", "<limit effort='10' velocity='1' lower='-100' upper='100'/>");
+  bb::OdeMultibody held(bb::load_urdf(urdf));
+  set(held, {0.0}, {0.0});
+  run(held, 1e-3, 500, {0.5});
+  EXPECT_NEAR(state_of(held).q[0], 0.0, 1e-9);
+  bb::OdeMultibody pushed(bb::load_urdf(urdf));
+  set(pushed, {0.0}, {0.0});
+  run(pushed, 1e-3, 1000, {3.0});
+  EXPECT_NEAR(state_of(pushed).qd[0], (3.0 - 1.0) / 1.0 * 1.0, 1e-3);
+}
+
+TEST(OdeMultibody, FixedChildIsLumpedIntoItsParentBody) {
+  // An arm of 1 kg with a 0.5 kg tool fixed at its end, its inertia turned
+  // by the fixed joint and its own inertial origin, against one link with
+  // the combined mass properties computed here by hand.
+  const std::string two_links =
+      "<robot name='lumped'><link name='base'/>"
+      "<link name='arm'><inertial><origin xyz='0 0 -0.2'/><mass value='1'/>"
+      "<inertia ixx='0.02' ixy='0' ixz='0' iyy='0.03' iyz='0' izz='0.01'/></inertial></link>"
+      "<link name='tool'><inertial><origin xyz='0 0 0' rpy='0 0 1.5707963267948966'/><mass value='0.5'/>"
+      "<inertia ixx='0.004' ixy='0' ixz='0' iyy='0.001' iyz='0' izz='0.002'/></inertial></link>"
+      "<joint name='j' type='continuous'><parent link='base'/><child link='arm'/><axis xyz='1 0 0'/></joint>"
+      "<joint name='t' type='fixed'><parent link='arm'/><child link='tool'/><origin xyz='0 0 -0.5'/></joint>"
+      "</robot>";
+  // Combined: m = 1.5, COM z = (1*-0.2 + 0.5*-0.5)/1.5 = -0.3. The tool's
+  // inertia turned 90 deg about z: ixx <-> iyy. About x at the new COM:
+  // 0.02 + 1*0.1^2 + 0.001 + 0.5*0.2^2; about y: 0.03 + 0.01 + 0.004 + 0.02;
+  // about z: 0.01 + 0.002.
+  const std::string one_link =
+      "<robot name='one'><link name='base'/>"
+      "<link name='arm'><inertial><origin xyz='0 0 -0.3'/><mass value='1.5'/>"
+      "<inertia ixx='0.051' ixy='0' ixz='0' iyy='0.064' iyz='0' izz='0.012'/></inertial></link>"
+      "<joint name='j' type='continuous'><parent link='base'/><child link='arm'/><axis xyz='1 0 0'/></joint>"
+      "</robot>";
+  bb::OdeMultibody lumped(bb::load_urdf(two_links));
+  bb::OdeMultibody reference(bb::load_urdf(one_link));
+  EXPECT_DOUBLE_EQ(lumped.total_mass(), 1.5);
+  set(lumped, {1.0}, {0.5});
+  set(reference, {1.0}, {0.5});
+  EXPECT_NEAR(lumped.energy(), reference.energy(), 1e-12);
+  run(lumped, 1e-3, 1000, {0.1});
+  run(reference, 1e-3, 1000, {0.1});
+  EXPECT_NEAR(state_of(lumped).q[0], state_of(reference).q[0], 1e-9);
+  EXPECT_NEAR(state_of(lumped).qd[0], state_of(reference).qd[0], 1e-9);
+  // The tool's frame resolves to the arm's body, 0.5 m along its -z:
+  // Rx(q) (0, 0, -0.5) = (0, 0.5 sin q, -0.5 cos q). Exact where set_state
+  // put it; after a run within ODE's joint drift.
+  for (const bool after_run : {true, false}) {
+    if (!after_run) set(lumped, {2.0}, {0.0});
+    const bb::Pose tool = lumped.link_pose(*lumped.find_link("tool"));
+    const double q = state_of(lumped).q[0];
+    const double tol = after_run ? 1e-4 : 1e-12;
+    EXPECT_NEAR(tool.xyz[1], 0.5 * std::sin(q), tol);
+    EXPECT_NEAR(tool.xyz[2], -0.5 * std::cos(q), tol);
+  }
+}
+
+TEST(OdeMultibody, ALoadAtALinkPointPushesIt) {
+  // 1 N along x at 0.4 m below the pendulum's pivot (world frame) for 1 ms
+  // from rest, no gravity: angular impulse 0.4e-3 N m s about the pivot.
+  bb::OdeMultibody w(bb::load_urdf(kData + "/pendulum.urdf"), {0.0, 0.0, 0.0});
+  set(w, {0.0}, {0.0});
+  // The bob's frame is the joint frame (z = world -y, y = world z); 0.4 m
+  // below the pivot is (0, -0.4, 0) in it.
+  const bb::Load load{*w.find_link("bob"), {0.0, -0.4, 0.0}, {1.0, 0.0, 0.0}};
+  const double zero = 0.0;
+  w.step(1e-3, &zero, &load, 1);
+  // Force +x below the pivot turns it about -y... which is the hinge's +z:
+  // positive. omega = impulse * r / I_pivot.
+  EXPECT_NEAR(state_of(w).qd[0], 1e-3 * 0.4 / (0.004 + 0.5 * 0.16), 1e-9);
+  const auto p = w.linear_momentum();
+  EXPECT_NEAR(p[0], 0.5 * 0.4 * state_of(w).qd[0], 1e-9);
+}
