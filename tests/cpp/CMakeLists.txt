@@ -36,7 +36,7 @@ if(NOT BB_SANITIZE)
 endif()
 
 bb_add_test(test_multibody test_urdf_loader.cpp test_ode_multibody.cpp)
-target_link_libraries(test_multibody PRIVATE bb_multibody)
+target_link_libraries(test_multibody PRIVATE bb_multibody bb_plant_ode)
 target_compile_definitions(test_multibody PRIVATE BB_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 if(NOT BB_SANITIZE)
   bb_add_test(test_multibody_no_alloc test_multibody_no_alloc.cpp ${PROJECT_SOURCE_DIR}/bench/alloc_counter.cpp)

@@ -2,13 +2,18 @@
 // pendulum's analytic period, viscous decay, joint stops, Coulomb friction,
 // lumped fixed links, and forward kinematics against ODE's own joints.
 #include <gtest/gtest.h>
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/lsan_interface.h>
+#endif
 
 #include <cmath>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "bb/multibody/ode_multibody.hpp"
+#include "bb/physics_engine_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 
 namespace {
@@ -226,4 +231,52 @@ TEST(OdeMultibody, ALoadAtALinkPointPushesIt) {
   EXPECT_NEAR(state_of(w).qd[0], 1e-3 * 0.4 / (0.004 + 0.5 * 0.16), 1e-9);
   const auto p = w.linear_momentum();
   EXPECT_NEAR(p[0], 0.5 * 0.4 * state_of(w).qd[0], 1e-9);
+}
+
+namespace {
+// An exception out of ODE's step leaks ODE's two job records (see
+// test_cartpole_params.cpp); the leak checker is told so.
+#if defined(__SANITIZE_ADDRESS__)
+using ExpectedOdeLeak = __lsan::ScopedDisabler;
+#else
+struct ExpectedOdeLeak {
+  ExpectedOdeLeak() {}
+};
+#endif
+}  // namespace
+
+TEST(OdeMultibody, AWorldThatFailedIsNeverSteppedAgainAndSetStateRebuildsIt) {
+  auto failing = std::make_unique<bb::OdeMultibody>(bb::load_urdf(kData + "/chain.urdf"));
+  bb::OdeMultibody fresh(bb::load_urdf(kData + "/chain.urdf"));
+  // 1e200 N at a point of the forearm: within a few steps its rotation
+  // overflows inside ODE's step (an assertion in ODE's normalization).
+  const std::vector<double> zero{0.0, 0.0, 0.0};
+  const auto overflow = [&](bb::OdeMultibody& w) {
+    const bb::Load load{*w.find_link("forearm"), {0.0, 0.0, 0.5}, {1e200, 1e200, 0.0}};
+    for (int i = 0; i < 10; ++i) w.step(1e-3, zero.data(), &load, 1);
+  };
+  try {
+    const ExpectedOdeLeak leak;
+    overflow(*failing);
+    FAIL() << "ODE took 1e300 N";
+  } catch (const bb::PhysicsEngineError& e) {
+    EXPECT_NE(std::string(e.what()).find("multibody 'chain': ODE internal error"), std::string::npos) << e.what();
+  }
+  try {
+    run(*failing, 1e-3, 1, {0.0, 0.0, 0.0});
+    FAIL() << "a failed world stepped again";
+  } catch (const bb::PhysicsEngineError& e) {
+    EXPECT_NE(std::string(e.what()).find("failed in an earlier step"), std::string::npos) << e.what();
+  }
+  for (bb::OdeMultibody* w : {failing.get(), &fresh}) {
+    set(*w, {0.1, 0.2, 0.3}, {0.0, 0.0, 0.0});
+    run(*w, 1e-3, 100, {0.1, 0.0, 0.0});
+  }
+  EXPECT_EQ(state_of(*failing).q, state_of(fresh).q);
+  // Failing again, then destroyed: the failed world is kept, nothing crashes.
+  {
+    const ExpectedOdeLeak leak;
+    EXPECT_THROW(overflow(*failing), bb::PhysicsEngineError);
+  }
+  failing.reset();
 }
