@@ -222,12 +222,15 @@ class Simulation:
             return
         if not isinstance(signal, str):
             raise DiagramError(f"log: expected a PortRef or a 'block.port' string, got {signal!r}")
-        block_name, _, port = signal.rpartition(".")
-        if not block_name:
-            if self.plant is None:
-                raise DiagramError(f"log {signal!r}: write 'block.port'")
-            block_name, port = self.plant.name, signal
+        # Block names hold no dot, port names may ("plant.shoulder.q"): split
+        # on the first. A bare plant port ("phi", "shoulder.q") is the plant's.
+        block_name, _, port = signal.partition(".")
         member = next((b for b in self._members.values() if b.name == block_name), None)
+        if (not port or member is None) and self.plant is not None and self._is_plant_port(signal):
+            block_name, port = self.plant.name, signal
+            member = next((b for b in self._members.values() if b.name == block_name), None)
+        elif not port:
+            raise DiagramError(f"log {signal!r}: write 'block.port'")
         if member is None:
             raise DiagramError(f"log {signal!r}: no block named {block_name!r} in this simulation")
         engine_block = self._engine_blocks[id(member)]
@@ -235,6 +238,11 @@ class Simulation:
             engine.log_probe(engine_block, port, name or signal)
         else:
             engine.log_output(engine_block, port, name or signal)
+
+    def _is_plant_port(self, port: str) -> bool:
+        """Whether the plant has an output or probe named ``port``."""
+        outputs = [name for name, _ in getattr(self.plant, "outputs", [])]
+        return port in outputs or port in getattr(self.plant, "probes", [])
 
     def _result(self, engine: _core.Engine, info: dict[str, Any], every: int, stream: Path | None) -> Result:
         run = {

@@ -175,6 +175,11 @@ void OdeMultibody::get_state(Span<double> q, Span<double> qd) const {
   }
 }
 
+double OdeMultibody::joint_rate(std::size_t k) const {
+  return is_hinge(layout_->joints[k].type) ? dJointGetHingeAngleRate(world_->joints[k])
+                                           : dJointGetSliderPositionRate(world_->joints[k]);
+}
+
 void OdeMultibody::set_state(Span<const double> q, Span<const double> qd) {
   if (world_failed_) build_world();
   ensure_ode_ready();

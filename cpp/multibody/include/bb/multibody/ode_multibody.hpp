@@ -59,6 +59,8 @@ class OdeMultibody {
   // Joint positions q (m or rad; hinge angles continuous across +-pi) and
   // rates qd.
   void get_state(Span<double> q, Span<double> qd) const;
+  // Moving joint k's rate qd, m/s or rad/s.
+  double joint_rate(std::size_t k) const;
   // Places every body by forward kinematics from q, qd (positions,
   // rotations, centre-of-mass velocities, angular velocities). Finite
   // values only (the caller checks). Rebuilds a world that failed.

@@ -1,0 +1,123 @@
+// Any mechanism as a plant block: a MultibodyModel on its ODE world
+// (OdeMultibody) inside the generic plant shell (ports, sensors,
+// disturbances, stops, state get/set).
+//
+// State (the order of the outputs, of get_state/set_state and of
+// linearizations): by default every moving joint's "<joint>.q" (m or rad)
+// in URDF order, then every "<joint>.qd" (m/s or rad/s), Drake's order; a
+// preset may name its own layout. Inputs: one per actuated joint, by
+// default "<joint>.effort" (N or N m, clamped to the URDF effort limit), or
+// a DC motor's voltage. Disturbances act at a link (its frame origin plus
+// an offset in its frame) or at a place the preset names.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <limits>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bb/multibody/multibody_model.hpp"
+#include "bb/multibody/ode_multibody.hpp"
+#include "bb/plant/plant_shell.hpp"
+
+namespace bb {
+
+// A DC motor driving a joint: input voltage V, torque km (V - km qd) / Rm
+// (back EMF from the joint rate), recomputed every physics sub-step.
+struct DcMotor {
+  double km = 0.0;  // torque constant = back-EMF constant, N m/A = V s/rad
+  double rm = 0.0;  // armature resistance, ohm
+  double voltage_limit = std::numeric_limits<double>::infinity();  // |V| clamp, V
+};
+
+// What drives one joint.
+struct ActuatorSpec {
+  std::string joint;  // a moving joint of the model
+  std::string name;   // input port; empty: "<joint>.effort" (a motor: "<joint>.voltage")
+  // |input| clamp; NaN: the URDF effort limit (a motor: its voltage_limit).
+  double limit = std::numeric_limits<double>::quiet_NaN();
+  std::optional<DcMotor> motor;
+};
+
+// One state value: joint `joint`'s position (rate = false) or rate.
+struct StateValue {
+  std::string joint;
+  bool rate = false;
+  std::string name;  // output port; empty: "<joint>.q" / "<joint>.qd"
+};
+
+// A place a preset names for disturbances: a point of a link.
+struct NamedPlace {
+  std::string name;
+  std::string link;
+  std::array<double, 3> point{0.0, 0.0, 0.0};  // in the link's frame, m
+};
+
+struct MultibodyPlantOptions {
+  // dt, substeps, sensors, seed, disturbances, stops, divergence_bound.
+  // `initial` is made from q0 and qd0 (anything set there is replaced).
+  PlantShellOptions shell;
+  // The actuated joints; empty: one effort input per joint named in the
+  // model's <transmission> elements.
+  std::vector<ActuatorSpec> actuators;
+  // Initial joint positions and rates by joint name; joints not named: 0.
+  std::map<std::string, double> q0, qd0;
+  std::array<double, 3> gravity{0.0, 0.0, -9.81};  // m/s^2, world frame
+  // The state layout; empty: every q in URDF order, then every qd. Given,
+  // it names each moving joint's q and qd exactly once.
+  std::vector<StateValue> layout;
+  std::vector<NamedPlace> places;
+  // The description text the model came from (for users: plant.urdf); may
+  // stay empty.
+  std::string description;
+};
+
+class MultibodyPlant : public PlantShell {
+ public:
+  MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts, std::string name = "plant");
+  ~MultibodyPlant() override;
+
+  void initialize(Context& ctx) override;
+  void get_state(Span<double> x) const override;
+  void set_state(Span<const double> x) override;
+  Place resolve_place(const std::string& at) const override;
+
+  const OdeMultibody& physics() const { return *world_; }
+  const MultibodyPlantOptions& options() const { return options_; }
+  // Moving joint names in URDF order; every link name.
+  std::vector<std::string> joint_names() const;
+  std::vector<std::string> link_names() const;
+  double energy() const { return world_->energy(); }
+  // The actuated joint of input i (physics joint index).
+  std::size_t actuated_joint(std::size_t i) const { return actuators_[i].joint; }
+
+ protected:
+  void advance(const double* u, const Load* loads, std::size_t load_count) override;
+
+ private:
+  struct Built;  // what the shell is constructed from (multibody_plant.cpp)
+  MultibodyPlant(Built built, std::string name);
+
+  struct Actuator {
+    std::size_t joint = 0;  // physics joint index
+    std::optional<DcMotor> motor;
+  };
+  struct Slot {  // where state value i is in (q, qd)
+    std::size_t joint = 0;
+    bool rate = false;
+  };
+
+  std::unique_ptr<OdeMultibody> world_;
+  MultibodyPlantOptions options_;
+  std::vector<Actuator> actuators_;
+  std::vector<Slot> slots_;
+  // Preallocated for advance() and get_state().
+  std::vector<double> efforts_;
+  mutable std::vector<double> q_, qd_;
+};
+
+}  // namespace bb

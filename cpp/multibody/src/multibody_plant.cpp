@@ -1,0 +1,193 @@
+#include "bb/multibody/multibody_plant.hpp"
+
+#include <cmath>
+#include <set>
+#include <string>
+#include <utility>
+
+#include "bb/errors.hpp"
+#include "bb/ode_runtime.hpp"
+
+namespace bb {
+
+namespace {
+
+std::string moving_joints(const OdeMultibody& w) {
+  std::string out;
+  for (std::size_t k = 0; k < w.joint_count(); ++k) out += (k ? ", " : "") + ("'" + w.joint(k).name + "'");
+  return out.empty() ? "none" : out;
+}
+
+bool is_prismatic(const JointSpec& j) { return j.type == JointType::Prismatic; }
+
+}  // namespace
+
+struct MultibodyPlant::Built {
+  std::unique_ptr<OdeMultibody> world;
+  MultibodyPlantOptions options;
+  std::vector<PlantSignal> signals;
+  std::vector<PlantInput> inputs;
+  std::vector<Actuator> actuators;
+  std::vector<Slot> slots;
+};
+
+namespace {
+
+// The joint named `name` among the moving joints: a UrdfError naming it and
+// listing the moving joints otherwise (`what`: "actuated joint", ...).
+std::size_t moving_joint(const OdeMultibody& w, const std::string& name, const std::string& what) {
+  if (const auto k = w.find_joint(name)) return *k;
+  const MultibodyModel& m = w.model();
+  for (const JointSpec& j : m.joints) {
+    if (j.name == name) {
+      throw UrdfError(m.source + ": " + what + " '" + name + "' is a fixed joint; the moving joints are " +
+                      moving_joints(w));
+    }
+  }
+  throw UrdfError(m.source + ": " + what + " '" + name + "' does not exist; the moving joints are " +
+                  moving_joints(w));
+}
+
+}  // namespace
+
+MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts, std::string name)
+    : MultibodyPlant(
+          [&]() {
+            Built b;
+            b.world = std::make_unique<OdeMultibody>(std::move(model), opts.gravity);
+            const OdeMultibody& w = *b.world;
+            const std::size_t n = w.joint_count();
+            // Actuators: as given, or the transmissions' joints.
+            std::vector<ActuatorSpec> specs = opts.actuators;
+            if (specs.empty()) {
+              for (const std::string& joint : w.model().transmissions) specs.push_back(ActuatorSpec{joint, "", NAN, {}});
+            }
+            std::set<std::size_t> driven;
+            for (const ActuatorSpec& spec : specs) {
+              const std::size_t k = moving_joint(w, spec.joint, "actuated joint");
+              if (!driven.insert(k).second) {
+                throw UrdfError(w.model().source + ": joint '" + spec.joint + "' is actuated twice");
+              }
+              const JointSpec& j = w.joint(k);
+              PlantInput in;
+              if (spec.motor) {
+                in.name = spec.name.empty() ? j.name + ".voltage" : spec.name;
+                in.unit = "V";
+                in.limit = std::isnan(spec.limit) ? spec.motor->voltage_limit : spec.limit;
+              } else {
+                in.name = spec.name.empty() ? j.name + ".effort" : spec.name;
+                in.unit = is_prismatic(j) ? "N" : "N m";
+                in.limit = std::isnan(spec.limit) ? j.effort : spec.limit;
+              }
+              b.inputs.push_back(in);
+              b.actuators.push_back(Actuator{k, spec.motor});
+            }
+            // State layout: as given (each q and qd once), or all q then all qd.
+            std::vector<StateValue> layout = opts.layout;
+            if (layout.empty()) {
+              for (int rate = 0; rate < 2; ++rate) {
+                for (std::size_t k = 0; k < n; ++k) layout.push_back(StateValue{w.joint(k).name, rate == 1, ""});
+              }
+            }
+            std::set<std::pair<std::size_t, bool>> seen;
+            for (const StateValue& v : layout) {
+              const std::size_t k = moving_joint(w, v.joint, "state layout joint");
+              if (!seen.insert({k, v.rate}).second) {
+                throw UrdfError(w.model().source + ": the state layout names joint '" + v.joint + "'s " +
+                                (v.rate ? "rate" : "position") + " twice");
+              }
+              const JointSpec& j = w.joint(k);
+              const std::string unit = is_prismatic(j) ? (v.rate ? "m/s" : "m") : (v.rate ? "rad/s" : "rad");
+              b.signals.push_back(PlantSignal{v.name.empty() ? j.name + (v.rate ? ".qd" : ".q") : v.name, unit});
+              b.slots.push_back(Slot{k, v.rate});
+            }
+            if (layout.size() != 2 * n) {
+              throw UrdfError(w.model().source + ": the state layout has " + std::to_string(layout.size()) +
+                              " values; it must name every moving joint's q and qd (" + std::to_string(2 * n) +
+                              ")");
+            }
+            // Initial state from q0 / qd0 by joint name.
+            std::vector<double> q(n, 0.0), qd(n, 0.0);
+            for (const auto& [joint, value] : opts.q0) q[moving_joint(w, joint, "q0 joint")] = value;
+            for (const auto& [joint, value] : opts.qd0) qd[moving_joint(w, joint, "qd0 joint")] = value;
+            opts.shell.initial.clear();
+            for (const Slot& s : b.slots) opts.shell.initial.push_back(s.rate ? qd[s.joint] : q[s.joint]);
+            b.options = std::move(opts);
+            return b;
+          }(),
+          std::move(name)) {}
+
+MultibodyPlant::MultibodyPlant(Built built, std::string name)
+    : PlantShell(std::move(built.signals), std::move(built.inputs), built.options.shell, std::move(name)),
+      world_(std::move(built.world)),
+      options_(std::move(built.options)),
+      actuators_(std::move(built.actuators)),
+      slots_(std::move(built.slots)),
+      efforts_(world_->joint_count(), 0.0),
+      q_(world_->joint_count(), 0.0),
+      qd_(world_->joint_count(), 0.0) {
+  for (const NamedPlace& p : options_.places) {
+    if (!world_->find_link(p.link)) {
+      throw UrdfError(world_->model().source + ": place '" + p.name + "' is on link '" + p.link +
+                      "', which does not exist");
+    }
+  }
+  check_disturbances();
+  set_state({options_.shell.initial.data(), options_.shell.initial.size()});
+}
+
+MultibodyPlant::~MultibodyPlant() = default;
+
+void MultibodyPlant::initialize(Context& ctx) {
+  ensure_ode_ready();  // this run may be on another thread than the constructor
+  PlantShell::initialize(ctx);
+}
+
+std::vector<std::string> MultibodyPlant::joint_names() const {
+  std::vector<std::string> out;
+  for (std::size_t k = 0; k < world_->joint_count(); ++k) out.push_back(world_->joint(k).name);
+  return out;
+}
+
+std::vector<std::string> MultibodyPlant::link_names() const {
+  std::vector<std::string> out;
+  for (const LinkSpec& l : world_->model().links) out.push_back(l.name);
+  return out;
+}
+
+void MultibodyPlant::get_state(Span<double> x) const {
+  world_->get_state({q_.data(), q_.size()}, {qd_.data(), qd_.size()});
+  for (std::size_t i = 0; i < slots_.size(); ++i) x[i] = slots_[i].rate ? qd_[slots_[i].joint] : q_[slots_[i].joint];
+}
+
+void MultibodyPlant::set_state(Span<const double> x) {
+  check_state(x);
+  for (std::size_t i = 0; i < slots_.size(); ++i) (slots_[i].rate ? qd_ : q_)[slots_[i].joint] = x[i];
+  world_->set_state({q_.data(), q_.size()}, {qd_.data(), qd_.size()});
+}
+
+Place MultibodyPlant::resolve_place(const std::string& at) const {
+  for (const NamedPlace& p : options_.places) {
+    if (p.name == at) return Place{*world_->find_link(p.link), p.point};
+  }
+  if (const auto link = world_->find_link(at)) return Place{*link, {0.0, 0.0, 0.0}};
+  std::string known;
+  for (const NamedPlace& p : options_.places) known += (known.empty() ? "'" : ", '") + p.name + "'";
+  for (const LinkSpec& l : world_->model().links) known += (known.empty() ? "'" : ", '") + l.name + "'";
+  throw ParameterError(owner(), "disturbance at", "'" + at + "' is neither a link nor a place of this plant (known: " +
+                                                      known + ")");
+}
+
+void MultibodyPlant::advance(const double* u, const Load* loads, std::size_t load_count) {
+  const double h = options_.shell.dt / options_.shell.substeps;
+  for (int s = 0; s < options_.shell.substeps; ++s) {
+    for (std::size_t i = 0; i < actuators_.size(); ++i) {
+      const Actuator& a = actuators_[i];
+      efforts_[a.joint] =
+          a.motor ? a.motor->km * (u[i] - a.motor->km * world_->joint_rate(a.joint)) / a.motor->rm : u[i];
+    }
+    world_->step(h, efforts_.data(), loads, load_count);
+  }
+}
+
+}  // namespace bb
