@@ -6,21 +6,76 @@
 #include <utility>
 
 #include "bb/errors.hpp"
+#include "bb/multibody/model_checks.hpp"
 #include "bb/ode_runtime.hpp"
 
 namespace bb {
 
 namespace {
 
-std::string moving_joints(const OdeMultibody& w) {
-  std::string out;
-  for (std::size_t k = 0; k < w.joint_count(); ++k) out += (k ? ", " : "") + ("'" + w.joint(k).name + "'");
-  return out.empty() ? "none" : out;
-}
-
 bool is_prismatic(const JointSpec& j) { return j.type == JointType::Prismatic; }
 
+// The moving joints of a model, in its order: the physics' joint indices.
+std::vector<const JointSpec*> moving_joints(const MultibodyModel& m) {
+  std::vector<const JointSpec*> out;
+  for (const JointSpec& j : m.joints) {
+    if (j.type != JointType::Fixed) out.push_back(&j);
+  }
+  return out;
+}
+
+// The index of the moving joint named `name`: a UrdfError naming it and
+// listing the moving joints otherwise (`what`: "actuated joint", ...).
+std::size_t moving_joint(const MultibodyModel& m, const std::string& name, const std::string& what) {
+  const std::vector<const JointSpec*> moving = moving_joints(m);
+  std::string list;
+  for (std::size_t k = 0; k < moving.size(); ++k) {
+    if (moving[k]->name == name) return k;
+    list += (k ? ", '" : "'") + moving[k]->name + "'";
+  }
+  if (list.empty()) list = "none";
+  for (const JointSpec& j : m.joints) {
+    if (j.name == name) {
+      throw UrdfError(m.source + ": " + what + " '" + name + "' is a fixed joint; the moving joints are " + list);
+    }
+  }
+  throw UrdfError(m.source + ": " + what + " '" + name + "' does not exist; the moving joints are " + list);
+}
+
+// The state layout as given, or every q then every qd.
+std::vector<StateValue> layout_of(const MultibodyModel& m, const std::vector<StateValue>& given) {
+  if (!given.empty()) return given;
+  std::vector<StateValue> layout;
+  for (int rate = 0; rate < 2; ++rate) {
+    for (const JointSpec* j : moving_joints(m)) layout.push_back(StateValue{j->name, rate == 1, ""});
+  }
+  return layout;
+}
+
 }  // namespace
+
+std::vector<PlantSignal> MultibodyPlant::state_signals_of(const MultibodyModel& m,
+                                                          const std::vector<StateValue>& layout) {
+  const std::vector<const JointSpec*> moving = moving_joints(m);
+  std::set<std::pair<std::size_t, bool>> seen;
+  std::vector<PlantSignal> signals;
+  for (const StateValue& v : layout_of(m, layout)) {
+    const std::size_t k = moving_joint(m, v.joint, "state layout joint");
+    if (!seen.insert({k, v.rate}).second) {
+      throw UrdfError(m.source + ": the state layout names joint '" + v.joint + "'s " +
+                      (v.rate ? "rate" : "position") + " twice");
+    }
+    const JointSpec& j = *moving[k];
+    const std::string unit = is_prismatic(j) ? (v.rate ? "m/s" : "m") : (v.rate ? "rad/s" : "rad");
+    signals.push_back(PlantSignal{v.name.empty() ? j.name + (v.rate ? ".qd" : ".q") : v.name, unit});
+  }
+  if (signals.size() != 2 * moving.size()) {
+    throw UrdfError(m.source + ": the state layout has " + std::to_string(signals.size()) +
+                    " values; it must name every moving joint's q and qd (" + std::to_string(2 * moving.size()) +
+                    ")");
+  }
+  return signals;
+}
 
 struct MultibodyPlant::Built {
   std::unique_ptr<OdeMultibody> world;
@@ -31,46 +86,35 @@ struct MultibodyPlant::Built {
   std::vector<Slot> slots;
 };
 
-namespace {
-
-// The joint named `name` among the moving joints: a UrdfError naming it and
-// listing the moving joints otherwise (`what`: "actuated joint", ...).
-std::size_t moving_joint(const OdeMultibody& w, const std::string& name, const std::string& what) {
-  if (const auto k = w.find_joint(name)) return *k;
-  const MultibodyModel& m = w.model();
-  for (const JointSpec& j : m.joints) {
-    if (j.name == name) {
-      throw UrdfError(m.source + ": " + what + " '" + name + "' is a fixed joint; the moving joints are " +
-                      moving_joints(w));
-    }
-  }
-  throw UrdfError(m.source + ": " + what + " '" + name + "' does not exist; the moving joints are " +
-                  moving_joints(w));
-}
-
-}  // namespace
-
 MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts, std::string name)
     : MultibodyPlant(
           [&]() {
+            validate_model(model);
             Built b;
-            b.world = std::make_unique<OdeMultibody>(std::move(model), opts.gravity);
-            const OdeMultibody& w = *b.world;
-            const std::size_t n = w.joint_count();
+            b.signals = state_signals_of(model, opts.layout);
+            for (const StateValue& v : layout_of(model, opts.layout)) {
+              b.slots.push_back(Slot{moving_joint(model, v.joint, "state layout joint"), v.rate});
+            }
             // Actuators: as given, or the transmissions' joints.
             std::vector<ActuatorSpec> specs = opts.actuators;
             if (specs.empty()) {
-              for (const std::string& joint : w.model().transmissions) specs.push_back(ActuatorSpec{joint, "", NAN, {}});
+              for (const std::string& joint : model.transmissions) specs.push_back(ActuatorSpec{joint, "", NAN, {}});
             }
+            const std::vector<const JointSpec*> moving = moving_joints(model);
             std::set<std::size_t> driven;
             for (const ActuatorSpec& spec : specs) {
-              const std::size_t k = moving_joint(w, spec.joint, "actuated joint");
+              const std::size_t k = moving_joint(model, spec.joint, "actuated joint");
               if (!driven.insert(k).second) {
-                throw UrdfError(w.model().source + ": joint '" + spec.joint + "' is actuated twice");
+                throw UrdfError(model.source + ": joint '" + spec.joint + "' is actuated twice");
               }
-              const JointSpec& j = w.joint(k);
+              const JointSpec& j = *moving[k];
               PlantInput in;
               if (spec.motor) {
+                if (!(spec.motor->km > 0.0) || !(spec.motor->rm > 0.0) || !std::isfinite(spec.motor->km) ||
+                    !std::isfinite(spec.motor->rm)) {
+                  throw ParameterError("motor of joint '" + j.name + "'", "km, rm",
+                                       "both must be finite and > 0 (torque = km (V - km qd) / rm)");
+                }
                 in.name = spec.name.empty() ? j.name + ".voltage" : spec.name;
                 in.unit = "V";
                 in.limit = std::isnan(spec.limit) ? spec.motor->voltage_limit : spec.limit;
@@ -82,36 +126,13 @@ MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts,
               b.inputs.push_back(in);
               b.actuators.push_back(Actuator{k, spec.motor});
             }
-            // State layout: as given (each q and qd once), or all q then all qd.
-            std::vector<StateValue> layout = opts.layout;
-            if (layout.empty()) {
-              for (int rate = 0; rate < 2; ++rate) {
-                for (std::size_t k = 0; k < n; ++k) layout.push_back(StateValue{w.joint(k).name, rate == 1, ""});
-              }
-            }
-            std::set<std::pair<std::size_t, bool>> seen;
-            for (const StateValue& v : layout) {
-              const std::size_t k = moving_joint(w, v.joint, "state layout joint");
-              if (!seen.insert({k, v.rate}).second) {
-                throw UrdfError(w.model().source + ": the state layout names joint '" + v.joint + "'s " +
-                                (v.rate ? "rate" : "position") + " twice");
-              }
-              const JointSpec& j = w.joint(k);
-              const std::string unit = is_prismatic(j) ? (v.rate ? "m/s" : "m") : (v.rate ? "rad/s" : "rad");
-              b.signals.push_back(PlantSignal{v.name.empty() ? j.name + (v.rate ? ".qd" : ".q") : v.name, unit});
-              b.slots.push_back(Slot{k, v.rate});
-            }
-            if (layout.size() != 2 * n) {
-              throw UrdfError(w.model().source + ": the state layout has " + std::to_string(layout.size()) +
-                              " values; it must name every moving joint's q and qd (" + std::to_string(2 * n) +
-                              ")");
-            }
             // Initial state from q0 / qd0 by joint name.
-            std::vector<double> q(n, 0.0), qd(n, 0.0);
-            for (const auto& [joint, value] : opts.q0) q[moving_joint(w, joint, "q0 joint")] = value;
-            for (const auto& [joint, value] : opts.qd0) qd[moving_joint(w, joint, "qd0 joint")] = value;
+            std::vector<double> q(moving.size(), 0.0), qd(moving.size(), 0.0);
+            for (const auto& [joint, value] : opts.q0) q[moving_joint(model, joint, "q0 joint")] = value;
+            for (const auto& [joint, value] : opts.qd0) qd[moving_joint(model, joint, "qd0 joint")] = value;
             opts.shell.initial.clear();
             for (const Slot& s : b.slots) opts.shell.initial.push_back(s.rate ? qd[s.joint] : q[s.joint]);
+            b.world = std::make_unique<OdeMultibody>(std::move(model), opts.gravity);
             b.options = std::move(opts);
             return b;
           }(),

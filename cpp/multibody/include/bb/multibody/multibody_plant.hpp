@@ -92,6 +92,9 @@ class MultibodyPlant : public PlantShell {
   std::vector<std::string> joint_names() const;
   std::vector<std::string> link_names() const;
   double energy() const { return world_->energy(); }
+  // The state signals a plant of `model` with state `layout` (empty: the
+  // default) has, before building one: what sensors and stops are keyed by.
+  static std::vector<PlantSignal> state_signals_of(const MultibodyModel& model, const std::vector<StateValue>& layout);
   // The actuated joint of input i (physics joint index).
   std::size_t actuated_joint(std::size_t i) const { return actuators_[i].joint; }
 
