@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 import blockbridge as bb
 
@@ -31,3 +35,102 @@ def test_a_port_name_with_a_dot_logs_by_block_dot_port() -> None:
     sim.connect(src.output("arm.q"), sink.input("arm.q"))
     result = sim.run(0.3, log=["src.arm.q"])  # split on the first dot: block 'src', port 'arm.q'
     np.testing.assert_array_equal(result["src.arm.q"], [0, 1, 2, 3])
+
+
+DATA = Path(__file__).resolve().parent.parent / "data" / "urdf"
+
+
+class _PD(bb.Block):
+    """torque = kp (ref - q) - kd qd on the pendulum's swing joint."""
+
+    def __init__(self, kp: float, kd: float, ref: float) -> None:
+        super().__init__(
+            inputs={"swing.q": 1, "swing.qd": 1},
+            outputs={"swing.effort": 1},
+            name="pd",
+            direct_feedthrough=True,
+        )
+        self.kp, self.kd, self.ref = kp, kd, ref
+
+    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+        y["swing.effort"][0] = self.kp * (self.ref - u["swing.q"][0]) - self.kd * u["swing.qd"][0]
+
+
+def test_a_pendulum_held_by_a_python_pd_block_settles_where_the_torques_balance() -> None:
+    # pendulum.urdf: 0.5 kg, 0.4 m below the pivot; its <transmission> actuates "swing".
+    plant = bb.UrdfPlant(DATA / "pendulum.urdf", dt=1e-3)
+    assert plant.input_names == ("swing.effort",)
+    assert plant.state_names == ("swing.q", "swing.qd")
+    sim = bb.Simulation(plant, dt=1e-3)
+    pd = sim.add(_PD(kp=5.0, kd=0.5, ref=0.8))
+    sim.connect(plant.output("swing.q"), pd.input("swing.q"))
+    sim.connect(plant.output("swing.qd"), pd.input("swing.qd"))
+    sim.connect(pd.output("swing.effort"), plant.input("swing.effort"))
+    result = sim.run(6.0, log=["plant.swing.q", "plant.swing.effort_applied"])
+    # At rest: kp (ref - q) = m g d sin q.
+    expected = brentq(lambda q: 5.0 * (0.8 - q) - 0.5 * 9.81 * 0.4 * np.sin(q), 0.0, 0.8)
+    assert abs(result["plant.swing.q"][-1] - expected) < 1e-4
+    assert abs(result["plant.swing.effort_applied"][-1] - 5.0 * (0.8 - expected)) < 1e-3
+
+
+def test_the_urdf_is_a_path_a_pathlike_or_the_text_and_the_plant_says_what_it_has() -> None:
+    text = (DATA / "chain.urdf").read_text()
+    for urdf in (str(DATA / "chain.urdf"), DATA / "chain.urdf", text):
+        plant = bb.UrdfPlant(urdf, actuated=["shoulder"], q0={"shoulder": 0.1}, qd0={"elbow": -0.5})
+        assert plant.joints == ("x", "shoulder", "elbow")
+        assert plant.links == ("rail", "cart", "arm", "forearm", "tool")
+        assert plant.urdf == text
+        assert plant.input_names == ("shoulder.effort",)
+        assert plant.state_names == ("x.q", "shoulder.q", "elbow.q", "x.qd", "shoulder.qd", "elbow.qd")
+        x = plant.state()
+        assert x[1] == pytest.approx(0.1, abs=1e-12) and x[5] == pytest.approx(-0.5, abs=1e-9)
+
+
+def test_loader_errors_surface_as_urdf_errors_with_their_message() -> None:
+    with pytest.raises(bb.UrdfError, match=r"/nonexistent\.urdf: cannot open the URDF file"):
+        bb.UrdfPlant("/nonexistent.urdf")
+    with pytest.raises(bb.UrdfError, match=r"malformed\.urdf: malformed XML at line \d+"):
+        bb.UrdfPlant(DATA / "malformed.urdf")
+    with pytest.raises(
+        bb.UrdfError, match=r"actuated joint 'knee' does not exist; the moving joints are 'x', "
+    ):
+        bb.UrdfPlant(DATA / "chain.urdf", actuated=["knee"])
+    bad_mass = (DATA / "pendulum.urdf").read_text().replace('<mass value="0.5"/>', '<mass value="-1"/>')
+    with pytest.raises(bb.UrdfError, match=r"<URDF text>: link 'bob': mass -1 kg"):
+        bb.UrdfPlant(bad_mass)
+    assert issubclass(bb.UrdfError, ValueError)
+
+
+def _double_pendulum(t_end: float, q0: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Its Lagrangian equations in absolute angles p1 = q1, p2 = q1 + q2 (about +y, 0 hanging down)."""
+    m1, c1, l1, i1 = 0.4, 0.15, 0.3, 0.003  # double_pendulum.urdf
+    m2, c2, i2 = 0.3, 0.12, 0.002
+    g = 9.81
+    a, b, d = i1 + m1 * c1**2 + m2 * l1**2, m2 * l1 * c2, i2 + m2 * c2**2
+
+    def f(_t: float, s: np.ndarray) -> list[float]:
+        p1, p2, w1, w2 = s
+        mass = np.array([[a, b * np.cos(p1 - p2)], [b * np.cos(p1 - p2), d]])
+        rhs = np.array(
+            [
+                -b * np.sin(p1 - p2) * w2**2 - (m1 * c1 + m2 * l1) * g * np.sin(p1),
+                b * np.sin(p1 - p2) * w1**2 - m2 * c2 * g * np.sin(p2),
+            ]
+        )
+        return [w1, w2, *np.linalg.solve(mass, rhs)]
+
+    t = np.arange(0.0, t_end + 1e-9, 1e-3)
+    sol = solve_ivp(
+        f, (0.0, t_end), [q0[0], q0[0] + q0[1], 0.0, 0.0], t_eval=t, rtol=1e-11, atol=1e-12, method="DOP853"
+    )
+    return sol.y[0], sol.y[1] - sol.y[0]
+
+
+def test_double_pendulum_free_response_follows_its_lagrangian_equations() -> None:
+    plant = bb.UrdfPlant(
+        DATA / "double_pendulum.urdf", actuated=[], dt=1e-3, substeps=10, q0={"shoulder": 0.5, "elbow": -0.4}
+    )
+    result = bb.Simulation(plant, dt=1e-3).run(2.0, log=["plant.shoulder.q", "plant.elbow.q"])
+    q1, q2 = _double_pendulum(2.0, (0.5, -0.4))
+    assert np.abs(result["plant.shoulder.q"] - q1).max() < 1e-3
+    assert np.abs(result["plant.elbow.q"] - q2).max() < 1e-3

@@ -96,8 +96,10 @@ MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts,
               b.slots.push_back(Slot{moving_joint(model, v.joint, "state layout joint"), v.rate});
             }
             // Actuators: as given, or the transmissions' joints.
-            std::vector<ActuatorSpec> specs = opts.actuators;
-            if (specs.empty()) {
+            std::vector<ActuatorSpec> specs;
+            if (opts.actuators) {
+              specs = *opts.actuators;
+            } else {
               for (const std::string& joint : model.transmissions) specs.push_back(ActuatorSpec{joint, "", NAN, {}});
             }
             const std::vector<const JointSpec*> moving = moving_joints(model);

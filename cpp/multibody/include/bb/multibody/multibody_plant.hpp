@@ -61,9 +61,9 @@ struct MultibodyPlantOptions {
   // dt, substeps, sensors, seed, disturbances, stops, divergence_bound.
   // `initial` is made from q0 and qd0 (anything set there is replaced).
   PlantShellOptions shell;
-  // The actuated joints; empty: one effort input per joint named in the
-  // model's <transmission> elements.
-  std::vector<ActuatorSpec> actuators;
+  // The actuated joints (an empty list: none); not given: one effort input
+  // per joint named in the model's <transmission> elements.
+  std::optional<std::vector<ActuatorSpec>> actuators;
   // Initial joint positions and rates by joint name; joints not named: 0.
   std::map<std::string, double> q0, qd0;
   std::array<double, 3> gravity{0.0, 0.0, -9.81};  // m/s^2, world frame
