@@ -13,7 +13,7 @@
 #include "bb/multibody/model_checks.hpp"
 #include "bb/physics_engine_error.hpp"
 #include "body_layout.hpp"
-#include "ode_runtime.hpp"
+#include "bb/ode_runtime.hpp"
 #include "rigid_math.hpp"
 
 namespace bb {
