@@ -10,6 +10,7 @@ namespace bbpy {
 namespace {
 PyObject* g_diagram_error = nullptr;
 PyObject* g_parameter_error = nullptr;
+PyObject* g_urdf_error = nullptr;
 PyObject* g_block_error = nullptr;
 PyObject* g_non_finite_error = nullptr;
 PyObject* g_simulation_error = nullptr;
@@ -66,6 +67,9 @@ void bind_errors(py::module_& m) {
   g_parameter_error = new_exception(m, "ParameterError", PyExc_ValueError,
                                     "A parameter is out of range; the message names it, its value and "
                                     "what was expected.");
+  g_urdf_error = new_exception(m, "UrdfError", PyExc_ValueError,
+                               "A mechanism description (URDF) that cannot be simulated; the message names "
+                               "the file, the link or joint, and why.");
   g_block_error = new_exception(m, "BlockError", PyExc_RuntimeError,
                                 "A C++ block failed during a run; .block, .callback and .time say where.");
   g_non_finite_error = new_exception(m, "NonFiniteSignalError", g_block_error,
@@ -91,6 +95,8 @@ void bind_errors(py::module_& m) {
       }
     } catch (const bb::DiagramError& e) {
       PyErr_SetString(g_diagram_error, e.what());
+    } catch (const bb::UrdfError& e) {
+      PyErr_SetString(g_urdf_error, e.what());
     } catch (const bb::ParameterError& e) {
       PyErr_SetString(g_parameter_error, e.what());
     } catch (const SimulationBusy& e) {

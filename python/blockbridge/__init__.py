@@ -29,6 +29,8 @@ from ._core import (
     Sensor,
     SimulationBusyError,
     SimulationError,
+    UrdfError,
+    UrdfPlant,
     linearize_numerically,
 )
 from .block import Block
@@ -65,6 +67,8 @@ __all__ = [
     "Simulation",
     "SimulationBusyError",
     "SimulationError",
+    "UrdfError",
+    "UrdfPlant",
     "__version__",
     "blocks",
     "compare",

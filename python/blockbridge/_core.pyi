@@ -1,5 +1,6 @@
 """Type stubs for blockbridge._core, the pybind11 extension."""
 
+import os
 from collections.abc import Mapping, Sequence
 from typing import Any, TypedDict
 
@@ -9,6 +10,7 @@ from typing_extensions import Unpack
 
 class DiagramError(ValueError): ...
 class ParameterError(ValueError): ...
+class UrdfError(ValueError): ...
 
 class BlockError(RuntimeError):
     block: str
@@ -179,6 +181,34 @@ class Plant(NativeBlock):
     def state(self) -> tuple[float, ...]: ...
     def set_state(self, state: Sequence[float]) -> None: ...
     def step(self, u: float | Sequence[float]) -> None: ...
+
+class UrdfPlant(Plant):
+    """Any mechanism from a URDF (a path or the XML text), on ODE."""
+
+    def __init__(
+        self,
+        urdf: str | os.PathLike[str],
+        actuated: Sequence[str] | None = None,
+        dt: float = 1e-3,
+        substeps: int = 1,
+        q0: Mapping[str, float] | None = None,
+        qd0: Mapping[str, float] | None = None,
+        *,
+        gravity: float | Sequence[float] = 9.81,
+        sensors: Mapping[str, Sensor] | None = None,
+        seed: int = 0,
+        disturbances: Sequence[Disturbance] | None = None,
+        stops: Mapping[str, float | tuple[float, float]] | None = None,
+        effort_limits: Mapping[str, float] | None = None,
+        name: str = "plant",
+    ) -> None: ...
+    @property
+    def joints(self) -> tuple[str, ...]: ...
+    @property
+    def links(self) -> tuple[str, ...]: ...
+    @property
+    def urdf(self) -> str: ...
+    def energy(self) -> float: ...
 
 class CartPoleBase(Plant):
     """What every cart-pole plant shares (parameters, force limit, ports)."""

@@ -88,7 +88,7 @@ TEST(MultibodyPlant, InitialStateByJointNameAndUnknownNamesAreErrors) {
   EXPECT_NEAR(x[1], 0.3, 1e-12);
   EXPECT_NEAR(x[5], 2.0, 1e-9);
   o.q0 = {{"knee", 1.0}};
-  EXPECT_HAS(error_of(chain(), o), "q0 joint 'knee' does not exist");
+  EXPECT_HAS(error_of(chain(), o), "q0: joint 'knee' does not exist");
 }
 
 TEST(MultibodyPlant, APresetLayoutNamesAndOrdersTheState) {

@@ -134,3 +134,25 @@ def test_double_pendulum_free_response_follows_its_lagrangian_equations() -> Non
     q1, q2 = _double_pendulum(2.0, (0.5, -0.4))
     assert np.abs(result["plant.shoulder.q"] - q1).max() < 1e-3
     assert np.abs(result["plant.elbow.q"] - q2).max() < 1e-3
+
+
+def test_sensors_stops_and_a_tap_at_a_link_point_by_output_and_link_name() -> None:
+    # A tap of 0.01 N s along +x at the bob's centre (0.4 m below the pivot, the
+    # bob frame's -y): the swing rate jumps by J d / I_pivot (pendulum.urdf).
+    tap = bb.Disturbance("impulse", 0.1, 0.01, at="bob", offset=(0.0, -0.4, 0.0))
+    plant = bb.UrdfPlant(
+        DATA / "pendulum.urdf",
+        actuated=[],
+        gravity=0.0,
+        disturbances=[tap],
+        sensors={"swing.q": bb.Sensor(quantum=0.01)},
+        stops={"swing.q": (-1.0, 0.05)},
+    )
+    result = bb.Simulation(plant, dt=1e-3).run(2.0, log=["plant.swing.q", "plant.swing.qd"])
+    rate = 0.01 * 0.4 / (0.004 + 0.5 * 0.4**2)
+    assert result["plant.swing.qd"][-1] == pytest.approx(rate, rel=1e-6)
+    assert np.allclose(result["plant.swing.q"] / 0.01, np.round(result["plant.swing.q"] / 0.01))
+    # It stops once the true angle passes 0.05 rad, about 0.1 + 0.05 / rate s in.
+    assert not result.completed
+    assert "swing.q" in result.reason and "0.05" in result.reason
+    assert result.t[-1] == pytest.approx(0.1 + 0.05 / rate, abs=2e-3)

@@ -60,7 +60,7 @@ std::vector<PlantSignal> MultibodyPlant::state_signals_of(const MultibodyModel& 
   std::set<std::pair<std::size_t, bool>> seen;
   std::vector<PlantSignal> signals;
   for (const StateValue& v : layout_of(m, layout)) {
-    const std::size_t k = moving_joint(m, v.joint, "state layout joint");
+    const std::size_t k = moving_joint(m, v.joint, "state layout: joint");
     if (!seen.insert({k, v.rate}).second) {
       throw UrdfError(m.source + ": the state layout names joint '" + v.joint + "'s " +
                       (v.rate ? "rate" : "position") + " twice");
@@ -93,7 +93,7 @@ MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts,
             Built b;
             b.signals = state_signals_of(model, opts.layout);
             for (const StateValue& v : layout_of(model, opts.layout)) {
-              b.slots.push_back(Slot{moving_joint(model, v.joint, "state layout joint"), v.rate});
+              b.slots.push_back(Slot{moving_joint(model, v.joint, "state layout: joint"), v.rate});
             }
             // Actuators: as given, or the transmissions' joints.
             std::vector<ActuatorSpec> specs;
@@ -130,8 +130,8 @@ MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts,
             }
             // Initial state from q0 / qd0 by joint name.
             std::vector<double> q(moving.size(), 0.0), qd(moving.size(), 0.0);
-            for (const auto& [joint, value] : opts.q0) q[moving_joint(model, joint, "q0 joint")] = value;
-            for (const auto& [joint, value] : opts.qd0) qd[moving_joint(model, joint, "qd0 joint")] = value;
+            for (const auto& [joint, value] : opts.q0) q[moving_joint(model, joint, "q0: joint")] = value;
+            for (const auto& [joint, value] : opts.qd0) qd[moving_joint(model, joint, "qd0: joint")] = value;
             opts.shell.initial.clear();
             for (const Slot& s : b.slots) opts.shell.initial.push_back(s.rate ? qd[s.joint] : q[s.joint]);
             b.world = std::make_unique<OdeMultibody>(std::move(model), opts.gravity);

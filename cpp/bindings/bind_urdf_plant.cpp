@@ -1,0 +1,217 @@
+// Bindings of the generic multibody plant: bb.UrdfPlant (any mechanism
+// from a URDF file or text) on the bb.Plant base.
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "arg_convert.hpp"
+#include "bb/errors.hpp"
+#include "bb/multibody/multibody_plant.hpp"
+#include "bb/multibody/urdf_loader.hpp"
+#include "bind_engine.hpp"
+#include "bind_plant.hpp"
+#include "loose_arg.hpp"
+
+namespace bbpy {
+
+namespace py = pybind11;
+
+namespace {
+
+constexpr const char* kOwner = "UrdfPlant";
+
+// What the keywords should be, as help() shows them.
+struct AsUrdf {
+  static constexpr auto name = py::detail::const_name("str | os.PathLike[str]");
+};
+struct AsJointNames {
+  static constexpr auto name = py::detail::const_name("list[str] | None");
+};
+struct AsJointValues {
+  static constexpr auto name = py::detail::const_name("dict[str, float] | None");
+};
+struct AsGravity {
+  static constexpr auto name = py::detail::const_name("float | Sequence[float]");
+};
+struct AsStops {
+  static constexpr auto name = py::detail::const_name("dict[str, float | tuple[float, float]] | None");
+};
+constexpr long long kMaxSubsteps = 1000000;
+
+// A path (str or os.PathLike) or URDF XML text, as load_urdf takes it.
+std::string urdf_argument(const py::object& value) {
+  if (PyUnicode_Check(value.ptr()) != 0) return value.cast<std::string>();
+  if (py::hasattr(value, "__fspath__")) return py::module_::import("os").attr("fspath")(value).cast<std::string>();
+  reject(kOwner, "urdf", value, "a path (str or os.PathLike) or URDF XML text");
+}
+
+// The URDF text itself, for plant.urdf.
+std::string urdf_text(const std::string& path_or_xml) {
+  if (path_or_xml.find_first_not_of(" \t\r\n") != std::string::npos &&
+      path_or_xml[path_or_xml.find_first_not_of(" \t\r\n")] == '<') {
+    return path_or_xml;
+  }
+  std::ifstream in(path_or_xml, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::map<std::string, double> joint_values(const std::string& key, const py::handle& value) {
+  std::map<std::string, double> out;
+  if (value.is_none()) return out;
+  if (!py::hasattr(value, "items") || PyUnicode_Check(value.ptr()) != 0) {
+    reject(kOwner, key, value, "a dict of joint name -> number");
+  }
+  for (const py::handle pair : value.attr("items")()) {
+    const py::tuple kv = py::reinterpret_borrow<py::tuple>(pair);
+    const std::string joint = to_str(kOwner, key + " key", kv[0]);
+    out[joint] = to_number(kOwner, key + "['" + joint + "']", kv[1]);
+  }
+  return out;
+}
+
+std::array<double, 3> gravity_from(const py::handle& value) {
+  if (PyFloat_Check(value.ptr()) != 0 || PyLong_Check(value.ptr()) != 0) {
+    return {0.0, 0.0, -to_number(kOwner, "gravity", value)};
+  }
+  const std::vector<double> v = to_numbers(kOwner, "gravity", value);
+  if (v.size() != 3) {
+    throw bb::ParameterError(kOwner, "gravity",
+                             "a number g (gravity -g along z, m/s^2) or a 3-vector (m/s^2, world frame); got " +
+                                 std::to_string(v.size()) + " values");
+  }
+  return {v[0], v[1], v[2]};
+}
+
+// stops: output name -> bound (|value| <= bound) or (lower, upper).
+std::vector<bb::StopBound> stops_from(const py::handle& value, const std::vector<std::string>& outputs) {
+  std::vector<bb::StopBound> out;
+  if (value.is_none()) return out;
+  if (!py::hasattr(value, "items") || PyUnicode_Check(value.ptr()) != 0) {
+    reject(kOwner, "stops", value, "a dict of output name -> bound or (lower, upper)");
+  }
+  for (const py::handle pair : value.attr("items")()) {
+    const py::tuple kv = py::reinterpret_borrow<py::tuple>(pair);
+    const std::string name = to_str(kOwner, "stops key", kv[0]);
+    std::size_t i = 0;
+    while (i < outputs.size() && outputs[i] != name) ++i;
+    if (i == outputs.size()) {
+      std::string known;
+      for (const std::string& o : outputs) known += (known.empty() ? "" : ", ") + o;
+      throw bb::ParameterError(kOwner, "stops", "'" + name + "' is not an output (outputs: " + known + ")");
+    }
+    bb::StopBound stop;
+    stop.signal = i;
+    const std::string key = "stops['" + name + "']";
+    if (PyFloat_Check(kv[1].ptr()) != 0 || PyLong_Check(kv[1].ptr()) != 0) {
+      const double bound = to_number(kOwner, key, kv[1]);
+      stop.lower = -bound;
+      stop.upper = bound;
+    } else {
+      const std::vector<double> range = to_numbers(kOwner, key, kv[1]);
+      if (range.size() != 2) throw bb::ParameterError(kOwner, key, "a bound or a (lower, upper) pair");
+      stop.lower = range[0];
+      stop.upper = range[1];
+    }
+    out.push_back(stop);
+  }
+  return out;
+}
+
+py::tuple strings(const std::vector<std::string>& v) {
+  py::tuple t(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) t[i] = v[i];
+  return t;
+}
+
+}  // namespace
+
+void bind_urdf_plant(py::module_& m) {
+  py::class_<bb::MultibodyPlant, bb::PlantShell, std::shared_ptr<bb::MultibodyPlant>>(
+      m, "UrdfPlant",
+      "Any mechanism from a URDF, simulated on ODE.\n\n"
+      "Ports: outputs '<joint>.q' (m or rad) for every moving joint in URDF order, then '<joint>.qd' (m/s or "
+      "rad/s) (the state order, Drake's); inputs '<joint>.effort' (N or N m, clamped to the URDF effort limit) "
+      "for each actuated joint, with probes '<joint>.effort_applied'. Links joined by fixed joints are lumped "
+      "into one body; the root link is welded to the world.")
+      .def(py::init([](Loose<AsUrdf> urdf_arg, Loose<AsJointNames> actuated_arg, Loose<AsFloat> dt,
+                       Loose<AsInt> substeps, Loose<AsJointValues> q0, Loose<AsJointValues> qd0,
+                       Loose<AsGravity> gravity, Loose<AsSensors> sensors, Loose<AsInt> seed,
+                       Loose<AsDisturbances> disturbances, Loose<AsStops> stops_arg,
+                       Loose<AsJointValues> effort_limits, Loose<AsStr> name) {
+             const py::object& actuated = actuated_arg.object;
+             const py::object& stops = stops_arg.object;
+             const std::string source = urdf_argument(urdf_arg.object);
+             bb::MultibodyModel model = bb::load_urdf(source);
+             bb::MultibodyPlantOptions o;
+             o.description = urdf_text(source);
+             o.shell.dt = to_number(kOwner, "dt", dt.object);
+             o.shell.substeps = static_cast<int>(to_whole(kOwner, "substeps", substeps.object, 1, kMaxSubsteps));
+             o.shell.seed = to_uint64(kOwner, "seed", seed.object);
+             o.shell.disturbances = disturbances_from(kOwner, disturbances.object);
+             o.q0 = joint_values("q0", q0.object);
+             o.qd0 = joint_values("qd0", qd0.object);
+             o.gravity = gravity_from(gravity.object);
+             const std::map<std::string, double> limits = joint_values("effort_limits", effort_limits.object);
+             std::vector<bb::ActuatorSpec> actuators;
+             if (!actuated.is_none()) {
+               if (PyUnicode_Check(actuated.ptr()) != 0 || !py::isinstance<py::sequence>(actuated)) {
+                 reject(kOwner, "actuated", actuated, "a list of joint names (None: the <transmission> joints)");
+               }
+               for (const py::handle j : actuated) actuators.push_back({to_str(kOwner, "actuated", j), "", NAN, {}});
+             } else {
+               for (const std::string& j : model.transmissions) actuators.push_back({j, "", NAN, {}});
+             }
+             for (const auto& [joint, limit] : limits) {
+               bool found = false;
+               for (bb::ActuatorSpec& a : actuators) {
+                 if (a.joint == joint) {
+                   a.limit = limit;
+                   found = true;
+                 }
+               }
+               if (!found) {
+                 throw bb::ParameterError(kOwner, "effort_limits", "'" + joint + "' is not an actuated joint");
+               }
+             }
+             o.actuators = std::move(actuators);
+             // Sensors and stops are keyed by output name.
+             std::vector<std::string> outputs;
+             for (const bb::PlantSignal& s : bb::MultibodyPlant::state_signals_of(model, o.layout)) {
+               outputs.push_back(s.name);
+             }
+             o.shell.sensors = sensors_from(kOwner, sensors.object, outputs);
+             o.shell.stops = stops_from(stops, outputs);
+             return std::make_shared<bb::MultibodyPlant>(std::move(model), std::move(o),
+                                                         to_str(kOwner, "name", name.object));
+           }),
+           py::arg("urdf"), py::arg("actuated") = py::none(), py::arg("dt") = bb::PlantShellOptions{}.dt,
+           py::arg("substeps") = bb::PlantShellOptions{}.substeps, py::arg("q0") = py::none(),
+           py::arg("qd0") = py::none(), py::kw_only(), py::arg("gravity") = 9.81, py::arg("sensors") = py::none(),
+           py::arg("seed") = bb::PlantShellOptions{}.seed, py::arg("disturbances") = py::none(),
+           py::arg("stops") = py::none(), py::arg("effort_limits") = py::none(), py::arg("name") = "plant",
+           "urdf: a path (str or os.PathLike) or the URDF XML text itself. actuated: joint names driven by an "
+           "effort input (None: the joints of the URDF's <transmission> elements). dt: plant period, s; "
+           "substeps: ODE steps per period. q0, qd0: initial joint positions / rates by joint name (others 0). "
+           "gravity: g (m/s^2, along -z) or a 3-vector. sensors: output name -> bb.Sensor. seed: sensor-noise "
+           "seed. disturbances: bb.Disturbance at a link name (offset in the link's frame). stops: output name "
+           "-> bound or (lower, upper): the run stops once the true value leaves it. effort_limits: joint name -> "
+           "|effort| clamp overriding the URDF's. A URDF that cannot be simulated is a bb.UrdfError naming the "
+           "file, the link or joint and why.")
+      .def_property_readonly("joints", [](const bb::MultibodyPlant& p) { return strings(p.joint_names()); },
+                             "The moving joints, in URDF order.")
+      .def_property_readonly("links", [](const bb::MultibodyPlant& p) { return strings(p.link_names()); },
+                             "Every link, in URDF order.")
+      .def_property_readonly("urdf", [](const bb::MultibodyPlant& p) { return p.options().description; },
+                             "The URDF text the plant was built from.")
+      .def("energy", &bb::MultibodyPlant::energy,
+           "Kinetic + potential energy of the moving bodies, J (potential zero at the world origin).");
+}
+
+}  // namespace bbpy
