@@ -260,8 +260,9 @@ TEST(OdeMultibody, AWorldThatFailedIsNeverSteppedAgainAndSetStateRebuildsIt) {
     overflow(*failing);
     FAIL() << "ODE took 1e300 N";
   } catch (const bb::PhysicsEngineError& e) {
-    EXPECT_NE(std::string(e.what()).find("multibody 'chain': ODE internal error"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("ODE internal error", 0), 0u) << e.what();
   }
+  EXPECT_TRUE(failing->failed());
   try {
     run(*failing, 1e-3, 1, {0.0, 0.0, 0.0});
     FAIL() << "a failed world stepped again";
@@ -270,6 +271,7 @@ TEST(OdeMultibody, AWorldThatFailedIsNeverSteppedAgainAndSetStateRebuildsIt) {
   }
   for (bb::OdeMultibody* w : {failing.get(), &fresh}) {
     set(*w, {0.1, 0.2, 0.3}, {0.0, 0.0, 0.0});
+    EXPECT_FALSE(w->failed());
     run(*w, 1e-3, 100, {0.1, 0.0, 0.0});
   }
   EXPECT_EQ(state_of(*failing).q, state_of(fresh).q);

@@ -1,6 +1,7 @@
 #include "bb/multibody/multibody_plant.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <set>
 #include <string>
 #include <utility>
@@ -8,6 +9,7 @@
 #include "bb/errors.hpp"
 #include "bb/multibody/model_checks.hpp"
 #include "bb/ode_runtime.hpp"
+#include "bb/physics_engine_error.hpp"
 
 namespace bb {
 
@@ -202,14 +204,25 @@ Place MultibodyPlant::resolve_place(const std::string& at) const {
 }
 
 void MultibodyPlant::advance(const double* u, const Load* loads, std::size_t load_count) {
+  if (world_->failed()) {
+    throw PhysicsEngineError("plant '" + name() +
+                             "': its ODE world failed in an earlier step; set_state() or a new run rebuilds it");
+  }
   const double h = options_.shell.dt / options_.shell.substeps;
-  for (int s = 0; s < options_.shell.substeps; ++s) {
-    for (std::size_t i = 0; i < actuators_.size(); ++i) {
-      const Actuator& a = actuators_[i];
-      efforts_[a.joint] =
-          a.motor ? a.motor->km * (u[i] - a.motor->km * world_->joint_rate(a.joint)) / a.motor->rm : u[i];
+  try {
+    for (int s = 0; s < options_.shell.substeps; ++s) {
+      for (std::size_t i = 0; i < actuators_.size(); ++i) {
+        const Actuator& a = actuators_[i];
+        efforts_[a.joint] =
+            a.motor ? a.motor->km * (u[i] - a.motor->km * world_->joint_rate(a.joint)) / a.motor->rm : u[i];
+      }
+      world_->step(h, efforts_.data(), loads, load_count);
     }
-    world_->step(h, efforts_.data(), loads, load_count);
+  } catch (const PhysicsEngineError& e) {
+    // The world never steps again; set_state() (every run's initialize) rebuilds it.
+    char where[120];
+    std::snprintf(where, sizeof where, " (with %zu disturbance load(s))", load_count);
+    throw PhysicsEngineError("plant '" + name() + "': " + e.what() + where);
   }
 }
 

@@ -247,11 +247,11 @@ void OdeMultibody::step(double h, const double* efforts, const Load* loads, std:
   }
   try {
     dWorldStep(w.world, h);
-  } catch (const PhysicsEngineError& e) {
+  } catch (const PhysicsEngineError&) {
     // ODE's handlers throw from inside dWorldStep (ode_runtime.cpp): the
     // world is half-updated, so it never steps again.
     world_failed_ = true;
-    throw PhysicsEngineError("multibody '" + model_.name + "': " + e.what());
+    throw;
   }
   unwrap_angles();
 }

@@ -67,8 +67,12 @@ class OdeMultibody {
   void set_state(Span<const double> q, Span<const double> qd);
   // One ODE step of h seconds: per moving joint its effort (N or N m,
   // along/about its axis), plus damping, plus the loads (world-frame forces
-  // at points of links). Allocates nothing.
+  // at points of links). Allocates nothing. ODE's own PhysicsEngineError
+  // passes through as it is (its owner says which plant); the world is
+  // then failed() and refuses to step until set_state() rebuilds it.
   void step(double h, const double* efforts, const Load* loads, std::size_t load_count);
+  // ODE failed in a step of this world; set_state() builds a new one.
+  bool failed() const { return world_failed_; }
 
   // The world pose of link `link`'s frame (model.links index).
   Pose link_pose(std::size_t link) const;

@@ -1,12 +1,13 @@
 // The cart-pole plant as a block on ODE.
 //
-// Bodies: a cart on a slider joint along x, a pendulum on a hinge at the
-// cart's centre; viscous friction -b x_dot on the cart. Ports, sensors,
-// disturbances and limits: see CartPolePlant. Each plant owns its ODE world
-// (cartpole_world.cpp). An ODE internal error during a step (ode_runtime)
-// ends the run with a PhysicsEngineError instead of aborting the process;
-// the world is then rebuilt by set_state() (which every run's initialize
-// calls).
+// Its mechanism is a URDF generated from its parameters (cartpole_urdf():
+// a cart on a prismatic joint "x" along x with viscous damping b, a pole on
+// a continuous joint "phi" about -y at the cart's centre), simulated by the
+// generic multibody world, as any URDF is. Ports, sensors, disturbances and
+// limits: see CartPolePlant. Each plant owns its ODE world. An ODE internal
+// error during a step (ode_runtime) ends the run with a PhysicsEngineError
+// instead of aborting the process; the world is then rebuilt by set_state()
+// (which every run's initialize calls).
 #pragma once
 
 #include <memory>
@@ -16,7 +17,7 @@
 
 namespace bb {
 
-struct CartPoleWorld;
+class OdeMultibody;
 
 class CartPole : public CartPolePlant {
  public:
@@ -36,14 +37,7 @@ class CartPole : public CartPolePlant {
   void advance(const double* u, const Load* loads, std::size_t load_count) override;
 
  private:
-  // (Re)creates the ODE world, bodies and joints from options().
-  void build_world();
-  // The actuator's force and the disturbances' loads, for one ODE step.
-  void apply_forces(double force, const Load* loads, std::size_t load_count);
-
-  std::unique_ptr<CartPoleWorld> world_;
-  bool world_failed_ = false;  // ODE raised an error mid-step: rebuild before stepping
-  double phi_unwrapped_ = 0.0;  // continuous angle across +-pi
+  std::unique_ptr<OdeMultibody> world_;  // on cartpole_urdf(options().params)
 };
 
 }  // namespace bb

@@ -1,0 +1,22 @@
+// The cart-pole as a URDF, generated from its parameters: what bb::CartPole
+// simulates, and what a user may save and load as any other mechanism.
+//
+// Links, in document order (the physics' link indices kCartLink, kPoleLink):
+// "cart" (mass M; a box inertia, which the slider makes irrelevant),
+// "pole" (mass m, centre of mass l above the pivot along its +z, inertia I
+// about its centre in the swing plane), and "rail", the root, welded to the
+// world. Joints: prismatic "x" (rail -> cart along +x, viscous damping b, no
+// stops: the track limit is a stop condition of the plant), continuous
+// "phi" (cart -> pole about -y at the cart's centre: phi > 0 leans towards
+// -x, the Control Tutorials' convention). Gravity is the plant's (-g z).
+#pragma once
+
+#include <string>
+
+#include "bb/cartpole_params.hpp"
+
+namespace bb {
+
+std::string cartpole_urdf(const CartPoleParams& p);
+
+}  // namespace bb
