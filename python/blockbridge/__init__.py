@@ -22,6 +22,7 @@ from ._core import (
     PortRef,
     Ports,
     Sensor,
+    UrdfPlant,
     linearize_numerically,
 )
 from .block import Block
@@ -78,6 +79,7 @@ __all__ = [
     "SimulationError",
     "TransportError",
     "UrdfError",
+    "UrdfPlant",
     "__version__",
     "blocks",
     "compare",

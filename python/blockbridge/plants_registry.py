@@ -139,4 +139,3 @@ def plant_type(name: object) -> PlantType:
     if not isinstance(name, str) or name not in REGISTRY:
         raise ConfigError(f"config [plant] type = {name!r}: expected one of {', '.join(map(repr, REGISTRY))}")
     return REGISTRY[name]
-

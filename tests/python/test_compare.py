@@ -82,9 +82,9 @@ def test_one_failed_run_keeps_the_others_and_is_marked_with_its_error() -> None:
     fig = c.plot()
     labels = [text.get_text() for text in fig.axes[0].get_legend().get_texts()]
     assert "linear model" in labels and "ODE plant" in labels
-    assert any(
-        label.startswith("nonlinear model (failed at t = 1.2 s: ValueError") for label in labels
-    ), labels
+    assert any(label.startswith("nonlinear model (failed at t = 1.2 s: ValueError") for label in labels), (
+        labels
+    )
     # Where it failed is drawn on every axis, and the y range follows the runs that completed.
     for ax in fig.axes:
         assert any(list(line.get_xdata()) == [partial.t[-1]] * 2 for line in ax.lines)

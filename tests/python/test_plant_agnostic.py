@@ -321,3 +321,10 @@ def test_compare_labels_and_its_errors() -> None:
         bb.ParameterError, match="disturbances and plant options configure the cart-pole plants"
     ):
         bb.compare(lambda: bb.blocks.PID(), None, [bb.impulse(1.0, 0.1)], plants=[bb.CartPole])
+
+
+def test_a_python_plants_outputs_log_by_bare_name() -> None:
+    sim = bb.Simulation(Pendulum(), dt=1e-3)
+    sim.close_loop(bb.blocks.PID(kp=20.0))
+    result = sim.run(0.01, log=["phi"])  # a bare plant port: the plant's, for a Python plant too
+    np.testing.assert_allclose(result["phi"], pendulum_under_p_control(20.0, 0.1, 11), rtol=0, atol=1e-12)
