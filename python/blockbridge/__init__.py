@@ -14,26 +14,36 @@ from importlib.metadata import PackageNotFoundError, version
 
 from . import blocks, design, models
 from ._core import (
-    BlockError,
     CartPole,
     Context,
-    ContextExpiredError,
-    DiagramError,
     Disturbance,
     NativeBlock,
-    NonFiniteSignalError,
-    ParameterError,
+    Plant,
     PortRef,
     Ports,
     Sensor,
-    SimulationBusyError,
-    SimulationError,
+    UrdfPlant,
     linearize_numerically,
 )
 from .block import Block
 from .compare import Comparison, compare
-from .compiled import CompiledBlock, CompileError
+from .compiled import CompiledBlock
 from .disturbances import force_step, impulse
+from .errors import (
+    BlockError,
+    BlockReferenceError,
+    CompileError,
+    ConfigError,
+    ContextExpiredError,
+    DiagramError,
+    Error,
+    NonFiniteSignalError,
+    ParameterError,
+    SimulationBusyError,
+    SimulationError,
+    TransportError,
+    UrdfError,
+)
 from .result import Result
 from .simulation import Simulation
 
@@ -45,17 +55,21 @@ except PackageNotFoundError:  # running from a source tree
 __all__ = [
     "Block",
     "BlockError",
+    "BlockReferenceError",
     "CartPole",
     "Comparison",
     "CompileError",
     "CompiledBlock",
+    "ConfigError",
     "Context",
     "ContextExpiredError",
     "DiagramError",
     "Disturbance",
+    "Error",
     "NativeBlock",
     "NonFiniteSignalError",
     "ParameterError",
+    "Plant",
     "PortRef",
     "Ports",
     "Result",
@@ -63,6 +77,9 @@ __all__ = [
     "Simulation",
     "SimulationBusyError",
     "SimulationError",
+    "TransportError",
+    "UrdfError",
+    "UrdfPlant",
     "__version__",
     "blocks",
     "compare",

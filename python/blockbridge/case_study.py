@@ -14,6 +14,7 @@ import numpy as np
 
 from . import _core, block_reference, design, models
 from .block import Block
+from .block_ports import input_names
 from .config import BLOCK_TYPES, CaseConfig, ConfigError
 from .disturbances import force_step, impulse
 from .result import Result
@@ -21,6 +22,7 @@ from .settling import settling_time
 from .simulation import Simulation
 
 CONTROLLER = "controller"
+CARTPOLE = "cartpole"  # the [plant] type of the case study
 POSITION_LOOP = "position"  # a cascade's outer block; its output "phi_ref" is the controller's setpoint
 
 
@@ -59,7 +61,7 @@ def build(config: CaseConfig) -> tuple[Simulation, str]:
     if config.connections:
         _wire(sim, config.connections)  # the config wires everything itself
     else:
-        for port in _inputs(controller):
+        for port in input_names(controller):
             if port == "setpoint":
                 sim.connect(outer.output("phi_ref"), controller.input(port))
             else:
@@ -225,6 +227,11 @@ def _rms(values: np.ndarray) -> float:
 
 
 def run(config: CaseConfig, *, progress: bool = False) -> CaseRun:
+    """Runs a config: the cart-pole case study, or (another [plant] type) mechanism_run's."""
+    if config.plant_type != CARTPOLE:
+        from . import mechanism_run
+
+        return mechanism_run.run(config, progress=progress)  # type: ignore[no-any-return]
     sim, note = build(config)
     start = time.perf_counter()
     try:
@@ -302,8 +309,14 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
 
 
 def write_outputs(case: CaseRun, out: Path, *, animate: bool = False) -> list[Path]:
-    """log.csv, log.npz, summary.json, angle.png, actuator.png, cart.png [, cartpole.gif]."""
+    """log.csv, log.npz, summary.json, angle.png, actuator.png, cart.png [, cartpole.gif];
+    for another [plant] type mechanism_run's (log.csv, log.npz, summary.json, signals.png)."""
     from . import plots
+
+    if case.config.plant_type != CARTPOLE:
+        from . import mechanism_run
+
+        return mechanism_run.write_outputs(case, out)
 
     out.mkdir(parents=True, exist_ok=True)
     written = [case.result.to_csv(out / "log.csv"), case.result.to_npz(out / "log.npz")]
@@ -327,12 +340,6 @@ def _disturbance(d: Any) -> _core.Disturbance:
     if d.kind == "impulse":
         return impulse(d.time, d.value, at=d.at)
     return force_step(d.time, d.value, duration=d.duration, at=d.at)
-
-
-def _inputs(block: Any) -> list[str]:
-    if isinstance(block, Block):
-        return list(block.input_widths)
-    return [name for name, _, _ in block.inputs]
 
 
 def _python_controller(reference: str, args: dict[str, Any], base: Path | None = None) -> Block:

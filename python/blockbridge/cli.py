@@ -34,6 +34,8 @@ EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 # What `blockbridge run` writes into --out (case_study.write_outputs).
 RUN_OUTPUTS = ("log.csv", "log.npz", "summary.json", "angle.png", "actuator.png", "cart.png")
 ANIMATION = "cartpole.gif"
+# ... and for a [plant] type other than the cart-pole (mechanism_run.write_outputs).
+MECHANISM_OUTPUTS = ("log.csv", "log.npz", "summary.json", "signals.png")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -55,7 +57,14 @@ def _run(args: argparse.Namespace) -> int:
     if args.realtime is not None:
         cfg = config.CaseConfig(**{**cfg.__dict__, "realtime": args.realtime})
     out = Path(args.out)
-    check_out_dir(out, (*RUN_OUTPUTS, ANIMATION) if args.animate else RUN_OUTPUTS)
+    if cfg.plant_type != "cartpole":
+        if args.animate:
+            raise config.ConfigError(
+                f"--animate draws the cart-pole; this config's plant is {cfg.plant_type!r}"
+            )
+        check_out_dir(out, MECHANISM_OUTPUTS)
+    else:
+        check_out_dir(out, (*RUN_OUTPUTS, ANIMATION) if args.animate else RUN_OUTPUTS)
     try:
         case = case_study.run(cfg, progress=not args.no_progress)
     except BaseException as err:
@@ -115,8 +124,11 @@ def _config(args: argparse.Namespace) -> int:
 
 
 def _model(args: argparse.Namespace) -> int:
-    params = models.CartPoleParams(**_params(config.load(args.config)))
+    cfg = config.load(args.config)
     np.set_printoptions(precision=4, suppress=True)
+    if cfg.plant_type != "cartpole":
+        return _plant_model(cfg)
+    params = models.CartPoleParams(**_params(cfg))
     sys_ = models.linearize(params)
     p_pend, p_cart = models.transfer_functions(params)
     print(f"parameters: {params}")
@@ -127,8 +139,39 @@ def _model(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plant_model(cfg: config.CaseConfig) -> int:
+    """Another plant than the cart-pole: its numerical linearization about its initial state."""
+    from . import mechanism_run
+
+    plant = mechanism_run.make_plant(cfg)
+    sys_ = models.linearize_plant(plant)
+    a, b = (_rounded(np.asarray(m)) for m in (sys_.A, sys_.B))
+    print(f"plant: {cfg.plant_type} {dict(cfg.plant)}")
+    print(
+        "numerical linearization about the initial state "
+        f"(states {list(sys_.state_labels)}, inputs {list(sys_.input_labels)}):"
+    )
+    print(f"A =\n{a}\nB =\n{b}")
+    print(f"open-loop poles: {np.sort_complex(np.linalg.eigvals(sys_.A))}")
+    return 0
+
+
+def _rounded(m: np.ndarray) -> np.ndarray:
+    """m with the finite differences' round-off (|v| < 1e-9 of the largest entry) shown as 0."""
+    return np.where(np.abs(m) < 1e-9 * max(1.0, float(np.abs(m).max())), 0.0, m)
+
+
+def _cartpole_only(cfg: config.CaseConfig, command: str) -> None:
+    if cfg.plant_type != "cartpole":
+        raise config.ConfigError(
+            f"blockbridge {command} designs on the cart-pole's models; this config's plant is "
+            f"{cfg.plant_type!r} (blockbridge model linearizes it; design.lqr takes its linear model)"
+        )
+
+
 def _tune(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
+    _cartpole_only(cfg, "tune")
     params = models.CartPoleParams(**_params(cfg))
     if args.kind in ("pid", "cascade"):
         from . import case_study
@@ -154,6 +197,7 @@ def _compare(args: argparse.Namespace) -> int:
     from .compare import compare
 
     cfg = config.load(args.config)
+    _cartpole_only(cfg, "compare")
     params = models.CartPoleParams(**_params(cfg))
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
     options: dict[str, Any] = {
@@ -194,6 +238,9 @@ def _params(cfg: config.CaseConfig) -> dict[str, float]:
 def _print_summary(case: object, written: list[Path]) -> None:
     s = case.summary  # type: ignore[attr-defined]
     print(case.controller_note)  # type: ignore[attr-defined]
+    if "signals" in s:  # another plant than the cart-pole: its signals' peaks
+        _print_rows(_mechanism_rows(s), written)
+        return
     rows = [
         ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
         ("peak |phi|", f"{s['peak_abs_phi_rad']:.4f} rad"),
@@ -216,6 +263,25 @@ def _print_summary(case: object, written: list[Path]) -> None:
         rows.append(
             ("real-time overruns", f"{s['realtime_overruns']} (worst {s['realtime_worst_lateness_s']:.4f} s)")
         )
+    _print_rows(rows, written)
+
+
+def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    from . import units
+
+    rows = [("plant", s["plant"]), ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else ""))]
+    for name, v in s["signals"].items():
+        unit = units.unit_of(name)
+        unit = f" {unit}" if unit else ""
+        if v["peak_abs"] is not None:
+            rows.append((f"peak |{name}|", f"{v['peak_abs']:.4g}{unit} (final {v['final']:.4g}{unit})"))
+    rows.append(
+        ("steps", f"{s['steps']} in {s['wall_seconds']:.3f} s wall ({s['real_time_factor']}x real time)")
+    )
+    return rows
+
+
+def _print_rows(rows: list[tuple[str, str]], written: list[Path]) -> None:
     width = max(len(k) for k, _ in rows)
     for key, value in rows:
         print(f"  {key:<{width}}  {value}")

@@ -18,13 +18,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from typing import TYPE_CHECKING, Any
 
 import control
 import numpy as np
 
-from . import _core
+from . import _core, linearization
 from ._core import ParameterError
 
 if TYPE_CHECKING:
@@ -36,34 +36,47 @@ STATE_NAMES = ("x", "x_dot", "phi", "phi_dot")
 MEASURED = ("x", "phi")
 
 
+# The physical parameters as the C++ schema defines them (name, meaning,
+# unit, range, default: bb/cartpole_schema.hpp), in keyword order.
+_SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in _core.cartpole_schema() if f["physical"]}
+
+
+def _range_text(field: dict[str, Any]) -> str:
+    low = "(" if field["min_open"] else "["
+    return f"a finite value in {low}{field['min']:g}, {field['max']:g}] {field['unit']}"
+
+
 @dataclass(frozen=True)
 class CartPoleParams:
     """M, m, b, l, I, g of the cart-pole (defaults: the Control Tutorials').
 
-    The same object configures the ODE plant (:meth:`plant`) and every model,
-    so the linear model, the nonlinear model and the physics never disagree.
+    Names, units, ranges and defaults are the C++ schema's
+    (``_core.cartpole_schema()``); this class is checked against it at
+    import. The same object configures the ODE plant (:meth:`plant`) and
+    every model, so the linear model, the nonlinear model and the physics
+    never disagree.
     """
 
-    M: float = 0.5  # cart mass, kg
-    m: float = 0.2  # pendulum mass, kg
-    b: float = 0.1  # cart viscous friction, N s/m
-    l: float = 0.3  # pivot to pendulum centre of mass, m  # noqa: E741
-    I: float = 0.006  # pendulum inertia about its centre of mass, kg m^2  # noqa: E741
-    g: float = 9.8  # gravity, m/s^2
+    M: float = _SCHEMA["M"]["default"]
+    m: float = _SCHEMA["m"]["default"]
+    b: float = _SCHEMA["b"]["default"]
+    l: float = _SCHEMA["l"]["default"]  # noqa: E741
+    I: float = _SCHEMA["I"]["default"]  # noqa: E741
+    g: float = _SCHEMA["g"]["default"]
 
     def __post_init__(self) -> None:
-        rules = {"M": "> 0", "m": "> 0", "l": "> 0", "b": ">= 0", "I": ">= 0", "g": ">= 0"}
-        for name, rule in rules.items():
+        for name, spec in _SCHEMA.items():
             value = getattr(self, name)
             ok = (
                 isinstance(value, int | float)
                 and math.isfinite(value)
-                and (value > 0 if rule == "> 0" else value >= 0)
+                and (value > spec["min"] if spec["min_open"] else value >= spec["min"])
+                and value <= spec["max"]
             )
             if not ok:
                 raise ParameterError(
-                    f"CartPoleParams: parameter {name!r} = {value!r} is invalid: "
-                    f"expected a finite value {rule}"
+                    f"CartPoleParams: parameter {name!r} = {value!r} ({spec['meaning']}) is invalid: "
+                    f"expected {_range_text(spec)}"
                 )
 
     @classmethod
@@ -78,6 +91,12 @@ class CartPoleParams:
         arguments: dict[str, Any] = {**self.as_dict(), **options}
         return _core.CartPole(**arguments)
 
+
+if tuple(f.name for f in fields(CartPoleParams)) != tuple(_SCHEMA):
+    raise ImportError(
+        f"blockbridge.models.CartPoleParams has fields {[f.name for f in fields(CartPoleParams)]}, the C++ "
+        f"schema {list(_SCHEMA)}: rebuild blockbridge._core or update CartPoleParams"
+    )
 
 ParamsLike = CartPoleParams | _core.CartPoleBase | None
 
@@ -161,16 +180,63 @@ def transfer_functions(
     return _clean(p_pend, "P_pend", "phi"), p_cart
 
 
+CARTPOLE_LINEARIZATION_DT = 1e-6  # s: the cart-pole path's plant period (small: ODE's Euler is first order)
+
+
 def linearize_plant(
-    plant: ParamsLike = None, op: Sequence[float] = (0.0, 0.0, 0.0, 0.0), force: float = 0.0
+    plant: Any = None,
+    x0: Sequence[float] | None = None,
+    u0: float | Sequence[float] | None = None,
+    *,
+    op: Sequence[float] | None = None,
+    force: float | None = None,
+    eps: float = 1e-6,
+    du: float = 1e-3,
+    method: str | None = None,
 ) -> control.StateSpace:
-    """Finite-difference linearization of the ODE plant itself about (op, force)."""
+    """The continuous-time linear model of a plant, from the plant's own steps (finite differences).
+
+    Any plant that follows the plant protocol (``state()``, ``set_state()``,
+    ``step(u)``, ``dt``, ``state_names``, ``input_names``: a C++ plant or a
+    Python ``bb.Block`` plant) linearizes about ``x0`` (default: its state
+    now) and ``u0`` (default: zeros) at its own ``dt``; see
+    ``blockbridge.linearization`` for the method and what is exact. Every
+    state is an output (C = I); states, inputs and outputs carry the plant's
+    names. ``eps``, ``du`` (the differencing steps) and ``method`` ("log",
+    the default, or "difference") as ``linearization.linearize``.
+
+    The cart-pole's path: ``plant`` None, a ``CartPoleParams`` or a cart-pole
+    plant (its parameters are read) linearizes the ODE cart-pole with those
+    parameters at dt = 1 us by one step's derivative (``method="difference"``:
+    first order in dt, 5e-5 relative here), about ``x0`` (default upright, at
+    rest) and ``u0`` (the force, default 0), with outputs C = [x; phi] as
+    :func:`linearize`. ``op`` and ``force`` are the older names of ``x0`` and
+    ``u0``.
+    """
+    if op is not None:
+        if x0 is not None:
+            raise ParameterError("linearize_plant: give x0 or op (its older name), not both")
+        x0 = op
+    if force is not None:
+        if u0 is not None:
+            raise ParameterError("linearize_plant: give u0 or force (its older name), not both")
+        u0 = force
+    if plant is not None and not isinstance(plant, CartPoleParams | _core.CartPoleBase):
+        return linearization.linearize(plant, x0, u0, eps=eps, du=du, method=method or "log")
     p = params_of(plant)
-    a, b = _core.linearize_numerically(p.as_dict(), list(op), force)
+    ode = p.plant(dt=CARTPOLE_LINEARIZATION_DT, name="cartpole")
+    full = linearization.linearize(
+        ode,
+        (0.0, 0.0, 0.0, 0.0) if x0 is None else x0,
+        0.0 if u0 is None else u0,
+        eps=eps,
+        du=du,
+        method=method or "difference",
+    )
     c = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]])
     return control.ss(
-        np.array(a),
-        np.array(b).reshape(4, 1),
+        full.A,
+        full.B,
         c,
         np.zeros((2, 1)),
         inputs=["force"],

@@ -34,7 +34,7 @@ bb::CartPoleOptions plant_options(double tip_impulse = 0.5) {
   bb::CartPoleOptions o;
   o.initial.phi = 0.1;
   o.force_limit = 40.0;
-  o.disturbances.push_back({bb::DisturbanceKind::TipImpulse, 0.5, tip_impulse});
+  o.disturbances.push_back(bb::tip_impulse(0.5, tip_impulse));
   return o;
 }
 
@@ -62,8 +62,6 @@ std::unique_ptr<Loop> in_process_pid() {
   o.n = 80;
   o.u_min = -30;
   o.u_max = 30;
-  o.measurement_port = "phi";
-  o.output_port = "force";
   auto& pid = loop->d.emplace<bb::blocks::Pid>(o);
   loop->d.connect(*loop->plant, "phi", pid, "phi");
   finish(*loop, pid, "force");

@@ -82,9 +82,9 @@ def test_one_failed_run_keeps_the_others_and_is_marked_with_its_error() -> None:
     fig = c.plot()
     labels = [text.get_text() for text in fig.axes[0].get_legend().get_texts()]
     assert "linear model" in labels and "ODE plant" in labels
-    assert any(
-        label.startswith("nonlinear model (failed at t = 1.2 s: ValueError") for label in labels
-    ), labels
+    assert any(label.startswith("nonlinear model (failed at t = 1.2 s: ValueError") for label in labels), (
+        labels
+    )
     # Where it failed is drawn on every axis, and the y range follows the runs that completed.
     for ax in fig.axes:
         assert any(list(line.get_xdata()) == [partial.t[-1]] * 2 for line in ax.lines)
@@ -96,9 +96,14 @@ def test_one_failed_run_keeps_the_others_and_is_marked_with_its_error() -> None:
 
 
 def test_a_diagram_that_cannot_run_still_raises() -> None:
-    # Only failures while running are kept; a controller without a force output fails every plant alike.
-    with pytest.raises(bb.DiagramError):
-        compare(lambda: bb.blocks.Constant([0.0]), duration=0.1)
+    # Only failures while running are kept; a controller with no output for the plant's force
+    # (two outputs, neither named force) fails every plant alike.
+    class TwoOutputs(bb.Block):
+        def __init__(self) -> None:
+            super().__init__(inputs={"phi": 1}, outputs={"a": 1, "b": 1})
+
+    with pytest.raises(bb.DiagramError, match=r"inputs \['force'\] are fed by no output"):
+        compare(TwoOutputs, duration=0.1)
 
 
 class Exploding(bb.Block):

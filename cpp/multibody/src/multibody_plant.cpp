@@ -1,0 +1,229 @@
+#include "bb/multibody/multibody_plant.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <string>
+#include <utility>
+
+#include "bb/errors.hpp"
+#include "bb/multibody/model_checks.hpp"
+#include "bb/ode_runtime.hpp"
+#include "bb/physics_engine_error.hpp"
+
+namespace bb {
+
+namespace {
+
+bool is_prismatic(const JointSpec& j) { return j.type == JointType::Prismatic; }
+
+// The moving joints of a model, in its order: the physics' joint indices.
+std::vector<const JointSpec*> moving_joints(const MultibodyModel& m) {
+  std::vector<const JointSpec*> out;
+  for (const JointSpec& j : m.joints) {
+    if (j.type != JointType::Fixed) out.push_back(&j);
+  }
+  return out;
+}
+
+// The index of the moving joint named `name`: a UrdfError naming it and
+// listing the moving joints otherwise (`what`: "actuated joint", ...).
+std::size_t moving_joint(const MultibodyModel& m, const std::string& name, const std::string& what) {
+  const std::vector<const JointSpec*> moving = moving_joints(m);
+  std::string list;
+  for (std::size_t k = 0; k < moving.size(); ++k) {
+    if (moving[k]->name == name) return k;
+    list += (k ? ", '" : "'") + moving[k]->name + "'";
+  }
+  if (list.empty()) list = "none";
+  for (const JointSpec& j : m.joints) {
+    if (j.name == name) {
+      throw UrdfError(m.source + ": " + what + " '" + name + "' is a fixed joint; the moving joints are " + list);
+    }
+  }
+  throw UrdfError(m.source + ": " + what + " '" + name + "' does not exist; the moving joints are " + list);
+}
+
+// The state layout as given, or every q then every qd.
+std::vector<StateValue> layout_of(const MultibodyModel& m, const std::vector<StateValue>& given) {
+  if (!given.empty()) return given;
+  std::vector<StateValue> layout;
+  for (int rate = 0; rate < 2; ++rate) {
+    for (const JointSpec* j : moving_joints(m)) layout.push_back(StateValue{j->name, rate == 1, ""});
+  }
+  return layout;
+}
+
+}  // namespace
+
+std::vector<PlantSignal> MultibodyPlant::state_signals_of(const MultibodyModel& m,
+                                                          const std::vector<StateValue>& layout) {
+  const std::vector<const JointSpec*> moving = moving_joints(m);
+  std::set<std::pair<std::size_t, bool>> seen;
+  std::vector<PlantSignal> signals;
+  for (const StateValue& v : layout_of(m, layout)) {
+    const std::size_t k = moving_joint(m, v.joint, "state layout: joint");
+    if (!seen.insert({k, v.rate}).second) {
+      throw UrdfError(m.source + ": the state layout names joint '" + v.joint + "'s " +
+                      (v.rate ? "rate" : "position") + " twice");
+    }
+    const JointSpec& j = *moving[k];
+    const std::string unit = is_prismatic(j) ? (v.rate ? "m/s" : "m") : (v.rate ? "rad/s" : "rad");
+    signals.push_back(PlantSignal{v.name.empty() ? j.name + (v.rate ? ".qd" : ".q") : v.name, unit});
+  }
+  if (signals.size() != 2 * moving.size()) {
+    throw UrdfError(m.source + ": the state layout has " + std::to_string(signals.size()) +
+                    " values; it must name every moving joint's q and qd (" + std::to_string(2 * moving.size()) +
+                    ")");
+  }
+  return signals;
+}
+
+struct MultibodyPlant::Built {
+  std::unique_ptr<OdeMultibody> world;
+  MultibodyPlantOptions options;
+  std::vector<PlantSignal> signals;
+  std::vector<PlantInput> inputs;
+  std::vector<Actuator> actuators;
+  std::vector<Slot> slots;
+};
+
+MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts, std::string name)
+    : MultibodyPlant(
+          [&]() {
+            validate_model(model);
+            Built b;
+            b.signals = state_signals_of(model, opts.layout);
+            for (const StateValue& v : layout_of(model, opts.layout)) {
+              b.slots.push_back(Slot{moving_joint(model, v.joint, "state layout: joint"), v.rate});
+            }
+            // Actuators: as given, or the transmissions' joints.
+            std::vector<ActuatorSpec> specs;
+            if (opts.actuators) {
+              specs = *opts.actuators;
+            } else {
+              for (const std::string& joint : model.transmissions) specs.push_back(ActuatorSpec{joint, "", NAN, {}});
+            }
+            const std::vector<const JointSpec*> moving = moving_joints(model);
+            std::set<std::size_t> driven;
+            for (const ActuatorSpec& spec : specs) {
+              const std::size_t k = moving_joint(model, spec.joint, "actuated joint");
+              if (!driven.insert(k).second) {
+                throw UrdfError(model.source + ": joint '" + spec.joint + "' is actuated twice");
+              }
+              const JointSpec& j = *moving[k];
+              PlantInput in;
+              if (spec.motor) {
+                if (!(spec.motor->km > 0.0) || !(spec.motor->rm > 0.0) || !std::isfinite(spec.motor->km) ||
+                    !std::isfinite(spec.motor->rm)) {
+                  throw ParameterError("motor of joint '" + j.name + "'", "km, rm",
+                                       "both must be finite and > 0 (torque = km (V - km qd) / rm)");
+                }
+                in.name = spec.name.empty() ? j.name + ".voltage" : spec.name;
+                in.unit = "V";
+                in.limit = std::isnan(spec.limit) ? spec.motor->voltage_limit : spec.limit;
+              } else {
+                in.name = spec.name.empty() ? j.name + ".effort" : spec.name;
+                in.unit = is_prismatic(j) ? "N" : "N m";
+                in.limit = std::isnan(spec.limit) ? j.effort : spec.limit;
+              }
+              b.inputs.push_back(in);
+              b.actuators.push_back(Actuator{k, spec.motor});
+            }
+            // Initial state from q0 / qd0 by joint name.
+            std::vector<double> q(moving.size(), 0.0), qd(moving.size(), 0.0);
+            for (const auto& [joint, value] : opts.q0) q[moving_joint(model, joint, "q0: joint")] = value;
+            for (const auto& [joint, value] : opts.qd0) qd[moving_joint(model, joint, "qd0: joint")] = value;
+            opts.shell.initial.clear();
+            for (const Slot& s : b.slots) opts.shell.initial.push_back(s.rate ? qd[s.joint] : q[s.joint]);
+            b.world = std::make_unique<OdeMultibody>(std::move(model), opts.gravity);
+            b.options = std::move(opts);
+            return b;
+          }(),
+          std::move(name)) {}
+
+MultibodyPlant::MultibodyPlant(Built built, std::string name)
+    : PlantShell(std::move(built.signals), std::move(built.inputs), built.options.shell, std::move(name)),
+      world_(std::move(built.world)),
+      options_(std::move(built.options)),
+      actuators_(std::move(built.actuators)),
+      slots_(std::move(built.slots)),
+      efforts_(world_->joint_count(), 0.0),
+      q_(world_->joint_count(), 0.0),
+      qd_(world_->joint_count(), 0.0) {
+  for (const NamedPlace& p : options_.places) {
+    if (!world_->find_link(p.link)) {
+      throw UrdfError(world_->model().source + ": place '" + p.name + "' is on link '" + p.link +
+                      "', which does not exist");
+    }
+  }
+  check_disturbances();
+  set_state({options_.shell.initial.data(), options_.shell.initial.size()});
+}
+
+MultibodyPlant::~MultibodyPlant() = default;
+
+void MultibodyPlant::initialize(Context& ctx) {
+  ensure_ode_ready();  // this run may be on another thread than the constructor
+  PlantShell::initialize(ctx);
+}
+
+std::vector<std::string> MultibodyPlant::joint_names() const {
+  std::vector<std::string> out;
+  for (std::size_t k = 0; k < world_->joint_count(); ++k) out.push_back(world_->joint(k).name);
+  return out;
+}
+
+std::vector<std::string> MultibodyPlant::link_names() const {
+  std::vector<std::string> out;
+  for (const LinkSpec& l : world_->model().links) out.push_back(l.name);
+  return out;
+}
+
+void MultibodyPlant::get_state(Span<double> x) const {
+  world_->get_state({q_.data(), q_.size()}, {qd_.data(), qd_.size()});
+  for (std::size_t i = 0; i < slots_.size(); ++i) x[i] = slots_[i].rate ? qd_[slots_[i].joint] : q_[slots_[i].joint];
+}
+
+void MultibodyPlant::set_state(Span<const double> x) {
+  check_state(x);
+  for (std::size_t i = 0; i < slots_.size(); ++i) (slots_[i].rate ? qd_ : q_)[slots_[i].joint] = x[i];
+  world_->set_state({q_.data(), q_.size()}, {qd_.data(), qd_.size()});
+}
+
+Place MultibodyPlant::resolve_place(const std::string& at) const {
+  for (const NamedPlace& p : options_.places) {
+    if (p.name == at) return Place{*world_->find_link(p.link), p.point};
+  }
+  if (const auto link = world_->find_link(at)) return Place{*link, {0.0, 0.0, 0.0}};
+  std::string known;
+  for (const NamedPlace& p : options_.places) known += (known.empty() ? "'" : ", '") + p.name + "'";
+  for (const LinkSpec& l : world_->model().links) known += (known.empty() ? "'" : ", '") + l.name + "'";
+  throw ParameterError(owner(), "disturbance at", "'" + at + "' is neither a link nor a place of this plant (known: " +
+                                                      known + ")");
+}
+
+void MultibodyPlant::advance(const double* u, const Load* loads, std::size_t load_count) {
+  if (world_->failed()) {
+    throw PhysicsEngineError("plant '" + name() +
+                             "': its ODE world failed in an earlier step; set_state() or a new run rebuilds it");
+  }
+  const double h = options_.shell.dt / options_.shell.substeps;
+  try {
+    for (int s = 0; s < options_.shell.substeps; ++s) {
+      for (std::size_t i = 0; i < actuators_.size(); ++i) {
+        const Actuator& a = actuators_[i];
+        efforts_[a.joint] =
+            a.motor ? a.motor->km * (u[i] - a.motor->km * world_->joint_rate(a.joint)) / a.motor->rm : u[i];
+      }
+      world_->step(h, efforts_.data(), loads, load_count);
+    }
+  } catch (const PhysicsEngineError& e) {
+    // The world never steps again; set_state() (every run's initialize) rebuilds it.
+    char where[120];
+    std::snprintf(where, sizeof where, " (with %zu disturbance load(s))", load_count);
+    throw PhysicsEngineError("plant '" + name() + "': " + e.what() + where);
+  }
+}
+
+}  // namespace bb

@@ -1,0 +1,16 @@
+#include "bb/cartpole_equations.hpp"
+#include "bb/cartpole_models.hpp"
+
+namespace bb {
+
+CartPoleNonlinearModel::CartPoleNonlinearModel(CartPoleOptions opts, std::string name)
+    : CartPolePlant(std::move(opts), std::move(name)), state_(options().initial) {}
+
+void CartPoleNonlinearModel::advance(const double* u, const Load* loads, std::size_t load_count) {
+  const double h = options().dt / options().substeps;
+  for (int i = 0; i < options().substeps; ++i) {
+    state_ = cartpole_rk4_step(options().params, state_, u[0], loads, load_count, h);
+  }
+}
+
+}  // namespace bb
