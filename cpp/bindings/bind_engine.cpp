@@ -12,6 +12,7 @@
 #include "bind_engine.hpp"
 #include "bind_errors.hpp"
 #include "port_ref.hpp"
+#include "py_engine.hpp"
 #include "python_block.hpp"
 #include "run_claim.hpp"
 #include "run_guard.hpp"
@@ -19,25 +20,6 @@
 namespace bbpy {
 
 namespace {
-// An Engine bound to the Python diagram object that it references.
-struct PyEngine {
-  PyEngine(const bb::Diagram& d, double dt, bool flush) : engine(d, bb::EngineOptions{dt, flush}), diagram(d) {
-    for (const auto& b : d.blocks()) {
-      if (dynamic_cast<const PythonBlock*>(b.get()) != nullptr) has_python_blocks = true;
-    }
-  }
-  // The log's layout is fixed while this engine runs (other engines of the
-  // same diagram may add channels: their runs are refused, not their logs).
-  void require_idle(const char* what) const {
-    if (running) throw SimulationBusy(std::string("cannot ") + what + " while this engine is running");
-  }
-  bb::Engine engine;
-  const bb::Diagram& diagram;
-  bool has_python_blocks = false;
-  bool running = false;  // read and written with the GIL held
-  std::unique_ptr<bb::LogSink> log_sink;  // set by stream_to
-};
-
 // The engine's log as a rows x columns float64 array that owns the log's
 // storage (moved out of the engine, not copied): the result's signals are
 // views of it, so a run's data is in memory once.
@@ -229,6 +211,8 @@ void bind_engine(py::module_& m) {
             return run(e, steps, realtime, progress);
           },
           py::arg("steps"), py::arg("realtime") = 0.0, py::arg("progress") = false)
+      .def("steps_for", [](const PyEngine& e, double duration) { return e.engine.steps_for(duration); },
+           py::arg("duration"), "round(duration/dt) + 1: the major steps a run of `duration` makes.")
       .def("last_result", [](const PyEngine& e) { return run_result_dict(e.engine.last_result()); })
       .def("log_channels",
            [](const PyEngine& e) {

@@ -4,6 +4,8 @@
 
 namespace bbpy {
 void bind_engine(pybind11::module_& m);
+// bb::Batch: N copies in lockstep, vectorized Python blocks (bind_batch.cpp).
+void bind_batch(pybind11::module_& m);
 void bind_plant(pybind11::module_& m);
 void bind_cartpole(pybind11::module_& m);
 // bb.UrdfPlant: any mechanism from a URDF (bind_urdf_plant.cpp).

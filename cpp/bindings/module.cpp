@@ -11,6 +11,7 @@ PYBIND11_MODULE(_core, m) {
   bbpy::bind_errors(m);
   bbpy::bind_port_access(m);
   bbpy::bind_engine(m);
+  bbpy::bind_batch(m);
   bbpy::bind_compiled_block(m);
   bbpy::bind_plant(m);
   bbpy::bind_cartpole(m);

@@ -1,5 +1,7 @@
 # The block contract and the engine. No ODE, no Python.
 add_library(bb_block_api STATIC
+  src/batch.cpp
+  src/batch_slot.cpp
   src/block.cpp
   src/denormals.cpp
   src/diagram.cpp
@@ -13,3 +15,6 @@ add_library(bb_block_api STATIC
   src/sample_time.cpp)
 target_include_directories(bb_block_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(bb_block_api PRIVATE bb_warnings)
+# bb::Batch steps its copies on std::threads.
+find_package(Threads REQUIRED)
+target_link_libraries(bb_block_api PUBLIC Threads::Threads)

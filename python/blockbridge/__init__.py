@@ -25,6 +25,7 @@ from ._core import (
     UrdfPlant,
     linearize_numerically,
 )
+from .batch import Batch, BatchResult
 from .block import Block
 from .compare import Comparison, compare
 from .compiled import CompiledBlock
@@ -53,6 +54,8 @@ except PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+source"
 
 __all__ = [
+    "Batch",
+    "BatchResult",
     "Block",
     "BlockError",
     "BlockReferenceError",

@@ -79,6 +79,9 @@ class Block:
         params: name -> a number or a sequence of numbers, read in the
             callbacks as ``ctx.params[name]`` (a float64 array).
         name: unique in its simulation; default: the class name in snake_case.
+        vectorized: a block for ``bb.Batch``: called once per step for all N
+            copies, ``u[name]``/``y[name]`` (N, width) arrays (a width-1
+            port by attribute an (N,) view); see ``blockbridge.batch``.
     """
 
     def __init__(
@@ -91,7 +94,11 @@ class Block:
         state: Sequence[float] | int | None = None,
         params: Mapping[str, float | Sequence[float]] | None = None,
         name: str | None = None,
+        vectorized: bool = False,
     ) -> None:
+        if not isinstance(vectorized, bool):
+            raise ParameterError(f"block: vectorized = {vectorized!r} is invalid: expected True or False")
+        self._vectorized = vectorized
         self._name = name if name is not None else _snake_case(type(self).__name__)
         self._explicit_name = name is not None
         if not isinstance(self._name, str) or not self._name:
@@ -157,6 +164,12 @@ class Block:
         for key, value in self._params.items():
             adapter.set_parameter(key, value)
         return adapter
+
+    def _batch_slot(self) -> _core.BatchSlot:
+        """The stand-in of this vectorized block in one copy of a batch."""
+        inputs = [_core.PortSpec(n, w, n in self._feedthrough) for n, w in self._inputs.items()]
+        outputs = [_core.PortSpec(n, w) for n, w in self._outputs.items()]
+        return _core.BatchSlot(self._name, inputs, outputs, self._period, self._offset)
 
     # -- validation ------------------------------------------------------
     def _no_port(self, kind: str, port: str, ports: Mapping[str, int]) -> str:

@@ -63,6 +63,11 @@ class Simulation:
             raise TypeError(f"Simulation.add takes a bb.Block or a native block, got {type(block).__name__}")
         if isinstance(block, Block) and not hasattr(block, "_inputs"):
             raise TypeError(f"{type(block).__name__} did not call super().__init__(inputs=..., outputs=...)")
+        if isinstance(block, Block) and getattr(block, "_vectorized", False):
+            raise DiagramError(
+                f"block {block.name!r} is vectorized (called once for N copies): add it to a bb.Batch "
+                "with batch.close_loop(block), not to a Simulation"
+            )
         if id(block) in self._members:
             raise DiagramError(f"block {block.name!r} is already in this simulation")
         owner = _owners.get(block)
@@ -184,9 +189,7 @@ class Simulation:
         factor = _number("realtime", 0.0 if realtime is None else realtime, "a factor >= 0, or None")
         every = _log_every(log_every)
         stream = None if stream_to is None else Path(stream_to)
-        engine = _core.Engine(self._diagram, self.dt, self._flush)
-        self._add_log_channels(engine, log)
-        engine.set_log_every(every)
+        engine = self._make_engine(log, every)
         if stream is not None:
             engine.stream_to(str(stream))
         try:
@@ -202,6 +205,13 @@ class Simulation:
         return self._result(engine, info, every, stream)
 
     # -- internals -------------------------------------------------------
+    def _make_engine(self, log: Sequence[LogSpec] | None, every: int) -> _core.Engine:
+        """An engine over this diagram with the run's log channels and decimation (bb.Batch makes one per copy)."""
+        engine = _core.Engine(self._diagram, self.dt, self._flush)
+        self._add_log_channels(engine, log)
+        engine.set_log_every(every)
+        return engine
+
     def _engine_block(self, ref: _core.PortRef) -> _core.NativeBlock:
         engine_block = self._engine_blocks.get(id(ref.block))
         if engine_block is None:

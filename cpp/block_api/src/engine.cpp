@@ -169,58 +169,21 @@ std::int64_t Engine::steps_for(double duration) const {
 
 RunResult Engine::run(double duration, StepMonitor* monitor) { return run_steps(steps_for(duration), monitor); }
 
+Span<const double> Engine::input_value(const Block& block, const std::string& port) const {
+  return slots_[diagram_.index_of(block)].in[block.input_index(port)];
+}
+
 RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
   if (steps < 0) throw ParameterError("Engine::run_steps", "steps", static_cast<double>(steps), ">= 0");
-  reset_for_run();
-  log_.reserve(static_cast<std::size_t>(steps));
   ScopedFlushDenormals flush(options_.flush_denormals);
-
-  const auto& blocks = diagram_.blocks();
-  const double dt = options_.dt;
-  std::size_t initialized = 0;
   std::exception_ptr failure;
-  std::size_t failed_block = 0;
-  const char* failed_callback = "initialize";
-  double failed_time = 0.0;
-
   try {
-    for (; initialized < blocks.size(); ++initialized) {
-      failed_block = initialized;
-      blocks[initialized]->initialize(slots_[initialized].ctx);
-    }
+    begin(steps);
     for (std::int64_t k = 0; k < steps; ++k) {
-      const double t = static_cast<double>(k) * dt;
-      failed_time = t;
-      failed_callback = "outputs";
-      for (std::size_t b : order_) {
-        BlockSlot& s = slots_[b];
-        if (!s.hits.hit(k)) continue;
-        failed_block = b;
-        s.ctx.time_ = t;
-        s.ctx.step_ = k;
-        s.block->outputs(s.ctx, Inputs(s.in.data(), s.in.size()), Outputs(s.out.data(), s.out.size()));
-      }
-      failed_callback = "update";
-      for (std::size_t b : order_) {
-        BlockSlot& s = slots_[b];
-        if (!s.hits.hit(k)) continue;
-        failed_block = b;
-        s.block->update(s.ctx, Inputs(s.in.data(), s.in.size()));
-      }
-      result_.steps = k + 1;
-      result_.t_end = t;
-      if (!log_.record(t)) {
-        result_.kind = StopKind::Error;
-        result_.reason = log_.write_error();
-        break;
-      }
-      if (stop_requested_) {
-        result_.kind = StopKind::StopRequested;
-        result_.reason = stop_reason_;
-        result_.block = blocks[stop_block_]->name();
-        break;
-      }
-      if (interrupt_requested() || (monitor != nullptr && monitor->after_step(k, t))) {
+      outputs(k, 0, order_.size());
+      updates(k);
+      if (!end_step(k)) break;
+      if (interrupt_requested() || (monitor != nullptr && monitor->after_step(k, result_.t_end))) {
         result_.kind = StopKind::Interrupted;
         result_.reason = "interrupted";
         break;
@@ -234,12 +197,73 @@ RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
   } catch (...) {
     failure = std::current_exception();
   }
+  return finish(failure);
+}
 
-  terminate_initialized(initialized);
+void Engine::begin(std::int64_t steps) {
+  if (steps < 0) throw ParameterError("Engine::begin", "steps", static_cast<double>(steps), ">= 0");
+  reset_for_run();
+  log_.reserve(static_cast<std::size_t>(steps));
+  initialized_ = 0;
+  failed_callback_ = "initialize";
+  failed_time_ = 0.0;
+  const auto& blocks = diagram_.blocks();
+  for (; initialized_ < blocks.size(); ++initialized_) {
+    failed_block_ = initialized_;
+    blocks[initialized_]->initialize(slots_[initialized_].ctx);
+  }
+}
+
+void Engine::outputs(std::int64_t k, std::size_t from, std::size_t to) {
+  const double t = static_cast<double>(k) * options_.dt;
+  failed_time_ = t;
+  failed_callback_ = "outputs";
+  for (std::size_t i = from; i < to; ++i) {
+    const std::size_t b = order_[i];
+    BlockSlot& s = slots_[b];
+    if (!s.hits.hit(k)) continue;
+    failed_block_ = b;
+    s.ctx.time_ = t;
+    s.ctx.step_ = k;
+    s.block->outputs(s.ctx, Inputs(s.in.data(), s.in.size()), Outputs(s.out.data(), s.out.size()));
+  }
+}
+
+void Engine::updates(std::int64_t k) {
+  failed_callback_ = "update";
+  for (std::size_t b : order_) {
+    BlockSlot& s = slots_[b];
+    if (!s.hits.hit(k)) continue;
+    failed_block_ = b;
+    s.block->update(s.ctx, Inputs(s.in.data(), s.in.size()));
+  }
+}
+
+bool Engine::end_step(std::int64_t k) {
+  const double t = static_cast<double>(k) * options_.dt;
+  result_.steps = k + 1;
+  result_.t_end = t;
+  if (!log_.record(t)) {
+    result_.kind = StopKind::Error;
+    result_.reason = log_.write_error();
+    return false;
+  }
+  if (stop_requested_) {
+    result_.kind = StopKind::StopRequested;
+    result_.reason = stop_reason_;
+    result_.block = diagram_.blocks()[stop_block_]->name();
+    return false;
+  }
+  return true;
+}
+
+RunResult Engine::finish(std::exception_ptr failure) {
+  const auto& blocks = diagram_.blocks();
+  terminate_initialized(initialized_);
   // The rows still buffered reach the sink however the run ended.
   const bool log_written = log_.finish();
 
-  if (failure) fail(failure, blocks[failed_block]->name(), failed_callback, failed_time);
+  if (failure) fail(failure, blocks[failed_block_]->name(), failed_callback_, failed_time_);
   if (terminate_error_) fail(terminate_error_, terminate_error_block_, "terminate", result_.t_end);
   if (!log_written) {
     result_.kind = StopKind::Error;

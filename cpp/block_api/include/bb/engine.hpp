@@ -88,6 +88,23 @@ class Engine {
   // log() and last_result() keep what was done.
   RunResult run(double duration, StepMonitor* monitor = nullptr);
   RunResult run_steps(std::int64_t steps, StepMonitor* monitor = nullptr);
+
+  // The same run driven one step at a time from outside, for bb::Batch,
+  // which steps N engines in lockstep and calls vectorized blocks between
+  // them; run_steps() is exactly this sequence. begin(steps) resets and
+  // initializes every block; then for each step k: outputs(k, from, to) over
+  // positions [from, to) of execution_order() (in order, covering them all),
+  // updates(k), end_step(k) (records row k; false once the run stops there).
+  // A callback that throws leaves its exception to the caller, who passes
+  // it to finish(), as run_steps does; finish() terminates, closes the log
+  // and returns the result (throwing as run_steps does).
+  void begin(std::int64_t steps);
+  void outputs(std::int64_t k, std::size_t from, std::size_t to);
+  void updates(std::int64_t k);
+  bool end_step(std::int64_t k);
+  RunResult finish(std::exception_ptr failure = nullptr);
+  // What feeds an input (the connected output's buffer).
+  Span<const double> input_value(const Block& block, const std::string& port) const;
   // round(duration/dt) + 1; ParameterError unless duration is finite and >= 0.
   std::int64_t steps_for(double duration) const;
 
@@ -95,6 +112,7 @@ class Engine {
   const RunResult& last_result() const { return result_; }
   double dt() const { return options_.dt; }
   const std::vector<std::size_t>& execution_order() const { return order_; }
+  const Diagram& diagram() const { return diagram_; }
   // The current value of an output buffer (between runs: the last values).
   Span<const double> output_value(const Block& block, const std::string& port) const;
   // Shares ownership of every signal and discrete-state buffer: a view made
@@ -132,6 +150,11 @@ class Engine {
   std::string stop_reason_;
   std::exception_ptr terminate_error_;
   std::string terminate_error_block_;
+  // Where a stepped run is, for finish() to name a failure.
+  std::size_t initialized_ = 0;
+  std::size_t failed_block_ = 0;
+  const char* failed_callback_ = "initialize";
+  double failed_time_ = 0.0;
 };
 
 }  // namespace bb

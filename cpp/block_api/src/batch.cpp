@@ -1,0 +1,259 @@
+#include "bb/batch.hpp"
+
+#include <algorithm>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <utility>
+
+#include "bb/denormals.hpp"
+#include "bb/errors.hpp"
+
+namespace bb {
+
+// `threads` workers, the calling thread being worker 0: run(job) calls
+// job(w) on each and returns when all returned. The others wait on a
+// condition variable between jobs, flushing denormals as the engine does.
+class Batch::Team {
+ public:
+  Team(std::size_t threads, bool flush) : flush_(flush) {
+    for (std::size_t w = 1; w < threads; ++w) workers_.emplace_back([this, w] { work(w); });
+  }
+  ~Team() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      quit_ = true;
+    }
+    wake_.notify_all();
+    for (std::thread& t : workers_) t.join();
+  }
+  Team(const Team&) = delete;
+  Team& operator=(const Team&) = delete;
+
+  void run(const std::function<void(std::size_t)>& job) {
+    if (workers_.empty()) {
+      job(0);
+      return;
+    }
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      job_ = &job;
+      pending_ = workers_.size();
+      ++generation_;
+    }
+    wake_.notify_all();
+    job(0);
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return pending_ == 0; });
+    job_ = nullptr;
+  }
+
+ private:
+  void work(std::size_t w) {
+    const ScopedFlushDenormals flush(flush_);
+    std::uint64_t seen = 0;
+    for (;;) {
+      const std::function<void(std::size_t)>* job = nullptr;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return quit_ || generation_ != seen; });
+        if (quit_) return;
+        seen = generation_;
+        job = job_;
+      }
+      (*job)(w);  // the batch's jobs catch everything per copy
+      {
+        const std::lock_guard<std::mutex> lock(mutex_);
+        if (--pending_ == 0) done_.notify_one();
+      }
+    }
+  }
+
+  bool flush_;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  const std::function<void(std::size_t)>* job_ = nullptr;
+  std::size_t pending_ = 0;
+  std::uint64_t generation_ = 0;
+  bool quit_ = false;
+};
+
+Batch::Batch(std::vector<Engine*> copies, std::size_t threads, bool flush_denormals)
+    : copies_(std::move(copies)), threads_(threads), flush_denormals_(flush_denormals) {
+  if (copies_.empty()) throw ParameterError("Batch", "n", 0.0, "at least one copy");
+  if (threads_ < 1) throw ParameterError("Batch", "threads", static_cast<double>(threads_), "an integer >= 1");
+  threads_ = std::min(threads_, copies_.size());
+  const Engine& first = *copies_.front();
+  for (std::size_t i = 1; i < copies_.size(); ++i) {
+    if (copies_[i]->dt() != first.dt() || copies_[i]->execution_order().size() != first.execution_order().size()) {
+      throw DiagramError("Batch: copy " + std::to_string(i) +
+                         " is not the same diagram as copy 0 (its step or its blocks differ)");
+    }
+  }
+  active_.assign(copies_.size(), 0);
+  team_ = std::make_unique<Team>(threads_, flush_denormals_);
+}
+
+Batch::~Batch() = default;
+
+namespace {
+// The position of `block` in the engine's execution order.
+std::size_t position_of(const Engine& e, const Block& block) {
+  const auto& order = e.execution_order();
+  for (std::size_t p = 0; p < order.size(); ++p) {
+    if (e.diagram().blocks()[order[p]].get() == &block) return p;
+  }
+  throw DiagramError("Batch: vectorized block '" + block.name() + "' is not in its copy's diagram");
+}
+}  // namespace
+
+std::size_t Batch::add_stage(std::vector<BatchSlot*> slots, VectorizedStage* stage) {
+  const std::size_t n = copies_.size();
+  if (slots.size() != n || stage == nullptr) throw DiagramError("Batch: a vectorized block needs one slot per copy");
+  Stage s;
+  s.impl = stage;
+  s.slots = std::move(slots);
+  const BatchSlot& first = *s.slots.front();
+  s.hits = resolve_sample_time(first.sample_time(), copies_.front()->dt(), first.name());
+  s.position = position_of(*copies_.front(), first);
+  for (const Stage& other : stages_) {
+    if (other.position == s.position) throw DiagramError("Batch: vectorized block '" + first.name() + "' added twice");
+  }
+  for (const InputPort& p : first.input_ports()) s.inputs.emplace_back(n * p.width, 0.0);
+  for (const OutputPort& p : first.output_ports()) s.outputs.emplace_back(n * p.width, 0.0);
+  s.feeds.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    BatchSlot& slot = *s.slots[i];
+    if (position_of(*copies_[i], slot) != s.position) {
+      throw DiagramError("Batch: vectorized block '" + first.name() + "' sits elsewhere in copy " +
+                         std::to_string(i) + "'s execution order than in copy 0's");
+    }
+    std::vector<const double*> rows;
+    for (std::size_t p = 0; p < first.output_ports().size(); ++p) {
+      rows.push_back(s.outputs[p].data() + i * first.output_ports()[p].width);
+    }
+    slot.bind(i, std::move(rows));
+    for (const InputPort& p : first.input_ports()) s.feeds[i].push_back(copies_[i]->input_value(slot, p.name));
+  }
+  stages_.push_back(std::move(s));
+  // Stages run in execution order; their indices are the order of adding.
+  return stages_.size() - 1;
+}
+
+double* Batch::input_array(std::size_t stage, std::size_t port) { return stages_.at(stage).inputs.at(port).data(); }
+double* Batch::output_array(std::size_t stage, std::size_t port) { return stages_.at(stage).outputs.at(port).data(); }
+
+void Batch::request_stop(std::size_t stage, std::size_t copy, std::string reason) {
+  stages_.at(stage).slots.at(copy)->request_stop(std::move(reason));
+}
+
+template <class Fn>
+void Batch::for_active(const Fn& fn) {
+  const std::size_t n = copies_.size();
+  const std::size_t chunk = (n + threads_ - 1) / threads_;
+  team_->run([&](std::size_t w) {
+    const std::size_t end = std::min(n, (w + 1) * chunk);
+    for (std::size_t i = w * chunk; i < end; ++i) {
+      if (active_[i] == 0) continue;
+      try {
+        fn(i);
+      } catch (...) {
+        finish_copy(i, std::current_exception());
+      }
+    }
+  });
+}
+
+void Batch::finish_copy(std::size_t i, std::exception_ptr failure) {
+  active_[i] = 0;
+  try {
+    results_[i].run = copies_[i]->finish(std::move(failure));
+  } catch (...) {
+    results_[i].run = copies_[i]->last_result();
+    results_[i].error = std::current_exception();
+  }
+}
+
+std::vector<CopyResult> Batch::run_steps(std::int64_t steps) {
+  if (steps < 0) throw ParameterError("Batch::run_steps", "steps", static_cast<double>(steps), ">= 0");
+  const std::size_t n = copies_.size();
+  results_.assign(n, CopyResult{});
+  std::fill(active_.begin(), active_.end(), std::uint8_t{1});
+  std::vector<Stage*> in_order;
+  for (Stage& s : stages_) in_order.push_back(&s);
+  std::sort(in_order.begin(), in_order.end(), [](const Stage* a, const Stage* b) { return a->position < b->position; });
+  const std::size_t end = copies_.front()->execution_order().size();
+  const double dt = copies_.front()->dt();
+  const ScopedFlushDenormals flush(flush_denormals_);
+
+  for_active([&](std::size_t i) { copies_[i]->begin(steps); });
+  std::size_t initialized = 0;
+  std::exception_ptr stage_error;
+  std::string stage_name;
+  try {
+    for (; initialized < in_order.size(); ++initialized) {
+      stage_name = in_order[initialized]->slots.front()->name();
+      in_order[initialized]->impl->initialize();
+    }
+    for (std::int64_t k = 0; k < steps; ++k) {
+      if (std::none_of(active_.begin(), active_.end(), [](std::uint8_t a) { return a != 0; })) break;
+      const double t = static_cast<double>(k) * dt;
+      std::size_t from = 0;
+      for (Stage* s : in_order) {
+        for_active([&](std::size_t i) {
+          copies_[i]->outputs(k, from, s->position);
+          const auto& ports = s->slots[i]->input_ports();
+          for (std::size_t p = 0; p < ports.size(); ++p) {
+            const Span<const double> feed = s->feeds[i][p];
+            std::copy(feed.begin(), feed.end(), s->inputs[p].begin() + static_cast<std::ptrdiff_t>(i * ports[p].width));
+          }
+        });
+        stage_name = s->slots.front()->name();
+        if (s->hits.hit(k)) s->impl->step(k, t);
+        from = s->position;
+      }
+      for_active([&](std::size_t i) {
+        Engine& e = *copies_[i];
+        e.outputs(k, from, end);
+        e.updates(k);
+        if (!e.end_step(k)) finish_copy(i, nullptr);
+      });
+    }
+  } catch (...) {
+    stage_error = std::current_exception();
+  }
+  std::string message;
+  if (stage_error) {
+    try {
+      std::rethrow_exception(stage_error);
+    } catch (const std::exception& e) {
+      message = e.what();
+    } catch (...) {
+      message = "unknown exception";
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (active_[i] == 0) continue;
+    finish_copy(i, nullptr);
+    if (stage_error && !results_[i].error) {
+      results_[i].run.kind = StopKind::Error;
+      results_[i].run.reason = message;
+      results_[i].run.block = stage_name;
+    }
+  }
+  std::exception_ptr terminate_error;
+  for (std::size_t s = initialized; s-- > 0;) {
+    try {
+      in_order[s]->impl->terminate();
+    } catch (...) {
+      if (!terminate_error) terminate_error = std::current_exception();
+    }
+  }
+  if (stage_error) std::rethrow_exception(stage_error);
+  if (terminate_error) std::rethrow_exception(terminate_error);
+  return results_;
+}
+
+}  // namespace bb

@@ -1,0 +1,313 @@
+"""Batch: N copies of one diagram stepped in lockstep by the C++ engine.
+
+``bb.Batch(make, n=1024, threads=2)`` calls ``make(i)`` for i = 0 .. n-1;
+each returns a ``bb.Simulation`` (copy i, with its own plant parameters,
+initial state and seeds: it is a single run's diagram). A vectorized Python
+block (``bb.Block(..., vectorized=True)``), added with
+``batch.close_loop(block)``, is called **once per step for all copies**:
+``u[name]`` and ``y[name]`` are (N, width) float64 views over the engine's
+storage (a width-1 port by attribute, ``u.phi``, is an (N,) view;
+``y.force = array`` writes into it), made once per run. C++ and compiled
+blocks run per copy on ``threads`` threads with the GIL released; the GIL is
+taken only for the vectorized blocks' calls.
+
+Each copy makes exactly the calls its single run makes, so copy i of a batch
+has the same bytes as ``make(i).run(...)`` with the same vectorized block
+rows, whatever ``threads``. A copy that stops (a stop condition, an error in
+one of its blocks, a non-finite value a vectorized block wrote in its row)
+is masked and reported per copy; the others go on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._core import DiagramError, ParameterError
+from .block import Block
+from .block_ports import input_names
+from .simulation import LogSpec, Simulation, plant_feeds
+
+__all__ = ["Batch", "BatchContext", "BatchPorts", "BatchResult"]
+
+
+class BatchPorts(Mapping[str, np.ndarray]):
+    """A vectorized block's ``u`` or ``y``: port name -> (N, width) view.
+
+    By attribute a width-1 port is its (N,) column (``u.phi``); assigning
+    (``y.force = values``) writes a scalar or N values into it. A wider port
+    by attribute is the (N, width) array.
+    """
+
+    __slots__ = ("_arrays", "_columns", "_writable")
+
+    def __init__(self, arrays: dict[str, np.ndarray], writable: bool) -> None:
+        object.__setattr__(self, "_arrays", arrays)
+        object.__setattr__(
+            self, "_columns", {k: (a[:, 0] if a.shape[1] == 1 else a) for k, a in arrays.items()}
+        )
+        object.__setattr__(self, "_writable", writable)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._arrays[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._arrays)
+
+    def __len__(self) -> int:
+        return len(self._arrays)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        try:
+            return self._columns[name]
+        except KeyError:
+            raise AttributeError(f"no port named {name!r} (there are: {list(self._arrays)})") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if not self._writable:
+            raise AttributeError(f"cannot write input {name!r}: inputs are read-only")
+        if name not in self._columns:
+            raise AttributeError(f"no output port named {name!r} (there are: {list(self._arrays)})")
+        self._columns[name][...] = value
+
+
+class BatchContext:
+    """What a vectorized block's callbacks see as ``ctx``.
+
+    Attributes: ``t`` (s), ``step``, ``dt``, ``n`` (the number of copies),
+    ``active`` (read-only (N,) bool: the copies still running; rows of
+    stopped copies hold stale inputs and their outputs are ignored).
+    """
+
+    def __init__(self, engine: _core.BatchEngine, stage: int, dt: float, n: int) -> None:
+        self._engine = engine
+        self._stage = stage
+        self.dt = dt
+        self.n = n
+        self.t = 0.0
+        self.step = 0
+        self.active: np.ndarray = engine.active()
+
+    def request_stop(self, reason: str, copies: Sequence[int] | np.ndarray | None = None) -> None:
+        """Ends the given copies (indices or an (N,) bool mask; None: every active copy) after this step."""
+        if copies is None:
+            index = np.flatnonzero(self.active)
+        else:
+            mask = np.asarray(copies)
+            index = np.flatnonzero(mask) if mask.dtype == bool else mask.astype(np.int64).ravel()
+        if index.size and (index.min() < 0 or index.max() >= self.n):
+            raise ParameterError(f"request_stop: copies {index.tolist()} outside 0 .. {self.n - 1}")
+        self._engine.request_stop(self._stage, [int(i) for i in index], str(reason))
+
+
+class BatchResult:
+    """The logs of a batch run: each signal as an (N, rows) array.
+
+    ``result["phi"][i]`` is copy i's log, row j at ``result.t[j]`` (the same
+    rows, decimation included, as a single run's); a copy that stopped early
+    is NaN after its last row. Per copy: ``stop[i]`` ("completed", "stop
+    condition", "error", "interrupted"), ``reason[i]``, ``block[i]``,
+    ``steps[i]`` (completed steps); ``errors`` maps a failed copy to its
+    exception (the one a single run of it would raise).
+    """
+
+    def __init__(
+        self,
+        t: np.ndarray,
+        signals: dict[str, np.ndarray],
+        runs: list[dict[str, Any]],
+        errors: dict[int, BaseException],
+        dt: float,
+        log_every: int,
+    ) -> None:
+        self.t = t
+        self.signals = signals
+        self.stop = [str(r["kind"]) for r in runs]
+        self.reason = [str(r["reason"]).split("\n\nAt:\n")[0] for r in runs]
+        self.block = [str(r["block"]) for r in runs]
+        self.steps = np.array([int(r["steps"]) for r in runs], dtype=np.int64)
+        self.errors = errors
+        self.dt = dt
+        self.log_every = log_every
+
+    @property
+    def n(self) -> int:
+        return len(self.stop)
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.signals)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.signals[name]
+        except KeyError:
+            raise KeyError(f"no logged signal {name!r} (there are: {self.names})") from None
+
+    def __repr__(self) -> str:
+        stops = {k: self.stop.count(k) for k in dict.fromkeys(self.stop)}
+        return f"<BatchResult n={self.n} rows={self.t.size} signals={self.names} stops={stops}>"
+
+
+class _Vectorized:
+    """A vectorized block of a batch and its stand-ins, one per copy."""
+
+    def __init__(self, block: Block, slots: list[_core.BatchSlot]) -> None:
+        self.block = block
+        self.slots = slots
+
+    def hook(self, engine: _core.BatchEngine, stage: int, dt: float, n: int) -> Callable[[str, int, float], None]:
+        """The function the engine calls: ("initialize" | "step" | "terminate", k, t)."""
+        block = self.block
+        has_update = not getattr(type(block).update, "_bb_noop", False)
+        views: list[Any] = []  # ctx, u, y: made at initialize, once the stage exists
+
+        def call(phase: str, k: int, t: float) -> None:
+            callback = "outputs" if phase == "step" else phase
+            try:
+                if phase == "initialize":
+                    u = BatchPorts({p: engine.input_array(stage, i) for i, p in enumerate(block._inputs)}, False)
+                    y = BatchPorts({p: engine.output_array(stage, i) for i, p in enumerate(block._outputs)}, True)
+                    for array in y.values():
+                        array[...] = 0.0  # outputs start at zero each run, as a single run's do
+                    views[:] = [BatchContext(engine, stage, dt, n), u, y]
+                    block.initialize(views[0])  # type: ignore[arg-type]
+                    return
+                ctx, u, y = views
+                ctx.t, ctx.step = t, k
+                if phase == "step":
+                    block.outputs(ctx, u, y)  # type: ignore[arg-type]
+                    if has_update:
+                        callback = "update"
+                        block.update(ctx, u)  # type: ignore[arg-type]
+                else:
+                    block.terminate(ctx)  # type: ignore[arg-type]
+            except BaseException as err:
+                err.add_note(
+                    f"in vectorized block {block.name!r}, {callback}() at t = {t:.6g} s (step {k}), "
+                    f"called for all {n} copies at once: the copy is not known"
+                )
+                raise
+
+        return call
+
+
+class Batch:
+    """N copies of one diagram stepped in lockstep by the C++ engine.
+
+    Args:
+        make: ``make(i) -> bb.Simulation``, copy i's diagram (its plant with
+            its own parameters, initial state and seeds, its C++ and compiled
+            blocks). Every copy must be the same diagram (block names and
+            order, the base step). Python blocks inside a copy are refused:
+            make them vectorized and add them with ``close_loop``.
+        n: the number of copies, >= 1.
+        threads: the threads the copies step on (the calling thread is one
+            of them); results do not depend on it.
+        flush_denormals: as ``bb.Simulation``'s.
+    """
+
+    def __init__(
+        self, make: Callable[[int], Simulation], n: int, *, threads: int = 1, flush_denormals: bool = True
+    ) -> None:
+        if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+            raise ParameterError(f"Batch: n = {n!r} is invalid: expected a whole number of copies >= 1")
+        if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+            raise ParameterError(f"Batch: threads = {threads!r} is invalid: expected a whole number >= 1")
+        self.n = int(n)
+        self.threads = int(threads)
+        self._flush = flush_denormals
+        self.copies: list[Simulation] = []
+        for i in range(self.n):
+            sim = make(i)
+            if not isinstance(sim, Simulation):
+                raise ParameterError(f"Batch: make({i}) returned {type(sim).__name__}; expected a bb.Simulation")
+            if any(sim is other for other in self.copies):
+                raise ParameterError(f"Batch: make({i}) returned the simulation of an earlier copy; make a new one")
+            if self.copies and sim.dt != self.copies[0].dt:
+                raise DiagramError(f"Batch: copy {i} has dt = {sim.dt} s, copy 0 {self.copies[0].dt} s")
+            self.copies.append(sim)
+        self.dt = self.copies[0].dt
+        self._vectorized: list[_Vectorized] = []
+
+    def close_loop(
+        self, controller: Block, *, force: str | None = None, inputs: Mapping[str, str] | None = None
+    ) -> Block:
+        """Closes every copy's loop through one vectorized block, wired as ``Simulation.close_loop`` wires it."""
+        if not (isinstance(controller, Block) and getattr(controller, "_vectorized", False)):
+            raise DiagramError(
+                f"Batch.close_loop takes a vectorized bb.Block (vectorized=True), got {controller!r}; "
+                "C++ and compiled blocks go into each copy in make(i)"
+            )
+        if any(v.block is controller for v in self._vectorized):
+            raise DiagramError(f"block {controller.name!r} is already in this batch")
+        slots = []
+        for sim in self.copies:
+            if sim.plant is None:
+                raise DiagramError("Batch.close_loop needs copies made with a plant")
+            slot = controller._batch_slot()
+            plant_feeds(sim.plant, slot, force=force, inputs=inputs)  # checks before wiring any copy
+            slots.append(slot)
+        for sim, slot in zip(self.copies, slots, strict=True):
+            sim.close_loop(slot, force=force, inputs=inputs)
+        self._vectorized.append(_Vectorized(controller, slots))
+        return controller
+
+    def run(self, duration: float, *, log: Sequence[LogSpec] | None = None, log_every: int = 1) -> BatchResult:
+        """Runs every copy ``round(duration/dt) + 1`` steps; the logs as (N, rows) arrays.
+
+        ``log`` and ``log_every`` are a single run's (``Simulation.run``). An
+        exception raised in a vectorized block ends every copy still running
+        and reaches you as itself, with a note naming the block, callback and
+        time, and ``partial_result`` (a BatchResult up to the failed step).
+        """
+        from .simulation import _log_every, _number
+
+        seconds = _number("duration", duration, "simulated seconds >= 0")
+        every = _log_every(log_every)
+        engines = [sim._make_engine(log, every) for sim in self.copies]
+        for i, (sim, engine) in enumerate(zip(self.copies, engines, strict=True)):
+            if engine.has_python_blocks:
+                python = [b.name for b in sim.blocks if isinstance(b, Block)]
+                raise DiagramError(
+                    f"Batch: copy {i} holds Python blocks {python}: in a batch a Python block is vectorized "
+                    "(vectorized=True, added with batch.close_loop); C++ and compiled blocks run per copy"
+                )
+        batch = _core.BatchEngine(engines, self.threads, self._flush)
+        for stage, v in enumerate(self._vectorized):  # add_stage numbers the stages 0, 1, ...
+            batch.add_stage(v.slots, v.hook(batch, stage, self.dt, self.n))
+        steps = engines[0].steps_for(seconds)
+        try:
+            batch.run_steps(steps)
+        except BaseException as err:
+            err.partial_result = self._result(batch, engines, every)  # type: ignore[attr-defined]
+            raise
+        return self._result(batch, engines, every)
+
+    def _result(self, batch: _core.BatchEngine, engines: list[_core.Engine], every: int) -> BatchResult:
+        runs = batch.results()
+        errors: dict[int, BaseException] = {}
+        for i, r in enumerate(runs):
+            if r["failed"]:
+                try:
+                    batch.raise_copy_error(i)
+                except BaseException as err:  # the exception a single run of this copy raises
+                    errors[i] = err
+        tables = [e.log_array() for e in engines]
+        channels = engines[0].log_channels()
+        rows = max(t.shape[0] for t in tables)
+        longest = max(tables, key=lambda t: t.shape[0])
+        signals: dict[str, np.ndarray] = {}
+        for name, column, width in channels:
+            shape = (self.n, rows) if width == 1 else (self.n, rows, width)
+            data = np.full(shape, np.nan)
+            for i, table in enumerate(tables):
+                block = table[:, column : column + width]
+                data[i, : table.shape[0]] = block[:, 0] if width == 1 else block
+            data.flags.writeable = False
+            signals[name] = data
+        t = longest[:, 0].copy()
+        return BatchResult(t, signals, runs, errors, self.dt, every)
