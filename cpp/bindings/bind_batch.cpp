@@ -70,7 +70,25 @@ struct PyBatch {
   bb::Batch batch;
   std::vector<std::unique_ptr<PythonStage>> stages;
   std::vector<std::vector<std::size_t>> input_widths, output_widths;
-  std::vector<bb::CopyResult> results;
+
+  // Runs `fn` with the GIL released; a vectorized block's Python exception
+  // comes out as itself.
+  template <class Fn>
+  void call(const Fn& fn) {
+    try {
+      py::gil_scoped_release release;
+      fn();
+    } catch (const StageFailed&) {
+      for (auto& s : stages) {
+        if (s->pending()) {
+          py::error_already_set e = std::move(*s->pending());
+          s->pending().reset();
+          throw e;
+        }
+      }
+      throw;
+    }
+  }
 };
 
 // An (N, width) float64 view of a batch array that keeps the batch alive.
@@ -151,26 +169,27 @@ void bind_batch(py::module_& m) {
           py::arg("stage"), py::arg("copies"), py::arg("reason"))
       .def(
           "run_steps",
-          [](PyBatch& b, std::int64_t steps) {
-            try {
-              py::gil_scoped_release release;
-              b.results = b.batch.run_steps(steps);
-            } catch (const StageFailed&) {
-              for (auto& s : b.stages) {
-                if (s->pending()) {
-                  py::error_already_set e = std::move(*s->pending());
-                  s->pending().reset();
-                  throw e;
-                }
-              }
-              throw;
-            }
-          },
-          py::arg("steps"), "Runs every copy; a vectorized block's exception is raised as itself.")
+          [](PyBatch& b, std::int64_t steps) { b.call([&] { b.batch.run_steps(steps); }); }, py::arg("steps"),
+          "Runs every copy; a vectorized block's exception is raised as itself.")
+      .def(
+          "start", [](PyBatch& b, std::int64_t max_steps) { b.call([&] { b.batch.start(max_steps); }); },
+          py::arg("max_steps"), "Begins every copy (runs of at most max_steps steps); see advance().")
+      .def(
+          "advance", [](PyBatch& b, std::int64_t steps) { b.call([&] { b.batch.advance(steps); }); },
+          py::arg("steps"), "Steps the active copies `steps` times.")
+      .def(
+          "restart", [](PyBatch& b, std::size_t copy) { b.call([&] { b.batch.restart(copy); }); }, py::arg("copy"),
+          "Finishes copy `copy` and begins it again at its step 0.")
+      .def(
+          "observe", [](PyBatch& b) { b.call([&] { b.batch.observe(); }); },
+          "Runs the next step up to the first vectorized block and holds there (its inputs gathered).")
+      .def(
+          "finish", [](PyBatch& b) { b.call([&] { b.batch.finish(); }); },
+          "Ends the copies still running and terminates the vectorized blocks.")
       .def("results",
            [](const PyBatch& b) {
              py::list out;
-             for (const bb::CopyResult& r : b.results) {
+             for (const bb::CopyResult& r : b.batch.results()) {
                py::dict d;
                d["kind"] = bb::to_string(r.run.kind);
                d["steps"] = r.run.steps;
@@ -185,7 +204,7 @@ void bind_batch(py::module_& m) {
       .def(
           "raise_copy_error",
           [](const PyBatch& b, std::size_t copy) {
-            const std::exception_ptr& e = b.results.at(copy).error;
+            const std::exception_ptr& e = b.batch.results().at(copy).error;
             if (e) std::rethrow_exception(e);
           },
           py::arg("copy"), "Raises copy `copy`'s error as a single run would (nothing when it had none).");

@@ -268,6 +268,19 @@ class Batch:
 
         seconds = _number("duration", duration, "simulated seconds >= 0")
         every = _log_every(log_every)
+        batch, engines = self._engines(log, every)
+        steps = engines[0].steps_for(seconds)
+        try:
+            batch.run_steps(steps)
+        except BaseException as err:
+            err.partial_result = self._result(batch, engines, every)  # type: ignore[attr-defined]
+            raise
+        return self._result(batch, engines, every)
+
+    def _engines(
+        self, log: Sequence[LogSpec] | None, every: int
+    ) -> tuple[_core.BatchEngine, list[_core.Engine]]:
+        """The batch engine over one engine per copy, its vectorized blocks added (blockbridge.gym steps it)."""
         engines = [sim._make_engine(log, every) for sim in self.copies]
         for i, (sim, engine) in enumerate(zip(self.copies, engines, strict=True)):
             if engine.has_python_blocks:
@@ -279,13 +292,7 @@ class Batch:
         batch = _core.BatchEngine(engines, self.threads, self._flush)
         for stage, v in enumerate(self._vectorized):  # add_stage numbers the stages 0, 1, ...
             batch.add_stage(v.slots, v.hook(batch, stage, self.dt, self.n))
-        steps = engines[0].steps_for(seconds)
-        try:
-            batch.run_steps(steps)
-        except BaseException as err:
-            err.partial_result = self._result(batch, engines, every)  # type: ignore[attr-defined]
-            raise
-        return self._result(batch, engines, every)
+        return batch, engines
 
     def _result(self, batch: _core.BatchEngine, engines: list[_core.Engine], every: int) -> BatchResult:
         runs = batch.results()

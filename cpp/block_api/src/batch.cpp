@@ -177,53 +177,98 @@ void Batch::finish_copy(std::size_t i, std::exception_ptr failure) {
 }
 
 std::vector<CopyResult> Batch::run_steps(std::int64_t steps) {
-  if (steps < 0) throw ParameterError("Batch::run_steps", "steps", static_cast<double>(steps), ">= 0");
-  const std::size_t n = copies_.size();
-  results_.assign(n, CopyResult{});
-  std::fill(active_.begin(), active_.end(), std::uint8_t{1});
-  std::vector<Stage*> in_order;
-  for (Stage& s : stages_) in_order.push_back(&s);
-  std::sort(in_order.begin(), in_order.end(), [](const Stage* a, const Stage* b) { return a->position < b->position; });
-  const std::size_t end = copies_.front()->execution_order().size();
-  const double dt = copies_.front()->dt();
-  const ScopedFlushDenormals flush(flush_denormals_);
-
-  for_active([&](std::size_t i) { copies_[i]->begin(steps); });
-  std::size_t initialized = 0;
   std::exception_ptr stage_error;
-  std::string stage_name;
   try {
-    for (; initialized < in_order.size(); ++initialized) {
-      stage_name = in_order[initialized]->slots.front()->name();
-      in_order[initialized]->impl->initialize();
-    }
-    for (std::int64_t k = 0; k < steps; ++k) {
-      if (std::none_of(active_.begin(), active_.end(), [](std::uint8_t a) { return a != 0; })) break;
-      const double t = static_cast<double>(k) * dt;
-      std::size_t from = 0;
-      for (Stage* s : in_order) {
-        for_active([&](std::size_t i) {
-          copies_[i]->outputs(k, from, s->position);
-          const auto& ports = s->slots[i]->input_ports();
-          for (std::size_t p = 0; p < ports.size(); ++p) {
-            const Span<const double> feed = s->feeds[i][p];
-            std::copy(feed.begin(), feed.end(), s->inputs[p].begin() + static_cast<std::ptrdiff_t>(i * ports[p].width));
-          }
-        });
-        stage_name = s->slots.front()->name();
-        if (s->hits.hit(k)) s->impl->step(k, t);
-        from = s->position;
-      }
-      for_active([&](std::size_t i) {
-        Engine& e = *copies_[i];
-        e.outputs(k, from, end);
-        e.updates(k);
-        if (!e.end_step(k)) finish_copy(i, nullptr);
-      });
-    }
+    start(steps);
+    advance(steps);
   } catch (...) {
     stage_error = std::current_exception();
   }
+  return finish(stage_error);
+}
+
+void Batch::start(std::int64_t max_steps) {
+  if (max_steps < 0) throw ParameterError("Batch::start", "max_steps", static_cast<double>(max_steps), ">= 0");
+  const std::size_t n = copies_.size();
+  max_steps_ = max_steps;
+  batch_step_ = 0;
+  paused_ = false;
+  results_.assign(n, CopyResult{});
+  step_.assign(n, 0);
+  std::fill(active_.begin(), active_.end(), std::uint8_t{1});
+  in_order_.clear();
+  for (Stage& s : stages_) in_order_.push_back(&s);
+  std::sort(in_order_.begin(), in_order_.end(), [](const Stage* a, const Stage* b) { return a->position < b->position; });
+  for_active([&](std::size_t i) { copies_[i]->begin(max_steps); });
+  for (stages_initialized_ = 0; stages_initialized_ < in_order_.size(); ++stages_initialized_) {
+    stage_name_ = in_order_[stages_initialized_]->slots.front()->name();
+    in_order_[stages_initialized_]->impl->initialize();
+  }
+}
+
+void Batch::advance(std::int64_t steps) {
+  const std::size_t end = copies_.front()->execution_order().size();
+  const double dt = copies_.front()->dt();
+  const ScopedFlushDenormals flush(flush_denormals_);
+  for (std::int64_t s = 0; s < steps; ++s) {
+    if (std::none_of(active_.begin(), active_.end(), [](std::uint8_t a) { return a != 0; })) break;
+    const std::int64_t k = batch_step_++;
+    std::size_t from = 0;
+    for (Stage* stage : in_order_) {
+      if (paused_) {
+        paused_ = false;  // observe() ran this segment
+      } else {
+        for_active([&](std::size_t i) { segment(i, *stage, from); });
+      }
+      stage_name_ = stage->slots.front()->name();
+      if (stage->hits.hit(k)) stage->impl->step(k, static_cast<double>(k) * dt);
+      from = stage->position;
+    }
+    for_active([&](std::size_t i) {
+      Engine& e = *copies_[i];
+      const std::int64_t own = step_[i]++;
+      e.outputs(own, from, end);
+      e.updates(own);
+      if (!e.end_step(own)) finish_copy(i, nullptr);
+    });
+  }
+}
+
+void Batch::segment(std::size_t i, Stage& stage, std::size_t from) {
+  copies_[i]->outputs(step_[i], from, stage.position);
+  const auto& ports = stage.slots[i]->input_ports();
+  for (std::size_t p = 0; p < ports.size(); ++p) {
+    const Span<const double> feed = stage.feeds[i][p];
+    std::copy(feed.begin(), feed.end(), stage.inputs[p].begin() + static_cast<std::ptrdiff_t>(i * ports[p].width));
+  }
+}
+
+void Batch::observe() {
+  if (in_order_.empty()) throw DiagramError("Batch::observe: the batch has no vectorized block to observe through");
+  if (paused_) return;
+  const ScopedFlushDenormals flush(flush_denormals_);
+  for_active([&](std::size_t i) { segment(i, *in_order_.front(), 0); });
+  paused_ = true;
+}
+
+void Batch::restart(std::size_t copy) {
+  if (copy >= copies_.size()) throw ParameterError("Batch::restart", "copy", static_cast<double>(copy), "a copy index");
+  if (active_[copy] != 0) finish_copy(copy, nullptr);
+  results_[copy] = CopyResult{};
+  step_[copy] = 0;
+  active_[copy] = 1;
+  try {
+    copies_[copy]->begin(max_steps_);
+    if (paused_) {
+      const ScopedFlushDenormals flush(flush_denormals_);
+      segment(copy, *in_order_.front(), 0);
+    }
+  } catch (...) {
+    finish_copy(copy, std::current_exception());
+  }
+}
+
+std::vector<CopyResult> Batch::finish(std::exception_ptr stage_error) {
   std::string message;
   if (stage_error) {
     try {
@@ -234,23 +279,24 @@ std::vector<CopyResult> Batch::run_steps(std::int64_t steps) {
       message = "unknown exception";
     }
   }
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < copies_.size(); ++i) {
     if (active_[i] == 0) continue;
     finish_copy(i, nullptr);
     if (stage_error && !results_[i].error) {
       results_[i].run.kind = StopKind::Error;
       results_[i].run.reason = message;
-      results_[i].run.block = stage_name;
+      results_[i].run.block = stage_name_;
     }
   }
   std::exception_ptr terminate_error;
-  for (std::size_t s = initialized; s-- > 0;) {
+  for (std::size_t s = stages_initialized_; s-- > 0;) {
     try {
-      in_order[s]->impl->terminate();
+      in_order_[s]->impl->terminate();
     } catch (...) {
       if (!terminate_error) terminate_error = std::current_exception();
     }
   }
+  stages_initialized_ = 0;
   if (stage_error) std::rethrow_exception(stage_error);
   if (terminate_error) std::rethrow_exception(terminate_error);
   return results_;

@@ -76,6 +76,29 @@ class Batch {
   // a stage's exception (after every copy finished and every stage terminated).
   std::vector<CopyResult> run_steps(std::int64_t steps);
 
+  // The same run in pieces (run_steps is start, advance, finish), for a
+  // caller that acts between steps (blockbridge.gym): start(max_steps)
+  // begins every copy and initializes the stages; advance(steps) steps the
+  // active copies `steps` times (a copy that stops is masked at once);
+  // restart(copy) finishes copy `copy` and begins it again at its step 0;
+  // finish() ends the copies still running, terminates the stages and
+  // returns the results. A stage's exception leaves advance() (call finish()).
+  // A stage's k counts the batch's steps since start(); a restarted copy's
+  // blocks see their own k from 0 again.
+  void start(std::int64_t max_steps);
+  void advance(std::int64_t steps);
+  void restart(std::size_t copy);
+  // Runs the next step up to the first stage (its inputs gathered, the
+  // stage not yet called) and holds there: the stage's input arrays then
+  // hold every copy's signals at the next step's time (what a caller acting
+  // between steps observes; the stage's outputs it writes then are what the
+  // copies apply). The next advance() resumes from there; a copy restarted
+  // meanwhile is brought to the same point. Needs a stage.
+  void observe();
+  std::vector<CopyResult> finish(std::exception_ptr stage_error = nullptr);
+  // The results so far (complete after finish()).
+  const std::vector<CopyResult>& results() const { return results_; }
+
  private:
   struct Stage {
     std::vector<BatchSlot*> slots;
@@ -93,11 +116,21 @@ class Batch {
   template <class Fn>
   void for_active(const Fn& fn);
   void finish_copy(std::size_t i, std::exception_ptr failure);
+  // Copy i's blocks from execution position `from` to `stage`'s, then its
+  // inputs gathered into the stage's arrays.
+  void segment(std::size_t i, Stage& stage, std::size_t from);
 
   std::vector<Engine*> copies_;
   std::size_t threads_;
   bool flush_denormals_;
   std::vector<Stage> stages_;
+  std::vector<Stage*> in_order_;  // stages by execution-order position (set by start())
+  std::size_t stages_initialized_ = 0;
+  std::string stage_name_;       // the stage last called, for a failure's result
+  std::int64_t max_steps_ = 0;
+  std::int64_t batch_step_ = 0;  // steps since start()
+  bool paused_ = false;          // observe() ran the first segment of step batch_step_
+  std::vector<std::int64_t> step_;  // each copy's next step
   std::vector<std::uint8_t> active_;
   std::vector<CopyResult> results_;
   std::unique_ptr<Team> team_;

@@ -1,0 +1,51 @@
+"""Gymnasium environments on blockbridge's plants (``pip install 'blockbridge[gym]'``).
+
+``import blockbridge.gym`` registers:
+
+- ``blockbridge/CartPoleODE-v1``: CartPole-v1's task (Discrete(2) at +-10 N,
+  20 ms, 500 steps) on the ODE cart-pole with CartPole-v1's masses and lengths;
+- ``blockbridge/CartPoleCTMSBalance-v0``: a continuous-force balance on the
+  case study's CTMS rig.
+
+``gymnasium.make(id)`` gives a ``PlantEnv``; ``gymnasium.make_vec(id,
+num_envs=N)`` the native ``PlantVectorEnv`` (N copies in lockstep on one
+``bb.Batch``, NEXT_STEP autoreset). ``PlantTask`` + ``PlantEnv`` /
+``PlantVectorEnv`` make one for any plant.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+
+from .envs import PlantEnv, PlantVectorEnv
+from .task import PlantTask
+from .tasks import cartpole_v1, ctms_balance
+
+__all__ = ["PlantEnv", "PlantTask", "PlantVectorEnv", "TASKS", "cartpole_v1", "ctms_balance"]
+
+# id -> the task's factory
+TASKS = {
+    "blockbridge/CartPoleODE-v1": cartpole_v1,
+    "blockbridge/CartPoleCTMSBalance-v0": ctms_balance,
+}
+
+
+def _single(task: str, **kwargs: Any) -> PlantEnv:
+    return PlantEnv(TASKS[task](), **kwargs)
+
+
+def _vector(task: str, num_envs: int = 1, **kwargs: Any) -> PlantVectorEnv:
+    return PlantVectorEnv(TASKS[task](), num_envs, **kwargs)
+
+
+for _id, _factory in TASKS.items():
+    if _id not in gymnasium.registry:
+        gymnasium.register(
+            id=_id,
+            entry_point=f"{__name__}:_single",
+            vector_entry_point=f"{__name__}:_vector",
+            kwargs={"task": _id},
+            max_episode_steps=_factory().max_steps,
+        )

@@ -1,0 +1,99 @@
+"""The registered tasks: CartPole-v1's on the ODE plant, and a continuous balance on the CTMS rig."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._core import CartPole
+from .task import FloatArray, PlantTask
+
+# CartPole-v1 (gymnasium/envs/classic_control/cartpole.py): its masses, lengths and task.
+CARTPOLE_V1_MASSCART = 1.0  # kg
+CARTPOLE_V1_MASSPOLE = 0.1  # kg
+CARTPOLE_V1_HALF_LENGTH = 0.5  # m: its `length`, pivot to the pole's centre
+CARTPOLE_V1_FORCE = 10.0  # N
+CARTPOLE_V1_THETA_LIMIT = 12 * 2 * math.pi / 360  # rad
+CARTPOLE_V1_X_LIMIT = 2.4  # m
+CARTPOLE_V1_TAU = 0.02  # s, its control period
+
+
+def _uniform_state(rng: np.random.Generator, n: int) -> FloatArray:
+    """CartPole-v1's reset: each of x, x_dot, theta, theta_dot uniform in [-0.05, 0.05].
+
+    blockbridge's phi is -theta (phi > 0 leans towards -x, CartPole-v1's theta
+    > 0 towards +x), so the angle and its rate change sign; the draw is the same.
+    """
+    s = rng.uniform(-0.05, 0.05, size=(n, 4))
+    return s * np.array([1.0, 1.0, -1.0, -1.0])
+
+
+def _cartpole_v1_plant(_: int) -> CartPole:
+    m, l = CARTPOLE_V1_MASSPOLE, CARTPOLE_V1_HALF_LENGTH
+    # CartPole-v1's equations are a uniform rod (the 4/3 in its denominator): I = m l^2 / 3 about the centre.
+    # No friction, no limits in the plant: the task terminates on its bounds.
+    return CartPole(
+        M=CARTPOLE_V1_MASSCART, m=m, l=l, I=m * l * l / 3.0, b=0.0, g=9.8, dt=1e-3,
+        phi_limit=math.inf, track_limit=math.inf,
+    )
+
+
+def cartpole_v1() -> PlantTask:
+    """``blockbridge/CartPoleODE-v1``: CartPole-v1's task on the ODE cart-pole.
+
+    Discrete(2): 0 pushes -10 N, 1 pushes +10 N, for 20 ms (20 physics steps of
+    1 ms); observations (x, x_dot, theta, theta_dot) in CartPole-v1's signs;
+    reward 1 per step; terminates once |theta| > 12 deg or |x| > 2.4 m;
+    truncates at 500 steps.
+    """
+    return PlantTask(
+        make_plant=_cartpole_v1_plant,
+        observations=("x", "x_dot", "phi", "phi_dot"),
+        observation_sign={"phi": -1.0, "phi_dot": -1.0},
+        actions=("force",),
+        discrete=(-CARTPOLE_V1_FORCE, CARTPOLE_V1_FORCE),
+        control_steps=round(CARTPOLE_V1_TAU / 1e-3),
+        max_steps=500,
+        initial_state=_uniform_state,
+        terminate_bounds={"x": CARTPOLE_V1_X_LIMIT, "phi": CARTPOLE_V1_THETA_LIMIT},
+    )
+
+
+# The case study's rig (README, "The rig"): the Control Tutorials' cart-pole on a +-0.4 m track, 15 N motor.
+CTMS_FORCE_LIMIT = 15.0  # N
+CTMS_TRACK_LIMIT = 0.4  # m
+CTMS_PHI_LIMIT = 0.2  # rad: the balance task ends beyond it
+
+
+def _ctms_plant(_: int) -> CartPole:
+    return CartPole(force_limit=CTMS_FORCE_LIMIT, phi_limit=math.inf, track_limit=math.inf)
+
+
+def _ctms_reward(obs: FloatArray, action: FloatArray, terminated: np.ndarray) -> FloatArray:
+    # alive bonus, less the angle and the effort spent, each normalized by its limit
+    phi = obs[:, 2] / CTMS_PHI_LIMIT
+    force = action[:, 0] / CTMS_FORCE_LIMIT
+    return np.where(terminated, 0.0, 1.0 - 0.5 * phi * phi - 0.1 * force * force)
+
+
+def ctms_balance() -> PlantTask:
+    """``blockbridge/CartPoleCTMSBalance-v0``: hold the CTMS rig's pendulum up with a continuous force.
+
+    Box([-15, 15]) N on ``force``, 10 ms control period (1 ms physics),
+    observations (x, x_dot, phi, phi_dot) in blockbridge's signs, reward
+    1 - 0.5 (phi/0.2)^2 - 0.1 (force/15)^2 per step, terminates once
+    |phi| > 0.2 rad or |x| > 0.4 m (the track), truncates at 1000 steps (10 s).
+    """
+    return PlantTask(
+        make_plant=_ctms_plant,
+        observations=("x", "x_dot", "phi", "phi_dot"),
+        actions=("force",),
+        action_low=(-CTMS_FORCE_LIMIT,),
+        action_high=(CTMS_FORCE_LIMIT,),
+        control_steps=10,
+        max_steps=1000,
+        initial_state=lambda rng, n: rng.uniform(-0.05, 0.05, size=(n, 4)),
+        terminate_bounds={"x": CTMS_TRACK_LIMIT, "phi": CTMS_PHI_LIMIT},
+        reward=_ctms_reward,
+    )

@@ -1,0 +1,204 @@
+"""bb.Batch: N copies in lockstep, each the bytes of its single run; masking; errors per copy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import blockbridge as bb
+
+STATES = ("x", "x_dot", "phi", "phi_dot")
+K = np.array([-70.71, -37.83, 105.53, 20.92])
+
+
+class VecLQR(bb.Block):
+    """u = -K x for every copy at once."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, vectorized=True)
+
+    def outputs(self, ctx, u, y):
+        y.force = -(K[0] * u.x + K[1] * u.x_dot + K[2] * u.phi + K[3] * u.phi_dot)
+
+
+class LQR(bb.Block):
+    """The same law for one copy: the single-run reference."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs=dict.fromkeys(STATES, 1), outputs={"force": 1})
+
+    def outputs(self, ctx, u, y):
+        y.force = -(K[0] * u.x + K[1] * u.x_dot + K[2] * u.phi + K[3] * u.phi_dot)
+
+
+def plant(i: int, **extra) -> bb.CartPole:
+    """Copy i: its own masses, initial angle and sensor-noise seed."""
+    return bb.CartPole(
+        M=0.5 + 0.05 * i,
+        phi0=0.02 + 0.01 * i,
+        sensors={"phi": bb.Sensor(noise_std=1e-3)},
+        seed=100 + i,
+        disturbances=[bb.impulse(0.3, 0.05 * (i % 3))],
+        **extra,
+    )
+
+
+def single(i: int, duration: float, **kwargs) -> bb.Result:
+    sim = bb.Simulation(plant(i, **kwargs.pop("plant", {})))
+    sim.close_loop(LQR())
+    return sim.run(duration, **kwargs)
+
+
+def batch(n: int, threads: int = 1, **plant_kw) -> bb.Batch:
+    b = bb.Batch(lambda i: bb.Simulation(plant(i, **plant_kw)), n=n, threads=threads)
+    b.close_loop(VecLQR())
+    return b
+
+
+def test_a_batch_is_its_single_runs_bit_for_bit_whatever_the_threads() -> None:
+    n = 6
+    results = [batch(n, threads).run(1.0) for threads in (1, 2, 4)]
+    for i in range(n):
+        ref = single(i, 1.0)
+        for r in results:
+            for name in ref.names:
+                assert r[name][i].tobytes() == ref[name].tobytes(), (name, i)
+    assert np.array_equal(results[0].t, ref.t)
+    assert results[0].stop == ["completed"] * n
+    # the copies differ (parameters, seeds): a batch of one copy repeated would not pass
+    assert len({results[0]["phi"][i, -1] for i in range(n)}) == n
+
+
+def test_cpp_blocks_per_copy_and_decimated_logs_match_single_runs() -> None:
+    def make(i: int) -> bb.Simulation:
+        sim = bb.Simulation(plant(i))
+        sim.close_loop(bb.blocks.StateFeedback(k=list(K)))
+        return sim
+
+    one, two = (bb.Batch(make, n=5, threads=t).run(1.0, log_every=7) for t in (1, 2))
+    for i in range(5):
+        ref = make(i).run(1.0, log_every=7)
+        assert one["phi"][i].tobytes() == ref["phi"].tobytes()
+        assert two["force"][i].tobytes() == ref["force"].tobytes()
+    assert one.t.tobytes() == ref.t.tobytes()
+
+
+def test_copies_that_stop_are_masked_and_the_others_go_on() -> None:
+    # copies 1 and 3 start far enough over to leave a 5 cm track
+    def make(i: int) -> bb.Simulation:
+        return bb.Simulation(bb.CartPole(phi0=0.3 if i in (1, 3) else 0.01, track_limit=0.05))
+
+    b = bb.Batch(make, n=4, threads=2)
+    b.close_loop(VecLQR())
+    r = b.run(2.0)
+    assert r.stop == ["completed", "stop condition", "completed", "stop condition"]
+    assert "track" in r.reason[1] and r.block[1] == "plant"
+    for i in (1, 3):
+        s = bb.Simulation(bb.CartPole(phi0=0.3, track_limit=0.05))
+        s.close_loop(LQR())
+        ref = s.run(2.0)
+        rows = ref.t.size
+        assert r.steps[i] == ref.steps and rows < r.t.size
+        assert r["x"][i, :rows].tobytes() == ref["x"].tobytes()
+        assert np.isnan(r["x"][i, rows:]).all()
+        assert r.reason[i] == ref.reason
+
+
+class Stopper(VecLQR):
+    """Stops the copies whose |phi| falls under 1e-3, each after that step."""
+
+    def outputs(self, ctx, u, y):
+        super().outputs(ctx, u, y)
+        self.active_seen.append(ctx.active.copy())
+        settled = (np.abs(u.phi) < 1e-3) & ctx.active
+        if settled.any():
+            ctx.request_stop("settled", settled)
+
+    def initialize(self, ctx):
+        self.active_seen = []
+
+
+def test_a_vectorized_block_stops_copies_it_chooses() -> None:
+    b = bb.Batch(lambda i: bb.Simulation(bb.CartPole(phi0=0.01 * (i + 1))), n=3)
+    stopper = Stopper()
+    b.close_loop(stopper)
+    r = b.run(5.0)
+    assert r.stop == ["stop condition"] * 3 and r.reason == ["settled"] * 3
+    assert r.steps[0] < r.steps[1] < r.steps[2]  # the smaller the start, the sooner it settles
+    # a copy stopped after step k is no longer active at step k + 1
+    assert not stopper.active_seen[r.steps[0]][0] and stopper.active_seen[r.steps[0] - 1][0]
+    assert abs(r["phi"][0, r.steps[0] - 1]) < 1e-3
+
+
+class Raises(VecLQR):
+    def outputs(self, ctx, u, y):
+        super().outputs(ctx, u, y)
+        if ctx.step == 10:
+            raise ZeroDivisionError("no")
+
+
+def test_an_exception_in_a_vectorized_block_keeps_its_type_with_the_log_so_far() -> None:
+    b2 = bb.Batch(lambda i: bb.Simulation(plant(i)), n=3)
+    b2.close_loop(Raises())
+    with pytest.raises(ZeroDivisionError) as info:
+        b2.run(1.0)
+    note = "\n".join(info.value.__notes__)
+    assert "vectorized block 'raises'" in note and "outputs()" in note and "t = 0.01 s" in note
+    partial = info.value.partial_result
+    assert partial.stop == ["error"] * 3 and partial.block == ["raises"] * 3
+    assert list(partial.steps) == [10, 10, 10]  # steps 0 .. 9 completed
+    assert np.isfinite(partial["phi"][:, :10]).all()
+
+
+class NaNInRow(VecLQR):
+    def outputs(self, ctx, u, y):
+        super().outputs(ctx, u, y)
+        if ctx.step >= 5:
+            y.force[2] = np.nan
+
+
+def test_a_non_finite_row_fails_that_copy_alone_and_names_it() -> None:
+    b = bb.Batch(lambda i: bb.Simulation(plant(i)), n=4, threads=2)
+    b.close_loop(NaNInRow())
+    r = b.run(0.5)
+    assert r.stop == ["completed", "completed", "error", "completed"]
+    err = r.errors[2]
+    assert isinstance(err, bb.NonFiniteSignalError)
+    assert "copy 2" in str(err) and "'force'" in str(err) and "t = 0.005 s" in str(err)
+    assert set(r.errors) == {2} and r.steps[2] == 5
+    for i in (0, 1, 3):
+        assert r["phi"][i].tobytes() == single(i, 0.5)["phi"].tobytes()
+
+
+def test_a_cpp_block_error_fails_its_copy_with_the_single_runs_exception() -> None:
+    # copy 1's gain overflows the force to -inf at t = 0: the plant refuses it (an error, not a stop)
+    def make(i: int) -> bb.Simulation:
+        sim = bb.Simulation(bb.CartPole(phi0=30.0 if i == 1 else 0.05, phi_limit=np.inf))
+        sim.close_loop(bb.blocks.StateFeedback(k=[0, 0, 1e308, 1e308] if i == 1 else list(K)))
+        return sim
+
+    r = bb.Batch(make, n=3, threads=2).run(0.2)
+    with pytest.raises(bb.NonFiniteSignalError) as single_error:
+        make(1).run(0.2)
+    assert r.stop == ["completed", "error", "completed"] and set(r.errors) == {1}
+    assert type(r.errors[1]) is type(single_error.value)
+    assert str(r.errors[1]) == str(single_error.value) and r.steps[1] == 0
+    assert r["phi"][0].tobytes() == make(0).run(0.2)["phi"].tobytes()
+
+
+def test_python_blocks_in_a_copy_and_vectorized_blocks_in_a_simulation_are_refused() -> None:
+    def make(i: int) -> bb.Simulation:
+        sim = bb.Simulation(bb.CartPole())
+        sim.close_loop(LQR())
+        return sim
+
+    with pytest.raises(bb.DiagramError, match=r"copy 0 holds Python blocks \['lqr'\].*vectorized=True"):
+        bb.Batch(make, n=2).run(0.1)
+    with pytest.raises(bb.DiagramError, match="is vectorized.*bb.Batch"):
+        bb.Simulation(bb.CartPole()).add(VecLQR())
+    with pytest.raises(bb.DiagramError, match="takes a vectorized bb.Block"):
+        bb.Batch(lambda i: bb.Simulation(bb.CartPole()), n=2).close_loop(LQR())
+    with pytest.raises(bb.ParameterError, match="n = 0"):
+        bb.Batch(lambda i: bb.Simulation(bb.CartPole()), n=0)
+    with pytest.raises(bb.ParameterError, match=r"make\(1\) returned int"):
+        bb.Batch(lambda i: bb.Simulation(bb.CartPole()) if i == 0 else 3, n=2)  # type: ignore[arg-type,return-value]
