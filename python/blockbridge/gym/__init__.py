@@ -15,6 +15,7 @@ num_envs=N)`` the native ``PlantVectorEnv`` (N copies in lockstep on one
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import gymnasium
@@ -36,8 +37,11 @@ def _single(task: str, **kwargs: Any) -> PlantEnv:
     return PlantEnv(TASKS[task](), **kwargs)
 
 
-def _vector(task: str, num_envs: int = 1, **kwargs: Any) -> PlantVectorEnv:
-    return PlantVectorEnv(TASKS[task](), num_envs, **kwargs)
+def _vector(task: str, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any) -> PlantVectorEnv:
+    spec = TASKS[task]()
+    if max_episode_steps is not None:  # make_vec passes the registered (or the caller's) limit
+        spec = dataclasses.replace(spec, max_steps=max_episode_steps)
+    return PlantVectorEnv(spec, num_envs, **kwargs)
 
 
 for _id, _factory in TASKS.items():

@@ -1,0 +1,146 @@
+"""blockbridge.gym: check_env, seeding, NEXT_STEP autoreset against Gymnasium's own, CartPole-v1's physics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+from gymnasium.vector import AutoresetMode, SyncVectorEnv  # noqa: E402
+from scipy.integrate import solve_ivp  # noqa: E402
+
+import blockbridge as bb  # noqa: E402
+import blockbridge.gym as bbgym  # noqa: E402
+
+IDS = sorted(bbgym.TASKS)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_check_env_passes_for_every_registered_id(env_id: str) -> None:
+    env = gym.make(env_id)
+    with pytest.warns(UserWarning):  # Gymnasium's advice on unbounded/unnormalized boxes, not failures
+        check_env(env.unwrapped)
+    assert isinstance(env.unwrapped, bbgym.PlantEnv)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_make_vec_is_the_native_vector_env_and_seeds_reproduce_episodes(env_id: str) -> None:
+    def episode(seed: int) -> list[np.ndarray]:
+        env = gym.make_vec(env_id, num_envs=3)
+        assert isinstance(env, bbgym.PlantVectorEnv)
+        assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+        env.action_space.seed(seed)
+        out = [env.reset(seed=seed)[0]]
+        for _ in range(60):
+            obs, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+            out += [obs, reward, terminated, truncated]
+        env.close()
+        return out
+
+    a, b, c = episode(7), episode(7), episode(8)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    assert not np.array_equal(a[0], c[0])
+
+
+def _task(phi0: float) -> bbgym.PlantTask:
+    # the plant's own initial state (no draw), so Gymnasium's SyncVectorEnv of PlantEnv sees the same episodes
+    return bbgym.PlantTask(
+        make_plant=lambda i: bb.CartPole(phi0=phi0, dt=1e-3, phi_limit=math.inf),
+        observations=("x", "x_dot", "phi", "phi_dot"),
+        actions=("force",),
+        discrete=(-10.0, 10.0),
+        control_steps=20,
+        max_steps=12,
+        terminate_bounds={"phi": 0.2},
+    )
+
+
+def test_next_step_autoreset_matches_gymnasiums_sync_vector_env() -> None:
+    n = 3
+    mine = bbgym.PlantVectorEnv(_task(0.05), n)
+    reference = SyncVectorEnv([lambda: bbgym.PlantEnv(_task(0.05)) for _ in range(n)],
+                              autoreset_mode=AutoresetMode.NEXT_STEP)
+    obs_a, _ = mine.reset(seed=0)
+    obs_b, _ = reference.reset(seed=0)
+    assert np.array_equal(obs_a, obs_b)
+    rng = np.random.default_rng(5)
+    saw_reset_step = saw_truncation = False
+    for _ in range(40):
+        actions = rng.integers(0, 2, size=n)
+        a = mine.step(actions)
+        b = reference.step(actions)
+        for x, y in zip(a[:4], b[:4], strict=True):
+            assert np.array_equal(x, y)
+        saw_truncation |= bool(a[3].any())
+        # the step after a terminal one: the reset observation, reward 0, not terminated nor truncated
+        saw_reset_step |= bool(((a[1] == 0.0) & ~a[2] & ~a[3]).any())
+    assert saw_reset_step and saw_truncation
+    reset_obs = mine.reset(seed=0)[0][0]
+    ended = None
+    for _ in range(40):
+        obs, reward, terminated, truncated, _ = mine.step(np.ones(n, dtype=np.int64))
+        if ended is not None:
+            assert np.array_equal(obs[0], reset_obs) and reward[0] == 0.0 and not terminated[0] and not truncated[0]
+            break
+        if terminated[0] or truncated[0]:
+            ended = obs[0]
+    assert ended is not None
+
+
+def _cartpole_v1_flow(state: np.ndarray, force: float, seconds: float) -> np.ndarray:
+    """CartPole-v1's continuous equations (its `step` before Euler), integrated finely by scipy."""
+    g, mc, mp, l = 9.8, 1.0, 0.1, 0.5
+    mt, pml = mc + mp, mp * l
+
+    def f(_t: float, s: np.ndarray) -> list[float]:
+        x, x_dot, th, th_dot = s
+        temp = (force + pml * th_dot**2 * math.sin(th)) / mt
+        th_acc = (g * math.sin(th) - math.cos(th) * temp) / (l * (4.0 / 3.0 - mp * math.cos(th) ** 2 / mt))
+        x_acc = temp - pml * th_acc * math.cos(th) / mt
+        return [x_dot, x_acc, th_dot, th_acc]
+
+    return solve_ivp(f, (0.0, seconds), state, rtol=1e-10, atol=1e-12).y[:, -1]
+
+
+def test_cartpole_ode_v1_is_cartpole_v1s_dynamics_and_signs() -> None:
+    env = gym.make("blockbridge/CartPoleODE-v1").unwrapped
+    obs, _ = env.reset(seed=4)
+    state = obs.copy()
+    for action in (1, 1, 0, 1, 0, 0, 0, 1, 1, 1):
+        obs, reward, terminated, truncated, _ = env.step(action)
+        state = _cartpole_v1_flow(state, 10.0 if action == 1 else -10.0, 0.02)
+        assert reward == 1.0 and not terminated
+    # ODE's first-order steps at 1 ms: within 1 % of the exact flow over 0.2 s (a sign error is 100 %)
+    assert np.allclose(obs, state, rtol=0.0, atol=0.01 * np.abs(state).max())
+    # pushing right (+10 N) tips the pole left in CartPole-v1's theta: theta_dot < 0
+    env.reset(seed=4)
+    assert env.step(1)[0][3] < env.reset(seed=4)[0][3]
+
+
+def test_cartpole_ode_v1_terminates_and_truncates_as_cartpole_v1() -> None:
+    env = gym.make("blockbridge/CartPoleODE-v1")
+    assert env.spec.max_episode_steps == 500
+    obs, _ = env.reset(seed=0)
+    steps = 0
+    terminated = False
+    while not terminated:
+        obs, reward, terminated, truncated, _ = env.step(1)
+        steps += 1
+    assert abs(obs[2]) > 12 * math.pi / 180 or abs(obs[0]) > 2.4
+    assert 5 < steps < 30 and reward == 1.0
+    # a balancing policy reaches 500 steps and is truncated, not terminated
+    env.reset(seed=0)
+    for k in range(500):
+        obs, _, terminated, truncated, _ = env.step(int(obs[2] + 0.5 * obs[3] + 0.01 * obs[0] + 0.1 * obs[1] > 0))
+        assert not terminated
+    assert truncated and k == 499
+
+
+def test_the_ctms_task_has_the_rigs_force_limits_as_its_box() -> None:
+    env = gym.make("blockbridge/CartPoleCTMSBalance-v0").unwrapped
+    assert env.action_space.low.tolist() == [-15.0] and env.action_space.high.tolist() == [15.0]
+    env.reset(seed=1)
+    assert env.step(np.array([15.0]))[0][1] > 0.0  # the cart moves the way it is pushed
