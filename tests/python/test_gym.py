@@ -144,3 +144,17 @@ def test_the_ctms_task_has_the_rigs_force_limits_as_its_box() -> None:
     assert env.action_space.low.tolist() == [-15.0] and env.action_space.high.tolist() == [15.0]
     env.reset(seed=1)
     assert env.step(np.array([15.0]))[0][1] > 0.0  # the cart moves the way it is pushed
+
+
+def test_the_cem_example_solves_cartpole_ode_v1_within_its_budget() -> None:
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "08_cem_cartpole.py"
+    spec = importlib.util.spec_from_file_location("cem_example", path)
+    assert spec is not None and spec.loader is not None
+    cem = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cem)
+    policy, generations = cem.solve(seed=0, population=32, episodes=2, generations=12)
+    assert generations < 12
+    assert cem.returns(policy[None, :], episodes=100, seed=12345)[0] >= cem.SOLVED
