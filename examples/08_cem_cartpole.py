@@ -22,7 +22,7 @@ SOLVED = 475.0
 
 
 def returns(params: np.ndarray, episodes: int, seed: int) -> np.ndarray:
-    """The first-episode return of each policy (a row of params: w (4), b) over `episodes` episodes each, (P,)."""
+    """Each policy's mean first-episode return over `episodes` episodes, (P,); a row is (w (4), b)."""
     p = params.shape[0]
     env = gym.make_vec(ENV_ID, num_envs=p * episodes)
     obs, _ = env.reset(seed=seed)
@@ -38,8 +38,10 @@ def returns(params: np.ndarray, episodes: int, seed: int) -> np.ndarray:
     return total.reshape(p, episodes).mean(axis=1)
 
 
-def solve(seed: int = 0, population: int = 32, episodes: int = 2, generations: int = 20) -> tuple[np.ndarray, int]:
-    """Cross-entropy method; returns the mean policy once its population's best fifth averages 500, and the generations used."""
+def solve(
+    seed: int = 0, population: int = 32, episodes: int = 2, generations: int = 20
+) -> tuple[np.ndarray, int]:
+    """The cross-entropy method: the mean policy once the best fifth averages 500; the generations used."""
     rng = np.random.default_rng(seed)
     mean, std = np.zeros(5), np.ones(5)
     elite = max(2, population // 5)
@@ -48,7 +50,10 @@ def solve(seed: int = 0, population: int = 32, episodes: int = 2, generations: i
         scores = returns(params, episodes, seed=int(rng.integers(2**31)))
         best = params[np.argsort(scores)[-elite:]]
         mean, std = best.mean(axis=0), best.std(axis=0) + 0.05 / generation
-        print(f"generation {generation:2d}: mean return {scores.mean():6.1f}, elite {np.sort(scores)[-elite:].mean():6.1f}")
+        print(
+            f"generation {generation:2d}: mean return {scores.mean():6.1f}, "
+            f"elite {np.sort(scores)[-elite:].mean():6.1f}"
+        )
         if np.sort(scores)[-elite:].mean() >= 500.0:
             return mean, generation
     return mean, generations
@@ -60,8 +65,13 @@ def main() -> None:
     score = returns(policy[None, :], episodes=100, seed=12345)[0]
     wall = time.perf_counter() - start
     verdict = "solved" if score >= SOLVED else "NOT solved"
-    print(f"policy w = {np.round(policy[:4], 3).tolist()}, b = {policy[4]:.3f} after {generations} generations")
-    print(f"mean return over 100 episodes: {score:.1f} ({verdict}, threshold {SOLVED:.0f}); wall time {wall:.1f} s")
+    print(
+        f"policy w = {np.round(policy[:4], 3).tolist()}, b = {policy[4]:.3f} after {generations} generations"
+    )
+    print(
+        f"mean return over 100 episodes: {score:.1f} ({verdict}, threshold {SOLVED:.0f}); "
+        f"wall time {wall:.1f} s"
+    )
 
 
 if __name__ == "__main__":

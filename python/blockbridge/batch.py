@@ -28,7 +28,6 @@ import numpy as np
 from . import _core
 from ._core import DiagramError, ParameterError
 from .block import Block
-from .block_ports import input_names
 from .simulation import LogSpec, Simulation, plant_feeds
 
 __all__ = ["Batch", "BatchContext", "BatchPorts", "BatchResult"]
@@ -159,7 +158,9 @@ class _Vectorized:
         self.block = block
         self.slots = slots
 
-    def hook(self, engine: _core.BatchEngine, stage: int, dt: float, n: int) -> Callable[[str, int, float], None]:
+    def hook(
+        self, engine: _core.BatchEngine, stage: int, dt: float, n: int
+    ) -> Callable[[str, int, float], None]:
         """The function the engine calls: ("initialize" | "step" | "terminate", k, t)."""
         block = self.block
         has_update = not getattr(type(block).update, "_bb_noop", False)
@@ -169,8 +170,12 @@ class _Vectorized:
             callback = "outputs" if phase == "step" else phase
             try:
                 if phase == "initialize":
-                    u = BatchPorts({p: engine.input_array(stage, i) for i, p in enumerate(block._inputs)}, False)
-                    y = BatchPorts({p: engine.output_array(stage, i) for i, p in enumerate(block._outputs)}, True)
+                    u = BatchPorts(
+                        {p: engine.input_array(stage, i) for i, p in enumerate(block._inputs)}, False
+                    )
+                    y = BatchPorts(
+                        {p: engine.output_array(stage, i) for i, p in enumerate(block._outputs)}, True
+                    )
                     for array in y.values():
                         array[...] = 0.0  # outputs start at zero each run, as a single run's do
                     views[:] = [BatchContext(engine, stage, dt, n), u, y]
@@ -224,9 +229,13 @@ class Batch:
         for i in range(self.n):
             sim = make(i)
             if not isinstance(sim, Simulation):
-                raise ParameterError(f"Batch: make({i}) returned {type(sim).__name__}; expected a bb.Simulation")
+                raise ParameterError(
+                    f"Batch: make({i}) returned {type(sim).__name__}; expected a bb.Simulation"
+                )
             if any(sim is other for other in self.copies):
-                raise ParameterError(f"Batch: make({i}) returned the simulation of an earlier copy; make a new one")
+                raise ParameterError(
+                    f"Batch: make({i}) returned the simulation of an earlier copy; make a new one"
+                )
             if self.copies and sim.dt != self.copies[0].dt:
                 raise DiagramError(f"Batch: copy {i} has dt = {sim.dt} s, copy 0 {self.copies[0].dt} s")
             self.copies.append(sim)
@@ -236,7 +245,7 @@ class Batch:
     def close_loop(
         self, controller: Block, *, force: str | None = None, inputs: Mapping[str, str] | None = None
     ) -> Block:
-        """Closes every copy's loop through one vectorized block, wired as ``Simulation.close_loop`` wires it."""
+        """Closes every copy's loop through one vectorized block (as ``Simulation.close_loop`` wires)."""
         if not (isinstance(controller, Block) and getattr(controller, "_vectorized", False)):
             raise DiagramError(
                 f"Batch.close_loop takes a vectorized bb.Block (vectorized=True), got {controller!r}; "
@@ -256,7 +265,9 @@ class Batch:
         self._vectorized.append(_Vectorized(controller, slots))
         return controller
 
-    def run(self, duration: float, *, log: Sequence[LogSpec] | None = None, log_every: int = 1) -> BatchResult:
+    def run(
+        self, duration: float, *, log: Sequence[LogSpec] | None = None, log_every: int = 1
+    ) -> BatchResult:
         """Runs every copy ``round(duration/dt) + 1`` steps; the logs as (N, rows) arrays.
 
         ``log`` and ``log_every`` are a single run's (``Simulation.run``). An
@@ -280,7 +291,7 @@ class Batch:
     def _engines(
         self, log: Sequence[LogSpec] | None, every: int
     ) -> tuple[_core.BatchEngine, list[_core.Engine]]:
-        """The batch engine over one engine per copy, its vectorized blocks added (blockbridge.gym steps it)."""
+        """The batch engine over one engine per copy and the vectorized blocks (blockbridge.gym steps it)."""
         engines = [sim._make_engine(log, every) for sim in self.copies]
         for i, (sim, engine) in enumerate(zip(self.copies, engines, strict=True)):
             if engine.has_python_blocks:

@@ -206,7 +206,7 @@ class Simulation:
 
     # -- internals -------------------------------------------------------
     def _make_engine(self, log: Sequence[LogSpec] | None, every: int) -> _core.Engine:
-        """An engine over this diagram with the run's log channels and decimation (bb.Batch makes one per copy)."""
+        """An engine over this diagram with the run's log channels and decimation (bb.Batch: one per copy)."""
         engine = _core.Engine(self._diagram, self.dt, self._flush)
         self._add_log_channels(engine, log)
         engine.set_log_every(every)

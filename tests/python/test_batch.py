@@ -194,9 +194,9 @@ def test_python_blocks_in_a_copy_and_vectorized_blocks_in_a_simulation_are_refus
 
     with pytest.raises(bb.DiagramError, match=r"copy 0 holds Python blocks \['lqr'\].*vectorized=True"):
         bb.Batch(make, n=2).run(0.1)
-    with pytest.raises(bb.DiagramError, match="is vectorized.*bb.Batch"):
+    with pytest.raises(bb.DiagramError, match=r"is vectorized.*bb\.Batch"):
         bb.Simulation(bb.CartPole()).add(VecLQR())
-    with pytest.raises(bb.DiagramError, match="takes a vectorized bb.Block"):
+    with pytest.raises(bb.DiagramError, match=r"takes a vectorized bb\.Block"):
         bb.Batch(lambda i: bb.Simulation(bb.CartPole()), n=2).close_loop(LQR())
     with pytest.raises(bb.ParameterError, match="n = 0"):
         bb.Batch(lambda i: bb.Simulation(bb.CartPole()), n=0)

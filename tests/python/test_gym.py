@@ -61,8 +61,9 @@ def _task(phi0: float) -> bbgym.PlantTask:
 def test_next_step_autoreset_matches_gymnasiums_sync_vector_env() -> None:
     n = 3
     mine = bbgym.PlantVectorEnv(_task(0.05), n)
-    reference = SyncVectorEnv([lambda: bbgym.PlantEnv(_task(0.05)) for _ in range(n)],
-                              autoreset_mode=AutoresetMode.NEXT_STEP)
+    reference = SyncVectorEnv(
+        [lambda: bbgym.PlantEnv(_task(0.05)) for _ in range(n)], autoreset_mode=AutoresetMode.NEXT_STEP
+    )
     obs_a, _ = mine.reset(seed=0)
     obs_b, _ = reference.reset(seed=0)
     assert np.array_equal(obs_a, obs_b)
@@ -83,7 +84,12 @@ def test_next_step_autoreset_matches_gymnasiums_sync_vector_env() -> None:
     for _ in range(40):
         obs, reward, terminated, truncated, _ = mine.step(np.ones(n, dtype=np.int64))
         if ended is not None:
-            assert np.array_equal(obs[0], reset_obs) and reward[0] == 0.0 and not terminated[0] and not truncated[0]
+            assert (
+                np.array_equal(obs[0], reset_obs)
+                and reward[0] == 0.0
+                and not terminated[0]
+                and not truncated[0]
+            )
             break
         if terminated[0] or truncated[0]:
             ended = obs[0]
@@ -92,13 +98,13 @@ def test_next_step_autoreset_matches_gymnasiums_sync_vector_env() -> None:
 
 def _cartpole_v1_flow(state: np.ndarray, force: float, seconds: float) -> np.ndarray:
     """CartPole-v1's continuous equations (its `step` before Euler), integrated finely by scipy."""
-    g, mc, mp, l = 9.8, 1.0, 0.1, 0.5
-    mt, pml = mc + mp, mp * l
+    g, mc, mp, half = 9.8, 1.0, 0.1, 0.5
+    mt, pml = mc + mp, mp * half
 
     def f(_t: float, s: np.ndarray) -> list[float]:
-        x, x_dot, th, th_dot = s
+        _, x_dot, th, th_dot = s
         temp = (force + pml * th_dot**2 * math.sin(th)) / mt
-        th_acc = (g * math.sin(th) - math.cos(th) * temp) / (l * (4.0 / 3.0 - mp * math.cos(th) ** 2 / mt))
+        th_acc = (g * math.sin(th) - math.cos(th) * temp) / (half * (4.0 / 3.0 - mp * math.cos(th) ** 2 / mt))
         x_acc = temp - pml * th_acc * math.cos(th) / mt
         return [x_dot, x_acc, th_dot, th_acc]
 
@@ -110,7 +116,7 @@ def test_cartpole_ode_v1_is_cartpole_v1s_dynamics_and_signs() -> None:
     obs, _ = env.reset(seed=4)
     state = obs.copy()
     for action in (1, 1, 0, 1, 0, 0, 0, 1, 1, 1):
-        obs, reward, terminated, truncated, _ = env.step(action)
+        obs, reward, terminated, _, _ = env.step(action)
         state = _cartpole_v1_flow(state, 10.0 if action == 1 else -10.0, 0.02)
         assert reward == 1.0 and not terminated
     # ODE's first-order steps at 1 ms: within 1 % of the exact flow over 0.2 s (a sign error is 100 %)
@@ -133,8 +139,10 @@ def test_cartpole_ode_v1_terminates_and_truncates_as_cartpole_v1() -> None:
     assert 5 < steps < 30 and reward == 1.0
     # a balancing policy reaches 500 steps and is truncated, not terminated
     env.reset(seed=0)
-    for k in range(500):
-        obs, _, terminated, truncated, _ = env.step(int(obs[2] + 0.5 * obs[3] + 0.01 * obs[0] + 0.1 * obs[1] > 0))
+    for k in range(500):  # noqa: B007 (k is read after the loop)
+        obs, _, terminated, truncated, _ = env.step(
+            int(obs[2] + 0.5 * obs[3] + 0.01 * obs[0] + 0.1 * obs[1] > 0)
+        )
         assert not terminated
     assert truncated and k == 499
 

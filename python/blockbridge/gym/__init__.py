@@ -24,7 +24,7 @@ from .envs import PlantEnv, PlantVectorEnv
 from .task import PlantTask
 from .tasks import cartpole_v1, ctms_balance
 
-__all__ = ["PlantEnv", "PlantTask", "PlantVectorEnv", "TASKS", "cartpole_v1", "ctms_balance"]
+__all__ = ["TASKS", "PlantEnv", "PlantTask", "PlantVectorEnv", "cartpole_v1", "ctms_balance"]
 
 # id -> the task's factory
 TASKS = {
@@ -37,7 +37,9 @@ def _single(task: str, **kwargs: Any) -> PlantEnv:
     return PlantEnv(TASKS[task](), **kwargs)
 
 
-def _vector(task: str, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any) -> PlantVectorEnv:
+def _vector(
+    task: str, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any
+) -> PlantVectorEnv:
     spec = TASKS[task]()
     if max_episode_steps is not None:  # make_vec passes the registered (or the caller's) limit
         spec = dataclasses.replace(spec, max_steps=max_episode_steps)

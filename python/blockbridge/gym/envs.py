@@ -67,7 +67,7 @@ class PlantVectorEnv(VectorEnv):  # type: ignore[type-arg]
         threads: threads the copies step on (results do not depend on it).
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}  # noqa: RUF012 (Gymnasium's)
 
     def __init__(self, task: PlantTask, num_envs: int = 1, *, threads: int = 1) -> None:
         self.task = task
@@ -130,7 +130,7 @@ class PlantVectorEnv(VectorEnv):  # type: ignore[type-arg]
 class PlantEnv(gym.Env):  # type: ignore[type-arg]
     """One copy of a task as a ``gymnasium.Env`` (the same engine as ``PlantVectorEnv``)."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": []}  # noqa: RUF012 (Gymnasium's attribute)
 
     def __init__(self, task: PlantTask) -> None:
         self.task = task

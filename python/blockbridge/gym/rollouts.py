@@ -41,6 +41,7 @@ class Rollouts:
         self.n = n
         self.batch = Batch(lambda i: Simulation(task.make_plant(i)), n=n, threads=threads)
         plant = self.batch.copies[0].plant
+        assert plant is not None  # each copy is Simulation(plant)
         self.inputs = input_names(plant)
         missing = [a for a in task.actions if a not in self.inputs]
         if missing:

@@ -70,10 +70,18 @@ class PlantTask:
     observation_sign: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        if isinstance(self.control_steps, bool) or not isinstance(self.control_steps, int) or self.control_steps < 1:
-            raise ParameterError(f"PlantTask: control_steps = {self.control_steps!r}: expected a whole number >= 1")
+        if (
+            isinstance(self.control_steps, bool)
+            or not isinstance(self.control_steps, int)
+            or self.control_steps < 1
+        ):
+            raise ParameterError(
+                f"PlantTask: control_steps = {self.control_steps!r}: expected a whole number >= 1"
+            )
         if self.max_steps is not None and (not isinstance(self.max_steps, int) or self.max_steps < 1):
-            raise ParameterError(f"PlantTask: max_steps = {self.max_steps!r}: expected a whole number >= 1 or None")
+            raise ParameterError(
+                f"PlantTask: max_steps = {self.max_steps!r}: expected a whole number >= 1 or None"
+            )
         if not self.actions:
             raise ParameterError("PlantTask: actions names no plant input")
         if self.discrete is not None:
@@ -83,7 +91,9 @@ class PlantTask:
                     f"at least two values (got actions={list(self.actions)}, discrete={self.discrete!r})"
                 )
         elif self.action_low is None or self.action_high is None:
-            raise ParameterError("PlantTask: a continuous action needs action_low and action_high (its limits)")
+            raise ParameterError(
+                "PlantTask: a continuous action needs action_low and action_high (its limits)"
+            )
         elif not (len(self.action_low) == len(self.action_high) == len(self.actions)):
             raise ParameterError(
                 f"PlantTask: action_low/action_high need one bound per action input {list(self.actions)}"

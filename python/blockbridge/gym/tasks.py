@@ -30,12 +30,20 @@ def _uniform_state(rng: np.random.Generator, n: int) -> FloatArray:
 
 
 def _cartpole_v1_plant(_: int) -> CartPole:
-    m, l = CARTPOLE_V1_MASSPOLE, CARTPOLE_V1_HALF_LENGTH
+    m, half = CARTPOLE_V1_MASSPOLE, CARTPOLE_V1_HALF_LENGTH
     # CartPole-v1's equations are a uniform rod (the 4/3 in its denominator): I = m l^2 / 3 about the centre.
     # No friction, no limits in the plant: the task terminates on its bounds.
     return CartPole(
-        M=CARTPOLE_V1_MASSCART, m=m, l=l, I=m * l * l / 3.0, b=0.0, g=9.8, dt=1e-3, substeps=1,
-        phi_limit=math.inf, track_limit=math.inf,
+        M=CARTPOLE_V1_MASSCART,
+        m=m,
+        l=half,
+        I=m * half * half / 3.0,
+        b=0.0,
+        g=9.8,
+        dt=1e-3,
+        substeps=1,
+        phi_limit=math.inf,
+        track_limit=math.inf,
     )
 
 
