@@ -176,9 +176,10 @@ Span<const double> Engine::input_value(const Block& block, const std::string& po
 RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
   if (steps < 0) throw ParameterError("Engine::run_steps", "steps", static_cast<double>(steps), ">= 0");
   ScopedFlushDenormals flush(options_.flush_denormals);
+  prepare(steps);  // a log that cannot open is a LogWriteError of its own, before any block ran
   std::exception_ptr failure;
   try {
-    begin(steps);
+    initialize_all();
     for (std::int64_t k = 0; k < steps; ++k) {
       outputs(k, 0, order_.size());
       updates(k);
@@ -202,11 +203,19 @@ RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
 
 void Engine::begin(std::int64_t steps) {
   if (steps < 0) throw ParameterError("Engine::begin", "steps", static_cast<double>(steps), ">= 0");
+  prepare(steps);
+  initialize_all();
+}
+
+void Engine::prepare(std::int64_t steps) {
   reset_for_run();
-  log_.reserve(static_cast<std::size_t>(steps));
   initialized_ = 0;
   failed_callback_ = "initialize";
   failed_time_ = 0.0;
+  log_.reserve(static_cast<std::size_t>(steps));
+}
+
+void Engine::initialize_all() {
   const auto& blocks = diagram_.blocks();
   for (; initialized_ < blocks.size(); ++initialized_) {
     failed_block_ = initialized_;

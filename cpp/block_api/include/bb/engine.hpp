@@ -131,6 +131,10 @@ class Engine {
 
   void request_stop(std::size_t block_index, const std::string& reason);
   void reset_for_run();
+  // begin() in two: reset and size the log (a log that cannot open throws
+  // here), then initialize every block.
+  void prepare(std::int64_t steps);
+  void initialize_all();
   void terminate_initialized(std::size_t initialized);
   // Records the failure in result_ and throws BlockError with `error` nested.
   [[noreturn]] void fail(const std::exception_ptr& error, const std::string& block, const char* callback,

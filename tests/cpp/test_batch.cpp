@@ -1,0 +1,169 @@
+// bb::Batch: each copy's log is its single run's, whatever the thread count;
+// a copy that throws or stops is masked and the others go on.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <vector>
+
+#include "bb/batch.hpp"
+#include "bb/diagram.hpp"
+#include "bb/engine.hpp"
+#include "bb/errors.hpp"
+
+namespace {
+
+// x[k+1] = x[k] + dt (u - x^3 / 3): output x, no feedthrough; throws at `fail_at`, stops beyond `stop_above`.
+class Integrator : public bb::Block {
+ public:
+  Integrator(double x0, std::int64_t fail_at = -1, double stop_above = 1e9)
+      : bb::Block("plant"), x0_(x0), fail_at_(fail_at), stop_above_(stop_above) {
+    declare_input("u", 1, false);
+    declare_output("x", 1);
+  }
+  void initialize(bb::Context& /*ctx*/) override { x_ = x0_; }
+  void outputs(bb::Context& /*ctx*/, const bb::Inputs& /*u*/, const bb::Outputs& y) override { y[0][0] = x_; }
+  void update(bb::Context& ctx, const bb::Inputs& u) override {
+    if (ctx.step() == fail_at_) throw std::domain_error("integrator failed");
+    x_ += ctx.base_dt() * (u[0][0] - x_ * x_ * x_ / 3.0);
+    if (std::abs(x_) > stop_above_) ctx.request_stop("x too large");
+  }
+
+ private:
+  double x0_, x_ = 0.0;
+  std::int64_t fail_at_;
+  double stop_above_;
+};
+
+// The single run's controller: u = sin(x) - 0.5 x.
+class Law : public bb::Block {
+ public:
+  Law() : bb::Block("law") {
+    declare_input("x", 1);
+    declare_output("u", 1);
+  }
+  void outputs(bb::Context& /*ctx*/, const bb::Inputs& u, const bb::Outputs& y) override {
+    y[0][0] = std::sin(u[0][0]) - 0.5 * u[0][0];
+  }
+};
+
+// The same law for every copy at once, on the batch's (N, 1) arrays.
+class VectorLaw : public bb::VectorizedStage {
+ public:
+  VectorLaw(bb::Batch& batch, std::size_t n) : batch_(batch), n_(n) {}
+  void initialize() override {}
+  void step(std::int64_t /*k*/, double /*t*/) override {
+    const double* x = batch_.input_array(0, 0);
+    double* u = batch_.output_array(0, 0);
+    for (std::size_t i = 0; i < n_; ++i) u[i] = std::sin(x[i]) - 0.5 * x[i];
+  }
+  void terminate() override {}
+
+ private:
+  bb::Batch& batch_;
+  std::size_t n_;
+};
+
+struct Copy {
+  bb::Diagram diagram;
+  std::unique_ptr<bb::Engine> engine;
+  bb::BatchSlot* slot = nullptr;
+};
+
+std::unique_ptr<Copy> batch_copy(double x0, std::int64_t fail_at = -1, double stop_above = 1e9) {
+  auto c = std::make_unique<Copy>();
+  auto& plant = c->diagram.emplace<Integrator>(x0, fail_at, stop_above);
+  auto& slot = c->diagram.emplace<bb::BatchSlot>("law", std::vector<bb::SlotPort>{{"x", 1, true}},
+                                                 std::vector<bb::SlotPort>{{"u", 1, true}}, bb::SampleTime{});
+  c->diagram.connect(plant, "x", slot, "x");
+  c->diagram.connect(slot, "u", plant, "u");
+  c->engine = std::make_unique<bb::Engine>(c->diagram, bb::EngineOptions{0.01, true});
+  c->engine->log_output(plant, "x");
+  c->slot = &slot;
+  return c;
+}
+
+std::vector<double> single_run(double x0, std::int64_t steps) {
+  bb::Diagram d;
+  auto& plant = d.emplace<Integrator>(x0);
+  auto& law = d.emplace<Law>();
+  d.connect(plant, "x", law, "x");
+  d.connect(law, "u", plant, "u");
+  bb::Engine e(d, bb::EngineOptions{0.01, true});
+  e.log_output(plant, "x");
+  e.run_steps(steps);
+  return e.take_log_data();
+}
+
+struct Fixture {
+  explicit Fixture(std::size_t n, std::size_t threads, std::int64_t fail_copy = -1, std::int64_t stop_copy = -1) {
+    std::vector<bb::Engine*> engines;
+    std::vector<bb::BatchSlot*> slots;
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto id = static_cast<std::int64_t>(i);
+      copies.push_back(batch_copy(0.1 + 0.3 * static_cast<double>(i), id == fail_copy ? 7 : -1,
+                                  id == stop_copy ? 0.1 : 1e9));
+      engines.push_back(copies.back()->engine.get());
+      slots.push_back(copies.back()->slot);
+    }
+    batch = std::make_unique<bb::Batch>(engines, threads);
+    law = std::make_unique<VectorLaw>(*batch, n);
+    batch->add_stage(slots, law.get());
+  }
+  std::vector<std::unique_ptr<Copy>> copies;
+  std::unique_ptr<bb::Batch> batch;
+  std::unique_ptr<VectorLaw> law;
+};
+
+TEST(Batch, EachCopyIsItsSingleRunBitForBitWhateverTheThreads) {
+  const std::size_t n = 7;
+  for (std::size_t threads : {1, 2, 3}) {
+    Fixture f(n, threads);
+    const auto results = f.batch->run_steps(200);
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_EQ(results[i].run.kind, bb::StopKind::Completed);
+      EXPECT_EQ(f.copies[i]->engine->take_log_data(), single_run(0.1 + 0.3 * static_cast<double>(i), 200))
+          << "copy " << i << ", threads " << threads;
+    }
+  }
+}
+
+TEST(Batch, ACopyThatThrowsOrStopsIsMaskedAndTheOthersGoOn) {
+  Fixture f(4, 2, /*fail_copy=*/1, /*stop_copy=*/3);
+  const auto results = f.batch->run_steps(100);
+  EXPECT_EQ(results[0].run.kind, bb::StopKind::Completed);
+  EXPECT_EQ(results[1].run.kind, bb::StopKind::Error);
+  ASSERT_TRUE(results[1].error);
+  EXPECT_EQ(results[1].run.steps, 7);  // steps 0 .. 6 completed
+  EXPECT_EQ(results[3].run.kind, bb::StopKind::StopRequested);
+  EXPECT_EQ(results[3].run.reason, "x too large");
+  EXPECT_EQ(results[3].run.steps, 1);
+  EXPECT_EQ(f.copies[2]->engine->take_log_data(), single_run(0.7, 100));
+  try {
+    std::rethrow_exception(results[1].error);
+  } catch (const bb::BlockError& e) {
+    EXPECT_NE(std::string(e.what()).find("integrator failed"), std::string::npos);
+  }
+}
+
+TEST(Batch, ObserveHoldsBeforeTheStageAndAdvanceResumesThere) {
+  // start, then observe + advance(1) per step, is the same run as run_steps
+  Fixture whole(3, 1);
+  whole.batch->run_steps(50);
+  Fixture pieces(3, 2);
+  pieces.batch->start(50);
+  for (int k = 0; k < 50; ++k) {
+    pieces.batch->observe();
+    if (k == 0) {
+      EXPECT_EQ(pieces.batch->input_array(0, 0)[1], 0.4);  // copy 1's x at t = 0, gathered
+    }
+    pieces.batch->advance(1);
+  }
+  pieces.batch->finish();
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(pieces.copies[i]->engine->take_log_data(), whole.copies[i]->engine->take_log_data());
+  }
+}
+
+}  // namespace
