@@ -32,7 +32,7 @@ import blockbridge as bb
 from blockbridge import _core
 
 sys.path.insert(0, os.path.dirname(__file__))
-from bench_vs_peers import CARTPOLE_MJCF, ONE_PHYSICS_STEP  # noqa: E402  (the same rig and MJCF)
+from bench_vs_peers import CARTPOLE_MJCF, ONE_PHYSICS_STEP  # the same rig and MJCF
 
 K = np.array([-70.71, -37.83, 105.53, 20.92])  # design.lqr(params, Q=[5000, 0, 100, 0], R=1)
 SIZES = (1, 64, 1024)
@@ -176,9 +176,9 @@ def optional(module: str) -> Any:
         return None
 
 
-def measure(fn: Callable[[], float]) -> str:
+def measure(fn: Callable[..., float], *args: Any) -> str:
     try:
-        return f"{fn() * 1e9:9.0f}"
+        return f"{fn(*args) * 1e9:9.0f}"
     except Exception as err:  # a peer whose API differs here: say so, keep the others
         return f"  failed: {type(err).__name__}: {err}"[:60]
 
@@ -188,23 +188,23 @@ def main() -> None:
     print(f"ns per plant-step, CTMS cart-pole at 1 ms, {PLANT_STEPS} plant-steps a measurement (provisional)")
     rows: dict[str, dict[tuple[int, int], str]] = {}
 
-    def row(name: str, n: int, threads: int, fn: Callable[[], float]) -> None:
-        rows.setdefault(name, {})[(n, threads)] = measure(fn)
+    def row(name: str, n: int, threads: int, fn: Callable[..., float], *args: Any) -> None:
+        rows.setdefault(name, {})[(n, threads)] = measure(fn, *args)
 
     for n in SIZES:
-        row("bare ODE floor (N worlds, C++ loop)", n, 1, lambda: bare_ode_floor(n))
+        row("bare ODE floor (N worlds, C++ loop)", n, 1, bare_ode_floor, n)
         for t in THREADS:
-            row("bb.Batch, vectorized numpy LQR", n, t, lambda: batch_vectorized(n, t))
-            row("bb.Batch, C++ StateFeedback", n, t, lambda: batch_state_feedback(n, t))
+            row("bb.Batch, vectorized numpy LQR", n, t, batch_vectorized, n, t)
+            row("bb.Batch, C++ StateFeedback", n, t, batch_state_feedback, n, t)
             if mujoco is not None:
-                row("MuJoCo rollout, nstep=1, numpy LQR", n, t, lambda: mujoco_rollout(mujoco, n, t))
+                row("MuJoCo rollout, nstep=1, numpy LQR", n, t, mujoco_rollout, mujoco, n, t)
         if mujoco is not None:
-            row("MuJoCo per-env Python loop", n, 1, lambda: mujoco_loop(mujoco, n))
+            row("MuJoCo per-env Python loop", n, 1, mujoco_loop, mujoco, n)
         if gym is not None:
-            row("context: Gymnasium SyncVectorEnv CartPole-v1", n, 1, lambda: gym_sync(gym, n))
-            row("context: Gymnasium CartPoleVectorEnv (numpy)", n, 1, lambda: gym_cartpole_vector(gym, n))
+            row("context: Gymnasium SyncVectorEnv CartPole-v1", n, 1, gym_sync, gym, n)
+            row("context: Gymnasium CartPoleVectorEnv (numpy)", n, 1, gym_cartpole_vector, gym, n)
         if envpool is not None:
-            row("context: EnvPool CartPole-v1", n, 1, lambda: envpool_cartpole(envpool, n))
+            row("context: EnvPool CartPole-v1", n, 1, envpool_cartpole, envpool, n)
     columns = [(n, t) for n in SIZES for t in THREADS]
     print(f"  {'':<46}" + "".join(f"{f'N={n} t={t}':>11}" for n, t in columns))
     for name, cells in rows.items():
@@ -221,7 +221,8 @@ def main() -> None:
         try:
             f1, v1, v2 = float(floor[(n, 1)]), float(vec[(n, 1)]), float(vec[(n, 2)])
             print(
-                f"N={n}: vectorized LQR 1 thread {v1 / f1:.2f}x the floor; 2 threads {v1 / v2:.2f}x the throughput"
+                f"N={n}: vectorized LQR, 1 thread: {v1 / f1:.2f}x the floor; "
+                f"2 threads: {v1 / v2:.2f}x the throughput of 1"
             )
         except ValueError:
             pass
