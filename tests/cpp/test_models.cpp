@@ -116,7 +116,7 @@ TEST(LinearModel, TakesLoadsOnlyOnTheCartAndAtTheTip) {
     bb::CartPoleLinearModel plant({}, {}, o);
     ADD_FAILURE() << "a load at the pole's middle was taken";
   } catch (const bb::ParameterError& e) {
-    EXPECT_NE(std::string(e.what()).find("'disturbances[2].at': 'pole' with offset (0.000000, 0.000000, 0.300000) m "
+    EXPECT_NE(std::string(e.what()).find("'disturbances[2].at': 'pole' with offset (0, 0, 0.3) m "
                                          "is not a place the linear model takes"),
               std::string::npos)
         << e.what();

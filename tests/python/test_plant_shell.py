@@ -36,7 +36,7 @@ def test_step_takes_a_float_or_one_value_per_input() -> None:
     c.step(np.array([2.0]))
     assert a.state() == b.state() == c.state()
     assert a.state()[1] > 0.0  # pushed along +x
-    with pytest.raises(bb.ParameterError, match=re.escape("needs 1 values (force), got 2")):
+    with pytest.raises(bb.ParameterError, match=re.escape("needs 1 value (force), got 2")):
         a.step([1.0, 2.0])
     with pytest.raises(bb.ParameterError, match="'force'"):
         a.step(math.nan)

@@ -46,6 +46,12 @@ std::string names_of(const std::vector<Item>& items) {
   return out;
 }
 
+// "2 values (q, qd)", "1 value (force)": what a sequence needs.
+template <class Item>
+std::string values_of(const std::vector<Item>& items) {
+  return std::to_string(items.size()) + (items.size() == 1 ? " value (" : " values (") + names_of(items) + ")";
+}
+
 }  // namespace
 
 PlantShell::PlantShell(std::vector<PlantSignal> state, std::vector<PlantInput> inputs, PlantShellOptions opts,
@@ -80,7 +86,7 @@ void PlantShell::validate() const {
     throw ParameterError(who, "divergence_bound", bound, range(kMinBound, kMaxBound, "(the state's units)"));
   }
   const std::size_t n = state_.size();
-  const std::string expected = std::to_string(n) + " values (" + names_of(state_) + ")";
+  const std::string expected = values_of(state_);
   if (!options_.initial.empty() && options_.initial.size() != n) {
     throw ParameterError(who, "initial", "needs " + expected + ", got " + std::to_string(options_.initial.size()));
   }
@@ -129,9 +135,7 @@ void PlantShell::check_disturbances() const {
 
 void PlantShell::check_state(Span<const double> x) const {
   if (x.size() != state_.size()) {
-    throw ParameterError(owner(), "state",
-                         "needs " + std::to_string(state_.size()) + " values (" + names_of(state_) + "), got " +
-                             std::to_string(x.size()));
+    throw ParameterError(owner(), "state", "needs " + values_of(state_) + ", got " + std::to_string(x.size()));
   }
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (!(std::fabs(x[i]) <= options_.divergence_bound)) {
@@ -295,9 +299,7 @@ void PlantShell::update(Context& ctx, const Inputs& u) {
 
 void PlantShell::step(Span<const double> u) {
   if (u.size() != inputs_.size()) {
-    throw ParameterError(owner(), "u",
-                         "needs " + std::to_string(inputs_.size()) + " values (" + names_of(inputs_) + "), got " +
-                             std::to_string(u.size()));
+    throw ParameterError(owner(), "u", "needs " + values_of(inputs_) + ", got " + std::to_string(u.size()));
   }
   for (std::size_t i = 0; i < u.size(); ++i) {
     const double most = max_input(i);

@@ -1,4 +1,5 @@
 #include <cmath>
+#include <sstream>
 
 #include "bb/cartpole_models.hpp"
 #include "bb/errors.hpp"
@@ -20,11 +21,11 @@ CartPoleLinearModel::CartPoleLinearModel(const Matrix4& ad, const Input4x2& bd, 
     bool at_tip = place.link == tip.link;
     for (std::size_t c = 0; c < 3; ++c) at_tip = at_tip && place.point[c] + d.offset[c] == tip.point[c];
     if (!on_cart && !at_tip) {
-      throw ParameterError("CartPoleLinearModel", "disturbances[" + std::to_string(i) + "].at",
-                           "'" + d.at + "' with offset (" + std::to_string(d.offset[0]) + ", " +
-                               std::to_string(d.offset[1]) + ", " + std::to_string(d.offset[2]) +
-                               ") m is not a place the linear model takes: its inputs are a force on the cart "
-                               "and one at the tip (at = 'cart' or 'tip', no offset along the pole)");
+      std::ostringstream os;
+      os << "'" << d.at << "' with offset (" << d.offset[0] << ", " << d.offset[1] << ", " << d.offset[2]
+         << ") m is not a place the linear model takes: its inputs are a force on the cart and one at the tip "
+            "(at = 'cart' or 'tip', no offset along the pole)";
+      throw ParameterError("CartPoleLinearModel", "disturbances[" + std::to_string(i) + "].at", os.str());
     }
   }
   set_state(options().initial);
