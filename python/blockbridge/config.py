@@ -254,11 +254,33 @@ def _plant_value(plant: dict[str, Any], key: str, rule: str, base: Path | None) 
         if not isinstance(value, dict):
             raise ConfigError(f"config [plant] {key} = {value!r}: expected a table of joint = value")
         return {joint: _number(value, f"plant.{key}", joint, 0.0) for joint in value}
+    if rule == "bounds":
+        if not isinstance(value, dict):
+            raise ConfigError(
+                f"config [plant] {key} = {value!r}: expected a table of name = bound or [low, high]"
+            )
+        return {name: _bound(f"plant.{key}", name, bound) for name, bound in value.items()}
+    if rule == "vector":
+        if isinstance(value, list):
+            if len(value) != 3:
+                raise ConfigError(f"config [plant] {key} = {value!r}: expected a number or 3 numbers")
+            return list(_vector(plant, "plant", key, 3))
+        return _number(plant, "plant", key, 0.0)
     if rule == "cartpole_schema":
         return _plant_number(plant, key)
     return _number(
         plant, "plant", key, 0.0, positive=rule == "positive", minimum=0.0 if rule == "non_negative" else None
     )
+
+
+def _bound(section: str, name: str, bound: Any) -> float | tuple[float, float]:
+    """A stop: |signal| <= bound, or low <= signal <= high."""
+    if isinstance(bound, list):
+        low, high = _vector({name: bound}, section, name, 2)
+        if not low < high:
+            raise ConfigError(f"config [{section}] {name} = {bound!r}: expected [low, high] with low < high")
+        return low, high
+    return _number({name: bound}, section, name, 0.0, positive=True)
 
 
 def _plant_number(plant: dict[str, Any], key: str) -> float:

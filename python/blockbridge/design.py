@@ -39,6 +39,7 @@ from . import _core, blocks, closed_loop, models, siso_loop
 from ._core import ParameterError
 from .closed_loop import DISTURBANCE_INPUTS, PidGains
 from .compare import Comparison, compare  # noqa: F401 - re-exported: design.compare(...)
+from .linearization import port_names
 from .margins import LoopMargins, loop_margins
 from .models import ParamsLike
 from .settling import SETTLE_BAND_RAD, settling_time
@@ -802,8 +803,8 @@ def _lqr_design(
         S=np.asarray(s),
         discrete=dt is not None,
         dt=dt,
-        states=tuple(sys.state_labels),
-        inputs=tuple(sys.input_labels),
+        states=port_names(sys, "states"),
+        inputs=port_names(sys, "inputs"),
     )
 
 
@@ -941,7 +942,7 @@ def observer(
     if poles is not None and kalman is not None:
         raise ParameterError("observer: give poles or kalman, not both")
     sys = _linear_system("observer", params, continuous=True)
-    states = tuple(sys.state_labels)
+    states = port_names(sys, "states")
     out_names = _port_names(tuple(f"{s}_hat" for s in states) if outputs is None else outputs, len(states))
     if not isinstance(name, str) or not name:
         raise ParameterError(f"observer: name must be a non-empty string, got {name!r}")
@@ -966,7 +967,7 @@ def observer(
         C=np.eye(len(states)),
         D=np.zeros((len(states), b.shape[1] + c.shape[0])),
         dt=float(dt),
-        inputs=(*sys.input_labels, *sys.output_labels),
+        inputs=(*port_names(sys, "inputs"), *port_names(sys, "outputs")),
         outputs=out_names,
         name=name,
         method=method,

@@ -48,6 +48,25 @@ from .errors import ParameterError
 
 PROTOCOL = ("state", "set_state", "step", "dt")
 METHODS = ("log", "difference")
+# python-control reserves "." in signal names (its "system.signal" notation), and a URDF
+# plant's ports have one ("shoulder.q"): the labels carry "_" there, and the system keeps the
+# plant's own names for the design functions (port_names), so their blocks read the real ports.
+_PORTS_ATTRIBUTE = "_blockbridge_ports"
+
+
+def signal_label(name: str) -> str:
+    """A port name as python-control accepts it as a signal name ("." -> "_")."""
+    return name.replace(".", "_")
+
+
+def port_names(system: control.StateSpace, kind: str) -> tuple[str, ...]:
+    """The plant's own names of a system's "states", "inputs" or "outputs": what
+    linearize_plant recorded (the ports, dots and all), else the system's labels."""
+    labels = tuple(
+        {"states": system.state_labels, "inputs": system.input_labels, "outputs": system.output_labels}[kind]
+    )
+    recorded = getattr(system, _PORTS_ATTRIBUTE, {}).get(kind)
+    return tuple(recorded) if recorded is not None and len(recorded) == len(labels) else labels
 
 
 def linearize(
@@ -76,8 +95,10 @@ def linearize(
 
     Returns:
         ``control.StateSpace(A, B, I, 0)``: every state an output, states and
-        outputs named by the plant's state names, inputs by its input names.
-        The plant's state is put back as it was.
+        outputs named by the plant's state names, inputs by its input names
+        (a "." there is "_" in the labels, which python-control requires;
+        ``port_names(system, kind)`` gives the plant's own, and the design
+        functions' blocks use them). The plant's state is put back as it was.
     """
     missing = [attr for attr in PROTOCOL if not hasattr(plant, attr)]
     if missing:
@@ -111,16 +132,18 @@ def linearize(
         a, b = phi_minus_i / dt, gamma / dt
     else:
         a, b = _logarithm(plant, phi_minus_i, gamma, dt)
-    return control.ss(
+    system = control.ss(
         a,
         b,
         np.eye(n),
         np.zeros((n, m)),
-        states=list(states),
-        inputs=list(inputs),
-        outputs=list(states),
-        name=name or f"{_label(plant)}_linearized",
+        states=[signal_label(s) for s in states],
+        inputs=[signal_label(u) for u in inputs],
+        outputs=[signal_label(s) for s in states],
+        name=signal_label(name or f"{_label(plant)}_linearized"),
     )
+    setattr(system, _PORTS_ATTRIBUTE, {"states": states, "inputs": inputs, "outputs": states})
+    return system
 
 
 def _logarithm(

@@ -27,6 +27,7 @@ from .block import Block
 from .block_ports import input_names, output_names
 from .config import CaseConfig
 from .errors import BlockReferenceError, ConfigError, Error
+from .linearization import port_names
 from .result import Result
 from .simulation import Simulation, plant_feeds
 
@@ -122,7 +123,7 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
             f"config [controller] type = 'lqr': drives one plant input; this plant has {inputs}"
         )
     sys = models.linearize_plant(plant)
-    states = list(sys.state_labels)
+    states = list(port_names(sys, "states"))
     missing = [s for s in states if s not in output_names(plant)]
     if missing:
         raise ConfigError(f"config [controller] type = 'lqr': the plant does not output its states {missing}")

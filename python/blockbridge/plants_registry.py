@@ -11,7 +11,9 @@ absence is a config error saying so.
 - ``furuta``: ``bb.RotaryPendulum``, the Quanser QUBE-Servo 2;
 - ``urdf``: ``bb.UrdfPlant`` on the mechanism in ``urdf = "path"`` (relative
   to the config file), ``actuated = [joint, ...]`` (default: the URDF's
-  ``<transmission>`` elements), ``q0``/``qd0 = { joint = value }``.
+  ``<transmission>`` elements), ``q0``/``qd0 = { joint = value }``,
+  ``gravity`` (m/s^2 down, or [gx, gy, gz]), ``stops = { output = bound or [low, high] }``,
+  ``effort_limits = { joint = value }``.
 """
 
 from __future__ import annotations
@@ -26,8 +28,9 @@ from .errors import ConfigError
 # What a [plant] key holds (config.py checks a TOML value against it): "number" (a real),
 # "positive" (> 0), "non_negative" (>= 0), "count" (a whole number >= 1), "seed"
 # (0 .. 2**64 - 1), "path" (an existing file, relative to the config's folder), "names" (a
-# list of strings), "joint_values" (a table of name = number), "cartpole_schema" (within the
-# range the cart-pole's C++ schema gives the key).
+# list of strings), "joint_values" (a table of name = number), "bounds" (a table of
+# name = a bound or [low, high]), "vector" (a number or a list of 3), "cartpole_schema" (within
+# the range the cart-pole's C++ schema gives the key).
 KeyRule = str
 KEY_RULES = (
     "number",
@@ -38,6 +41,8 @@ KEY_RULES = (
     "path",
     "names",
     "joint_values",
+    "bounds",
+    "vector",
     "cartpole_schema",
 )
 
@@ -124,6 +129,9 @@ REGISTRY: dict[str, PlantType] = {
                 "qd0": "joint_values",
                 "substeps": "count",
                 "seed": "seed",
+                "gravity": "vector",
+                "stops": "bounds",
+                "effort_limits": "joint_values",
             },
             True,
             _make_urdf,

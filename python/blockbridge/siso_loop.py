@@ -28,6 +28,7 @@ import numpy as np
 
 from .closed_loop import PidGains, pid_state_space
 from .errors import ParameterError
+from .linearization import port_names
 
 OUTPUTS = ("y", "controller_u", "u")
 
@@ -47,16 +48,18 @@ class SisoPlant:
         """The system's single input to its output `output` (default: its only output)."""
         if not control.isctime(system, strict=True):
             raise ParameterError(f"expected a continuous-time system, got one with dt = {system.dt!r}")
-        inputs, outputs = list(system.input_labels), list(system.output_labels)
+        inputs, outputs = list(port_names(system, "inputs")), list(port_names(system, "outputs"))
+        labels = list(system.output_labels)
         if len(inputs) != 1:
             raise ParameterError(f"a PID drives one input; the system has {len(inputs)}: {inputs}")
         if output is None:
             if len(outputs) != 1:
                 raise ParameterError(f"give output=, the measured one of the system's outputs {outputs}")
             output = outputs[0]
-        if output not in outputs:
+        if output not in outputs and output not in labels:
             raise ParameterError(f"output = {output!r} is not an output of the system ({outputs})")
-        row = outputs.index(output)
+        row = outputs.index(output) if output in outputs else labels.index(output)
+        output = outputs[row]
         return cls(
             np.asarray(system.A, dtype=float),
             np.asarray(system.B, dtype=float).reshape(-1, 1),

@@ -4,6 +4,7 @@ design on a control.StateSpace, bb.compare on plants of different kinds."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import control
@@ -14,7 +15,7 @@ import scipy.signal
 from python_plants import LinearPlant, dc_motor
 
 import blockbridge as bb
-from blockbridge import design, models
+from blockbridge import design, linearization, models
 
 
 class Pendulum(bb.Block):
@@ -328,3 +329,25 @@ def test_a_python_plants_outputs_log_by_bare_name() -> None:
     sim.close_loop(bb.blocks.PID(kp=20.0))
     result = sim.run(0.01, log=["phi"])  # a bare plant port: the plant's, for a Python plant too
     np.testing.assert_allclose(result["phi"], pendulum_under_p_control(20.0, 0.1, 11), rtol=0, atol=1e-12)
+
+
+URDF = Path(__file__).resolve().parent.parent / "data" / "urdf"
+
+
+@pytest.mark.skipif(not hasattr(bb, "UrdfPlant"), reason="this build has no bb.UrdfPlant")
+def test_a_urdf_plants_dotted_ports_survive_linearization_and_design() -> None:
+    # python-control allows no "." in a signal name: the labels carry "_", the designs the ports.
+    plant = bb.UrdfPlant(URDF / "pendulum.urdf", dt=1e-3, substeps=10)
+    sys = models.linearize_plant(plant, x0=[0.0, 0.0])
+    assert list(sys.state_labels) == ["swing_q", "swing_qd"] and list(sys.input_labels) == ["swing_effort"]
+    assert linearization.port_names(sys, "states") == ("swing.q", "swing.qd")
+    # the hanging pendulum: q'' = -(m g d / J) q + tau / J, J = izz + m d^2 = 0.004 + 0.5 * 0.16
+    j = 0.004 + 0.5 * 0.4**2
+    np.testing.assert_allclose(sys.A[1], [-0.5 * 9.81 * 0.4 / j, 0.0], rtol=2e-3, atol=2e-3)
+    np.testing.assert_allclose(sys.B[:, 0], [0.0, 1.0 / j], rtol=2e-3, atol=2e-3)
+    lq = design.lqr(sys, Q=[1.0, 1.0])
+    block = lq.block()
+    assert [n for n, _, _ in block.inputs] == ["swing.q", "swing.qd"]
+    assert [n for n, _ in block.outputs] == ["swing.effort"]
+    obs = design.observer(control.ss(sys.A, sys.B, [[1.0, 0.0]], [[0.0]]), poles=[-20.0, -30.0])
+    assert obs.outputs == ("x[0]_hat", "x[1]_hat")  # no port names recorded there: the labels

@@ -163,3 +163,52 @@ def test_a_cpp_plant_through_the_generic_path_takes_its_disturbances(
     assert np.all(phi[t < 1.0] == 0.0) and np.abs(phi).max() > 0.01  # still until the tap, then kicked
     assert abs(phi[-1]) < 0.2 * np.abs(phi).max()  # and held: the LQR brings it back
     assert case.summary["disturbances"][0]["at"] == "tip"
+
+
+# -- type = "urdf": bb.UrdfPlant from the config ----------------------------------------------------
+
+URDF_DATA = Path(__file__).resolve().parent.parent / "data" / "urdf"
+needs_urdf = pytest.mark.skipif(not hasattr(bb, "UrdfPlant"), reason="this build has no bb.UrdfPlant")
+
+
+@needs_urdf
+def test_blockbridge_run_on_a_urdf_from_the_config(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "pendulum.urdf").write_text((URDF_DATA / "pendulum.urdf").read_text())
+    free = write(
+        tmp_path,
+        "[run]\nduration = 2.0\n[plant]\ntype = 'urdf'\nurdf = 'pendulum.urdf'\nq0 = { swing = 0.3 }\n",
+    )
+    assert cli.main(["run", str(free), "--out", str(tmp_path / "free"), "--no-progress"]) == 0
+    header = (tmp_path / "free" / "log.csv").read_text().splitlines()[0].split(",")
+    assert header == ["t", "swing.q", "swing.qd", "swing.effort"]  # the applied effort under the input's name
+    data = np.load(tmp_path / "free" / "log.npz")
+    q = data["swing.q"]
+    assert (
+        q[0] == pytest.approx(0.3) and q.min() < -0.29 and np.all(data["swing.effort"] == 0.0)
+    )  # swings freely
+    held = write(
+        tmp_path,
+        "[run]\nduration = 4.0\n[plant]\ntype = 'urdf'\nurdf = 'pendulum.urdf'\nq0 = { swing = 0.3 }\n"
+        "[controller]\ntype = 'lqr'\nq = [1.0, 1.0]\n",
+        "held.toml",
+    )
+    assert cli.main(["run", str(held), "--out", str(tmp_path / "held"), "--no-progress"]) == 0
+    assert "on ['swing.q', 'swing.qd']" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "held" / "summary.json").read_text())
+    assert abs(summary["signals"]["swing.q"]["final"]) < 1e-2  # the LQR damps what swung freely
+
+
+@needs_urdf
+def test_a_urdf_that_cannot_be_simulated_is_a_config_error_naming_the_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "bad.urdf").write_text((URDF_DATA / "malformed.urdf").read_text())
+    path = write(tmp_path, "[plant]\ntype = 'urdf'\nurdf = 'bad.urdf'\n")
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == cli.EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "config [plant] (type = 'urdf'):" in err and "bad.urdf" in err
+    with pytest.raises(bb.UrdfError) as info:
+        bb.UrdfPlant(tmp_path / "bad.urdf")
+    assert isinstance(info.value, bb.Error) and isinstance(info.value, ValueError)
