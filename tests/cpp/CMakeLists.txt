@@ -34,3 +34,7 @@ if(NOT BB_SANITIZE)
   bb_add_test(test_transport_no_alloc test_transport_no_alloc.cpp ${PROJECT_SOURCE_DIR}/bench/alloc_counter.cpp)
   target_link_libraries(test_transport_no_alloc PRIVATE bb_transport bb_plant_ode)
 endif()
+
+bb_add_test(test_rotary_pendulum_preset test_rotary_pendulum_preset.cpp)
+target_link_libraries(test_rotary_pendulum_preset PRIVATE bb_rotary_pendulum)
+target_compile_definitions(test_rotary_pendulum_preset PRIVATE BB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
