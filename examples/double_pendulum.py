@@ -18,7 +18,7 @@ import blockbridge as bb
 from blockbridge import models, plants
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
+import matplotlib.pyplot as plt
 
 URDF = plants.urdf_path("double_pendulum_cart")
 

@@ -18,7 +18,7 @@ import blockbridge as bb
 from blockbridge.plants import rotary_pendulum
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after choosing the backend)
+import matplotlib.pyplot as plt
 
 STATE = ["theta", "alpha", "theta_dot", "alpha_dot"]
 
@@ -42,7 +42,8 @@ def main() -> None:
     t, alpha = result["t"], result["alpha"]
     print(
         f"ODE plant from alpha = 0.1 rad: |alpha| after 2 s <= {np.abs(alpha[t >= 2.0]).max():.1e} rad, "
-        f"peak |V| = {np.abs(result['plant.voltage_applied']).max():.2f} V (limit {plant.params['voltage_limit']:g}), "
+        f"peak |V| = {np.abs(result['plant.voltage_applied']).max():.2f} V "
+        f"(limit {plant.params['voltage_limit']:g} V), "
         f"{result.stop}"
     )
 

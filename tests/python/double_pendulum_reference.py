@@ -23,10 +23,13 @@ and the hinges' d1 (on q1) and d2 (on q2) mapped onto (x, a1, a2).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+Rhs = Callable[[float, np.ndarray], np.ndarray]
 
 # (x, a1, a2) = T (x, q1, q2): the absolute angles from the joint coordinates.
 _T = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 1.0, 1.0]])
@@ -81,7 +84,7 @@ def _terms(p: DoublePendulumCartParams, q: np.ndarray, qd: np.ndarray) -> tuple[
     return _T.T @ mass @ _T, _T.T @ forces + joint_forces
 
 
-def rhs(p: DoublePendulumCartParams, force: float = 0.0) -> object:
+def rhs(p: DoublePendulumCartParams, force: float = 0.0) -> Rhs:
     """d/dt [x, q1, q2, x_dot, q1_dot, q2_dot] at a constant cart force."""
 
     def f(_t: float, s: np.ndarray) -> np.ndarray:
@@ -95,9 +98,8 @@ def rhs(p: DoublePendulumCartParams, force: float = 0.0) -> object:
 
 def simulate(p: DoublePendulumCartParams, x0: list[float], t: np.ndarray, force: float = 0.0) -> np.ndarray:
     """The constant-force response at times ``t``, rows = states."""
-    sol = solve_ivp(
-        rhs(p, force), (float(t[0]), float(t[-1])), list(x0), t_eval=t, rtol=1e-10, atol=1e-12, method="DOP853"
-    )
+    span = (float(t[0]), float(t[-1]))
+    sol = solve_ivp(rhs(p, force), span, list(x0), t_eval=t, rtol=1e-10, atol=1e-12, method="DOP853")
     assert sol.success, sol.message
     return np.asarray(sol.y)
 

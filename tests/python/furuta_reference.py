@@ -24,10 +24,13 @@ plant integrates; the tests show how far apart the two are.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+Rhs = Callable[[float, np.ndarray], np.ndarray]
 
 # The workbook's linear model at the upright (the issue's numbers).
 PUBLISHED_A21 = 149.2751
@@ -50,17 +53,15 @@ class FurutaParams:
     g: float = 9.81
 
     @property
-    def Jr(self) -> float:
+    def Jr(self) -> float:  # noqa: N802  (the workbook's symbol)
         return self.mr * self.Lr**2 / 12.0
 
     @property
-    def Jp(self) -> float:
+    def Jp(self) -> float:  # noqa: N802
         return self.mp * self.Lp**2 / 12.0
 
 
-def rhs(
-    p: FurutaParams, voltage: float = 0.0, *, rigid_body: bool = False, axial: float = 0.0
-) -> object:
+def rhs(p: FurutaParams, voltage: float = 0.0, *, rigid_body: bool = False, axial: float = 0.0) -> Rhs:
     """d/dt [theta, alpha, theta_dot, alpha_dot] at a constant voltage."""
     a_pp = p.mp * p.Lp**2 / 4.0  # mp (Lp/2)^2
     coupling = p.mp * p.Lp * p.Lr / 2.0
@@ -108,7 +109,9 @@ def simulate(
     return np.asarray(sol.y)
 
 
-def linearize(p: FurutaParams, *, rigid_body: bool = False, axial: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+def linearize(
+    p: FurutaParams, *, rigid_body: bool = False, axial: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
     """A (4x4) and B (4) of the equations at the upright, by central differences."""
     h = 1e-6
     f0 = rhs(p, 0.0, rigid_body=rigid_body, axial=axial)

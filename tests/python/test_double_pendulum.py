@@ -11,13 +11,13 @@ import math
 import xml.etree.ElementTree as ET
 
 import control
+import double_pendulum_reference as ref
 import numpy as np
 import pytest
 from double_pendulum_reference import DoublePendulumCartParams
 from plant_protocol import linearize_by_steps
 
 import blockbridge as bb
-import double_pendulum_reference as ref
 from blockbridge import plants
 
 URDF = plants.urdf_path("double_pendulum_cart")
@@ -33,8 +33,8 @@ def _floats(text: str | None) -> list[float]:
 def test_the_urdf_holds_the_references_parameters() -> None:
     """Uniform rods (COM at L/2, m L^2/12 about it), the cart's mass, the damping: read from the file."""
     robot = ET.parse(URDF).getroot()
-    links = {link.get("name"): link for link in robot.iter("link")}
-    joints = {joint.get("name"): joint for joint in robot.iter("joint")}
+    links = {link.get("name"): link for link in robot.findall("link")}
+    joints = {joint.get("name"): joint for joint in robot.findall("joint")}
 
     def inertial(name: str) -> tuple[float, list[float], dict[str, float]]:
         node = links[name].find("inertial")
@@ -48,14 +48,15 @@ def test_the_urdf_holds_the_references_parameters() -> None:
         return float(joints[name].find("dynamics").get("damping"))  # type: ignore[union-attr, arg-type]
 
     assert inertial("cart")[0] == P.M and damping("slider") == P.b
-    for link, joint, m, length, d in (("pole1", "hinge1", P.m1, P.L1, P.d1), ("pole2", "hinge2", P.m2, P.L2, P.d2)):
+    poles = (("pole1", "hinge1", P.m1, P.L1, P.d1), ("pole2", "hinge2", P.m2, P.L2, P.d2))
+    for link, joint, m, length, d in poles:
         mass, com, tensor = inertial(link)
         assert mass == m and com == [0.0, 0.0, length / 2]
         assert tensor["iyy"] == pytest.approx(m * length**2 / 12, rel=1e-12)  # the swing axis
         assert damping(joint) == d
         assert _floats(joints[joint].find("axis").get("xyz")) == [0.0, 1.0, 0.0]  # type: ignore[union-attr]
     assert _floats(joints["hinge2"].find("origin").get("xyz")) == [0.0, 0.0, P.L1]  # type: ignore[union-attr]
-    assert [j.get("name") for j in robot.iter("joint")] == ["slider", "hinge1", "hinge2"]
+    assert [j.get("name") for j in robot.findall("joint")] == ["slider", "hinge1", "hinge2"]
 
 
 def test_the_reference_conserves_energy_and_its_jacobian_is_its_own() -> None:
@@ -103,7 +104,9 @@ def _free_response(x0: list[float], seconds: float, substeps: int) -> np.ndarray
     ],
     ids=["small", "large", "falling"],
 )
-def test_free_response_matches_the_lagrangian_equations(x0: list[float], seconds: float, tolerance: float) -> None:
+def test_free_response_matches_the_lagrangian_equations(
+    x0: list[float], seconds: float, tolerance: float
+) -> None:
     t = np.arange(0.0, seconds + 5e-4, 1e-3)
     got = _free_response(x0, seconds, substeps=4)
     want = ref.simulate(P, x0, t)

@@ -10,13 +10,13 @@ import dataclasses
 import math
 
 import control
+import furuta_reference as ref
 import numpy as np
 import pytest
 from furuta_reference import PUBLISHED_A21, PUBLISHED_A31, PUBLISHED_B, FurutaParams
 from plant_protocol import linearize_by_steps
 
 import blockbridge as bb
-import furuta_reference as ref
 from blockbridge import plants
 
 STATE = ("theta", "alpha", "theta_dot", "alpha_dot")
@@ -118,9 +118,8 @@ def _balance(controller: object, plant: bb.RotaryPendulum, seconds: float = 3.0)
 
 def test_lqr_on_the_linear_model_balances_the_ode_plant_from_a_tenth_of_a_radian() -> None:
     k = _lqr_gain()
-    result = _balance(
-        bb.blocks.StateFeedback(k=k.tolist(), states=list(STATE), output="voltage"), bb.RotaryPendulum(alpha0=0.1)
-    )
+    lqr = bb.blocks.StateFeedback(k=k.tolist(), states=list(STATE), output="voltage")
+    result = _balance(lqr, bb.RotaryPendulum(alpha0=0.1))
     t, alpha = result["t"], result["alpha"]
     assert result.stop == "completed", result.reason
     assert np.abs(alpha[t >= 2.0]).max() < 0.01

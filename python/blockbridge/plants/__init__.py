@@ -27,5 +27,6 @@ def available() -> tuple[str, ...]:
 def urdf_path(name: str) -> Path:
     """The path of the shipped URDF file ``name`` (e.g. "qube_servo2")."""
     if name not in available():
-        raise ParameterError(f"plants.urdf_path: {name!r} is not a shipped URDF (there are: {', '.join(available())})")
+        shipped = ", ".join(available())
+        raise ParameterError(f"plants.urdf_path: {name!r} is not a shipped URDF (there are: {shipped})")
     return Path(str(resources.files(__package__) / f"{name}.urdf"))
