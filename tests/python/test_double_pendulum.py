@@ -95,12 +95,12 @@ def _free_response(x0: list[float], seconds: float, substeps: int) -> np.ndarray
 @pytest.mark.parametrize(
     ("x0", "seconds", "tolerance"),
     [
-        # Small swings about hanging down.
-        ([0.0, math.pi - 0.1, 0.05, 0.0, 0.0, 0.0], 2.0, 1e-3),
-        # Large ones, the cart thrown sideways: strongly nonlinear, chaotic soon after.
-        ([0.0, math.pi - 1.0, 0.6, 0.5, 0.0, 0.0], 1.0, 5e-3),
-        # Falling from near the upright.
-        ([0.0, 0.05, -0.03, 0.0, 0.0, 0.0], 0.6, 2e-3),
+        # Small swings about hanging down (measured: 1.6e-4 at 4 sub-steps).
+        ([0.0, math.pi - 0.1, 0.05, 0.0, 0.0, 0.0], 2.0, 5e-4),
+        # Large ones, the cart thrown sideways: strongly nonlinear, chaotic soon after (1.5e-3).
+        ([0.0, math.pi - 1.0, 0.6, 0.5, 0.0, 0.0], 1.0, 3e-3),
+        # Falling from near the upright, the upper pole turning 2.7 rad (1.5e-3).
+        ([0.0, 0.05, -0.03, 0.0, 0.0, 0.0], 0.6, 3e-3),
     ],
     ids=["small", "large", "falling"],
 )
@@ -108,10 +108,12 @@ def test_free_response_matches_the_lagrangian_equations(
     x0: list[float], seconds: float, tolerance: float
 ) -> None:
     t = np.arange(0.0, seconds + 5e-4, 1e-3)
-    got = _free_response(x0, seconds, substeps=4)
     want = ref.simulate(P, x0, t)
-    err = np.abs(got[:3] - want[:3]).max()
-    assert err < tolerance, f"max |q| error {err:.2e} (m, rad)"
+    err = {n: np.abs(_free_response(x0, seconds, substeps=n)[:3] - want[:3]).max() for n in (4, 8)}
+    assert err[4] < tolerance, f"max |q| error {err[4]:.2e} (m, rad)"
+    # ODE's integrator is first order: twice the sub-steps, half the error.
+    # The plant converges to these equations, not merely near them.
+    assert 0.4 < err[8] / err[4] < 0.6, err
 
 
 def _linearized() -> tuple[np.ndarray, np.ndarray]:

@@ -80,24 +80,30 @@ def _free_response(x0: tuple[float, float, float, float], seconds: float, subste
     return np.asarray(rows).T
 
 
-# Hanging down and swinging, with the arm turning: the coupling works both
-# ways for the whole second and nothing leaves the equations' validity
-# (the upright falls over within 0.3 s, where the plant stops a run).
-SWING = (0.0, math.pi - 0.4, 3.0, 0.0)
+# Hanging down and swinging (alpha 0.31 rad peak to peak), which turns the
+# arm (theta 0.18 rad) through the coupling, for the whole second; the
+# upright would fall over within 0.3 s, where a run stops.
+SWING = (0.0, math.pi - 0.2, 0.0, 2.0)
 
 
 def test_free_response_matches_the_workbook_equations_over_one_second() -> None:
     t = np.arange(0.0, 1.0 + 5e-4, 1e-3)
     got = _free_response(SWING, 1.0, substeps=bb.RotaryPendulum().substeps)
     want = ref.simulate(FurutaParams(), SWING, t)
-    assert np.ptp(want[0]) > 0.3 and np.ptp(want[1]) > 0.5  # both joints really move
+    assert np.ptp(want[0]) > 0.15 and np.ptp(want[1]) > 0.3  # both joints really move
     err = np.abs(got[:2] - want[:2]).max()
-    assert err < 2e-3, f"max |theta, alpha| error {err:.2e} rad"
-    # What the workbook leaves out (the pendulum's inertia about the vertical
-    # as it leans, and about its own axis) is a small part of that error.
+    assert err < 2e-3, f"max |theta, alpha| error {err:.2e} rad"  # measured: 1.6e-4
+    # The workbook leaves out the pendulum's own inertia about the vertical
+    # as it leans (Jp sin^2(alpha) theta_dot^2 / 2 in T) and about its axis;
+    # the rigid-body equations with them are what the plant integrates.
     full = ref.simulate(FurutaParams(), SWING, t, rigid_body=True, axial=1e-3 * FurutaParams().Jp)
-    omitted = np.abs(full[:2] - want[:2]).max()
-    assert omitted < 2e-3
+    assert np.abs(got[:2] - full[:2]).max() < 5e-4  # measured: 1.7e-4
+    assert np.abs(full[:2] - want[:2]).max() < 5e-4  # what it omits here: 1.7e-4 rad
+    # A bigger swing shows it: from pi - 0.4 with theta_dot = 3 rad/s the
+    # two sets of equations part by 9e-3 rad within the second.
+    big = (0.0, math.pi - 0.4, 3.0, 0.0)
+    apart = ref.simulate(FurutaParams(), big, t) - ref.simulate(FurutaParams(), big, t, rigid_body=True)
+    assert 5e-3 < np.abs(apart[:2]).max() < 2e-2
 
 
 def _lqr_gain() -> np.ndarray:
@@ -178,3 +184,16 @@ def test_the_voltage_is_clamped_and_a_fall_stops_the_run() -> None:
     assert np.all(result["plant.voltage_applied"] == 10.0)
     assert result.stop == "stop condition" and "alpha limit" in result.reason, result.reason
     assert abs(result["alpha"][-1]) > plant.alpha_limit * 0.99
+
+
+def test_the_motor_turns_the_arm_at_its_steady_speed() -> None:
+    """Hanging, at a constant voltage: km (V - km w) / Rm = Dr w, so w = km V / (km^2 + Dr Rm)
+    whatever the inertias (2.92 rad/s per volt at the defaults)."""
+    p = FurutaParams()
+    plant = bb.RotaryPendulum()
+    plant.set_state([0.0, math.pi, 0.0, 0.0])
+    for _ in range(round(3.0 / plant.dt)):
+        plant.step(1.5)
+    theta_dot = plant.state()[2]
+    assert theta_dot == pytest.approx(p.km * 1.5 / (p.km**2 + p.Dr * p.Rm), rel=1e-3)
+    assert abs(plant.state()[1] - math.pi) < 1e-3  # still hanging
