@@ -39,7 +39,7 @@ def main() -> None:
     sim.connect(lqr.output("force"), plant.input("slider.effort"))
     result = sim.run(5.0, log=[plant.output(n) for n in states[:3]] + [lqr.output("force")])
 
-    t = result["t"]
+    t = result.t
     late = t >= 4.0
     print(
         f"from hinge1 = 0.05, hinge2 = -0.05 rad: after 4 s |hinge1| <= "

@@ -39,7 +39,7 @@ def main() -> None:
     sim.connect(lqr.output("voltage"), plant.input("voltage"))
     result = sim.run(3.0, log=["theta", "alpha", "plant.voltage_applied"])
 
-    t, alpha = result["t"], result["alpha"]
+    t, alpha = result.t, result["alpha"]
     print(
         f"ODE plant from alpha = 0.1 rad: |alpha| after 2 s <= {np.abs(alpha[t >= 2.0]).max():.1e} rad, "
         f"peak |V| = {np.abs(result['plant.voltage_applied']).max():.2f} V "

@@ -12,6 +12,7 @@ pybind11_add_module(_core MODULE
   bind_plant.cpp
   bind_urdf_plant.cpp
   bind_cartpole.cpp
+  bind_rotary_pendulum.cpp
   bind_transport.cpp
   bind_transport_bench.cpp
   compiled_block.cpp
@@ -20,7 +21,7 @@ pybind11_add_module(_core MODULE
   python_block.cpp
   run_claim.cpp
   run_guard.cpp)
-target_link_libraries(_core PRIVATE bb_cartpole bb_multibody bb_blocks bb_transport bb_block_api bb_warnings)
+target_link_libraries(_core PRIVATE bb_cartpole bb_rotary_pendulum bb_multibody bb_blocks bb_transport bb_block_api bb_warnings)
 # pybind11's headers trip -Wold-style-cast/-Wshadow; keep our own flags otherwise.
 target_compile_options(_core PRIVATE -Wno-old-style-cast -Wno-shadow -Wno-null-dereference)
 if(DEFINED SKBUILD)

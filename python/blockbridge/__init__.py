@@ -12,7 +12,7 @@ Tutorials'); a positive force first drives phi positive.
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import blocks, design, models
+from . import blocks, design, models, plants
 from ._core import (
     BlockError,
     CartPole,
@@ -26,6 +26,7 @@ from ._core import (
     Plant,
     PortRef,
     Ports,
+    RotaryPendulum,
     Sensor,
     SimulationBusyError,
     SimulationError,
@@ -63,6 +64,7 @@ __all__ = [
     "PortRef",
     "Ports",
     "Result",
+    "RotaryPendulum",
     "Sensor",
     "Simulation",
     "SimulationBusyError",
@@ -77,4 +79,5 @@ __all__ = [
     "impulse",
     "linearize_numerically",
     "models",
+    "plants",
 ]

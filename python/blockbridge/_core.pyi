@@ -210,6 +210,45 @@ class UrdfPlant(Plant):
     def urdf(self) -> str: ...
     def energy(self) -> float: ...
 
+class RotaryPendulumOptions(TypedDict, total=False):
+    """bb.RotaryPendulum's keywords; defaults and units: help(bb.RotaryPendulum)."""
+
+    Rm: float
+    km: float
+    mr: float
+    Lr: float
+    Dr: float
+    mp: float
+    Lp: float
+    Dp: float
+    g: float
+    voltage_limit: float
+    dt: float
+    substeps: int
+    alpha_limit: float
+    theta0: float
+    alpha0: float
+    theta_dot0: float
+    alpha_dot0: float
+    sensors: Mapping[str, Sensor] | None
+    seed: int
+    disturbances: Sequence[Disturbance] | None
+    name: str
+
+class RotaryPendulum(UrdfPlant):
+    """The rotary inverted pendulum (QUBE-Servo 2): voltage in; theta, alpha, theta_dot, alpha_dot out."""
+
+    def __init__(self, **options: Unpack[RotaryPendulumOptions]) -> None: ...
+    @property
+    def params(self) -> dict[str, float]: ...
+    @property
+    def alpha_limit(self) -> float: ...
+
+def rotary_pendulum_schema() -> list[dict[str, str | float]]: ...
+def rotary_pendulum_linear_model(
+    params: Mapping[str, float] | None = None,
+) -> tuple[tuple[list[float], ...], list[float]]: ...
+
 class CartPoleBase(Plant):
     """What every cart-pole plant shares (parameters, force limit, ports)."""
 

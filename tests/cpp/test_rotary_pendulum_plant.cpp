@@ -48,8 +48,10 @@ TEST(RotaryPendulumPlant, NumericalLinearizationIsTheWorkbooksWithinOnePercent) 
     }
   }
   const State dp = derivative(plant, State{}, du, h), dm = derivative(plant, State{}, -du, h);
+  // One step's derivative is first order in h: the positions move by
+  // B[2..3] h^2 / 2, read as B[0..1] ~ 5e-5 at h = 1e-6 s.
   for (std::size_t i = 0; i < 4; ++i) {
-    EXPECT_NEAR((dp[i] - dm[i]) / (2.0 * du), want.B[i], 0.01 * std::fabs(want.B[i]) + 1e-6) << "B[" << i << "]";
+    EXPECT_NEAR((dp[i] - dm[i]) / (2.0 * du), want.B[i], 0.01 * std::fabs(want.B[i]) + 1e-4) << "B[" << i << "]";
   }
   // The numbers themselves.
   EXPECT_NEAR(want.A[2][1], 149.2751, 1e-4);

@@ -124,7 +124,7 @@ def test_numerical_linearization_is_the_equations_jacobian() -> None:
     a, b = _linearized()
     want_a, want_b = ref.linearize(P)
     np.testing.assert_allclose(a, want_a, rtol=0.01, atol=1e-3)
-    np.testing.assert_allclose(b[:, 0], want_b, rtol=0.01, atol=1e-6)
+    np.testing.assert_allclose(b[:, 0], want_b, rtol=0.01, atol=1e-4)  # one step: B[0..2] ~ B[3..5] h
 
 
 def test_an_lqr_on_the_linearization_balances_the_ode_plant_from_small_angles() -> None:
@@ -138,7 +138,7 @@ def test_an_lqr_on_the_linearization_balances_the_ode_plant_from_small_angles() 
     sim.connect(lqr.output("u"), plant.input("slider.effort"))
     result = sim.run(5.0, log=[plant.output(n) for n in STATE[:3]] + [lqr.output("u")])
     assert result.stop == "completed", result.reason
-    t = result["t"]
+    t = result.t
     late = t >= 4.0
     for name in ("plant.hinge1.q", "plant.hinge2.q"):
         assert np.abs(result[name][late]).max() < 1e-3, name

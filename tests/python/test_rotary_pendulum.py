@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pydoc
+import re
 
 import control
 import furuta_reference as ref
@@ -17,7 +19,7 @@ from furuta_reference import PUBLISHED_A21, PUBLISHED_A31, PUBLISHED_B, FurutaPa
 from plant_protocol import linearize_by_steps
 
 import blockbridge as bb
-from blockbridge import plants
+from blockbridge import _core, plants
 
 STATE = ("theta", "alpha", "theta_dot", "alpha_dot")
 
@@ -51,10 +53,38 @@ def test_ports_names_and_the_shipped_urdf() -> None:
     )
 
 
+def test_help_shows_every_keyword_with_its_default_from_the_schema() -> None:
+    schema = _core.rotary_pendulum_schema()
+    assert [row["name"] for row in schema] == [*FurutaParams.__dataclass_fields__, "voltage_limit"]
+    signature = (bb.RotaryPendulum.__init__.__doc__ or "").splitlines()[0]
+    text = pydoc.render_doc(bb.RotaryPendulum, renderer=pydoc.plaintext)
+    for row in schema:
+        assert f"{row['name']}: float = {row['default']!r}" in signature, row["name"]
+        assert re.search(rf"^[\s|]+{row['name']} = .*{re.escape(str(row['unit']))}", text, re.M), row["name"]
+    # The test's own reference carries the values; the schema must too.
+    assert {row["name"]: row["default"] for row in schema} == {
+        **dataclasses.asdict(FurutaParams()),
+        "voltage_limit": 10.0,
+    }
+    for key in (
+        "dt",
+        "substeps",
+        "alpha_limit",
+        "theta0",
+        "alpha0",
+        "theta_dot0",
+        "alpha_dot0",
+        "sensors",
+        "seed",
+    ):
+        assert re.search(rf"\b{key}: \w", signature), key
+    assert "'voltage_applied'" in text and "counterclockwise seen from above" in text
+
+
 def test_parameters_are_checked_and_named() -> None:
     with pytest.raises(bb.ParameterError, match=r"Rm \(motor armature resistance, ohm\).*-1"):
         bb.RotaryPendulum(Rm=-1.0)
-    with pytest.raises(bb.ParameterError, match="'Lq' is not a parameter"):
+    with pytest.raises(bb.ParameterError, match=r"parameter 'Lq': is not a parameter \(known: Rm, km"):
         bb.RotaryPendulum(Lq=0.1)
     other = bb.RotaryPendulum(Lr=0.1, mp=0.03)
     assert other.params["Lr"] == 0.1 and other.params["mp"] == 0.03
@@ -64,7 +94,7 @@ def test_parameters_are_checked_and_named() -> None:
 def test_numerical_linearization_gives_the_workbook_numbers_within_one_percent() -> None:
     a, b = linearize_by_steps(lambda h: bb.RotaryPendulum(dt=h, substeps=1), [0.0] * 4, [0.0])
     np.testing.assert_allclose([a[2, 1], a[3, 1]], [PUBLISHED_A21, PUBLISHED_A31], rtol=0.01)
-    np.testing.assert_allclose(b[:, 0], PUBLISHED_B, rtol=0.01, atol=1e-6)
+    np.testing.assert_allclose(b[:, 0], PUBLISHED_B, rtol=0.01, atol=1e-4)  # one step: B[0..1] ~ B[2..3] h
     # The rest of A too: the damping and the motor's back-emf (km^2/Rm) on the velocities.
     want, _ = ref.linearize(FurutaParams())
     np.testing.assert_allclose(a, want, rtol=0.01, atol=1e-3)
@@ -113,10 +143,12 @@ def _lqr_gain() -> np.ndarray:
     return np.asarray(k).ravel()
 
 
-def _balance(controller: object, plant: bb.RotaryPendulum, seconds: float = 3.0) -> bb.Result:
+def _balance(
+    controller: bb.Block | bb.NativeBlock, inputs: tuple[str, ...], plant: bb.RotaryPendulum, seconds: float = 3.0
+) -> bb.Result:
     sim = bb.Simulation(plant, dt=1e-3)
     sim.add(controller)
-    for name in controller.inputs if isinstance(controller, bb.Block) else STATE:  # type: ignore[attr-defined]
+    for name in inputs:
         sim.connect(plant.output(name), controller.input(name))  # type: ignore[attr-defined]
     sim.connect(controller.output("voltage"), plant.input("voltage"))  # type: ignore[attr-defined]
     return sim.run(seconds, log=["alpha", "theta", f"{plant.name}.voltage_applied"])
@@ -125,8 +157,8 @@ def _balance(controller: object, plant: bb.RotaryPendulum, seconds: float = 3.0)
 def test_lqr_on_the_linear_model_balances_the_ode_plant_from_a_tenth_of_a_radian() -> None:
     k = _lqr_gain()
     lqr = bb.blocks.StateFeedback(k=k.tolist(), states=list(STATE), output="voltage")
-    result = _balance(lqr, bb.RotaryPendulum(alpha0=0.1))
-    t, alpha = result["t"], result["alpha"]
+    result = _balance(lqr, STATE, bb.RotaryPendulum(alpha0=0.1))
+    t, alpha = result.t, result["alpha"]
     assert result.stop == "completed", result.reason
     assert np.abs(alpha[t >= 2.0]).max() < 0.01
     assert np.abs(result["plant.voltage_applied"]).max() <= 10.0
@@ -167,8 +199,8 @@ def test_a_pd_at_one_kilohertz_balances_it_too() -> None:
     # The workbook's balance PD (V = -K x with K's signs): alpha's gains
     # push the arm under the pendulum, theta's pull the arm back.
     pd = EncoderPD(kp_a=-30.0, kd_a=-2.5, kp_t=2.0, kd_t=1.0)
-    result = _balance(pd, bb.RotaryPendulum(alpha0=0.1))
-    t, alpha = result["t"], result["alpha"]
+    result = _balance(pd, ("theta", "alpha"), bb.RotaryPendulum(alpha0=0.1))
+    t, alpha = result.t, result["alpha"]
     assert result.stop == "completed", result.reason
     assert np.abs(alpha[t >= 2.0]).max() < 0.01
     assert np.abs(result["plant.voltage_applied"]).max() <= 10.0
