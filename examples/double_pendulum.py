@@ -48,7 +48,7 @@ def main() -> None:
         f"{np.abs(result['lqr.force']).max():.2f} N; {result.stop}"
     )
 
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6), layout="constrained")
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8.5, 6), layout="constrained")
     axes[0].plot(t, result["plant.hinge1.q"], label="hinge1 (lower pole)")
     axes[0].plot(t, result["plant.hinge2.q"], label="hinge2 (upper, relative)")
     axes[0].set_ylabel("angle, rad")

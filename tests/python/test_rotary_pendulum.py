@@ -144,7 +144,10 @@ def _lqr_gain() -> np.ndarray:
 
 
 def _balance(
-    controller: bb.Block | bb.NativeBlock, inputs: tuple[str, ...], plant: bb.RotaryPendulum, seconds: float = 3.0
+    controller: bb.Block | bb.NativeBlock,
+    inputs: tuple[str, ...],
+    plant: bb.RotaryPendulum,
+    seconds: float = 3.0,
 ) -> bb.Result:
     sim = bb.Simulation(plant, dt=1e-3)
     sim.add(controller)
@@ -196,9 +199,10 @@ class EncoderPD(bb.Block):
 
 
 def test_a_pd_at_one_kilohertz_balances_it_too() -> None:
-    # The workbook's balance PD (V = -K x with K's signs): alpha's gains
-    # push the arm under the pendulum, theta's pull the arm back.
-    pd = EncoderPD(kp_a=-30.0, kd_a=-2.5, kp_t=2.0, kd_t=1.0)
+    # Gains by hand, with the LQR's signs (V = -K x): alpha's push the arm
+    # under the pendulum, theta's pull the arm back to zero. Measured:
+    # |alpha| <= 1.5e-4 rad after 2 s, at most 3.5 V.
+    pd = EncoderPD(kp_a=-35.0, kd_a=-3.0, kp_t=3.0, kd_t=2.0)
     result = _balance(pd, ("theta", "alpha"), bb.RotaryPendulum(alpha0=0.1))
     t, alpha = result.t, result["alpha"]
     assert result.stop == "completed", result.reason
