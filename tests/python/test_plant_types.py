@@ -12,7 +12,7 @@ import pytest
 from python_plants import dc_motor
 
 import blockbridge as bb
-from blockbridge import case_study, cli, config, plants_registry
+from blockbridge import case_study, cli, config, models, plants_registry
 
 
 def write(tmp_path: Path, text: str, name: str = "run.toml") -> Path:
@@ -212,3 +212,41 @@ def test_a_urdf_that_cannot_be_simulated_is_a_config_error_naming_the_file(
     with pytest.raises(bb.UrdfError) as info:
         bb.UrdfPlant(tmp_path / "bad.urdf")
     assert isinstance(info.value, bb.Error) and isinstance(info.value, ValueError)
+
+
+# -- type = "furuta": bb.RotaryPendulum from the config ------------------------------------------
+
+needs_furuta = pytest.mark.skipif(
+    not hasattr(bb, "RotaryPendulum"), reason="this build has no bb.RotaryPendulum"
+)
+
+
+@needs_furuta
+def test_an_lqr_on_the_furutas_numerical_linearization_balances_it_from_the_config(tmp_path: Path) -> None:
+    path = write(
+        tmp_path,
+        "[run]\nduration = 3.0\n[plant]\ntype = 'furuta'\nalpha0 = 0.1\n"
+        "[controller]\ntype = 'lqr'\nq = [5.0, 1.0, 1.0, 1.0]\n",
+    )
+    case = case_study.run(config.load(path))
+    t, alpha = case.result.t, case.result["alpha"]
+    assert case.result.completed and alpha[0] == pytest.approx(0.1)
+    assert np.abs(alpha[t >= 2.0]).max() < 5e-3  # balanced upright
+    assert np.abs(case.result["voltage"]).max() <= 10.0  # the applied voltage, within the motor's limit
+    assert "on ['theta', 'alpha', 'theta_dot', 'alpha_dot']" in case.controller_note
+
+
+@needs_furuta
+def test_a_furuta_keyword_the_plant_rejects_is_a_config_error(tmp_path: Path) -> None:
+    path = write(tmp_path, "[plant]\ntype = 'furuta'\nLq = 0.1\n")
+    with pytest.raises(bb.ConfigError, match=r"config \[plant\] \(type = 'furuta'\): .*Lq"):
+        case_study.run(config.load(path))
+
+
+@needs_furuta
+def test_linearize_plant_of_the_furuta_gives_the_workbooks_model() -> None:
+    # The workbook's A[2][1], A[3][1] and B (issue 11), from the plant's own 1 ms steps.
+    sys = models.linearize_plant(bb.RotaryPendulum(substeps=10))
+    assert list(sys.state_labels) == ["theta", "alpha", "theta_dot", "alpha_dot"]
+    np.testing.assert_allclose([sys.A[2, 1], sys.A[3, 1]], [149.2751, 261.6091], rtol=0.01)
+    np.testing.assert_allclose(sys.B[:, 0], [0.0, 0.0, 49.7275, 49.1493], rtol=0.01, atol=0.3)
