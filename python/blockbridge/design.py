@@ -141,7 +141,7 @@ class _PidPlant:
                 raise ParameterError(f"{owner}: {err}") from None
         if output is not None:
             raise ParameterError(f"{owner}: output= is for a system; the cart-pole's PID measures phi")
-        return cls(params=models.params_of(target))
+        return cls(params=_cartpole_params(owner, target))
 
     @property
     def ports(self) -> tuple[str, str]:
@@ -779,7 +779,17 @@ def _linear_system(owner: str, target: Designable, *, continuous: bool) -> contr
         raise ParameterError(
             f"{owner}: expected a control.StateSpace, got {type(target).__name__} (control.ss(...))"
         )
-    return models.linearize(target)
+    return models.linearize(_cartpole_params(owner, target))
+
+
+def _cartpole_params(owner: str, target: Any) -> models.CartPoleParams:
+    """The cart-pole's parameters of `target`; another plant is told to pass its linear model."""
+    if isinstance(target, _core.Plant) and not isinstance(target, _core.CartPoleBase):
+        raise ParameterError(
+            f"{owner}: a {type(target).__name__} is not the cart-pole; design on its linear model: "
+            f"design.{owner}(models.linearize_plant(plant), ...)"
+        )
+    return models.params_of(target)
 
 
 def _nbar(sys: control.StateSpace, dc_gain: Any) -> float:

@@ -351,3 +351,11 @@ def test_a_urdf_plants_dotted_ports_survive_linearization_and_design() -> None:
     assert [n for n, _ in block.outputs] == ["swing.effort"]
     obs = design.observer(control.ss(sys.A, sys.B, [[1.0, 0.0]], [[0.0]]), poles=[-20.0, -30.0])
     assert obs.outputs == ("x[0]_hat", "x[1]_hat")  # no port names recorded there: the labels
+
+
+@pytest.mark.skipif(not hasattr(bb, "RotaryPendulum"), reason="this build has no bb.RotaryPendulum")
+def test_design_on_another_plant_asks_for_its_linear_model() -> None:
+    with pytest.raises(
+        bb.ParameterError, match=r"lqr: a RotaryPendulum is not the cart-pole; design on its linear"
+    ):
+        design.lqr(bb.RotaryPendulum())
