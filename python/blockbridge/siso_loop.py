@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
+import scipy.signal
 
 from .closed_loop import PidGains, pid_state_space
 from .errors import ParameterError
@@ -70,8 +71,11 @@ class SisoPlant:
 
     def transfer(self, lpf_hz: float = 0.0) -> control.TransferFunction:
         """u -> y, behind the low-pass when lpf_hz > 0."""
-        tf = control.ss2tf(control.ss(self.a, self.b, self.c, np.zeros((1, 1))))
-        tf = control.minreal(tf, tol=1e-9, verbose=False)
+        num, den = scipy.signal.ss2tf(self.a, self.b, self.c, np.zeros((1, 1)))
+        # round-off coefficients (|c| < 1e-10 of the largest) are zeros: a numerator led by
+        # 1e-17 is badly conditioned, not a pole at infinity
+        num, den = (np.trim_zeros(_cleaned(np.ravel(v)), "f") for v in (num, den))
+        tf = control.minreal(control.tf(num, den), tol=1e-9, verbose=False)
         if lpf_hz > 0.0:
             tf = tf * control.tf([1.0], [_tau(lpf_hz), 1.0])
         return tf
@@ -123,6 +127,12 @@ def _controller(
     c_f = np.zeros((1, size))
     c_f[0, -1] = 1.0
     return a_f, b_f, np.hstack([c, [[0.0]]]), d, c_f, np.zeros((1, 1))
+
+
+def _cleaned(coefficients: np.ndarray) -> np.ndarray:
+    out = np.array(coefficients, dtype=float)
+    out[np.abs(out) < 1e-10 * np.abs(out).max()] = 0.0
+    return out
 
 
 def _tau(lpf_hz: float) -> float:

@@ -11,8 +11,8 @@ import control
 import numpy as np
 import pytest
 import scipy.linalg
-import scipy.signal
 from python_plants import LinearPlant, dc_motor
+from scipy.integrate import solve_ivp
 
 import blockbridge as bb
 from blockbridge import design, linearization, models
@@ -264,14 +264,21 @@ def test_tune_pid_on_a_system_meets_its_goals_by_an_independent_response() -> No
     assert found.measured == "y" and found.actuated == "u" and found.at == "input"
     assert found.peak_phi <= 0.05 and found.settling_time <= 3.0 and found.stable
     assert math.isnan(found.peak_x)
-    # y/d = P / (1 + P C) with P = 1/(s^2 - 4), C = kp + ki/s + kd n s/(s + n), by polynomials:
-    # C = c_num / c_den with c_den = s (s + n), so y/d = c_den / ((s^2 - 4) c_den + c_num)
+    # The loop's own equations, integrated here: y'' = 4 y + u; u = kp e + ki i + kd n (e - w)
+    # with e = -y, i' = e, w' = n (e - w) (C = kp + ki/s + kd n s/(s + n)); the unit impulse
+    # at the input starts y' at 1.
     kp, ki, kd, n = found.kp, found.ki, found.kd, found.n
-    c_num = np.polyadd(np.polymul([kp, ki], [1.0, n]), [kd * n, 0.0, 0.0])
-    c_den = [1.0, n, 0.0]
-    den = np.polyadd(np.polymul([1.0, 0.0, -4.0], c_den), c_num)
+
+    def loop(t: float, s: np.ndarray) -> list[float]:
+        y, y_dot, i, w = s
+        e = -y
+        u = kp * e + ki * i + kd * n * (e - w)
+        return [y_dot, 4.0 * y + u, e, n * (e - w)]
+
     t = np.arange(0, 10001) * 1e-3
-    _, y = scipy.signal.impulse((c_den, den), T=t)
+    y = solve_ivp(
+        loop, (0.0, 10.0), [0.0, 1.0, 0.0, 0.0], t_eval=t, rtol=1e-10, atol=1e-12, method="LSODA"
+    ).y[0]
     assert np.abs(y).max() == pytest.approx(found.peak_phi, rel=1e-3)
     block = found.block()
     assert [name for name, _, _ in block.inputs] == ["y"] and [name for name, _ in block.outputs] == ["u"]
