@@ -25,9 +25,11 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
+import scipy.signal
 
 from .closed_loop import PidGains, pid_state_space
 from .errors import ParameterError
+from .linearization import port_names
 
 OUTPUTS = ("y", "controller_u", "u")
 
@@ -47,16 +49,18 @@ class SisoPlant:
         """The system's single input to its output `output` (default: its only output)."""
         if not control.isctime(system, strict=True):
             raise ParameterError(f"expected a continuous-time system, got one with dt = {system.dt!r}")
-        inputs, outputs = list(system.input_labels), list(system.output_labels)
+        inputs, outputs = list(port_names(system, "inputs")), list(port_names(system, "outputs"))
+        labels = list(system.output_labels)
         if len(inputs) != 1:
             raise ParameterError(f"a PID drives one input; the system has {len(inputs)}: {inputs}")
         if output is None:
             if len(outputs) != 1:
                 raise ParameterError(f"give output=, the measured one of the system's outputs {outputs}")
             output = outputs[0]
-        if output not in outputs:
+        if output not in outputs and output not in labels:
             raise ParameterError(f"output = {output!r} is not an output of the system ({outputs})")
-        row = outputs.index(output)
+        row = outputs.index(output) if output in outputs else labels.index(output)
+        output = outputs[row]
         return cls(
             np.asarray(system.A, dtype=float),
             np.asarray(system.B, dtype=float).reshape(-1, 1),
@@ -67,8 +71,11 @@ class SisoPlant:
 
     def transfer(self, lpf_hz: float = 0.0) -> control.TransferFunction:
         """u -> y, behind the low-pass when lpf_hz > 0."""
-        tf = control.ss2tf(control.ss(self.a, self.b, self.c, np.zeros((1, 1))))
-        tf = control.minreal(tf, tol=1e-9, verbose=False)
+        num, den = scipy.signal.ss2tf(self.a, self.b, self.c, np.zeros((1, 1)))
+        # round-off coefficients (|c| < 1e-10 of the largest) are zeros: a numerator led by
+        # 1e-17 is badly conditioned, not a pole at infinity
+        num, den = (np.trim_zeros(_cleaned(np.ravel(v)), "f") for v in (num, den))
+        tf = control.minreal(control.tf(num, den), tol=1e-9, verbose=False)
         if lpf_hz > 0.0:
             tf = tf * control.tf([1.0], [_tau(lpf_hz), 1.0])
         return tf
@@ -120,6 +127,12 @@ def _controller(
     c_f = np.zeros((1, size))
     c_f[0, -1] = 1.0
     return a_f, b_f, np.hstack([c, [[0.0]]]), d, c_f, np.zeros((1, 1))
+
+
+def _cleaned(coefficients: np.ndarray) -> np.ndarray:
+    out = np.array(coefficients, dtype=float)
+    out[np.abs(out) < 1e-10 * np.abs(out).max()] = 0.0
+    return out
 
 
 def _tau(lpf_hz: float) -> float:

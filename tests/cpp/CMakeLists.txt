@@ -50,3 +50,12 @@ if(NOT BB_SANITIZE)
   target_link_libraries(test_multibody_no_alloc PRIVATE bb_multibody)
   target_compile_definitions(test_multibody_no_alloc PRIVATE BB_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 endif()
+
+bb_add_test(test_rotary_pendulum test_rotary_pendulum_preset.cpp test_rotary_pendulum_plant.cpp)
+target_link_libraries(test_rotary_pendulum PRIVATE bb_rotary_pendulum bb_blocks)
+target_compile_definitions(test_rotary_pendulum PRIVATE BB_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(NOT BB_SANITIZE)
+  bb_add_test(test_rotary_pendulum_no_alloc test_rotary_pendulum_no_alloc.cpp
+              ${PROJECT_SOURCE_DIR}/bench/alloc_counter.cpp)
+  target_link_libraries(test_rotary_pendulum_no_alloc PRIVATE bb_rotary_pendulum bb_blocks)
+endif()

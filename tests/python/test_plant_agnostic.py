@@ -4,17 +4,18 @@ design on a control.StateSpace, bb.compare on plants of different kinds."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import control
 import numpy as np
 import pytest
 import scipy.linalg
-import scipy.signal
 from python_plants import LinearPlant, dc_motor
+from scipy.integrate import solve_ivp
 
 import blockbridge as bb
-from blockbridge import design, models
+from blockbridge import design, linearization, models
 
 
 class Pendulum(bb.Block):
@@ -263,14 +264,21 @@ def test_tune_pid_on_a_system_meets_its_goals_by_an_independent_response() -> No
     assert found.measured == "y" and found.actuated == "u" and found.at == "input"
     assert found.peak_phi <= 0.05 and found.settling_time <= 3.0 and found.stable
     assert math.isnan(found.peak_x)
-    # y/d = P / (1 + P C) with P = 1/(s^2 - 4), C = kp + ki/s + kd n s/(s + n), by polynomials:
-    # C = c_num / c_den with c_den = s (s + n), so y/d = c_den / ((s^2 - 4) c_den + c_num)
+    # The loop's own equations, integrated here: y'' = 4 y + u; u = kp e + ki i + kd n (e - w)
+    # with e = -y, i' = e, w' = n (e - w) (C = kp + ki/s + kd n s/(s + n)); the unit impulse
+    # at the input starts y' at 1.
     kp, ki, kd, n = found.kp, found.ki, found.kd, found.n
-    c_num = np.polyadd(np.polymul([kp, ki], [1.0, n]), [kd * n, 0.0, 0.0])
-    c_den = [1.0, n, 0.0]
-    den = np.polyadd(np.polymul([1.0, 0.0, -4.0], c_den), c_num)
+
+    def loop(t: float, s: np.ndarray) -> list[float]:
+        y, y_dot, i, w = s
+        e = -y
+        u = kp * e + ki * i + kd * n * (e - w)
+        return [y_dot, 4.0 * y + u, e, n * (e - w)]
+
     t = np.arange(0, 10001) * 1e-3
-    _, y = scipy.signal.impulse((c_den, den), T=t)
+    y = solve_ivp(
+        loop, (0.0, 10.0), [0.0, 1.0, 0.0, 0.0], t_eval=t, rtol=1e-10, atol=1e-12, method="LSODA"
+    ).y[0]
     assert np.abs(y).max() == pytest.approx(found.peak_phi, rel=1e-3)
     block = found.block()
     assert [name for name, _, _ in block.inputs] == ["y"] and [name for name, _ in block.outputs] == ["u"]
@@ -328,3 +336,33 @@ def test_a_python_plants_outputs_log_by_bare_name() -> None:
     sim.close_loop(bb.blocks.PID(kp=20.0))
     result = sim.run(0.01, log=["phi"])  # a bare plant port: the plant's, for a Python plant too
     np.testing.assert_allclose(result["phi"], pendulum_under_p_control(20.0, 0.1, 11), rtol=0, atol=1e-12)
+
+
+URDF = Path(__file__).resolve().parent.parent / "data" / "urdf"
+
+
+@pytest.mark.skipif(not hasattr(bb, "UrdfPlant"), reason="this build has no bb.UrdfPlant")
+def test_a_urdf_plants_dotted_ports_survive_linearization_and_design() -> None:
+    # python-control allows no "." in a signal name: the labels carry "_", the designs the ports.
+    plant = bb.UrdfPlant(URDF / "pendulum.urdf", dt=1e-3, substeps=10)
+    sys = models.linearize_plant(plant, x0=[0.0, 0.0])
+    assert list(sys.state_labels) == ["swing_q", "swing_qd"] and list(sys.input_labels) == ["swing_effort"]
+    assert linearization.port_names(sys, "states") == ("swing.q", "swing.qd")
+    # the hanging pendulum: q'' = -(m g d / J) q + tau / J, J = izz + m d^2 = 0.004 + 0.5 * 0.16
+    j = 0.004 + 0.5 * 0.4**2
+    np.testing.assert_allclose(sys.A[1], [-0.5 * 9.81 * 0.4 / j, 0.0], rtol=2e-3, atol=2e-3)
+    np.testing.assert_allclose(sys.B[:, 0], [0.0, 1.0 / j], rtol=2e-3, atol=2e-3)
+    lq = design.lqr(sys, Q=[1.0, 1.0])
+    block = lq.block()
+    assert [n for n, _, _ in block.inputs] == ["swing.q", "swing.qd"]
+    assert [n for n, _ in block.outputs] == ["swing.effort"]
+    obs = design.observer(control.ss(sys.A, sys.B, [[1.0, 0.0]], [[0.0]]), poles=[-20.0, -30.0])
+    assert obs.outputs == ("x[0]_hat", "x[1]_hat")  # no port names recorded there: the labels
+
+
+@pytest.mark.skipif(not hasattr(bb, "RotaryPendulum"), reason="this build has no bb.RotaryPendulum")
+def test_design_on_another_plant_asks_for_its_linear_model() -> None:
+    with pytest.raises(
+        bb.ParameterError, match=r"lqr: a RotaryPendulum is not the cart-pole; design on its linear"
+    ):
+        design.lqr(bb.RotaryPendulum())

@@ -12,7 +12,7 @@ import pytest
 from python_plants import dc_motor
 
 import blockbridge as bb
-from blockbridge import case_study, cli, config, plants_registry
+from blockbridge import case_study, cli, config, models, plants_registry
 
 
 def write(tmp_path: Path, text: str, name: str = "run.toml") -> Path:
@@ -163,3 +163,90 @@ def test_a_cpp_plant_through_the_generic_path_takes_its_disturbances(
     assert np.all(phi[t < 1.0] == 0.0) and np.abs(phi).max() > 0.01  # still until the tap, then kicked
     assert abs(phi[-1]) < 0.2 * np.abs(phi).max()  # and held: the LQR brings it back
     assert case.summary["disturbances"][0]["at"] == "tip"
+
+
+# -- type = "urdf": bb.UrdfPlant from the config ----------------------------------------------------
+
+URDF_DATA = Path(__file__).resolve().parent.parent / "data" / "urdf"
+needs_urdf = pytest.mark.skipif(not hasattr(bb, "UrdfPlant"), reason="this build has no bb.UrdfPlant")
+
+
+@needs_urdf
+def test_blockbridge_run_on_a_urdf_from_the_config(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "pendulum.urdf").write_text((URDF_DATA / "pendulum.urdf").read_text())
+    free = write(
+        tmp_path,
+        "[run]\nduration = 2.0\n[plant]\ntype = 'urdf'\nurdf = 'pendulum.urdf'\nq0 = { swing = 0.3 }\n",
+    )
+    assert cli.main(["run", str(free), "--out", str(tmp_path / "free"), "--no-progress"]) == 0
+    header = (tmp_path / "free" / "log.csv").read_text().splitlines()[0].split(",")
+    assert header == ["t", "swing.q", "swing.qd", "swing.effort"]  # the applied effort under the input's name
+    data = np.load(tmp_path / "free" / "log.npz")
+    q = data["swing.q"]
+    assert (
+        q[0] == pytest.approx(0.3) and q.min() < -0.29 and np.all(data["swing.effort"] == 0.0)
+    )  # swings freely
+    held = write(
+        tmp_path,
+        "[run]\nduration = 4.0\n[plant]\ntype = 'urdf'\nurdf = 'pendulum.urdf'\nq0 = { swing = 0.3 }\n"
+        "[controller]\ntype = 'lqr'\nq = [1.0, 1.0]\n",
+        "held.toml",
+    )
+    assert cli.main(["run", str(held), "--out", str(tmp_path / "held"), "--no-progress"]) == 0
+    assert "on ['swing.q', 'swing.qd']" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "held" / "summary.json").read_text())
+    assert abs(summary["signals"]["swing.q"]["final"]) < 1e-2  # the LQR damps what swung freely
+
+
+@needs_urdf
+def test_a_urdf_that_cannot_be_simulated_is_a_config_error_naming_the_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "bad.urdf").write_text((URDF_DATA / "malformed.urdf").read_text())
+    path = write(tmp_path, "[plant]\ntype = 'urdf'\nurdf = 'bad.urdf'\n")
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == cli.EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "config [plant] (type = 'urdf'):" in err and "bad.urdf" in err
+    with pytest.raises(bb.UrdfError) as info:
+        bb.UrdfPlant(tmp_path / "bad.urdf")
+    assert isinstance(info.value, bb.Error) and isinstance(info.value, ValueError)
+
+
+# -- type = "furuta": bb.RotaryPendulum from the config ------------------------------------------
+
+needs_furuta = pytest.mark.skipif(
+    not hasattr(bb, "RotaryPendulum"), reason="this build has no bb.RotaryPendulum"
+)
+
+
+@needs_furuta
+def test_an_lqr_on_the_furutas_numerical_linearization_balances_it_from_the_config(tmp_path: Path) -> None:
+    path = write(
+        tmp_path,
+        "[run]\nduration = 3.0\n[plant]\ntype = 'furuta'\nalpha0 = 0.1\n"
+        "[controller]\ntype = 'lqr'\nq = [5.0, 1.0, 1.0, 1.0]\n",
+    )
+    case = case_study.run(config.load(path))
+    t, alpha = case.result.t, case.result["alpha"]
+    assert case.result.completed and alpha[0] == pytest.approx(0.1)
+    assert np.abs(alpha[t >= 2.0]).max() < 5e-3  # balanced upright
+    assert np.abs(case.result["voltage"]).max() <= 10.0  # the applied voltage, within the motor's limit
+    assert "on ['theta', 'alpha', 'theta_dot', 'alpha_dot']" in case.controller_note
+
+
+@needs_furuta
+def test_a_furuta_keyword_the_plant_rejects_is_a_config_error(tmp_path: Path) -> None:
+    path = write(tmp_path, "[plant]\ntype = 'furuta'\nLq = 0.1\n")
+    with pytest.raises(bb.ConfigError, match=r"config \[plant\] \(type = 'furuta'\): .*Lq"):
+        case_study.run(config.load(path))
+
+
+@needs_furuta
+def test_linearize_plant_of_the_furuta_gives_the_workbooks_model() -> None:
+    # The workbook's A[2][1], A[3][1] and B (issue 11), from the plant's own 1 ms steps.
+    sys = models.linearize_plant(bb.RotaryPendulum(substeps=10))
+    assert list(sys.state_labels) == ["theta", "alpha", "theta_dot", "alpha_dot"]
+    np.testing.assert_allclose([sys.A[2, 1], sys.A[3, 1]], [149.2751, 261.6091], rtol=0.01)
+    np.testing.assert_allclose(sys.B[:, 0], [0.0, 0.0, 49.7275, 49.1493], rtol=0.01, atol=0.3)
