@@ -9,8 +9,10 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "bb/errors.hpp"
+#include "bb/multibody/urdf_loader.hpp"
 #include "bb/presets/rotary_pendulum_model.hpp"
 #include "bb/presets/rotary_pendulum_params.hpp"
 #include "bb/presets/rotary_pendulum_urdf.hpp"
@@ -100,6 +102,42 @@ TEST(RotaryPendulumUrdf, CarriesTheParametersExactly) {
   EXPECT_NE(urdf.find("<joint name=\"alpha\" type=\"continuous\">"), std::string::npos);
   p.mp = 0.0;
   EXPECT_THROW(bb::rotary_pendulum_urdf(p), bb::ParameterError);
+}
+
+TEST(RotaryPendulumUrdf, TheLoaderReadsTheMechanismTheParametersDescribe) {
+  const bb::RotaryPendulumParams p;
+  const bb::MultibodyModel m = bb::load_urdf(bb::rotary_pendulum_urdf(p));
+  EXPECT_EQ(m.name, "qube_servo2");
+  EXPECT_EQ(m.root, "base");
+  ASSERT_EQ(m.joints.size(), 2u);
+  const bb::JointSpec& theta = m.joints[0];
+  const bb::JointSpec& alpha = m.joints[1];
+  EXPECT_EQ(theta.name, "theta");
+  EXPECT_EQ(theta.type, bb::JointType::Continuous);
+  EXPECT_EQ(theta.axis, (std::array<double, 3>{0.0, 0.0, 1.0}));  // the motor axis, up
+  EXPECT_EQ(theta.damping, p.Dr);
+  EXPECT_EQ(alpha.name, "alpha");
+  EXPECT_EQ(alpha.parent, "arm");
+  EXPECT_EQ(alpha.axis, (std::array<double, 3>{1.0, 0.0, 0.0}));  // along the arm, out of the motor
+  EXPECT_EQ(alpha.origin.xyz, (std::array<double, 3>{p.Lr, 0.0, 0.0}));
+  EXPECT_EQ(alpha.damping, p.Dp);
+  EXPECT_EQ(m.transmissions, std::vector<std::string>{"theta"});
+  for (const bb::LinkSpec& link : m.links) {
+    if (link.name == "arm") {
+      ASSERT_TRUE(link.inertial);
+      EXPECT_EQ(link.inertial->mass, p.mr);
+      EXPECT_EQ(link.inertial->origin.xyz, (std::array<double, 3>{0.0, 0.0, 0.0}));  // COM on the motor axis
+      EXPECT_DOUBLE_EQ(link.inertial->izz, p.Jr());
+    } else if (link.name == "pendulum") {
+      ASSERT_TRUE(link.inertial);
+      EXPECT_EQ(link.inertial->mass, p.mp);
+      EXPECT_EQ(link.inertial->origin.xyz, (std::array<double, 3>{0.0, 0.0, p.Lp / 2.0}));
+      EXPECT_DOUBLE_EQ(link.inertial->ixx, p.Jp());  // about the swing axis
+      EXPECT_DOUBLE_EQ(link.inertial->iyy, p.Jp());  // a rod: the same across it
+      EXPECT_GT(link.inertial->izz, 0.0);
+      EXPECT_LT(link.inertial->izz, 1e-2 * p.Jp());  // its own axis: small, positive
+    }
+  }
 }
 
 TEST(RotaryPendulumUrdf, TheShippedFileIsTheGeneratorsOutputForTheDefaults) {

@@ -233,3 +233,29 @@ def test_the_motor_turns_the_arm_at_its_steady_speed() -> None:
     theta_dot = plant.state()[2]
     assert theta_dot == pytest.approx(p.km * 1.5 / (p.km**2 + p.Dr * p.Rm), rel=1e-3)
     assert abs(plant.state()[1] - math.pi) < 1e-3  # still hanging
+
+
+def test_an_impulse_at_the_tip_jumps_the_rates_by_the_inverse_mass_matrix() -> None:
+    """Hanging at rest, a tap P along +y (the arm tip's way for theta > 0) at the pendulum's
+    far end: generalized impulses (Lr P, Lp P) on (theta, alpha), rates M(pi)^-1 of them."""
+    p = FurutaParams()
+    tap = 1e-4  # N s
+    plant = bb.RotaryPendulum(
+        alpha0=math.pi, alpha_limit=math.inf, disturbances=[bb.impulse(0.05, tap, at="tip", direction=(0, 1, 0))]
+    )
+    sim = bb.Simulation(plant, dt=1e-3)
+    zero = sim.add(bb.blocks.Constant([0.0]))
+    sim.connect(zero.output("y"), plant.input("voltage"))
+    result = sim.run(0.06, log=["theta_dot", "alpha_dot"])
+    after = np.searchsorted(result.t, 0.051 - 1e-9)  # the first row after the step that holds the tap
+    # At alpha = pi the coupling changes sign (cos(pi) = -1); the own-axis inertia adds to theta's.
+    mass = np.array(
+        [
+            [p.mp * p.Lr**2 + p.Jr + 1e-3 * p.Jp, p.mp * p.Lp * p.Lr / 2.0],
+            [p.mp * p.Lp * p.Lr / 2.0, p.Jp + p.mp * p.Lp**2 / 4.0],
+        ]
+    )
+    want = np.linalg.solve(mass, [p.Lr * tap, p.Lp * tap])
+    got = [result["theta_dot"][after], result["alpha_dot"][after]]
+    assert abs(result["theta_dot"][after - 1]) < 1e-12 and abs(result["alpha_dot"][after - 1]) < 1e-12
+    np.testing.assert_allclose(got, want, rtol=0.02)
