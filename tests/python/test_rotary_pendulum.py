@@ -240,9 +240,8 @@ def test_an_impulse_at_the_tip_jumps_the_rates_by_the_inverse_mass_matrix() -> N
     far end: generalized impulses (Lr P, Lp P) on (theta, alpha), rates M(pi)^-1 of them."""
     p = FurutaParams()
     tap = 1e-4  # N s
-    plant = bb.RotaryPendulum(
-        alpha0=math.pi, alpha_limit=math.inf, disturbances=[bb.impulse(0.05, tap, at="tip", direction=(0, 1, 0))]
-    )
+    kick = bb.impulse(0.05, tap, at="tip", direction=(0, 1, 0))
+    plant = bb.RotaryPendulum(alpha0=math.pi, alpha_limit=math.inf, disturbances=[kick])
     sim = bb.Simulation(plant, dt=1e-3)
     zero = sim.add(bb.blocks.Constant([0.0]))
     sim.connect(zero.output("y"), plant.input("voltage"))
