@@ -258,3 +258,14 @@ def test_an_impulse_at_the_tip_jumps_the_rates_by_the_inverse_mass_matrix() -> N
     got = [result["theta_dot"][after], result["alpha_dot"][after]]
     assert abs(result["theta_dot"][after - 1]) < 1e-12 and abs(result["alpha_dot"][after - 1]) < 1e-12
     np.testing.assert_allclose(got, want, rtol=0.02)
+
+
+def test_sensors_are_keyed_by_output_name() -> None:
+    """The QUBE's encoders: 2048 counts per turn on alpha quantizes alpha's output, and only it."""
+    quantum = 2 * math.pi / 2048
+    plant = bb.RotaryPendulum(alpha0=0.1, sensors={"alpha": bb.Sensor(quantum=quantum)})
+    lqr = bb.blocks.StateFeedback(k=_lqr_gain().tolist(), states=list(STATE), output="voltage")
+    result = _balance(lqr, STATE, plant, seconds=0.5)
+    counts = result["alpha"] / quantum
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-9)
+    assert len(np.unique(np.round(result["theta"] / quantum, 6))) > 0.9 * len(result.t)  # theta stays exact
