@@ -67,7 +67,11 @@ OdeMultibody::OdeMultibody(MultibodyModel model, std::array<double, 3> gravity)
     : model_(std::move(model)), gravity_(gravity) {
   validate_model(model_);
   layout_ = std::make_unique<BodyLayout>(layout_bodies(model_));
-  for (const BodyLayout::Joint& j : layout_->joints) joints_.push_back(j.spec);
+  for (const BodyLayout::Joint& j : layout_->joints) {
+    joints_.push_back(j.spec);
+    hinge_.push_back(is_hinge(j.type) ? 1 : 0);
+    damping_.push_back(model_.joints[j.spec].damping);
+  }
   angle_.assign(joints_.size(), 0.0);
   build_world();
 }
@@ -165,7 +169,7 @@ void OdeMultibody::build_world() {
 void OdeMultibody::get_state(Span<double> q, Span<double> qd) const {
   const World& w = *world_;
   for (std::size_t k = 0; k < joints_.size(); ++k) {
-    if (is_hinge(layout_->joints[k].type)) {
+    if (hinge_[k] != 0) {
       q[k] = angle_[k];
       qd[k] = dJointGetHingeAngleRate(w.joints[k]);
     } else {
@@ -176,8 +180,7 @@ void OdeMultibody::get_state(Span<double> q, Span<double> qd) const {
 }
 
 double OdeMultibody::joint_rate(std::size_t k) const {
-  return is_hinge(layout_->joints[k].type) ? dJointGetHingeAngleRate(world_->joints[k])
-                                           : dJointGetSliderPositionRate(world_->joints[k]);
+  return hinge_[k] != 0 ? dJointGetHingeAngleRate(world_->joints[k]) : dJointGetSliderPositionRate(world_->joints[k]);
 }
 
 void OdeMultibody::set_state(Span<const double> q, Span<const double> qd) {
@@ -230,11 +233,13 @@ void OdeMultibody::step(double h, const double* efforts, const Load* loads, std:
   ensure_ode_ready();
   World& w = *world_;
   for (std::size_t k = 0; k < joints_.size(); ++k) {
-    const JointSpec& spec = model_.joints[joints_[k]];
-    if (is_hinge(layout_->joints[k].type)) {
-      dJointAddHingeTorque(w.joints[k], efforts[k] - spec.damping * dJointGetHingeAngleRate(w.joints[k]));
+    double effort = efforts[k];
+    if (damping_[k] != 0.0) effort -= damping_[k] * joint_rate(k);
+    if (effort == 0.0) continue;
+    if (hinge_[k] != 0) {
+      dJointAddHingeTorque(w.joints[k], effort);
     } else {
-      dJointAddSliderForce(w.joints[k], efforts[k] - spec.damping * dJointGetSliderPositionRate(w.joints[k]));
+      dJointAddSliderForce(w.joints[k], effort);
     }
   }
   for (std::size_t i = 0; i < load_count; ++i) {
@@ -259,7 +264,7 @@ void OdeMultibody::step(double h, const double* efforts, const Load* loads, std:
 void OdeMultibody::unwrap_angles() {
   // One step never turns a joint by pi.
   for (std::size_t k = 0; k < joints_.size(); ++k) {
-    if (!is_hinge(layout_->joints[k].type)) continue;
+    if (hinge_[k] == 0) continue;
     const double raw = dJointGetHingeAngle(world_->joints[k]);
     angle_[k] += std::remainder(raw - angle_[k], 2.0 * M_PI);
   }

@@ -99,6 +99,9 @@ class OdeMultibody {
   std::unique_ptr<World> world_;
   bool world_failed_ = false;
   std::vector<double> angle_;  // unwrapped hinge angles (sliders: unused)
+  // Per moving joint, for the step's loop: a hinge (else a slider), its damping.
+  std::vector<char> hinge_;
+  std::vector<double> damping_;
 };
 
 }  // namespace bb
