@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import shutil
+import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -156,3 +159,57 @@ def test_sensors_stops_and_a_tap_at_a_link_point_by_output_and_link_name() -> No
     assert not result.completed
     assert "swing.q" in result.reason and "0.05" in result.reason
     assert result.t[-1] == pytest.approx(0.1 + 0.05 / rate, abs=2e-3)
+
+
+@pytest.fixture(scope="module")
+def urdf_sim() -> Path:
+    """The urdf_sim executable: $BB_URDF_SIM, else beside $BB_CARTPOLE_SIM, else the one on PATH."""
+    beside = os.environ.get("BB_CARTPOLE_SIM")
+    candidates = [os.environ.get("BB_URDF_SIM"), str(Path(beside).with_name("urdf_sim")) if beside else None]
+    found = next((c for c in candidates if c and Path(c).exists()), None) or shutil.which("urdf_sim")
+    if not found:
+        pytest.fail("urdf_sim not found: set BB_URDF_SIM or install the package (make install)")
+    return Path(found)
+
+
+def test_urdf_sim_runs_a_state_feedback_loop_as_the_python_plant_does(urdf_sim: Path, tmp_path: Path) -> None:
+    csv = tmp_path / "log.csv"
+    args = [
+        str(urdf_sim),
+        str(DATA / "pendulum.urdf"),
+        "--q0",
+        "swing=0.5",
+        "--gain",
+        "5,0.5",
+        "--duration",
+        "2",
+    ]
+    run = subprocess.run([*args, "--csv", str(csv)], capture_output=True, text=True, timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert "completed after 2001 steps" in run.stdout
+    logged = np.genfromtxt(csv, delimiter=",", names=True)
+    assert logged.dtype.names == ("t", "swingq", "swingqd", "swingeffort")  # genfromtxt drops the dots
+    # The same loop in process: u = -K x with K = (5, 0.5).
+    plant = bb.UrdfPlant(DATA / "pendulum.urdf", q0={"swing": 0.5})
+    sim = bb.Simulation(plant, dt=1e-3)
+    pd = sim.add(_PD(kp=5.0, kd=0.5, ref=0.0))
+    sim.connect(plant.output("swing.q"), pd.input("swing.q"))
+    sim.connect(plant.output("swing.qd"), pd.input("swing.qd"))
+    sim.connect(pd.output("swing.effort"), plant.input("swing.effort"))
+    result = sim.run(2.0, log=["plant.swing.q"])
+    np.testing.assert_allclose(logged["swingq"], result["plant.swing.q"], rtol=0, atol=1e-12)
+    assert logged["swingeffort"][0] == pytest.approx(-2.5)
+
+
+def test_urdf_sim_names_what_is_wrong(urdf_sim: Path) -> None:
+    run = subprocess.run(
+        [str(urdf_sim), str(DATA / "chain.urdf"), "--actuated", "knee"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert run.returncode == 2
+    assert (
+        "chain.urdf: actuated joint 'knee' does not exist; the moving joints are 'x', 'shoulder', 'elbow'"
+        in (run.stderr)
+    )
