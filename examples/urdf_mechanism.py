@@ -64,9 +64,8 @@ def main() -> None:
     result = sim.run(3.0, log=["plant.shoulder.q", "plant.shoulder.effort_applied"])
     q = result["plant.shoulder.q"]
     effort = result["plant.shoulder.effort_applied"]
-    print(
-        f"shoulder.q: {q[0]:.3f} -> {q[-1]:.4f} rad (asked 0.8), peak effort {abs(effort).max():.2f} N m (limit 5)"
-    )
+    print(f"shoulder.q: {q[0]:.3f} -> {q[-1]:.4f} rad (asked 0.8)")
+    print(f"peak effort {abs(effort).max():.2f} N m (the URDF's limit: 5)")
 
 
 if __name__ == "__main__":

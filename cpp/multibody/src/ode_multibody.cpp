@@ -73,6 +73,7 @@ OdeMultibody::OdeMultibody(MultibodyModel model, std::array<double, 3> gravity)
     damping_.push_back(model_.joints[j.spec].damping);
   }
   angle_.assign(joints_.size(), 0.0);
+  raw_.assign(joints_.size(), 0.0);
   build_world();
 }
 
@@ -164,6 +165,7 @@ void OdeMultibody::build_world() {
     w.joints.push_back(joint);
   }
   std::fill(angle_.begin(), angle_.end(), 0.0);
+  std::fill(raw_.begin(), raw_.end(), 0.0);
 }
 
 void OdeMultibody::get_state(Span<double> q, Span<double> qd) const {
@@ -222,7 +224,10 @@ void OdeMultibody::set_state(Span<const double> q, Span<const double> qd) {
     dBodySetLinearVel(b, v_com[0], v_com[1], v_com[2]);
     dBodySetAngularVel(b, omega[k][0], omega[k][1], omega[k][2]);
   }
-  for (std::size_t k = 0; k < joints_.size(); ++k) angle_[k] = q[k];
+  for (std::size_t k = 0; k < joints_.size(); ++k) {
+    angle_[k] = q[k];
+    raw_[k] = std::remainder(q[k], 2.0 * M_PI);
+  }
 }
 
 void OdeMultibody::step(double h, const double* efforts, const Load* loads, std::size_t load_count) {
@@ -262,11 +267,19 @@ void OdeMultibody::step(double h, const double* efforts, const Load* loads, std:
 }
 
 void OdeMultibody::unwrap_angles() {
-  // One step never turns a joint by pi.
+  // One step never turns a joint by pi: the change of ODE's wrapped angle,
+  // itself brought within +-pi, is the joint's turn.
   for (std::size_t k = 0; k < joints_.size(); ++k) {
     if (hinge_[k] == 0) continue;
     const double raw = dJointGetHingeAngle(world_->joints[k]);
-    angle_[k] += std::remainder(raw - angle_[k], 2.0 * M_PI);
+    double turn = raw - raw_[k];
+    if (turn > M_PI) {
+      turn -= 2.0 * M_PI;
+    } else if (turn < -M_PI) {
+      turn += 2.0 * M_PI;
+    }
+    angle_[k] += turn;
+    raw_[k] = raw;
   }
 }
 

@@ -99,6 +99,7 @@ class OdeMultibody {
   std::unique_ptr<World> world_;
   bool world_failed_ = false;
   std::vector<double> angle_;  // unwrapped hinge angles (sliders: unused)
+  std::vector<double> raw_;    // ODE's hinge angles (in [-pi, pi]) after the last step
   // Per moving joint, for the step's loop: a hinge (else a slider), its damping.
   std::vector<char> hinge_;
   std::vector<double> damping_;
