@@ -140,6 +140,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < m; ++i) {
       bb::blocks::StateFeedbackOptions so;
       so.state_ports = states;
+      so.output_port = "u";
       so.k.assign(n, 0.0);
       if (!gain.empty()) so.k.assign(gain.begin() + static_cast<long>(i * n), gain.begin() + static_cast<long>((i + 1) * n));
       const std::string input = plant->input_signals()[i].name;
