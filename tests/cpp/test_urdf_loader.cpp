@@ -102,9 +102,11 @@ TEST(UrdfLoader, XmlTextIsTextAndTheSourceSaysSo) {
   EXPECT_EQ(m.joints.at(0).type, bb::JointType::Continuous);
 }
 
-TEST(UrdfLoader, MissingFile) {
+TEST(UrdfLoader, MissingFileADirectoryOrNothing) {
   const std::string e = error_of("/nonexistent/arm.urdf");
   EXPECT_HAS(e, "/nonexistent/arm.urdf: cannot open the URDF file");
+  EXPECT_HAS(error_of(kData), kData + ": is a directory, not a URDF file");
+  EXPECT_HAS(error_of(""), "URDF: empty; expected a file path or URDF XML text");
 }
 
 TEST(UrdfLoader, MalformedXmlNamesTheFileAndLine) {

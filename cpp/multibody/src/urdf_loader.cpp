@@ -5,6 +5,7 @@
 #include <urdf_parser/urdf_parser.h>
 
 #include <cctype>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <mutex>
@@ -33,6 +34,8 @@ bool is_xml_text(const std::string& s) {
 }
 
 std::string read_file(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) fail(path, "is a directory, not a URDF file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, "cannot open the URDF file (no such file, or not readable)");
   std::ostringstream text;
@@ -92,6 +95,7 @@ struct DocumentFacts {
 };
 
 DocumentFacts read_document(const std::string& source, const std::string& xml) {
+  if (xml.find_first_not_of(" \t\r\n") == std::string::npos) fail(source, "the URDF is empty");
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
   if (doc.Error()) {
