@@ -275,10 +275,14 @@ TEST(OdeMultibody, AWorldThatFailedIsNeverSteppedAgainAndSetStateRebuildsIt) {
     run(*w, 1e-3, 100, {0.1, 0.0, 0.0});
   }
   EXPECT_EQ(state_of(*failing).q, state_of(fresh).q);
-  // Failing again, then destroyed: the failed world is kept, nothing crashes.
+  // Destroyed after a failure: the failed world is kept, nothing crashes.
+  // (A world that fails in its first steps, so that ODE's job records are
+  // allocated under the leak checker's exemption.)
+  auto doomed = std::make_unique<bb::OdeMultibody>(bb::load_urdf(kData + "/chain.urdf"));
   {
     const ExpectedOdeLeak leak;
-    EXPECT_THROW(overflow(*failing), bb::PhysicsEngineError);
+    EXPECT_THROW(overflow(*doomed), bb::PhysicsEngineError);
   }
+  doomed.reset();
   failing.reset();
 }
