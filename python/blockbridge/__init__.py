@@ -12,7 +12,7 @@ Tutorials'); a positive force first drives phi positive.
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import blocks, design, models
+from . import blocks, design, models, plants
 from ._core import (
     CartPole,
     Context,
@@ -21,6 +21,7 @@ from ._core import (
     Plant,
     PortRef,
     Ports,
+    RotaryPendulum,
     Sensor,
     UrdfPlant,
     linearize_numerically,
@@ -76,6 +77,7 @@ __all__ = [
     "PortRef",
     "Ports",
     "Result",
+    "RotaryPendulum",
     "Sensor",
     "Simulation",
     "SimulationBusyError",
@@ -91,4 +93,5 @@ __all__ = [
     "impulse",
     "linearize_numerically",
     "models",
+    "plants",
 ]

@@ -39,6 +39,7 @@ from . import _core, blocks, closed_loop, models, siso_loop
 from ._core import ParameterError
 from .closed_loop import DISTURBANCE_INPUTS, PidGains
 from .compare import Comparison, compare  # noqa: F401 - re-exported: design.compare(...)
+from .linearization import port_names
 from .margins import LoopMargins, loop_margins
 from .models import ParamsLike
 from .settling import SETTLE_BAND_RAD, settling_time
@@ -140,7 +141,7 @@ class _PidPlant:
                 raise ParameterError(f"{owner}: {err}") from None
         if output is not None:
             raise ParameterError(f"{owner}: output= is for a system; the cart-pole's PID measures phi")
-        return cls(params=models.params_of(target))
+        return cls(params=_cartpole_params(owner, target))
 
     @property
     def ports(self) -> tuple[str, str]:
@@ -778,7 +779,17 @@ def _linear_system(owner: str, target: Designable, *, continuous: bool) -> contr
         raise ParameterError(
             f"{owner}: expected a control.StateSpace, got {type(target).__name__} (control.ss(...))"
         )
-    return models.linearize(target)
+    return models.linearize(_cartpole_params(owner, target))
+
+
+def _cartpole_params(owner: str, target: Any) -> models.CartPoleParams:
+    """The cart-pole's parameters of `target`; another plant is told to pass its linear model."""
+    if isinstance(target, _core.Plant) and not isinstance(target, _core.CartPoleBase):
+        raise ParameterError(
+            f"{owner}: a {type(target).__name__} is not the cart-pole; design on its linear model: "
+            f"design.{owner}(models.linearize_plant(plant), ...)"
+        )
+    return models.params_of(target)
 
 
 def _nbar(sys: control.StateSpace, dc_gain: Any) -> float:
@@ -802,8 +813,8 @@ def _lqr_design(
         S=np.asarray(s),
         discrete=dt is not None,
         dt=dt,
-        states=tuple(sys.state_labels),
-        inputs=tuple(sys.input_labels),
+        states=port_names(sys, "states"),
+        inputs=port_names(sys, "inputs"),
     )
 
 
@@ -941,7 +952,7 @@ def observer(
     if poles is not None and kalman is not None:
         raise ParameterError("observer: give poles or kalman, not both")
     sys = _linear_system("observer", params, continuous=True)
-    states = tuple(sys.state_labels)
+    states = port_names(sys, "states")
     out_names = _port_names(tuple(f"{s}_hat" for s in states) if outputs is None else outputs, len(states))
     if not isinstance(name, str) or not name:
         raise ParameterError(f"observer: name must be a non-empty string, got {name!r}")
@@ -966,7 +977,7 @@ def observer(
         C=np.eye(len(states)),
         D=np.zeros((len(states), b.shape[1] + c.shape[0])),
         dt=float(dt),
-        inputs=(*sys.input_labels, *sys.output_labels),
+        inputs=(*port_names(sys, "inputs"), *port_names(sys, "outputs")),
         outputs=out_names,
         name=name,
         method=method,

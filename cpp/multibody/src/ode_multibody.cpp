@@ -67,8 +67,13 @@ OdeMultibody::OdeMultibody(MultibodyModel model, std::array<double, 3> gravity)
     : model_(std::move(model)), gravity_(gravity) {
   validate_model(model_);
   layout_ = std::make_unique<BodyLayout>(layout_bodies(model_));
-  for (const BodyLayout::Joint& j : layout_->joints) joints_.push_back(j.spec);
+  for (const BodyLayout::Joint& j : layout_->joints) {
+    joints_.push_back(j.spec);
+    hinge_.push_back(is_hinge(j.type) ? 1 : 0);
+    damping_.push_back(model_.joints[j.spec].damping);
+  }
   angle_.assign(joints_.size(), 0.0);
+  raw_.assign(joints_.size(), 0.0);
   build_world();
 }
 
@@ -160,12 +165,13 @@ void OdeMultibody::build_world() {
     w.joints.push_back(joint);
   }
   std::fill(angle_.begin(), angle_.end(), 0.0);
+  std::fill(raw_.begin(), raw_.end(), 0.0);
 }
 
 void OdeMultibody::get_state(Span<double> q, Span<double> qd) const {
   const World& w = *world_;
   for (std::size_t k = 0; k < joints_.size(); ++k) {
-    if (is_hinge(layout_->joints[k].type)) {
+    if (hinge_[k] != 0) {
       q[k] = angle_[k];
       qd[k] = dJointGetHingeAngleRate(w.joints[k]);
     } else {
@@ -176,8 +182,7 @@ void OdeMultibody::get_state(Span<double> q, Span<double> qd) const {
 }
 
 double OdeMultibody::joint_rate(std::size_t k) const {
-  return is_hinge(layout_->joints[k].type) ? dJointGetHingeAngleRate(world_->joints[k])
-                                           : dJointGetSliderPositionRate(world_->joints[k]);
+  return hinge_[k] != 0 ? dJointGetHingeAngleRate(world_->joints[k]) : dJointGetSliderPositionRate(world_->joints[k]);
 }
 
 void OdeMultibody::set_state(Span<const double> q, Span<const double> qd) {
@@ -219,7 +224,10 @@ void OdeMultibody::set_state(Span<const double> q, Span<const double> qd) {
     dBodySetLinearVel(b, v_com[0], v_com[1], v_com[2]);
     dBodySetAngularVel(b, omega[k][0], omega[k][1], omega[k][2]);
   }
-  for (std::size_t k = 0; k < joints_.size(); ++k) angle_[k] = q[k];
+  for (std::size_t k = 0; k < joints_.size(); ++k) {
+    angle_[k] = q[k];
+    raw_[k] = std::remainder(q[k], 2.0 * M_PI);
+  }
 }
 
 void OdeMultibody::step(double h, const double* efforts, const Load* loads, std::size_t load_count) {
@@ -230,11 +238,13 @@ void OdeMultibody::step(double h, const double* efforts, const Load* loads, std:
   ensure_ode_ready();
   World& w = *world_;
   for (std::size_t k = 0; k < joints_.size(); ++k) {
-    const JointSpec& spec = model_.joints[joints_[k]];
-    if (is_hinge(layout_->joints[k].type)) {
-      dJointAddHingeTorque(w.joints[k], efforts[k] - spec.damping * dJointGetHingeAngleRate(w.joints[k]));
+    double effort = efforts[k];
+    if (damping_[k] != 0.0) effort -= damping_[k] * joint_rate(k);
+    if (effort == 0.0) continue;
+    if (hinge_[k] != 0) {
+      dJointAddHingeTorque(w.joints[k], effort);
     } else {
-      dJointAddSliderForce(w.joints[k], efforts[k] - spec.damping * dJointGetSliderPositionRate(w.joints[k]));
+      dJointAddSliderForce(w.joints[k], effort);
     }
   }
   for (std::size_t i = 0; i < load_count; ++i) {
@@ -257,11 +267,19 @@ void OdeMultibody::step(double h, const double* efforts, const Load* loads, std:
 }
 
 void OdeMultibody::unwrap_angles() {
-  // One step never turns a joint by pi.
+  // One step never turns a joint by pi: the change of ODE's wrapped angle,
+  // itself brought within +-pi, is the joint's turn.
   for (std::size_t k = 0; k < joints_.size(); ++k) {
-    if (!is_hinge(layout_->joints[k].type)) continue;
+    if (hinge_[k] == 0) continue;
     const double raw = dJointGetHingeAngle(world_->joints[k]);
-    angle_[k] += std::remainder(raw - angle_[k], 2.0 * M_PI);
+    double turn = raw - raw_[k];
+    if (turn > M_PI) {
+      turn -= 2.0 * M_PI;
+    } else if (turn < -M_PI) {
+      turn += 2.0 * M_PI;
+    }
+    angle_[k] += turn;
+    raw_[k] = raw;
   }
 }
 
