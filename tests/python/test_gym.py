@@ -166,3 +166,23 @@ def test_the_cem_example_solves_cartpole_ode_v1_within_its_budget() -> None:
     policy, generations = cem.solve(seed=0, population=32, episodes=2, generations=12)
     assert generations < 12
     assert cem.returns(policy[None, :], episodes=100, seed=12345)[0] >= cem.SOLVED
+
+
+def test_the_rotary_pendulum_task_is_balanced_by_the_workbooks_lqr() -> None:
+    # README: K = [-2.24, 45.38, -1.98, 3.41] (Q = diag(5, 1, 1, 1), R = 1) balances the ODE plant
+    k = np.array([-2.24, 45.38, -1.98, 3.41])
+    env = gym.make("blockbridge/RotaryPendulumBalance-v0").unwrapped
+    assert env.action_space.high.tolist() == [10.0]
+    obs, _ = env.reset(seed=2)
+    for _ in range(300):
+        obs, reward, terminated, _, _ = env.step(np.array([-k @ obs]))
+        assert not terminated and reward > 0.9
+    assert abs(obs[1]) < 0.01
+    # and without control it falls: the bound terminates it
+    env.reset(seed=2)
+    steps = 0
+    terminated = False
+    while not terminated and steps < 1000:
+        terminated = env.step(np.array([0.0]))[2]
+        steps += 1
+    assert terminated and steps < 300

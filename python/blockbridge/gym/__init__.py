@@ -5,7 +5,9 @@
 - ``blockbridge/CartPoleODE-v1``: CartPole-v1's task (Discrete(2) at +-10 N,
   20 ms, 500 steps) on the ODE cart-pole with CartPole-v1's masses and lengths;
 - ``blockbridge/CartPoleCTMSBalance-v0``: a continuous-force balance on the
-  case study's CTMS rig.
+  case study's CTMS rig;
+- ``blockbridge/RotaryPendulumBalance-v0``: a continuous-voltage balance of
+  the rotary pendulum (``bb.RotaryPendulum``, Quanser's QUBE-Servo 2).
 
 ``gymnasium.make(id)`` gives a ``PlantEnv``; ``gymnasium.make_vec(id,
 num_envs=N)`` the native ``PlantVectorEnv`` (N copies in lockstep on one
@@ -22,14 +24,23 @@ import gymnasium
 
 from .envs import PlantEnv, PlantVectorEnv
 from .task import PlantTask
-from .tasks import cartpole_v1, ctms_balance
+from .tasks import cartpole_v1, ctms_balance, rotary_pendulum_balance
 
-__all__ = ["TASKS", "PlantEnv", "PlantTask", "PlantVectorEnv", "cartpole_v1", "ctms_balance"]
+__all__ = [
+    "TASKS",
+    "PlantEnv",
+    "PlantTask",
+    "PlantVectorEnv",
+    "cartpole_v1",
+    "ctms_balance",
+    "rotary_pendulum_balance",
+]
 
 # id -> the task's factory
 TASKS = {
     "blockbridge/CartPoleODE-v1": cartpole_v1,
     "blockbridge/CartPoleCTMSBalance-v0": ctms_balance,
+    "blockbridge/RotaryPendulumBalance-v0": rotary_pendulum_balance,
 }
 
 

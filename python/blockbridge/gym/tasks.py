@@ -1,4 +1,4 @@
-"""The registered tasks: CartPole-v1's on the ODE plant, and a continuous balance on the CTMS rig."""
+"""The registered tasks: CartPole-v1's on the ODE plant, balances on the CTMS rig and the QUBE-Servo 2."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .._core import CartPole
+from .._core import CartPole, RotaryPendulum
 from .task import FloatArray, PlantTask
 
 # CartPole-v1 (gymnasium/envs/classic_control/cartpole.py): its masses, lengths and task.
@@ -104,4 +104,42 @@ def ctms_balance() -> PlantTask:
         initial_state=lambda rng, n: rng.uniform(-0.05, 0.05, size=(n, 4)),
         terminate_bounds={"x": CTMS_TRACK_LIMIT, "phi": CTMS_PHI_LIMIT},
         reward=_ctms_reward,
+    )
+
+
+# Quanser's QUBE-Servo 2 (bb.RotaryPendulum): a DC motor on the arm, +-10 V.
+QUBE_VOLTAGE_LIMIT = 10.0  # V, the plant's voltage_limit
+QUBE_ALPHA_LIMIT = 0.3  # rad: the balance task ends beyond it
+QUBE_THETA_LIMIT = 2.0  # rad: the arm has turned too far from the start
+
+
+def _qube_plant(_: int) -> RotaryPendulum:
+    return RotaryPendulum(voltage_limit=QUBE_VOLTAGE_LIMIT, alpha_limit=math.inf)
+
+
+def _qube_reward(obs: FloatArray, action: FloatArray, terminated: np.ndarray) -> FloatArray:
+    alpha = obs[:, 1] / QUBE_ALPHA_LIMIT
+    voltage = action[:, 0] / QUBE_VOLTAGE_LIMIT
+    return np.where(terminated, 0.0, 1.0 - 0.5 * alpha * alpha - 0.1 * voltage * voltage)
+
+
+def rotary_pendulum_balance() -> PlantTask:
+    """``blockbridge/RotaryPendulumBalance-v0``: hold the QUBE-Servo 2's pendulum up.
+
+    Box([-10, 10]) V on ``voltage``, 10 ms control period (1 ms physics),
+    observations (theta, alpha, theta_dot, alpha_dot) in the plant's signs,
+    reward 1 - 0.5 (alpha/0.3)^2 - 0.1 (V/10)^2 per step, terminates once
+    |alpha| > 0.3 rad or |theta| > 2 rad, truncates at 1000 steps (10 s).
+    """
+    return PlantTask(
+        make_plant=_qube_plant,
+        observations=("theta", "alpha", "theta_dot", "alpha_dot"),
+        actions=("voltage",),
+        action_low=(-QUBE_VOLTAGE_LIMIT,),
+        action_high=(QUBE_VOLTAGE_LIMIT,),
+        control_steps=10,
+        max_steps=1000,
+        initial_state=lambda rng, n: rng.uniform(-0.05, 0.05, size=(n, 4)),
+        terminate_bounds={"alpha": QUBE_ALPHA_LIMIT, "theta": QUBE_THETA_LIMIT},
+        reward=_qube_reward,
     )
