@@ -6,11 +6,13 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "../../bench/alloc_counter.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/cartpole.hpp"
+#include "bb/batch.hpp"
 #include "bb/engine.hpp"
 
 namespace {
@@ -84,4 +86,64 @@ TEST(NoAllocation, ClosedLoopStepsAllocateNothing) {
   const std::size_t a2 = bbbench::allocation_count();
   // Per-run set-up (log storage, initialize) is the same for both runs.
   EXPECT_EQ(a2 - a1, a1 - a0) << "the step loop allocated " << (a2 - a1) - (a1 - a0) << " times in 20000 steps";
+}
+
+namespace {
+// A vectorized block in C++: a PD on the angle for every copy of the batch.
+class VectorGain : public bb::VectorizedStage {
+ public:
+  explicit VectorGain(bb::Batch*& batch, std::size_t n) : batch_(batch), n_(n) {}
+  void initialize() override {}
+  void step(std::int64_t /*k*/, double /*t*/) override {
+    const double* phi = batch_->input_array(0, 0);
+    const double* phi_dot = batch_->input_array(0, 1);
+    double* force = batch_->output_array(0, 0);
+    for (std::size_t i = 0; i < n_; ++i) force[i] = -(105.53 * phi[i] + 20.92 * phi_dot[i]);
+  }
+  void terminate() override {}
+
+ private:
+  bb::Batch*& batch_;
+  std::size_t n_;
+};
+}  // namespace
+
+TEST(NoAllocation, ABatchOnTwoThreadsAllocatesNothingPerStep) {
+  constexpr std::size_t n = 6;
+  std::vector<std::unique_ptr<bb::Diagram>> diagrams;
+  std::vector<std::unique_ptr<bb::Engine>> engines;
+  std::vector<bb::Engine*> raw;
+  std::vector<bb::BatchSlot*> slots;
+  for (std::size_t i = 0; i < n; ++i) {
+    diagrams.push_back(std::make_unique<bb::Diagram>());
+    bb::CartPoleOptions o;
+    o.initial.phi = 0.01 * static_cast<double>(i + 1);
+    auto& plant = diagrams.back()->emplace<bb::CartPole>(o);
+    auto& slot = diagrams.back()->emplace<bb::BatchSlot>("gain", std::vector<bb::SlotPort>{{"phi", 1, true}, {"phi_dot", 1, true}},
+                                                         std::vector<bb::SlotPort>{{"force", 1, true}},
+                                                         bb::SampleTime{});
+    diagrams.back()->connect(plant, "phi", slot, "phi");
+    diagrams.back()->connect(plant, "phi_dot", slot, "phi_dot");
+    diagrams.back()->connect(slot, "force", plant, "force");
+    engines.push_back(std::make_unique<bb::Engine>(*diagrams.back()));
+    engines.back()->log_output(plant, "phi");
+    raw.push_back(engines.back().get());
+    slots.push_back(&slot);
+  }
+  bb::Batch* batch_ptr = nullptr;
+  VectorGain gain(batch_ptr, n);
+  bb::Batch batch(raw, 2);
+  batch_ptr = &batch;
+  batch.add_stage(slots, &gain);
+  batch.start(20000);
+  batch.advance(10);  // warm-up
+  const std::size_t a0 = bbbench::allocation_count();
+  batch.advance(100);
+  const std::size_t a1 = bbbench::allocation_count();
+  batch.advance(10000);
+  const std::size_t a2 = bbbench::allocation_count();
+  for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(batch.active()[i], 1) << "copy " << i << " stopped";
+  batch.finish();
+  EXPECT_EQ(a2 - a1, a1 - a0) << "a batch step allocated: " << (a1 - a0) << " in 100 steps, " << (a2 - a1)
+                              << " in 10000";
 }

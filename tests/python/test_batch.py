@@ -202,3 +202,33 @@ def test_python_blocks_in_a_copy_and_vectorized_blocks_in_a_simulation_are_refus
         bb.Batch(lambda i: bb.Simulation(bb.CartPole()), n=0)
     with pytest.raises(bb.ParameterError, match=r"make\(1\) returned int"):
         bb.Batch(lambda i: bb.Simulation(bb.CartPole()) if i == 0 else 3, n=2)  # type: ignore[arg-type,return-value]
+
+
+class SlowLQR(VecLQR):
+    """At 100 Hz in a 1 kHz loop: outputs hold between hits, as a single run's do."""
+
+    def __init__(self) -> None:
+        bb.Block.__init__(
+            self, inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, sample_time=0.01, vectorized=True
+        )
+        self.calls = 0
+
+    def outputs(self, ctx, u, y):
+        self.calls += 1
+        super().outputs(ctx, u, y)
+
+
+class SlowLQR1(LQR):
+    def __init__(self) -> None:
+        bb.Block.__init__(self, inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, sample_time=0.01)
+
+
+def test_a_vectorized_block_keeps_its_sample_time() -> None:
+    b = bb.Batch(lambda i: bb.Simulation(plant(i)), n=3, threads=2)
+    slow = b.close_loop(SlowLQR())
+    r = b.run(0.5)
+    assert slow.calls == 51  # t = 0, 0.01, ..., 0.5
+    for i in range(3):
+        sim = bb.Simulation(plant(i))
+        sim.close_loop(SlowLQR1())
+        assert r["force"][i].tobytes() == sim.run(0.5)["force"].tobytes()

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <condition_variable>
-#include <functional>
 #include <mutex>
 #include <thread>
 #include <utility>
@@ -15,6 +14,7 @@ namespace bb {
 // `threads` workers, the calling thread being worker 0: run(job) calls
 // job(w) on each and returns when all returned. The others wait on a
 // condition variable between jobs, flushing denormals as the engine does.
+// A job is passed by pointer (no std::function): a step allocates nothing.
 class Batch::Team {
  public:
   Team(std::size_t threads, bool flush) : flush_(flush) {
@@ -31,19 +31,21 @@ class Batch::Team {
   Team(const Team&) = delete;
   Team& operator=(const Team&) = delete;
 
-  void run(const std::function<void(std::size_t)>& job) {
+  template <class Job>
+  void run(const Job& job) {
     if (workers_.empty()) {
-      job(0);
+      job(std::size_t{0});
       return;
     }
     {
       const std::lock_guard<std::mutex> lock(mutex_);
+      call_ = [](const void* j, std::size_t w) { (*static_cast<const Job*>(j))(w); };
       job_ = &job;
       pending_ = workers_.size();
       ++generation_;
     }
     wake_.notify_all();
-    job(0);
+    job(std::size_t{0});
     std::unique_lock<std::mutex> lock(mutex_);
     done_.wait(lock, [this] { return pending_ == 0; });
     job_ = nullptr;
@@ -54,15 +56,17 @@ class Batch::Team {
     const ScopedFlushDenormals flush(flush_);
     std::uint64_t seen = 0;
     for (;;) {
-      const std::function<void(std::size_t)>* job = nullptr;
+      const void* job = nullptr;
+      void (*call)(const void*, std::size_t) = nullptr;
       {
         std::unique_lock<std::mutex> lock(mutex_);
         wake_.wait(lock, [&] { return quit_ || generation_ != seen; });
         if (quit_) return;
         seen = generation_;
         job = job_;
+        call = call_;
       }
-      (*job)(w);  // the batch's jobs catch everything per copy
+      call(job, w);  // the batch's jobs catch everything per copy
       {
         const std::lock_guard<std::mutex> lock(mutex_);
         if (--pending_ == 0) done_.notify_one();
@@ -74,7 +78,8 @@ class Batch::Team {
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable wake_, done_;
-  const std::function<void(std::size_t)>* job_ = nullptr;
+  const void* job_ = nullptr;
+  void (*call_)(const void*, std::size_t) = nullptr;
   std::size_t pending_ = 0;
   std::uint64_t generation_ = 0;
   bool quit_ = false;
