@@ -125,7 +125,8 @@ class BatchResult:
         self.t = t
         self.signals = signals
         self.stop = [str(r["kind"]) for r in runs]
-        self.reason = [str(r["reason"]).split("\n\nAt:\n")[0] for r in runs]
+        # an exception's text without the traceback and notes pybind11 appends (the exception has them)
+        self.reason = [str(r["reason"]).split("\n\nAt:\n")[0].split("\n__notes__")[0] for r in runs]
         self.block = [str(r["block"]) for r in runs]
         self.steps = np.array([int(r["steps"]) for r in runs], dtype=np.int64)
         self.errors = errors

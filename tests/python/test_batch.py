@@ -146,6 +146,7 @@ def test_an_exception_in_a_vectorized_block_keeps_its_type_with_the_log_so_far()
     assert "vectorized block 'raises'" in note and "outputs()" in note and "t = 0.01 s" in note
     partial = info.value.partial_result
     assert partial.stop == ["error"] * 3 and partial.block == ["raises"] * 3
+    assert partial.reason == ["ZeroDivisionError: no"] * 3
     assert list(partial.steps) == [10, 10, 10]  # steps 0 .. 9 completed
     assert np.isfinite(partial["phi"][:, :10]).all()
 
