@@ -2,10 +2,9 @@
 cart-pole's 4 sensor values and 1 force, named ports on both ends, and the
 errors when the two ends disagree on the counts.
 
-The plants here are Python blocks (a plant written as a bb.Block, as a user
-would): two masses on springs (2 values each way), and the rotary (Furuta)
-pendulum's ports on the workbook's linear model until bb.RotaryPendulum
-lands (see ``furuta_plant``).
+The plants: two masses on springs written as a Python bb.Block, as a user
+would (2 values each way), and the rotary (Furuta) pendulum on ODE,
+bb.RotaryPendulum (4 values out, the voltage back).
 """
 
 from __future__ import annotations
@@ -18,7 +17,6 @@ from typing import Any
 import control
 import numpy as np
 import pytest
-import scipy.linalg
 from test_transport import PEERS, controller_process, load_peers, shm_name, unlink_segment
 
 import blockbridge as bb
@@ -55,62 +53,14 @@ class TwoMasses(bb.Block):
 
 # The Quanser QUBE-Servo 2 rotary pendulum's linear model (its workbook):
 # state (theta, alpha, theta_dot, alpha_dot), alpha = 0 upright, input voltage.
-FURUTA_A = np.array(
-    [[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0, 149.2751, -0.0104, 0.0], [0.0, 261.6091, -0.0103, 0.0]]
-)
-FURUTA_B = np.array([0.0, 0.0, 49.7275, 49.1493])
 FURUTA_SENSORS = ("theta", "alpha", "theta_dot", "alpha_dot")
 FURUTA_ACTUATORS = ("voltage",)
 
 
-class LinearFuruta(bb.Block):
-    """A stand-in for bb.RotaryPendulum: its ports (theta, alpha, theta_dot,
-    alpha_dot; voltage, clamped to +-10 V) on the workbook's linear model,
-    discretized exactly (zero-order hold) at DT; and the plants protocol
-    (state, set_state, step, state_names, input_names, dt)."""
-
-    state_names = FURUTA_SENSORS
-    input_names = FURUTA_ACTUATORS
-
-    def __init__(self, alpha0: float = 0.1) -> None:
-        x0 = [0.0, alpha0, 0.0, 0.0]
-        super().__init__(
-            inputs={"voltage": 1},
-            outputs=dict.fromkeys(FURUTA_SENSORS, 1),
-            direct_feedthrough=False,
-            state=x0,
-        )
-        self.dt = DT
-        m = scipy.linalg.expm(np.block([[FURUTA_A, FURUTA_B[:, None]], [np.zeros((1, 5))]]) * DT)
-        self.ad, self.bd = m[:4, :4], m[:4, 4]
-        self._x = np.array(x0)
-
-    def _advance(self, x: np.ndarray, voltage: float) -> np.ndarray:
-        return self.ad @ x + self.bd * min(max(voltage, -10.0), 10.0)
-
-    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
-        for i, name in enumerate(FURUTA_SENSORS):
-            y[name][0] = ctx.state[i]
-
-    def update(self, ctx: bb.Context, u: dict) -> None:
-        ctx.state[:] = self._advance(np.array(ctx.state), u["voltage"][0])
-
-    def state(self) -> tuple[float, ...]:
-        return tuple(float(v) for v in self._x)
-
-    def set_state(self, x: Sequence[float]) -> None:
-        self._x = np.array(x, dtype=float)
-
-    def step(self, u: float | Sequence[float]) -> None:
-        self._x = self._advance(self._x, float(u if isinstance(u, int | float) else u[0]))
-
-
 def furuta_plant() -> Any:
-    """The plant the Furuta transport test drives. Until bb.RotaryPendulum
-    (branch presets) is merged, the stand-in with its ports and linear model;
-    then this one line becomes ``return bb.RotaryPendulum(alpha0=0.1)`` (its
-    initial-angle keyword), and nothing else in the test changes."""
-    return LinearFuruta(alpha0=0.1)
+    """The plant the Furuta transport test drives: the QUBE-Servo 2 on ODE,
+    leaning 0.1 rad from upright."""
+    return bb.RotaryPendulum(alpha0=0.1)
 
 
 def balancing_gain(make_plant: Callable[[], Any]) -> list[float]:
