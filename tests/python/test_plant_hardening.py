@@ -136,7 +136,7 @@ def test_config_with_an_absurd_gain_stops_as_diverged() -> None:
 
 
 def test_config_with_an_absurd_mass_is_a_parameter_error() -> None:
-    with pytest.raises(bb.ParameterError, match=r"'M \(cart mass, kg\)' = 1e\+308 is invalid"):
+    with pytest.raises(bb.ParameterError, match=r"M = 1e\+308: expected a value in \[1e-06, 1e\+06\] kg"):
         case_study.build(case_config(plant={"M": 1e308}))
 
 

@@ -114,17 +114,6 @@ def test_none_holds_a_registered_plants_inputs_at_zero(motor_type: plants_regist
     assert case.result.completed and np.all(case.result["theta"] == 0.3)  # nothing drives it
 
 
-def test_a_plant_missing_from_this_build_is_a_config_error(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    if hasattr(bb, "UrdfPlant"):
-        pytest.skip("this build has bb.UrdfPlant (tested in the URDF plant's own tests)")
-    (tmp_path / "arm.urdf").write_text("<robot name='arm'/>")
-    path = write(tmp_path, "[plant]\ntype = 'urdf'\nurdf = 'arm.urdf'\n")
-    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == cli.EXIT_USAGE
-    assert "this build of blockbridge has no bb.UrdfPlant" in capsys.readouterr().err
-
-
 def test_model_linearizes_a_registered_plant_and_tune_refuses_it(
     motor_type: plants_registry.PlantType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

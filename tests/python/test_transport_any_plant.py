@@ -195,7 +195,7 @@ def test_a_udp_and_a_shm_controller_drive_the_furuta_plant_bit_identical_to_in_p
 def run_error(ctrl: Any, sensors: Sequence[str], actuators: Sequence[str]) -> str:
     """The message of the error that ends a closed loop around `ctrl` (the plant with its ports)."""
     plant = TwoMasses() if tuple(sensors) == TWO["sensors"] else furuta_plant()
-    with pytest.raises(bb.BlockError) as err:
+    with pytest.raises(bb.TransportError) as err:
         closed_loop(plant, ctrl, sensors, actuators, 0.1)
     return str(err.value)
 
