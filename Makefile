@@ -74,6 +74,8 @@ test-py: install build
 
 bench: install build
 	$(BUILD)/bench/bench_engine
+	$(BUILD)/bench/bench_multibody
+	$(BUILD)/bench/bench_plants
 	$(VPY) bench/bench_python.py
 	$(VPY) bench/bench_transport.py
 	$(VPY) bench/bench_substeps.py

@@ -8,3 +8,9 @@ target_link_libraries(bench_engine PRIVATE bb_cartpole bb_blocks bb_warnings)
 # hand-written ODE cart-pole loop, the floor.
 add_executable(bench_multibody bench_multibody.cpp alloc_counter.cpp)
 target_link_libraries(bench_multibody PRIVATE bb_cartpole bb_multibody bb_ode_runtime PkgConfig::ODE bb_warnings)
+# The rotary pendulum and the double pendulum on a cart, each against the
+# bare ODE world of its own URDF.
+add_executable(bench_plants bench_plants.cpp)
+target_link_libraries(bench_plants PRIVATE bb_rotary_pendulum bb_multibody bb_warnings)
+target_compile_definitions(bench_plants PRIVATE
+  BB_DOUBLE_PENDULUM_URDF="${PROJECT_SOURCE_DIR}/python/blockbridge/plants/double_pendulum_cart.urdf")
