@@ -12,8 +12,10 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
+from typing import Any
 
 from .errors import BlockReferenceError
 
@@ -39,6 +41,16 @@ def load_class(reference: str, base: str | Path | None = None) -> type:
     if not isinstance(cls, type):
         raise BlockReferenceError(f"{reference!r}: {target!r} has no class {name!r}")
     return cls
+
+
+def load_function(reference: str, base: str | Path | None = None) -> Callable[..., Any]:
+    """The function a reference names, in the same forms ("module:function", "file.py:function")."""
+    target, name = split(reference)
+    module = _load_file(reference, target, base) if target.endswith(".py") else _import(reference, target, base)
+    function = getattr(module, name, None)
+    if not callable(function) or isinstance(function, type):
+        raise BlockReferenceError(f"{reference!r}: {target!r} has no function {name!r}")
+    return function  # type: ignore[no-any-return]
 
 
 def _load_file(reference: str, target: str, base: str | Path | None) -> ModuleType:

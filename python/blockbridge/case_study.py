@@ -36,8 +36,15 @@ class CaseRun:
     controller_note: str
 
 
-def build(config: CaseConfig) -> tuple[Simulation, str]:
-    """The diagram of a config: plant -> controller -> [low-pass] -> plant."""
+# A controller designed already: controller_factory's (factory, note).
+Designed = tuple[Callable[[], Any], str]
+
+
+def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulation, str]:
+    """The diagram of a config: plant -> controller -> [low-pass] -> plant.
+
+    designed: the controller's factory and note when it was designed elsewhere (a
+    robustness sweep keeps the design of the nominal rig); default: designed on this config."""
     plant = _core.CartPole(
         dt=config.dt,
         sensors={name: _core.Sensor(**s) for name, s in config.sensors.items()},
@@ -45,7 +52,8 @@ def build(config: CaseConfig) -> tuple[Simulation, str]:
         **config.plant,
     )
     sim = Simulation(plant, dt=config.dt)
-    controller, note = make_controller(config, models.params_of(plant))
+    factory, note = designed or controller_factory(config, models.params_of(plant))
+    controller = factory()
     if isinstance(controller, tuple):  # a cascade: the position loop feeds the angle loop's setpoint
         outer, controller = controller
         sim.add(outer)
@@ -226,13 +234,15 @@ def _rms(values: np.ndarray) -> float:
     return peak * float(np.sqrt(np.mean((values / peak) ** 2)))
 
 
-def run(config: CaseConfig, *, progress: bool = False) -> CaseRun:
-    """Runs a config: the cart-pole case study, or (another [plant] type) mechanism_run's."""
+def run(config: CaseConfig, *, progress: bool = False, designed: Designed | None = None) -> CaseRun:
+    """Runs a config: the cart-pole case study, or (another [plant] type) mechanism_run's.
+
+    designed: as for `build` (the cart-pole's; another plant's is built from its config)."""
     if config.plant_type != CARTPOLE:
         from . import mechanism_run
 
         return mechanism_run.run(config, progress=progress)  # type: ignore[no-any-return]
-    sim, note = build(config)
+    sim, note = build(config, designed)
     start = time.perf_counter()
     try:
         result = sim.run(

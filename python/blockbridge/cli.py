@@ -6,6 +6,8 @@ show the model, tune a controller, compare plants.
     blockbridge model [CONFIG.toml]
     blockbridge tune pid|cascade|lqr [CONFIG.toml]
     blockbridge compare [CONFIG.toml] [--out DIR]
+    blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS]
+    blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
 
 Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
 argument or config (the message names the key); 130 interrupted (Ctrl-C).
@@ -53,6 +55,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _run(args: argparse.Namespace) -> int:
     from . import case_study
 
+    if args.sample is not None:
+        return _replay(args)
     cfg = config.load(args.config)
     if args.realtime is not None:
         cfg = config.CaseConfig(**{**cfg.__dict__, "realtime": args.realtime})
@@ -87,6 +91,69 @@ def _run(args: argparse.Namespace) -> int:
     written = case_study.write_outputs(case, out, animate=args.animate)
     _print_summary(case, written)
     return 0 if case.result.completed else EXIT_STOPPED
+
+
+def _replay(args: argparse.Namespace) -> int:
+    """`run CONFIG --sample DIR:i`: sample i of a sweep again, with its full logs and figures."""
+    from . import case_study, sweep
+
+    if args.config is None:
+        raise config.ConfigError("--sample DIR:INDEX replays a sweep: give the sweep's CONFIG.toml too")
+    out = Path(args.out)
+    check_out_dir(out, RUN_OUTPUTS)
+    case, row, recorded = sweep.replay(args.config, args.sample, progress=not args.no_progress)
+    if case is None:  # it failed before running, as in the sweep
+        print(f"blockbridge: sample {row['sample']} failed before it ran: {row['error']}", file=sys.stderr)
+        return EXIT_STOPPED
+    written = case_study.write_outputs(case, out)
+    _print_summary(case, written)
+    values = ", ".join(f"{k} = {row[k]!r}" for k in sweep.load(args.config).keys)
+    same = row["log_sha256"] == recorded
+    print(f"sample {row['sample']} ({values}, plant seed {row['plant_seed']}): log sha256 {row['log_sha256'][:16]}...")
+    if not same:
+        print(
+            f"blockbridge: the replayed log differs from the sweep's (sha256 {recorded[:16]}...)",
+            file=sys.stderr,
+        )
+        return EXIT_STOPPED
+    print("  the same bytes as in the sweep")
+    if row["error"]:
+        print(f"blockbridge: the sample failed, as in the sweep: {row['error']}", file=sys.stderr)
+        return EXIT_STOPPED
+    return 0 if case.result.completed else EXIT_STOPPED
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from . import sweep
+
+    spec = sweep.load(args.config)
+    out = Path(args.out)
+    check_out_dir(out, ("samples.parquet", "summary.json"))
+    result = sweep.run(
+        spec,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        chunk=args.chunk,
+        progress=not args.no_progress,
+        plots=not args.no_plots,
+    )
+    s, run = result.summary, result.summary["run"]
+    low, high = s["success_rate_wilson_95"]
+    where = "in this process" if run["workers"] == 0 else f"on {run['workers']} Dask workers ({run['scheduler']})"
+    print(f"{s['samples']} samples {where}: {run['wall_seconds']:.2f} s, {run['samples_per_second']:g} samples/s")
+    print(
+        f"  success {s['succeeded']} of {s['samples']} ({100 * s['success_rate']:.1f} %, 95 % Wilson interval "
+        f"{100 * low:.1f} .. {100 * high:.1f} %); stops: {s['stops']}; errors: {s['errors']}"
+    )
+    for e in s["first_errors"]:
+        print(f"  sample {e['sample']}: {e['error']}")
+    ranked = s["influence"]["abs_spearman"]
+    if ranked:
+        top = ", ".join(f"{k} {v:.2f}" for k, v in list(ranked.items())[:3])
+        print(f"  most influential on {s['influence']['outcome']} (|Spearman|): {top}")
+    print(f"wrote {', '.join(str(p) for p in result.written)}")
+    return 0
 
 
 def check_out_dir(out: Path, names: Sequence[str]) -> None:
@@ -312,7 +379,36 @@ def _parser() -> argparse.ArgumentParser:
         help="pace to the wall clock (1x by default) and report overruns",
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.add_argument(
+        "--sample",
+        metavar="DIR:INDEX",
+        help="replay sample INDEX of the sweep CONFIG wrote into DIR (bit for bit, with logs and figures)",
+    )
     run.set_defaults(command=_run)
+
+    sweep = sub.add_parser(
+        "sweep", help="a robustness sweep / Monte-Carlo study of CONFIG's [sweep] table, on Dask"
+    )
+    sweep.add_argument("config", help="a TOML config with a [sweep] table")
+    sweep.add_argument("--out", default="out/sweep", help="results folder (default: ./out/sweep)")
+    sweep.add_argument(
+        "--workers",
+        type=_count,
+        default=None,
+        metavar="N",
+        help="LocalCluster workers (default: one per core); 0: every sample in this process, no Dask",
+    )
+    sweep.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="an existing Dask scheduler, e.g. tcp://host:8786 (default: $DASK_SCHEDULER_ADDRESS, "
+        "else a LocalCluster)",
+    )
+    sweep.add_argument("--chunk", type=_count, default=None, metavar="N", help="samples per Dask task")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.add_argument("--no-plots", action="store_true", help="no figures")
+    sweep.set_defaults(command=_sweep)
 
     cfg = sub.add_parser("config", help="print the built-in case study as TOML")
     cfg.add_argument("--default", action="store_true", help="print the built-in case study")
@@ -338,6 +434,12 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--out", default="out")
     compare.set_defaults(command=_compare)
     return parser
+
+
+def _count(text: str) -> int:
+    if not text.isdigit():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 0")
+    return int(text)
 
 
 def _factor(text: str) -> float:

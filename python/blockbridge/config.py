@@ -120,6 +120,12 @@ def load(path: str | Path | None = None) -> CaseConfig:
     """Reads and validates a config file; None: the built-in case study."""
     if path is None:
         return parse(tomllib.loads(default_text()), "<default>")
+    data = read_toml(path)
+    return parse(document(data), str(path))
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """A config file's TOML document as written (not yet laid over the case study)."""
     path = Path(path)
     try:
         raw = path.read_bytes()
@@ -133,10 +139,15 @@ def load(path: str | Path | None = None) -> CaseConfig:
             "is not UTF-8)"
         ) from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"config {str(path)!r}: not valid TOML: {err}") from None
-    return parse(overlay(_base_for(data), data), str(path))
+
+
+def document(data: dict[str, Any]) -> dict[str, Any]:
+    """What a config file's document means in full: laid over the case study (or, for another
+    plant type, over its [run]); `parse` validates the result."""
+    return overlay(_base_for(data), data)
 
 
 def _base_for(data: dict[str, Any]) -> dict[str, Any]:
@@ -162,7 +173,8 @@ def overlay(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
 
 def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
     """Validates a parsed TOML document."""
-    _only(data, "", {"run", "plant", "controller", "actuator", "disturbances", "blocks", "connections"})
+    # [sweep] is blockbridge.sweep's (validated there); a run of the file runs its base case.
+    _only(data, "", {"run", "plant", "controller", "actuator", "disturbances", "blocks", "connections", "sweep"})
     run = _table(data, "run")
     _only(run, "run", {"duration", "dt", "settle_band", "realtime", "log", "log_every"})
     plant = _table(data, "plant")

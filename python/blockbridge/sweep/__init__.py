@@ -1,0 +1,99 @@
+"""Robustness sweeps and Monte-Carlo studies: a base case config, a [sweep] table saying what
+varies and how, and one row of metrics per sample, run serially or on Dask.
+
+    import blockbridge.sweep as sweep
+    result = sweep.run("study.toml", "out/study", workers=2)   # a LocalCluster of 2 workers
+    result.table            # pandas: sample, the varied keys, the metrics, error
+    result.summary["success_rate_wilson_95"]
+
+The [sweep] syntax is blockbridge.sweep.spec's; sample i's values and noise seed depend only
+on (seed, i) (blockbridge.sweep.sampling), so the same sweep on 1 or N workers, or serially,
+gives the same table, and ``blockbridge run CONFIG --sample DIR:i`` replays sample i bit for
+bit (``replay``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from . import execution, figures, results
+from .chunk import run_sample
+from .metrics import log_digest
+from .replay import replay
+from .sampling import Sample, sample
+from .spec import SweepSpec, load
+
+__all__ = ["Sample", "SweepResult", "SweepSpec", "load", "log_digest", "replay", "run", "run_sample", "sample"]
+
+
+@dataclass
+class SweepResult:
+    """A finished sweep: its table (sorted by sample), summary and the files written."""
+
+    spec: SweepSpec
+    table: pd.DataFrame
+    summary: dict[str, Any]
+    written: list[Path] = field(default_factory=list)
+
+
+def run(
+    config: str | Path | SweepSpec,
+    out: str | Path | None = None,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    chunk: int | None = None,
+    progress: bool = False,
+    plots: bool = True,
+) -> SweepResult:
+    """Runs a sweep and (with `out`) writes samples.parquet, summary.json and the figures.
+
+    Args:
+        config: a config file with a [sweep] table, or a SweepSpec.
+        out: the folder for the results (None: nothing written).
+        workers: 0 runs every sample in this process, without Dask; otherwise the size of the
+            LocalCluster (None: one worker per core). Ignored with `scheduler`.
+        scheduler: the address of an existing Dask scheduler (default: $DASK_SCHEDULER_ADDRESS
+            if set, else a LocalCluster).
+        chunk: samples per Dask task (default: about 4 tasks per worker).
+        progress: a progress bar with samples/s on stderr.
+        plots: write the figures too.
+    """
+    spec = config if isinstance(config, SweepSpec) else load(config)
+    bar = execution.Progress(spec.samples, progress)
+    started = time.perf_counter()
+    use_dask = workers != 0 or scheduler is not None
+    try:
+        if use_dask:
+            rows, where = execution.on_dask(spec, bar, workers=workers, scheduler=scheduler, chunk=chunk)
+        else:
+            rows, where = execution.serial(spec, bar), {"scheduler": None, "workers": 0, "chunk": 1}
+    finally:
+        bar.close()
+    wall = time.perf_counter() - started
+    table = results.table(rows, spec)
+    own = float(table["run_seconds"].sum())
+    info = {
+        **where,
+        "wall_seconds": round(wall, 6),
+        "samples_per_second": round(spec.samples / wall, 3) if wall > 0 else None,
+        "runs_seconds": round(own, 6),
+    }
+    summary: dict[str, Any] = {}
+    written: list[Path] = []
+    if out is not None:
+        out = Path(out)
+        written = results.write(table, spec, out, info)
+        summary = results.read(out)[1]
+        if plots:
+            written += figures.write_all(table, spec.keys, out)
+    else:
+        from . import statistics
+
+        summary = {**statistics.summarize(table, spec.keys), "sweep": results.sweep_record(spec), "run": info}
+    return SweepResult(spec, table, summary, written)
