@@ -10,6 +10,7 @@ mid-task is replaced (LocalCluster's nanny) and its tasks rescheduled by the sch
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import sys
@@ -81,7 +82,7 @@ def _client(workers: int | None, scheduler: str | None) -> Iterator[Any]:
     n = workers or os.cpu_count() or 1
     with (
         LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+            n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=logging.CRITICAL
         ) as cluster,
         Client(cluster) as client,
     ):

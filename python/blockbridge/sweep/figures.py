@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from . import statistics
 
@@ -81,6 +82,8 @@ def success_vs_parameters(table: pd.DataFrame, parameters: tuple[str, ...]) -> F
             ax.annotate(f"n={n}", (x, r), textcoords="offset points", xytext=(0, 6), fontsize="x-small", ha="center")
         if labels is not None:
             ax.set_xticks(centres, labels)
+        else:
+            ax.xaxis.set_major_locator(MaxNLocator(5))
         ax.set_ylim(-0.05, 1.12)
         ax.set_xlabel(key)
         ax.set_ylabel("success rate")
