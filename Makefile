@@ -78,6 +78,7 @@ bench: install build
 	$(VPY) bench/bench_transport.py
 	$(VPY) bench/bench_substeps.py
 	$(VPY) bench/bench_log_memory.py
+	$(VPY) bench/bench_sweep.py
 	$(VPY) bench/bench_vs_peers.py  # skips a peer (MuJoCo, PyBullet, numba) that is not installed, with a note
 
 lint:

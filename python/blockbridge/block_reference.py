@@ -46,7 +46,10 @@ def load_class(reference: str, base: str | Path | None = None) -> type:
 def load_function(reference: str, base: str | Path | None = None) -> Callable[..., Any]:
     """The function a reference names, in the same forms ("module:function", "file.py:function")."""
     target, name = split(reference)
-    module = _load_file(reference, target, base) if target.endswith(".py") else _import(reference, target, base)
+    if target.endswith(".py"):
+        module = _load_file(reference, target, base)
+    else:
+        module = _import(reference, target, base)
     function = getattr(module, name, None)
     if not callable(function) or isinstance(function, type):
         raise BlockReferenceError(f"{reference!r}: {target!r} has no function {name!r}")

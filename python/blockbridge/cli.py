@@ -109,7 +109,8 @@ def _replay(args: argparse.Namespace) -> int:
     _print_summary(case, written)
     values = ", ".join(f"{k} = {row[k]!r}" for k in sweep.load(args.config).keys)
     same = row["log_sha256"] == recorded
-    print(f"sample {row['sample']} ({values}, plant seed {row['plant_seed']}): log sha256 {row['log_sha256'][:16]}...")
+    seed, digest = row["plant_seed"], row["log_sha256"]
+    print(f"sample {row['sample']} ({values}, plant seed {seed}): log sha256 {digest[:16]}...")
     if not same:
         print(
             f"blockbridge: the replayed log differs from the sweep's (sha256 {recorded[:16]}...)",
@@ -140,11 +141,12 @@ def _sweep(args: argparse.Namespace) -> int:
     )
     s, run = result.summary, result.summary["run"]
     low, high = s["success_rate_wilson_95"]
-    where = "in this process" if run["workers"] == 0 else f"on {run['workers']} Dask workers ({run['scheduler']})"
-    print(f"{s['samples']} samples {where}: {run['wall_seconds']:.2f} s, {run['samples_per_second']:g} samples/s")
+    where = f"on {run['workers']} Dask workers ({run['scheduler']})" if run["workers"] else "in this process"
+    rate = run["samples_per_second"]
+    print(f"{s['samples']} samples {where}: {run['wall_seconds']:.2f} s, {rate:g} samples/s")
     print(
-        f"  success {s['succeeded']} of {s['samples']} ({100 * s['success_rate']:.1f} %, 95 % Wilson interval "
-        f"{100 * low:.1f} .. {100 * high:.1f} %); stops: {s['stops']}; errors: {s['errors']}"
+        f"  success {s['succeeded']} of {s['samples']} ({100 * s['success_rate']:.1f} %, 95 % Wilson "
+        f"interval {100 * low:.1f} .. {100 * high:.1f} %); stops: {s['stops']}; errors: {s['errors']}"
     )
     for e in s["first_errors"]:
         print(f"  sample {e['sample']}: {e['error']}")

@@ -174,7 +174,8 @@ def overlay(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
 def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
     """Validates a parsed TOML document."""
     # [sweep] is blockbridge.sweep's (validated there); a run of the file runs its base case.
-    _only(data, "", {"run", "plant", "controller", "actuator", "disturbances", "blocks", "connections", "sweep"})
+    sections = {"run", "plant", "controller", "actuator", "disturbances", "blocks", "connections", "sweep"}
+    _only(data, "", sections)
     run = _table(data, "run")
     _only(run, "run", {"duration", "dt", "settle_band", "realtime", "log", "log_every"})
     plant = _table(data, "plant")

@@ -72,7 +72,10 @@ def serial_table(tmp_path_factory: pytest.TempPathFactory) -> pd.DataFrame:
 
 # -- sampling ----------------------------------------------------------------------------------
 def test_a_samples_values_depend_only_on_the_seed_and_its_index(tmp_path: Path) -> None:
-    few, many = bbsweep.load(write_sweep(tmp_path, 10, name="a.toml")), bbsweep.load(write_sweep(tmp_path, 999))
+    few, many = (
+        bbsweep.load(write_sweep(tmp_path, 10, name="a.toml")),
+        bbsweep.load(write_sweep(tmp_path, 999)),
+    )
     assert bbsweep.sample(few, 7) == bbsweep.sample(many, 7)
     assert bbsweep.sample(few, 7) != bbsweep.sample(few, 6)
     other = bbsweep.load(write_sweep(tmp_path, 10, seed=8, name="b.toml"))
@@ -91,11 +94,15 @@ def test_a_samples_values_depend_only_on_the_seed_and_its_index(tmp_path: Path) 
 def test_a_grid_alone_enumerates_its_product(tmp_path: Path) -> None:
     path = tmp_path / "grid.toml"
     path.write_text(
-        BASE + '[sweep]\n[sweep.vary]\n"plant.m" = { grid = [0.1, 0.2] }\n"actuator.lpf_hz" = { grid = [5, 10, 20] }\n'
+        BASE + '[sweep]\n[sweep.vary]\n"plant.m" = { grid = [0.1, 0.2] }\n'
+        '"actuator.lpf_hz" = { grid = [5, 10, 20] }\n'
     )
     spec = bbsweep.load(path)
     assert spec.samples == 6
-    points = [(s.values["plant.m"], s.values["actuator.lpf_hz"]) for s in map(lambda i: bbsweep.sample(spec, i), range(6))]
+    points = [
+        (s.values["plant.m"], s.values["actuator.lpf_hz"])
+        for s in map(lambda i: bbsweep.sample(spec, i), range(6))
+    ]
     assert points == [(0.1, 5), (0.1, 10), (0.1, 20), (0.2, 5), (0.2, 10), (0.2, 20)]
 
 
@@ -110,7 +117,10 @@ def test_a_grid_alone_enumerates_its_product(tmp_path: Path) -> None:
         ('"plant.m" = { normal = [0.2, 0.0] }', "expected a standard deviation > 0"),
         ('"plant.m" = { triangular = [0.1, 0.2, 0.3] }', "expected one distribution"),
         ('"plant.m" = { choice = [] }', "choice = []: expected a non-empty array"),
-        ('"plant.m" = { uniform = [-0.1, 0.2] }', "-0.1 is not a value of that key: [plant] m = -0.1: expected"),
+        (
+            '"plant.m" = { uniform = [-0.1, 0.2] }',
+            "-0.1 is not a value of that key: [plant] m = -0.1: expected",
+        ),
         ('"actuator.lpf_hz" = { choice = [20.0, -5.0] }', "[actuator] lpf_hz = -5.0: expected a value >= 0"),
         ('"disturbances[3].time" = { uniform = [0.1, 0.2] }', "index 3, but the config has 1 there"),
         ('"disturbances[0].when" = { uniform = [0.1, 0.2] }', "unknown key 'when'"),
@@ -130,7 +140,9 @@ def test_distributions_and_keys_are_checked_with_the_configs_messages(
     assert str(err.value).startswith("config [sweep")
 
 
-def test_the_sweep_command_reports_a_bad_sweep_as_a_usage_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_sweep_command_reports_a_bad_sweep_as_a_usage_error(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = tmp_path / "bad.toml"
     path.write_text(BASE + '[sweep]\n[sweep.vary]\n"plant.m" = { uniform = [0.1, 0.2] }\n')
     assert cli.main(["sweep", str(path), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
@@ -138,7 +150,9 @@ def test_the_sweep_command_reports_a_bad_sweep_as_a_usage_error(tmp_path: Path, 
 
 
 # -- what a sample records ---------------------------------------------------------------------
-def test_a_samples_row_is_the_case_study_run_on_that_config(tmp_path: Path, serial_table: pd.DataFrame) -> None:
+def test_a_samples_row_is_the_case_study_run_on_that_config(
+    tmp_path: Path, serial_table: pd.DataFrame
+) -> None:
     """Sample 5 against its config written out as TOML by hand and run by blockbridge.case_study."""
     spec = bbsweep.load(write_sweep(tmp_path))
     s = bbsweep.sample(spec, 5)
@@ -171,7 +185,9 @@ def test_the_nominal_design_is_kept_unless_redesign(tmp_path: Path) -> None:
     path.write_text(text + '[sweep]\n[sweep.vary]\n"plant.m" = { grid = [0.3] }\n')
     nominal = bbsweep.run(path, workers=0).table.iloc[0]
     redesigned_path = tmp_path / "redesign.toml"
-    redesigned_path.write_text(text + '[sweep]\nredesign = true\n[sweep.vary]\n"plant.m" = { grid = [0.3] }\n')
+    redesigned_path.write_text(
+        text + '[sweep]\nredesign = true\n[sweep.vary]\n"plant.m" = { grid = [0.3] }\n'
+    )
     redesigned = bbsweep.run(redesigned_path, workers=0).table.iloc[0]
     base = config.load(path)
     heavy = config.CaseConfig(**{**base.__dict__, "plant": {**base.plant, "m": 0.3}})
@@ -199,14 +215,16 @@ def test_a_failing_sample_is_a_row_with_its_error(tmp_path: Path) -> None:
     path = tmp_path / "flaky.toml"
     path.write_text(
         "disturbances = []\n[run]\nduration = 0.3\n[controller]\ntype = 'flaky.py:Flaky'\n"
-        "[sweep]\n[sweep.vary]\n\"controller.args.fail\" = { grid = [false, true] }\n"
-        "\"plant.m\" = { grid = [0.2, -0.2] }\n"
+        '[sweep]\n[sweep.vary]\n"controller.args.fail" = { grid = [false, true] }\n'
+        '"plant.m" = { grid = [0.2, -0.2] }\n'
     )
     with pytest.raises(ConfigError, match=r"'plant.m'.*-0.2 is not a value of that key"):
         bbsweep.load(path)  # a grid point outside the key's range is refused up front
-    path.write_text(path.read_text().replace("grid = [0.2, -0.2]", "normal = [0.2, 0.5]").replace(
-        "[sweep]\n", "[sweep]\nsamples = 12\nseed = 3\n"
-    ))
+    path.write_text(
+        path.read_text()
+        .replace("grid = [0.2, -0.2]", "normal = [0.2, 0.5]")
+        .replace("[sweep]\n", "[sweep]\nsamples = 12\nseed = 3\n")
+    )
     table = bbsweep.run(path, tmp_path / "out", workers=0).table.set_index("sample")
     broke = table["controller.args.fail"].astype(bool) & (table["plant.m"] > 0)
     negative = table["plant.m"] <= 0  # a normal's tail outside the key's range: that sample's error
@@ -223,7 +241,9 @@ def test_a_failing_sample_is_a_row_with_its_error(tmp_path: Path) -> None:
 
 
 # -- Dask --------------------------------------------------------------------------------------
-def test_fifty_samples_on_two_workers_equal_the_serial_run(tmp_path: Path, serial_table: pd.DataFrame) -> None:
+def test_fifty_samples_on_two_workers_equal_the_serial_run(
+    tmp_path: Path, serial_table: pd.DataFrame
+) -> None:
     result = bbsweep.run(write_sweep(tmp_path), tmp_path / "out", workers=2, chunk=5, plots=False)
     assert result.summary["run"]["workers"] == 2
     pd.testing.assert_frame_equal(comparable(result.table), comparable(serial_table))
@@ -231,16 +251,22 @@ def test_fifty_samples_on_two_workers_equal_the_serial_run(tmp_path: Path, seria
     pd.testing.assert_frame_equal(comparable(on_disk), comparable(serial_table))
 
 
-def test_a_worker_killed_mid_sweep_still_completes_every_sample(tmp_path: Path, serial_table: pd.DataFrame) -> None:
+def test_a_worker_killed_mid_sweep_still_completes_every_sample(
+    tmp_path: Path, serial_table: pd.DataFrame
+) -> None:
     with (
-        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
         distributed.Client(cluster) as client,
     ):
         pids = client.run(os.getpid)
         outcome: dict[str, object] = {}
         spec = bbsweep.load(write_sweep(tmp_path))
         thread = threading.Thread(
-            target=lambda: outcome.update(result=bbsweep.run(spec, scheduler=cluster.scheduler_address, chunk=1))
+            target=lambda: outcome.update(
+                result=bbsweep.run(spec, scheduler=cluster.scheduler_address, chunk=1)
+            )
         )
         thread.start()
         deadline = time.monotonic() + 60
@@ -260,7 +286,9 @@ def test_a_worker_killed_mid_sweep_still_completes_every_sample(tmp_path: Path, 
 
 
 # -- results, replay ---------------------------------------------------------------------------
-def test_replay_gives_the_same_bytes_as_in_the_sweep(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_replay_gives_the_same_bytes_as_in_the_sweep(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     path = write_sweep(tmp_path, samples=4)
     out = tmp_path / "sweep"
     assert cli.main(["sweep", str(path), "--out", str(out), "--workers", "0", "--no-progress"]) == 0
@@ -300,4 +328,7 @@ def test_the_summary_and_figures(tmp_path: Path, serial_table: pd.DataFrame) -> 
     written = bbsweep.figures.write_all(serial_table, spec.keys, tmp_path)
     assert [p.name for p in written] == ["metrics.png", "success_vs_parameters.png", "influence_scatter.png"]
     assert all(p.stat().st_size > 10_000 for p in written)
-    assert sampling.case_config_of(spec, bbsweep.sample(spec, 0)).plant["seed"] == bbsweep.sample(spec, 0).plant_seed
+    assert (
+        sampling.case_config_of(spec, bbsweep.sample(spec, 0)).plant["seed"]
+        == bbsweep.sample(spec, 0).plant_seed
+    )

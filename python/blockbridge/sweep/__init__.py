@@ -28,7 +28,17 @@ from .replay import replay
 from .sampling import Sample, sample
 from .spec import SweepSpec, load
 
-__all__ = ["Sample", "SweepResult", "SweepSpec", "load", "log_digest", "replay", "run", "run_sample", "sample"]
+__all__ = [
+    "Sample",
+    "SweepResult",
+    "SweepSpec",
+    "load",
+    "log_digest",
+    "replay",
+    "run",
+    "run_sample",
+    "sample",
+]
 
 
 @dataclass

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -58,7 +59,9 @@ def histograms(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figure:
         finite = values[np.isfinite(values)]
         ax.hist(finite, bins=20, color="tab:blue", edgecolor="white")
         missing = len(values) - finite.size
-        ax.set_xlabel(_label(column) + (f"  ({missing} without a value)" if missing else ""), fontsize="small")
+        ax.set_xlabel(
+            _label(column) + (f"  ({missing} without a value)" if missing else ""), fontsize="small"
+        )
         ax.set_ylabel("samples")
         ax.grid(True, alpha=0.3)
     return fig
@@ -72,18 +75,19 @@ def success_vs_parameters(table: pd.DataFrame, parameters: tuple[str, ...]) -> F
     ok = table["success"].fillna(False).astype(bool)
     for i, key in enumerate(parameters):
         ax = fig.add_subplot(rows, cols, i + 1)
-        centres, rates, lows, highs, counts = _binned_success(table[key], ok)
-        labels = None
-        if not pd.api.types.is_numeric_dtype(table[key]):
-            labels, centres = [str(c) for c in centres], list(range(len(centres)))
+        points, rates, lows, highs, counts = _binned_success(table[key], ok)
+        numeric = pd.api.types.is_numeric_dtype(table[key])
+        xs = [float(p) for p in points] if numeric else [float(j) for j in range(len(points))]
         err = np.clip(np.array([np.subtract(rates, lows), np.subtract(highs, rates)]), 0.0, None)
-        ax.errorbar(centres, rates, yerr=err, fmt="o-", capsize=3, color="tab:blue")
-        for x, r, n in zip(centres, rates, counts, strict=True):
-            ax.annotate(f"n={n}", (x, r), textcoords="offset points", xytext=(0, 6), fontsize="x-small", ha="center")
-        if labels is not None:
-            ax.set_xticks(centres, labels)
-        else:
+        ax.errorbar(xs, rates, yerr=err, fmt="o-", capsize=3, color="tab:blue")
+        for x, r, n in zip(xs, rates, counts, strict=True):
+            ax.annotate(
+                f"n={n}", (x, r), textcoords="offset points", xytext=(0, 6), fontsize="x-small", ha="center"
+            )
+        if numeric:
             ax.xaxis.set_major_locator(MaxNLocator(5))
+        else:
+            ax.set_xticks(xs, [str(p) for p in points])
         ax.set_ylim(-0.05, 1.12)
         ax.set_xlabel(key)
         ax.set_ylabel("success rate")
@@ -119,16 +123,22 @@ def influence_scatter(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figur
 
 def _binned_success(
     values: pd.Series, ok: pd.Series
-) -> tuple[list[object], list[float], list[float], list[float], list[int]]:
+) -> tuple[list[Any], list[float], list[float], list[float], list[int]]:
     """(bin centres or the values themselves, rates, Wilson low, high, counts)."""
     if pd.api.types.is_numeric_dtype(values) and values.nunique() > BINS:
         edges = np.linspace(float(values.min()), float(values.max()), BINS + 1)
         index = np.clip(np.digitize(values, edges[1:-1]), 0, BINS - 1)
         groups = [(float((edges[b] + edges[b + 1]) / 2), ok[index == b]) for b in range(BINS)]
     else:
-        groups = [(v, ok[values == v]) for v in sorted(values.dropna().unique(), key=lambda v: (str(type(v)), v))]
+        groups = [
+            (v, ok[values == v]) for v in sorted(values.dropna().unique(), key=lambda v: (str(type(v)), v))
+        ]
     groups = [(c, g) for c, g in groups if len(g)]
-    centres, rates, lows, highs, counts = [], [], [], [], []
+    centres: list[Any] = []
+    rates: list[float] = []
+    lows: list[float] = []
+    highs: list[float] = []
+    counts: list[int] = []
     for centre, group in groups:
         n, k = len(group), int(group.sum())
         low, high = statistics.wilson_interval(k, n)

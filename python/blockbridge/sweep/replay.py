@@ -21,7 +21,9 @@ def parse_reference(text: str) -> tuple[Path, int]:
     """'DIR:17' -> (DIR, 17)."""
     folder, sep, index = text.rpartition(":")
     if not sep or not folder or not index.isdigit():
-        raise ConfigError(f"--sample {text!r}: expected DIR:INDEX, a sweep's --out folder and a sample number")
+        raise ConfigError(
+            f"--sample {text!r}: expected DIR:INDEX, a sweep's --out folder and a sample number"
+        )
     return Path(folder), int(index)
 
 
@@ -33,7 +35,8 @@ def replay(config: str | Path, reference: str, *, progress: bool = False) -> tup
     folder, index = parse_reference(reference)
     if not (folder / results.SAMPLES).is_file() or not (folder / results.SUMMARY).is_file():
         raise ConfigError(
-            f"--sample {reference!r}: {str(folder)!r} holds no sweep results ({results.SAMPLES}, {results.SUMMARY})"
+            f"--sample {reference!r}: {str(folder)!r} holds no sweep results "
+            f"({results.SAMPLES}, {results.SUMMARY})"
         )
     spec = load(config)
     table, summary = results.read(folder)
@@ -46,6 +49,8 @@ def replay(config: str | Path, reference: str, *, progress: bool = False) -> tup
         )
     rows = table[table["sample"] == index]
     if rows.empty:
-        raise ConfigError(f"--sample {reference!r}: no sample {index} (the sweep ran 0 to {spec.samples - 1})")
+        raise ConfigError(
+            f"--sample {reference!r}: no sample {index} (the sweep ran 0 to {spec.samples - 1})"
+        )
     case, row = run_sample(spec, index, progress=progress)
     return case, row, str(rows.iloc[0]["log_sha256"]) if "log_sha256" in rows else ""

@@ -176,7 +176,7 @@ def _vary(vary: Any) -> tuple[tuple[str, Distribution], ...]:
     if not isinstance(vary, dict) or not vary:
         raise ConfigError(
             "config [sweep]: needs a [sweep.vary] table, one key per varied config key, e.g. "
-            "\"plant.m\" = { uniform = [0.15, 0.25] }"
+            '"plant.m" = { uniform = [0.15, 0.25] }'
         )
     out = []
     for key, spec in _flatten(vary):

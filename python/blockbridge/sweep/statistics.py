@@ -31,7 +31,9 @@ def metric_columns(table: pd.DataFrame, parameters: tuple[str, ...]) -> list[str
     return [
         c
         for c in table.columns
-        if c not in skip and pd.api.types.is_numeric_dtype(table[c]) and not pd.api.types.is_bool_dtype(table[c])
+        if c not in skip
+        and pd.api.types.is_numeric_dtype(table[c])
+        and not pd.api.types.is_bool_dtype(table[c])
     ]
 
 
@@ -72,7 +74,10 @@ def summarize(table: pd.DataFrame, parameters: tuple[str, ...]) -> dict[str, Any
         values = values[np.isfinite(values)]
         quantiles[column] = {
             "n": int(values.size),
-            **{f"q{round(q * 100):02d}": (float(np.quantile(values, q)) if values.size else None) for q in QUANTILES},
+            **{
+                f"q{round(q * 100):02d}": (float(np.quantile(values, q)) if values.size else None)
+                for q in QUANTILES
+            },
         }
     ranked_by = outcome_of_influence(table, parameters) if n else "success"
     return {
@@ -84,5 +89,8 @@ def summarize(table: pd.DataFrame, parameters: tuple[str, ...]) -> dict[str, Any
         "first_errors": [{"sample": int(r.sample), "error": r.error} for r in errors.head(5).itertuples()],
         "stops": {str(k): int(v) for k, v in table["stop"].value_counts().items()},
         "quantiles": quantiles,
-        "influence": {"outcome": ranked_by, "abs_spearman": influence(table, parameters, ranked_by) if n else {}},
+        "influence": {
+            "outcome": ranked_by,
+            "abs_spearman": influence(table, parameters, ranked_by) if n else {},
+        },
     }
