@@ -332,3 +332,23 @@ def test_the_summary_and_figures(tmp_path: Path, serial_table: pd.DataFrame) -> 
         sampling.case_config_of(spec, bbsweep.sample(spec, 0)).plant["seed"]
         == bbsweep.sample(spec, 0).plant_seed
     )
+
+
+def test_a_sweep_of_another_plant_records_its_signals_peaks(tmp_path: Path) -> None:
+    """A URDF pendulum through mechanism_run: each logged signal's peak, as its summary says."""
+    urdf = Path(__file__).resolve().parents[1] / "data" / "urdf" / "pendulum.urdf"
+    path = tmp_path / "pendulum.toml"
+    path.write_text(
+        f"[run]\nduration = 0.3\n[plant]\ntype = 'urdf'\nurdf = '{urdf}'\nactuated = ['swing']\n"
+        '[sweep]\nsamples = 3\nseed = 2\n[sweep.vary]\n"plant.q0.swing" = { uniform = [0.05, 0.5] }\n'
+    )
+    table = bbsweep.run(path, workers=0).table
+    spec = bbsweep.load(path)
+    cfg = sampling.case_config_of(spec, bbsweep.sample(spec, 1))
+    case = case_study.run(cfg)
+    row = table.set_index("sample").loc[1]
+    assert row["plant.q0.swing"] == cfg.plant["q0"]["swing"] and row["error"] == ""
+    assert [c for c in table.columns if c.startswith("peak_abs_")]
+    for name, v in case.summary["signals"].items():
+        assert row[f"peak_abs_{name}"] == v["peak_abs"]
+    assert row["log_sha256"] == bbsweep.log_digest(case.result) and bool(row["success"])
