@@ -18,6 +18,7 @@ reason) and the plots.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import tempfile
@@ -106,9 +107,21 @@ def _replay(args: argparse.Namespace) -> int:
         print(f"blockbridge: sample {row['sample']} failed before it ran: {row['error']}", file=sys.stderr)
         return EXIT_STOPPED
     written = case_study.write_outputs(case, out)
-    _print_summary(case, written)
-    values = ", ".join(f"{k} = {row[k]!r}" for k in sweep.load(args.config).keys)
+    keys = sweep.load(args.config).keys
     same = row["log_sha256"] == recorded
+    # The summary says which sample it is, and whether it reproduced the sweep's bytes.
+    summary = json.loads((out / "summary.json").read_text())
+    summary["sweep_sample"] = {
+        "sweep": args.sample,
+        "sample": row["sample"],
+        "values": {k: row[k] for k in keys},
+        "plant_seed": row["plant_seed"],
+        "log_sha256": row["log_sha256"],
+        "same_as_the_sweep": same,
+    }
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    _print_summary(case, written)
+    values = ", ".join(f"{k} = {row[k]!r}" for k in keys)
     seed, digest = row["plant_seed"], row["log_sha256"]
     print(f"sample {row['sample']} ({values}, plant seed {seed}): log sha256 {digest[:16]}...")
     if not same:
@@ -129,7 +142,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
     spec = sweep.load(args.config)
     out = Path(args.out)
-    check_out_dir(out, ("samples.parquet", "summary.json"))
+    check_out_dir(out, (sweep.results.SAMPLES, sweep.results.SUMMARY, *sweep.figures.NAMES))
     result = sweep.run(
         spec,
         out,

@@ -4,6 +4,7 @@ worker killed mid-sweep), replay bit for bit, the Wilson interval against scipy'
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import threading
@@ -303,6 +304,8 @@ def test_replay_gives_the_same_bytes_as_in_the_sweep(
     log = np.load(again / "log.npz")
     np.testing.assert_array_equal(log["phi"], case.result["phi"])
     assert replayed["peak_abs_phi_rad"] == row["peak_abs_phi_rad"]
+    said = json.loads((again / "summary.json").read_text())["sweep_sample"]
+    assert said["sample"] == 2 and said["same_as_the_sweep"] and said["plant_seed"] == row["plant_seed"]
     # Another config than the sweep's is refused, naming both.
     other = write_sweep(tmp_path, samples=4, seed=8, name="other.toml")
     assert cli.main(["run", str(other), "--sample", f"{out}:2", "--out", str(again)]) == 2

@@ -22,6 +22,7 @@ DPI = 100
 HISTOGRAMS = "metrics.png"
 SUCCESS = "success_vs_parameters.png"
 SCATTER = "influence_scatter.png"
+NAMES = (HISTOGRAMS, SUCCESS, SCATTER)
 OUTCOMES = (("success", "tab:green"), ("failed", "tab:orange"), ("error", "tab:red"))
 BINS = 10  # bins of a continuous parameter in the success plot
 # A metric's unit from its name's suffix (the summary's naming).
