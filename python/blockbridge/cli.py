@@ -143,15 +143,19 @@ def _sweep(args: argparse.Namespace) -> int:
     spec = sweep.load(args.config)
     out = Path(args.out)
     check_out_dir(out, (sweep.results.SAMPLES, sweep.results.SUMMARY, *sweep.figures.NAMES))
-    result = sweep.run(
-        spec,
-        out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        chunk=args.chunk,
-        progress=not args.no_progress,
-        plots=not args.no_plots,
-    )
+    try:
+        result = sweep.run(
+            spec,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            chunk=args.chunk,
+            progress=not args.no_progress,
+            plots=not args.no_plots,
+        )
+    except KeyboardInterrupt:
+        print(f"blockbridge: interrupted; the samples that finished are in {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     s, run = result.summary, result.summary["run"]
     low, high = s["success_rate_wilson_95"]
     where = f"on {run['workers']} Dask workers ({run['scheduler']})" if run["workers"] else "in this process"

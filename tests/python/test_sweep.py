@@ -355,3 +355,42 @@ def test_a_sweep_of_another_plant_records_its_signals_peaks(tmp_path: Path) -> N
     for name, v in case.summary["signals"].items():
         assert row[f"peak_abs_{name}"] == v["peak_abs"]
     assert row["log_sha256"] == bbsweep.log_digest(case.result) and bool(row["success"])
+
+
+USER_METRICS = """
+def energy(case):
+    m = case.config.plant["m"]
+    if m == 0.25:
+        raise KeyboardInterrupt  # as Ctrl-C would, in the middle of the sweep
+    return {"m_twice": 2 * m, "heavy": m > 0.12}
+
+def broken(case):
+    if case.config.plant["m"] == 0.15:
+        raise ValueError("this metric cannot read m = 0.15")
+    return 1
+"""
+
+
+def test_user_metrics_and_an_interrupted_sweep_keep_what_finished(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "mymetrics.py").write_text(USER_METRICS)
+    path = tmp_path / "metrics.toml"
+    path.write_text(
+        BASE + '[sweep]\nmetrics = ["mymetrics:energy", "mymetrics.py:broken"]\n[sweep.vary]\n'
+        '"plant.m" = { grid = [0.1, 0.15, 0.2, 0.25, 0.3] }\n'
+    )
+    out = tmp_path / "out"
+    assert cli.main(["sweep", str(path), "--out", str(out), "--workers", "0", "--no-progress"]) == 130
+    assert "interrupted; the samples that finished are in" in capsys.readouterr().err
+    table, summary = bbsweep.results.read(out)
+    assert list(table["sample"]) == [0, 1, 2] and summary["run"]["interrupted"] is True
+    assert list(table["energy.m_twice"]) == [0.2, 0.3, 0.4]
+    assert list(table["energy.heavy"]) == [False, True, True]
+    assert list(table["error"]) == ["", "metric broken: ValueError: this metric cannot read m = 0.15", ""]
+    assert list(table["broken"].fillna(-1)) == [1.0, -1, 1.0]
+    assert list(table["stop"]) == ["completed"] * 3 and not table.loc[1, "success"]
+    bad = tmp_path / "bad.toml"
+    bad.write_text(path.read_text().replace("mymetrics:energy", "mymetrics:nothing"))
+    with pytest.raises(ConfigError, match="config \\[sweep\\] metrics: 'mymetrics:nothing'"):
+        bbsweep.run(bad, workers=0)

@@ -21,7 +21,7 @@ from typing import Any
 
 import pandas as pd
 
-from . import execution, figures, results
+from . import execution, figures, metrics, results
 from .chunk import run_sample
 from .metrics import log_digest
 from .replay import replay
@@ -78,20 +78,43 @@ def run(
     bar = execution.Progress(spec.samples, progress)
     started = time.perf_counter()
     use_dask = workers != 0 or scheduler is not None
+    rows: list[metrics.Row] = []
+    where: dict[str, Any] = {
+        "scheduler": scheduler,
+        "workers": 0 if not use_dask else workers,
+        "chunk": chunk,
+    }
     try:
         if use_dask:
-            rows, where = execution.on_dask(spec, bar, workers=workers, scheduler=scheduler, chunk=chunk)
+            where = execution.on_dask(spec, bar, rows, workers=workers, scheduler=scheduler, chunk=chunk)
         else:
-            rows, where = execution.serial(spec, bar), {"scheduler": None, "workers": 0, "chunk": 1}
-    finally:
+            where = execution.serial(spec, bar, rows)
+    except KeyboardInterrupt:
         bar.close()
-    wall = time.perf_counter() - started
+        if out is not None and rows:  # what finished is kept, marked as interrupted
+            _finish(spec, rows, Path(out), where, time.perf_counter() - started, plots, interrupted=True)
+        raise
+    bar.close()
+    return _finish(spec, rows, out, where, time.perf_counter() - started, plots)
+
+
+def _finish(
+    spec: SweepSpec,
+    rows: list[metrics.Row],
+    out: str | Path | None,
+    where: dict[str, Any],
+    wall: float,
+    plots: bool,
+    *,
+    interrupted: bool = False,
+) -> SweepResult:
     table = results.table(rows, spec)
     own = float(table["run_seconds"].sum())
     info = {
         **where,
+        "interrupted": interrupted,
         "wall_seconds": round(wall, 6),
-        "samples_per_second": round(spec.samples / wall, 3) if wall > 0 else None,
+        "samples_per_second": round(len(rows) / wall, 3) if wall > 0 else None,
         "runs_seconds": round(own, 6),
     }
     summary: dict[str, Any] = {}

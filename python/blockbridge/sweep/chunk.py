@@ -44,18 +44,24 @@ def run_sample(
         designed = _design(spec, s, cfg)
         start = time.perf_counter()  # the run's own time: a nominal design is made once per process
         case = case_study.run(cfg, progress=progress, designed=designed)
-        row.update(metrics.of_case(case))
-        row.update(metrics.apply_user(user, case))
-        row["error"] = ""
     except Exception as err:
         case = getattr(err, "partial_case", None)
         if case is not None:  # the run started: what ran is still measured
             row.update(metrics.of_case(case))
-            row["success"] = False
-        else:
-            row.update({"stop": "error", "reason": "", "success": False})
+        row.update({"stop": "error", "reason": "", "success": False} if case is None else {"success": False})
         row["error"] = _one_line(err)
+        row["run_seconds"] = time.perf_counter() - start
+        return case, row
     row["run_seconds"] = time.perf_counter() - start
+    row.update(metrics.of_case(case))
+    errors = []
+    for name, function in user:  # each user metric on its own: one that raises spoils no other
+        try:
+            row.update(metrics.apply_user([(name, function)], case))
+        except Exception as err:
+            errors.append(f"metric {name}: {_one_line(err)}")
+    row["error"] = "; ".join(errors)
+    row["success"] = row["success"] and not errors
     return case, row
 
 

@@ -32,24 +32,25 @@ def chunks(n: int, size: int) -> list[list[int]]:
     return [list(range(i, min(i + size, n))) for i in range(0, n, size)]
 
 
-def serial(spec: SweepSpec, progress: Callable[[int], None]) -> list[Row]:
-    """The rows, one sample after the other in this process (no Dask)."""
-    rows: list[Row] = []
+def serial(spec: SweepSpec, progress: Callable[[int], None], rows: list[Row]) -> dict[str, Any]:
+    """Appends the rows to `rows`, one sample after the other in this process (no Dask)."""
     for i in range(spec.samples):
         rows += run_chunk(spec, [i])
         progress(1)
-    return rows
+    return {"scheduler": None, "workers": 0, "chunk": 1}
 
 
 def on_dask(
     spec: SweepSpec,
     progress: Callable[[int], None],
+    rows: list[Row],
     *,
     workers: int | None = None,
     scheduler: str | None = None,
     chunk: int | None = None,
-) -> tuple[list[Row], dict[str, Any]]:
-    """The rows, run as Dask tasks, and where they ran (scheduler address, workers)."""
+) -> dict[str, Any]:
+    """Appends the rows to `rows` as their Dask tasks finish; returns where they ran (scheduler
+    address, workers, samples per task). (`rows` keeps what finished if this is interrupted.)"""
     from distributed import as_completed
 
     with _client(workers, scheduler) as client:
@@ -61,13 +62,11 @@ def on_dask(
             client.submit(run_chunk, spec, indices, pure=False, key=f"blockbridge-sweep-{run}-{i}")
             for i, indices in enumerate(chunks(spec.samples, size))
         ]
-        rows: list[Row] = []
         for future in as_completed(futures):
             part = future.result()
             rows += part
             progress(len(part))
-        where = {"scheduler": client.scheduler.address, "workers": n_workers, "chunk": size}
-    return rows, where
+        return {"scheduler": client.scheduler.address, "workers": n_workers, "chunk": size}
 
 
 @contextmanager
