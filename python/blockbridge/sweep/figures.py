@@ -16,7 +16,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
+from .. import config as case_config
+from .. import units
 from . import statistics
+from .spec import path_of
 
 DPI = 100
 HISTOGRAMS = "metrics.png"
@@ -26,7 +29,7 @@ NAMES = (HISTOGRAMS, SUCCESS, SCATTER)
 OUTCOMES = (("success", "tab:green"), ("failed", "tab:orange"), ("error", "tab:red"))
 BINS = 10  # bins of a continuous parameter in the success plot
 # A metric's unit from its name's suffix (the summary's naming).
-_UNITS = {"_rad": "rad", "_m": "m", "_n": "N", "_s": "s"}
+_UNITS = {"_rad": "rad", "_m": "m", "_n": "N", "_s": "s", "_used": "fraction of the limit"}
 
 
 def write_all(table: pd.DataFrame, parameters: tuple[str, ...], out: Path) -> list[Path]:
@@ -85,12 +88,14 @@ def success_vs_parameters(table: pd.DataFrame, parameters: tuple[str, ...]) -> F
             ax.annotate(
                 f"n={n}", (x, r), textcoords="offset points", xytext=(0, 6), fontsize="x-small", ha="center"
             )
-        if numeric:
+        if numeric and table[key].nunique() <= BINS:  # a choice or a grid: a tick at each value
+            ax.set_xticks(xs, [f"{p:g}" for p in xs])
+        elif numeric:
             ax.xaxis.set_major_locator(MaxNLocator(5))
         else:
             ax.set_xticks(xs, [str(p) for p in points])
         ax.set_ylim(-0.05, 1.12)
-        ax.set_xlabel(key)
+        ax.set_xlabel(parameter_label(key))
         ax.set_ylabel("success rate")
         ax.grid(True, alpha=0.3)
     return fig
@@ -106,7 +111,7 @@ def influence_scatter(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figur
     if len(ranked) >= 2:
         xkey, ykey = ranked[0], ranked[1]
         x, y = table[xkey].astype(float), table[ykey].astype(float)
-        ax.set_ylabel(ykey)
+        ax.set_ylabel(parameter_label(ykey))
     else:  # one numeric parameter: against the sample index
         xkey = ranked[0] if ranked else "sample"
         ykey = "sample"
@@ -115,7 +120,7 @@ def influence_scatter(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figur
     for name, colour in OUTCOMES:
         chosen = kinds == name
         ax.scatter(x[chosen], y[chosen], s=18, color=colour, label=f"{name} ({int(chosen.sum())})")
-    ax.set_xlabel(xkey)
+    ax.set_xlabel(parameter_label(xkey) if xkey != "sample" else "sample")
     ax.set_title(f"the two parameters that move {ranked_by!r} most (|Spearman|)", fontsize="medium")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize="small")
     ax.grid(True, alpha=0.3)
@@ -149,6 +154,24 @@ def _binned_success(
         highs.append(high)
         counts.append(n)
     return centres, rates, lows, highs, counts
+
+
+def parameter_label(key: str, table: pd.DataFrame | None = None) -> str:
+    """A varied key with its unit where the config defines one: the cart-pole's [plant] schema,
+    a sensor's signal, the low-pass, a disturbance's time or size."""
+    path = path_of(key)
+    unit = ""
+    if path[0] == "plant" and len(path) == 2 and path[1] in case_config.PLANT_SCHEMA:
+        unit = case_config.PLANT_SCHEMA[str(path[1])]["unit"]
+    elif path[:2] == ("plant", "sensors") and len(path) == 4:
+        unit = units.unit_of(str(path[2]))
+    elif path == ("actuator", "lpf_hz"):
+        unit = "Hz"
+    elif path[0] == "disturbances" and len(path) == 3:
+        unit = {"time": "s", "duration": "s"}.get(str(path[2]), "")
+        if path[2] == "value":
+            unit = "N*s (impulse) or N (force)"
+    return f"{key} [{unit}]" if unit else key
 
 
 def _label(column: str) -> str:
