@@ -253,8 +253,9 @@ def test_fifty_samples_on_two_workers_equal_the_serial_run(
 
 
 def test_a_worker_killed_mid_sweep_still_completes_every_sample(
-    tmp_path: Path, serial_table: pd.DataFrame
+    tmp_path: Path, serial_table: pd.DataFrame, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    """On an existing cluster (named by DASK_SCHEDULER_ADDRESS), one of whose workers the test kills."""
     with (
         distributed.LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
@@ -264,11 +265,8 @@ def test_a_worker_killed_mid_sweep_still_completes_every_sample(
         pids = client.run(os.getpid)
         outcome: dict[str, object] = {}
         spec = bbsweep.load(write_sweep(tmp_path))
-        thread = threading.Thread(
-            target=lambda: outcome.update(
-                result=bbsweep.run(spec, scheduler=cluster.scheduler_address, chunk=1)
-            )
-        )
+        monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", cluster.scheduler_address)
+        thread = threading.Thread(target=lambda: outcome.update(result=bbsweep.run(spec, chunk=1)))
         thread.start()
         deadline = time.monotonic() + 60
         busy: list[str] = []
@@ -283,6 +281,7 @@ def test_a_worker_killed_mid_sweep_still_completes_every_sample(
         assert pids[busy[0]] not in client.run(os.getpid).values()  # it really died (and was replaced)
     result = outcome["result"]
     assert isinstance(result, bbsweep.SweepResult)
+    assert result.summary["run"]["scheduler"] == cluster.scheduler_address  # that cluster, as it was
     pd.testing.assert_frame_equal(comparable(result.table), comparable(serial_table))
 
 
