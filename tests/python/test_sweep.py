@@ -4,6 +4,7 @@ worker killed mid-sweep), replay bit for bit, the Wilson interval against scipy'
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -14,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 from scipy import stats
 
 from blockbridge import case_study, cli, config
@@ -393,3 +396,70 @@ def test_user_metrics_and_an_interrupted_sweep_keep_what_finished(
     bad.write_text(path.read_text().replace("mymetrics:energy", "mymetrics:nothing"))
     with pytest.raises(ConfigError, match="config \\[sweep\\] metrics: 'mymetrics:nothing'"):
         bbsweep.run(bad, workers=0)
+
+
+# -- the [sweep] table under hypothesis ---------------------------------------------------------
+_VALUES = st.recursive(
+    st.booleans()
+    | st.integers(min_value=-(10**400), max_value=10**400)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.sampled_from(["pid", "tip", "", "x"]),
+    lambda inner: (
+        st.lists(inner, max_size=4)
+        | st.dictionaries(st.sampled_from(["uniform", "normal", "choice", "grid", "k"]), inner, max_size=2)
+    ),
+    max_leaves=8,
+)
+_KEYS = st.sampled_from(
+    [
+        "plant.m",
+        "plant.phi0",
+        "sensors.phi.noise_std",
+        "controller.kp",
+        "disturbances[0].time",
+        "disturbances[1].value",
+        "actuator.lpf_hz",
+        "run.duration",
+        "plant",
+        "plant.m[0]",
+        "plant.m.x",
+        "x.y",
+        "disturbances.time",
+        "a b.c",
+        "plant.seed",
+        "run.dt",
+        "controller.tune.x",
+    ]
+)
+
+
+@settings(max_examples=200, derandomize=True, deadline=None, database=None)
+@example(vary={"plant.m": {"uniform": [0, 10**400]}}, sweep={"samples": 2})
+@example(vary={"plant.m": {"normal": [0.2, 10**308]}}, sweep={"samples": 3})
+@example(vary={"plant.m": {"choice": [10**400]}}, sweep={"samples": 1})
+@example(vary={"run.duration": {"uniform": [0.0, 1.0]}}, sweep={"samples": 3})
+@given(
+    vary=st.dictionaries(_KEYS, _VALUES, max_size=3),
+    sweep=st.dictionaries(
+        st.sampled_from(["samples", "seed", "metrics", "redesign", "other"]), _VALUES, max_size=3
+    ),
+)
+def test_any_sweep_table_is_a_sweep_or_a_config_error(
+    vary: dict[str, object], sweep: dict[str, object]
+) -> None:
+    document = {**config.document({}), "sweep": {**sweep, "vary": vary}}
+    try:
+        spec = bbsweep.spec.from_document(document, "<config>")
+    except ConfigError as err:
+        assert str(err).startswith("config ")
+        return
+    for i in range(min(spec.samples, 3)):
+        with contextlib.suppress(ConfigError):  # a drawn value outside its key's range: that sample's error
+            sampling.case_config_of(spec, bbsweep.sample(spec, i))
+
+
+def test_a_sweep_config_runs_as_its_base_case(tmp_path: Path) -> None:
+    path = write_sweep(tmp_path)
+    plain = tmp_path / "plain.toml"
+    plain.write_text(BASE)
+    assert config.load(path) == config.CaseConfig(**{**config.load(plain).__dict__, "source": str(path)})

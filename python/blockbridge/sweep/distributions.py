@@ -67,7 +67,7 @@ def parse(key: str, spec: Any) -> Distribution:
     if not isinstance(args, list) or not args:
         raise ConfigError(f"{where}: {kind} = {args!r}: expected a non-empty array")
     if kind in ("uniform", "normal"):
-        if len(args) != 2 or not all(_is_number(a) and math.isfinite(a) for a in args):
+        if len(args) != 2 or not all(_is_finite_number(a) for a in args):
             names = "[low, high]" if kind == "uniform" else "[mean, std]"
             raise ConfigError(f"{where}: {kind} = {args!r}: expected two finite numbers {names}")
         a, b = float(args[0]), float(args[1])
@@ -83,5 +83,11 @@ def parse(key: str, spec: Any) -> Distribution:
     return Distribution(kind, tuple(args))
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+def _is_finite_number(value: Any) -> bool:
+    """A TOML number that is a finite float (an integer past 1.8e308 is not)."""
+    if not isinstance(value, int | float) or isinstance(value, bool):
+        return False
+    try:
+        return math.isfinite(float(value))
+    except OverflowError:
+        return False
