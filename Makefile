@@ -44,7 +44,7 @@ deps: venv
 install: deps $(STAMPS)/installed
 $(STAMPS)/installed: $(SOURCES) $(VPY)
 	@echo "installing blockbridge (pip) ..."
-	@$(PIP) install -q --no-build-isolation ".[test,jit]"
+	@$(PIP) install -q --no-build-isolation ".[test,jit,sweep]"
 	@mkdir -p $(STAMPS) && touch $@
 
 build: deps
@@ -80,6 +80,7 @@ bench: install build
 	$(VPY) bench/bench_transport.py
 	$(VPY) bench/bench_substeps.py
 	$(VPY) bench/bench_log_memory.py
+	$(VPY) bench/bench_sweep.py
 	$(VPY) bench/bench_vs_peers.py  # skips a peer (MuJoCo, PyBullet, numba) that is not installed, with a note
 
 lint:
