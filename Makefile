@@ -44,7 +44,7 @@ deps: venv
 install: deps $(STAMPS)/installed
 $(STAMPS)/installed: $(SOURCES) $(VPY)
 	@echo "installing blockbridge (pip) ..."
-	@$(PIP) install -q --no-build-isolation ".[test,jit,gym]"
+	@$(PIP) install -q --no-build-isolation ".[test,jit,gym,sweep]"
 	@mkdir -p $(STAMPS) && touch $@
 
 build: deps
@@ -74,10 +74,13 @@ test-py: install build
 
 bench: install build
 	$(BUILD)/bench/bench_engine
+	$(BUILD)/bench/bench_multibody
+	$(BUILD)/bench/bench_plants
 	$(VPY) bench/bench_python.py
 	$(VPY) bench/bench_transport.py
 	$(VPY) bench/bench_substeps.py
 	$(VPY) bench/bench_log_memory.py
+	$(VPY) bench/bench_sweep.py
 	$(VPY) bench/bench_vs_peers.py  # skips a peer (MuJoCo, PyBullet, numba) that is not installed, with a note
 
 lint:
