@@ -76,16 +76,6 @@ def _cartpole_keys() -> dict[str, KeyRule]:
     return {**keys, "substeps": "count", "seed": "seed"}
 
 
-def _extension_class(name: str, plant_type: str) -> Any:
-    cls = getattr(_core, name, None)
-    if cls is None:
-        raise ConfigError(
-            f"config [plant] type = {plant_type!r}: this build of blockbridge has no bb.{name}; "
-            "reinstall it from a source tree that has it"
-        )
-    return cls
-
-
 def _make_cartpole(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturbances: list[Any]) -> Any:
     return _core.CartPole(dt=dt, sensors=sensors, disturbances=disturbances, **kw)
 
@@ -97,15 +87,13 @@ def _with_extras(kw: dict[str, Any], sensors: dict[str, Any], disturbances: list
 
 
 def _make_furuta(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturbances: list[Any]) -> Any:
-    cls = _extension_class("RotaryPendulum", "furuta")
-    return cls(dt=dt, **_with_extras(kw, sensors, disturbances))
+    return _core.RotaryPendulum(dt=dt, **_with_extras(kw, sensors, disturbances))
 
 
 def _make_urdf(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturbances: list[Any]) -> Any:
-    cls = _extension_class("UrdfPlant", "urdf")
     options = dict(kw)
     path = options.pop("urdf")
-    return cls(str(path), dt=dt, **_with_extras(options, sensors, disturbances))
+    return _core.UrdfPlant(str(path), dt=dt, **_with_extras(options, sensors, disturbances))
 
 
 REGISTRY: dict[str, PlantType] = {
