@@ -44,7 +44,7 @@ deps: venv
 install: deps $(STAMPS)/installed
 $(STAMPS)/installed: $(SOURCES) $(VPY)
 	@echo "installing blockbridge (pip) ..."
-	@$(PIP) install -q --no-build-isolation ".[test,jit,gym,sweep]"
+	@$(PIP) install -q --no-build-isolation ".[test,jit,gym,sweep,fmi,mpc,view]"
 	@mkdir -p $(STAMPS) && touch $@
 
 build: deps
