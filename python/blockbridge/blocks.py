@@ -3,7 +3,9 @@
 ``UdpController`` and ``ShmController`` are controllers in another process
 (see ``blockbridge.transport``), driven in lockstep like any other block;
 ``sensors=`` / ``actuators=`` name the values they send and receive (default
-the cart-pole's x, x_dot, phi, phi_dot and force).
+the cart-pole's x, x_dot, phi, phi_dot and force). ``FMU`` runs an FMI 2.0/3.0
+co-simulation FMU as a block (``blockbridge.fmi.fmu_block``; needs fmpy, the
+``fmi`` extra, when one is made).
 """
 
 from ._core import (
@@ -21,8 +23,10 @@ from ._core import (
     Sum,
     UdpController,
 )
+from .fmi.fmu_block import FMU
 
 __all__ = [
+    "FMU",
     "PID",
     "Constant",
     "Gain",

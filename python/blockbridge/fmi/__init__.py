@@ -1,0 +1,1 @@
+"""FMI co-simulation: blockbridge plants as FMUs, and FMUs as blocks (bb.blocks.FMU)."""

@@ -1,0 +1,198 @@
+"""bb.blocks.FMU: an FMI 2.0 or 3.0 co-simulation FMU as a block of a diagram.
+
+Which step's outputs the diagram sees (t_k = k h, h the communication step):
+
+* ``direct_feedthrough=False`` (the default: co-simulation's one-step relation).
+  ``outputs`` at t_k reads what the FMU holds at communication point t_k: the result of
+  the ``doStep`` over [t_{k-1}, t_k], which ran with the inputs of t_{k-1} (at t_0, the
+  values after initialization). ``update`` at t_k sets the inputs of t_k and steps to
+  t_{k+1}. So an FMU whose outputs change only in ``doStep`` (a discrete controller)
+  answers an input one step later, as in any co-simulation master that steps then reads;
+  the block reads no input in ``outputs``, so it breaks algebraic loops.
+* ``direct_feedthrough=True``: ``outputs`` at t_k first sets the inputs of t_k, then
+  reads. An FMU whose outputs depend on its inputs at the same instant (FMI allows
+  reading after setting at one communication point) answers within the step; an FMU
+  whose outputs change only in ``doStep`` reads exactly as with False. The block is
+  then direct feedthrough on every input (an algebraic loop through it is an error).
+
+Lifecycle: ``initialize`` instantiates (a new instance every run), sets the parameters'
+start values, enters and exits initialization at the run's start time; ``update``
+calls ``doStep(t_k, h)``; ``terminate`` terminates and frees the instance, also after
+an error (not after a Fatal status: the standard allows no call after one). The FMU is
+unpacked once, when the block is made, and its library loaded at the first run; both
+go when the block is collected.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import tempfile
+import weakref
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .._core import ParameterError
+from ..block import Block, _snake_case
+from .fmu_instance import FmuInstance, make_instance
+from .fmu_interface import FmuInterface, describe
+
+if TYPE_CHECKING:
+    from .._core import Context
+    from .._ports import PortMap
+
+
+def _read_model_description(path: Path) -> Any:
+    try:
+        import fmpy
+    except ImportError as e:
+        raise ImportError(
+            "bb.blocks.FMU needs fmpy: pip install 'blockbridge[fmi]'"
+        ) from e
+    if not path.is_file():
+        raise ParameterError(f"FMU {str(path)!r}: no such file")
+    try:
+        return fmpy.read_model_description(str(path))
+    except Exception as e:  # fmpy raises plain Exceptions for a bad archive or XML
+        raise ParameterError(f"FMU {str(path)!r} cannot be read: {e}") from None
+
+
+def _release(instance: FmuInstance, unzip_dir: str) -> None:
+    """The block's finalizer: free a live instance, unload the library, delete the files."""
+    with contextlib.suppress(Exception):  # at collection nobody is left to tell
+        instance.stop()
+    instance.unload()
+    shutil.rmtree(unzip_dir, ignore_errors=True)
+
+
+class FMU(Block):
+    """An FMI 2.0 or 3.0 co-simulation FMU as a block, through fmpy.
+
+    ``bb.blocks.FMU("controller.fmu", inputs=["phi"], outputs=["force"])`` makes a
+    block with an input port ``phi`` and an output port ``force`` (width 1 each)
+    mapped to the FMU's variables of those names; its sample time is the
+    communication step. See the module docstring for which step's outputs the
+    diagram sees.
+
+    Args:
+        fmu: path of the ``.fmu`` file.
+        inputs: the FMU variables (causality input, Real/Float64) fed by the block's
+            inputs: a list of names (ports named alike) or a mapping port name ->
+            variable name. Default: every Real input of the FMU.
+        outputs: the FMU variables (causality output, Real/Float64) the block's
+            outputs show, in the same forms. Default: every Real output.
+        step_size: the communication step h (s): the block's sample period, a whole
+            multiple of the diagram's base step. Default: the FMU's DefaultExperiment
+            stepSize. A step other than that is refused for an FMU that declares
+            canHandleVariableCommunicationStepSize = false.
+        parameters: parameter name -> start value (Real/Float64, Integer/Int32 or
+            Boolean), set after instantiation, before initialization, every run.
+        direct_feedthrough: False (default) or True, see the module docstring.
+        name: the block's name (and the FMU instance's); default: the file's stem.
+        fmi_call_logger: called with each FMI call, its arguments and status as a
+            line of text (fmpy's call log), e.g. ``print``; for debugging an FMU.
+
+    Raises:
+        ParameterError: the file is missing or not an FMU, a parameter or step is wrong.
+        DiagramError: an input/output names no such variable, one of another
+            causality, or one that is not a scalar Real/Float64; the message names
+            the FMU file and the variable.
+
+    In a run, an FMU call that returns Discard, Error or Fatal raises
+    ``blockbridge.fmi.fmu_error.FMUError`` (a ``bb.Error``) naming the FMU, the
+    call, the time and the messages the FMU logged.
+    """
+
+    def __init__(
+        self,
+        fmu: str | os.PathLike[str],
+        inputs: Sequence[str] | Mapping[str, str] | None = None,
+        outputs: Sequence[str] | Mapping[str, str] | None = None,
+        *,
+        step_size: float | None = None,
+        parameters: Mapping[str, float | int | bool] | None = None,
+        direct_feedthrough: bool = False,
+        name: str | None = None,
+        fmi_call_logger: Callable[[str], None] | None = None,
+    ) -> None:
+        path = Path(fmu)
+        model = _read_model_description(path)
+        interface = describe(path, model, inputs, outputs, parameters, step_size)
+        if not isinstance(direct_feedthrough, bool):
+            raise ParameterError(
+                f"FMU {str(path)!r}: direct_feedthrough = {direct_feedthrough!r} is invalid: "
+                "expected True or False"
+            )
+        super().__init__(
+            inputs={port: 1 for port in interface.input_ports},
+            outputs={port: 1 for port in interface.output_ports},
+            sample_time=interface.step_size,
+            direct_feedthrough=direct_feedthrough,
+            name=name if name is not None else _snake_case(path.stem),
+        )
+        self.interface: FmuInterface = interface
+        self._sets_inputs_in_outputs = direct_feedthrough
+        import fmpy
+
+        unzip_dir = tempfile.mkdtemp(prefix=f"bb-fmu-{self.name}-")
+        try:
+            fmpy.extract(str(path), unzip_dir)
+        except Exception as e:
+            shutil.rmtree(unzip_dir, ignore_errors=True)
+            raise ParameterError(f"FMU {str(path)!r} cannot be unpacked: {e}") from None
+        self._instance = make_instance(interface, Path(unzip_dir), self.name, fmi_call_logger)
+        self._finalizer = weakref.finalize(self, _release, self._instance, unzip_dir)
+        # the engine's port views, fetched once per run (u and y are made once per run)
+        self._u: PortMap | None = None
+        self._y: PortMap | None = None
+        self._u_views: list[np.ndarray] = []
+        self._y_pairs: list[tuple[np.ndarray, np.ndarray]] = []
+        # one-element views of the FMU's output values, matched with the ports
+        self._out_slices = [self._instance.outputs[i : i + 1] for i in range(len(interface.output_ports))]
+
+    # -- callbacks -------------------------------------------------------
+    def initialize(self, ctx: Context) -> None:
+        """Instantiate, set the parameters, initialize at the run's start time."""
+        self._u = self._y = None
+        try:
+            self._instance.start(ctx.t)
+        except BaseException:
+            self._instance.stop()  # the engine calls terminate only after initialize returned
+            raise
+
+    def outputs(self, ctx: Context, u: PortMap, y: PortMap) -> None:
+        """Read the FMU's outputs at t_k (after setting the inputs of t_k when feedthrough)."""
+        if self._sets_inputs_in_outputs:
+            self._read_inputs(u)
+            self._instance.set_inputs(ctx.t)
+        self._instance.get_outputs(ctx.t)
+        if y is not self._y:
+            self._y = y
+            ports = self.interface.output_ports
+            self._y_pairs = [(y[p], s) for p, s in zip(ports, self._out_slices, strict=True)]
+        for port_view, value in self._y_pairs:
+            np.copyto(port_view, value)
+
+    def update(self, ctx: Context, u: PortMap) -> None:
+        """Set the inputs of t_k and doStep(t_k, h)."""
+        self._read_inputs(u)
+        t = ctx.t
+        self._instance.set_inputs(t)
+        if self._instance.do_step(t, self.interface.step_size):
+            ctx.request_stop(f"FMU {str(self.interface.path)!r} asked to terminate at t = {t:.9g} s")
+
+    def terminate(self, ctx: Context) -> None:
+        """Terminate and free the instance (also after an error)."""
+        self._instance.stop()
+
+    def _read_inputs(self, u: PortMap) -> None:
+        if not self.interface.input_ports:
+            return
+        if u is not self._u:
+            self._u = u
+            self._u_views = [u[p] for p in self.interface.input_ports]
+        np.concatenate(self._u_views, out=self._instance.inputs)

@@ -1,0 +1,301 @@
+"""bb.blocks.FMU: FMI 2.0 and 3.0 co-simulation FMUs as blocks, through fmpy.
+
+The fixtures are FMUs built here, in the test, from tests/python/fmu_block_fixtures/:
+a discrete PID exported by pythonfmu (FMI 2.0) and by pythonfmu3 (FMI 3.0), and a gain
+whose output follows its input within a communication point. Their binaries embed
+Python and run in this process (the symbols come from the running interpreter).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import blockbridge as bb
+from recording import Recorder
+
+pytest.importorskip("fmpy")
+pythonfmu = pytest.importorskip("pythonfmu")
+pythonfmu3 = pytest.importorskip("pythonfmu3")
+
+from blockbridge.fmi.fmu_error import FMUError  # noqa: E402 (needs fmpy, skipped above without it)
+
+FIXTURES = Path(__file__).parent / "fmu_block_fixtures"
+GAINS = {"kp": 100.0, "ki": 1.0, "kd": 20.0, "n": 100.0}
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The fixture FMUs, built once for this module (pythonfmu takes ~0.1 s each)."""
+    out = tmp_path_factory.mktemp("fmus")
+    law = [str(FIXTURES / "pid_law.py")]
+    built = {
+        "pid2": pythonfmu.FmuBuilder.build_FMU(FIXTURES / "pid_controller.py", dest=out, project_files=law),
+        "pid3": pythonfmu3.FmuBuilder.build_FMU(FIXTURES / "pid_controller3.py", dest=out, project_files=law),
+        "gain": pythonfmu.FmuBuilder.build_FMU(FIXTURES / "feedthrough_gain.py", dest=out),
+    }
+    fixed = out / "fixed"
+    fixed.mkdir()
+    built["pid2_fixed_step"] = pythonfmu.FmuBuilder.build_FMU(
+        FIXTURES / "pid_controller.py",
+        dest=fixed,
+        project_files=law,
+        canHandleVariableCommunicationStepSize=False,
+    )
+    return {k: Path(v) for k, v in built.items()}
+
+
+class UnitDelay(bb.Block):
+    """y[k] = u[k-1], y[0] = 0: the co-simulation's one-step relation, in process."""
+
+    def __init__(self, period: float) -> None:
+        super().__init__(inputs={"u": 1}, outputs={"force": 1}, sample_time=period,
+                         direct_feedthrough=False, state=1)
+
+    def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
+        y.force = ctx.state[0]
+
+    def update(self, ctx: bb.Context, u: bb.Ports) -> None:
+        ctx.state[0] = u.u
+
+
+def in_process_pid_one_step_late(period: float, T: float) -> bb.Result:
+    """bb.blocks.PID (C++) followed by a unit delay, driving the same cart-pole."""
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    pid = sim.add(bb.blocks.PID(**GAINS, sample_time=period, output="u"))
+    delay = sim.add(UnitDelay(period))
+    sim.connect(sim.plant.output("phi"), pid.input("phi"))
+    sim.connect(pid.output("u"), delay.input("u"))
+    sim.connect(delay.output("force"), sim.plant.input("force"))
+    return sim.run(T)
+
+
+def fmu_pid(fmu: Path, period: float, T: float) -> bb.Result:
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(bb.blocks.FMU(fmu, inputs=["phi"], outputs=["force"], parameters=GAINS, step_size=period))
+    return sim.run(T)
+
+
+# -- the closed loop: equal to the in-process PID, to the bit ------------------
+@pytest.mark.parametrize("version", ["pid2", "pid3"])
+@pytest.mark.parametrize("steps_per_sample", [1, 5])
+def test_a_pid_fmu_drives_the_cartpole_as_the_in_process_pid_one_step_later(
+    fmus: dict[str, Path], version: str, steps_per_sample: int
+) -> None:
+    # Bit-equal, not merely close: the FMU's PID (Python floats) does the C++ PID's
+    # operations in the same order on the same doubles (IEEE 754, no fused multiply-add
+    # on x86-64's baseline), and both see the same h; any difference in which step's
+    # output is read would change phi by far more than 1e-12 within a step.
+    period = 1e-3 * steps_per_sample
+    got = fmu_pid(fmus[version], period, 3.0)
+    want = in_process_pid_one_step_late(period, 3.0)
+    assert got.completed and want.completed
+    assert got["force"][0] == 0.0 and got["force"][steps_per_sample] == -100.0 * 0.1
+    np.testing.assert_array_equal(got["force"], want["force"])
+    np.testing.assert_array_equal(got["phi"], want["phi"])
+    assert abs(got["phi"][-1]) < 1e-3  # and it balances: the loop is a real one
+
+
+def test_without_the_delay_the_in_process_pid_differs(fmus: dict[str, Path]) -> None:
+    # The reference above is not trivially met: the same PID without the one-step
+    # delay gives another trajectory.
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(bb.blocks.PID(**GAINS))
+    undelayed = sim.run(3.0)
+    got = fmu_pid(fmus["pid2"], 1e-3, 3.0)
+    assert np.max(np.abs(got["phi"] - undelayed["phi"])) > 1e-5
+
+
+# -- which step's outputs a block sees ---------------------------------------
+class Ramp(bb.Block):
+    """u(t_k) = k + 1."""
+
+    def __init__(self) -> None:
+        super().__init__(outputs={"u": 1})
+
+    def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
+        y.u = ctx.step + 1.0
+
+
+def gain_run(fmu: Path, *, feedthrough: bool, period: float = 1e-3, T: float = 0.01) -> bb.Result:
+    sim = bb.Simulation(dt=1e-3)
+    ramp = sim.add(Ramp())
+    gain = sim.add(bb.blocks.FMU(fmu, inputs={"u": "u"}, outputs=["y", "steps"], parameters={"k": 3.0},
+                                 step_size=period, direct_feedthrough=feedthrough, name="gain"))
+    sim.connect(ramp.output("u"), gain.input("u"))
+    return sim.run(T, log=[ramp.output("u"), gain.output("y"), gain.output("steps")])
+
+
+def test_outputs_are_those_of_the_last_communication_point_by_default(fmus: dict[str, Path]) -> None:
+    r = gain_run(fmus["gain"], feedthrough=False)
+    u, y = r["ramp.u"], r["gain.y"]
+    assert y[0] == 0.0  # after initialization: k times the input's start value 0
+    np.testing.assert_array_equal(y[1:], 3.0 * u[:-1])  # y(t_k) from u(t_k-1)
+    np.testing.assert_array_equal(r["gain.steps"], np.arange(len(u)))  # one doStep per sample
+
+
+def test_direct_feedthrough_sets_the_inputs_before_reading(fmus: dict[str, Path]) -> None:
+    r = gain_run(fmus["gain"], feedthrough=True)
+    np.testing.assert_array_equal(r["gain.y"], 3.0 * r["ramp.u"])  # y(t_k) from u(t_k)
+
+
+def test_direct_feedthrough_does_not_hide_a_do_step_delay(fmus: dict[str, Path]) -> None:
+    # The PID's output changes only in doStep: reading after setting shows nothing new.
+    sim = bb.Simulation(dt=1e-3)
+    ramp = sim.add(Ramp())
+    pid = sim.add(bb.blocks.FMU(fmus["pid2"], inputs={"u": "phi"}, outputs=["force"],
+                                parameters={"kp": 2.0}, direct_feedthrough=True))
+    sim.connect(ramp.output("u"), pid.input("u"))
+    r = sim.run(0.01, log=[ramp.output("u"), pid.output("force")])
+    force, u = r["pid_controller.force"], r["ramp.u"]
+    assert force[0] == 0.0
+    np.testing.assert_array_equal(force[1:], -2.0 * u[:-1])
+
+
+def test_a_communication_step_of_k_base_steps_holds_between_hits(fmus: dict[str, Path]) -> None:
+    r = gain_run(fmus["gain"], feedthrough=False, period=3e-3, T=0.012)
+    u, y = r["ramp.u"], r["gain.y"]
+    # hits at steps 0, 3, 6, 9, 12; y at hit k*3 comes from u at hit (k-1)*3, held between
+    want = np.repeat([0.0, 3.0 * u[0], 3.0 * u[3], 3.0 * u[6], 3.0 * u[9]], 3)[: len(u)]
+    np.testing.assert_array_equal(y, want)
+    np.testing.assert_array_equal(r["gain.steps"], np.repeat([0.0, 1.0, 2.0, 3.0, 4.0], 3)[: len(u)])
+
+
+# -- the FMI calls, recorded ---------------------------------------------------
+def calls_of(log: list[str]) -> list[str]:
+    return [line.split("(", 1)[0] for line in log]
+
+
+def test_the_lifecycle_calls_and_their_times(fmus: dict[str, Path]) -> None:
+    log: list[str] = []
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(bb.blocks.FMU(fmus["pid2"], parameters={"kp": 5.0}, fmi_call_logger=log.append))
+    sim.run(0.002)  # steps 0, 1, 2
+    step = ["fmi2GetReal", "fmi2SetReal", "fmi2DoStep"]
+    assert calls_of(log) == [
+        "fmi2Instantiate", "fmi2SetReal", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
+        "fmi2ExitInitializationMode", *step, *step, *step, "fmi2Terminate", "fmi2FreeInstance",
+    ]
+    assert "vr=[0], nvr=1, value=[5.0]" in log[1]  # kp (value reference 0) before initialization
+    assert "startTime=0.0" in log[2]
+    do_steps = [line for line in log if line.startswith("fmi2DoStep")]
+    points = [float(re.search(r"currentCommunicationPoint=([^,]+)", s).group(1)) for s in do_steps]
+    assert points == pytest.approx([0.0, 0.001, 0.002], abs=1e-15)
+    assert all("communicationStepSize=0.001" in s for s in do_steps)
+    log.clear()
+    sim.run(0.0)  # a new run: a new instance
+    assert calls_of(log)[0] == "fmi2Instantiate" and calls_of(log)[-1] == "fmi2FreeInstance"
+
+
+def test_fmi3_lifecycle_calls(fmus: dict[str, Path]) -> None:
+    log: list[str] = []
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    fmu = bb.blocks.FMU(fmus["pid3"], parameters={"kp": 5.0}, step_size=1e-3, fmi_call_logger=log.append)
+    sim.close_loop(fmu)
+    sim.run(0.001)
+    step = ["fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep"]
+    assert calls_of(log) == [
+        "fmi3InstantiateCoSimulation", "fmi3SetFloat64", "fmi3EnterInitializationMode",
+        "fmi3ExitInitializationMode", *step, *step, "fmi3Terminate", "fmi3FreeInstance",
+    ]
+
+
+def test_another_blocks_error_still_frees_the_instance(fmus: dict[str, Path]) -> None:
+    log: list[str] = []
+    sim = bb.Simulation(dt=1e-3)
+    fmu = sim.add(bb.blocks.FMU(fmus["pid2"], fmi_call_logger=log.append))
+    bad = sim.add(Recorder("bad", [], fail_in="update", fail_at=2))
+    sim.connect(fmu.output("force"), bad.input("u"))
+    sim.connect(bad.output("y"), fmu.input("phi"))
+    with pytest.raises(ValueError, match="planted failure"):
+        sim.run(1.0)
+    assert calls_of(log)[-2:] == ["fmi2Terminate", "fmi2FreeInstance"]
+
+
+# -- an FMU's error ------------------------------------------------------------
+def test_an_fmu_error_names_the_fmu_the_call_the_time_and_its_message(fmus: dict[str, Path]) -> None:
+    log: list[str] = []
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(bb.blocks.FMU(fmus["pid2"], parameters={"kp": 100.0, "fail_at": 0.25},
+                                 fmi_call_logger=log.append))
+    with pytest.raises(FMUError) as caught:
+        sim.run(1.0)
+    e = caught.value
+    assert isinstance(e, bb.Error) and isinstance(e, RuntimeError)
+    assert e.call == "fmi2DoStep" and e.status == "Discard" and e.time == pytest.approx(0.25)
+    assert e.fmu == str(fmus["pid2"])
+    text = str(e)
+    assert str(fmus["pid2"]) in text and "fmi2DoStep returned Discard at t = 0.25 s" in text
+    assert "fail_at = 0.25 reached at t = 0.25" in text  # the FMU's own logged message
+    assert e.partial_result.t[-1] == pytest.approx(0.249)  # the log up to the failure survives
+    # after an error status: freed, not terminated (the standard allows no Terminate then)
+    assert calls_of(log)[-2:] == ["fmi2DoStep", "fmi2FreeInstance"]
+    # the process and the block survive: the next run makes a new instance and fails alike
+    with pytest.raises(FMUError, match=r"at t = 0\.25 s"):
+        sim.run(1.0)
+
+
+def test_an_fmi3_fmu_asking_to_terminate_stops_the_run(fmus: dict[str, Path]) -> None:
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(bb.blocks.FMU(fmus["pid3"], parameters={**GAINS, "stop_at": 0.5}, step_size=1e-3))
+    r = sim.run(2.0)
+    assert r.stop == "stop condition" and "asked to terminate at t = 0.5 s" in r.reason
+    assert r.t[-1] == pytest.approx(0.5)
+
+
+# -- checks at construction: FMU file and variable named ----------------------
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"inputs": ["theta"]}, bb.DiagramError, r"has no variable named 'theta' \(its inputs: 'phi'\)"),
+        ({"outputs": ["phi"]}, bb.DiagramError, r"'phi' has causality 'input'; a block output must map"),
+        ({"inputs": ["kp"]}, bb.DiagramError, r"'kp' has causality 'parameter'; a block input must map"),
+        ({"inputs": "phi"}, bb.DiagramError, r"inputs = 'phi' is a string"),
+        ({"parameters": {"kq": 1.0}}, bb.ParameterError, r"no parameter named 'kq' \(its parameters: 'fail"),
+        ({"parameters": {"phi": 1.0}}, bb.ParameterError, r"'phi' has causality 'input'"),
+        ({"parameters": {"kp": "1"}}, bb.ParameterError, r"parameter 'kp' = '1' is not valid: expected a"),
+        ({"parameters": {"kp": float("nan")}}, bb.ParameterError, r"parameter 'kp' = nan is not valid"),
+        ({"step_size": 0.0}, bb.ParameterError, r"step_size = 0.0 is not valid"),
+        ({"direct_feedthrough": 1}, bb.ParameterError, r"direct_feedthrough = 1 is invalid"),
+    ],
+)
+def test_a_bad_mapping_names_the_fmu_and_the_variable(
+    fmus: dict[str, Path], kwargs: dict, error: type[Exception], message: str
+) -> None:
+    with pytest.raises(error, match=message) as caught:
+        bb.blocks.FMU(fmus["pid2"], **kwargs)
+    assert str(fmus["pid2"]) in str(caught.value)
+
+
+def test_a_non_real_variable_is_refused(fmus: dict[str, Path]) -> None:
+    with pytest.raises(bb.DiagramError, match=r"output 'mode' is of type Integer; a block port carries"):
+        bb.blocks.FMU(fmus["gain"], outputs=["mode"], step_size=1e-3)
+    # by default only the Real outputs become ports
+    assert bb.blocks.FMU(fmus["gain"], step_size=1e-3).output_widths == {"y": 1, "steps": 1}
+
+
+def test_the_files_that_are_not_fmus(tmp_path: Path) -> None:
+    with pytest.raises(bb.ParameterError, match=r"nothere.fmu': no such file"):
+        bb.blocks.FMU(tmp_path / "nothere.fmu")
+    text = tmp_path / "text.fmu"
+    text.write_text("not a zip")
+    with pytest.raises(bb.ParameterError, match=r"text.fmu' cannot be read: File is not a zip file"):
+        bb.blocks.FMU(text)
+
+
+def test_the_communication_step_is_checked(fmus: dict[str, Path]) -> None:
+    assert bb.blocks.FMU(fmus["pid2"]).interface.step_size == 0.001  # DefaultExperiment stepSize
+    assert bb.blocks.FMU(fmus["pid2"], step_size=0.004).interface.step_size == 0.004
+    with pytest.raises(bb.ParameterError, match=r"PidController3.fmu' has no DefaultExperiment stepSize"):
+        bb.blocks.FMU(fmus["pid3"])
+    fixed = fmus["pid2_fixed_step"]
+    with pytest.raises(bb.ParameterError, match=r"0\.002 s differs from its DefaultExperiment stepSize"):
+        bb.blocks.FMU(fixed, step_size=0.002)
+    assert bb.blocks.FMU(fixed, step_size=0.001).interface.step_size == 0.001
+    sim = bb.Simulation(bb.CartPole())
+    sim.close_loop(bb.blocks.FMU(fmus["pid2"], step_size=0.0015))
+    with pytest.raises(bb.DiagramError, match=r"'pid_controller': sample period 0\.0015 s is not a whole"):
+        sim.run(0.01)
