@@ -9,6 +9,7 @@ Python and run in this process (the symbols come from the running interpreter).
 from __future__ import annotations
 
 import re
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -238,6 +239,25 @@ def test_an_fmu_error_names_the_fmu_the_call_the_time_and_its_message(fmus: dict
         sim.run(1.0)
 
 
+def test_after_fatal_no_call_is_made_and_the_block_refuses_to_run_again(fmus: dict[str, Path]) -> None:
+    # pythonfmu3 answers a Python exception in doStep with fmi3Fatal. The standard then
+    # allows no call at all, not even fmi3FreeInstance, for any instance of the FMU.
+    log: list[str] = []
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(bb.blocks.FMU(fmus["pid3"], parameters={"kp": 100.0, "raise_at": 0.1}, step_size=1e-3,
+                                 fmi_call_logger=log.append))
+    with pytest.raises(FMUError) as caught:
+        sim.run(1.0)
+    e = caught.value
+    assert (e.call, e.status, e.time) == ("fmi3DoStep", "Fatal", pytest.approx(0.1))
+    assert "Fatal py exception encountered: [doStep]" in str(e)
+    assert log[-1].startswith("fmi3DoStep") and log[-1].endswith("-> FATAL")  # nothing after it
+    log.clear()
+    with pytest.raises(FMUError, match=r"an earlier call returned Fatal"):
+        sim.run(1.0)
+    assert log == []
+
+
 def test_an_fmi3_fmu_asking_to_terminate_stops_the_run(fmus: dict[str, Path]) -> None:
     sim = bb.Simulation(bb.CartPole(phi0=0.1))
     sim.close_loop(bb.blocks.FMU(fmus["pid3"], parameters={**GAINS, "stop_at": 0.5}, step_size=1e-3))
@@ -284,6 +304,17 @@ def test_the_files_that_are_not_fmus(tmp_path: Path) -> None:
     text.write_text("not a zip")
     with pytest.raises(bb.ParameterError, match=r"text.fmu' cannot be read: File is not a zip file"):
         bb.blocks.FMU(text)
+
+
+def test_an_fmu_without_a_binary_for_this_machine(fmus: dict[str, Path], tmp_path: Path) -> None:
+    stripped = tmp_path / "windows_only.fmu"
+    with zipfile.ZipFile(fmus["pid3"]) as src, zipfile.ZipFile(stripped, "w") as out:
+        for item in src.infolist():
+            if "x86_64-linux" not in item.filename:
+                out.writestr(item, src.read(item))
+    with pytest.raises(bb.ParameterError, match=r"windows_only.fmu' has no binary for this platform: no "
+                       r"binaries/x86_64-linux/PidController3.so \(binaries for: x86_64-windows"):
+        bb.blocks.FMU(stripped, step_size=1e-3)
 
 
 def test_the_communication_step_is_checked(fmus: dict[str, Path]) -> None:

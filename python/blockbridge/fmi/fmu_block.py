@@ -61,6 +61,22 @@ def _read_model_description(path: Path) -> Any:
         raise ParameterError(f"FMU {str(path)!r} cannot be read: {e}") from None
 
 
+def _check_binary(path: Path, interface: FmuInterface, unzip_dir: Path) -> None:
+    """A ParameterError now, not at the first run, when the FMU has no binary for this machine."""
+    import fmpy
+
+    platform = fmpy.platform if interface.fmi_major == 2 else fmpy.platform_tuple
+    binaries = unzip_dir / "binaries"
+    library = binaries / platform / (interface.model_identifier + fmpy.sharedLibraryExtension)
+    if not library.is_file():
+        have = sorted(p.name for p in binaries.iterdir()) if binaries.is_dir() else []
+        raise ParameterError(
+            f"FMU {str(path)!r} has no binary for this platform: no "
+            f"{library.relative_to(unzip_dir)} (binaries for: {', '.join(have) or 'none'}; "
+            "an FMU with sources only is compiled by: fmpy compile FILE.fmu)"
+        )
+
+
 def _release(instance: FmuInstance, unzip_dir: str) -> None:
     """The block's finalizer: free a live instance, unload the library, delete the files."""
     with contextlib.suppress(Exception):  # at collection nobody is left to tell
@@ -144,6 +160,11 @@ class FMU(Block):
         except Exception as e:
             shutil.rmtree(unzip_dir, ignore_errors=True)
             raise ParameterError(f"FMU {str(path)!r} cannot be unpacked: {e}") from None
+        try:
+            _check_binary(path, interface, Path(unzip_dir))
+        except ParameterError:
+            shutil.rmtree(unzip_dir, ignore_errors=True)
+            raise
         self._instance = make_instance(interface, Path(unzip_dir), self.name, fmi_call_logger)
         self._finalizer = weakref.finalize(self, _release, self._instance, unzip_dir)
         # the engine's port views, fetched once per run (u and y are made once per run)

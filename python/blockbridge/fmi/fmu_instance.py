@@ -57,16 +57,22 @@ class FmuInstance:
         self._time = 0.0  # of the call in progress, for an error's text
         self._live = False  # instantiated and not yet freed
         self._initialized = False
-        self._failed = False  # a call returned Discard or worse: no Terminate
-        self._fatal = False  # ... Fatal: no call at all
+        self._failed = False  # a call of this run returned Discard or worse: no Terminate
+        self._fatal = False  # a call returned Fatal: no call at all, in this run or a later one
         self._fmu: Any = None
 
     # -- what a block calls ----------------------------------------------
     def start(self, start_time: float) -> None:
         """Instantiate, set the parameters' start values, initialize at `start_time`."""
         self._time = start_time
+        if self._fatal:
+            raise FMUError(
+                self._fmu_name, self._name("Instantiate"), None, start_time,
+                ["[blockbridge] an earlier call returned Fatal: the standard allows no further call "
+                 "to this FMU in this process"],
+            )
         self.log.clear()
-        self._failed = self._fatal = False
+        self._failed = False
         self._guard("load", self._load)
         self._guard(self._name("Instantiate"), self._instantiate)
         self._live = True
@@ -81,7 +87,7 @@ class FmuInstance:
         """Terminate (initialized, no error) and free the instance; nothing after a Fatal status."""
         if not self._live or self._fatal:
             self._live = self._initialized = False
-            return
+            return  # after Fatal the instance is abandoned, not freed
         try:
             if self._initialized and not self._failed:
                 self._initialized = False
@@ -92,8 +98,9 @@ class FmuInstance:
                 self._free()
 
     def unload(self) -> None:
-        """Unload the FMU's shared library (after the last stop)."""
-        if self._fmu is not None:
+        """Unload the FMU's shared library (after the last stop; kept after a Fatal status,
+        when an abandoned instance may still point into it)."""
+        if self._fmu is not None and not self._fatal:
             self._fmu.freeLibrary()
             self._fmu = None
 
