@@ -10,6 +10,7 @@ pybind11_add_module(_core MODULE
   bind_blocks.cpp
   bind_engine.cpp
   bind_errors.cpp
+  bind_fmi.cpp
   bind_plant.cpp
   bind_urdf_plant.cpp
   bind_cartpole.cpp
@@ -22,7 +23,7 @@ pybind11_add_module(_core MODULE
   python_block.cpp
   run_claim.cpp
   run_guard.cpp)
-target_link_libraries(_core PRIVATE bb_cartpole bb_rotary_pendulum bb_multibody bb_blocks bb_transport bb_block_api bb_warnings)
+target_link_libraries(_core PRIVATE bb_fmi_model bb_cartpole bb_rotary_pendulum bb_multibody bb_blocks bb_transport bb_block_api bb_warnings)
 # pybind11's headers trip -Wold-style-cast/-Wshadow; keep our own flags otherwise.
 target_compile_options(_core PRIVATE -Wno-old-style-cast -Wno-shadow -Wno-null-dereference)
 if(DEFINED SKBUILD)

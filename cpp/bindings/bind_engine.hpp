@@ -12,6 +12,8 @@ void bind_cartpole(pybind11::module_& m);
 void bind_urdf_plant(pybind11::module_& m);
 // bb.RotaryPendulum, the QUBE-Servo 2 preset (bind_rotary_pendulum.cpp).
 void bind_rotary_pendulum(pybind11::module_& m);
+// FMU export: modelDescription.xml of a plant description (bind_fmi.cpp).
+void bind_fmi(pybind11::module_& m);
 void bind_blocks(pybind11::module_& m);
 // UdpController, ShmController and the codec helpers (bind_transport.cpp).
 void bind_transport(pybind11::module_& m);

@@ -17,6 +17,7 @@ PYBIND11_MODULE(_core, m) {
   bbpy::bind_cartpole(m);
   bbpy::bind_urdf_plant(m);
   bbpy::bind_rotary_pendulum(m);
+  bbpy::bind_fmi(m);
   bbpy::bind_blocks(m);
   bbpy::bind_transport(m);
   bbpy::bind_transport_bench(m);

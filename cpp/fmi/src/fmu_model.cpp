@@ -1,0 +1,169 @@
+#include "bb/fmi/fmu_model.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+#include "bb/cartpole.hpp"
+#include "bb/cartpole_schema.hpp"
+#include "bb/multibody/multibody_plant.hpp"
+#include "bb/multibody/urdf_loader.hpp"
+#include "bb/presets/rotary_pendulum.hpp"
+#include "bb/presets/rotary_pendulum_params.hpp"
+
+namespace bb::fmi {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// The cart-pole's fields an FMU takes as parameters: the physics and the
+// force clamp. Not dt (the FMU's base step, fixed at export), nor the stop
+// limits (an FMU integrates; its host decides when a run is over), nor the
+// initial state (the generic "<signal>0" parameters, described by these
+// same fields).
+bool cartpole_parameter(const CartPoleField& f) {
+  return f.physical || std::string(f.name) == "force_limit";
+}
+
+std::vector<FmuVariable> kind_parameters(const std::string& kind) {
+  std::vector<FmuVariable> out;
+  if (kind == "cartpole") {
+    for (const CartPoleField& f : kCartPoleFields) {
+      if (!cartpole_parameter(f)) continue;
+      out.push_back({f.name, Causality::Parameter, f.unit, f.doc(), f.default_value(), f.min_open ? -kInf : f.min,
+                     f.max});
+    }
+  } else if (kind == "furuta") {
+    for (const RotaryPendulumParameter& p : rotary_pendulum_schema()) {
+      out.push_back({p.name, Causality::Parameter, p.unit, p.meaning, p.default_value, p.lower, p.upper});
+    }
+  }
+  return out;
+}
+
+// The description of the initial value of state signal `signal`: the
+// cart-pole's schema says it ("initial cart position"); otherwise made
+// from the signal's name.
+std::string initial_description(const std::string& kind, const std::string& signal) {
+  if (kind == "cartpole") {
+    if (const CartPoleField* f = find_cartpole_field(signal + "0")) return f->doc();
+  }
+  return "initial " + signal;
+}
+
+double parameter(const std::vector<FmuVariable>& vars, const std::vector<double>& values, std::size_t first,
+                 const std::string& name) {
+  for (std::size_t i = first; i < vars.size(); ++i) {
+    if (vars[i].name == name) return values[i];
+  }
+  throw std::logic_error("FMU parameter '" + name + "' is not in the variable table");
+}
+
+std::unique_ptr<PlantShell> build(const PlantDescription& d, const std::vector<FmuVariable>& vars,
+                                  const std::vector<double>& values, std::size_t first) {
+  if (d.kind == "cartpole") {
+    CartPoleOptions o;
+    o.dt = d.dt.value_or(o.dt);
+    o.substeps = d.substeps.value_or(o.substeps);
+    for (const CartPoleField& f : kCartPoleFields) {
+      if (cartpole_parameter(f)) f.field(o) = parameter(vars, values, first, f.name);
+    }
+    o.validate();
+    return std::make_unique<CartPole>(o, "plant");
+  }
+  if (d.kind == "furuta") {
+    RotaryPendulumOptions o;
+    o.dt = d.dt.value_or(o.dt);
+    o.substeps = d.substeps.value_or(o.substeps);
+    o.alpha_limit = kInf;  // no stop: see cartpole_parameter()
+    for (const RotaryPendulumParameter& p : rotary_pendulum_schema()) {
+      o.params.*p.field = parameter(vars, values, first, p.name);
+    }
+    return std::make_unique<RotaryPendulum>(o, "plant");
+  }
+  MultibodyPlantOptions o;
+  o.shell.dt = d.dt.value_or(o.shell.dt);
+  o.shell.substeps = d.substeps.value_or(o.shell.substeps);
+  MultibodyModel model = load_urdf(d.urdf);
+  std::vector<ActuatorSpec> actuators;
+  for (const std::string& j : d.actuated ? *d.actuated : model.transmissions) {
+    actuators.push_back({j, "", std::nan(""), {}});
+  }
+  o.actuators = actuators;
+  return std::make_unique<MultibodyPlant>(std::move(model), std::move(o), "plant");
+}
+
+}  // namespace
+
+FmuModel::FmuModel(PlantDescription description) : description_(std::move(description)) {
+  std::vector<FmuVariable> params = kind_parameters(description_.kind);
+  kind_parameters_ = params.size();
+  // Start values the description gives; a name that is none of these
+  // must be an initial value (checked once the state signals are known).
+  for (FmuVariable& p : params) {
+    const auto given = description_.parameters.find(p.name);
+    if (given != description_.parameters.end()) p.start = given->second;
+  }
+  // Ports come from the plant itself, built at the kind's parameters.
+  std::vector<double> kind_values;
+  for (const FmuVariable& p : params) kind_values.push_back(p.start);
+  const std::unique_ptr<PlantShell> plant = build(description_, params, kind_values, 0);
+
+  for (const PlantSignal& s : plant->state_signals()) {
+    variables_.push_back({s.name, Causality::Output, s.unit, s.name, 0.0, -kInf, kInf});
+  }
+  for (const PlantInput& in : plant->input_signals()) {
+    std::string doc = in.name;
+    if (std::isfinite(in.limit)) doc += ", clamped to +-" + std::to_string(in.limit) + " " + in.unit;
+    variables_.push_back({in.name, Causality::Input, in.unit, doc, 0.0, -kInf, kInf});
+  }
+  outputs_ = plant->state_size();
+  base_step_ = plant->shell_options().dt;
+  inputs_ = plant->input_size();
+  for (FmuVariable& p : params) variables_.push_back(std::move(p));
+  std::vector<double> x(outputs_);
+  plant->get_state({x.data(), x.size()});
+  for (std::size_t i = 0; i < outputs_; ++i) {
+    const PlantSignal& s = plant->state_signals()[i];
+    const std::string name = s.name + "0";
+    const auto given = description_.parameters.find(name);
+    const double start = given != description_.parameters.end() ? given->second : x[i];
+    variables_[i].start = start;
+    variables_.push_back(
+        {name, Causality::Parameter, s.unit, initial_description(description_.kind, s.name), start, -kInf, kInf});
+  }
+  // A param.<name> that is neither a kind parameter nor an initial value.
+  for (const auto& entry : description_.parameters) {
+    std::string names;
+    bool known = false;
+    for (std::size_t i = first_parameter(); i < variables_.size(); ++i) {
+      known = known || variables_[i].name == entry.first;
+      names += (names.empty() ? "" : ", ") + variables_[i].name;
+    }
+    if (!known) {
+      throw std::invalid_argument("plant description: param." + entry.first + ": the " + description_.kind +
+                                  " plant has no parameter '" + entry.first + "' (parameters: " + names + ")");
+    }
+  }
+}
+
+std::vector<double> FmuModel::start_values() const {
+  std::vector<double> v;
+  v.reserve(variables_.size());
+  for (const FmuVariable& var : variables_) v.push_back(var.start);
+  return v;
+}
+
+std::unique_ptr<PlantShell> FmuModel::make_plant(const std::vector<double>& values) const {
+  std::vector<FmuVariable> params(variables_.begin() + static_cast<std::ptrdiff_t>(first_parameter()),
+                                  variables_.begin() + static_cast<std::ptrdiff_t>(first_parameter() + kind_parameters_));
+  std::vector<double> kind_values(values.begin() + static_cast<std::ptrdiff_t>(first_parameter()),
+                                  values.begin() + static_cast<std::ptrdiff_t>(first_parameter() + kind_parameters_));
+  std::unique_ptr<PlantShell> plant = build(description_, params, kind_values, 0);
+  const std::size_t initial = first_parameter() + kind_parameters_;
+  plant->set_state({values.data() + initial, outputs_});
+  return plant;
+}
+
+}  // namespace bb::fmi

@@ -1,0 +1,102 @@
+#include "bb/fmi/model_description.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <sstream>
+
+namespace bb::fmi {
+
+namespace {
+
+std::string escaped(const std::string& text) {
+  std::string out;
+  for (const char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+// xs:double, round-tripping: 17 significant digits; INF for infinity.
+std::string number(double v) {
+  if (std::isinf(v)) return v > 0 ? "INF" : "-INF";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.17g", v);
+  return text;
+}
+
+}  // namespace
+
+std::string fmi2_model_description(const FmuModel& model, const ModelDescriptionInfo& info) {
+  const auto& vars = model.variables();
+  std::ostringstream xml;
+  xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      << "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"" << escaped(info.model_name) << "\" guid=\""
+      << escaped(info.guid) << "\"\n  description=\"" << escaped(info.model_name)
+      << " on ODE: doStep advances a whole number of base steps (DefaultExperiment stepSize)\"\n"
+      << "  generationTool=\"" << escaped(info.generation_tool)
+      << "\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n"
+      << "  <CoSimulation modelIdentifier=\"" << escaped(info.model_identifier)
+      << "\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"true\""
+      << " canNotUseMemoryManagementFunctions=\"true\"/>\n";
+  std::set<std::string> units;
+  for (const FmuVariable& v : vars) {
+    if (!v.unit.empty()) units.insert(v.unit);
+  }
+  xml << "  <UnitDefinitions>\n";
+  for (const std::string& u : units) xml << "    <Unit name=\"" << escaped(u) << "\"/>\n";
+  xml << "  </UnitDefinitions>\n"
+      << "  <LogCategories>\n"
+      << "    <Category name=\"logStatusError\" description=\"why a call returned fmi2Error or fmi2Fatal\"/>\n"
+      << "    <Category name=\"logAll\" description=\"every call that changes the instance's mode\"/>\n"
+      << "  </LogCategories>\n"
+      << "  <DefaultExperiment startTime=\"0\" stopTime=\"" << number(info.stop_time) << "\" stepSize=\""
+      << number(model.base_step()) << "\"/>\n"
+      << "  <ModelVariables>\n";
+  for (std::size_t i = 0; i < vars.size(); ++i) {
+    const FmuVariable& v = vars[i];
+    xml << "    <!-- index " << i + 1 << " -->\n"
+        << "    <ScalarVariable name=\"" << escaped(v.name) << "\" valueReference=\"" << i << "\" description=\""
+        << escaped(v.description) << "\"";
+    std::string real = "<Real";
+    if (!v.unit.empty()) real += " unit=\"" + escaped(v.unit) + "\"";
+    switch (v.causality) {
+      case Causality::Output:
+        xml << " causality=\"output\" variability=\"continuous\" initial=\"calculated\">\n";
+        break;
+      case Causality::Input:
+        xml << " causality=\"input\" variability=\"continuous\">\n";
+        real += " start=\"" + number(v.start) + "\"";
+        break;
+      case Causality::Parameter:
+        xml << " causality=\"parameter\" variability=\"fixed\" initial=\"exact\">\n";
+        real += " start=\"" + number(v.start) + "\"";
+        if (std::isfinite(v.min)) real += " min=\"" + number(v.min) + "\"";
+        if (std::isfinite(v.max)) real += " max=\"" + number(v.max) + "\"";
+        break;
+    }
+    xml << "      " << real << "/>\n    </ScalarVariable>\n";
+  }
+  xml << "  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n";
+  // Each output is the state at the end of the last doStep: it depends
+  // on no input directly (no feedthrough).
+  for (std::size_t i = 0; i < model.output_count(); ++i) {
+    xml << "      <Unknown index=\"" << i + 1 << "\" dependencies=\"\"/>\n";
+  }
+  xml << "    </Outputs>\n    <InitialUnknowns>\n";
+  // At initialization output i is its initial value "<signal>0".
+  const std::size_t initial = vars.size() - model.output_count();
+  for (std::size_t i = 0; i < model.output_count(); ++i) {
+    xml << "      <Unknown index=\"" << i + 1 << "\" dependencies=\"" << initial + i + 1 << "\"/>\n";
+  }
+  xml << "    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n";
+  return xml.str();
+}
+
+}  // namespace bb::fmi

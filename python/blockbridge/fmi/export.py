@@ -1,0 +1,154 @@
+"""Export a blockbridge plant as an FMI 2.0 co-simulation FMU.
+
+The FMU holds ``modelDescription.xml`` (made by the C++ variable table the
+FMU binary uses, from the plant's own ports and parameter schema),
+``binaries/linux64/<modelIdentifier>.so`` (the blockbridge FMU runtime,
+built with the package, and the shared libraries it needs that a host may
+lack: ODE, urdfdom, console_bridge, TinyXML, libccd) and
+``resources/plant.txt`` (the plant kind, its period, parameter start values
+and the GUID; a URDF plant's file beside it). Nothing is compiled at export.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import tempfile
+import uuid
+import zipfile
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from pathlib import Path
+
+from blockbridge import _core
+
+__all__ = ["PLANT_KINDS", "FMI_VERSIONS", "export_fmu", "runtime_dir"]
+
+#: The plants an FMU can hold by name; anything else is a URDF path.
+PLANT_KINDS = ("cartpole", "furuta")
+#: The FMI versions export_fmu writes.
+FMI_VERSIONS = (2,)
+
+_PLATFORM = "linux64"
+_RUNTIME = "blockbridge_fmu.so"
+# uuid5 namespace of blockbridge's FMU GUIDs (any fixed UUID would do).
+_GUID_NAMESPACE = uuid.UUID("6c1f0d1e-6f9b-4a83-9a8e-2f4f6d0b5e11")
+
+
+def runtime_dir() -> Path:
+    """The installed FMU runtime's folder: ``blockbridge_fmu.so`` and the libraries it carries."""
+    folder = Path(str(resources.files("blockbridge.fmi"))) / "runtime" / _PLATFORM
+    if not (folder / _RUNTIME).is_file():
+        raise FileNotFoundError(
+            f"the FMU runtime {folder / _RUNTIME} is missing: this blockbridge was installed without it "
+            "(reinstall the package: make install)"
+        )
+    return folder
+
+
+def _model_identifier(kind: str, urdf: Path | None) -> str:
+    stem = urdf.stem if urdf is not None else kind
+    return "blockbridge_" + (re.sub(r"[^A-Za-z0-9_]", "_", stem) or "urdf")
+
+
+def _format(value: float) -> str:
+    return repr(float(value))
+
+
+def export_fmu(
+    plant: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    fmi_version: int = 2,
+    *,
+    parameters: Mapping[str, float] | None = None,
+    dt: float | None = None,
+    substeps: int | None = None,
+    actuated: Sequence[str] | None = None,
+    stop_time: float = 10.0,
+) -> Path:
+    """Write a co-simulation FMU of ``plant`` to ``out`` and return its path.
+
+    Args:
+        plant: ``"cartpole"`` (bb.CartPole), ``"furuta"`` (bb.RotaryPendulum) or the path of a
+            URDF file (bb.UrdfPlant).
+        out: the .fmu file to write (its folder must exist).
+        fmi_version: 2 (FMI 2.0; the only version written so far).
+        parameters: start values replacing the plant's defaults, by FMU variable name: the plant's
+            parameters (``M``, ``l``, ``force_limit``; ``Rm``, ``voltage_limit``, ...) and the initial
+            state ``<signal>0`` (``phi0``, ``alpha0``, ``slider.q0``).
+        dt: the plant period, the FMU's base step (s); doStep takes whole multiples of it. None: the
+            plant's default.
+        substeps: physics steps per plant period; None: the plant's default.
+        actuated: a URDF plant's actuated joints; None: its ``<transmission>`` joints.
+        stop_time: the DefaultExperiment's stop time, s.
+
+    Raises:
+        ValueError: an unknown plant or FMI version, a parameter the plant does not have, or a
+            value the plant rejects (bb.ParameterError, bb.UrdfError name it).
+        FileNotFoundError: the URDF, the output folder or the FMU runtime is missing.
+    """
+    if fmi_version not in FMI_VERSIONS:
+        raise ValueError(f"fmi_version={fmi_version!r}: this blockbridge exports FMI {FMI_VERSIONS} only")
+    name = os.fspath(plant)
+    urdf: Path | None = None
+    if name in PLANT_KINDS:
+        kind = name
+    elif name.endswith(".urdf") or Path(name).is_file():
+        kind, urdf = "urdf", Path(name)
+        if not urdf.is_file():
+            raise FileNotFoundError(f"plant: the URDF file {urdf} does not exist")
+    else:
+        raise ValueError(f"plant={name!r}: expected {' or '.join(PLANT_KINDS)} or the path of a .urdf file")
+    if kind != "urdf" and actuated is not None:
+        raise ValueError(f"actuated: for a URDF plant only, not {kind}")
+    target = Path(out)
+    if not target.parent.is_dir():
+        raise FileNotFoundError(f"out: the folder {target.parent} does not exist")
+    runtime = runtime_dir()
+    identifier = _model_identifier(kind, urdf)
+
+    lines = ["# blockbridge FMU plant description (blockbridge.fmi.export_fmu)", f"kind = {kind}"]
+    if dt is not None:
+        lines.append(f"dt = {_format(dt)}")
+    if substeps is not None:
+        lines.append(f"substeps = {int(substeps)}")
+    if urdf is not None:
+        lines.append(f"urdf = {urdf.name}")
+    if actuated is not None:
+        lines.append("actuated = " + " ".join(actuated))
+    for key, value in (parameters or {}).items():
+        lines.append(f"param.{key} = {_format(value)}")
+    # The GUID names this build of the runtime with this plant: the same export is the same GUID.
+    digest = hashlib.sha256((runtime / _RUNTIME).read_bytes())
+    digest.update("\n".join(lines).encode())
+    digest.update(identifier.encode())
+    if urdf is not None:
+        digest.update(urdf.read_bytes())
+    guid = "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest.hexdigest())) + "}"
+    lines.append(f"guid = {guid}")
+    plant_txt = "\n".join(lines) + "\n"
+
+    with tempfile.TemporaryDirectory(prefix="bb-fmu-") as tmp:
+        res = Path(tmp) / "resources"
+        res.mkdir()
+        (res / "plant.txt").write_text(plant_txt)
+        if urdf is not None:
+            (res / urdf.name).write_bytes(urdf.read_bytes())
+        xml = _core.fmi2_model_description(
+            str(res), identifier, f"blockbridge {kind if urdf is None else urdf.stem}", _generation_tool(), stop_time
+        )
+        with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as fmu:
+            fmu.writestr("modelDescription.xml", xml)
+            for lib in sorted(runtime.iterdir()):
+                arc = identifier + ".so" if lib.name == _RUNTIME else lib.name
+                fmu.write(lib, f"binaries/{_PLATFORM}/{arc}")
+            for item in sorted(res.iterdir()):
+                fmu.write(item, f"resources/{item.name}")
+    return target
+
+
+def _generation_tool() -> str:
+    from importlib.metadata import version
+
+    return f"blockbridge {version('blockbridge')}"
