@@ -1,0 +1,73 @@
+"""The exported cart-pole FMU (blockbridge.fmi.export_fmu) as a plant block (bb.blocks.FMU),
+closed by a blockbridge PID, against the in-process bb.CartPole.
+
+A plant has no direct feedthrough: the force set at t_k acts over [t_k, t_k+1] and shows in
+the sensors at t_k+1, in process and through the FMU alike, so co-simulation adds no delay
+here and the two runs agree to 1e-9 rad (the issue's bound; on this build they are
+bit-identical: the FMU runs the same C++ plant on the same doubles).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import blockbridge as bb
+
+pytest.importorskip("fmpy")
+export = pytest.importorskip("blockbridge.fmi.export")
+
+SENSORS = ["x", "x_dot", "phi", "phi_dot"]
+GAINS = {"kp": 100.0, "ki": 1.0, "kd": 20.0}
+
+
+@pytest.fixture(scope="module")
+def cartpole_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return Path(export.export_fmu("cartpole", tmp_path_factory.mktemp("plant") / "cartpole.fmu"))
+
+
+def fmu_plant_run(fmu: Path, T: float, period: float, **parameters: float) -> bb.Result:
+    plant = bb.blocks.FMU(fmu, inputs=["force"], outputs=SENSORS, parameters=parameters,
+                          step_size=period, name="cartpole")
+    sim = bb.Simulation(plant, dt=1e-3)
+    sim.close_loop(bb.blocks.PID(**GAINS, sample_time=period))
+    return sim.run(T, log=[*(f"cartpole.{s}" for s in SENSORS), "pid.force"])
+
+
+def in_process_run(T: float, period: float, **parameters: float) -> bb.Result:
+    sim = bb.Simulation(bb.CartPole(**parameters))
+    sim.close_loop(bb.blocks.PID(**GAINS, sample_time=period))
+    return sim.run(T, log=[*SENSORS, "pid.force"])
+
+
+def test_the_cartpole_fmu_closed_by_a_pid_equals_the_in_process_plant(cartpole_fmu: Path) -> None:
+    got = fmu_plant_run(cartpole_fmu, 10.0, 1e-3, phi0=0.1)
+    want = in_process_run(10.0, 1e-3, phi0=0.1)
+    assert got.completed and want.completed and len(got.t) == len(want.t) == 10001
+    for s in SENSORS:
+        np.testing.assert_allclose(got[f"cartpole.{s}"], want[s], rtol=0.0, atol=1e-9, err_msg=s)
+    assert abs(want["phi"][-1]) < 1e-3 < abs(want["phi"][0])  # a loop that really balances
+
+
+def test_parameters_set_by_name_reach_the_fmus_plant(cartpole_fmu: Path) -> None:
+    changed = {"phi0": 0.15, "m": 0.3, "l": 0.35, "x0": 0.2}
+    got = fmu_plant_run(cartpole_fmu, 2.0, 1e-3, **changed)
+    want = in_process_run(2.0, 1e-3, **changed)
+    assert got["cartpole.phi"][0] == 0.15 and got["cartpole.x"][0] == 0.2
+    np.testing.assert_allclose(got["cartpole.phi"], want["phi"], rtol=0.0, atol=1e-9)
+    default = in_process_run(2.0, 1e-3, phi0=0.15, x0=0.2)  # m and l made a difference
+    assert np.max(np.abs(default["phi"] - want["phi"])) > 1e-4
+
+
+def test_a_communication_step_of_five_base_steps(cartpole_fmu: Path) -> None:
+    # doStep over h = 5 ms runs five base steps under one force, as the in-process plant
+    # does under a PID sampled every 5 ms; between hits the FMU block holds its outputs,
+    # so the sensors agree at the hits.
+    got = fmu_plant_run(cartpole_fmu, 3.0, 5e-3, phi0=0.1)
+    want = in_process_run(3.0, 5e-3, phi0=0.1)
+    for s in SENSORS:
+        np.testing.assert_allclose(got[f"cartpole.{s}"][::5], want[s][::5], rtol=0.0, atol=1e-9, err_msg=s)
+    np.testing.assert_array_equal(got["cartpole.phi"][1:5], got["cartpole.phi"][0])  # held
+    assert not np.array_equal(want["phi"][1:5], want["phi"][0:4])  # the in-process plant moves
