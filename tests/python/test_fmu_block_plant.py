@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import blockbridge as bb
+from blockbridge.fmi.fmu_error import FMUError
 
 pytest.importorskip("fmpy")
 export = pytest.importorskip("blockbridge.fmi.export")
@@ -71,3 +72,26 @@ def test_a_communication_step_of_five_base_steps(cartpole_fmu: Path) -> None:
         np.testing.assert_allclose(got[f"cartpole.{s}"][::5], want[s][::5], rtol=0.0, atol=1e-9, err_msg=s)
     np.testing.assert_array_equal(got["cartpole.phi"][1:5], got["cartpole.phi"][0])  # held
     assert not np.array_equal(want["phi"][1:5], want["phi"][0:4])  # the in-process plant moves
+
+
+def test_the_fmus_own_errors_arrive_with_its_message_and_the_instance_is_freed(cartpole_fmu: Path) -> None:
+    log: list[str] = []
+    plant = bb.blocks.FMU(cartpole_fmu, inputs=["force"], outputs=SENSORS, parameters={"m": -1.0},
+                          name="cartpole", fmi_call_logger=log.append)
+    sim = bb.Simulation(plant, dt=1e-3)
+    sim.close_loop(bb.blocks.PID(**GAINS))
+    with pytest.raises(FMUError) as caught:
+        sim.run(1.0)
+    e = caught.value
+    assert (e.call, e.status, e.time) == ("fmi2ExitInitializationMode", "Error", 0.0)
+    assert str(cartpole_fmu) in str(e) and "the plant rejects its parameters" in str(e)
+    assert "[OK]" not in str(e)  # the error's own messages, not the FMU's chatter before it
+    assert [line.split("(")[0] for line in log][-2:] == ["fmi2ExitInitializationMode", "fmi2FreeInstance"]
+
+
+def test_a_communication_step_that_is_not_whole_base_steps_is_the_fmus_error(cartpole_fmu: Path) -> None:
+    plant = bb.blocks.FMU(cartpole_fmu, inputs=["force"], outputs=SENSORS, step_size=1.5e-3, name="cartpole")
+    sim = bb.Simulation(plant, dt=5e-4)
+    sim.close_loop(bb.blocks.PID(**GAINS))
+    with pytest.raises(FMUError, match=r"fmi2DoStep returned Error at t = 0 s(.|\n)*not a whole number"):
+        sim.run(1.0)

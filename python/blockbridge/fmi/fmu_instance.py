@@ -153,13 +153,17 @@ class FmuInstance:
             raise
         except Exception as e:  # a missing binary, a NULL instance, a missing FMI function
             self.log.append(f"[blockbridge] {type(e).__name__}: {e}")
-            raise FMUError(self._fmu_name, call, None, self._time, list(self.log)) from None
+            raise FMUError(self._fmu_name, call, None, self._time, self._log_for_error()) from None
 
     def _fail(self, call: str, status: int) -> None:
         self._failed = True
         if status >= _FATAL:
             self._fatal = True
-        raise FMUError(self._fmu_name, call, status_name(status), self._time, list(self.log))
+        raise FMUError(self._fmu_name, call, status_name(status), self._time, self._log_for_error())
+
+    def _log_for_error(self) -> list[str]:
+        """The messages an error shows: those of status Warning or worse, else (none) all kept."""
+        return [m for m in self.log if not m.startswith("[OK]")] or list(self.log)
 
     def _record(self, status: int, category: bytes | None, message: bytes | None) -> None:
         text = message.decode("utf-8", "replace") if message else ""
