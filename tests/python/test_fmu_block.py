@@ -9,6 +9,7 @@ Python and run in this process (the symbols come from the running interpreter).
 from __future__ import annotations
 
 import re
+import sys
 import zipfile
 from pathlib import Path
 
@@ -108,6 +109,29 @@ def test_without_the_delay_the_in_process_pid_differs(fmus: dict[str, Path]) -> 
     undelayed = sim.run(3.0)
     got = fmu_pid(fmus["pid2"], 1e-3, 3.0)
     assert np.max(np.abs(got["phi"] - undelayed["phi"])) > 1e-5
+
+
+def test_instances_are_independent_and_each_run_starts_afresh(fmus: dict[str, Path]) -> None:
+    # Two blocks of one FMU file, stepped in turn: each its own unpacked copy, library and
+    # instance; a second run of a block is a new instance, so it repeats the first.
+    alone = fmu_pid(fmus["pid2"], 1e-3, 1.0)
+    sims = []
+    for _ in range(2):
+        sim = bb.Simulation(bb.CartPole(phi0=0.1))
+        sim.close_loop(bb.blocks.FMU(fmus["pid2"], parameters=GAINS))
+        sims.append(sim)
+    first, second = sims[0].run(1.0), sims[1].run(1.0)
+    again = sims[0].run(1.0)
+    for r in (first, second, again):
+        np.testing.assert_array_equal(r["phi"], alone["phi"])
+
+
+def test_without_fmpy_the_block_says_what_to_install(
+    fmus: dict[str, Path], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setitem(sys.modules, "fmpy", None)  # import fmpy now raises ImportError
+    with pytest.raises(ImportError, match=r"bb.blocks.FMU needs fmpy: pip install 'blockbridge\[fmi\]'"):
+        bb.blocks.FMU(fmus["pid2"])
 
 
 # -- which step's outputs a block sees ---------------------------------------
