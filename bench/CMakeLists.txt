@@ -14,3 +14,10 @@ add_executable(bench_plants bench_plants.cpp)
 target_link_libraries(bench_plants PRIVATE bb_rotary_pendulum bb_multibody bb_warnings)
 target_compile_definitions(bench_plants PRIVATE
   BB_DOUBLE_PENDULUM_URDF="${PROJECT_SOURCE_DIR}/python/blockbridge/plants/double_pendulum_cart.urdf")
+# fmi2DoStep of the FMU binary (dlopened, as a master does) against the
+# bare bb::CartPole step it wraps.
+add_executable(bench_fmu bench_fmu.cpp)
+target_include_directories(bench_fmu PRIVATE ${BB_FMI_HEADERS})
+target_link_libraries(bench_fmu PRIVATE bb_fmi_model bb_cartpole bb_block_api ${CMAKE_DL_LIBS} bb_warnings)
+target_compile_definitions(bench_fmu PRIVATE BB_FMU_BINARY="$<TARGET_FILE:blockbridge_fmu>")
+add_dependencies(bench_fmu blockbridge_fmu)

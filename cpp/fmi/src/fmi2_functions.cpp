@@ -83,6 +83,13 @@ fmi2Status unsupported(fmi2Component c, const char* call, const char* why) {
   return guarded(c, call, [&](FmuInstance& i) { return i.log(Status::Error, std::string(call) + ": " + why); });
 }
 
+// The plants' state (q, qd) does not hold all of ODE's world (the bodies'
+// poses drift off the joint constraints within ODE's error reduction), so
+// restoring it would not replay a run exactly: canGetAndSetFMUstate is false.
+constexpr const char* kNoFmuState =
+    "canGetAndSetFMUstate is false: the plant's state (joint positions and rates) does not hold ODE's whole "
+    "world, so a restored run would not replay exactly";
+
 }  // namespace
 
 extern "C" {
@@ -196,44 +203,20 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference[], size_t nvr
   return unsupported(c, "fmi2SetString", "this FMU has no String variables (every variable is a Real)");
 }
 
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state) {
-  return guarded(c, "fmi2GetFMUstate", [&](FmuInstance& i) {
-    if (state == nullptr) return i.log(Status::Error, "fmi2GetFMUstate: FMUstate is NULL");
-    auto* saved = static_cast<bb::fmi::SavedState*>(*state);
-    if (saved != nullptr) {
-      *saved = i.save();  // the master hands back a state to overwrite
-    } else {
-      *state = new bb::fmi::SavedState(i.save());
-    }
-    return Status::Ok;
-  });
-}
-
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-  return guarded(c, "fmi2SetFMUstate", [&](FmuInstance& i) {
-    if (state == nullptr) return i.log(Status::Error, "fmi2SetFMUstate: FMUstate is NULL");
-    return i.restore(*static_cast<const bb::fmi::SavedState*>(state));
-  });
-}
-
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* state) {
-  return guarded(c, "fmi2FreeFMUstate", [&](FmuInstance&) {
-    if (state != nullptr) {
-      delete static_cast<bb::fmi::SavedState*>(*state);
-      *state = nullptr;
-    }
-    return Status::Ok;
-  });
+fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate*) { return unsupported(c, "fmi2GetFMUstate", kNoFmuState); }
+fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate) { return unsupported(c, "fmi2SetFMUstate", kNoFmuState); }
+fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate*) {
+  return unsupported(c, "fmi2FreeFMUstate", kNoFmuState);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate, size_t*) {
-  return unsupported(c, "fmi2SerializedFMUstateSize", "canSerializeFMUstate is false");
+  return unsupported(c, "fmi2SerializedFMUstateSize", kNoFmuState);
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate, fmi2Byte[], size_t) {
-  return unsupported(c, "fmi2SerializeFMUstate", "canSerializeFMUstate is false");
+  return unsupported(c, "fmi2SerializeFMUstate", kNoFmuState);
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte[], size_t, fmi2FMUstate*) {
-  return unsupported(c, "fmi2DeSerializeFMUstate", "canSerializeFMUstate is false");
+  return unsupported(c, "fmi2DeSerializeFMUstate", kNoFmuState);
 }
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference[], size_t,
                                         const fmi2ValueReference[], size_t, const fmi2Real[], fmi2Real[]) {

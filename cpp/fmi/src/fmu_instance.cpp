@@ -36,7 +36,7 @@ const char* mode_name(Mode m) {
     case Mode::InitializationMode: return "initialization mode";
     case Mode::StepComplete: return "initialized";
     case Mode::Terminated: return "terminated";
-    case Mode::Error: return "error (after a failed step: only reset, setFMUstate or freeInstance)";
+    case Mode::Error: return "failed (a step failed: only reset or freeInstance go on)";
   }
   return "?";
 }
@@ -177,7 +177,7 @@ Status FmuInstance::do_step(double t, double h) {
   }
   if (!std::isfinite(t) || std::fabs(t - time()) > 1e-6 * dt) {
     return log(Status::Error, "doStep: currentCommunicationPoint = " + g(t) + " s is not the instance's time " +
-                                  g(time()) + " s (it steps on from where it is; setFMUstate goes back)");
+                                  g(time()) + " s (it steps on from where it is)");
   }
   const std::size_t n_out = model_->output_count();
   const auto& inputs = plant_->input_signals();
@@ -198,39 +198,6 @@ Status FmuInstance::do_step(double t, double h) {
   }
   steps_ += steps;
   refresh_outputs();
-  return Status::Ok;
-}
-
-SavedState FmuInstance::save() const {
-  SavedState s;
-  s.mode = mode_;
-  s.values = values_;
-  if (plant_) {
-    s.plant.resize(model_->output_count());
-    plant_->get_state({s.plant.data(), s.plant.size()});
-  }
-  s.steps = steps_;
-  s.start_time = start_time_;
-  return s;
-}
-
-Status FmuInstance::restore(const SavedState& s) {
-  if (s.values.size() != values_.size()) return log(Status::Error, "setFMUstate: the state is of another FMU");
-  try {
-    if (!s.plant.empty()) {
-      ensure_ode_ready();
-      if (!plant_) plant_ = model_->make_plant(s.values);
-      plant_->set_state({s.plant.data(), s.plant.size()});
-    } else {
-      plant_.reset();
-    }
-  } catch (const std::exception& e) {
-    return log(Status::Error, std::string("setFMUstate: ") + e.what());
-  }
-  mode_ = s.mode;
-  values_ = s.values;
-  steps_ = s.steps;
-  start_time_ = s.start_time;
   return Status::Ok;
 }
 

@@ -9,8 +9,7 @@
 // unknown value reference, a step that is not a whole number of base
 // steps), is an Error that changes nothing: the instance stays as it was.
 // A plant that fails inside a step (ODE, an input beyond what the physics
-// takes) puts the instance in mode Error, which only reset, setFMUstate
-// and free leave.
+// takes) puts the instance in mode Error, which only reset and free leave.
 #pragma once
 
 #include <cstddef>
@@ -30,15 +29,6 @@ enum class Mode { Instantiated, InitializationMode, StepComplete, Terminated, Er
 
 // Reports a message: status, category ("logStatusError", "logAll"), text.
 using Logger = std::function<void(Status, const char*, const std::string&)>;
-
-// What getFMUstate saves: everything a later doStep depends on.
-struct SavedState {
-  Mode mode = Mode::Instantiated;
-  std::vector<double> values;  // every variable, value-reference order
-  std::vector<double> plant;   // the true physics state
-  std::int64_t steps = 0;
-  double start_time = 0.0;
-};
 
 class FmuInstance {
  public:
@@ -62,9 +52,6 @@ class FmuInstance {
   // number of base steps (DefaultExperiment stepSize = the plant's dt).
   Status do_step(double t, double h);
   double time() const;
-
-  SavedState save() const;
-  Status restore(const SavedState& s);
 
   // Logs `message` with `status` (an Error or Fatal always, else only when
   // logging is on) and returns `status`.

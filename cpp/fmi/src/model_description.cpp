@@ -1,7 +1,7 @@
 #include "bb/fmi/model_description.hpp"
 
+#include <charconv>
 #include <cmath>
-#include <cstdio>
 #include <set>
 #include <sstream>
 
@@ -23,12 +23,13 @@ std::string escaped(const std::string& text) {
   return out;
 }
 
-// xs:double, round-tripping: 17 significant digits; INF for infinity.
+// xs:double, the shortest text that reads back as the same double; INF
+// for infinity.
 std::string number(double v) {
   if (std::isinf(v)) return v > 0 ? "INF" : "-INF";
   char text[32];
-  std::snprintf(text, sizeof text, "%.17g", v);
-  return text;
+  const auto end = std::to_chars(text, text + sizeof text, v).ptr;
+  return std::string(text, end);
 }
 
 }  // namespace
@@ -43,7 +44,7 @@ std::string fmi2_model_description(const FmuModel& model, const ModelDescription
       << "  generationTool=\"" << escaped(info.generation_tool)
       << "\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n"
       << "  <CoSimulation modelIdentifier=\"" << escaped(info.model_identifier)
-      << "\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"true\""
+      << "\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"false\""
       << " canNotUseMemoryManagementFunctions=\"true\"/>\n";
   std::set<std::string> units;
   for (const FmuVariable& v : vars) {
