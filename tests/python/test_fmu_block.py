@@ -180,6 +180,22 @@ def test_direct_feedthrough_does_not_hide_a_do_step_delay(fmus: dict[str, Path])
     np.testing.assert_array_equal(force[1:], -2.0 * u[:-1])
 
 
+@pytest.mark.parametrize(
+    ("parameters", "gain"),
+    [({"k": 3.0}, 3.0), ({"k": 3.0, "sign": -1}, -3.0), ({"k": 3.0, "enabled": False}, 0.0)],
+)
+def test_real_integer_and_boolean_parameters_are_set_by_name(
+    fmus: dict[str, Path], parameters: dict, gain: float
+) -> None:
+    sim = bb.Simulation(dt=1e-3)
+    ramp = sim.add(Ramp())
+    fmu = sim.add(bb.blocks.FMU(fmus["gain"], outputs=["y"], parameters=parameters, step_size=1e-3,
+                                direct_feedthrough=True, name="gain"))
+    sim.connect(ramp.output("u"), fmu.input("u"))
+    r = sim.run(0.005, log=[ramp.output("u"), fmu.output("y")])
+    np.testing.assert_array_equal(r["gain.y"], gain * r["ramp.u"])
+
+
 def test_a_communication_step_of_k_base_steps_holds_between_hits(fmus: dict[str, Path]) -> None:
     r = gain_run(fmus["gain"], feedthrough=False, period=3e-3, T=0.012)
     u, y = r["ramp.u"], r["gain.y"]
@@ -303,6 +319,7 @@ def test_an_fmi3_fmu_asking_to_terminate_stops_the_run(fmus: dict[str, Path]) ->
         ({"parameters": {"kp": "1"}}, bb.ParameterError, r"parameter 'kp' = '1' is not valid: expected a"),
         ({"parameters": {"kp": float("nan")}}, bb.ParameterError, r"parameter 'kp' = nan is not valid"),
         ({"step_size": 0.0}, bb.ParameterError, r"step_size = 0.0 is not valid"),
+        ({"parameters": {"kp": True}}, bb.ParameterError, r"parameter 'kp' = True is not valid"),
         ({"direct_feedthrough": 1}, bb.ParameterError, r"direct_feedthrough = 1 is invalid"),
     ],
 )
@@ -319,6 +336,15 @@ def test_a_non_real_variable_is_refused(fmus: dict[str, Path]) -> None:
         bb.blocks.FMU(fmus["gain"], outputs=["mode"], step_size=1e-3)
     # by default only the Real outputs become ports
     assert bb.blocks.FMU(fmus["gain"], step_size=1e-3).output_widths == {"y": 1, "steps": 1}
+
+
+def test_integer_and_boolean_parameters_take_their_own_types(fmus: dict[str, Path]) -> None:
+    with pytest.raises(bb.ParameterError, match=r"'sign' = 1.5 is not valid: expected an integer"):
+        bb.blocks.FMU(fmus["gain"], parameters={"sign": 1.5}, step_size=1e-3)
+    with pytest.raises(bb.ParameterError, match=r"'enabled' = 1 is not valid: expected True or False"):
+        bb.blocks.FMU(fmus["gain"], parameters={"enabled": 1}, step_size=1e-3)
+    with pytest.raises(bb.ParameterError, match=r"'label' is of type String; only scalar Real, Integer"):
+        bb.blocks.FMU(fmus["gain"], parameters={"label": "x"}, step_size=1e-3)
 
 
 def test_the_files_that_are_not_fmus(tmp_path: Path) -> None:
