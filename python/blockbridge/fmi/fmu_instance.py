@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import collections
 import ctypes
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -31,7 +32,7 @@ def _c_doubles(values: np.ndarray) -> Any:
     return values.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
 
 
-class FmuInstance:
+class FmuInstance(ABC):
     """The FMI calls a block makes, for one FMI version (see Fmi2Instance, Fmi3Instance)."""
 
     def __init__(
@@ -105,15 +106,17 @@ class FmuInstance:
             self._fmu = None
 
     # -- the per-step calls (subclasses: fmpy's functions on the preallocated arrays) --
+    @abstractmethod
     def set_inputs(self, time: float) -> None:
-        raise NotImplementedError
+        """Send `inputs` (the block's input values) to the FMU's input variables."""
 
+    @abstractmethod
     def get_outputs(self, time: float) -> None:
-        raise NotImplementedError
+        """Read the FMU's output variables into `outputs`."""
 
+    @abstractmethod
     def do_step(self, time: float, step: float) -> bool:
         """Advance time -> time + step; True when the FMU asks to end the simulation."""
-        raise NotImplementedError
 
     # -- version-specific parts ------------------------------------------
     _prefix = ""
@@ -121,26 +124,33 @@ class FmuInstance:
     def _name(self, call: str) -> str:
         return self._prefix + call
 
+    @abstractmethod
     def _load(self) -> None:
-        raise NotImplementedError
+        """Load the FMU's shared library (once per block)."""
 
+    @abstractmethod
     def _instantiate(self) -> None:
-        raise NotImplementedError
+        """Make the co-simulation instance, with a logger that records into `log`."""
 
+    @abstractmethod
     def _set_parameter(self, kind: str, vr: int, value: float | int | bool) -> None:
-        raise NotImplementedError
+        """Set one start value before initialization."""
 
+    @abstractmethod
     def _enter_initialization(self, start_time: float) -> None:
-        raise NotImplementedError
+        """Set up the experiment at `start_time` and enter initialization mode."""
 
+    @abstractmethod
     def _exit_initialization(self) -> None:
-        raise NotImplementedError
+        """Leave initialization mode: the instance is ready to step."""
 
+    @abstractmethod
     def _terminate(self) -> None:
-        raise NotImplementedError
+        """End the simulation of the instance (before freeing it)."""
 
+    @abstractmethod
     def _free(self) -> None:
-        raise NotImplementedError
+        """Free the instance."""
 
     # -- errors and the log ------------------------------------------------
     def _guard(self, call: str, fn: Callable[..., Any], *args: Any) -> Any:
