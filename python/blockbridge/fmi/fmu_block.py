@@ -178,7 +178,6 @@ class FMU(Block):
     # -- callbacks -------------------------------------------------------
     def initialize(self, ctx: Context) -> None:
         """Instantiate, set the parameters, initialize at the run's start time."""
-        self._u = self._y = None
         try:
             self._instance.start(ctx.t)
         except BaseException:
@@ -208,6 +207,9 @@ class FMU(Block):
 
     def terminate(self, ctx: Context) -> None:
         """Terminate and free the instance (also after an error)."""
+        # the port views belong to this run's buffers: none is kept past it
+        self._u = self._y = None
+        self._u_views, self._y_pairs = [], []
         self._instance.stop()
 
     def _read_inputs(self, u: PortMap) -> None:
