@@ -37,7 +37,8 @@ class PythonLqr(bb.Block):
         super().__init__(inputs={"x": 1, "x_dot": 1, "phi": 1, "phi_dot": 1}, outputs={"force": 1})
 
     def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
-        y["force"] = -(K[0] * u["x"] + K[1] * u["x_dot"] + K[2] * u["phi"] + K[3] * u["phi_dot"])
+        x = (u["x"][0], u["x_dot"][0], u["phi"][0], u["phi_dot"][0])
+        y["force"][0] = -(K[0] * x[0] + K[1] * x[1] + K[2] * x[2] + K[3] * x[3])
 
 
 def in_process(controller: Callable[[], bb.Block | bb.NativeBlock]) -> Callable[[int], float]:
@@ -61,7 +62,10 @@ def through_fmpy(unzipdir: str) -> Callable[[int], float]:
 
     def run(steps: int) -> float:
         fmu = FMU2Slave(
-            guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="a"
+            guid=md.guid,
+            unzipDirectory=unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName="a",
         )
         fmu.instantiate()
         fmu.setupExperiment(startTime=0.0)

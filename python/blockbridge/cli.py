@@ -8,6 +8,7 @@ show the model, tune a controller, compare plants.
     blockbridge compare [CONFIG.toml] [--out DIR]
     blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS]
     blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
+    blockbridge fmu export --plant cartpole|furuta|PATH.urdf [--fmi 2] --out X.fmu [--param NAME=VALUE]
 
 Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
 argument or config (the message names the key); 130 interrupted (Ctrl-C).
@@ -452,7 +453,59 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("config", nargs="?")
     compare.add_argument("--out", default="out")
     compare.set_defaults(command=_compare)
+
+    fmu = sub.add_parser("fmu", help="FMI co-simulation: export a plant as an FMU")
+    fmu_sub = fmu.add_subparsers(required=True, metavar="action")
+    export = fmu_sub.add_parser("export", help="write an FMI 2.0 co-simulation FMU of a plant")
+    export.add_argument("--plant", required=True, help="cartpole, furuta or the path of a .urdf file")
+    export.add_argument(
+        "--fmi", type=int, choices=[2], default=2, help="FMI version (2.0; 3.0 is not written yet)"
+    )
+    export.add_argument("--out", required=True, help="the .fmu file to write")
+    export.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a parameter's start value (M=0.7, phi0=0.1, hinge1.q0=0.2); repeatable",
+    )
+    export.add_argument("--dt", type=float, default=None, help="base step, s (default: the plant's)")
+    export.add_argument("--substeps", type=int, default=None, help="physics steps per base step")
+    export.add_argument(
+        "--actuated", nargs="+", default=None, metavar="JOINT", help="a URDF's actuated joints"
+    )
+    export.set_defaults(command=_fmu_export)
     return parser
+
+
+def _fmu_export(args: argparse.Namespace) -> int:
+    from . import fmi
+
+    parameters: dict[str, float] = {}
+    for item in args.param:
+        name, sep, value = item.partition("=")
+        try:
+            parameters[name.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            print(f"blockbridge fmu export: --param {item!r}: expected NAME=NUMBER", file=sys.stderr)
+            return EXIT_USAGE
+    try:
+        path = fmi.export_fmu(
+            args.plant,
+            args.out,
+            args.fmi,
+            parameters=parameters,
+            dt=args.dt,
+            substeps=args.substeps,
+            actuated=args.actuated,
+        )
+    except (ValueError, OSError) as err:
+        print(f"blockbridge fmu export: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, binaries/linux64)")
+    return 0
 
 
 def _count(text: str) -> int:

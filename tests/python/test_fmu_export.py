@@ -18,7 +18,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
 
 import blockbridge as bb
-from blockbridge import _core, design
+from blockbridge import _core, cli, design
 from blockbridge.fmi import export_fmu
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -109,10 +109,35 @@ def test_the_fmu_carries_its_binary_libraries_and_resources(fmus: dict[str, Path
     assert any(n.startswith("binaries/linux64/libode.so") for n in names)
 
 
+def test_the_binary_loads_odes_and_urdfdoms_libraries_from_beside_it(
+    fmus: dict[str, Path], tmp_path: Path
+) -> None:
+    """In a process that has no ODE of its own, every library the FMU carries is the one loaded."""
+    unzipdir = Path(fmpy.extract(str(fmus["cartpole"]), unzipdir=str(tmp_path / "fmu")))
+    binaries = unzipdir / "binaries" / "linux64"
+    script = (
+        "import ctypes, sys; ctypes.CDLL(sys.argv[1]);"
+        "print('\\n'.join(sorted({l.split()[-1] for l in open('/proc/self/maps') if '.so' in l})))"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", script, str(binaries / "blockbridge_cartpole.so")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    loaded = run.stdout.split()
+    carried = sorted(p.name for p in binaries.iterdir())
+    assert {"libode.so.8", "libccd.so.2", "liburdfdom_model.so.3.0"} <= set(carried)
+    for name in carried:
+        assert str(binaries / name) in loaded, (name, loaded)
+
+
 def test_same_export_same_guid_other_plant_other_guid(tmp_path: Path) -> None:
     a = fmpy.read_model_description(str(export_fmu("cartpole", tmp_path / "a.fmu"))).guid
     b = fmpy.read_model_description(str(export_fmu("cartpole", tmp_path / "b.fmu"))).guid
-    c = fmpy.read_model_description(str(export_fmu("cartpole", tmp_path / "c.fmu", parameters={"M": 1.0}))).guid
+    c = fmpy.read_model_description(
+        str(export_fmu("cartpole", tmp_path / "c.fmu", parameters={"M": 1.0}))
+    ).guid
     assert a == b != c
 
 
@@ -195,6 +220,34 @@ def test_a_resource_folder_with_spaces_and_percent_signs(fmus: dict[str, Path], 
     s.step({"slider.effort": 0.0}, h=0.01)
     assert s.y()[1] != 0.3  # it loaded the URDF from there and moved
     s.close()
+
+
+def test_cli_exports_with_parameters_and_reports_bad_ones(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "with space" / "furuta.fmu"
+    out.parent.mkdir()
+    assert cli.main(["fmu", "export", "--plant", "furuta", "--out", str(out), "--param", "alpha0=0.1"]) == 0
+    assert validate_fmu(str(out)) == []
+    start = {v.name: v.start for v in fmpy.read_model_description(str(out)).modelVariables}
+    assert start["alpha0"] == "0.1" and start["Rm"] == "8.4"
+    assert cli.main(["fmu", "export", "--plant", "furuta", "--out", str(out), "--param", "Rm=-3"]) == 2
+    assert (
+        "RotaryPendulum: parameter 'Rm (motor armature resistance, ohm)' = -3 is invalid"
+        in capsys.readouterr().err
+    )
+    assert cli.main(["fmu", "export", "--plant", "cartpole", "--out", str(out), "--param", "Q=1"]) == 2
+    assert "the cartpole plant has no parameter 'Q' (parameters: M, m, b, l, I, g," in capsys.readouterr().err
+    assert cli.main(["fmu", "export", "--plant", "boat", "--out", str(out)]) == 2
+    assert "plant='boat': expected cartpole or furuta or the path of a .urdf file" in capsys.readouterr().err
+    assert cli.main(["fmu", "export", "--plant", "cartpole", "--out", str(out), "--param", "M"]) == 2
+    assert "--param 'M': expected NAME=NUMBER" in capsys.readouterr().err
+    assert cli.main(["fmu", "export", "--plant", str(URDF), "--out", str(out), "--actuated", "nojoint"]) == 2
+    assert (
+        f"{URDF}: actuated joint 'nojoint' does not exist; the moving joints are" in capsys.readouterr().err
+    )
+    assert cli.main(["fmu", "export", "--plant", "cartpole", "--out", str(out), "--dt", "-1"]) == 2
+    assert "resources/plant.txt:3: dt = -1.0: expected a period > 0 s" in capsys.readouterr().err
 
 
 # The bad calls, each in a fresh process (a crash would show as a failed run, not take pytest).
@@ -287,7 +340,11 @@ OK, ERROR = 0, 3
         ("nan_input", [ERROR, OK, OK], "input 'force' = nan is not a number; the value is not applied"),
         ("negative_step", [ERROR, OK, OK], "communicationStepSize = -0.001 s; expected a step > 0 s"),
         ("zero_step", [ERROR, OK, OK], "communicationStepSize = 0 s; expected a step > 0 s"),
-        ("non_multiple_step", [ERROR, OK, OK], "0.0015 s is not a whole number of base steps dt = 0.001 s (1.5 steps)"),
+        (
+            "non_multiple_step",
+            [ERROR, OK, OK],
+            "0.0015 s is not a whole number of base steps dt = 0.001 s (1.5 steps)",
+        ),
         ("dostep_before_init", [ERROR], "doStep is not allowed when the instance is instantiated"),
         ("unknown_vr", [ERROR, ERROR, OK, OK], "unknown value reference 10000 (this FMU has 0..15)"),
         ("set_output", [ERROR, OK, OK], "'x' (value reference 0) is an output"),
@@ -296,7 +353,7 @@ OK, ERROR = 0, 3
         (
             "huge_input",
             [ERROR, ERROR, ERROR, ERROR],
-            "doStep at t = 0 s: plant 'plant': parameter 'force' = 1e+300 is invalid: expected a finite value",
+            "doStep at t = 0 s: plant 'plant': parameter 'force' = 1e+300 is invalid: expected a finite",
         ),
         ("wrong_guid", [ERROR], "fmuGUID '{not-this-fmu}' is not this FMU's"),
         ("free_twice", [ERROR], None),

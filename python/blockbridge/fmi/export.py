@@ -23,7 +23,7 @@ from pathlib import Path
 
 from blockbridge import _core
 
-__all__ = ["PLANT_KINDS", "FMI_VERSIONS", "export_fmu", "runtime_dir"]
+__all__ = ["FMI_VERSIONS", "PLANT_KINDS", "export_fmu", "runtime_dir"]
 
 #: The plants an FMU can hold by name; anything else is a URDF path.
 PLANT_KINDS = ("cartpole", "furuta")
@@ -135,9 +135,20 @@ def export_fmu(
         (res / "plant.txt").write_text(plant_txt)
         if urdf is not None:
             (res / urdf.name).write_bytes(urdf.read_bytes())
-        xml = _core.fmi2_model_description(
-            str(res), identifier, f"blockbridge {kind if urdf is None else urdf.stem}", _generation_tool(), stop_time
-        )
+        try:
+            xml = _core.fmi2_model_description(
+                str(res),
+                identifier,
+                f"blockbridge {kind if urdf is None else urdf.stem}",
+                _generation_tool(),
+                stop_time,
+            )
+        except ValueError as err:
+            # Name the user's URDF and the FMU's resources/, not this temporary folder.
+            text = str(err)
+            if urdf is not None:
+                text = text.replace(str(res / urdf.name), str(urdf))
+            raise type(err)(text.replace(str(res), "resources")) from None
         with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as fmu:
             fmu.writestr("modelDescription.xml", xml)
             for lib in sorted(runtime.iterdir()):
