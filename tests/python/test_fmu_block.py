@@ -38,6 +38,7 @@ def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
         "pid2": pythonfmu.FmuBuilder.build_FMU(FIXTURES / "pid_controller.py", dest=out, project_files=law),
         "pid3": pythonfmu3.FmuBuilder.build_FMU(FIXTURES / "pid_controller3.py", dest=out, project_files=law),
         "gain": pythonfmu.FmuBuilder.build_FMU(FIXTURES / "feedthrough_gain.py", dest=out),
+        "gain3": pythonfmu3.FmuBuilder.build_FMU(FIXTURES / "feedthrough_gain3.py", dest=out),
     }
     fixed = out / "fixed"
     fixed.mkdir()
@@ -180,16 +181,17 @@ def test_direct_feedthrough_does_not_hide_a_do_step_delay(fmus: dict[str, Path])
     np.testing.assert_array_equal(force[1:], -2.0 * u[:-1])
 
 
+@pytest.mark.parametrize("version", ["gain", "gain3"])
 @pytest.mark.parametrize(
     ("parameters", "gain"),
     [({"k": 3.0}, 3.0), ({"k": 3.0, "sign": -1}, -3.0), ({"k": 3.0, "enabled": False}, 0.0)],
 )
 def test_real_integer_and_boolean_parameters_are_set_by_name(
-    fmus: dict[str, Path], parameters: dict, gain: float
+    fmus: dict[str, Path], version: str, parameters: dict, gain: float
 ) -> None:
     sim = bb.Simulation(dt=1e-3)
     ramp = sim.add(Ramp())
-    fmu = sim.add(bb.blocks.FMU(fmus["gain"], outputs=["y"], parameters=parameters, step_size=1e-3,
+    fmu = sim.add(bb.blocks.FMU(fmus[version], outputs=["y"], parameters=parameters, step_size=1e-3,
                                 direct_feedthrough=True, name="gain"))
     sim.connect(ramp.output("u"), fmu.input("u"))
     r = sim.run(0.005, log=[ramp.output("u"), fmu.output("y")])
