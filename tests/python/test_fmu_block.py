@@ -349,6 +349,17 @@ def test_integer_and_boolean_parameters_take_their_own_types(fmus: dict[str, Pat
         bb.blocks.FMU(fmus["gain"], parameters={"label": "x"}, step_size=1e-3)
 
 
+def test_the_default_name_is_the_files_stem(fmus: dict[str, Path], tmp_path: Path) -> None:
+    assert bb.blocks.FMU(fmus["pid2"]).name == "pid_controller"
+    odd = tmp_path / "my pid.v2.fmu"
+    odd.write_bytes(fmus["pid2"].read_bytes())
+    block = bb.blocks.FMU(odd)
+    assert block.name == "my_pid_v2"
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(block)
+    assert sim.run(0.01, log=["my_pid_v2.force"])["my_pid_v2.force"][1] == 0.0  # kp = 0: its start value
+
+
 def test_the_files_that_are_not_fmus(tmp_path: Path) -> None:
     with pytest.raises(bb.ParameterError, match=r"nothere.fmu': no such file"):
         bb.blocks.FMU(tmp_path / "nothere.fmu")

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import tempfile
 import weakref
@@ -59,6 +60,11 @@ def _read_model_description(path: Path) -> Any:
         return fmpy.read_model_description(str(path))
     except Exception as e:  # fmpy raises plain Exceptions for a bad archive or XML
         raise ParameterError(f"FMU {str(path)!r} cannot be read: {e}") from None
+
+
+def _default_name(path: Path) -> str:
+    """The file's stem in snake_case, other characters as '_' ("block.port" names stay parseable)."""
+    return re.sub(r"[^A-Za-z0-9_]", "_", _snake_case(path.stem)) or "fmu"
 
 
 def _check_binary(path: Path, interface: FmuInterface, unzip_dir: Path) -> None:
@@ -108,7 +114,8 @@ class FMU(Block):
         parameters: parameter name -> start value (Real/Float64, Integer/Int32 or
             Boolean), set after instantiation, before initialization, every run.
         direct_feedthrough: False (default) or True, see the module docstring.
-        name: the block's name (and the FMU instance's); default: the file's stem.
+        name: the block's name (and the FMU instance's); default: the file's stem in
+            snake_case (``PidController.fmu`` -> ``pid_controller``).
         fmi_call_logger: called with each FMI call, its arguments and status as a
             line of text (fmpy's call log), e.g. ``print``; for debugging an FMU.
 
@@ -148,7 +155,7 @@ class FMU(Block):
             outputs={port: 1 for port in interface.output_ports},
             sample_time=interface.step_size,
             direct_feedthrough=direct_feedthrough,
-            name=name if name is not None else _snake_case(path.stem),
+            name=name if name is not None else _default_name(path),
         )
         self.interface: FmuInterface = interface
         self._sets_inputs_in_outputs = direct_feedthrough
