@@ -380,6 +380,19 @@ def test_an_fmu_without_a_binary_for_this_machine(fmus: dict[str, Path], tmp_pat
         bb.blocks.FMU(stripped, step_size=1e-3)
 
 
+def test_a_model_exchange_only_fmu_is_refused(fmus: dict[str, Path], tmp_path: Path) -> None:
+    me_only = tmp_path / "me_only.fmu"
+    with zipfile.ZipFile(fmus["pid2"]) as src, zipfile.ZipFile(me_only, "w") as out:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                me = b'<ModelExchange modelIdentifier="PidController"/>'
+                data = re.sub(rb"<CoSimulation [^>]*/>", me, data)
+            out.writestr(item, data)
+    with pytest.raises(bb.ParameterError, match=r"me_only.fmu' has no co-simulation interface \(Model"):
+        bb.blocks.FMU(me_only)
+
+
 def test_the_communication_step_is_checked(fmus: dict[str, Path]) -> None:
     assert bb.blocks.FMU(fmus["pid2"]).interface.step_size == 0.001  # DefaultExperiment stepSize
     assert bb.blocks.FMU(fmus["pid2"], step_size=0.004).interface.step_size == 0.004
