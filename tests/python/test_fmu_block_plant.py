@@ -15,10 +15,10 @@ import numpy as np
 import pytest
 
 import blockbridge as bb
+from blockbridge.fmi import export_fmu
 from blockbridge.fmi.fmu_error import FMUError
 
 pytest.importorskip("fmpy")
-export = pytest.importorskip("blockbridge.fmi.export")
 
 SENSORS = ["x", "x_dot", "phi", "phi_dot"]
 GAINS = {"kp": 100.0, "ki": 1.0, "kd": 20.0}
@@ -26,7 +26,7 @@ GAINS = {"kp": 100.0, "ki": 1.0, "kd": 20.0}
 
 @pytest.fixture(scope="module")
 def cartpole_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return Path(export.export_fmu("cartpole", tmp_path_factory.mktemp("plant") / "cartpole.fmu"))
+    return Path(export_fmu("cartpole", tmp_path_factory.mktemp("plant") / "cartpole.fmu"))
 
 
 def fmu_plant_run(fmu: Path, T: float, period: float, **parameters: float) -> bb.Result:
