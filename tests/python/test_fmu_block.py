@@ -9,6 +9,7 @@ Python and run in this process (the symbols come from the running interpreter).
 from __future__ import annotations
 
 import re
+import subprocess
 import sys
 import zipfile
 from pathlib import Path
@@ -133,6 +134,10 @@ def test_without_fmpy_the_block_says_what_to_install(
     monkeypatch.setitem(sys.modules, "fmpy", None)  # import fmpy now raises ImportError
     with pytest.raises(ImportError, match=r"bb.blocks.FMU needs fmpy: pip install 'blockbridge\[fmi\]'"):
         bb.blocks.FMU(fmus["pid2"])
+    # and blockbridge itself imports without it
+    code = "import sys; sys.modules['fmpy'] = None; import blockbridge as bb; print(bb.blocks.FMU.__name__)"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and done.stdout.strip() == "FMU", done.stderr
 
 
 # -- which step's outputs a block sees ---------------------------------------
