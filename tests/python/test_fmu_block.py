@@ -238,6 +238,17 @@ def test_the_lifecycle_calls_and_their_times(fmus: dict[str, Path]) -> None:
     assert calls_of(log)[0] == "fmi2Instantiate" and calls_of(log)[-1] == "fmi2FreeInstance"
 
 
+@pytest.mark.parametrize("version", ["pid2", "pid3"])
+def test_fmu_logging_is_the_instances_logging_on(fmus: dict[str, Path], version: str) -> None:
+    for on in (True, False):
+        log: list[str] = []
+        sim = bb.Simulation(bb.CartPole(phi0=0.1))
+        fmu = bb.blocks.FMU(fmus[version], step_size=1e-3, fmu_logging=on, fmi_call_logger=log.append)
+        sim.close_loop(fmu)
+        sim.run(0.0)
+        assert f"loggingOn={on})" in log[0] or f"loggingOn={on}," in log[0], log[0]
+
+
 def test_fmi3_lifecycle_calls(fmus: dict[str, Path]) -> None:
     log: list[str] = []
     sim = bb.Simulation(bb.CartPole(phi0=0.1))
@@ -328,6 +339,7 @@ def test_an_fmi3_fmu_asking_to_terminate_stops_the_run(fmus: dict[str, Path]) ->
         ({"step_size": 0.0}, bb.ParameterError, r"step_size = 0.0 is not valid"),
         ({"parameters": {"kp": True}}, bb.ParameterError, r"parameter 'kp' = True is not valid"),
         ({"direct_feedthrough": 1}, bb.ParameterError, r"direct_feedthrough = 1 is invalid"),
+        ({"fmu_logging": "no"}, bb.ParameterError, r"fmu_logging = 'no' is invalid"),
     ],
 )
 def test_a_bad_mapping_names_the_fmu_and_the_variable(

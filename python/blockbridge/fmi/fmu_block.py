@@ -118,6 +118,9 @@ class FMU(Block):
             snake_case (``PidController.fmu`` -> ``pid_controller``).
         fmi_call_logger: called with each FMI call, its arguments and status as a
             line of text (fmpy's call log), e.g. ``print``; for debugging an FMU.
+        fmu_logging: the ``loggingOn`` the FMU is instantiated with. True (default):
+            what it logs is kept (the last 20 messages) for an error's text; False
+            asks a chatty FMU to keep quiet (its errors then may come without a reason).
 
     Raises:
         ParameterError: the file is missing or not an FMU, a parameter or step is wrong.
@@ -141,15 +144,16 @@ class FMU(Block):
         direct_feedthrough: bool = False,
         name: str | None = None,
         fmi_call_logger: Callable[[str], None] | None = None,
+        fmu_logging: bool = True,
     ) -> None:
         path = Path(fmu)
         model = _read_model_description(path)
         interface = describe(path, model, inputs, outputs, parameters, step_size)
-        if not isinstance(direct_feedthrough, bool):
-            raise ParameterError(
-                f"FMU {str(path)!r}: direct_feedthrough = {direct_feedthrough!r} is invalid: "
-                "expected True or False"
-            )
+        for flag, value in (("direct_feedthrough", direct_feedthrough), ("fmu_logging", fmu_logging)):
+            if not isinstance(value, bool):
+                raise ParameterError(
+                    f"FMU {str(path)!r}: {flag} = {value!r} is invalid: expected True or False"
+                )
         super().__init__(
             inputs={port: 1 for port in interface.input_ports},
             outputs={port: 1 for port in interface.output_ports},
@@ -172,7 +176,7 @@ class FMU(Block):
         except ParameterError:
             shutil.rmtree(unzip_dir, ignore_errors=True)
             raise
-        self._instance = make_instance(interface, Path(unzip_dir), self.name, fmi_call_logger)
+        self._instance = make_instance(interface, Path(unzip_dir), self.name, fmi_call_logger, fmu_logging)
         self._finalizer = weakref.finalize(self, _release, self._instance, unzip_dir)
         # the engine's port views, fetched once per run (u and y are made once per run)
         self._u: PortMap | None = None

@@ -41,6 +41,7 @@ class FmuInstance(ABC):
         unzip_dir: Path,
         instance_name: str,
         call_logger: Callable[[str], None] | None = None,
+        logging_on: bool = True,
     ) -> None:
         from fmpy.fmi1 import FMICallException
 
@@ -50,6 +51,7 @@ class FmuInstance(ABC):
         self._unzip_dir = unzip_dir
         self._instance_name = instance_name
         self._call_logger = call_logger
+        self._logging_on = logging_on  # instantiate's loggingOn: may the FMU log at all
         self.log: collections.deque[str] = collections.deque(maxlen=_LOG_KEPT)
         self.inputs = np.zeros(len(interface.input_refs))
         self.outputs = np.zeros(len(interface.output_refs))
@@ -192,8 +194,9 @@ class Fmi2Instance(FmuInstance):
         unzip_dir: Path,
         instance_name: str,
         call_logger: Callable[[str], None] | None = None,
+        logging_on: bool = True,
     ) -> None:
-        super().__init__(interface, unzip_dir, instance_name, call_logger)
+        super().__init__(interface, unzip_dir, instance_name, call_logger, logging_on)
         from fmpy.fmi2 import fmi2ValueReference
 
         n_in, n_out = len(interface.input_refs), len(interface.output_refs)
@@ -259,7 +262,7 @@ class Fmi2Instance(FmuInstance):
         # formats the printf-style message in C: ctypes cannot pass the variadic arguments
         addLoggerProxy(ctypes.byref(callbacks))
         self._callbacks = callbacks  # kept alive while the instance lives
-        self._fmu.instantiate(visible=False, callbacks=callbacks, loggingOn=True)
+        self._fmu.instantiate(visible=False, callbacks=callbacks, loggingOn=self._logging_on)
         self._component = self._fmu.component
 
     def _set_parameter(self, kind: str, vr: int, value: float | int | bool) -> None:
@@ -296,8 +299,9 @@ class Fmi3Instance(FmuInstance):
         unzip_dir: Path,
         instance_name: str,
         call_logger: Callable[[str], None] | None = None,
+        logging_on: bool = True,
     ) -> None:
-        super().__init__(interface, unzip_dir, instance_name, call_logger)
+        super().__init__(interface, unzip_dir, instance_name, call_logger, logging_on)
         from fmpy.fmi3 import fmi3Boolean, fmi3Float64, fmi3ValueReference
 
         n_in, n_out = len(interface.input_refs), len(interface.output_refs)
@@ -360,7 +364,7 @@ class Fmi3Instance(FmuInstance):
         def log_message(_env: Any, status: int, category: Any, message: Any) -> None:
             self._record(status, category, message)
 
-        self._fmu.instantiate(visible=False, loggingOn=True, logMessage=log_message)
+        self._fmu.instantiate(visible=False, loggingOn=self._logging_on, logMessage=log_message)
         self._instance = self._fmu.component
 
     def _set_parameter(self, kind: str, vr: int, value: float | int | bool) -> None:
@@ -390,7 +394,9 @@ def make_instance(
     unzip_dir: Path,
     instance_name: str,
     call_logger: Callable[[str], None] | None = None,
+    logging_on: bool = True,
 ) -> FmuInstance:
-    """The instance for the FMU's FMI version; `call_logger` gets each FMI call as fmpy logs it."""
+    """The instance for the FMU's FMI version; `call_logger` gets each FMI call as fmpy logs it,
+    `logging_on` is the loggingOn the FMU is instantiated with."""
     cls = Fmi2Instance if interface.fmi_major == 2 else Fmi3Instance
-    return cls(interface, unzip_dir, instance_name, call_logger)
+    return cls(interface, unzip_dir, instance_name, call_logger, logging_on)
