@@ -9,6 +9,8 @@ bit-identical: the FMU runs the same C++ plant on the same doubles).
 
 from __future__ import annotations
 
+import re
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -95,3 +97,22 @@ def test_a_communication_step_that_is_not_whole_base_steps_is_the_fmus_error(car
     sim.close_loop(bb.blocks.PID(**GAINS))
     with pytest.raises(FMUError, match=r"fmi2DoStep returned Error at t = 0 s(.|\n)*not a whole number"):
         sim.run(1.0)
+
+
+def test_an_instance_the_fmu_refuses_is_named_with_its_reason(cartpole_fmu: Path, tmp_path: Path) -> None:
+    # A modelDescription.xml from another export: the GUID is not the binary's.
+    other = tmp_path / "other_guid.fmu"
+    with zipfile.ZipFile(cartpole_fmu) as src, zipfile.ZipFile(other, "w") as out:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == "modelDescription.xml":
+                data = re.sub(rb'guid="[^"]*"', b'guid="{00000000-0000-0000-0000-000000000000}"', data)
+            out.writestr(item, data)
+    log: list[str] = []
+    sim = bb.Simulation(bb.blocks.FMU(other, inputs=["force"], name="cartpole", fmi_call_logger=log.append),
+                        dt=1e-3)
+    sim.close_loop(bb.blocks.PID(**GAINS))
+    with pytest.raises(FMUError, match=r"other_guid.fmu': fmi2Instantiate failed at t = 0 s") as caught:
+        sim.run(1.0)
+    assert caught.value.status is None and "is not this FMU's" in str(caught.value)
+    assert [line.split("(")[0] for line in log] == ["fmi2Instantiate"]  # nothing to free: it made none
