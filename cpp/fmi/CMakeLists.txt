@@ -30,7 +30,8 @@ if(NOT BB_FMI_HEADERS)
   set(BB_FMI_HEADERS "${_bb_fmpy_ccode}" CACHE PATH "Folder with fmi2Functions.h (fmpy's c-code)")
 endif()
 
-add_library(blockbridge_fmu SHARED src/fmi2_functions.cpp src/fmu_instance.cpp)
+add_library(blockbridge_fmu SHARED src/fmi2_functions.cpp src/fmi3_functions.cpp src/fmu_instance.cpp
+  src/instance_registry.cpp)
 target_include_directories(blockbridge_fmu PRIVATE ${BB_FMI_HEADERS})
 target_link_libraries(blockbridge_fmu PRIVATE bb_fmi_model bb_cartpole bb_rotary_pendulum bb_multibody
   bb_ode_runtime bb_warnings)

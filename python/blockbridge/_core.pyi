@@ -521,6 +521,11 @@ class _StepClock(NativeBlock):
     @property
     def step_ns(self) -> npt.NDArray[np.float64]: ...
 
-def fmi2_model_description(
-    resources: str, model_identifier: str, model_name: str, generation_tool: str, stop_time: float
+def fmi_model_description(
+    resources: str,
+    fmi_version: int,
+    model_identifier: str,
+    model_name: str,
+    generation_tool: str,
+    stop_time: float,
 ) -> str: ...

@@ -8,7 +8,7 @@ show the model, tune a controller, compare plants.
     blockbridge compare [CONFIG.toml] [--out DIR]
     blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS]
     blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
-    blockbridge fmu export --plant cartpole|furuta|PATH.urdf [--fmi 2] --out X.fmu [--param NAME=VALUE]
+    blockbridge fmu export --plant cartpole|furuta|PATH.urdf [--fmi 2|3] --out X.fmu [--param NAME=VALUE]
 
 Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
 argument or config (the message names the key); 130 interrupted (Ctrl-C).
@@ -456,10 +456,10 @@ def _parser() -> argparse.ArgumentParser:
 
     fmu = sub.add_parser("fmu", help="FMI co-simulation: export a plant as an FMU")
     fmu_sub = fmu.add_subparsers(required=True, metavar="action")
-    export = fmu_sub.add_parser("export", help="write an FMI 2.0 co-simulation FMU of a plant")
+    export = fmu_sub.add_parser("export", help="write an FMI 2.0 or 3.0 co-simulation FMU of a plant")
     export.add_argument("--plant", required=True, help="cartpole, furuta or the path of a .urdf file")
     export.add_argument(
-        "--fmi", type=int, choices=[2], default=2, help="FMI version (2.0; 3.0 is not written yet)"
+        "--fmi", type=int, choices=[2, 3], default=2, help="FMI version: 2 (2.0, the default) or 3 (3.0)"
     )
     export.add_argument("--out", required=True, help="the .fmu file to write")
     export.add_argument(
@@ -504,7 +504,8 @@ def _fmu_export(args: argparse.Namespace) -> int:
     except (ValueError, OSError) as err:
         print(f"blockbridge fmu export: {err}", file=sys.stderr)
         return EXIT_USAGE
-    print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, binaries/linux64)")
+    platform = "linux64" if args.fmi == 2 else "x86_64-linux"
+    print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, binaries/{platform})")
     return 0
 
 

@@ -1,47 +1,26 @@
 // The FMI 2.0 co-simulation entry points: each checks its instance, turns
 // its arguments into FmuInstance calls and never lets an exception out.
-// These are the library's only exported symbols (fmu_exports.map).
-//
-// The one process-wide object is the set of live instances: FMI 2.0 leaves
-// a call on a freed (or never created) instance undefined, and only a
-// registry can tell it apart from a live one without reading freed
-// memory. It holds no simulation state; each instance has its own plant and
-// ODE world.
+// These and the fmi3* functions (fmi3_functions.cpp) are the library's
+// only exported symbols (fmu_exports.map).
 #include <fmi2Functions.h>
 
 #include <cstdarg>
 #include <cstring>
 #include <exception>
 #include <memory>
-#include <mutex>
+#include <stdexcept>
 #include <string>
-#include <unordered_set>
 
 #include "bb/fmi/fmu_model.hpp"
 #include "bb/fmi/plant_description.hpp"
 #include "bb/fmi/resource_uri.hpp"
 #include "fmu_instance.hpp"
+#include "instance_registry.hpp"
 
 namespace {
 
 using bb::fmi::FmuInstance;
 using bb::fmi::Status;
-
-struct Registry {
-  std::mutex mutex;
-  std::unordered_set<const void*> live;
-};
-
-Registry& registry() {
-  static Registry r;
-  return r;
-}
-
-bool is_live(const void* c) {
-  Registry& r = registry();
-  const std::lock_guard<std::mutex> lock(r.mutex);
-  return c != nullptr && r.live.count(c) != 0;
-}
 
 fmi2Status to_fmi2(Status s) {
   switch (s) {
@@ -68,8 +47,8 @@ std::string as_format(const std::string& message) {
 // is an fmi2Error (logged when there is an instance to log through).
 template <class Body>
 fmi2Status guarded(fmi2Component c, const char* call, Body body) {
-  if (!is_live(c)) return fmi2Error;  // NULL, freed or foreign: no logger to report through
-  auto* instance = static_cast<FmuInstance*>(c);
+  FmuInstance* instance = bb::fmi::live_instance(c);
+  if (instance == nullptr) return fmi2Error;  // NULL, freed or foreign: no logger to report through
   try {
     return to_fmi2(body(*instance));
   } catch (const std::exception& e) {
@@ -126,11 +105,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                                   "' is not this FMU's '" + d.guid + "' (a modelDescription.xml of another export?)");
     }
     auto model = std::make_unique<bb::fmi::FmuModel>(std::move(d));
-    auto instance = std::make_unique<FmuInstance>(name, std::move(model), logger, loggingOn != fmi2False);
-    Registry& r = registry();
-    const std::lock_guard<std::mutex> lock(r.mutex);
-    r.live.insert(instance.get());
-    return instance.release();
+    return bb::fmi::register_instance(
+        std::make_unique<FmuInstance>(name, std::move(model), logger, loggingOn != fmi2False));
   } catch (const std::exception& e) {
     logger(Status::Error, "logStatusError", std::string("fmi2Instantiate: ") + e.what());
   } catch (...) {
@@ -139,15 +115,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
   return nullptr;
 }
 
-void fmi2FreeInstance(fmi2Component c) {
-  // NULL, or an instance already freed: nothing to do (and no logger).
-  Registry& r = registry();
-  {
-    const std::lock_guard<std::mutex> lock(r.mutex);
-    if (c == nullptr || r.live.erase(c) == 0) return;
-  }
-  delete static_cast<FmuInstance*>(c);
-}
+// NULL, or an instance already freed: nothing to do (and no logger).
+void fmi2FreeInstance(fmi2Component c) { bb::fmi::free_instance(c); }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean, fmi2Real, fmi2Real startTime, fmi2Boolean, fmi2Real) {
   return guarded(c, "fmi2SetupExperiment", [&](FmuInstance& i) { return i.setup_experiment(startTime); });

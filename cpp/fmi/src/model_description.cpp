@@ -32,6 +32,15 @@ std::string number(double v) {
   return std::string(text, end);
 }
 
+// The units the variables use, each once.
+std::set<std::string> units_of(const std::vector<FmuVariable>& vars) {
+  std::set<std::string> units;
+  for (const FmuVariable& v : vars) {
+    if (!v.unit.empty()) units.insert(v.unit);
+  }
+  return units;
+}
+
 }  // namespace
 
 std::string fmi2_model_description(const FmuModel& model, const ModelDescriptionInfo& info) {
@@ -46,12 +55,8 @@ std::string fmi2_model_description(const FmuModel& model, const ModelDescription
       << "  <CoSimulation modelIdentifier=\"" << escaped(info.model_identifier)
       << "\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"false\""
       << " canNotUseMemoryManagementFunctions=\"true\"/>\n";
-  std::set<std::string> units;
-  for (const FmuVariable& v : vars) {
-    if (!v.unit.empty()) units.insert(v.unit);
-  }
   xml << "  <UnitDefinitions>\n";
-  for (const std::string& u : units) xml << "    <Unit name=\"" << escaped(u) << "\"/>\n";
+  for (const std::string& u : units_of(vars)) xml << "    <Unit name=\"" << escaped(u) << "\"/>\n";
   xml << "  </UnitDefinitions>\n"
       << "  <LogCategories>\n"
       << "    <Category name=\"logStatusError\" description=\"why a call returned fmi2Error or fmi2Fatal\"/>\n"
@@ -97,6 +102,67 @@ std::string fmi2_model_description(const FmuModel& model, const ModelDescription
     xml << "      <Unknown index=\"" << i + 1 << "\" dependencies=\"" << initial + i + 1 << "\"/>\n";
   }
   xml << "    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n";
+  return xml.str();
+}
+
+std::string fmi3_model_description(const FmuModel& model, const ModelDescriptionInfo& info) {
+  const auto& vars = model.variables();
+  std::ostringstream xml;
+  xml << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+      << "<fmiModelDescription fmiVersion=\"3.0\" modelName=\"" << escaped(info.model_name)
+      << "\" instantiationToken=\"" << escaped(info.guid) << "\"\n  description=\"" << escaped(info.model_name)
+      << " on ODE: doStep advances a whole number of base steps (DefaultExperiment stepSize)\"\n"
+      << "  generationTool=\"" << escaped(info.generation_tool) << "\" variableNamingConvention=\"flat\">\n"
+      << "  <CoSimulation modelIdentifier=\"" << escaped(info.model_identifier)
+      << "\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"false\""
+      << " canSerializeFMUState=\"false\" hasEventMode=\"false\"/>\n"
+      << "  <UnitDefinitions>\n";
+  std::set<std::string> units = units_of(vars);
+  units.insert("s");  // the independent variable's
+  for (const std::string& u : units) xml << "    <Unit name=\"" << escaped(u) << "\"/>\n";
+  xml << "  </UnitDefinitions>\n"
+      << "  <LogCategories>\n"
+      << "    <Category name=\"logStatusError\" description=\"why a call returned fmi3Error or fmi3Fatal\"/>\n"
+      << "    <Category name=\"logAll\" description=\"every call that changes the instance's mode\"/>\n"
+      << "  </LogCategories>\n"
+      << "  <DefaultExperiment startTime=\"0\" stopTime=\"" << number(info.stop_time) << "\" stepSize=\""
+      << number(model.base_step()) << "\"/>\n"
+      << "  <ModelVariables>\n";
+  for (std::size_t i = 0; i < vars.size(); ++i) {
+    const FmuVariable& v = vars[i];
+    xml << "    <Float64 name=\"" << escaped(v.name) << "\" valueReference=\"" << i << "\" description=\""
+        << escaped(v.description) << "\"";
+    switch (v.causality) {
+      case Causality::Output:
+        xml << " causality=\"output\" variability=\"continuous\" initial=\"calculated\"";
+        break;
+      case Causality::Input:
+        xml << " causality=\"input\" variability=\"continuous\" start=\"" << number(v.start) << "\"";
+        break;
+      case Causality::Parameter:
+        xml << " causality=\"parameter\" variability=\"fixed\" initial=\"exact\" start=\"" << number(v.start)
+            << "\"";
+        if (std::isfinite(v.min)) xml << " min=\"" << number(v.min) << "\"";
+        if (std::isfinite(v.max)) xml << " max=\"" << number(v.max) << "\"";
+        break;
+    }
+    if (!v.unit.empty()) xml << " unit=\"" << escaped(v.unit) << "\"";
+    xml << "/>\n";
+  }
+  // FMI 3.0 requires the independent variable; its value reference follows the others'.
+  xml << "    <Float64 name=\"time\" valueReference=\"" << vars.size()
+      << "\" causality=\"independent\" variability=\"continuous\" unit=\"s\" description=\"simulation time\"/>\n"
+      << "  </ModelVariables>\n  <ModelStructure>\n";
+  // Outputs are the state after the last doStep: no input feeds through.
+  for (std::size_t i = 0; i < model.output_count(); ++i) {
+    xml << "    <Output valueReference=\"" << i << "\" dependencies=\"\"/>\n";
+  }
+  // At initialization output i is its initial value "<signal>0".
+  const std::size_t initial = vars.size() - model.output_count();
+  for (std::size_t i = 0; i < model.output_count(); ++i) {
+    xml << "    <InitialUnknown valueReference=\"" << i << "\" dependencies=\"" << initial + i << "\"/>\n";
+  }
+  xml << "  </ModelStructure>\n</fmiModelDescription>\n";
   return xml.str();
 }
 

@@ -1,8 +1,8 @@
-"""Export a blockbridge plant as an FMI 2.0 co-simulation FMU.
+"""Export a blockbridge plant as an FMI 2.0 or 3.0 co-simulation FMU.
 
 The FMU holds ``modelDescription.xml`` (made by the C++ variable table the
 FMU binary uses, from the plant's own ports and parameter schema),
-``binaries/linux64/<modelIdentifier>.so`` (the blockbridge FMU runtime,
+``binaries/linux64/<modelIdentifier>.so`` (FMI 3.0: ``binaries/x86_64-linux/``; the blockbridge FMU runtime,
 built with the package, and the shared libraries it needs that a host may
 lack: ODE, urdfdom, console_bridge, TinyXML, libccd) and
 ``resources/plant.txt`` (the plant kind, its period, parameter start values
@@ -28,9 +28,11 @@ __all__ = ["FMI_VERSIONS", "PLANT_KINDS", "export_fmu", "runtime_dir"]
 #: The plants an FMU can hold by name; anything else is a URDF path.
 PLANT_KINDS = ("cartpole", "furuta")
 #: The FMI versions export_fmu writes.
-FMI_VERSIONS = (2,)
+FMI_VERSIONS = (2, 3)
 
-_PLATFORM = "linux64"
+# Where the binary goes inside the FMU, by FMI version (the standards' platform names).
+_PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
+_RUNTIME_PLATFORM = "linux64"  # the installed runtime's folder
 _RUNTIME = "blockbridge_fmu.so"
 # uuid5 namespace of blockbridge's FMU GUIDs (any fixed UUID would do).
 _GUID_NAMESPACE = uuid.UUID("6c1f0d1e-6f9b-4a83-9a8e-2f4f6d0b5e11")
@@ -38,7 +40,7 @@ _GUID_NAMESPACE = uuid.UUID("6c1f0d1e-6f9b-4a83-9a8e-2f4f6d0b5e11")
 
 def runtime_dir() -> Path:
     """The installed FMU runtime's folder: ``blockbridge_fmu.so`` and the libraries it carries."""
-    folder = Path(str(resources.files("blockbridge.fmi"))) / "runtime" / _PLATFORM
+    folder = Path(str(resources.files("blockbridge.fmi"))) / "runtime" / _RUNTIME_PLATFORM
     if not (folder / _RUNTIME).is_file():
         raise FileNotFoundError(
             f"the FMU runtime {folder / _RUNTIME} is missing: this blockbridge was installed without it "
@@ -73,7 +75,7 @@ def export_fmu(
         plant: ``"cartpole"`` (bb.CartPole), ``"furuta"`` (bb.RotaryPendulum) or the path of a
             URDF file (bb.UrdfPlant).
         out: the .fmu file to write (its folder must exist).
-        fmi_version: 2 (FMI 2.0; the only version written so far).
+        fmi_version: 2 (FMI 2.0, binaries/linux64) or 3 (FMI 3.0, binaries/x86_64-linux).
         parameters: start values replacing the plant's defaults, by FMU variable name: the plant's
             parameters (``M``, ``l``, ``force_limit``; ``Rm``, ``voltage_limit``, ...) and the initial
             state ``<signal>0`` (``phi0``, ``alpha0``, ``slider.q0``).
@@ -122,7 +124,7 @@ def export_fmu(
     # The GUID names this build of the runtime with this plant: the same export is the same GUID.
     digest = hashlib.sha256((runtime / _RUNTIME).read_bytes())
     digest.update("\n".join(lines).encode())
-    digest.update(identifier.encode())
+    digest.update(f"{identifier} FMI {fmi_version}".encode())
     if urdf is not None:
         digest.update(urdf.read_bytes())
     guid = "{" + str(uuid.uuid5(_GUID_NAMESPACE, digest.hexdigest())) + "}"
@@ -136,8 +138,9 @@ def export_fmu(
         if urdf is not None:
             (res / urdf.name).write_bytes(urdf.read_bytes())
         try:
-            xml = _core.fmi2_model_description(
+            xml = _core.fmi_model_description(
                 str(res),
+                fmi_version,
                 identifier,
                 f"blockbridge {kind if urdf is None else urdf.stem}",
                 _generation_tool(),
@@ -153,7 +156,7 @@ def export_fmu(
             fmu.writestr("modelDescription.xml", xml)
             for lib in sorted(runtime.iterdir()):
                 arc = identifier + ".so" if lib.name == _RUNTIME else lib.name
-                fmu.write(lib, f"binaries/{_PLATFORM}/{arc}")
+                fmu.write(lib, f"binaries/{_PLATFORMS[fmi_version]}/{arc}")
             for item in sorted(res.iterdir()):
                 fmu.write(item, f"resources/{item.name}")
     return target

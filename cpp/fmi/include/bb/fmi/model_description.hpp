@@ -1,4 +1,5 @@
-// modelDescription.xml of a co-simulation FMU of an FmuModel (FMI 2.0),
+// modelDescription.xml of a co-simulation FMU of an FmuModel (FMI 2.0 or
+// 3.0),
 // made from its variable table: the outputs (the plant's state, initial
 // "calculated" from the "<signal>0" parameters), the inputs (start 0),
 // the parameters (variability "fixed": set before initialization, from
@@ -21,5 +22,9 @@ struct ModelDescriptionInfo {
 };
 
 std::string fmi2_model_description(const FmuModel& model, const ModelDescriptionInfo& info);
+// FMI 3.0: the same variables as Float64 (value references alike), plus
+// the independent variable "time" after them; `info.guid` is the
+// instantiationToken.
+std::string fmi3_model_description(const FmuModel& model, const ModelDescriptionInfo& info);
 
 }  // namespace bb::fmi
