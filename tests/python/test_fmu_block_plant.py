@@ -1,5 +1,5 @@
-"""The exported cart-pole FMU (blockbridge.fmi.export_fmu) as a plant block (bb.blocks.FMU),
-closed by a blockbridge PID, against the in-process bb.CartPole.
+"""The exported cart-pole FMU (blockbridge.fmi.export_fmu, FMI 2.0 and 3.0) as a plant block
+(bb.blocks.FMU), closed by a blockbridge PID, against the in-process bb.CartPole.
 
 A plant has no direct feedthrough: the force set at t_k acts over [t_k, t_k+1] and shows in
 the sensors at t_k+1, in process and through the FMU alike, so co-simulation adds no delay
@@ -26,9 +26,16 @@ SENSORS = ["x", "x_dot", "phi", "phi_dot"]
 GAINS = {"kp": 100.0, "ki": 1.0, "kd": 20.0}
 
 
-@pytest.fixture(scope="module")
-def cartpole_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return Path(export_fmu("cartpole", tmp_path_factory.mktemp("plant") / "cartpole.fmu"))
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def cartpole_fmu(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp(f"plant{request.param}") / "cartpole.fmu"
+    return Path(export_fmu("cartpole", out, fmi_version=request.param))
+
+
+def prefix(fmu: Path) -> str:
+    """fmi2 or fmi3: the FMI functions' prefix for this FMU."""
+    with zipfile.ZipFile(fmu) as z:
+        return "fmi3" if b'fmiVersion="3.0"' in z.read("modelDescription.xml") else "fmi2"
 
 
 def fmu_plant_run(fmu: Path, T: float, period: float, **parameters: float) -> bb.Result:
@@ -85,17 +92,19 @@ def test_the_fmus_own_errors_arrive_with_its_message_and_the_instance_is_freed(c
     with pytest.raises(FMUError) as caught:
         sim.run(1.0)
     e = caught.value
-    assert (e.call, e.status, e.time) == ("fmi2ExitInitializationMode", "Error", 0.0)
+    fmi = prefix(cartpole_fmu)
+    assert (e.call, e.status, e.time) == (f"{fmi}ExitInitializationMode", "Error", 0.0)
     assert str(cartpole_fmu) in str(e) and "the plant rejects its parameters" in str(e)
     assert "[OK]" not in str(e)  # the error's own messages, not the FMU's chatter before it
-    assert [line.split("(")[0] for line in log][-2:] == ["fmi2ExitInitializationMode", "fmi2FreeInstance"]
+    assert [line.split("(")[0] for line in log][-2:] == [f"{fmi}ExitInitializationMode", f"{fmi}FreeInstance"]
 
 
 def test_a_communication_step_that_is_not_whole_base_steps_is_the_fmus_error(cartpole_fmu: Path) -> None:
     plant = bb.blocks.FMU(cartpole_fmu, inputs=["force"], outputs=SENSORS, step_size=1.5e-3, name="cartpole")
     sim = bb.Simulation(plant, dt=5e-4)
     sim.close_loop(bb.blocks.PID(**GAINS))
-    with pytest.raises(FMUError, match=r"fmi2DoStep returned Error at t = 0 s(.|\n)*not a whole number"):
+    fmi = prefix(cartpole_fmu)
+    with pytest.raises(FMUError, match=fmi + r"DoStep returned Error at t = 0 s(.|\n)*not a whole number"):
         sim.run(1.0)
 
 
@@ -106,13 +115,15 @@ def test_an_instance_the_fmu_refuses_is_named_with_its_reason(cartpole_fmu: Path
         for item in src.infolist():
             data = src.read(item)
             if item.filename == "modelDescription.xml":
-                data = re.sub(rb'guid="[^"]*"', b'guid="{00000000-0000-0000-0000-000000000000}"', data)
+                zero = rb'\1="{00000000-0000-0000-0000-000000000000}"'
+                data = re.sub(rb'(guid|instantiationToken)="[^"]*"', zero, data)
             out.writestr(item, data)
     log: list[str] = []
     sim = bb.Simulation(bb.blocks.FMU(other, inputs=["force"], name="cartpole", fmi_call_logger=log.append),
                         dt=1e-3)
     sim.close_loop(bb.blocks.PID(**GAINS))
-    with pytest.raises(FMUError, match=r"other_guid.fmu': fmi2Instantiate failed at t = 0 s") as caught:
+    instantiate = "fmi2Instantiate" if prefix(other) == "fmi2" else "fmi3InstantiateCoSimulation"
+    with pytest.raises(FMUError, match=rf"other_guid.fmu': {instantiate} failed at t = 0 s") as caught:
         sim.run(1.0)
     assert caught.value.status is None and "is not this FMU's" in str(caught.value)
-    assert [line.split("(")[0] for line in log] == ["fmi2Instantiate"]  # nothing to free: it made none
+    assert [line.split("(")[0] for line in log] == [instantiate]  # nothing to free: it made none

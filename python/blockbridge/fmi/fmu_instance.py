@@ -16,7 +16,7 @@ import ctypes
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -70,17 +70,17 @@ class FmuInstance(ABC):
         self._time = start_time
         if self._fatal:
             raise FMUError(
-                self._fmu_name, self._name("Instantiate"), None, start_time,
+                self._fmu_name, self._instantiate_call, None, start_time,
                 ["[blockbridge] an earlier call returned Fatal: the standard allows no further call "
                  "to this FMU in this process"],
             )
         self.log.clear()
         self._failed = False
         self._guard("load", self._load)
-        self._guard(self._name("Instantiate"), self._instantiate)
+        self._guard(self._instantiate_call, self._instantiate)
         self._live = True
         for p in self.interface.parameters:
-            call = self._name("Set" + p.kind.capitalize())
+            call = self._name(self._set_calls[p.kind])
             self._guard(call, self._set_parameter, p.kind, p.value_reference, p.value)
         self._guard(self._name("EnterInitializationMode"), self._enter_initialization, start_time)
         self._guard(self._name("ExitInitializationMode"), self._exit_initialization)
@@ -121,7 +121,11 @@ class FmuInstance(ABC):
         """Advance time -> time + step; True when the FMU asks to end the simulation."""
 
     # -- version-specific parts ------------------------------------------
+    # The FMI functions' names, for an error's text: the prefix, the instantiation call,
+    # the set call of each parameter kind.
     _prefix = ""
+    _instantiate_call = ""
+    _set_calls: ClassVar[dict[str, str]]
 
     def _name(self, call: str) -> str:
         return self._prefix + call
@@ -187,6 +191,10 @@ class Fmi2Instance(FmuInstance):
     """FMI 2.0 co-simulation (fmpy.fmi2.FMU2Slave's fmi2* functions)."""
 
     _prefix = "fmi2"
+    _instantiate_call = "fmi2Instantiate"
+    _set_calls: ClassVar[dict[str, str]] = {
+        "real": "SetReal", "integer": "SetInteger", "boolean": "SetBoolean"
+    }
 
     def __init__(
         self,
@@ -292,6 +300,10 @@ class Fmi3Instance(FmuInstance):
     """FMI 3.0 co-simulation (fmpy.fmi3.FMU3Slave's fmi3* functions)."""
 
     _prefix = "fmi3"
+    _instantiate_call = "fmi3InstantiateCoSimulation"
+    _set_calls: ClassVar[dict[str, str]] = {
+        "real": "SetFloat64", "integer": "SetInt32", "boolean": "SetBoolean"
+    }
 
     def __init__(
         self,
