@@ -1,0 +1,107 @@
+"""The MPC controller block: reads the state, solves the QP, writes the first move."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import _core
+from ..block import Block
+from .qp import MpcQp
+from .solver import QpSolver
+from .stats import SolveStats
+
+if TYPE_CHECKING:
+    from .._ports import PortMap
+
+
+class MpcController(Block):
+    """Linear MPC on OSQP, sampled every ``dt``; made by ``blockbridge.design.mpc``.
+
+    Inputs: one width-1 port per state (the plant's state outputs, or an
+    observer's estimates: ``states`` names them). Outputs: one width-1 port
+    per input. At each sample the measured state becomes x_0 of the QP, OSQP
+    solves it warm-started from the previous sample's solution, and u_0,
+    clipped to the input bounds, is applied. When OSQP does not solve it (an
+    iteration cap reached without a usable solution, a numerical failure) the
+    block applies the saturated LQR of the same weights, u = clip(-K x), and
+    counts it (``fallbacks``, and ``statistics()``).
+
+    Attributes:
+        qp: the assembled QP (``blockbridge.mpc.qp.MpcQp``).
+        K: the LQR gain of the same weights on the same discrete model, (inputs, states).
+        dt: the sample period (s).
+        states, inputs: the port names.
+        stats: this run's ``SolveStats`` (reset when a run starts).
+    """
+
+    def __init__(
+        self,
+        qp: MpcQp,
+        lqr_gain: np.ndarray,
+        u_min: np.ndarray,
+        u_max: np.ndarray,
+        dt: float,
+        *,
+        states: Sequence[str],
+        inputs: Sequence[str],
+        settings: Mapping[str, Any],
+        name: str = "mpc",
+    ) -> None:
+        super().__init__(
+            inputs=dict.fromkeys(states, 1), outputs=dict.fromkeys(inputs, 1), sample_time=dt, name=name
+        )
+        self.qp = qp
+        self.K = np.array(lqr_gain, dtype=float).reshape(len(inputs), len(states))
+        self.dt = float(dt)
+        self.states, self.inputs = tuple(states), tuple(inputs)
+        self._u_min, self._u_max = np.array(u_min, dtype=float), np.array(u_max, dtype=float)
+        self.solver = QpSolver(qp, settings)
+        self.stats = SolveStats(self.dt)
+        # the per-sample arrays, written in place
+        self._x = np.zeros(len(states))
+        self._u = np.zeros(len(inputs))
+        self._indexed_states = tuple(enumerate(self.states))
+        self._indexed_inputs = tuple(enumerate(self.inputs))
+
+    @property
+    def fallbacks(self) -> int:
+        """Samples of this run at which the saturated LQR was applied instead of the QP's move."""
+        return self.stats.fallbacks
+
+    def statistics(self) -> dict[str, Any]:
+        """This run's solve times against the period, iterations and fallbacks (``SolveStats.summary``)."""
+        return self.stats.summary()
+
+    def move(self, x: Sequence[float]) -> np.ndarray:
+        """The input the block applies at state x (outside a run; it advances the warm start)."""
+        self._x[:] = x
+        self._control()
+        return self._u.copy()
+
+    def initialize(self, ctx: _core.Context) -> None:
+        self.solver.setup()
+        self.stats.reset()
+
+    def outputs(self, ctx: _core.Context, u: PortMap, y: PortMap) -> None:
+        x = self._x
+        for i, state in self._indexed_states:
+            x[i] = u[state][0]
+        self._control()
+        for i, name in self._indexed_inputs:
+            y[name][0] = self._u[i]
+
+    def _control(self) -> None:
+        start = time.perf_counter()
+        solved = self.solver.solve(self._x)
+        seconds = time.perf_counter() - start
+        if solved:
+            np.clip(self.solver.move, self._u_min, self._u_max, out=self._u)
+        else:
+            np.matmul(self.K, self._x, out=self._u)
+            np.negative(self._u, out=self._u)
+            np.clip(self._u, self._u_min, self._u_max, out=self._u)
+        self.stats.record(seconds, self.solver.iterations, not solved)
