@@ -17,6 +17,7 @@ from .block import Block
 from .block_ports import input_names
 from .config import BLOCK_TYPES, CaseConfig, ConfigError
 from .disturbances import force_step, impulse
+from .mpc.block import with_solver_summary
 from .result import Result
 from .settling import settling_time
 from .simulation import Simulation
@@ -162,6 +163,10 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
             k, nbar = [float(v) for v in lq.K], lq.nbar
             note = f"LQR for Q=diag{tuple(c.q)}, R={c.r}: K={[round(v, 4) for v in k]}"
         return (lambda: _core.StateFeedback(k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER)), note
+    if c.type == "mpc":
+        from .mpc.from_config import mpc_factory
+
+        return mpc_factory(c, params, force_limit=limit)
     if c.type == "none":
         # Zero gain on the state: the ports of a controller, a force of exactly 0.
         return (lambda: _core.StateFeedback([0.0] * 4, name=CONTROLLER)), "no controller (zero force)"
@@ -252,11 +257,11 @@ def run(config: CaseConfig, *, progress: bool = False, designed: Designed | None
         # What ran is still a case run (summarized with the reason); the caller writes it.
         partial = getattr(err, "partial_result", None)
         if partial is not None:
-            summary = summarize(config, partial, time.perf_counter() - start)
+            summary = with_solver_summary(summarize(config, partial, time.perf_counter() - start), sim.blocks)
             err.partial_case = CaseRun(config, partial, summary, note)  # type: ignore[attr-defined]
         raise
     wall = time.perf_counter() - start
-    return CaseRun(config, result, summarize(config, result, wall), note)
+    return CaseRun(config, result, with_solver_summary(summarize(config, result, wall), sim.blocks), note)
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:

@@ -4,7 +4,7 @@ show the model, tune a controller, compare plants.
     blockbridge run [CONFIG.toml] [--out DIR] [--animate] [--realtime [FACTOR]]
     blockbridge config --default
     blockbridge model [CONFIG.toml]
-    blockbridge tune pid|cascade|lqr [CONFIG.toml]
+    blockbridge tune pid|cascade|lqr|mpc [CONFIG.toml]
     blockbridge compare [CONFIG.toml] [--out DIR]
     blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS]
     blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
@@ -257,6 +257,8 @@ def _cartpole_only(cfg: config.CaseConfig, command: str) -> None:
 
 def _tune(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
+    if args.kind == "mpc":
+        return _tune_mpc(cfg)
     _cartpole_only(cfg, "tune")
     params = models.CartPoleParams(**_params(cfg))
     if args.kind in ("pid", "cascade"):
@@ -273,6 +275,46 @@ def _tune(args: argparse.Namespace) -> int:
     lq = design.lqr(params, np.diag(c.q), c.r)
     print(f"LQR for Q = diag{tuple(c.q)}, R = {c.r:g}: K = {np.round(lq.K, 4)}, Nbar = {lq.nbar:.4f}")
     print(f"  closed-loop poles: {np.round(lq.closed_loop_poles, 3)}")
+    return 0
+
+
+def _tune_mpc(cfg: config.CaseConfig) -> int:
+    """The config's MPC: its design, the QP's size, the unconstrained loop's poles, one solve timed."""
+    import time
+
+    from . import case_study, mechanism_run
+
+    if cfg.controller.type != "mpc":
+        raise config.ConfigError(
+            "blockbridge tune mpc: the config's [controller] type is "
+            f"{cfg.controller.type!r}; give one with type = 'mpc', sample_time and horizon "
+            "(e.g. examples/mpc_track_limits.toml)"
+        )
+    if cfg.plant_type == "cartpole":
+        make, note = case_study.controller_factory(cfg, models.CartPoleParams(**_params(cfg)))
+    else:
+        make, note = mechanism_run.controller_factory(cfg, mechanism_run.make_plant(cfg))
+    block = make()
+    qp, layout = block.qp, block.qp.layout
+    print(note)
+    print(
+        f"  QP: {layout.variables} variables, {qp.A.shape[0]} constraints, {qp.P.nnz + qp.A.nnz} nonzeros "
+        f"(set up once; per sample only x_0's {layout.n} bounds change)"
+    )
+    poles = np.linalg.eigvals(qp.a - qp.b @ block.K)
+    print(
+        f"  with no bound active it is the discrete LQR; closed-loop poles |z|: {np.round(np.abs(poles), 4)}"
+    )
+    x = np.asarray(mechanism_run.make_plant(cfg).state(), dtype=float)  # the run's initial state
+    start = time.perf_counter()
+    move = block.move(x)
+    took = time.perf_counter() - start
+    print(
+        f"  from the initial state x = {x.tolist()}: u_0 = {np.round(move, 4).tolist()}, "
+        f"{block.solver.status} in {block.solver.iterations} iterations, {1e3 * took:.3f} ms "
+        f"({100 * took / block.dt:.1f} % of the period; a cold start: a run warm-starts each sample "
+        "from the last)"
+    )
     return 0
 
 
@@ -325,7 +367,7 @@ def _print_summary(case: object, written: list[Path]) -> None:
     s = case.summary  # type: ignore[attr-defined]
     print(case.controller_note)  # type: ignore[attr-defined]
     if "signals" in s:  # another plant than the cart-pole: its signals' peaks
-        _print_rows(_mechanism_rows(s), written)
+        _print_rows(_mechanism_rows(s) + _mpc_rows(s), written)
         return
     rows = [
         ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
@@ -349,7 +391,7 @@ def _print_summary(case: object, written: list[Path]) -> None:
         rows.append(
             ("real-time overruns", f"{s['realtime_overruns']} (worst {s['realtime_worst_lateness_s']:.4f} s)")
         )
-    _print_rows(rows, written)
+    _print_rows(rows + _mpc_rows(s), written)
 
 
 def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
@@ -365,6 +407,25 @@ def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
         ("steps", f"{s['steps']} in {s['wall_seconds']:.3f} s wall ({s['real_time_factor']}x real time)")
     )
     return rows
+
+
+def _mpc_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    """An MPC controller's solve times against its sample period, iterations and fallbacks."""
+    m = s.get("mpc")
+    if not m or not m["samples"]:
+        return []
+    period = m["sample_period_s"]
+    times = " / ".join(f"{1e3 * m[f'solve_time_{k}_s']:.3f}" for k in ("mean", "p99", "max"))
+    used = " / ".join(f"{100 * m[f'period_used_{k}']:.1f}" for k in ("mean", "p99", "max"))
+    return [
+        ("MPC solve mean/p99/max", f"{times} ms of the {1e3 * period:g} ms period ({used} %)"),
+        ("MPC iterations", f"mean {m['iterations_mean']:.1f}, max {m['iterations_max']}"),
+        (
+            "MPC fallbacks to LQR",
+            f"{m['fallbacks']} of {m['samples']} samples"
+            + (" - the QP was not solved" if m["fallbacks"] else ""),
+        ),
+    ]
 
 
 def _print_rows(rows: list[tuple[str, str]], written: list[Path]) -> None:
@@ -438,9 +499,11 @@ def _parser() -> argparse.ArgumentParser:
     model.set_defaults(command=_model)
 
     tune = sub.add_parser(
-        "tune", help="angle PID, cascade or LQR gains, margins and the predicted response for the config"
+        "tune",
+        help="angle PID, cascade or LQR gains, margins and the predicted response for the config; "
+        "mpc: the config's MPC design and one solve",
     )
-    tune.add_argument("kind", choices=["pid", "cascade", "lqr"])
+    tune.add_argument("kind", choices=["pid", "cascade", "lqr", "mpc"])
     tune.add_argument("config", nargs="?")
     tune.set_defaults(command=_tune)
 

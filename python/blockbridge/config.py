@@ -42,7 +42,7 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class Controller:
-    type: str = "pid"  # pid | cascade | lqr | none | "package.module:ClassName"
+    type: str = "pid"  # pid | cascade | lqr | mpc | none | "package.module:ClassName"
     kp: float | None = None
     ki: float | None = None
     kd: float | None = None
@@ -55,6 +55,25 @@ class Controller:
     k: tuple[float, ...] | None = None
     sample_time: float | None = None
     args: dict[str, Any] = field(default_factory=dict)
+    mpc: MpcOptions | None = None  # type = "mpc": design.mpc's keywords (q, r, sample_time above)
+
+
+@dataclass(frozen=True)
+class MpcOptions:
+    """[controller] type = "mpc": design.mpc's arguments besides Q (q), R (r) and dt (sample_time).
+
+    None: design.mpc's default (QN the Riccati solution; u bounds the rig's force limit on the
+    cart-pole, none elsewhere; no state bounds; OSQP's iteration cap of blockbridge.mpc)."""
+
+    horizon: int
+    qn: tuple[float, ...] | None = None
+    u_min: float | None = None
+    u_max: float | None = None
+    x_min: tuple[float, ...] | None = None
+    x_max: tuple[float, ...] | None = None
+    soft_state: bool = True
+    slack_weight: float | None = None
+    max_iter: int | None = None
 
 
 @dataclass(frozen=True)
@@ -337,18 +356,19 @@ def _controller(c: dict[str, Any], cartpole: bool = True) -> Controller:
     kind = c.get("type", default)
     if not isinstance(kind, str) or not (kind in CONTROLLER_TYPES or _is_reference(kind)):
         raise ConfigError(
-            f"config [controller] type = {kind!r}: expected 'pid', 'cascade', 'lqr', 'none' or a Python "
-            "block as 'package.module:ClassName' or 'path/to/file.py:ClassName'"
+            f"config [controller] type = {kind!r}: expected 'pid', 'cascade', 'lqr', 'mpc', 'none' or a "
+            "Python block as 'package.module:ClassName' or 'path/to/file.py:ClassName'"
         )
     if not cartpole and kind in CARTPOLE_CONTROLLERS:
         raise ConfigError(
             f"config [controller] type = {kind!r} is the cart-pole's (designed on its model); for another "
-            "plant use 'lqr' (on its numerical linearization), 'none' or a Python block"
+            "plant use 'lqr' or 'mpc' (on its numerical linearization), 'none' or a Python block"
         )
     allowed = {"type", "sample_time"} | {
         "pid": {"kp", "ki", "kd", "n", "b", "c", "tune"},
         "cascade": {"n", "tune"},
         "lqr": {"q", "r", "k"},
+        "mpc": {"q", "r", *MPC_KEYS},
         "none": set(),
     }.get(kind, {"args"})
     _only(c, "controller", allowed)
@@ -391,13 +411,65 @@ def _controller(c: dict[str, Any], cartpole: bool = True) -> Controller:
         return Controller(
             type=kind, q=q, r=_number(c, "controller", "r", 1.0, positive=True), k=k, sample_time=sample_time
         )
+    if kind == "mpc":
+        return _mpc(c, sample_time, 4 if cartpole else None)
     args = c.get("args", {})
     if not isinstance(args, dict):
         raise ConfigError(f"config [controller] args = {args!r}: expected a table of keyword arguments")
     return Controller(type=kind, args=dict(args), sample_time=sample_time)
 
 
-CONTROLLER_TYPES = ("pid", "cascade", "lqr", "none")
+CONTROLLER_TYPES = ("pid", "cascade", "lqr", "mpc", "none")
+MPC_KEYS = ("horizon", "qn", "u_min", "u_max", "x_min", "x_max", "soft_state", "slack_weight", "max_iter")
+MPC_HORIZON_MAX = 10_000
+MPC_MAX_ITER_MAX = 10_000_000
+
+
+def _mpc(c: dict[str, Any], sample_time: float | None, size: int | None) -> Controller:
+    """[controller] type = "mpc" (size: the state count where known, 4 for the cart-pole)."""
+    if sample_time is None:
+        raise ConfigError(
+            "config [controller] type = 'mpc' needs sample_time (s): the period it solves its QP at, "
+            "a whole multiple of [run] dt"
+        )
+    if "horizon" not in c:
+        raise ConfigError("config [controller] type = 'mpc' needs horizon: the number of moves predicted")
+    horizon = _integer(c, "controller", "horizon", minimum=1, maximum=MPC_HORIZON_MAX)
+    q = _vector(c, "controller", "q", size) if "q" in c else (Controller.q if size == 4 else ())
+    qn = _vector(c, "controller", "qn", size) if "qn" in c else None
+    for key, weights in (("q", q), ("qn", qn or ())):
+        if any(v < 0 for v in weights):
+            raise ConfigError(f"config [controller] {key} = {list(weights)}: expected weights >= 0")
+    soft = c.get("soft_state", True)
+    if not isinstance(soft, bool):
+        raise ConfigError(f"config [controller] soft_state = {soft!r}: expected true or false")
+    u_min, u_max = (_number(c, "controller", k, 0.0) if k in c else None for k in ("u_min", "u_max"))
+    x_min, x_max = (_vector(c, "controller", k, size) if k in c else None for k in ("x_min", "x_max"))
+    slack = _number(c, "controller", "slack_weight", 0.0, positive=True) if "slack_weight" in c else None
+    cap = (
+        _integer(c, "controller", "max_iter", minimum=1, maximum=MPC_MAX_ITER_MAX)
+        if "max_iter" in c
+        else None
+    )
+    return Controller(
+        type="mpc",
+        q=q,
+        r=_number(c, "controller", "r", 1.0, positive=True),
+        sample_time=sample_time,
+        mpc=MpcOptions(
+            horizon=horizon,
+            qn=qn,
+            soft_state=soft,
+            slack_weight=slack,
+            max_iter=cap,
+            u_min=u_min,
+            u_max=u_max,
+            x_min=x_min,
+            x_max=x_max,
+        ),
+    )
+
+
 CARTPOLE_CONTROLLERS = ("pid", "cascade")  # tuned on the cart-pole's own model
 # [controller] tune keys per controller type (all numbers > 0, except "at": "cart" | "tip").
 # impulse and at default to the largest impulse in [[disturbances]]: the tuner designs for

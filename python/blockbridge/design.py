@@ -881,6 +881,8 @@ def mpc(
         np.asarray(k),
         lo_u,
         hi_u,
+        lo_x,
+        hi_x,
         float(dt),
         states=ports,
         inputs=port_names(system, "inputs"),

@@ -28,6 +28,7 @@ from .block_ports import input_names, output_names
 from .config import CaseConfig
 from .errors import BlockReferenceError, ConfigError, Error
 from .linearization import port_names
+from .mpc.block import with_solver_summary
 from .result import Result
 from .simulation import Simulation, plant_feeds
 
@@ -104,6 +105,8 @@ def controller_factory(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any
         return (lambda: _Zero(inputs)), f"no controller (zero {', '.join(inputs)})"
     if c.type == "lqr":
         return _lqr(config, plant)
+    if c.type == "mpc":
+        return _mpc(config, plant)
     base = Path(config.source).parent if config.source != "<default>" else None
     return (lambda: _python_controller(c.type, c.args, base)), f"Python block {c.type}"
 
@@ -164,6 +167,27 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
     return make, note
 
 
+def _mpc(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
+    """design.mpc on the plant's numerical linearization; its state outputs feed the block."""
+    from .mpc.from_config import mpc_factory
+
+    c = config.controller
+    sys = models.linearize_plant(plant)
+    states = list(port_names(sys, "states"))
+    missing = [s for s in states if s not in output_names(plant)]
+    if missing:
+        raise ConfigError(f"config [controller] type = 'mpc': the plant does not output its states {missing}")
+    for key in ("q", "qn", "x_min", "x_max"):
+        given = c.q if key == "q" else getattr(c.mpc, key)
+        if given and len(given) != len(states):
+            raise ConfigError(
+                f"config [controller] {key} = {list(given)}: expected {len(states)} values, one per state "
+                f"{states}"
+            )
+    make, note = mpc_factory(c, sys)
+    return make, f"{note}, on the plant's numerical linearization (states {states})"
+
+
 def _python_controller(reference: str, args: dict[str, Any], base: Path | None) -> Block:
     class_name = reference.rpartition(":")[2]
     try:
@@ -195,10 +219,11 @@ def run(config: CaseConfig, *, progress: bool = False) -> Any:
     except BaseException as err:
         partial = getattr(err, "partial_result", None)
         if partial is not None:
-            summary = summarize(config, partial, time.perf_counter() - start)
+            summary = with_solver_summary(summarize(config, partial, time.perf_counter() - start), sim.blocks)
             err.partial_case = CaseRun(config, partial, summary, note)  # type: ignore[attr-defined]
         raise
-    return CaseRun(config, result, summarize(config, result, time.perf_counter() - start), note)
+    summary = with_solver_summary(summarize(config, result, time.perf_counter() - start), sim.blocks)
+    return CaseRun(config, result, summary, note)
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:

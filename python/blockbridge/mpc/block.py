@@ -35,6 +35,7 @@ class MpcController(Block):
         K: the LQR gain of the same weights on the same discrete model, (inputs, states).
         dt: the sample period (s).
         states, inputs: the port names.
+        u_min, u_max, x_min, x_max: the bounds per input and state (+-inf: none).
         stats: this run's ``SolveStats`` (reset when a run starts).
     """
 
@@ -44,6 +45,8 @@ class MpcController(Block):
         lqr_gain: np.ndarray,
         u_min: np.ndarray,
         u_max: np.ndarray,
+        x_min: np.ndarray,
+        x_max: np.ndarray,
         dt: float,
         *,
         states: Sequence[str],
@@ -58,7 +61,8 @@ class MpcController(Block):
         self.K = np.array(lqr_gain, dtype=float).reshape(len(inputs), len(states))
         self.dt = float(dt)
         self.states, self.inputs = tuple(states), tuple(inputs)
-        self._u_min, self._u_max = np.array(u_min, dtype=float), np.array(u_max, dtype=float)
+        self.u_min, self.u_max = np.array(u_min, dtype=float), np.array(u_max, dtype=float)
+        self.x_min, self.x_max = np.array(x_min, dtype=float), np.array(x_max, dtype=float)
         self.solver = QpSolver(qp, settings)
         self.stats = SolveStats(self.dt)
         # the per-sample arrays, written in place
@@ -99,9 +103,16 @@ class MpcController(Block):
         solved = self.solver.solve(self._x)
         seconds = time.perf_counter() - start
         if solved:
-            np.clip(self.solver.move, self._u_min, self._u_max, out=self._u)
+            np.clip(self.solver.move, self.u_min, self.u_max, out=self._u)
         else:
             np.matmul(self.K, self._x, out=self._u)
             np.negative(self._u, out=self._u)
-            np.clip(self._u, self._u_min, self._u_max, out=self._u)
+            np.clip(self._u, self.u_min, self.u_max, out=self._u)
         self.stats.record(seconds, self.solver.iterations, not solved)
+
+
+def with_solver_summary(summary: dict[str, Any], blocks: Sequence[Any]) -> dict[str, Any]:
+    """A run's summary with its MPC block's solve statistics as "mpc" (``SolveStats.summary``);
+    unchanged when no block of the diagram (`blocks`) is an MPC."""
+    found = [b for b in blocks if isinstance(b, MpcController)]
+    return {**summary, "mpc": found[0].statistics()} if found else summary

@@ -77,14 +77,16 @@ class QpLayout:
 
 @dataclass(frozen=True, eq=False)
 class MpcQp:
-    """The assembled QP: OSQP's P (upper triangle), q, A, l, u, the pre-stabilizing gain K
-    (inputs x states), and where things are."""
+    """The assembled QP: OSQP's P (upper triangle), q, A, l, u, the discrete model (a, b) it
+    predicts with, the pre-stabilizing gain K (inputs x states), and where things are."""
 
     P: SparseMatrix
     q: np.ndarray
     A: SparseMatrix
     lower: np.ndarray
     upper: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
     gain: np.ndarray
     layout: QpLayout
 
@@ -172,6 +174,8 @@ def build_qp(
         A=sparse.vstack(rows, format="csc"),
         lower=np.concatenate(lower),
         upper=np.concatenate(upper),
+        a=np.array(a, dtype=float),
+        b=np.array(b, dtype=float),
         gain=kk,
         layout=layout,
     )
