@@ -417,8 +417,10 @@ def _mpc_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
     period = m["sample_period_s"]
     times = " / ".join(f"{1e3 * m[f'solve_time_{k}_s']:.3f}" for k in ("mean", "p99", "max"))
     used = " / ".join(f"{100 * m[f'period_used_{k}']:.1f}" for k in ("mean", "p99", "max"))
+    cpu = " / ".join(f"{1e3 * m[f'cpu_time_{k}_s']:.3f}" for k in ("mean", "p99", "max"))
     return [
         ("MPC solve mean/p99/max", f"{times} ms of the {1e3 * period:g} ms period ({used} %)"),
+        ("MPC solve CPU time", f"{cpu} ms (the wall time less what other processes took)"),
         ("MPC iterations", f"mean {m['iterations_mean']:.1f}, max {m['iterations_max']}"),
         (
             "MPC fallbacks to LQR",

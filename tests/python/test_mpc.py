@@ -221,3 +221,21 @@ def test_the_mpc_controls_from_an_observers_estimate() -> None:
         sim.connect(estimator.output(name), block.input(name))
     result = sim.run(3.0)
     assert result.stop == "completed" and abs(result["phi"][-1]) < 1e-3 and block.fallbacks == 0
+
+
+def test_solve_stats_reduce_what_was_recorded_past_the_initial_capacity() -> None:
+    from blockbridge.mpc import stats as solve_stats
+
+    stats = solve_stats.SolveStats(0.01)
+    rng = np.random.default_rng(3)
+    wall = rng.uniform(1e-4, 2e-3, solve_stats.INITIAL_CAPACITY + 10)
+    for i, seconds in enumerate(wall):
+        stats.record(seconds, seconds / 2, i % 7, fallback=i % 100 == 0)
+    s = stats.summary()
+    assert s["samples"] == len(wall) and s["fallbacks"] == len(range(0, len(wall), 100))
+    assert s["solve_time_mean_s"] == pytest.approx(wall.mean(), rel=1e-12)
+    assert s["solve_time_p99_s"] == pytest.approx(sorted(wall)[int(0.99 * (len(wall) - 1))], rel=0.01)
+    assert s["solve_time_max_s"] == wall.max() and s["period_used_max"] == wall.max() / 0.01
+    assert s["cpu_time_max_s"] == wall.max() / 2 and s["iterations_max"] == 6
+    stats.reset()
+    assert stats.summary()["samples"] == 0 and stats.summary()["solve_time_mean_s"] is None

@@ -49,7 +49,9 @@ def test_config_errors_name_the_key(
 
 def test_the_keys_reach_the_design(tmp_path: Path) -> None:
     path = tmp_path / "mpc.toml"
-    path.write_text(MPC + "qn = [1, 2, 3, 4]\nu_max = 9.0\nsoft_state = false\nmax_iter = 77\nslack_weight = 5.0\n")
+    path.write_text(
+        MPC + "qn = [1, 2, 3, 4]\nu_max = 9.0\nsoft_state = false\nmax_iter = 77\nslack_weight = 5.0\n"
+    )
     options = config.load(path).controller.mpc
     assert options == config.MpcOptions(
         horizon=10, qn=(1.0, 2.0, 3.0, 4.0), u_max=9.0, soft_state=False, max_iter=77, slack_weight=5.0
@@ -67,14 +69,18 @@ def test_the_track_example_stays_within_the_rig_and_reports_its_solve_times(
     assert stats["solve_time_mean_s"] <= stats["solve_time_p99_s"] <= stats["solve_time_max_s"]
     assert stats["period_used_max"] == pytest.approx(stats["solve_time_max_s"] / 0.02)
     assert 1 <= stats["iterations_mean"] <= stats["iterations_max"] <= 500
+    assert 0 < stats["cpu_time_mean_s"] <= stats["cpu_time_p99_s"] <= stats["cpu_time_max_s"]
     assert "MPC solve mean/p99/max" in printed and "of the 20 ms period" in printed
+    assert "MPC solve CPU time" in printed
     assert "MPC fallbacks to LQR     0 of 301 samples" in printed
     # the same run again: the same bytes
     _run(TRACK_EXAMPLE, tmp_path / "b", capsys)
     assert (tmp_path / "a" / "log.csv").read_bytes() == (tmp_path / "b" / "log.csv").read_bytes()
 
 
-def test_the_lqr_of_the_same_weights_leaves_the_track(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_lqr_of_the_same_weights_leaves_the_track(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     text = TRACK_EXAMPLE.read_text().replace('type = "mpc"', 'type = "lqr"')
     kept = [line for line in text.splitlines() if not line.startswith(("horizon", "x_min", "x_max"))]
     path = tmp_path / "lqr.toml"
@@ -84,7 +90,9 @@ def test_the_lqr_of_the_same_weights_leaves_the_track(tmp_path: Path, capsys: py
     assert "track limit" in summary["reason"] and "mpc" not in summary
 
 
-def test_the_rotary_example_keeps_the_arm_within_its_bound(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_rotary_example_keeps_the_arm_within_its_bound(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     code, printed, summary = _run(ARM_EXAMPLE, tmp_path / "mpc", capsys)
     assert code == 0 and summary["stop"] == "completed" and summary["mpc"]["fallbacks"] == 0
     assert summary["signals"]["theta"]["peak_abs"] < 0.5 + 2e-3  # the soft bound, met to 2 mrad
@@ -108,7 +116,9 @@ def test_tune_mpc_shows_the_design(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_tune_mpc_needs_an_mpc_config(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["tune", "mpc"]) == cli.EXIT_USAGE
-    assert "the config's [controller] type is 'cascade'; give one with type = 'mpc'" in capsys.readouterr().err
+    assert (
+        "the config's [controller] type is 'cascade'; give one with type = 'mpc'" in capsys.readouterr().err
+    )
 
 
 def test_the_summary_of_a_run_without_an_mpc_has_no_solve_times(

@@ -99,16 +99,16 @@ class MpcController(Block):
             y[name][0] = self._u[i]
 
     def _control(self) -> None:
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.thread_time()
         solved = self.solver.solve(self._x)
-        seconds = time.perf_counter() - start
+        seconds, cpu_seconds = time.perf_counter() - start, time.thread_time() - cpu_start
         if solved:
             np.clip(self.solver.move, self.u_min, self.u_max, out=self._u)
         else:
             np.matmul(self.K, self._x, out=self._u)
             np.negative(self._u, out=self._u)
             np.clip(self._u, self.u_min, self.u_max, out=self._u)
-        self.stats.record(seconds, self.solver.iterations, not solved)
+        self.stats.record(seconds, cpu_seconds, self.solver.iterations, not solved)
 
 
 def with_solver_summary(summary: dict[str, Any], blocks: Sequence[Any]) -> dict[str, Any]:
