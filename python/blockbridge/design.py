@@ -931,6 +931,12 @@ def _bounds(
             raise ParameterError(f"{owner}: {key} = {value!r} is invalid: nan is not a bound")
         out.append(bound.astype(float))
     lo, hi = out
+    if (lo == math.inf).any() or (hi == -math.inf).any():
+        i = int(np.flatnonzero((lo == math.inf) | (hi == -math.inf))[0])
+        raise ParameterError(
+            f"{owner}: the bounds on {names[i]!r} ({lo[i]:g}, {hi[i]:g}) admit no value: a lower bound of "
+            "+inf or an upper bound of -inf"
+        )
     if (lo > hi).any():
         i = int(np.flatnonzero(lo > hi)[0])
         raise ParameterError(f"{owner}: {kind}_min > {kind}_max for {names[i]!r} ({lo[i]:g} > {hi[i]:g})")

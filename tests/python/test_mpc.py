@@ -185,6 +185,8 @@ def test_the_block_runs_the_same_twice_in_one_simulation() -> None:
         ({"x_min": {"cart": -0.3}}, "x_min names 'cart', not one of ['x', 'x_dot', 'phi', 'phi_dot']"),
         ({"u_min": 5.0, "u_max": -5.0}, "u_min > u_max for 'force' (5 > -5)"),
         ({"x_max": [math.nan] * 4}, "nan is not a bound"),
+        ({"x_min": {"phi": math.inf}}, "the bounds on 'phi' (inf, inf) admit no value"),
+        ({"u_max": -math.inf}, "the bounds on 'force' (-inf, -inf) admit no value"),
         ({"QN": np.eye(3)}, "QN must be a finite symmetric positive semidefinite 4x4"),
         ({"soft_state": 1}, "soft_state = 1 is invalid"),
         ({"states": ["a", "a", "b", "c"]}, "states must be 4 distinct non-empty port names"),

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from blockbridge import cli, config
 
@@ -129,3 +132,36 @@ def test_the_summary_of_a_run_without_an_mpc_has_no_solve_times(
     code, printed, summary = _run(path, tmp_path / "o", capsys)
     assert code == 0 and "mpc" not in summary and "MPC" not in printed
     assert np.isfinite(summary["peak_abs_x_m"])
+
+
+MPC_VALUES = st.one_of(
+    st.booleans(),
+    st.integers(min_value=-3, max_value=60),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from(["mpc", "inf", "x"]),
+    st.lists(st.floats(allow_nan=True, allow_infinity=True) | st.integers(-2, 2), max_size=5),
+)
+
+
+@settings(max_examples=120, derandomize=True, deadline=None, database=None)
+@given(
+    st.dictionaries(
+        st.sampled_from(["q", "r", "sample_time", *config.MPC_KEYS]) | st.text(max_size=4),
+        MPC_VALUES,
+        max_size=8,
+    )
+)
+@example({"sample_time": 0.01, "horizon": 5, "x_min": [math.inf, 0, 0, 0]})
+@example({"sample_time": 0.01, "horizon": 5, "slack_weight": math.inf})
+@example({"sample_time": 0.01, "horizon": 5, "r": math.inf})
+def test_any_mpc_table_is_a_controller_or_a_config_error(table: dict) -> None:
+    """Parsed and then designed (as `blockbridge run` does before the run): a ConfigError or a block."""
+    from blockbridge import case_study, models
+
+    try:
+        cfg = config.parse({"controller": {"type": "mpc", **table}}, "<fuzz>")
+        make, _ = case_study.controller_factory(cfg, models.CartPoleParams())
+    except config.ConfigError as err:
+        assert str(err).startswith("config ") and "\n" not in str(err), str(err)
+        return
+    assert make().dt == cfg.controller.sample_time
