@@ -241,3 +241,25 @@ def test_solve_stats_reduce_what_was_recorded_past_the_initial_capacity() -> Non
     assert s["cpu_time_max_s"] == wall.max() / 2 and s["iterations_max"] == 6
     stats.reset()
     assert stats.summary()["samples"] == 0 and stats.summary()["solve_time_mean_s"] is None
+
+
+def test_a_sample_leaves_no_python_object_behind() -> None:
+    """The per-sample work is in place: a run of 200 more samples keeps no more objects alive
+    (one per sample would be 200; a run itself keeps a few, whatever its length)."""
+    import gc
+    import sys
+
+    block = design.mpc(None, 0.01, 20, Q_CTMS, R_TIGHT, u_min=-FORCE, u_max=FORCE, x_max={"x": BOUND})
+    plant = bb.CartPole(track_limit=TRACK, force_limit=FORCE, disturbances=[bb.impulse(0.5, TAP, at="tip")])
+    sim = bb.Simulation(plant)
+    sim.close_loop(block)
+
+    def alive_after(seconds: float) -> int:
+        sim.run(seconds)
+        gc.collect()
+        return sys.getallocatedblocks()
+
+    alive_after(1.0)  # caches warmed
+    short, long = alive_after(2.0), alive_after(4.0)
+    assert block.statistics()["samples"] == 401
+    assert long - short < 100
