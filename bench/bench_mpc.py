@@ -137,12 +137,12 @@ def osqp_times(quick: bool) -> dict[tuple[int, int], dict[str, Any]]:
 
 def python_control_times(osqp: dict[tuple[int, int], dict[str, Any]], quick: bool) -> None:
     print("python-control (control.optimal, SLSQP), the same problem, one solve per sample, warm-started:")
-    for horizon in HORIZONS:
+    for rate, horizon in ((rate, horizon) for rate in RATES for horizon in HORIZONS):
         if quick and horizon == 50:
             continue
-        dt = 1.0 / RATES[0]
+        dt = 1.0 / rate
         ocp = ocp_problem(dt, horizon)
-        states = osqp[(RATES[0], horizon)]["states"][:: round(dt / 1e-3)]
+        states = osqp[(rate, horizon)]["states"][:: round(dt / 1e-3)]
         guess, seconds = None, []
         for x in states[: OCP_SOLVES[horizon]]:
             start = clock()
@@ -151,9 +151,9 @@ def python_control_times(osqp: dict[tuple[int, int], dict[str, Any]], quick: boo
             inputs = np.asarray(result.inputs).reshape(1, -1)
             guess = np.hstack([inputs[:, 1:], inputs[:, -1:]])
         mean = float(np.mean(seconds))
-        block_mean = osqp[(RATES[0], horizon)]["solve_time_mean_s"]
+        block_mean = osqp[(rate, horizon)]["solve_time_mean_s"]
         print(
-            f"  {RATES[0]} Hz N={horizon:>2}: {mean * 1e3:9.1f} ms per solve ({len(seconds)} solves; "
+            f"  {rate:>4} Hz N={horizon:>2}: {mean * 1e3:9.1f} ms per solve ({len(seconds)} solves; "
             f"{100 * mean / dt:.0f} % of the period; create_mpc_iosystem solves twice per sample), "
             f"{mean / block_mean:.0f}x the OSQP block's mean"
         )
