@@ -9,6 +9,8 @@ pybind11_add_module(_core MODULE
   non_finite.cpp
   bind_blocks.cpp
   bind_engine.cpp
+  bind_live.cpp
+  live_link.cpp
   bind_errors.cpp
   bind_plant.cpp
   bind_urdf_plant.cpp

@@ -15,6 +15,7 @@
 #include "bb/cartpole_models.hpp"
 #include "bb/cartpole_linearize.hpp"
 #include "bb/cartpole_schema.hpp"
+#include "bb/cartpole_urdf.hpp"
 #include "bb/denormals.hpp"
 #include "bb/errors.hpp"
 #include "arg_convert.hpp"
@@ -174,6 +175,11 @@ void bind_cartpole(py::module_& m) {
                              "M, m, b, l, I, g as a dict (kg, kg, N/(m/s), m, kg m^2, m/s^2).")
       .def_property_readonly("force_limit", [](const bb::CartPolePlant& p) { return p.options().force_limit; },
                              "|force| clamp, N (inf: none).")
+      .def_property_readonly("track_limit", [](const bb::CartPolePlant& p) { return p.options().track_limit; },
+                             "The run stops once |x| exceeds it, m (inf: no limit).")
+      .def_property_readonly("urdf", [](const bb::CartPolePlant& p) { return bb::cartpole_urdf(p.options().params); },
+                             "The mechanism as URDF text (links cart, pole, rail; joints x, phi), as bb::CartPole "
+                             "simulates it.")
       .def("set_state", &set_plant_state, py::arg("state"),
            "Sets the true physics state (x m, x_dot m/s, phi rad, phi_dot rad/s), e.g. before step(). A run "
            "starts from x0, x_dot0, phi0, phi_dot0 whatever was set here.")

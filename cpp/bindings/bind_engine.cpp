@@ -16,6 +16,7 @@
 #include "python_block.hpp"
 #include "run_claim.hpp"
 #include "run_guard.hpp"
+#include "live_link.hpp"
 
 namespace bbpy {
 
@@ -44,7 +45,7 @@ py::dict run_result_dict(const bb::RunResult& r) {
   d["block"] = r.block;
   return d;
 }
-py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress) {
+py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, LiveLink* live) {
   if (!(realtime >= 0.0) || !std::isfinite(realtime)) {
     throw bb::ParameterError("run", "realtime", realtime, "a factor >= 0 (0 = as fast as possible)");
   }
@@ -57,11 +58,11 @@ py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress) {
       bool& flag;
       ~ClearOnExit() { flag = false; }
     } clear_running{e.running};
-    r = run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress}, pacing);
+    r = run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress, live}, pacing);
   }
   py::dict d = run_result_dict(r);
-  d["overruns"] = pacing.overruns;
-  d["worst_lateness"] = pacing.worst_lateness;
+  d["overruns"] = live != nullptr ? live->overruns() : pacing.overruns;
+  d["worst_lateness"] = live != nullptr ? live->worst_lateness() : pacing.worst_lateness;
   return d;
 }
 
@@ -99,6 +100,11 @@ void bind_engine(py::module_& m) {
                                return out;
                              })
       .def_property_readonly("sample_time", [](const bb::Block& b) { return sample_time_tuple(b.sample_time()); })
+      .def_property_readonly("tunable_parameters", &bb::Block::tunable_parameters,
+                             "The parameters a viewer may change during a run (PID gains, a cutoff, ...).")
+      .def("tunable_value", &bb::Block::tunable_value, py::arg("key"), "The current value of a tunable parameter.")
+      .def("tune", &bb::Block::tune, py::arg("key"), py::arg("value"),
+           "Sets a tunable parameter (kept for later runs); ParameterError if not tunable or refused.")
       .def(
           "input",
           [](py::object self, const std::string& port) {
@@ -201,14 +207,15 @@ void bind_engine(py::module_& m) {
       .def_property_readonly("has_python_blocks", [](const PyEngine& e) { return e.has_python_blocks; })
       .def(
           "run",
-          [](PyEngine& e, double duration, double realtime, bool progress) {
-            return run(e, e.engine.steps_for(duration), realtime, progress);
+          [](PyEngine& e, double duration, double realtime, bool progress, LiveLink* live) {
+            return run(e, e.engine.steps_for(duration), realtime, progress, live);
           },
-          py::arg("duration"), py::arg("realtime") = 0.0, py::arg("progress") = false)
+          py::arg("duration"), py::arg("realtime") = 0.0, py::arg("progress") = false,
+          py::arg("live") = py::none())
       .def(
           "run_steps",
           [](PyEngine& e, std::int64_t steps, double realtime, bool progress) {
-            return run(e, steps, realtime, progress);
+            return run(e, steps, realtime, progress, nullptr);
           },
           py::arg("steps"), py::arg("realtime") = 0.0, py::arg("progress") = false)
       .def("steps_for", [](const PyEngine& e, double duration) { return e.engine.steps_for(duration); },

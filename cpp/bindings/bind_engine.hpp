@@ -17,4 +17,6 @@ void bind_blocks(pybind11::module_& m);
 void bind_transport(pybind11::module_& m);
 // Benchmark helpers: transport floors, a native peer, a step clock.
 void bind_transport_bench(pybind11::module_& m);
+// bb._core.LiveLink: the engine side of the browser viewer (bind_live.cpp).
+void bind_live(pybind11::module_& m);
 }  // namespace bbpy

@@ -20,4 +20,5 @@ PYBIND11_MODULE(_core, m) {
   bbpy::bind_blocks(m);
   bbpy::bind_transport(m);
   bbpy::bind_transport_bench(m);
+  bbpy::bind_live(m);
 }

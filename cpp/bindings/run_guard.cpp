@@ -197,6 +197,19 @@ bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_p
   std::optional<ProgressBar> progress;
   if (options.realtime_factor > 0.0) monitors.add(&pacer.emplace(options.realtime_factor, engine.dt(), pacing));
   if (options.progress) monitors.add(&progress.emplace(steps));
+  if (options.live != nullptr) {
+    options.live->begin_run();
+    monitors.add(options.live);
+  }
+  // A reset or stop from the viewer is the user's wish, not an interruption.
+  auto viewer_stop = [&options](bb::RunResult& r) {
+    if (options.live == nullptr || r.kind != bb::StopKind::Interrupted) return false;
+    std::string reason = options.live->take_stop_reason();
+    if (reason.empty()) return false;
+    r.kind = bb::StopKind::StopRequested;
+    r.reason = std::move(reason);
+    return true;
+  };
 
   bb::clear_interrupt();  // a Ctrl-C meant for an earlier run does not end this one
   if (has_python_blocks) {
@@ -208,6 +221,7 @@ bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_p
       r = engine.run_steps(steps, &monitors);
     }
     if (signals.pending) throw *signals.pending;
+    if (viewer_stop(r)) return r;
     if (r.kind == bb::StopKind::Interrupted) {
       // Seen by the engine or a waiting block before Python ran its handler:
       // let it raise now (KeyboardInterrupt), or raise one.
@@ -225,6 +239,7 @@ bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_p
     py::gil_scoped_release release;
     r = engine.run_steps(steps, &monitors);
   }
+  if (viewer_stop(r)) return r;
   if (r.kind == bb::StopKind::Interrupted) {
     PyErr_SetNone(PyExc_KeyboardInterrupt);
     throw py::error_already_set();

@@ -11,12 +11,16 @@
 #include <cstdint>
 
 #include "bb/engine.hpp"
+#include "live_link.hpp"
 
 namespace bbpy {
 
 struct RunOptions {
   double realtime_factor = 0.0;  // > 0: pace simulated time to factor x wall time
   bool progress = false;         // a progress bar on stderr once a run takes > 1 s
+  // A viewer's link (not owned): published to, paced and changed by it; a
+  // reset or stop it asks for ends the run as StopRequested, not Interrupted.
+  LiveLink* live = nullptr;
 };
 
 struct PacingStats {

@@ -48,6 +48,7 @@ from .errors import (
 )
 from .result import Result
 from .simulation import Simulation
+from .view import Viewer
 
 try:
     __version__ = version("blockbridge")
@@ -85,6 +86,7 @@ __all__ = [
     "TransportError",
     "UrdfError",
     "UrdfPlant",
+    "Viewer",
     "__version__",
     "blocks",
     "compare",

@@ -8,6 +8,7 @@ show the model, tune a controller, compare plants.
     blockbridge compare [CONFIG.toml] [--out DIR]
     blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS]
     blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
+    blockbridge view [CONFIG.toml] [--log FILE]       (live in the browser: 3D, scopes, sliders)
 
 Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
 argument or config (the message names the key); 130 interrupted (Ctrl-C).
@@ -428,6 +429,10 @@ def _parser() -> argparse.ArgumentParser:
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.add_argument("--no-plots", action="store_true", help="no figures")
     sweep.set_defaults(command=_sweep)
+
+    from .view.command import add_parser as add_view_parser
+
+    add_view_parser(sub)
 
     cfg = sub.add_parser("config", help="print the built-in case study as TOML")
     cfg.add_argument("--default", action="store_true", help="print the built-in case study")

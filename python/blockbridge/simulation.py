@@ -6,7 +6,7 @@ import os
 import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -15,6 +15,10 @@ from ._core import DiagramError, ParameterError, SimulationBusyError
 from .block import Block
 from .block_ports import input_names, output_names, probe_names
 from .result import Result
+from .view.live import run_live
+
+if TYPE_CHECKING:
+    from .view import Viewer
 
 AnyBlock = Block | _core.NativeBlock
 LogSpec = _core.PortRef | str
@@ -155,6 +159,8 @@ class Simulation:
         progress: bool = False,
         log_every: int = 1,
         stream_to: str | os.PathLike[str] | None = None,
+        view: bool | Viewer = False,
+        replay: Result | Mapping[str, Any] | None = None,
     ) -> Result:
         """Runs ``round(duration/dt) + 1`` major steps (t = 0 and t = duration).
 
@@ -173,6 +179,16 @@ class Simulation:
                 runs longer than memory; the 4 GiB limit is then on memory
                 only. The result reads it back: a ``.npy`` is memory-mapped
                 (nothing is loaded until used), a ``.csv`` is read into memory.
+            view: show the run live in the browser (``bb.Viewer``; True: a
+                viewer for this run, closed when it ends). Its slider and
+                button changes land at step boundaries and are recorded in
+                ``result.metadata["changes"]`` (with ``"tunables"``, the
+                parameters at the start); reset restarts the run and the
+                result is the last one. Without changes the log is
+                bit-identical to a run without the viewer.
+            replay: a result of a run with a viewer (or its metadata): sets
+                its starting tunables and applies its changes at their steps,
+                reproducing its log exactly.
 
         A Python callback that raises ends the run: every initialized block's
         ``terminate`` runs, and the original exception reaches you with a note
@@ -192,8 +208,13 @@ class Simulation:
         engine = self._make_engine(log, every)
         if stream is not None:
             engine.stream_to(str(stream))
+        live_metadata: dict[str, Any] = {}
+        viewer, owns_viewer = _viewer_for(view)
         try:
-            info = engine.run(seconds, factor, progress)
+            if viewer is not None or replay is not None:
+                info, live_metadata = run_live(self, engine, seconds, factor, progress, viewer, replay)
+            else:
+                info = engine.run(seconds, factor, progress)
         except BaseException as err:
             info = engine.last_result()
             if isinstance(err, SimulationBusyError) and info["kind"] != "error":
@@ -202,7 +223,12 @@ class Simulation:
                 info["kind"] = "interrupted"  # raised in a callback or between steps alike
             err.partial_result = self._result(engine, info, every, stream)  # type: ignore[attr-defined]
             raise
-        return self._result(engine, info, every, stream)
+        finally:
+            if owns_viewer and viewer is not None:
+                viewer.close()
+        result = self._result(engine, info, every, stream)
+        result.metadata.update(live_metadata)
+        return result
 
     # -- internals -------------------------------------------------------
     def _make_engine(self, log: Sequence[LogSpec] | None, every: int) -> _core.Engine:
@@ -302,6 +328,21 @@ class Simulation:
                 return Result.from_table(empty, engine.log_channels(), **run)
         # The signals are views of the engine's log, moved out of it: no copy.
         return Result.from_table(engine.log_array(), engine.log_channels(), **run)
+
+
+def _viewer_for(view: object) -> tuple[Viewer | None, bool]:
+    """(the viewer of a run, whether the run made it and so closes it)."""
+    if view is False or view is None:
+        return None, False
+    if view is True:
+        from .view import Viewer
+
+        return Viewer(), True
+    from .view import Viewer
+
+    if not isinstance(view, Viewer):
+        raise ParameterError(f"run: view = {view!r} is invalid: expected True, False or a bb.Viewer")
+    return view, False
 
 
 def _log_every(value: object) -> int:

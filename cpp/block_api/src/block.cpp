@@ -72,6 +72,19 @@ void Block::set_parameter(const std::string& key, std::vector<double> value) {
   parameters_[key] = std::move(value);
 }
 
+namespace {
+[[noreturn]] void not_tunable(const Block& block, const std::string& key) {
+  std::string known;
+  for (const std::string& name : block.tunable_parameters()) known += (known.empty() ? "" : ", ") + name;
+  throw ParameterError("block '" + block.name() + "'", key,
+                       "is not a tunable parameter (tunable: " + (known.empty() ? "none" : known) + ")");
+}
+}  // namespace
+
+double Block::tunable_value(const std::string& key) const { not_tunable(*this, key); }
+
+void Block::tune(const std::string& key, double /*value*/) { not_tunable(*this, key); }
+
 std::size_t Block::declare_input(std::string port, std::size_t width, bool direct_feedthrough) {
   require_unique(inputs_, port, *this, "input port");
   require_width(width, port, *this);

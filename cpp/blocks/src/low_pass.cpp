@@ -18,9 +18,25 @@ LowPass::LowPass(const LowPassOptions& options, std::string name)
   set_sample_time(SampleTime{options_.sample_period, 0.0});
 }
 
-void LowPass::initialize(Context& ctx) {
+double LowPass::pole(double ts) const {
   const double tau = 1.0 / (2.0 * M_PI * options_.cutoff_hz);
-  a_ = std::exp(-ctx.sample_period() / tau);
+  return std::exp(-ts / tau);
+}
+
+void LowPass::initialize(Context& ctx) {
+  ts_ = ctx.sample_period();
+  a_ = pole(ts_);
+}
+
+double LowPass::tunable_value(const std::string& key) const {
+  return key == "cutoff_hz" ? options_.cutoff_hz : Block::tunable_value(key);
+}
+
+void LowPass::tune(const std::string& key, double value) {
+  if (key != "cutoff_hz") return Block::tune(key, value);  // throws: not tunable
+  require_positive("LowPass '" + name() + "'", key, value);
+  options_.cutoff_hz = value;
+  if (ts_ > 0.0) a_ = pole(ts_);  // mid-run; a later run's initialize recomputes it anyway
 }
 
 void LowPass::outputs(Context& ctx, const Inputs& /*u*/, const Outputs& y) {

@@ -56,4 +56,36 @@ void Pid::update(Context& ctx, const Inputs& /*u*/) {
   s[kStarted] = 1.0;
 }
 
+std::vector<std::string> Pid::tunable_parameters() const { return {"kp", "ki", "kd", "n", "setpoint"}; }
+
+namespace {
+// The options field behind a tunable key (double* or const double*); nullptr if none.
+template <class Options>
+auto tunable_field(Options& o, const std::string& key) -> decltype(&o.kp) {
+  if (key == "kp") return &o.kp;
+  if (key == "ki") return &o.ki;
+  if (key == "kd") return &o.kd;
+  if (key == "n") return &o.n;
+  if (key == "setpoint") return &o.setpoint;
+  return nullptr;
+}
+}  // namespace
+
+double Pid::tunable_value(const std::string& key) const {
+  const double* field = tunable_field(options_, key);
+  return field != nullptr ? *field : Block::tunable_value(key);
+}
+
+void Pid::tune(const std::string& key, double value) {
+  double* field = tunable_field(options_, key);
+  if (field == nullptr) return Block::tune(key, value);  // throws: not tunable
+  const std::string owner = "PID '" + name() + "'";
+  if (key == "n") {
+    require_positive(owner, key, value);
+  } else {
+    require_finite(owner, key, value);
+  }
+  *field = value;
+}
+
 }  // namespace bb::blocks

@@ -31,4 +31,37 @@ void StateFeedback::outputs(Context& /*ctx*/, const Inputs& u, const Outputs& y)
   y[0][0] = out;
 }
 
+std::vector<std::string> StateFeedback::tunable_parameters() const {
+  std::vector<std::string> keys;
+  for (std::size_t i = 0; i < options_.k.size(); ++i) keys.push_back("k" + std::to_string(i));
+  keys.emplace_back("nbar");
+  keys.emplace_back("reference");
+  return keys;
+}
+
+namespace {
+// The options field behind a tunable key (double* or const double*); nullptr if none.
+template <class Options>
+auto tunable_field(Options& o, const std::string& key) -> decltype(&o.nbar) {
+  if (key == "nbar") return &o.nbar;
+  if (key == "reference") return &o.reference;
+  for (std::size_t i = 0; i < o.k.size(); ++i) {
+    if (key == "k" + std::to_string(i)) return &o.k[i];
+  }
+  return nullptr;
+}
+}  // namespace
+
+double StateFeedback::tunable_value(const std::string& key) const {
+  const double* f = tunable_field(options_, key);
+  return f != nullptr ? *f : Block::tunable_value(key);
+}
+
+void StateFeedback::tune(const std::string& key, double value) {
+  double* f = tunable_field(options_, key);
+  if (f == nullptr) return Block::tune(key, value);  // throws: not tunable
+  require_finite("StateFeedback '" + name() + "'", key, value);
+  *f = value;
+}
+
 }  // namespace bb::blocks

@@ -65,7 +65,7 @@ PlantShell::PlantShell(std::vector<PlantSignal> state, std::vector<PlantInput> i
   for (const PlantInput& in : inputs_) probes_.push_back(declare_probe(in.name + "_applied", 1));
   set_sample_time(SampleTime{options_.dt, 0.0});
   windows_.reserve(options_.disturbances.size());
-  loads_.resize(options_.disturbances.size());
+  loads_.resize(options_.disturbances.size() + 1);  // + a kick()
   truth_.resize(state_.size());
   applied_.resize(inputs_.size());
 }
@@ -166,6 +166,7 @@ void PlantShell::initialize(Context& ctx) {
   }
   set_state(Span<const double>(options_.initial.data(), options_.initial.size()));
   step_ = 0;
+  kick_pending_ = false;
   windows_.clear();
   for (const Disturbance& d : options_.disturbances) {
     Window w;
@@ -237,19 +238,39 @@ void PlantShell::outputs(Context& ctx, const Inputs& /*u*/, const Outputs& y) {
   if (violated_stop(truth_.data(), ctx.time(), reason, sizeof reason)) ctx.request_stop(reason);
 }
 
+namespace {
+// Adds `load` to loads[0, count): summed into the load on the same point, else appended.
+void add_load(const Load& load, Load* loads, std::size_t& count) {
+  std::size_t k = 0;
+  while (k < count && !(loads[k].link == load.link && loads[k].point == load.point)) ++k;
+  if (k == count) {
+    loads[count++] = load;
+  } else {
+    for (std::size_t c = 0; c < 3; ++c) loads[k].force[c] += load.force[c];
+  }
+}
+}  // namespace
+
 std::size_t PlantShell::active_loads() {
   std::size_t count = 0;
   for (const Window& w : windows_) {
-    if (step_ < w.start || step_ >= w.end) continue;
-    std::size_t k = 0;
-    while (k < count && !(loads_[k].link == w.load.link && loads_[k].point == w.load.point)) ++k;
-    if (k == count) {
-      loads_[count++] = w.load;
-    } else {
-      for (std::size_t c = 0; c < 3; ++c) loads_[k].force[c] += w.load.force[c];
-    }
+    if (step_ >= w.start && step_ < w.end) add_load(w.load, loads_.data(), count);
   }
+  if (kick_pending_) add_load(kick_, loads_.data(), count);
   return count;
+}
+
+void PlantShell::kick(const std::string& at, double value, const std::array<double, 3>& direction) {
+  const double length = norm(direction);
+  if (!(length > 0.0) || !std::isfinite(length)) {
+    throw ParameterError(owner(), "kick direction", "must be a finite, non-zero vector");
+  }
+  if (!std::isfinite(value)) throw ParameterError(owner(), "kick", value, "a finite impulse, N s");
+  const Place place = resolve_place(at);
+  kick_.link = place.link;
+  kick_.point = place.point;
+  for (std::size_t c = 0; c < 3; ++c) kick_.force[c] = value / options_.dt * (direction[c] / length);
+  kick_pending_ = true;
 }
 
 void PlantShell::update(Context& ctx, const Inputs& u) {
@@ -294,6 +315,7 @@ void PlantShell::update(Context& ctx, const Inputs& u) {
     }
   }
   advance(applied_.data(), loads_.data(), active_loads());
+  kick_pending_ = false;
   ++step_;
 }
 

@@ -89,6 +89,16 @@ class Block {
   void set_sample_time(const SampleTime& st);
   void set_parameter(const std::string& key, std::vector<double> value);
 
+  // Tunable parameters: scalars a viewer (or a replay of its changes) may
+  // set between two steps of a run, like Simulink's tunable parameters (PID
+  // gains, a low-pass cutoff). tune() takes effect from the next hit on and
+  // is kept after the run; it never allocates on a block's hot path. A key
+  // that is not tunable, or a value the block refuses, is a ParameterError
+  // naming the block and the key.
+  virtual std::vector<std::string> tunable_parameters() const { return {}; }
+  virtual double tunable_value(const std::string& key) const;
+  virtual void tune(const std::string& key, double value);
+
   virtual void initialize(Context& /*ctx*/) {}
   virtual void outputs(Context& ctx, const Inputs& u, const Outputs& y) = 0;
   virtual void update(Context& /*ctx*/, const Inputs& /*u*/) {}

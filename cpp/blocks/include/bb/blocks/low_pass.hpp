@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "bb/block.hpp"
 
@@ -25,10 +26,18 @@ class LowPass : public Block {
   void initialize(Context& ctx) override;
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
   void update(Context& ctx, const Inputs& u) override;
+  // cutoff_hz (the output keeps its value; the pole moves).
+  std::vector<std::string> tunable_parameters() const override { return {"cutoff_hz"}; }
+  double tunable_value(const std::string& key) const override;
+  void tune(const std::string& key, double value) override;
 
  private:
+  // The ZOH pole exp(-Ts / tau) of the cutoff at period `ts`.
+  double pole(double ts) const;
+
   LowPassOptions options_;
   double a_ = 0.0;
+  double ts_ = 0.0;  // the period of the current run (set at initialize)
 };
 
 }  // namespace bb::blocks

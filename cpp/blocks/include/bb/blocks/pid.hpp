@@ -17,6 +17,7 @@
 
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "bb/block.hpp"
 
@@ -47,6 +48,10 @@ class Pid : public Block {
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
   void update(Context& ctx, const Inputs& u) override;
   const PidOptions& options() const { return options_; }
+  // kp, ki, kd, n, setpoint (the integral keeps its value: bumpless).
+  std::vector<std::string> tunable_parameters() const override;
+  double tunable_value(const std::string& key) const override;
+  void tune(const std::string& key, double value) override;
 
  private:
   // Discrete state layout.

@@ -24,8 +24,14 @@ class StateFeedback : public Block {
  public:
   explicit StateFeedback(StateFeedbackOptions options, std::string name = "state_feedback");
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
+  // k0, k1, ... (one per state, in the order of k), nbar, reference: an
+  // LQR re-designed mid-run lands here gain by gain.
+  std::vector<std::string> tunable_parameters() const override;
+  double tunable_value(const std::string& key) const override;
+  void tune(const std::string& key, double value) override;
 
  private:
+
   StateFeedbackOptions options_;
   std::size_t in_reference_ = 0;
 };

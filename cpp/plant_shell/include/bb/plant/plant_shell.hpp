@@ -13,6 +13,7 @@
 // the physics is never stepped again), then each StopBound in order.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -73,6 +74,12 @@ class PlantShell : public Block {
   // input not finite or beyond max_input(i) is a ParameterError.
   void step(Span<const double> u);
 
+  // An impulse of `value` N s at `at` (a link, or a place the plant names:
+  // resolve_place) along `direction` (world frame, normalized here), spread
+  // over the next plant step of the run: a kick from a viewer, between two
+  // steps. Throws ParameterError for an unknown place or a zero direction.
+  void kick(const std::string& at, double value, const std::array<double, 3>& direction);
+
   // Resolves a disturbance's `at`: a link of the physics, or a place the
   // plant names. Throws ParameterError naming `at` and listing what exists.
   virtual Place resolve_place(const std::string& at) const = 0;
@@ -123,6 +130,8 @@ class PlantShell : public Block {
   std::vector<double> truth_;    // the true state, one per signal
   std::vector<double> applied_;  // the clamped inputs, one per input
   std::int64_t step_ = 0;        // plant steps since initialize
+  Load kick_;                    // kick(): applied over the next step while kick_pending_
+  bool kick_pending_ = false;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   bool diverged_ = false;  // never stepped again once set (see update())

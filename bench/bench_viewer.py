@@ -1,0 +1,91 @@
+"""The viewer's cost to the loop: the case study at 1 kHz with and without ``view=``.
+
+Two measures, each in interleaved rounds (the median of `repeats`):
+
+1. per-step cost flat out (realtime off): wall time per step of a 20 s run,
+   without the viewer and with one (its LiveLink publishing at 50 Hz of
+   simulated time, its thread updating the page), and with a headless
+   chromium showing the page when ``--browser`` is given and chromium runs;
+2. real time at 1 kHz (realtime=1.0, 5 s): the achieved real-time factor
+   (simulated / wall seconds) and the overruns (steps that finished after
+   their deadline), without and with the viewer.
+
+The case study's diagram holds C++ blocks only, so the engine runs without
+the GIL and the viewer's Python thread runs beside it.
+
+    python bench/bench_viewer.py [repeats] [--browser]
+"""
+
+from __future__ import annotations
+
+import shutil
+import statistics
+import sys
+import time
+from typing import Any
+
+import blockbridge as bb
+from blockbridge import case_study, config
+
+FLAT_OUT_SECONDS = 20.0
+REALTIME_SECONDS = 5.0
+
+
+def run(view: Any, seconds: float, realtime: float | None) -> tuple[float, bb.Result]:
+    sim, _ = case_study.build(config.load(None))
+    start = time.perf_counter()
+    result = sim.run(seconds, realtime=realtime, view=view)
+    return time.perf_counter() - start, result
+
+
+def main() -> None:
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    repeats = int(args[0]) if args else 5
+    browser = "--browser" in sys.argv and shutil.which("chromium") is not None
+    with bb.Viewer(quiet=True) as viewer:
+        page = _open_page(viewer.url) if browser else None
+        try:
+            flat: dict[str, list[float]] = {"without": [], "with viewer": []}
+            for _ in range(repeats):
+                for label, view in (("without", False), ("with viewer", viewer)):
+                    wall, result = run(view, FLAT_OUT_SECONDS, None)
+                    flat[label].append(wall / result.steps)
+            paced: dict[str, list[tuple[float, int]]] = {"without": [], "with viewer": []}
+            for _ in range(max(1, repeats // 2)):
+                for label, view in (("without", False), ("with viewer", viewer)):
+                    wall, result = run(view, REALTIME_SECONDS, 1.0)
+                    paced[label].append((result.metadata["t_end"] / wall, int(result.metadata["overruns"])))
+            frames = viewer.frames
+        finally:
+            if page is not None:
+                page[1].close()
+                page[0].stop()
+    client = "a headless chromium on the page" if browser else "no browser on the page"
+    print(f"case study, 1 kHz, C++ blocks; {repeats} interleaved rounds; {client}; {frames} page updates")
+    print(f"flat out, {FLAT_OUT_SECONDS:g} s runs (median per-step cost):")
+    base = statistics.median(flat["without"])
+    for label, costs in flat.items():
+        cost = statistics.median(costs)
+        print(f"  {label:12s} {cost * 1e6:7.3f} us/step  ({cost / base:.3f}x)")
+    print(f"real time (realtime=1.0), {REALTIME_SECONDS:g} s runs (median real-time factor, worst overruns):")
+    for label, rows in paced.items():
+        factor = statistics.median(r[0] for r in rows)
+        print(f"  {label:12s} RTF {factor:.4f}, overruns {max(r[1] for r in rows)} of {int(REALTIME_SECONDS * 1000) + 1} steps")
+
+
+def _open_page(url: str) -> Any:
+    from playwright.sync_api import sync_playwright
+
+    p = sync_playwright().start()
+    chromium = p.chromium.launch(
+        executable_path=shutil.which("chromium"),
+        args=["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox"],
+    )
+    page = chromium.new_page()
+    page.goto(url)
+    page.wait_for_selector("canvas", timeout=30_000)
+    return p, chromium
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,14 @@
+"""blockbridge.view: see it move, a live 3D view, scopes and sliders in the browser (viser).
+
+    viewer = bb.Viewer()                      # prints http://127.0.0.1:<port>
+    result = sim.run(20.0, realtime=1.0, view=viewer)
+    replayed = sim.run(20.0, replay=result)   # the same log, bit for bit
+
+``blockbridge view [CONFIG.toml]`` does the same for the case study; ``--log``
+opens a recorded run with a time slider instead.
+"""
+
+from .live import tunable_values
+from .viewer import Viewer
+
+__all__ = ["Viewer", "tunable_values"]

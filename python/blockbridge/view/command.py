@@ -1,0 +1,76 @@
+"""``blockbridge view [CONFIG.toml]``: the config's run, live in the browser.
+
+The page (127.0.0.1 only; the URL is printed) shows the mechanism, the
+scopes and the controls. When the run ends the page stays up with its last
+state until Ctrl-C; Reset there runs it again. ``--once`` ends the command
+with the run (scripts, tests). ``--log FILE`` opens a recorded run
+(``log.npz``/``.npy``/``.csv`` of ``blockbridge run``, or a sweep's sample
+``--sample DIR:INDEX``) with a time slider instead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+from typing import TYPE_CHECKING
+
+from .. import config
+from .viewer import Viewer
+
+if TYPE_CHECKING:
+    from ..simulation import Simulation
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Adds ``view`` to the ``blockbridge`` command's subcommands."""
+    view = sub.add_parser("view", help="run CONFIG (or the case study) live in the browser: 3D, scopes, sliders")
+    view.add_argument("config", nargs="?", help="a TOML config (default: the built-in case study)")
+    view.add_argument("--port", type=int, default=0, help="TCP port on 127.0.0.1 (default: a free one)")
+    view.add_argument(
+        "--realtime", type=float, default=1.0, metavar="FACTOR", help="pace to the wall clock (default 1; 0: flat out)"
+    )
+    view.add_argument("--duration", type=float, default=None, metavar="S", help="simulated seconds (default: the config's)")
+    view.add_argument("--once", action="store_true", help="stop the server when the run ends")
+    view.add_argument("--log", default=None, metavar="FILE", help="show a recorded run's log with a time slider")
+    view.add_argument("--sample", default=None, metavar="DIR:INDEX", help="show a sweep's sample (give its CONFIG)")
+    view.set_defaults(command=main)
+
+
+def main(args: argparse.Namespace) -> int:
+    if args.log is not None or args.sample is not None:
+        from .recording import show_recording
+
+        return show_recording(args)
+    if not args.realtime >= 0:
+        raise config.ConfigError(f"--realtime: {args.realtime} must be >= 0")
+    cfg = config.load(args.config)
+    sim = build_simulation(cfg)
+    duration = cfg.duration if args.duration is None else args.duration
+    with Viewer(port=args.port) as viewer:
+        rerun = threading.Event()
+        viewer.on_rerun = rerun.set
+        while True:
+            result = sim.run(duration, realtime=args.realtime or None, view=viewer)
+            print(f"blockbridge view: run ended at t = {result.metadata['t_end']:g} s ({result.stop})", flush=True)
+            if args.once:
+                return 0
+            print("  the page stays up: Reset there runs it again; Ctrl-C ends", flush=True)
+            try:
+                while not rerun.wait(0.2):
+                    pass
+            except KeyboardInterrupt:
+                print("blockbridge view: closed", file=sys.stderr)
+                return 0
+            rerun.clear()
+
+
+def build_simulation(cfg: config.CaseConfig) -> Simulation:
+    """The config's simulation, as ``blockbridge run`` builds it."""
+    if cfg.plant_type == "cartpole":
+        from .. import case_study
+
+        return case_study.build(cfg)[0]
+    from .. import mechanism_run
+
+    return mechanism_run.build(cfg)[0]

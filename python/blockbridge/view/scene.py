@@ -1,0 +1,75 @@
+"""The 3D scene of a mechanism in a viser page: one frame per link, its shapes under it.
+
+Each update moves the link frames only (a pose per link), so a frame costs
+a few small messages whatever the shapes. The cart-pole's track is drawn as
+a rail between its limits, with a post at each limit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from viser import transforms as tf
+
+from . import mechanism as mech_mod
+
+RAIL_COLOR = (90, 90, 90)
+LIMIT_COLOR = (200, 40, 40)
+RAIL_HALF_LENGTH_UNLIMITED = 2.0  # m, a track with no limit
+
+
+class MechanismScene:
+    """The mechanism's links in `scene` (a viser SceneApi), posed by joint positions."""
+
+    def __init__(self, scene: Any, mechanism: mech_mod.Mechanism, *, track_limit: float | None = None) -> None:
+        self.mechanism = mechanism
+        self._frames: dict[str, Any] = {}
+        scene.add_grid("/ground", width=6.0, height=6.0, cell_size=0.25, position=(0.0, 0.0, -0.25))
+        if track_limit is not None:
+            _draw_track(scene, track_limit)
+        for link, shapes in mechanism.shapes.items():
+            frame = scene.add_frame(f"/mechanism/{link}", show_axes=False)
+            self._frames[link] = frame
+            for i, shape in enumerate(shapes):
+                _add_shape(scene, f"/mechanism/{link}/shape{i}", shape)
+        self.show({})
+
+    def show(self, values: Mapping[str, float]) -> None:
+        """Poses every link for the joint positions in `values` (signal name -> value)."""
+        poses = self.mechanism.poses(mech_mod.joint_positions(self.mechanism, values))
+        for link, frame in self._frames.items():
+            pose = poses.get(link)
+            if pose is None:
+                continue
+            frame.wxyz = tf.SO3.from_matrix(pose[:3, :3]).wxyz
+            frame.position = pose[:3, 3]
+
+
+def _add_shape(scene: Any, name: str, shape: mech_mod.Shape) -> None:
+    wxyz = tf.SO3.from_matrix(shape.origin[:3, :3]).wxyz
+    position = shape.origin[:3, 3]
+    if shape.kind == "box":
+        scene.add_box(name, color=shape.color, dimensions=shape.size, wxyz=wxyz, position=position)
+    elif shape.kind == "cylinder":
+        radius, length = shape.size
+        scene.add_cylinder(name, radius=radius, height=length, color=shape.color, wxyz=wxyz, position=position)
+    else:
+        scene.add_icosphere(name, radius=shape.size[0], color=shape.color, wxyz=wxyz, position=position)
+
+
+def _draw_track(scene: Any, limit: float) -> None:
+    bounded = math.isfinite(limit)
+    half = limit + mech_mod.CART_BOX[0] / 2 if bounded else RAIL_HALF_LENGTH_UNLIMITED
+    below_cart = -mech_mod.CART_BOX[2] / 2 - 0.015
+    scene.add_box("/track/rail", color=RAIL_COLOR, dimensions=(2 * half, 0.04, 0.02), position=(0.0, 0.0, below_cart))
+    if bounded:
+        for sign in (-1.0, 1.0):
+            scene.add_box(
+                f"/track/limit_{'minus' if sign < 0 else 'plus'}",
+                color=LIMIT_COLOR,
+                dimensions=(0.02, 0.25, 0.25),
+                position=np.array([sign * half, 0.0, 0.0]),
+            )

@@ -1,0 +1,395 @@
+"""bb.Viewer: a live browser view of a simulation, on viser.
+
+viser serves a three.js scene and GUI widgets (sliders, buttons, uPlot
+scopes) from Python over a websocket: the 3D mechanism, the scopes and the
+controls are one library, one page, one port, no hand-written client.
+
+The viewer never drives the loop: the engine's LiveLink publishes the
+watched signals every ``publish_every`` steps into a ring, and this viewer's
+own thread reads it ~30 times a second and updates the page; sliders and
+buttons queue changes the link applies at the next step boundary.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import _core
+from ..block_ports import output_names, probe_names
+from ..errors import ParameterError
+from ..units import unit_of
+from . import mechanism as mech_mod
+
+if TYPE_CHECKING:
+    from ..simulation import Simulation
+    from .scene import MechanismScene
+
+FRAME_PERIOD = 1.0 / 30.0  # the page's update period, s of wall time
+SCOPE_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
+KICK_IMPULSE = 0.2  # N s: a visible nudge of the cart-pole, well inside what it recovers from
+
+
+class Viewer:
+    """A page at ``viewer.url`` (127.0.0.1 only) showing the runs of the simulations it is given.
+
+    Args:
+        port: TCP port; 0 (default): a free one, chosen by the OS.
+        publish_hz: how often (simulated time) the engine publishes a sample, Hz.
+        window: the scopes' time span, s (the last `window` seconds).
+        signals: the scopes' signals (default: the plant's outputs and the
+            applied input, like Simulink's Scope on the plant).
+        quiet: do not print the URL.
+
+    ``sim.run(T, view=True)`` makes one for the run and closes it after;
+    pass a Viewer (``view=viewer``) to keep it across runs, and ``close()``
+    it (or use it as a context manager).
+    """
+
+    def __init__(
+        self,
+        *,
+        port: int = 0,
+        publish_hz: float = 50.0,
+        window: float = 10.0,
+        signals: Sequence[str] | None = None,
+        quiet: bool = False,
+    ) -> None:
+        try:
+            import viser
+        except ImportError as err:  # pragma: no cover - the extra is part of make install
+            raise ImportError("bb.Viewer needs viser: pip install 'blockbridge[view]'") from err
+        if not publish_hz > 0 or not window > 0:
+            raise ParameterError(f"Viewer: publish_hz = {publish_hz!r} and window = {window!r} must be > 0")
+        self.publish_hz = float(publish_hz)
+        self.window = float(window)
+        self._signals = list(signals) if signals is not None else None
+        self.server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
+        self.server.gui.configure_theme(control_width="large")
+        # In front of the swing plane (x-z), a little above the pivot.
+        self.server.initial_camera.position = (0.3, -2.6, 0.9)
+        self.server.initial_camera.look_at = (0.0, 0.0, 0.25)
+        self.url = f"http://127.0.0.1:{self.server.get_port()}"
+        if not quiet:
+            print(f"blockbridge viewer: {self.url}", flush=True)
+        self._lock = threading.Lock()
+        self._sim: Simulation | None = None
+        self._link: _core.LiveLink | None = None
+        self._names: list[str] = []
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._scene: MechanismScene | None = None
+        self._scopes: list[Any] = []
+        self._history = np.zeros((0, 1))
+        self._last_t = 0.0
+        self._status: Any = None
+        self._built_for: int | None = None
+        self._scoped: list[str] = []
+        self.sliders: dict[str, Any] = {}  # "block.key" -> the page's slider
+        self.frames = 0  # page updates sent (tests read it)
+        # Called when Reset is pressed between runs (blockbridge view runs again).
+        self.on_rerun: Callable[[], None] | None = None
+
+    # -- what a run needs -------------------------------------------------
+    def sources(self, sim: Simulation) -> list[tuple[_core.NativeBlock, str]]:
+        """(engine block, output or probe) of each watched signal of `sim`."""
+        plant = sim.plant
+        if plant is None:
+            raise ParameterError("Viewer: the simulation needs a plant to show")
+        engine_plant = sim._engine_blocks[id(plant)]
+        outputs = output_names(plant)
+        probes = probe_names(plant)
+        wanted = self._signals or outputs + [p for p in probes if p.endswith("_applied")]
+        out = []
+        for name in wanted:
+            if name not in outputs and name not in probes:
+                raise ParameterError(
+                    f"Viewer: signal {name!r} is neither an output nor a probe of plant {plant.name!r} "
+                    f"(outputs {outputs}, probes {probes})"
+                )
+            out.append((engine_plant, name))
+        self._scoped = list(wanted)
+        # the joint positions the 3D scene needs, even when not scoped
+        for joint_signal in mech_mod.position_signals(self._mechanism(sim), outputs).values():
+            if joint_signal not in wanted:
+                out.append((engine_plant, joint_signal))
+        return out
+
+    def publish_every(self, dt: float) -> int:
+        """Steps between two published samples (publish_hz of simulated time)."""
+        return max(1, round(1.0 / (self.publish_hz * dt)))
+
+    # -- a run ------------------------------------------------------------
+    def attach(self, sim: Simulation, link: _core.LiveLink, names: list[str]) -> None:
+        """Shows `sim`'s run through `link` (its rows: t, then `names`) until detach()."""
+        with self._lock:
+            self._sim, self._link, self._names = sim, link, names
+            if self._built_for != id(sim):
+                self._build(sim)
+                self._built_for = id(sim)
+            self._history = np.zeros((0, 1 + len(names)))
+            self._last_t = 0.0
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._poll, name="blockbridge-viewer", daemon=True)
+        self._thread.start()
+
+    def detach(self) -> None:
+        """Stops following the run (after showing its last samples)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join()
+            self._thread = None
+        self._update()  # what was published after the thread's last look
+        with self._lock:
+            self._link = None
+
+    def close(self) -> None:
+        """Stops the server: the port is free again."""
+        if self._thread is not None:
+            self.detach()
+        self.server.stop()
+
+    def __enter__(self) -> Viewer:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def history(self) -> np.ndarray:
+        """The samples the page holds: rows (t, signals...), the last `window` seconds."""
+        with self._lock:
+            return self._history.copy()
+
+    # -- a recorded run ---------------------------------------------------
+    def show_log(self, sim: Simulation, result: Any) -> Any:
+        """Shows a recorded run of `sim`'s mechanism (a bb.Result) with a time slider; returns the slider.
+
+        The scene and scopes are the live page's; the slider (and Play) scrubs
+        the time line: the mechanism at that time, the scopes' last `window`
+        seconds up to it.
+        """
+        plant = sim.plant
+        if plant is None:
+            raise ParameterError("Viewer: the simulation needs a plant to show")
+        wanted = self._signals or output_names(plant) + [p.removesuffix("_applied") for p in probe_names(plant)]
+        names = [n for n in dict.fromkeys(wanted) if n in result.signals]
+        if not names:
+            raise ParameterError(
+                f"Viewer: the log has none of plant {plant.name!r}'s signals {wanted} (it has {result.names})"
+            )
+        self._scoped = names
+        self._names = names
+        self._build(sim, live=False)
+        self._built_for = None
+        table = np.column_stack([np.asarray(result.t)] + [np.asarray(result[n], dtype=float) for n in names])
+        t = table[:, 0]
+        step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+        gui = self.server.gui
+        with gui.add_folder("Recording"):
+            scrub = gui.add_slider("t [s]", min=float(t[0]), max=float(t[-1]), step=step, initial_value=float(t[0]))
+            play = gui.add_button("Play")
+
+        def show_at(_: Any = None) -> None:
+            now = t[max(int(np.searchsorted(t, float(scrub.value), side="right")) - 1, 0)]
+            with self._lock:
+                self._history = table[(t >= now - self.window) & (t <= now)]
+                self._last_t = float(now)
+                history = self._history
+            self._draw(history)
+
+        playing = threading.Event()
+
+        def player() -> None:
+            start_wall, start_t = time.monotonic(), float(scrub.value)
+            while playing.is_set():
+                now = start_t + (time.monotonic() - start_wall)
+                if now >= t[-1]:
+                    scrub.value = float(t[-1])
+                    playing.clear()
+                    play.label = "Play"
+                    break
+                scrub.value = now
+                time.sleep(FRAME_PERIOD)
+
+        @play.on_click
+        def _(_: Any) -> None:
+            if playing.is_set():
+                playing.clear()
+                play.label = "Play"
+            else:
+                if float(scrub.value) >= t[-1]:
+                    scrub.value = float(t[0])
+                playing.set()
+                play.label = "Pause"
+                threading.Thread(target=player, name="blockbridge-replay", daemon=True).start()
+
+        scrub.on_update(show_at)
+        show_at()
+        return scrub
+
+    # -- the page ---------------------------------------------------------
+    def _mechanism(self, sim: Simulation) -> mech_mod.Mechanism:
+        urdf = getattr(sim.plant, "urdf", None)
+        if not isinstance(urdf, str):
+            raise ParameterError(f"Viewer: plant {sim.plant!r} has no mechanism (no .urdf) to draw")
+        return mech_mod.load(urdf)
+
+    def _build(self, sim: Simulation, *, live: bool = True) -> None:
+        from .scene import MechanismScene  # imports viser
+
+        gui = self.server.gui
+        gui.reset()
+        self.server.scene.reset()
+        track = getattr(sim.plant, "track_limit", None)
+        self._scene = MechanismScene(self.server.scene, self._mechanism(sim), track_limit=track)
+        self._status = gui.add_markdown("**t = 0.000 s**")
+        if live:
+            self._build_controls(sim)
+        self._scopes = []
+        with gui.add_folder("Scopes"):
+            for i, name in enumerate(self._scoped_names()):
+                unit = unit_of(name.removesuffix("_applied"))
+                label = f"{name} [{unit}]" if unit else name
+                self._scopes.append(
+                    gui.add_uplot(
+                        data=(np.zeros(1), np.zeros(1)),
+                        series=({"label": "t [s]"}, {"label": label, "stroke": SCOPE_COLORS[i % len(SCOPE_COLORS)], "width": 2}),
+                        scales={"x": {"time": False, "auto": True}, "y": {"auto": True}},
+                        title=label,
+                        aspect=2.5,
+                    )
+                )
+
+    def _scoped_names(self) -> list[str]:
+        return [n for n in self._names if n in self._scoped]
+
+    def _build_controls(self, sim: Simulation) -> None:
+        gui = self.server.gui
+        with gui.add_folder("Run"):
+            pause = gui.add_button("Pause")
+            reset = gui.add_button("Reset")
+            realtime = gui.add_slider("real-time factor", min=0.0, max=4.0, step=0.05, initial_value=1.0,
+                                      hint="0: as fast as possible")
+
+            @pause.on_click
+            def _(_: Any) -> None:
+                link = self._link
+                if link is not None:
+                    link.paused = not link.paused
+                    pause.label = "Resume" if link.paused else "Pause"
+
+            @reset.on_click
+            def _(_: Any) -> None:
+                link = self._link
+                if link is not None:
+                    link.paused = False
+                    pause.label = "Pause"
+                    link.request_reset()
+                elif self.on_rerun is not None:
+                    self.on_rerun()
+
+            @realtime.on_update
+            def _(_: Any) -> None:
+                link = self._link
+                if link is not None:
+                    link.realtime = float(realtime.value)
+
+            self._realtime_slider = realtime
+        plant = sim._engine_blocks[id(sim.plant)]
+        places = _kick_places(sim.plant)
+        if places:
+            with gui.add_folder("Disturbances"):
+                for place in places:
+                    for sign, arrow in ((1.0, "+x"), (-1.0, "-x")):
+                        button = gui.add_button(f"kick {place} {arrow} ({KICK_IMPULSE} N s)")
+                        button.on_click(self._kicker(plant, place, sign * KICK_IMPULSE))
+        tunable = [b for b in sim.blocks if isinstance(b, _core.NativeBlock) and b.tunable_parameters]
+        self.sliders = {}
+        for block in tunable:
+            with gui.add_folder(f"{block.name} parameters"):
+                for key in block.tunable_parameters:
+                    value = block.tunable_value(key)
+                    lo, hi = _slider_range(key, value)
+                    slider = gui.add_slider(key, min=lo, max=hi, step=(hi - lo) / 400, initial_value=value)
+                    slider.on_update(self._tuner(block, key, slider))
+                    self.sliders[f"{block.name}.{key}"] = slider
+
+    def _kicker(self, plant: _core.NativeBlock, place: str, impulse: float) -> Any:
+        def kick(_: Any) -> None:
+            link = self._link
+            if link is not None:
+                link.queue_kick(plant, place, impulse, (1.0, 0.0, 0.0))
+
+        return kick
+
+    def _tuner(self, block: _core.NativeBlock, key: str, slider: Any) -> Any:
+        def tune(_: Any) -> None:
+            link = self._link
+            if link is not None:
+                link.queue_tune(block, key, float(slider.value))
+
+        return tune
+
+    def _poll(self) -> None:
+        while not self._stop.wait(FRAME_PERIOD):
+            self._update()
+
+    def _update(self) -> None:
+        with self._lock:
+            link = self._link
+            if link is None:
+                return
+            rows = link.read()
+            if rows.shape[0] == 0:
+                return
+            if rows[0, 0] < self._last_t and self._history.shape[0]:  # a new run (reset): start over
+                self._history = np.zeros((0, rows.shape[1]))
+            self._last_t = float(rows[-1, 0])
+            history = np.vstack([self._history, rows])
+            self._history = history[history[:, 0] >= self._last_t - self.window]
+            history = self._history
+        errors = link.take_errors()
+        self._draw(history, f"  \nrefused: {errors[-1]}" if errors else "")
+
+    def _draw(self, history: np.ndarray, note: str = "") -> None:
+        """The mechanism at the last row of `history`, the scopes over all of it."""
+        latest = dict(zip(self._names, history[-1, 1:], strict=True))
+        if self._scene is not None:
+            self._scene.show(latest)
+        for scope, name in zip(self._scopes, self._scoped_names(), strict=False):
+            column = 1 + self._names.index(name)
+            scope.data = (history[:, 0].copy(), history[:, column].copy())
+        if self._status is not None:
+            self._status.content = f"**t = {float(history[-1, 0]):.3f} s**{note}"
+        self.frames += 1
+
+
+def _kick_places(plant: Any) -> list[str]:
+    """The places a kick button pushes: the cart-pole's tip and cart, else a mechanism's last link."""
+    if hasattr(plant, "track_limit"):
+        return ["tip", "cart"]
+    links = list(getattr(plant, "links", []))
+    return links[-1:] if links else []
+
+
+def _slider_range(key: str, value: float) -> tuple[float, float]:
+    """A slider's span around a parameter's value: 0 .. 3x for gains and cutoffs, +-3x for signed ones."""
+    magnitude = abs(value) if value != 0.0 else 1.0
+    if key in ("n", "cutoff_hz") or (value > 0 and key in ("kp", "ki", "kd")):
+        return 0.0 if key not in ("n", "cutoff_hz") else magnitude / 100, 3.0 * magnitude
+    return -3.0 * magnitude, 3.0 * magnitude
+
+
+def wait_until(predicate: Any, timeout: float) -> bool:
+    """Polls `predicate` until it is true or `timeout` s pass (for scripts and tests)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return bool(predicate())

@@ -1,0 +1,293 @@
+"""The live viewer (issue 17): its link to the engine, its server, and the page in a real browser.
+
+References: a P controller's output is -kp * phi exactly, so a gain change
+shows at the very step it lands; a kick is the same impulse the plant's own
+scheduled disturbance applies (bit for bit); a run's replay repeats its log
+bit for bit; the listening socket is read from /proc/net/tcp.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import socket
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import blockbridge as bb
+from blockbridge.view import mechanism
+from blockbridge.view.viewer import wait_until
+
+viser = pytest.importorskip("viser")
+
+DT = 1e-3
+
+
+def p_loop(kp: float = 60.0, **plant: float) -> tuple[bb.Simulation, object]:
+    """The cart-pole under a pure P controller: force = -kp * phi, no filter, no limit."""
+    sim = bb.Simulation(bb.CartPole(phi0=0.05, dt=DT, **plant))
+    pid = sim.close_loop(bb.blocks.PID(kp=kp))
+    sim.log(pid.output("force"), "u")
+    return sim, pid
+
+
+def table(result: bb.Result) -> np.ndarray:
+    return np.column_stack([result.t] + [np.asarray(result[name]) for name in result.signals])
+
+
+# -- tunable parameters -----------------------------------------------------------
+def test_native_blocks_list_and_refuse_tunables() -> None:
+    pid = bb.blocks.PID(kp=1.0)
+    assert pid.tunable_parameters == ["kp", "ki", "kd", "n", "setpoint"]
+    pid.tune("kd", 2.5)
+    assert pid.tunable_value("kd") == 2.5
+    with pytest.raises(bb.ParameterError, match=r"block 'pid': parameter 'u_max': is not a tunable parameter \(tunable: kp, ki, kd, n, setpoint\)"):
+        pid.tune("u_max", 1.0)
+    with pytest.raises(bb.ParameterError, match="n"):
+        pid.tune("n", -1.0)
+    lpf = bb.blocks.LowPass(5.0)
+    lpf.tune("cutoff_hz", 20.0)
+    assert lpf.tunable_value("cutoff_hz") == 20.0
+    sf = bb.blocks.StateFeedback(k=[1.0, 2.0, 3.0, 4.0])
+    assert sf.tunable_parameters == ["k0", "k1", "k2", "k3", "nbar", "reference"]
+    sf.tune("k2", -7.0)
+    assert sf.tunable_value("k2") == -7.0
+    assert bb.blocks.Gain(2.0).tunable_parameters == []
+
+
+def test_a_gain_change_holds_from_the_step_it_lands_and_is_recorded() -> None:
+    sim, pid = p_loop(kp=60.0)
+    changes = {"tunables": {"pid.kp": 60.0}, "changes": [{"step": 300, "kind": "tune", "block": "pid", "key": "kp", "value": 90.0}]}
+    result = sim.run(0.6, replay=changes)
+    u, phi = np.asarray(result["u"]), np.asarray(result["phi"])
+    np.testing.assert_array_equal(u[:300], -60.0 * phi[:300])
+    np.testing.assert_array_equal(u[300:], -90.0 * phi[300:])
+    assert result.metadata["changes"] == [
+        {"step": 300, "t": pytest.approx(0.3), "kind": "tune", "block": "pid", "key": "kp", "value": 90.0,
+         "direction": [1.0, 0.0, 0.0]}
+    ]
+    assert result.metadata["tunables"]["pid.kp"] == 60.0
+
+
+def test_a_low_pass_cutoff_change_moves_its_pole_mid_run() -> None:
+    sim = bb.Simulation(dt=DT)
+    src = sim.add(bb.blocks.Constant([1.0]))
+    lpf = sim.add(bb.blocks.LowPass(2.0, input="u", output="y"))
+    sim.connect(src.output("y"), lpf.input("u"))
+    sim.log(lpf.output("y"), "y")
+    schedule = {"tunables": {}, "changes": [{"step": 100, "kind": "tune", "block": "low_pass", "key": "cutoff_hz", "value": 20.0}]}
+    y = np.asarray(sim.run(0.2, replay=schedule)["y"])
+    # reference: y[k+1] = a y[k] + (1 - a) u with the ZOH pole of each cutoff, switched after step 99's update
+    a = [np.exp(-DT * 2 * np.pi * f) for f in (2.0, 20.0)]
+    ref = [0.0]
+    for k in range(1, len(y)):
+        pole = a[0] if k - 1 < 100 else a[1]
+        ref.append(pole * ref[-1] + (1 - pole))
+    np.testing.assert_allclose(y, ref, rtol=0, atol=1e-15)
+
+
+def test_a_kick_is_the_plants_own_impulse_bit_for_bit() -> None:
+    sim, _ = p_loop()
+    kicked = sim.run(0.5, replay={"tunables": {}, "changes": [
+        {"step": 200, "kind": "kick", "block": "plant", "key": "tip", "value": 0.05, "direction": [1.0, 0.0, 0.0]}]})
+    ref_sim = bb.Simulation(bb.CartPole(phi0=0.05, dt=DT, disturbances=[bb.impulse(0.2, 0.05, at="tip")]))
+    ref_pid = ref_sim.close_loop(bb.blocks.PID(kp=60.0))
+    ref_sim.log(ref_pid.output("force"), "u")
+    reference = ref_sim.run(0.5)
+    np.testing.assert_array_equal(table(kicked), table(reference))
+    assert not np.array_equal(table(kicked), table(sim.run(0.5)))  # the kick did something
+
+
+def test_a_replay_of_changes_made_during_a_run_repeats_its_log() -> None:
+    sim, pid = p_loop()
+    viewer = bb.Viewer(quiet=True)
+    try:
+        def user() -> None:  # what the page's slider and button do, from another thread
+            assert wait_until(lambda: viewer._link is not None and viewer.history.shape[0] > 3, 10)
+            assert viewer._link is not None
+            viewer._link.queue_tune(pid, "kp", 75.0)
+            viewer._link.queue_kick(sim.plant, "cart", 0.1, (1.0, 0.0, 0.0))
+
+        helper = threading.Thread(target=user)
+        helper.start()
+        live = sim.run(1.0, realtime=1.0, view=viewer)
+        helper.join()
+    finally:
+        viewer.close()
+    kinds = [(c["kind"], c["key"]) for c in live.metadata["changes"]]
+    assert kinds == [("tune", "kp"), ("kick", "cart")]
+    assert pid.tunable_value("kp") == 75.0  # kept after the run
+    replayed = sim.run(1.0, replay=live)  # starts from the recorded tunables (kp = 60), not the tuned block
+    np.testing.assert_array_equal(table(replayed), table(live))
+
+
+def test_replay_names_what_does_not_fit() -> None:
+    sim, _ = p_loop()
+    with pytest.raises(bb.ParameterError, match="replay= takes a result of a run with a viewer"):
+        sim.run(0.1, replay={"changes": []})
+    with pytest.raises(bb.ParameterError, match="block 'nope', which is not in this simulation"):
+        sim.run(0.1, replay={"tunables": {}, "changes": [{"step": 1, "kind": "tune", "block": "nope", "key": "kp", "value": 1}]})
+    with pytest.raises(bb.ParameterError, match="parameter 'kq': is not a tunable parameter"):
+        sim.run(0.1, replay={"tunables": {}, "changes": [{"step": 1, "kind": "tune", "block": "pid", "key": "kq", "value": 1}]})
+    with pytest.raises(bb.ParameterError, match="'hat' is not a link or place of the cart-pole"):
+        sim.run(0.1, replay={"tunables": {}, "changes": [{"step": 1, "kind": "kick", "block": "plant", "key": "hat", "value": 1}]})
+
+
+# -- the viewer does not perturb the run --------------------------------------------
+def test_the_viewer_without_interaction_leaves_the_log_bit_identical() -> None:
+    plain_sim, _ = p_loop()
+    plain = plain_sim.run(2.0)
+    viewed_sim, _ = p_loop()
+    with bb.Viewer(quiet=True, publish_hz=60.0) as viewer:
+        viewed = viewed_sim.run(2.0, view=viewer)
+        history = viewer.history
+    np.testing.assert_array_equal(table(viewed), table(plain))
+    assert viewed.metadata["changes"] == []
+    # the page got the published samples: every 17th step (60 Hz of simulated time), the plant's values
+    assert history.shape[0] > 50
+    step = np.rint(history[:, 0] / DT).astype(int)
+    assert np.all(step % 17 == 0)
+    np.testing.assert_array_equal(history[:, 3], np.asarray(plain["phi"])[step])
+
+
+def test_the_server_listens_on_127_0_0_1_only_and_stops_with_the_run(capsys: pytest.CaptureFixture[str]) -> None:
+    sim, _ = p_loop()
+    seen: dict[str, object] = {}
+    result_holder: list[bb.Result] = []
+
+    def run() -> None:
+        result_holder.append(sim.run(1.5, realtime=1.0, view=True))
+
+    runner = threading.Thread(target=run)
+    runner.start()
+    assert wait_until(lambda: _printed_port(capsys, seen) is not None, 20)
+    port = int(seen["port"])  # type: ignore[call-overload]
+    assert wait_until(lambda: _listening(port) is not None, 5)
+    assert _listening(port) == ["127.0.0.1"]
+    runner.join()
+    assert result_holder[0].completed
+    assert _listening(port) is None
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", port), timeout=1).close()
+
+
+def _printed_port(capsys: pytest.CaptureFixture[str], seen: dict[str, object]) -> int | None:
+    if "port" not in seen:
+        match = re.search(r"blockbridge viewer: http://127\.0\.0\.1:(\d+)", capsys.readouterr().out)
+        if match:
+            seen["port"] = int(match.group(1))
+    return seen.get("port")  # type: ignore[return-value]
+
+
+def _listening(port: int) -> list[str] | None:
+    """The local addresses listening on `port` (IPv4 and IPv6), from /proc/net/tcp*; None if none."""
+    found = []
+    for table_path, width in (("/proc/net/tcp", 8), ("/proc/net/tcp6", 32)):
+        path = Path(table_path)
+        if not path.exists():
+            continue
+        for line in path.read_text().splitlines()[1:]:
+            fields = line.split()
+            address, port_hex = fields[1].split(":")
+            if int(port_hex, 16) == port and fields[3] == "0A":  # LISTEN
+                if width == 8:
+                    found.append(socket.inet_ntoa(bytes.fromhex(address)[::-1]))
+                else:
+                    found.append(address)
+    return found or None
+
+
+# -- the mechanism ------------------------------------------------------------------
+def test_the_cartpole_mechanism_poses_follow_x_and_phi() -> None:
+    plant = bb.CartPole()
+    mech = mechanism.load(plant.urdf)
+    assert mech.moving_joints == ["x", "phi"]
+    poses = mech.poses({"x": 0.4, "phi": 0.3})
+    np.testing.assert_allclose(poses["cart"][:3, 3], [0.4, 0.0, 0.0])
+    # the pole's axis (+z of its link) leans towards -x for phi > 0 (the plant's convention)
+    np.testing.assert_allclose(poses["pole"][:3, 2], [-np.sin(0.3), 0.0, np.cos(0.3)], atol=1e-12)
+    kinds = {link: [s.kind for s in shapes] for link, shapes in mech.shapes.items()}
+    assert kinds["cart"] == ["box"] and kinds["rail"] == [] and "cylinder" in kinds["pole"]
+
+
+def test_a_urdf_visual_is_drawn_as_given() -> None:
+    urdf = """<robot name="r"><link name="base"/><link name="arm">
+      <visual><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.01" length="0.4"/></geometry>
+      <material name="m"><color rgba="1 0 0 1"/></material></visual>
+      <inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+      <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="1 0 0"/>
+      <origin xyz="0 0 1"/></joint></robot>"""
+    mech = mechanism.load(urdf)
+    (shape,) = mech.shapes["arm"]
+    assert (shape.kind, shape.size, shape.color) == ("cylinder", (0.01, 0.4), (255, 0, 0))
+    pose = mech.poses({"j": np.pi / 2})["arm"]
+    np.testing.assert_allclose((pose @ shape.origin)[:3, 3], [0.0, -0.2, 1.0], atol=1e-12)
+
+
+# -- in a real browser ----------------------------------------------------------------
+CHROMIUM = shutil.which("chromium")
+
+
+@pytest.fixture(scope="module")
+def browser():  # type: ignore[no-untyped-def]
+    playwright = pytest.importorskip("playwright.sync_api")
+    if CHROMIUM is None:
+        pytest.skip("Debian's chromium is not installed (tools/apt-packages.txt lists it)")
+    with playwright.sync_playwright() as p:
+        try:
+            chromium = p.chromium.launch(
+                executable_path=CHROMIUM,
+                args=["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox"],
+            )
+        except Exception as err:  # noqa: BLE001 - any failure to start is the skip's reason
+            pytest.skip(f"chromium does not start headless here: {err}")
+        yield chromium
+        chromium.close()
+
+
+def test_the_page_shows_the_mechanism_and_scopes_and_its_slider_reaches_the_block(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    sim, pid = p_loop(kp=60.0)
+    results: list[bb.Result] = []
+    with bb.Viewer(quiet=True) as viewer:
+        page = browser.new_page(viewport={"width": 1280, "height": 800})
+        runner = threading.Thread(target=lambda: results.append(sim.run(6.0, realtime=1.0, view=viewer)))
+        runner.start()
+        page.goto(viewer.url)
+        page.wait_for_selector("canvas", timeout=20_000)
+        assert wait_until(lambda: "pid parameters" in page.content(), 15)
+        assert wait_until(lambda: viewer.history.shape[0] > 60, 10)  # > 1 s of samples
+        page.wait_for_timeout(500)
+        shot = tmp_path / "viewer.png"
+        page.screenshot(path=str(shot))
+        # the slider's number box, typed into as a user does
+        box = page.locator("xpath=//*[normalize-space(text())='kp']/following::input[@type='text'][1]")
+        box.fill("85")
+        box.press("Enter")
+        assert wait_until(lambda: pid.tunable_value("kp") == 85.0, 5)
+        runner.join()
+        page.close()
+    result = results[0]
+    (change,) = result.metadata["changes"]
+    assert (change["block"], change["key"], change["value"]) == ("pid", "kp", 85.0)
+    k = change["step"]
+    u, phi = np.asarray(result["u"]), np.asarray(result["phi"])
+    np.testing.assert_array_equal(u[:k], -60.0 * phi[:k])  # the old gain up to the step it landed
+    np.testing.assert_array_equal(u[k:], -85.0 * phi[k:])  # the new one from that step on
+    _check_screenshot(shot)
+
+
+def _check_screenshot(path: Path) -> None:
+    from PIL import Image
+
+    image = np.asarray(Image.open(path).convert("RGB")).astype(int)
+    height, width, _ = image.shape
+    scene = image[height // 4 : 3 * height // 4, width // 8 : width // 2]
+    # the mechanism: the cart's blue and the pole's orange stand out of the white/grey scene
+    saturated = (scene.max(axis=2) - scene.min(axis=2)) > 60
+    assert saturated.mean() > 0.002, "the 3D canvas shows no mechanism"
+    panel = image[:, int(width * 0.62) :]
+    blue_trace = (np.abs(panel[:, :, 0] - 0x1F) < 40) & (np.abs(panel[:, :, 1] - 0x77) < 40) & (panel[:, :, 2] > 150)
+    assert blue_trace.sum() > 100, "the first scope draws no trace"
