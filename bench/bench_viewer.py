@@ -70,7 +70,8 @@ def main() -> None:
     print(f"real time (realtime=1.0), {REALTIME_SECONDS:g} s runs (median real-time factor, worst overruns):")
     for label, rows in paced.items():
         factor = statistics.median(r[0] for r in rows)
-        print(f"  {label:12s} RTF {factor:.4f}, overruns {max(r[1] for r in rows)} of {int(REALTIME_SECONDS * 1000) + 1} steps")
+        steps = int(REALTIME_SECONDS * 1000) + 1
+        print(f"  {label:12s} RTF {factor:.4f}, overruns {max(r[1] for r in rows)} of {steps} steps")
 
 
 def _open_page(url: str) -> Any:

@@ -539,7 +539,11 @@ class LiveLink:
     realtime: float
     paused: bool
     def __init__(
-        self, engine: Engine, sources: Sequence[tuple[NativeBlock, str]], publish_every: int, capacity: int = 4096
+        self,
+        engine: Engine,
+        sources: Sequence[tuple[NativeBlock, str]],
+        publish_every: int,
+        capacity: int = 4096,
     ) -> None: ...
     @property
     def row_width(self) -> int: ...

@@ -44,7 +44,11 @@ def test_native_blocks_list_and_refuse_tunables() -> None:
     assert pid.tunable_parameters == ["kp", "ki", "kd", "n", "setpoint"]
     pid.tune("kd", 2.5)
     assert pid.tunable_value("kd") == 2.5
-    with pytest.raises(bb.ParameterError, match=r"block 'pid': parameter 'u_max': is not a tunable parameter \(tunable: kp, ki, kd, n, setpoint\)"):
+    with pytest.raises(
+        bb.ParameterError,
+        match=r"block 'pid': parameter 'u_max': is not a tunable parameter "
+        r"\(tunable: kp, ki, kd, n, setpoint\)",
+    ):
         pid.tune("u_max", 1.0)
     with pytest.raises(bb.ParameterError, match="n"):
         pid.tune("n", -1.0)
@@ -59,15 +63,25 @@ def test_native_blocks_list_and_refuse_tunables() -> None:
 
 
 def test_a_gain_change_holds_from_the_step_it_lands_and_is_recorded() -> None:
-    sim, pid = p_loop(kp=60.0)
-    changes = {"tunables": {"pid.kp": 60.0}, "changes": [{"step": 300, "kind": "tune", "block": "pid", "key": "kp", "value": 90.0}]}
+    sim, _ = p_loop(kp=60.0)
+    changes = {
+        "tunables": {"pid.kp": 60.0},
+        "changes": [{"step": 300, "kind": "tune", "block": "pid", "key": "kp", "value": 90.0}],
+    }
     result = sim.run(0.6, replay=changes)
     u, phi = np.asarray(result["u"]), np.asarray(result["phi"])
     np.testing.assert_array_equal(u[:300], -60.0 * phi[:300])
     np.testing.assert_array_equal(u[300:], -90.0 * phi[300:])
     assert result.metadata["changes"] == [
-        {"step": 300, "t": pytest.approx(0.3), "kind": "tune", "block": "pid", "key": "kp", "value": 90.0,
-         "direction": [1.0, 0.0, 0.0]}
+        {
+            "step": 300,
+            "t": pytest.approx(0.3),
+            "kind": "tune",
+            "block": "pid",
+            "key": "kp",
+            "value": 90.0,
+            "direction": [1.0, 0.0, 0.0],
+        }
     ]
     assert result.metadata["tunables"]["pid.kp"] == 60.0
 
@@ -78,7 +92,10 @@ def test_a_low_pass_cutoff_change_moves_its_pole_mid_run() -> None:
     lpf = sim.add(bb.blocks.LowPass(2.0, input="u", output="y"))
     sim.connect(src.output("y"), lpf.input("u"))
     sim.log(lpf.output("y"), "y")
-    schedule = {"tunables": {}, "changes": [{"step": 100, "kind": "tune", "block": "low_pass", "key": "cutoff_hz", "value": 20.0}]}
+    schedule = {
+        "tunables": {},
+        "changes": [{"step": 100, "kind": "tune", "block": "low_pass", "key": "cutoff_hz", "value": 20.0}],
+    }
     y = np.asarray(sim.run(0.2, replay=schedule)["y"])
     # reference: y[k+1] = a y[k] + (1 - a) u with the ZOH pole of each cutoff, switched after step 99's update
     a = [np.exp(-DT * 2 * np.pi * f) for f in (2.0, 20.0)]
@@ -91,8 +108,22 @@ def test_a_low_pass_cutoff_change_moves_its_pole_mid_run() -> None:
 
 def test_a_kick_is_the_plants_own_impulse_bit_for_bit() -> None:
     sim, _ = p_loop()
-    kicked = sim.run(0.5, replay={"tunables": {}, "changes": [
-        {"step": 200, "kind": "kick", "block": "plant", "key": "tip", "value": 0.05, "direction": [1.0, 0.0, 0.0]}]})
+    kicked = sim.run(
+        0.5,
+        replay={
+            "tunables": {},
+            "changes": [
+                {
+                    "step": 200,
+                    "kind": "kick",
+                    "block": "plant",
+                    "key": "tip",
+                    "value": 0.05,
+                    "direction": [1.0, 0.0, 0.0],
+                }
+            ],
+        },
+    )
     ref_sim = bb.Simulation(bb.CartPole(phi0=0.05, dt=DT, disturbances=[bb.impulse(0.2, 0.05, at="tip")]))
     ref_pid = ref_sim.close_loop(bb.blocks.PID(kp=60.0))
     ref_sim.log(ref_pid.output("force"), "u")
@@ -105,6 +136,7 @@ def test_a_replay_of_changes_made_during_a_run_repeats_its_log() -> None:
     sim, pid = p_loop()
     viewer = bb.Viewer(quiet=True)
     try:
+
         def user() -> None:  # what the page's slider and button do, from another thread
             assert wait_until(lambda: viewer._link is not None and viewer.history.shape[0] > 3, 10)
             assert viewer._link is not None
@@ -129,11 +161,29 @@ def test_replay_names_what_does_not_fit() -> None:
     with pytest.raises(bb.ParameterError, match="replay= takes a result of a run with a viewer"):
         sim.run(0.1, replay={"changes": []})
     with pytest.raises(bb.ParameterError, match="block 'nope', which is not in this simulation"):
-        sim.run(0.1, replay={"tunables": {}, "changes": [{"step": 1, "kind": "tune", "block": "nope", "key": "kp", "value": 1}]})
+        sim.run(
+            0.1,
+            replay={
+                "tunables": {},
+                "changes": [{"step": 1, "kind": "tune", "block": "nope", "key": "kp", "value": 1}],
+            },
+        )
     with pytest.raises(bb.ParameterError, match="parameter 'kq': is not a tunable parameter"):
-        sim.run(0.1, replay={"tunables": {}, "changes": [{"step": 1, "kind": "tune", "block": "pid", "key": "kq", "value": 1}]})
+        sim.run(
+            0.1,
+            replay={
+                "tunables": {},
+                "changes": [{"step": 1, "kind": "tune", "block": "pid", "key": "kq", "value": 1}],
+            },
+        )
     with pytest.raises(bb.ParameterError, match="'hat' is not a link or place of the cart-pole"):
-        sim.run(0.1, replay={"tunables": {}, "changes": [{"step": 1, "kind": "kick", "block": "plant", "key": "hat", "value": 1}]})
+        sim.run(
+            0.1,
+            replay={
+                "tunables": {},
+                "changes": [{"step": 1, "kind": "kick", "block": "plant", "key": "hat", "value": 1}],
+            },
+        )
 
 
 # -- the viewer does not perturb the run --------------------------------------------
@@ -153,7 +203,9 @@ def test_the_viewer_without_interaction_leaves_the_log_bit_identical() -> None:
     np.testing.assert_array_equal(history[:, 3], np.asarray(plain["phi"])[step])
 
 
-def test_the_server_listens_on_127_0_0_1_only_and_stops_with_the_run(capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_server_listens_on_127_0_0_1_only_and_stops_with_the_run(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
     sim, _ = p_loop()
     seen: dict[str, object] = {}
     result_holder: list[bb.Result] = []
@@ -242,37 +294,48 @@ def browser():  # type: ignore[no-untyped-def]
                 executable_path=CHROMIUM,
                 args=["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox"],
             )
-        except Exception as err:  # noqa: BLE001 - any failure to start is the skip's reason
+        except Exception as err:
             pytest.skip(f"chromium does not start headless here: {err}")
         yield chromium
         chromium.close()
 
 
-def test_the_page_shows_the_mechanism_and_scopes_and_its_slider_reaches_the_block(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+def test_the_page_shows_the_mechanism_and_scopes_and_its_slider_reaches_the_block(
+    browser, tmp_path: Path
+) -> None:  # type: ignore[no-untyped-def]
     sim, pid = p_loop(kp=60.0)
     results: list[bb.Result] = []
     with bb.Viewer(quiet=True) as viewer:
         page = browser.new_page(viewport={"width": 1280, "height": 800})
-        runner = threading.Thread(target=lambda: results.append(sim.run(6.0, realtime=1.0, view=viewer)))
-        runner.start()
         page.goto(viewer.url)
-        page.wait_for_selector("canvas", timeout=20_000)
-        assert wait_until(lambda: "pid parameters" in page.content(), 15)
-        assert wait_until(lambda: viewer.history.shape[0] > 60, 10)  # > 1 s of samples
-        page.wait_for_timeout(500)
-        shot = tmp_path / "viewer.png"
-        page.screenshot(path=str(shot))
-        # the slider's number box, typed into as a user does
-        box = page.locator("xpath=//*[normalize-space(text())='kp']/following::input[@type='text'][1]")
-        box.fill("85")
-        box.press("Enter")
-        assert wait_until(lambda: pid.tunable_value("kp") == 85.0, 5)
-        runner.join()
+        page.wait_for_selector("canvas", timeout=30_000)
+        # a long run, ended from the page once the change has landed
+        runner = threading.Thread(target=lambda: results.append(sim.run(60.0, realtime=1.0, view=viewer)))
+        runner.start()
+        try:
+            assert wait_until(lambda: "pid parameters" in page.content(), 20)
+            assert wait_until(lambda: viewer.history.shape[0] > 60, 20)  # > 1 s of samples
+            page.wait_for_timeout(500)
+            shot = tmp_path / "viewer.png"
+            page.screenshot(path=str(shot))
+            # the slider's number box, typed into as a user does
+            box = page.locator("xpath=//*[normalize-space(text())='kp']/following::input[@type='text'][1]")
+            box.fill("85")
+            box.press("Enter")
+            assert wait_until(lambda: pid.tunable_value("kp") == 85.0, 10)
+            page.wait_for_timeout(200)
+            page.get_by_role("button", name="Stop").click()
+        finally:
+            if viewer._link is not None and runner.is_alive() and not results:
+                viewer._link.request_stop()  # a failed step above must not leave the run going for a minute
+            runner.join()
         page.close()
     result = results[0]
+    assert (result.stop, result.reason) == ("stop condition", "stopped from the viewer")
     (change,) = result.metadata["changes"]
     assert (change["block"], change["key"], change["value"]) == ("pid", "kp", 85.0)
     k = change["step"]
+    assert 0 < k < result.steps
     u, phi = np.asarray(result["u"]), np.asarray(result["phi"])
     np.testing.assert_array_equal(u[:k], -60.0 * phi[:k])  # the old gain up to the step it landed
     np.testing.assert_array_equal(u[k:], -85.0 * phi[k:])  # the new one from that step on
@@ -284,10 +347,61 @@ def _check_screenshot(path: Path) -> None:
 
     image = np.asarray(Image.open(path).convert("RGB")).astype(int)
     height, width, _ = image.shape
-    scene = image[height // 4 : 3 * height // 4, width // 8 : width // 2]
+    scene = image[height // 4 : 3 * height // 4, width // 8 : int(width * 0.65)]
     # the mechanism: the cart's blue and the pole's orange stand out of the white/grey scene
     saturated = (scene.max(axis=2) - scene.min(axis=2)) > 60
     assert saturated.mean() > 0.002, "the 3D canvas shows no mechanism"
-    panel = image[:, int(width * 0.62) :]
-    blue_trace = (np.abs(panel[:, :, 0] - 0x1F) < 40) & (np.abs(panel[:, :, 1] - 0x77) < 40) & (panel[:, :, 2] > 150)
+    panel = image[:, int(width * 0.68) :]
+    blue_trace = (
+        (np.abs(panel[:, :, 0] - 0x1F) < 40) & (np.abs(panel[:, :, 1] - 0x77) < 40) & (panel[:, :, 2] > 150)
+    )
     assert blue_trace.sum() > 100, "the first scope draws no trace"
+
+
+def test_a_recorded_run_opens_in_the_page_and_its_slider_scrubs_the_time_line(
+    browser, tmp_path: Path
+) -> None:  # type: ignore[no-untyped-def]
+    sim, _ = p_loop()
+    recorded = sim.run(2.0)
+    log = recorded.to_csv(tmp_path / "log.csv")
+    replayed = bb.Result.load(log)
+    with bb.Viewer(quiet=True, window=1.0) as viewer:
+        scrub = viewer.show_log(sim, replayed)
+        page = browser.new_page(viewport={"width": 1280, "height": 800})
+        page.goto(viewer.url)
+        page.wait_for_selector("canvas", timeout=30_000)
+        assert wait_until(lambda: "Recording" in page.content(), 20)
+        box = page.locator("xpath=//*[normalize-space(text())='t [s]']/following::input[@type='text'][1]")
+        box.fill("1.25")
+        box.press("Enter")
+        assert wait_until(lambda: float(scrub.value) == 1.25, 10)
+        page.close()
+        history = viewer.history
+    # the page shows the log up to t = 1.25 s, the last second of it (window=1.0)
+    k = round(1.25 / DT)
+    assert history[-1, 0] == pytest.approx(1.25)
+    assert history[0, 0] == pytest.approx(0.25)
+    names = viewer._names
+    np.testing.assert_array_equal(history[-1, 1 + names.index("phi")], np.asarray(recorded["phi"])[k])
+
+
+def test_blockbridge_view_runs_the_case_study_and_names_a_bad_log(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import subprocess
+    import sys
+
+    from blockbridge import cli
+
+    args = [sys.executable, "-m", "blockbridge.cli", "view", "--once", "--duration", "0.5", "--realtime", "0"]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert re.search(r"blockbridge viewer: http://127\.0\.0\.1:\d+", proc.stdout)
+    assert "run ended at t = 0.5 s (completed)" in proc.stdout
+    bad = tmp_path / "notalog.csv"
+    bad.write_text("a,b\n1,2\n")
+    capsys.readouterr()
+    assert cli.main(["view", "--log", str(bad), "--once"]) == 2
+    assert f"--log '{bad}': {bad}: not a blockbridge log" in capsys.readouterr().err
+    assert cli.main(["view", "--log", str(tmp_path / "missing.csv")]) == 2
+    assert "no such file" in capsys.readouterr().err

@@ -24,16 +24,28 @@ if TYPE_CHECKING:
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Adds ``view`` to the ``blockbridge`` command's subcommands."""
-    view = sub.add_parser("view", help="run CONFIG (or the case study) live in the browser: 3D, scopes, sliders")
+    view = sub.add_parser(
+        "view", help="run CONFIG (or the case study) live in the browser: 3D, scopes, sliders"
+    )
     view.add_argument("config", nargs="?", help="a TOML config (default: the built-in case study)")
     view.add_argument("--port", type=int, default=0, help="TCP port on 127.0.0.1 (default: a free one)")
     view.add_argument(
-        "--realtime", type=float, default=1.0, metavar="FACTOR", help="pace to the wall clock (default 1; 0: flat out)"
+        "--realtime",
+        type=float,
+        default=1.0,
+        metavar="FACTOR",
+        help="pace to the wall clock (default 1; 0: flat out)",
     )
-    view.add_argument("--duration", type=float, default=None, metavar="S", help="simulated seconds (default: the config's)")
+    view.add_argument(
+        "--duration", type=float, default=None, metavar="S", help="simulated seconds (default: the config's)"
+    )
     view.add_argument("--once", action="store_true", help="stop the server when the run ends")
-    view.add_argument("--log", default=None, metavar="FILE", help="show a recorded run's log with a time slider")
-    view.add_argument("--sample", default=None, metavar="DIR:INDEX", help="show a sweep's sample (give its CONFIG)")
+    view.add_argument(
+        "--log", default=None, metavar="FILE", help="show a recorded run's log with a time slider"
+    )
+    view.add_argument(
+        "--sample", default=None, metavar="DIR:INDEX", help="show a sweep's sample (give its CONFIG)"
+    )
     view.set_defaults(command=main)
 
 
@@ -52,7 +64,10 @@ def main(args: argparse.Namespace) -> int:
         viewer.on_rerun = rerun.set
         while True:
             result = sim.run(duration, realtime=args.realtime or None, view=viewer)
-            print(f"blockbridge view: run ended at t = {result.metadata['t_end']:g} s ({result.stop})", flush=True)
+            print(
+                f"blockbridge view: run ended at t = {result.metadata['t_end']:g} s ({result.stop})",
+                flush=True,
+            )
             if args.once:
                 return 0
             print("  the page stays up: Reset there runs it again; Ctrl-C ends", flush=True)

@@ -88,7 +88,7 @@ def _change_dict(change: tuple[Any, ...], dt: float) -> dict[str, Any]:
 
 
 def _prepare_replay(sim: Simulation, link: _core.LiveLink, replay: Result | Mapping[str, Any]) -> None:
-    metadata = replay.metadata if isinstance(replay, Result) else replay
+    metadata: Mapping[str, Any] = replay.metadata if isinstance(replay, Result) else replay
     if "changes" not in metadata or "tunables" not in metadata:
         raise ParameterError(
             "run: replay= takes a result of a run with a viewer (or its metadata), with 'tunables' and "
@@ -112,8 +112,13 @@ def _prepare_replay(sim: Simulation, link: _core.LiveLink, replay: Result | Mapp
                 block_named(str(c["block"]), f"change at step {c['step']}"),
                 str(c["key"]),
                 float(c["value"]),
-                tuple(float(d) for d in c.get("direction", (1.0, 0.0, 0.0))),
+                _direction(c.get("direction", (1.0, 0.0, 0.0))),
             )
             for c in metadata["changes"]
         ]
     )
+
+
+def _direction(value: Any) -> tuple[float, float, float]:
+    x, y, z = (float(d) for d in value)
+    return (x, y, z)

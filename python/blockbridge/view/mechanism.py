@@ -20,7 +20,7 @@ from ..errors import ParameterError
 
 # A link with no extent of its own (the cart-pole's cart): drawn as this box, m.
 CART_BOX = (0.3, 0.2, 0.1)
-ROD_RADIUS = 0.012  # generated rods, m
+ROD_RADIUS = 0.012  # generated rods (thinner on short links), m
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,15 @@ class Mechanism:
     @property
     def moving_joints(self) -> list[str]:
         return [j.name for j in self.joints if j.kind != "fixed"]
+
+    def extent(self) -> float:
+        """The farthest point of a shape from the root at q = 0, m (how big a view it needs)."""
+        poses = self.poses({})
+        points = [
+            (poses[link] @ shape.origin)[:3, 3] for link, shapes in self.shapes.items() for shape in shapes
+        ]
+        reach = max((float(np.linalg.norm(p)) + 0.05 for p in points), default=0.5)
+        return max(reach, 0.1)
 
     def poses(self, q: Mapping[str, float]) -> dict[str, np.ndarray]:
         """World pose (4x4) of every link for joint positions ``q`` (rad or m; missing: 0)."""
@@ -155,7 +164,11 @@ def _joint(element: ET.Element) -> Joint:
     if parent is None or child is None:
         raise ParameterError(f"viewer: URDF joint {name!r} needs <parent> and <child>")
     axis_el = element.find("axis")
-    axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3) if axis_el is not None else np.array([1.0, 0, 0])
+    axis = (
+        _floats(axis_el.get("xyz") if axis_el is not None else None, 3)
+        if axis_el is not None
+        else np.array([1.0, 0, 0])
+    )
     norm = float(np.linalg.norm(axis))
     return Joint(
         name=name,
@@ -221,17 +234,20 @@ def _generated(link: ET.Element, child_origins: list[np.ndarray], index: int) ->
     com = _origin(inertial.find("origin"))[:3, 3]
     mass_el = inertial.find("mass")
     mass = float(mass_el.get("value", "0")) if mass_el is not None else 0.0
-    shapes = [_rod(end, color) for end in [*child_origins, com] if np.linalg.norm(end) > 1e-9]
-    if not shapes:  # no extent: a body on a slider, drawn as a box
+    ends = [end for end in [*child_origins, com] if np.linalg.norm(end) > 1e-9]
+    if not ends:  # no extent: a body on a slider, drawn as a box
         return [Shape("box", CART_BOX, np.eye(4), color)]
-    radius = max(0.02, 0.04 * mass ** (1 / 3))
+    length = max(float(np.linalg.norm(end)) for end in ends)
+    shapes = [_rod(end, color, min(ROD_RADIUS, 0.06 * length)) for end in ends]
+    # a ball growing with the mass, never hiding the link it sits on
+    radius = min(max(0.02, 0.04 * mass ** (1 / 3)), 0.15 * length)
     ball = np.eye(4)
     ball[:3, 3] = com
     shapes.append(Shape("sphere", (radius,), ball, color))
     return shapes
 
 
-def _rod(end: np.ndarray, color: tuple[int, int, int]) -> Shape:
+def _rod(end: np.ndarray, color: tuple[int, int, int], radius: float) -> Shape:
     """A cylinder from the link origin to `end` (viser's cylinders run along their z)."""
     length = float(np.linalg.norm(end))
     z = end / length
@@ -241,4 +257,4 @@ def _rod(end: np.ndarray, color: tuple[int, int, int]) -> Shape:
     pose = np.eye(4)
     pose[:3, :3] = np.column_stack([x, np.cross(z, x), z])
     pose[:3, 3] = end / 2
-    return Shape("cylinder", (ROD_RADIUS, length), pose, color)
+    return Shape("cylinder", (radius, length), pose, color)

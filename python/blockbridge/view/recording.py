@@ -28,10 +28,14 @@ def show_recording(args: argparse.Namespace) -> int:
         from .. import sweep
 
         if args.config is None:
-            raise config.ConfigError("--sample DIR:INDEX shows a sweep's sample: give the sweep's CONFIG.toml too")
+            raise config.ConfigError(
+                "--sample DIR:INDEX shows a sweep's sample: give the sweep's CONFIG.toml too"
+            )
         case, row, _ = sweep.replay(args.config, args.sample)
         if case is None:
-            raise config.ConfigError(f"--sample {args.sample}: the sample failed before it ran: {row['error']}")
+            raise config.ConfigError(
+                f"--sample {args.sample}: the sample failed before it ran: {row['error']}"
+            )
         sim = build_simulation(case.config)
         result = case.result
     else:

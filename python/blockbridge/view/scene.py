@@ -24,10 +24,16 @@ RAIL_HALF_LENGTH_UNLIMITED = 2.0  # m, a track with no limit
 class MechanismScene:
     """The mechanism's links in `scene` (a viser SceneApi), posed by joint positions."""
 
-    def __init__(self, scene: Any, mechanism: mech_mod.Mechanism, *, track_limit: float | None = None) -> None:
+    def __init__(
+        self, scene: Any, mechanism: mech_mod.Mechanism, *, track_limit: float | None = None
+    ) -> None:
         self.mechanism = mechanism
         self._frames: dict[str, Any] = {}
-        scene.add_grid("/ground", width=6.0, height=6.0, cell_size=0.25, position=(0.0, 0.0, -0.25))
+        reach = mechanism.extent()
+        cell = 0.25 if reach > 0.4 else 0.05  # m: the cart-pole's metre, the QUBE's centimetres
+        scene.add_grid(
+            "/ground", width=24 * cell, height=24 * cell, cell_size=cell, position=(0.0, 0.0, -0.4 * reach)
+        )
         if track_limit is not None:
             _draw_track(scene, track_limit)
         for link, shapes in mechanism.shapes.items():
@@ -55,7 +61,9 @@ def _add_shape(scene: Any, name: str, shape: mech_mod.Shape) -> None:
         scene.add_box(name, color=shape.color, dimensions=shape.size, wxyz=wxyz, position=position)
     elif shape.kind == "cylinder":
         radius, length = shape.size
-        scene.add_cylinder(name, radius=radius, height=length, color=shape.color, wxyz=wxyz, position=position)
+        scene.add_cylinder(
+            name, radius=radius, height=length, color=shape.color, wxyz=wxyz, position=position
+        )
     else:
         scene.add_icosphere(name, radius=shape.size[0], color=shape.color, wxyz=wxyz, position=position)
 
@@ -64,7 +72,9 @@ def _draw_track(scene: Any, limit: float) -> None:
     bounded = math.isfinite(limit)
     half = limit + mech_mod.CART_BOX[0] / 2 if bounded else RAIL_HALF_LENGTH_UNLIMITED
     below_cart = -mech_mod.CART_BOX[2] / 2 - 0.015
-    scene.add_box("/track/rail", color=RAIL_COLOR, dimensions=(2 * half, 0.04, 0.02), position=(0.0, 0.0, below_cart))
+    scene.add_box(
+        "/track/rail", color=RAIL_COLOR, dimensions=(2 * half, 0.04, 0.02), position=(0.0, 0.0, below_cart)
+    )
     if bounded:
         for sign in (-1.0, 1.0):
             scene.add_box(

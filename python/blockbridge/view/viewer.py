@@ -70,9 +70,6 @@ class Viewer:
         self._signals = list(signals) if signals is not None else None
         self.server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
         self.server.gui.configure_theme(control_width="large")
-        # In front of the swing plane (x-z), a little above the pivot.
-        self.server.initial_camera.position = (0.3, -2.6, 0.9)
-        self.server.initial_camera.look_at = (0.0, 0.0, 0.25)
         self.url = f"http://127.0.0.1:{self.server.get_port()}"
         if not quiet:
             print(f"blockbridge viewer: {self.url}", flush=True)
@@ -89,6 +86,7 @@ class Viewer:
         self._status: Any = None
         self._built_for: int | None = None
         self._scoped: list[str] = []
+        self._realtime_slider: Any = None
         self.sliders: dict[str, Any] = {}  # "block.key" -> the page's slider
         self.frames = 0  # page updates sent (tests read it)
         # Called when Reset is pressed between runs (blockbridge view runs again).
@@ -133,6 +131,8 @@ class Viewer:
                 self._built_for = id(sim)
             self._history = np.zeros((0, 1 + len(names)))
             self._last_t = 0.0
+        if self._realtime_slider is not None:
+            self._realtime_slider.value = link.realtime  # the run's own factor
         self._stop.clear()
         self._thread = threading.Thread(target=self._poll, name="blockbridge-viewer", daemon=True)
         self._thread.start()
@@ -176,7 +176,9 @@ class Viewer:
         plant = sim.plant
         if plant is None:
             raise ParameterError("Viewer: the simulation needs a plant to show")
-        wanted = self._signals or output_names(plant) + [p.removesuffix("_applied") for p in probe_names(plant)]
+        wanted = self._signals or output_names(plant) + [
+            p.removesuffix("_applied") for p in probe_names(plant)
+        ]
         names = [n for n in dict.fromkeys(wanted) if n in result.signals]
         if not names:
             raise ParameterError(
@@ -191,7 +193,9 @@ class Viewer:
         step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
         gui = self.server.gui
         with gui.add_folder("Recording"):
-            scrub = gui.add_slider("t [s]", min=float(t[0]), max=float(t[-1]), step=step, initial_value=float(t[0]))
+            scrub: Any = gui.add_slider(
+                "t [s]", min=float(t[0]), max=float(t[-1]), step=step, initial_value=float(t[0])
+            )
             play = gui.add_button("Play")
 
         def show_at(_: Any = None) -> None:
@@ -246,7 +250,17 @@ class Viewer:
         gui.reset()
         self.server.scene.reset()
         track = getattr(sim.plant, "track_limit", None)
-        self._scene = MechanismScene(self.server.scene, self._mechanism(sim), track_limit=track)
+        mechanism = self._mechanism(sim)
+        self._scene = MechanismScene(self.server.scene, mechanism, track_limit=track)
+        # In front of the x-z plane (the cart-pole's swing plane), a little above, at a
+        # distance that fits the mechanism.
+        reach = mechanism.extent()
+        position, look_at = (0.1 * reach, -3.0 * reach, 1.1 * reach), (0.0, 0.0, 0.3 * reach)
+        self.server.initial_camera.position = position
+        self.server.initial_camera.look_at = look_at
+        for client in self.server.get_clients().values():  # a page opened before the run
+            client.camera.position = position
+            client.camera.look_at = look_at
         self._status = gui.add_markdown("**t = 0.000 s**")
         if live:
             self._build_controls(sim)
@@ -258,7 +272,10 @@ class Viewer:
                 self._scopes.append(
                     gui.add_uplot(
                         data=(np.zeros(1), np.zeros(1)),
-                        series=({"label": "t [s]"}, {"label": label, "stroke": SCOPE_COLORS[i % len(SCOPE_COLORS)], "width": 2}),
+                        series=(
+                            {"label": "t [s]"},
+                            {"label": label, "stroke": SCOPE_COLORS[i % len(SCOPE_COLORS)], "width": 2},
+                        ),
                         scales={"x": {"time": False, "auto": True}, "y": {"auto": True}},
                         title=label,
                         aspect=2.5,
@@ -273,8 +290,15 @@ class Viewer:
         with gui.add_folder("Run"):
             pause = gui.add_button("Pause")
             reset = gui.add_button("Reset")
-            realtime = gui.add_slider("real-time factor", min=0.0, max=4.0, step=0.05, initial_value=1.0,
-                                      hint="0: as fast as possible")
+            stop = gui.add_button("Stop")
+            realtime = gui.add_slider(
+                "real-time factor",
+                min=0.0,
+                max=4.0,
+                step=0.05,
+                initial_value=1.0,
+                hint="0: as fast as possible",
+            )
 
             @pause.on_click
             def _(_: Any) -> None:
@@ -292,6 +316,14 @@ class Viewer:
                     link.request_reset()
                 elif self.on_rerun is not None:
                     self.on_rerun()
+
+            @stop.on_click
+            def _(_: Any) -> None:
+                link = self._link
+                if link is not None:
+                    link.paused = False
+                    pause.label = "Pause"
+                    link.request_stop()
 
             @realtime.on_update
             def _(_: Any) -> None:
