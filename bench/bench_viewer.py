@@ -31,8 +31,7 @@ FLAT_OUT_SECONDS = 20.0
 REALTIME_SECONDS = 5.0
 
 
-def run(view: Any, seconds: float, realtime: float | None) -> tuple[float, bb.Result]:
-    sim, _ = case_study.build(config.load(None))
+def run(sim: bb.Simulation, view: Any, seconds: float, realtime: float | None) -> tuple[float, bb.Result]:
     start = time.perf_counter()
     result = sim.run(seconds, realtime=realtime, view=view)
     return time.perf_counter() - start, result
@@ -45,15 +44,20 @@ def main() -> None:
     with bb.Viewer(quiet=True) as viewer:
         page = _open_page(viewer.url) if browser else None
         try:
-            flat: dict[str, list[float]] = {"without": [], "with viewer": []}
+            # The same diagram both ways; built (and the page built for it) before the timed runs.
+            sim = _case()
+            cases = {"without": (sim, False), "with viewer": (sim, viewer)}
+            for case, view in cases.values():
+                run(case, view, 0.1, None)
+            flat: dict[str, list[float]] = {label: [] for label in cases}
             for _ in range(repeats):
-                for label, view in (("without", False), ("with viewer", viewer)):
-                    wall, result = run(view, FLAT_OUT_SECONDS, None)
+                for label, (case, view) in cases.items():
+                    wall, result = run(case, view, FLAT_OUT_SECONDS, None)
                     flat[label].append(wall / result.steps)
-            paced: dict[str, list[tuple[float, int]]] = {"without": [], "with viewer": []}
+            paced: dict[str, list[tuple[float, int]]] = {label: [] for label in cases}
             for _ in range(max(1, repeats // 2)):
-                for label, view in (("without", False), ("with viewer", viewer)):
-                    wall, result = run(view, REALTIME_SECONDS, 1.0)
+                for label, (case, view) in cases.items():
+                    wall, result = run(case, view, REALTIME_SECONDS, 1.0)
                     paced[label].append((result.metadata["t_end"] / wall, int(result.metadata["overruns"])))
             frames = viewer.frames
         finally:
@@ -72,6 +76,10 @@ def main() -> None:
         factor = statistics.median(r[0] for r in rows)
         steps = int(REALTIME_SECONDS * 1000) + 1
         print(f"  {label:12s} RTF {factor:.4f}, overruns {max(r[1] for r in rows)} of {steps} steps")
+
+
+def _case() -> bb.Simulation:
+    return case_study.build(config.load(None))[0]
 
 
 def _open_page(url: str) -> Any:

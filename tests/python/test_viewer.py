@@ -313,7 +313,7 @@ def test_the_page_shows_the_mechanism_and_scopes_and_its_slider_reaches_the_bloc
         runner = threading.Thread(target=lambda: results.append(sim.run(60.0, realtime=1.0, view=viewer)))
         runner.start()
         try:
-            assert wait_until(lambda: "pid parameters" in page.content(), 20)
+            page.get_by_text("pid parameters").wait_for(timeout=20_000)
             assert wait_until(lambda: viewer.history.shape[0] > 60, 20)  # > 1 s of samples
             page.wait_for_timeout(500)
             shot = tmp_path / "viewer.png"
@@ -370,7 +370,7 @@ def test_a_recorded_run_opens_in_the_page_and_its_slider_scrubs_the_time_line(
         page = browser.new_page(viewport={"width": 1280, "height": 800})
         page.goto(viewer.url)
         page.wait_for_selector("canvas", timeout=30_000)
-        assert wait_until(lambda: "Recording" in page.content(), 20)
+        page.get_by_text("Recording").wait_for(timeout=20_000)
         box = page.locator("xpath=//*[normalize-space(text())='t [s]']/following::input[@type='text'][1]")
         box.fill("1.25")
         box.press("Enter")

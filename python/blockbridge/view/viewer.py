@@ -29,7 +29,8 @@ if TYPE_CHECKING:
     from ..simulation import Simulation
     from .scene import MechanismScene
 
-FRAME_PERIOD = 1.0 / 30.0  # the page's update period, s of wall time
+FRAME_PERIOD = 1.0 / 30.0  # the 3D scene's update period, s of wall time
+SCOPE_EVERY = 3  # the scopes are redrawn every 3rd frame (10 Hz): the bulk of what a frame sends
 SCOPE_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
 KICK_IMPULSE = 0.2  # N s: a visible nudge of the cart-pole, well inside what it recovers from
 
@@ -88,7 +89,7 @@ class Viewer:
         self._scoped: list[str] = []
         self._realtime_slider: Any = None
         self.sliders: dict[str, Any] = {}  # "block.key" -> the page's slider
-        self.frames = 0  # page updates sent (tests read it)
+        self.frames = 0  # page updates sent
         # Called when Reset is pressed between runs (blockbridge view runs again).
         self.on_rerun: Callable[[], None] | None = None
 
@@ -368,10 +369,12 @@ class Viewer:
         return tune
 
     def _poll(self) -> None:
+        frame = 0
         while not self._stop.wait(FRAME_PERIOD):
-            self._update()
+            frame += 1
+            self._update(scopes=frame % SCOPE_EVERY == 0)
 
-    def _update(self) -> None:
+    def _update(self, *, scopes: bool = True) -> None:
         with self._lock:
             link = self._link
             if link is None:
@@ -385,15 +388,17 @@ class Viewer:
             history = np.vstack([self._history, rows])
             self._history = history[history[:, 0] >= self._last_t - self.window]
             history = self._history
+        if not self.server.get_clients():
+            return  # no page open: keep the history, send nothing (a page opened later gets the next frame)
         errors = link.take_errors()
-        self._draw(history, f"  \nrefused: {errors[-1]}" if errors else "")
+        self._draw(history, f"  \nrefused: {errors[-1]}" if errors else "", scopes=scopes)
 
-    def _draw(self, history: np.ndarray, note: str = "") -> None:
-        """The mechanism at the last row of `history`, the scopes over all of it."""
+    def _draw(self, history: np.ndarray, note: str = "", *, scopes: bool = True) -> None:
+        """The mechanism at the last row of `history`, and (if `scopes`) the scopes over all of it."""
         latest = dict(zip(self._names, history[-1, 1:], strict=True))
         if self._scene is not None:
             self._scene.show(latest)
-        for scope, name in zip(self._scopes, self._scoped_names(), strict=False):
+        for scope, name in zip(self._scopes, self._scoped_names() if scopes else [], strict=False):
             column = 1 + self._names.index(name)
             scope.data = (history[:, 0].copy(), history[:, column].copy())
         if self._status is not None:
