@@ -94,6 +94,14 @@ void bind_live(py::module_& m) {
           },
           py::arg("block"), py::arg("key"), py::arg("value"), "Sets a tunable parameter at the next step boundary.")
       .def(
+          "queue_tunes",
+          [](LiveLink& link, const std::vector<std::tuple<std::shared_ptr<bb::Block>, std::string, double>>& tunes) {
+            std::vector<LiveChange> changes;
+            for (const auto& [block, key, value] : tunes) changes.push_back(tune_change(block, key, value));
+            link.queue(std::move(changes));
+          },
+          py::arg("tunes"), "(block, key, value) set together, at the same step boundary.")
+      .def(
           "queue_kick",
           [](LiveLink& link, std::shared_ptr<bb::Block> block, const std::string& at, double value,
              const std::array<double, 3>& direction) { link.queue(kick_change(std::move(block), at, value, direction)); },

@@ -111,6 +111,12 @@ void LiveLink::queue(LiveChange change) {
   pending_.store(true, std::memory_order_release);
 }
 
+void LiveLink::queue(std::vector<LiveChange> changes) {
+  const std::lock_guard<std::mutex> lock(queue_mutex_);
+  for (LiveChange& change : changes) queue_.push_back(std::move(change));
+  pending_.store(true, std::memory_order_release);
+}
+
 void LiveLink::schedule(std::vector<LiveChange> changes) {
   std::stable_sort(changes.begin(), changes.end(),
                    [](const LiveChange& a, const LiveChange& b) { return a.step < b.step; });

@@ -60,6 +60,8 @@ class LiveLink : public bb::StepMonitor {
   // to `out` (row_width() doubles each); returns how many.
   std::size_t read(std::vector<double>& out);
   void queue(LiveChange change);
+  // Changes that land together, at the same step boundary (an LQR's gains).
+  void queue(std::vector<LiveChange> changes);
   // Replay: changes to apply at their steps (sorted here), this run only.
   void schedule(std::vector<LiveChange> changes);
   void set_realtime(double factor);  // 0: as fast as possible

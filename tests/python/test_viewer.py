@@ -405,3 +405,26 @@ def test_blockbridge_view_runs_the_case_study_and_names_a_bad_log(
     assert f"--log '{bad}': {bad}: not a blockbridge log" in capsys.readouterr().err
     assert cli.main(["view", "--log", str(tmp_path / "missing.csv")]) == 2
     assert "no such file" in capsys.readouterr().err
+
+
+def test_an_lqr_weight_slider_redesigns_the_gains_and_they_land_together() -> None:
+    plant = bb.CartPole(phi0=0.05, dt=DT)
+    sim = bb.Simulation(plant)
+    feedback = sim.close_loop(bb.design.lqr(plant).block())
+    with bb.Viewer(quiet=True) as viewer:
+
+        def user() -> None:  # the q_phi slider moved, as the page's callback sees it
+            assert wait_until(lambda: viewer._link is not None and viewer.history.shape[0] > 3, 10)
+            viewer.sliders["state_feedback.lqr.q_phi"].value = 400.0
+
+        helper = threading.Thread(target=user)
+        helper.start()
+        result = sim.run(1.0, realtime=1.0, view=viewer)
+        helper.join()
+    expected = bb.design.lqr(plant, np.diag([5000.0, 0.0, 400.0, 0.0]), 1.0)
+    changes = result.metadata["changes"]
+    assert [c["key"] for c in changes] == ["k0", "k1", "k2", "k3", "nbar"]
+    assert len({c["step"] for c in changes}) == 1  # all five at one step boundary
+    np.testing.assert_allclose([c["value"] for c in changes[:4]], expected.K, rtol=1e-12)
+    assert changes[4]["value"] == pytest.approx(expected.nbar, rel=1e-12)
+    assert [feedback.tunable_value(f"k{i}") for i in range(4)] == pytest.approx(list(expected.K), rel=1e-12)

@@ -23,6 +23,7 @@ from .. import _core
 from ..block_ports import output_names, probe_names
 from ..errors import ParameterError
 from ..units import unit_of
+from . import lqr_tuning
 from . import mechanism as mech_mod
 
 if TYPE_CHECKING:
@@ -351,6 +352,9 @@ class Viewer:
                     slider = gui.add_slider(key, min=lo, max=hi, step=(hi - lo) / 400, initial_value=value)
                     slider.on_update(self._tuner(block, key, slider))
                     self.sliders[f"{block.name}.{key}"] = slider
+            if lqr_tuning.applies(block, sim.plant):
+                weights = lqr_tuning.add_sliders(gui, block, sim.plant, self._batch_tuner(block))
+                self.sliders.update({f"{block.name}.lqr.{name}": s for name, s in weights.items()})
 
     def _kicker(self, plant: _core.NativeBlock, place: str, impulse: float) -> Any:
         def kick(_: Any) -> None:
@@ -359,6 +363,14 @@ class Viewer:
                 link.queue_kick(plant, place, impulse, (1.0, 0.0, 0.0))
 
         return kick
+
+    def _batch_tuner(self, block: _core.NativeBlock) -> Callable[[list[tuple[str, float]]], None]:
+        def tune(values: list[tuple[str, float]]) -> None:
+            link = self._link
+            if link is not None:
+                link.queue_tunes([(block, key, value) for key, value in values])
+
+        return tune
 
     def _tuner(self, block: _core.NativeBlock, key: str, slider: Any) -> Any:
         def tune(_: Any) -> None:
