@@ -12,6 +12,7 @@ import re
 import shutil
 import socket
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -428,3 +429,35 @@ def test_an_lqr_weight_slider_redesigns_the_gains_and_they_land_together() -> No
     np.testing.assert_allclose([c["value"] for c in changes[:4]], expected.K, rtol=1e-12)
     assert changes[4]["value"] == pytest.approx(expected.nbar, rel=1e-12)
     assert [feedback.tunable_value(f"k{i}") for i in range(4)] == pytest.approx(list(expected.K), rel=1e-12)
+
+
+def test_pause_and_reset_from_the_page_leave_the_last_run_as_a_plain_one() -> None:
+    plain_sim, _ = p_loop()
+    plain = plain_sim.run(1.0)
+    sim, _ = p_loop()
+    with bb.Viewer(quiet=True) as viewer:
+
+        def user() -> None:  # Pause, Resume, then Reset mid-run, as the page's buttons do
+            assert wait_until(lambda: viewer._link is not None and viewer.history.shape[0] > 5, 10)
+            link = viewer._link
+            assert link is not None
+            link.paused = True
+            t_paused = viewer.history[-1, 0]
+            time.sleep(0.3)
+            assert viewer.history[-1, 0] - t_paused < 0.05  # it holds while paused
+            link.paused = False
+            link.request_reset()
+
+        helper = threading.Thread(target=user)
+        helper.start()
+        result = sim.run(1.0, realtime=1.0, view=viewer)
+        helper.join()
+    assert result.completed
+    np.testing.assert_array_equal(table(result), table(plain))
+
+
+def test_blockbridge_view_names_a_sample_without_its_config(capsys: pytest.CaptureFixture[str]) -> None:
+    from blockbridge import cli
+
+    assert cli.main(["view", "--sample", "out/sweep:3", "--once"]) == 2
+    assert "give the sweep's CONFIG.toml too" in capsys.readouterr().err
