@@ -461,3 +461,15 @@ def test_blockbridge_view_names_a_sample_without_its_config(capsys: pytest.Captu
 
     assert cli.main(["view", "--sample", "out/sweep:3", "--once"]) == 2
     assert "give the sweep's CONFIG.toml too" in capsys.readouterr().err
+
+
+def test_a_urdf_plants_joint_signals_get_their_units() -> None:
+    from blockbridge import plants
+
+    mech = mechanism.load(bb.UrdfPlant(plants.urdf_path("double_pendulum_cart")).urdf)
+    units = [
+        mechanism.joint_unit(mech, s)
+        for s in ("slider.q", "slider.qd", "hinge1.q", "hinge1.qd", "slider.effort")
+    ]
+    assert units == ["m", "m/s", "rad", "rad/s", "N"]
+    assert mechanism.joint_unit(mech, "phi") == ""

@@ -114,6 +114,20 @@ def position_signals(mech: Mechanism, available: Sequence[str]) -> dict[str, str
     return out
 
 
+def joint_unit(mech: Mechanism, signal: str) -> str:
+    """The SI unit of a URDF plant's ``<joint>.q`` / ``.qd`` / ``.effort`` signal ("" if not one)."""
+    joint, _, kind = signal.rpartition(".")
+    found = next((j for j in mech.joints if j.name == joint), None)
+    if found is None or kind not in ("q", "qd", "effort"):
+        return ""
+    linear = found.kind == "prismatic"
+    return {
+        "q": "m" if linear else "rad",
+        "qd": "m/s" if linear else "rad/s",
+        "effort": "N" if linear else "N m",
+    }[kind]
+
+
 # -- internals ----------------------------------------------------------------
 _PALETTE = [(70, 110, 200), (220, 120, 40), (60, 160, 90), (180, 60, 120), (120, 120, 120)]
 

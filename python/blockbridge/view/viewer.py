@@ -269,7 +269,8 @@ class Viewer:
         self._scopes = []
         with gui.add_folder("Scopes"):
             for i, name in enumerate(self._scoped_names()):
-                unit = unit_of(name.removesuffix("_applied"))
+                signal = name.removesuffix("_applied")
+                unit = unit_of(signal) or mech_mod.joint_unit(mechanism, signal)
                 label = f"{name} [{unit}]" if unit else name
                 self._scopes.append(
                     gui.add_uplot(
