@@ -21,7 +21,7 @@ bb_add_test(test_plant_model test_models.cpp test_cartpole_divergence.cpp)
 target_link_libraries(test_plant_model PRIVATE bb_cartpole bb_blocks)
 
 bb_add_test(test_plant_ode test_cartpole_physics.cpp test_cartpole_linearization.cpp
-            test_cartpole_params.cpp test_cartpole_io.cpp test_cartpole_control.cpp)
+            test_cartpole_params.cpp test_cartpole_io.cpp test_cartpole_control.cpp test_cartpole_kick.cpp)
 # ODE itself too: a test drives ODE into an internal error directly.
 target_link_libraries(test_plant_ode PRIVATE bb_cartpole bb_blocks PkgConfig::ODE)
 

@@ -14,6 +14,7 @@
 #include "bb/cartpole.hpp"
 #include "bb/batch.hpp"
 #include "bb/engine.hpp"
+#include "bb/plant/plant_shell.hpp"
 
 namespace {
 // plant -> PID -> low-pass -> plant, with sensor noise and a disturbance.
@@ -86,6 +87,42 @@ TEST(NoAllocation, ClosedLoopStepsAllocateNothing) {
   const std::size_t a2 = bbbench::allocation_count();
   // Per-run set-up (log storage, initialize) is the same for both runs.
   EXPECT_EQ(a2 - a1, a1 - a0) << "the step loop allocated " << (a2 - a1) - (a1 - a0) << " times in 20000 steps";
+}
+
+namespace {
+// What a viewer does between two steps: every 500th step a gain and a cutoff
+// change and the tip is kicked (blockbridge.view's LiveLink calls these).
+class Tinkerer : public bb::StepMonitor {
+ public:
+  Tinkerer(bb::Block& pid, bb::Block& lpf, bb::PlantShell& plant) : pid_(pid), lpf_(lpf), plant_(plant) {}
+  bool after_step(std::int64_t step, double /*t*/) override {
+    if (step % 500 != 0) return false;
+    const double up = (step / 500) % 2 == 0 ? 1.0 : -1.0;
+    pid_.tune("kp", 100.0 + up);
+    lpf_.tune("cutoff_hz", 10.0 + up);
+    plant_.kick("tip", 0.01 * up, {1.0, 0.0, 0.0});
+    return false;
+  }
+
+ private:
+  bb::Block& pid_;
+  bb::Block& lpf_;
+  bb::PlantShell& plant_;
+};
+}  // namespace
+
+TEST(NoAllocation, TuningAndKickingBetweenStepsAllocateNothing) {
+  ClosedLoop loop;
+  const auto& blocks = loop.d.blocks();
+  auto& plant = dynamic_cast<bb::PlantShell&>(*blocks[0]);
+  Tinkerer tinkerer(*blocks[1], *blocks[2], plant);
+  loop.engine->run_steps(10, &tinkerer);  // warm-up
+  const std::size_t a0 = bbbench::allocation_count();
+  loop.engine->run_steps(1001, &tinkerer);
+  const std::size_t a1 = bbbench::allocation_count();
+  loop.engine->run_steps(20001, &tinkerer);  // 40 changes of each kind instead of 2
+  const std::size_t a2 = bbbench::allocation_count();
+  EXPECT_EQ(a2 - a1, a1 - a0) << "tune/kick allocated " << (a2 - a1) - (a1 - a0) << " times in 38 more changes";
 }
 
 namespace {

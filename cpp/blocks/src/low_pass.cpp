@@ -34,7 +34,9 @@ double LowPass::tunable_value(const std::string& key) const {
 
 void LowPass::tune(const std::string& key, double value) {
   if (key != "cutoff_hz") return Block::tune(key, value);  // throws: not tunable
-  require_positive("LowPass '" + name() + "'", key, value);
+  if (!(value > 0.0) || !std::isfinite(value)) {  // the message only for a refused value: no allocation
+    throw ParameterError("LowPass '" + name() + "'", key, value, "a finite number > 0, Hz");
+  }
   options_.cutoff_hz = value;
   if (ts_ > 0.0) a_ = pole(ts_);  // mid-run; a later run's initialize recomputes it anyway
 }

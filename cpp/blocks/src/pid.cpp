@@ -1,6 +1,7 @@
 #include "bb/blocks/pid.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "bb/errors.hpp"
 
@@ -79,11 +80,10 @@ double Pid::tunable_value(const std::string& key) const {
 void Pid::tune(const std::string& key, double value) {
   double* field = tunable_field(options_, key);
   if (field == nullptr) return Block::tune(key, value);  // throws: not tunable
-  const std::string owner = "PID '" + name() + "'";
-  if (key == "n") {
-    require_positive(owner, key, value);
-  } else {
-    require_finite(owner, key, value);
+  // The message (a string) is made only for a refused value: a tune between steps allocates nothing.
+  const bool valid = key == "n" ? value > 0.0 && std::isfinite(value) : std::isfinite(value);
+  if (!valid) {
+    throw ParameterError("PID '" + name() + "'", key, value, key == "n" ? "a finite number > 0" : "a finite number");
   }
   *field = value;
 }

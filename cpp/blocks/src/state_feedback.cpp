@@ -1,5 +1,7 @@
 #include "bb/blocks/state_feedback.hpp"
 
+#include <cmath>
+
 #include "bb/errors.hpp"
 
 namespace bb::blocks {
@@ -60,7 +62,9 @@ double StateFeedback::tunable_value(const std::string& key) const {
 void StateFeedback::tune(const std::string& key, double value) {
   double* f = tunable_field(options_, key);
   if (f == nullptr) return Block::tune(key, value);  // throws: not tunable
-  require_finite("StateFeedback '" + name() + "'", key, value);
+  if (!std::isfinite(value)) {  // the message only for a refused value: no allocation
+    throw ParameterError("StateFeedback '" + name() + "'", key, value, "a finite number");
+  }
   *f = value;
 }
 
