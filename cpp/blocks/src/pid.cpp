@@ -1,6 +1,7 @@
 #include "bb/blocks/pid.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "bb/errors.hpp"
 
@@ -54,6 +55,37 @@ void Pid::update(Context& ctx, const Inputs& /*u*/) {
   s[kDerivative] = d_;
   s[kPrevDerivativeError] = e_d_;
   s[kStarted] = 1.0;
+}
+
+std::vector<std::string> Pid::tunable_parameters() const { return {"kp", "ki", "kd", "n", "setpoint"}; }
+
+namespace {
+// The options field behind a tunable key (double* or const double*); nullptr if none.
+template <class Options>
+auto tunable_field(Options& o, const std::string& key) -> decltype(&o.kp) {
+  if (key == "kp") return &o.kp;
+  if (key == "ki") return &o.ki;
+  if (key == "kd") return &o.kd;
+  if (key == "n") return &o.n;
+  if (key == "setpoint") return &o.setpoint;
+  return nullptr;
+}
+}  // namespace
+
+double Pid::tunable_value(const std::string& key) const {
+  const double* field = tunable_field(options_, key);
+  return field != nullptr ? *field : Block::tunable_value(key);
+}
+
+void Pid::tune(const std::string& key, double value) {
+  double* field = tunable_field(options_, key);
+  if (field == nullptr) return Block::tune(key, value);  // throws: not tunable
+  // The message (a string) is made only for a refused value: a tune between steps allocates nothing.
+  const bool valid = key == "n" ? value > 0.0 && std::isfinite(value) : std::isfinite(value);
+  if (!valid) {
+    throw ParameterError("PID '" + name() + "'", key, value, key == "n" ? "a finite number > 0" : "a finite number");
+  }
+  *field = value;
 }
 
 }  // namespace bb::blocks
