@@ -15,6 +15,7 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 import blockbridge as bb
@@ -28,36 +29,46 @@ PLANTS = {"cartpole": "cartpole", "furuta": "furuta", "urdf": str(URDF)}
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """FMI 2.0 FMUs of every plant, by key; "<key>3": the FMI 3.0 ones."""
     out = tmp_path_factory.mktemp("fmus")
-    return {key: export_fmu(plant, out / f"{key}.fmu") for key, plant in PLANTS.items()}
+    fmi2 = {key: export_fmu(plant, out / f"{key}.fmu") for key, plant in PLANTS.items()}
+    fmi3 = {f"{key}3": export_fmu(plant, out / f"{key}3.fmu", 3) for key, plant in PLANTS.items()}
+    return {**fmi2, **fmi3}
 
 
 class Slave:
-    """One instance of an extracted FMU through fmpy's FMU2Slave, by variable name."""
+    """One instance of an extracted FMU (FMI 2.0: fmpy's FMU2Slave; 3.0: FMU3Slave), by variable name."""
 
     def __init__(self, unzipdir: str, name: str = "instance", **parameters: float) -> None:
         md = fmpy.read_model_description(unzipdir)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.outputs = [v.name for v in md.modelVariables if v.causality == "output"]
-        self.fmu = FMU2Slave(
+        self.version = 3 if md.fmiVersion == "3.0" else 2
+        kind = FMU3Slave if self.version == 3 else FMU2Slave
+        self.fmu: Any = kind(
             guid=md.guid,
             unzipDirectory=unzipdir,
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=name,
         )
         self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
+        if self.version == 2:
+            self.fmu.setupExperiment(startTime=0.0)
         self.fmu.enterInitializationMode()
         if parameters:
-            self.fmu.setReal([self.vr[k] for k in parameters], list(parameters.values()))
+            self.set([self.vr[k] for k in parameters], list(parameters.values()))
         self.fmu.exitInitializationMode()
         self.t = 0.0
 
+    def set(self, vrs: list[int], values: list[float]) -> None:
+        (self.fmu.setFloat64 if self.version == 3 else self.fmu.setReal)(vrs, values)
+
     def y(self) -> np.ndarray:
-        return np.array(self.fmu.getReal([self.vr[k] for k in self.outputs]))
+        vrs = [self.vr[k] for k in self.outputs]
+        return np.array(self.fmu.getFloat64(vrs) if self.version == 3 else self.fmu.getReal(vrs))
 
     def step(self, inputs: dict[str, float], h: float = 1e-3) -> None:
-        self.fmu.setReal([self.vr[k] for k in inputs], list(inputs.values()))
+        self.set([self.vr[k] for k in inputs], list(inputs.values()))
         self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
         self.t += h
 
@@ -66,9 +77,23 @@ class Slave:
         self.fmu.freeInstance()
 
 
-@pytest.mark.parametrize("key", sorted(PLANTS))
+@pytest.mark.parametrize("key", [*sorted(PLANTS), *(f"{k}3" for k in sorted(PLANTS))])
 def test_every_exported_fmu_validates_clean(fmus: dict[str, Path], key: str) -> None:
     assert validate_fmu(str(fmus[key])) == []
+
+
+def test_fmi3_has_the_same_variables_and_the_binary_where_3_0_puts_it(fmus: dict[str, Path]) -> None:
+    for key in PLANTS:
+        v2 = fmpy.read_model_description(str(fmus[key]))
+        v3 = fmpy.read_model_description(str(fmus[f"{key}3"]))
+        assert v3.fmiVersion == "3.0" and v3.guid != v2.guid
+        assert [(v.name, v.causality, v.valueReference, v.unit, v.start) for v in v3.modelVariables][:-1] == [
+            (v.name, v.causality, v.valueReference, v.unit, v.start) for v in v2.modelVariables
+        ]
+        assert (v3.modelVariables[-1].name, v3.modelVariables[-1].causality) == ("time", "independent")
+    names = zipfile.ZipFile(fmus["cartpole3"]).namelist()
+    assert "binaries/x86_64-linux/blockbridge_cartpole.so" in names
+    assert not any(n.startswith("binaries/linux64/") for n in names)
 
 
 def test_variables_are_the_plants_ports_and_schema(fmus: dict[str, Path]) -> None:
@@ -155,7 +180,8 @@ def test_simulate_fmu_runs_the_plant_as_in_process(fmus: dict[str, Path]) -> Non
     assert abs(result["phi"][-1]) > 0.5  # it fell: the comparison is not of two zeros
 
 
-def test_lqr_around_the_fmu_matches_the_in_process_run(fmus: dict[str, Path]) -> None:
+@pytest.mark.parametrize("key", ["cartpole", "cartpole3"])
+def test_lqr_around_the_fmu_matches_the_in_process_run(fmus: dict[str, Path], key: str) -> None:
     """fmpy's loop reads y(t_k), sets u_k = -K y(t_k) and steps the FMU over [t_k, t_k + 1 ms]: the
     in-process diagram whose StateFeedback (direct feedthrough) reads the plant's outputs of the same
     step, no delay. (A master coupling two FMUs, controller and plant, would add a one-step delay.)"""
@@ -164,7 +190,7 @@ def test_lqr_around_the_fmu_matches_the_in_process_run(fmus: dict[str, Path]) ->
     sim.close_loop(bb.blocks.StateFeedback(k))
     reference = sim.run(10.0)
 
-    unzipdir = fmpy.extract(str(fmus["cartpole"]))
+    unzipdir = fmpy.extract(str(fmus[key]))
     slave = Slave(unzipdir, phi0=0.1)
     phi = []
     for _ in range(10_000):
@@ -180,8 +206,9 @@ def test_lqr_around_the_fmu_matches_the_in_process_run(fmus: dict[str, Path]) ->
     assert np.max(np.abs(reference["phi"])) >= 0.1  # a real transient
 
 
-def test_two_instances_in_one_process_are_independent(fmus: dict[str, Path]) -> None:
-    unzipdir = fmpy.extract(str(fmus["cartpole"]))
+@pytest.mark.parametrize("key", ["cartpole", "cartpole3"])
+def test_two_instances_in_one_process_are_independent(fmus: dict[str, Path], key: str) -> None:
+    unzipdir = fmpy.extract(str(fmus[key]))
 
     def alone(**params: float) -> np.ndarray:
         s = Slave(unzipdir, **params)
@@ -365,6 +392,99 @@ def test_bad_calls_return_errors_with_a_logged_message(
     unzipdir = fmpy.extract(str(fmus["cartpole"]), unzipdir=str(tmp_path / "fmu"))
     script = tmp_path / "bad_calls.py"
     script.write_text(BAD_CALLS)
+    run = subprocess.run(
+        [sys.executable, str(script), unzipdir, case], capture_output=True, text=True, timeout=60, check=False
+    )
+    assert run.returncode == 0, run.stderr  # the host survived
+    report: dict[str, Any] = json.loads(run.stdout.strip().splitlines()[-1])
+    assert report["statuses"] == statuses
+    if message is not None:
+        assert any(message in m for m in report["logged"]), report["logged"]
+
+
+# The same bad calls through FMI 3.0 (fmpy's FMU3Slave), each in a fresh process.
+BAD_CALLS_3 = r"""
+import json, math, sys
+import fmpy
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi3 import FMU3Slave
+
+unzipdir, case = sys.argv[1], sys.argv[2]
+md = fmpy.read_model_description(unzipdir)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+logged, statuses = [], []
+
+def logger(env, status, category, message):
+    logged.append(message.decode())
+
+def status(call, *args):
+    try:
+        call(*args)
+        statuses.append(0)
+    except FMICallException as e:
+        statuses.append(e.status)
+
+token = "{not-this-fmu}" if case == "wrong_token" else md.guid
+fmu = FMU3Slave(guid=token, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName="bad")
+try:
+    fmu.instantiate(logMessage=logger)
+except Exception:
+    statuses.append(3)
+    print(json.dumps({"statuses": statuses, "logged": logged}))
+    sys.exit(0)
+c = fmu.component
+if case == "dostep_before_init":
+    status(fmu.doStep, 0.0, 1e-3)
+elif case == "free_twice":
+    fmu.fmi3FreeInstance(c)
+    fmu.fmi3FreeInstance(c)
+    fmu.fmi3FreeInstance(None)
+    status(fmu.doStep, 0.0, 1e-3)
+else:
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    if case == "nan_input":
+        status(fmu.setFloat64, [vr["force"]], [math.nan])
+    elif case == "non_multiple_step":
+        status(fmu.doStep, 0.0, 1.5e-3)
+    elif case == "negative_step":
+        status(fmu.doStep, 0.0, -1e-3)
+    elif case == "unknown_vr":
+        status(fmu.getFloat64, [10_000])
+    elif case == "set_time":
+        status(fmu.setFloat64, [vr["time"]], [1.0])
+    status(fmu.setFloat64, [vr["force"]], [0.0])
+    status(fmu.doStep, 0.0, 1e-3)
+    status(fmu.getFloat64, [vr["time"]])
+    fmu.fmi3FreeInstance(c)
+print(json.dumps({"statuses": statuses, "logged": logged}))
+"""
+
+
+@pytest.mark.parametrize(
+    ("case", "statuses", "message"),
+    [
+        ("nan_input", [ERROR, OK, OK, OK], "[bad] setReal: input 'force' = nan is not a number"),
+        (
+            "non_multiple_step",
+            [ERROR, OK, OK, OK],
+            "is not a whole number of base steps dt = 0.001 s (1.5 steps)",
+        ),
+        ("negative_step", [ERROR, OK, OK, OK], "communicationStepSize = -0.001 s; expected a step > 0 s"),
+        ("unknown_vr", [ERROR, OK, OK, OK], "unknown value reference 10000"),
+        ("set_time", [ERROR, OK, OK, OK], "fmi3SetFloat64: 'time' is not set by the host"),
+        ("dostep_before_init", [ERROR], "doStep is not allowed when the instance is instantiated"),
+        ("wrong_token", [ERROR], "instantiationToken '{not-this-fmu}' is not this FMU's"),
+        ("free_twice", [ERROR], None),
+    ],
+)
+def test_fmi3_bad_calls_return_errors_with_a_logged_message(
+    fmus: dict[str, Path], tmp_path: Path, case: str, statuses: list[int], message: str | None
+) -> None:
+    unzipdir = fmpy.extract(str(fmus["cartpole3"]), unzipdir=str(tmp_path / "fmu"))
+    script = tmp_path / "bad_calls_3.py"
+    script.write_text(BAD_CALLS_3)
     run = subprocess.run(
         [sys.executable, str(script), unzipdir, case], capture_output=True, text=True, timeout=60, check=False
     )
