@@ -76,8 +76,10 @@ bench: install build
 	$(BUILD)/bench/bench_engine
 	$(BUILD)/bench/bench_multibody
 	$(BUILD)/bench/bench_plants
+	$(BUILD)/bench/bench_fmu
 	$(VPY) bench/bench_python.py
 	$(VPY) bench/bench_transport.py
+	$(VPY) bench/bench_fmu.py
 	$(VPY) bench/bench_substeps.py
 	$(VPY) bench/bench_log_memory.py
 	$(VPY) bench/bench_sweep.py

@@ -73,10 +73,17 @@ void check(fmi2Status s, const char* what) {
 }
 }  // namespace
 
-// bench_fmu [STEPS]: STEPS per run (20000), from phi0 = 0.1 rad.
+// bench_fmu [STEPS [bare|fmu]]: STEPS per run (20000), from phi0 = 0.1 rad;
+// with a loop named, that loop alone, once (for a profiler: valgrind
+// --tool=callgrind; the difference of two lengths is the per-step cost).
 int main(int argc, char** argv) {
   const std::int64_t steps = argc > 1 ? std::atoll(argv[1]) : 20000;
-  const int repeats = 7;
+  const std::string only = argc > 2 ? argv[2] : "";
+  if (!only.empty() && only != "bare" && only != "fmu") {
+    std::fprintf(stderr, "bench_fmu: the loop is 'bare' or 'fmu', not '%s'\n", only.c_str());
+    return 2;
+  }
+  const int repeats = only.empty() ? 7 : 1;
   const bb::ScopedFlushDenormals flush;
 
   // The FMU's resources: a cart-pole at its defaults, as export_fmu writes them.
@@ -115,7 +122,7 @@ int main(int argc, char** argv) {
   std::vector<double> bare_ns, fmu_ns;
   std::array<double, 4> bare_x{}, fmu_x{};
   for (int r = 0; r < repeats; ++r) {
-    {  // (a) the bare plant step
+    if (only != "fmu") {  // (a) the bare plant step
       bb::CartPoleOptions o;
       o.initial.phi = 0.1;
       bb::CartPole plant(o);
@@ -128,7 +135,7 @@ int main(int argc, char** argv) {
       bare_ns.push_back(std::chrono::duration<double, std::nano>(Clock::now() - t0).count() /
                         static_cast<double>(steps));
     }
-    {  // (b) the same through the FMU binary
+    if (only != "bare") {  // (b) the same through the FMU binary
       fmi2Component c = f.instantiate("bench", fmi2CoSimulation, guid.c_str(), uri.c_str(), &callbacks, fmi2False,
                                       fmi2False);
       if (c == nullptr) return 1;
@@ -156,6 +163,12 @@ int main(int argc, char** argv) {
   std::remove((resources + "/plant.txt").c_str());
   rmdir(dir);
 
+  if (!only.empty()) {
+    const std::vector<double>& ns = only == "bare" ? bare_ns : fmu_ns;
+    const std::array<double, 4>& x = only == "bare" ? bare_x : fmu_x;
+    std::printf("%s: %.0f ns/step, final phi %.12g\n", only.c_str(), ns[0], x[2]);
+    return 0;
+  }
   const double bare = median(bare_ns), fmu = median(fmu_ns);
   std::printf("cart-pole on ODE, LQR, 1 ms steps (4 ODE sub-steps each), %lld steps, median of %d:\n",
               static_cast<long long>(steps), repeats);

@@ -258,6 +258,10 @@ def test_cli_exports_with_parameters_and_reports_bad_ones(
     assert validate_fmu(str(out)) == []
     start = {v.name: v.start for v in fmpy.read_model_description(str(out)).modelVariables}
     assert start["alpha0"] == "0.1" and start["Rm"] == "8.4"
+    out3 = tmp_path / "furuta3.fmu"
+    assert cli.main(["fmu", "export", "--plant", "furuta", "--fmi", "3", "--out", str(out3)]) == 0
+    assert validate_fmu(str(out3)) == [] and fmpy.read_model_description(str(out3)).fmiVersion == "3.0"
+    assert "(FMI 3.0 co-simulation, binaries/x86_64-linux)" in capsys.readouterr().out
     assert cli.main(["fmu", "export", "--plant", "furuta", "--out", str(out), "--param", "Rm=-3"]) == 2
     assert (
         "RotaryPendulum: parameter 'Rm (motor armature resistance, ohm)' = -3 is invalid"
