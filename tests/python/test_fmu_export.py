@@ -229,6 +229,21 @@ def test_two_instances_in_one_process_are_independent(fmus: dict[str, Path], key
     b.close()
 
 
+def test_the_input_is_clamped_to_the_plants_limit_parameter(fmus: dict[str, Path]) -> None:
+    unzipdir = fmpy.extract(str(fmus["cartpole"]))
+    clamped, at_limit, free = (
+        Slave(unzipdir, force_limit=1.0),
+        Slave(unzipdir, force_limit=1.0),
+        Slave(unzipdir),
+    )
+    for _ in range(100):
+        clamped.step({"force": 100.0})
+        at_limit.step({"force": 1.0})
+        free.step({"force": 100.0})
+    assert np.array_equal(clamped.y(), at_limit.y())
+    assert free.y()[0] > 10 * clamped.y()[0] > 0
+
+
 def test_a_step_of_k_base_steps_is_k_steps(fmus: dict[str, Path]) -> None:
     unzipdir = fmpy.extract(str(fmus["cartpole"]))
     fine, coarse = Slave(unzipdir, phi0=0.1), Slave(unzipdir, phi0=0.1)

@@ -1,6 +1,7 @@
 #include "bb/fmi/fmu_model.hpp"
 
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 #include <utility>
 
@@ -52,22 +53,24 @@ std::string initial_description(const std::string& kind, const std::string& sign
   return "initial " + signal;
 }
 
-double parameter(const std::vector<FmuVariable>& vars, const std::vector<double>& values, std::size_t first,
-                 const std::string& name) {
-  for (std::size_t i = first; i < vars.size(); ++i) {
+// The value of the kind parameter `name` (`vars` and `values` alike: the
+// kind's parameters, in order).
+double parameter(const std::vector<FmuVariable>& vars, const std::vector<double>& values, const std::string& name) {
+  for (std::size_t i = 0; i < vars.size(); ++i) {
     if (vars[i].name == name) return values[i];
   }
   throw std::logic_error("FMU parameter '" + name + "' is not in the variable table");
 }
 
+// The plant of description `d` at the kind parameters' `values`.
 std::unique_ptr<PlantShell> build(const PlantDescription& d, const std::vector<FmuVariable>& vars,
-                                  const std::vector<double>& values, std::size_t first) {
+                                  const std::vector<double>& values) {
   if (d.kind == "cartpole") {
     CartPoleOptions o;
     o.dt = d.dt.value_or(o.dt);
     o.substeps = d.substeps.value_or(o.substeps);
     for (const CartPoleField& f : kCartPoleFields) {
-      if (cartpole_parameter(f)) f.field(o) = parameter(vars, values, first, f.name);
+      if (cartpole_parameter(f)) f.field(o) = parameter(vars, values, f.name);
     }
     o.validate();
     return std::make_unique<CartPole>(o, "plant");
@@ -78,7 +81,7 @@ std::unique_ptr<PlantShell> build(const PlantDescription& d, const std::vector<F
     o.substeps = d.substeps.value_or(o.substeps);
     o.alpha_limit = kInf;  // no stop: see cartpole_parameter()
     for (const RotaryPendulumParameter& p : rotary_pendulum_schema()) {
-      o.params.*p.field = parameter(vars, values, first, p.name);
+      o.params.*p.field = parameter(vars, values, p.name);
     }
     return std::make_unique<RotaryPendulum>(o, "plant");
   }
@@ -108,14 +111,18 @@ FmuModel::FmuModel(PlantDescription description) : description_(std::move(descri
   // Ports come from the plant itself, built at the kind's parameters.
   std::vector<double> kind_values;
   for (const FmuVariable& p : params) kind_values.push_back(p.start);
-  const std::unique_ptr<PlantShell> plant = build(description_, params, kind_values, 0);
+  const std::unique_ptr<PlantShell> plant = build(description_, params, kind_values);
 
   for (const PlantSignal& s : plant->state_signals()) {
     variables_.push_back({s.name, Causality::Output, s.unit, s.name, 0.0, -kInf, kInf});
   }
   for (const PlantInput& in : plant->input_signals()) {
     std::string doc = in.name;
-    if (std::isfinite(in.limit)) doc += ", clamped to +-" + std::to_string(in.limit) + " " + in.unit;
+    if (std::isfinite(in.limit)) {
+      std::ostringstream limit;
+      limit << ", clamped to +-" << in.limit << " " << in.unit;
+      doc += limit.str();
+    }
     variables_.push_back({in.name, Causality::Input, in.unit, doc, 0.0, -kInf, kInf});
   }
   outputs_ = plant->state_size();
@@ -160,7 +167,7 @@ std::unique_ptr<PlantShell> FmuModel::make_plant(const std::vector<double>& valu
                                   variables_.begin() + static_cast<std::ptrdiff_t>(first_parameter() + kind_parameters_));
   std::vector<double> kind_values(values.begin() + static_cast<std::ptrdiff_t>(first_parameter()),
                                   values.begin() + static_cast<std::ptrdiff_t>(first_parameter() + kind_parameters_));
-  std::unique_ptr<PlantShell> plant = build(description_, params, kind_values, 0);
+  std::unique_ptr<PlantShell> plant = build(description_, params, kind_values);
   const std::size_t initial = first_parameter() + kind_parameters_;
   plant->set_state({values.data() + initial, outputs_});
   return plant;
