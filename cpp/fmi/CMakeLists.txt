@@ -45,8 +45,11 @@ set_target_properties(blockbridge_fmu PROPERTIES
   # dependencies too (libccd, console_bridge, TinyXML).
   INSTALL_RPATH "$ORIGIN"
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fmu_exports.map)
+# -z nodelete: the shared libode.so.8 keeps pointers to the error handlers
+# an FMU installs (ode_runtime), so an FMU binary, once loaded, stays mapped
+# after dlclose (a host frees and reloads FMUs; ODE is process-wide).
 target_link_options(blockbridge_fmu PRIVATE
-  -static-libstdc++ -static-libgcc
+  -static-libstdc++ -static-libgcc -Wl,-z,nodelete
   -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/fmu_exports.map
   -Wl,--no-undefined -Wl,--disable-new-dtags)
 
