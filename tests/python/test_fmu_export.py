@@ -180,6 +180,27 @@ def test_simulate_fmu_runs_the_plant_as_in_process(fmus: dict[str, Path]) -> Non
     assert abs(result["phi"][-1]) > 0.5  # it fell: the comparison is not of two zeros
 
 
+@pytest.mark.parametrize("key", ["furuta", "urdf3"])
+def test_the_other_plants_step_as_in_process(fmus: dict[str, Path], key: str) -> None:
+    """The furuta with a parameter and a start state changed, the URDF from a start angle, driven by the
+    same input: the FMU's outputs are the in-process plant's state."""
+    if key == "furuta":
+        plant: Any = bb.RotaryPendulum(Rm=7.0, alpha0=0.2, alpha_limit=float("inf"))
+        params = {"Rm": 7.0, "alpha0": 0.2}
+    else:
+        plant = bb.UrdfPlant(str(URDF), q0={"hinge1": 0.3})
+        params = {"hinge1.q0": 0.3}
+    slave = Slave(fmpy.extract(str(fmus[key])), **params)
+    (name,) = plant.input_names
+    for i in range(500):
+        u = 0.5 * np.sin(i * 1e-2)
+        plant.step(u)
+        slave.step({name: u})
+    assert np.max(np.abs(slave.y() - np.array(plant.state()))) <= 1e-9
+    assert np.max(np.abs(slave.y())) > 0.1  # it moved
+    slave.close()
+
+
 @pytest.mark.parametrize("key", ["cartpole", "cartpole3"])
 def test_lqr_around_the_fmu_matches_the_in_process_run(fmus: dict[str, Path], key: str) -> None:
     """fmpy's loop reads y(t_k), sets u_k = -K y(t_k) and steps the FMU over [t_k, t_k + 1 ms]: the
