@@ -454,12 +454,14 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--out", default="out")
     compare.set_defaults(command=_compare)
 
+    from .fmi import FMI_VERSIONS
+
     fmu = sub.add_parser("fmu", help="FMI co-simulation: export a plant as an FMU")
     fmu_sub = fmu.add_subparsers(required=True, metavar="action")
     export = fmu_sub.add_parser("export", help="write an FMI 2.0 or 3.0 co-simulation FMU of a plant")
     export.add_argument("--plant", required=True, help="cartpole, furuta or the path of a .urdf file")
     export.add_argument(
-        "--fmi", type=int, choices=[2, 3], default=2, help="FMI version: 2 (2.0, the default) or 3 (3.0)"
+        "--fmi", type=int, choices=FMI_VERSIONS, default=2, help="FMI version: 2 (2.0, default) or 3 (3.0)"
     )
     export.add_argument("--out", required=True, help="the .fmu file to write")
     export.add_argument(
@@ -504,8 +506,7 @@ def _fmu_export(args: argparse.Namespace) -> int:
     except (ValueError, OSError) as err:
         print(f"blockbridge fmu export: {err}", file=sys.stderr)
         return EXIT_USAGE
-    platform = "linux64" if args.fmi == 2 else "x86_64-linux"
-    print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, binaries/{platform})")
+    print(f"wrote {path} (FMI {args.fmi}.0 co-simulation, binaries/{fmi.PLATFORMS[args.fmi]})")
     return 0
 
 

@@ -30,9 +30,9 @@ PLANT_KINDS = ("cartpole", "furuta")
 #: The FMI versions export_fmu writes.
 FMI_VERSIONS = (2, 3)
 
-# Where the binary goes inside the FMU, by FMI version (the standards' platform names).
-_PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
-_RUNTIME_PLATFORM = "linux64"  # the installed runtime's folder
+#: Where the binary goes inside the FMU (binaries/<platform>), by FMI version: the standards' names.
+PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
+_RUNTIME_PLATFORM = "linux64"  # the installed runtime's folder (cpp/fmi/CMakeLists.txt installs it there)
 _RUNTIME = "blockbridge_fmu.so"
 # uuid5 namespace of blockbridge's FMU GUIDs (any fixed UUID would do).
 _GUID_NAMESPACE = uuid.UUID("6c1f0d1e-6f9b-4a83-9a8e-2f4f6d0b5e11")
@@ -156,7 +156,7 @@ def export_fmu(
             fmu.writestr("modelDescription.xml", xml)
             for lib in sorted(runtime.iterdir()):
                 arc = identifier + ".so" if lib.name == _RUNTIME else lib.name
-                fmu.write(lib, f"binaries/{_PLATFORMS[fmi_version]}/{arc}")
+                fmu.write(lib, f"binaries/{PLATFORMS[fmi_version]}/{arc}")
             for item in sorted(res.iterdir()):
                 fmu.write(item, f"resources/{item.name}")
     return target
