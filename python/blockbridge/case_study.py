@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import time
@@ -36,7 +37,9 @@ class CaseRun:
     controller_note: str
 
 
-# A controller designed already: controller_factory's (factory, note).
+# A controller designed already: controller_factory's (factory, note). The factory is a
+# functools.partial over module-level callables and the designed gains, never a closure, so a
+# design pickles: a robustness sweep designs its nominal controller once and ships it to workers.
 Designed = tuple[Callable[[], Any], str]
 
 
@@ -147,7 +150,7 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
             "sample_time": c.sample_time,
         }
         options.update(gains)
-        return (lambda: _core.PID(name=CONTROLLER, **options)), note
+        return functools.partial(_core.PID, name=CONTROLLER, **options), note
     if c.type == "cascade":
         return _cascade(config, params, limit)
     if c.type == "lqr":
@@ -161,12 +164,16 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
             )
             k, nbar = [float(v) for v in lq.K], lq.nbar
             note = f"LQR for Q=diag{tuple(c.q)}, R={c.r}: K={[round(v, 4) for v in k]}"
-        return (lambda: _core.StateFeedback(k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER)), note
+        return functools.partial(
+            _core.StateFeedback, k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER
+        ), note
     if c.type == "none":
         # Zero gain on the state: the ports of a controller, a force of exactly 0.
-        return (lambda: _core.StateFeedback([0.0] * 4, name=CONTROLLER)), "no controller (zero force)"
+        return functools.partial(
+            _core.StateFeedback, [0.0] * 4, name=CONTROLLER
+        ), "no controller (zero force)"
     base = Path(config.source).parent if config.source != "<default>" else None
-    return (lambda: _python_controller(c.type, c.args, base)), f"Python block {c.type}"
+    return functools.partial(_python_controller, c.type, c.args, base), f"Python block {c.type}"
 
 
 def _goals(goals: dict[str, Any]) -> str:
@@ -223,7 +230,7 @@ def _cascade(
         f"model predicts peak |phi| {d.peak_phi:.3f} rad, peak |x| {d.peak_x:.3f} m, peak force "
         f"{d.peak_force:.1f} N, settling {d.settling_time:.2f} s; {d.margins.describe()}"
     )
-    return (lambda: d.blocks(u_min=-limit, u_max=limit, sample_time=c.sample_time)), note
+    return functools.partial(d.blocks, u_min=-limit, u_max=limit, sample_time=c.sample_time), note
 
 
 def _rms(values: np.ndarray) -> float:

@@ -150,6 +150,8 @@ def _sweep(args: argparse.Namespace) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             chunk=args.chunk,
+            engine=args.engine,
+            threads=args.threads,
             progress=not args.no_progress,
             plots=not args.no_plots,
         )
@@ -160,7 +162,11 @@ def _sweep(args: argparse.Namespace) -> int:
     low, high = s["success_rate_wilson_95"]
     where = f"on {run['workers']} Dask workers ({run['scheduler']})" if run["workers"] else "in this process"
     rate = run["samples_per_second"]
+    if run["engine"] == "batch":
+        where += f", as bb.Batch copies on {run['threads']} thread{'s' if run['threads'] > 1 else ''}"
     print(f"{s['samples']} samples {where}: {run['wall_seconds']:.2f} s, {rate:g} samples/s")
+    for why, count in run.get("batch_fallback", {}).items():
+        print(f"  {count} sample{'s' if count > 1 else ''} ran on its own, not in a batch: {why}")
     print(
         f"  success {s['succeeded']} of {s['samples']} ({100 * s['success_rate']:.1f} %, 95 % Wilson "
         f"interval {100 * low:.1f} .. {100 * high:.1f} %); stops: {s['stops']}; errors: {s['errors']}"
@@ -424,7 +430,27 @@ def _parser() -> argparse.ArgumentParser:
         help="an existing Dask scheduler, e.g. tcp://host:8786 (default: $DASK_SCHEDULER_ADDRESS, "
         "else a LocalCluster)",
     )
-    sweep.add_argument("--chunk", type=_count, default=None, metavar="N", help="samples per Dask task")
+    sweep.add_argument(
+        "--chunk",
+        type=_count,
+        default=None,
+        metavar="N",
+        help="samples per Dask task (or per batch, --workers 0)",
+    )
+    sweep.add_argument(
+        "--engine",
+        choices=("single", "batch"),
+        default="single",
+        help="single: each sample its own run (default); batch: a chunk's samples as the copies of one "
+        "bb.Batch (C++ blocks per copy; the same table)",
+    )
+    sweep.add_argument(
+        "--threads",
+        type=_positive,
+        default=1,
+        metavar="N",
+        help="threads per batch (--engine batch; default 1)",
+    )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.add_argument("--no-plots", action="store_true", help="no figures")
     sweep.set_defaults(command=_sweep)
@@ -458,6 +484,12 @@ def _parser() -> argparse.ArgumentParser:
 def _count(text: str) -> int:
     if not text.isdigit():
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 0")
+    return int(text)
+
+
+def _positive(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
     return int(text)
 
 

@@ -3,13 +3,15 @@ varies and how, and one row of metrics per sample, run serially or on Dask.
 
     import blockbridge.sweep as sweep
     result = sweep.run("study.toml", "out/study", workers=2)   # a LocalCluster of 2 workers
+    result = sweep.run("study.toml", workers=0, engine="batch")  # bb.Batch copies, no Dask
     result.table            # pandas: sample, the varied keys, the metrics, error
     result.summary["success_rate_wilson_95"]
 
 The [sweep] syntax is blockbridge.sweep.spec's; sample i's values and noise seed depend only
 on (seed, i) (blockbridge.sweep.sampling), so the same sweep on 1 or N workers, or serially,
-gives the same table, and ``blockbridge run CONFIG --sample DIR:i`` replays sample i bit for
-bit (``replay``).
+on either engine (each sample its own run, or a chunk as the copies of a bb.Batch:
+blockbridge.sweep.batch_engine), gives the same table, and ``blockbridge run CONFIG --sample
+DIR:i`` replays sample i bit for bit (``replay``).
 """
 
 from __future__ import annotations
@@ -22,7 +24,8 @@ from typing import Any
 import pandas as pd
 
 from . import execution, figures, metrics, results
-from .chunk import run_sample
+from .batch_engine import FALLBACK
+from .chunk import ENGINES, nominal_design, run_sample
 from .metrics import log_digest
 from .replay import replay
 from .sampling import Sample, sample
@@ -58,6 +61,8 @@ def run(
     workers: int | None = None,
     scheduler: str | None = None,
     chunk: int | None = None,
+    engine: str = "single",
+    threads: int = 1,
     progress: bool = False,
     plots: bool = True,
 ) -> SweepResult:
@@ -70,13 +75,24 @@ def run(
             LocalCluster (None: one worker per core). Ignored with `scheduler`.
         scheduler: the address of an existing Dask scheduler (default: $DASK_SCHEDULER_ADDRESS
             if set, else a LocalCluster).
-        chunk: samples per Dask task (default: about 4 tasks per worker).
+        chunk: samples per Dask task (default: about 4 tasks per worker); in this process with
+            the batch engine, samples per batch (default 64).
+        engine: "single" (each sample its own Simulation.run) or "batch" (a chunk's samples as
+            the copies of bb.Batch runs; a sample that cannot be a copy runs on its own, the
+            reason in summary.json's run.batch_fallback). The table is the same.
+        threads: the threads each batch steps its copies on (engine "batch").
         progress: a progress bar with samples/s on stderr.
         plots: write the figures too.
     """
+    if engine not in ENGINES:
+        raise ValueError(f"sweep.run: engine = {engine!r}: expected one of {ENGINES}")
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"sweep.run: threads = {threads!r}: expected a whole number >= 1")
     spec = config if isinstance(config, SweepSpec) else load(config)
-    bar = execution.Progress(spec.samples, progress)
     started = time.perf_counter()
+    nominal = nominal_design(spec)  # once per sweep, shipped to the workers with their tasks
+    design_seconds = time.perf_counter() - started
+    bar = execution.Progress(spec.samples, progress)
     use_dask = workers != 0 or scheduler is not None
     rows: list[metrics.Row] = []
     where: dict[str, Any] = {
@@ -84,11 +100,15 @@ def run(
         "workers": 0 if not use_dask else workers,
         "chunk": chunk,
     }
+    how = {"engine": engine, "threads": threads}
     try:
         if use_dask:
-            where = execution.on_dask(spec, bar, rows, workers=workers, scheduler=scheduler, chunk=chunk)
+            where = execution.on_dask(
+                spec, bar, rows, nominal, workers=workers, scheduler=scheduler, chunk=chunk, **how
+            )
         else:
-            where = execution.serial(spec, bar, rows)
+            where = execution.serial(spec, bar, rows, nominal, chunk=chunk, **how)
+        where = {**where, **how, "design_seconds": round(design_seconds, 6)}
     except KeyboardInterrupt:
         bar.close()
         if out is not None and rows:  # what finished is kept, marked as interrupted
@@ -108,10 +128,16 @@ def _finish(
     *,
     interrupted: bool = False,
 ) -> SweepResult:
+    fallback: dict[str, int] = {}  # why samples of a batch sweep ran on their own: how many
+    for row in rows:
+        why = row.pop(FALLBACK, None)
+        if why is not None:
+            fallback[why] = fallback.get(why, 0) + 1
     table = results.table(rows, spec)
     own = float(table["run_seconds"].sum())
     info = {
         **where,
+        **({"batch_fallback": fallback} if fallback else {}),
         "interrupted": interrupted,
         "wall_seconds": round(wall, 6),
         "samples_per_second": round(len(rows) / wall, 3) if wall > 0 else None,

@@ -1,9 +1,12 @@
 """Running samples: what one Dask task (or the serial loop) does with a chunk of indices.
 
-A task carries only the SweepSpec (plain data) and sample indices; it builds each sample's
-simulation itself and returns a small table (a list of rows). A sample that fails, in its
-config (a drawn value outside its key's range), its design or its run, is a row with its
-error and, when the run had started, the figures of what ran; it never fails the chunk.
+A task carries only plain data: the SweepSpec, sample indices and the nominal controller
+design (made once per sweep by ``nominal_design``, a picklable factory over the designed
+gains); it builds each sample's simulation itself and returns a small table (a list of rows).
+A sample that fails, in its config (a drawn value outside its key's range), its design or its
+run, is a row with its error and, when the run had started, the figures of what ran; it never
+fails the chunk. With ``engine="batch"`` the chunk's samples run as the copies of bb.Batch
+runs (blockbridge.sweep.batch_engine); the rows are the same.
 """
 
 from __future__ import annotations
@@ -19,64 +22,126 @@ from ..config import CaseConfig
 from . import metrics, sampling
 from .spec import SweepSpec
 
-# Controller designs already made in this process, per design config: a nominal design is
-# made once per worker, not once per sample (the cascade's tuner takes a while).
+ENGINES = ("single", "batch")  # each sample its own Simulation.run | a chunk as bb.Batch copies
+
+# Designs of samples that vary [controller] keys, already made in this process, per design
+# config (a choice of gains is designed once per worker, not once per sample).
 _DESIGNS: dict[tuple[str, str, str], case_study.Designed] = {}
 
 
-def run_chunk(spec: SweepSpec, indices: list[int]) -> list[metrics.Row]:
-    """The rows of samples `indices` (in that order)."""
+def run_chunk(
+    spec: SweepSpec,
+    indices: list[int],
+    nominal: case_study.Designed | None = None,
+    *,
+    engine: str = "single",
+    threads: int = 1,
+) -> list[metrics.Row]:
+    """The rows of samples `indices` (in that order).
+
+    nominal: the base case's controller design (``nominal_design``), run by every sample that
+    varies no [controller] key; None: designed here. engine: "single" or "batch" (with
+    `threads` threads per batch)."""
     user = metrics.user_metrics(spec.metrics, _base(spec))
-    return [run_sample(spec, i, user)[1] for i in indices]
+    if engine == "batch":
+        from .batch_engine import run_batch
+
+        return run_batch(spec, indices, nominal, user, threads=threads)
+    if engine != "single":
+        raise ValueError(f"sweep engine {engine!r}: expected one of {ENGINES}")
+    return [run_sample(spec, i, user, nominal=nominal)[1] for i in indices]
+
+
+def nominal_design(spec: SweepSpec) -> case_study.Designed | None:
+    """The controller designed on the base case (the nominal rig), once per sweep: what every
+    sample that varies no [controller] key runs. None where the samples are designed on their
+    own configs (``redesign``, another plant than the cart-pole) or where designing the base
+    case fails (each sample then designs, and fails, as its own row says)."""
+    if spec.redesign:
+        return None
+    try:
+        base = sampling.design_config_of(spec, sampling.Sample(-1, {}, None))
+        return _designed(base) if base.plant_type == case_study.CARTPOLE else None
+    except Exception:
+        return None
 
 
 def run_sample(
-    spec: SweepSpec, index: int, user: list[tuple[str, Any]] | None = None, *, progress: bool = False
+    spec: SweepSpec,
+    index: int,
+    user: list[tuple[str, Any]] | None = None,
+    *,
+    nominal: case_study.Designed | None = None,
+    progress: bool = False,
 ) -> tuple[Any, metrics.Row]:
     """(the case run, or None if it never started, and its row) of sample `index`."""
     s = sampling.sample(spec, index)
-    row: metrics.Row = {"sample": index, **s.values, "plant_seed": s.plant_seed}
+    row = first_columns(s)
     user = metrics.user_metrics(spec.metrics, _base(spec)) if user is None else user
-    case = None
     start = time.perf_counter()
     try:
-        cfg = sampling.case_config_of(spec, s)
-        designed = _design(spec, s, cfg)
-        start = time.perf_counter()  # the run's own time: a nominal design is made once per process
+        cfg, designed = configure(spec, s, nominal)
+        start = time.perf_counter()  # the run's own time: a nominal design is made once per sweep
         case = case_study.run(cfg, progress=progress, designed=designed)
     except Exception as err:
-        case = getattr(err, "partial_case", None)
-        if case is not None:  # the run started: what ran is still measured
-            row.update(metrics.of_case(case))
-        row.update({"stop": "error", "reason": "", "success": False} if case is None else {"success": False})
-        row["error"] = _one_line(err)
-        row["run_seconds"] = time.perf_counter() - start
-        return case, row
+        return failed(row, err, time.perf_counter() - start)
     row["run_seconds"] = time.perf_counter() - start
+    return case, measured(row, case, user)
+
+
+def first_columns(s: sampling.Sample) -> metrics.Row:
+    """A sample's row before it runs: its index, varied values and noise seed."""
+    return {"sample": s.index, **s.values, "plant_seed": s.plant_seed}
+
+
+def configure(
+    spec: SweepSpec, s: sampling.Sample, nominal: case_study.Designed | None
+) -> tuple[CaseConfig, case_study.Designed | None]:
+    """The sample's validated config and the controller it runs (None: designed on its config).
+
+    ConfigError for a drawn value outside its key's range; a design's own errors."""
+    cfg = sampling.case_config_of(spec, s)
+    if cfg.plant_type != case_study.CARTPOLE or spec.redesign:
+        return cfg, None  # designed on the sample's own config (another plant: by mechanism_run)
+    own = {k: v for k, v in s.values.items() if k.startswith("controller.")}
+    if not own and nominal is not None:
+        return cfg, nominal
+    base = json.dumps(spec.document, sort_keys=True, default=str)
+    key = (spec.source, hashlib.sha256(base.encode()).hexdigest(), repr(sorted(own.items())))
+    if key not in _DESIGNS:
+        _DESIGNS[key] = _designed(sampling.design_config_of(spec, s))
+    return cfg, _DESIGNS[key]
+
+
+def failed(row: metrics.Row, err: BaseException, seconds: float) -> tuple[Any, metrics.Row]:
+    """(the partial case run or None, the row) of a sample that raised `err`."""
+    case = getattr(err, "partial_case", None)
+    if case is not None:  # the run started: what ran is still measured
+        row.update(metrics.of_case(case))
+    row.update({"stop": "error", "reason": "", "success": False} if case is None else {"success": False})
+    row["error"] = _one_line(err)
+    row["run_seconds"] = seconds
+    return case, row
+
+
+def measured(row: metrics.Row, case: Any, user: list[tuple[str, Any]]) -> metrics.Row:
+    """The row of a finished run: the case's metrics, then each user metric on its own (one
+    that raises is the row's error and spoils no other)."""
     row.update(metrics.of_case(case))
     errors = []
-    for name, function in user:  # each user metric on its own: one that raises spoils no other
+    for name, function in user:
         try:
             row.update(metrics.apply_user([(name, function)], case))
         except Exception as err:
             errors.append(f"metric {name}: {_one_line(err)}")
     row["error"] = "; ".join(errors)
     row["success"] = row["success"] and not errors
-    return case, row
+    return row
 
 
-def _design(spec: SweepSpec, s: sampling.Sample, cfg: CaseConfig) -> case_study.Designed | None:
-    """The controller the sample runs: the nominal design (made once per process), or its own."""
-    if cfg.plant_type != case_study.CARTPOLE or spec.redesign:
-        return None  # designed on the sample's own config (another plant: by mechanism_run)
-    own = {k: v for k, v in s.values.items() if k.startswith("controller.")}
-    base = json.dumps(spec.document, sort_keys=True, default=str)
-    key = (spec.source, hashlib.sha256(base.encode()).hexdigest(), repr(sorted(own.items())))
-    if key not in _DESIGNS:
-        design = sampling.design_config_of(spec, s)
-        params = models.params_of(_core.CartPole(dt=design.dt, **design.plant))
-        _DESIGNS[key] = case_study.controller_factory(design, params)
-    return _DESIGNS[key]
+def _designed(cfg: CaseConfig) -> case_study.Designed:
+    params = models.params_of(_core.CartPole(dt=cfg.dt, **cfg.plant))
+    return case_study.controller_factory(cfg, params)
 
 
 def _base(spec: SweepSpec) -> Path | None:
