@@ -250,9 +250,9 @@ def test_fifty_samples_on_two_workers_equal_the_serial_run(
 ) -> None:
     result = bbsweep.run(write_sweep(tmp_path), tmp_path / "out", workers=2, chunk=5, plots=False)
     assert result.summary["run"]["workers"] == 2
-    pd.testing.assert_frame_equal(comparable(result.table), comparable(serial_table))
+    pd.testing.assert_frame_equal(comparable(result.table), comparable(serial_table), check_exact=True)
     on_disk = pd.read_parquet(tmp_path / "out" / "samples.parquet")
-    pd.testing.assert_frame_equal(comparable(on_disk), comparable(serial_table))
+    pd.testing.assert_frame_equal(comparable(on_disk), comparable(serial_table), check_exact=True)
 
 
 def test_a_worker_killed_mid_sweep_still_completes_every_sample(
@@ -285,7 +285,7 @@ def test_a_worker_killed_mid_sweep_still_completes_every_sample(
     result = outcome["result"]
     assert isinstance(result, bbsweep.SweepResult)
     assert result.summary["run"]["scheduler"] == cluster.scheduler_address  # that cluster, as it was
-    pd.testing.assert_frame_equal(comparable(result.table), comparable(serial_table))
+    pd.testing.assert_frame_equal(comparable(result.table), comparable(serial_table), check_exact=True)
 
 
 # -- results, replay ---------------------------------------------------------------------------

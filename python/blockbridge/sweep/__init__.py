@@ -100,15 +100,23 @@ def run(
         "workers": 0 if not use_dask else workers,
         "chunk": chunk,
     }
-    how = {"engine": engine, "threads": threads}
+    how = {"engine": engine, "threads": threads, "design_seconds": round(design_seconds, 6)}
     try:
         if use_dask:
             where = execution.on_dask(
-                spec, bar, rows, nominal, workers=workers, scheduler=scheduler, chunk=chunk, **how
+                spec,
+                bar,
+                rows,
+                nominal,
+                workers=workers,
+                scheduler=scheduler,
+                chunk=chunk,
+                engine=engine,
+                threads=threads,
             )
         else:
-            where = execution.serial(spec, bar, rows, nominal, chunk=chunk, **how)
-        where = {**where, **how, "design_seconds": round(design_seconds, 6)}
+            where = execution.serial(spec, bar, rows, nominal, chunk=chunk, engine=engine, threads=threads)
+        where = {**where, **how}
     except KeyboardInterrupt:
         bar.close()
         if out is not None and rows:  # what finished is kept, marked as interrupted
