@@ -1,82 +1,151 @@
 """Samples/s of a robustness sweep of the case study (examples/sweep_robustness.toml: the
-cascade designed once, 5 s runs at 1 ms, one tip tap), serially in one process and on a Dask
-LocalCluster of 1 and 2 workers, and Dask's overhead per sample.
+cascade, low-pass, noisy angle sensor and one tip tap; 5 s runs at 1 ms), serially in one
+process, on the batch engine in one process (1 and 2 threads), on a Dask LocalCluster of 1
+and 2 workers, and on 2 workers x the batch engine; the Dask overhead per sample and per task.
 
-For each cluster size the cluster is started and warmed first (the workers import blockbridge
-and make the nominal design, ~10 s of the cascade's tuner, once per worker), both timed apart;
-then the sweep runs on it (``scheduler=``). Overhead per sample = (wall time x workers - the
-samples' own run time) / samples: worker time not spent running a sample (task shipping,
-scheduling, returning rows, idle workers at the end). The serial run's overhead is the same
-measure with one "worker" (sampling, config validation, metrics).
+Each sweep designs its nominal controller once (the cascade's tuner, a few seconds, timed
+apart: ``design``) and ships it to its workers. A cluster is started and warmed first (the
+workers import blockbridge), timed apart (``set-up``); the sweeps then run on it
+(``scheduler=``). Rates are samples / (wall - design). Overhead per sample = ((wall - design) x
+workers - the samples' own run time) / samples: the time of a worker (or of this process) not
+spent running a sample: sampling, validating and building each sample's diagram, metrics,
+and with Dask shipping tasks and rows and idle workers at the end. The per-task overhead is
+measured apart: empty chunks (the spec and the design shipped, nothing run, an empty table
+back) round-tripped through the warm 2-worker cluster.
 
-    python bench/bench_sweep.py [samples]     # default 1000
+    python bench/bench_sweep.py [samples] [repeats]     # default 1000 samples, 1 repeat
 """
 
 from __future__ import annotations
 
+import dataclasses
+import logging
+import os
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
-from distributed import Client, LocalCluster
+from distributed import Client, LocalCluster, wait
 
 from blockbridge import sweep
+from blockbridge.sweep import chunk
 
 CONFIG = Path(__file__).resolve().parents[1] / "examples" / "sweep_robustness.toml"
-WARMUP_SAMPLES = 4
+WARMUP_SAMPLES = 2  # per worker: each imports blockbridge and runs a sample before timing
+EMPTY_TASKS = 400  # empty chunks timed for the per-task overhead
 
 
-def measure(spec: sweep.SweepSpec, workers: int) -> dict[str, float]:
-    if workers == 0:
-        start = time.perf_counter()
-        sweep.run(sweep.SweepSpec(**{**spec.__dict__, "samples": 1}), workers=0)  # the nominal design
-        setup = time.perf_counter() - start
-        result = sweep.run(spec, workers=0)
-        return _figures(result, 1, setup)
+def load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load {one:.2f} {five:.2f} {fifteen:.2f}"
+
+
+@contextmanager
+def cluster(workers: int, spec: sweep.SweepSpec) -> Iterator[tuple[str, Client, float]]:
+    """A warm LocalCluster (its address, a client, the seconds it took to start and warm)."""
     start = time.perf_counter()
     with (
         LocalCluster(
-            n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster,
-        Client(cluster),
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.CRITICAL,
+        ) as local,
+        Client(local) as client,
     ):
-        warm = sweep.SweepSpec(**{**spec.__dict__, "samples": WARMUP_SAMPLES * workers})
-        sweep.run(warm, scheduler=cluster.scheduler_address, chunk=1)
-        setup = time.perf_counter() - start
-        result = sweep.run(spec, scheduler=cluster.scheduler_address)
-    return _figures(result, workers, setup)
+        warm = dataclasses.replace(spec, samples=WARMUP_SAMPLES * workers)
+        sweep.run(warm, scheduler=local.scheduler_address, chunk=1, plots=False)
+        yield local.scheduler_address, client, time.perf_counter() - start
 
 
-def _figures(result: sweep.SweepResult, workers: int, setup: float) -> dict[str, float]:
+def measure(spec: sweep.SweepSpec, share: int, setup: float, **how: Any) -> dict[str, Any]:
+    before = load()
+    result = sweep.run(spec, plots=False, **how)
     run = result.summary["run"]
     n = result.summary["samples"]
     own = float(result.table["run_seconds"].sum())
+    busy = run["wall_seconds"] - run["design_seconds"]
     return {
         "setup_s": setup,
-        "wall_s": run["wall_seconds"],
-        "samples_per_s": n / run["wall_seconds"],
+        "design_s": run["design_seconds"],
+        "wall_s": busy,
+        "samples_per_s": n / busy,
         "run_s_per_sample": own / n,
-        "overhead_s_per_sample": (run["wall_seconds"] * workers - own) / n,
+        "overhead_s_per_sample": (busy * share - own) / n,
         "chunk": run["chunk"],
+        "load": f"{before} -> {load()}",
     }
+
+
+def per_task_overhead(client: Client, spec: sweep.SweepSpec, workers: int) -> float:
+    """Worker-seconds per task of an empty chunk through the scheduler (shipping the spec and
+    the design, an empty table back), the cluster busy with nothing else."""
+    nominal = chunk.nominal_design(spec)
+    start = time.perf_counter()
+    futures = [
+        client.submit(chunk.run_chunk, spec, [], nominal, pure=False, key=f"bench-empty-{i}")
+        for i in range(EMPTY_TASKS)
+    ]
+    wait(futures)
+    return (time.perf_counter() - start) * workers / EMPTY_TASKS
+
+
+def show(label: str, m: dict[str, Any]) -> None:
+    print(
+        f"  {label:<24} {m['samples_per_s']:6.2f} samples/s  wall {m['wall_s']:6.2f} s  "
+        f"(design {m['design_s']:4.1f} s, set-up {m['setup_s']:5.1f} s, chunk {m['chunk']})  "
+        f"run {1e3 * m['run_s_per_sample']:5.1f} ms/sample, overhead "
+        f"{1e3 * m['overhead_s_per_sample']:5.2f} ms/sample "
+        f"({100 * m['overhead_s_per_sample'] / m['run_s_per_sample']:.1f} % of a run)  [{m['load']}]",
+        flush=True,
+    )
+
+
+def once(spec: sweep.SweepSpec) -> dict[str, dict[str, Any]]:
+    rows: dict[str, dict[str, Any]] = {}
+
+    def record(label: str, m: dict[str, Any]) -> None:
+        rows[label] = m
+        show(label, m)
+
+    record("serial", measure(spec, 1, 0.0, workers=0))
+    record("batch, 1 thread", measure(spec, 1, 0.0, workers=0, engine="batch"))
+    record("batch, 2 threads", measure(spec, 1, 0.0, workers=0, engine="batch", threads=2))
+    with cluster(1, spec) as (address, _, setup):
+        record("1 worker", measure(spec, 1, setup, scheduler=address))
+    with cluster(2, spec) as (address, client, setup):
+        record("2 workers", measure(spec, 2, setup, scheduler=address))
+        record("2 workers x batch", measure(spec, 2, setup, scheduler=address, engine="batch"))
+        task = per_task_overhead(client, spec, 2)
+    one, two, both = rows["1 worker"], rows["2 workers"], rows["2 workers x batch"]
+    dask = two["overhead_s_per_sample"] - rows["serial"]["overhead_s_per_sample"]
+    print(
+        f"  2 workers / 1 worker: {two['samples_per_s'] / one['samples_per_s']:.2f}x; "
+        f"2 workers x batch / 1 worker: {both['samples_per_s'] / one['samples_per_s']:.2f}x; "
+        f"batch 2 threads / 1 thread: "
+        f"{rows['batch, 2 threads']['samples_per_s'] / rows['batch, 1 thread']['samples_per_s']:.2f}x"
+    )
+    print(
+        f"  Dask's own overhead per sample (2 workers' minus the serial loop's): {1e3 * dask:.2f} ms "
+        f"({100 * dask / rows['serial']['run_s_per_sample']:.1f} % of a run); per task (empty chunks): "
+        f"{1e3 * task:.2f} worker-ms",
+        flush=True,
+    )
+    return rows
 
 
 def main() -> None:
     samples = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
-    spec = sweep.SweepSpec(**{**sweep.load(CONFIG).__dict__, "samples": samples})
-    print(f"{samples} samples of {CONFIG.name} (5 s runs at 1 ms)")
-    rows = {}
-    for label, workers in (("serial", 0), ("1 worker", 1), ("2 workers", 2)):
-        rows[label] = m = measure(spec, workers)
-        print(
-            f"  {label:<10} {m['samples_per_s']:7.2f} samples/s  wall {m['wall_s']:7.2f} s  "
-            f"(set-up {m['setup_s']:5.1f} s, chunk {m['chunk']:.0f})  "
-            f"run {1e3 * m['run_s_per_sample']:6.1f} ms per sample, "
-            f"overhead {1e3 * m['overhead_s_per_sample']:6.2f} ms per sample "
-            f"({100 * m['overhead_s_per_sample'] / m['run_s_per_sample']:.1f} % of a run)"
-        )
-    speedup = rows["2 workers"]["samples_per_s"] / rows["1 worker"]["samples_per_s"]
-    print(f"  2 workers / 1 worker: {speedup:.2f}x")
+    repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 1
+    spec = dataclasses.replace(sweep.load(CONFIG), samples=samples)
+    print(f"{samples} samples of {CONFIG.name} (5 s runs at 1 ms), {os.cpu_count()} cores, {load()}")
+    for i in range(repeats):
+        print(f"run {i + 1} of {repeats}")
+        once(spec)
 
 
 if __name__ == "__main__":
