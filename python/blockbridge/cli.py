@@ -6,7 +6,7 @@ show the model, tune a controller, compare plants.
     blockbridge model [CONFIG.toml]
     blockbridge tune pid|cascade|lqr [CONFIG.toml]
     blockbridge compare [CONFIG.toml] [--out DIR]
-    blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS]
+    blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS] [--engine batch]
     blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
 
 Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
@@ -166,7 +166,8 @@ def _sweep(args: argparse.Namespace) -> int:
         where += f", as bb.Batch copies on {run['threads']} thread{'s' if run['threads'] > 1 else ''}"
     print(f"{s['samples']} samples {where}: {run['wall_seconds']:.2f} s, {rate:g} samples/s")
     for why, count in run.get("batch_fallback", {}).items():
-        print(f"  {count} sample{'s' if count > 1 else ''} ran on its own, not in a batch: {why}")
+        which = f"{count} samples ran on their own" if count > 1 else "1 sample ran on its own"
+        print(f"  {which}, not in a batch: {why}")
     print(
         f"  success {s['succeeded']} of {s['samples']} ({100 * s['success_rate']:.1f} %, 95 % Wilson "
         f"interval {100 * low:.1f} .. {100 * high:.1f} %); stops: {s['stops']}; errors: {s['errors']}"

@@ -140,7 +140,7 @@ def test_a_sample_that_cannot_be_a_copy_runs_on_its_own_with_a_note(
     assert cli.main(["sweep", str(path), "--out", str(out), "--workers", "0", "--engine", "batch"]) == 0
     printed = capsys.readouterr().out
     assert "6 samples in this process, as bb.Batch copies on 1 thread:" in printed
-    assert f"{ran} samples ran on its own, not in a batch: {why}" in printed
+    assert f"{ran} samples ran on their own, not in a batch: {why}" in printed
 
 
 def test_a_batch_sweeps_sample_replays_to_the_same_bytes(
