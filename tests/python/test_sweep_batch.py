@@ -18,6 +18,7 @@ import pytest
 from test_sweep import BASE, FLAKY, comparable, write_sweep
 
 from blockbridge import case_study, cli
+from blockbridge._core import DiagramError
 from blockbridge import sweep as bbsweep
 from blockbridge.sweep import chunk
 
@@ -222,3 +223,24 @@ def test_the_nominal_design_is_made_once_per_sweep_not_on_the_workers(
     own.write_text(path.read_text() + '"controller.r" = { choice = [1.0, 2.0] }\n')
     bbsweep.run(own, scheduler=local.scheduler_address, chunk=4, engine=engine, plots=False)
     assert sum(client.run(designs_counted).values()) >= 2
+
+
+def test_a_batch_that_is_refused_runs_its_samples_on_their_own(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Should bb.Batch refuse a group of copies (a diagram error), each sample still runs, on
+    its own, with the reason noted: the table is unchanged."""
+    from blockbridge.sweep import batch_engine
+
+    path = write_sweep(tmp_path, samples=4)
+    single = bbsweep.run(path, workers=0, plots=False)
+
+    class Refusing:
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            raise DiagramError("Batch: copy 1 is another diagram")
+
+    monkeypatch.setattr(batch_engine, "Batch", Refusing)
+    batched = bbsweep.run(path, workers=0, engine="batch", plots=False)
+    assert_same_table(batched.table, single.table)
+    why = "the batch refused it: DiagramError: Batch: copy 1 is another diagram"
+    assert batched.summary["run"]["batch_fallback"] == {why: 4}

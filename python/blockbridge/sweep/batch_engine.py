@@ -109,9 +109,9 @@ def _run(
     threads: int,
 ) -> dict[int, metrics.Row]:
     cfg = part[0].cfg
-    batch = Batch(_maker(part), n=len(part), threads=min(threads, len(part)))
     start = time.perf_counter()
     try:
+        batch = Batch(_maker(part), n=len(part), threads=min(threads, len(part)))
         result = batch.run(cfg.duration, log_every=cfg.log_every)
     except Exception as err:  # the batch as a whole refused (no vectorized block can raise here)
         why = f"the batch refused it: {chunk._one_line(err)}"
