@@ -18,8 +18,8 @@ import pytest
 from test_sweep import BASE, FLAKY, comparable, write_sweep
 
 from blockbridge import case_study, cli
-from blockbridge._core import DiagramError
 from blockbridge import sweep as bbsweep
+from blockbridge._core import DiagramError
 from blockbridge.sweep import chunk
 
 distributed = pytest.importorskip("distributed")
