@@ -11,7 +11,10 @@ workers - the samples' own run time) / samples: the time of a worker (or of this
 spent running a sample: sampling, validating and building each sample's diagram, metrics,
 and with Dask shipping tasks and rows and idle workers at the end. The per-task overhead is
 measured apart: empty chunks (the spec and the design shipped, nothing run, an empty table
-back) round-tripped through the warm 2-worker cluster.
+back) round-tripped through the warm 2-worker cluster. CPU per sample (this process's and the
+workers' CPU seconds over the sweep, per sample) is the cost that the load of other jobs on
+the machine changes least: on a shared machine compare those (the nominal design's CPU
+time, measured once, is taken off).
 
     python bench/bench_sweep.py [samples] [repeats]     # default 1000 samples, 1 repeat
 """
@@ -36,6 +39,7 @@ from blockbridge.sweep import chunk
 CONFIG = Path(__file__).resolve().parents[1] / "examples" / "sweep_robustness.toml"
 WARMUP_SAMPLES = 2  # per worker: each imports blockbridge and runs a sample before timing
 EMPTY_TASKS = 400  # empty chunks timed for the per-task overhead
+DESIGN_CPU = [0.0]  # the CPU seconds of one nominal design (measured once in main)
 
 
 def load() -> str:
@@ -62,9 +66,19 @@ def cluster(workers: int, spec: sweep.SweepSpec) -> Iterator[tuple[str, Client, 
         yield local.scheduler_address, client, time.perf_counter() - start
 
 
-def measure(spec: sweep.SweepSpec, share: int, setup: float, **how: Any) -> dict[str, Any]:
+def cpu_seconds(client: Client | None) -> float:
+    """CPU seconds used so far by this process and (with a client) by each worker process."""
+    workers = sum(client.run(time.process_time).values()) if client is not None else 0.0
+    return time.process_time() + workers
+
+
+def measure(
+    spec: sweep.SweepSpec, share: int, setup: float, client: Client | None = None, **how: Any
+) -> dict[str, Any]:
     before = load()
+    cpu = cpu_seconds(client)
     result = sweep.run(spec, plots=False, **how)
+    cpu = cpu_seconds(client) - cpu - DESIGN_CPU[0]  # less the nominal design's, made here
     run = result.summary["run"]
     n = result.summary["samples"]
     own = float(result.table["run_seconds"].sum())
@@ -77,6 +91,7 @@ def measure(spec: sweep.SweepSpec, share: int, setup: float, **how: Any) -> dict
         "run_s_per_sample": own / n,
         "overhead_s_per_sample": (busy * share - own) / n,
         "chunk": run["chunk"],
+        "cpu_s_per_sample": cpu / n,
         "load": f"{before} -> {load()}",
     }
 
@@ -100,7 +115,8 @@ def show(label: str, m: dict[str, Any]) -> None:
         f"(design {m['design_s']:4.1f} s, set-up {m['setup_s']:5.1f} s, chunk {m['chunk']})  "
         f"run {1e3 * m['run_s_per_sample']:5.1f} ms/sample, overhead "
         f"{1e3 * m['overhead_s_per_sample']:5.2f} ms/sample "
-        f"({100 * m['overhead_s_per_sample'] / m['run_s_per_sample']:.1f} % of a run)  [{m['load']}]",
+        f"({100 * m['overhead_s_per_sample'] / m['run_s_per_sample']:.1f} % of a run), "
+        f"CPU {1e3 * m['cpu_s_per_sample']:5.1f} ms/sample  [{m['load']}]",
         flush=True,
     )
 
@@ -115,11 +131,11 @@ def once(spec: sweep.SweepSpec) -> dict[str, dict[str, Any]]:
     record("serial", measure(spec, 1, 0.0, workers=0))
     record("batch, 1 thread", measure(spec, 1, 0.0, workers=0, engine="batch"))
     record("batch, 2 threads", measure(spec, 1, 0.0, workers=0, engine="batch", threads=2))
-    with cluster(1, spec) as (address, _, setup):
-        record("1 worker", measure(spec, 1, setup, scheduler=address))
+    with cluster(1, spec) as (address, client, setup):
+        record("1 worker", measure(spec, 1, setup, client, scheduler=address))
     with cluster(2, spec) as (address, client, setup):
-        record("2 workers", measure(spec, 2, setup, scheduler=address))
-        record("2 workers x batch", measure(spec, 2, setup, scheduler=address, engine="batch"))
+        record("2 workers", measure(spec, 2, setup, client, scheduler=address))
+        record("2 workers x batch", measure(spec, 2, setup, client, scheduler=address, engine="batch"))
         task = per_task_overhead(client, spec, 2)
     one, two, both = rows["1 worker"], rows["2 workers"], rows["2 workers x batch"]
     dask = two["overhead_s_per_sample"] - rows["serial"]["overhead_s_per_sample"]
@@ -142,6 +158,9 @@ def main() -> None:
     samples = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
     repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 1
     spec = dataclasses.replace(sweep.load(CONFIG), samples=samples)
+    cpu = time.process_time()
+    chunk.nominal_design(spec)
+    DESIGN_CPU[0] = time.process_time() - cpu
     print(f"{samples} samples of {CONFIG.name} (5 s runs at 1 ms), {os.cpu_count()} cores, {load()}")
     for i in range(repeats):
         print(f"run {i + 1} of {repeats}")
