@@ -114,7 +114,7 @@ def _run(
         batch = Batch(_maker(part), n=len(part), threads=min(threads, len(part)))
         result = batch.run(cfg.duration, log_every=cfg.log_every)
     except Exception as err:  # the batch as a whole refused (no vectorized block can raise here)
-        why = f"the batch refused it: {chunk._one_line(err)}"
+        why = f"the batch refused it: {chunk.one_line(err)}"
         return {c.index: _on_its_own(spec, c.index, user, nominal, why) for c in part}
     seconds = (time.perf_counter() - start) / len(part)  # the copies' share of the batch's time
     rows = {}

@@ -119,7 +119,7 @@ def failed(row: metrics.Row, err: BaseException, seconds: float) -> tuple[Any, m
     if case is not None:  # the run started: what ran is still measured
         row.update(metrics.of_case(case))
     row.update({"stop": "error", "reason": "", "success": False} if case is None else {"success": False})
-    row["error"] = _one_line(err)
+    row["error"] = one_line(err)
     row["run_seconds"] = seconds
     return case, row
 
@@ -133,7 +133,7 @@ def measured(row: metrics.Row, case: Any, user: list[tuple[str, Any]]) -> metric
         try:
             row.update(metrics.apply_user([(name, function)], case))
         except Exception as err:
-            errors.append(f"metric {name}: {_one_line(err)}")
+            errors.append(f"metric {name}: {one_line(err)}")
     row["error"] = "; ".join(errors)
     row["success"] = row["success"] and not errors
     return row
@@ -148,6 +148,7 @@ def _base(spec: SweepSpec) -> Path | None:
     return Path(spec.source).parent if spec.source not in ("<config>", "<default>") else None
 
 
-def _one_line(err: BaseException) -> str:
+def one_line(err: BaseException) -> str:
+    """An error as a row records it: its type and the first line of its message."""
     text = str(err).strip().splitlines()
     return f"{type(err).__name__}: {text[0]}" if text else type(err).__name__
