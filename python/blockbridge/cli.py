@@ -6,7 +6,7 @@ show the model, tune a controller, compare plants.
     blockbridge model [CONFIG.toml]
     blockbridge tune pid|cascade|lqr|mpc [CONFIG.toml]
     blockbridge compare [CONFIG.toml] [--out DIR]
-    blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS]
+    blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS] [--engine batch]
     blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
     blockbridge fmu export --plant cartpole|furuta|PATH.urdf [--fmi 2|3] --out X.fmu [--param NAME=VALUE]
     blockbridge view [CONFIG.toml] [--log FILE]       (live in the browser: 3D, scopes, sliders)
@@ -152,6 +152,8 @@ def _sweep(args: argparse.Namespace) -> int:
             workers=args.workers,
             scheduler=args.scheduler,
             chunk=args.chunk,
+            engine=args.engine,
+            threads=args.threads,
             progress=not args.no_progress,
             plots=not args.no_plots,
         )
@@ -162,7 +164,12 @@ def _sweep(args: argparse.Namespace) -> int:
     low, high = s["success_rate_wilson_95"]
     where = f"on {run['workers']} Dask workers ({run['scheduler']})" if run["workers"] else "in this process"
     rate = run["samples_per_second"]
+    if run["engine"] == "batch":
+        where += f", as bb.Batch copies on {run['threads']} thread{'s' if run['threads'] > 1 else ''}"
     print(f"{s['samples']} samples {where}: {run['wall_seconds']:.2f} s, {rate:g} samples/s")
+    for why, count in run.get("batch_fallback", {}).items():
+        which = f"{count} samples ran on their own" if count > 1 else "1 sample ran on its own"
+        print(f"  {which}, not in a batch: {why}")
     print(
         f"  success {s['succeeded']} of {s['samples']} ({100 * s['success_rate']:.1f} %, 95 % Wilson "
         f"interval {100 * low:.1f} .. {100 * high:.1f} %); stops: {s['stops']}; errors: {s['errors']}"
@@ -489,7 +496,27 @@ def _parser() -> argparse.ArgumentParser:
         help="an existing Dask scheduler, e.g. tcp://host:8786 (default: $DASK_SCHEDULER_ADDRESS, "
         "else a LocalCluster)",
     )
-    sweep.add_argument("--chunk", type=_count, default=None, metavar="N", help="samples per Dask task")
+    sweep.add_argument(
+        "--chunk",
+        type=_count,
+        default=None,
+        metavar="N",
+        help="samples per Dask task (or per batch, --workers 0)",
+    )
+    sweep.add_argument(
+        "--engine",
+        choices=("single", "batch"),
+        default="single",
+        help="single: each sample its own run (default); batch: a chunk's samples as the copies of one "
+        "bb.Batch (C++ blocks per copy; the same table)",
+    )
+    sweep.add_argument(
+        "--threads",
+        type=_positive,
+        default=1,
+        metavar="N",
+        help="threads per batch (--engine batch; default 1)",
+    )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.add_argument("--no-plots", action="store_true", help="no figures")
     sweep.set_defaults(command=_sweep)
@@ -583,6 +610,12 @@ def _fmu_export(args: argparse.Namespace) -> int:
 def _count(text: str) -> int:
     if not text.isdigit():
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 0")
+    return int(text)
+
+
+def _positive(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 1")
     return int(text)
 
 

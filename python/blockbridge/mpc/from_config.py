@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -38,9 +39,10 @@ def mpc_factory(
         kwargs["slack_weight"] = options.slack_weight
     q = np.diag(controller.q) if controller.q else None
 
-    def make() -> Any:
-        return design.mpc(designed_on, controller.sample_time, options.horizon, q, controller.r, **kwargs)
-
+    # A partial, not a closure: a sweep ships the factory to its Dask workers (pickled).
+    make = functools.partial(
+        design.mpc, designed_on, controller.sample_time, options.horizon, q, controller.r, **kwargs
+    )
     try:
         block = make()  # checked now: a bad key fails before the run, named
     except ParameterError as err:
