@@ -6,7 +6,9 @@ N = 1, 64, 1024 copies and threads = 1, 2:
 
 - blockbridge batch, a vectorized numpy LQR block (one Python call per step for all N);
 - blockbridge batch, the C++ StateFeedback in every copy (no Python per step);
-- the bare ODE floor: N independent worlds, each stepped in a C++ loop (LQR inline);
+- the bare ODE floor: N independent worlds stepped in lockstep in a C++ loop (one
+  step of each in turn, as a batch steps them; LQR inline): the targets' floor;
+  and, as context, the other order (each world run to its end before the next);
 - MuJoCo's rollout, nstep = 1 per call, the LQR in numpy between calls, the same
   MJCF as bench_vs_peers.py; and MuJoCo's per-env Python loop (mj_step per copy);
 - as context, not peers: Gymnasium's SyncVectorEnv of CartPole-v1 and its numpy
@@ -38,6 +40,7 @@ K = np.array([-70.71, -37.83, 105.53, 20.92])  # design.lqr(params, Q=[5000, 0, 
 SIZES = (1, 64, 1024)
 THREADS = (1, 2)
 PLANT_STEPS = 200_000  # per measurement, split over the copies
+FLOOR = "bare ODE floor (N worlds in lockstep, C++)"
 
 
 class VecLQR(bb.Block):
@@ -81,6 +84,16 @@ def batch_state_feedback(n: int, threads: int) -> float:
 
 
 def bare_ode_floor(n: int) -> float:
+    """The floor the targets use: N worlds in lockstep (one step of each in turn, as a batch steps)."""
+    plants = [plant(i) for i in range(n)]
+    steps = steps_for(n)
+    start = clock()
+    _core._bench_bare_ode_lockstep(plants, steps)
+    return (clock() - start) / (n * steps)
+
+
+def bare_ode_each_to_end(n: int) -> float:
+    """The other order, as context: each world run to its end before the next (its memory stays in cache)."""
     plants = [plant(i) for i in range(n)]
     steps = steps_for(n)
     start = clock()
@@ -192,7 +205,8 @@ def main() -> None:
         rows.setdefault(name, {})[(n, threads)] = measure(fn, *args)
 
     for n in SIZES:
-        row("bare ODE floor (N worlds, C++ loop)", n, 1, bare_ode_floor, n)
+        row(FLOOR, n, 1, bare_ode_floor, n)
+        row("context: bare ODE, each world run to its end", n, 1, bare_ode_each_to_end, n)
         for t in THREADS:
             row("bb.Batch, vectorized numpy LQR", n, t, batch_vectorized, n, t)
             row("bb.Batch, C++ StateFeedback", n, t, batch_state_feedback, n, t)
@@ -215,7 +229,7 @@ def main() -> None:
     ):
         if note:
             print(note)
-    floor = rows["bare ODE floor (N worlds, C++ loop)"]
+    floor = rows[FLOOR]
     vec = rows["bb.Batch, vectorized numpy LQR"]
     for n in SIZES:
         try:

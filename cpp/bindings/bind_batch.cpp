@@ -14,9 +14,11 @@
 #include <vector>
 
 #include "bb/batch.hpp"
+#include "bb/interrupt.hpp"
 #include "bind_engine.hpp"
 #include "py_engine.hpp"
 #include "python_block.hpp"
+#include "run_guard.hpp"
 
 namespace bbpy {
 
@@ -71,22 +73,33 @@ struct PyBatch {
   std::vector<std::unique_ptr<PythonStage>> stages;
   std::vector<std::vector<std::size_t>> input_widths, output_widths;
 
-  // Runs `fn` with the GIL released; a vectorized block's Python exception
-  // comes out as itself.
+  // Runs `fn` with the GIL released and Ctrl-C routed to the batch: the
+  // first one ends it after the step in which it is seen (every copy and
+  // stage terminated), then KeyboardInterrupt is raised when `steps` (the
+  // call stepped); see ChainedSigint. A vectorized block's Python
+  // exception comes out as itself.
   template <class Fn>
-  void call(const Fn& fn) {
-    try {
-      py::gil_scoped_release release;
-      fn();
-    } catch (const StageFailed&) {
-      for (auto& s : stages) {
-        if (s->pending()) {
-          py::error_already_set e = std::move(*s->pending());
-          s->pending().reset();
-          throw e;
+  void call(const Fn& fn, bool steps = false) {
+    {
+      const ChainedSigint chain;  // reads Python's handler: before the GIL goes
+      try {
+        py::gil_scoped_release release;
+        fn();
+      } catch (const StageFailed&) {
+        for (auto& s : stages) {
+          if (s->pending()) {
+            py::error_already_set e = std::move(*s->pending());
+            s->pending().reset();
+            throw e;
+          }
         }
+        throw;
       }
-      throw;
+    }
+    if (steps && batch.interrupted()) {
+      // Python's handler never saw the first Ctrl-C: raise its exception here.
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+      throw py::error_already_set();
     }
   }
 };
@@ -169,14 +182,23 @@ void bind_batch(py::module_& m) {
           py::arg("stage"), py::arg("copies"), py::arg("reason"))
       .def(
           "run_steps",
-          [](PyBatch& b, std::int64_t steps) { b.call([&] { b.batch.run_steps(steps); }); }, py::arg("steps"),
-          "Runs every copy; a vectorized block's exception is raised as itself.")
+          [](PyBatch& b, std::int64_t steps) {
+            bb::clear_interrupt();  // a Ctrl-C meant for an earlier run does not end this one
+            b.call([&] { b.batch.run_steps(steps); }, true);
+          },
+          py::arg("steps"),
+          "Runs every copy; a vectorized block's exception is raised as itself; Ctrl-C ends every copy after "
+          "its step (KeyboardInterrupt, the results kept).")
       .def(
-          "start", [](PyBatch& b, std::int64_t max_steps) { b.call([&] { b.batch.start(max_steps); }); },
+          "start",
+          [](PyBatch& b, std::int64_t max_steps) {
+            bb::clear_interrupt();
+            b.call([&] { b.batch.start(max_steps); });
+          },
           py::arg("max_steps"), "Begins every copy (runs of at most max_steps steps); see advance().")
       .def(
-          "advance", [](PyBatch& b, std::int64_t steps) { b.call([&] { b.batch.advance(steps); }); },
-          py::arg("steps"), "Steps the active copies `steps` times.")
+          "advance", [](PyBatch& b, std::int64_t steps) { b.call([&] { b.batch.advance(steps); }, true); },
+          py::arg("steps"), "Steps the active copies `steps` times (Ctrl-C: KeyboardInterrupt after a step).")
       .def(
           "restart", [](PyBatch& b, std::size_t copy) { b.call([&] { b.batch.restart(copy); }); }, py::arg("copy"),
           "Finishes copy `copy` and begins it again at its step 0.")

@@ -313,6 +313,25 @@ void bind_cartpole(py::module_& m) {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       },
       py::arg("plant"), py::arg("steps"), "Seconds for `steps` bare plant steps (benchmark floor).");
+
+  m.def(
+      "_bench_bare_ode_lockstep",
+      [](const std::vector<bb::CartPole*>& plants, std::int64_t steps) {
+        // The batch's floor: N worlds in lockstep (one step of each in turn,
+        // as bb.Batch steps its copies), plant.step() in a C++ loop, LQR inline.
+        py::gil_scoped_release release;
+        bb::ScopedFlushDenormals flush;
+        const double k[4] = {-70.7107, -37.8345, 105.5298, 20.9238};
+        const auto t0 = std::chrono::steady_clock::now();
+        for (std::int64_t i = 0; i < steps; ++i) {
+          for (bb::CartPole* plant : plants) {
+            const bb::CartPoleState s = plant->state();
+            plant->step(-(k[0] * s.x + k[1] * s.x_dot + k[2] * s.phi + k[3] * s.phi_dot));
+          }
+        }
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      },
+      py::arg("plants"), py::arg("steps"), "Seconds for `steps` lockstep steps of every plant (benchmark floor).");
 }
 
 }  // namespace bbpy

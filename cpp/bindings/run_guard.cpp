@@ -133,36 +133,27 @@ bool python_handles_sigint_here() {
   return main_thread && signal.attr("getsignal")(signal.attr("SIGINT")).is(signal.attr("default_int_handler"));
 }
 
-// For diagrams holding the GIL (Python blocks): a C handler in front of
-// Python's raises bb::request_interrupt(), so the engine stops after the
-// step and a transport block waiting on its peer inside a C++ call (no
-// bytecode runs there) gives up too; the run then raises KeyboardInterrupt.
-// A second Ctrl-C goes on to Python's handler.
-class ChainedSigint {
- public:
-  ChainedSigint() {
-    if (!python_handles_sigint_here()) return;
-    struct sigaction current {};
-    if (sigaction(SIGINT, nullptr, &current) != 0 || (current.sa_flags & SA_SIGINFO) != 0 ||
-        current.sa_handler == SIG_DFL || current.sa_handler == SIG_IGN) {
-      return;
-    }
-    g_python_sigint = current.sa_handler;
-    g_sigints_this_run.store(0);
-    struct sigaction action = current;
-    action.sa_handler = request_then_python;
-    active_ = sigaction(SIGINT, &action, &saved_) == 0;
-  }
-  ~ChainedSigint() {
-    if (active_) sigaction(SIGINT, &saved_, nullptr);
-  }
-  ChainedSigint(const ChainedSigint&) = delete;
-  ChainedSigint& operator=(const ChainedSigint&) = delete;
+}  // namespace
 
- private:
-  bool active_ = false;
-  struct sigaction saved_ {};
-};
+ChainedSigint::ChainedSigint() {
+  if (!python_handles_sigint_here()) return;
+  struct sigaction current {};
+  if (sigaction(SIGINT, nullptr, &current) != 0 || (current.sa_flags & SA_SIGINFO) != 0 ||
+      current.sa_handler == SIG_DFL || current.sa_handler == SIG_IGN) {
+    return;
+  }
+  g_python_sigint = current.sa_handler;
+  g_sigints_this_run.store(0);
+  struct sigaction action = current;
+  action.sa_handler = request_then_python;
+  active_ = sigaction(SIGINT, &action, &saved_) == 0;
+}
+
+ChainedSigint::~ChainedSigint() {
+  if (active_) sigaction(SIGINT, &saved_, nullptr);
+}
+
+namespace {
 
 // Routes SIGINT to `flag` while alive, if this is the main thread and
 // Python's own handler is installed; restores the previous handler.

@@ -8,6 +8,7 @@
 // terminate runs and KeyboardInterrupt reaches the caller.
 #pragma once
 
+#include <csignal>
 #include <cstdint>
 
 #include "bb/engine.hpp"
@@ -22,6 +23,25 @@ struct RunOptions {
 struct PacingStats {
   std::int64_t overruns = 0;     // steps that finished after their wall-clock deadline
   double worst_lateness = 0.0;   // seconds
+};
+
+// While alive, on the main thread with Python's own SIGINT handler
+// installed: a C handler in front of Python's raises bb::request_interrupt(),
+// so the engine (or a batch) stops after the step and a transport block
+// waiting on its peer inside a C++ call (no bytecode runs there) gives up
+// too; the caller then raises KeyboardInterrupt. A second Ctrl-C goes on to
+// Python's handler (for a Python callback that never returns). Elsewhere it
+// does nothing.
+class ChainedSigint {
+ public:
+  ChainedSigint();
+  ~ChainedSigint();
+  ChainedSigint(const ChainedSigint&) = delete;
+  ChainedSigint& operator=(const ChainedSigint&) = delete;
+
+ private:
+  bool active_ = false;
+  struct sigaction saved_ {};
 };
 
 bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_python_blocks,

@@ -85,11 +85,64 @@ PATHS: dict[str, Callable[[], Any]] = {
     "compiled PID (update, ctx.state)": _compiled("pid"),
     "C++ StateFeedback": lambda: bb.blocks.StateFeedback(TUTORIAL_K),
 }
+
+
+class VectorizedLQR(bb.Block):
+    """A batch's numpy LQR: one call per step for every copy."""
+
+    def __init__(self) -> None:
+        super().__init__(
+            inputs=dict.fromkeys(("x", "x_dot", "phi", "phi_dot"), 1), outputs={"force": 1}, vectorized=True
+        )
+
+    def outputs(self, ctx: Any, u: Any, y: Any) -> None:
+        k0, k1, k2, k3 = TUTORIAL_K
+        y.force = -(k0 * u.x + k1 * u.x_dot + k2 * u.phi + k3 * u.phi_dot)
+
+
+def _batch(vectorized: bool) -> Callable[[], bb.Batch]:
+    """4 copies on 2 threads: the batch's step loop, its thread team and (vectorized) the GIL's hand-offs."""
+
+    def make() -> bb.Batch:
+        def copy(i: int) -> bb.Simulation:
+            sim = bb.Simulation(bb.CartPole(phi0=0.05 + 0.01 * i))
+            if not vectorized:
+                sim.close_loop(bb.blocks.StateFeedback(TUTORIAL_K))
+            return sim
+
+        batch = bb.Batch(copy, n=4, threads=2)
+        if vectorized:
+            batch.close_loop(VectorizedLQR())
+        return batch
+
+    return make
+
+
+BATCHES: dict[str, Callable[[], bb.Batch]] = {
+    "bb.Batch, vectorized numpy LQR": _batch(True),
+    "bb.Batch, C++ StateFeedback": _batch(False),
+}
 # Blocks that do allocate per step: what the counts must show.
 CONTROLS: dict[str, Callable[[], Any]] = {
     "control: an array per step": AllocatesPerStep,
     "control: an object kept per step": KeepsPerStep,
 }
+
+
+def measure_batch(make: Callable[[], bb.Batch], steps: int) -> list[list[int]]:
+    """As measure(), for a batch: its setup (one engine per copy) is the same for N and 2N steps."""
+    count = ctypes.CDLL(None).bb_allocation_count
+    count.restype = ctypes.c_size_t
+    batch = make()
+    batch.run(steps * batch.dt)  # warm-up
+    counts = []
+    for n in (steps, 2 * steps):
+        mallocs, blocks = count(), sys.getallocatedblocks()
+        result = batch.run((n - 1) * batch.dt)
+        counts.append([count() - mallocs, sys.getallocatedblocks() - blocks])
+        assert result.stop == ["completed"] * batch.n and (result.steps == n).all(), (result.stop, result.reason)
+        del result
+    return counts
 
 
 def measure(make: Callable[[], Any], steps: int) -> list[list[int]]:
@@ -112,7 +165,14 @@ def measure(make: Callable[[], Any], steps: int) -> list[list[int]]:
 def main() -> None:
     steps = int(sys.argv[1])
     paths = PATHS | CONTROLS
-    print(json.dumps({path: measure(paths[path], steps) for path in sys.argv[2:]}))
+    print(
+        json.dumps(
+            {
+                path: measure_batch(BATCHES[path], steps) if path in BATCHES else measure(paths[path], steps)
+                for path in sys.argv[2:]
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@
 
 #include "bb/denormals.hpp"
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
 
 namespace bb {
 
@@ -198,6 +199,7 @@ void Batch::start(std::int64_t max_steps) {
   max_steps_ = max_steps;
   batch_step_ = 0;
   paused_ = false;
+  interrupted_ = false;
   results_.assign(n, CopyResult{});
   step_.assign(n, 0);
   std::fill(active_.begin(), active_.end(), std::uint8_t{1});
@@ -214,14 +216,15 @@ void Batch::start(std::int64_t max_steps) {
 void Batch::advance(std::int64_t steps) {
   const std::size_t end = copies_.front()->execution_order().size();
   const double dt = copies_.front()->dt();
+  Stage* const first = in_order_.empty() ? nullptr : in_order_.front();
   const ScopedFlushDenormals flush(flush_denormals_);
   for (std::int64_t s = 0; s < steps; ++s) {
     if (std::none_of(active_.begin(), active_.end(), [](std::uint8_t a) { return a != 0; })) break;
     const std::int64_t k = batch_step_++;
     std::size_t from = 0;
     for (Stage* stage : in_order_) {
-      if (paused_) {
-        paused_ = false;  // observe() ran this segment
+      if (stage == first && paused_) {
+        paused_ = false;  // observe() or the previous step's pass ran this segment
       } else {
         for_active([&](std::size_t i) { segment(i, *stage, from); });
       }
@@ -229,13 +232,29 @@ void Batch::advance(std::int64_t steps) {
       if (stage->hits.hit(k)) stage->impl->step(k, static_cast<double>(k) * dt);
       from = stage->position;
     }
+    // Ctrl-C (bb::request_interrupt) ends the batch after this step, as it
+    // ends a single run; read once, so every copy stops at the same step.
+    const bool interrupted = interrupt_requested();
+    // One pass over the copies a step: each copy finishes step k and runs
+    // step k+1 up to the first stage while its memory is in cache (the
+    // calls a single run makes, in its order; never past the steps asked).
+    const bool next = first != nullptr && !interrupted && s + 1 < steps;
     for_active([&](std::size_t i) {
       Engine& e = *copies_[i];
       const std::int64_t own = step_[i]++;
       e.outputs(own, from, end);
       e.updates(own);
-      if (!e.end_step(own)) finish_copy(i, nullptr);
+      if (!e.end_step(own)) {
+        finish_copy(i, nullptr);
+      } else if (next) {
+        segment(i, *first, 0);
+      }
     });
+    paused_ = next;
+    if (interrupted) {
+      interrupted_ = true;
+      break;
+    }
   }
 }
 
@@ -287,10 +306,14 @@ std::vector<CopyResult> Batch::finish(std::exception_ptr stage_error) {
   for (std::size_t i = 0; i < copies_.size(); ++i) {
     if (active_[i] == 0) continue;
     finish_copy(i, nullptr);
-    if (stage_error && !results_[i].error) {
+    if (results_[i].error) continue;
+    if (stage_error) {
       results_[i].run.kind = StopKind::Error;
       results_[i].run.reason = message;
       results_[i].run.block = stage_name_;
+    } else if (interrupted_) {
+      results_[i].run.kind = StopKind::Interrupted;
+      results_[i].run.reason = "interrupted";
     }
   }
   std::exception_ptr terminate_error;

@@ -2,9 +2,11 @@
 
 #include <ode/ode.h>
 
+#include <atomic>
 #include <cstdarg>
 #include <cstdio>
 #include <mutex>
+#include <new>
 #include <stdexcept>
 #include <string>
 
@@ -38,7 +40,44 @@ void print_ode_message(int errnum, const char* msg, va_list ap) {
   std::fprintf(stderr, "blockbridge: %s\n", format_ode_message("ODE message", errnum, msg, ap).c_str());
 }
 
+// Threads' arenas are told apart by a serial, never reused (a thread's
+// address may be reused by the next thread).
+std::atomic<std::uint64_t> g_arena_serial{0};
+
+// This thread's arena: held by a world that is never stepped (the donor);
+// the arena is reference-counted by ODE, so the worlds bound to it keep it
+// when the thread ends and the donor goes.
+struct ThreadArena {
+  std::uint64_t serial = ++g_arena_serial;
+  dWorldID donor = nullptr;
+  ThreadArena() = default;
+  ThreadArena(const ThreadArena&) = delete;
+  ThreadArena& operator=(const ThreadArena&) = delete;
+  ~ThreadArena() { drop(); }
+  void drop() noexcept {
+    if (donor != nullptr) dWorldDestroy(donor);
+    donor = nullptr;
+  }
+};
+thread_local ThreadArena t_arena;
+
 }  // namespace
+
+void use_thread_working_memory(dxWorld* world, std::uint64_t& bound) {
+  ThreadArena& arena = t_arena;
+  if (bound == arena.serial) return;
+  if (arena.donor == nullptr) arena.donor = dWorldCreate();
+  // Detach first: ODE refuses to replace a world's own arena by a shared one.
+  dWorldUseSharedWorkingMemory(world, nullptr);
+  if (dWorldUseSharedWorkingMemory(world, arena.donor) == 0) throw std::bad_alloc();
+  bound = arena.serial;
+}
+
+void abandon_thread_working_memory() noexcept {
+  ThreadArena& arena = t_arena;
+  arena.drop();
+  arena.serial = ++g_arena_serial;
+}
 
 void ensure_ode_ready() {
   static std::once_flag process_once;

@@ -10,9 +10,15 @@
 // runs exactly the calls a single run of its diagram makes, in the same
 // order, so its log has the same bytes as that run's, whatever `threads`.
 //
+// One pass over the copies a step, where it can: each copy finishes step
+// k and runs step k+1 up to the first stage in one go, so its memory is
+// walked once a step (the calls and their order are the same).
+//
 // A copy that stops (a stop condition, an error in one of its blocks) is
 // masked: never stepped again, terminated at once, its result and error
-// kept; the others go on. An exception from a stage ends every copy still
+// kept; the others go on. An interrupt request (bb::request_interrupt:
+// Ctrl-C) ends every copy after the step in which it was seen (their
+// results: Interrupted), as it ends a single run. An exception from a stage ends every copy still
 // running (their results: Error, the stage's message) and run_steps()
 // rethrows it after every copy and stage terminated.
 #pragma once
@@ -96,6 +102,8 @@ class Batch {
   // meanwhile is brought to the same point. Needs a stage.
   void observe();
   std::vector<CopyResult> finish(std::exception_ptr stage_error = nullptr);
+  // Whether the last advance() ended at an interrupt request (until start()).
+  bool interrupted() const { return interrupted_; }
   // The results so far (complete after finish()).
   const std::vector<CopyResult>& results() const { return results_; }
 
@@ -129,7 +137,8 @@ class Batch {
   std::string stage_name_;       // the stage last called, for a failure's result
   std::int64_t max_steps_ = 0;
   std::int64_t batch_step_ = 0;  // steps since start()
-  bool paused_ = false;          // observe() ran the first segment of step batch_step_
+  bool paused_ = false;          // the first segment of step batch_step_ ran (observe(), or advance()'s pass)
+  bool interrupted_ = false;     // advance() stopped at an interrupt request
   std::vector<std::int64_t> step_;  // each copy's next step
   std::vector<std::uint8_t> active_;
   std::vector<CopyResult> results_;
