@@ -11,6 +11,7 @@
 #include "bb/diagram.hpp"
 #include "bb/engine.hpp"
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
 
 namespace {
 
@@ -46,6 +47,28 @@ class Law : public bb::Block {
   void outputs(bb::Context& /*ctx*/, const bb::Inputs& u, const bb::Outputs& y) override {
     y[0][0] = std::sin(u[0][0]) - 0.5 * u[0][0];
   }
+};
+
+// In each copy: counts its calls; at step `interrupt_at` of its update it
+// raises the process's interrupt request, as Ctrl-C's handler does.
+class Probe : public bb::Block {
+ public:
+  explicit Probe(std::int64_t interrupt_at) : bb::Block("probe"), interrupt_at_(interrupt_at) {
+    declare_input("x", 1);
+  }
+  void initialize(bb::Context& /*ctx*/) override { last_outputs = -1, terminated = 0; }
+  void outputs(bb::Context& ctx, const bb::Inputs& /*u*/, const bb::Outputs& /*y*/) override {
+    last_outputs = ctx.step();
+  }
+  void update(bb::Context& ctx, const bb::Inputs& /*u*/) override {
+    if (ctx.step() == interrupt_at_) bb::request_interrupt();
+  }
+  void terminate(bb::Context& /*ctx*/) override { ++terminated; }
+  std::int64_t last_outputs = -1;
+  int terminated = 0;
+
+ private:
+  std::int64_t interrupt_at_;
 };
 
 // The same law for every copy at once, on the batch's (N, 1) arrays.
@@ -163,6 +186,64 @@ TEST(Batch, ObserveHoldsBeforeTheStageAndAdvanceResumesThere) {
   pieces.batch->finish();
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_EQ(pieces.copies[i]->engine->take_log_data(), whole.copies[i]->engine->take_log_data());
+  }
+}
+
+TEST(Batch, AnInterruptRequestEndsEveryCopyAfterItsStepAndTerminatesThem) {
+  // A batch of C++ blocks only (no stage) and one with a stage: the request
+  // copy 2 raises in its update of step 20 (while the batch walks the
+  // copies) is read at the next step's pass, so every copy completes step
+  // 21, the same steps, and nothing of step 22 runs.
+  for (const bool with_stage : {false, true}) {
+    for (const std::size_t threads : {std::size_t{1}, std::size_t{3}}) {
+      std::vector<std::unique_ptr<bb::Diagram>> diagrams;
+      std::vector<std::unique_ptr<bb::Engine>> engines;
+      std::vector<Probe*> probes;
+      std::vector<bb::BatchSlot*> slots;
+      std::vector<bb::Engine*> raw;
+      for (std::size_t i = 0; i < 4; ++i) {
+        auto d = std::make_unique<bb::Diagram>();
+        auto& plant = d->emplace<Integrator>(0.1 * static_cast<double>(i + 1));
+        auto& probe = d->emplace<Probe>(i == 2 ? 20 : -1);
+        if (with_stage) {
+          auto& slot = d->emplace<bb::BatchSlot>("law", std::vector<bb::SlotPort>{{"x", 1, true}},
+                                                 std::vector<bb::SlotPort>{{"u", 1, true}}, bb::SampleTime{});
+          d->connect(plant, "x", slot, "x");
+          d->connect(slot, "u", plant, "u");
+          slots.push_back(&slot);
+        } else {
+          auto& law = d->emplace<Law>();
+          d->connect(plant, "x", law, "x");
+          d->connect(law, "u", plant, "u");
+        }
+        d->connect(plant, "x", probe, "x");
+        engines.push_back(std::make_unique<bb::Engine>(*d, bb::EngineOptions{0.01, true}));
+        engines.back()->log_output(plant, "x");
+        raw.push_back(engines.back().get());
+        probes.push_back(&probe);
+        diagrams.push_back(std::move(d));
+      }
+      bb::clear_interrupt();
+      bb::Batch batch(raw, threads);
+      VectorLaw law(batch, 4);
+      if (with_stage) batch.add_stage(slots, &law);
+      const std::vector<bb::CopyResult> results = batch.run_steps(1000);
+      EXPECT_TRUE(batch.interrupted());
+      bb::clear_interrupt();
+      for (std::size_t i = 0; i < 4; ++i) {
+        SCOPED_TRACE(testing::Message() << "stage " << with_stage << ", threads " << threads << ", copy " << i);
+        EXPECT_EQ(results[i].run.kind, bb::StopKind::Interrupted);
+        EXPECT_EQ(results[i].run.steps, 22);  // steps 0 .. 21
+        EXPECT_FALSE(results[i].error);
+        EXPECT_EQ(probes[i]->terminated, 1);
+        EXPECT_EQ(probes[i]->last_outputs, 21);
+        EXPECT_EQ(engines[i]->log().rows(), 22U);
+        const std::vector<double> ref = single_run(0.1 * static_cast<double>(i + 1), 22);
+        std::vector<double> log = engines[i]->take_log_data();  // its storage, reserved for 1000 rows
+        log.resize(ref.size());
+        EXPECT_EQ(log, ref);
+      }
+    }
   }
 }
 

@@ -233,3 +233,33 @@ def test_a_vectorized_block_keeps_its_sample_time() -> None:
         sim = bb.Simulation(plant(i))
         sim.close_loop(SlowLQR1())
         assert r["force"][i].tobytes() == sim.run(0.5)["force"].tobytes()
+
+
+def test_ctrl_c_stops_a_batch_of_cpp_blocks_after_a_step_with_the_log_so_far() -> None:
+    import os
+    import signal
+    import threading
+
+    def make(i: int) -> bb.Simulation:
+        sim = bb.Simulation(plant(i))
+        sim.close_loop(bb.blocks.StateFeedback(k=list(K)))
+        return sim
+
+    n, seconds = 4, 600.0  # 600 001 steps a copy: long past the Ctrl-C at 0.3 s, however fast the machine
+    timer = threading.Timer(0.3, os.kill, args=(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt) as info:
+            bb.Batch(make, n=n, threads=2).run(seconds, log=["phi"], log_every=100)
+    finally:
+        timer.cancel()
+    partial = info.value.partial_result
+    assert partial.stop == ["interrupted"] * n and partial.reason == ["interrupted"] * n
+    steps = int(partial.steps[0])
+    assert 0 < steps < 600_001 and (partial.steps == steps).all()  # every copy after the same step
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    rows = partial.t.size
+    assert rows == (steps + 99) // 100
+    for i in range(n):  # the log so far is the single run's
+        ref = make(i).run((steps - 1) * 1e-3, log=["phi"], log_every=100)
+        assert partial["phi"][i].tobytes() == ref["phi"].tobytes()

@@ -233,7 +233,9 @@ void Batch::advance(std::int64_t steps) {
       from = stage->position;
     }
     // Ctrl-C (bb::request_interrupt) ends the batch after this step, as it
-    // ends a single run; read once, so every copy stops at the same step.
+    // ends a single run; read once, before the pass, so every copy stops
+    // after the same step (a request raised during the pass is seen at the
+    // next step's).
     const bool interrupted = interrupt_requested();
     // One pass over the copies a step: each copy finishes step k and runs
     // step k+1 up to the first stage while its memory is in cache (the
