@@ -78,10 +78,15 @@ class BatchContext:
 
     Attributes: ``t`` (s), ``step``, ``dt``, ``n`` (the number of copies),
     ``active`` (read-only (N,) bool: the copies still running; rows of
-    stopped copies hold stale inputs and their outputs are ignored).
+    stopped copies hold stale inputs and their outputs are ignored);
+    ``state``, the block's discrete state per copy: a writable (N, size)
+    float64 array, every row reset to the block's initial ``state`` at the
+    start of each run; ``params``, name -> a writable (N, width) float64
+    array, every row the block's declared value at the start of each run
+    (set per-copy values in ``initialize``: ``ctx.params["k"][:] = gains``).
     """
 
-    def __init__(self, engine: _core.BatchEngine, stage: int, dt: float, n: int) -> None:
+    def __init__(self, engine: _core.BatchEngine, stage: int, dt: float, n: int, block: Block) -> None:
         self._engine = engine
         self._stage = stage
         self.dt = dt
@@ -89,6 +94,10 @@ class BatchContext:
         self.t = 0.0
         self.step = 0
         self.active: np.ndarray = engine.active()
+        self.state = np.tile(np.asarray(block._state, dtype=np.float64), (n, 1))
+        self.params = {
+            name: np.tile(np.asarray(value, dtype=np.float64), (n, 1)) for name, value in block._params.items()
+        }
 
     def request_stop(self, reason: str, copies: Sequence[int] | np.ndarray | None = None) -> None:
         """Ends the given copies (indices or an (N,) bool mask; None: every active copy) after this step."""
@@ -179,7 +188,7 @@ class _Vectorized:
                     )
                     for array in y.values():
                         array[...] = 0.0  # outputs start at zero each run, as a single run's do
-                    views[:] = [BatchContext(engine, stage, dt, n), u, y]
+                    views[:] = [BatchContext(engine, stage, dt, n, block), u, y]
                     block.initialize(views[0])  # type: ignore[arg-type]
                     return
                 ctx, u, y = views
@@ -201,6 +210,20 @@ class _Vectorized:
         return call
 
 
+def _refuse_plain_python_blocks(copy: int, sim: Simulation) -> None:
+    """A plain Python block would be called once per copy per step under the GIL: refused, by name."""
+    from .compiled import CompiledBlock
+
+    plain = [b.name for b in sim.blocks if isinstance(b, Block) and not isinstance(b, CompiledBlock)]
+    if plain:
+        names = ", ".join(repr(name) for name in plain)
+        raise DiagramError(
+            f"Batch: copy {copy} holds plain Python block(s) {names}: a batch calls a Python block once per "
+            "step for all copies, so make it vectorized=True (u and y then hold (N, width) arrays) and add it "
+            "with batch.close_loop(block); C++ and compiled (bb.CompiledBlock) blocks go in each copy"
+        )
+
+
 class Batch:
     """N copies of one diagram stepped in lockstep by the C++ engine.
 
@@ -208,8 +231,9 @@ class Batch:
         make: ``make(i) -> bb.Simulation``, copy i's diagram (its plant with
             its own parameters, initial state and seeds, its C++ and compiled
             blocks). Every copy must be the same diagram (block names and
-            order, the base step). Python blocks inside a copy are refused:
-            make them vectorized and add them with ``close_loop``.
+            order, the base step). Plain Python blocks inside a copy are
+            refused here (DiagramError naming them): make them
+            ``vectorized=True`` and add them with ``close_loop``.
         n: the number of copies, >= 1.
         threads: the threads the copies step on (the calling thread is one
             of them); results do not depend on it.
@@ -239,6 +263,7 @@ class Batch:
                 )
             if self.copies and sim.dt != self.copies[0].dt:
                 raise DiagramError(f"Batch: copy {i} has dt = {sim.dt} s, copy 0 {self.copies[0].dt} s")
+            _refuse_plain_python_blocks(i, sim)
             self.copies.append(sim)
         self.dt = self.copies[0].dt
         self._vectorized: list[_Vectorized] = []
@@ -293,14 +318,9 @@ class Batch:
         self, log: Sequence[LogSpec] | None, every: int
     ) -> tuple[_core.BatchEngine, list[_core.Engine]]:
         """The batch engine over one engine per copy and the vectorized blocks (blockbridge.gym steps it)."""
+        for i, sim in enumerate(self.copies):  # a block added to a copy since the batch was made
+            _refuse_plain_python_blocks(i, sim)
         engines = [sim._make_engine(log, every) for sim in self.copies]
-        for i, (sim, engine) in enumerate(zip(self.copies, engines, strict=True)):
-            if engine.has_python_blocks:
-                python = [b.name for b in sim.blocks if isinstance(b, Block)]
-                raise DiagramError(
-                    f"Batch: copy {i} holds Python blocks {python}: in a batch a Python block is vectorized "
-                    "(vectorized=True, added with batch.close_loop); C++ and compiled blocks run per copy"
-                )
         batch = _core.BatchEngine(engines, self.threads, self._flush)
         for stage, v in enumerate(self._vectorized):  # add_stage numbers the stages 0, 1, ...
             batch.add_stage(v.slots, v.hook(batch, stage, self.dt, self.n))

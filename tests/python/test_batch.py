@@ -193,8 +193,12 @@ def test_python_blocks_in_a_copy_and_vectorized_blocks_in_a_simulation_are_refus
         sim.close_loop(LQR())
         return sim
 
-    with pytest.raises(bb.DiagramError, match=r"copy 0 holds Python blocks \['lqr'\].*vectorized=True"):
-        bb.Batch(make, n=2).run(0.1)
+    with pytest.raises(bb.DiagramError, match=r"copy 0 holds plain Python block\(s\) 'lqr'.*vectorized=True"):
+        bb.Batch(make, n=2)  # refused when the batch is made, before any run
+    later = bb.Batch(lambda i: bb.Simulation(bb.CartPole()), n=2)
+    later.copies[1].close_loop(LQR())  # added to a copy afterwards: refused at the run
+    with pytest.raises(bb.DiagramError, match=r"copy 1 holds plain Python block\(s\) 'lqr'.*close_loop"):
+        later.run(0.1)
     with pytest.raises(bb.DiagramError, match=r"is vectorized.*bb\.Batch"):
         bb.Simulation(bb.CartPole()).add(VecLQR())
     with pytest.raises(bb.DiagramError, match=r"takes a vectorized bb\.Block"):
@@ -263,3 +267,57 @@ def test_ctrl_c_stops_a_batch_of_cpp_blocks_after_a_step_with_the_log_so_far() -
     for i in range(n):  # the log so far is the single run's
         ref = make(i).run((steps - 1) * 1e-3, log=["phi"], log_every=100)
         assert partial["phi"][i].tobytes() == ref["phi"].tobytes()
+
+
+SCALES = np.array([0.9, 1.0, 1.1])
+
+
+class VecPI(bb.Block):
+    """u = -k x - 5 * integral(phi), per copy: ctx.state (N, 1), ctx.params["k"] (N, 4) set per copy."""
+
+    def __init__(self) -> None:
+        super().__init__(
+            inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, state=[0.01], params={"k": list(K)},
+            vectorized=True,
+        )
+
+    def initialize(self, ctx):
+        self.seen = (ctx.state.copy(), ctx.params["k"].copy())
+        ctx.params["k"][:] = ctx.params["k"] * SCALES[:, None]
+
+    def outputs(self, ctx, u, y):
+        k = ctx.params["k"]
+        y.force = -(k[:, 0] * u.x + k[:, 1] * u.x_dot + k[:, 2] * u.phi + k[:, 3] * u.phi_dot) - 5.0 * ctx.state[:, 0]
+
+    def update(self, ctx, u):
+        ctx.state[:, 0] += ctx.dt * u.phi
+
+
+class PI(bb.Block):
+    def __init__(self, scale: float) -> None:
+        super().__init__(
+            inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, state=[0.01], params={"k": list(K * scale)}
+        )
+
+    def outputs(self, ctx, u, y):
+        k = ctx.params["k"]
+        y.force = -(k[0] * u.x + k[1] * u.x_dot + k[2] * u.phi + k[3] * u.phi_dot) - 5.0 * ctx.state[0]
+
+    def update(self, ctx, u):
+        ctx.state[0] += ctx.dt * u.phi
+
+
+def test_a_vectorized_blocks_state_and_params_are_per_copy_and_reset_each_run() -> None:
+    b = bb.Batch(lambda i: bb.Simulation(plant(i)), n=3, threads=2)
+    pi = b.close_loop(VecPI())
+    first, second = b.run(0.5), b.run(0.5)
+    for seen in (pi.seen,):  # each run starts from the declared state and params, every row
+        assert seen[0].shape == (3, 1) and (seen[0] == 0.01).all()
+        assert seen[1].shape == (3, 4) and (seen[1] == K).all()
+    for i in range(3):
+        sim = bb.Simulation(plant(i))
+        sim.close_loop(PI(SCALES[i]))
+        ref = sim.run(0.5)
+        assert first["force"][i].tobytes() == ref["force"].tobytes(), i
+        assert second["force"][i].tobytes() == ref["force"].tobytes(), i  # the state was reset
+    assert len({first["phi"][i, -1] for i in range(3)}) == 3
