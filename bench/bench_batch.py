@@ -40,6 +40,7 @@ K = np.array([-70.71, -37.83, 105.53, 20.92])  # design.lqr(params, Q=[5000, 0, 
 SIZES = (1, 64, 1024)
 THREADS = (1, 2)
 PLANT_STEPS = 200_000  # per measurement, split over the copies
+REPEATS = 3  # each cell is the best of this many measurements
 FLOOR = "bare ODE floor (N worlds in lockstep, C++)"
 
 
@@ -190,15 +191,19 @@ def optional(module: str) -> Any:
 
 
 def measure(fn: Callable[..., float], *args: Any) -> str:
+    """The best of REPEATS runs: on a shared machine the others' load only ever adds time."""
     try:
-        return f"{fn(*args) * 1e9:9.0f}"
+        return f"{min(fn(*args) for _ in range(REPEATS)) * 1e9:9.0f}"
     except Exception as err:  # a peer whose API differs here: say so, keep the others
         return f"  failed: {type(err).__name__}: {err}"[:60]
 
 
 def main() -> None:
     mujoco, gym, envpool = optional("mujoco"), optional("gymnasium"), optional("envpool")
-    print(f"ns per plant-step, CTMS cart-pole at 1 ms, {PLANT_STEPS} plant-steps a measurement (provisional)")
+    print(
+        f"ns per plant-step, CTMS cart-pole at 1 ms, {PLANT_STEPS} plant-steps a measurement, "
+        f"best of {REPEATS} (provisional); the floor steps the worlds in lockstep, as the batch does"
+    )
     rows: dict[str, dict[tuple[int, int], str]] = {}
 
     def row(name: str, n: int, threads: int, fn: Callable[..., float], *args: Any) -> None:

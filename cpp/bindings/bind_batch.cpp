@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "bb/batch.hpp"
+#include "bb/batch_log_files.hpp"
 #include "bb/interrupt.hpp"
 #include "bind_engine.hpp"
 #include "py_engine.hpp"
@@ -126,6 +127,26 @@ void bind_batch(py::module_& m) {
              return std::make_shared<bb::BatchSlot>(std::move(name), in, out, bb::SampleTime{period, offset});
            }),
            py::arg("name"), py::arg("inputs"), py::arg("outputs"), py::arg("period"), py::arg("offset"));
+
+  py::class_<bb::BatchLogFiles>(m, "BatchLogFiles",
+                                "A batch's log streamed to a folder: one (N, rows) .npy a signal, and t.npy.")
+      .def(py::init<std::string, std::size_t, std::size_t>(), py::arg("folder"), py::arg("copies"),
+           py::arg("chunk_bytes"))
+      .def(
+          "attach",
+          [](bb::BatchLogFiles& f, const std::vector<PyEngine*>& engines) {
+            for (std::size_t i = 0; i < engines.size(); ++i) {
+              engines[i]->engine.set_log_sink(&f.sink(i), f.chunk_bytes());
+            }
+          },
+          py::arg("engines"), "Sends copy i's log to its place in the files (keep this object alive meanwhile).")
+      .def(
+          "open",
+          [](bb::BatchLogFiles& f, const PyEngine& first, const std::vector<double>& times) {
+            f.open(first.engine.log().channels(), times);
+          },
+          py::arg("first"), py::arg("times"), "Creates the files for copy 0's log layout, rows at `times`.")
+      .def("close", &bb::BatchLogFiles::close);
 
   py::class_<PyBatch>(m, "BatchEngine", "N engines stepped in lockstep (bb::Batch); see blockbridge.Batch.")
       .def(py::init([](const std::vector<PyEngine*>& engines, std::size_t threads, bool flush) {

@@ -1,6 +1,7 @@
 # The block contract and the engine. No ODE, no Python.
 add_library(bb_block_api STATIC
   src/batch.cpp
+  src/batch_log_files.cpp
   src/batch_slot.cpp
   src/block.cpp
   src/denormals.cpp

@@ -20,7 +20,9 @@ is masked and reported per copy; the others go on.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -292,7 +294,12 @@ class Batch:
         return controller
 
     def run(
-        self, duration: float, *, log: Sequence[LogSpec] | None = None, log_every: int = 1
+        self,
+        duration: float,
+        *,
+        log: Sequence[LogSpec] | None = None,
+        log_every: int = 1,
+        stream_to: str | os.PathLike[str] | None = None,
     ) -> BatchResult:
         """Runs every copy ``round(duration/dt) + 1`` steps; the logs as (N, rows) arrays.
 
@@ -300,6 +307,15 @@ class Batch:
         exception raised in a vectorized block ends every copy still running
         and reaches you as itself, with a note naming the block, callback and
         time, and ``partial_result`` (a BatchResult up to the failed step).
+        Ctrl-C ends every copy after the same step: KeyboardInterrupt, with
+        ``partial_result`` (every copy "interrupted").
+
+        ``stream_to``: a folder (made if missing) the log is written to while
+        the batch runs, one ``<signal>.npy`` of shape (N, rows) a signal
+        ((N, rows, width) for a vector signal) and ``t.npy``, sized for the
+        whole run (a copy that stops early, or a run cut short, is NaN
+        there after its last row); memory holds one small chunk per copy.
+        The result's signals are those files, memory-mapped.
         """
         from .simulation import _log_every, _number
 
@@ -307,12 +323,25 @@ class Batch:
         every = _log_every(log_every)
         batch, engines = self._engines(log, every)
         steps = engines[0].steps_for(seconds)
+        files = None if stream_to is None else self._stream(Path(stream_to), engines, steps, every)
         try:
             batch.run_steps(steps)
         except BaseException as err:
-            err.partial_result = self._result(batch, engines, every)  # type: ignore[attr-defined]
+            err.partial_result = self._result(batch, engines, every, files)  # type: ignore[attr-defined]
             raise
-        return self._result(batch, engines, every)
+        return self._result(batch, engines, every, files)
+
+    def _stream(
+        self, folder: Path, engines: list[_core.Engine], steps: int, every: int
+    ) -> tuple[_core.BatchLogFiles, Path]:
+        """The run's log files in `folder`, each copy's engine writing its rows there."""
+        folder.mkdir(parents=True, exist_ok=True)
+        # a chunk per copy: 64 MiB over the batch, 4 kiB to 1 MiB each
+        files = _core.BatchLogFiles(str(folder), self.n, min(1 << 20, max(4096, (64 << 20) // self.n)))
+        files.attach(engines)
+        times = np.arange(0, steps, every, dtype=np.float64) * self.dt  # the engine's k * dt
+        files.open(engines[0], times.tolist())
+        return files, folder
 
     def _engines(
         self, log: Sequence[LogSpec] | None, every: int
@@ -326,7 +355,13 @@ class Batch:
             batch.add_stage(v.slots, v.hook(batch, stage, self.dt, self.n))
         return batch, engines
 
-    def _result(self, batch: _core.BatchEngine, engines: list[_core.Engine], every: int) -> BatchResult:
+    def _result(
+        self,
+        batch: _core.BatchEngine,
+        engines: list[_core.Engine],
+        every: int,
+        files: tuple[_core.BatchLogFiles, Path] | None = None,
+    ) -> BatchResult:
         runs = batch.results()
         errors: dict[int, BaseException] = {}
         for i, r in enumerate(runs):
@@ -335,6 +370,8 @@ class Batch:
                     batch.raise_copy_error(i)
                 except BaseException as err:  # the exception a single run of this copy raises
                     errors[i] = err
+        if files is not None:
+            return self._streamed_result(runs, errors, engines, every, *files)
         tables = [e.log_array() for e in engines]
         channels = engines[0].log_channels()
         rows = max(t.shape[0] for t in tables)
@@ -349,4 +386,22 @@ class Batch:
             data.flags.writeable = False
             signals[name] = data
         t = longest[:, 0].copy()
+        return BatchResult(t, signals, runs, errors, self.dt, every)
+
+    def _streamed_result(
+        self,
+        runs: list[dict[str, Any]],
+        errors: dict[int, BaseException],
+        engines: list[_core.Engine],
+        every: int,
+        files: _core.BatchLogFiles,
+        folder: Path,
+    ) -> BatchResult:
+        """The result over the streamed files, memory-mapped, cut to the rows the longest copy recorded."""
+        files.close()
+        rows = max((int(r["steps"]) + every - 1) // every for r in runs)
+        signals: dict[str, np.ndarray] = {}
+        for name, _, _ in engines[0].log_channels():
+            signals[name] = np.load(folder / f"{name}.npy", mmap_mode="r")[:, :rows]
+        t = np.array(np.load(folder / "t.npy", mmap_mode="r")[:rows])
         return BatchResult(t, signals, runs, errors, self.dt, every)

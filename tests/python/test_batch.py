@@ -321,3 +321,44 @@ def test_a_vectorized_blocks_state_and_params_are_per_copy_and_reset_each_run() 
         assert first["force"][i].tobytes() == ref["force"].tobytes(), i
         assert second["force"][i].tobytes() == ref["force"].tobytes(), i  # the state was reset
     assert len({first["phi"][i, -1] for i in range(3)}) == 3
+
+
+def test_stream_to_writes_one_n_by_rows_npy_per_signal_with_the_in_memory_bytes(tmp_path) -> None:
+    # copies 1 and 3 leave a 5 cm track early: NaN after their last row, in the files as in memory
+    def make(i: int) -> bb.Simulation:
+        return bb.Simulation(
+            bb.CartPole(
+                M=0.5 + 0.05 * i, phi0=0.3 if i in (1, 3) else 0.02, track_limit=0.05,
+                sensors={"phi": bb.Sensor(noise_std=1e-3)}, seed=100 + i,
+            )
+        )
+
+    def run(**kw):
+        b = bb.Batch(make, n=4, threads=2)
+        b.close_loop(VecLQR())
+        return b.run(2.0, log_every=3, **kw)
+
+    memory = run()
+    streamed = run(stream_to=tmp_path / "log")
+    assert memory.stop[1] == memory.stop[3] == "stop condition"  # the NaN tails are tested
+    assert streamed.stop == memory.stop and list(streamed.steps) == list(memory.steps)
+    assert streamed.t.tobytes() == memory.t.tobytes()
+    for name in memory.names:
+        on_disk = np.load(tmp_path / "log" / f"{name}.npy")
+        assert on_disk.shape[:2] == (4, 667), name  # 2001 steps every 3rd: sized for the whole run
+        assert on_disk[:, : memory.t.size].tobytes() == memory[name].tobytes(), name
+        assert streamed[name].tobytes() == memory[name].tobytes(), name
+    assert np.load(tmp_path / "log" / "t.npy").tobytes() == (np.arange(0, 2001, 3) * 1e-3).tobytes()
+    # copy 0's file row is its single run's log
+    ref = make(0)
+    ref.close_loop(LQR())
+    assert np.load(tmp_path / "log" / "phi.npy")[0].tobytes() == ref.run(2.0, log_every=3)["phi"].tobytes()
+
+
+def test_stream_to_a_folder_that_cannot_be_written_says_which_file(tmp_path) -> None:
+    (tmp_path / "log").mkdir()
+    (tmp_path / "log" / "phi.npy").mkdir()  # a folder where the file should go
+    b = bb.Batch(lambda i: bb.Simulation(plant(i)), n=2)
+    b.close_loop(VecLQR())
+    with pytest.raises(OSError, match=r"log file '.*log/phi\.npy': cannot open it for writing"):
+        b.run(0.1, stream_to=tmp_path / "log")

@@ -39,7 +39,7 @@ void Log::reserve(std::size_t steps) {
   if (channels_.empty()) {
     capacity_ = 0;
   } else if (sink_ != nullptr) {
-    capacity_ = std::min(recorded, std::max<std::size_t>(1, kChunkBytes / (row_width_ * sizeof(double))));
+    capacity_ = std::min(recorded, std::max<std::size_t>(1, chunk_bytes_ / (row_width_ * sizeof(double))));
   } else {
     capacity_ = recorded;
   }

@@ -29,10 +29,9 @@ std::string py_repr(const std::string& s) {
 }
 }  // namespace
 
-std::string NpyFileSink::header(std::size_t rows) const {
-  const std::string count = std::to_string(rows);
-  std::string dict = "{'descr': " + descr_ + ", 'fortran_order': False, 'shape': (" + count + ",), }";
-  dict.append(kGrowthDigits > count.size() ? kGrowthDigits - count.size() : 0, ' ');
+std::string npy_header(const std::string& descr, const std::string& shape, std::size_t growth) {
+  std::string dict = "{'descr': " + descr + ", 'fortran_order': False, 'shape': " + shape + ", }";
+  dict.append(growth, ' ');
   const std::size_t length = dict.size() + 1;  // + the final newline
   const std::size_t pad = kAlign - (kMagicSize + 2 + length) % kAlign;
   dict.append(pad, ' ');
@@ -42,6 +41,11 @@ std::string NpyFileSink::header(std::size_t rows) const {
   out += static_cast<char>(stored & 0xff);
   out += static_cast<char>((stored >> 8) & 0xff);
   return out + dict;
+}
+
+std::string NpyFileSink::header(std::size_t rows) const {
+  const std::string count = std::to_string(rows);
+  return npy_header(descr_, "(" + count + ",)", kGrowthDigits > count.size() ? kGrowthDigits - count.size() : 0);
 }
 
 void NpyFileSink::begin(const std::vector<LogChannel>& channels, std::size_t row_width) {

@@ -78,7 +78,10 @@ class Engine {
   // next run on. The run opens it before initialize and closes it after
   // terminate, however the run ends; a failed write ends the run as an
   // Error and run() throws LogWriteError (after terminate).
-  void set_log_sink(LogSink* sink) { log_.set_sink(sink); }
+  void set_log_sink(LogSink* sink, std::size_t chunk_bytes = Log::kChunkBytes) {
+    log_.set_sink(sink);
+    log_.set_chunk_bytes(chunk_bytes);
+  }
   // Moves the in-memory log's storage out (rows() x row_width(), no copy).
   std::vector<double> take_log_data() { return log_.take_data(); }
 

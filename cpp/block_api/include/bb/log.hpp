@@ -32,6 +32,9 @@ class Log {
   std::int64_t every() const { return static_cast<std::int64_t>(every_); }
   // Rows go to `sink` (not owned; nullptr: kept in memory) from the next run on.
   void set_sink(LogSink* sink) { sink_ = sink; }
+  // The buffer a sink's chunks are handed in (default kChunkBytes; a batch
+  // of N copies streaming takes less each).
+  void set_chunk_bytes(std::size_t bytes) { chunk_bytes_ = bytes; }
   LogSink* sink() const { return sink_; }
 
   // Starts a run of `steps` steps: forgets earlier rows and reserves what the
@@ -100,6 +103,7 @@ class Log {
   std::size_t every_ = 1;
   std::size_t skip_ = 0;  // steps to skip before the next recorded one
   LogSink* sink_ = nullptr;
+  std::size_t chunk_bytes_ = kChunkBytes;
   bool sink_open_ = false;
   std::string write_error_;
   std::vector<double> data_;

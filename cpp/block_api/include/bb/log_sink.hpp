@@ -91,6 +91,11 @@ class NpyFileSink : public FileSink {
   std::size_t header_size_ = 0;
 };
 
+// An NPY 1.0 header, as numpy.save writes it: the magic, the dict with
+// `descr` (e.g. "'<f8'") and `shape` (e.g. "(3, 100)"), padded to 64 bytes;
+// `growth` spaces more leave room for a longer shape written in place later.
+std::string npy_header(const std::string& descr, const std::string& shape, std::size_t growth = 0);
+
 // CsvFileSink for a path ending in .csv, NpyFileSink for .npy; ParameterError
 // otherwise.
 std::unique_ptr<LogSink> make_file_sink(const std::string& path);
