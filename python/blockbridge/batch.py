@@ -98,7 +98,8 @@ class BatchContext:
         self.active: np.ndarray = engine.active()
         self.state = np.tile(np.asarray(block._state, dtype=np.float64), (n, 1))
         self.params = {
-            name: np.tile(np.asarray(value, dtype=np.float64), (n, 1)) for name, value in block._params.items()
+            name: np.tile(np.asarray(value, dtype=np.float64), (n, 1))
+            for name, value in block._params.items()
         }
 
     def request_stop(self, reason: str, copies: Sequence[int] | np.ndarray | None = None) -> None:
@@ -221,8 +222,8 @@ def _refuse_plain_python_blocks(copy: int, sim: Simulation) -> None:
         names = ", ".join(repr(name) for name in plain)
         raise DiagramError(
             f"Batch: copy {copy} holds plain Python block(s) {names}: a batch calls a Python block once per "
-            "step for all copies, so make it vectorized=True (u and y then hold (N, width) arrays) and add it "
-            "with batch.close_loop(block); C++ and compiled (bb.CompiledBlock) blocks go in each copy"
+            "step for all copies, so make it vectorized=True (u and y then hold (N, width) arrays) and add "
+            "it with batch.close_loop(block); C++ and compiled (bb.CompiledBlock) blocks go in each copy"
         )
 
 

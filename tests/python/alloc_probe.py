@@ -140,7 +140,10 @@ def measure_batch(make: Callable[[], bb.Batch], steps: int) -> list[list[int]]:
         mallocs, blocks = count(), sys.getallocatedblocks()
         result = batch.run((n - 1) * batch.dt)
         counts.append([count() - mallocs, sys.getallocatedblocks() - blocks])
-        assert result.stop == ["completed"] * batch.n and (result.steps == n).all(), (result.stop, result.reason)
+        assert result.stop == ["completed"] * batch.n and (result.steps == n).all(), (
+            result.stop,
+            result.reason,
+        )
         del result
     return counts
 

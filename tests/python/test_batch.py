@@ -277,7 +277,10 @@ class VecPI(bb.Block):
 
     def __init__(self) -> None:
         super().__init__(
-            inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, state=[0.01], params={"k": list(K)},
+            inputs=dict.fromkeys(STATES, 1),
+            outputs={"force": 1},
+            state=[0.01],
+            params={"k": list(K)},
             vectorized=True,
         )
 
@@ -287,7 +290,10 @@ class VecPI(bb.Block):
 
     def outputs(self, ctx, u, y):
         k = ctx.params["k"]
-        y.force = -(k[:, 0] * u.x + k[:, 1] * u.x_dot + k[:, 2] * u.phi + k[:, 3] * u.phi_dot) - 5.0 * ctx.state[:, 0]
+        y.force = (
+            -(k[:, 0] * u.x + k[:, 1] * u.x_dot + k[:, 2] * u.phi + k[:, 3] * u.phi_dot)
+            - 5.0 * ctx.state[:, 0]
+        )
 
     def update(self, ctx, u):
         ctx.state[:, 0] += ctx.dt * u.phi
@@ -328,8 +334,11 @@ def test_stream_to_writes_one_n_by_rows_npy_per_signal_with_the_in_memory_bytes(
     def make(i: int) -> bb.Simulation:
         return bb.Simulation(
             bb.CartPole(
-                M=0.5 + 0.05 * i, phi0=0.3 if i in (1, 3) else 0.02, track_limit=0.05,
-                sensors={"phi": bb.Sensor(noise_std=1e-3)}, seed=100 + i,
+                M=0.5 + 0.05 * i,
+                phi0=0.3 if i in (1, 3) else 0.02,
+                track_limit=0.05,
+                sensors={"phi": bb.Sensor(noise_std=1e-3)},
+                seed=100 + i,
             )
         )
 
