@@ -16,7 +16,9 @@ N = 1, 64, 1024 copies and threads = 1, 2:
   "plant-step"); EnvPool's CartPole-v1 when it is installed.
 
 Run: .venv/bin/python bench/bench_batch.py  (mujoco: pip install 'blockbridge[bench]').
-Timings on a loaded machine are provisional: read the ratios of one run.
+Timings on a loaded machine are provisional: read the ratios of one run. On a
+shared machine, ``OPENBLAS_NUM_THREADS=1 ... bench_batch.py --cpu-time`` times
+the 1-thread cells by the process's CPU time instead (best of 5).
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+import time
 from collections.abc import Callable
 from time import perf_counter as clock
 from typing import Any
@@ -199,10 +202,16 @@ def measure(fn: Callable[..., float], *args: Any) -> str:
 
 
 def main() -> None:
+    global clock, THREADS, REPEATS
+    if "--cpu-time" in sys.argv[1:]:
+        # On a shared machine: the process's CPU time (all its threads), which others' load barely
+        # touches, best of 5; 1 thread only (CPU time cannot show a second thread's speed-up).
+        clock, THREADS, REPEATS = time.process_time, (1,), 5
     mujoco, gym, envpool = optional("mujoco"), optional("gymnasium"), optional("envpool")
     print(
         f"ns per plant-step, CTMS cart-pole at 1 ms, {PLANT_STEPS} plant-steps a measurement, "
-        f"best of {REPEATS} (provisional); the floor steps the worlds in lockstep, as the batch does"
+        f"best of {REPEATS}, {'CPU time' if clock is time.process_time else 'wall time'} (provisional); "
+        "the floor steps the worlds in lockstep, as the batch does"
     )
     rows: dict[str, dict[tuple[int, int], str]] = {}
 
@@ -236,14 +245,17 @@ def main() -> None:
             print(note)
     floor = rows[FLOOR]
     vec = rows["bb.Batch, vectorized numpy LQR"]
+    rollout = rows.get("MuJoCo rollout, nstep=1, numpy LQR", {})
     for n in SIZES:
         try:
-            f1, v1, v2 = float(floor[(n, 1)]), float(vec[(n, 1)]), float(vec[(n, 2)])
-            print(
-                f"N={n}: vectorized LQR, 1 thread: {v1 / f1:.2f}x the floor; "
-                f"2 threads: {v1 / v2:.2f}x the throughput of 1"
-            )
-        except ValueError:
+            f1, v1 = float(floor[(n, 1)]), float(vec[(n, 1)])
+            line = f"N={n}: vectorized LQR, 1 thread: {v1 / f1:.2f}x the floor"
+            if (n, 1) in rollout:
+                line += f", {v1 / float(rollout[(n, 1)]):.2f}x MuJoCo rollout's time"
+            if (n, 2) in vec:
+                line += f"; 2 threads: {v1 / float(vec[(n, 2)]):.2f}x the throughput of 1"
+            print(line)
+        except (ValueError, KeyError):
             pass
 
 
