@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "bb/multibody/ode_multibody.hpp"
@@ -284,5 +285,41 @@ TEST(OdeMultibody, AWorldThatFailedIsNeverSteppedAgainAndSetStateRebuildsIt) {
     EXPECT_THROW(overflow(*doomed), bb::PhysicsEngineError);
   }
   doomed.reset();
+  failing.reset();
+}
+
+TEST(OdeMultibody, WorldsSharingAThreadsWorkingMemoryStepAsAloneEvenAfterAFailureBesideThem) {
+  // Every world stepped on a thread shares its step memory (ode_runtime):
+  // a world stepped in turn with another, and on after a third failed on
+  // the same thread, has the bytes of one stepped alone on its own thread.
+  const std::vector<double> q0{0.1, 0.2, 0.3}, qd0{0.0, 0.5, 0.0}, push{0.2, 0.0, 0.0};
+  State alone;
+  std::thread([&] {
+    bb::OdeMultibody w(bb::load_urdf(kData + "/chain.urdf"));
+    set(w, q0, qd0);
+    run(w, 1e-3, 200, push);
+    alone = state_of(w);
+  }).join();
+
+  bb::OdeMultibody a(bb::load_urdf(kData + "/chain.urdf"));
+  bb::OdeMultibody b(bb::load_urdf(kData + "/chain.urdf"));
+  set(a, q0, qd0);
+  set(b, {-0.4, 0.1, 0.0}, {1.0, 0.0, 0.0});
+  for (int k = 0; k < 100; ++k) {
+    run(a, 1e-3, 1, push);
+    run(b, 1e-3, 1, {0.0, 0.3, 0.0});
+  }
+  auto failing = std::make_unique<bb::OdeMultibody>(bb::load_urdf(kData + "/chain.urdf"));
+  {
+    const ExpectedOdeLeak leak;
+    const std::vector<double> zero{0.0, 0.0, 0.0};
+    const bb::Load load{*failing->find_link("forearm"), {0.0, 0.0, 0.5}, {1e200, 1e200, 0.0}};
+    EXPECT_THROW(
+        for (int i = 0; i < 10; ++i) failing->step(1e-3, zero.data(), &load, 1), bb::PhysicsEngineError);
+  }
+  run(a, 1e-3, 100, push);
+  const State shared = state_of(a);
+  EXPECT_EQ(shared.q, alone.q);
+  EXPECT_EQ(shared.qd, alone.qd);
   failing.reset();
 }
