@@ -239,22 +239,30 @@ def test_a_vectorized_block_keeps_its_sample_time() -> None:
         assert r["force"][i].tobytes() == sim.run(0.5)["force"].tobytes()
 
 
-def test_ctrl_c_stops_a_batch_of_cpp_blocks_after_a_step_with_the_log_so_far() -> None:
+@pytest.mark.parametrize("vectorized", [False, True])
+def test_ctrl_c_stops_a_batch_after_a_step_with_the_log_so_far(vectorized: bool) -> None:
+    """A batch of C++ blocks only (no Python call to see the signal), and one with a vectorized block."""
     import os
     import signal
     import threading
 
     def make(i: int) -> bb.Simulation:
         sim = bb.Simulation(plant(i))
-        sim.close_loop(bb.blocks.StateFeedback(k=list(K)))
+        sim.close_loop(LQR() if vectorized else bb.blocks.StateFeedback(k=list(K)))
         return sim
 
+    def copy(i: int) -> bb.Simulation:
+        return bb.Simulation(plant(i)) if vectorized else make(i)
+
     n, seconds = 4, 600.0  # 600 001 steps a copy: long past the Ctrl-C at 0.3 s, however fast the machine
+    batch = bb.Batch(copy, n=n, threads=2)
+    if vectorized:
+        batch.close_loop(VecLQR())
     timer = threading.Timer(0.3, os.kill, args=(os.getpid(), signal.SIGINT))
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt) as info:
-            bb.Batch(make, n=n, threads=2).run(seconds, log=["phi"], log_every=100)
+            batch.run(seconds, log=["phi"], log_every=100)
     finally:
         timer.cancel()
     partial = info.value.partial_result
