@@ -6,7 +6,9 @@ N = 1, 64, 1024 copies and threads = 1, 2:
 
 - blockbridge batch, a vectorized numpy LQR block (one Python call per step for all N);
 - blockbridge batch, the C++ StateFeedback in every copy (no Python per step);
-- the bare ODE floor: N independent worlds, each stepped in a C++ loop (LQR inline);
+- the bare ODE floor: N independent worlds stepped in lockstep in a C++ loop (one
+  step of each in turn, as a batch steps them; LQR inline): the targets' floor;
+  and, as context, the other order (each world run to its end before the next);
 - MuJoCo's rollout, nstep = 1 per call, the LQR in numpy between calls, the same
   MJCF as bench_vs_peers.py; and MuJoCo's per-env Python loop (mj_step per copy);
 - as context, not peers: Gymnasium's SyncVectorEnv of CartPole-v1 and its numpy
@@ -14,7 +16,9 @@ N = 1, 64, 1024 copies and threads = 1, 2:
   "plant-step"); EnvPool's CartPole-v1 when it is installed.
 
 Run: .venv/bin/python bench/bench_batch.py  (mujoco: pip install 'blockbridge[bench]').
-Timings on a loaded machine are provisional: read the ratios of one run.
+Timings on a loaded machine are provisional: read the ratios of one run. On a
+shared machine, ``OPENBLAS_NUM_THREADS=1 ... bench_batch.py --cpu-time`` times
+the 1-thread cells by the process's CPU time instead (best of 5).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+import time
 from collections.abc import Callable
 from time import perf_counter as clock
 from typing import Any
@@ -38,6 +43,8 @@ K = np.array([-70.71, -37.83, 105.53, 20.92])  # design.lqr(params, Q=[5000, 0, 
 SIZES = (1, 64, 1024)
 THREADS = (1, 2)
 PLANT_STEPS = 200_000  # per measurement, split over the copies
+REPEATS = 3  # each cell is the best of this many measurements
+FLOOR = "bare ODE floor (N worlds in lockstep, C++)"
 
 
 class VecLQR(bb.Block):
@@ -81,6 +88,16 @@ def batch_state_feedback(n: int, threads: int) -> float:
 
 
 def bare_ode_floor(n: int) -> float:
+    """The floor the targets use: N worlds in lockstep (one step of each in turn, as a batch steps)."""
+    plants = [plant(i) for i in range(n)]
+    steps = steps_for(n)
+    start = clock()
+    _core._bench_bare_ode_lockstep(plants, steps)
+    return (clock() - start) / (n * steps)
+
+
+def bare_ode_each_to_end(n: int) -> float:
+    """The other order, as context: each world run to its end before the next (its memory stays in cache)."""
     plants = [plant(i) for i in range(n)]
     steps = steps_for(n)
     start = clock()
@@ -177,22 +194,33 @@ def optional(module: str) -> Any:
 
 
 def measure(fn: Callable[..., float], *args: Any) -> str:
+    """The best of REPEATS runs: on a shared machine the others' load only ever adds time."""
     try:
-        return f"{fn(*args) * 1e9:9.0f}"
+        return f"{min(fn(*args) for _ in range(REPEATS)) * 1e9:9.0f}"
     except Exception as err:  # a peer whose API differs here: say so, keep the others
         return f"  failed: {type(err).__name__}: {err}"[:60]
 
 
 def main() -> None:
+    global clock, THREADS, REPEATS
+    if "--cpu-time" in sys.argv[1:]:
+        # On a shared machine: the process's CPU time (all its threads), which others' load barely
+        # touches, best of 5; 1 thread only (CPU time cannot show a second thread's speed-up).
+        clock, THREADS, REPEATS = time.process_time, (1,), 5
     mujoco, gym, envpool = optional("mujoco"), optional("gymnasium"), optional("envpool")
-    print(f"ns per plant-step, CTMS cart-pole at 1 ms, {PLANT_STEPS} plant-steps a measurement (provisional)")
+    print(
+        f"ns per plant-step, CTMS cart-pole at 1 ms, {PLANT_STEPS} plant-steps a measurement, "
+        f"best of {REPEATS}, {'CPU time' if clock is time.process_time else 'wall time'} (provisional); "
+        "the floor steps the worlds in lockstep, as the batch does"
+    )
     rows: dict[str, dict[tuple[int, int], str]] = {}
 
     def row(name: str, n: int, threads: int, fn: Callable[..., float], *args: Any) -> None:
         rows.setdefault(name, {})[(n, threads)] = measure(fn, *args)
 
     for n in SIZES:
-        row("bare ODE floor (N worlds, C++ loop)", n, 1, bare_ode_floor, n)
+        row(FLOOR, n, 1, bare_ode_floor, n)
+        row("context: bare ODE, each world run to its end", n, 1, bare_ode_each_to_end, n)
         for t in THREADS:
             row("bb.Batch, vectorized numpy LQR", n, t, batch_vectorized, n, t)
             row("bb.Batch, C++ StateFeedback", n, t, batch_state_feedback, n, t)
@@ -215,16 +243,19 @@ def main() -> None:
     ):
         if note:
             print(note)
-    floor = rows["bare ODE floor (N worlds, C++ loop)"]
+    floor = rows[FLOOR]
     vec = rows["bb.Batch, vectorized numpy LQR"]
+    rollout = rows.get("MuJoCo rollout, nstep=1, numpy LQR", {})
     for n in SIZES:
         try:
-            f1, v1, v2 = float(floor[(n, 1)]), float(vec[(n, 1)]), float(vec[(n, 2)])
-            print(
-                f"N={n}: vectorized LQR, 1 thread: {v1 / f1:.2f}x the floor; "
-                f"2 threads: {v1 / v2:.2f}x the throughput of 1"
-            )
-        except ValueError:
+            f1, v1 = float(floor[(n, 1)]), float(vec[(n, 1)])
+            line = f"N={n}: vectorized LQR, 1 thread: {v1 / f1:.2f}x the floor"
+            if (n, 1) in rollout:
+                line += f", {v1 / float(rollout[(n, 1)]):.2f}x MuJoCo rollout's time"
+            if (n, 2) in vec:
+                line += f"; 2 threads: {v1 / float(vec[(n, 2)]):.2f}x the throughput of 1"
+            print(line)
+        except (ValueError, KeyError):
             pass
 
 

@@ -20,7 +20,9 @@ is masked and reported per copy; the others go on.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -78,10 +80,15 @@ class BatchContext:
 
     Attributes: ``t`` (s), ``step``, ``dt``, ``n`` (the number of copies),
     ``active`` (read-only (N,) bool: the copies still running; rows of
-    stopped copies hold stale inputs and their outputs are ignored).
+    stopped copies hold stale inputs and their outputs are ignored);
+    ``state``, the block's discrete state per copy: a writable (N, size)
+    float64 array, every row reset to the block's initial ``state`` at the
+    start of each run; ``params``, name -> a writable (N, width) float64
+    array, every row the block's declared value at the start of each run
+    (set per-copy values in ``initialize``: ``ctx.params["k"][:] = gains``).
     """
 
-    def __init__(self, engine: _core.BatchEngine, stage: int, dt: float, n: int) -> None:
+    def __init__(self, engine: _core.BatchEngine, stage: int, dt: float, n: int, block: Block) -> None:
         self._engine = engine
         self._stage = stage
         self.dt = dt
@@ -89,6 +96,11 @@ class BatchContext:
         self.t = 0.0
         self.step = 0
         self.active: np.ndarray = engine.active()
+        self.state = np.tile(np.asarray(block._state, dtype=np.float64), (n, 1))
+        self.params = {
+            name: np.tile(np.asarray(value, dtype=np.float64), (n, 1))
+            for name, value in block._params.items()
+        }
 
     def request_stop(self, reason: str, copies: Sequence[int] | np.ndarray | None = None) -> None:
         """Ends the given copies (indices or an (N,) bool mask; None: every active copy) after this step."""
@@ -179,7 +191,7 @@ class _Vectorized:
                     )
                     for array in y.values():
                         array[...] = 0.0  # outputs start at zero each run, as a single run's do
-                    views[:] = [BatchContext(engine, stage, dt, n), u, y]
+                    views[:] = [BatchContext(engine, stage, dt, n, block), u, y]
                     block.initialize(views[0])  # type: ignore[arg-type]
                     return
                 ctx, u, y = views
@@ -201,6 +213,20 @@ class _Vectorized:
         return call
 
 
+def _refuse_plain_python_blocks(copy: int, sim: Simulation) -> None:
+    """A plain Python block would be called once per copy per step under the GIL: refused, by name."""
+    from .compiled import CompiledBlock
+
+    plain = [b.name for b in sim.blocks if isinstance(b, Block) and not isinstance(b, CompiledBlock)]
+    if plain:
+        names = ", ".join(repr(name) for name in plain)
+        raise DiagramError(
+            f"Batch: copy {copy} holds plain Python block(s) {names}: a batch calls a Python block once per "
+            "step for all copies, so make it vectorized=True (u and y then hold (N, width) arrays) and add "
+            "it with batch.close_loop(block); C++ and compiled (bb.CompiledBlock) blocks go in each copy"
+        )
+
+
 class Batch:
     """N copies of one diagram stepped in lockstep by the C++ engine.
 
@@ -208,8 +234,9 @@ class Batch:
         make: ``make(i) -> bb.Simulation``, copy i's diagram (its plant with
             its own parameters, initial state and seeds, its C++ and compiled
             blocks). Every copy must be the same diagram (block names and
-            order, the base step). Python blocks inside a copy are refused:
-            make them vectorized and add them with ``close_loop``.
+            order, the base step). Plain Python blocks inside a copy are
+            refused here (DiagramError naming them): make them
+            ``vectorized=True`` and add them with ``close_loop``.
         n: the number of copies, >= 1.
         threads: the threads the copies step on (the calling thread is one
             of them); results do not depend on it.
@@ -239,6 +266,7 @@ class Batch:
                 )
             if self.copies and sim.dt != self.copies[0].dt:
                 raise DiagramError(f"Batch: copy {i} has dt = {sim.dt} s, copy 0 {self.copies[0].dt} s")
+            _refuse_plain_python_blocks(i, sim)
             self.copies.append(sim)
         self.dt = self.copies[0].dt
         self._vectorized: list[_Vectorized] = []
@@ -267,7 +295,12 @@ class Batch:
         return controller
 
     def run(
-        self, duration: float, *, log: Sequence[LogSpec] | None = None, log_every: int = 1
+        self,
+        duration: float,
+        *,
+        log: Sequence[LogSpec] | None = None,
+        log_every: int = 1,
+        stream_to: str | os.PathLike[str] | None = None,
     ) -> BatchResult:
         """Runs every copy ``round(duration/dt) + 1`` steps; the logs as (N, rows) arrays.
 
@@ -275,6 +308,15 @@ class Batch:
         exception raised in a vectorized block ends every copy still running
         and reaches you as itself, with a note naming the block, callback and
         time, and ``partial_result`` (a BatchResult up to the failed step).
+        Ctrl-C ends every copy after the same step: KeyboardInterrupt, with
+        ``partial_result`` (every copy "interrupted").
+
+        ``stream_to``: a folder (made if missing) the log is written to while
+        the batch runs, one ``<signal>.npy`` of shape (N, rows) a signal
+        ((N, rows, width) for a vector signal) and ``t.npy``, sized for the
+        whole run (a copy that stops early, or a run cut short, is NaN
+        there after its last row); memory holds one small chunk per copy.
+        The result's signals are those files, memory-mapped.
         """
         from .simulation import _log_every, _number
 
@@ -282,31 +324,45 @@ class Batch:
         every = _log_every(log_every)
         batch, engines = self._engines(log, every)
         steps = engines[0].steps_for(seconds)
+        files = None if stream_to is None else self._stream(Path(stream_to), engines, steps, every)
         try:
             batch.run_steps(steps)
         except BaseException as err:
-            err.partial_result = self._result(batch, engines, every)  # type: ignore[attr-defined]
+            err.partial_result = self._result(batch, engines, every, files)  # type: ignore[attr-defined]
             raise
-        return self._result(batch, engines, every)
+        return self._result(batch, engines, every, files)
+
+    def _stream(
+        self, folder: Path, engines: list[_core.Engine], steps: int, every: int
+    ) -> tuple[_core.BatchLogFiles, Path]:
+        """The run's log files in `folder`, each copy's engine writing its rows there."""
+        folder.mkdir(parents=True, exist_ok=True)
+        # a chunk per copy: 64 MiB over the batch, 4 kiB to 1 MiB each
+        files = _core.BatchLogFiles(str(folder), self.n, min(1 << 20, max(4096, (64 << 20) // self.n)))
+        files.attach(engines)
+        times = np.arange(0, steps, every, dtype=np.float64) * self.dt  # the engine's k * dt
+        files.open(engines[0], times.tolist())
+        return files, folder
 
     def _engines(
         self, log: Sequence[LogSpec] | None, every: int
     ) -> tuple[_core.BatchEngine, list[_core.Engine]]:
         """The batch engine over one engine per copy and the vectorized blocks (blockbridge.gym steps it)."""
+        for i, sim in enumerate(self.copies):  # a block added to a copy since the batch was made
+            _refuse_plain_python_blocks(i, sim)
         engines = [sim._make_engine(log, every) for sim in self.copies]
-        for i, (sim, engine) in enumerate(zip(self.copies, engines, strict=True)):
-            if engine.has_python_blocks:
-                python = [b.name for b in sim.blocks if isinstance(b, Block)]
-                raise DiagramError(
-                    f"Batch: copy {i} holds Python blocks {python}: in a batch a Python block is vectorized "
-                    "(vectorized=True, added with batch.close_loop); C++ and compiled blocks run per copy"
-                )
         batch = _core.BatchEngine(engines, self.threads, self._flush)
         for stage, v in enumerate(self._vectorized):  # add_stage numbers the stages 0, 1, ...
             batch.add_stage(v.slots, v.hook(batch, stage, self.dt, self.n))
         return batch, engines
 
-    def _result(self, batch: _core.BatchEngine, engines: list[_core.Engine], every: int) -> BatchResult:
+    def _result(
+        self,
+        batch: _core.BatchEngine,
+        engines: list[_core.Engine],
+        every: int,
+        files: tuple[_core.BatchLogFiles, Path] | None = None,
+    ) -> BatchResult:
         runs = batch.results()
         errors: dict[int, BaseException] = {}
         for i, r in enumerate(runs):
@@ -315,6 +371,8 @@ class Batch:
                     batch.raise_copy_error(i)
                 except BaseException as err:  # the exception a single run of this copy raises
                     errors[i] = err
+        if files is not None:
+            return self._streamed_result(runs, errors, engines, every, *files)
         tables = [e.log_array() for e in engines]
         channels = engines[0].log_channels()
         rows = max(t.shape[0] for t in tables)
@@ -329,4 +387,22 @@ class Batch:
             data.flags.writeable = False
             signals[name] = data
         t = longest[:, 0].copy()
+        return BatchResult(t, signals, runs, errors, self.dt, every)
+
+    def _streamed_result(
+        self,
+        runs: list[dict[str, Any]],
+        errors: dict[int, BaseException],
+        engines: list[_core.Engine],
+        every: int,
+        files: _core.BatchLogFiles,
+        folder: Path,
+    ) -> BatchResult:
+        """The result over the streamed files, memory-mapped, cut to the rows the longest copy recorded."""
+        files.close()
+        rows = max((int(r["steps"]) + every - 1) // every for r in runs)
+        signals: dict[str, np.ndarray] = {}
+        for name, _, _ in engines[0].log_channels():
+            signals[name] = np.load(folder / f"{name}.npy", mmap_mode="r")[:, :rows]
+        t = np.array(np.load(folder / "t.npy", mmap_mode="r")[:rows])
         return BatchResult(t, signals, runs, errors, self.dt, every)

@@ -193,8 +193,12 @@ def test_python_blocks_in_a_copy_and_vectorized_blocks_in_a_simulation_are_refus
         sim.close_loop(LQR())
         return sim
 
-    with pytest.raises(bb.DiagramError, match=r"copy 0 holds Python blocks \['lqr'\].*vectorized=True"):
-        bb.Batch(make, n=2).run(0.1)
+    with pytest.raises(bb.DiagramError, match=r"copy 0 holds plain Python block\(s\) 'lqr'.*vectorized=True"):
+        bb.Batch(make, n=2)  # refused when the batch is made, before any run
+    later = bb.Batch(lambda i: bb.Simulation(bb.CartPole()), n=2)
+    later.copies[1].close_loop(LQR())  # added to a copy afterwards: refused at the run
+    with pytest.raises(bb.DiagramError, match=r"copy 1 holds plain Python block\(s\) 'lqr'.*close_loop"):
+        later.run(0.1)
     with pytest.raises(bb.DiagramError, match=r"is vectorized.*bb\.Batch"):
         bb.Simulation(bb.CartPole()).add(VecLQR())
     with pytest.raises(bb.DiagramError, match=r"takes a vectorized bb\.Block"):
@@ -233,3 +237,145 @@ def test_a_vectorized_block_keeps_its_sample_time() -> None:
         sim = bb.Simulation(plant(i))
         sim.close_loop(SlowLQR1())
         assert r["force"][i].tobytes() == sim.run(0.5)["force"].tobytes()
+
+
+@pytest.mark.parametrize("vectorized", [False, True])
+def test_ctrl_c_stops_a_batch_after_a_step_with_the_log_so_far(vectorized: bool) -> None:
+    """A batch of C++ blocks only (no Python call to see the signal), and one with a vectorized block."""
+    import os
+    import signal
+    import threading
+
+    def make(i: int) -> bb.Simulation:
+        sim = bb.Simulation(plant(i))
+        sim.close_loop(LQR() if vectorized else bb.blocks.StateFeedback(k=list(K)))
+        return sim
+
+    def copy(i: int) -> bb.Simulation:
+        return bb.Simulation(plant(i)) if vectorized else make(i)
+
+    n, seconds = 4, 600.0  # 600 001 steps a copy: long past the Ctrl-C at 0.3 s, however fast the machine
+    batch = bb.Batch(copy, n=n, threads=2)
+    if vectorized:
+        batch.close_loop(VecLQR())
+    timer = threading.Timer(0.3, os.kill, args=(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt) as info:
+            batch.run(seconds, log=["phi"], log_every=100)
+    finally:
+        timer.cancel()
+    partial = info.value.partial_result
+    assert partial.stop == ["interrupted"] * n and partial.reason == ["interrupted"] * n
+    steps = int(partial.steps[0])
+    assert 0 < steps < 600_001 and (partial.steps == steps).all()  # every copy after the same step
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    rows = partial.t.size
+    assert rows == (steps + 99) // 100
+    for i in range(n):  # the log so far is the single run's
+        ref = make(i).run((steps - 1) * 1e-3, log=["phi"], log_every=100)
+        assert partial["phi"][i].tobytes() == ref["phi"].tobytes()
+
+
+SCALES = np.array([0.9, 1.0, 1.1])
+
+
+class VecPI(bb.Block):
+    """u = -k x - 5 * integral(phi), per copy: ctx.state (N, 1), ctx.params["k"] (N, 4) set per copy."""
+
+    def __init__(self) -> None:
+        super().__init__(
+            inputs=dict.fromkeys(STATES, 1),
+            outputs={"force": 1},
+            state=[0.01],
+            params={"k": list(K)},
+            vectorized=True,
+        )
+
+    def initialize(self, ctx):
+        self.seen = (ctx.state.copy(), ctx.params["k"].copy())
+        ctx.params["k"][:] = ctx.params["k"] * SCALES[:, None]
+
+    def outputs(self, ctx, u, y):
+        k = ctx.params["k"]
+        y.force = (
+            -(k[:, 0] * u.x + k[:, 1] * u.x_dot + k[:, 2] * u.phi + k[:, 3] * u.phi_dot)
+            - 5.0 * ctx.state[:, 0]
+        )
+
+    def update(self, ctx, u):
+        ctx.state[:, 0] += ctx.dt * u.phi
+
+
+class PI(bb.Block):
+    def __init__(self, scale: float) -> None:
+        super().__init__(
+            inputs=dict.fromkeys(STATES, 1), outputs={"force": 1}, state=[0.01], params={"k": list(K * scale)}
+        )
+
+    def outputs(self, ctx, u, y):
+        k = ctx.params["k"]
+        y.force = -(k[0] * u.x + k[1] * u.x_dot + k[2] * u.phi + k[3] * u.phi_dot) - 5.0 * ctx.state[0]
+
+    def update(self, ctx, u):
+        ctx.state[0] += ctx.dt * u.phi
+
+
+def test_a_vectorized_blocks_state_and_params_are_per_copy_and_reset_each_run() -> None:
+    b = bb.Batch(lambda i: bb.Simulation(plant(i)), n=3, threads=2)
+    pi = b.close_loop(VecPI())
+    first, second = b.run(0.5), b.run(0.5)
+    for seen in (pi.seen,):  # each run starts from the declared state and params, every row
+        assert seen[0].shape == (3, 1) and (seen[0] == 0.01).all()
+        assert seen[1].shape == (3, 4) and (seen[1] == K).all()
+    for i in range(3):
+        sim = bb.Simulation(plant(i))
+        sim.close_loop(PI(SCALES[i]))
+        ref = sim.run(0.5)
+        assert first["force"][i].tobytes() == ref["force"].tobytes(), i
+        assert second["force"][i].tobytes() == ref["force"].tobytes(), i  # the state was reset
+    assert len({first["phi"][i, -1] for i in range(3)}) == 3
+
+
+def test_stream_to_writes_one_n_by_rows_npy_per_signal_with_the_in_memory_bytes(tmp_path) -> None:
+    # copies 1 and 3 leave a 5 cm track early: NaN after their last row, in the files as in memory
+    def make(i: int) -> bb.Simulation:
+        return bb.Simulation(
+            bb.CartPole(
+                M=0.5 + 0.05 * i,
+                phi0=0.3 if i in (1, 3) else 0.02,
+                track_limit=0.05,
+                sensors={"phi": bb.Sensor(noise_std=1e-3)},
+                seed=100 + i,
+            )
+        )
+
+    def run(**kw):
+        b = bb.Batch(make, n=4, threads=2)
+        b.close_loop(VecLQR())
+        return b.run(2.0, log_every=3, **kw)
+
+    memory = run()
+    streamed = run(stream_to=tmp_path / "log")
+    assert memory.stop[1] == memory.stop[3] == "stop condition"  # the NaN tails are tested
+    assert streamed.stop == memory.stop and list(streamed.steps) == list(memory.steps)
+    assert streamed.t.tobytes() == memory.t.tobytes()
+    for name in memory.names:
+        on_disk = np.load(tmp_path / "log" / f"{name}.npy")
+        assert on_disk.shape[:2] == (4, 667), name  # 2001 steps every 3rd: sized for the whole run
+        assert on_disk[:, : memory.t.size].tobytes() == memory[name].tobytes(), name
+        assert streamed[name].tobytes() == memory[name].tobytes(), name
+    assert np.load(tmp_path / "log" / "t.npy").tobytes() == (np.arange(0, 2001, 3) * 1e-3).tobytes()
+    # copy 0's file row is its single run's log
+    ref = make(0)
+    ref.close_loop(LQR())
+    assert np.load(tmp_path / "log" / "phi.npy")[0].tobytes() == ref.run(2.0, log_every=3)["phi"].tobytes()
+
+
+def test_stream_to_a_folder_that_cannot_be_written_says_which_file(tmp_path) -> None:
+    (tmp_path / "log").mkdir()
+    (tmp_path / "log" / "phi.npy").mkdir()  # a folder where the file should go
+    b = bb.Batch(lambda i: bb.Simulation(plant(i)), n=2)
+    b.close_loop(VecLQR())
+    with pytest.raises(OSError, match=r"log file '.*log/phi\.npy': cannot open it for writing"):
+        b.run(0.1, stream_to=tmp_path / "log")
