@@ -30,26 +30,49 @@ if(NOT BB_FMI_HEADERS)
   set(BB_FMI_HEADERS "${_bb_fmpy_ccode}" CACHE PATH "Folder with fmi2Functions.h (fmpy's c-code)")
 endif()
 
+# ODE linked into the FMU statically, so a host (MATLAB ships its own
+# libraries) never finds, shares or needs a libode.so: Debian's libode.a is
+# -fPIE and links into a shared object once its two references to libc's
+# stdout/stderr are renamed to the FMU's own (src/ode_stdio.cpp says why).
+find_library(BB_ODE_ARCHIVE NAMES libode.a HINTS ${ODE_LIBRARY_DIRS} REQUIRED)
+# ODE's convex collisions call libccd (a C library, shipped beside the binary).
+find_library(BB_CCD_LIBRARY NAMES ccd libccd.so.2 HINTS ${ODE_LIBRARY_DIRS} REQUIRED)
+if(NOT CMAKE_OBJCOPY)
+  message(FATAL_ERROR "objcopy (binutils) is needed to link ODE into the FMU; install binutils")
+endif()
+set(_bb_ode_fmu_archive ${CMAKE_CURRENT_BINARY_DIR}/libode_fmu.a)
+add_custom_command(OUTPUT ${_bb_ode_fmu_archive}
+  COMMAND ${CMAKE_OBJCOPY} --redefine-sym stdout=bb_ode_stdout --redefine-sym stderr=bb_ode_stderr
+    ${BB_ODE_ARCHIVE} ${_bb_ode_fmu_archive}
+  DEPENDS ${BB_ODE_ARCHIVE}
+  COMMENT "ODE for the FMU: libode.a with its stdio references made the FMU's own")
+add_custom_target(bb_ode_fmu_archive DEPENDS ${_bb_ode_fmu_archive})
+
 add_library(blockbridge_fmu SHARED src/fmi2_functions.cpp src/fmi3_functions.cpp src/fmu_instance.cpp
-  src/instance_registry.cpp)
+  src/instance_registry.cpp src/ode_stdio.cpp)
+add_dependencies(blockbridge_fmu bb_ode_fmu_archive)
 target_include_directories(blockbridge_fmu PRIVATE ${BB_FMI_HEADERS})
+# The archive right after the objects that call ODE, before the shared
+# -lode the plant libraries bring: the linker takes ODE from it, and
+# --as-needed then drops the unused libode.so.
 target_link_libraries(blockbridge_fmu PRIVATE bb_fmi_model bb_cartpole bb_rotary_pendulum bb_multibody
-  bb_ode_runtime bb_warnings)
+  bb_ode_runtime ${_bb_ode_fmu_archive} ${BB_CCD_LIBRARY} bb_warnings)
 set_target_properties(blockbridge_fmu PROPERTIES
   PREFIX ""
   CXX_VISIBILITY_PRESET hidden
   VISIBILITY_INLINES_HIDDEN ON
-  # Debian's ODE and urdfdom come as shared libraries only (libode.a is not
-  # position-independent), so each FMU carries them beside its binary:
-  # an RPATH (not RUNPATH) of $ORIGIN is searched for their own
-  # dependencies too (libccd, console_bridge, TinyXML).
+  # urdfdom (and libccd, which ODE uses) come as shared libraries only, so
+  # each FMU carries them beside its binary: an RPATH (not RUNPATH) of
+  # $ORIGIN is searched for their own dependencies too (console_bridge,
+  # TinyXML).
   INSTALL_RPATH "$ORIGIN"
   LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fmu_exports.map)
-# -z nodelete: the shared libode.so.8 keeps pointers to the error handlers
-# an FMU installs (ode_runtime), so an FMU binary, once loaded, stays mapped
-# after dlclose (a host frees and reloads FMUs; ODE is process-wide).
+# -z nodelete: a thread that stepped an instance keeps thread-local ODE
+# working memory whose destructor is the FMU's code (ode_runtime), so an FMU
+# binary, once loaded, stays mapped after dlclose (a host frees and reloads
+# FMUs while its threads live on).
 target_link_options(blockbridge_fmu PRIVATE
-  -static-libstdc++ -static-libgcc -Wl,-z,nodelete
+  -static-libstdc++ -static-libgcc -Wl,-z,nodelete -Wl,--as-needed
   -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/fmu_exports.map
   -Wl,--no-undefined -Wl,--disable-new-dtags)
 

@@ -131,13 +131,15 @@ def test_the_fmu_carries_its_binary_libraries_and_resources(fmus: dict[str, Path
     names = zipfile.ZipFile(fmus["urdf"]).namelist()
     assert "binaries/linux64/blockbridge_double_pendulum_cart.so" in names
     assert {"resources/plant.txt", "resources/double_pendulum_cart.urdf"} <= set(names)
-    assert any(n.startswith("binaries/linux64/libode.so") for n in names)
+    # ODE is inside the binary (linked statically), not a library beside it
+    assert not any(n.startswith("binaries/linux64/libode") for n in names)
+    assert "binaries/linux64/libccd.so.2" in names
 
 
-def test_the_binary_loads_odes_and_urdfdoms_libraries_from_beside_it(
+def test_the_binary_holds_ode_and_loads_urdfdoms_libraries_from_beside_it(
     fmus: dict[str, Path], tmp_path: Path
 ) -> None:
-    """In a process that has no ODE of its own, every library the FMU carries is the one loaded."""
+    """In a process that has no ODE of its own, every library the FMU carries is the one loaded, and no libode."""
     unzipdir = Path(fmpy.extract(str(fmus["cartpole"]), unzipdir=str(tmp_path / "fmu")))
     binaries = unzipdir / "binaries" / "linux64"
     script = (
@@ -152,9 +154,10 @@ def test_the_binary_loads_odes_and_urdfdoms_libraries_from_beside_it(
     )
     loaded = run.stdout.split()
     carried = sorted(p.name for p in binaries.iterdir())
-    assert {"libode.so.8", "libccd.so.2", "liburdfdom_model.so.3.0"} <= set(carried)
+    assert {"libccd.so.2", "liburdfdom_model.so.3.0"} <= set(carried)
     for name in carried:
         assert str(binaries / name) in loaded, (name, loaded)
+    assert not any("libode" in path for path in loaded), "ODE is linked into the binary, no libode.so loads"
 
 
 def test_same_export_same_guid_other_plant_other_guid(tmp_path: Path) -> None:
