@@ -139,7 +139,7 @@ def test_the_fmu_carries_its_binary_libraries_and_resources(fmus: dict[str, Path
 def test_the_binary_holds_ode_and_loads_urdfdoms_libraries_from_beside_it(
     fmus: dict[str, Path], tmp_path: Path
 ) -> None:
-    """In a process that has no ODE of its own, every library the FMU carries is the one loaded, and no libode."""
+    """In a process with no ODE of its own, every library the FMU carries is the one loaded; no libode."""
     unzipdir = Path(fmpy.extract(str(fmus["cartpole"]), unzipdir=str(tmp_path / "fmu")))
     binaries = unzipdir / "binaries" / "linux64"
     script = (
