@@ -87,12 +87,15 @@ def batch_state_feedback(n: int, threads: int) -> float:
     return (clock() - start) / (n * steps)
 
 
-def bare_ode_floor(n: int) -> float:
-    """The floor the targets use: N worlds in lockstep (one step of each in turn, as a batch steps)."""
+def bare_ode_floor(n: int, threads: int = 1) -> float:
+    """The floor the targets use: N worlds in lockstep (one step of each in turn, as a batch steps).
+
+    On 2 threads each takes half the worlds with no synchronisation at all: what the machine's second
+    core can give, against which the batch's 2-thread speed-up is read."""
     plants = [plant(i) for i in range(n)]
     steps = steps_for(n)
     start = clock()
-    _core._bench_bare_ode_lockstep(plants, steps)
+    _core._bench_bare_ode_lockstep(plants, steps, threads)
     return (clock() - start) / (n * steps)
 
 
@@ -219,9 +222,9 @@ def main() -> None:
         rows.setdefault(name, {})[(n, threads)] = measure(fn, *args)
 
     for n in SIZES:
-        row(FLOOR, n, 1, bare_ode_floor, n)
         row("context: bare ODE, each world run to its end", n, 1, bare_ode_each_to_end, n)
         for t in THREADS:
+            row(FLOOR, n, t, bare_ode_floor, n, t)
             row("bb.Batch, vectorized numpy LQR", n, t, batch_vectorized, n, t)
             row("bb.Batch, C++ StateFeedback", n, t, batch_state_feedback, n, t)
             if mujoco is not None:
@@ -254,6 +257,7 @@ def main() -> None:
                 line += f", {v1 / float(rollout[(n, 1)]):.2f}x MuJoCo rollout's time"
             if (n, 2) in vec:
                 line += f"; 2 threads: {v1 / float(vec[(n, 2)]):.2f}x the throughput of 1"
+                line += f" (the bare floor's: {f1 / float(floor[(n, 2)]):.2f}x)"
             print(line)
         except (ValueError, KeyError):
             pass

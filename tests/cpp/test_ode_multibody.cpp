@@ -6,6 +6,7 @@
 #include <sanitizer/lsan_interface.h>
 #endif
 
+#include <atomic>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -322,4 +323,58 @@ TEST(OdeMultibody, WorldsSharingAThreadsWorkingMemoryStepAsAloneEvenAfterAFailur
   EXPECT_EQ(shared.q, alone.q);
   EXPECT_EQ(shared.qd, alone.qd);
   failing.reset();
+}
+
+TEST(OdeMultibody, AWorldDestroyedOnAnotherThreadWhileItsArenaStepsOthersCorruptsNothing) {
+  // Python's garbage collector destroys a plant on whichever thread it runs
+  // (a Dask worker's event loop, while its task thread steps the next
+  // sample's plant in the same arena). Thread `stepper` steps a long-lived
+  // world and, one at a time, each of a stream of short-lived worlds (which
+  // binds them to its arena); this thread destroys each of those as soon as
+  // it has been stepped, while `stepper` goes on. Without the arena's lock
+  // the destroy releases ODE's reservations in the arena mid-step (a race:
+  // heap corruption at times); with it, the long-lived world has the bytes
+  // of one stepped alone.
+  const std::vector<double> q0{0.1, 0.2, 0.3}, qd0{0.0, 0.5, 0.0}, push{0.2, 0.0, 0.0};
+  const bb::MultibodyModel model = bb::load_urdf(kData + "/chain.urdf");
+  std::atomic<bb::OdeMultibody*> handed{nullptr};  // a short-lived world for `stepper` to bind
+  std::atomic<bool> bound{false}, stop{false};
+  int steps = 0;
+  State shared;
+  std::thread stepper([&] {
+    bb::OdeMultibody a(model);
+    set(a, q0, qd0);
+    while (!stop.load()) {
+      run(a, 1e-3, 1, push);
+      ++steps;
+      if (bb::OdeMultibody* other = handed.exchange(nullptr)) {
+        run(*other, 1e-3, 1, {0.0, 0.3, 0.0});
+        bound.store(true);
+      }
+    }
+    shared = state_of(a);
+  });
+  std::unique_ptr<bb::OdeMultibody> previous;
+  for (int i = 0; i < 2000; ++i) {
+    auto other = std::make_unique<bb::OdeMultibody>(model);
+    bound.store(false);
+    handed.store(other.get());
+    // destroyed here, while `stepper` binds the next one to the same arena and steps `a` in it
+    previous.reset();
+    while (!bound.load()) std::this_thread::yield();
+    previous = std::move(other);
+  }
+  previous.reset();
+  stop.store(true);
+  stepper.join();
+
+  State alone;
+  std::thread([&] {
+    bb::OdeMultibody w(model);
+    set(w, q0, qd0);
+    run(w, 1e-3, steps, push);
+    alone = state_of(w);
+  }).join();
+  EXPECT_EQ(shared.q, alone.q);
+  EXPECT_EQ(shared.qd, alone.qd);
 }

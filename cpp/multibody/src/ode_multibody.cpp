@@ -26,13 +26,13 @@ struct OdeMultibody::World {
   // ODE's default step-threading object is shared by every world and is not
   // thread safe; each world gets its own so plants can step in parallel.
   dThreadingImplementationID threading = nullptr;
-  std::uint64_t arena = 0;  // the thread whose working memory it steps in (use_thread_working_memory)
+  ArenaBinding arena;  // the working memory it steps in (use_thread_working_memory)
   std::vector<dBodyID> bodies;  // one per moving joint (BodyLayout::bodies)
   std::vector<dJointID> joints;
   ~World() {
     if (world != nullptr) {
       dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
-      dWorldDestroy(world);  // destroys bodies and joints too
+      destroy_world(world, arena);  // destroys bodies and joints too
     }
     if (threading != nullptr) dThreadingFreeImplementation(threading);
   }
@@ -257,10 +257,11 @@ void OdeMultibody::step(double h, const double* efforts, const Load* loads, std:
     const Vec3 at = transform_point(body_frame(w.bodies[k], layout_->bodies[k]), transform_point(place.in_body, load.point));
     dBodyAddForceAtPos(w.bodies[k], load.force[0], load.force[1], load.force[2], at[0], at[1], at[2]);
   }
-  use_thread_working_memory(w.world, w.arena);
+  std::unique_lock<std::mutex> arena = use_thread_working_memory(w.world, w.arena);
   try {
     dWorldStep(w.world, h);
   } catch (const PhysicsEngineError&) {
+    arena.unlock();
     // ODE's handlers throw from inside dWorldStep (ode_runtime.cpp): the
     // world is half-updated, so it never steps again, and the working
     // memory it stepped in is left to it.

@@ -46,31 +46,56 @@ std::atomic<std::uint64_t> g_arena_serial{0};
 
 // This thread's arena: held by a world that is never stepped (the donor);
 // the arena is reference-counted by ODE, so the worlds bound to it keep it
-// when the thread ends and the donor goes.
+// when the thread ends and the donor goes. Its lock is shared the same way.
 struct ThreadArena {
   std::uint64_t serial = ++g_arena_serial;
   dWorldID donor = nullptr;
+  std::shared_ptr<std::mutex> lock;
   ThreadArena() = default;
   ThreadArena(const ThreadArena&) = delete;
   ThreadArena& operator=(const ThreadArena&) = delete;
   ~ThreadArena() { drop(); }
   void drop() noexcept {
-    if (donor != nullptr) dWorldDestroy(donor);
+    if (donor != nullptr) {
+      const std::lock_guard<std::mutex> hold(*lock);
+      dWorldDestroy(donor);
+    }
     donor = nullptr;
+    lock.reset();
   }
 };
 thread_local ThreadArena t_arena;
 
 }  // namespace
 
-void use_thread_working_memory(dxWorld* world, std::uint64_t& bound) {
+std::unique_lock<std::mutex> use_thread_working_memory(dxWorld* world, ArenaBinding& bound) {
   ThreadArena& arena = t_arena;
-  if (bound == arena.serial) return;
-  if (arena.donor == nullptr) arena.donor = dWorldCreate();
-  // Detach first: ODE refuses to replace a world's own arena by a shared one.
-  dWorldUseSharedWorkingMemory(world, nullptr);
+  if (bound.serial == arena.serial) return std::unique_lock<std::mutex>(*bound.lock);
+  if (arena.donor == nullptr) {
+    arena.lock = std::make_shared<std::mutex>();
+    arena.donor = dWorldCreate();
+  }
+  if (bound.lock != nullptr) {
+    // Detach first, under the old arena's lock: ODE refuses to replace a
+    // world's own arena by a shared one.
+    const std::lock_guard<std::mutex> hold(*bound.lock);
+    dWorldUseSharedWorkingMemory(world, nullptr);
+  }
+  std::unique_lock<std::mutex> hold(*arena.lock);
+  if (bound.lock == nullptr) dWorldUseSharedWorkingMemory(world, nullptr);
   if (dWorldUseSharedWorkingMemory(world, arena.donor) == 0) throw std::bad_alloc();
-  bound = arena.serial;
+  bound.serial = arena.serial;
+  bound.lock = arena.lock;
+  return hold;
+}
+
+void destroy_world(dxWorld* world, ArenaBinding& bound) noexcept {
+  if (bound.lock == nullptr) {
+    dWorldDestroy(world);
+    return;
+  }
+  const std::lock_guard<std::mutex> hold(*bound.lock);
+  dWorldDestroy(world);
 }
 
 void abandon_thread_working_memory() noexcept {

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 
 struct dxWorld;  // ODE's world (dWorldID)
 
@@ -17,11 +19,28 @@ void ensure_ode_ready();
 // for the largest step so far). Stepping N worlds in turn from one thread
 // (a batch) would walk N such arenas a step; instead every world stepped on
 // a thread uses that thread's one arena (dWorldUseSharedWorkingMemory),
-// which stays in cache. Call before each dWorldStep: `bound` is the world's
-// own record of the thread it is bound to (0: none yet); it is rebound when
-// the thread changes. Worlds on different threads never share one. The
-// arena is scratch space, so results do not depend on the sharing.
-void use_thread_working_memory(dxWorld* world, std::uint64_t& bound);
+// which stays in cache. The arena is scratch space, so results do not
+// depend on the sharing.
+//
+// ODE's arena is not thread-safe: binding a world to it, stepping in it and
+// destroying a world bound to it (which releases the world's reservations in
+// it) must not overlap. A world can be destroyed on any thread (Python's
+// garbage collector runs on whichever thread allocates: a Dask worker's
+// event loop frees a sample's plant while its task thread steps the next),
+// so every such operation holds the arena's lock: uncontended, and so
+// cheap, but for that rare overlap.
+struct ArenaBinding {
+  std::uint64_t serial = 0;           // the arena's (0: not bound yet)
+  std::shared_ptr<std::mutex> lock;   // the arena's lock, alive as long as a world is bound to it
+};
+
+// Call before each dWorldStep and hold the lock it returns across the step:
+// `bound` is the world's own record of the arena it is bound to; it is
+// rebound to this thread's when the thread changes.
+[[nodiscard]] std::unique_lock<std::mutex> use_thread_working_memory(dxWorld* world, ArenaBinding& bound);
+
+// Destroys a world (dWorldDestroy) under its arena's lock.
+void destroy_world(dxWorld* world, ArenaBinding& bound) noexcept;
 
 // After ODE abandoned a step on this thread with an error, its arena may be
 // left half in use: the thread takes a fresh one, and every world bound to
