@@ -20,6 +20,7 @@ is masked and reported per copy; the others go on.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -30,6 +31,7 @@ import numpy as np
 from . import _core
 from ._core import DiagramError, ParameterError
 from .block import Block
+from .result import Result
 from .simulation import LogSpec, Simulation, plant_feeds
 
 __all__ = ["Batch", "BatchContext", "BatchPorts", "BatchResult"]
@@ -158,6 +160,23 @@ class BatchResult:
             return self.signals[name]
         except KeyError:
             raise KeyError(f"no logged signal {name!r} (there are: {self.names})") from None
+
+    def copy(self, i: int) -> Result:
+        """Copy i's log as the Result its single run returns: its own rows (a stopped copy's log
+        ends at its last completed step, where the batch pads it with NaN) and how it stopped."""
+        if not 0 <= i < self.n:
+            raise IndexError(f"copy {i}: the batch has copies 0 .. {self.n - 1}")
+        steps = int(self.steps[i])
+        rows = math.ceil(steps / self.log_every)  # steps 0, n, 2n, ... of the completed ones
+        return Result(
+            t=self.t[:rows],
+            signals={name: self.signals[name][i, :rows] for name in self.names},
+            stop=self.stop[i],
+            reason=self.reason[i],
+            block=self.block[i],
+            steps=steps,
+            metadata={"dt": self.dt, "log_every": self.log_every, "overruns": 0, "worst_lateness": 0.0},
+        )
 
     def __repr__(self) -> str:
         stops = {k: self.stop.count(k) for k in dict.fromkeys(self.stop)}

@@ -473,3 +473,26 @@ def test_a_urdf_plants_joint_signals_get_their_units() -> None:
     ]
     assert units == ["m", "m/s", "rad", "rad/s", "N"]
     assert mechanism.joint_unit(mech, "phi") == ""
+
+
+def test_a_batch_copy_opens_in_the_page_as_its_single_run() -> None:
+    """A batch's result shows any copy: the page's time line is that copy's single run, NaN tail cut."""
+    masses = (0.1, 0.2, 0.3)
+
+    def make(i: int) -> bb.Simulation:
+        sim = bb.Simulation(bb.CartPole(phi0=0.05, dt=DT, m=masses[i]))
+        sim.close_loop(bb.blocks.PID(kp=60.0))
+        return sim
+
+    batch = bb.Batch(make, n=len(masses), threads=1).run(1.0)
+    alone = make(1).run(1.0)
+    with bb.Viewer(quiet=True, window=10.0) as viewer:
+        with pytest.raises(bb.ParameterError, match="holds 3 copies: say which with copy="):
+            viewer.show_log(make(1), batch)
+        scrub = viewer.show_log(make(1), batch, copy=1)
+        scrub.value = 1.0
+        assert wait_until(lambda: viewer.history.shape[0] == alone.t.size, 10)
+        history = viewer.history
+    names = viewer._names
+    expected = np.column_stack([alone.t] + [np.asarray(alone[n]) for n in names])
+    np.testing.assert_array_equal(history, expected)

@@ -16,16 +16,14 @@ batch is not paced to the wall clock).
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable
 from typing import Any
 
 from .. import case_study
-from ..batch import Batch, BatchResult
+from ..batch import Batch
 from ..block import Block
 from ..config import CONTROLLER_TYPES, CaseConfig
-from ..result import Result
 from ..simulation import Simulation
 from . import chunk, metrics, sampling
 from .spec import SweepSpec
@@ -119,7 +117,7 @@ def _run(
     seconds = (time.perf_counter() - start) / len(part)  # the copies' share of the batch's time
     rows = {}
     for j, c in enumerate(part):
-        own = copy_result(result, j)
+        own = result.copy(j)
         case = case_study.CaseRun(c.cfg, own, case_study.summarize(c.cfg, own, seconds), c.note)
         error = result.errors.get(j)
         if error is not None:  # what a single run raises, with its partial case
@@ -133,22 +131,6 @@ def _run(
 
 def _maker(part: list[_Copy]) -> Callable[[int], Simulation]:
     return lambda j: part[j].sim
-
-
-def copy_result(batch: BatchResult, j: int) -> Result:
-    """Copy j's log as the Result its single run returns: its own rows (a stopped copy's log
-    ends at its last completed step: the batch pads it with NaN) and how it stopped."""
-    steps = int(batch.steps[j])
-    rows = math.ceil(steps / batch.log_every)  # steps 0, n, 2n, ... of the completed ones
-    return Result(
-        t=batch.t[:rows],
-        signals={name: batch[name][j, :rows] for name in batch.names},
-        stop=batch.stop[j],
-        reason=batch.reason[j],
-        block=batch.block[j],
-        steps=steps,
-        metadata={"dt": batch.dt, "log_every": batch.log_every, "overruns": 0, "worst_lateness": 0.0},
-    )
 
 
 def _on_its_own(

@@ -168,13 +168,25 @@ class Viewer:
             return self._history.copy()
 
     # -- a recorded run ---------------------------------------------------
-    def show_log(self, sim: Simulation, result: Any) -> Any:
-        """Shows a recorded run of `sim`'s mechanism (a bb.Result) with a time slider; returns the slider.
+    def show_log(self, sim: Simulation, result: Any, copy: int | None = None) -> Any:
+        """Shows a recorded run of `sim`'s mechanism with a time slider; returns the slider.
 
-        The scene and scopes are the live page's; the slider (and Play) scrubs
-        the time line: the mechanism at that time, the scopes' last `window`
-        seconds up to it.
+        `result` is a bb.Result, or a bb.BatchResult with `copy` the copy to show
+        (`sim` then one copy's simulation: the copies share the mechanism). The
+        scene and scopes are the live page's; the slider (and Play) scrubs the
+        time line: the mechanism at that time, the scopes' last `window` seconds
+        up to it.
         """
+        from ..batch import BatchResult
+
+        if isinstance(result, BatchResult):
+            if copy is None:
+                raise ParameterError(
+                    f"Viewer.show_log: a batch's result holds {result.n} copies: say which with copy="
+                )
+            result = result.copy(copy)
+        elif copy is not None:
+            raise ParameterError("Viewer.show_log: copy= is for a batch's result (bb.BatchResult)")
         plant = sim.plant
         if plant is None:
             raise ParameterError("Viewer: the simulation needs a plant to show")
