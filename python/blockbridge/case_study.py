@@ -255,13 +255,24 @@ def run(config: CaseConfig, *, progress: bool = False, designed: Designed | None
 
         return mechanism_run.run(config, progress=progress)  # type: ignore[no-any-return]
     sim, note = build(config, designed)
+    return run_built(config, sim, note, summarize, progress=progress)
+
+
+Summarize = Callable[[CaseConfig, Result, float], dict[str, Any]]
+
+
+def run_built(
+    config: CaseConfig, sim: Simulation, note: str, summarize: Summarize, *, progress: bool = False
+) -> CaseRun:
+    """Runs a built config's simulation: a CaseRun, its summary made by `summarize` (the plant's)
+    with the solver statistics of its blocks. A run that fails still carries what ran: the
+    exception's ``partial_case``, summarized with the reason; the caller writes it."""
     start = time.perf_counter()
     try:
         result = sim.run(
             config.duration, realtime=config.realtime or None, progress=progress, log_every=config.log_every
         )
     except BaseException as err:
-        # What ran is still a case run (summarized with the reason); the caller writes it.
         partial = getattr(err, "partial_result", None)
         if partial is not None:
             summary = with_solver_summary(summarize(config, partial, time.perf_counter() - start), sim.blocks)

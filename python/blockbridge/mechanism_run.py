@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import json
 import textwrap
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -28,7 +27,6 @@ from .block_ports import input_names, output_names
 from .config import CaseConfig
 from .errors import BlockReferenceError, ConfigError, Error
 from .linearization import port_names
-from .mpc.block import with_solver_summary
 from .result import Result
 from .simulation import Simulation, plant_feeds
 
@@ -208,22 +206,10 @@ def _python_controller(reference: str, args: dict[str, Any], base: Path | None) 
 
 def run(config: CaseConfig, *, progress: bool = False) -> Any:
     """Builds and runs the config; a run that fails still carries what ran (``partial_case``)."""
-    from .case_study import CaseRun
+    from .case_study import run_built
 
     sim, note = build(config)
-    start = time.perf_counter()
-    try:
-        result = sim.run(
-            config.duration, realtime=config.realtime or None, progress=progress, log_every=config.log_every
-        )
-    except BaseException as err:
-        partial = getattr(err, "partial_result", None)
-        if partial is not None:
-            summary = with_solver_summary(summarize(config, partial, time.perf_counter() - start), sim.blocks)
-            err.partial_case = CaseRun(config, partial, summary, note)  # type: ignore[attr-defined]
-        raise
-    summary = with_solver_summary(summarize(config, result, time.perf_counter() - start), sim.blocks)
-    return CaseRun(config, result, summary, note)
+    return run_built(config, sim, note, summarize, progress=progress)
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:

@@ -131,8 +131,19 @@ class FmuInstance(ABC):
         return self._prefix + call
 
     @abstractmethod
+    def _slave_class(self) -> Any:
+        """fmpy's co-simulation class for this FMI version (FMU2Slave, FMU3Slave)."""
+
     def _load(self) -> None:
         """Load the FMU's shared library (once per block)."""
+        if self._fmu is None:
+            self._fmu = self._slave_class()(
+                guid=self.interface.instantiation_token,
+                unzipDirectory=str(self._unzip_dir),
+                modelIdentifier=self.interface.model_identifier,
+                instanceName=self._instance_name,
+                fmiCallLogger=self._call_logger,
+            )
 
     @abstractmethod
     def _instantiate(self) -> None:
@@ -146,13 +157,13 @@ class FmuInstance(ABC):
     def _enter_initialization(self, start_time: float) -> None:
         """Set up the experiment at `start_time` and enter initialization mode."""
 
-    @abstractmethod
     def _exit_initialization(self) -> None:
         """Leave initialization mode: the instance is ready to step."""
+        self._fmu.exitInitializationMode()
 
-    @abstractmethod
     def _terminate(self) -> None:
         """End the simulation of the instance (before freeing it)."""
+        self._fmu.terminate()
 
     @abstractmethod
     def _free(self) -> None:
@@ -238,17 +249,10 @@ class Fmi2Instance(FmuInstance):
             self._fail(e.function, e.status)
         return False
 
-    def _load(self) -> None:
-        if self._fmu is None:
-            from fmpy.fmi2 import FMU2Slave
+    def _slave_class(self) -> Any:
+        from fmpy.fmi2 import FMU2Slave
 
-            self._fmu = FMU2Slave(
-                guid=self.interface.instantiation_token,
-                unzipDirectory=str(self._unzip_dir),
-                modelIdentifier=self.interface.model_identifier,
-                instanceName=self._instance_name,
-                fmiCallLogger=self._call_logger,
-            )
+        return FMU2Slave
 
     def _instantiate(self) -> None:
         from fmpy import calloc, free
@@ -284,12 +288,6 @@ class Fmi2Instance(FmuInstance):
     def _enter_initialization(self, start_time: float) -> None:
         self._fmu.setupExperiment(startTime=start_time)
         self._fmu.enterInitializationMode()
-
-    def _exit_initialization(self) -> None:
-        self._fmu.exitInitializationMode()
-
-    def _terminate(self) -> None:
-        self._fmu.terminate()
 
     def _free(self) -> None:
         self._fmu.fmi2FreeInstance(self._component)
@@ -360,17 +358,10 @@ class Fmi3Instance(FmuInstance):
             self._fail(e.function, e.status)
         return bool(self._terminate_requested.value)
 
-    def _load(self) -> None:
-        if self._fmu is None:
-            from fmpy.fmi3 import FMU3Slave
+    def _slave_class(self) -> Any:
+        from fmpy.fmi3 import FMU3Slave
 
-            self._fmu = FMU3Slave(
-                guid=self.interface.instantiation_token,
-                unzipDirectory=str(self._unzip_dir),
-                modelIdentifier=self.interface.model_identifier,
-                instanceName=self._instance_name,
-                fmiCallLogger=self._call_logger,
-            )
+        return FMU3Slave
 
     def _instantiate(self) -> None:
         def log_message(_env: Any, status: int, category: Any, message: Any) -> None:
@@ -389,12 +380,6 @@ class Fmi3Instance(FmuInstance):
 
     def _enter_initialization(self, start_time: float) -> None:
         self._fmu.enterInitializationMode(startTime=start_time)
-
-    def _exit_initialization(self) -> None:
-        self._fmu.exitInitializationMode()
-
-    def _terminate(self) -> None:
-        self._fmu.terminate()
 
     def _free(self) -> None:
         self._fmu.fmi3FreeInstance(self._instance)
