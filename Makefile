@@ -77,6 +77,7 @@ bench: install build
 	$(BUILD)/bench/bench_multibody
 	$(BUILD)/bench/bench_plants
 	$(BUILD)/bench/bench_fmu
+	$(BUILD)/bench/bench_batch_threads
 	$(VPY) bench/bench_python.py
 	$(VPY) bench/bench_transport.py
 	$(VPY) bench/bench_fmu.py

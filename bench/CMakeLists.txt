@@ -21,3 +21,6 @@ target_include_directories(bench_fmu PRIVATE ${BB_FMI_HEADERS})
 target_link_libraries(bench_fmu PRIVATE bb_fmi_model bb_cartpole bb_block_api ${CMAKE_DL_LIBS} bb_warnings)
 target_compile_definitions(bench_fmu PRIVATE BB_FMU_BINARY="$<TARGET_FILE:blockbridge_fmu>")
 add_dependencies(bench_fmu blockbridge_fmu)
+
+add_executable(bench_batch_threads bench_batch_threads.cpp)
+target_link_libraries(bench_batch_threads PRIVATE bb_cartpole bb_blocks bb_block_api bb_warnings)

@@ -2,9 +2,11 @@
 // a copy that throws or stops is masked and the others go on.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "bb/batch.hpp"
@@ -186,6 +188,24 @@ TEST(Batch, ObserveHoldsBeforeTheStageAndAdvanceResumesThere) {
   pieces.batch->finish();
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_EQ(pieces.copies[i]->engine->take_log_data(), whole.copies[i]->engine->take_log_data());
+  }
+}
+
+TEST(Batch, ThreadsThatWentToSleepBetweenStepsWakeForTheNext) {
+  // Between steps the batch's threads spin a while, then sleep (a Gymnasium
+  // loop holds the batch for as long as its policy takes): steps after
+  // pauses far longer than the spin, and after none, are the same run.
+  Fixture whole(5, 1);
+  whole.batch->run_steps(40);
+  Fixture paused(5, 3);
+  paused.batch->start(40);
+  for (int k = 0; k < 40; ++k) {
+    if (k % 4 == 0) std::this_thread::sleep_for(std::chrono::milliseconds(3));
+    paused.batch->advance(1);
+  }
+  paused.batch->finish();
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(paused.copies[i]->engine->take_log_data(), whole.copies[i]->engine->take_log_data()) << "copy " << i;
   }
 }
 

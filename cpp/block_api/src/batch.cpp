@@ -1,90 +1,14 @@
 #include "bb/batch.hpp"
 
 #include <algorithm>
-#include <condition_variable>
-#include <mutex>
-#include <thread>
 #include <utility>
 
+#include "batch_team.hpp"
 #include "bb/denormals.hpp"
 #include "bb/errors.hpp"
 #include "bb/interrupt.hpp"
 
 namespace bb {
-
-// `threads` workers, the calling thread being worker 0: run(job) calls
-// job(w) on each and returns when all returned. The others wait on a
-// condition variable between jobs, flushing denormals as the engine does.
-// A job is passed by pointer (no std::function): a step allocates nothing.
-class Batch::Team {
- public:
-  Team(std::size_t threads, bool flush) : flush_(flush) {
-    for (std::size_t w = 1; w < threads; ++w) workers_.emplace_back([this, w] { work(w); });
-  }
-  ~Team() {
-    {
-      const std::lock_guard<std::mutex> lock(mutex_);
-      quit_ = true;
-    }
-    wake_.notify_all();
-    for (std::thread& t : workers_) t.join();
-  }
-  Team(const Team&) = delete;
-  Team& operator=(const Team&) = delete;
-
-  template <class Job>
-  void run(const Job& job) {
-    if (workers_.empty()) {
-      job(std::size_t{0});
-      return;
-    }
-    {
-      const std::lock_guard<std::mutex> lock(mutex_);
-      call_ = [](const void* j, std::size_t w) { (*static_cast<const Job*>(j))(w); };
-      job_ = &job;
-      pending_ = workers_.size();
-      ++generation_;
-    }
-    wake_.notify_all();
-    job(std::size_t{0});
-    std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [this] { return pending_ == 0; });
-    job_ = nullptr;
-  }
-
- private:
-  void work(std::size_t w) {
-    const ScopedFlushDenormals flush(flush_);
-    std::uint64_t seen = 0;
-    for (;;) {
-      const void* job = nullptr;
-      void (*call)(const void*, std::size_t) = nullptr;
-      {
-        std::unique_lock<std::mutex> lock(mutex_);
-        wake_.wait(lock, [&] { return quit_ || generation_ != seen; });
-        if (quit_) return;
-        seen = generation_;
-        job = job_;
-        call = call_;
-      }
-      call(job, w);  // the batch's jobs catch everything per copy
-      {
-        const std::lock_guard<std::mutex> lock(mutex_);
-        if (--pending_ == 0) done_.notify_one();
-      }
-    }
-  }
-
-  bool flush_;
-  std::vector<std::thread> workers_;
-  std::mutex mutex_;
-  std::condition_variable wake_, done_;
-  const void* job_ = nullptr;
-  void (*call_)(const void*, std::size_t) = nullptr;
-  std::size_t pending_ = 0;
-  std::uint64_t generation_ = 0;
-  bool quit_ = false;
-};
 
 Batch::Batch(std::vector<Engine*> copies, std::size_t threads, bool flush_denormals)
     : copies_(std::move(copies)), threads_(threads), flush_denormals_(flush_denormals) {

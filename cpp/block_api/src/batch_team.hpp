@@ -1,0 +1,118 @@
+// bb::Batch's threads (private to batch.cpp).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "bb/batch.hpp"
+#include "bb/denormals.hpp"
+
+namespace bb {
+
+// `threads` workers, the calling thread being worker 0: run(job) calls
+// job(w) on each and returns when all returned. A job is passed by pointer
+// (no std::function): a step allocates nothing.
+//
+// Between jobs a thread spins for up to kSpin before it sleeps on a
+// condition variable. A batch hands off every step, and sleeping each time
+// cost more than the ~30 us a wake-up takes on a virtual machine: measured
+// here (bench_batch_threads, 64 to 1024 cart-poles), 2 threads were 0.5-1.3x
+// as fast as 1 with the condition variable alone, 1.15-1.8x with the spin.
+// A batch paused for longer (a Gymnasium loop between steps) sleeps.
+class Batch::Team {
+ public:
+  Team(std::size_t threads, bool flush) : flush_(flush) {
+    for (std::size_t w = 1; w < threads; ++w) workers_.emplace_back([this, w] { work(w); });
+  }
+  ~Team() {
+    quit_.store(true);
+    wake_sleepers();
+    for (std::thread& t : workers_) t.join();
+  }
+  Team(const Team&) = delete;
+  Team& operator=(const Team&) = delete;
+
+  template <class Job>
+  void run(const Job& job) {
+    if (workers_.empty()) {
+      job(std::size_t{0});
+      return;
+    }
+    call_ = [](const void* j, std::size_t w) { (*static_cast<const Job*>(j))(w); };
+    job_ = &job;
+    pending_.store(workers_.size());
+    generation_.fetch_add(1);  // publishes job_ and call_ to the workers
+    wake_sleepers();
+    job(std::size_t{0});
+    wait_until([this] { return pending_.load() == 0; }, done_);
+    job_ = nullptr;
+  }
+
+ private:
+  static constexpr std::chrono::microseconds kSpin{200};
+
+  static void pause() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#else
+    std::this_thread::yield();
+#endif
+  }
+
+  // Spins until ready(), for up to kSpin, then sleeps on `cv` until it.
+  // A sleeper counts itself under the mutex before its last check, and a
+  // waker changes the condition before it reads the count (both
+  // sequentially consistent): either the sleeper sees the change, or the
+  // waker sees the sleeper and notifies under the mutex.
+  template <class Ready>
+  void wait_until(const Ready& ready, std::condition_variable& cv) {
+    const auto give_up = std::chrono::steady_clock::now() + kSpin;
+    for (unsigned i = 1; !ready(); ++i) {
+      pause();
+      if (i % 64 == 0 && std::chrono::steady_clock::now() > give_up) {
+        std::unique_lock<std::mutex> lock(mutex_);
+        sleepers_.fetch_add(1);
+        cv.wait(lock, ready);
+        sleepers_.fetch_sub(1);
+        return;
+      }
+    }
+  }
+
+  void wake_sleepers() {
+    if (sleepers_.load() == 0) return;
+    { const std::lock_guard<std::mutex> lock(mutex_); }
+    wake_.notify_all();
+    done_.notify_all();
+  }
+
+  void work(std::size_t w) {
+    const ScopedFlushDenormals flush(flush_);
+    std::uint64_t seen = 0;
+    for (;;) {
+      wait_until([&] { return quit_.load() || generation_.load() != seen; }, wake_);
+      if (quit_.load()) return;
+      seen = generation_.load();
+      call_(job_, w);  // the batch's jobs catch everything per copy
+      if (pending_.fetch_sub(1) == 1) wake_sleepers();
+    }
+  }
+
+  bool flush_;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;  // workers wait on wake_, the caller on done_
+  const void* job_ = nullptr;
+  void (*call_)(const void*, std::size_t) = nullptr;
+  std::atomic<std::size_t> pending_{0};       // workers still in the current job
+  std::atomic<std::uint64_t> generation_{0};  // jobs started
+  std::atomic<std::size_t> sleepers_{0};
+  std::atomic<bool> quit_{false};
+};
+
+}  // namespace bb
