@@ -204,6 +204,24 @@ def measure(fn: Callable[..., float], *args: Any) -> str:
         return f"  failed: {type(err).__name__}: {err}"[:60]
 
 
+def paired_speedups(n: int, rounds: int = 9) -> str:
+    """2 threads over 1 as the median of `rounds` ratios of runs made back to back.
+
+    On a shared machine the other tenants' load comes and goes over seconds: a 1-thread and a
+    2-thread run made one after the other see the same machine, and the median of their ratios
+    is steadier than a ratio of two bests taken minutes apart."""
+    cases = {
+        "vectorized LQR": batch_vectorized,
+        "C++ StateFeedback": batch_state_feedback,
+        "bare floor": bare_ode_floor,
+    }
+    parts = []
+    for name, fn in cases.items():
+        ratios = sorted(fn(n, 1) / fn(n, 2) for _ in range(rounds))
+        parts.append(f"{name} {ratios[rounds // 2]:.2f}x")
+    return f"N={n}, 2 threads over 1, median of {rounds} paired runs: " + ", ".join(parts)
+
+
 def main() -> None:
     global clock, THREADS, REPEATS
     if "--cpu-time" in sys.argv[1:]:
@@ -261,6 +279,8 @@ def main() -> None:
             print(line)
         except (ValueError, KeyError):
             pass
+    if 2 in THREADS:
+        print(paired_speedups(1024))
 
 
 if __name__ == "__main__":

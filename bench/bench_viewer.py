@@ -6,9 +6,11 @@ Two measures, each in interleaved rounds (the median of `repeats`):
    without the viewer and with one (its LiveLink publishing at 50 Hz of
    simulated time, its thread updating the page), and with a headless
    chromium showing the page when ``--browser`` is given and chromium runs;
-2. real time at 1 kHz (realtime=1.0, 5 s): the achieved real-time factor
-   (simulated / wall seconds) and the overruns (steps that finished after
-   their deadline), without and with the viewer.
+2. real time at 1 kHz (realtime=1.0, 5 s), by the loop's own clock
+   (``result.metadata["pacing"]``, the run's set-up and teardown aside: the
+   page is built in between): the achieved real-time factor, how late steps
+   woke for their slot (median and 99th percentile, worst) and the overruns
+   (steps that ended after their deadline), without and with the viewer.
 
 The case study's diagram holds C++ blocks only, so the engine runs without
 the GIL and the viewer's Python thread runs beside it.
@@ -54,11 +56,11 @@ def main() -> None:
                 for label, (case, view) in cases.items():
                     wall, result = run(case, view, FLAT_OUT_SECONDS, None)
                     flat[label].append(wall / result.steps)
-            paced: dict[str, list[tuple[float, int]]] = {label: [] for label in cases}
+            paced: dict[str, list[dict[str, float]]] = {label: [] for label in cases}
             for _ in range(max(1, repeats // 2)):
                 for label, (case, view) in cases.items():
                     wall, result = run(case, view, REALTIME_SECONDS, 1.0)
-                    paced[label].append((result.metadata["t_end"] / wall, int(result.metadata["overruns"])))
+                    paced[label].append(dict(result.metadata["pacing"], overruns=result.metadata["overruns"]))
             frames = viewer.frames
         finally:
             if page is not None:
@@ -71,11 +73,21 @@ def main() -> None:
     for label, costs in flat.items():
         cost = statistics.median(costs)
         print(f"  {label:12s} {cost * 1e6:7.3f} us/step  ({cost / base:.3f}x)")
-    print(f"real time (realtime=1.0), {REALTIME_SECONDS:g} s runs (median real-time factor, worst overruns):")
+    print(
+        f"real time (realtime=1.0), {REALTIME_SECONDS:g} s runs, the loop's own clock "
+        "(medians over rounds; worst: over all):"
+    )
+    steps = int(REALTIME_SECONDS * 1000) + 1
     for label, rows in paced.items():
-        factor = statistics.median(r[0] for r in rows)
-        steps = int(REALTIME_SECONDS * 1000) + 1
-        print(f"  {label:12s} RTF {factor:.4f}, overruns {max(r[1] for r in rows)} of {steps} steps")
+        factor = statistics.median(r["achieved_factor"] for r in rows)
+        p50 = statistics.median(r["wake_lateness_p50"] for r in rows)
+        p99 = statistics.median(r["wake_lateness_p99"] for r in rows)
+        worst = max(r["worst_wake_lateness"] for r in rows)
+        overruns = statistics.median(r["overruns"] for r in rows)
+        print(
+            f"  {label:12s} RTF {factor:.5f}; wake-up late by p50 {p50 * 1e6:.0f} us, "
+            f"p99 {p99 * 1e6:.0f} us, worst {worst * 1e3:.1f} ms; overruns {overruns:.0f} of {steps} steps"
+        )
 
 
 def _case() -> bb.Simulation:

@@ -21,6 +21,7 @@ pybind11_add_module(_core MODULE
   bind_transport_bench.cpp
   compiled_block.cpp
   numpy_views.cpp
+  pacing.cpp
   port_access.cpp
   python_block.cpp
   run_claim.cpp

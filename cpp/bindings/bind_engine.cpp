@@ -61,8 +61,17 @@ py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, Li
     r = run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress, live}, pacing);
   }
   py::dict d = run_result_dict(r);
-  d["overruns"] = live != nullptr ? live->overruns() : pacing.overruns;
-  d["worst_lateness"] = live != nullptr ? live->worst_lateness() : pacing.worst_lateness;
+  const PacingStats& paced = live != nullptr ? live->pacing() : pacing;
+  d["overruns"] = paced.overruns;
+  d["worst_lateness"] = paced.worst_lateness;
+  if (paced.started) {
+    py::dict p;
+    p["achieved_factor"] = paced.achieved_factor();
+    p["wake_lateness_p50"] = paced.wake_lateness_quantile(0.5);
+    p["wake_lateness_p99"] = paced.wake_lateness_quantile(0.99);
+    p["worst_wake_lateness"] = paced.worst_wake_lateness;
+    d["pacing"] = p;
+  }
   return d;
 }
 

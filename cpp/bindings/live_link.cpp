@@ -48,8 +48,7 @@ void LiveLink::begin_run() {
   }
   reset_.store(false);
   stop_.store(false);
-  overruns_ = 0;
-  worst_lateness_ = 0.0;
+  pacing_.reset();
   wall_anchor_ = Clock::now();
   t_anchor_ = 0.0;
   anchor_factor_ = factor_.load();
@@ -177,12 +176,7 @@ void LiveLink::pace(double t) {
   }
   const auto deadline =
       wall_anchor_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>((t + dt_ - t_anchor_) / factor));
-  if (now > deadline) {
-    ++overruns_;
-    worst_lateness_ = std::max(worst_lateness_, std::chrono::duration<double>(now - deadline).count());
-  } else {
-    sleep_until_released(deadline);
-  }
+  pacing_.pace(now, deadline, t + dt_, [](Clock::time_point d) { sleep_until_released(d); });
 }
 
 std::string LiveLink::take_stop_reason() {

@@ -23,6 +23,7 @@
 
 #include "bb/block.hpp"
 #include "bb/engine.hpp"
+#include "pacing.hpp"
 #include "bb/plant/plant_shell.hpp"
 
 namespace bbpy {
@@ -75,8 +76,8 @@ class LiveLink : public bb::StepMonitor {
   // The changes applied in this run, in order; errors of refused ones.
   std::vector<LiveChange> applied() const;
   std::vector<std::string> take_errors();
-  std::int64_t overruns() const { return overruns_; }
-  double worst_lateness() const { return worst_lateness_; }
+  // This run's pacing: late steps, wake-up lateness, the loop's wall time.
+  const PacingStats& pacing() const { return pacing_; }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -113,8 +114,7 @@ class LiveLink : public bb::StepMonitor {
   Clock::time_point wall_anchor_;
   double t_anchor_ = 0.0;
   double anchor_factor_ = 0.0;
-  std::int64_t overruns_ = 0;
-  double worst_lateness_ = 0.0;
+  PacingStats pacing_;
 };
 
 }  // namespace bbpy

@@ -37,13 +37,7 @@ class Pacer : public bb::StepMonitor {
   bool after_step(std::int64_t /*step*/, double t) override {
     const auto deadline = start_ + std::chrono::duration_cast<Clock::duration>(
                                        std::chrono::duration<double>((t + dt_) / factor_));
-    const auto now = Clock::now();
-    if (now > deadline) {
-      ++stats_.overruns;
-      stats_.worst_lateness = std::max(stats_.worst_lateness, std::chrono::duration<double>(now - deadline).count());
-    } else {
-      std::this_thread::sleep_until(deadline);
-    }
+    stats_.pace(Clock::now(), deadline, t + dt_, [](Clock::time_point d) { std::this_thread::sleep_until(d); });
     return false;
   }
 

@@ -13,6 +13,7 @@
 
 #include "bb/engine.hpp"
 #include "live_link.hpp"
+#include "pacing.hpp"
 
 namespace bbpy {
 
@@ -22,11 +23,6 @@ struct RunOptions {
   // A viewer's link (not owned): published to, paced and changed by it; a
   // reset or stop it asks for ends the run as StopRequested, not Interrupted.
   LiveLink* live = nullptr;
-};
-
-struct PacingStats {
-  std::int64_t overruns = 0;     // steps that finished after their wall-clock deadline
-  double worst_lateness = 0.0;   // seconds
 };
 
 // While alive, on the main thread with Python's own SIGINT handler

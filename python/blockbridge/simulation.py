@@ -169,8 +169,14 @@ class Simulation:
             log: the signals to log, replacing the default set (plant outputs,
                 the applied force, and whatever ``log()`` added).
             realtime: pace the loop to the wall clock at this factor (1.0 =
-                real time); overruns are counted in ``result.metadata``.
-                None (default): as fast as possible.
+                real time); ``result.metadata`` counts the ``overruns``
+                (steps that ended after their deadline) and holds
+                ``"pacing"``, the loop's own clock: ``achieved_factor``
+                (simulated over wall seconds from the first paced step to the
+                last, the run's set-up and teardown aside) and how late steps
+                woke for their slot (``wake_lateness_p50``, ``_p99`` to 10 us,
+                ``worst_wake_lateness``; seconds). None (default): as fast as
+                possible.
             progress: draw a progress bar on stderr once a run takes > 1 s.
             log_every: log every n-th step only (decimation): the rows are
                 steps 0, n, 2n, ... exactly as in the full log.
@@ -319,6 +325,8 @@ class Simulation:
                 "worst_lateness": float(info.get("worst_lateness", 0.0)),
             },
         }
+        if "pacing" in info:  # a paced run: the loop's own clock (see Simulation.run)
+            run["metadata"]["pacing"] = dict(info["pacing"])
         if stream is not None:
             run["metadata"]["stream"] = str(stream)
             try:

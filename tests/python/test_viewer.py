@@ -496,3 +496,35 @@ def test_a_batch_copy_opens_in_the_page_as_its_single_run() -> None:
     names = viewer._names
     expected = np.column_stack([alone.t] + [np.asarray(alone[n]) for n in names])
     np.testing.assert_array_equal(history, expected)
+
+
+def _nice(native_id: int) -> int:
+    """A thread's nice value, from /proc (field 19 of its stat line)."""
+    stat = Path(f"/proc/self/task/{native_id}/stat").read_text()
+    return int(stat.rsplit(")", 1)[1].split()[16])
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="per-thread nice values are Linux's")
+def test_the_viewers_threads_yield_to_the_loop() -> None:
+    """The server's thread and the page-updating one run at nice + VIEWER_NICENESS; the loop's does not."""
+    from blockbridge.view.viewer import VIEWER_NICENESS
+
+    loop_nice = _nice(threading.get_native_id())
+    lowered = min(19, loop_nice + VIEWER_NICENESS)
+    before = {t.native_id for t in threading.enumerate()}
+    seen: dict[str, int] = {}
+    with bb.Viewer(quiet=True) as viewer:
+        server = [t for t in threading.enumerate() if t.native_id not in before]
+        assert server, "viser started no thread"
+        seen.update({t.name: _nice(t.native_id) for t in server if t.native_id is not None})
+        sim, _ = p_loop()
+        runner = threading.Thread(target=lambda: sim.run(1.0, realtime=1.0, view=viewer))
+        runner.start()
+        assert wait_until(lambda: any(t.name == "blockbridge-viewer" for t in threading.enumerate()), 5.0)
+        poller = next(t for t in threading.enumerate() if t.name == "blockbridge-viewer")
+        assert poller.native_id is not None
+        wait_until(lambda: _nice(poller.native_id) == lowered, 1.0)  # its first act
+        seen["blockbridge-viewer"] = _nice(poller.native_id)
+        runner.join()
+    assert all(n == lowered for n in seen.values()), seen
+    assert _nice(threading.get_native_id()) == loop_nice

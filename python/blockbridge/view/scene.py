@@ -1,7 +1,8 @@
 """The 3D scene of a mechanism in a viser page: one frame per link, its shapes under it.
 
 Each update moves the link frames only (a pose per link), so a frame costs
-a few small messages whatever the shapes. The cart-pole's track is drawn as
+a few small messages whatever the shapes, and a link whose pose did not
+change since the last frame (the base; the cart's orientation) sends none. The cart-pole's track is drawn as
 a rail between its limits, with a post at each limit.
 """
 
@@ -29,6 +30,7 @@ class MechanismScene:
     ) -> None:
         self.mechanism = mechanism
         self._frames: dict[str, Any] = {}
+        self._sent: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {}  # link -> (wxyz, position)
         reach = mechanism.extent()
         cell = 0.25 if reach > 0.4 else 0.05  # m: the cart-pole's metre, the QUBE's centimetres
         scene.add_grid(
@@ -50,8 +52,33 @@ class MechanismScene:
             pose = poses.get(link)
             if pose is None:
                 continue
-            frame.wxyz = tf.SO3.from_matrix(pose[:3, :3]).wxyz
-            frame.position = pose[:3, 3]
+            wxyz = tuple(_quaternion(pose[:3, :3]))
+            position = tuple(pose[:3, 3].tolist())
+            sent_wxyz, sent_position = self._sent.get(link, ((), ()))
+            if wxyz != sent_wxyz:
+                frame.wxyz = wxyz
+            if position != sent_position:
+                frame.position = position
+            self._sent[link] = (wxyz, position)
+
+
+def _quaternion(rotation: np.ndarray) -> list[float]:
+    """(w, x, y, z) of a rotation matrix, w >= 0 (Shepperd's method, in floats: a frame's hot path)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rotation.tolist()
+    trace = r00 + r11 + r22
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(1.0 + trace)
+        q = [0.25 * s, (r21 - r12) / s, (r02 - r20) / s, (r10 - r01) / s]
+    elif r00 > r11 and r00 > r22:
+        s = 2.0 * math.sqrt(1.0 + r00 - r11 - r22)
+        q = [(r21 - r12) / s, 0.25 * s, (r01 + r10) / s, (r02 + r20) / s]
+    elif r11 > r22:
+        s = 2.0 * math.sqrt(1.0 + r11 - r00 - r22)
+        q = [(r02 - r20) / s, (r01 + r10) / s, 0.25 * s, (r12 + r21) / s]
+    else:
+        s = 2.0 * math.sqrt(1.0 + r22 - r00 - r11)
+        q = [(r10 - r01) / s, (r02 + r20) / s, (r12 + r21) / s, 0.25 * s]
+    return q if q[0] >= 0.0 else [-c for c in q]
 
 
 def _add_shape(scene: Any, name: str, shape: mech_mod.Shape) -> None:

@@ -7,11 +7,17 @@ controls are one library, one page, one port, no hand-written client.
 The viewer never drives the loop: the engine's LiveLink publishes the
 watched signals every ``publish_every`` steps into a ring, and this viewer's
 own thread reads it ~30 times a second and updates the page; sliders and
-buttons queue changes the link applies at the next step boundary.
+buttons queue changes the link applies at the next step boundary. On Linux
+the viewer's threads (its own and viser's server) run at a lower priority
+(nice + VIEWER_NICENESS) than the loop: where cores are short (the browser
+on the same machine), a real-time loop's wake-up goes first.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -31,7 +37,8 @@ if TYPE_CHECKING:
     from .scene import MechanismScene
 
 FRAME_PERIOD = 1.0 / 30.0  # the 3D scene's update period, s of wall time
-SCOPE_EVERY = 3  # the scopes are redrawn every 3rd frame (10 Hz): the bulk of what a frame sends
+SCOPE_EVERY = 3  # the scopes and the time are redrawn every 3rd frame (10 Hz): the bulk of what a frame sends
+VIEWER_NICENESS = 10  # added to the viewer's threads' nice value (Linux: per thread)
 SCOPE_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
 KICK_IMPULSE = 0.2  # N s: a visible nudge of the cart-pole, well inside what it recovers from
 
@@ -70,7 +77,11 @@ class Viewer:
         self.publish_hz = float(publish_hz)
         self.window = float(window)
         self._signals = list(signals) if signals is not None else None
+        before = {t.native_id for t in threading.enumerate()}
         self.server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
+        for thread in threading.enumerate():  # viser's server thread(s)
+            if thread.native_id not in before and thread.native_id is not None:
+                _lower_priority(thread.native_id)
         self.server.gui.configure_theme(control_width="large")
         self.url = f"http://127.0.0.1:{self.server.get_port()}"
         if not quiet:
@@ -394,6 +405,7 @@ class Viewer:
         return tune
 
     def _poll(self) -> None:
+        _lower_priority(threading.get_native_id())
         frame = 0
         while not self._stop.wait(FRAME_PERIOD):
             frame += 1
@@ -419,16 +431,26 @@ class Viewer:
         self._draw(history, f"  \nrefused: {errors[-1]}" if errors else "", scopes=scopes)
 
     def _draw(self, history: np.ndarray, note: str = "", *, scopes: bool = True) -> None:
-        """The mechanism at the last row of `history`, and (if `scopes`) the scopes over all of it."""
+        """The mechanism at the last row of `history`; if `scopes`, the scopes over all of it and the time."""
         latest = dict(zip(self._names, history[-1, 1:], strict=True))
         if self._scene is not None:
             self._scene.show(latest)
         for scope, name in zip(self._scopes, self._scoped_names() if scopes else [], strict=False):
             column = 1 + self._names.index(name)
             scope.data = (history[:, 0].copy(), history[:, column].copy())
-        if self._status is not None:
+        if self._status is not None and (scopes or note):
             self._status.content = f"**t = {float(history[-1, 0]):.3f} s**{note}"
         self.frames += 1
+
+
+def _lower_priority(native_id: int) -> None:
+    """Raises one thread's nice value by VIEWER_NICENESS (Linux, where nice is per thread)."""
+    if not sys.platform.startswith("linux"):
+        return  # elsewhere PRIO_PROCESS names the whole process: leave it
+    # The thread may be gone, or the system refuse: the viewer then works as before.
+    with contextlib.suppress(OSError):
+        niceness = os.getpriority(os.PRIO_PROCESS, native_id)
+        os.setpriority(os.PRIO_PROCESS, native_id, niceness + VIEWER_NICENESS)
 
 
 def _kick_places(plant: Any) -> list[str]:

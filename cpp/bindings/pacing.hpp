@@ -1,0 +1,67 @@
+// Pacing a run to the wall clock, and what it measured: shared by a plain
+// run's pacer (run_guard.cpp) and the viewer's link (live_link.cpp).
+#pragma once
+
+#include <array>
+#include <chrono>
+#include <cstdint>
+
+namespace bbpy {
+
+struct PacingStats {
+  using Clock = std::chrono::steady_clock;
+  // Wake-up lateness histogram: bin i holds steps that started between
+  // i and i+1 bin widths after their slot; the last bin, anything later.
+  static constexpr std::size_t kBins = 500;
+  static constexpr double kBinSeconds = 10e-6;
+
+  std::int64_t overruns = 0;    // steps that finished after their wall-clock deadline
+  double worst_lateness = 0.0;  // seconds, of those
+  std::array<std::int64_t, kBins + 1> wake_lateness{};
+  double worst_wake_lateness = 0.0;  // seconds
+  // The loop's own clock, in wall and in simulated time: from the first
+  // paced step's deadline to when the last one was done (slept to its
+  // deadline, or late). Never shorter than the simulated span / factor; a
+  // run's own set-up and teardown lie outside it.
+  Clock::time_point first{}, last{};
+  double t_first = 0.0, t_last = 0.0;
+  bool started = false;
+
+  // Simulated seconds per wall second from the first paced step to the last.
+  double achieved_factor() const {
+    const double wall = started ? std::chrono::duration<double>(last - first).count() : 0.0;
+    return wall > 0.0 ? (t_last - t_first) / wall : 0.0;
+  }
+  // The q-quantile (0..1) of how late steps started after their slot, in
+  // seconds (to the bin's upper edge; 0 if no step was paced).
+  double wake_lateness_quantile(double q) const;
+  void reset() { *this = PacingStats{}; }
+
+  // Called after a step that ended (simulated) at t_done and was due then
+  // at `deadline`: counts it late, or sleeps (sleep(deadline)) until then
+  // and records how late the wake-up was. `now` is the step's end.
+  template <class Sleep>
+  void pace(Clock::time_point now, Clock::time_point deadline, double t_done, const Sleep& sleep) {
+    if (now > deadline) {
+      ++overruns;
+      const double late = std::chrono::duration<double>(now - deadline).count();
+      if (late > worst_lateness) worst_lateness = late;
+      last = now;
+    } else {
+      sleep(deadline);
+      last = Clock::now();
+      const double woke = std::chrono::duration<double>(last - deadline).count();
+      if (woke > worst_wake_lateness) worst_wake_lateness = woke;
+      const auto bin = static_cast<std::size_t>(woke / kBinSeconds);
+      ++wake_lateness[bin < kBins ? bin : kBins];
+    }
+    t_last = t_done;
+    if (!started) {  // the loop's clock starts at the first step's deadline
+      started = true;
+      first = deadline;
+      t_first = t_done;
+    }
+  }
+};
+
+}  // namespace bbpy
