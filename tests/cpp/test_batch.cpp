@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "bb/batch.hpp"
+#include "bb/batch_shares.hpp"
 #include "bb/diagram.hpp"
 #include "bb/engine.hpp"
 #include "bb/errors.hpp"
@@ -268,3 +269,36 @@ TEST(Batch, AnInterruptRequestEndsEveryCopyAfterItsStepAndTerminatesThem) {
 }
 
 }  // namespace
+
+namespace {
+// `jobs` jobs in which thread w takes cost[w] seconds per copy of its share.
+void run_jobs(bb::BatchShares& shares, const std::vector<double>& cost, int jobs) {
+  for (int j = 0; j < jobs; ++j) {
+    for (std::size_t w = 0; w < shares.threads(); ++w) {
+      shares.record(w, cost[w] * static_cast<double>(shares.end(w) - shares.begin(w)));
+    }
+    shares.after_job();
+  }
+}
+}  // namespace
+
+TEST(BatchShares, ASlowerThreadGivesCopiesToTheFasterUntilTheirTimesMatch) {
+  bb::BatchShares shares(1024, 2);
+  EXPECT_EQ(shares.end(0), 512u);
+  run_jobs(shares, {2e-6, 1e-6}, 16 * 12);  // thread 0 takes twice as long a copy
+  // equal time: n0 * 2 = n1 * 1 -> n0 = 1024 / 3
+  EXPECT_NEAR(static_cast<double>(shares.end(0)), 1024.0 / 3.0, 2.0);
+  EXPECT_EQ(shares.begin(0), 0u);
+  EXPECT_EQ(shares.end(1), 1024u);
+  EXPECT_EQ(shares.begin(1), shares.end(0));
+}
+
+TEST(BatchShares, EqualThreadsKeepEqualSharesAndEveryThreadKeepsACopy) {
+  bb::BatchShares even(100, 3);
+  run_jobs(even, {1e-6, 1e-6, 1e-6}, 16 * 5);
+  EXPECT_EQ(even.end(0), 33u);
+  EXPECT_EQ(even.end(1), 66u);
+  bb::BatchShares lopsided(3, 3);
+  run_jobs(lopsided, {1.0, 1e-9, 1.0}, 16 * 20);  // thread 1 all but free: still no thread left empty
+  for (std::size_t w = 0; w < 3; ++w) EXPECT_EQ(lopsided.end(w) - lopsided.begin(w), 1u) << w;
+}

@@ -325,6 +325,36 @@ TEST(OdeMultibody, WorldsSharingAThreadsWorkingMemoryStepAsAloneEvenAfterAFailur
   failing.reset();
 }
 
+TEST(OdeMultibody, AWorldThatMovedToAnotherThreadLeavesNothingOfItInItsFirstThreadsMemory) {
+  // The first world to step in a thread's shared working memory lends it
+  // its threading objects (ODE locks the memory through that world). A
+  // world that then steps on another thread (a batch moves copies between
+  // its threads; a simulation runs again from another thread) and is
+  // destroyed there must not leave the first thread's memory pointing at
+  // it: the next world stepped there locked through the destroyed one
+  // (a use after free, ASan's report; a crash at its destruction).
+  const std::vector<double> q0{0.1, 0.2, 0.3}, qd0{0.0, 0.5, 0.0}, push{0.2, 0.0, 0.0};
+  State alone;
+  std::thread([&] {
+    bb::OdeMultibody w(bb::load_urdf(kData + "/chain.urdf"));
+    set(w, q0, qd0);
+    run(w, 1e-3, 50, push);
+    alone = state_of(w);
+  }).join();
+  std::thread([&] {
+    auto first = std::make_unique<bb::OdeMultibody>(bb::load_urdf(kData + "/chain.urdf"));
+    run(*first, 1e-3, 3, push);  // this thread's memory now locks through `first`
+    std::thread([&] { run(*first, 1e-3, 3, push); }).join();  // `first` moves to another thread
+    first.reset();
+    bb::OdeMultibody next(bb::load_urdf(kData + "/chain.urdf"));
+    set(next, q0, qd0);
+    run(next, 1e-3, 50, push);
+    const State after = state_of(next);
+    EXPECT_EQ(after.q, alone.q);
+    EXPECT_EQ(after.qd, alone.qd);
+  }).join();
+}
+
 TEST(OdeMultibody, AWorldDestroyedOnAnotherThreadWhileItsArenaStepsOthersCorruptsNothing) {
   // Python's garbage collector destroys a plant on whichever thread it runs
   // (a Dask worker's event loop, while its task thread steps the next

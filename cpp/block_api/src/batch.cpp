@@ -1,8 +1,10 @@
 #include "bb/batch.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <utility>
 
+#include "bb/batch_shares.hpp"
 #include "batch_team.hpp"
 #include "bb/denormals.hpp"
 #include "bb/errors.hpp"
@@ -24,6 +26,7 @@ Batch::Batch(std::vector<Engine*> copies, std::size_t threads, bool flush_denorm
   }
   active_.assign(copies_.size(), 0);
   team_ = std::make_unique<Team>(threads_, flush_denormals_);
+  shares_ = std::make_unique<BatchShares>(copies_.size(), threads_);
 }
 
 Batch::~Batch() = default;
@@ -81,11 +84,10 @@ void Batch::request_stop(std::size_t stage, std::size_t copy, std::string reason
 
 template <class Fn>
 void Batch::for_active(const Fn& fn) {
-  const std::size_t n = copies_.size();
-  const std::size_t chunk = (n + threads_ - 1) / threads_;
+  BatchShares& shares = *shares_;
   team_->run([&](std::size_t w) {
-    const std::size_t end = std::min(n, (w + 1) * chunk);
-    for (std::size_t i = w * chunk; i < end; ++i) {
+    const auto started = std::chrono::steady_clock::now();
+    for (std::size_t i = shares.begin(w); i < shares.end(w); ++i) {
       if (active_[i] == 0) continue;
       try {
         fn(i);
@@ -93,7 +95,9 @@ void Batch::for_active(const Fn& fn) {
         finish_copy(i, std::current_exception());
       }
     }
+    shares.record(w, std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
   });
+  shares.after_job();
 }
 
 void Batch::finish_copy(std::size_t i, std::exception_ptr failure) {

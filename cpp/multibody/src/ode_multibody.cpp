@@ -23,18 +23,12 @@ using namespace rigid;
 
 struct OdeMultibody::World {
   dWorldID world = nullptr;
-  // ODE's default step-threading object is shared by every world and is not
-  // thread safe; each world gets its own so plants can step in parallel.
-  dThreadingImplementationID threading = nullptr;
-  ArenaBinding arena;  // the working memory it steps in (use_thread_working_memory)
+  // The working memory it steps in and its own threading (ode_runtime).
+  ArenaBinding arena;
   std::vector<dBodyID> bodies;  // one per moving joint (BodyLayout::bodies)
   std::vector<dJointID> joints;
   ~World() {
-    if (world != nullptr) {
-      dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
-      destroy_world(world, arena);  // destroys bodies and joints too
-    }
-    if (threading != nullptr) dThreadingFreeImplementation(threading);
+    if (world != nullptr) destroy_world(world, arena);  // destroys bodies and joints too
   }
 };
 
@@ -111,8 +105,7 @@ void OdeMultibody::build_world() {
   world_ = std::make_unique<World>();
   World& w = *world_;
   w.world = dWorldCreate();
-  w.threading = dThreadingAllocateSelfThreadedImplementation();
-  dWorldSetStepThreadingImplementation(w.world, dThreadingImplementationGetFunctions(w.threading), w.threading);
+  give_own_threading(w.world, w.arena);
   dWorldSetGravity(w.world, gravity_[0], gravity_[1], gravity_[2]);
 
   // Bodies at q = 0: ODE takes each joint's zero from the bodies' relative

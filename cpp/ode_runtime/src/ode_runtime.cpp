@@ -1,6 +1,7 @@
 #include "bb/ode_runtime.hpp"
 
 #include <ode/ode.h>
+#include <ode/threading_impl.h>
 
 #include <atomic>
 #include <cstdarg>
@@ -44,22 +45,37 @@ void print_ode_message(int errnum, const char* msg, va_list ap) {
 // address may be reused by the next thread).
 std::atomic<std::uint64_t> g_arena_serial{0};
 
-// This thread's arena: held by a world that is never stepped (the donor);
-// the arena is reference-counted by ODE, so the worlds bound to it keep it
-// when the thread ends and the donor goes. Its lock is shared the same way.
+// This thread's arena: held by a world that is never stepped but once,
+// empty (the donor); the arena is reference-counted by ODE, so the worlds
+// bound to it keep it when the thread ends and the donor goes. Its lock is
+// shared the same way. ODE locks an arena through the threading of the
+// first world that stepped in it and keeps a pointer to that world: the
+// donor's one empty step makes it that world, so no plant ever is (a plant
+// that did, then moved to another thread and was destroyed, left the arena
+// pointing at freed memory).
 struct ThreadArena {
   std::uint64_t serial = ++g_arena_serial;
   dWorldID donor = nullptr;
+  ArenaBinding donor_threading;  // the donor's own threading object
   std::shared_ptr<std::mutex> lock;
   ThreadArena() = default;
   ThreadArena(const ThreadArena&) = delete;
   ThreadArena& operator=(const ThreadArena&) = delete;
   ~ThreadArena() { drop(); }
+  void start() {
+    lock = std::make_shared<std::mutex>();
+    donor = dWorldCreate();
+    give_own_threading(donor, donor_threading);
+    if (dWorldStep(donor, 1.0) == 0) throw std::bad_alloc();  // makes the arena, the donor its owner
+  }
   void drop() noexcept {
     if (donor != nullptr) {
       const std::lock_guard<std::mutex> hold(*lock);
+      dWorldSetStepThreadingImplementation(donor, nullptr, nullptr);
       dWorldDestroy(donor);
     }
+    if (donor_threading.threading != nullptr) dThreadingFreeImplementation(donor_threading.threading);
+    donor_threading.threading = nullptr;
     donor = nullptr;
     lock.reset();
   }
@@ -68,16 +84,20 @@ thread_local ThreadArena t_arena;
 
 }  // namespace
 
+void give_own_threading(dxWorld* world, ArenaBinding& bound) {
+  bound.threading = dThreadingAllocateSelfThreadedImplementation();
+  if (bound.threading == nullptr) throw std::bad_alloc();
+  dWorldSetStepThreadingImplementation(world, dThreadingImplementationGetFunctions(bound.threading), bound.threading);
+}
+
 std::unique_lock<std::mutex> use_thread_working_memory(dxWorld* world, ArenaBinding& bound) {
   ThreadArena& arena = t_arena;
   if (bound.serial == arena.serial) return std::unique_lock<std::mutex>(*bound.lock);
-  if (arena.donor == nullptr) {
-    arena.lock = std::make_shared<std::mutex>();
-    arena.donor = dWorldCreate();
-  }
+  if (arena.donor == nullptr) arena.start();
   if (bound.lock != nullptr) {
     // Detach first, under the old arena's lock: ODE refuses to replace a
-    // world's own arena by a shared one.
+    // world's own arena by a shared one. The arena holds nothing of the
+    // world (its donor owns it), so this allocates and frees nothing.
     const std::lock_guard<std::mutex> hold(*bound.lock);
     dWorldUseSharedWorkingMemory(world, nullptr);
   }
@@ -90,12 +110,16 @@ std::unique_lock<std::mutex> use_thread_working_memory(dxWorld* world, ArenaBind
 }
 
 void destroy_world(dxWorld* world, ArenaBinding& bound) noexcept {
-  if (bound.lock == nullptr) {
+  {
+    std::unique_lock<std::mutex> hold;
+    if (bound.lock != nullptr) hold = std::unique_lock<std::mutex>(*bound.lock);
+    // Releases through the world's own threading what ODE made with it
+    // (its call wait) while that still exists.
+    if (bound.threading != nullptr) dWorldSetStepThreadingImplementation(world, nullptr, nullptr);
     dWorldDestroy(world);
-    return;
   }
-  const std::lock_guard<std::mutex> hold(*bound.lock);
-  dWorldDestroy(world);
+  if (bound.threading != nullptr) dThreadingFreeImplementation(bound.threading);
+  bound.threading = nullptr;
 }
 
 void abandon_thread_working_memory() noexcept {

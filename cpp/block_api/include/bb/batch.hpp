@@ -54,6 +54,8 @@ struct CopyResult {
   std::exception_ptr error;  // what finish() threw for this copy (a BlockError with the cause nested)
 };
 
+class BatchShares;
+
 class Batch {
  public:
   // `copies`: one engine per copy, each over a diagram of the same shape
@@ -143,6 +145,7 @@ class Batch {
   std::vector<std::uint8_t> active_;
   std::vector<CopyResult> results_;
   std::unique_ptr<Team> team_;
+  std::unique_ptr<BatchShares> shares_;  // which copies each thread steps
 };
 
 }  // namespace bb

@@ -6,7 +6,8 @@
 #include <memory>
 #include <mutex>
 
-struct dxWorld;  // ODE's world (dWorldID)
+struct dxWorld;                    // ODE's world (dWorldID)
+struct dxThreadingImplementation;  // ODE's step-threading object (dThreadingImplementationID)
 
 namespace bb {
 
@@ -29,17 +30,30 @@ void ensure_ode_ready();
 // event loop frees a sample's plant while its task thread steps the next),
 // so every such operation holds the arena's lock: uncontended, and so
 // cheap, but for that rare overlap.
+//
+// ODE's built-in step-threading object is one per process and not thread
+// safe, so each world gets its own (give_own_threading). ODE's shared
+// memory locks itself through the first world that stepped in it and keeps
+// a pointer to it: each arena is first stepped by a world of its own, never
+// by a plant, so a plant can move between threads and be destroyed
+// anywhere without leaving an arena pointing at it.
 struct ArenaBinding {
   std::uint64_t serial = 0;           // the arena's (0: not bound yet)
   std::shared_ptr<std::mutex> lock;   // the arena's lock, alive as long as a world is bound to it
+  dxThreadingImplementation* threading = nullptr;  // the world's own (give_own_threading)
 };
+
+// Gives a new world its own step-threading object, kept in `bound` and
+// freed by destroy_world.
+void give_own_threading(dxWorld* world, ArenaBinding& bound);
 
 // Call before each dWorldStep and hold the lock it returns across the step:
 // `bound` is the world's own record of the arena it is bound to; it is
 // rebound to this thread's when the thread changes.
 [[nodiscard]] std::unique_lock<std::mutex> use_thread_working_memory(dxWorld* world, ArenaBinding& bound);
 
-// Destroys a world (dWorldDestroy) under its arena's lock.
+// Destroys a world (dWorldDestroy) under its arena's lock, then its own
+// threading object.
 void destroy_world(dxWorld* world, ArenaBinding& bound) noexcept;
 
 // After ODE abandoned a step on this thread with an error, its arena may be
