@@ -379,3 +379,36 @@ def test_stream_to_a_folder_that_cannot_be_written_says_which_file(tmp_path) -> 
     b.close_loop(VecLQR())
     with pytest.raises(OSError, match=r"log file '.*log/phi\.npy': cannot open it for writing"):
         b.run(0.1, stream_to=tmp_path / "log")
+
+
+SIMULATIONS_ACROSS_THREADS = """
+import concurrent.futures, sys
+import blockbridge as bb
+
+def loop():
+    sim = bb.Simulation(bb.CartPole(phi0=0.1, substeps=1))
+    sim.close_loop(bb.blocks.StateFeedback(k=[-70.71, -37.83, 105.53, 20.92]))
+    return sim
+
+reference = loop().run(0.2).columns()[1].tobytes()
+with concurrent.futures.ThreadPoolExecutor(1) as first, concurrent.futures.ThreadPoolExecutor(1) as second:
+    moved = loop()
+    first.submit(moved.run, 0.05).result()   # the first plant stepped on that thread
+    second.submit(moved.run, 0.05).result()  # the same plant, run again on another
+    del moved                                # destroyed there
+    after = first.submit(lambda: loop().run(0.2)).result()  # the first thread steps another plant
+print(after.columns()[1].tobytes() == reference)
+"""
+
+
+def test_a_plant_run_on_two_threads_then_dropped_leaves_both_threads_sound() -> None:
+    """ODE's shared step memory kept a pointer to the first plant stepped in it; that plant, run again on
+    another thread and destroyed, left the first thread's next plant stepping through freed memory (a
+    segfault). Run in a child process so that a crash fails this test instead of ending the session."""
+    import subprocess
+    import sys
+
+    script = [sys.executable, "-c", SIMULATIONS_ACROSS_THREADS]
+    done = subprocess.run(script, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip() == "True"
