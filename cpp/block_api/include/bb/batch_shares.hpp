@@ -14,7 +14,8 @@ namespace bb {
 // and a thread's copies can cost more to reach (measured: on Python's
 // fragmented heap the calling thread's copies, whose step memory ODE
 // allocates in the gaps between everything else, took 1.4-1.9x as long as
-// the other thread's, which ODE serves from that thread's own malloc arena;
+// the other thread's (bench_batch_threads --fragmented), which ODE serves
+// from that thread's own malloc arena;
 // the faster thread then waited every step). Each worker times its share;
 // every kEvery jobs the shares are resized halfway toward the sizes that
 // would have taken equal time. A copy that moves is stepped by another
