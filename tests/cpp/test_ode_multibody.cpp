@@ -289,18 +289,28 @@ TEST(OdeMultibody, AWorldThatFailedIsNeverSteppedAgainAndSetStateRebuildsIt) {
   failing.reset();
 }
 
+namespace {
+// The chain from (q0, qd0) after `steps` steps under `push`, stepped alone
+// on a thread of its own: the reference for worlds that shared memory.
+State stepped_alone(const std::vector<double>& q0, const std::vector<double>& qd0, const std::vector<double>& push,
+                    int steps) {
+  State alone;
+  std::thread([&] {
+    bb::OdeMultibody w(bb::load_urdf(kData + "/chain.urdf"));
+    set(w, q0, qd0);
+    run(w, 1e-3, steps, push);
+    alone = state_of(w);
+  }).join();
+  return alone;
+}
+}  // namespace
+
 TEST(OdeMultibody, WorldsSharingAThreadsWorkingMemoryStepAsAloneEvenAfterAFailureBesideThem) {
   // Every world stepped on a thread shares its step memory (ode_runtime):
   // a world stepped in turn with another, and on after a third failed on
   // the same thread, has the bytes of one stepped alone on its own thread.
   const std::vector<double> q0{0.1, 0.2, 0.3}, qd0{0.0, 0.5, 0.0}, push{0.2, 0.0, 0.0};
-  State alone;
-  std::thread([&] {
-    bb::OdeMultibody w(bb::load_urdf(kData + "/chain.urdf"));
-    set(w, q0, qd0);
-    run(w, 1e-3, 200, push);
-    alone = state_of(w);
-  }).join();
+  const State alone = stepped_alone(q0, qd0, push, 200);
 
   bb::OdeMultibody a(bb::load_urdf(kData + "/chain.urdf"));
   bb::OdeMultibody b(bb::load_urdf(kData + "/chain.urdf"));
@@ -334,13 +344,7 @@ TEST(OdeMultibody, AWorldThatMovedToAnotherThreadLeavesNothingOfItInItsFirstThre
   // it: the next world stepped there locked through the destroyed one
   // (a use after free, ASan's report; a crash at its destruction).
   const std::vector<double> q0{0.1, 0.2, 0.3}, qd0{0.0, 0.5, 0.0}, push{0.2, 0.0, 0.0};
-  State alone;
-  std::thread([&] {
-    bb::OdeMultibody w(bb::load_urdf(kData + "/chain.urdf"));
-    set(w, q0, qd0);
-    run(w, 1e-3, 50, push);
-    alone = state_of(w);
-  }).join();
+  const State alone = stepped_alone(q0, qd0, push, 50);
   std::thread([&] {
     auto first = std::make_unique<bb::OdeMultibody>(bb::load_urdf(kData + "/chain.urdf"));
     run(*first, 1e-3, 3, push);  // this thread's memory now locks through `first`
