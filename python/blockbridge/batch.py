@@ -258,7 +258,10 @@ class Batch:
             ``vectorized=True`` and add them with ``close_loop``.
         n: the number of copies, >= 1.
         threads: the threads the copies step on (the calling thread is one
-            of them); results do not depend on it.
+            of them), each a contiguous share of the copies, resized as the
+            batch runs toward equal time (copies that stopped, or cost
+            more, do not leave a thread waiting); results do not depend on
+            it.
         flush_denormals: as ``bb.Simulation``'s.
     """
 
