@@ -15,6 +15,9 @@ N = 1, 64, 1024 copies and threads = 1, 2:
   CartPoleVectorEnv (analytic equations, no physics engine, one Euler step per
   "plant-step"); EnvPool's CartPole-v1 when it is installed.
 
+The last line is the 2-thread speed-up at N = 1024 as the median of paired runs (1 and 2
+threads back to back), steadier on a shared machine than a ratio of the table's bests.
+
 Run: .venv/bin/python bench/bench_batch.py  (mujoco: pip install 'blockbridge[bench]').
 Timings on a loaded machine are provisional: read the ratios of one run. On a
 shared machine, ``OPENBLAS_NUM_THREADS=1 ... bench_batch.py --cpu-time`` times
