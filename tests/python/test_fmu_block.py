@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_rewrite import with_model_description
 
 import blockbridge as bb
 from recording import Recorder
@@ -398,14 +399,10 @@ def test_an_fmu_without_a_binary_for_this_machine(fmus: dict[str, Path], tmp_pat
 
 
 def test_a_model_exchange_only_fmu_is_refused(fmus: dict[str, Path], tmp_path: Path) -> None:
-    me_only = tmp_path / "me_only.fmu"
-    with zipfile.ZipFile(fmus["pid2"]) as src, zipfile.ZipFile(me_only, "w") as out:
-        for item in src.infolist():
-            data = src.read(item)
-            if item.filename == "modelDescription.xml":
-                me = b'<ModelExchange modelIdentifier="PidController"/>'
-                data = re.sub(rb"<CoSimulation [^>]*/>", me, data)
-            out.writestr(item, data)
+    me = b'<ModelExchange modelIdentifier="PidController"/>'
+    me_only = with_model_description(
+        fmus["pid2"], tmp_path / "me_only.fmu", lambda xml: re.sub(rb"<CoSimulation [^>]*/>", me, xml)
+    )
     with pytest.raises(bb.ParameterError, match=r"me_only.fmu' has no co-simulation interface \(Model"):
         bb.blocks.FMU(me_only)
 

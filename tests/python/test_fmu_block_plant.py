@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmu_rewrite import with_model_description
 
 import blockbridge as bb
 from blockbridge.fmi import export_fmu
@@ -110,14 +111,10 @@ def test_a_communication_step_that_is_not_whole_base_steps_is_the_fmus_error(car
 
 def test_an_instance_the_fmu_refuses_is_named_with_its_reason(cartpole_fmu: Path, tmp_path: Path) -> None:
     # A modelDescription.xml from another export: the GUID is not the binary's.
-    other = tmp_path / "other_guid.fmu"
-    with zipfile.ZipFile(cartpole_fmu) as src, zipfile.ZipFile(other, "w") as out:
-        for item in src.infolist():
-            data = src.read(item)
-            if item.filename == "modelDescription.xml":
-                zero = rb'\1="{00000000-0000-0000-0000-000000000000}"'
-                data = re.sub(rb'(guid|instantiationToken)="[^"]*"', zero, data)
-            out.writestr(item, data)
+    zero = rb'\1="{00000000-0000-0000-0000-000000000000}"'
+    token = rb'(guid|instantiationToken)="[^"]*"'
+    other_path = tmp_path / "other_guid.fmu"
+    other = with_model_description(cartpole_fmu, other_path, lambda xml: re.sub(token, zero, xml))
     log: list[str] = []
     sim = bb.Simulation(bb.blocks.FMU(other, inputs=["force"], name="cartpole", fmi_call_logger=log.append),
                         dt=1e-3)

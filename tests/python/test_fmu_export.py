@@ -432,9 +432,16 @@ OK, ERROR = 0, 3
 def test_bad_calls_return_errors_with_a_logged_message(
     fmus: dict[str, Path], tmp_path: Path, case: str, statuses: list[int], message: str | None
 ) -> None:
-    unzipdir = fmpy.extract(str(fmus["cartpole"]), unzipdir=str(tmp_path / "fmu"))
+    _check_bad_call(fmus["cartpole"], BAD_CALLS, tmp_path, case, statuses, message)
+
+
+def _check_bad_call(
+    fmu: Path, script_text: str, tmp_path: Path, case: str, statuses: list[int], message: str | None
+) -> None:
+    """Runs `case` of `script_text` on `fmu` in a fresh process: the host survives, statuses and log match."""
+    unzipdir = fmpy.extract(str(fmu), unzipdir=str(tmp_path / "fmu"))
     script = tmp_path / "bad_calls.py"
-    script.write_text(BAD_CALLS)
+    script.write_text(script_text)
     run = subprocess.run(
         [sys.executable, str(script), unzipdir, case], capture_output=True, text=True, timeout=60, check=False
     )
@@ -525,14 +532,4 @@ print(json.dumps({"statuses": statuses, "logged": logged}))
 def test_fmi3_bad_calls_return_errors_with_a_logged_message(
     fmus: dict[str, Path], tmp_path: Path, case: str, statuses: list[int], message: str | None
 ) -> None:
-    unzipdir = fmpy.extract(str(fmus["cartpole3"]), unzipdir=str(tmp_path / "fmu"))
-    script = tmp_path / "bad_calls_3.py"
-    script.write_text(BAD_CALLS_3)
-    run = subprocess.run(
-        [sys.executable, str(script), unzipdir, case], capture_output=True, text=True, timeout=60, check=False
-    )
-    assert run.returncode == 0, run.stderr  # the host survived
-    report: dict[str, Any] = json.loads(run.stdout.strip().splitlines()[-1])
-    assert report["statuses"] == statuses
-    if message is not None:
-        assert any(message in m for m in report["logged"]), report["logged"]
+    _check_bad_call(fmus["cartpole3"], BAD_CALLS_3, tmp_path, case, statuses, message)

@@ -333,13 +333,17 @@ class Viewer:
                     link.paused = not link.paused
                     pause.label = "Resume" if link.paused else "Pause"
 
+            def resumed(link: _core.LiveLink) -> _core.LiveLink:
+                """`link`, unpaused (a paused run must step to see a reset or a stop)."""
+                link.paused = False
+                pause.label = "Pause"
+                return link
+
             @reset.on_click
             def _(_: Any) -> None:
                 link = self._link
                 if link is not None:
-                    link.paused = False
-                    pause.label = "Pause"
-                    link.request_reset()
+                    resumed(link).request_reset()
                 elif self.on_rerun is not None:
                     self.on_rerun()
 
@@ -347,9 +351,7 @@ class Viewer:
             def _(_: Any) -> None:
                 link = self._link
                 if link is not None:
-                    link.paused = False
-                    pause.label = "Pause"
-                    link.request_stop()
+                    resumed(link).request_stop()
 
             @realtime.on_update
             def _(_: Any) -> None:
