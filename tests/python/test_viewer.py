@@ -316,9 +316,14 @@ def test_the_page_shows_the_mechanism_and_scopes_and_its_slider_reaches_the_bloc
         try:
             page.get_by_text("pid parameters").wait_for(timeout=20_000)
             assert wait_until(lambda: viewer.history.shape[0] > 60, 20)  # > 1 s of samples
-            page.wait_for_timeout(500)
+            # Software WebGL on a loaded machine draws late: shoot until the page shows it (15 s at most).
             shot = tmp_path / "viewer.png"
-            page.screenshot(path=str(shot))
+            deadline = time.monotonic() + 15.0
+            while True:
+                page.wait_for_timeout(500)
+                page.screenshot(path=str(shot))
+                if _screenshot_problem(shot) is None or time.monotonic() > deadline:
+                    break
             # the slider's number box, typed into as a user does
             box = page.locator("xpath=//*[normalize-space(text())='kp']/following::input[@type='text'][1]")
             box.fill("85")
@@ -343,7 +348,8 @@ def test_the_page_shows_the_mechanism_and_scopes_and_its_slider_reaches_the_bloc
     _check_screenshot(shot)
 
 
-def _check_screenshot(path: Path) -> None:
+def _screenshot_problem(path: Path) -> str | None:
+    """What the page's screenshot lacks (None: the mechanism in the canvas and a trace in the first scope)."""
     from PIL import Image
 
     image = np.asarray(Image.open(path).convert("RGB")).astype(int)
@@ -351,12 +357,20 @@ def _check_screenshot(path: Path) -> None:
     scene = image[height // 4 : 3 * height // 4, width // 8 : int(width * 0.65)]
     # the mechanism: the cart's blue and the pole's orange stand out of the white/grey scene
     saturated = (scene.max(axis=2) - scene.min(axis=2)) > 60
-    assert saturated.mean() > 0.002, "the 3D canvas shows no mechanism"
+    if not saturated.mean() > 0.002:
+        return f"the 3D canvas shows no mechanism ({saturated.mean():.4f} of it saturated)"
     panel = image[:, int(width * 0.68) :]
     blue_trace = (
         (np.abs(panel[:, :, 0] - 0x1F) < 40) & (np.abs(panel[:, :, 1] - 0x77) < 40) & (panel[:, :, 2] > 150)
     )
-    assert blue_trace.sum() > 100, "the first scope draws no trace"
+    if not blue_trace.sum() > 100:
+        return f"the first scope draws no trace ({blue_trace.sum()} trace pixels)"
+    return None
+
+
+def _check_screenshot(path: Path) -> None:
+    problem = _screenshot_problem(path)
+    assert problem is None, problem
 
 
 def test_a_recorded_run_opens_in_the_page_and_its_slider_scrubs_the_time_line(
