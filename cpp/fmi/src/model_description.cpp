@@ -41,6 +41,23 @@ std::set<std::string> units_of(const std::vector<FmuVariable>& vars) {
   return units;
 }
 
+
+// The units (after an opened <UnitDefinitions>), the log categories and the
+// default experiment, up to the opened <ModelVariables>: the same in FMI 2
+// and 3 but for the status names (`prefix`: "fmi2" or "fmi3").
+void write_units_to_model_variables(std::ostringstream& xml, const std::set<std::string>& units, const char* prefix,
+                                    const FmuModel& model, const ModelDescriptionInfo& info) {
+  for (const std::string& u : units) xml << "    <Unit name=\"" << escaped(u) << "\"/>\n";
+  xml << "  </UnitDefinitions>\n"
+      << "  <LogCategories>\n"
+      << "    <Category name=\"logStatusError\" description=\"why a call returned " << prefix << "Error or " << prefix
+      << "Fatal\"/>\n"
+      << "    <Category name=\"logAll\" description=\"every call that changes the instance's mode\"/>\n"
+      << "  </LogCategories>\n"
+      << "  <DefaultExperiment startTime=\"0\" stopTime=\"" << number(info.stop_time) << "\" stepSize=\""
+      << number(model.base_step()) << "\"/>\n"
+      << "  <ModelVariables>\n";
+}
 }  // namespace
 
 std::string fmi2_model_description(const FmuModel& model, const ModelDescriptionInfo& info) {
@@ -56,15 +73,7 @@ std::string fmi2_model_description(const FmuModel& model, const ModelDescription
       << "\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"false\""
       << " canNotUseMemoryManagementFunctions=\"true\"/>\n";
   xml << "  <UnitDefinitions>\n";
-  for (const std::string& u : units_of(vars)) xml << "    <Unit name=\"" << escaped(u) << "\"/>\n";
-  xml << "  </UnitDefinitions>\n"
-      << "  <LogCategories>\n"
-      << "    <Category name=\"logStatusError\" description=\"why a call returned fmi2Error or fmi2Fatal\"/>\n"
-      << "    <Category name=\"logAll\" description=\"every call that changes the instance's mode\"/>\n"
-      << "  </LogCategories>\n"
-      << "  <DefaultExperiment startTime=\"0\" stopTime=\"" << number(info.stop_time) << "\" stepSize=\""
-      << number(model.base_step()) << "\"/>\n"
-      << "  <ModelVariables>\n";
+  write_units_to_model_variables(xml, units_of(vars), "fmi2", model, info);
   for (std::size_t i = 0; i < vars.size(); ++i) {
     const FmuVariable& v = vars[i];
     xml << "    <!-- index " << i + 1 << " -->\n"
@@ -119,15 +128,7 @@ std::string fmi3_model_description(const FmuModel& model, const ModelDescription
       << "  <UnitDefinitions>\n";
   std::set<std::string> units = units_of(vars);
   units.insert("s");  // the independent variable's
-  for (const std::string& u : units) xml << "    <Unit name=\"" << escaped(u) << "\"/>\n";
-  xml << "  </UnitDefinitions>\n"
-      << "  <LogCategories>\n"
-      << "    <Category name=\"logStatusError\" description=\"why a call returned fmi3Error or fmi3Fatal\"/>\n"
-      << "    <Category name=\"logAll\" description=\"every call that changes the instance's mode\"/>\n"
-      << "  </LogCategories>\n"
-      << "  <DefaultExperiment startTime=\"0\" stopTime=\"" << number(info.stop_time) << "\" stepSize=\""
-      << number(model.base_step()) << "\"/>\n"
-      << "  <ModelVariables>\n";
+  write_units_to_model_variables(xml, units, "fmi3", model, info);
   for (std::size_t i = 0; i < vars.size(); ++i) {
     const FmuVariable& v = vars[i];
     xml << "    <Float64 name=\"" << escaped(v.name) << "\" valueReference=\"" << i << "\" description=\""
