@@ -534,9 +534,13 @@ def test_the_viewers_threads_yield_to_the_loop() -> None:
         sim, _ = p_loop()
         runner = threading.Thread(target=lambda: sim.run(1.0, realtime=1.0, view=viewer))
         runner.start()
-        assert wait_until(lambda: any(t.name == "blockbridge-viewer" for t in threading.enumerate()), 5.0)
-        poller = next(t for t in threading.enumerate() if t.name == "blockbridge-viewer")
-        assert poller.native_id is not None
+        def started_poller() -> threading.Thread | None:  # enumerate() lists a thread still starting too
+            found = [t for t in threading.enumerate() if t.name == "blockbridge-viewer"]
+            return next((t for t in found if t.native_id is not None), None)
+
+        assert wait_until(lambda: started_poller() is not None, 5.0)
+        poller = started_poller()
+        assert poller is not None and poller.native_id is not None
         wait_until(lambda: _nice(poller.native_id) == lowered, 1.0)  # its first act
         seen["blockbridge-viewer"] = _nice(poller.native_id)
         runner.join()
