@@ -14,18 +14,23 @@ OUT       ?= out
 JOBS      ?= $(shell nproc 2>/dev/null || echo 2)
 PIP       := $(VPY) -m pip
 STAMPS    := build/stamps
-# cmake and ninja may come from the environment (pip), so its bin/ goes first.
+# What make test installs: the package with these extras, every version from LOCK.
+EXTRAS    := test,jit,gym,sweep,fmi,mpc,view
+LOCK      := tools/requirements.lock
+LOWEST_VENV ?= build/lowest-venv
+# cmake and ninja are pinned tools installed in the environment, so its bin/ goes first.
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 # ccache (when installed) names sources relative to the checkout, so
 # worktrees of the same commit share compiled objects.
 export CCACHE_BASEDIR := $(CURDIR)
-CMAKE_GEN := $(shell command -v ninja >/dev/null 2>&1 && echo "-G Ninja")
+CMAKE_GEN := -G Ninja
 
 # Everything the installed package is built from.
 SOURCES := $(shell find cpp python cmake -type f -not -path '*/__pycache__/*' -not -path '*/.mypy_cache/*' \
              -not -name '*.so' 2>/dev/null) CMakeLists.txt pyproject.toml
 
-.PHONY: all venv deps install distclean build build-asan run test test-cpp test-asan test-py bench lint clean
+.PHONY: all venv deps install distclean build build-asan run test test-cpp test-asan test-py bench lint clean \
+        lock test-lowest
 
 all: build
 
@@ -34,17 +39,23 @@ $(VPY):
 	@tools/ensure_apt_packages.sh
 	@echo "creating the project's virtual environment in $(VENV) (from $(PYTHON))"
 	@$(PYTHON) -m venv $(VENV)
-	@$(VPY) -m pip install -q --upgrade pip
+	@$(VPY) -m pip install -q $$($(VPY) tools/pins.py group installer)
 
 deps: venv
 	@tools/ensure_apt_packages.sh
 	@PYTHON=$(VPY) tools/ensure_python_packages.sh
 
-# The Python package (and cartpole_sim on PATH), rebuilt only when a source changed.
+# The Python package (and cartpole_sim on PATH), rebuilt only when a source changed;
+# its requirements exactly as LOCK has them.
 install: deps $(STAMPS)/installed
-$(STAMPS)/installed: $(SOURCES) $(VPY)
+$(STAMPS)/installed: $(SOURCES) $(LOCK) $(VPY)
+	@$(VPY) tools/pins.py check-lock $(LOCK) $(EXTRAS) || \
+	  { echo "$(LOCK) does not match pyproject.toml: run make lock" >&2; exit 1; }
+	@echo "installing the locked requirements ($(LOCK)) ..."
+	@$(PIP) install -q -r $(LOCK)
 	@echo "installing blockbridge (pip) ..."
-	@$(PIP) install -q --no-build-isolation ".[test,jit,gym,sweep,fmi,mpc,view]"
+	@$(PIP) install -q --no-build-isolation --no-deps .
+	@$(PIP) check
 	@mkdir -p $(STAMPS) && touch $@
 
 build: deps
@@ -85,6 +96,19 @@ bench: install build
 	$(VPY) bench/bench_log_memory.py
 	$(VPY) bench/bench_sweep.py
 	$(VPY) bench/bench_vs_peers.py  # skips a peer (MuJoCo, PyBullet, numba) that is not installed, with a note
+
+# Moves the lock forward on purpose: the newest releases pyproject.toml's ranges allow,
+# then every test on them. Commit tools/requirements.lock once make test passes.
+lock: venv
+	@PYTHON=$(PYTHON) EXTRAS=$(EXTRAS) LOCK=$(LOCK) tools/make_lock.sh
+	@$(MAKE) test
+
+# The ranges' lower bounds are honest: every runtime requirement at the lowest
+# version pyproject.toml allows, then the Python tests.
+test-lowest: build
+	@PYTHON=$(PYTHON) EXTRAS=$(EXTRAS) LOWEST_VENV=$(LOWEST_VENV) tools/make_lowest_venv.sh
+	BB_CARTPOLE_SIM=$(BUILD)/cpp/apps/cartpole_sim BB_ALLOC_PRELOAD=$(BUILD)/tests/cpp/libbb_alloc_preload.so \
+	  $(LOWEST_VENV)/bin/python -m pytest -q -p no:cacheprovider tests/python
 
 lint:
 	$(VPY) -m ruff check python tests examples bench

@@ -296,8 +296,9 @@ def tune_pid(
             )
         return cache[key][0]
 
-    grid = np.arange(-1.0, 2.51, 0.5)
-    best = min(itertools.product(grid + 1.0, grid, grid), key=score)  # (log kp, log ki, log kd)
+    grid = [float(v) for v in np.arange(-1.0, 2.51, 0.5)]
+    # (log10 kp, log10 ki, log10 kd): a coarse grid, then three finer neighbourhoods.
+    best: tuple[float, ...] = min(itertools.product([v + 1.0 for v in grid], grid, grid), key=score)
     for step in (0.25, 0.125, 0.0625):
         best = min(itertools.product(*[(v - step, v, v + step) for v in best]), key=score)
     return _confirm(
