@@ -9,6 +9,10 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
+# The import package's folder in the wheel: the distribution is named
+# blockbridge-ode (SKBUILD_PROJECT_NAME), the package it installs blockbridge.
+set(BB_PYTHON_PACKAGE blockbridge)
+
 # Under scikit-build-core (pip install) only the libraries and the
 # executable are built; the C++ tests and benchmarks are for developers.
 if(DEFINED SKBUILD)

@@ -18,6 +18,8 @@ STAMPS    := build/stamps
 EXTRAS    := test,jit,gym,sweep,fmi,mpc,view
 LOCK      := tools/requirements.lock
 LOWEST_VENV ?= build/lowest-venv
+# make wheel's output: the manylinux wheel, ODE and urdfdom bundled by auditwheel.
+WHEELHOUSE ?= dist
 # cmake and ninja are pinned tools installed in the environment, so its bin/ goes first.
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 # ccache (when installed) names sources relative to the checkout, so
@@ -30,7 +32,7 @@ SOURCES := $(shell find cpp python cmake -type f -not -path '*/__pycache__/*' -n
              -not -name '*.so' 2>/dev/null) CMakeLists.txt pyproject.toml
 
 .PHONY: all venv deps install distclean build build-asan run test test-cpp test-asan test-py bench lint clean \
-        lock test-lowest
+        lock test-lowest wheel
 
 all: build
 
@@ -54,6 +56,9 @@ $(STAMPS)/installed: $(SOURCES) $(LOCK) $(VPY)
 	@echo "installing the locked requirements ($(LOCK)) ..."
 	@$(PIP) install -q -r $(LOCK)
 	@echo "installing blockbridge (pip) ..."
+	@# An environment may hold the package under the distribution name blockbridge
+	@# (also the unrelated project on the index); both own blockbridge/, so it goes.
+	@$(PIP) uninstall -y -q blockbridge 2>/dev/null || true
 	@$(PIP) install -q --no-build-isolation --no-deps .
 	@$(PIP) check
 	@mkdir -p $(STAMPS) && touch $@
@@ -79,9 +84,18 @@ test-asan: build-asan
 	cd $(ASAN) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure --parallel $(JOBS)
 
-test-py: install build
+test-py: install build wheel
 	BB_CARTPOLE_SIM=$(BUILD)/cpp/apps/cartpole_sim BB_ALLOC_PRELOAD=$(BUILD)/tests/cpp/libbb_alloc_preload.so \
-	  $(VPY) -m pytest -q tests/python
+	  BB_WHEEL=$$(ls $(WHEELHOUSE)/blockbridge_ode-*.whl) $(VPY) -m pytest -q tests/python
+
+# A wheel for users who only run blockbridge: pip builds it from the pinned tools in
+# the environment, auditwheel copies ODE, urdfdom and what they need into it.
+wheel: deps
+	@rm -rf build/wheel-raw $(WHEELHOUSE)/blockbridge_ode-*.whl
+	@echo "building the wheel (pip wheel, auditwheel repair) ..."
+	@$(PIP) wheel -q --no-build-isolation --no-deps -w build/wheel-raw .
+	@$(VPY) -m auditwheel -q repair -w $(WHEELHOUSE) build/wheel-raw/*.whl
+	@ls $(WHEELHOUSE)/blockbridge_ode-*.whl
 
 bench: install build
 	$(BUILD)/bench/bench_engine

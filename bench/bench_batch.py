@@ -18,7 +18,7 @@ N = 1, 64, 1024 copies and threads = 1, 2:
 The last line is the 2-thread speed-up at N = 1024 as the median of paired runs (1 and 2
 threads back to back), steadier on a shared machine than a ratio of the table's bests.
 
-Run: .venv/bin/python bench/bench_batch.py  (mujoco: pip install 'blockbridge[bench]').
+Run: .venv/bin/python bench/bench_batch.py  (mujoco: pip install 'blockbridge-ode[bench]').
 Timings on a loaded machine are provisional: read the ratios of one run. On a
 shared machine, ``OPENBLAS_NUM_THREADS=1 ... bench_batch.py --cpu-time`` times
 the 1-thread cells by the process's CPU time instead (best of 5).
@@ -262,7 +262,7 @@ def main() -> None:
     for name, cells in rows.items():
         print(f"  {name:<46}" + "".join(f"{cells.get(c, ''):>11}" for c in columns))
     for note in (
-        None if mujoco is not None else "MuJoCo is not installed (pip install 'blockbridge[bench]'): skipped",
+        None if mujoco is not None else "MuJoCo is not installed (pip install 'blockbridge-ode[bench]'): skipped",
         None if envpool is not None else "EnvPool is not installed (pip install envpool): skipped",
     ):
         if note:

@@ -21,7 +21,7 @@ the loop itself cost, not the time other programs had the core.
 Interleaved, median of 5 runs of `episodes` episodes each; every figure also
 as a ratio to the floor and to MuJoCo; each loop's final |phi| shows it
 balanced. A peer that is not installed (pip install mujoco pybullet numba, or
-"blockbridge[bench,jit]") is skipped with a note.
+"blockbridge-ode[bench,jit]") is skipped with a note.
 
     python bench/bench_vs_peers.py [episodes]
 """
@@ -284,7 +284,7 @@ def main() -> None:
         loops["(e) blockbridge, compiled block (numba)"] = blockbridge_loop(CompiledLQR)
         blockbridge_loop(CompiledLQR)(1)  # compile outside the timing
     else:
-        notes.append("numba is not installed (pip install 'blockbridge[jit]'): (e) skipped")
+        notes.append("numba is not installed (pip install 'blockbridge-ode[jit]'): (e) skipped")
     loops["(f) blockbridge, C++ StateFeedback block"] = blockbridge_loop(lambda: bb.blocks.StateFeedback(K))
     loops["blockbridge, examples/python_pid.py (fast style)"] = blockbridge_loop(
         lambda: PythonPID(kp=100.0, ki=20.0, kd=20.0)

@@ -7,7 +7,7 @@ functions of ``ctx, u, y`` with the gains in ``ctx.params`` and the memory in
 ``ctx.state``, since compiled code has no ``self``. The engine calls them
 through a function pointer: no interpreter and no GIL per step, so a diagram
 of C++ and compiled blocks runs with the GIL released and threads scale.
-Needs numba: ``pip install 'blockbridge[jit]'``.
+Needs numba: ``pip install 'blockbridge-ode[jit]'``.
 
     python examples/compiled_controllers.py
 """

@@ -14,7 +14,8 @@ pins() { "$vpy" "$here/pins.py" "$@"; }
 mapfile -t lowest < <(pins lowest "$extras")
 echo "installing the lower bounds: ${lowest[*]}"
 "$vpy" -m pip install -q $(pins group test) "${lowest[@]}"
-# The package builds in pip's isolated environment, from the pinned build tools.
+# The package builds in pip's isolated environment, from the pinned build tools, in a
+# build folder of its own (make install's may be in use).
 echo "installing blockbridge (pip) ..."
-"$vpy" -m pip install -q --no-deps .
+"$vpy" -m pip install -q --no-deps -C build-dir="$venv-build" .
 "$vpy" -m pip check

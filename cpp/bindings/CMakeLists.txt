@@ -30,5 +30,5 @@ target_link_libraries(_core PRIVATE bb_fmi_model bb_cartpole bb_rotary_pendulum 
 # pybind11's headers trip -Wold-style-cast/-Wshadow; keep our own flags otherwise.
 target_compile_options(_core PRIVATE -Wno-old-style-cast -Wno-shadow -Wno-null-dereference)
 if(DEFINED SKBUILD)
-  install(TARGETS _core DESTINATION ${SKBUILD_PROJECT_NAME})
+  install(TARGETS _core DESTINATION ${BB_PYTHON_PACKAGE})
 endif()

@@ -77,7 +77,7 @@ target_link_options(blockbridge_fmu PRIVATE
   -Wl,--no-undefined -Wl,--disable-new-dtags)
 
 if(DEFINED SKBUILD)
-  set(_bb_fmu_dir ${SKBUILD_PROJECT_NAME}/fmi/runtime/linux64)
+  set(_bb_fmu_dir ${BB_PYTHON_PACKAGE}/fmi/runtime/linux64)
   install(TARGETS blockbridge_fmu LIBRARY DESTINATION ${_bb_fmu_dir})
   # The shared libraries it needs beyond the C library (which every Linux
   # host has) and libstdc++/libgcc_s (which the host process has loaded:

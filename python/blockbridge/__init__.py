@@ -46,12 +46,13 @@ from .errors import (
     TransportError,
     UrdfError,
 )
+from ._install import DISTRIBUTION
 from .result import Result
 from .simulation import Simulation
 from .view import Viewer
 
 try:
-    __version__ = version("blockbridge")
+    __version__ = version(DISTRIBUTION)
 except PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+source"
 

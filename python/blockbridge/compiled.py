@@ -27,7 +27,7 @@ the run after the step, as a Python block's ``request_stop`` does; compiled
 code has no strings, so it takes a number, and the run's reason is the
 block's ``stop_reason`` (declared with the block) with the block, the code
 and the time: "block 'lqr': balanced (code 2 at t = 1.234 s)". Needs numba
-(``pip install 'blockbridge[jit]'``).
+(``pip install 'blockbridge-ode[jit]'``).
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ import numpy as np
 
 from . import _core
 from ._core import DiagramError, ParameterError
+from ._install import extra_hint
 from .block import Block
 from .errors import CompileError
 
@@ -147,7 +148,7 @@ class CompiledBlock(Block):
         if _numba() is None:
             raise ImportError(
                 f"block {self.name!r} is a bb.CompiledBlock, which needs numba (not installed): "
-                "pip install 'blockbridge[jit]'"
+                + extra_hint("jit")
             )
         for kind, names in (("input", self._inputs), ("output", self._outputs), ("parameter", self._params)):
             for port in names:

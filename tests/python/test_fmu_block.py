@@ -133,7 +133,7 @@ def test_without_fmpy_the_block_says_what_to_install(
     fmus: dict[str, Path], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setitem(sys.modules, "fmpy", None)  # import fmpy now raises ImportError
-    with pytest.raises(ImportError, match=r"bb.blocks.FMU needs fmpy: pip install 'blockbridge\[fmi\]'"):
+    with pytest.raises(ImportError, match=r"bb.blocks.FMU needs fmpy: pip install 'blockbridge-ode\[fmi\]'"):
         bb.blocks.FMU(fmus["pid2"])
     # and blockbridge itself imports without it
     code = "import sys; sys.modules['fmpy'] = None; import blockbridge as bb; print(bb.blocks.FMU.__name__)"

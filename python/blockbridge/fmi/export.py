@@ -165,4 +165,6 @@ def export_fmu(
 def _generation_tool() -> str:
     from importlib.metadata import version
 
-    return f"blockbridge {version('blockbridge')}"
+    from .._install import DISTRIBUTION
+
+    return f"blockbridge {version(DISTRIBUTION)}"

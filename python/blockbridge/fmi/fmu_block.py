@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .._core import ParameterError
+from .._install import extra_hint
 from ..block import Block, _snake_case
 from .fmu_instance import FmuInstance, make_instance
 from .fmu_interface import FmuInterface, describe
@@ -52,7 +53,7 @@ def _read_model_description(path: Path) -> Any:
         import fmpy
     except ImportError as e:
         raise ImportError(
-            "bb.blocks.FMU needs fmpy: pip install 'blockbridge[fmi]'"
+            f"bb.blocks.FMU needs fmpy: {extra_hint('fmi')}"
         ) from e
     if not path.is_file():
         raise ParameterError(f"FMU {str(path)!r}: no such file")

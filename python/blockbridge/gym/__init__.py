@@ -1,4 +1,4 @@
-"""Gymnasium environments on blockbridge's plants (``pip install 'blockbridge[gym]'``).
+"""Gymnasium environments on blockbridge's plants (``pip install 'blockbridge-ode[gym]'``).
 
 ``import blockbridge.gym`` registers:
 

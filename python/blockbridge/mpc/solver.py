@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._install import extra_hint
 from ..errors import ParameterError
 from .qp import MpcQp
 
@@ -37,7 +38,7 @@ def _osqp() -> Any:
         import osqp
     except ImportError:  # pragma: no cover - the mpc extra is installed by make install
         raise ParameterError(
-            "design.mpc needs OSQP: pip install 'blockbridge[mpc]' (or pip install osqp)"
+            f"design.mpc needs OSQP: {extra_hint('mpc')}"
         ) from None
     return osqp
 

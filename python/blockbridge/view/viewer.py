@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _core
+from .._install import extra_hint
 from ..block_ports import output_names, probe_names
 from ..errors import ParameterError
 from ..units import unit_of
@@ -71,7 +72,7 @@ class Viewer:
         try:
             import viser
         except ImportError as err:  # pragma: no cover - the extra is part of make install
-            raise ImportError("bb.Viewer needs viser: pip install 'blockbridge[view]'") from err
+            raise ImportError(f"bb.Viewer needs viser: {extra_hint('view')}") from err
         if not publish_hz > 0 or not window > 0:
             raise ParameterError(f"Viewer: publish_hz = {publish_hz!r} and window = {window!r} must be > 0")
         self.publish_hz = float(publish_hz)
