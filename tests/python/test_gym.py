@@ -186,3 +186,50 @@ def test_the_rotary_pendulum_task_is_balanced_by_the_workbooks_lqr() -> None:
         terminated = env.step(np.array([0.0]))[2]
         steps += 1
     assert terminated and steps < 300
+
+
+@pytest.mark.parametrize("bad", [1.5, 1.0, "0", True, np.bool_(False), 10**20, -1, 2, [0, 1], None])
+def test_a_discrete_action_is_a_whole_number_in_range_or_a_clear_error(bad: object) -> None:
+    env = bbgym.PlantEnv(_task(0.05))
+    env.reset(seed=0)
+    with pytest.raises(bb.ParameterError, match=r"action .*Discrete\(2\)"):
+        env.step(bad)
+    for good in (0, 1, np.int64(1), np.array(0), np.uint8(1)):  # what Discrete(2).contains accepts
+        env.step(good)
+    vector = bbgym.PlantVectorEnv(_task(0.05), 2)
+    vector.reset(seed=0)
+    with pytest.raises(bb.ParameterError, match=r"Discrete\(2\)"):
+        vector.step([0, bad])
+    vector.step(vector.action_space.sample())
+
+
+def test_stepping_past_terminated_warns_and_pays_nothing() -> None:
+    env = bbgym.PlantEnv(_task(0.19))
+    env.reset(seed=0)
+    terminated, reward = False, 0.0
+    while not terminated:
+        _, reward, terminated, truncated, _ = env.step(1)
+    assert reward == 1.0 and not truncated  # the terminal step itself is paid, as in CartPole-v1
+    with pytest.warns(UserWarning, match=r"after it returned terminated = True: call reset\(\)"):
+        after = env.step(1)
+    assert after[1:4] == (0.0, True, False)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # warned once, not at every step
+        assert env.step(0)[1:3] == (0.0, True)
+    env.reset(seed=0)
+    assert env.step(1)[1] == 1.0  # a new episode pays again
+
+
+@pytest.mark.parametrize(
+    "make", [lambda: bbgym.PlantEnv(_task(0.05)), lambda: bbgym.PlantVectorEnv(_task(0.05), 2)]
+)
+def test_unknown_reset_options_are_refused(make: object) -> None:
+    env = make()  # type: ignore[operator]
+    with pytest.raises(bb.ParameterError, match=r"reset: unknown options \['initial_state'\]"):
+        env.reset(seed=0, options={"initial_state": [0.0, 0.0, 0.1, 0.0]})
+    with pytest.raises(bb.ParameterError, match="options = 3: expected a dict or None"):
+        env.reset(options=3)
+    env.reset(seed=0, options={})  # nothing asked: fine
+    env.reset(seed=0, options=None)

@@ -14,10 +14,12 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
+import numpy.typing as npt
+from gymnasium import logger, spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .._core import ParameterError
 from .rollouts import Rollouts
 from .task import FloatArray, PlantTask
 
@@ -41,17 +43,60 @@ class _Actions:
         self.table = None if task.discrete is None else np.asarray(task.discrete, dtype=np.float64)
 
     def values(self, actions: Any, n: int) -> FloatArray:
-        a = np.asarray(actions)
         if self.table is not None:
-            index = a.astype(np.int64).reshape(n)
-            if index.min() < 0 or index.max() >= self.table.size:
-                raise ValueError(f"action {a.tolist()} outside Discrete({self.table.size})")
-            return self.table[index].reshape(n, 1)
+            return self.table[_indices(actions, n, self.table.size)].reshape(n, 1)
+        a = np.asarray(actions)
         values = a.astype(np.float64).reshape(n, len(self.task.actions))
         if not np.isfinite(values).all():
             raise ValueError(f"action {a.tolist()} is not finite")
         assert isinstance(self.space, spaces.Box)
         return np.clip(values, self.space.low, self.space.high)
+
+
+def _indices(actions: Any, n: int, size: int) -> npt.NDArray[np.int64]:
+    """The `n` action indices of Discrete(size) in `actions`: whole numbers (a Python int or a
+    numpy integer, never a bool, a float or a string) in 0 .. size - 1; ParameterError else.
+
+    Checked one by one as Python ints, so a huge one (10**20) is out of range, not an overflow."""
+    if isinstance(actions, np.ndarray | np.integer) and actions.dtype.kind in "iu" and actions.size == n:
+        index = np.asarray(actions).reshape(n)  # a vector env's usual batch: checked at once
+        if index.min() >= 0 and index.max() < size:
+            return index.astype(np.int64)
+    items = np.asarray(actions, dtype=object).reshape(-1).tolist()
+    if len(items) != n:
+        raise ParameterError(
+            f"action {_shown(actions)}: expected {n} index{'es' if n > 1 else ''} of Discrete({size})"
+        )
+    for value in items:
+        whole = isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_)
+        if not whole:
+            raise ParameterError(
+                f"action {_shown(actions)}: {value!r} ({type(value).__name__}) is not an index of "
+                f"Discrete({size}); expected a whole number 0 .. {size - 1}"
+            )
+        if not 0 <= int(value) < size:
+            raise ParameterError(
+                f"action {_shown(actions)}: {int(value)} is outside Discrete({size}) (0 .. {size - 1})"
+            )
+    return np.array([int(v) for v in items], dtype=np.int64)
+
+
+def _shown(actions: Any) -> str:
+    text = repr(actions.tolist() if isinstance(actions, np.ndarray) else actions)
+    return text if len(text) <= 80 else text[:77] + "..."
+
+
+def _no_options(env: str, options: dict[str, Any] | None) -> None:
+    """These environments take no reset options: any given is refused, not ignored."""
+    if options is None:
+        return
+    if not isinstance(options, dict):
+        raise ParameterError(f"{env}.reset: options = {options!r}: expected a dict or None")
+    if options:
+        raise ParameterError(
+            f"{env}.reset: unknown options {sorted(map(str, options))} (it takes none; the initial "
+            "state comes from the task's initial_state and the seed)"
+        )
 
 
 def _initial(task: PlantTask, rng: np.random.Generator, n: int) -> FloatArray | None:
@@ -85,6 +130,7 @@ class PlantVectorEnv(VectorEnv):  # type: ignore[type-arg]
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[FloatArray, dict[str, Any]]:
         """Resets every copy (seeded: the same seed gives the same episodes)."""
+        _no_options("PlantVectorEnv", options)
         if isinstance(seed, list):
             seed = seed[0]
         super().reset(seed=seed)
@@ -138,17 +184,20 @@ class PlantEnv(gym.Env):  # type: ignore[type-arg]
         self.observation_space, self.action_space = _spaces(task)
         self._actions = _Actions(task, self.action_space)
         self._steps = 0
+        self._steps_beyond_terminated: int | None = None  # steps since it returned terminated
         self._started = False
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[FloatArray, dict[str, Any]]:
+        _no_options("PlantEnv", options)
         super().reset(seed=seed)
         if self._started:
             self._rollouts.close()
         obs = self._rollouts.start(_initial(self.task, self.np_random, 1))
         self._started = True
         self._steps = 0
+        self._steps_beyond_terminated = None
         return obs[0], {}
 
     def step(self, action: Any) -> tuple[FloatArray, float, bool, bool, dict[str, Any]]:
@@ -158,9 +207,20 @@ class PlantEnv(gym.Env):  # type: ignore[type-arg]
         self._rollouts.act(values)
         obs = self._rollouts.observe()
         self._steps += 1
+        if self._steps_beyond_terminated is not None:
+            # Past the end of an episode, as CartPole-v1 does: warn once, pay nothing, stay terminated.
+            if self._steps_beyond_terminated == 0:
+                logger.warn(
+                    "PlantEnv.step after it returned terminated = True: call reset() to begin a new "
+                    "episode; further steps pay reward 0 and stay terminated"
+                )
+            self._steps_beyond_terminated += 1
+            return obs[0], 0.0, True, False, {}
         terminated = bool(self.task.is_terminated(obs)[0] or not self._rollouts.active()[0])
         truncated = self.task.max_steps is not None and self._steps >= self.task.max_steps and not terminated
         reward = float(self.task.rewards(obs, values, np.array([terminated]))[0])
+        if terminated:
+            self._steps_beyond_terminated = 0
         return obs[0], reward, terminated, bool(truncated), {}
 
     def close(self) -> None:
