@@ -25,7 +25,8 @@ import pandas as pd
 
 from . import execution, figures, metrics, results
 from .batch_engine import FALLBACK
-from .chunk import ENGINES, nominal_design, run_sample
+from .chunk import ENGINES, base_folder, nominal_design, one_line, run_sample
+from .journal import Journal
 from .metrics import log_digest
 from .replay import replay
 from .sampling import Sample, sample
@@ -89,12 +90,16 @@ def run(
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
         raise ValueError(f"sweep.run: threads = {threads!r}: expected a whole number >= 1")
     spec = config if isinstance(config, SweepSpec) else load(config)
+    metrics.user_metrics(spec.metrics, base_folder(spec))  # a bad reference: before any sample
+    folder = None if out is None else Path(out)
+    if folder is not None:  # before any sample: a bad folder, and no stale result left in it
+        results.prepare(folder, figures.NAMES)
     started = time.perf_counter()
     nominal = nominal_design(spec)  # once per sweep, shipped to the workers with their tasks
     design_seconds = time.perf_counter() - started
     bar = execution.Progress(spec.samples, progress)
     use_dask = workers != 0 or scheduler is not None
-    rows: list[metrics.Row] = []
+    rows = Journal(folder)  # each chunk's rows, also in out's partial file as they finish
     where: dict[str, Any] = {
         "scheduler": scheduler,
         "workers": 0 if not use_dask else workers,
@@ -117,24 +122,30 @@ def run(
         else:
             where = execution.serial(spec, bar, rows, nominal, chunk=chunk, engine=engine, threads=threads)
         where = {**where, **how}
-    except KeyboardInterrupt:
+    except BaseException as err:  # Ctrl-C, or the cluster failing: what finished is kept, marked so
         bar.close()
-        if out is not None and rows:  # what finished is kept, marked as interrupted
-            _finish(spec, rows, Path(out), where, time.perf_counter() - started, plots, interrupted=True)
+        if folder is not None and rows.rows:
+            why = None if isinstance(err, KeyboardInterrupt) else one_line(err)
+            wall = time.perf_counter() - started
+            _finish(spec, rows.rows, folder, where, wall, plots, interrupted=True, error=why)
+        rows.close()  # (not reached if writing failed: then the partial file keeps the rows)
         raise
     bar.close()
-    return _finish(spec, rows, out, where, time.perf_counter() - started, plots)
+    result = _finish(spec, rows.rows, folder, where, time.perf_counter() - started, plots)
+    rows.close()
+    return result
 
 
 def _finish(
     spec: SweepSpec,
     rows: list[metrics.Row],
-    out: str | Path | None,
+    out: Path | None,
     where: dict[str, Any],
     wall: float,
     plots: bool,
     *,
     interrupted: bool = False,
+    error: str | None = None,
 ) -> SweepResult:
     fallback: dict[str, int] = {}  # why samples of a batch sweep ran on their own: how many
     for row in rows:
@@ -147,6 +158,7 @@ def _finish(
         **where,
         **({"batch_fallback": fallback} if fallback else {}),
         "interrupted": interrupted,
+        **({"error": error} if error else {}),  # what stopped it, if not Ctrl-C
         "wall_seconds": round(wall, 6),
         "samples_per_second": round(len(rows) / wall, 3) if wall > 0 else None,
         "runs_seconds": round(own, 6),
@@ -154,7 +166,6 @@ def _finish(
     summary: dict[str, Any] = {}
     written: list[Path] = []
     if out is not None:
-        out = Path(out)
         written = results.write(table, spec, out, info)
         summary = results.read(out)[1]
         if plots:

@@ -17,7 +17,7 @@ batch is not paced to the wall clock).
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from .. import case_study
@@ -47,7 +47,7 @@ def unbatchable(cfg: CaseConfig) -> str | None:
 
 def run_batch(
     spec: SweepSpec,
-    indices: list[int],
+    indices: Sequence[int],
     nominal: case_study.Designed | None,
     user: list[tuple[str, Any]],
     *,
@@ -68,7 +68,9 @@ def run_batch(
                 python = [b.name for b in sim.blocks if isinstance(b, Block)]
                 if python:
                     why = f"Python blocks {python} in the diagram; a batch runs C++ blocks per copy"
-        except Exception as err:
+        except KeyboardInterrupt:
+            raise
+        except BaseException as err:  # a design's SystemExit too: that sample's error
             rows[index] = chunk.failed(row, err, time.perf_counter() - start)[1]
             continue
         if why is not None:

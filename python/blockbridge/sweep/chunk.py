@@ -5,8 +5,10 @@ design (made once per sweep by ``nominal_design``, a picklable factory over the 
 gains); it builds each sample's simulation itself and returns a small table (a list of rows).
 A sample that fails, in its config (a drawn value outside its key's range), its design or its
 run, is a row with its error and, when the run had started, the figures of what ran; it never
-fails the chunk. With ``engine="batch"`` the chunk's samples run as the copies of bb.Batch
-runs (blockbridge.sweep.batch_engine); the rows are the same.
+fails the chunk. That holds for whatever user code raises (a controller, a design, a metric),
+SystemExit and other BaseExceptions included, but KeyboardInterrupt: Ctrl-C stops the sweep.
+With ``engine="batch"`` the chunk's samples run as the copies of bb.Batch runs
+(blockbridge.sweep.batch_engine); the rows are the same.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +34,7 @@ _DESIGNS: dict[tuple[str, str, str], case_study.Designed] = {}
 
 def run_chunk(
     spec: SweepSpec,
-    indices: list[int],
+    indices: Sequence[int],
     nominal: case_study.Designed | None = None,
     *,
     engine: str = "single",
@@ -42,7 +45,7 @@ def run_chunk(
     nominal: the base case's controller design (``nominal_design``), run by every sample that
     varies no [controller] key; None: designed here. engine: "single" or "batch" (with
     `threads` threads per batch)."""
-    user = metrics.user_metrics(spec.metrics, _base(spec))
+    user = metrics.user_metrics(spec.metrics, base_folder(spec))
     if engine == "batch":
         from .batch_engine import run_batch
 
@@ -62,7 +65,9 @@ def nominal_design(spec: SweepSpec) -> case_study.Designed | None:
     try:
         base = sampling.design_config_of(spec, sampling.Sample(-1, {}, None))
         return _designed(base) if base.plant_type == case_study.CARTPOLE else None
-    except Exception:
+    except KeyboardInterrupt:
+        raise
+    except BaseException:
         return None
 
 
@@ -77,13 +82,15 @@ def run_sample(
     """(the case run, or None if it never started, and its row) of sample `index`."""
     s = sampling.sample(spec, index)
     row = first_columns(s)
-    user = metrics.user_metrics(spec.metrics, _base(spec)) if user is None else user
+    user = metrics.user_metrics(spec.metrics, base_folder(spec)) if user is None else user
     start = time.perf_counter()
     try:
         cfg, designed = configure(spec, s, nominal)
         start = time.perf_counter()  # the run's own time: a nominal design is made once per sweep
         case = case_study.run(cfg, progress=progress, designed=designed)
-    except Exception as err:
+    except KeyboardInterrupt:
+        raise
+    except BaseException as err:  # SystemExit too: user code fails its sample, not the sweep
         return failed(row, err, time.perf_counter() - start)
     row["run_seconds"] = time.perf_counter() - start
     return case, measured(row, case, user)
@@ -132,7 +139,9 @@ def measured(row: metrics.Row, case: Any, user: list[tuple[str, Any]]) -> metric
     for name, function in user:
         try:
             row.update(metrics.apply_user([(name, function)], case))
-        except Exception as err:
+        except KeyboardInterrupt:
+            raise
+        except BaseException as err:  # SystemExit too
             errors.append(f"metric {name}: {one_line(err)}")
     row["error"] = "; ".join(errors)
     row["success"] = row["success"] and not errors
@@ -144,7 +153,8 @@ def _designed(cfg: CaseConfig) -> case_study.Designed:
     return case_study.controller_factory(cfg, params)
 
 
-def _base(spec: SweepSpec) -> Path | None:
+def base_folder(spec: SweepSpec) -> Path | None:
+    """The folder a [sweep] metrics reference's relative file is found in: the config's."""
     return Path(spec.source).parent if spec.source not in ("<config>", "<default>") else None
 
 

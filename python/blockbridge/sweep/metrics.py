@@ -79,6 +79,14 @@ def user_metrics(references: tuple[str, ...], base: Path | None) -> list[tuple[s
             out.append((reference.rpartition(":")[2], block_reference.load_function(reference, base)))
         except BlockReferenceError as err:
             raise ConfigError(f"config [sweep] metrics: {err}") from None
+        except KeyboardInterrupt:
+            raise
+        except BaseException as err:  # the module raised (SystemExit included) as it was imported
+            text = str(err).strip().splitlines()
+            raise ConfigError(
+                f"config [sweep] metrics: {reference!r}: importing it raised {type(err).__name__}"
+                + (f": {text[0]}" if text else "")
+            ) from err
     return out
 
 

@@ -5,18 +5,23 @@ samples.parquet has the columns ``sample``, the varied keys by name (``plant.m``
 ran) and ``run_seconds`` (the sample's own time, not compared between runs), sorted by
 sample. summary.json has the success rate with its 95 % Wilson interval, each metric's
 quantiles, the stop reasons, the parameters' influence, and the sweep that made it (the
-config, its sha256, the seed and the distributions), which a replay checks.
+config, its sha256, the seed and the distributions), which a replay checks. While the sweep
+runs, the folder holds only the rows finished so far (blockbridge.sweep.journal): ``prepare``
+removes the previous run's files before the first sample.
 """
 
 from __future__ import annotations
 
 import json
+import tempfile
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from ..errors import ParameterError
 from . import statistics
+from .journal import PARTIAL
 from .metrics import Row
 from .spec import SweepSpec
 
@@ -51,6 +56,27 @@ def sweep_record(spec: SweepSpec) -> dict[str, Any]:
         "redesign": spec.redesign,
         "metrics": list(spec.metrics),
     }
+
+
+def prepare(out: Path, names: tuple[str, ...]) -> None:
+    """Makes `out` ready for a sweep's results, before any sample runs: ParameterError unless it
+    is (or can be made) a folder this process can write into. The previous run's results
+    (samples.parquet, summary.json, `names`, a partial file) are removed, so that none is read
+    as this run's while it runs or after it died."""
+    where = f"sweep: out = {str(out)!r}"
+    if out.exists() and not out.is_dir():
+        raise ParameterError(f"{where}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for name in (SAMPLES, SUMMARY, PARTIAL, *names):
+            path = out / name
+            if path.is_dir():
+                raise ParameterError(f"{where}: {str(path)!r} is a folder; the sweep writes a file there")
+            path.unlink(missing_ok=True)
+        with tempfile.TemporaryFile(dir=out):  # writing is the only reliable test (modes, mounts, root)
+            pass
+    except OSError as err:
+        raise ParameterError(f"{where}: cannot write there ({err.strerror or err})") from None
 
 
 def write(frame: pd.DataFrame, spec: SweepSpec, out: Path, run_info: dict[str, Any]) -> list[Path]:

@@ -86,6 +86,8 @@ def summarize(table: pd.DataFrame, parameters: tuple[str, ...]) -> dict[str, Any
         "success_rate": ok / n if n else None,
         "success_rate_wilson_95": [low, high],
         "errors": len(errors),
+        # samples that never finished: every worker that ran them died (their stop is "lost")
+        "lost": int((table["stop"] == "lost").sum()) if n else 0,
         "first_errors": [{"sample": int(r.sample), "error": r.error} for r in errors.head(5).itertuples()],
         "stops": {str(k): int(v) for k, v in table["stop"].value_counts().items()},
         "quantiles": quantiles,
