@@ -21,10 +21,11 @@ from scipy import stats
 
 from blockbridge import case_study, cli, config
 from blockbridge import sweep as bbsweep
-from blockbridge.errors import ConfigError
+from blockbridge.errors import ConfigError, ParameterError
 from blockbridge.sweep import sampling, statistics
 
 distributed = pytest.importorskip("distributed")
+import dask  # noqa: E402 (with distributed)
 
 # A short case (0.6 s of the cart-pole under a PID with given gains: no tuner) and a sweep over
 # a plant mass, sensor noise, a controller gain, a disturbance time and (a grid) the low-pass.
@@ -463,3 +464,167 @@ def test_a_sweep_config_runs_as_its_base_case(tmp_path: Path) -> None:
     plain = tmp_path / "plain.toml"
     plain.write_text(BASE)
     assert config.load(path) == config.CaseConfig(**{**config.load(plain).__dict__, "source": str(path)})
+
+
+# -- samples that end their process, stale results, bounded inputs --------------------------------
+KILLER = """
+import os
+
+def killer(case):
+    # ends the process running it (a worker, or a serial sweep's own) at the mass named by the env
+    if str(case.config.plant["m"]) == os.environ.get("BB_TEST_KILL_AT_M"):
+        os._exit(17)
+    return case.config.plant["m"]
+"""
+
+
+def write_killer(tmp_path: Path) -> Path:
+    (tmp_path / "killer.py").write_text(KILLER)
+    path = tmp_path / "killer.toml"
+    path.write_text(
+        BASE.replace("duration = 0.6", "duration = 0.3")
+        + '[sweep]\nmetrics = ["killer.py:killer"]\n[sweep.vary]\n'
+        '"plant.m" = { grid = [0.1, 0.15, 0.2, 0.25, 0.3, 0.35] }\n'
+    )
+    return path
+
+
+def stale(out: Path) -> None:
+    """A previous run's files in `out`."""
+    out.mkdir()
+    for name in ("samples.parquet", "summary.json", "metrics.png"):
+        (out / name).write_text("the previous run's\n")
+
+
+def test_a_sample_that_kills_every_worker_is_lost_and_the_others_are_kept(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = write_killer(tmp_path)
+    alive = bbsweep.run(path, workers=0).table  # nothing killed: the reference
+    out = tmp_path / "out"
+    stale(out)
+    monkeypatch.setenv("BB_TEST_KILL_AT_M", "0.2")  # sample 2; the workers inherit it
+    # One death per task before KilledWorker (the default 3 is the same path, 8 deaths slower);
+    # chunks of 2: the killer's neighbour (sample 3) dies with it once, then runs alone and is kept.
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        result = bbsweep.run(path, out, workers=2, chunk=2, plots=False)
+    table = result.table.set_index("sample")
+    assert table.loc[2, "stop"] == "lost" and table.loc[2, "error"].startswith("lost: every Dask worker")
+    assert not table.loc[2, "success"] and np.isnan(table.loc[2, "killer"])
+    kept = comparable(result.table[result.table["sample"] != 2])
+    expected = comparable(alive[alive["sample"] != 2])
+    # (the same values; the lost row's gaps make the bool columns nullable)
+    pd.testing.assert_frame_equal(kept[expected.columns], expected, check_exact=True, check_dtype=False)
+    on_disk, summary = bbsweep.results.read(out)
+    assert list(on_disk["sample"]) == list(range(6)) and summary["lost"] == 1 and summary["errors"] == 1
+    assert summary["run"]["interrupted"] is False
+    assert sorted(p.name for p in out.iterdir()) == ["samples.parquet", "summary.json"]  # no stale figure
+
+
+def test_a_serial_sample_that_ends_the_process_leaves_the_finished_rows_and_nothing_stale(
+    tmp_path: Path,
+) -> None:
+    import subprocess
+    import sys
+
+    path = write_killer(tmp_path)
+    alive = bbsweep.run(path, workers=0).table
+    out = tmp_path / "out"
+    stale(out)
+    code = f"import blockbridge.sweep as s; s.run({str(path)!r}, {str(out)!r}, workers=0)"
+    env = {**os.environ, "BB_TEST_KILL_AT_M": "0.2"}
+    assert subprocess.run([sys.executable, "-c", code], env=env, timeout=120).returncode == 17
+    # The previous run's files are gone; the partial file holds samples 0 and 1, as they ran.
+    assert sorted(p.name for p in out.iterdir()) == ["samples.partial.jsonl"]
+    rows = bbsweep.journal.read(out)
+    assert [r["sample"] for r in rows] == [0, 1]
+    assert [r["log_sha256"] for r in rows] == list(alive["log_sha256"][:2])
+
+
+SYSTEM_EXIT = """
+import sys
+
+import blockbridge as bb
+
+
+def leaves(case):
+    if case.config.plant["m"] == 0.2:
+        sys.exit(3)
+    return 1.0
+
+
+class Leaves(bb.Block):
+    def __init__(self, leave=False):
+        super().__init__(inputs={"phi": 1, "phi_dot": 1}, outputs={"force": 1})
+        self.leave = leave
+
+    def outputs(self, ctx, u, y):
+        if self.leave and ctx.t >= 0.1:
+            raise SystemExit("the controller left")
+        y["force"][0] = -100.0 * u["phi"].item() - 20.0 * u["phi_dot"].item()
+"""
+
+
+@pytest.mark.parametrize("engine", ["single", "batch"])
+def test_systemexit_from_a_metric_or_a_controller_fails_its_sample(tmp_path: Path, engine: str) -> None:
+    (tmp_path / "leaving.py").write_text(SYSTEM_EXIT)
+    path = tmp_path / "leaving.toml"
+    path.write_text(
+        "disturbances = []\n[run]\nduration = 0.3\n[controller]\ntype = 'leaving.py:Leaves'\n"
+        '[sweep]\nmetrics = ["leaving.py:leaves"]\n[sweep.vary]\n'
+        '"controller.args.leave" = { grid = [false, true] }\n"plant.m" = { grid = [0.1, 0.2] }\n'
+    )
+    out = tmp_path / "out"
+    table = bbsweep.run(path, out, workers=0, engine=engine, plots=False).table
+    assert list(table["error"]) == [
+        "",
+        "metric leaves: SystemExit: 3",
+        "SystemExit: the controller left",
+        "SystemExit: the controller left",
+    ]
+    assert list(table["steps"]) == [301, 301, 100, 100]  # what ran before it left is measured
+    summary = bbsweep.results.read(out)[1]
+    assert summary["samples"] == 4 and summary["errors"] == 3 and summary["succeeded"] == 1
+
+
+def test_an_out_that_cannot_be_a_folder_is_refused_before_any_sample_runs(tmp_path: Path) -> None:
+    (tmp_path / "marks.py").write_text(
+        f"def ran(case):\n    open({str(tmp_path / 'ran')!r}, 'a').write('x')\n    return 1\n"
+    )
+    path = tmp_path / "marks.toml"
+    path.write_text(
+        BASE + '[sweep]\nmetrics = ["marks.py:ran"]\n[sweep.vary]\n"plant.m" = { grid = [0.1, 0.2] }\n'
+    )
+    (tmp_path / "a file").write_text("")
+    with pytest.raises(ParameterError, match=r"sweep: out = '.*a file': exists and is not a folder"):
+        bbsweep.run(path, tmp_path / "a file", workers=0)
+    (tmp_path / "out" / "summary.json").mkdir(parents=True)
+    with pytest.raises(ParameterError, match=r"summary.json' is a folder; the sweep writes a file there"):
+        bbsweep.run(path, tmp_path / "out", workers=0)
+    assert not (tmp_path / "ran").exists()
+
+
+def test_a_billion_samples_are_chunked_as_they_run(tmp_path: Path) -> None:
+    import tracemalloc
+
+    assert next(bbsweep.execution.chunks(10**9, 4)) == range(4)
+    (tmp_path / "stop.py").write_text(  # Ctrl-C at the third sample
+        f"def third(case):\n    with open({str(tmp_path / 'n')!r}, 'a+') as f:\n        f.write('x')\n"
+        "        f.seek(0)\n        if len(f.read()) == 3:\n"
+        "            raise KeyboardInterrupt\n    return 1\n"
+    )
+    path = tmp_path / "huge.toml"
+    path.write_text(
+        BASE + '[sweep]\nsamples = 1_000_000_000\nmetrics = ["stop.py:third"]\n[sweep.vary]\n'
+        '"plant.m" = { uniform = [0.15, 0.25] }\n'
+    )
+    tracemalloc.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            bbsweep.run(path, tmp_path / "out", workers=0, plots=False)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 200e6  # the index lists alone were gigabytes
+    table, summary = bbsweep.results.read(tmp_path / "out")
+    assert list(table["sample"]) == [0, 1] and summary["run"]["interrupted"] is True

@@ -71,7 +71,10 @@ def run(
 
     Args:
         config: a config file with a [sweep] table, or a SweepSpec.
-        out: the folder for the results (None: nothing written).
+        out: the folder for the results (None: nothing written); checked, and the previous
+            run's results removed from it, before the first sample; the rows are appended to
+            out/samples.partial.jsonl as they finish (blockbridge.sweep.journal) until the
+            sweep's own files replace it.
         workers: 0 runs every sample in this process, without Dask; otherwise the size of the
             LocalCluster (None: one worker per core). Ignored with `scheduler`.
         scheduler: the address of an existing Dask scheduler (default: $DASK_SCHEDULER_ADDRESS
