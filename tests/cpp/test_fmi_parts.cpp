@@ -2,8 +2,11 @@
 // and the plant description (what export_fmu writes into resources/).
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <stdexcept>
 #include <string>
+#include <unistd.h>
 
 #include "bb/fmi/plant_description.hpp"
 #include "bb/fmi/resource_uri.hpp"
@@ -18,6 +21,39 @@ std::string error_of(const std::string& text) {
   }
   return "";
 }
+
+// A resources folder holding plant.txt = `text` (and whatever a test adds), removed after the test.
+class Resources {
+ public:
+  explicit Resources(const std::string& text)
+      : root_(std::filesystem::temp_directory_path() / ("bb-fmi-parts-" + std::to_string(::getpid()))),
+        folder_(root_ / "fmu" / "resources") {
+    std::filesystem::remove_all(root_);
+    std::filesystem::create_directories(folder_);
+    write("plant.txt", text);
+  }
+  ~Resources() { std::filesystem::remove_all(root_); }
+  Resources(const Resources&) = delete;
+  Resources& operator=(const Resources&) = delete;
+
+  void write(const std::filesystem::path& name, const std::string& text) const {
+    std::ofstream(folder_ / name) << text;
+  }
+  const std::filesystem::path& root() const { return root_; }
+  std::string folder() const { return folder_.string(); }
+  // What read_plant_description throws for this folder ("" when it does not).
+  std::string error() const {
+    try {
+      bb::fmi::read_plant_description(folder());
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  }
+
+ private:
+  std::filesystem::path root_, folder_;
+};
 
 }  // namespace
 
@@ -65,4 +101,38 @@ TEST(PlantDescription, ErrorsNameTheLineAndTheKey) {
   EXPECT_EQ(error_of("kind = cartpole\nurdf = a.urdf\n"),
             "plant.txt:2: 'urdf' and 'actuated' are for kind = urdf only, not cartpole");
   EXPECT_EQ(error_of("kind\n"), "plant.txt:1: 'kind' is not 'key = value'");
+}
+
+TEST(PlantDescription, TheUrdfResolvesToAFileInsideTheResourcesFolder) {
+  const Resources r("kind = urdf\nurdf = arm.urdf\n");
+  r.write("arm.urdf", "<robot/>");
+  EXPECT_EQ(bb::fmi::read_plant_description(r.folder()).urdf,
+            std::filesystem::canonical(r.folder()).string() + "/arm.urdf");
+}
+
+TEST(PlantDescription, AUrdfOutsideTheResourcesFolderIsRefused) {
+  for (const std::string name : {"../../../../dev/zero", "/dev/zero", "../secret.urdf", "sub/../../secret.urdf",
+                                 "link.urdf"}) {
+    const Resources r("kind = urdf\nurdf = " + name + "\n");
+    std::ofstream(r.root() / "fmu" / "secret.urdf") << "<robot/>";
+    std::filesystem::create_symlink("/dev/zero", r.folder() + "/link.urdf");
+    const std::string error = r.error();
+    EXPECT_NE(error.find("urdf = '" + name + "'"), std::string::npos) << error;
+    EXPECT_TRUE(error.find("outside the FMU's resources folder") != std::string::npos ||
+                error.find("is an absolute path") != std::string::npos)
+        << name << ": " << error;
+  }
+}
+
+TEST(PlantDescription, AMissingUrdfOrAPlantTextThatIsNoFileIsRefused) {
+  const Resources missing("kind = urdf\nurdf = arm.urdf\n");
+  EXPECT_NE(missing.error().find("urdf = 'arm.urdf': no such file in "), std::string::npos) << missing.error();
+  const Resources folder("kind = urdf\nurdf = .\n");
+  EXPECT_NE(folder.error().find("urdf = '.': no such file in "), std::string::npos) << folder.error();
+  const Resources device("");
+  std::filesystem::remove(device.folder() + "/plant.txt");
+  std::filesystem::create_symlink("/dev/zero", device.folder() + "/plant.txt");
+  EXPECT_NE(device.error().find("cannot read the plant description"), std::string::npos) << device.error();
+  const Resources huge(std::string(2u << 20, '#'));
+  EXPECT_NE(huge.error().find("is larger than 1048576 bytes"), std::string::npos) << huge.error();
 }

@@ -8,10 +8,15 @@ Python and run in this process (the symbols come from the running interpreter).
 
 from __future__ import annotations
 
+import gc
+import os
 import re
+import shutil
 import subprocess
 import sys
+import tempfile
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -420,3 +425,120 @@ def test_the_communication_step_is_checked(fmus: dict[str, Path]) -> None:
     sim.close_loop(bb.blocks.FMU(fmus["pid2"], step_size=0.0015))
     with pytest.raises(bb.DiagramError, match=r"'pid_controller': sample period 0\.0015 s is not a whole"):
         sim.run(0.01)
+
+
+# -- a bad FMU leaves the process as it was ----------------------------------------
+def _with_library(fmu: Path, out: Path, edit: Callable[[bytes], bytes]) -> Path:
+    """`out`: `fmu` with edit(its Linux shared library's bytes) in place of the library."""
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            is_library = item.filename.startswith("binaries/linux64/") and item.filename.endswith(".so")
+            dst.writestr(item, edit(data) if is_library else data)
+    return out
+
+
+def _other_architecture(elf: bytes) -> bytes:
+    return elf[:18] + (183).to_bytes(2, "little") + elf[20:]  # e_machine: AArch64, not x86-64
+
+
+@pytest.mark.parametrize(
+    "edit", [lambda _: b"not a shared library\n" * 64, _other_architecture], ids=["garbage", "aarch64"]
+)
+def test_a_binary_that_fails_to_load_leaves_the_working_directory_and_later_fmus_alone(
+    fmus: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch, edit: Callable[[bytes], bytes]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    bad = _with_library(fmus["pid2"], tmp_path / "bad.fmu", edit)
+    block = bb.blocks.FMU(bad, inputs=["phi"], outputs=["force"], parameters=GAINS, step_size=1e-3)
+    unpacked = block._instance._unzip_dir
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(block)
+    with pytest.raises(FMUError, match=r"(?s)load failed .*cannot load the FMU's shared library .*PidController\.so: "):
+        sim.run(0.01)
+    assert os.getcwd() == str(tmp_path)
+    del sim, block
+    gc.collect()
+    assert not unpacked.exists()  # the block's files are gone, and the process does not stand in them
+    assert Path.cwd() == tmp_path
+    Path("relative.txt").write_text("written")
+    assert (tmp_path / "relative.txt").read_text() == "written"
+    assert fmu_pid(fmus["pid2"], 1e-3, 0.1).completed  # a good FMU still loads and runs
+
+
+def test_the_unpacked_fmu_is_not_deleted_while_the_process_stands_in_it(
+    fmus: dict[str, Path], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    block = bb.blocks.FMU(fmus["pid2"], inputs=["phi"], outputs=["force"], step_size=1e-3)
+    binaries = block._instance._unzip_dir / "binaries"
+    monkeypatch.chdir(binaries)
+    del block
+    gc.collect()
+    try:
+        assert Path.cwd() == binaries.resolve()  # raises FileNotFoundError were it deleted
+    finally:
+        monkeypatch.undo()
+        shutil.rmtree(binaries.parent, ignore_errors=True)
+
+
+# -- unpacking is bounded --------------------------------------------------------
+def _with_entries(fmu: Path, out: Path, entries: dict[str, bytes]) -> Path:
+    """`out`: `fmu` with `entries` (name -> bytes) added, deflated."""
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            dst.writestr(item, src.read(item))
+        for name, data in entries.items():
+            dst.writestr(name, data)
+    return out
+
+
+def _claiming(fmu: Path, name: str, size: int) -> Path:
+    """`fmu` with its central directory rewritten so that entry `name` claims `size` bytes unpacked."""
+    data = bytearray(fmu.read_bytes())
+    at = data.find(b"PK\x01\x02")
+    while at >= 0:  # each central directory header: size at +24, name length at +28, name at +46
+        length = int.from_bytes(data[at + 28 : at + 30], "little")
+        if data[at + 46 : at + 46 + length] == name.encode():
+            data[at + 24 : at + 28] = size.to_bytes(4, "little")
+        at = data.find(b"PK\x01\x02", at + 4)
+    fmu.write_bytes(bytes(data))
+    return fmu
+
+
+def _unpacked_folders(tmp: Path) -> list[Path]:
+    return sorted(tmp.glob("bb-fmu-*"))
+
+
+def test_an_fmu_that_unpacks_past_the_limit_is_refused_before_anything_is_unpacked(
+    fmus: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from blockbridge.fmi import fmu_archive
+
+    monkeypatch.setattr(fmu_archive, "MAX_UNPACKED_BYTES", 2**20)
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    bomb = _with_entries(fmus["pid2"], tmp_path / "bomb.fmu", {"resources/zeros.bin": bytes(2 * 2**20)})
+    assert bomb.stat().st_size < fmus["pid2"].stat().st_size + 2**16  # 2 MiB unpacked, a few kB packed
+    with pytest.raises(bb.ParameterError, match=r"bomb.fmu' unpacks to \d+ bytes \('resources/zeros.bin' "
+                       r"alone 2097152\); at most 1048576 are unpacked \(blockbridge.fmi.fmu_archive"):
+        bb.blocks.FMU(bomb, inputs=["phi"], outputs=["force"], step_size=1e-3)
+    assert _unpacked_folders(tmp_path) == []
+
+
+def test_an_fmu_claiming_a_gigabyte_is_refused_unread(fmus: dict[str, Path], tmp_path: Path) -> None:
+    # What a 2 MB archive of 1 GiB of zeros says in its directory, at the default limits.
+    bomb = _claiming(
+        _with_entries(fmus["pid2"], tmp_path / "gigabyte.fmu", {"resources/zeros.bin": bytes(1024)}),
+        "resources/zeros.bin",
+        2**30,
+    )
+    with pytest.raises(bb.ParameterError, match=r"\('resources/zeros.bin' alone 1073741824\); at most 268435456 "):
+        bb.blocks.FMU(bomb, inputs=["phi"], outputs=["force"], step_size=1e-3)
+
+
+def test_an_fmu_of_too_many_files_or_a_path_outside_is_refused(fmus: dict[str, Path], tmp_path: Path) -> None:
+    many = _with_entries(fmus["pid2"], tmp_path / "many.fmu", {f"resources/{i}.txt": b"" for i in range(10_000)})
+    with pytest.raises(bb.ParameterError, match=r"many.fmu' holds 100\d\d files; at most 10000 are unpacked"):
+        bb.blocks.FMU(many, inputs=["phi"], outputs=["force"], step_size=1e-3)
+    outside = _with_entries(fmus["pid2"], tmp_path / "outside.fmu", {"resources/../../evil.txt": b"x"})
+    with pytest.raises(bb.ParameterError, match=r"outside.fmu' holds the path 'resources/../../evil.txt': "):
+        bb.blocks.FMU(outside, inputs=["phi"], outputs=["force"], step_size=1e-3)

@@ -381,6 +381,10 @@ else:
         status(fmu.doStep, 0.0, 0.0)
     elif case == "non_multiple_step":
         status(fmu.doStep, 0.0, 1.5e-3)
+    elif case == "overflowing_step":
+        status(fmu.doStep, 0.0, 1e19)
+    elif case == "too_many_steps":
+        status(fmu.doStep, 0.0, 1e5)
     elif case == "unknown_vr":
         status(fmu.getReal, [10_000])
         status(fmu.setReal, [10_000], [1.0])
@@ -416,6 +420,14 @@ OK, ERROR = 0, 3
             "0.0015 s is not a whole number of base steps dt = 0.001 s (1.5 steps)",
         ),
         ("dostep_before_init", [ERROR], "doStep is not allowed when the instance is instantiated"),
+        # A step count past int64 would wrap the instance's time; past the maximum, hold the host.
+        (
+            "overflowing_step",
+            [ERROR, OK, OK],
+            "doStep: communicationStepSize = 1e+19 s is 1e+22 base steps dt = 0.001 s; one doStep takes at "
+            "most 1000000 (split the step)",
+        ),
+        ("too_many_steps", [ERROR, OK, OK], "= 100000 s is 100000000 base steps dt = 0.001 s; one doStep takes at most"),
         ("unknown_vr", [ERROR, ERROR, OK, OK], "unknown value reference 10000 (this FMU has 0..15)"),
         ("set_output", [ERROR, OK, OK], "'x' (value reference 0) is an output"),
         ("parameter_after_init", [ERROR, OK, OK], "parameter 'M' is fixed once initialized"),
@@ -500,6 +512,10 @@ else:
         status(fmu.doStep, 0.0, 1.5e-3)
     elif case == "negative_step":
         status(fmu.doStep, 0.0, -1e-3)
+    elif case == "overflowing_step":
+        status(fmu.doStep, 0.0, 1e19)
+    elif case == "too_many_steps":
+        status(fmu.doStep, 0.0, 1e5)
     elif case == "unknown_vr":
         status(fmu.getFloat64, [10_000])
     elif case == "set_time":
@@ -507,6 +523,7 @@ else:
     status(fmu.setFloat64, [vr["force"]], [0.0])
     status(fmu.doStep, 0.0, 1e-3)
     status(fmu.getFloat64, [vr["time"]])
+    logged.append(f"time = {fmu.getFloat64([vr['time']])[0]!r}")
     fmu.fmi3FreeInstance(c)
 print(json.dumps({"statuses": statuses, "logged": logged}))
 """
@@ -522,6 +539,10 @@ print(json.dumps({"statuses": statuses, "logged": logged}))
             "is not a whole number of base steps dt = 0.001 s (1.5 steps)",
         ),
         ("negative_step", [ERROR, OK, OK, OK], "communicationStepSize = -0.001 s; expected a step > 0 s"),
+        # ... and the instance's time is where it was: one step after 0 (not -9.2e15 s)
+        ("overflowing_step", [ERROR, OK, OK, OK], "1e+19 s is 1e+22 base steps dt = 0.001 s; one doStep takes"),
+        ("overflowing_step", [ERROR, OK, OK, OK], "time = 0.001"),
+        ("too_many_steps", [ERROR, OK, OK, OK], "100000000 base steps dt = 0.001 s; one doStep takes at most 1000000"),
         ("unknown_vr", [ERROR, OK, OK, OK], "unknown value reference 10000"),
         ("set_time", [ERROR, OK, OK, OK], "fmi3SetFloat64: 'time' is not set by the host"),
         ("dostep_before_init", [ERROR], "doStep is not allowed when the instance is instantiated"),

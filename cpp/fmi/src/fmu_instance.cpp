@@ -171,6 +171,12 @@ Status FmuInstance::do_step(double t, double h) {
     return log(Status::Error, "doStep: communicationStepSize = " + g(h) + " s; expected a step > 0 s");
   }
   const double k = std::round(h / dt);
+  // Before the cast below: a count past int64 would wrap (undefined behaviour).
+  if (!(k <= static_cast<double>(kMaxStepsPerDoStep))) {
+    return log(Status::Error, "doStep: communicationStepSize = " + g(h) + " s is " + g(h / dt) +
+                                  " base steps dt = " + g(dt) + " s; one doStep takes at most " +
+                                  std::to_string(kMaxStepsPerDoStep) + " (split the step)");
+  }
   if (k < 1.0 || std::fabs(h - k * dt) > 1e-6 * dt) {
     return log(Status::Error, "doStep: communicationStepSize = " + g(h) + " s is not a whole number of base steps dt = " +
                                   g(dt) + " s (" + g(h / dt) + " steps); use a multiple of dt");

@@ -25,6 +25,12 @@
 namespace bb::fmi {
 
 enum class Status { Ok, Warning, Discard, Error, Fatal };
+
+// The most base steps one doStep takes. doStep is synchronous (no
+// fmi2CancelStep), so this bounds how long one call can hold its host: a
+// million cart-pole steps take about a second. It also keeps the step count
+// far inside int64 (a step of 1e19 s would otherwise wrap the instance's time).
+inline constexpr std::int64_t kMaxStepsPerDoStep = 1'000'000;
 enum class Mode { Instantiated, InitializationMode, StepComplete, Terminated, Error };
 
 // Reports a message: status, category ("logStatusError", "logAll"), text.
@@ -49,7 +55,8 @@ class FmuInstance {
   Status get_real(const unsigned* vr, std::size_t n, double* values);
   Status set_real(const unsigned* vr, std::size_t n, const double* values);
   // Advances from `t` (the instance's time, or an Error) by `h`, a whole
-  // number of base steps (DefaultExperiment stepSize = the plant's dt).
+  // number of base steps (DefaultExperiment stepSize = the plant's dt), at
+  // most kMaxStepsPerDoStep of them (more is an Error that changes nothing).
   Status do_step(double t, double h);
   double time() const;
 

@@ -1,8 +1,11 @@
 #include "bb/fmi/plant_description.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -85,14 +88,59 @@ PlantDescription parse_plant_description(const std::string& text, const std::str
   return d;
 }
 
+namespace {
+
+// plant.txt is a few hundred bytes; a bigger one is not an export's.
+constexpr std::uintmax_t kMaxPlantTextBytes = 1u << 20;
+
+// `name` (plant.txt's urdf value) as a regular file inside `resources`
+// (canonical): relative, and still inside once ".." and symbolic links
+// are resolved, so an FMU cannot make the runtime read /dev/zero or
+// another folder's files.
+std::string resolve_inside(const std::filesystem::path& resources, const std::string& name, const std::string& where) {
+  namespace fs = std::filesystem;
+  const fs::path relative(name);
+  if (relative.is_absolute()) {
+    throw std::invalid_argument(where + ": urdf = '" + name + "' is an absolute path; expected a file in " +
+                                resources.string());
+  }
+  std::error_code ec;
+  const fs::path file = fs::weakly_canonical(resources / relative, ec);
+  const bool inside =
+      std::mismatch(resources.begin(), resources.end(), file.begin(), file.end()).first == resources.end();
+  if (ec || !inside) {
+    throw std::invalid_argument(where + ": urdf = '" + name + "' is outside the FMU's resources folder " +
+                                resources.string());
+  }
+  if (!fs::is_regular_file(file, ec)) {
+    throw std::invalid_argument(where + ": urdf = '" + name + "': no such file in " + resources.string());
+  }
+  return file.string();
+}
+
+}  // namespace
+
 PlantDescription read_plant_description(const std::string& resources) {
+  namespace fs = std::filesystem;
   const std::string path = resources + "/plant.txt";
+  std::error_code ec;
+  // A regular file of bounded size: not a FIFO or device to read forever.
+  if (!fs::is_regular_file(path, ec)) throw std::invalid_argument("cannot read the plant description " + path);
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec || size > kMaxPlantTextBytes) {
+    throw std::invalid_argument("the plant description " + path + " is larger than " +
+                                std::to_string(kMaxPlantTextBytes) + " bytes");
+  }
   std::ifstream file(path);
   if (!file) throw std::invalid_argument("cannot read the plant description " + path);
   std::ostringstream text;
   text << file.rdbuf();
   PlantDescription d = parse_plant_description(text.str(), path);
-  if (!d.urdf.empty()) d.urdf = resources + "/" + d.urdf;
+  if (!d.urdf.empty()) {
+    const fs::path folder = fs::canonical(resources, ec);
+    if (ec) throw std::invalid_argument("cannot resolve the resources folder " + resources + ": " + ec.message());
+    d.urdf = resolve_inside(folder, d.urdf, path);
+  }
   return d;
 }
 

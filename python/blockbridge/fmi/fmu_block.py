@@ -39,8 +39,10 @@ import numpy as np
 
 from .._core import ParameterError
 from ..block import Block, _snake_case
+from .fmu_archive import check_archive, unpack
 from .fmu_instance import FmuInstance, make_instance
 from .fmu_interface import FmuInterface, describe
+from .fmu_library import library_path
 
 if TYPE_CHECKING:
     from .._core import Context
@@ -56,6 +58,7 @@ def _read_model_description(path: Path) -> Any:
         ) from e
     if not path.is_file():
         raise ParameterError(f"FMU {str(path)!r}: no such file")
+    check_archive(path)  # before fmpy reads from it: a zip bomb is refused unread
     try:
         return fmpy.read_model_description(str(path))
     except Exception as e:  # fmpy raises plain Exceptions for a bad archive or XML
@@ -69,12 +72,9 @@ def _default_name(path: Path) -> str:
 
 def _check_binary(path: Path, interface: FmuInterface, unzip_dir: Path) -> None:
     """A ParameterError now, not at the first run, when the FMU has no binary for this machine."""
-    import fmpy
-
-    platform = fmpy.platform if interface.fmi_major == 2 else fmpy.platform_tuple
-    binaries = unzip_dir / "binaries"
-    library = binaries / platform / (interface.model_identifier + fmpy.sharedLibraryExtension)
+    library = library_path(interface, unzip_dir)
     if not library.is_file():
+        binaries = unzip_dir / "binaries"
         have = sorted(p.name for p in binaries.iterdir()) if binaries.is_dir() else []
         raise ParameterError(
             f"FMU {str(path)!r} has no binary for this platform: no "
@@ -83,12 +83,25 @@ def _check_binary(path: Path, interface: FmuInterface, unzip_dir: Path) -> None:
         )
 
 
+def _remove(unzip_dir: str) -> None:
+    """Delete the unpacked FMU, unless the process stands in it: a working directory that
+    no longer exists would break every relative path (and later FMUs) of the process."""
+    try:
+        cwd = Path.cwd()
+    except OSError:  # the working directory is already gone: nothing left to protect
+        cwd = None
+    folder = Path(unzip_dir).resolve()
+    if cwd is not None and (cwd == folder or folder in cwd.parents):
+        return  # a temporary folder left behind is the lesser harm
+    shutil.rmtree(unzip_dir, ignore_errors=True)
+
+
 def _release(instance: FmuInstance, unzip_dir: str) -> None:
     """The block's finalizer: free a live instance, unload the library, delete the files."""
     with contextlib.suppress(Exception):  # at collection nobody is left to tell
         instance.stop()
     instance.unload()
-    shutil.rmtree(unzip_dir, ignore_errors=True)
+    _remove(unzip_dir)
 
 
 class FMU(Block):
@@ -123,7 +136,9 @@ class FMU(Block):
             asks a chatty FMU to keep quiet (its errors then may come without a reason).
 
     Raises:
-        ParameterError: the file is missing or not an FMU, a parameter or step is wrong.
+        ParameterError: the file is missing or not an FMU, its archive breaks the
+            unpacking limits (``blockbridge.fmi.fmu_archive``: 256 MiB, 10,000 files),
+            a parameter or step is wrong.
         DiagramError: an input/output names no such variable, one of another
             causality, or one that is not a scalar Real/Float64; the message names
             the FMU file and the variable.
@@ -163,18 +178,12 @@ class FMU(Block):
         )
         self.interface: FmuInterface = interface
         self._sets_inputs_in_outputs = direct_feedthrough
-        import fmpy
-
         unzip_dir = tempfile.mkdtemp(prefix=f"bb-fmu-{self.name}-")
         try:
-            fmpy.extract(str(path), unzip_dir)
-        except Exception as e:
-            shutil.rmtree(unzip_dir, ignore_errors=True)
-            raise ParameterError(f"FMU {str(path)!r} cannot be unpacked: {e}") from None
-        try:
+            unpack(path, Path(unzip_dir))
             _check_binary(path, interface, Path(unzip_dir))
         except ParameterError:
-            shutil.rmtree(unzip_dir, ignore_errors=True)
+            _remove(unzip_dir)
             raise
         self._instance = make_instance(interface, Path(unzip_dir), self.name, fmi_call_logger, fmu_logging)
         self._finalizer = weakref.finalize(self, _release, self._instance, unzip_dir)

@@ -22,6 +22,7 @@ import numpy as np
 
 from .fmu_error import FMUError, status_name
 from .fmu_interface import FmuInterface
+from .fmu_library import load_slave
 
 # The messages kept for an error's text (the FMU may log every step when asked to).
 _LOG_KEPT = 20
@@ -135,12 +136,12 @@ class FmuInstance(ABC):
         """fmpy's co-simulation class for this FMI version (FMU2Slave, FMU3Slave)."""
 
     def _load(self) -> None:
-        """Load the FMU's shared library (once per block)."""
+        """Load the FMU's shared library (once per block), the working directory untouched."""
         if self._fmu is None:
-            self._fmu = self._slave_class()(
-                guid=self.interface.instantiation_token,
-                unzipDirectory=str(self._unzip_dir),
-                modelIdentifier=self.interface.model_identifier,
+            self._fmu = load_slave(
+                self._slave_class(),
+                self.interface,
+                self._unzip_dir,
                 instanceName=self._instance_name,
                 fmiCallLogger=self._call_logger,
             )

@@ -37,7 +37,9 @@ struct PlantDescription {
 // std::invalid_argument naming the line, the key and what was expected.
 PlantDescription parse_plant_description(const std::string& text, const std::string& where);
 
-// Reads <resources>/plant.txt and resolves `urdf` against `resources`.
+// Reads <resources>/plant.txt (a regular file of at most 1 MiB) and
+// resolves `urdf` against `resources`: it must name a regular file inside
+// that folder (after ".." and symbolic links), else std::invalid_argument.
 PlantDescription read_plant_description(const std::string& resources);
 
 }  // namespace bb::fmi
