@@ -454,7 +454,8 @@ def test_a_binary_that_fails_to_load_leaves_the_working_directory_and_later_fmus
     unpacked = block._instance._unzip_dir
     sim = bb.Simulation(bb.CartPole(phi0=0.1))
     sim.close_loop(block)
-    with pytest.raises(FMUError, match=r"(?s)load failed .*cannot load the FMU's shared library .*PidController\.so: "):
+    loads = r"(?s)load failed .*cannot load the FMU's shared library .*PidController\.so: "
+    with pytest.raises(FMUError, match=loads):
         sim.run(0.01)
     assert os.getcwd() == str(tmp_path)
     del sim, block
@@ -531,12 +532,14 @@ def test_an_fmu_claiming_a_gigabyte_is_refused_unread(fmus: dict[str, Path], tmp
         "resources/zeros.bin",
         2**30,
     )
-    with pytest.raises(bb.ParameterError, match=r"\('resources/zeros.bin' alone 1073741824\); at most 268435456 "):
+    claim = r"\('resources/zeros.bin' alone 1073741824\); at most 268435456 "
+    with pytest.raises(bb.ParameterError, match=claim):
         bb.blocks.FMU(bomb, inputs=["phi"], outputs=["force"], step_size=1e-3)
 
 
 def test_an_fmu_of_too_many_files_or_a_path_outside_is_refused(fmus: dict[str, Path], tmp_path: Path) -> None:
-    many = _with_entries(fmus["pid2"], tmp_path / "many.fmu", {f"resources/{i}.txt": b"" for i in range(10_000)})
+    files = {f"resources/{i}.txt": b"" for i in range(10_000)}
+    many = _with_entries(fmus["pid2"], tmp_path / "many.fmu", files)
     with pytest.raises(bb.ParameterError, match=r"many.fmu' holds 100\d\d files; at most 10000 are unpacked"):
         bb.blocks.FMU(many, inputs=["phi"], outputs=["force"], step_size=1e-3)
     outside = _with_entries(fmus["pid2"], tmp_path / "outside.fmu", {"resources/../../evil.txt": b"x"})

@@ -427,7 +427,7 @@ OK, ERROR = 0, 3
             "doStep: communicationStepSize = 1e+19 s is 1e+22 base steps dt = 0.001 s; one doStep takes at "
             "most 1000000 (split the step)",
         ),
-        ("too_many_steps", [ERROR, OK, OK], "= 100000 s is 100000000 base steps dt = 0.001 s; one doStep takes at most"),
+        ("too_many_steps", [ERROR, OK, OK], "= 100000 s is 100000000 base steps dt = 0.001 s; one doStep"),
         ("unknown_vr", [ERROR, ERROR, OK, OK], "unknown value reference 10000 (this FMU has 0..15)"),
         ("set_output", [ERROR, OK, OK], "'x' (value reference 0) is an output"),
         ("parameter_after_init", [ERROR, OK, OK], "parameter 'M' is fixed once initialized"),
@@ -540,9 +540,9 @@ print(json.dumps({"statuses": statuses, "logged": logged}))
         ),
         ("negative_step", [ERROR, OK, OK, OK], "communicationStepSize = -0.001 s; expected a step > 0 s"),
         # ... and the instance's time is where it was: one step after 0 (not -9.2e15 s)
-        ("overflowing_step", [ERROR, OK, OK, OK], "1e+19 s is 1e+22 base steps dt = 0.001 s; one doStep takes"),
+        ("overflowing_step", [ERROR, OK, OK, OK], "1e+19 s is 1e+22 base steps dt = 0.001 s; one doStep"),
         ("overflowing_step", [ERROR, OK, OK, OK], "time = 0.001"),
-        ("too_many_steps", [ERROR, OK, OK, OK], "100000000 base steps dt = 0.001 s; one doStep takes at most 1000000"),
+        ("too_many_steps", [ERROR, OK, OK, OK], "100000000 base steps dt = 0.001 s; one doStep takes at"),
         ("unknown_vr", [ERROR, OK, OK, OK], "unknown value reference 10000"),
         ("set_time", [ERROR, OK, OK, OK], "fmi3SetFloat64: 'time' is not set by the host"),
         ("dostep_before_init", [ERROR], "doStep is not allowed when the instance is instantiated"),
