@@ -26,7 +26,8 @@ std::string error_of(const std::string& text) {
 class Resources {
  public:
   explicit Resources(const std::string& text)
-      : root_(std::filesystem::temp_directory_path() / ("bb-fmi-parts-" + std::to_string(::getpid()))),
+      : root_(std::filesystem::temp_directory_path() /
+              ("bb-fmi-parts-" + std::to_string(::getpid()) + "-" + std::to_string(count_++))),
         folder_(root_ / "fmu" / "resources") {
     std::filesystem::remove_all(root_);
     std::filesystem::create_directories(folder_);
@@ -52,6 +53,7 @@ class Resources {
   }
 
  private:
+  static inline int count_ = 0;  // each its own folder: several live at once
   std::filesystem::path root_, folder_;
 };
 

@@ -69,5 +69,7 @@ def unpack(fmu: Path, folder: Path) -> None:
     try:
         with zipfile.ZipFile(fmu) as archive:
             archive.extractall(folder, members=_members(fmu, archive))
-    except (zipfile.BadZipFile, OSError, EOFError) as e:
+    except ParameterError:
+        raise
+    except Exception as e:  # BadZipFile, zlib.error, OSError, NotImplementedError (an unknown compression)
         raise ParameterError(f"FMU {str(fmu)!r} cannot be unpacked: {e}") from None
