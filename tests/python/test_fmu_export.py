@@ -341,6 +341,10 @@ callbacks.logger = fmi2CallbackLoggerTYPE(logger)
 callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
 callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
 guid = "{not-this-fmu}" if case == "wrong_guid" else md.guid
+if case == "urdf_outside":  # a plant.txt pointing out of resources/
+    plant = unzipdir + "/resources/plant.txt"
+    lines = [x if not x.startswith("urdf") else "urdf = ../../../../dev/zero" for x in open(plant)]
+    open(plant, "w").write("".join(x if x.endswith("\n") else x + "\n" for x in lines))
 fmu = FMU2Slave(guid=guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
                 instanceName="bad")
 
@@ -351,7 +355,7 @@ def status(call, *args):
     except FMICallException as e:
         statuses.append(e.status)
 
-if case == "wrong_guid":
+if case in ("wrong_guid", "urdf_outside"):
     try:
         fmu.instantiate(callbacks=callbacks)
         statuses.append(0)
@@ -445,6 +449,15 @@ def test_bad_calls_return_errors_with_a_logged_message(
     fmus: dict[str, Path], tmp_path: Path, case: str, statuses: list[int], message: str | None
 ) -> None:
     _check_bad_call(fmus["cartpole"], BAD_CALLS, tmp_path, case, statuses, message)
+
+
+def test_a_urdf_outside_the_resources_folder_is_refused_at_instantiation(
+    fmus: dict[str, Path], tmp_path: Path
+) -> None:
+    _check_bad_call(
+        fmus["urdf"], BAD_CALLS, tmp_path, "urdf_outside", [ERROR],
+        "urdf = '../../../../dev/zero' is outside the FMU's resources folder",
+    )
 
 
 def _check_bad_call(
