@@ -341,6 +341,10 @@ callbacks.logger = fmi2CallbackLoggerTYPE(logger)
 callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
 callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
 guid = "{not-this-fmu}" if case == "wrong_guid" else md.guid
+if case == "urdf_outside":  # a plant.txt pointing out of resources/
+    plant = unzipdir + "/resources/plant.txt"
+    lines = [x if not x.startswith("urdf") else "urdf = ../../../../dev/zero" for x in open(plant)]
+    open(plant, "w").write("".join(x if x.endswith("\n") else x + "\n" for x in lines))
 fmu = FMU2Slave(guid=guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
                 instanceName="bad")
 
@@ -351,7 +355,7 @@ def status(call, *args):
     except FMICallException as e:
         statuses.append(e.status)
 
-if case == "wrong_guid":
+if case in ("wrong_guid", "urdf_outside"):
     try:
         fmu.instantiate(callbacks=callbacks)
         statuses.append(0)
@@ -381,6 +385,10 @@ else:
         status(fmu.doStep, 0.0, 0.0)
     elif case == "non_multiple_step":
         status(fmu.doStep, 0.0, 1.5e-3)
+    elif case == "overflowing_step":
+        status(fmu.doStep, 0.0, 1e19)
+    elif case == "too_many_steps":
+        status(fmu.doStep, 0.0, 1e5)
     elif case == "unknown_vr":
         status(fmu.getReal, [10_000])
         status(fmu.setReal, [10_000], [1.0])
@@ -416,6 +424,14 @@ OK, ERROR = 0, 3
             "0.0015 s is not a whole number of base steps dt = 0.001 s (1.5 steps)",
         ),
         ("dostep_before_init", [ERROR], "doStep is not allowed when the instance is instantiated"),
+        # A step count past int64 would wrap the instance's time; past the maximum, hold the host.
+        (
+            "overflowing_step",
+            [ERROR, OK, OK],
+            "doStep: communicationStepSize = 1e+19 s is 1e+22 base steps dt = 0.001 s; one doStep takes at "
+            "most 1000000 (split the step)",
+        ),
+        ("too_many_steps", [ERROR, OK, OK], "= 100000 s is 100000000 base steps dt = 0.001 s; one doStep"),
         ("unknown_vr", [ERROR, ERROR, OK, OK], "unknown value reference 10000 (this FMU has 0..15)"),
         ("set_output", [ERROR, OK, OK], "'x' (value reference 0) is an output"),
         ("parameter_after_init", [ERROR, OK, OK], "parameter 'M' is fixed once initialized"),
@@ -433,6 +449,15 @@ def test_bad_calls_return_errors_with_a_logged_message(
     fmus: dict[str, Path], tmp_path: Path, case: str, statuses: list[int], message: str | None
 ) -> None:
     _check_bad_call(fmus["cartpole"], BAD_CALLS, tmp_path, case, statuses, message)
+
+
+def test_a_urdf_outside_the_resources_folder_is_refused_at_instantiation(
+    fmus: dict[str, Path], tmp_path: Path
+) -> None:
+    _check_bad_call(
+        fmus["urdf"], BAD_CALLS, tmp_path, "urdf_outside", [ERROR],
+        "urdf = '../../../../dev/zero' is outside the FMU's resources folder",
+    )
 
 
 def _check_bad_call(
@@ -500,6 +525,10 @@ else:
         status(fmu.doStep, 0.0, 1.5e-3)
     elif case == "negative_step":
         status(fmu.doStep, 0.0, -1e-3)
+    elif case == "overflowing_step":
+        status(fmu.doStep, 0.0, 1e19)
+    elif case == "too_many_steps":
+        status(fmu.doStep, 0.0, 1e5)
     elif case == "unknown_vr":
         status(fmu.getFloat64, [10_000])
     elif case == "set_time":
@@ -507,6 +536,7 @@ else:
     status(fmu.setFloat64, [vr["force"]], [0.0])
     status(fmu.doStep, 0.0, 1e-3)
     status(fmu.getFloat64, [vr["time"]])
+    logged.append(f"time = {fmu.getFloat64([vr['time']])[0]!r}")
     fmu.fmi3FreeInstance(c)
 print(json.dumps({"statuses": statuses, "logged": logged}))
 """
@@ -522,6 +552,10 @@ print(json.dumps({"statuses": statuses, "logged": logged}))
             "is not a whole number of base steps dt = 0.001 s (1.5 steps)",
         ),
         ("negative_step", [ERROR, OK, OK, OK], "communicationStepSize = -0.001 s; expected a step > 0 s"),
+        # ... and the instance's time is where it was: one step after 0 (not -9.2e15 s)
+        ("overflowing_step", [ERROR, OK, OK, OK], "1e+19 s is 1e+22 base steps dt = 0.001 s; one doStep"),
+        ("overflowing_step", [ERROR, OK, OK, OK], "time = 0.001"),
+        ("too_many_steps", [ERROR, OK, OK, OK], "100000000 base steps dt = 0.001 s; one doStep takes at"),
         ("unknown_vr", [ERROR, OK, OK, OK], "unknown value reference 10000"),
         ("set_time", [ERROR, OK, OK, OK], "fmi3SetFloat64: 'time' is not set by the host"),
         ("dostep_before_init", [ERROR], "doStep is not allowed when the instance is instantiated"),
