@@ -475,9 +475,9 @@ class CascadeDesign:
         q_x: the LQR position weight the gains came from.
         closed_loop_poles, stable: of the whole loop.
         margins: of the loop broken at the actuator (blockbridge.margins).
-        peak_phi (rad), peak_x (m), peak_force (N, applied), settling_time (s, |phi| <
-            settle_band): the response to ``impulse`` N*s at ``at``.
-        force_limit (N), track_limit (m): the rig's, designed against.
+        peak_phi, peak_x, peak_force, settling_time: the response to ``impulse`` N*s at
+            ``at``, in rad, m, N (applied) and s (until |phi| < settle_band).
+        force_limit, track_limit: the rig's, designed against (N, m).
     """
 
     outer: PidGains
