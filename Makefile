@@ -30,7 +30,7 @@ SOURCES := $(shell find cpp python cmake -type f -not -path '*/__pycache__/*' -n
              -not -name '*.so' 2>/dev/null) CMakeLists.txt pyproject.toml
 
 .PHONY: all venv deps install distclean build build-asan run test test-cpp test-asan test-py bench lint clean \
-        lock test-lowest
+        lock test-lowest docs docs-check
 
 all: build
 
@@ -70,7 +70,7 @@ run: install
 	$(VPY) -m blockbridge.cli run --out $(OUT)
 	@echo "plots: $(OUT)/angle.png (Fig. 6), $(OUT)/actuator.png (Fig. 7), $(OUT)/cart.png; log: $(OUT)/log.csv"
 
-test: install lint test-cpp test-asan test-py
+test: install lint docs-check test-cpp test-asan test-py
 
 test-cpp: build
 	cd $(BUILD) && ctest --output-on-failure --parallel $(JOBS)
@@ -110,12 +110,22 @@ test-lowest: build
 	BB_CARTPOLE_SIM=$(BUILD)/cpp/apps/cartpole_sim BB_ALLOC_PRELOAD=$(BUILD)/tests/cpp/libbb_alloc_preload.so \
 	  $(LOWEST_VENV)/bin/python -m pytest -q -p no:cacheprovider tests/python
 
+# The documentation site (mkdocs.yml): `make docs` builds it into site/; make test builds it
+# with --strict into build/ (a broken link, anchor or docstring fails) and pytest runs its examples.
+MKDOCS := NO_MKDOCS_2_WARNING=1 $(VPY) -m mkdocs build --strict --quiet
+docs: install
+	$(MKDOCS) --site-dir site
+	@echo "the site: site/index.html"
+
+docs-check: install
+	$(MKDOCS) --site-dir build/docs-site
+
 lint:
 	$(VPY) -m ruff check python tests examples bench
 	cd python && $(abspath $(VPY)) -m mypy blockbridge --ignore-missing-imports --cache-dir ../build/mypy-cache
 
 clean:
-	rm -rf build $(OUT)
+	rm -rf build $(OUT) site
 
 distclean: clean
 	rm -rf $(VENV)

@@ -106,27 +106,41 @@ def config_reference() -> str:
             keys = "the numbers below, " + keys
         if kind.open_numbers:
             keys += ", and the plant's own keyword parameters"
-        out.append(f"| `{name}`{' (default)' if name == plants_registry.DEFAULT else ''} | {kind.description} | {keys} |")
+        default = " (default)" if name == plants_registry.DEFAULT else ""
+        out.append(f"| `{name}`{default} | {kind.description} | {keys} |")
     out += ["", "The cart-pole's numbers (the C++ schema, `bb/cartpole_schema.hpp`):", ""]
     out += ["| key | meaning | unit | range | default |", "|---|---|---|---|---|"]
     for name, f in config.PLANT_SCHEMA.items():
         low = f"({f['min']}" if f["min_open"] else f"[{f['min']}"
-        out.append(
-            f"| `{name}` | {_cell(f['meaning'])} | {_cell(f['unit'])} | {low}, {f['max']}] | {_value(f['default'])} |"
-        )
+        meaning, unit = _cell(f["meaning"]), _cell(f["unit"])
+        out.append(f"| `{name}` | {meaning} | {unit} | {low}, {f['max']}] | {_value(f['default'])} |")
     out += ["", f"`[plant.sensors.<signal>]` (cart-pole signals: {', '.join(config.CARTPOLE_SENSORS)}):", ""]
     out += ["| key | default |", "|---|---|", "| `noise_std` | `0.0` |", "| `quantum` | `0.0` |", ""]
     out += ["## `[controller]`", "", f"`type`: {', '.join(f'`{t}`' for t in config.CONTROLLER_TYPES)}, or a"]
-    out += ["Python block `\"package.module:ClassName\"` / `\"path/to/file.py:ClassName\"` with `args`.", ""]
+    out += ['Python block `"package.module:ClassName"` / `"path/to/file.py:ClassName"` with `args`.', ""]
     out += _fields(config.Controller, skip=("mpc",))
     out += ["`tune` goals by controller type:", "", "| type | goals |", "|---|---|"]
-    out += [f"| `{t}` | {', '.join(f'`{g}`' for g in sorted(goals))} |" for t, goals in config.TUNE_GOALS.items()]
+    out += [
+        f"| `{t}` | {', '.join(f'`{g}`' for g in sorted(goals))} |" for t, goals in config.TUNE_GOALS.items()
+    ]
     out += ["", '`type = "mpc"` also takes (besides `q`, `r`, `sample_time`):', ""]
     out += _fields(config.MpcOptions)
-    out += ["## `[actuator]`", "", "| key | default |", "|---|---|", f"| `lpf_hz` | {_value(case.lpf_hz)} |", ""]
+    out += [
+        "## `[actuator]`",
+        "",
+        "| key | default |",
+        "|---|---|",
+        f"| `lpf_hz` | {_value(case.lpf_hz)} |",
+        "",
+    ]
     out += ["## `[[disturbances]]`", ""]
     out += _fields(config.Disturbance)
-    out += ["## `[[blocks]]` and `[[connections]]`", "", "`[[blocks]]` `type` (and the block's own arguments):", ""]
+    out += [
+        "## `[[blocks]]` and `[[connections]]`",
+        "",
+        "`[[blocks]]` `type` (and the block's own arguments):",
+        "",
+    ]
     out += ["| type | block |", "|---|---|"]
     out += [f"| `{t}` | `bb.blocks.{cls}` |" for t, cls in config.BLOCK_TYPES.items()]
     out += ["", '`[[connections]]`: `from = "block.port"`, `to = "block.port"`.', ""]

@@ -1,4 +1,4 @@
-"""Every Python code block in docs/ runs: no example in the documentation can rot.
+"""Every Python code block in docs/ (and the README) runs: no example in the documentation can rot.
 
 A page's ```python blocks run in order, in one namespace (a later block may use what an
 earlier one made), in a scratch folder. The line before a block may say
@@ -18,7 +18,9 @@ import pytest
 from conftest import ROOT
 
 DOCS = ROOT / "docs"
-FENCE = re.compile(r"^(?P<indent> *)```(?P<lang>[\w+-]*)[^\n]*\n(?P<body>.*?)^(?P=indent)```[ \t]*$", re.M | re.S)
+FENCE = re.compile(
+    r"^(?P<indent> *)```(?P<lang>[\w+-]*)[^\n]*\n(?P<body>.*?)^(?P=indent)```[ \t]*$", re.M | re.S
+)
 DIRECTIVE = re.compile(r"<!-- docs-test: (?P<verb>skip|write)\s*(?P<arg>.*?)\s*-->\s*\Z")
 MAX_SKIPPED = 4  # blocks that need a long run, a browser or a file no test can make: keep these few
 
@@ -45,14 +47,16 @@ def blocks(page: Path) -> list[Block]:
         if d and d.group("verb") == "skip":
             skip = d.group("arg").strip("() ")
             if not skip:
-                raise AssertionError(f"{page}: a docs-test skip without a reason, line {text.count(chr(10), 0, m.start()) + 1}")
+                raise AssertionError(
+                    f"{page}: a docs-test skip without a reason, line {text.count(chr(10), 0, m.start()) + 1}"
+                )
         elif d:
             write = d.group("arg")
         out.append(Block(page, text.count("\n", 0, m.start()) + 1, m.group("lang"), code + "\n", skip, write))
     return out
 
 
-PAGES = sorted(DOCS.rglob("*.md"))
+PAGES = [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
 RUNNABLE = [p for p in PAGES if any(b.lang == "python" or b.write for b in blocks(p))]
 
 
@@ -80,7 +84,7 @@ def test_the_extractor_reads_directives(tmp_path: Path) -> None:
         blocks(page)
 
 
-@pytest.mark.parametrize("page", RUNNABLE, ids=[str(p.relative_to(DOCS)) for p in RUNNABLE])
+@pytest.mark.parametrize("page", RUNNABLE, ids=[str(p.relative_to(ROOT)) for p in RUNNABLE])
 def test_docs_page_examples_run(page: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import matplotlib
 
