@@ -29,7 +29,7 @@
 namespace {
 using Clock = std::chrono::steady_clock;
 constexpr double kDt = 1e-3;
-// The Control Tutorials' LQR (README: design.lqr(params, Q=[5000, 0, 100, 0], R=1)).
+// The Control Tutorials' LQR (docs/guides/workflow.md: design.lqr(params, Q=[5000, 0, 100, 0], R=1)).
 constexpr std::array<double, 4> kK = {-70.71, -37.83, 105.53, 20.92};
 
 double lqr(const double* x) { return -(kK[0] * x[0] + kK[1] * x[1] + kK[2] * x[2] + kK[3] * x[3]); }

@@ -425,7 +425,7 @@ def _serve_udp(
                 continue
             if served.running and sender != plant and time.monotonic() - idle_since < session_silence:
                 # The run belongs to the address that started it (see the
-                # trust model in README): a first hit from anyone else
+                # trust model in docs/guides/transports.md): a first hit from anyone else
                 # does not take it over.
                 stats.drop("foreign")
                 if first and not warned_foreign:

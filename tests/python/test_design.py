@@ -25,7 +25,7 @@ PARAMS = models.CartPoleParams()
 
 
 def plant_matrices(params: models.CartPoleParams = PARAMS) -> tuple[np.ndarray, np.ndarray]:
-    """A, B of the 4-state model, written out from the equations (README, CTMS)."""
+    """A, B of the 4-state model, written out from the equations (docs/model.md, CTMS)."""
     p = params
     q = p.I * (p.M + p.m) + p.M * p.m * p.l**2
     j = p.I + p.m * p.l**2

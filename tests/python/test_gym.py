@@ -169,7 +169,7 @@ def test_the_cem_example_solves_cartpole_ode_v1_within_its_budget() -> None:
 
 
 def test_the_rotary_pendulum_task_is_balanced_by_the_workbooks_lqr() -> None:
-    # README: K = [-2.24, 45.38, -1.98, 3.41] (Q = diag(5, 1, 1, 1), R = 1) balances the ODE plant
+    # docs/guides/plants.md: K = [-2.24, 45.38, -1.98, 3.41] (Q = diag(5, 1, 1, 1), R = 1) balances it
     k = np.array([-2.24, 45.38, -1.98, 3.41])
     env = gym.make("blockbridge/RotaryPendulumBalance-v0").unwrapped
     assert env.action_space.high.tolist() == [10.0]

@@ -19,10 +19,10 @@ enum class ControllerKind { None, Pid, Lqr };
 
 struct SimConfig {
   ControllerKind controller = ControllerKind::Pid;
-  // PID: the Control Tutorials' Kp and Kd with Ki = 20 (see README); LQR: the
+  // PID: the Control Tutorials' Kp and Kd with Ki = 20 (see docs/guides/cartpole.md); LQR: the
   // tutorials' K (their sign convention is ours).
   double kp = 100.0;
-  double ki = 20.0;  // the tutorials use 1; see README (tip impulses)
+  double ki = 20.0;  // the tutorials use 1; see docs/guides/cartpole.md (tip impulses)
   double kd = 20.0;
   double derivative_filter = 100.0;  // N, rad/s
   std::vector<double> k = {-70.7107, -37.8345, 105.5298, 20.9238};

@@ -68,7 +68,7 @@ def cartpole_v1() -> PlantTask:
     )
 
 
-# The case study's rig (README, "The rig"): the Control Tutorials' cart-pole on a +-0.4 m track, 15 N motor.
+# The case study's rig (docs/guides/case-study.md): the Control Tutorials' cart-pole, a +-0.4 m track, 15 N.
 CTMS_FORCE_LIMIT = 15.0  # N
 CTMS_TRACK_LIMIT = 0.4  # m
 CTMS_PHI_LIMIT = 0.2  # rad: the balance task ends beyond it

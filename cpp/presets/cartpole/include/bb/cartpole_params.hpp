@@ -58,7 +58,7 @@ struct CartPoleOptions {
   // (the rig's cascade and tip taps, peak |phi| 0.23 rad) the ODE plant is
   // 1.65e-3 rad off the exact equations at 1 sub-step and 4.2e-4 rad at 4,
   // the fewest with a margin (2.4x) under 1e-3 rad, at ~3.5x the cost of one
-  // (bench/bench_substeps.py, README).
+  // (bench/bench_substeps.py, docs/benchmarks.md).
   int substeps = 4;
   double force_limit = std::numeric_limits<double>::infinity();  // |force| clamp
   double track_limit = std::numeric_limits<double>::infinity();  // stop when |x| exceeds
