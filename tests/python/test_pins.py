@@ -31,7 +31,9 @@ def test_every_tool_is_pinned_exactly_and_the_lock_agrees() -> None:
     names = {re.split(r"==", t)[0].lower() for t in tools}
     build = {"scikit-build-core", "pybind11", "cmake", "ninja"}
     assert build | {"ruff", "mypy", "pytest", "hypothesis", "pip"} <= names, tools
-    assert all(re.fullmatch(r"[A-Za-z0-9_.-]+==[0-9][0-9A-Za-z.]*", t) for t in tools), tools
+    # name, extras (mkdocstrings[python]) if any, ==, a version
+    exact = r"[A-Za-z0-9_.-]+(\[[A-Za-z0-9_.,-]+\])?==[0-9][0-9A-Za-z.]*"
+    assert all(re.fullmatch(exact, t) for t in tools), tools
     checked = _pins("check-lock", str(LOCK), _make_extras())
     assert checked.returncode == 0, checked.stderr
 
