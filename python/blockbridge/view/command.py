@@ -1,7 +1,7 @@
 """``blockbridge view [CONFIG.toml]``: the config's run, live in the browser.
 
-The page (127.0.0.1 only; the URL is printed) shows the mechanism, the
-scopes and the controls. When the run ends the page stays up with its last
+The page (127.0.0.1 only unless ``--host``; the printed URL carries the token
+that lets a browser in) shows the mechanism, the scopes and the controls. When the run ends the page stays up with its last
 state until Ctrl-C; Reset there runs it again. ``--once`` ends the command
 with the run (scripts, tests). ``--log FILE`` opens a recorded run
 (``log.npz``/``.npy``/``.csv`` of ``blockbridge run``, or a sweep's sample
@@ -28,7 +28,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "view", help="run CONFIG (or the case study) live in the browser: 3D, scopes, sliders"
     )
     view.add_argument("config", nargs="?", help="a TOML config (default: the built-in case study)")
-    view.add_argument("--port", type=int, default=0, help="TCP port on 127.0.0.1 (default: a free one)")
+    view.add_argument(
+        "--host",
+        default="127.0.0.1",
+        help="address to serve on (default 127.0.0.1: this machine only; 0.0.0.0: every interface, "
+        "for a browser elsewhere: it needs the printed URL, token included)",
+    )
+    view.add_argument("--port", type=int, default=0, help="TCP port (default: a free one)")
     view.add_argument(
         "--realtime",
         type=float,
@@ -59,7 +65,7 @@ def main(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
     sim = build_simulation(cfg)
     duration = cfg.duration if args.duration is None else args.duration
-    with Viewer(port=args.port) as viewer:
+    with Viewer(host=args.host, port=args.port) as viewer:
         rerun = threading.Event()
         viewer.on_rerun = rerun.set
         while True:

@@ -10,6 +10,9 @@ turns what it applied into the result's metadata:
   "key", "value", "direction"}``, where ``step``/``t`` is the first step it
   held in.
 
+Reset on the page starts the run over from the tunables it started with:
+the page's changes are undone (``Viewer.restore_designed``).
+
 ``sim.run(T, replay=result)`` sets the tunables and applies the changes at
 their steps again: the same log, bit for bit.
 """
@@ -56,10 +59,11 @@ def run_live(
     link.realtime = realtime
     if replay is not None:
         _prepare_replay(sim, link, replay)
+    designed = tunable_values(sim)  # what Reset goes back to: the page's changes are undone
     while True:
         start = tunable_values(sim)
         if viewer is not None:
-            viewer.attach(sim, link, [name for _, name in sources])
+            viewer.attach(sim, link, [name for _, name in sources], designed)
         try:
             info = engine.run(seconds, 0.0, progress, live=link)
         finally:
@@ -67,6 +71,8 @@ def run_live(
                 viewer.detach()
         if info["reason"] != RESET_REASON:
             break
+        if viewer is not None:
+            viewer.restore_designed()
     extra = {"tunables": start, "changes": [_change_dict(c, sim.dt) for c in link.applied()]}
     errors = link.take_errors()
     if errors:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core, design
+from .controls import Controls, CheckedSlider
 
 CARTPOLE_STATES = ["x", "x_dot", "phi", "phi_dot"]
 # The sliders start at the Control Tutorials' weights (design.lqr's defaults):
@@ -46,17 +47,29 @@ def gains(block: Any, plant: Any, weights: dict[str, float]) -> list[tuple[str, 
 
 
 def add_sliders(
-    gui: Any, block: Any, plant: Any, send: Callable[[list[tuple[str, float]]], None]
-) -> dict[str, Any]:
-    """The folder of weight sliders for `block`; `send` gets the re-designed gains. Returns the sliders."""
-    sliders: dict[str, Any] = {}
-    with gui.add_folder(f"{block.name} LQR weights"):
+    controls: Controls, block: Any, plant: Any, send: Callable[[list[tuple[str, float]]], None]
+) -> dict[str, CheckedSlider]:
+    """The folder of weight sliders for `block`; `send` gets the re-designed gains. Returns the sliders.
+
+    A weight is acted on only if the LQR with it exists (``design`` raises otherwise: refused).
+    """
+    sliders: dict[str, CheckedSlider] = {}
+
+    def redesign(name: str) -> Callable[[float], None]:
+        def act(value: float) -> None:
+            weights = {other: s.value for other, s in sliders.items()} | {name: value}
+            send(gains(block, plant, weights))
+
+        return act
+
+    with controls.gui.add_folder(f"{block.name} LQR weights"):
         for name, lo, hi, initial in WEIGHTS:
-            sliders[name] = gui.add_slider(name, min=lo, max=hi, step=(hi - lo) / 400, initial_value=initial)
-
-    def redesign(_: Any) -> None:
-        send(gains(block, plant, {name: float(s.value) for name, s in sliders.items()}))
-
-    for slider in sliders.values():
-        slider.on_update(redesign)
+            sliders[name] = controls.slider(name, lo=lo, hi=hi, initial=initial, act=redesign(name))
     return sliders
+
+
+def show_initial(sliders: dict[str, CheckedSlider]) -> None:
+    """Puts the weights' initial values back on the page (a reset: the block's own gains come back too)."""
+    initial = {name: value for name, _, _, value in WEIGHTS}
+    for name, slider in sliders.items():
+        slider.show(initial[name])

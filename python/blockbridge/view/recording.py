@@ -47,7 +47,7 @@ def show_recording(args: argparse.Namespace) -> int:
         except ValueError as err:
             raise config.ConfigError(f"--log {args.log!r}: {err}") from None
         sim = build_simulation(config.load(args.config))
-    with Viewer(port=args.port) as viewer:
+    with Viewer(host=args.host, port=args.port) as viewer:
         viewer.show_log(sim, result)
         if args.once:
             return 0

@@ -11,16 +11,23 @@ buttons queue changes the link applies at the next step boundary. On Linux
 the viewer's threads (its own and viser's server) run at a lower priority
 (nice + VIEWER_NICENESS) than the loop: where cores are short (the browser
 on the same machine), a real-time loop's wake-up goes first.
+
+Only the viewer's own page drives it: every request to its port must show the
+token of the printed URL, a browser's websocket must come from the viewer's
+page (door.py), and every value from the page is checked against its
+control's range in the server before anything acts on it (controls.py).
 """
 
 from __future__ import annotations
 
+import collections
 import contextlib
 import os
+import socket
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -29,8 +36,11 @@ from .. import _core
 from ..block_ports import output_names, probe_names
 from ..errors import ParameterError
 from ..units import unit_of
+from . import door as door_mod
 from . import lqr_tuning
 from . import mechanism as mech_mod
+from .controls import CheckedSlider, Controls
+from .live import tunable_values
 
 if TYPE_CHECKING:
     from ..simulation import Simulation
@@ -41,12 +51,23 @@ SCOPE_EVERY = 3  # the scopes and the time are redrawn every 3rd frame (10 Hz): 
 VIEWER_NICENESS = 10  # added to the viewer's threads' nice value (Linux: per thread)
 SCOPE_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
 KICK_IMPULSE = 0.2  # N s: a visible nudge of the cart-pole, well inside what it recovers from
+REALTIME_MAX = 4.0  # the real-time factor slider's span: 0 (flat out), then REALTIME_MIN .. REALTIME_MAX
+REALTIME_MIN = 0.05  # below it a second of the run would take > 20 s of wall time: the run would seem stuck
+REFUSALS_KEPT = 100  # the last refusals kept in Viewer.refusals (a flood of bad values must not grow it)
 
 
 class Viewer:
-    """A page at ``viewer.url`` (127.0.0.1 only) showing the runs of the simulations it is given.
+    """A page at ``viewer.url`` showing the runs of the simulations it is given.
+
+    ``viewer.url`` carries the viewer's token (``?token=...``, also
+    ``viewer.token``): a request to the port without it is refused (403), and so
+    is a browser's websocket from a page other than the viewer's.
 
     Args:
+        host: the address to serve on: 127.0.0.1 (default) lets only this machine's
+            browsers in; another (``"0.0.0.0"``: every interface) lets another machine's
+            in, with the token (plain HTTP: the token crosses the network readable,
+            use a trusted one, or an SSH tunnel to 127.0.0.1).
         port: TCP port; 0 (default): a free one, chosen by the OS.
         publish_hz: how often (simulated time) the engine publishes a sample, Hz.
         window: the scopes' time span, s (the last `window` seconds).
@@ -62,6 +83,7 @@ class Viewer:
     def __init__(
         self,
         *,
+        host: str = "127.0.0.1",
         port: int = 0,
         publish_hz: float = 50.0,
         window: float = 10.0,
@@ -78,12 +100,21 @@ class Viewer:
         self.window = float(window)
         self._signals = list(signals) if signals is not None else None
         before = {t.native_id for t in threading.enumerate()}
-        self.server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
+        self._door = door_mod.Door(host)
+        with door_mod.guarding(self._door):
+            self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        if not self._door.installed:
+            self.server.stop()
+            raise RuntimeError(
+                f"bb.Viewer: viser {viser.__version__} started its server without the viewer's token check "
+                "(it no longer hands its request handling to websockets.asyncio.server.serve)"
+            )
         for thread in threading.enumerate():  # viser's server thread(s)
             if thread.native_id not in before and thread.native_id is not None:
                 _lower_priority(thread.native_id)
         self.server.gui.configure_theme(control_width="large")
-        self.url = f"http://127.0.0.1:{self.server.get_port()}"
+        self.token = self._door.token
+        self.url = f"http://{_url_host(host)}:{self.server.get_port()}/?token={self.token}"
         if not quiet:
             print(f"blockbridge viewer: {self.url}", flush=True)
         self._lock = threading.Lock()
@@ -97,10 +128,16 @@ class Viewer:
         self._history = np.zeros((0, 1))
         self._last_t = 0.0
         self._status: Any = None
+        self._notice: Any = None
         self._built_for: int | None = None
         self._scoped: list[str] = []
-        self._realtime_slider: Any = None
+        self._controls = Controls(self.server.gui, self._refused, self._accepted)
+        self._realtime_slider: CheckedSlider | None = None
+        self._tunable_sliders: dict[tuple[_core.NativeBlock, str], CheckedSlider] = {}
+        self._lqr_sliders: list[dict[str, CheckedSlider]] = []
+        self._designed: dict[str, float] = {}  # "block.key" -> its value at the start of the run
         self.sliders: dict[str, Any] = {}  # "block.key" -> the page's slider
+        self.refusals: collections.deque[str] = collections.deque(maxlen=REFUSALS_KEPT)  # refused values, why
         self.frames = 0  # page updates sent
         # Called when Reset is pressed between runs (blockbridge view runs again).
         self.on_rerun: Callable[[], None] | None = None
@@ -135,17 +172,30 @@ class Viewer:
         return max(1, round(1.0 / (self.publish_hz * dt)))
 
     # -- a run ------------------------------------------------------------
-    def attach(self, sim: Simulation, link: _core.LiveLink, names: list[str]) -> None:
-        """Shows `sim`'s run through `link` (its rows: t, then `names`) until detach()."""
+    def attach(
+        self,
+        sim: Simulation,
+        link: _core.LiveLink,
+        names: list[str],
+        designed: Mapping[str, float] | None = None,
+    ) -> None:
+        """Shows `sim`'s run through `link` (its rows: t, then `names`) until detach().
+
+        `designed`: ``"block.key" -> value``, the tunables Reset goes back to (default: their values now).
+        """
         with self._lock:
-            self._sim, self._link, self._names = sim, link, names
             if self._built_for != id(sim):
                 self._build(sim)
                 self._built_for = id(sim)
+            self._designed = dict(designed) if designed is not None else tunable_values(sim)
+        # (outside the lock: a slider's callback may take it, and holds the sliders' own)
+        self._show_tunables()  # what the run starts with
+        if self._realtime_slider is not None:
+            self._realtime_slider.show(link.realtime)  # the run's own factor
+        with self._lock:
+            self._sim, self._link, self._names = sim, link, names
             self._history = np.zeros((0, 1 + len(names)))
             self._last_t = 0.0
-        if self._realtime_slider is not None:
-            self._realtime_slider.value = link.realtime  # the run's own factor
         self._stop.clear()
         self._thread = threading.Thread(target=self._poll, name="blockbridge-viewer", daemon=True)
         self._thread.start()
@@ -159,6 +209,30 @@ class Viewer:
         self._update()  # what was published after the thread's last look
         with self._lock:
             self._link = None
+
+    def restore_designed(self) -> None:
+        """Puts the tunables back to their designed values, on the blocks and the page (Reset).
+
+        Between runs only (the blocks are tuned directly): mid-run, Reset asks the
+        run to start over, and its runner calls this before it does.
+        """
+        with self._lock:  # attach() sets the link under it: no run starts while the blocks are tuned
+            if self._link is not None:
+                raise ParameterError("Viewer.restore_designed: a run is going; its Reset restores them")
+            blocks = {b.name: b for b in (self._sim.blocks if self._sim is not None else [])}
+            for qualified, value in self._designed.items():
+                name, _, key = qualified.partition(".")
+                block = blocks.get(name)
+                if isinstance(block, _core.NativeBlock):
+                    block.tune(key, value)
+        self._show_tunables()
+        for weights in self._lqr_sliders:
+            lqr_tuning.show_initial(weights)
+
+    def _show_tunables(self) -> None:
+        """The tunable sliders show their blocks' values."""
+        for (block, key), slider in self._tunable_sliders.items():
+            slider.show(block.tunable_value(key))
 
     def close(self) -> None:
         """Stops the server: the port is free again."""
@@ -217,19 +291,21 @@ class Viewer:
         t = table[:, 0]
         step = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
         gui = self.server.gui
-        with gui.add_folder("Recording"):
-            scrub: Any = gui.add_slider(
-                "t [s]", min=float(t[0]), max=float(t[-1]), step=step, initial_value=float(t[0])
-            )
-            play = gui.add_button("Play")
 
-        def show_at(_: Any = None) -> None:
-            now = t[max(int(np.searchsorted(t, float(scrub.value), side="right")) - 1, 0)]
+        def show_at(value: float) -> None:
+            now = t[max(int(np.searchsorted(t, value, side="right")) - 1, 0)]
             with self._lock:
                 self._history = table[(t >= now - self.window) & (t <= now)]
                 self._last_t = float(now)
                 history = self._history
             self._draw(history)
+
+        with gui.add_folder("Recording"):
+            # a one-row log has no span: the slider gets one (it shows that row throughout)
+            end = float(t[-1]) if t[-1] > t[0] else float(t[0]) + step
+            checked = self._controls.slider("t [s]", lo=float(t[0]), hi=end, initial=float(t[0]), act=show_at, step=step)
+            scrub: Any = checked.handle
+            play = gui.add_button("Play")
 
         playing = threading.Event()
 
@@ -257,8 +333,7 @@ class Viewer:
                 play.label = "Pause"
                 threading.Thread(target=player, name="blockbridge-replay", daemon=True).start()
 
-        scrub.on_update(show_at)
-        show_at()
+        show_at(float(t[0]))
         return scrub
 
     # -- the page ---------------------------------------------------------
@@ -287,6 +362,8 @@ class Viewer:
             client.camera.position = position
             client.camera.look_at = look_at
         self._status = gui.add_markdown("**t = 0.000 s**")
+        self._notice = gui.add_markdown("")  # the last value refused, and why
+        self._tunable_sliders, self._lqr_sliders, self._realtime_slider = {}, [], None
         if live:
             self._build_controls(sim)
         self._scopes = []
@@ -317,12 +394,18 @@ class Viewer:
             pause = gui.add_button("Pause")
             reset = gui.add_button("Reset")
             stop = gui.add_button("Stop")
-            realtime = gui.add_slider(
+
+            def set_realtime(value: float) -> None:
+                self._live_link().realtime = value
+
+            self._realtime_slider = self._controls.slider(
                 "real-time factor",
-                min=0.0,
-                max=4.0,
+                lo=0.0,
+                hi=REALTIME_MAX,
                 step=0.05,
-                initial_value=1.0,
+                initial=1.0,
+                act=set_realtime,
+                rule=_realtime_rule,
                 hint="0: as fast as possible",
             )
 
@@ -343,8 +426,9 @@ class Viewer:
             def _(_: Any) -> None:
                 link = self._link
                 if link is not None:
-                    resumed(link).request_reset()
+                    resumed(link).request_reset()  # the runner restores the designed values
                 elif self.on_rerun is not None:
+                    self.restore_designed()
                     self.on_rerun()
 
             @stop.on_click
@@ -353,13 +437,6 @@ class Viewer:
                 if link is not None:
                     resumed(link).request_stop()
 
-            @realtime.on_update
-            def _(_: Any) -> None:
-                link = self._link
-                if link is not None:
-                    link.realtime = float(realtime.value)
-
-            self._realtime_slider = realtime
         plant = sim._engine_blocks[id(sim.plant)]
         places = _kick_places(sim.plant)
         if places:
@@ -375,12 +452,29 @@ class Viewer:
                 for key in block.tunable_parameters:
                     value = block.tunable_value(key)
                     lo, hi = _slider_range(key, value)
-                    slider = gui.add_slider(key, min=lo, max=hi, step=(hi - lo) / 400, initial_value=value)
-                    slider.on_update(self._tuner(block, key, slider))
-                    self.sliders[f"{block.name}.{key}"] = slider
+                    slider = self._controls.slider(key, lo=lo, hi=hi, initial=value, act=self._tuner(block, key))
+                    self._tunable_sliders[(block, key)] = slider
+                    self.sliders[f"{block.name}.{key}"] = slider.handle
             if lqr_tuning.applies(block, sim.plant):
-                weights = lqr_tuning.add_sliders(gui, block, sim.plant, self._batch_tuner(block))
-                self.sliders.update({f"{block.name}.lqr.{name}": s for name, s in weights.items()})
+                weights = lqr_tuning.add_sliders(self._controls, block, sim.plant, self._batch_tuner(block))
+                self._lqr_sliders.append(weights)
+                self.sliders.update({f"{block.name}.lqr.{name}": s.handle for name, s in weights.items()})
+
+    def _live_link(self) -> _core.LiveLink:
+        """The run's link; between runs a value has nothing to act on: refused."""
+        link = self._link
+        if link is None:
+            raise ParameterError("no run is going (Reset runs it again)")
+        return link
+
+    def _refused(self, message: str) -> None:
+        self.refusals.append(message)
+        if self._notice is not None:
+            self._notice.content = f"**refused:** {message}"
+
+    def _accepted(self) -> None:
+        if self._notice is not None and self._notice.content:
+            self._notice.content = ""
 
     def _kicker(self, plant: _core.NativeBlock, place: str, impulse: float) -> Any:
         def kick(_: Any) -> None:
@@ -392,17 +486,13 @@ class Viewer:
 
     def _batch_tuner(self, block: _core.NativeBlock) -> Callable[[list[tuple[str, float]]], None]:
         def tune(values: list[tuple[str, float]]) -> None:
-            link = self._link
-            if link is not None:
-                link.queue_tunes([(block, key, value) for key, value in values])
+            self._live_link().queue_tunes([(block, key, value) for key, value in values])
 
         return tune
 
-    def _tuner(self, block: _core.NativeBlock, key: str, slider: Any) -> Any:
-        def tune(_: Any) -> None:
-            link = self._link
-            if link is not None:
-                link.queue_tune(block, key, float(slider.value))
+    def _tuner(self, block: _core.NativeBlock, key: str) -> Callable[[float], None]:
+        def tune(value: float) -> None:
+            self._live_link().queue_tune(block, key, value)
 
         return tune
 
@@ -453,6 +543,20 @@ def _lower_priority(native_id: int) -> None:
     with contextlib.suppress(OSError):
         niceness = os.getpriority(os.PRIO_PROCESS, native_id)
         os.setpriority(os.PRIO_PROCESS, native_id, niceness + VIEWER_NICENESS)
+
+
+def _realtime_rule(factor: float) -> str | None:
+    """A real-time factor is 0 (flat out) or at least REALTIME_MIN."""
+    if 0.0 < factor < REALTIME_MIN:
+        return f"a factor is 0 (as fast as possible) or at least {REALTIME_MIN:g}"
+    return None
+
+
+def _url_host(host: str) -> str:
+    """How the printed URL names the viewer's host (every interface: this machine's name)."""
+    if host in door_mod.WILDCARD_HOSTS:
+        return socket.gethostname()
+    return f"[{host}]" if ":" in host else host
 
 
 def _kick_places(plant: Any) -> list[str]:
