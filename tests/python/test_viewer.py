@@ -409,9 +409,10 @@ def test_blockbridge_view_runs_the_case_study_and_names_a_bad_log(
     from blockbridge import cli
 
     args = [sys.executable, "-m", "blockbridge.cli", "view", "--once", "--duration", "0.5", "--realtime", "0"]
+    args += ["--host", "localhost"]
     proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
-    assert re.search(r"blockbridge viewer: http://127\.0\.0\.1:\d+", proc.stdout)
+    assert re.search(r"blockbridge viewer: http://localhost:\d+/\?token=[\w-]{32}\n", proc.stdout)
     assert "run ended at t = 0.5 s (completed)" in proc.stdout
     bad = tmp_path / "notalog.csv"
     bad.write_text("a,b\n1,2\n")

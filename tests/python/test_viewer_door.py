@@ -48,7 +48,7 @@ def port_of(viewer: bb.Viewer) -> int:
 
 
 def handshake(port: int, path: str = "/", **headers: str) -> tuple[int, dict[str, str], str]:
-    """A websocket opening handshake with exactly these headers (Host forged at will): status, headers, body."""
+    """A websocket opening handshake with these headers (Host forged at will): status, headers, body."""
     conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
     try:
         conn.putrequest("GET", path, skip_host=True, skip_accept_encoding=True)

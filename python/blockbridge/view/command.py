@@ -1,9 +1,10 @@
 """``blockbridge view [CONFIG.toml]``: the config's run, live in the browser.
 
 The page (127.0.0.1 only unless ``--host``; the printed URL carries the token
-that lets a browser in) shows the mechanism, the scopes and the controls. When the run ends the page stays up with its last
-state until Ctrl-C; Reset there runs it again. ``--once`` ends the command
-with the run (scripts, tests). ``--log FILE`` opens a recorded run
+that lets a browser in) shows the mechanism, the scopes and the controls.
+When the run ends the page stays up with its last state until Ctrl-C;
+Reset there runs it again. ``--once`` ends the command with the run
+(scripts, tests). ``--log FILE`` opens a recorded run
 (``log.npz``/``.npy``/``.csv`` of ``blockbridge run``, or a sweep's sample
 ``--sample DIR:INDEX``) with a time slider instead.
 """

@@ -49,7 +49,7 @@ class CheckedSlider:
         return self._value
 
     def show(self, value: float) -> None:
-        """Puts `value` on the page as the value in effect, without acting on it (a reset, a run's own factor)."""
+        """Puts `value` on the page as the value in effect, not acting on it (a reset, a run's own factor)."""
         with self._controls.lock:
             self._value = float(value)
             self.handle.value = self._value  # its update callback finds nothing new
@@ -77,7 +77,9 @@ class CheckedSlider:
                 except (Error, ValueError, ArithmeticError) as err:
                     problem = str(err)
             if problem is not None:
-                self.handle.value = self._value  # the page shows what is in effect (its callback: nothing new)
+                self.handle.value = (
+                    self._value
+                )  # the page shows what is in effect (its callback: nothing new)
                 self._controls.refuse(f"{self.label} = {value:g}: {problem}")
                 return
             self._value = value
@@ -113,7 +115,9 @@ class Controls:
     ) -> CheckedSlider:
         """A slider over [lo, hi] starting at `initial`; `act(value)` for each accepted value."""
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ParameterError(f"viewer: slider {label!r}: range [{lo}, {hi}] is not a finite, non-empty span")
+            raise ParameterError(
+                f"viewer: slider {label!r}: range [{lo}, {hi}] is not a finite, non-empty span"
+            )
         handle = self.gui.add_slider(
             label,
             min=lo,

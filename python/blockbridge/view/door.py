@@ -48,12 +48,11 @@ class Door:
     def __init__(self, host: str) -> None:
         self.host = host
         self.token = secrets.token_urlsafe(24)
-        self.installed = False  # set once viser's server asks the door (guarding() checks it)
-        self.refused = 0  # requests answered 403
+        self.installed = False  # set once viser's server has the door in front (see guarding())
 
     # -- the checks -------------------------------------------------------
     def refusal(self, port: int, path: str, headers: Any) -> str | None:
-        """Why a request for `path` with `headers` (websockets' Headers) to `port` may not come in; None: it may."""
+        """Why a request for `path` with `headers` (websockets' Headers) to `port` is refused, or None."""
         if not self._has_token(port, path, headers):
             return "no valid token: open the URL the viewer printed (it ends in ?token=...)"
         if [u.lower() for u in headers.get_all("Upgrade")] != ["websocket"]:
@@ -87,13 +86,12 @@ class Door:
 
     # -- in front of viser ------------------------------------------------
     def wrap(self, inner: ProcessRequest) -> ProcessRequest:
-        """`inner` (viser's request handling) behind the door; a page opened with the token gets the cookie."""
+        """`inner` (viser's request handling) behind the door; a page opened with the token gets a cookie."""
 
         def process_request(connection: Any, request: Any) -> Any:
             port = int(connection.local_address[1])
             refused = self.refusal(port, request.path, request.headers)
             if refused is not None:
-                self.refused += 1
                 return connection.respond(http.HTTPStatus.FORBIDDEN, f"blockbridge viewer: {refused}\n")
             response = inner(connection, request)
             if response is not None and response.status_code == http.HTTPStatus.OK:

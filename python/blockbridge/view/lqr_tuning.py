@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from .. import _core, design
-from .controls import Controls, CheckedSlider
+from .controls import CheckedSlider, Controls
 
 CARTPOLE_STATES = ["x", "x_dot", "phi", "phi_dot"]
 # The sliders start at the Control Tutorials' weights (design.lqr's defaults):

@@ -303,7 +303,9 @@ class Viewer:
         with gui.add_folder("Recording"):
             # a one-row log has no span: the slider gets one (it shows that row throughout)
             end = float(t[-1]) if t[-1] > t[0] else float(t[0]) + step
-            checked = self._controls.slider("t [s]", lo=float(t[0]), hi=end, initial=float(t[0]), act=show_at, step=step)
+            checked = self._controls.slider(
+                "t [s]", lo=float(t[0]), hi=end, initial=float(t[0]), act=show_at, step=step
+            )
             scrub: Any = checked.handle
             play = gui.add_button("Play")
 
@@ -452,7 +454,9 @@ class Viewer:
                 for key in block.tunable_parameters:
                     value = block.tunable_value(key)
                     lo, hi = _slider_range(key, value)
-                    slider = self._controls.slider(key, lo=lo, hi=hi, initial=value, act=self._tuner(block, key))
+                    slider = self._controls.slider(
+                        key, lo=lo, hi=hi, initial=value, act=self._tuner(block, key)
+                    )
                     self._tunable_sliders[(block, key)] = slider
                     self.sliders[f"{block.name}.{key}"] = slider.handle
             if lqr_tuning.applies(block, sim.plant):
