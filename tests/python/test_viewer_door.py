@@ -9,6 +9,7 @@ bit-identical to a plain run; refused values leave no change in the log.
 
 from __future__ import annotations
 
+import contextlib
 import http.client
 import threading
 from collections.abc import Iterator
@@ -199,6 +200,16 @@ def test_a_viewer_on_every_interface_takes_any_host_name_but_still_the_token() -
     two_hosts["Host"] = "127.0.0.1:8080"
     two_hosts["Host"] = "evil.example:8080"
     assert "2 Host" in str(loopback.refusal(8080, f"/?token={loopback.token}", two_hosts))
+
+
+def test_a_viser_that_starts_its_server_without_the_door_is_not_served(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from blockbridge.view import door
+
+    monkeypatch.setattr(door, "guarding", lambda _: contextlib.nullcontext())  # viser never asks the door
+    with pytest.raises(RuntimeError, match="started its server without the viewer's token check"):
+        bb.Viewer(quiet=True)
 
 
 # -- the values ---------------------------------------------------------------------

@@ -77,9 +77,8 @@ class CheckedSlider:
                 except (Error, ValueError, ArithmeticError) as err:
                     problem = str(err)
             if problem is not None:
-                self.handle.value = (
-                    self._value
-                )  # the page shows what is in effect (its callback: nothing new)
+                # the page shows what is in effect (this callback, run again, finds nothing new)
+                self.handle.value = self._value
                 self._controls.refuse(f"{self.label} = {value:g}: {problem}")
                 return
             self._value = value
