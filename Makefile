@@ -94,7 +94,8 @@ wheel: deps
 	@rm -rf build/wheel-raw $(WHEELHOUSE)/blockbridge_ode-*.whl
 	@echo "building the wheel (pip wheel, auditwheel repair) ..."
 	@$(PIP) wheel -q --no-build-isolation --no-deps -w build/wheel-raw .
-	@$(VPY) -m auditwheel -q repair -w $(WHEELHOUSE) build/wheel-raw/*.whl
+	@$(VPY) -m auditwheel repair -w $(WHEELHOUSE) build/wheel-raw/*.whl > build/wheel-raw/repair.log 2>&1 || \
+	  { cat build/wheel-raw/repair.log; exit 1; }
 	@ls $(WHEELHOUSE)/blockbridge_ode-*.whl
 
 bench: install build

@@ -160,18 +160,23 @@ def check_lock(lock: Path, extras: str = "") -> list[str]:
     return problems
 
 
+def _print_lines(lines: list[str]) -> None:
+    for line in lines:  # nothing at all for an empty list: `mapfile` then reads no element
+        print(line)
+
+
 def main(argv: list[str]) -> int:
     verb, *args = argv or ["help"]
     if verb == "tools":
-        print("\n".join(tools()))
+        _print_lines(tools())
     elif verb == "group":
-        print("\n".join(group(*args)))
+        _print_lines(group(*args))
     elif verb == "missing":
-        print("\n".join(missing()))
+        _print_lines(missing())
     elif verb == "ranges":
-        print("\n".join(ranges(*args)))
+        _print_lines(ranges(*args))
     elif verb == "lowest":
-        print("\n".join(lowest(*args)))
+        _print_lines(lowest(*args))
     elif verb == "check-lock":
         problems = check_lock(Path(args[0]), *args[1:])
         for problem in problems:
