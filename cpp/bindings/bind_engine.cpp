@@ -46,9 +46,7 @@ py::dict run_result_dict(const bb::RunResult& r) {
   return d;
 }
 py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, LiveLink* live) {
-  if (!(realtime >= 0.0) || !std::isfinite(realtime)) {
-    throw bb::ParameterError("run", "realtime", realtime, "a factor >= 0 (0 = as fast as possible)");
-  }
+  check_realtime_factor("run", realtime);
   PacingStats pacing;
   bb::RunResult r;
   {
@@ -78,6 +76,8 @@ py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, Li
 }  // namespace
 
 void bind_engine(py::module_& m) {
+  m.attr("REALTIME_MIN") = kRealtimeMin;
+  m.attr("REALTIME_MAX") = kRealtimeMax;
   py::class_<PortRef>(m, "PortRef", "One port of one block: what connect() and log() take.")
       .def(py::init<py::object, std::string, bool>(), py::arg("block"), py::arg("port"), py::arg("is_output"))
       .def_readonly("block", &PortRef::block)
@@ -230,6 +230,13 @@ void bind_engine(py::module_& m) {
       .def("steps_for", [](const PyEngine& e, double duration) { return e.engine.steps_for(duration); },
            py::arg("duration"), "round(duration/dt) + 1: the major steps a run of `duration` makes.")
       .def("last_result", [](const PyEngine& e) { return run_result_dict(e.engine.last_result()); })
+      .def(
+          "check_log",
+          [](const PyEngine& e, std::int64_t steps) {
+            if (steps < 0) throw bb::ParameterError("check_log", "steps", static_cast<double>(steps), ">= 0");
+            e.engine.log().check_fits(static_cast<std::size_t>(steps));
+          },
+          py::arg("steps"), "ParameterError if a run of `steps` could not keep its log (as run would, but before it).")
       .def("log_channels",
            [](const PyEngine& e) {
              py::list out;

@@ -1,29 +1,14 @@
 #include "live_link.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <exception>
-#include <thread>
-
-#include <pybind11/pybind11.h>
 
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
 
 namespace bbpy {
 
 namespace {
-// Sleeps (until `deadline`) without holding the GIL: a diagram with Python
-// blocks runs holding it, and the viewer's thread needs it meanwhile.
-template <class TimePoint>
-void sleep_until_released(const TimePoint& deadline) {
-  if (PyGILState_Check() != 0) {
-    const pybind11::gil_scoped_release release;
-    std::this_thread::sleep_until(deadline);
-  } else {
-    std::this_thread::sleep_until(deadline);
-  }
-}
-
 std::size_t total_width(const std::vector<LiveSource>& sources) {
   std::size_t width = 1;  // t
   for (const LiveSource& s : sources) width += s.width;
@@ -55,9 +40,7 @@ void LiveLink::begin_run() {
 }
 
 void LiveLink::set_realtime(double factor) {
-  if (!(factor >= 0.0) || !std::isfinite(factor)) {
-    throw bb::ParameterError("viewer", "realtime", factor, "a factor >= 0 (0 = as fast as possible)");
-  }
+  check_realtime_factor("viewer", factor);
   factor_.store(factor);
 }
 
@@ -66,12 +49,21 @@ bool LiveLink::after_step(std::int64_t step, double t) {
   // Changes land between this step and the next: they hold from step + 1.
   apply_due(step + 1, t + dt_);
   while (paused_.load(std::memory_order_relaxed) && !stop_.load() && !reset_.load()) {
-    sleep_until_released(Clock::now() + std::chrono::milliseconds(5));
+    if (!sleep_until_interruptible(Clock::now() + std::chrono::milliseconds(5))) break;  // Ctrl-C while paused
     apply_due(step + 1, t + dt_);  // tune while paused
     anchor_factor_ = -1.0;  // re-anchor the pacing on resume
   }
-  pace(t);
-  return stop_.load(std::memory_order_relaxed) || reset_.load(std::memory_order_relaxed);
+  if (!bb::interrupt_requested()) pace(t);
+  return stop_.load(std::memory_order_relaxed) || reset_.load(std::memory_order_relaxed) || bb::interrupt_requested();
+}
+
+bool LiveLink::wait_is_over(const void* self) {
+  // The viewer stopped, reset, paused or re-paced the run: the wait it was
+  // in no longer holds (a new factor re-anchors at the next step).
+  const auto& link = *static_cast<const LiveLink*>(self);
+  return link.stop_.load(std::memory_order_relaxed) || link.reset_.load(std::memory_order_relaxed) ||
+         link.paused_.load(std::memory_order_relaxed) ||
+         link.factor_.load(std::memory_order_relaxed) != link.anchor_factor_;
 }
 
 void LiveLink::publish(double t) {
@@ -176,7 +168,7 @@ void LiveLink::pace(double t) {
   }
   const auto deadline =
       wall_anchor_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>((t + dt_ - t_anchor_) / factor));
-  pacing_.pace(now, deadline, t + dt_, [](Clock::time_point d) { sleep_until_released(d); });
+  pacing_.pace(now, deadline, t + dt_, [this](Clock::time_point d) { return sleep_until_interruptible(d, wait_is_over, this); });
 }
 
 std::string LiveLink::take_stop_reason() {

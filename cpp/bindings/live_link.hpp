@@ -85,6 +85,8 @@ class LiveLink : public bb::StepMonitor {
   void apply(LiveChange& change);
   void apply_due(std::int64_t next_step, double t_next);
   void pace(double t);
+  // A pacing wait's give_up (sleep_until_interruptible): the viewer changed the run meanwhile.
+  static bool wait_is_over(const void* self);
 
   std::vector<LiveSource> sources_;
   std::size_t width_;

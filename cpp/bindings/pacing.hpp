@@ -8,6 +8,29 @@
 
 namespace bbpy {
 
+// The real-time factors a run may be paced at (simulated seconds per wall
+// second; 0 means unpaced). Below the minimum a step of a usual dt would
+// take minutes of wall clock; above the maximum pacing is meaningless (no
+// loop keeps up). Bounded, a deadline ((t + dt) / factor) stays far inside
+// the clock's range for any run that can finish.
+constexpr double kRealtimeMin = 1e-3;
+constexpr double kRealtimeMax = 1e3;
+
+// A ParameterError (naming `where`'s realtime) unless `factor` is 0 or
+// within [kRealtimeMin, kRealtimeMax].
+void check_realtime_factor(const char* where, double factor);
+
+// A pacing wait is cut into slices this long: between them it looks for a
+// Ctrl-C, so a slow factor never outlasts an interrupt by more than a slice.
+constexpr std::chrono::milliseconds kPacingSlice{20};
+
+// Sleeps until `deadline` without holding the GIL (a diagram with Python
+// blocks runs holding it; other threads need it meanwhile), in slices of
+// kPacingSlice. After each slice it gives up if bb::interrupt_requested(),
+// or `give_up(context)` (may be null) says so. True: slept to the deadline.
+bool sleep_until_interruptible(std::chrono::steady_clock::time_point deadline, bool (*give_up)(const void*) = nullptr,
+                               const void* context = nullptr);
+
 struct PacingStats {
   using Clock = std::chrono::steady_clock;
   // Wake-up lateness histogram: bin i holds steps that started between
@@ -38,22 +61,27 @@ struct PacingStats {
   void reset() { *this = PacingStats{}; }
 
   // Called after a step that ended (simulated) at t_done and was due then
-  // at `deadline`: counts it late, or sleeps (sleep(deadline)) until then
-  // and records how late the wake-up was. `now` is the step's end.
+  // at `deadline`: counts it late, or sleeps (sleep(deadline), true if it
+  // slept that long) until then and records how late the wake-up was. `now`
+  // is the step's end. False: the sleep gave up early (an interrupt); that
+  // wake-up is not a pacing figure.
   template <class Sleep>
-  void pace(Clock::time_point now, Clock::time_point deadline, double t_done, const Sleep& sleep) {
+  bool pace(Clock::time_point now, Clock::time_point deadline, double t_done, const Sleep& sleep) {
+    bool slept = true;
     if (now > deadline) {
       ++overruns;
       const double late = std::chrono::duration<double>(now - deadline).count();
       if (late > worst_lateness) worst_lateness = late;
       last = now;
-    } else {
-      sleep(deadline);
+    } else if (sleep(deadline)) {
       last = Clock::now();
       const double woke = std::chrono::duration<double>(last - deadline).count();
       if (woke > worst_wake_lateness) worst_wake_lateness = woke;
       const auto bin = static_cast<std::size_t>(woke / kBinSeconds);
       ++wake_lateness[bin < kBins ? bin : kBins];
+    } else {
+      last = Clock::now();
+      slept = false;
     }
     t_last = t_done;
     if (!started) {  // the loop's clock starts at the first step's deadline
@@ -61,6 +89,7 @@ struct PacingStats {
       first = deadline;
       t_first = t_done;
     }
+    return slept;
   }
 };
 

@@ -10,7 +10,6 @@
 #include <csignal>
 #include <cstdio>
 #include <optional>
-#include <thread>
 
 namespace bbpy {
 
@@ -30,15 +29,16 @@ class PythonSignals : public bb::StepMonitor {
   std::optional<py::error_already_set> pending;
 };
 
-// Holds each step until the wall clock reaches its end time / factor.
+// Holds each step until the wall clock reaches its end time / factor; a
+// Ctrl-C during the wait ends the run there (the step itself is complete).
 class Pacer : public bb::StepMonitor {
  public:
   Pacer(double factor, double dt, PacingStats& stats) : factor_(factor), dt_(dt), stats_(stats) {}
   bool after_step(std::int64_t /*step*/, double t) override {
     const auto deadline = start_ + std::chrono::duration_cast<Clock::duration>(
                                        std::chrono::duration<double>((t + dt_) / factor_));
-    stats_.pace(Clock::now(), deadline, t + dt_, [](Clock::time_point d) { std::this_thread::sleep_until(d); });
-    return false;
+    return !stats_.pace(Clock::now(), deadline, t + dt_,
+                        [](Clock::time_point d) { return sleep_until_interruptible(d); });
   }
 
  private:

@@ -14,6 +14,8 @@ from importlib.metadata import PackageNotFoundError, version
 
 from . import blocks, design, models, plants
 from ._core import (
+    REALTIME_MAX,
+    REALTIME_MIN,
     CartPole,
     Context,
     Disturbance,
@@ -56,6 +58,8 @@ except PackageNotFoundError:  # running from a source tree
     __version__ = "0.0.0+source"
 
 __all__ = [
+    "REALTIME_MAX",
+    "REALTIME_MIN",
     "Batch",
     "BatchResult",
     "Block",

@@ -5,6 +5,11 @@
 A relative file path is relative to ``base`` (a config's folder), and a
 module is looked for in ``base`` before ``sys.path``, so a controller beside
 its config is found however blockbridge was started.
+
+Loading a reference runs its code (the file, or the module and its
+packages) with this process's rights. Inside ``refusing_code()`` (the
+command's ``--no-code``, for configs from elsewhere) nothing is loaded: every
+load raises BlockReferenceError instead.
 """
 
 from __future__ import annotations
@@ -12,12 +17,38 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
 from .errors import BlockReferenceError
+
+_refusing = 0  # > 0 inside refusing_code()
+
+
+@contextmanager
+def refusing_code() -> Iterator[None]:
+    """While inside, load_class and load_function import nothing and raise BlockReferenceError."""
+    global _refusing
+    _refusing += 1
+    try:
+        yield
+    finally:
+        _refusing -= 1
+
+
+def describe(reference: str, base: str | Path | None = None) -> str:
+    """What loading `reference` runs, in words: the file (its absolute path) or the module."""
+    target = reference.rpartition(":")[0]
+    if target.endswith(".py"):
+        path = Path(target)
+        if not path.is_absolute() and base is not None:
+            path = Path(base) / path
+        return f"runs the file {str(path.resolve())!r}"
+    where = f"{str(Path(base).resolve())!r}, then sys.path" if base is not None else "sys.path"
+    return f"imports the module {target!r} (from {where})"
 
 
 def split(reference: str) -> tuple[str, str]:
@@ -33,6 +64,7 @@ def split(reference: str) -> tuple[str, str]:
 def load_class(reference: str, base: str | Path | None = None) -> type:
     """The class a reference names (imported, not yet called)."""
     target, name = split(reference)
+    _check_allowed(reference)
     if target.endswith(".py"):
         module = _load_file(reference, target, base)
     else:
@@ -46,6 +78,7 @@ def load_class(reference: str, base: str | Path | None = None) -> type:
 def load_function(reference: str, base: str | Path | None = None) -> Callable[..., Any]:
     """The function a reference names, in the same forms ("module:function", "file.py:function")."""
     target, name = split(reference)
+    _check_allowed(reference)
     if target.endswith(".py"):
         module = _load_file(reference, target, base)
     else:
@@ -54,6 +87,13 @@ def load_function(reference: str, base: str | Path | None = None) -> Callable[..
     if not callable(function) or isinstance(function, type):
         raise BlockReferenceError(f"{reference!r}: {target!r} has no function {name!r}")
     return function  # type: ignore[no-any-return]
+
+
+def _check_allowed(reference: str) -> None:
+    if _refusing:
+        raise BlockReferenceError(
+            f"{reference!r}: names Python code, which --no-code does not run (built-in types only)"
+        )
 
 
 def _load_file(reference: str, target: str, base: str | Path | None) -> ModuleType:

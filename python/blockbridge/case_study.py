@@ -274,6 +274,13 @@ def run_built(
         )
     except BaseException as err:
         partial = getattr(err, "partial_result", None)
+        if partial is None and isinstance(err, _core.ParameterError):
+            # Refused before it started (config validated every other [run] value): the run is
+            # longer than its log can hold.
+            raise ConfigError(
+                f"config [run] duration = {config.duration!r} (dt = {config.dt!r}, log_every = "
+                f"{config.log_every}): {err}"
+            ) from None
         if partial is not None:
             summary = with_solver_summary(summarize(config, partial, time.perf_counter() - start), sim.blocks)
             err.partial_case = CaseRun(config, partial, summary, note)  # type: ignore[attr-defined]

@@ -1,12 +1,12 @@
 """The ``blockbridge`` command: run the case study, print the default config,
 show the model, tune a controller, compare plants.
 
-    blockbridge run [CONFIG.toml] [--out DIR] [--animate] [--realtime [FACTOR]]
+    blockbridge run [CONFIG.toml] [--out DIR] [--animate] [--realtime [FACTOR]] [--no-code]
     blockbridge config --default
     blockbridge model [CONFIG.toml]
     blockbridge tune pid|cascade|lqr|mpc [CONFIG.toml]
     blockbridge compare [CONFIG.toml] [--out DIR]
-    blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS] [--engine batch]
+    blockbridge sweep CONFIG.toml --out DIR [--workers N] [--scheduler ADDRESS] [--engine batch] [--no-code]
     blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
     blockbridge fmu export --plant cartpole|furuta|PATH.urdf [--fmi 2|3] --out X.fmu [--param NAME=VALUE]
     blockbridge view [CONFIG.toml] [--log FILE]       (live in the browser: 3D, scopes, sliders)
@@ -15,6 +15,11 @@ Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
 argument or config (the message names the key); 130 interrupted (Ctrl-C).
 A run that ends early still writes what ran: the log, the summary (with the
 reason) and the plots.
+
+A config whose [controller] type (or [sweep] metrics) is "file.py:Class" or "module:Class"
+runs that Python code, as a program would; the command says which before it loads it.
+--no-code (run, sweep, compare) refuses such a config: built-in types only, for configs
+from elsewhere.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, config, design, models
+from . import _core, block_reference, config, design, models
 
 EXIT_STOPPED = 1
 EXIT_USAGE = 2
@@ -46,6 +51,9 @@ MECHANISM_OUTPUTS = ("log.csv", "log.npz", "summary.json", "signals.png")
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
+        if getattr(args, "no_code", False):
+            with block_reference.refusing_code():  # and whatever a config names, checked up front too
+                return int(args.command(args))
         return int(args.command(args))
     except (config.ConfigError, _core.ParameterError, _core.DiagramError) as err:
         print(f"blockbridge: {err}", file=sys.stderr)
@@ -60,7 +68,7 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.sample is not None:
         return _replay(args)
-    cfg = config.load(args.config)
+    cfg = _load_config(args)
     if args.realtime is not None:
         cfg = config.CaseConfig(**{**cfg.__dict__, "realtime": args.realtime})
     out = Path(args.out)
@@ -102,6 +110,7 @@ def _replay(args: argparse.Namespace) -> int:
 
     if args.config is None:
         raise config.ConfigError("--sample DIR:INDEX replays a sweep: give the sweep's CONFIG.toml too")
+    _announce_code(args, sweep.spec.code_references(sweep.load(args.config)))
     out = Path(args.out)
     check_out_dir(out, RUN_OUTPUTS)
     case, row, recorded = sweep.replay(args.config, args.sample, progress=not args.no_progress)
@@ -143,6 +152,8 @@ def _sweep(args: argparse.Namespace) -> int:
     from . import sweep
 
     spec = sweep.load(args.config)
+    # Checked here, not only where a sample loads it: a Dask worker is another process.
+    _announce_code(args, sweep.spec.code_references(spec))
     out = Path(args.out)
     check_out_dir(out, (sweep.results.SAMPLES, sweep.results.SUMMARY, *sweep.figures.NAMES))
     try:
@@ -182,6 +193,24 @@ def _sweep(args: argparse.Namespace) -> int:
         print(f"  most influential on {s['influence']['outcome']} (|Spearman|): {top}")
     print(f"wrote {', '.join(str(p) for p in result.written)}")
     return 0
+
+
+def _load_config(args: argparse.Namespace) -> config.CaseConfig:
+    """args.config, read and validated; the Python code it names announced (or refused)."""
+    cfg = config.load(args.config)
+    _announce_code(args, config.code_references(cfg))
+    return cfg
+
+
+def _announce_code(args: argparse.Namespace, references: list[str]) -> None:
+    """Says which Python code a config loads (a config is a program when it names some); with
+    --no-code, a ConfigError before anything is loaded or runs."""
+    if references and args.no_code:
+        raise config.ConfigError(
+            f"config {args.config!r}: {references[0]}: refused, --no-code runs built-in types only"
+        )
+    for line in references:
+        print(f"blockbridge: loading Python code: {line}", flush=True)
 
 
 def check_out_dir(out: Path, names: Sequence[str]) -> None:
@@ -333,7 +362,7 @@ def _compare(args: argparse.Namespace) -> int:
     from . import case_study
     from .compare import compare
 
-    cfg = config.load(args.config)
+    cfg = _load_config(args)
     _cartpole_only(cfg, "compare")
     params = models.CartPoleParams(**_params(cfg))
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
@@ -475,6 +504,11 @@ def _parser() -> argparse.ArgumentParser:
         metavar="DIR:INDEX",
         help="replay sample INDEX of the sweep CONFIG wrote into DIR (bit for bit, with logs and figures)",
     )
+    run.add_argument(
+        "--no-code",
+        action="store_true",
+        help="built-in types only: refuse a config that names Python code (file.py:Class, module:Class)",
+    )
     run.set_defaults(command=_run)
 
     sweep = sub.add_parser(
@@ -519,6 +553,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.add_argument("--no-plots", action="store_true", help="no figures")
+    sweep.add_argument(
+        "--no-code",
+        action="store_true",
+        help="built-in types only: refuse a config that names Python code (file.py:Class, module:Class)",
+    )
     sweep.set_defaults(command=_sweep)
 
     from .view.command import add_parser as add_view_parser
@@ -549,6 +588,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     compare.add_argument("config", nargs="?")
     compare.add_argument("--out", default="out")
+    compare.add_argument(
+        "--no-code",
+        action="store_true",
+        help="built-in types only: refuse a config that names Python code (file.py:Class, module:Class)",
+    )
     compare.set_defaults(command=_compare)
 
     from .fmi import FMI_VERSIONS
@@ -624,8 +668,11 @@ def _factor(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"--realtime: {text!r} is not a number") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"--realtime: {value} must be > 0")
+    low, high = _core.REALTIME_MIN, _core.REALTIME_MAX
+    if not low <= value <= high:
+        raise argparse.ArgumentTypeError(
+            f"--realtime: {value:g} is not a factor between {low:g} and {high:g} (simulated s per wall s)"
+        )
     return value
 
 

@@ -6,7 +6,8 @@ A config file overrides the built-in case study (``blockbridge config
 value and what was expected; unknown keys are errors. A Python controller is
 imported only when the config names it explicitly, as
 ``"package.module:ClassName"`` or ``"path/to/file.py:ClassName"`` (both
-found beside the config file first).
+found beside the config file first); ``code_references`` says which code that
+runs, and the command's ``--no-code`` refuses it.
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from . import plants_registry
-from ._core import cartpole_schema
+from . import block_reference, plants_registry
+from ._core import REALTIME_MAX, REALTIME_MIN, cartpole_schema
 from .errors import ConfigError
 from .settling import SETTLE_BAND_RAD
 
@@ -161,6 +162,34 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ConfigError(f"config {str(path)!r}: not valid TOML: {err}") from None
+    except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+        raise ConfigError(
+            f"config {str(path)!r}: nested too deeply to read ({_deepest_nesting(text)}); a config "
+            "needs a few levels at most"
+        ) from None
+
+
+def _deepest_nesting(text: str) -> str:
+    """Where `text` nests its arrays and inline tables deepest: "N levels at line L, column C"
+    (brackets in strings and comments aside)."""
+    depth = deepest = 0
+    where = (1, 1)
+    for number, line in enumerate(text.splitlines(), 1):
+        quote = ""
+        for column, char in enumerate(line, 1):
+            if quote:
+                quote = "" if char == quote else quote  # (an escaped quote ends it early: a guess is enough)
+            elif char in "\"'":
+                quote = char
+            elif char == "#":
+                break
+            elif char in "[{":
+                depth += 1
+                if depth > deepest:
+                    deepest, where = depth, (number, column)
+            elif char in "]}":
+                depth = max(0, depth - 1)
+    return f"{deepest} levels of brackets at line {where[0]}, column {where[1]}"
 
 
 def document(data: dict[str, Any]) -> dict[str, Any]:
@@ -208,7 +237,7 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
         duration=duration,
         dt=dt,
         settle_band=_number(run, "run", "settle_band", SETTLE_BAND_RAD, positive=True),
-        realtime=_number(run, "run", "realtime", 0.0, minimum=0.0),
+        realtime=_realtime(run),
         log_every=_log_every(run),
         plant_type=kind.name,
         plant=_plant(kind, plant, base),
@@ -221,6 +250,17 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
         connections=tuple(_connection(c, i) for i, c in enumerate(_list(data, "connections"))),
         source=source,
     )
+
+
+def _realtime(run: dict[str, Any]) -> float:
+    """[run] realtime: 0 (unpaced) or a factor within the engine's [REALTIME_MIN, REALTIME_MAX]."""
+    factor = _number(run, "run", "realtime", 0.0, minimum=0.0)
+    if factor != 0.0 and not REALTIME_MIN <= factor <= REALTIME_MAX:
+        raise ConfigError(
+            f"config [run] realtime = {factor!r}: expected a factor between {REALTIME_MIN:g} and "
+            f"{REALTIME_MAX:g} (simulated s per wall s), or 0: unpaced"
+        )
+    return factor
 
 
 def _log_every(run: dict[str, Any]) -> int:
@@ -354,7 +394,7 @@ def _sensors(sensors: Any, known: tuple[str, ...] | None) -> dict[str, dict[str,
 def _controller(c: dict[str, Any], cartpole: bool = True) -> Controller:
     default = "pid" if cartpole else "none"
     kind = c.get("type", default)
-    if not isinstance(kind, str) or not (kind in CONTROLLER_TYPES or _is_reference(kind)):
+    if not isinstance(kind, str) or not (kind in CONTROLLER_TYPES or is_reference(kind)):
         raise ConfigError(
             f"config [controller] type = {kind!r}: expected 'pid', 'cascade', 'lqr', 'mpc', 'none' or a "
             "Python block as 'package.module:ClassName' or 'path/to/file.py:ClassName'"
@@ -557,7 +597,21 @@ def _strings(table: dict[str, Any], section: str, key: str) -> tuple[str, ...]:
 
 
 # -- checks --------------------------------------------------------------------
-def _is_reference(text: str) -> bool:
+def code_references(cfg: CaseConfig) -> list[str]:
+    """The Python code running `cfg` would load, one line each: where the config names it and what
+    loading it runs (block_reference.describe). Empty for a config of built-in types only."""
+    kind = cfg.controller.type
+    if not is_reference(kind):
+        return []
+    return [f"[controller] type = {kind!r} {block_reference.describe(kind, config_folder(cfg.source))}"]
+
+
+def config_folder(source: str) -> Path | None:
+    """The folder of a config file (None for the built-in case study): relative paths start there."""
+    return Path(source).parent if source not in ("<default>", "<config>") else None
+
+
+def is_reference(text: str) -> bool:
     """'package.module:ClassName' or 'path/to/file.py:ClassName' (the transport's forms)."""
     target, sep, name = text.rpartition(":")
     if not sep or not name.isidentifier():

@@ -30,6 +30,9 @@ TIME_LABEL = f"t [{units.TIME_UNIT}]"
 # low-pass has long caught up with the controller (its time constant at 20 Hz is 8 ms).
 ZOOM_BEFORE_S = 0.02
 ZOOM_AFTER_S = 0.15
+# At most this many zoom panels (the first disturbances'): past a few they are too narrow to
+# read, and each costs a panel's drawing (a run with 100 disturbances took minutes to plot).
+ZOOM_PANELS_MAX = 4
 GIF_MAX_FPS = 50  # GIF delays are whole centiseconds; viewers slow down delays under 2 cs
 
 
@@ -72,7 +75,8 @@ def angle_figure(result: Result, disturbances: Sequence[Disturbance] = ()) -> Fi
 def actuator_figure(
     result: Result, *, lpf_hz: float = 0.0, disturbances: Sequence[Disturbance] = ()
 ) -> Figure:
-    """The force before and after the low-pass (the seed paper's Fig. 7), and a zoom on each disturbance.
+    """The force before and after the low-pass (the seed paper's Fig. 7), and a zoom on each of
+    the first ZOOM_PANELS_MAX disturbances (the title says when there are more).
 
     Over the whole run the filter's lag is a fraction of a line's width; the
     zoom panels below show it where the controller moves fastest.
@@ -80,28 +84,34 @@ def actuator_figure(
     t = result.t
     end = float(t[-1]) if len(t) else 0.0
     hits = [d for d in disturbances if len(t) and t[0] <= d.time <= end]
-    windows = [(d.time - ZOOM_BEFORE_S, d.time + ZOOM_AFTER_S) for d in hits] or [(0.0, ZOOM_AFTER_S)]
-    titles = [f"zoom: {describe(d)}" for d in hits] or ["zoom: the start"]
+    zoomed = sorted(hits, key=lambda d: d.time)[:ZOOM_PANELS_MAX]
+    windows = [(d.time - ZOOM_BEFORE_S, d.time + ZOOM_AFTER_S) for d in zoomed] or [(0.0, ZOOM_AFTER_S)]
+    titles = [f"zoom: {describe(d)}" for d in zoomed] or ["zoom: the start"]
     fig = Figure(figsize=(10, 6.5), layout="constrained")
     grid = fig.add_gridspec(2, len(windows), height_ratios=(1.2, 1.0))
     top = fig.add_subplot(grid[0, :])
     zooms = [fig.add_subplot(grid[1, i]) for i in range(len(windows))]
     after = f"applied force (after the {lpf_hz:g} Hz low-pass)" if lpf_hz > 0 else "applied force"
-    for ax in (top, *zooms):
+    spans = [slice(None)] + [_span(t, lo, hi) for lo, hi in windows]
+    axes_and_spans = zip((top, *zooms), spans, strict=True)
+    for ax, span in axes_and_spans:  # a zoom panel draws its window's samples only
         if "controller_force" in result:
             ax.plot(
-                t,
-                result["controller_force"],
+                t[span],
+                result["controller_force"][span],
                 lw=1.0,
                 color="tab:blue",
                 alpha=0.7,
                 label="controller output (before the filter)",
             )
-        ax.plot(t, result["force"], lw=1.6, color="tab:red", label=after)
+        ax.plot(t[span], result["force"][span], lw=1.6, color="tab:red", label=after)
     for i, (lo, hi) in enumerate(windows):
         top.axvspan(lo, hi, color="0.85", zorder=0, label="zoomed below" if i == 0 else None)
     _mark_disturbances(top, hits)
-    top.set(xlabel=TIME_LABEL, ylabel=units.label("force"), title="Actuator outputs")
+    title = "Actuator outputs"
+    if len(hits) > len(zoomed):
+        title += f" (zoomed below: the first {len(zoomed)} of {len(hits)} disturbances)"
+    top.set(xlabel=TIME_LABEL, ylabel=units.label("force"), title=title)
     _finish(top)
     for ax, (lo, hi), title in zip(zooms, windows, titles, strict=True):
         _zoom(ax, lo, hi)
@@ -277,6 +287,12 @@ def gif_delays_ms(frames: int, fps: float) -> list[int]:
 def _mark_disturbances(ax: Axes, disturbances: Sequence[Disturbance], *, label: bool = True) -> None:
     for d in disturbances:
         ax.axvline(d.time, color="0.3", ls=":", lw=1.3, label=describe(d) if label else None)
+
+
+def _span(t: np.ndarray, lo: float, hi: float) -> slice:
+    """The samples of `t` (sorted) within [lo, hi], and one either side so lines reach the edges."""
+    first = max(int(np.searchsorted(t, lo, side="left")) - 1, 0)
+    return slice(first, int(np.searchsorted(t, hi, side="right")) + 1)
 
 
 def _zoom(ax: Axes, lo: float, hi: float) -> None:

@@ -176,7 +176,9 @@ class Simulation:
                 last, the run's set-up and teardown aside) and how late steps
                 woke for their slot (``wake_lateness_p50``, ``_p99`` to 10 us,
                 ``worst_wake_lateness``; seconds). None (default): as fast as
-                possible.
+                possible. A factor lies within ``bb.REALTIME_MIN`` (1e-3) and
+                ``bb.REALTIME_MAX`` (1e3); Ctrl-C ends a run within 20 ms of
+                its pacing wait however slow the factor.
             progress: draw a progress bar on stderr once a run takes > 1 s.
             log_every: log every n-th step only (decimation): the rows are
                 steps 0, n, 2n, ... exactly as in the full log.
@@ -208,12 +210,13 @@ class Simulation:
         and the running run goes on undisturbed.
         """
         seconds = _number("duration", duration, "simulated seconds >= 0")
-        factor = _number("realtime", 0.0 if realtime is None else realtime, "a factor >= 0, or None")
+        factor = _realtime(realtime)
         every = _log_every(log_every)
         stream = None if stream_to is None else Path(stream_to)
         engine = self._make_engine(log, every)
         if stream is not None:
             engine.stream_to(str(stream))
+        engine.check_log(engine.steps_for(seconds))  # a log that cannot fit is refused before anything runs
         live_metadata: dict[str, Any] = {}
         viewer, owns_viewer = _viewer_for(view)
         try:
@@ -357,6 +360,16 @@ def _log_every(value: object) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
         raise ParameterError(f"run: log_every = {value!r} is invalid: expected a whole number of steps >= 1")
     return int(value)
+
+
+def _realtime(realtime: object) -> float:
+    """The pacing factor: 0 (None) or within [REALTIME_MIN, REALTIME_MAX]; else a ParameterError."""
+    low, high = _core.REALTIME_MIN, _core.REALTIME_MAX
+    expected = f"a factor between {low:g} and {high:g} (simulated s per wall s), or None: unpaced"
+    factor = _number("realtime", 0.0 if realtime is None else realtime, expected)
+    if factor != 0.0 and not low <= factor <= high:
+        raise ParameterError(f"run: parameter 'realtime' = {factor!r} is invalid: expected {expected}")
+    return factor
 
 
 def _number(key: str, value: object, expected: str) -> float:

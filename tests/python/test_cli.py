@@ -13,8 +13,10 @@ from pathlib import Path
 import matplotlib.image
 import numpy as np
 import pytest
+import tomllib
 
-from blockbridge import cli, config
+import blockbridge as bb
+from blockbridge import block_reference, cli, config
 
 
 def blockbridge(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
@@ -330,15 +332,15 @@ import blockbridge as bb
 
 
 class Pd(bb.Block):
-    def __init__(self, kp=100.0, kd=20.0, fail_at=-1.0, nan_at=-1.0, marker="", pace=0.0):
+    def __init__(self, kp=100.0, kd=20.0, fail_at=-1.0, nan_at=-1.0, marker="", pace=0.0, marker_at=100):
         super().__init__(inputs={"phi": 1, "phi_dot": 1}, outputs={"force": 1})
         self.kp, self.kd, self.fail_at, self.nan_at = kp, kd, fail_at, nan_at
-        self.marker, self.pace = marker, pace
+        self.marker, self.pace, self.marker_at = marker, pace, marker_at
 
     def outputs(self, ctx, u, y):
         if 0 <= self.fail_at <= ctx.t:
             raise ValueError(f"controller gave up at t = {ctx.t:.3f}")
-        if self.marker and ctx.step == 100:
+        if self.marker and ctx.step == self.marker_at:
             Path(self.marker).write_text("running")
         time.sleep(self.pace)
         force = -self.kp * u["phi"].item() - self.kd * u["phi_dot"].item()
@@ -415,6 +417,64 @@ def test_ctrl_c_writes_what_ran_and_exits_130(tmp_path: Path) -> None:
     data = np.loadtxt(out / "log.csv", delimiter=",", skiprows=1)
     assert data.shape[0] == summary["steps"]
     assert (out / "angle.png").stat().st_size > 0
+
+
+def test_ctrl_c_in_a_slow_paced_run_writes_what_ran_and_exits_130(tmp_path: Path) -> None:
+    marker = tmp_path / "running"
+    (tmp_path / "ctrl.py").write_text(CONTROLLER)
+    cfg = tmp_path / "slow.toml"
+    # At the slowest factor each 50 ms step takes 50 s of wall clock.
+    cfg.write_text(
+        f"[run]\nduration = 10.0\ndt = 0.05\nrealtime = {config.REALTIME_MIN}\n"
+        f"[controller]\ntype = 'ctrl.py:Pd'\nargs = {{ marker = '{marker}', marker_at = 0 }}\n"
+    )
+    out = tmp_path / "out"
+    proc = console_script("run", str(cfg), "--out", str(out), "--no-progress", cwd=Path("/"))
+    try:
+        deadline = time.monotonic() + 60
+        while not marker.exists():
+            assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
+            time.sleep(0.01)
+        time.sleep(0.2)  # into step 0's pacing wait
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=30)  # not the 50 s the step would have waited
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith("blockbridge: interrupted at t = 0 s; wrote the 1 steps that ran"), stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stop"] == "interrupted" and summary["steps"] == 1
+    assert np.loadtxt(out / "log.csv", delimiter=",", skiprows=1, ndmin=2).shape[0] == 1
+
+
+@pytest.mark.parametrize("factor", ["1e-9", "0", "2000", "nan", "-1"])
+def test_a_realtime_factor_outside_the_sane_range_is_a_usage_error(tmp_path: Path, factor: str) -> None:
+    proc = console_script("run", "--realtime", factor, "--out", str(tmp_path / "o"), cwd=tmp_path)
+    _, stderr = proc.communicate(timeout=60)  # 1e-9 used to pace the case study for 300 years
+    assert proc.returncode == 2, stderr
+    assert "--realtime: " in stderr and "between 0.001 and 1000" in stderr, stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("factor", ["1e-09", "2000.0", "inf"])
+def test_a_config_realtime_outside_the_sane_range_is_a_config_error(factor: str) -> None:
+    expected = rf"\[run\] realtime = {factor}: expected a factor between 0.001 and 1000"
+    with pytest.raises(config.ConfigError, match=expected):
+        config.parse(config.document(tomllib.loads(f"[run]\nrealtime = {factor}\n")), "case.toml")
+
+
+def test_a_run_longer_than_its_log_can_hold_is_a_config_error_before_it_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "long.toml"
+    path.write_text("[run]\nduration = 1e5\n")  # 1e8 steps of the case study's log: about 6 GiB
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == 2  # a failed run (1) before
+    err = capsys.readouterr().err
+    assert err.startswith("blockbridge: config [run] duration = 100000.0 (dt = 0.001, log_every = 1): "), err
+    assert "GiB in memory (limit 4 GiB)" in err and "decimate (log_every)" in err, err
+    assert not (out / "summary.json").exists()  # nothing ran, nothing written
 
 
 def test_out_is_checked_before_the_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -510,3 +570,89 @@ def test_no_controller_lets_the_pendulum_fall_with_zero_force(tmp_path: Path) ->
     data = np.genfromtxt(out / "log.csv", delimiter=",", names=True)
     assert np.all(data["force"] == 0.0)
     assert abs(data["phi"][-1]) > 1.5
+
+
+# -- a config names Python code: said, or refused with --no-code -----------------------------
+IMPORT_MARKER = """
+from pathlib import Path
+
+Path(__file__).with_name("imported").write_text("this file ran")
+
+import blockbridge as bb
+
+
+class Pd(bb.Block):
+    def __init__(self):
+        super().__init__(inputs={"phi": 1, "phi_dot": 1}, outputs={"force": 1})
+
+    def outputs(self, ctx, u, y):
+        y["force"][0] = -100.0 * u["phi"].item() - 20.0 * u["phi_dot"].item()
+
+
+def energy(case):
+    return 1.0
+"""
+
+
+FILE_CONTROLLER = "[controller]\ntype = 'mycode.py:Pd'\n"
+
+
+def code_config(folder: Path, text: str) -> Path:
+    (folder / "mycode.py").write_text(IMPORT_MARKER)
+    path = folder / "case.toml"
+    path.write_text("[run]\nduration = 0.05\n" + text)
+    return path
+
+
+def test_a_run_says_which_python_file_its_config_loads(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = code_config(tmp_path, FILE_CONTROLLER)
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress"]) == 0
+    first = capsys.readouterr().out.splitlines()[0]
+    assert first == (
+        f"blockbridge: loading Python code: [controller] type = 'mycode.py:Pd' runs the file "
+        f"{str(tmp_path.resolve() / 'mycode.py')!r}"
+    )
+    assert (tmp_path / "imported").exists()
+
+
+@pytest.mark.parametrize(
+    ("command", "text", "named"),
+    [
+        ("run", FILE_CONTROLLER, "[controller] type = 'mycode.py:Pd' runs the file"),
+        ("run", "[controller]\ntype = 'mycode:Pd'\n", "[controller] type = 'mycode:Pd' imports the module"),
+        ("compare", FILE_CONTROLLER, "[controller] type = 'mycode.py:Pd' runs the file"),
+        (
+            "sweep",
+            "[sweep]\nmetrics = ['mycode.py:energy']\n[sweep.vary]\n'plant.m' = { grid = [0.1, 0.2] }\n",
+            "[sweep] metrics 'mycode.py:energy' runs the file",
+        ),
+    ],
+)
+def test_no_code_refuses_a_config_that_names_python_code_before_loading_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str, text: str, named: str
+) -> None:
+    path = code_config(tmp_path, text)
+    argv = [command, str(path), "--out", str(tmp_path / "out"), "--no-code"]
+    if command == "sweep":
+        argv += ["--workers", "0"]
+    assert cli.main([*argv, "--no-progress"] if command != "compare" else argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"blockbridge: config {str(path)!r}: {named}"), err
+    assert "refused, --no-code runs built-in types only" in err, err
+    assert not (tmp_path / "imported").exists()  # the file never ran
+
+
+def test_no_code_runs_a_config_of_built_in_types(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = code_config(tmp_path, "[controller]\ntype = 'pid'\nkp = 100\nkd = 20\n")
+    assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress", "--no-code"]) == 0
+    assert "loading Python code" not in capsys.readouterr().out
+
+
+def test_refusing_code_stops_every_load_and_ends_with_its_block(tmp_path: Path) -> None:
+    (tmp_path / "mycode.py").write_text(IMPORT_MARKER)
+    with block_reference.refusing_code(), pytest.raises(bb.BlockReferenceError, match="--no-code"):
+        block_reference.load_class("mycode.py:Pd", tmp_path)
+    assert not (tmp_path / "imported").exists()
+    assert block_reference.load_class("mycode.py:Pd", tmp_path).__name__ == "Pd"  # allowed again

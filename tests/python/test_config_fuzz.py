@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import pytest
 import tomllib
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
@@ -102,3 +103,14 @@ def test_any_file_is_a_config_or_a_config_error(tmp_path_factory: Any, content: 
         config.load(path)
     except config.ConfigError as err:
         assert str(err).startswith(f"config {str(path)!r}") or str(err).startswith("config ["), str(err)
+
+
+def test_a_deeply_nested_array_is_a_config_error_naming_where(tmp_path: Path) -> None:
+    path = tmp_path / "deep.toml"
+    depth = 100_000
+    path.write_text(f"[run]\nduration = 1.0\n[controller]\nargs = {{ x = {'[' * depth}{']' * depth} }}\n")
+    with pytest.raises(config.ConfigError) as info:  # a RecursionError with no location before
+        config.load(path)
+    message = str(info.value)
+    assert message.startswith(f"config {str(path)!r}: nested too deeply to read"), message
+    assert f"{depth + 1} levels of brackets at line 4, column {len('args = { x = ') + depth}" in message

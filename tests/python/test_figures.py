@@ -121,11 +121,14 @@ def test_actuator_figure_shows_the_low_pass_in_a_zoom_on_each_disturbance() -> N
         assert lo < d.time < hi and hi - lo < 0.5, (lo, hi)
         (before,) = lines_labelled(ax, "before the filter")
         (after,) = lines_labelled(ax, f"after the {LPF_HZ:g} Hz low-pass")
-        window = (result.t >= lo) & (result.t <= hi)
+        t = before.get_xdata()  # the window's samples (and one either side)
+        np.testing.assert_array_equal(after.get_xdata(), t)
+        window = (t >= lo) & (t <= hi)
+        assert window.sum() >= (hi - lo) / 1e-3 - 1  # every sample of the window is drawn
         # The filter's lag, in pixels: the two curves lie clearly apart, not on top of each other.
         gap = np.abs(
-            ax.transData.transform(np.column_stack([result.t[window], before.get_ydata()[window]]))[:, 1]
-            - ax.transData.transform(np.column_stack([result.t[window], after.get_ydata()[window]]))[:, 1]
+            ax.transData.transform(np.column_stack([t[window], before.get_ydata()[window]]))[:, 1]
+            - ax.transData.transform(np.column_stack([t[window], after.get_ydata()[window]]))[:, 1]
         )
         assert gap.max() > 15.0, gap.max()
         # Zoomed in y too: the visible part of the curves spans most of the panel's height.
@@ -134,6 +137,19 @@ def test_actuator_figure_shows_the_low_pass_in_a_zoom_on_each_disturbance() -> N
     labels = [text.get_text() for text in top.get_legend().get_texts()]
     assert "controller output (before the filter)" in labels
     assert "applied force (after the 20 Hz low-pass)" in labels
+
+
+def test_many_disturbances_get_a_few_zoom_panels_not_one_each() -> None:
+    many = [bb.impulse(0.1 * (30 - i), 1.0) for i in range(30)]  # 3.0 s, 2.9 s, ..., 0.1 s
+    fig = plots.actuator_figure(kicked(), lpf_hz=LPF_HZ, disturbances=many)
+    top, *zooms = fig.axes
+    assert len(zooms) == plots.ZOOM_PANELS_MAX == 4  # 30 panels before, one per disturbance
+    assert [ax.get_title() for ax in zooms] == [
+        f"zoom: 1 N·s impulse at the tip, t = {t:g} s" for t in (0.1, 0.2, 0.3, 0.4)
+    ]  # the first ones in time
+    assert top.get_title() == "Actuator outputs (zoomed below: the first 4 of 30 disturbances)"
+    assert len([line for line in top.lines if line.get_linestyle() == ":"]) == 30  # all marked above
+    assert_legends_hide_no_data(fig)
 
 
 def test_cart_figure_draws_the_track_limits() -> None:

@@ -27,23 +27,19 @@ void Log::set_every(std::int64_t every) {
   every_ = static_cast<std::size_t>(every);
 }
 
-void Log::reserve(std::size_t steps) {
-  rows_ = 0;
-  total_rows_ = 0;
-  skip_ = 0;
-  write_error_.clear();
-  sink_open_ = false;
+std::size_t Log::capacity_for(std::size_t steps) const {
   const std::size_t recorded = steps / every_ + (steps % every_ != 0 ? 1 : 0);
   // With nothing to log, keep no rows at all (a long run must not reserve
   // a time column it does not need).
-  if (channels_.empty()) {
-    capacity_ = 0;
-  } else if (sink_ != nullptr) {
-    capacity_ = std::min(recorded, std::max<std::size_t>(1, chunk_bytes_ / (row_width_ * sizeof(double))));
-  } else {
-    capacity_ = recorded;
+  if (channels_.empty()) return 0;
+  if (sink_ != nullptr) {
+    return std::min(recorded, std::max<std::size_t>(1, chunk_bytes_ / (row_width_ * sizeof(double))));
   }
-  const double bytes = static_cast<double>(capacity_) * static_cast<double>(row_width_) * sizeof(double);
+  return recorded;
+}
+
+void Log::check_fits(std::size_t steps) const {
+  const double bytes = static_cast<double>(capacity_for(steps)) * static_cast<double>(row_width_) * sizeof(double);
   if (bytes > kMaxBytes) {
     char msg[320];
     std::snprintf(msg, sizeof msg,
@@ -52,6 +48,16 @@ void Log::reserve(std::size_t steps) {
                   row_width_ - 1, every_, steps, bytes / (1u << 30), kMaxBytes / (1u << 30));
     throw ParameterError("log", "rows", msg);
   }
+}
+
+void Log::reserve(std::size_t steps) {
+  rows_ = 0;
+  total_rows_ = 0;
+  skip_ = 0;
+  write_error_.clear();
+  sink_open_ = false;
+  check_fits(steps);
+  capacity_ = capacity_for(steps);
   data_.assign(capacity_ * row_width_, 0.0);
   if (sink_ != nullptr) {
     sink_->begin(channels_, row_width_);  // opens (truncates) the file

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .. import block_reference
 from .. import config as case_config
 from ..errors import ConfigError
 from . import distributions
@@ -107,6 +108,22 @@ def from_document(data: dict[str, Any], source: str = "<config>", digest: str = 
         raise ConfigError("config [sweep]: needs samples = N (how many runs)")
     samples = _int(sweep, "samples", 1, SAMPLES_MAX, default=grid)
     return SweepSpec(**{**spec.__dict__, "samples": samples})
+
+
+def code_references(spec: SweepSpec) -> list[str]:
+    """The Python code the sweep's samples would load (config.code_references, for the base
+    case, every [controller] type it varies through and the [sweep] metrics), one line each."""
+    base = case_config.config_folder(spec.source)
+    out = case_config.code_references(case_config.parse(spec.document, spec.source))
+    for key, dist in spec.vary:
+        if key == "controller.type":
+            out += [
+                f"[sweep.vary] controller.type {value!r} {block_reference.describe(value, base)}"
+                for value in dist.args
+                if isinstance(value, str) and case_config.is_reference(value)
+            ]
+    out += [f"[sweep] metrics {m!r} {block_reference.describe(m, base)}" for m in spec.metrics]
+    return out
 
 
 def path_of(key: str) -> tuple[str | int, ...]:

@@ -42,6 +42,9 @@ class Log {
   // calls); the only allocation. ParameterError past kMaxBytes in memory;
   // nothing is reserved without channels.
   void reserve(std::size_t steps);
+  // The ParameterError reserve(steps) would raise, if any, without reserving:
+  // lets a caller refuse a run that cannot keep its log before it starts.
+  void check_fits(std::size_t steps) const;
   static constexpr double kMaxBytes = 4.0 * (1u << 30);
   static constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
 
@@ -94,6 +97,7 @@ class Log {
 
  private:
   const LogChannel& channel(const std::string& name) const;
+  std::size_t capacity_for(std::size_t steps) const;  // rows a run of `steps` keeps in memory at once
   bool flush();  // the buffered rows to the sink; false (and write_error_) on failure
   std::vector<LogChannel> channels_;
   std::size_t row_width_ = 1;
