@@ -9,6 +9,7 @@ axis has its unit; legends sit outside the axes, so they hide no data.
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -33,6 +34,7 @@ ZOOM_AFTER_S = 0.15
 # At most this many zoom panels (the first disturbances'): past a few they are too narrow to
 # read, and each costs a panel's drawing (a run with 100 disturbances took minutes to plot).
 ZOOM_PANELS_MAX = 4
+LEGEND_DISTURBANCES_MAX = 6  # named one by one in a legend; the rest are counted
 GIF_MAX_FPS = 50  # GIF delays are whole centiseconds; viewers slow down delays under 2 cs
 
 
@@ -86,7 +88,9 @@ def actuator_figure(
     hits = [d for d in disturbances if len(t) and t[0] <= d.time <= end]
     zoomed = sorted(hits, key=lambda d: d.time)[:ZOOM_PANELS_MAX]
     windows = [(d.time - ZOOM_BEFORE_S, d.time + ZOOM_AFTER_S) for d in zoomed] or [(0.0, ZOOM_AFTER_S)]
-    titles = [f"zoom: {describe(d)}" for d in zoomed] or ["zoom: the start"]
+    # Wrapped to its panel's width (about 90 characters across the figure), so titles never overlap.
+    width = max(20, 90 // max(1, len(zoomed)))
+    titles = [textwrap.fill(f"zoom: {describe(d)}", width) for d in zoomed] or ["zoom: the start"]
     fig = Figure(figsize=(10, 6.5), layout="constrained")
     grid = fig.add_gridspec(2, len(windows), height_ratios=(1.2, 1.0))
     top = fig.add_subplot(grid[0, :])
@@ -285,8 +289,18 @@ def gif_delays_ms(frames: int, fps: float) -> list[int]:
 
 
 def _mark_disturbances(ax: Axes, disturbances: Sequence[Disturbance], *, label: bool = True) -> None:
-    for d in disturbances:
-        ax.axvline(d.time, color="0.3", ls=":", lw=1.3, label=describe(d) if label else None)
+    """A dotted line at each disturbance; the legend names the first LEGEND_DISTURBANCES_MAX
+    (in time) and counts the rest in one entry, so it stays as tall as the figure."""
+    ordered = sorted(disturbances, key=lambda d: d.time)
+    rest = len(ordered) - LEGEND_DISTURBANCES_MAX
+    for i, d in enumerate(ordered):
+        if not label or i > LEGEND_DISTURBANCES_MAX:
+            text = None
+        elif i < LEGEND_DISTURBANCES_MAX or rest == 1:
+            text = describe(d)
+        else:
+            text = f"{rest} more disturbances, to t = {ordered[-1].time:g} s"
+        ax.axvline(d.time, color="0.3", ls=":", lw=1.3, label=text)
 
 
 def _span(t: np.ndarray, lo: float, hi: float) -> slice:

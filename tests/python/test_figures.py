@@ -144,12 +144,20 @@ def test_many_disturbances_get_a_few_zoom_panels_not_one_each() -> None:
     fig = plots.actuator_figure(kicked(), lpf_hz=LPF_HZ, disturbances=many)
     top, *zooms = fig.axes
     assert len(zooms) == plots.ZOOM_PANELS_MAX == 4  # 30 panels before, one per disturbance
-    assert [ax.get_title() for ax in zooms] == [
+    assert [ax.get_title().replace("\n", " ") for ax in zooms] == [
         f"zoom: 1 N·s impulse at the tip, t = {t:g} s" for t in (0.1, 0.2, 0.3, 0.4)
     ]  # the first ones in time
     assert top.get_title() == "Actuator outputs (zoomed below: the first 4 of 30 disturbances)"
     assert len([line for line in top.lines if line.get_linestyle() == ":"]) == 30  # all marked above
     assert_legends_hide_no_data(fig)
+    # The legend names the first 6 and counts the rest (30 entries ran off the figure before).
+    for figure in (fig, plots.angle_figure(kicked(), many), plots.cart_figure(kicked(), disturbances=many)):
+        labels = [text.get_text() for text in figure.axes[0].get_legend().get_texts()]
+        marks = [label for label in labels if "impulse" in label or "more" in label]
+        assert marks == [
+            *(f"1 N·s impulse at the tip, t = {t:g} s" for t in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6)),
+            "24 more disturbances, to t = 3 s",
+        ]
 
 
 def test_cart_figure_draws_the_track_limits() -> None:
