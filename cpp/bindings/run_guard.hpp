@@ -1,11 +1,12 @@
 // How a run is driven from Python: the GIL, Ctrl-C, pacing and progress.
 //
 // A diagram with Python blocks runs with the GIL held throughout (never
-// released and re-taken per step) and polls Python's signal handlers once
-// per step, so Ctrl-C stops it within a step. A diagram of C++ blocks only
+// released and re-taken per step; only a pacing wait lets it go) and polls
+// Python's signal handlers once per step, so Ctrl-C stops it within a step. A diagram of C++ blocks only
 // releases the GIL once around the whole run; on the main thread a
 // temporary SIGINT handler raises the engine's interrupt flag. Either way
-// terminate runs and KeyboardInterrupt reaches the caller.
+// a pacing wait, however slow the factor, ends within a slice
+// (kPacingSlice), terminate runs and KeyboardInterrupt reaches the caller.
 #pragma once
 
 #include <csignal>

@@ -37,6 +37,24 @@ TEST(Log, RecordsRowsAndWritesCsvWithVectorColumns) {
   EXPECT_THROW(log.column("v", 2), bb::DiagramError);
 }
 
+TEST(Log, CheckFitsRefusesWhatReserveWouldWithoutTouchingTheLog) {
+  double value[8] = {};
+  bb::Log log;
+  log.add_channel("v", value, 8);  // 9 doubles a row: 72 bytes
+  log.reserve(2);
+  value[0] = 3.0;
+  log.record(0.0);
+  const std::size_t too_many = static_cast<std::size_t>(bb::Log::kMaxBytes / 72.0) + 1;
+  EXPECT_THROW(log.check_fits(too_many), bb::ParameterError);
+  EXPECT_NO_THROW(log.check_fits(too_many - 1));
+  EXPECT_EQ(log.rows(), 1u);  // the earlier run's rows are still there
+  EXPECT_EQ(log.column("v"), (std::vector<double>{3.0}));
+  log.set_every(2);  // decimated, the same run keeps half the rows: it fits
+  EXPECT_NO_THROW(log.check_fits(too_many));
+  log.set_every(1);
+  EXPECT_THROW(log.reserve(too_many), bb::ParameterError);
+}
+
 namespace {
 // A source whose output is a function of the step, so every row is distinct.
 class Ramp : public bb::Block {
