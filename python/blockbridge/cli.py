@@ -504,11 +504,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="DIR:INDEX",
         help="replay sample INDEX of the sweep CONFIG wrote into DIR (bit for bit, with logs and figures)",
     )
-    run.add_argument(
-        "--no-code",
-        action="store_true",
-        help="built-in types only: refuse a config that names Python code (file.py:Class, module:Class)",
-    )
+    _add_no_code(run)
     run.set_defaults(command=_run)
 
     sweep = sub.add_parser(
@@ -553,11 +549,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.add_argument("--no-plots", action="store_true", help="no figures")
-    sweep.add_argument(
-        "--no-code",
-        action="store_true",
-        help="built-in types only: refuse a config that names Python code (file.py:Class, module:Class)",
-    )
+    _add_no_code(sweep)
     sweep.set_defaults(command=_sweep)
 
     from .view.command import add_parser as add_view_parser
@@ -588,11 +580,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     compare.add_argument("config", nargs="?")
     compare.add_argument("--out", default="out")
-    compare.add_argument(
-        "--no-code",
-        action="store_true",
-        help="built-in types only: refuse a config that names Python code (file.py:Class, module:Class)",
-    )
+    _add_no_code(compare)
     compare.set_defaults(command=_compare)
 
     from .fmi import FMI_VERSIONS
@@ -655,6 +643,14 @@ def _count(text: str) -> int:
     if not text.isdigit():
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 0")
     return int(text)
+
+
+def _add_no_code(command: argparse.ArgumentParser) -> None:
+    command.add_argument(
+        "--no-code",
+        action="store_true",
+        help="built-in types only: refuse a config that names Python code (file.py:Class, module:Class)",
+    )
 
 
 def _positive(text: str) -> int:
