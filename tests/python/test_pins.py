@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import importlib.util
 import re
 import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
+
+import pytest
 
 from conftest import ROOT
 
@@ -69,3 +72,20 @@ def test_an_unknown_extra_is_refused_by_name() -> None:
     out = _pins("ranges", "test,nosuchextra")
     assert out.returncode != 0
     assert "no extra 'nosuchextra'" in out.stderr
+
+
+def test_a_tool_at_another_version_is_reinstalled(monkeypatch: pytest.MonkeyPatch) -> None:
+    # ensure_python_packages.sh installs what `pins.py missing` names: a tool left at another
+    # version by an older checkout (or moved by hand) is named, never kept silently.
+    spec = importlib.util.spec_from_file_location("pins", PINS)
+    assert spec is not None and spec.loader is not None
+    pins = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(pins)
+    real = pins.metadata.version
+
+    def older_ruff(name: str) -> str:
+        return "0.0.1" if name == "ruff" else real(name)
+
+    monkeypatch.setattr(pins.metadata, "version", older_ruff)
+    ruff = next(t for t in pins.tools() if t.startswith("ruff=="))
+    assert ruff in pins.missing()
