@@ -262,7 +262,7 @@ def main() -> None:
     for name, cells in rows.items():
         print(f"  {name:<46}" + "".join(f"{cells.get(c, ''):>11}" for c in columns))
     for note in (
-        None if mujoco is not None else "MuJoCo is not installed (pip install 'blockbridge-ode[bench]'): skipped",
+        None if mujoco is not None else "MuJoCo is not installed (pip install mujoco): skipped",
         None if envpool is not None else "EnvPool is not installed (pip install envpool): skipped",
     ):
         if note:

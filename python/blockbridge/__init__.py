@@ -28,6 +28,7 @@ from ._core import (
     UrdfPlant,
     linearize_numerically,
 )
+from ._install import DISTRIBUTION
 from .batch import Batch, BatchResult
 from .block import Block
 from .compare import Comparison, compare
@@ -48,7 +49,6 @@ from .errors import (
     TransportError,
     UrdfError,
 )
-from ._install import DISTRIBUTION
 from .result import Result
 from .simulation import Simulation
 from .view import Viewer

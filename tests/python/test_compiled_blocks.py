@@ -238,7 +238,8 @@ def test_port_names_must_be_identifiers() -> None:
 
 def test_without_numba_construction_says_how_to_install_it(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "numba", None)  # `import numba` now raises ImportError
-    with pytest.raises(ImportError, match=r"needs numba \(not installed\): pip install 'blockbridge-ode\[jit\]'"):
+    hint = r"needs numba \(not installed\): pip install 'blockbridge-ode\[jit\]'"
+    with pytest.raises(ImportError, match=hint):
         compiled.CompiledLQR(compiled.TUTORIAL_K)
 
 

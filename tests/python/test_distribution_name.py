@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import re
-import tomllib
 from importlib import metadata
 from pathlib import Path
+
+import tomllib
 
 from blockbridge._install import DISTRIBUTION, extra_hint
 from conftest import ROOT
