@@ -3,14 +3,13 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
-#include <fstream>
 #include <map>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "arg_convert.hpp"
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 #include "bind_engine.hpp"
@@ -50,16 +49,14 @@ std::string urdf_argument(const py::object& value) {
   reject(kOwner, "urdf", value, "a path (str or os.PathLike) or URDF XML text");
 }
 
-// The URDF text itself, for plant.urdf.
-std::string urdf_text(const std::string& path_or_xml) {
-  if (path_or_xml.find_first_not_of(" \t\r\n") != std::string::npos &&
-      path_or_xml[path_or_xml.find_first_not_of(" \t\r\n")] == '<') {
-    return path_or_xml;
+// Loads the URDF; Ctrl-C (Python's handler, polled) ends a large load with
+// KeyboardInterrupt.
+bb::MultibodyModel load_interruptibly(const bb::UrdfDocument& document) {
+  try {
+    return bb::load_urdf(document, [] { return PyErr_CheckSignals() != 0; });
+  } catch (const bb::RunInterrupted&) {
+    throw py::error_already_set();  // the handler's exception, set by PyErr_CheckSignals
   }
-  std::ifstream in(path_or_xml, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
 }
 
 std::map<std::string, double> joint_values(const std::string& key, const py::handle& value) {
@@ -147,10 +144,10 @@ void bind_urdf_plant(py::module_& m) {
                        Loose<AsJointValues> effort_limits, Loose<AsStr> name) {
              const py::object& actuated = actuated_arg.object;
              const py::object& stops = stops_arg.object;
-             const std::string source = urdf_argument(urdf_arg.object);
-             bb::MultibodyModel model = bb::load_urdf(source);
+             bb::UrdfDocument document = bb::read_urdf(urdf_argument(urdf_arg.object));
+             bb::MultibodyModel model = load_interruptibly(document);
              bb::MultibodyPlantOptions o;
-             o.description = urdf_text(source);
+             o.description = std::move(document.xml);
              o.shell.dt = to_number(kOwner, "dt", dt.object);
              o.shell.substeps = static_cast<int>(to_whole(kOwner, "substeps", substeps.object, 1, kMaxSubsteps));
              o.shell.seed = to_uint64(kOwner, "seed", seed.object);

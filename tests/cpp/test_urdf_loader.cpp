@@ -2,10 +2,15 @@
 // naming the file, the link or joint and why.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
 #include "bb/multibody/ode_multibody.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 
@@ -181,4 +186,107 @@ TEST(UrdfLoader, MasslessLinkOnAMovingJointFailsAtBuild) {
              "fixed to it");
   // On a fixed joint it is only a frame.
   EXPECT_NO_THROW(bb::OdeMultibody(bb::load_urdf(robot("fixed", "", ""))));
+}
+
+namespace {
+
+// A chain of `n` revolute joints, each link 0.1 m below the last.
+std::string chain_of(std::size_t n, const std::string& origin = "0 0 -0.1", const std::string& mass = "1") {
+  std::string xml = "<robot name='chain'><link name='l0'/>";
+  xml.reserve(n * 300);
+  for (std::size_t i = 1; i <= n; ++i) {
+    const std::string l = std::to_string(i);
+    xml += "<link name='l" + l + "'>" + inertial(mass, kUnitInertia) + "</link><joint name='j" + l +
+           "' type='continuous'><parent link='l" + std::to_string(i - 1) + "'/><child link='l" + l +
+           "'/><origin xyz='" + origin + "'/><axis xyz='0 1 0'/></joint>";
+  }
+  return xml + "</robot>";
+}
+
+}  // namespace
+
+TEST(UrdfLoader, OnlyARegularFileIsRead) {
+  // A device would be read until memory runs out; a FIFO would block on open.
+  EXPECT_HAS(error_of("/dev/zero"), "/dev/zero: is not a regular file (a device, FIFO or socket)");
+  const std::string fifo = testing::TempDir() + "/bb_urdf_fifo_" + std::to_string(::getpid());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_HAS(error_of(fifo), fifo + ": is not a regular file");
+  ::unlink(fifo.c_str());
+}
+
+TEST(UrdfLoader, AFileOrTextOverTheSizeCapIsRefused) {
+  const std::string big = testing::TempDir() + "/bb_urdf_big_" + std::to_string(::getpid()) + ".urdf";
+  {
+    std::FILE* f = std::fopen(big.c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    ASSERT_EQ(::ftruncate(::fileno(f), static_cast<off_t>(bb::kMaxUrdfBytes) + 1), 0);  // sparse
+    std::fclose(f);
+  }
+  EXPECT_HAS(error_of(big), big + ": is " + std::to_string(bb::kMaxUrdfBytes + 1) + " bytes, over the 64 MiB");
+  ::unlink(big.c_str());
+  std::string text = robot("continuous", "", inertial("1", kUnitInertia));
+  text.resize(bb::kMaxUrdfBytes + 1, ' ');
+  EXPECT_HAS(error_of(text), "<URDF text>: the text is " + std::to_string(bb::kMaxUrdfBytes + 1) + " bytes, over");
+}
+
+TEST(UrdfLoader, WhatTinyXmlWouldKeepAsUnknownIsMalformed) {
+  EXPECT_HAS(error_of("<robot name='r'>\n<<<>>><link name='a'/></robot>"),
+             "<URDF text>: malformed XML at line 2, column 1: '<<<>' is not an element, comment or declaration");
+  EXPECT_HAS(error_of("<robot name='r'><link name='a'><1x/></link></robot>"), "malformed XML at line 1");
+  // A DOCTYPE and comments are not.
+  EXPECT_NO_THROW(bb::load_urdf("<!DOCTYPE robot>\n<!-- a < b -->" + robot("fixed", "", "")));
+}
+
+TEST(UrdfLoader, NestingTooDeepForTinyXmlsRecursionIsRefused) {
+  std::string deep = "<robot name='r'><link name='a'/>";
+  for (int i = 0; i < 200000; ++i) deep += "<a>";
+  EXPECT_HAS(error_of(deep), "<URDF text>: malformed XML at line 1: elements nested over 256 deep");
+  // Self-closing elements and '>' inside a quoted value nest nothing.
+  std::string wide = "<robot name='r'><link name='a'/>";
+  for (int i = 0; i < 1000; ++i) wide += "<x v='>'/>";
+  EXPECT_NO_THROW(bb::load_urdf(wide + "</robot>"));
+}
+
+TEST(UrdfLoader, NonPhysicalMagnitudesAreRefusedNamingTheElement) {
+  EXPECT_HAS(error_of(robot("continuous", "<origin xyz='1e300 0 0'/>", inertial("1", kUnitInertia))),
+             "<URDF text>: joint 'j' <origin>: xyz = (1e+300, 0, 0) m; expected finite coordinates within +-10000 m");
+  EXPECT_HAS(error_of(robot("continuous", "", inertial("1e300", kUnitInertia))),
+             "link 'bob': <mass> 1e+300 kg; expected 1e-09 .. 1e+09 kg");
+  EXPECT_HAS(error_of(robot("continuous", "", inertial("1e-12", kUnitInertia))), "link 'bob': <mass> 1e-12 kg");
+  EXPECT_HAS(error_of(robot("continuous", "", "<inertial><origin xyz='0 0 -1e6'/><mass value='1'/><inertia " +
+                                                  kUnitInertia + "/></inertial>")),
+             "link 'bob' <inertial><origin>: xyz = (0, 0, -1e+06) m");
+  EXPECT_HAS(error_of(robot("continuous", "",
+                            inertial("1", "ixx='1e300' ixy='0' ixz='0' iyy='1e300' iyz='0' izz='1e300'"))),
+             "link 'bob': <inertia> entry 1e+300 kg m^2; expected entries within +-1e+12 kg m^2");
+  EXPECT_HAS(error_of(robot("continuous", "<dynamics damping='1e300'/>", inertial("1", kUnitInertia))),
+             "joint 'j': <dynamics> damping 1e+300; expected 0 .. 1e+09");
+  EXPECT_HAS(error_of(robot("fixed", "<origin xyz='0 1e5 0'/>", "")), "joint 'j' <origin>: xyz = (0, 100000, 0)");
+}
+
+TEST(UrdfLoader, ADeepChainLoadsAndBuildsInLinearTime) {
+  // 2 * 10^4 links: the depth and tree-order loops and the connectivity
+  // check were quadratic in the depth (minutes here); linear, well under 1 s.
+  const bb::MultibodyModel m = bb::load_urdf(chain_of(20000));
+  ASSERT_EQ(m.joints.size(), 20000u);
+  bb::OdeMultibody world(m);
+  EXPECT_EQ(world.joint_count(), 20000u);
+}
+
+TEST(UrdfLoader, AnInterruptPollEndsALoad) {
+  const bb::UrdfDocument doc = bb::read_urdf(chain_of(20000));
+  static int polls;
+  polls = 0;
+  EXPECT_THROW(bb::load_urdf(doc, [] { return ++polls == 3; }), bb::RunInterrupted);
+  EXPECT_EQ(polls, 3);
+  polls = 0;
+  EXPECT_NO_THROW(bb::load_urdf(doc, [] { return ++polls < 0; }));
+  EXPECT_GT(polls, 10);  // every few thousand links and joints, not once
+}
+
+TEST(UrdfLoader, ALinkOffTheTreeOrOnACycleIsNamed) {
+  EXPECT_HAS(error_of("<robot name='r'><link name='a'/><link name='b'/><link name='c'/>"
+                      "<joint name='j' type='fixed'><parent link='b'/><child link='c'/></joint>"
+                      "<joint name='k' type='fixed'><parent link='c'/><child link='b'/></joint></robot>"),
+             "is on a cycle of joints");
 }

@@ -78,6 +78,8 @@ BodyLayout layout_bodies(const MultibodyModel& model) {
     int body;
     Pose in_body;
   };
+  // A body's depth: moving joints between it and the world (its parent's + 1).
+  std::vector<std::size_t> depth(layout.joints.size(), 0);
   std::vector<Visit> stack{{model.root, BodyLayout::kWorld, Pose{}}};
   while (!stack.empty()) {
     const Visit v = stack.back();
@@ -99,20 +101,18 @@ BodyLayout layout_bodies(const MultibodyModel& model) {
         const int k = moving_index[*it];
         layout.joints[k].parent_body = v.body;
         layout.joints[k].parent_to_joint = joint_frame;
+        depth[k] = v.body == BodyLayout::kWorld ? 0 : depth[v.body] + 1;
         stack.push_back({spec.child, k, Pose{}});
       }
     }
   }
-  // Parents before children: a body's parent body has a smaller depth.
-  std::vector<int> depth(layout.joints.size(), 0);
-  for (std::size_t k = 0; k < layout.joints.size(); ++k) {
-    for (int b = layout.joints[k].parent_body; b != BodyLayout::kWorld; b = layout.joints[b].parent_body) ++depth[k];
-  }
-  for (int d = 0; static_cast<std::size_t>(d) <= layout.joints.size(); ++d) {
-    for (std::size_t k = 0; k < layout.joints.size(); ++k) {
-      if (depth[k] == d) layout.tree_order.push_back(k);
-    }
-  }
+  // Parents before children: by depth, then joint order (a counting sort,
+  // linear in the joints however deep the tree).
+  std::vector<std::size_t> first_at(layout.joints.size() + 1, 0);
+  for (std::size_t k = 0; k < layout.joints.size(); ++k) ++first_at[depth[k] + 1];
+  for (std::size_t d = 1; d < first_at.size(); ++d) first_at[d] += first_at[d - 1];
+  layout.tree_order.resize(layout.joints.size());
+  for (std::size_t k = 0; k < layout.joints.size(); ++k) layout.tree_order[first_at[depth[k]]++] = k;
   for (std::size_t k = 0; k < layout.bodies.size(); ++k) {
     if (!(layout.bodies[k].mass > 0.0)) {
       const JointSpec& spec = model.joints[layout.joints[k].spec];

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "bb/errors.hpp"
 
@@ -19,15 +20,37 @@ std::string g(double v) {
 
 [[noreturn]] void fail(const MultibodyModel& m, const std::string& what) { throw UrdfError(m.source + ": " + what); }
 
+// `element` (e.g. "joint 'j' <origin>"): every coordinate within kMaxLength,
+// the rotation finite.
+void check_pose(const MultibodyModel& m, const std::string& element, const Pose& p) {
+  for (double v : p.xyz) {
+    if (!(std::fabs(v) <= kMaxLength)) {
+      fail(m, element + ": xyz = (" + g(p.xyz[0]) + ", " + g(p.xyz[1]) + ", " + g(p.xyz[2]) +
+                  ") m; expected finite coordinates within +-" + g(kMaxLength) + " m");
+    }
+  }
+  for (double v : p.quat) {
+    if (!std::isfinite(v)) fail(m, element + ": its rpy is not finite");
+  }
+}
+
 void check_inertial(const MultibodyModel& m, const LinkSpec& link) {
   const Inertial& in = *link.inertial;
   const std::string where = "link '" + link.name + "'";
   if (!std::isfinite(in.mass) || in.mass <= 0.0) {
     fail(m, where + ": mass " + g(in.mass) + " kg; a link with <inertial> needs a mass > 0 (leave <inertial> out for a massless frame)");
   }
+  if (in.mass < kMinMass || in.mass > kMaxMass) {
+    fail(m, where + ": <mass> " + g(in.mass) + " kg; expected " + g(kMinMass) + " .. " + g(kMaxMass) + " kg");
+  }
+  check_pose(m, where + " <inertial><origin>", in.origin);
   const double values[] = {in.ixx, in.ixy, in.ixz, in.iyy, in.iyz, in.izz};
   for (double v : values) {
     if (!std::isfinite(v)) fail(m, where + ": inertia has a non-finite entry");
+    if (std::fabs(v) > kMaxInertia) {
+      fail(m, where + ": <inertia> entry " + g(v) + " kg m^2; expected entries within +-" + g(kMaxInertia) +
+                  " kg m^2");
+    }
   }
   // Sylvester's criterion: a symmetric matrix is positive definite iff its
   // leading principal minors are all > 0.
@@ -51,15 +74,16 @@ void check_joint(const MultibodyModel& m, const JointSpec& j, const std::map<std
   const std::string where = "joint '" + j.name + "'";
   if (links.count(j.parent) == 0) fail(m, where + ": parent link '" + j.parent + "' does not exist");
   if (links.count(j.child) == 0) fail(m, where + ": child link '" + j.child + "' does not exist");
+  check_pose(m, where + " <origin>", j.origin);
   if (j.type == JointType::Fixed) return;
   const double norm = std::sqrt(j.axis[0] * j.axis[0] + j.axis[1] * j.axis[1] + j.axis[2] * j.axis[2]);
   if (!std::isfinite(norm) || norm < 1e-12) fail(m, where + ": its axis is zero or not finite");
   if (std::fabs(norm - 1.0) > 1e-6) fail(m, where + ": its axis has length " + g(norm) + ", not 1");
-  if (!(j.damping >= 0.0) || !std::isfinite(j.damping)) {
-    fail(m, where + ": damping " + g(j.damping) + "; expected a finite value >= 0");
+  if (!(j.damping >= 0.0) || !(j.damping <= kMaxDamping)) {
+    fail(m, where + ": <dynamics> damping " + g(j.damping) + "; expected 0 .. " + g(kMaxDamping));
   }
-  if (!(j.friction >= 0.0) || !std::isfinite(j.friction)) {
-    fail(m, where + ": friction " + g(j.friction) + "; expected a finite value >= 0");
+  if (!(j.friction >= 0.0) || !(j.friction <= kMaxFriction)) {
+    fail(m, where + ": <dynamics> friction " + g(j.friction) + "; expected 0 .. " + g(kMaxFriction));
   }
   if (!(j.effort > 0.0)) fail(m, where + ": effort limit " + g(j.effort) + "; expected a value > 0 (or none)");
   if (std::isnan(j.lower) || std::isnan(j.upper) || j.lower > j.upper) {
@@ -88,20 +112,37 @@ void validate_model(const MultibodyModel& m) {
                   "' (a URDF is a tree: closed loops are not supported)");
     }
   }
-  // Every link reaches the root through its parents, without a cycle.
+  // Every link reaches the root through its parents, without a cycle: the
+  // links reached from the root (each once: every link has one parent), in
+  // time linear in the links however deep the tree.
+  std::map<std::string, std::vector<const std::string*>> children;  // parent link -> child links
+  for (const JointSpec& j : m.joints) children[j.parent].push_back(&j.child);
+  std::map<std::string, bool> reached{{m.root, true}};
+  std::vector<const std::string*> todo{&m.root};
+  while (!todo.empty()) {
+    const std::string* at = todo.back();
+    todo.pop_back();
+    const auto kids = children.find(*at);
+    if (kids == children.end()) continue;
+    for (const std::string* child : kids->second) {
+      if (reached.emplace(*child, true).second) todo.push_back(child);
+    }
+  }
+  if (reached.size() == m.links.size()) return;
+  // The first link (in document order) not reached: why, from its parents.
   std::map<std::string, std::string> parent_link;
   for (const JointSpec& j : m.joints) parent_link[j.child] = j.parent;
   for (const LinkSpec& link : m.links) {
+    if (reached.count(link.name) != 0) continue;
     std::string at = link.name;
-    std::size_t hops = 0;
-    while (at != m.root) {
+    for (std::size_t hops = 0; hops <= m.links.size(); ++hops) {
       const auto up = parent_link.find(at);
       if (up == parent_link.end()) {
         fail(m, "link '" + link.name + "' is not connected to the root link '" + m.root + "'");
       }
       at = up->second;
-      if (++hops > m.links.size()) fail(m, "link '" + link.name + "' is on a cycle of joints");
     }
+    fail(m, "link '" + link.name + "' is on a cycle of joints");
   }
 }
 

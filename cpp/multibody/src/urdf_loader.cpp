@@ -4,9 +4,13 @@
 #include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cctype>
-#include <filesystem>
-#include <fstream>
+#include <cerrno>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -15,6 +19,7 @@
 #include <vector>
 
 #include "bb/errors.hpp"
+#include "bb/interrupt.hpp"
 #include "bb/multibody/model_checks.hpp"
 
 namespace bb {
@@ -33,15 +38,45 @@ bool is_xml_text(const std::string& s) {
   return false;
 }
 
+std::string megabytes(std::size_t bytes) { return std::to_string(bytes >> 20) + " MiB"; }
+
+// A regular file only, of at most kMaxUrdfBytes: a device (/dev/zero), a
+// FIFO or a file that grows while read would otherwise be read until memory
+// runs out. O_NONBLOCK: opening a FIFO does not wait for a writer (it is
+// refused at fstat).
 std::string read_file(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) fail(path, "is a directory, not a URDF file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open the URDF file (no such file, or not readable)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) fail(path, "cannot read the URDF file");
-  return text.str();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) {
+    fail(path, std::string("cannot open the URDF file (") + std::strerror(errno) + ")");
+  }
+  struct Closer {
+    int fd;
+    ~Closer() { ::close(fd); }
+  } closer{fd};
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) fail(path, std::string("cannot read the URDF file (") + std::strerror(errno) + ")");
+  if (S_ISDIR(st.st_mode)) fail(path, "is a directory, not a URDF file");
+  if (!S_ISREG(st.st_mode)) {
+    fail(path, "is not a regular file (a device, FIFO or socket): a URDF is read from a regular file only");
+  }
+  if (static_cast<std::size_t>(st.st_size) > kMaxUrdfBytes) {
+    fail(path, "is " + std::to_string(st.st_size) + " bytes, over the " + megabytes(kMaxUrdfBytes) +
+                   " a URDF may have");
+  }
+  std::string text;
+  char chunk[1 << 16];
+  for (;;) {
+    const ssize_t got = ::read(fd, chunk, sizeof chunk);
+    if (got < 0 && errno == EINTR) continue;
+    if (got < 0) fail(path, std::string("cannot read the URDF file (") + std::strerror(errno) + ")");
+    if (got == 0) break;
+    // A file that grows while it is read is held to the cap too.
+    if (text.size() + static_cast<std::size_t>(got) > kMaxUrdfBytes) {
+      fail(path, "grew past the " + megabytes(kMaxUrdfBytes) + " a URDF may have while it was read");
+    }
+    text.append(chunk, static_cast<std::size_t>(got));
+  }
+  return text;
 }
 
 // urdfdom reports why it failed through console_bridge, which prints to the
@@ -75,6 +110,18 @@ urdf::ModelInterfaceSharedPtr parse_with_urdfdom(const std::string& xml, std::ve
   return model;
 }
 
+// The caller's interrupt poll, read every kEvery elements.
+struct Poll {
+  static constexpr std::size_t kEvery = 4096;
+  LoadInterrupted interrupted;
+  void now() const {
+    if (interrupted != nullptr && interrupted()) throw RunInterrupted();
+  }
+  void every(std::size_t i) const {
+    if (i % kEvery == kEvery - 1) now();
+  }
+};
+
 std::string attribute(const TiXmlElement* e, const char* name) {
   const char* value = e->Attribute(name);
   return value != nullptr ? value : "";
@@ -94,8 +141,73 @@ struct DocumentFacts {
   std::vector<std::pair<bool, bool>> states_bounds;
 };
 
-DocumentFacts read_document(const std::string& source, const std::string& xml) {
+// The markup nesting of `xml` (tags opened and not yet closed), at most
+// kMaxDepth. TinyXML parses and frees a document recursively, so a deeply
+// nested one (a few MiB of "<a>") would overflow the stack: refused before
+// it is parsed. Comments, CDATA, declarations and processing instructions
+// open nothing; a malformed rest is TinyXML's to report.
+void check_nesting(const std::string& source, const std::string& xml) {
+  constexpr std::size_t kMaxDepth = 256;  // a URDF nests ~5 deep
+  std::size_t depth = 0;
+  std::size_t line = 1;
+  auto skip_past = [&](std::size_t from, const char* end) {
+    const std::size_t at = xml.find(end, from);
+    return at == std::string::npos ? xml.size() : at + std::strlen(end);
+  };
+  for (std::size_t i = 0; i < xml.size(); ++i) {
+    if (xml[i] == '\n') ++line;
+    if (xml[i] != '<') continue;
+    if (xml.compare(i, 4, "<!--") == 0) {
+      i = skip_past(i, "-->") - 1;
+    } else if (xml.compare(i, 9, "<![CDATA[") == 0) {
+      i = skip_past(i, "]]>") - 1;
+    } else if (i + 1 < xml.size() && (xml[i + 1] == '?' || xml[i + 1] == '!')) {
+      i = skip_past(i, ">") - 1;
+    } else if (i + 1 < xml.size() && xml[i + 1] == '/') {
+      if (depth > 0) --depth;
+    } else {
+      // An opening tag; "<a/>" opens and closes. Quoted values may hold '>'.
+      std::size_t j = i + 1;
+      char quote = 0;
+      for (; j < xml.size() && (quote != 0 || xml[j] != '>'); ++j) {
+        if (quote == 0 && (xml[j] == '"' || xml[j] == '\'')) {
+          quote = xml[j];
+        } else if (xml[j] == quote) {
+          quote = 0;
+        }
+      }
+      if (j >= xml.size() || xml[j - 1] != '/') ++depth;
+      if (depth > kMaxDepth) {
+        fail(source, "malformed XML at line " + std::to_string(line) + ": elements nested over " +
+                         std::to_string(kMaxDepth) + " deep");
+      }
+    }
+  }
+}
+
+// TinyXML keeps what it does not recognise (a "<<<>>>", a "<1a>") as an
+// unknown node instead of failing: malformed XML is an error here. A
+// <!DOCTYPE ...> is kept as one too and allowed. Walked without recursion.
+void reject_unknown_nodes(const std::string& source, const TiXmlDocument& doc) {
+  const TiXmlNode* node = doc.FirstChild();
+  while (node != nullptr) {
+    if (node->Type() == TiXmlNode::TINYXML_UNKNOWN && node->ValueStr().rfind('!', 0) != 0) {
+      fail(source, "malformed XML at line " + std::to_string(node->Row()) + ", column " +
+                       std::to_string(node->Column()) + ": '<" + node->ValueStr().substr(0, 40) +
+                       ">' is not an element, comment or declaration");
+    }
+    if (node->FirstChild() != nullptr) {
+      node = node->FirstChild();
+      continue;
+    }
+    while (node != nullptr && node->NextSibling() == nullptr) node = node->Parent();
+    if (node != nullptr) node = node->NextSibling();
+  }
+}
+
+DocumentFacts read_document(const std::string& source, const std::string& xml, const Poll& poll) {
   if (xml.find_first_not_of(" \t\r\n") == std::string::npos) fail(source, "the URDF is empty");
+  check_nesting(source, xml);
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
   if (doc.Error()) {
@@ -105,6 +217,7 @@ DocumentFacts read_document(const std::string& source, const std::string& xml) {
                                               : "(unclosed at the end of the document)";
     fail(source, "malformed XML " + at + ": " + doc.ErrorDesc());
   }
+  reject_unknown_nodes(source, doc);
   const TiXmlElement* robot = doc.RootElement();
   if (robot == nullptr || std::string(robot->Value()) != "robot") {
     fail(source, std::string("the document's root element is <") + (robot ? robot->Value() : "") +
@@ -112,9 +225,11 @@ DocumentFacts read_document(const std::string& source, const std::string& xml) {
   }
   DocumentFacts facts;
   for (const TiXmlElement* e = robot->FirstChildElement("link"); e; e = e->NextSiblingElement("link")) {
+    poll.every(facts.link_order.size());
     facts.link_order.push_back(attribute(e, "name"));
   }
   for (const TiXmlElement* e = robot->FirstChildElement("joint"); e; e = e->NextSiblingElement("joint")) {
+    poll.every(facts.joint_order.size());
     const std::string name = attribute(e, "name");
     const std::string type = attribute(e, "type");
     const std::string where = "joint '" + name + "' (line " + std::to_string(e->Row()) + ")";
@@ -215,14 +330,25 @@ std::string join(const std::vector<std::string>& parts, const char* sep) {
 
 }  // namespace
 
-MultibodyModel load_urdf(const std::string& path_or_xml) {
+UrdfDocument read_urdf(const std::string& path_or_xml) {
   const bool text = is_xml_text(path_or_xml);
-  const std::string source = text ? kTextSource : path_or_xml;
   if (!text && path_or_xml.find_first_not_of(" \t\r\n") == std::string::npos) {
     throw UrdfError("URDF: empty; expected a file path or URDF XML text");
   }
-  const std::string xml = text ? path_or_xml : read_file(path_or_xml);
-  const DocumentFacts facts = read_document(source, xml);
+  if (text && path_or_xml.size() > kMaxUrdfBytes) {
+    fail(kTextSource, "the text is " + std::to_string(path_or_xml.size()) + " bytes, over the " +
+                          megabytes(kMaxUrdfBytes) + " a URDF may have");
+  }
+  if (text) return {kTextSource, path_or_xml};
+  return {path_or_xml, read_file(path_or_xml)};
+}
+
+MultibodyModel load_urdf(const UrdfDocument& document, LoadInterrupted interrupted) {
+  const Poll poll{interrupted};
+  const std::string& source = document.source;
+  const std::string& xml = document.xml;
+  const DocumentFacts facts = read_document(source, xml, poll);
+  poll.now();
 
   std::vector<std::string> messages;
   const urdf::ModelInterfaceSharedPtr parsed = parse_with_urdfdom(xml, messages);
@@ -231,18 +357,26 @@ MultibodyModel load_urdf(const std::string& path_or_xml) {
   if (!parsed || !messages.empty()) {
     fail(source, "not a valid URDF: " + (messages.empty() ? std::string("urdfdom gave no reason") : join(messages, "; ")));
   }
+  poll.now();
 
   MultibodyModel model;
   model.name = parsed->getName();
   model.source = source;
   model.root = parsed->getRoot() ? parsed->getRoot()->name : "";
-  for (const std::string& name : facts.link_order) model.links.push_back(to_link(*parsed->getLink(name)));
+  for (std::size_t i = 0; i < facts.link_order.size(); ++i) {
+    poll.every(i);
+    model.links.push_back(to_link(*parsed->getLink(facts.link_order[i])));
+  }
   for (std::size_t i = 0; i < facts.joint_order.size(); ++i) {
+    poll.every(i);
     model.joints.push_back(to_joint(source, *parsed->getJoint(facts.joint_order[i]), facts.states_bounds[i]));
   }
   model.transmissions = facts.transmissions;
+  poll.now();
   validate_model(model);
   return model;
 }
+
+MultibodyModel load_urdf(const std::string& path_or_xml) { return load_urdf(read_urdf(path_or_xml)); }
 
 }  // namespace bb
