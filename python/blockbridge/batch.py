@@ -29,12 +29,20 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from ._core import DiagramError, ParameterError
+from ._core import ContextExpiredError, DiagramError, ParameterError
 from .block import Block
 from .result import Result
 from .simulation import LogSpec, Simulation, plant_feeds
 
 __all__ = ["Batch", "BatchContext", "BatchPorts", "BatchResult"]
+
+#: The memory a copy takes, estimated up front: a cart-pole copy (its
+#: Simulation, engine, plant and ODE world) takes ~11 KB; a larger diagram more.
+COPY_BYTES = 11 * 1024
+#: The most memory the copies of one batch may take, by that estimate (as a
+#: single run's log may take 4 GiB): past it ``Batch`` refuses before it
+#: makes any copy.
+MAX_BATCH_BYTES = 4 << 30
 
 
 class BatchPorts(Mapping[str, np.ndarray]):
@@ -88,31 +96,95 @@ class BatchContext:
     start of each run; ``params``, name -> a writable (N, width) float64
     array, every row the block's declared value at the start of each run
     (set per-copy values in ``initialize``: ``ctx.params["k"][:] = gains``).
+
+    A ctx is valid only inside the callbacks of the run that passed it, as a
+    single run's is: kept past that run, any use raises
+    ``bb.ContextExpiredError`` (copy what you need inside the callback).
     """
+
+    __slots__ = ("_active", "_block_name", "_dt", "_engine", "_live", "_n", "_params", "_stage", "_state",
+                 "_step", "_t")
 
     def __init__(self, engine: _core.BatchEngine, stage: int, dt: float, n: int, block: Block) -> None:
         self._engine = engine
         self._stage = stage
-        self.dt = dt
-        self.n = n
-        self.t = 0.0
-        self.step = 0
-        self.active: np.ndarray = engine.active()
-        self.state = np.tile(np.asarray(block._state, dtype=np.float64), (n, 1))
-        self.params = {
+        self._block_name = block.name
+        self._live = True
+        self._dt = dt
+        self._n = n
+        self._t = 0.0
+        self._step = 0
+        self._active: np.ndarray = engine.active()
+        self._state = np.tile(np.asarray(block._state, dtype=np.float64), (n, 1))
+        self._params = {
             name: np.tile(np.asarray(value, dtype=np.float64), (n, 1))
             for name, value in block._params.items()
         }
 
+    def _expire(self) -> None:
+        """Ends the ctx's run: from now on any use raises ContextExpiredError."""
+        self._live = False
+
+    def _check(self) -> None:
+        if not self._live:
+            raise ContextExpiredError(
+                f"the ctx of vectorized block {self._block_name!r} was used after its batch run ended; ctx is "
+                "valid only inside the callbacks of the run that passed it (copy what you need, e.g. "
+                "t = ctx.t, inside the callback)"
+            )
+
+    @property
+    def t(self) -> float:
+        """The step's time, s."""
+        self._check()
+        return self._t
+
+    @property
+    def step(self) -> int:
+        """The step's index."""
+        self._check()
+        return self._step
+
+    @property
+    def dt(self) -> float:
+        """The batch's base step, s."""
+        self._check()
+        return self._dt
+
+    @property
+    def n(self) -> int:
+        """The number of copies."""
+        self._check()
+        return self._n
+
+    @property
+    def active(self) -> np.ndarray:
+        """Read-only (N,) bool: the copies still running."""
+        self._check()
+        return self._active
+
+    @property
+    def state(self) -> np.ndarray:
+        """The block's discrete state per copy, a writable (N, size) array."""
+        self._check()
+        return self._state
+
+    @property
+    def params(self) -> dict[str, np.ndarray]:
+        """Parameter name -> a writable (N, width) array, one row per copy."""
+        self._check()
+        return self._params
+
     def request_stop(self, reason: str, copies: Sequence[int] | np.ndarray | None = None) -> None:
         """Ends the given copies (indices or an (N,) bool mask; None: every active copy) after this step."""
+        self._check()
         if copies is None:
-            index = np.flatnonzero(self.active)
+            index = np.flatnonzero(self._active)
         else:
             mask = np.asarray(copies)
             index = np.flatnonzero(mask) if mask.dtype == bool else mask.astype(np.int64).ravel()
-        if index.size and (index.min() < 0 or index.max() >= self.n):
-            raise ParameterError(f"request_stop: copies {index.tolist()} outside 0 .. {self.n - 1}")
+        if index.size and (index.min() < 0 or index.max() >= self._n):
+            raise ParameterError(f"request_stop: copies {index.tolist()} outside 0 .. {self._n - 1}")
         self._engine.request_stop(self._stage, [int(i) for i in index], str(reason))
 
 
@@ -210,18 +282,28 @@ class _Vectorized:
                     )
                     for array in y.values():
                         array[...] = 0.0  # outputs start at zero each run, as a single run's do
-                    views[:] = [BatchContext(engine, stage, dt, n, block), u, y]
-                    block.initialize(views[0])  # type: ignore[arg-type]
+                    if views:
+                        views[0]._expire()  # the previous run's
+                    ctx = BatchContext(engine, stage, dt, n, block)
+                    views[:] = [ctx, u, y]
+                    try:
+                        block.initialize(ctx)  # type: ignore[arg-type]
+                    except BaseException:
+                        ctx._expire()  # a stage that failed to initialize is not terminated
+                        raise
                     return
                 ctx, u, y = views
-                ctx.t, ctx.step = t, k
+                ctx._t, ctx._step = t, k
                 if phase == "step":
                     block.outputs(ctx, u, y)  # type: ignore[arg-type]
                     if has_update:
                         callback = "update"
                         block.update(ctx, u)  # type: ignore[arg-type]
                 else:
-                    block.terminate(ctx)  # type: ignore[arg-type]
+                    try:
+                        block.terminate(ctx)  # type: ignore[arg-type]
+                    finally:
+                        ctx._expire()
             except BaseException as err:
                 err.add_note(
                     f"in vectorized block {block.name!r}, {callback}() at t = {t:.6g} s (step {k}), "
@@ -256,7 +338,9 @@ class Batch:
             order, the base step). Plain Python blocks inside a copy are
             refused here (DiagramError naming them): make them
             ``vectorized=True`` and add them with ``close_loop``.
-        n: the number of copies, >= 1.
+        n: the number of copies, >= 1; at most ``MAX_BATCH_BYTES //
+            COPY_BYTES`` (~380 000: 4 GiB at ~11 KB a copy), refused
+            (ParameterError) before any copy is made.
         threads: the threads the copies step on (the calling thread is one
             of them), each a contiguous share of the copies, resized as the
             batch runs toward equal time (copies that stopped, or cost
@@ -272,20 +356,29 @@ class Batch:
             raise ParameterError(f"Batch: n = {n!r} is invalid: expected a whole number of copies >= 1")
         if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
             raise ParameterError(f"Batch: threads = {threads!r} is invalid: expected a whole number >= 1")
-        self.n = int(n)
+        n = int(n)  # a numpy integer's product could wrap
+        if n * COPY_BYTES > MAX_BATCH_BYTES:
+            raise ParameterError(
+                f"Batch: n = {n} copies need about {n * COPY_BYTES / (1 << 30):.1f} GiB "
+                f"(~{COPY_BYTES // 1024} KB a copy), over the limit of {MAX_BATCH_BYTES >> 30} GiB "
+                f"(n <= {MAX_BATCH_BYTES // COPY_BYTES}): run the copies as several batches"
+            )
+        self.n = n
         self.threads = int(threads)
         self._flush = flush_denormals
         self.copies: list[Simulation] = []
+        made: set[int] = set()  # id() of each copy's Simulation, all kept alive in self.copies
         for i in range(self.n):
             sim = make(i)
             if not isinstance(sim, Simulation):
                 raise ParameterError(
                     f"Batch: make({i}) returned {type(sim).__name__}; expected a bb.Simulation"
                 )
-            if any(sim is other for other in self.copies):
+            if id(sim) in made:
                 raise ParameterError(
                     f"Batch: make({i}) returned the simulation of an earlier copy; make a new one"
                 )
+            made.add(id(sim))
             if self.copies and sim.dt != self.copies[0].dt:
                 raise DiagramError(f"Batch: copy {i} has dt = {sim.dt} s, copy 0 {self.copies[0].dt} s")
             _refuse_plain_python_blocks(i, sim)

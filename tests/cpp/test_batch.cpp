@@ -11,6 +11,7 @@
 
 #include "bb/batch.hpp"
 #include "bb/batch_shares.hpp"
+#include "bb/batch_thread_choice.hpp"
 #include "bb/diagram.hpp"
 #include "bb/engine.hpp"
 #include "bb/errors.hpp"
@@ -301,4 +302,51 @@ TEST(BatchShares, EqualThreadsKeepEqualSharesAndEveryThreadKeepsACopy) {
   bb::BatchShares lopsided(3, 3);
   run_jobs(lopsided, {1.0, 1e-9, 1.0}, 16 * 20);  // thread 1 all but free: still no thread left empty
   for (std::size_t w = 0; w < 3; ++w) EXPECT_EQ(lopsided.end(w) - lopsided.begin(w), 1u) << w;
+}
+
+namespace {
+// Feeds `choice` jobs that take `parallel` s on all threads, `serial` s on
+// one, for `jobs` jobs; returns how many ran on all threads.
+int feed(bb::BatchThreadChoice& choice, double parallel, double serial, int jobs) {
+  int on_all = 0;
+  for (int j = 0; j < jobs; ++j) {
+    const bool all = choice.parallel();
+    on_all += all ? 1 : 0;
+    choice.record(choice.timing() ? (all ? parallel : serial) : 0.0);
+  }
+  return on_all;
+}
+constexpr int kCycle = 2 * bb::BatchThreadChoice::kWindow + bb::BatchThreadChoice::kExploit;
+}  // namespace
+
+TEST(BatchThreadChoice, WhereASecondThreadIsSlowerTheCallingThreadRunsEveryShare) {
+  bb::BatchThreadChoice choice;
+  // 2 threads at 0.44x the speed of one: only the timing window runs on both.
+  EXPECT_EQ(feed(choice, 10e-6 / 0.44, 10e-6, kCycle), bb::BatchThreadChoice::kWindow);
+  EXPECT_EQ(feed(choice, 10e-6 / 0.44, 10e-6, 10 * kCycle), 10 * bb::BatchThreadChoice::kWindow);
+  // Barely faster (0.95x) is not worth a second core either.
+  bb::BatchThreadChoice close;
+  EXPECT_EQ(feed(close, 0.95e-6, 1e-6, kCycle), bb::BatchThreadChoice::kWindow);
+}
+
+TEST(BatchThreadChoice, WhereTwoThreadsAreFasterTheyStayAndALaterChangeIsFollowed) {
+  bb::BatchThreadChoice choice;
+  EXPECT_EQ(feed(choice, 0.6e-3, 1e-3, kCycle), kCycle - bb::BatchThreadChoice::kWindow);
+  // The machine gets loaded: two threads now lose, from the next cycle on.
+  feed(choice, 3e-3, 1e-3, kCycle);
+  EXPECT_EQ(feed(choice, 3e-3, 1e-3, kCycle), bb::BatchThreadChoice::kWindow);
+}
+
+TEST(Batch, ResultsAreTheSameWhicheverWayTheThreadChoiceGoes) {
+  // Long enough for several timing windows and exploit phases on 2 threads:
+  // every copy's log equals its run on 1 thread, byte for byte.
+  const std::int64_t steps = 3 * kCycle;
+  auto logs = [&](std::size_t threads) {
+    Fixture f(8, threads);
+    f.batch->run_steps(steps);
+    std::vector<std::vector<double>> out;
+    for (const auto& c : f.copies) out.push_back(c->engine->log().data());
+    return out;
+  };
+  EXPECT_EQ(logs(1), logs(2));
 }

@@ -112,3 +112,35 @@ TEST(Diagram, AlgebraicLoopNamesTheBlocksInTheCycle) {
   EXPECT_EQ(msg.find("'tail'"), std::string::npos) << msg;
   EXPECT_EQ(msg.find("'source'"), std::string::npos) << msg;
 }
+
+namespace {
+// `n` outputs y0 .. y(n-1); `again`: y<again> is declared a second time.
+class ManyPorts : public bb::Block {
+ public:
+  ManyPorts(std::size_t n, std::size_t again) : bb::Block("many") {
+    for (std::size_t i = 0; i < n; ++i) declare_output("y" + std::to_string(i), 1);
+    declare_probe("p", 1);
+    declare_output("y" + std::to_string(again), 1);
+  }
+  void outputs(bb::Context&, const bb::Inputs&, const bb::Outputs&) override {}
+};
+}  // namespace
+
+TEST(Block, ManyPortsAreFoundAndCheckedByNameAsFewAre) {
+  // Past a few dozen ports the names are indexed (linear, not quadratic, in
+  // the ports): the same errors and indices as a small block's.
+  for (std::size_t n : {std::size_t{5}, std::size_t{200}}) {
+    try {
+      ManyPorts block(n, n - 2);
+      ADD_FAILURE() << "no error for a port declared twice";
+    } catch (const bb::DiagramError& e) {
+      EXPECT_EQ(std::string(e.what()), "block 'many' declares output port 'y" + std::to_string(n - 2) + "' twice");
+    }
+    ManyPorts block(n, n);
+    EXPECT_EQ(block.output_index("y" + std::to_string(n - 1)), n - 1);
+    EXPECT_EQ(block.output_index("y" + std::to_string(n)), n);
+    EXPECT_EQ(block.probe_index("p"), 0u);
+    EXPECT_THROW(block.output_index("nope"), bb::DiagramError);
+    EXPECT_THROW(block.input_index("y0"), bb::DiagramError);
+  }
+}

@@ -11,6 +11,7 @@
 
 #include "bb/errors.hpp"
 #include "bb/interrupt.hpp"
+#include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/ode_multibody.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 
@@ -264,13 +265,15 @@ TEST(UrdfLoader, NonPhysicalMagnitudesAreRefusedNamingTheElement) {
   EXPECT_HAS(error_of(robot("fixed", "<origin xyz='0 1e5 0'/>", "")), "joint 'j' <origin>: xyz = (0, 100000, 0)");
 }
 
-TEST(UrdfLoader, ADeepChainLoadsAndBuildsInLinearTime) {
-  // 2 * 10^4 links: the depth and tree-order loops and the connectivity
-  // check were quadratic in the depth (minutes here); linear, well under 1 s.
+TEST(UrdfLoader, ADeepChainLoadsAndBuildsAPlantInLinearTime) {
+  // 2 * 10^4 links: the depth and tree-order loops, the connectivity check,
+  // the joint lookups by name and the ports' name checks were quadratic in
+  // the joints (minutes); linear, about a second.
   const bb::MultibodyModel m = bb::load_urdf(chain_of(20000));
   ASSERT_EQ(m.joints.size(), 20000u);
-  bb::OdeMultibody world(m);
-  EXPECT_EQ(world.joint_count(), 20000u);
+  const bb::MultibodyPlant plant(m, bb::MultibodyPlantOptions{}, "plant");
+  EXPECT_EQ(plant.joint_names().size(), 20000u);
+  EXPECT_EQ(plant.output_index("j20000.qd"), 39999u);
 }
 
 TEST(UrdfLoader, AnInterruptPollEndsALoad) {

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import blockbridge as bb
+from blockbridge.batch import COPY_BYTES, MAX_BATCH_BYTES
 
 STATES = ("x", "x_dot", "phi", "phi_dot")
 K = np.array([-70.71, -37.83, 105.53, 20.92])
@@ -384,6 +385,7 @@ def test_stream_to_a_folder_that_cannot_be_written_says_which_file(tmp_path) -> 
 SIMULATIONS_ACROSS_THREADS = """
 import concurrent.futures, sys
 import blockbridge as bb
+from blockbridge.batch import COPY_BYTES, MAX_BATCH_BYTES
 
 def loop():
     sim = bb.Simulation(bb.CartPole(phi0=0.1, substeps=1))
@@ -412,3 +414,44 @@ def test_a_plant_run_on_two_threads_then_dropped_leaves_both_threads_sound() -> 
     done = subprocess.run(script, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.strip() == "True"
+
+
+def test_a_vectorized_blocks_ctx_kept_past_its_run_is_expired() -> None:
+    kept: list = []
+
+    class Keeper(VecLQR):
+        def initialize(self, ctx):
+            kept.append(ctx)
+
+    b = bb.Batch(lambda i: bb.Simulation(plant(i)), n=3)
+    b.close_loop(Keeper())
+    b.run(0.05)
+    b.run(0.05)  # the first run's ctx expired when it ended, the second's too
+    assert len(kept) == 2
+    for ctx in kept:
+        for use in (lambda: ctx.t, lambda: ctx.step, lambda: ctx.state, lambda: ctx.params, lambda: ctx.active,
+                    lambda: ctx.request_stop("late")):
+            with pytest.raises(bb.ContextExpiredError, match="vectorized block 'keeper' was used after its batch"):
+                use()
+
+
+def test_a_batch_past_its_memory_limit_is_refused_before_any_copy_is_made() -> None:
+    made: list[int] = []
+
+    def make(i: int) -> bb.Simulation:
+        made.append(i)
+        return bb.Simulation(plant(i))
+
+    limit = MAX_BATCH_BYTES // COPY_BYTES
+    with pytest.raises(bb.ParameterError, match=rf"n = {limit + 1} copies need about 4.0 GiB .*n <= {limit}"):
+        bb.Batch(make, n=limit + 1)
+    with pytest.raises(bb.ParameterError, match="copies need about"):
+        bb.Batch(make, n=np.int64(2**62))  # no wrap-around of a numpy product
+    assert made == []
+
+
+def test_a_copy_returned_twice_is_refused_by_identity() -> None:
+    first = bb.Simulation(plant(0))
+    sims = [first, bb.Simulation(plant(1)), first]
+    with pytest.raises(bb.ParameterError, match=r"make\(2\) returned the simulation of an earlier copy"):
+        bb.Batch(lambda i: sims[i], n=3)

@@ -213,3 +213,39 @@ def test_urdf_sim_names_what_is_wrong(urdf_sim: Path) -> None:
         "chain.urdf: actuated joint 'knee' does not exist; the moving joints are 'x', 'shoulder', 'elbow'"
         in (run.stderr)
     )
+
+
+def _chain(n: int, origin: str = "0 0 -0.1", mass: str = "1") -> str:
+    """A chain of n continuous joints."""
+    links = "".join(
+        f"<link name='l{i}'><inertial><mass value='{mass}'/><inertia ixx='1' ixy='0' ixz='0' iyy='1' iyz='0' "
+        f"izz='1'/></inertial></link><joint name='j{i}' type='continuous'><parent link='l{i - 1}'/>"
+        f"<child link='l{i}'/><origin xyz='{origin}'/><axis xyz='0 1 0'/></joint>"
+        for i in range(1, n + 1)
+    )
+    return f"<robot name='chain'><link name='l0'/>{links}</robot>"
+
+
+def test_a_device_or_fifo_is_refused_not_read_until_memory_runs_out(tmp_path: Path) -> None:
+    with pytest.raises(bb.UrdfError, match="/dev/zero: is not a regular file"):
+        bb.UrdfPlant("/dev/zero")
+    fifo = tmp_path / "arm.urdf"
+    os.mkfifo(fifo)
+    with pytest.raises(bb.UrdfError, match="is not a regular file"):  # and does not wait for a writer
+        bb.UrdfPlant(fifo)
+
+
+def test_malformed_xml_and_non_physical_magnitudes_are_urdf_errors_naming_the_element() -> None:
+    with pytest.raises(bb.UrdfError, match=r"malformed XML at line 1, column \d+: '<<<>'"):
+        bb.UrdfPlant(_chain(1).replace("</robot>", "<<<>>></robot>"))
+    with pytest.raises(bb.UrdfError, match=r"joint 'j1' <origin>: xyz = \(1e\+300, 0, 0\) m"):
+        bb.UrdfPlant(_chain(1, origin="1e300 0 0"))
+    with pytest.raises(bb.UrdfError, match=r"link 'l1': <mass> 1e\+300 kg; expected 1e-09 \.\. 1e\+09 kg"):
+        bb.UrdfPlant(_chain(1, mass="1e300"))
+
+
+def test_a_ten_thousand_link_chain_builds_a_plant() -> None:
+    # was quadratic in the joints (minutes); linear, well under a second
+    plant = bb.UrdfPlant(_chain(10_000))
+    assert len(plant.joints) == 10_000
+    assert plant.state_names[-1] == "j10000.qd"

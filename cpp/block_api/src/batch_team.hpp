@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "bb/batch_thread_choice.hpp"
 #include "bb/batch.hpp"
 #include "bb/denormals.hpp"
 
@@ -23,7 +24,9 @@ namespace bb {
 // cost more than the ~30 us a wake-up takes on a virtual machine: measured
 // here (bench_batch_threads, 64 to 1024 cart-poles), 2 threads were 0.5-1.3x
 // as fast as 1 with the condition variable alone, 1.15-1.8x with the spin.
-// A batch paused for longer (a Gymnasium loop between steps) sleeps.
+// A batch paused for longer (a Gymnasium loop between steps) sleeps. Where
+// the workers lose even so (little work a step, or a loaded machine), the
+// calling thread runs every share itself: BatchThreadChoice.
 class Batch::Team {
  public:
   Team(std::size_t threads, bool flush) : flush_(flush) {
@@ -37,12 +40,32 @@ class Batch::Team {
   Team(const Team&) = delete;
   Team& operator=(const Team&) = delete;
 
+  // Runs job(w) for every w: on the workers, or on the calling thread alone
+  // where that was measured to be faster (BatchThreadChoice).
   template <class Job>
   void run(const Job& job) {
     if (workers_.empty()) {
       job(std::size_t{0});
       return;
     }
+    const bool timing = choice_.timing();
+    const auto started = timing ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
+    if (choice_.parallel()) {
+      run_on_workers(job);
+    } else {
+      job(std::size_t{0});
+      // as on a worker, whose floating-point environment this is
+      const ScopedFlushDenormals flush(flush_);
+      for (std::size_t w = 1; w <= workers_.size(); ++w) job(w);
+    }
+    choice_.record(timing ? std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() : 0.0);
+  }
+
+  const BatchThreadChoice& choice() const { return choice_; }
+
+ private:
+  template <class Job>
+  void run_on_workers(const Job& job) {
     call_ = [](const void* j, std::size_t w) { (*static_cast<const Job*>(j))(w); };
     job_ = &job;
     pending_.store(workers_.size());
@@ -53,7 +76,6 @@ class Batch::Team {
     job_ = nullptr;
   }
 
- private:
   static constexpr std::chrono::microseconds kSpin{200};
 
   static void pause() noexcept {
@@ -74,7 +96,11 @@ class Batch::Team {
     const auto give_up = std::chrono::steady_clock::now() + kSpin;
     for (unsigned i = 1; !ready(); ++i) {
       pause();
-      if (i % 64 == 0 && std::chrono::steady_clock::now() > give_up) {
+      if (i % 64 != 0) continue;
+      // On a loaded machine the thread this one waits for may be queued
+      // behind it on this core: let it (or another process) run.
+      std::this_thread::yield();
+      if (std::chrono::steady_clock::now() > give_up) {
         std::unique_lock<std::mutex> lock(mutex_);
         sleepers_.fetch_add(1);
         cv.wait(lock, ready);
@@ -104,6 +130,7 @@ class Batch::Team {
   }
 
   bool flush_;
+  BatchThreadChoice choice_;  // the calling thread's only
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable wake_, done_;  // workers wait on wake_, the caller on done_

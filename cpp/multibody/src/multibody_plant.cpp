@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <set>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 #include "bb/errors.hpp"
@@ -17,39 +18,45 @@ namespace {
 
 bool is_prismatic(const JointSpec& j) { return j.type == JointType::Prismatic; }
 
-// The moving joints of a model, in its order: the physics' joint indices.
-std::vector<const JointSpec*> moving_joints(const MultibodyModel& m) {
-  std::vector<const JointSpec*> out;
-  for (const JointSpec& j : m.joints) {
-    if (j.type != JointType::Fixed) out.push_back(&j);
-  }
-  return out;
-}
-
-// The index of the moving joint named `name`: a UrdfError naming it and
-// listing the moving joints otherwise (`what`: "actuated joint", ...).
-std::size_t moving_joint(const MultibodyModel& m, const std::string& name, const std::string& what) {
-  const std::vector<const JointSpec*> moving = moving_joints(m);
-  std::string list;
-  for (std::size_t k = 0; k < moving.size(); ++k) {
-    if (moving[k]->name == name) return k;
-    list += (k ? ", '" : "'") + moving[k]->name + "'";
-  }
-  if (list.empty()) list = "none";
-  for (const JointSpec& j : m.joints) {
-    if (j.name == name) {
-      throw UrdfError(m.source + ": " + what + " '" + name + "' is a fixed joint; the moving joints are " + list);
+// The moving joints of a model, in its order (the physics' joint indices),
+// and each one's index by name: looked up once per state value, so a map
+// (a search of the list each time was quadratic in the joints).
+struct MovingJoints {
+  explicit MovingJoints(const MultibodyModel& m) : model(m) {
+    for (const JointSpec& j : m.joints) {
+      if (j.type == JointType::Fixed) continue;
+      index.emplace(j.name, list.size());
+      list.push_back(&j);
     }
   }
-  throw UrdfError(m.source + ": " + what + " '" + name + "' does not exist; the moving joints are " + list);
-}
+  // The index of the moving joint named `name`: a UrdfError naming it and
+  // listing the moving joints otherwise (`what`: "actuated joint", ...).
+  std::size_t at(const std::string& name, const std::string& what) const {
+    const auto found = index.find(name);
+    if (found != index.end()) return found->second;
+    std::string names;
+    for (const JointSpec* j : list) names += (names.empty() ? "'" : ", '") + j->name + "'";
+    if (names.empty()) names = "none";
+    for (const JointSpec& j : model.joints) {
+      if (j.name == name) {
+        throw UrdfError(model.source + ": " + what + " '" + name + "' is a fixed joint; the moving joints are " +
+                        names);
+      }
+    }
+    throw UrdfError(model.source + ": " + what + " '" + name + "' does not exist; the moving joints are " + names);
+  }
+  const MultibodyModel& model;
+  std::vector<const JointSpec*> list;
+  std::unordered_map<std::string, std::size_t> index;
+};
 
 // The state layout as given, or every q then every qd.
 std::vector<StateValue> layout_of(const MultibodyModel& m, const std::vector<StateValue>& given) {
   if (!given.empty()) return given;
   std::vector<StateValue> layout;
+  const MovingJoints moving(m);
   for (int rate = 0; rate < 2; ++rate) {
-    for (const JointSpec* j : moving_joints(m)) layout.push_back(StateValue{j->name, rate == 1, ""});
+    for (const JointSpec* j : moving.list) layout.push_back(StateValue{j->name, rate == 1, ""});
   }
   return layout;
 }
@@ -58,11 +65,12 @@ std::vector<StateValue> layout_of(const MultibodyModel& m, const std::vector<Sta
 
 std::vector<PlantSignal> MultibodyPlant::state_signals_of(const MultibodyModel& m,
                                                           const std::vector<StateValue>& layout) {
-  const std::vector<const JointSpec*> moving = moving_joints(m);
+  const MovingJoints index(m);
+  const std::vector<const JointSpec*>& moving = index.list;
   std::set<std::pair<std::size_t, bool>> seen;
   std::vector<PlantSignal> signals;
   for (const StateValue& v : layout_of(m, layout)) {
-    const std::size_t k = moving_joint(m, v.joint, "state layout: joint");
+    const std::size_t k = index.at(v.joint, "state layout: joint");
     if (!seen.insert({k, v.rate}).second) {
       throw UrdfError(m.source + ": the state layout names joint '" + v.joint + "'s " +
                       (v.rate ? "rate" : "position") + " twice");
@@ -94,8 +102,10 @@ MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts,
             validate_model(model);
             Built b;
             b.signals = state_signals_of(model, opts.layout);
+            const MovingJoints index(model);
+            const std::vector<const JointSpec*>& moving = index.list;
             for (const StateValue& v : layout_of(model, opts.layout)) {
-              b.slots.push_back(Slot{moving_joint(model, v.joint, "state layout: joint"), v.rate});
+              b.slots.push_back(Slot{index.at(v.joint, "state layout: joint"), v.rate});
             }
             // Actuators: as given, or the transmissions' joints.
             std::vector<ActuatorSpec> specs;
@@ -104,10 +114,9 @@ MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts,
             } else {
               for (const std::string& joint : model.transmissions) specs.push_back(ActuatorSpec{joint, "", NAN, {}});
             }
-            const std::vector<const JointSpec*> moving = moving_joints(model);
             std::set<std::size_t> driven;
             for (const ActuatorSpec& spec : specs) {
-              const std::size_t k = moving_joint(model, spec.joint, "actuated joint");
+              const std::size_t k = index.at(spec.joint, "actuated joint");
               if (!driven.insert(k).second) {
                 throw UrdfError(model.source + ": joint '" + spec.joint + "' is actuated twice");
               }
@@ -132,8 +141,8 @@ MultibodyPlant::MultibodyPlant(MultibodyModel model, MultibodyPlantOptions opts,
             }
             // Initial state from q0 / qd0 by joint name.
             std::vector<double> q(moving.size(), 0.0), qd(moving.size(), 0.0);
-            for (const auto& [joint, value] : opts.q0) q[moving_joint(model, joint, "q0: joint")] = value;
-            for (const auto& [joint, value] : opts.qd0) qd[moving_joint(model, joint, "qd0: joint")] = value;
+            for (const auto& [joint, value] : opts.q0) q[index.at(joint, "q0: joint")] = value;
+            for (const auto& [joint, value] : opts.qd0) qd[index.at(joint, "qd0: joint")] = value;
             opts.shell.initial.clear();
             for (const Slot& s : b.slots) opts.shell.initial.push_back(s.rate ? qd[s.joint] : q[s.joint]);
             b.world = std::make_unique<OdeMultibody>(std::move(model), opts.gravity);

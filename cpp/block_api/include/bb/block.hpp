@@ -10,7 +10,9 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "bb/context.hpp"
@@ -113,10 +115,20 @@ class Block {
   Span<double> probe(std::size_t index) { return {probes_[index].value.data(), probes_[index].value.size()}; }
 
  private:
+  // Each kind's names -> index, made once a block has kIndexFrom ports and
+  // probes (a multibody plant has 3 a joint): declaring and finding N ports
+  // is then linear in N, not quadratic; a small block keeps none.
+  static constexpr std::size_t kIndexFrom = 32;
+  struct NameIndex {
+    std::unordered_map<std::string, std::size_t> inputs, outputs, probes;
+  };
+  void index_names();
+
   std::string name_;
   std::vector<InputPort> inputs_;
   std::vector<OutputPort> outputs_;
   std::vector<Probe> probes_;
+  std::unique_ptr<NameIndex> names_;
   SampleTime sample_time_;
   std::vector<double> initial_state_;
   Parameters parameters_;
