@@ -316,31 +316,34 @@ int feed(bb::BatchThreadChoice& choice, double parallel, double serial, int jobs
   }
   return on_all;
 }
-constexpr int kCycle = 2 * bb::BatchThreadChoice::kWindow + bb::BatchThreadChoice::kExploit;
 }  // namespace
 
 TEST(BatchThreadChoice, WhereASecondThreadIsSlowerTheCallingThreadRunsEveryShare) {
+  // 2 threads at 0.44x the speed of one: only short probes run on both (a
+  // probe ends once it has lost), rarer as the choice holds.
   bb::BatchThreadChoice choice;
-  // 2 threads at 0.44x the speed of one: only the timing window runs on both.
-  EXPECT_EQ(feed(choice, 10e-6 / 0.44, 10e-6, kCycle), bb::BatchThreadChoice::kWindow);
-  EXPECT_EQ(feed(choice, 10e-6 / 0.44, 10e-6, 10 * kCycle), 10 * bb::BatchThreadChoice::kWindow);
+  const int first = feed(choice, 10e-6 / 0.44, 10e-6, 2 * bb::BatchThreadChoice::kWindow);
+  EXPECT_GT(first, 0);
+  EXPECT_LT(first, bb::BatchThreadChoice::kWindow);
+  EXPECT_LT(feed(choice, 10e-6 / 0.44, 10e-6, 100000), 100000 / 200);
   // Barely faster (0.95x) is not worth a second core either.
   bb::BatchThreadChoice close;
-  EXPECT_EQ(feed(close, 0.95e-6, 1e-6, kCycle), bb::BatchThreadChoice::kWindow);
+  EXPECT_LT(feed(close, 0.95e-6, 1e-6, 100000), 100000 / 100);
 }
 
 TEST(BatchThreadChoice, WhereTwoThreadsAreFasterTheyStayAndALaterChangeIsFollowed) {
   bb::BatchThreadChoice choice;
-  EXPECT_EQ(feed(choice, 0.6e-3, 1e-3, kCycle), kCycle - bb::BatchThreadChoice::kWindow);
-  // The machine gets loaded: two threads now lose, from the next cycle on.
-  feed(choice, 3e-3, 1e-3, kCycle);
-  EXPECT_EQ(feed(choice, 3e-3, 1e-3, kCycle), bb::BatchThreadChoice::kWindow);
+  EXPECT_GT(feed(choice, 0.6e-3, 1e-3, 20000), 20000 * 95 / 100);
+  // The machine gets loaded: two threads now lose, and the choice follows
+  // within one exploit phase (8192 jobs at most).
+  feed(choice, 3e-3, 1e-3, 20000);
+  EXPECT_LT(feed(choice, 3e-3, 1e-3, 20000), 20000 / 100);
 }
 
 TEST(Batch, ResultsAreTheSameWhicheverWayTheThreadChoiceGoes) {
   // Long enough for several timing windows and exploit phases on 2 threads:
   // every copy's log equals its run on 1 thread, byte for byte.
-  const std::int64_t steps = 3 * kCycle;
+  const std::int64_t steps = 3 * (2 * bb::BatchThreadChoice::kWindow + bb::BatchThreadChoice::kExploit);
   auto logs = [&](std::size_t threads) {
     Fixture f(8, threads);
     f.batch->run_steps(steps);

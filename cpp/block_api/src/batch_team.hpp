@@ -5,6 +5,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -24,12 +25,14 @@ namespace bb {
 // cost more than the ~30 us a wake-up takes on a virtual machine: measured
 // here (bench_batch_threads, 64 to 1024 cart-poles), 2 threads were 0.5-1.3x
 // as fast as 1 with the condition variable alone, 1.15-1.8x with the spin.
-// A batch paused for longer (a Gymnasium loop between steps) sleeps. Where
-// the workers lose even so (little work a step, or a loaded machine), the
-// calling thread runs every share itself: BatchThreadChoice.
+// A batch paused for longer (a Gymnasium loop between steps) sleeps. The
+// calling thread never waits for a worker that has not started its share:
+// it runs that share itself. Where the workers lose even so (little work a
+// step, or a loaded machine), the calling thread runs every share itself
+// without handing any over: BatchThreadChoice.
 class Batch::Team {
  public:
-  Team(std::size_t threads, bool flush) : flush_(flush) {
+  Team(std::size_t threads, bool flush) : flush_(flush), shares_(new Share[threads]) {
     for (std::size_t w = 1; w < threads; ++w) workers_.emplace_back([this, w] { work(w); });
   }
   ~Team() {
@@ -64,16 +67,41 @@ class Batch::Team {
   const BatchThreadChoice& choice() const { return choice_; }
 
  private:
+  // Each share w >= 1 goes to whichever thread claims it first for this
+  // job: its worker, or the calling thread once done with its own share. A
+  // worker that is asleep or not scheduled (a loaded machine: the wait for a
+  // core can be milliseconds) then delays nothing: its share is run here
+  // rather than waited for.
   template <class Job>
   void run_on_workers(const Job& job) {
     call_ = [](const void* j, std::size_t w) { (*static_cast<const Job*>(j))(w); };
     job_ = &job;
-    pending_.store(workers_.size());
-    generation_.fetch_add(1);  // publishes job_ and call_ to the workers
+    const std::uint64_t g = generation_.fetch_add(1) + 1;  // publishes job_ and call_ to the workers
     wake_sleepers();
     job(std::size_t{0});
-    wait_until([this] { return pending_.load() == 0; }, done_);
+    for (std::size_t w = 1; w <= workers_.size(); ++w) {
+      if (claim(w, g)) {
+        const ScopedFlushDenormals flush(flush_);  // as on the worker
+        job(w);
+        shares_[w].done.store(g);
+      }
+    }
+    wait_until(
+        [this, g] {
+          for (std::size_t w = 1; w <= workers_.size(); ++w) {
+            if (shares_[w].done.load() != g) return false;
+          }
+          return true;
+        },
+        done_);
     job_ = nullptr;
+  }
+
+  // Claims share w of job g: true for the first thread to ask. Every share
+  // of job g - 1 was claimed before job g began.
+  bool claim(std::size_t w, std::uint64_t g) {
+    std::uint64_t previous = g - 1;
+    return shares_[w].claimed.compare_exchange_strong(previous, g);
   }
 
   static constexpr std::chrono::microseconds kSpin{200};
@@ -124,8 +152,10 @@ class Batch::Team {
       wait_until([&] { return quit_.load() || generation_.load() != seen; }, wake_);
       if (quit_.load()) return;
       seen = generation_.load();
+      if (!claim(w, seen)) continue;  // the calling thread ran it
       call_(job_, w);  // the batch's jobs catch everything per copy
-      if (pending_.fetch_sub(1) == 1) wake_sleepers();
+      shares_[w].done.store(seen);
+      wake_sleepers();
     }
   }
 
@@ -136,7 +166,11 @@ class Batch::Team {
   std::condition_variable wake_, done_;  // workers wait on wake_, the caller on done_
   const void* job_ = nullptr;
   void (*call_)(const void*, std::size_t) = nullptr;
-  std::atomic<std::size_t> pending_{0};       // workers still in the current job
+  struct alignas(64) Share {  // a cache line each: two workers never write one line
+    std::atomic<std::uint64_t> claimed{0};  // the last job whose share w a thread took
+    std::atomic<std::uint64_t> done{0};     // the last job whose share w is done
+  };
+  std::unique_ptr<Share[]> shares_;           // [w] for w >= 1
   std::atomic<std::uint64_t> generation_{0};  // jobs started
   std::atomic<std::size_t> sleepers_{0};
   std::atomic<bool> quit_{false};

@@ -2,7 +2,7 @@
 // thread alone.
 #pragma once
 
-#include <cstddef>
+#include <algorithm>
 
 namespace bb {
 
@@ -13,16 +13,19 @@ namespace bb {
 // thread (bench_batch_threads), 0.44x at N = 64 and 0.79-1.00x at N = 1024.
 //
 // So both ways are timed, over windows of kWindow consecutive jobs (the same
-// mix of a step's jobs): on all threads, then on the calling thread alone;
-// the next kExploit jobs go the way that was faster (all threads only if
-// clearly faster: kMargin, since it also takes a second core), then both are
-// timed again, so a change in load or work is followed. At most 2 windows in
-// 2 + kExploit / kWindow run the slower way. Which thread steps a copy never
-// changes its results.
+// mix of a step's jobs): on the calling thread alone, then on all threads,
+// a window on all threads ending as soon as it took longer than the one on
+// a thread (a probe of a losing way costs about one window). The next jobs
+// go the way that was faster (all threads only if clearly faster: kMargin,
+// since it also takes a second core): kExploit of them, twice as many each
+// time the choice is the same again (up to kExploit << kMaxBackoff), then
+// both are timed again, so a change in load or work is followed. Which
+// thread steps a copy never changes its results.
 class BatchThreadChoice {
  public:
   static constexpr int kWindow = 32;
   static constexpr int kExploit = 32 * kWindow;
+  static constexpr int kMaxBackoff = 3;
   static constexpr double kMargin = 0.9;  // all threads: at most 0.9x the time of one
 
   // Whether the next job runs on all threads.
@@ -32,17 +35,20 @@ class BatchThreadChoice {
 
   // After each job: its wall time, if timing() was true for it.
   void record(double seconds) {
-    if (phase_ == Phase::Exploit) {
-      if (++jobs_ >= kExploit) start(Phase::TimeParallel);
-      return;
-    }
-    (phase_ == Phase::TimeParallel ? parallel_seconds_ : serial_seconds_) += seconds;
-    if (++jobs_ < kWindow) return;
-    if (phase_ == Phase::TimeParallel) {
-      start(Phase::TimeSerial);
-    } else {
-      use_parallel_ = parallel_seconds_ < kMargin * serial_seconds_;
-      start(Phase::Exploit);
+    ++jobs_;
+    switch (phase_) {
+      case Phase::Exploit:
+        if (jobs_ >= (kExploit << backoff_)) start(Phase::TimeSerial);
+        return;
+      case Phase::TimeSerial:
+        serial_seconds_ += seconds;
+        if (jobs_ >= kWindow) start(Phase::TimeParallel);
+        return;
+      case Phase::TimeParallel:
+        parallel_seconds_ += seconds;
+        if (parallel_seconds_ >= kMargin * serial_seconds_) return choose(false);  // cannot win clearly now
+        if (jobs_ >= kWindow) choose(true);
+        return;
     }
   }
 
@@ -51,16 +57,22 @@ class BatchThreadChoice {
   double serial_seconds() const { return serial_seconds_; }
 
  private:
-  enum class Phase { TimeParallel, TimeSerial, Exploit };
+  enum class Phase { TimeSerial, TimeParallel, Exploit };
   void start(Phase p) {
     phase_ = p;
     jobs_ = 0;
-    if (p == Phase::TimeParallel) parallel_seconds_ = serial_seconds_ = 0.0;
+    if (p == Phase::TimeSerial) parallel_seconds_ = serial_seconds_ = 0.0;
+  }
+  void choose(bool parallel) {
+    backoff_ = parallel == use_parallel_ ? std::min(backoff_ + 1, kMaxBackoff) : 0;
+    use_parallel_ = parallel;
+    start(Phase::Exploit);
   }
 
-  Phase phase_ = Phase::TimeParallel;
+  Phase phase_ = Phase::TimeSerial;
   int jobs_ = 0;
-  bool use_parallel_ = true;
+  int backoff_ = 0;
+  bool use_parallel_ = false;
   double parallel_seconds_ = 0.0;
   double serial_seconds_ = 0.0;
 };
