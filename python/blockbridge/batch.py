@@ -128,8 +128,8 @@ class BatchContext:
     def _check(self) -> None:
         if not self._live:
             raise ContextExpiredError(
-                f"the ctx of vectorized block {self._block_name!r} was used after its batch run ended; ctx is "
-                "valid only inside the callbacks of the run that passed it (copy what you need, e.g. "
+                f"the ctx of vectorized block {self._block_name!r} was used after its batch run ended; "
+                "ctx is valid only inside the callbacks of the run that passed it (copy what you need, e.g. "
                 "t = ctx.t, inside the callback)"
             )
 

@@ -428,11 +428,13 @@ def test_a_vectorized_blocks_ctx_kept_past_its_run_is_expired() -> None:
     b.run(0.05)
     b.run(0.05)  # the first run's ctx expired when it ended, the second's too
     assert len(kept) == 2
+    expired = "vectorized block 'keeper' was used after its batch run ended"
     for ctx in kept:
-        for use in (lambda: ctx.t, lambda: ctx.step, lambda: ctx.state, lambda: ctx.params, lambda: ctx.active,
-                    lambda: ctx.request_stop("late")):
-            with pytest.raises(bb.ContextExpiredError, match="vectorized block 'keeper' was used after its batch"):
-                use()
+        for name in ("t", "step", "dt", "n", "active", "state", "params"):
+            with pytest.raises(bb.ContextExpiredError, match=expired):
+                getattr(ctx, name)
+        with pytest.raises(bb.ContextExpiredError, match=expired):
+            ctx.request_stop("late")
 
 
 def test_a_batch_past_its_memory_limit_is_refused_before_any_copy_is_made() -> None:
