@@ -352,6 +352,19 @@ MultibodyModel load_urdf(const UrdfDocument& document, LoadInterrupted interrupt
 
   std::vector<std::string> messages;
   const urdf::ModelInterfaceSharedPtr parsed = parse_with_urdfdom(xml, messages);
+  // urdfdom's links hold their children by shared_ptr, so a cycle of joints
+  // (refused below, by validate_model) would never be freed: the links are
+  // unlinked when the load ends, however it ends.
+  struct Unlink {
+    const urdf::ModelInterfaceSharedPtr& model;
+    ~Unlink() {
+      if (!model) return;
+      for (auto& named : model->links_) {
+        named.second->child_links.clear();
+        named.second->child_joints.clear();
+      }
+    }
+  } unlink{parsed};
   // urdfdom goes on after some errors (an <inertial> without <mass> gives
   // a massless link): any error it reported fails the load.
   if (!parsed || !messages.empty()) {
