@@ -242,6 +242,7 @@ TEST(UrdfLoader, NestingTooDeepForTinyXmlsRecursionIsRefused) {
   std::string deep = "<robot name='r'><link name='a'/>";
   for (int i = 0; i < 200000; ++i) deep += "<a>";
   EXPECT_HAS(error_of(deep), "<URDF text>: malformed XML at line 1: elements nested over 256 deep");
+  EXPECT_HAS(error_of("<!-- \n\n -->\n<robot name='r'>" + deep.substr(16)), "malformed XML at line 4: elements");
   // Self-closing elements and '>' inside a quoted value nest nothing.
   std::string wide = "<robot name='r'><link name='a'/>";
   for (int i = 0; i < 1000; ++i) wide += "<x v='>'/>";

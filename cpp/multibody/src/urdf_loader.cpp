@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstring>
@@ -149,13 +150,11 @@ struct DocumentFacts {
 void check_nesting(const std::string& source, const std::string& xml) {
   constexpr std::size_t kMaxDepth = 256;  // a URDF nests ~5 deep
   std::size_t depth = 0;
-  std::size_t line = 1;
   auto skip_past = [&](std::size_t from, const char* end) {
     const std::size_t at = xml.find(end, from);
     return at == std::string::npos ? xml.size() : at + std::strlen(end);
   };
   for (std::size_t i = 0; i < xml.size(); ++i) {
-    if (xml[i] == '\n') ++line;
     if (xml[i] != '<') continue;
     if (xml.compare(i, 4, "<!--") == 0) {
       i = skip_past(i, "-->") - 1;
@@ -178,6 +177,7 @@ void check_nesting(const std::string& source, const std::string& xml) {
       }
       if (j >= xml.size() || xml[j - 1] != '/') ++depth;
       if (depth > kMaxDepth) {
+        const auto line = 1 + std::count(xml.begin(), xml.begin() + static_cast<std::ptrdiff_t>(i), '\n');
         fail(source, "malformed XML at line " + std::to_string(line) + ": elements nested over " +
                          std::to_string(kMaxDepth) + " deep");
       }
