@@ -3,7 +3,8 @@
 // Each copy is an Engine over its own diagram (its own plant, parameters,
 // seeds and log). Per step k, the copies run their blocks' outputs() up to
 // the first vectorized block's BatchSlot, on `threads` threads (copies
-// split in fixed contiguous chunks); the slot's inputs are gathered into
+// split in contiguous shares; on the calling thread alone where the others
+// were measured not to gain: BatchThreadChoice); the slot's inputs are gathered into
 // row i of the stage's (N, width) input arrays; the stage (the vectorized
 // block) runs once for every copy, on the calling thread; then the next
 // segment, and so on; last the copies' updates() and log rows. A copy
