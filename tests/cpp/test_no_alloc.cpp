@@ -13,6 +13,7 @@
 #include "bb/blocks/pid.hpp"
 #include "bb/cartpole.hpp"
 #include "bb/batch.hpp"
+#include "bb/batch_thread_choice.hpp"
 #include "bb/engine.hpp"
 #include "bb/plant/plant_shell.hpp"
 
@@ -173,7 +174,9 @@ TEST(NoAllocation, ABatchOnTwoThreadsAllocatesNothingPerStep) {
   batch_ptr = &batch;
   batch.add_stage(slots, &gain);
   batch.start(20000);
-  batch.advance(10);  // warm-up
+  // warm-up: past the thread choice's first timing of one thread and of two
+  // (its windows count passes: 2 a step here), where the worker first steps
+  batch.advance(2 * bb::BatchThreadChoice::kWindow);
   const std::size_t a0 = bbbench::allocation_count();
   batch.advance(100);
   const std::size_t a1 = bbbench::allocation_count();

@@ -79,7 +79,10 @@ class Batch::Team {
     const std::uint64_t g = generation_.fetch_add(1) + 1;  // publishes job_ and call_ to the workers
     wake_sleepers();
     job(std::size_t{0});
-    for (std::size_t w = 1; w <= workers_.size(); ++w) {
+    // The first job on the workers is theirs: a worker's first share makes
+    // its thread's one-time state (an ODE arena: allocations) then, early,
+    // not whenever a share of it first happens not to be taken from it.
+    for (std::size_t w = 1; w <= workers_.size() && workers_ran_; ++w) {
       if (claim(w, g)) {
         const ScopedFlushDenormals flush(flush_);  // as on the worker
         job(w);
@@ -95,6 +98,7 @@ class Batch::Team {
         },
         done_);
     job_ = nullptr;
+    workers_ran_ = true;
   }
 
   // Claims share w of job g: true for the first thread to ask. Every share
@@ -161,6 +165,7 @@ class Batch::Team {
 
   bool flush_;
   BatchThreadChoice choice_;  // the calling thread's only
+  bool workers_ran_ = false;   // every worker has run a share
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable wake_, done_;  // workers wait on wake_, the caller on done_
