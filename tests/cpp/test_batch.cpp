@@ -11,6 +11,7 @@
 
 #include "bb/batch.hpp"
 #include "bb/batch_shares.hpp"
+#include "bb/batch_thread_choice.hpp"
 #include "bb/diagram.hpp"
 #include "bb/engine.hpp"
 #include "bb/errors.hpp"
@@ -301,4 +302,54 @@ TEST(BatchShares, EqualThreadsKeepEqualSharesAndEveryThreadKeepsACopy) {
   bb::BatchShares lopsided(3, 3);
   run_jobs(lopsided, {1.0, 1e-9, 1.0}, 16 * 20);  // thread 1 all but free: still no thread left empty
   for (std::size_t w = 0; w < 3; ++w) EXPECT_EQ(lopsided.end(w) - lopsided.begin(w), 1u) << w;
+}
+
+namespace {
+// Feeds `choice` jobs that take `parallel` s on all threads, `serial` s on
+// one, for `jobs` jobs; returns how many ran on all threads.
+int feed(bb::BatchThreadChoice& choice, double parallel, double serial, int jobs) {
+  int on_all = 0;
+  for (int j = 0; j < jobs; ++j) {
+    const bool all = choice.parallel();
+    on_all += all ? 1 : 0;
+    choice.record(choice.timing() ? (all ? parallel : serial) : 0.0);
+  }
+  return on_all;
+}
+}  // namespace
+
+TEST(BatchThreadChoice, WhereASecondThreadIsSlowerTheCallingThreadRunsEveryShare) {
+  // 2 threads at 0.44x the speed of one: only short probes run on both (a
+  // probe ends once it has lost), rarer as the choice holds.
+  bb::BatchThreadChoice choice;
+  const int first = feed(choice, 10e-6 / 0.44, 10e-6, 2 * bb::BatchThreadChoice::kWindow);
+  EXPECT_GT(first, 0);
+  EXPECT_LT(first, bb::BatchThreadChoice::kWindow);
+  EXPECT_LT(feed(choice, 10e-6 / 0.44, 10e-6, 100000), 100000 / 200);
+  // Barely faster (0.95x) is not worth a second core either.
+  bb::BatchThreadChoice close;
+  EXPECT_LT(feed(close, 0.95e-6, 1e-6, 100000), 100000 / 100);
+}
+
+TEST(BatchThreadChoice, WhereTwoThreadsAreFasterTheyStayAndALaterChangeIsFollowed) {
+  bb::BatchThreadChoice choice;
+  EXPECT_GT(feed(choice, 0.6e-3, 1e-3, 20000), 20000 * 95 / 100);
+  // The machine gets loaded: two threads now lose, and the choice follows
+  // within one exploit phase (8192 jobs at most).
+  feed(choice, 3e-3, 1e-3, 20000);
+  EXPECT_LT(feed(choice, 3e-3, 1e-3, 20000), 20000 / 100);
+}
+
+TEST(Batch, ResultsAreTheSameWhicheverWayTheThreadChoiceGoes) {
+  // Long enough for several timing windows and exploit phases on 2 threads:
+  // every copy's log equals its run on 1 thread, byte for byte.
+  const std::int64_t steps = 3 * (2 * bb::BatchThreadChoice::kWindow + bb::BatchThreadChoice::kExploit);
+  auto logs = [&](std::size_t threads) {
+    Fixture f(8, threads);
+    f.batch->run_steps(steps);
+    std::vector<std::vector<double>> out;
+    for (const auto& c : f.copies) out.push_back(c->engine->log().data());
+    return out;
+  };
+  EXPECT_EQ(logs(1), logs(2));
 }
