@@ -192,6 +192,19 @@ void bind_engine(py::module_& m) {
           py::arg("src"), py::arg("output"), py::arg("dst"), py::arg("input"))
       .def("contains", &bb::Diagram::contains, py::arg("block"))
       .def("check_connected", &bb::Diagram::check_connected)
+      .def(
+          "connections",
+          [](const bb::Diagram& d) {
+            py::list out;
+            for (const bb::Connection& c : d.connections()) {
+              const bb::Block& src = *d.blocks()[c.src_block];
+              const bb::Block& dst = *d.blocks()[c.dst_block];
+              out.append(py::make_tuple(src.name(), src.output_ports()[c.src_port].name, dst.name(),
+                                        dst.input_ports()[c.dst_port].name));
+            }
+            return out;
+          },
+          "The wires as (source block, output, destination block, input) names, in the order they were made.")
       .def("execution_order", [](const bb::Diagram& d) {
         py::list names;
         for (std::size_t i : d.execution_order()) names.append(d.blocks()[i]->name());

@@ -15,6 +15,7 @@ keeps working (``except ValueError`` still catches a bad parameter)::
     │   ├── SimulationBusyError        run() while the simulation runs
     │   └── ContextExpiredError        a ctx used after its run
     ├── TransportError (RuntimeError)  a UDP or shared-memory link failed, or its peer is gone
+    ├── DiagramRenderError (RuntimeError)  Graphviz's dot is missing, or could not draw a diagram
     └── BlockReferenceError (ImportError)  "module:Class" / "file.py:Class" that does not resolve
 
 The C++ errors' Python types are made in the extension (cpp/bindings/bind_errors.cpp,
@@ -47,6 +48,11 @@ class CompileError(DiagramError):
     """numba could not compile a block's callback; the message is numba's, with block and callback."""
 
 
+class DiagramRenderError(Error, RuntimeError):
+    """A diagram's picture could not be drawn: Graphviz's ``dot`` is not installed (the message
+    says how to install it), failed, or the file's suffix names no format it draws."""
+
+
 class BlockReferenceError(Error, ImportError):
     """A block reference ("module:Class", "file.py:Class") is malformed, or its module, file or
     class is not there."""
@@ -59,6 +65,7 @@ __all__ = [
     "ConfigError",
     "ContextExpiredError",
     "DiagramError",
+    "DiagramRenderError",
     "Error",
     "NonFiniteSignalError",
     "ParameterError",

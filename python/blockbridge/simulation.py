@@ -14,6 +14,7 @@ from . import _core
 from ._core import DiagramError, ParameterError, SimulationBusyError
 from .block import Block
 from .block_ports import input_names, output_names, probe_names
+from .diagram import DiagramGraph, diagram_of
 from .result import Result
 from .view.live import run_live
 
@@ -148,6 +149,18 @@ class Simulation:
     def execution_order(self) -> list[str]:
         """Block names in the order their outputs run (direct-feedthrough order)."""
         return self._diagram.execution_order()
+
+    def diagram(self) -> DiagramGraph:
+        """The diagram as a picture (after Drake's ``GetGraphvizString``): Graphviz DOT.
+
+        Every block with its ports (widths; ``▸`` marks an input with direct
+        feedthrough), its sample time and what it is written in (C++, Python,
+        numba-compiled, FMU: one colour each), the plant with a thick border,
+        and every wire between ports. ``.dot`` is the source (the same diagram
+        gives the same bytes); ``.svg()``, ``.png()`` and ``.save("d.svg")``
+        render it with Graphviz's ``dot`` program, and Jupyter shows it.
+        """
+        return diagram_of(self._members.values(), self._engine_blocks, self._diagram, self.plant, self.dt)
 
     # -- running ---------------------------------------------------------
     def run(
