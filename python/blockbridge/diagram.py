@@ -138,15 +138,19 @@ def render(dot: str, fmt: str) -> bytes:
 
 
 def diagram_of(
-    members: Iterable[Any], engine_blocks: Mapping[int, _core.NativeBlock], diagram: _core.Diagram,
-    plant: Any, dt: float,
+    members: Iterable[Any],
+    engine_blocks: Mapping[int, _core.NativeBlock],
+    diagram: _core.Diagram,
+    plant: Any,
+    dt: float,
 ) -> DiagramGraph:
     """The picture of a Simulation's diagram: its blocks (user objects, in the order added), their
     engine blocks (by ``id`` of the user object), the engine's diagram (its wires) and the plant."""
     nodes = [_node(block, engine_blocks[id(block)], block is plant) for block in members]
     widths = {(node.name, port): width for node in nodes for port, width in node.outputs}
     wires = [
-        Wire(src, output, dst, port, widths[(src, output)]) for src, output, dst, port in diagram.connections()
+        Wire(src, output, dst, port, widths[(src, output)])
+        for src, output, dst, port in diagram.connections()
     ]
     return DiagramGraph(nodes, wires, dt)
 
@@ -217,8 +221,8 @@ def _table(node: BlockNode, fill: str, border: str) -> str:
     """The node's HTML-like label: a header, then inputs (left) beside outputs (right), each a port."""
     what = f"{node.type_name} \u00b7 {KINDS[node.kind][0]}" + (" \u00b7 plant" if node.is_plant else "")
     header = (
-        f"<B>{_esc(node.name)}</B><BR/><FONT POINT-SIZE=\"9\">{_esc(what)}</FONT>"
-        f"<BR/><FONT POINT-SIZE=\"9\">{_esc(sample_time_text(node.period, node.offset))}</FONT>"
+        f'<B>{_esc(node.name)}</B><BR/><FONT POINT-SIZE="9">{_esc(what)}</FONT>'
+        f'<BR/><FONT POINT-SIZE="9">{_esc(sample_time_text(node.period, node.offset))}</FONT>'
     )
     frame = ' BORDER="3" STYLE="ROUNDED"' if node.is_plant else ' BORDER="1" STYLE="ROUNDED"'
     rows = [f'<TR><TD COLSPAN="2" BORDER="0" CELLPADDING="3">{header}</TD></TR>']
@@ -230,7 +234,8 @@ def _table(node: BlockNode, fill: str, border: str) -> str:
             left = f'<TD PORT="{_esc("in_" + name)}" ALIGN="LEFT" BORDER="1">{_esc(text)}</TD>'
         if i < len(node.outputs):
             name, width = node.outputs[i]
-            right = f'<TD PORT="{_esc("out_" + name)}" ALIGN="RIGHT" BORDER="1">{_esc(_port_text(name, width))}</TD>'
+            text = _port_text(name, width)
+            right = f'<TD PORT="{_esc("out_" + name)}" ALIGN="RIGHT" BORDER="1">{_esc(text)}</TD>'
         rows.append(f"<TR>{left}{right}</TR>")
     return (
         f'<TABLE{frame} CELLBORDER="0" CELLSPACING="2" CELLPADDING="2" BGCOLOR="{fill}" COLOR="{border}">'
@@ -244,9 +249,9 @@ def _port_text(name: str, width: int) -> str:
 
 
 def _tooltip(node: BlockNode) -> str:
-    inputs = ", ".join(
-        f"{n}[{w}]" + (" direct feedthrough" if f else "") for n, w, f in node.inputs
-    ) or "none"
+    inputs = (
+        ", ".join(f"{n}[{w}]" + (" direct feedthrough" if f else "") for n, w, f in node.inputs) or "none"
+    )
     outputs = ", ".join(f"{n}[{w}]" for n, w in node.outputs) or "none"
     return (
         f"{node.name}: {node.type_name} ({KINDS[node.kind][0]}{', the plant' if node.is_plant else ''}); "
@@ -258,9 +263,12 @@ def _legend(blocks: tuple[BlockNode, ...], dt: float) -> str:
     """The caption: the base step, the colours of the kinds present, and the feedthrough mark."""
     kinds = [k for k in KINDS if any(node.kind == k for node in blocks)]
     swatches = "".join(
-        f'<TD BGCOLOR="{KINDS[k][1]}" BORDER="1" COLOR="{KINDS[k][2]}">{_esc(KINDS[k][0])}</TD>' for k in kinds
+        f'<TD BGCOLOR="{KINDS[k][1]}" BORDER="1" COLOR="{KINDS[k][2]}">{_esc(KINDS[k][0])}</TD>'
+        for k in kinds
     )
-    note = f"base step dt = {dt:g} s; {FEEDTHROUGH_MARK} input with direct feedthrough; thick border: the plant"
+    note = (
+        f"base step dt = {dt:g} s; {FEEDTHROUGH_MARK} input with direct feedthrough; thick border: the plant"
+    )
     return (
         f'<TABLE BORDER="0" CELLSPACING="4" CELLPADDING="2"><TR>{swatches}'
         f'<TD BORDER="0">{_esc(note)}</TD></TR></TABLE>'
