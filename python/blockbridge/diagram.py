@@ -266,12 +266,15 @@ def _legend(blocks: tuple[BlockNode, ...], dt: float) -> str:
         f'<TD BGCOLOR="{KINDS[k][1]}" BORDER="1" COLOR="{KINDS[k][2]}">{_esc(KINDS[k][0])}</TD>'
         for k in kinds
     )
-    note = (
-        f"base step dt = {dt:g} s; {FEEDTHROUGH_MARK} input with direct feedthrough; thick border: the plant"
+    notes = (
+        f"base step dt = {dt:g} s",
+        f"{FEEDTHROUGH_MARK} an input with direct feedthrough",
+        "thick border: the plant",
     )
+    text = "".join(f'{_esc(line)}<BR ALIGN="LEFT"/>' for line in notes)
     return (
         f'<TABLE BORDER="0" CELLSPACING="4" CELLPADDING="2"><TR>{swatches}'
-        f'<TD BORDER="0">{_esc(note)}</TD></TR></TABLE>'
+        f'<TD BORDER="0" ALIGN="LEFT" BALIGN="LEFT">{text}</TD></TR></TABLE>'
     )
 
 

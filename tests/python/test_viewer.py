@@ -547,3 +547,32 @@ def test_the_viewers_threads_yield_to_the_loop() -> None:
         runner.join()
     assert all(n == lowered for n in seen.values()), seen
     assert _nice(threading.get_native_id()) == loop_nice
+
+
+def test_the_page_shows_the_diagram_in_a_folder_that_folds(
+    browser, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:  # type: ignore[no-untyped-def]
+    if shutil.which("dot") is None:
+        pytest.skip("Graphviz's dot is not installed (tools/apt-packages.txt lists it)")
+    sim, _ = p_loop()
+    result = sim.run(0.2)
+    with bb.Viewer(quiet=True) as viewer:
+        page = browser.new_page(viewport={"width": 1280, "height": 800})
+        page.goto(viewer.url)
+        page.wait_for_selector("canvas", timeout=30_000)
+        viewer.show_log(sim, result)
+        drawing = page.locator("svg g.graph")  # Graphviz's drawing, inline in the page
+        drawing.wait_for(timeout=20_000)
+        names = {text.strip() for text in page.locator("svg g.node text").all_text_contents()}
+        assert {"plant", "pid"} <= names
+        assert drawing.bounding_box()["width"] > 100  # type: ignore[index]  # drawn, not collapsed to nothing
+        drawing.scroll_into_view_if_needed()
+        page.screenshot(path=str(tmp_path / "viewer_diagram.png"))
+        page.get_by_text("Diagram", exact=True).click()  # the folder folds away
+        drawing.wait_for(state="hidden", timeout=10_000)
+        # Without Graphviz the folder says what to install instead.
+        monkeypatch.setenv("PATH", str(tmp_path))
+        viewer.show_log(sim, result)
+        page.get_by_text("No picture of the diagram").wait_for(timeout=20_000)
+        assert "apt-get install graphviz" in page.get_by_text("No picture of the diagram").inner_text()
+        page.close()

@@ -23,6 +23,7 @@ from __future__ import annotations
 import collections
 import contextlib
 import os
+import re
 import socket
 import sys
 import threading
@@ -35,7 +36,7 @@ import numpy as np
 from .. import _core
 from .._install import extra_hint
 from ..block_ports import output_names, probe_names
-from ..errors import ParameterError
+from ..errors import DiagramRenderError, ParameterError
 from ..units import unit_of
 from . import door as door_mod
 from . import lqr_tuning
@@ -387,6 +388,16 @@ class Viewer:
                         aspect=2.5,
                     )
                 )
+        self._show_diagram(sim)
+
+    def _show_diagram(self, sim: Simulation) -> None:
+        """The diagram's picture (``sim.diagram()``), in a folder the user can fold away."""
+        gui = self.server.gui
+        with gui.add_folder("Diagram"):
+            try:
+                gui.add_html(_fitted_svg(sim.diagram().svg()))
+            except DiagramRenderError as err:  # no Graphviz: the page says what to install
+                gui.add_markdown(f"No picture of the diagram: {err}")
 
     def _scoped_names(self) -> list[str]:
         return [n for n in self._names if n in self._scoped]
@@ -555,6 +566,14 @@ def _realtime_rule(factor: float) -> str | None:
     if 0.0 < factor < REALTIME_MIN:
         return f"a factor is 0 (as fast as possible) or at least {REALTIME_MIN:g}"
     return None
+
+
+def _fitted_svg(svg: str) -> str:
+    """Graphviz's SVG as an element of the page, as wide as the control panel: the XML
+    prolog and doctype go, and the root's fixed width and height give way to its viewBox."""
+    start = svg.index("<svg")
+    root = re.compile(r'<svg width="[^"]*" height="[^"]*"')
+    return root.sub('<svg width="100%"', svg[start:], count=1)
 
 
 def _url_host(host: str) -> str:
