@@ -182,6 +182,7 @@ FAMILY = {
     "SimulationBusyError": RuntimeError,
     "ContextExpiredError": RuntimeError,
     "TransportError": RuntimeError,
+    "DiagramRenderError": RuntimeError,
     "BlockReferenceError": ImportError,
 }
 
