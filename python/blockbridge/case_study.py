@@ -15,6 +15,7 @@ import numpy as np
 
 from . import _core, block_reference, design, models
 from .block import Block
+from .case_run import CaseRun, disturbance, extra_block, run_built, wire
 from .block_ports import input_names
 from .config import BLOCK_TYPES, CaseConfig, ConfigError
 from .disturbances import force_step, impulse
@@ -26,16 +27,6 @@ from .simulation import Simulation
 CONTROLLER = "controller"
 CARTPOLE = "cartpole"  # the [plant] type of the case study
 POSITION_LOOP = "position"  # a cascade's outer block; its output "phi_ref" is the controller's setpoint
-
-
-@dataclass(frozen=True)
-class CaseRun:
-    """A finished case-study run: the config, the result, its summary, and how the gains came about."""
-
-    config: CaseConfig
-    result: Result
-    summary: dict[str, Any]
-    controller_note: str
 
 
 # A controller designed already: controller_factory's (factory, note). The factory is a
@@ -52,7 +43,7 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
     plant = _core.CartPole(
         dt=config.dt,
         sensors={name: _core.Sensor(**s) for name, s in config.sensors.items()},
-        disturbances=[_disturbance(d) for d in config.disturbances],
+        disturbances=[disturbance(d) for d in config.disturbances],
         **config.plant,
     )
     sim = Simulation(plant, dt=config.dt)
@@ -69,9 +60,9 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
     wants_lpf = config.lpf_hz > 0 and (not config.connections or "low_pass" in wired)
     lpf = sim.add(_core.LowPass(config.lpf_hz, name="low_pass")) if wants_lpf else None
     for extra in config.blocks:
-        sim.add(_extra_block(extra))
+        sim.add(extra_block(extra))
     if config.connections:
-        _wire(sim, config.connections)  # the config wires everything itself
+        wire(sim, config.connections)  # the config wires everything itself
     else:
         for port in input_names(controller):
             if port == "setpoint":
@@ -87,32 +78,6 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
     for signal in config.log or ():
         sim.log(signal)
     return sim, note
-
-
-def _extra_block(extra: Any) -> Any:
-    cls = getattr(_core, BLOCK_TYPES[extra.type])
-    try:
-        return cls(name=extra.name, **extra.args)
-    except TypeError as err:
-        raise ConfigError(
-            f"config [[blocks]] {extra.name!r} ({extra.type}): bad arguments {sorted(extra.args)}: "
-            f"{str(err).splitlines()[0]}"
-        ) from None
-
-
-def _wire(sim: Simulation, connections: Any) -> None:
-    by_name = {b.name: b for b in sim.blocks}
-    for src, dst in connections:
-        ends = []
-        for text, kind in ((src, "output"), (dst, "input")):
-            block_name, port = text.split(".")
-            block = by_name.get(block_name)
-            if block is None:
-                raise ConfigError(
-                    f"config [[connections]] {text!r}: no block {block_name!r} ({', '.join(by_name)})"
-                )
-            ends.append(getattr(block, kind)(port))
-        sim.connect(ends[0], ends[1])
 
 
 def make_controller(config: CaseConfig, params: models.CartPoleParams) -> tuple[Any, str]:
@@ -246,6 +211,16 @@ def _rms(values: np.ndarray) -> float:
     return peak * float(np.sqrt(np.mean((values / peak) ** 2)))
 
 
+def build_simulation(config: CaseConfig) -> Simulation:
+    """The config's simulation, as ``run`` builds it: the cart-pole's here, another [plant]
+    type's by mechanism_run."""
+    if config.plant_type != CARTPOLE:
+        from . import mechanism_run
+
+        return mechanism_run.build(config)[0]
+    return build(config)[0]
+
+
 def run(config: CaseConfig, *, progress: bool = False, designed: Designed | None = None) -> CaseRun:
     """Runs a config: the cart-pole case study, or (another [plant] type) mechanism_run's.
 
@@ -256,37 +231,6 @@ def run(config: CaseConfig, *, progress: bool = False, designed: Designed | None
         return mechanism_run.run(config, progress=progress)  # type: ignore[no-any-return]
     sim, note = build(config, designed)
     return run_built(config, sim, note, summarize, progress=progress)
-
-
-Summarize = Callable[[CaseConfig, Result, float], dict[str, Any]]
-
-
-def run_built(
-    config: CaseConfig, sim: Simulation, note: str, summarize: Summarize, *, progress: bool = False
-) -> CaseRun:
-    """Runs a built config's simulation: a CaseRun, its summary made by `summarize` (the plant's)
-    with the solver statistics of its blocks. A run that fails still carries what ran: the
-    exception's ``partial_case``, summarized with the reason; the caller writes it."""
-    start = time.perf_counter()
-    try:
-        result = sim.run(
-            config.duration, realtime=config.realtime or None, progress=progress, log_every=config.log_every
-        )
-    except BaseException as err:
-        partial = getattr(err, "partial_result", None)
-        if partial is None and isinstance(err, _core.ParameterError):
-            # Refused before it started (config validated every other [run] value): the run is
-            # longer than its log can hold.
-            raise ConfigError(
-                f"config [run] duration = {config.duration!r} (dt = {config.dt!r}, log_every = "
-                f"{config.log_every}): {err}"
-            ) from None
-        if partial is not None:
-            summary = with_solver_summary(summarize(config, partial, time.perf_counter() - start), sim.blocks)
-            err.partial_case = CaseRun(config, partial, summary, note)  # type: ignore[attr-defined]
-        raise
-    wall = time.perf_counter() - start
-    return CaseRun(config, result, with_solver_summary(summarize(config, result, wall), sim.blocks), note)
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:
@@ -346,40 +290,6 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
         "realtime_overruns": result.metadata.get("overruns", 0),
         "realtime_worst_lateness_s": result.metadata.get("worst_lateness", 0.0),
     }
-
-
-def write_outputs(case: CaseRun, out: Path, *, animate: bool = False) -> list[Path]:
-    """log.csv, log.npz, summary.json, angle.png, actuator.png, cart.png [, cartpole.gif];
-    for another [plant] type mechanism_run's (log.csv, log.npz, summary.json, signals.png)."""
-    from . import plots
-
-    if case.config.plant_type != CARTPOLE:
-        from . import mechanism_run
-
-        return mechanism_run.write_outputs(case, out)
-
-    out.mkdir(parents=True, exist_ok=True)
-    written = [case.result.to_csv(out / "log.csv"), case.result.to_npz(out / "log.npz")]
-    summary = dict(case.summary, controller=case.controller_note, config=case.config.source)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    written.append(out / "summary.json")
-    written += plots.case_study_plots(
-        case.result,
-        out,
-        lpf_hz=case.config.lpf_hz,
-        disturbances=[_disturbance(d) for d in case.config.disturbances],
-        track_limit=case.config.plant.get("track_limit"),
-    )
-    if animate:
-        length = case.config.plant.get("l", models.CartPoleParams().l)
-        written.append(plots.animate(case.result, out / "cartpole.gif", length))
-    return written
-
-
-def _disturbance(d: Any) -> _core.Disturbance:
-    if d.kind == "impulse":
-        return impulse(d.time, d.value, at=d.at)
-    return force_step(d.time, d.value, duration=d.duration, at=d.at)
 
 
 def _python_controller(reference: str, args: dict[str, Any], base: Path | None = None) -> Block:

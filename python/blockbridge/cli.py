@@ -41,10 +41,10 @@ EXIT_STOPPED = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 
-# What `blockbridge run` writes into --out (case_study.write_outputs).
+# What `blockbridge run` writes into --out (outputs.write_outputs).
 RUN_OUTPUTS = ("log.csv", "log.npz", "summary.json", "angle.png", "actuator.png", "cart.png")
 ANIMATION = "cartpole.gif"
-# ... and for a [plant] type other than the cart-pole (mechanism_run.write_outputs).
+# ... and for a [plant] type other than the cart-pole (outputs.write_outputs).
 MECHANISM_OUTPUTS = ("log.csv", "log.npz", "summary.json", "signals.png")
 
 
@@ -64,7 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from . import case_study
+    from . import case_study, outputs
 
     if args.sample is not None:
         return _replay(args)
@@ -88,7 +88,7 @@ def _run(args: argparse.Namespace) -> int:
         if partial is None:
             raise
         animate = args.animate and len(partial.result.t) > 1
-        written = case_study.write_outputs(partial, out, animate=animate)
+        written = outputs.write_outputs(partial, out, animate=animate)
         _print_summary(partial, written)
         interrupted = isinstance(err, KeyboardInterrupt)
         what = "interrupted" if interrupted else f"the run failed ({_one_line(err)})"
@@ -99,14 +99,14 @@ def _run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED if interrupted else EXIT_STOPPED
-    written = case_study.write_outputs(case, out, animate=args.animate)
+    written = outputs.write_outputs(case, out, animate=args.animate)
     _print_summary(case, written)
     return 0 if case.result.completed else EXIT_STOPPED
 
 
 def _replay(args: argparse.Namespace) -> int:
     """`run CONFIG --sample DIR:i`: sample i of a sweep again, with its full logs and figures."""
-    from . import case_study, sweep
+    from . import case_study, outputs, sweep
 
     if args.config is None:
         raise config.ConfigError("--sample DIR:INDEX replays a sweep: give the sweep's CONFIG.toml too")
@@ -117,7 +117,7 @@ def _replay(args: argparse.Namespace) -> int:
     if case is None:  # it failed before running, as in the sweep
         print(f"blockbridge: sample {row['sample']} failed before it ran: {row['error']}", file=sys.stderr)
         return EXIT_STOPPED
-    written = case_study.write_outputs(case, out)
+    written = outputs.write_outputs(case, out)
     keys = sweep.load(args.config).keys
     same = row["log_sha256"] == recorded
     # The summary says which sample it is, and whether it reproduced the sweep's bytes.
@@ -361,7 +361,7 @@ def _tune_mpc(cfg: config.CaseConfig) -> int:
 def _compare(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
-    from . import case_study
+    from . import case_run, case_study
     from .compare import compare
 
     cfg = _load_config(args)
@@ -376,7 +376,7 @@ def _compare(args: argparse.Namespace) -> int:
     result = compare(
         controller,
         params,
-        [case_study._disturbance(d) for d in cfg.disturbances],
+        [case_run.disturbance(d) for d in cfg.disturbances],
         duration=cfg.duration,
         dt=cfg.dt,
         lpf_hz=cfg.lpf_hz or None,

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import _core, models
+from . import _core, _presentation, models
 from .block import Block
 from .block_ports import input_names
 from .errors import ParameterError
@@ -75,16 +75,14 @@ class Comparison:
 
         signals: default phi, x and force when every run logged them, else every signal
         all runs logged. A pyplot figure, so a notebook shows it; ``fig.savefig(path)`` writes it.
+        The drawing is ``blockbridge.plots.plot_comparison``'s (matplotlib loads on the first call).
         """
-        import matplotlib.pyplot as plt
+        figure: Figure = _presentation.load("blockbridge.plots").plot_comparison(self, signals)
+        return figure
 
-        from .plots import draw_comparison
-
-        signals = self._default_signals() if signals is None else signals
-        fig = plt.figure(figsize=(11, 1.4 + 2.4 * len(signals)), layout="constrained")
-        return draw_comparison(fig, self, signals)
-
-    def _default_signals(self) -> tuple[str, ...]:
+    def default_signals(self) -> tuple[str, ...]:
+        """What ``plot()`` draws by default: phi, x and force when every run logged them, else
+        every signal all runs logged."""
         runs = list(self.results.values())
         shared = [name for name in runs[0].names if all(name in r for r in runs[1:])] if runs else []
         return DEFAULT_SIGNALS if set(DEFAULT_SIGNALS) <= set(shared) else tuple(shared)

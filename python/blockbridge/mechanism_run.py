@@ -23,6 +23,7 @@ import numpy as np
 
 from . import _core, block_reference, design, models, plants_registry
 from .block import Block
+from .case_run import CaseRun, extra_block, run_built, wire
 from .block_ports import input_names, output_names
 from .config import CaseConfig
 from .errors import BlockReferenceError, ConfigError, Error
@@ -31,7 +32,6 @@ from .result import Result
 from .simulation import Simulation, plant_feeds
 
 CONTROLLER = "controller"
-FIGURE = "signals.png"
 
 
 def make_plant(config: CaseConfig) -> Any:
@@ -61,13 +61,9 @@ def build(config: CaseConfig) -> tuple[Simulation, str]:
     wants_lpf = config.lpf_hz > 0 and (not config.connections or "low_pass" in wired)
     lpf = sim.add(_core.LowPass(config.lpf_hz, name="low_pass")) if wants_lpf else None
     for extra in config.blocks:
-        from .case_study import _extra_block
-
-        sim.add(_extra_block(extra))
+        sim.add(extra_block(extra))
     if config.connections:
-        from .case_study import _wire
-
-        _wire(sim, config.connections)
+        wire(sim, config.connections)
     elif controller is not None:
         _close(sim, plant, controller, lpf)
     for signal in config.log or ():
@@ -206,8 +202,6 @@ def _python_controller(reference: str, args: dict[str, Any], base: Path | None) 
 
 def run(config: CaseConfig, *, progress: bool = False) -> Any:
     """Builds and runs the config; a run that fails still carries what ran (``partial_case``)."""
-    from .case_study import run_built
-
     sim, note = build(config)
     return run_built(config, sim, note, summarize, progress=progress)
 
@@ -237,25 +231,3 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
         "realtime_overruns": result.metadata.get("overruns", 0),
         "realtime_worst_lateness_s": result.metadata.get("worst_lateness", 0.0),
     }
-
-
-def write_outputs(case: Any, out: Path) -> list[Path]:
-    """log.csv, log.npz, summary.json and signals.png in `out`."""
-    from matplotlib.figure import Figure
-
-    from .plots import DPI, draw_signals, unit_groups
-
-    out.mkdir(parents=True, exist_ok=True)
-    written = [case.result.to_csv(out / "log.csv"), case.result.to_npz(out / "log.npz")]
-    summary = dict(case.summary, controller=case.controller_note, config=case.config.source)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    written.append(out / "summary.json")
-    if case.result.names and len(case.result.t):
-        rows = len(unit_groups(case.result.names))
-        fig = Figure(figsize=(10, 1.2 + 2.0 * rows), layout="constrained")
-        draw_signals(fig, case.result)
-        title = f"{case.config.plant_type} plant, {case.result.stop}: {case.controller_note}"
-        fig.suptitle(textwrap.fill(title, 120), fontsize="medium")
-        fig.savefig(out / FIGURE, dpi=DPI)
-        written.append(out / FIGURE)
-    return written

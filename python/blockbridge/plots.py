@@ -173,6 +173,26 @@ def draw_signals(fig: Figure, result: Result, signals: Sequence[str] | None = No
     return fig
 
 
+def plot_result(result: Result, signals: Sequence[str] | None = None) -> Figure:
+    """`signals` (default: every logged one) of `result` against time, one axis per unit, on a new
+    pyplot figure (a notebook shows it; ``fig.savefig(path)`` writes it). ``result.plot()`` is this."""
+    import matplotlib.pyplot as plt
+
+    count = len(unit_groups(result.names if signals is None else signals))
+    fig = plt.figure(figsize=(9, 1.2 + 2.0 * max(count, 1)), layout="constrained")
+    return draw_signals(fig, result, signals)
+
+
+def plot_comparison(comparison: Comparison, signals: Sequence[str] | None = None) -> Figure:
+    """Each signal (default ``comparison.default_signals()``) on every plant, overlaid, with the
+    disturbances and sensor noise, on a new pyplot figure. ``comparison.plot()`` is this."""
+    import matplotlib.pyplot as plt
+
+    signals = comparison.default_signals() if signals is None else signals
+    fig = plt.figure(figsize=(11, 1.4 + 2.4 * len(signals)), layout="constrained")
+    return draw_comparison(fig, comparison, signals)
+
+
 def unit_groups(names: Sequence[str]) -> list[list[str]]:
     """`names` grouped by unit, in order of first appearance; each unknown-unit name alone."""
     groups: dict[str, list[str]] = {}

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from . import units
+from . import _presentation, units
 
 if TYPE_CHECKING:
     import pandas
@@ -171,15 +171,11 @@ class Result:
     def plot(self, signals: Sequence[str] | None = None) -> Figure:
         """`signals` (default: every logged one) against time, one axis per unit; returns the figure.
 
-        A pyplot figure, so a notebook shows it; ``fig.savefig(path)`` writes it.
+        A pyplot figure, so a notebook shows it; ``fig.savefig(path)`` writes it. The drawing is
+        ``blockbridge.plots.plot_result``'s (matplotlib loads on the first call).
         """
-        import matplotlib.pyplot as plt
-
-        from .plots import draw_signals, unit_groups
-
-        count = len(unit_groups(self.names if signals is None else signals))
-        fig = plt.figure(figsize=(9, 1.2 + 2.0 * max(count, 1)), layout="constrained")
-        return draw_signals(fig, self, signals)
+        figure: Figure = _presentation.load("blockbridge.plots").plot_result(self, signals)
+        return figure
 
     def _repr_html_(self) -> str:
         """A notebook's view: the stop reason, then per signal its unit, range and final value."""

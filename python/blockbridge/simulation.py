@@ -15,10 +15,7 @@ from ._core import DiagramError, ParameterError, SimulationBusyError
 from .block import Block
 from .block_ports import input_names, output_names, probe_names
 from .result import Result
-from .view.live import run_live
-
-if TYPE_CHECKING:
-    from .view import Viewer
+from .live import LiveViewer, run_live, viewer_for
 
 AnyBlock = Block | _core.NativeBlock
 LogSpec = _core.PortRef | str
@@ -159,7 +156,7 @@ class Simulation:
         progress: bool = False,
         log_every: int = 1,
         stream_to: str | os.PathLike[str] | None = None,
-        view: bool | Viewer = False,
+        view: bool | LiveViewer = False,
         replay: Result | Mapping[str, Any] | None = None,
     ) -> Result:
         """Runs ``round(duration/dt) + 1`` major steps (t = 0 and t = duration).
@@ -218,7 +215,7 @@ class Simulation:
             engine.stream_to(str(stream))
         engine.check_log(engine.steps_for(seconds))  # a log that cannot fit is refused before anything runs
         live_metadata: dict[str, Any] = {}
-        viewer, owns_viewer = _viewer_for(view)
+        viewer, owns_viewer = viewer_for(view)
         try:
             if viewer is not None or replay is not None:
                 info, live_metadata = run_live(self, engine, seconds, factor, progress, viewer, replay)
@@ -339,21 +336,6 @@ class Simulation:
                 return Result.from_table(empty, engine.log_channels(), **run)
         # The signals are views of the engine's log, moved out of it: no copy.
         return Result.from_table(engine.log_array(), engine.log_channels(), **run)
-
-
-def _viewer_for(view: object) -> tuple[Viewer | None, bool]:
-    """(the viewer of a run, whether the run made it and so closes it)."""
-    if view is False or view is None:
-        return None, False
-    if view is True:
-        from .view import Viewer
-
-        return Viewer(), True
-    from .view import Viewer
-
-    if not isinstance(view, Viewer):
-        raise ParameterError(f"run: view = {view!r} is invalid: expected True, False or a bb.Viewer")
-    return view, False
 
 
 def _log_every(value: object) -> int:

@@ -319,7 +319,7 @@ def test_compare_runs_one_controller_on_a_cpp_plant_and_a_python_plant() -> None
     # plant follows it closely from 0.05 rad
     assert runs.difference("ODE", "linear (Python)") < 2e-3
     assert np.abs(linear["phi"][-1]) < 1e-3
-    assert runs._default_signals() == ("x", "x_dot", "phi", "phi_dot")  # no "force" on the Python plant
+    assert runs.default_signals() == ("x", "x_dot", "phi", "phi_dot")  # no "force" on the Python plant
 
 
 def test_compare_labels_and_its_errors() -> None:

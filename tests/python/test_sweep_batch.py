@@ -20,7 +20,7 @@ from test_sweep import BASE, FLAKY, comparable, write_sweep
 from blockbridge import case_study, cli
 from blockbridge import sweep as bbsweep
 from blockbridge._core import DiagramError
-from blockbridge.sweep import chunk
+from blockbridge.sweep import chunk, engines
 
 distributed = pytest.importorskip("distributed")
 
@@ -93,8 +93,8 @@ def test_copies_that_stop_fail_or_decimate_are_their_single_runs(tmp_path: Path)
     path = tmp_path / "edges.toml"
     path.write_text(BASE + EDGES)
     spec = bbsweep.load(path)
-    single = pd.DataFrame(chunk.run_chunk(spec, list(range(spec.samples))))
-    batched = pd.DataFrame(chunk.run_chunk(spec, list(range(spec.samples)), engine="batch", threads=2))
+    single = pd.DataFrame(engines.run_chunk(spec, list(range(spec.samples))))
+    batched = pd.DataFrame(engines.run_chunk(spec, list(range(spec.samples)), engine="batch", threads=2))
     assert set(single["stop"]) == {"completed", "stop condition", "error"}
     stopped = single[single["stop"] != "completed"]
     assert set(stopped["run.log_every"]) == {1, 3}  # early ends with and without decimation
@@ -112,8 +112,8 @@ def test_the_case_studys_cascade_runs_in_a_batch() -> None:
     sim, _ = case_study.build(cfg, nominal)
     assert cfg.controller.type == "cascade" and cfg.lpf_hz > 0 and cfg.disturbances
     assert {"position", "low_pass"} <= {b.name for b in sim.blocks}  # and the angle PID
-    single = pd.DataFrame(chunk.run_chunk(spec, list(range(6)), nominal))
-    batched = pd.DataFrame(chunk.run_chunk(spec, list(range(6)), nominal, engine="batch", threads=2))
+    single = pd.DataFrame(engines.run_chunk(spec, list(range(6)), nominal))
+    batched = pd.DataFrame(engines.run_chunk(spec, list(range(6)), nominal, engine="batch", threads=2))
     assert single["success"].any() and (single["steps"] == 5001).all()
     assert_same_table(batched, single)
 

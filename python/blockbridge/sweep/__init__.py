@@ -25,7 +25,8 @@ import pandas as pd
 
 from . import execution, figures, metrics, results
 from .batch_engine import FALLBACK
-from .chunk import ENGINES, base_folder, nominal_design, one_line, run_sample
+from .engines import ENGINES
+from .chunk import base_folder, nominal_design, one_line, run_sample
 from .journal import Journal
 from .metrics import log_digest
 from .replay import replay

@@ -7,8 +7,8 @@ A sample that fails, in its config (a drawn value outside its key's range), its 
 run, is a row with its error and, when the run had started, the figures of what ran; it never
 fails the chunk. That holds for whatever user code raises (a controller, a design, a metric),
 SystemExit and other BaseExceptions included, but KeyboardInterrupt: Ctrl-C stops the sweep.
-With ``engine="batch"`` the chunk's samples run as the copies of bb.Batch runs
-(blockbridge.sweep.batch_engine); the rows are the same.
+A chunk runs its samples one by one here (engine "single") or as the copies of bb.Batch
+runs (``batch_engine``); ``engines.run_chunk`` picks, and the rows are the same.
 """
 
 from __future__ import annotations
@@ -25,34 +25,9 @@ from ..config import CaseConfig
 from . import metrics, sampling
 from .spec import SweepSpec
 
-ENGINES = ("single", "batch")  # each sample its own Simulation.run | a chunk as bb.Batch copies
-
 # Designs of samples that vary [controller] keys, already made in this process, per design
 # config (a choice of gains is designed once per worker, not once per sample).
 _DESIGNS: dict[tuple[str, str, str], case_study.Designed] = {}
-
-
-def run_chunk(
-    spec: SweepSpec,
-    indices: Sequence[int],
-    nominal: case_study.Designed | None = None,
-    *,
-    engine: str = "single",
-    threads: int = 1,
-) -> list[metrics.Row]:
-    """The rows of samples `indices` (in that order).
-
-    nominal: the base case's controller design (``nominal_design``), run by every sample that
-    varies no [controller] key; None: designed here. engine: "single" or "batch" (with
-    `threads` threads per batch)."""
-    user = metrics.user_metrics(spec.metrics, base_folder(spec))
-    if engine == "batch":
-        from .batch_engine import run_batch
-
-        return run_batch(spec, indices, nominal, user, threads=threads)
-    if engine != "single":
-        raise ValueError(f"sweep engine {engine!r}: expected one of {ENGINES}")
-    return [run_sample(spec, i, user, nominal=nominal)[1] for i in indices]
 
 
 def nominal_design(spec: SweepSpec) -> case_study.Designed | None:

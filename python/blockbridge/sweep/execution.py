@@ -32,7 +32,8 @@ from typing import Any
 from ..case_study import Designed
 from . import sampling
 from .batch_engine import MAX_COPIES
-from .chunk import first_columns, run_chunk
+from .chunk import first_columns
+from .engines import run_chunk
 from .journal import Journal
 from .metrics import Row
 from .spec import SweepSpec

@@ -8,7 +8,7 @@
 opens a recorded run with a time slider instead.
 """
 
-from .live import tunable_values
+from ..live import tunable_values
 from .viewer import Viewer
 
 __all__ = ["Viewer", "tunable_values"]

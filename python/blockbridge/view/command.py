@@ -14,13 +14,8 @@ from __future__ import annotations
 import argparse
 import sys
 import threading
-from typing import TYPE_CHECKING
-
 from .. import config
 from .viewer import Viewer
-
-if TYPE_CHECKING:
-    from ..simulation import Simulation
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -64,7 +59,9 @@ def main(args: argparse.Namespace) -> int:
     if not args.realtime >= 0:
         raise config.ConfigError(f"--realtime: {args.realtime} must be >= 0")
     cfg = config.load(args.config)
-    sim = build_simulation(cfg)
+    from .. import case_study  # the pipelines and their designs load when a view is asked for
+
+    sim = case_study.build_simulation(cfg)
     duration = cfg.duration if args.duration is None else args.duration
     with Viewer(host=args.host, port=args.port) as viewer:
         rerun = threading.Event()
@@ -85,14 +82,3 @@ def main(args: argparse.Namespace) -> int:
                 print("blockbridge view: closed", file=sys.stderr)
                 return 0
             rerun.clear()
-
-
-def build_simulation(cfg: config.CaseConfig) -> Simulation:
-    """The config's simulation, as ``blockbridge run`` builds it."""
-    if cfg.plant_type == "cartpole":
-        from .. import case_study
-
-        return case_study.build(cfg)[0]
-    from .. import mechanism_run
-
-    return mechanism_run.build(cfg)[0]

@@ -13,15 +13,13 @@ import sys
 import time
 from pathlib import Path
 
-from .. import config
+from .. import case_study, config
 from ..result import Result
 from .viewer import Viewer
 
 
 def show_recording(args: argparse.Namespace) -> int:
     """Serves the page with the recorded run until Ctrl-C (``--once``: returns at once, for scripts)."""
-    from .command import build_simulation
-
     if args.log is not None and args.sample is not None:
         raise config.ConfigError("view: give --log FILE or --sample DIR:INDEX, not both")
     if args.sample is not None:
@@ -36,7 +34,7 @@ def show_recording(args: argparse.Namespace) -> int:
             raise config.ConfigError(
                 f"--sample {args.sample}: the sample failed before it ran: {row['error']}"
             )
-        sim = build_simulation(case.config)
+        sim = case_study.build_simulation(case.config)
         result = case.result
     else:
         path = Path(args.log)
@@ -46,7 +44,7 @@ def show_recording(args: argparse.Namespace) -> int:
             result = Result.load(path)
         except ValueError as err:
             raise config.ConfigError(f"--log {args.log!r}: {err}") from None
-        sim = build_simulation(config.load(args.config))
+        sim = case_study.build_simulation(config.load(args.config))
     with Viewer(host=args.host, port=args.port) as viewer:
         viewer.show_log(sim, result)
         if args.once:

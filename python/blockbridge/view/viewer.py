@@ -41,7 +41,7 @@ from . import door as door_mod
 from . import lqr_tuning
 from . import mechanism as mech_mod
 from .controls import CheckedSlider, Controls
-from .live import tunable_values
+from ..live import tunable_values
 
 if TYPE_CHECKING:
     from ..simulation import Simulation

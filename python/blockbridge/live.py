@@ -20,17 +20,57 @@ their steps again: the same log, bit for bit.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol, runtime_checkable
 
-from .. import _core
-from ..errors import ParameterError
-from ..result import Result
+from . import _core, _presentation
+from .errors import ParameterError
+from .result import Result
 
-if TYPE_CHECKING:
-    from ..simulation import Simulation
-    from .viewer import Viewer
+
+class Simulation(Protocol):
+    """What a live run reads of its simulation (``bb.Simulation`` is one; this module sits
+    below it): its blocks and its step."""
+
+    @property
+    def blocks(self) -> list[Any]: ...
+
+    @property
+    def dt(self) -> float: ...
 
 RESET_REASON = "reset from the viewer"
+
+
+@runtime_checkable
+class LiveViewer(Protocol):
+    """What a run asks of its viewer (``bb.Viewer`` is one): the signals to publish, how often,
+    and the run to attach to and detach from. The core knows a viewer by this shape only."""
+
+    def sources(self, sim: Simulation) -> list[tuple[Any, str]]: ...
+
+    def publish_every(self, dt: float) -> int: ...
+
+    def attach(self, sim: Simulation, link: _core.LiveLink, names: list[str], designed: Mapping[str, float]) -> None: ...
+
+    def detach(self) -> None: ...
+
+    def restore_designed(self) -> None: ...
+
+    def close(self) -> None: ...
+
+
+def viewer_for(view: object) -> tuple[LiveViewer | None, bool]:
+    """(the viewer of a run, whether the run made it and so closes it).
+
+    view: False/None (no viewer), True (a new ``bb.Viewer``, from the presentation layer) or
+    a viewer."""
+    if view is False or view is None:
+        return None, False
+    if view is True:
+        viewer: LiveViewer = _presentation.load("blockbridge.view").Viewer()
+        return viewer, True
+    if not isinstance(view, LiveViewer):
+        raise ParameterError(f"run: view = {view!r} is invalid: expected True, False or a bb.Viewer")
+    return view, False
 
 
 def tunable_values(sim: Simulation) -> dict[str, float]:
@@ -49,7 +89,7 @@ def run_live(
     seconds: float,
     realtime: float,
     progress: bool,
-    viewer: Viewer | None,
+    viewer: LiveViewer | None,
     replay: Result | Mapping[str, Any] | None,
 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Runs `engine` with a live link; (the engine's run info, the metadata to add)."""
