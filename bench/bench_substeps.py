@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from blockbridge import case_study, config, models
-from blockbridge.compare import compare
+from blockbridge.comparison import compare
 from blockbridge.result import Result
 
 SUBSTEPS = (1, 2, 4, 8, 16, 20, 25, 32, 64)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import matplotlib
 
 import blockbridge as bb
-from blockbridge.compare import compare
+from blockbridge.comparison import compare
 
 matplotlib.use("Agg")
 

@@ -10,9 +10,13 @@ Sign convention: phi = 0 upright, phi > 0 leaning towards -x (the Control
 Tutorials'); a positive force first drives phi positive.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from __future__ import annotations
 
-from . import blocks, design, models, plants
+import importlib
+from importlib.metadata import PackageNotFoundError, version
+from typing import TYPE_CHECKING, Any
+
+from . import blocks, plants
 from ._core import (
     REALTIME_MAX,
     REALTIME_MIN,
@@ -30,7 +34,6 @@ from ._core import (
 )
 from .batch import Batch, BatchResult
 from .block import Block
-from .compare import Comparison, compare
 from .compiled import CompiledBlock
 from .disturbances import force_step, impulse
 from .errors import (
@@ -51,7 +54,38 @@ from .errors import (
 from ._install import DISTRIBUTION
 from .result import Result
 from .simulation import Simulation
-from .view import Viewer
+
+if TYPE_CHECKING:  # loaded on first use (__getattr__ below); named here for type checkers
+    from . import design, models
+    from .comparison import Comparison, compare
+    from .view import Viewer
+
+# Names whose modules load on first use (PEP 562): python-control (models, design, compare)
+# and viser (Viewer) cost seconds to import, so ``import blockbridge`` loads numpy and the
+# extension only, and a Dask worker or a Gym user that never designs pays for neither.
+_LAZY = {
+    "design": ("blockbridge.design", None),
+    "models": ("blockbridge.models", None),
+    "Comparison": ("blockbridge.comparison", "Comparison"),
+    "compare": ("blockbridge.comparison", "compare"),
+    "Viewer": ("blockbridge.view", "Viewer"),
+}
+
+
+def __getattr__(name: str) -> Any:
+    """The lazily loaded names: their module is imported on first access, then cached."""
+    if name not in _LAZY:
+        raise AttributeError(f"module 'blockbridge' has no attribute {name!r}")
+    module, attribute = _LAZY[name]
+    value = importlib.import_module(module)
+    if attribute is not None:
+        value = getattr(value, attribute)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
 
 try:
     __version__ = version(DISTRIBUTION)

@@ -362,7 +362,7 @@ def _compare(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from . import case_run, case_study
-    from .compare import compare
+    from .comparison import compare
 
     cfg = _load_config(args)
     _cartpole_only(cfg, "compare")

@@ -21,7 +21,7 @@ from PIL import Image
 
 from . import units
 from ._core import Disturbance, Sensor
-from .compare import PLANT_LABELS, Comparison
+from .comparison import PLANT_LABELS, Comparison
 from .disturbances import describe
 from .result import Result
 

@@ -283,7 +283,7 @@ def test_compare_command_passes_the_sensors_and_reports_a_failed_run(
 ) -> None:
     import blockbridge as bb
 
-    compare_module = sys.modules["blockbridge.compare"]
+    import blockbridge.comparison as compare_module
     real = compare_module.compare
     calls = []
 

@@ -10,7 +10,7 @@ import pytest
 
 import blockbridge as bb
 from blockbridge import design
-from blockbridge.compare import PLANT_LABELS, compare
+from blockbridge.comparison import PLANT_LABELS, compare
 
 matplotlib.use("Agg")
 
