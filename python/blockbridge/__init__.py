@@ -32,6 +32,7 @@ from ._core import (
     UrdfPlant,
     linearize_numerically,
 )
+from ._install import DISTRIBUTION
 from .batch import Batch, BatchResult
 from .block import Block
 from .compiled import CompiledBlock
@@ -51,7 +52,6 @@ from .errors import (
     TransportError,
     UrdfError,
 )
-from ._install import DISTRIBUTION
 from .result import Result
 from .simulation import Simulation
 

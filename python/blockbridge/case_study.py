@@ -3,11 +3,8 @@
 from __future__ import annotations
 
 import functools
-import json
 import math
-import time
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -15,11 +12,9 @@ import numpy as np
 
 from . import _core, block_reference, design, models
 from .block import Block
-from .case_run import CaseRun, disturbance, extra_block, run_built, wire
 from .block_ports import input_names
-from .config import BLOCK_TYPES, CaseConfig, ConfigError
-from .disturbances import force_step, impulse
-from .mpc.block import with_solver_summary
+from .case_run import CaseRun, disturbance, extra_block, run_built, wire
+from .config import CaseConfig, ConfigError
 from .result import Result
 from .settling import settling_time
 from .simulation import Simulation

@@ -106,7 +106,7 @@ def _run(args: argparse.Namespace) -> int:
 
 def _replay(args: argparse.Namespace) -> int:
     """`run CONFIG --sample DIR:i`: sample i of a sweep again, with its full logs and figures."""
-    from . import case_study, outputs, sweep
+    from . import outputs, sweep
 
     if args.config is None:
         raise config.ConfigError("--sample DIR:INDEX replays a sweep: give the sweep's CONFIG.toml too")

@@ -43,13 +43,16 @@ RESET_REASON = "reset from the viewer"
 @runtime_checkable
 class LiveViewer(Protocol):
     """What a run asks of its viewer (``bb.Viewer`` is one): the signals to publish, how often,
-    and the run to attach to and detach from. The core knows a viewer by this shape only."""
+    and the run to attach to and detach from. The core knows a viewer by this shape only
+    (``sim`` is the ``bb.Simulation`` of the run)."""
 
-    def sources(self, sim: Simulation) -> list[tuple[Any, str]]: ...
+    def sources(self, sim: Any) -> list[tuple[Any, str]]: ...
 
     def publish_every(self, dt: float) -> int: ...
 
-    def attach(self, sim: Simulation, link: _core.LiveLink, names: list[str], designed: Mapping[str, float]) -> None: ...
+    def attach(
+        self, sim: Any, link: _core.LiveLink, names: list[str], designed: Mapping[str, float]
+    ) -> None: ...
 
     def detach(self) -> None: ...
 

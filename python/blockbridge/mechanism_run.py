@@ -13,8 +13,6 @@ timing) and ``signals.png`` (every logged signal against time).
 
 from __future__ import annotations
 
-import json
-import textwrap
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -23,8 +21,8 @@ import numpy as np
 
 from . import _core, block_reference, design, models, plants_registry
 from .block import Block
-from .case_run import CaseRun, extra_block, run_built, wire
 from .block_ports import input_names, output_names
+from .case_run import extra_block, run_built, wire
 from .config import CaseConfig
 from .errors import BlockReferenceError, ConfigError, Error
 from .linearization import port_names

@@ -25,7 +25,8 @@ def write_outputs(case: CaseRun, out: Path, *, animate: bool = False) -> list[Pa
     for another [plant] type than the cart-pole log.csv, log.npz, summary.json and signals.png.
     The paths written, in that order."""
     if animate and case.config.plant_type != CARTPOLE:
-        raise ValueError(f"write_outputs: animate draws the cart-pole; this plant is {case.config.plant_type!r}")
+        plant = case.config.plant_type
+        raise ValueError(f"write_outputs: animate draws the cart-pole; this plant is {plant!r}")
     out.mkdir(parents=True, exist_ok=True)
     written = [case.result.to_csv(out / "log.csv"), case.result.to_npz(out / "log.npz")]
     summary = dict(case.summary, controller=case.controller_note, config=case.config.source)

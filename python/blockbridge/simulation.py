@@ -6,7 +6,7 @@ import os
 import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
@@ -14,8 +14,8 @@ from . import _core
 from ._core import DiagramError, ParameterError, SimulationBusyError
 from .block import Block
 from .block_ports import input_names, output_names, probe_names
-from .result import Result
 from .live import LiveViewer, run_live, viewer_for
+from .result import Result
 
 AnyBlock = Block | _core.NativeBlock
 LogSpec = _core.PortRef | str

@@ -282,7 +282,6 @@ def test_compare_command_passes_the_sensors_and_reports_a_failed_run(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import blockbridge as bb
-
     import blockbridge.comparison as compare_module
     real = compare_module.compare
     calls = []

@@ -27,16 +27,48 @@ ROOT = SOURCE if SOURCE.is_dir() else PACKAGE
 LAYERS: dict[str, tuple[str, ...]] = {
     # blocks, Simulation, Batch, results, live runs; no plots, view, design or config
     "core": (
-        "_*", "errors", "units", "block", "block_ports", "block_reference", "blocks", "compiled",
-        "disturbances", "batch", "result", "simulation", "live", "settling", "transport",
-        "plants", "fmi.fmu_*", "mpc", "mpc.block", "mpc.qp", "mpc.solver", "mpc.stats",
+        "_*",
+        "errors",
+        "units",
+        "block",
+        "block_ports",
+        "block_reference",
+        "blocks",
+        "compiled",
+        "disturbances",
+        "batch",
+        "result",
+        "simulation",
+        "live",
+        "settling",
+        "transport",
+        "plants",
+        "fmi.fmu_*",
+        "mpc",
+        "mpc.block",
+        "mpc.qp",
+        "mpc.solver",
+        "mpc.stats",
     ),
     # linear models, linearization, margins, loops, the plant comparison
     "analysis": ("models", "linearization", "margins", "closed_loop", "siso_loop", "comparison", "plants.*"),
     "design": ("design", "design.*"),
     # configs and the pipelines that run them
     "app": ("config", "plants_registry", "case_run", "case_study", "mechanism_run", "mpc.from_config"),
-    "presentation": ("plots", "outputs", "view", "view.*", "sweep", "sweep.*", "cli", "fmi", "fmi.export", "gym", "gym.*"),
+    # figures, the viewer, sweeps, the CLI, FMU export, Gymnasium
+    "presentation": (
+        "plots",
+        "outputs",
+        "view",
+        "view.*",
+        "sweep",
+        "sweep.*",
+        "cli",
+        "fmi",
+        "fmi.export",
+        "gym",
+        "gym.*",
+    ),
     "package": ("",),
 }
 RANK = {name: i for i, name in enumerate(LAYERS)}
@@ -80,7 +112,8 @@ def imports_of(module: str, path: Path) -> list[tuple[int, str]]:
                 full = f"{target}.{alias.name}".strip(".")
                 found.append((node.lineno, full if full in KNOWN else target))
         elif isinstance(node, ast.Import):
-            found += [(node.lineno, a.name.partition(".")[2]) for a in node.names if a.name.split(".")[0] == "blockbridge"]
+            ours = [a.name for a in node.names if a.name.split(".")[0] == "blockbridge"]
+            found += [(node.lineno, name.partition(".")[2]) for name in ours]
     return found
 
 
@@ -111,7 +144,7 @@ def test_imports_point_down(module: str) -> None:
 def test_the_core_hands_off_by_name_only_to_the_presentation_layer() -> None:
     for name in _presentation.MODULES:
         assert layer_of(name.partition(".")[2]) == "presentation"
-    with pytest.raises(ValueError, match="blockbridge.design"):
+    with pytest.raises(ValueError, match=r"blockbridge\.design"):
         _presentation.load("blockbridge.design")
 
 

@@ -25,8 +25,8 @@ import pandas as pd
 
 from . import execution, figures, metrics, results
 from .batch_engine import FALLBACK
-from .engines import ENGINES
 from .chunk import base_folder, nominal_design, one_line, run_sample
+from .engines import ENGINES
 from .journal import Journal
 from .metrics import log_digest
 from .replay import replay

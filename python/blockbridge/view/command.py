@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 import threading
+
 from .. import config
 from .viewer import Viewer
 

@@ -36,12 +36,12 @@ from .. import _core
 from .._install import extra_hint
 from ..block_ports import output_names, probe_names
 from ..errors import ParameterError
+from ..live import tunable_values
 from ..units import unit_of
 from . import door as door_mod
 from . import lqr_tuning
 from . import mechanism as mech_mod
 from .controls import CheckedSlider, Controls
-from ..live import tunable_values
 
 if TYPE_CHECKING:
     from ..simulation import Simulation
