@@ -15,11 +15,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from blockbridge import case_study, config
+from blockbridge import case_study, config, outputs
 
 
 def report(case: case_study.CaseRun, out: Path) -> None:
-    written = case_study.write_outputs(case, out)
+    written = outputs.write_outputs(case, out)
     s = case.summary
     print(case.controller_note)
     print(

@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from PIL import Image, ImageSequence
 
 import blockbridge as bb
-from blockbridge import case_study, config, plots
+from blockbridge import case_study, config, outputs, plots
 
 matplotlib.use("Agg")
 
@@ -205,7 +205,7 @@ def test_case_study_passes_its_disturbances_and_track_limit_to_the_plots(
 
     monkeypatch.setattr(plots, "cart_figure", recording)
     cfg = config.load(path)
-    written = case_study.write_outputs(case_study.run(cfg), tmp_path / "out")
+    written = outputs.write_outputs(case_study.run(cfg), tmp_path / "out")
     assert {p.name for p in written} >= {"angle.png", "actuator.png", "cart.png"}
     (options,) = calls
     assert options["track_limit"] == 2.5
