@@ -21,7 +21,7 @@ from PIL import Image
 
 from . import units
 from ._core import Disturbance, Sensor
-from .compare import PLANT_LABELS, Comparison
+from .comparison import PLANT_LABELS, Comparison
 from .disturbances import describe
 from .result import Result
 
@@ -171,6 +171,26 @@ def draw_signals(fig: Figure, result: Result, signals: Sequence[str] | None = No
     stop = result.stop + (f": {result.reason}" if result.reason else "")
     fig.suptitle(f"{span}, {stop}", fontsize="medium")
     return fig
+
+
+def plot_result(result: Result, signals: Sequence[str] | None = None) -> Figure:
+    """`signals` (default: every logged one) of `result` against time, one axis per unit, on a new
+    pyplot figure (a notebook shows it; ``fig.savefig(path)`` writes it). ``result.plot()`` is this."""
+    import matplotlib.pyplot as plt
+
+    count = len(unit_groups(result.names if signals is None else signals))
+    fig = plt.figure(figsize=(9, 1.2 + 2.0 * max(count, 1)), layout="constrained")
+    return draw_signals(fig, result, signals)
+
+
+def plot_comparison(comparison: Comparison, signals: Sequence[str] | None = None) -> Figure:
+    """Each signal (default ``comparison.default_signals()``) on every plant, overlaid, with the
+    disturbances and sensor noise, on a new pyplot figure. ``comparison.plot()`` is this."""
+    import matplotlib.pyplot as plt
+
+    signals = comparison.default_signals() if signals is None else signals
+    fig = plt.figure(figsize=(11, 1.4 + 2.4 * len(signals)), layout="constrained")
+    return draw_comparison(fig, comparison, signals)
 
 
 def unit_groups(names: Sequence[str]) -> list[list[str]]:
