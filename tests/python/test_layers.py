@@ -39,6 +39,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "batch",
         "result",
         "simulation",
+        "diagram",
         "live",
         "settling",
         "transport",
