@@ -1,4 +1,10 @@
-"""The case study end to end: a config -> a diagram -> a run -> logs, summary and plots."""
+"""The case study end to end: a config -> a diagram -> a run -> logs, summary and plots.
+
+This module is the cart-pole's pipeline (its recipe in ``plants_registry`` names it):
+``build``, ``run_case``, ``design_controller``, ``shared_design``, ``summarize`` and
+``model_report`` of a cart-pole config. ``run`` and ``build_simulation`` take a config of
+any [plant] type and hand it to its recipe's pipeline.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, block_reference, design, models
+from . import _core, block_reference, design, models, plants_registry
 from .block import Block
 from .block_ports import input_names
 from .case_run import CaseRun, disturbance, extra_block, run_built, wire
@@ -20,7 +26,6 @@ from .settling import settling_time
 from .simulation import Simulation
 
 CONTROLLER = "controller"
-CARTPOLE = "cartpole"  # the [plant] type of the case study
 POSITION_LOOP = "position"  # a cascade's outer block; its output "phi_ref" is the controller's setpoint
 
 
@@ -207,25 +212,56 @@ def _rms(values: np.ndarray) -> float:
 
 
 def build_simulation(config: CaseConfig) -> Simulation:
-    """The config's simulation, as ``run`` builds it: the cart-pole's here, another [plant]
-    type's by mechanism_run."""
-    if config.plant_type != CARTPOLE:
-        from . import mechanism_run
-
-        return mechanism_run.build(config)[0]
-    return build(config)[0]
+    """The config's simulation, as ``run`` builds it, by its [plant] type's pipeline."""
+    sim: Simulation = plants_registry.pipeline(config.plant_type).build(config)[0]
+    return sim
 
 
 def run(config: CaseConfig, *, progress: bool = False, designed: Designed | None = None) -> CaseRun:
-    """Runs a config: the cart-pole case study, or (another [plant] type) mechanism_run's.
+    """Runs a config of any [plant] type through its recipe's pipeline (the cart-pole's: ``run_case``).
 
-    designed: as for `build` (the cart-pole's; another plant's is built from its config)."""
-    if config.plant_type != CARTPOLE:
-        from . import mechanism_run
+    designed: as for `build` (a pipeline with no shared designs builds from its config)."""
+    pipeline = plants_registry.pipeline(config.plant_type)
+    case: CaseRun = pipeline.run_case(config, progress=progress, designed=designed)
+    return case
 
-        return mechanism_run.run(config, progress=progress)  # type: ignore[no-any-return]
+
+def run_case(config: CaseConfig, *, progress: bool = False, designed: Designed | None = None) -> CaseRun:
+    """Builds and runs a cart-pole config (``designed``: as for `build`)."""
     sim, note = build(config, designed)
     return run_built(config, sim, note, summarize, progress=progress)
+
+
+def params(config: CaseConfig) -> models.CartPoleParams:
+    """The cart-pole parameters of a config's [plant] (its other keys are the rig's, not the model's)."""
+    fields = models.CartPoleParams.__dataclass_fields__
+    return models.CartPoleParams(**{k: v for k, v in config.plant.items() if k in fields})
+
+
+def design_controller(config: CaseConfig) -> Designed:
+    """The config's controller designed on its [plant] parameters: its factory and its note."""
+    return controller_factory(config, params(config))
+
+
+def shared_design(config: CaseConfig) -> Designed:
+    """A sweep's nominal design: the base case's controller, designed on the parameters of the
+    plant it builds, which every sample runs."""
+    return controller_factory(config, models.params_of(_core.CartPole(dt=config.dt, **config.plant)))
+
+
+def model_report(config: CaseConfig) -> str:
+    """The cart-pole's linearization about upright, its transfer functions and its poles."""
+    p = params(config)
+    sys_ = models.linearize(p)
+    p_pend, p_cart = models.transfer_functions(p)
+    with np.printoptions(precision=4, suppress=True):
+        return (
+            f"parameters: {p}\n"
+            f"A =\n{sys_.A}\nB = {sys_.B.ravel()}\nC =\n{sys_.C}\n"
+            f"P_pend(s) = force -> phi:{p_pend}\n"
+            f"P_cart(s) = force -> x:{p_cart}\n"
+            f"open-loop poles: {np.sort_complex(np.linalg.eigvals(sys_.A))}"
+        )
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:

@@ -35,17 +35,19 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, block_reference, config, design, models
+# Only what parsing the arguments needs: each command imports its pipeline, its designs and
+# its figures (python-control, matplotlib) itself, so `blockbridge --help` answers at once.
+from . import _core, block_reference, config, plants_registry
 
 EXIT_STOPPED = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 
-# What `blockbridge run` writes into --out (outputs.write_outputs).
-RUN_OUTPUTS = ("log.csv", "log.npz", "summary.json", "angle.png", "actuator.png", "cart.png")
-ANIMATION = "cartpole.gif"
-# ... and for a [plant] type other than the cart-pole (outputs.write_outputs).
-MECHANISM_OUTPUTS = ("log.csv", "log.npz", "summary.json", "signals.png")
+# What `blockbridge run` writes into --out (outputs.write_outputs): each [plant] type's recipe
+# says; these are the default config's and those of a plant with no figures of its own.
+RUN_OUTPUTS = plants_registry.CARTPOLE.outputs
+ANIMATION = plants_registry.CARTPOLE.animation
+MECHANISM_OUTPUTS = plants_registry.GENERIC_OUTPUTS
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -72,14 +74,12 @@ def _run(args: argparse.Namespace) -> int:
     if args.realtime is not None:
         cfg = config.CaseConfig(**{**cfg.__dict__, "realtime": args.realtime})
     out = Path(args.out)
-    if cfg.plant_type != "cartpole":
-        if args.animate:
-            raise config.ConfigError(
-                f"--animate draws the cart-pole; this config's plant is {cfg.plant_type!r}"
-            )
-        check_out_dir(out, MECHANISM_OUTPUTS)
-    else:
-        check_out_dir(out, (*RUN_OUTPUTS, ANIMATION) if args.animate else RUN_OUTPUTS)
+    plant = plants_registry.recipe(cfg.plant_type)
+    if args.animate and plant.animation is None:
+        raise config.ConfigError(f"--animate draws the cart-pole; this config's plant is {cfg.plant_type!r}")
+    check_out_dir(
+        out, (*plant.outputs, plant.animation) if args.animate and plant.animation else plant.outputs
+    )
     try:
         case = case_study.run(cfg, progress=not args.no_progress)
     except BaseException as err:
@@ -251,44 +251,13 @@ def _config(args: argparse.Namespace) -> int:
 
 def _model(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
-    np.set_printoptions(precision=4, suppress=True)
-    if cfg.plant_type != "cartpole":
-        return _plant_model(cfg)
-    params = models.CartPoleParams(**_params(cfg))
-    sys_ = models.linearize(params)
-    p_pend, p_cart = models.transfer_functions(params)
-    print(f"parameters: {params}")
-    print(f"A =\n{sys_.A}\nB = {sys_.B.ravel()}\nC =\n{sys_.C}")
-    print(f"P_pend(s) = force -> phi:{p_pend}")
-    print(f"P_cart(s) = force -> x:{p_cart}")
-    print(f"open-loop poles: {np.sort_complex(np.linalg.eigvals(sys_.A))}")
+    print(plants_registry.pipeline(cfg.plant_type).model_report(cfg))
     return 0
 
 
-def _plant_model(cfg: config.CaseConfig) -> int:
-    """Another plant than the cart-pole: its numerical linearization about its initial state."""
-    from . import mechanism_run
-
-    plant = mechanism_run.make_plant(cfg)
-    sys_ = models.linearize_plant(plant)
-    a, b = (_rounded(np.asarray(m)) for m in (sys_.A, sys_.B))
-    print(f"plant: {cfg.plant_type} {dict(cfg.plant)}")
-    print(
-        "numerical linearization about the initial state "
-        f"(states {list(sys_.state_labels)}, inputs {list(sys_.input_labels)}):"
-    )
-    print(f"A =\n{a}\nB =\n{b}")
-    print(f"open-loop poles: {np.sort_complex(np.linalg.eigvals(sys_.A))}")
-    return 0
-
-
-def _rounded(m: np.ndarray) -> np.ndarray:
-    """m with the finite differences' round-off (|v| < 1e-9 of the largest entry) shown as 0."""
-    return np.where(np.abs(m) < 1e-9 * max(1.0, float(np.abs(m).max())), 0.0, m)
-
-
-def _cartpole_only(cfg: config.CaseConfig, command: str) -> None:
-    if cfg.plant_type != "cartpole":
+def _takes(cfg: config.CaseConfig, command: str) -> None:
+    """ConfigError unless the config's [plant] type takes `command` (its recipe's commands)."""
+    if command not in plants_registry.recipe(cfg.plant_type).commands:
         raise config.ConfigError(
             f"blockbridge {command} designs on the cart-pole's models; this config's plant is "
             f"{cfg.plant_type!r} (blockbridge model linearizes it; design.lqr takes its linear model)"
@@ -299,11 +268,11 @@ def _tune(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
     if args.kind == "mpc":
         return _tune_mpc(cfg)
-    _cartpole_only(cfg, "tune")
-    params = models.CartPoleParams(**_params(cfg))
-    if args.kind in ("pid", "cascade"):
-        from . import case_study
+    _takes(cfg, "tune")
+    from . import case_study, design
 
+    params = case_study.params(cfg)
+    if args.kind in ("pid", "cascade"):
         kind = args.kind
         if cfg.controller.type != kind:  # the config's rig and disturbances, the tuner's default goals
             controller = config.Controller(type=kind, n=cfg.controller.n)
@@ -322,7 +291,7 @@ def _tune_mpc(cfg: config.CaseConfig) -> int:
     """The config's MPC: its design, the QP's size, the unconstrained loop's poles, one solve timed."""
     import time
 
-    from . import case_study, mechanism_run
+    from . import mechanism_run
 
     if cfg.controller.type != "mpc":
         raise config.ConfigError(
@@ -330,10 +299,7 @@ def _tune_mpc(cfg: config.CaseConfig) -> int:
             f"{cfg.controller.type!r}; give one with type = 'mpc', sample_time and horizon "
             "(e.g. examples/mpc_track_limits.toml)"
         )
-    if cfg.plant_type == "cartpole":
-        make, note = case_study.controller_factory(cfg, models.CartPoleParams(**_params(cfg)))
-    else:
-        make, note = mechanism_run.controller_factory(cfg, mechanism_run.make_plant(cfg))
+    make, note = plants_registry.pipeline(cfg.plant_type).design_controller(cfg)
     block = make()
     qp, layout = block.qp, block.qp.layout
     print(note)
@@ -361,12 +327,12 @@ def _tune_mpc(cfg: config.CaseConfig) -> int:
 def _compare(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
-    from . import case_run, case_study
+    from . import case_run, case_study, models
     from .comparison import compare
 
     cfg = _load_config(args)
-    _cartpole_only(cfg, "compare")
-    params = models.CartPoleParams(**_params(cfg))
+    _takes(cfg, "compare")
+    params = case_study.params(cfg)
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
     options: dict[str, Any] = {
         k: v for k, v in cfg.plant.items() if k not in models.CartPoleParams.__dataclass_fields__
@@ -397,10 +363,6 @@ def _compare(args: argparse.Namespace) -> int:
         print(f"  max |phi_{a} - phi_{b}| = {diff:.3e} rad")
     print(f"wrote {out / 'compare.png'}")
     return EXIT_STOPPED if result.errors else 0
-
-
-def _params(cfg: config.CaseConfig) -> dict[str, float]:
-    return {k: v for k, v in cfg.plant.items() if k in models.CartPoleParams.__dataclass_fields__}
 
 
 def _print_summary(case: object, written: list[Path]) -> None:

@@ -1,4 +1,4 @@
-"""A config run on a plant other than the cart-pole: ``[plant] type = "furuta" | "urdf"``.
+"""The generic pipeline: a config run on any plant without a pipeline of its own (furuta, urdf).
 
 The cart-pole's case study (``case_study``) has its rig, its tuners and its
 figures; any other plant gets the same pipeline with what holds for every
@@ -30,6 +30,7 @@ from .result import Result
 from .simulation import Simulation, plant_feeds
 
 CONTROLLER = "controller"
+Designed = tuple[Callable[[], Any], str]  # a controller factory and the note on its gains
 
 
 def make_plant(config: CaseConfig) -> Any:
@@ -47,11 +48,14 @@ def make_plant(config: CaseConfig) -> Any:
         raise ConfigError(f"config [plant] (type = {kind.name!r}): {str(err).splitlines()[0]}") from err
 
 
-def build(config: CaseConfig) -> tuple[Simulation, str]:
-    """The diagram of a config: plant -> controller -> [low-pass] -> plant."""
+def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulation, str]:
+    """The diagram of a config: plant -> controller -> [low-pass] -> plant.
+
+    designed: the controller's factory and note when it was designed elsewhere; default:
+    designed on this config's plant."""
     plant = make_plant(config)
     sim = Simulation(plant, dt=config.dt)
-    make, note = controller_factory(config, plant)
+    make, note = designed or controller_factory(config, plant)
     controller = make()
     if controller is not None:
         sim.add(controller)
@@ -198,10 +202,39 @@ def _python_controller(reference: str, args: dict[str, Any], base: Path | None) 
         ) from None
 
 
-def run(config: CaseConfig, *, progress: bool = False) -> Any:
+def run_case(config: CaseConfig, *, progress: bool = False, designed: Designed | None = None) -> Any:
     """Builds and runs the config; a run that fails still carries what ran (``partial_case``)."""
-    sim, note = build(config)
+    sim, note = build(config, designed)
     return run_built(config, sim, note, summarize, progress=progress)
+
+
+def design_controller(config: CaseConfig) -> Designed:
+    """The config's controller designed on its plant: its factory and its note."""
+    return controller_factory(config, make_plant(config))
+
+
+def shared_design(config: CaseConfig) -> None:
+    """None: each sample of a sweep designs on its own plant (its linearization moves with it)."""
+    return None
+
+
+def model_report(config: CaseConfig) -> str:
+    """The plant's numerical linearization about its initial state, and its open-loop poles."""
+    sys_ = models.linearize_plant(make_plant(config))
+    a, b = (_rounded(np.asarray(m)) for m in (sys_.A, sys_.B))
+    with np.printoptions(precision=4, suppress=True):
+        return (
+            f"plant: {config.plant_type} {dict(config.plant)}\n"
+            "numerical linearization about the initial state "
+            f"(states {list(sys_.state_labels)}, inputs {list(sys_.input_labels)}):\n"
+            f"A =\n{a}\nB =\n{b}\n"
+            f"open-loop poles: {np.sort_complex(np.linalg.eigvals(sys_.A))}"
+        )
+
+
+def _rounded(m: np.ndarray) -> np.ndarray:
+    """m with the finite differences' round-off (|v| < 1e-9 of the largest entry) shown as 0."""
+    return np.where(np.abs(m) < 1e-9 * max(1.0, float(np.abs(m).max())), 0.0, m)
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:

@@ -1,8 +1,9 @@
 """A config run's files in a folder: its log, its summary and its figures.
 
-What ``blockbridge run --out`` writes. The cart-pole's case study gets the seed paper's
-figures (angle.png, actuator.png, cart.png, optionally cartpole.gif); any other plant
-``signals.png``, every logged signal against time.
+What ``blockbridge run --out`` writes. The [plant] type's recipe (``plants_registry``)
+names the figure set: "case_study", the seed paper's figures (angle.png, actuator.png,
+cart.png, optionally cartpole.gif), or "signals", ``signals.png``, every logged signal
+against time.
 """
 
 from __future__ import annotations
@@ -13,41 +14,44 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from . import models, plots
+from . import models, plants_registry, plots
 from .case_run import CaseRun, disturbance
-from .case_study import CARTPOLE
 
-SIGNALS_FIGURE = "signals.png"  # another plant's one figure
+SIGNALS_FIGURE = "signals.png"  # the "signals" figure set's one figure
 
 
 def write_outputs(case: CaseRun, out: Path, *, animate: bool = False) -> list[Path]:
-    """log.csv, log.npz, summary.json, angle.png, actuator.png, cart.png [, cartpole.gif] in `out`;
-    for another [plant] type than the cart-pole log.csv, log.npz, summary.json and signals.png.
-    The paths written, in that order."""
-    if animate and case.config.plant_type != CARTPOLE:
-        plant = case.config.plant_type
-        raise ValueError(f"write_outputs: animate draws the cart-pole; this plant is {plant!r}")
+    """log.csv, log.npz, summary.json and the figures of the [plant] type's recipe in `out`:
+    the cart-pole's angle.png, actuator.png, cart.png [, cartpole.gif]; a plant with no figures
+    of its own signals.png. The paths written, in that order."""
+    plant = plants_registry.recipe(case.config.plant_type)
+    if animate and plant.animation is None:
+        raise ValueError(f"write_outputs: animate draws the cart-pole; this plant is {plant.name!r}")
     out.mkdir(parents=True, exist_ok=True)
     written = [case.result.to_csv(out / "log.csv"), case.result.to_npz(out / "log.npz")]
     summary = dict(case.summary, controller=case.controller_note, config=case.config.source)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     written.append(out / "summary.json")
-    if case.config.plant_type != CARTPOLE:
-        return written + _signals_figure(case, out)
-    written += plots.case_study_plots(
+    return written + FIGURES[plant.figures](case, out, plant.animation if animate else None)
+
+
+def _case_study_figures(case: CaseRun, out: Path, animation: str | None) -> list[Path]:
+    """The seed paper's figures of the cart-pole's run (and its animation into `animation`)."""
+    written = plots.case_study_plots(
         case.result,
         out,
         lpf_hz=case.config.lpf_hz,
         disturbances=[disturbance(d) for d in case.config.disturbances],
         track_limit=case.config.plant.get("track_limit"),
     )
-    if animate:
+    if animation is not None:
         length = case.config.plant.get("l", models.CartPoleParams().l)
-        written.append(plots.animate(case.result, out / "cartpole.gif", length))
+        written.append(plots.animate(case.result, out / animation, length))
     return written
 
 
-def _signals_figure(case: CaseRun, out: Path) -> list[Path]:
+def _signals_figure(case: CaseRun, out: Path, animation: str | None = None) -> list[Path]:
+    """Every logged signal against time (a plant with no figures of its own; no animation)."""
     if not (case.result.names and len(case.result.t)):
         return []
     rows = len(plots.unit_groups(case.result.names))
@@ -58,3 +62,6 @@ def _signals_figure(case: CaseRun, out: Path) -> list[Path]:
     fig.savefig(out / SIGNALS_FIGURE, dpi=plots.DPI)
     return [out / SIGNALS_FIGURE]
 
+
+# plants_registry.FIGURE_SETS -> the writer of that set's figures
+FIGURES = {"case_study": _case_study_figures, "signals": _signals_figure}

@@ -1,26 +1,33 @@
-"""The plants a config's ``[plant] type`` names: each name -> its factory and its keyword check.
+"""The one place that knows which plants exist: each ``[plant] type`` -> its recipe.
 
-Adding a plant to the config and the CLI means its preset folder and one
-entry here, nothing else: ``KEYS`` says which ``[plant]`` keys it takes and
-what each holds, ``make`` builds it from the checked keywords. A plant that
-arrives from an extension built without it (``bb.UrdfPlant``,
-``bb.RotaryPendulum``) is looked up only when a config names it, and its
-absence is a config error saying so.
+A recipe (``PlantType``) is everything the rest of the package asks about a plant type,
+so no other module switches on a type's name: the ``[plant]`` keys it takes and how to
+build it from them (config.py checks the keys), the pipeline that builds, designs and
+runs its configs, what ``blockbridge run --out`` writes for it and which figures those
+are, which cart-pole commands take it, and whether a sweep's samples of it can be
+``bb.Batch`` copies. ``register`` adds a type; a plant that arrives from an extension
+built without it (``bb.UrdfPlant``, ``bb.RotaryPendulum``) is looked up only when a
+config names it, and its absence is a config error saying so.
 
-- ``cartpole`` (the default): ``bb.CartPole``, the case study's plant;
-- ``furuta``: ``bb.RotaryPendulum``, the Quanser QUBE-Servo 2;
+- ``cartpole`` (the default): ``bb.CartPole``, the case study's plant (``case_study``);
+- ``furuta``: ``bb.RotaryPendulum``, the Quanser QUBE-Servo 2 (``mechanism_run``);
 - ``urdf``: ``bb.UrdfPlant`` on the mechanism in ``urdf = "path"`` (relative
   to the config file), ``actuated = [joint, ...]`` (default: the URDF's
   ``<transmission>`` elements), ``q0``/``qd0 = { joint = value }``,
   ``gravity`` (m/s^2 down, or [gx, gy, gz]), ``stops = { output = bound or [low, high] }``,
-  ``effort_limits = { joint = value }``.
+  ``effort_limits = { joint = value }`` (``mechanism_run``).
+
+A recipe names its pipeline module rather than importing it: config.py reads this
+registry's key tables and the pipelines read config.py, so the registry loads a
+pipeline on first use, by name, as the core hands off to the presentation layer.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol, cast
 
 from . import _core
 from .errors import ConfigError
@@ -45,11 +52,45 @@ KEY_RULES = (
     "vector",
     "cartpole_schema",
 )
+FIGURE_SETS = ("case_study", "signals")  # what a recipe's figures may name (outputs.py draws them)
+
+
+# What `blockbridge run --out` writes for a plant with no figures of its own: the log, the
+# summary and every logged signal against time (outputs.py draws the "signals" figure set).
+GENERIC_OUTPUTS = ("log.csv", "log.npz", "summary.json", "signals.png")
+GENERIC_PIPELINE = "blockbridge.mechanism_run"  # any plant: the controller closes the loop on it
+
+
+class Pipeline(Protocol):
+    """What a recipe's pipeline module offers: how a config of its plant is built, designed and run.
+
+    Its configs are ``config.CaseConfig``s (typed Any here: config.py imports this module);
+    a design is ``(factory of fresh controller blocks, a note on where the gains came from)``.
+    """
+
+    def build(self, config: Any, designed: Any = None) -> tuple[Any, str]:
+        """The config's Simulation and the note on its controller (designed: one made already)."""
+
+    def run_case(self, config: Any, *, progress: bool = False, designed: Any = None) -> Any:
+        """Builds and runs the config: a case_run.CaseRun (a failed run carries ``partial_case``)."""
+
+    def summarize(self, config: Any, result: Any, wall_seconds: float) -> dict[str, Any]:
+        """summary.json of a finished (or stopped) run of the config: a bb.Result."""
+
+    def design_controller(self, config: Any) -> tuple[Callable[[], Any], str]:
+        """The controller designed on the config: its factory and its note."""
+
+    def shared_design(self, config: Any) -> Any:
+        """The design a sweep makes once on its base case and ships to every sample; None where
+        each sample designs on its own config."""
+
+    def model_report(self, config: Any) -> str:
+        """The plant's linear model in words and matrices (``blockbridge model``)."""
 
 
 @dataclass(frozen=True)
 class PlantType:
-    """One [plant] type: the keys it takes and how to build it.
+    """One [plant] type's recipe: what every other module asks instead of switching on its name.
 
     Attributes:
         name: the [plant] type, e.g. "urdf".
@@ -59,6 +100,16 @@ class PlantType:
         open_numbers: whether a number under another key goes to the plant
             as a keyword (its own parameters, checked by the plant itself).
         make: (checked keywords, dt, sensors, disturbances) -> the plant.
+        required: the keys a config of this type cannot do without.
+        pipeline: the module (a Pipeline) that builds, designs and runs its configs.
+        outputs: the files ``blockbridge run --out`` writes, in order.
+        animation: the file ``--animate`` adds; None where the type has no animation.
+        figures: the figure set outputs.py draws: "case_study" (the cart-pole's angle,
+            actuator and cart figures) or "signals" (every logged signal against time).
+        commands: the commands that design on or compare the cart-pole's models and take
+            this type ("tune" for pid/cascade/lqr, "compare").
+        batchable: whether a sweep's samples can run as the copies of one bb.Batch (one
+            diagram of C++ blocks per copy); otherwise each runs on its own.
     """
 
     name: str
@@ -66,6 +117,17 @@ class PlantType:
     keys: Mapping[str, KeyRule]
     open_numbers: bool
     make: Callable[[dict[str, Any], float, dict[str, Any], list[Any]], Any]
+    required: tuple[str, ...] = ()
+    pipeline: str = GENERIC_PIPELINE
+    outputs: tuple[str, ...] = GENERIC_OUTPUTS
+    animation: str | None = None
+    figures: str = "signals"
+    commands: tuple[str, ...] = ()
+    batchable: bool = False
+
+    def runs(self) -> Pipeline:
+        """The pipeline module, imported on first use."""
+        return cast(Pipeline, importlib.import_module(self.pipeline))
 
 
 def _cartpole_keys() -> dict[str, KeyRule]:
@@ -96,42 +158,86 @@ def _make_urdf(kw: dict[str, Any], dt: float, sensors: dict[str, Any], disturban
     return _core.UrdfPlant(str(path), dt=dt, **_with_extras(options, sensors, disturbances))
 
 
-REGISTRY: dict[str, PlantType] = {
-    plant.name: plant
-    for plant in (
-        PlantType("cartpole", "the cart-pole (bb.CartPole)", _cartpole_keys(), False, _make_cartpole),
-        PlantType(
-            "furuta",
-            "the rotary pendulum, Quanser QUBE-Servo 2 (bb.RotaryPendulum)",
-            {"substeps": "count", "seed": "seed"},
-            True,
-            _make_furuta,
-        ),
-        PlantType(
-            "urdf",
-            "any mechanism from a URDF file (bb.UrdfPlant)",
-            {
-                "urdf": "path",
-                "actuated": "names",
-                "q0": "joint_values",
-                "qd0": "joint_values",
-                "substeps": "count",
-                "seed": "seed",
-                "gravity": "vector",
-                "stops": "bounds",
-                "effort_limits": "joint_values",
-            },
-            True,
-            _make_urdf,
-        ),
-    )
-}
-DEFAULT = "cartpole"
-REQUIRED = {"urdf": ("urdf",)}  # keys a type cannot do without
+CARTPOLE = PlantType(
+    "cartpole",
+    "the cart-pole (bb.CartPole)",
+    _cartpole_keys(),
+    False,
+    _make_cartpole,
+    pipeline="blockbridge.case_study",
+    outputs=("log.csv", "log.npz", "summary.json", "angle.png", "actuator.png", "cart.png"),
+    animation="cartpole.gif",
+    figures="case_study",
+    commands=("tune", "compare"),
+    batchable=True,
+)
+FURUTA = PlantType(
+    "furuta",
+    "the rotary pendulum, Quanser QUBE-Servo 2 (bb.RotaryPendulum)",
+    {"substeps": "count", "seed": "seed"},
+    True,
+    _make_furuta,
+)
+URDF = PlantType(
+    "urdf",
+    "any mechanism from a URDF file (bb.UrdfPlant)",
+    {
+        "urdf": "path",
+        "actuated": "names",
+        "q0": "joint_values",
+        "qd0": "joint_values",
+        "substeps": "count",
+        "seed": "seed",
+        "gravity": "vector",
+        "stops": "bounds",
+        "effort_limits": "joint_values",
+    },
+    True,
+    _make_urdf,
+    required=("urdf",),
+)
+
+REGISTRY: dict[str, PlantType] = {plant.name: plant for plant in (CARTPOLE, FURUTA, URDF)}
+DEFAULT = CARTPOLE.name
+# keys a type cannot do without, by type (config.py reads it); register keeps it in step
+REQUIRED: dict[str, tuple[str, ...]] = {p.name: p.required for p in REGISTRY.values() if p.required}
 
 
-def plant_type(name: object) -> PlantType:
+def register(plant: PlantType) -> PlantType:
+    """Adds a [plant] type: configs may name it from now on, and every command runs it
+    through its recipe. ValueError if the name is taken or a field is not one this package
+    knows (a key rule, a figure set); returns `plant`."""
+    if plant.name in REGISTRY:
+        raise ValueError(f"register: the [plant] type {plant.name!r} is registered already")
+    unknown = sorted({rule for rule in plant.keys.values() if rule not in KEY_RULES})
+    if unknown:
+        raise ValueError(f"register {plant.name!r}: unknown key rules {unknown}; expected {KEY_RULES}")
+    if plant.figures not in FIGURE_SETS:
+        raise ValueError(f"register {plant.name!r}: figures = {plant.figures!r}; expected {FIGURE_SETS}")
+    REGISTRY[plant.name] = plant
+    if plant.required:
+        REQUIRED[plant.name] = plant.required
+    return plant
+
+
+def unregister(name: str) -> None:
+    """Removes a [plant] type `register` added (the default stays); KeyError if none is."""
+    if name == DEFAULT:
+        raise ValueError(f"unregister: {DEFAULT!r} is the default [plant] type")
+    del REGISTRY[name]
+    REQUIRED.pop(name, None)
+
+
+def recipe(name: object) -> PlantType:
     """The registered type `name`; ConfigError listing the types otherwise."""
     if not isinstance(name, str) or name not in REGISTRY:
         raise ConfigError(f"config [plant] type = {name!r}: expected one of {', '.join(map(repr, REGISTRY))}")
     return REGISTRY[name]
+
+
+plant_type = recipe  # the name config.py looks a type up by
+
+
+def pipeline(name: object) -> Pipeline:
+    """The pipeline that builds, designs and runs configs of [plant] type `name`."""
+    return recipe(name).runs()

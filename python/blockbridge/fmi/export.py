@@ -25,7 +25,8 @@ from blockbridge import _core
 
 __all__ = ["FMI_VERSIONS", "PLANT_KINDS", "export_fmu", "runtime_dir"]
 
-#: The plants an FMU can hold by name; anything else is a URDF path.
+#: The plants an FMU can hold by name (the FMU runtime's own catalogue, in C++); anything else is a
+#: URDF path.
 PLANT_KINDS = ("cartpole", "furuta")
 #: The FMI versions export_fmu writes.
 FMI_VERSIONS = (2, 3)
@@ -102,7 +103,7 @@ def export_fmu(
             raise FileNotFoundError(f"plant: the URDF file {urdf} does not exist")
     else:
         raise ValueError(f"plant={name!r}: expected {' or '.join(PLANT_KINDS)} or the path of a .urdf file")
-    if kind != "urdf" and actuated is not None:
+    if urdf is None and actuated is not None:
         raise ValueError(f"actuated: for a URDF plant only, not {kind}")
     target = Path(out)
     if not target.parent.is_dir():

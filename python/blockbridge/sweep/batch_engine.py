@@ -1,6 +1,6 @@
 """The batch engine: a chunk of samples run as the copies of ``bb.Batch`` runs.
 
-Copy j of a batch is sample j's own diagram, ``case_study.build`` of its config (its plant
+Copy j of a batch is sample j's own diagram, its pipeline's ``build`` of its config (its plant
 parameters, sensors and noise seed, disturbances, low-pass, the controller it runs as C++
 blocks), so each copy makes exactly the calls its single run makes and its log has the same
 bytes: the rows equal the single-run engine's. The samples are grouped by what one batch must
@@ -10,7 +10,7 @@ at most ``MAX_COPIES`` at a time (their logs are in memory together).
 What cannot be a copy runs on its own, as the single-run engine would run it, with a note in
 the row (popped into summary.json's ``run.batch_fallback``): a Python controller (a batch
 runs C++ blocks per copy; a plain Python block would be called once per copy under the GIL),
-another [plant] type than the cart-pole (mechanism_run's diagram), a [run] realtime factor (a
+a [plant] type whose recipe is not ``batchable`` (mechanism_run's diagram), a [run] realtime factor (a
 batch is not paced to the wall clock).
 """
 
@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from .. import case_study
+from .. import case_study, plants_registry
 from ..batch import Batch
 from ..block import Block
 from ..config import CONTROLLER_TYPES, CaseConfig
@@ -34,8 +34,10 @@ FALLBACK = "_batch_fallback"  # the row's note on why a sample ran on its own (n
 
 def unbatchable(cfg: CaseConfig) -> str | None:
     """Why a sample's config cannot be a batch copy, in words; None if it can."""
-    if cfg.plant_type != case_study.CARTPOLE:
-        return f"[plant] type = {cfg.plant_type!r} runs through mechanism_run, not as one diagram"
+    plant = plants_registry.recipe(cfg.plant_type)
+    if not plant.batchable:
+        pipeline = plant.pipeline.rpartition(".")[2]
+        return f"[plant] type = {cfg.plant_type!r} runs through {pipeline}, not as one diagram"
     if cfg.realtime:
         return f"[run] realtime = {cfg.realtime:g} paces a run to the wall clock; a batch is not paced"
     if cfg.controller.type not in CONTROLLER_TYPES:
@@ -64,7 +66,7 @@ def run_batch(
             cfg, designed = chunk.configure(spec, s, nominal)
             why = unbatchable(cfg)
             if why is None:
-                sim, note = case_study.build(cfg, designed)
+                sim, note = plants_registry.pipeline(cfg.plant_type).build(cfg, designed)
                 python = [b.name for b in sim.blocks if isinstance(b, Block)]
                 if python:
                     why = f"Python blocks {python} in the diagram; a batch runs C++ blocks per copy"
@@ -120,7 +122,8 @@ def _run(
     rows = {}
     for j, c in enumerate(part):
         own = result.copy(j)
-        case = case_study.CaseRun(c.cfg, own, case_study.summarize(c.cfg, own, seconds), c.note)
+        summary = plants_registry.pipeline(c.cfg.plant_type).summarize(c.cfg, own, seconds)
+        case = case_study.CaseRun(c.cfg, own, summary, c.note)
         error = result.errors.get(j)
         if error is not None:  # what a single run raises, with its partial case
             error.partial_case = case  # type: ignore[attr-defined]

@@ -19,26 +19,27 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .. import _core, case_study, models
+from .. import case_study, plants_registry
 from ..config import CaseConfig
 from . import metrics, sampling
 from .spec import SweepSpec
 
 # Designs of samples that vary [controller] keys, already made in this process, per design
 # config (a choice of gains is designed once per worker, not once per sample).
-_DESIGNS: dict[tuple[str, str, str], case_study.Designed] = {}
+_DESIGNS: dict[tuple[str, str, str], case_study.Designed | None] = {}
 
 
 def nominal_design(spec: SweepSpec) -> case_study.Designed | None:
     """The controller designed on the base case (the nominal rig), once per sweep: what every
     sample that varies no [controller] key runs. None where the samples are designed on their
-    own configs (``redesign``, another plant than the cart-pole) or where designing the base
+    own configs (``redesign``, a plant whose pipeline shares no design) or where designing the base
     case fails (each sample then designs, and fails, as its own row says)."""
     if spec.redesign:
         return None
     try:
         base = sampling.design_config_of(spec, sampling.Sample(-1, {}, None))
-        return _designed(base) if base.plant_type == case_study.CARTPOLE else None
+        nominal: case_study.Designed | None = plants_registry.pipeline(base.plant_type).shared_design(base)
+        return nominal
     except KeyboardInterrupt:
         raise
     except BaseException:
@@ -82,15 +83,17 @@ def configure(
 
     ConfigError for a drawn value outside its key's range; a design's own errors."""
     cfg = sampling.case_config_of(spec, s)
-    if cfg.plant_type != case_study.CARTPOLE or spec.redesign:
-        return cfg, None  # designed on the sample's own config (another plant: by mechanism_run)
+    if spec.redesign:
+        return cfg, None  # designed on the sample's own config
     own = {k: v for k, v in s.values.items() if k.startswith("controller.")}
     if not own and nominal is not None:
         return cfg, nominal
     base = json.dumps(spec.document, sort_keys=True, default=str)
     key = (spec.source, hashlib.sha256(base.encode()).hexdigest(), repr(sorted(own.items())))
     if key not in _DESIGNS:
-        _DESIGNS[key] = _designed(sampling.design_config_of(spec, s))
+        # None from a pipeline that shares no design: the sample designs on its own config
+        pipeline = plants_registry.pipeline(cfg.plant_type)
+        _DESIGNS[key] = pipeline.shared_design(sampling.design_config_of(spec, s))
     return cfg, _DESIGNS[key]
 
 
@@ -120,11 +123,6 @@ def measured(row: metrics.Row, case: Any, user: list[tuple[str, Any]]) -> metric
     row["error"] = "; ".join(errors)
     row["success"] = row["success"] and not errors
     return row
-
-
-def _designed(cfg: CaseConfig) -> case_study.Designed:
-    params = models.params_of(_core.CartPole(dt=cfg.dt, **cfg.plant))
-    return case_study.controller_factory(cfg, params)
 
 
 def base_folder(spec: SweepSpec) -> Path | None:

@@ -8,7 +8,23 @@
 opens a recorded run with a time slider instead.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 from ..live import tunable_values
-from .viewer import Viewer
+
+if TYPE_CHECKING:
+    from .viewer import Viewer
 
 __all__ = ["Viewer", "tunable_values"]
+
+
+def __getattr__(name: str) -> Any:
+    """Viewer on first use: the viewer loads viser and the LQR designs (python-control), which
+    ``blockbridge --help`` (it reads ``view.command``'s arguments) does without."""
+    if name == "Viewer":
+        from .viewer import Viewer
+
+        return Viewer
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -16,7 +16,6 @@ import sys
 import threading
 
 from .. import config
-from .viewer import Viewer
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -64,6 +63,8 @@ def main(args: argparse.Namespace) -> int:
 
     sim = case_study.build_simulation(cfg)
     duration = cfg.duration if args.duration is None else args.duration
+    from .viewer import Viewer  # viser and the designs load when a view is asked for
+
     with Viewer(host=args.host, port=args.port) as viewer:
         rerun = threading.Event()
         viewer.on_rerun = rerun.set
