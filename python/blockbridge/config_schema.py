@@ -1,0 +1,564 @@
+"""The config's TOML document as pydantic models: every table, key, type, default and bound.
+
+One model per table (``[run]``, ``[plant]`` for each plant type, ``[controller]`` for each
+controller type, ...). Pydantic checks the types and bounds and generates the JSON Schema
+(``json_schema()``, committed as docs/reference/blockbridge-config.schema.json for editors and
+the docs' reference page); each value type below also says, in one phrase, what it allows, and
+config_messages turns a failed check into the config's error sentence (section, key, value,
+what is allowed). config.parse validates a document table by table with these models and
+builds the CaseConfig from them.
+
+Pydantic v2 rather than attrs + cattrs: it generates JSON Schema from the same models that
+validate, reports each error with its location (the key path) and input, and checks bounds in
+its compiled core; cattrs would need a hand-written schema and messages beside the classes.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from functools import cache
+from pathlib import Path
+from typing import Annotated, Any, ClassVar, Literal
+
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    WrapValidator,
+    create_model,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+from . import plants_registry
+from ._core import REALTIME_MAX, REALTIME_MIN, cartpole_schema
+from .settling import SETTLE_BAND_RAD
+
+LOG_EVERY_MAX = 2**63 - 1  # an int64 in the engine
+SEED_MAX = 2**64 - 1  # the plant's seed is a uint64
+SUBSTEPS_MAX = 2**31 - 1  # an int in the plant
+MPC_HORIZON_MAX = 10_000
+MPC_MAX_ITER_MAX = 10_000_000
+CARTPOLE_SENSORS = ("x", "x_dot", "phi", "phi_dot")
+CONTROLLER_TYPES = ("pid", "cascade", "lqr", "mpc", "none")
+CARTPOLE_CONTROLLERS = ("pid", "cascade")  # tuned on the cart-pole's own model
+CASE_STUDY_Q = (5000.0, 0.0, 100.0, 0.0)  # the case study's LQR weights
+# [[blocks]] types -> the native block class names in blockbridge.blocks.
+BLOCK_TYPES = {
+    "pid": "PID",
+    "state_feedback": "StateFeedback",
+    "state_space": "StateSpace",
+    "low_pass": "LowPass",
+    "saturation": "Saturation",
+    "gain": "Gain",
+    "sum": "Sum",
+    "constant": "Constant",
+    "step": "Step",
+    "pulse": "Pulse",
+    "sine": "Sine",
+}
+# The cart-pole's numeric keywords and their ranges, from the C++ schema
+# (bb/cartpole_schema.hpp; dt belongs to [run]).
+PLANT_SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in cartpole_schema() if f["name"] != "dt"}
+FLOAT_MAX = 1.8e308  # (about) the largest float: an integer past it has no float
+
+
+# -- the errors the value types raise (config_messages words them) ------------------------------
+def value_error(says: str, **ctx: Any) -> PydanticCustomError:
+    """A key's value is wrong: `says` is what follows "key = value: " (ctx may name the key and
+    how to show the value, when the check sees more than one key)."""
+    return PydanticCustomError("config_value", "{says}", {"says": says, **ctx})
+
+
+def table_error(text: str) -> PydanticCustomError:
+    """A table is wrong as a whole: `text` follows "config [section]"."""
+    return PydanticCustomError("config_table", "{text}", {"text": text})
+
+
+def _number_check(expected: str) -> WrapValidator:
+    """A number (a TOML integer or float; not a bool, not nan) and, past that, `expected`."""
+
+    def check(value: Any, handler: Callable[[Any], float]) -> float:
+        if isinstance(value, int) and not isinstance(value, bool) and abs(value) > FLOAT_MAX:
+            digits = int(math.log10(abs(value))) + 1  # (str() of it may exceed Python's limit)
+            raise value_error("expected a number below 1.8e308", shown=f"an integer of {digits} digits")
+        if isinstance(value, float) and math.isnan(value):
+            raise value_error("expected a number", shown="nan")
+        try:
+            return handler(value)
+        except ValidationError as err:
+            wrong_type = err.errors()[0]["type"] == "float_type"
+            raise value_error(f"expected {'a number' if wrong_type else expected}") from None
+
+    return WrapValidator(check)
+
+
+def _expecting(expected: str, *, whole: bool = False) -> WrapValidator:
+    """Any error of the value itself (with `whole`: also of what it holds) says `expected`."""
+
+    def check(value: Any, handler: Callable[[Any], Any]) -> Any:
+        try:
+            return handler(value)
+        except ValidationError as err:
+            if whole or all(not e["loc"] for e in err.errors()):
+                raise value_error(f"expected {expected}") from None
+            raise
+
+    return WrapValidator(check)
+
+
+def number(expected: str = "a number", **bounds: float) -> Any:
+    """A float within `bounds` (pydantic's gt / ge / le); `expected` says what is allowed."""
+    return Annotated[float, Field(strict=True, **bounds), _number_check(expected)]  # type: ignore[call-overload]
+
+
+def whole(low: int, high: int) -> Any:
+    """A whole number from `low` to `high` (a TOML integer: 2.0 is not one)."""
+    return Annotated[int, Field(strict=True, ge=low, le=high), _expecting(f"a whole number from {low} to {high}")]
+
+
+def _finite_seconds(value: float) -> float:
+    if not math.isfinite(value):
+        raise value_error("expected a finite number of seconds")
+    return value
+
+
+def _realtime(factor: float) -> float:
+    if factor != 0.0 and not REALTIME_MIN <= factor <= REALTIME_MAX:
+        raise value_error(
+            f"expected a factor between {REALTIME_MIN:g} and {REALTIME_MAX:g} (simulated s per wall s), "
+            "or 0: unpaced"
+        )
+    return factor
+
+
+def _size(value: list[float], info: ValidationInfo) -> list[float]:
+    """A state vector: as many numbers as the plant's states where they are known (the context's
+    "states": 4 on the cart-pole), one or more otherwise."""
+    size = (info.context or {}).get("states")
+    if len(value) != size if size is not None else not value:
+        raise value_error(f"expected {size or 'one or more'} numbers")
+    return value
+
+
+def _weights(value: list[float]) -> list[float]:
+    if any(v < 0 for v in value):
+        raise value_error("expected weights >= 0", shown=repr(value))
+    return value
+
+
+def _bound(value: float | list[float]) -> float | tuple[float, float]:
+    if isinstance(value, list):
+        low, high = value
+        if not low < high:
+            raise value_error("expected [low, high] with low < high")
+        return low, high
+    return value
+
+
+def _existing_file(value: str, info: ValidationInfo) -> Path:
+    """A path relative to the config file's folder (the context's "base"; None: as given)."""
+    base = (info.context or {}).get("base")
+    path = Path(value)
+    path = path if path.is_absolute() or base is None else base / path
+    if not path.is_file():
+        raise value_error(
+            f"no such file {str(path)!r} (a relative path is relative to the config file's folder)"
+        )
+    return path
+
+
+def _identifier(name: str) -> str:
+    if not name.isidentifier() or name in ("plant", "controller"):
+        raise value_error("expected an identifier other than 'plant' and 'controller'")
+    return name
+
+
+def _place(at: Any, handler: Callable[[Any], str], info: ValidationInfo) -> str:
+    """Where a disturbance acts: 'tip' or 'cart' on the cart-pole (the context's "cartpole"), a
+    link name (or a place the plant names) elsewhere."""
+    if (info.context or {}).get("cartpole", True):
+        if at not in ("tip", "cart"):
+            raise value_error("expected 'tip' or 'cart'")
+        return str(at)
+    try:
+        return handler(at)
+    except ValidationError:
+        raise value_error("expected a link name (or a place the plant names)") from None
+
+
+Number = number()
+Positive = number("a value > 0", gt=0)
+NonNegative = number("a value >= 0", ge=0)
+Seconds = Annotated[float, number("a value >= 0", ge=0), AfterValidator(_finite_seconds)]
+Name = Annotated[str, Field(strict=True, min_length=1)]
+Names = Annotated[list[Name], _expecting("a list of names", whole=True)]
+SignalNames = Annotated[list[Name], _expecting("a list of signal names", whole=True)]
+Vector = Annotated[list[Number], _expecting("a list of numbers"), AfterValidator(_size)]
+Weights = Annotated[Vector, AfterValidator(_weights)]
+Flag = Annotated[bool, Field(strict=True), _expecting("true or false")]
+TipOrCart = Annotated[Literal["tip", "cart"], _expecting("'tip' or 'cart'")]
+Place = Annotated[Name, WrapValidator(_place)]
+FilePath = Annotated[Name, _expecting("the path of a file"), AfterValidator(_existing_file)]
+JointValues = Annotated[dict[str, Number], _expecting("a table of joint = value")]
+Bound = Annotated[
+    Positive | Annotated[list[Number], Field(min_length=2, max_length=2)],
+    _expecting("a bound > 0 or [low, high]", whole=True),
+    AfterValidator(_bound),
+]
+Bounds = Annotated[dict[str, Bound], _expecting("a table of name = bound or [low, high]")]
+Gravity = Annotated[
+    Number | Annotated[list[Number], Field(min_length=3, max_length=3)],
+    _expecting("a number or 3 numbers", whole=True),
+]
+
+
+class Table(BaseModel):
+    """A TOML table: strict types, unknown keys are errors, values as the file writes them.
+
+    ``needs``: for a key the table cannot do without, what its error says after
+    "config [section]" (default: ": needs key = ...")."""
+
+    model_config = ConfigDict(strict=True, extra="forbid", frozen=True, populate_by_name=True)
+    needs: ClassVar[dict[str, str]] = {}
+
+
+# -- [run], [actuator] --------------------------------------------------------------------------
+class RunTable(Table):
+    """[run]: how long and how finely the case runs, and what it logs."""
+
+    duration: Seconds = Field(10.0, description="simulated time, s; a whole number of dt steps")
+    dt: Annotated[Positive, AfterValidator(_finite_seconds)] = Field(1e-3, description="the step, s")
+    settle_band: Positive = Field(SETTLE_BAND_RAD, description="the settling band of the summary, rad")
+    realtime: Annotated[NonNegative, AfterValidator(_realtime)] = Field(
+        0.0,
+        description=f"pacing: simulated s per wall s, {REALTIME_MIN:g} to {REALTIME_MAX:g}; 0: unpaced",
+    )
+    log: SignalNames | None = Field(None, description="the signals logged (default: the plant outputs, the forces)")
+    log_every: whole(1, LOG_EVERY_MAX) = Field(1, description="log every n-th step")  # type: ignore[valid-type]
+
+    @model_validator(mode="after")
+    def _whole_steps(self) -> RunTable:
+        """A run is round(duration / dt) + 1 steps: a duration that is not a whole number of steps
+        is an error, not a silent rounding."""
+        steps = self.duration / self.dt
+        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            raise value_error(
+                f"is {steps:.6g} steps of dt = {self.dt!r} s; expected a whole number of steps (e.g. "
+                f"duration = {round(steps) * self.dt:.6g})",
+                key="duration",
+                shown=repr(self.duration),
+            )
+        return self
+
+
+class ActuatorTable(Table):
+    """[actuator]: the motor's first-order lag."""
+
+    lpf_hz: NonNegative = Field(0.0, description="the actuator's low-pass cut-off, Hz; 0: none")
+
+
+# -- [plant] ------------------------------------------------------------------------------------
+class SensorTable(Table):
+    """[plant.sensors.<output>]: one measured output's noise and quantization."""
+
+    noise_std: NonNegative = Field(0.0, description="Gaussian noise, standard deviation")
+    quantum: NonNegative = Field(0.0, description="quantization step; 0: none")
+
+
+CartpoleSensors = create_model(
+    "CartpoleSensors",
+    __base__=Table,
+    __doc__="[plant.sensors] on the cart-pole: a table per measured output.",
+    **{name: (SensorTable | None, None) for name in CARTPOLE_SENSORS},  # type: ignore[call-overload]
+)
+
+
+def _schema_number(spec: Mapping[str, Any]) -> Any:
+    """A cart-pole number within the C++ schema's range (the initial state: finite; the plant
+    bounds its motion itself, by its divergence bound)."""
+    low, high, unit = spec["min"], spec["max"], spec["unit"]
+    if math.isinf(low) and math.isinf(high):
+        return Annotated[float, Field(strict=True, allow_inf_nan=False), _number_check(f"a finite value, {unit}")]
+    if math.isinf(high):
+        expected = f"a value {'>' if spec['min_open'] else '>='} {low:g} {unit} (inf: none)"
+    else:
+        expected = f"a value in {'(' if spec['min_open'] else '['}{low:g}, {high:g}] {unit}"
+    bounds = {"gt" if spec["min_open"] else "ge": low, **({} if math.isinf(high) else {"le": high})}
+    return number(f"{expected} ({spec['meaning']})", **bounds)
+
+
+RULES: dict[str, Any] = {  # plants_registry's KeyRule -> the value type
+    "number": Number,
+    "positive": Positive,
+    "non_negative": NonNegative,
+    "count": whole(1, SUBSTEPS_MAX),
+    "seed": whole(0, SEED_MAX),
+    "path": FilePath,
+    "names": Names,
+    "joint_values": JointValues,
+    "bounds": Bounds,
+    "vector": Gravity,
+}
+
+
+class OpenPlantTable(Table):
+    """A plant whose other numbers are its own keyword parameters (the plant checks them)."""
+
+    model_config = ConfigDict(extra="allow")
+    __pydantic_extra__: dict[str, Number]  # type: ignore[valid-type]
+
+
+def _plant_key(key: str, rule: str) -> tuple[Any, Any]:
+    if rule == "cartpole_schema":
+        spec = PLANT_SCHEMA[key]
+        doc = spec["doc"]
+        return _schema_number(spec), Field(spec["default"], description=doc)
+    return RULES[rule], None
+
+
+def plant_table(kind: plants_registry.PlantType) -> type[Table]:
+    """The [plant] table of a plant type (plants_registry), from its KeyRules."""
+    return _plant_table(kind.name, tuple(kind.keys.items()), kind.open_numbers, kind.description)
+
+
+@cache
+def _plant_table(name: str, keys: tuple[tuple[str, str], ...], open_numbers: bool, description: str) -> Any:
+    sensors = CartpoleSensors if name == plants_registry.DEFAULT else dict[str, SensorTable]
+    required = plants_registry.REQUIRED.get(name, ())
+    fields = {key: _plant_key(key, rule) for key, rule in keys}
+    fields = {k: (t, ... if k in required else d) for k, (t, d) in fields.items()}
+    model: type[Table] = create_model(  # type: ignore[call-overload]
+        f"Plant_{name}",
+        __base__=OpenPlantTable if open_numbers else Table,
+        __doc__=f"[plant] type = {name!r}: {description}.",
+        type=(Literal[name], name),  # type: ignore[valid-type]
+        sensors=(sensors | None, Field(None, description="a table per measured output")),
+        **fields,
+    )
+    model.needs = {key: f" (type = {name!r}): needs {key} = ..." for key in required}
+    return model
+
+
+# -- [controller] -------------------------------------------------------------------------------
+SampleTime = Annotated[NonNegative, Field(description="the controller's period, s; 0: every step")]
+
+
+class PidTune(Table):
+    """[controller.tune] for a pid: the design goals (impulse and at default to the largest
+    impulse in [[disturbances]]: the tuner designs for the disturbance the run applies)."""
+
+    peak_phi: Positive | None = Field(None, description="the largest pendulum angle allowed, rad")
+    settling_time: Positive | None = Field(None, description="s")
+    impulse: Positive | None = Field(None, description="the impulse designed for, N s")
+    at: TipOrCart | None = Field(None, description="where the impulse acts")
+    gain_margin_db: Positive | None = Field(None, description="dB")
+
+
+class CascadeTune(Table):
+    """[controller.tune] for a cascade: the design goals."""
+
+    settling_time: Positive | None = Field(None, description="s")
+    headroom: Positive | None = Field(None, description="the force headroom")
+    impulse: Positive | None = Field(None, description="the impulse designed for, N s")
+    at: TipOrCart | None = Field(None, description="where the impulse acts")
+    gain_margin_db: Positive | None = Field(None, description="dB")
+
+
+class Goals:
+    """Goals[Tune]: a [controller.tune] table."""
+
+    def __class_getitem__(cls, tune: type[Table]) -> Any:
+        return Annotated[tune, _expecting("a table of design goals")]
+
+
+class PidController(Table):
+    """[controller] type = "pid" (on the cart-pole): gains, or design goals to tune them."""
+
+    type: Literal["pid"] = "pid"
+    kp: Number | None = Field(None, description="proportional gain")
+    ki: Number | None = Field(None, description="integral gain")
+    kd: Number | None = Field(None, description="derivative gain")
+    n: Positive = Field(100.0, description="the derivative filter's coefficient, 1/s")
+    b: Number = Field(1.0, description="setpoint weight, proportional (bb.blocks.PID)")
+    c: Number = Field(1.0, description="setpoint weight, derivative (bb.blocks.PID)")
+    tune: Goals[PidTune] | None = Field(None, description="design goals (instead of kp/ki/kd)")
+    sample_time: SampleTime = 0.0
+
+    @model_validator(mode="after")
+    def _gains_or_goals(self) -> PidController:
+        gains = {"kp", "ki", "kd"} & self.model_fields_set
+        if not gains and self.tune is None:
+            raise table_error(": a pid needs kp/ki/kd or tune = { ... }")
+        if gains and self.tune is not None:
+            raise table_error(": give either kp/ki/kd or tune, not both")
+        return self
+
+
+class CascadeController(Table):
+    """[controller] type = "cascade" (on the cart-pole): an angle loop inside a position loop."""
+
+    type: Literal["cascade"] = "cascade"
+    n: Positive = Field(100.0, description="the derivative filter's coefficient, 1/s")
+    tune: Goals[CascadeTune] | None = Field(None, description="design goals")
+    sample_time: SampleTime = 0.0
+
+
+class LqrController(Table):
+    """[controller] type = "lqr": a gain k, or weights q, r to design it (on the plant's
+    linearization)."""
+
+    type: Literal["lqr"] = "lqr"
+    q: Weights | None = Field(None, description=f"state weights (cart-pole default {list(CASE_STUDY_Q)})")
+    r: Positive = Field(1.0, description="input weight")
+    k: Vector | None = Field(None, description="the state-feedback gain (instead of q, r)")
+    sample_time: SampleTime = 0.0
+
+    @model_validator(mode="after")
+    def _gain_or_weights(self) -> LqrController:
+        if "k" in self.model_fields_set and {"q", "r"} & self.model_fields_set:
+            raise table_error(": an lqr takes either k (the gain) or q/r (weights), not both")
+        return self
+
+
+class MpcController(Table):
+    """[controller] type = "mpc": design.mpc's arguments (Q: q, R: r, dt: sample_time). A key
+    left out takes design.mpc's default (QN the Riccati solution; u bounds the rig's force
+    limit on the cart-pole, none elsewhere; no state bounds; blockbridge.mpc's iteration cap)."""
+
+    needs: ClassVar[dict[str, str]] = {
+        "sample_time": " type = 'mpc' needs sample_time (s): the period it solves its QP at, a whole "
+        "multiple of [run] dt",
+        "horizon": " type = 'mpc' needs horizon: the number of moves predicted",
+    }
+    type: Literal["mpc"] = "mpc"
+    q: Weights | None = Field(None, description=f"state weights (cart-pole default {list(CASE_STUDY_Q)})")
+    r: Positive = Field(1.0, description="input weight")
+    sample_time: Positive = Field(description="the period it solves its QP at, s: a whole multiple of dt")
+    horizon: whole(1, MPC_HORIZON_MAX) = Field(description="the number of moves predicted")  # type: ignore[valid-type]
+    qn: Weights | None = Field(None, description="terminal weights (default: the Riccati solution)")
+    u_min: Number | None = Field(None, description="input bound (default: the rig's force limit)")
+    u_max: Number | None = Field(None, description="input bound (default: the rig's force limit)")
+    x_min: Vector | None = Field(None, description="state bounds (default: none)")
+    x_max: Vector | None = Field(None, description="state bounds (default: none)")
+    soft_state: Flag = Field(True, description="state bounds as soft constraints")
+    slack_weight: Positive | None = Field(None, description="the weight of a soft bound's slack")
+    max_iter: whole(1, MPC_MAX_ITER_MAX) | None = Field(None, description="OSQP's iteration cap")  # type: ignore[valid-type]
+
+
+class NoController(Table):
+    """[controller] type = "none": the plant's inputs held at zero."""
+
+    type: Literal["none"] = "none"
+    sample_time: SampleTime = 0.0
+
+
+class PythonController(Table):
+    """[controller] type = "package.module:ClassName" or "path/to/file.py:ClassName": a Python
+    block, imported only because the config names it, made with args."""
+
+    type: str = Field(pattern=r"^.+:[^\W\d]\w*$", description="where the block's class is")
+    args: Annotated[dict[str, Any], _expecting("a table of keyword arguments")] = Field(
+        default_factory=dict, description="the block's keyword arguments"
+    )
+    sample_time: SampleTime = 0.0
+
+
+CONTROLLERS: dict[str, type[Table]] = {
+    "pid": PidController,
+    "cascade": CascadeController,
+    "lqr": LqrController,
+    "mpc": MpcController,
+    "none": NoController,
+}
+# [controller] tune keys per controller type (all numbers > 0, except "at": "cart" | "tip").
+TUNE_GOALS = {"pid": set(PidTune.model_fields), "cascade": set(CascadeTune.model_fields)}
+MPC_KEYS = tuple(k for k in MpcController.model_fields if k not in ("type", "q", "r", "sample_time"))
+
+
+# -- [[disturbances]], [[blocks]], [[connections]] ----------------------------------------------
+class DisturbanceTable(Table):
+    """[[disturbances]]: an impulse or a force on the plant."""
+
+    needs: ClassVar[dict[str, str]] = {"time": ": needs time (s) and value", "value": ": needs time (s) and value"}
+    kind: Annotated[Literal["impulse", "force"], _expecting("'impulse' or 'force'")] = "impulse"
+    at: Place = Field("tip", description="'tip' or 'cart' on the cart-pole; elsewhere a link name")
+    time: NonNegative = Field(description="when it starts, s")
+    value: Number = Field(description="N s (an impulse) or N (a force)")
+    duration: Positive = Field(math.inf, description="how long a force lasts, s (default: to the end)")
+
+
+BlockType = Annotated[Literal[tuple(BLOCK_TYPES)], _expecting(f"one of {', '.join(BLOCK_TYPES)}")]  # type: ignore[valid-type]
+
+
+class BlockTable(Table):
+    """[[blocks]]: a built-in block (bb.blocks), its name and its own arguments (the other keys)."""
+
+    model_config = ConfigDict(extra="allow")
+    type: BlockType = Field(description="the block (bb.blocks)")
+    name: Annotated[str, _expecting("an identifier other than 'plant' and 'controller'"), AfterValidator(_identifier)] = (
+        Field(description="its name in the diagram")
+    )
+
+
+Port = Annotated[str, Field(pattern=r"^[^.]+\.[^.]+$"), _expecting("'block.port'")]
+
+
+class ConnectionTable(Table):
+    """[[connections]]: a wire from one block's port to another's."""
+
+    from_: Port = Field(alias="from", description='"block.port"')
+    to: Port = Field(description='"block.port"')
+
+
+# -- the whole document -------------------------------------------------------------------------
+class CaseDocument(Table):
+    """A blockbridge config: a TOML file over the built-in case study (blockbridge config
+    --default)."""
+
+    model_config = ConfigDict(title="blockbridge config")
+    run: RunTable = Field(default_factory=RunTable)
+    plant: Annotated[
+        plant_table(plants_registry.REGISTRY["cartpole"])
+        | plant_table(plants_registry.REGISTRY["furuta"])
+        | plant_table(plants_registry.REGISTRY["urdf"]),
+        Field(discriminator="type"),
+    ] = Field(default_factory=plant_table(plants_registry.REGISTRY["cartpole"]))
+    controller: (
+        Annotated[
+            PidController | CascadeController | LqrController | MpcController | NoController,
+            Field(discriminator="type"),
+        ]
+        | PythonController
+    ) = Field(default_factory=PidController, description="as a whole: a config's [controller] replaces it")
+    actuator: ActuatorTable = Field(default_factory=ActuatorTable)
+    disturbances: list[DisturbanceTable] = Field(default_factory=list, description="as a whole")
+    blocks: list[BlockTable] = Field(default_factory=list)
+    connections: list[ConnectionTable] = Field(default_factory=list)
+    sweep: dict[str, Any] = Field(default_factory=dict, description="blockbridge.sweep's table")
+
+
+SECTIONS = tuple(CaseDocument.model_fields)
+
+
+def _finite_defaults(node: Any) -> Any:
+    """JSON has no inf: a default of inf (a key's "none") is left out of the schema."""
+    if isinstance(node, dict):
+        return {
+            k: _finite_defaults(v)
+            for k, v in node.items()
+            if not (k == "default" and isinstance(v, float) and not math.isfinite(v))
+        }
+    if isinstance(node, list):
+        return [_finite_defaults(v) for v in node]
+    return node
+
+
+def json_schema() -> dict[str, Any]:
+    """The config's JSON Schema (draft 2020-12) for editors and the docs."""
+    schema = CaseDocument.model_json_schema(by_alias=True)
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **_finite_defaults(schema)}
