@@ -1,6 +1,7 @@
 """The docs' generated reference pages: the CLI (from cli.py's argparse parser) and the
-config (from config.py's defaults and the plant registry), written into the page where it
-says ``<!-- generated: cli -->`` or ``<!-- generated: config -->``.
+config (from its JSON Schema, docs/reference/blockbridge-config.schema.json, which
+tests/python/test_config_schema.py keeps equal to blockbridge.config_schema's), written into
+the page where it says ``<!-- generated: cli -->`` or ``<!-- generated: config -->``.
 
 mkdocs runs this as a hook (mkdocs.yml ``hooks:``); ``python tools/docs_reference.py cli``
 prints a page's generated part. Nothing here knows a flag or a key by name: both come
@@ -10,12 +11,13 @@ from the package, so the reference cannot fall behind it.
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import math
+import json
 import re
 import sys
+from pathlib import Path
 from typing import Any
 
+SCHEMA = Path(__file__).resolve().parent.parent / "docs" / "reference" / "blockbridge-config.schema.json"
 MARKER = re.compile(r"<!-- generated: (cli|config) -->")
 
 
@@ -70,80 +72,108 @@ def cli_reference() -> str:
     return "\n".join(_commands(cli._parser(), []))
 
 
-def _value(v: Any) -> str:
-    if isinstance(v, float) and math.isinf(v):
-        return "`inf`" if v > 0 else "`-inf`"
-    if v is None:
+def _type(prop: dict[str, Any]) -> str:
+    """A schema's type in words: number, integer, a table (its $def), an array of ..., or ..."""
+    if "$ref" in prop:
+        return f"table ({prop['$ref'].rsplit('/', 1)[-1]})"
+    if "anyOf" in prop:
+        return " or ".join(_type(p) for p in prop["anyOf"])
+    if "const" in prop or "enum" in prop:
+        return "string"
+    kind = prop.get("type", "any")
+    if kind == "array":
+        return f"array of {_type(prop.get('items', {}))}"
+    if kind == "object":
+        inner = prop.get("additionalProperties")
+        return f"table of {_type(inner)}" if isinstance(inner, dict) else "table"
+    return str(kind)
+
+
+def _allowed(prop: dict[str, Any]) -> str:
+    """A schema's bounds, choices and pattern."""
+    if "anyOf" in prop:
+        return "; or ".join(filter(None, (_allowed(p) for p in prop["anyOf"])))
+    out = []
+    if "const" in prop:
+        out.append(f"`{prop['const']!r}`")
+    if "enum" in prop:
+        out.append(", ".join(f"`{v!r}`" for v in prop["enum"]))
+    for key, sign in (("exclusiveMinimum", ">"), ("minimum", ">="), ("maximum", "<=")):
+        if key in prop:
+            out.append(f"{sign} {prop[key]:g}" if isinstance(prop[key], float) else f"{sign} {prop[key]}")
+    if "pattern" in prop:
+        out.append(f"matches `{prop['pattern']}`")
+    if "minItems" in prop:
+        low, high = prop["minItems"], prop.get("maxItems")
+        out.append(f"{low} items" if low == high else f">= {low} items")
+    inner = prop.get("items") or prop.get("additionalProperties")
+    if isinstance(inner, dict) and _allowed(inner):
+        out.append(f"each {_allowed(inner)}")
+    return ", ".join(out)
+
+
+def _default(prop: dict[str, Any]) -> str:
+    if "default" not in prop:
         return ""
-    return f"`{v!r}`" if isinstance(v, str) else f"`{v}`"
+    value = prop["default"]
+    return f"`{value!r}`" if isinstance(value, str) else f"`{json.dumps(value)}`"
 
 
-def _fields(cls: type, skip: tuple[str, ...] = ()) -> list[str]:
-    rows = []
-    for f in dataclasses.fields(cls):
-        if f.name in skip:
-            continue
-        default = f.default if f.default is not dataclasses.MISSING else None
-        if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
-            default = f.default_factory()  # type: ignore[misc]
-        rows.append(f"| `{f.name}` | `{_cell(f.type)}` | {_value(default) if default != {} else ''} |")
-    return ["| key | type | default |", "|---|---|---|", *rows, ""]
+def _table(schema: dict[str, Any], name: str) -> list[str]:
+    """One $def's keys: type, default, what is allowed, meaning (a required key says so)."""
+    table = schema["$defs"][name]
+    required = set(table.get("required", ()))
+    rows = ["| key | type | default | allowed | meaning |", "|---|---|---|---|---|"]
+    for key, prop in table["properties"].items():
+        default = "(required)" if key in required else _default(prop)
+        cells = (_type(prop), default, _allowed(prop), prop.get("description", ""))
+        rows.append(f"| `{key}` | " + " | ".join(_cell(c) for c in cells) + " |")
+    extra = table.get("additionalProperties")
+    if extra is not False:
+        what = f"{_type(extra)}s" if isinstance(extra, dict) else "values"
+        rows += ["", f"Other keys: {what}, passed on as keyword arguments."]
+    doc = table.get("description", "")
+    return ([_cell(doc), ""] if doc else []) + [*rows, ""]
+
+
+def _defs(schema: dict[str, Any], prop: dict[str, Any]) -> list[str]:
+    """The $defs a section's schema refers to, each followed by those it refers to in turn."""
+    out: list[str] = []
+    plain = {k: v for k, v in prop.items() if k != "discriminator"}  # (its mapping is sorted by tag)
+    for name in re.findall(r'"#/\$defs/([A-Za-z_]+)"', json.dumps(plain)):
+        if name not in out:
+            out += [name, *(n for n in _defs(schema, schema["$defs"][name]) if n not in out and n != name)]
+    return list(dict.fromkeys(out))
 
 
 def config_reference() -> str:
-    """The config's sections and keys, with their defaults, ranges and units."""
+    """The config's sections and keys, from its JSON Schema: types, defaults, bounds, meanings."""
     from blockbridge import config, plants_registry
 
-    case = config.CaseConfig()
-    run_keys = ("duration", "dt", "settle_band", "realtime", "log_every", "log")
-    out = ["## `[run]`", "", "| key | default |", "|---|---|"]
-    out += [f"| `{k}` | {_value(getattr(case, k)) or '(the plant outputs and forces)'} |" for k in run_keys]
-    out += ["", "## `[plant]`", "", "`type` picks the plant:", ""]
-    out += ["| type | plant | keys (besides `type`, `sensors`) |", "|---|---|---|"]
-    for name, kind in plants_registry.REGISTRY.items():
-        keys = ", ".join(f"`{k}` ({rule})" for k, rule in kind.keys.items() if rule != "cartpole_schema")
-        if name == plants_registry.DEFAULT:
-            keys = "the numbers below, " + keys
-        if kind.open_numbers:
-            keys += ", and the plant's own keyword parameters"
-        default = " (default)" if name == plants_registry.DEFAULT else ""
-        out.append(f"| `{name}`{default} | {kind.description} | {keys} |")
-    out += ["", "The cart-pole's numbers (the C++ schema, `bb/cartpole_schema.hpp`):", ""]
-    out += ["| key | meaning | unit | range | default |", "|---|---|---|---|---|"]
-    for name, f in config.PLANT_SCHEMA.items():
-        low = f"({f['min']}" if f["min_open"] else f"[{f['min']}"
-        meaning, unit = _cell(f["meaning"]), _cell(f["unit"])
-        out.append(f"| `{name}` | {meaning} | {unit} | {low}, {f['max']}] | {_value(f['default'])} |")
-    out += ["", f"`[plant.sensors.<signal>]` (cart-pole signals: {', '.join(config.CARTPOLE_SENSORS)}):", ""]
-    out += ["| key | default |", "|---|---|", "| `noise_std` | `0.0` |", "| `quantum` | `0.0` |", ""]
-    out += ["## `[controller]`", "", f"`type`: {', '.join(f'`{t}`' for t in config.CONTROLLER_TYPES)}, or a"]
-    out += ['Python block `"package.module:ClassName"` / `"path/to/file.py:ClassName"` with `args`.', ""]
-    out += _fields(config.Controller, skip=("mpc",))
-    out += ["`tune` goals by controller type:", "", "| type | goals |", "|---|---|"]
-    out += [
-        f"| `{t}` | {', '.join(f'`{g}`' for g in sorted(goals))} |" for t, goals in config.TUNE_GOALS.items()
-    ]
-    out += ["", '`type = "mpc"` also takes (besides `q`, `r`, `sample_time`):', ""]
-    out += _fields(config.MpcOptions)
-    out += [
-        "## `[actuator]`",
-        "",
-        "| key | default |",
-        "|---|---|",
-        f"| `lpf_hz` | {_value(case.lpf_hz)} |",
-        "",
-    ]
-    out += ["## `[[disturbances]]`", ""]
-    out += _fields(config.Disturbance)
-    out += [
-        "## `[[blocks]]` and `[[connections]]`",
-        "",
-        "`[[blocks]]` `type` (and the block's own arguments):",
-        "",
-    ]
-    out += ["| type | block |", "|---|---|"]
-    out += [f"| `{t}` | `bb.blocks.{cls}` |" for t, cls in config.BLOCK_TYPES.items()]
-    out += ["", '`[[connections]]`: `from = "block.port"`, `to = "block.port"`.', ""]
+    schema = json.loads(SCHEMA.read_text())
+    sections = schema["properties"]
+    out = [f"The JSON Schema: [`blockbridge-config.schema.json`]({SCHEMA.name}) (`blockbridge config --schema`).", ""]
+    for section, prop in sections.items():
+        title = f"[[{section}]]" if prop.get("type") == "array" else f"[{section}]"
+        out += [f"## `{title}`", ""]
+        if prop.get("description"):
+            out += [_cell(prop["description"][0].upper() + prop["description"][1:]) + ".", ""]
+        names = _defs(schema, prop)
+        if section == "plant":
+            out += ["`type` picks the plant (`blockbridge.plants_registry`; a registered type has its own keys):", ""]
+            out += ["| type | plant |", "|---|---|"]
+            for name, kind in plants_registry.REGISTRY.items():
+                default = " (default)" if name == plants_registry.DEFAULT else ""
+                out.append(f"| `{name}`{default} | {_cell(kind.description)} |")
+            out.append("")
+        for name in names:
+            if len(names) > 1:
+                out += [f"### `{name}`", ""]
+            out += _table(schema, name)
+        if section == "blocks":
+            out += ["| type | block |", "|---|---|"]
+            out += [f"| `{t}` | `bb.blocks.{cls}` |" for t, cls in config.BLOCK_TYPES.items()]
+            out += [""]
     out += ["## The defaults: the case study", "", "`blockbridge config --default` prints:", ""]
     out += ["```toml", config.default_text().rstrip(), "```", ""]
     return "\n".join(out)

@@ -242,8 +242,16 @@ def _one_line(err: BaseException) -> str:
 
 
 def _config(args: argparse.Namespace) -> int:
+    if args.schema:
+        from . import config_schema
+
+        sys.stdout.write(json.dumps(config_schema.json_schema(), indent=2) + "\n")
+        return 0
     if not args.default:
-        print("blockbridge config: use --default to print the built-in case study", file=sys.stderr)
+        print(
+            "blockbridge config: use --default to print the built-in case study, --schema its JSON Schema",
+            file=sys.stderr,
+        )
         return EXIT_USAGE
     sys.stdout.write(config.default_text())
     return 0
@@ -560,6 +568,7 @@ def _parser() -> argparse.ArgumentParser:
 
     cfg = sub.add_parser("config", help="print the built-in case study as TOML")
     cfg.add_argument("--default", action="store_true", help="print the built-in case study")
+    cfg.add_argument("--schema", action="store_true", help="print the config's JSON Schema (for editors)")
     cfg.set_defaults(command=_config)
 
     model = sub.add_parser("model", help="linear model, transfer functions and poles of the config's plant")

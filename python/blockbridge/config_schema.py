@@ -16,6 +16,7 @@ its compiled core; cattrs would need a hand-written schema and messages beside t
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable, Mapping
 from functools import cache
 from pathlib import Path
@@ -64,7 +65,7 @@ BLOCK_TYPES = {
 # The cart-pole's numeric keywords and their ranges, from the C++ schema
 # (bb/cartpole_schema.hpp; dt belongs to [run]).
 PLANT_SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in cartpole_schema() if f["name"] != "dt"}
-FLOAT_MAX = 1.8e308  # (about) the largest float: an integer past it has no float
+FLOAT_MAX = sys.float_info.max  # an integer past it has no float
 
 
 # -- the errors the value types raise (config_messages words them) ------------------------------
@@ -84,15 +85,19 @@ def _number_check(expected: str) -> WrapValidator:
 
     def check(value: Any, handler: Callable[[Any], float]) -> float:
         if isinstance(value, int) and not isinstance(value, bool) and abs(value) > FLOAT_MAX:
-            digits = int(math.log10(abs(value))) + 1  # (str() of it may exceed Python's limit)
+            try:
+                digits = len(str(abs(value)))
+            except ValueError:  # past Python's limit on int-to-text conversion: about as many
+                digits = int(math.log10(abs(value))) + 1
             raise value_error("expected a number below 1.8e308", shown=f"an integer of {digits} digits")
         if isinstance(value, float) and math.isnan(value):
             raise value_error("expected a number", shown="nan")
         try:
             return handler(value)
         except ValidationError as err:
-            wrong_type = err.errors()[0]["type"] == "float_type"
-            raise value_error(f"expected {'a number' if wrong_type else expected}") from None
+            if err.errors()[0]["type"] == "float_type":
+                raise value_error("expected a number") from None
+            raise value_error(f"expected {expected}", shown=repr(float(value))) from None  # as read: a float
 
     return WrapValidator(check)
 
@@ -194,7 +199,7 @@ def _place(at: Any, handler: Callable[[Any], str], info: ValidationInfo) -> str:
 Number = number()
 Positive = number("a value > 0", gt=0)
 NonNegative = number("a value >= 0", ge=0)
-Seconds = Annotated[float, number("a value >= 0", ge=0), AfterValidator(_finite_seconds)]
+Seconds = Annotated[number("a value >= 0", ge=0), AfterValidator(_finite_seconds)]
 Name = Annotated[str, Field(strict=True, min_length=1)]
 Names = Annotated[list[Name], _expecting("a list of names", whole=True)]
 SignalNames = Annotated[list[Name], _expecting("a list of signal names", whole=True)]
@@ -313,12 +318,25 @@ class OpenPlantTable(Table):
     __pydantic_extra__: dict[str, Number]  # type: ignore[valid-type]
 
 
-def _plant_key(key: str, rule: str) -> tuple[Any, Any]:
+RULE_DOCS = {  # what a key of each KeyRule holds (plants_registry)
+    "number": "a number",
+    "positive": "a number > 0",
+    "non_negative": "a number >= 0",
+    "count": "a whole number >= 1",
+    "seed": "the noise's seed, 0 to 2**64 - 1",
+    "path": "a file, relative to the config file's folder",
+    "names": "a list of names",
+    "joint_values": "a table of joint = value",
+    "bounds": "a table of output = bound or [low, high]",
+    "vector": "m/s^2 down, or [gx, gy, gz]",
+}
+
+
+def _plant_key(key: str, rule: str, required: bool) -> tuple[Any, Any]:
     if rule == "cartpole_schema":
         spec = PLANT_SCHEMA[key]
-        doc = spec["doc"]
-        return _schema_number(spec), Field(spec["default"], description=doc)
-    return RULES[rule], None
+        return _schema_number(spec), Field(spec["default"], description=spec["doc"])
+    return RULES[rule], Field(... if required else None, description=RULE_DOCS[rule])
 
 
 def plant_table(kind: plants_registry.PlantType) -> type[Table]:
@@ -330,13 +348,13 @@ def plant_table(kind: plants_registry.PlantType) -> type[Table]:
 def _plant_table(name: str, keys: tuple[tuple[str, str], ...], open_numbers: bool, description: str) -> Any:
     sensors = CartpoleSensors if name == plants_registry.DEFAULT else dict[str, SensorTable]
     required = plants_registry.REQUIRED.get(name, ())
-    fields = {key: _plant_key(key, rule) for key, rule in keys}
-    fields = {k: (t, ... if k in required else d) for k, (t, d) in fields.items()}
+    fields = {key: _plant_key(key, rule, key in required) for key, rule in keys}
     model: type[Table] = create_model(  # type: ignore[call-overload]
         f"Plant_{name}",
         __base__=OpenPlantTable if open_numbers else Table,
         __doc__=f"[plant] type = {name!r}: {description}.",
-        type=(Literal[name], name),  # type: ignore[valid-type]
+        # (a type other than the default is named: its table is picked by it)
+        type=(Literal[name], name if name == plants_registry.DEFAULT else ...),  # type: ignore[valid-type]
         sensors=(sensors | None, Field(None, description="a table per measured output")),
         **fields,
     )
@@ -402,7 +420,7 @@ class PidController(Table):
 class CascadeController(Table):
     """[controller] type = "cascade" (on the cart-pole): an angle loop inside a position loop."""
 
-    type: Literal["cascade"] = "cascade"
+    type: Literal["cascade"]
     n: Positive = Field(100.0, description="the derivative filter's coefficient, 1/s")
     tune: Goals[CascadeTune] | None = Field(None, description="design goals")
     sample_time: SampleTime = 0.0
@@ -412,7 +430,7 @@ class LqrController(Table):
     """[controller] type = "lqr": a gain k, or weights q, r to design it (on the plant's
     linearization)."""
 
-    type: Literal["lqr"] = "lqr"
+    type: Literal["lqr"]
     q: Weights | None = Field(None, description=f"state weights (cart-pole default {list(CASE_STUDY_Q)})")
     r: Positive = Field(1.0, description="input weight")
     k: Vector | None = Field(None, description="the state-feedback gain (instead of q, r)")
@@ -435,7 +453,7 @@ class MpcController(Table):
         "multiple of [run] dt",
         "horizon": " type = 'mpc' needs horizon: the number of moves predicted",
     }
-    type: Literal["mpc"] = "mpc"
+    type: Literal["mpc"]
     q: Weights | None = Field(None, description=f"state weights (cart-pole default {list(CASE_STUDY_Q)})")
     r: Positive = Field(1.0, description="input weight")
     sample_time: Positive = Field(description="the period it solves its QP at, s: a whole multiple of dt")
@@ -453,7 +471,7 @@ class MpcController(Table):
 class NoController(Table):
     """[controller] type = "none": the plant's inputs held at zero."""
 
-    type: Literal["none"] = "none"
+    type: Literal["none"]
     sample_time: SampleTime = 0.0
 
 
@@ -545,20 +563,27 @@ class CaseDocument(Table):
 SECTIONS = tuple(CaseDocument.model_fields)
 
 
-def _finite_defaults(node: Any) -> Any:
-    """JSON has no inf: a default of inf (a key's "none") is left out of the schema."""
+def _toml(node: Any) -> Any:
+    """The schema of a TOML file: no null (a key left out takes its default), no inf default
+    (JSON has none; such a key's default is "none", said in its description)."""
     if isinstance(node, dict):
-        return {
-            k: _finite_defaults(v)
-            for k, v in node.items()
-            if not (k == "default" and isinstance(v, float) and not math.isfinite(v))
-        }
+        out = {}
+        for key, value in node.items():
+            if key == "default" and (value is None or (isinstance(value, float) and not math.isfinite(value))):
+                continue
+            if key == "anyOf":
+                value = [v for v in value if v != {"type": "null"}]
+                if len(value) == 1:
+                    out.update(_toml(value[0]))
+                    continue
+            out[key] = _toml(value)
+        return out
     if isinstance(node, list):
-        return [_finite_defaults(v) for v in node]
+        return [_toml(v) for v in node]
     return node
 
 
 def json_schema() -> dict[str, Any]:
     """The config's JSON Schema (draft 2020-12) for editors and the docs."""
     schema = CaseDocument.model_json_schema(by_alias=True)
-    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **_finite_defaults(schema)}
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **_toml(schema)}
