@@ -152,7 +152,10 @@ def config_reference() -> str:
 
     schema = json.loads(SCHEMA.read_text())
     sections = schema["properties"]
-    out = [f"The JSON Schema: [`blockbridge-config.schema.json`]({SCHEMA.name}) (`blockbridge config --schema`).", ""]
+    out = [
+        f"The JSON Schema: [`{SCHEMA.name}`]({SCHEMA.name}) (`blockbridge config --schema`).",
+        "",
+    ]
     for section, prop in sections.items():
         title = f"[[{section}]]" if prop.get("type") == "array" else f"[{section}]"
         out += [f"## `{title}`", ""]
@@ -160,7 +163,10 @@ def config_reference() -> str:
             out += [_cell(prop["description"][0].upper() + prop["description"][1:]) + ".", ""]
         names = _defs(schema, prop)
         if section == "plant":
-            out += ["`type` picks the plant (`blockbridge.plants_registry`; a registered type has its own keys):", ""]
+            out += [
+                "`type` picks the plant (`blockbridge.plants_registry`; a registered type has its own keys):",
+                "",
+            ]
             out += ["| type | plant |", "|---|---|"]
             for name, kind in plants_registry.REGISTRY.items():
                 default = " (default)" if name == plants_registry.DEFAULT else ""

@@ -49,6 +49,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
+
 @dataclass(frozen=True)
 class Disturbance:
     kind: str  # "impulse" | "force"
@@ -223,12 +224,16 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
     run = _check(schema.RunTable, data.get("run", {}), "run")
     plant_table = data.get("plant", {})
     kind = plants_registry.plant_type(
-        plant_table.get("type", plants_registry.DEFAULT) if isinstance(plant_table, dict) else plants_registry.DEFAULT
+        plant_table.get("type", plants_registry.DEFAULT)
+        if isinstance(plant_table, dict)
+        else plants_registry.DEFAULT
     )
     cartpole = kind.name == plants_registry.DEFAULT
     plant = _check(schema.plant_table(kind), plant_table, "plant", base=config_folder(source))
     context = {"cartpole": cartpole, "states": 4 if cartpole else None}  # another plant's: checked when built
-    disturbances = _check(list[schema.DisturbanceTable], data.get("disturbances", []), "disturbances", **context)
+    disturbances = _check(
+        list[schema.DisturbanceTable], data.get("disturbances", []), "disturbances", **context
+    )
     return CaseConfig(
         duration=run.duration,
         dt=run.dt,
@@ -247,7 +252,8 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
             for b in _check(list[schema.BlockTable], data.get("blocks", []), "blocks")
         ),
         connections=tuple(
-            (c.from_, c.to) for c in _check(list[schema.ConnectionTable], data.get("connections", []), "connections")
+            (c.from_, c.to)
+            for c in _check(list[schema.ConnectionTable], data.get("connections", []), "connections")
         ),
         source=source,
     )
@@ -301,18 +307,34 @@ def _controller(c: Any, context: dict[str, Any]) -> Controller:
             f"config [controller] type = {kind!r} is the cart-pole's (designed on its model); for another "
             "plant use 'lqr' or 'mpc' (on its numerical linearization), 'none' or a Python block"
         )
-    table = _check(schema.CONTROLLERS.get(kind, schema.PythonController), {**c, "type": kind}, "controller", **context)
+    table = _check(
+        schema.CONTROLLERS.get(kind, schema.PythonController), {**c, "type": kind}, "controller", **context
+    )
     sample_time = table.sample_time or None
     q = tuple(table.q) if getattr(table, "q", None) is not None else (Controller.q if cartpole else ())
-    if isinstance(table, schema.PidController | schema.CascadeController):
+    if isinstance(table, schema.PidController):
+        return Controller(
+            type=kind,
+            kp=table.kp,
+            ki=table.ki,
+            kd=table.kd,
+            n=table.n,
+            b=table.b,
+            c=table.c,
+            tune=table.tune.model_dump(exclude_unset=True) if table.tune is not None else {},
+            sample_time=sample_time,
+        )
+    if isinstance(table, schema.CascadeController):
         goals = table.tune.model_dump(exclude_unset=True) if table.tune is not None else {}
-        gains = {g: getattr(table, g, None) for g in ("kp", "ki", "kd")}
-        return Controller(type=kind, n=table.n, tune=goals, sample_time=sample_time, **_pid_extras(table), **gains)
+        return Controller(type=kind, n=table.n, tune=goals, sample_time=sample_time)
     if isinstance(table, schema.LqrController):
         k = tuple(table.k) if table.k is not None else None
         return Controller(type=kind, q=q, r=table.r, k=k, sample_time=sample_time)
     if isinstance(table, schema.MpcController):
-        vectors = {key: tuple(getattr(table, key)) if getattr(table, key) is not None else None for key in ("qn", "x_min", "x_max")}
+        vectors = {
+            key: tuple(getattr(table, key)) if getattr(table, key) is not None else None
+            for key in ("qn", "x_min", "x_max")
+        }
         options = MpcOptions(
             horizon=table.horizon,
             u_min=table.u_min,
@@ -326,10 +348,6 @@ def _controller(c: Any, context: dict[str, Any]) -> Controller:
     args = dict(table.args) if isinstance(table, schema.PythonController) else {}
     return Controller(type=kind, args=args, sample_time=sample_time)
 
-
-def _pid_extras(table: schema.PidController | schema.CascadeController) -> dict[str, float]:
-    """A pid's setpoint weights (a cascade's PIDs take the defaults)."""
-    return {"b": table.b, "c": table.c} if isinstance(table, schema.PidController) else {}
 
 # -- checks --------------------------------------------------------------------
 def code_references(cfg: CaseConfig) -> list[str]:

@@ -47,7 +47,7 @@ def _sentence(error: ErrorDetails, loc: Loc, model: Any, depth: int) -> str:
         known = ", ".join(sorted(_keys(table))) if table is not None else ""
         return f"config {section}: unknown key {key!r} (known: {known})"
     if kind == "missing":
-        needs = table.needs if table is not None else {}
+        needs: dict[str, str] = getattr(table, "needs", {})  # (config_schema.Table.needs)
         return f"config {section}{needs.get(key, f': needs {key} = ...')}"
     value = ctx.get("shown") or _show(error["input"])
     says = ctx["says"] if kind == "config_value" else f"expected {error['msg'][0].lower()}{error['msg'][1:]}"

@@ -20,7 +20,7 @@ import sys
 from collections.abc import Callable, Mapping
 from functools import cache
 from pathlib import Path
-from typing import Annotated, Any, ClassVar, Literal
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeAlias, Union
 
 from pydantic import (
     AfterValidator,
@@ -123,7 +123,9 @@ def number(expected: str = "a number", **bounds: float) -> Any:
 
 def whole(low: int, high: int) -> Any:
     """A whole number from `low` to `high` (a TOML integer: 2.0 is not one)."""
-    return Annotated[int, Field(strict=True, ge=low, le=high), _expecting(f"a whole number from {low} to {high}")]
+    return Annotated[
+        int, Field(strict=True, ge=low, le=high), _expecting(f"a whole number from {low} to {high}")
+    ]
 
 
 def _finite_seconds(value: float) -> float:
@@ -196,10 +198,27 @@ def _place(at: Any, handler: Callable[[Any], str], info: ValidationInfo) -> str:
         raise value_error("expected a link name (or a place the plant names)") from None
 
 
-Number = number()
-Positive = number("a value > 0", gt=0)
-NonNegative = number("a value >= 0", ge=0)
-Seconds = Annotated[number("a value >= 0", ge=0), AfterValidator(_finite_seconds)]
+if TYPE_CHECKING:  # what a type checker sees: the Python types (pydantic sees the checked ones)
+    Number: TypeAlias = float
+    Positive: TypeAlias = float
+    NonNegative: TypeAlias = float
+    LogEvery: TypeAlias = int
+    Count: TypeAlias = int
+    Seed: TypeAlias = int
+    Horizon: TypeAlias = int
+    MaxIter: TypeAlias = int
+    BlockType: TypeAlias = str
+else:
+    Number = number()
+    Positive = number("a value > 0", gt=0)
+    NonNegative = number("a value >= 0", ge=0)
+    LogEvery = whole(1, LOG_EVERY_MAX)
+    Count = whole(1, SUBSTEPS_MAX)
+    Seed = whole(0, SEED_MAX)
+    Horizon = whole(1, MPC_HORIZON_MAX)
+    MaxIter = whole(1, MPC_MAX_ITER_MAX)
+    BlockType = Annotated[Literal[tuple(BLOCK_TYPES)], _expecting(f"one of {', '.join(BLOCK_TYPES)}")]
+Seconds = Annotated[NonNegative, AfterValidator(_finite_seconds)]
 Name = Annotated[str, Field(strict=True, min_length=1)]
 Names = Annotated[list[Name], _expecting("a list of names", whole=True)]
 SignalNames = Annotated[list[Name], _expecting("a list of signal names", whole=True)]
@@ -243,8 +262,10 @@ class RunTable(Table):
         0.0,
         description=f"pacing: simulated s per wall s, {REALTIME_MIN:g} to {REALTIME_MAX:g}; 0: unpaced",
     )
-    log: SignalNames | None = Field(None, description="the signals logged (default: the plant outputs, the forces)")
-    log_every: whole(1, LOG_EVERY_MAX) = Field(1, description="log every n-th step")  # type: ignore[valid-type]
+    log: SignalNames | None = Field(
+        None, description="the signals logged (default: the plant outputs, the forces)"
+    )
+    log_every: LogEvery = Field(1, description="log every n-th step")
 
     @model_validator(mode="after")
     def _whole_steps(self) -> RunTable:
@@ -288,7 +309,9 @@ def _schema_number(spec: Mapping[str, Any]) -> Any:
     bounds its motion itself, by its divergence bound)."""
     low, high, unit = spec["min"], spec["max"], spec["unit"]
     if math.isinf(low) and math.isinf(high):
-        return Annotated[float, Field(strict=True, allow_inf_nan=False), _number_check(f"a finite value, {unit}")]
+        return Annotated[
+            float, Field(strict=True, allow_inf_nan=False), _number_check(f"a finite value, {unit}")
+        ]
     if math.isinf(high):
         expected = f"a value {'>' if spec['min_open'] else '>='} {low:g} {unit} (inf: none)"
     else:
@@ -301,8 +324,8 @@ RULES: dict[str, Any] = {  # plants_registry's KeyRule -> the value type
     "number": Number,
     "positive": Positive,
     "non_negative": NonNegative,
-    "count": whole(1, SUBSTEPS_MAX),
-    "seed": whole(0, SEED_MAX),
+    "count": Count,
+    "seed": Seed,
     "path": FilePath,
     "names": Names,
     "joint_values": JointValues,
@@ -387,11 +410,7 @@ class CascadeTune(Table):
     gain_margin_db: Positive | None = Field(None, description="dB")
 
 
-class Goals:
-    """Goals[Tune]: a [controller.tune] table."""
-
-    def __class_getitem__(cls, tune: type[Table]) -> Any:
-        return Annotated[tune, _expecting("a table of design goals")]
+_GOALS = _expecting("a table of design goals")
 
 
 class PidController(Table):
@@ -404,7 +423,7 @@ class PidController(Table):
     n: Positive = Field(100.0, description="the derivative filter's coefficient, 1/s")
     b: Number = Field(1.0, description="setpoint weight, proportional (bb.blocks.PID)")
     c: Number = Field(1.0, description="setpoint weight, derivative (bb.blocks.PID)")
-    tune: Goals[PidTune] | None = Field(None, description="design goals (instead of kp/ki/kd)")
+    tune: Annotated[PidTune, _GOALS] | None = Field(None, description="design goals (instead of kp/ki/kd)")
     sample_time: SampleTime = 0.0
 
     @model_validator(mode="after")
@@ -422,7 +441,7 @@ class CascadeController(Table):
 
     type: Literal["cascade"]
     n: Positive = Field(100.0, description="the derivative filter's coefficient, 1/s")
-    tune: Goals[CascadeTune] | None = Field(None, description="design goals")
+    tune: Annotated[CascadeTune, _GOALS] | None = Field(None, description="design goals")
     sample_time: SampleTime = 0.0
 
 
@@ -457,7 +476,7 @@ class MpcController(Table):
     q: Weights | None = Field(None, description=f"state weights (cart-pole default {list(CASE_STUDY_Q)})")
     r: Positive = Field(1.0, description="input weight")
     sample_time: Positive = Field(description="the period it solves its QP at, s: a whole multiple of dt")
-    horizon: whole(1, MPC_HORIZON_MAX) = Field(description="the number of moves predicted")  # type: ignore[valid-type]
+    horizon: Horizon = Field(description="the number of moves predicted")
     qn: Weights | None = Field(None, description="terminal weights (default: the Riccati solution)")
     u_min: Number | None = Field(None, description="input bound (default: the rig's force limit)")
     u_max: Number | None = Field(None, description="input bound (default: the rig's force limit)")
@@ -465,7 +484,7 @@ class MpcController(Table):
     x_max: Vector | None = Field(None, description="state bounds (default: none)")
     soft_state: Flag = Field(True, description="state bounds as soft constraints")
     slack_weight: Positive | None = Field(None, description="the weight of a soft bound's slack")
-    max_iter: whole(1, MPC_MAX_ITER_MAX) | None = Field(None, description="OSQP's iteration cap")  # type: ignore[valid-type]
+    max_iter: MaxIter | None = Field(None, description="OSQP's iteration cap")
 
 
 class NoController(Table):
@@ -502,7 +521,10 @@ MPC_KEYS = tuple(k for k in MpcController.model_fields if k not in ("type", "q",
 class DisturbanceTable(Table):
     """[[disturbances]]: an impulse or a force on the plant."""
 
-    needs: ClassVar[dict[str, str]] = {"time": ": needs time (s) and value", "value": ": needs time (s) and value"}
+    needs: ClassVar[dict[str, str]] = {
+        "time": ": needs time (s) and value",
+        "value": ": needs time (s) and value",
+    }
     kind: Annotated[Literal["impulse", "force"], _expecting("'impulse' or 'force'")] = "impulse"
     at: Place = Field("tip", description="'tip' or 'cart' on the cart-pole; elsewhere a link name")
     time: NonNegative = Field(description="when it starts, s")
@@ -510,17 +532,14 @@ class DisturbanceTable(Table):
     duration: Positive = Field(math.inf, description="how long a force lasts, s (default: to the end)")
 
 
-BlockType = Annotated[Literal[tuple(BLOCK_TYPES)], _expecting(f"one of {', '.join(BLOCK_TYPES)}")]  # type: ignore[valid-type]
-
-
 class BlockTable(Table):
     """[[blocks]]: a built-in block (bb.blocks), its name and its own arguments (the other keys)."""
 
     model_config = ConfigDict(extra="allow")
     type: BlockType = Field(description="the block (bb.blocks)")
-    name: Annotated[str, _expecting("an identifier other than 'plant' and 'controller'"), AfterValidator(_identifier)] = (
-        Field(description="its name in the diagram")
-    )
+    name: Annotated[
+        str, _expecting("an identifier other than 'plant' and 'controller'"), AfterValidator(_identifier)
+    ] = Field(description="its name in the diagram")
 
 
 Port = Annotated[str, Field(pattern=r"^[^.]+\.[^.]+$"), _expecting("'block.port'")]
@@ -534,30 +553,30 @@ class ConnectionTable(Table):
 
 
 # -- the whole document -------------------------------------------------------------------------
+if TYPE_CHECKING:
+    PlantTables: TypeAlias = Table
+    ControllerTables: TypeAlias = Table
+else:  # the built-in plant types ([plant] type picks one); a type registered later has its own table
+    # (Union[tuple]: a union of a computed list of members, which X | Y cannot write)
+    BUILTIN_PLANTS = tuple(plant_table(plants_registry.REGISTRY[n]) for n in ("cartpole", "furuta", "urdf"))
+    PlantTables = Annotated[Union[BUILTIN_PLANTS], Field(discriminator="type")]  # noqa: UP007
+    BUILTIN_CONTROLLERS = Annotated[Union[tuple(CONTROLLERS.values())], Field(discriminator="type")]  # noqa: UP007
+    ControllerTables = BUILTIN_CONTROLLERS | PythonController
+
+
 class CaseDocument(Table):
     """A blockbridge config: a TOML file over the built-in case study (blockbridge config
-    --default)."""
+    --default). Every table may be left out: a config overrides what it gives."""
 
     model_config = ConfigDict(title="blockbridge config")
-    run: RunTable = Field(default_factory=RunTable)
-    plant: Annotated[
-        plant_table(plants_registry.REGISTRY["cartpole"])
-        | plant_table(plants_registry.REGISTRY["furuta"])
-        | plant_table(plants_registry.REGISTRY["urdf"]),
-        Field(discriminator="type"),
-    ] = Field(default_factory=plant_table(plants_registry.REGISTRY["cartpole"]))
-    controller: (
-        Annotated[
-            PidController | CascadeController | LqrController | MpcController | NoController,
-            Field(discriminator="type"),
-        ]
-        | PythonController
-    ) = Field(default_factory=PidController, description="as a whole: a config's [controller] replaces it")
-    actuator: ActuatorTable = Field(default_factory=ActuatorTable)
-    disturbances: list[DisturbanceTable] = Field(default_factory=list, description="as a whole")
-    blocks: list[BlockTable] = Field(default_factory=list)
-    connections: list[ConnectionTable] = Field(default_factory=list)
-    sweep: dict[str, Any] = Field(default_factory=dict, description="blockbridge.sweep's table")
+    run: RunTable | None = None
+    plant: PlantTables | None = None
+    controller: ControllerTables | None = Field(None, description="as a whole: it replaces the case study's")
+    actuator: ActuatorTable | None = None
+    disturbances: list[DisturbanceTable] | None = Field(None, description="as a whole")
+    blocks: list[BlockTable] | None = None
+    connections: list[ConnectionTable] | None = None
+    sweep: dict[str, Any] | None = Field(None, description="blockbridge.sweep's table (see the sweeps guide)")
 
 
 SECTIONS = tuple(CaseDocument.model_fields)
@@ -569,7 +588,9 @@ def _toml(node: Any) -> Any:
     if isinstance(node, dict):
         out = {}
         for key, value in node.items():
-            if key == "default" and (value is None or (isinstance(value, float) and not math.isfinite(value))):
+            if key == "default" and (
+                value is None or (isinstance(value, float) and not math.isfinite(value))
+            ):
                 continue
             if key == "anyOf":
                 value = [v for v in value if v != {"type": "null"}]
