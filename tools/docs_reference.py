@@ -112,7 +112,7 @@ def _allowed(prop: dict[str, Any]) -> str:
     return ", ".join(out)
 
 
-def _default(prop: dict[str, Any]) -> str:
+def _key_default(prop: dict[str, Any]) -> str:
     if "default" not in prop:
         return ""
     value = prop["default"]
@@ -125,7 +125,7 @@ def _table(schema: dict[str, Any], name: str) -> list[str]:
     required = set(table.get("required", ()))
     rows = ["| key | type | default | allowed | meaning |", "|---|---|---|---|---|"]
     for key, prop in table["properties"].items():
-        default = "(required)" if key in required else _default(prop)
+        default = "(required)" if key in required else _key_default(prop)
         cells = (_type(prop), default, _allowed(prop), prop.get("description", ""))
         rows.append(f"| `{key}` | " + " | ".join(_cell(c) for c in cells) + " |")
     extra = table.get("additionalProperties")
@@ -136,11 +136,17 @@ def _table(schema: dict[str, Any], name: str) -> list[str]:
     return ([_cell(doc), ""] if doc else []) + [*rows, ""]
 
 
+def _without_mappings(node: Any) -> Any:
+    """A schema without its discriminators' mappings (sorted by tag, not in the union's order)."""
+    if isinstance(node, dict):
+        return {k: _without_mappings(v) for k, v in node.items() if k != "discriminator"}
+    return [_without_mappings(v) for v in node] if isinstance(node, list) else node
+
+
 def _defs(schema: dict[str, Any], prop: dict[str, Any]) -> list[str]:
     """The $defs a section's schema refers to, each followed by those it refers to in turn."""
     out: list[str] = []
-    plain = {k: v for k, v in prop.items() if k != "discriminator"}  # (its mapping is sorted by tag)
-    for name in re.findall(r'"#/\$defs/([A-Za-z_]+)"', json.dumps(plain)):
+    for name in re.findall(r'"#/\$defs/([A-Za-z_]+)"', json.dumps(_without_mappings(prop))):
         if name not in out:
             out += [name, *(n for n in _defs(schema, schema["$defs"][name]) if n not in out and n != name)]
     return list(dict.fromkeys(out))

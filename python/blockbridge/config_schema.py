@@ -223,7 +223,9 @@ Name = Annotated[str, Field(strict=True, min_length=1)]
 Names = Annotated[list[Name], _expecting("a list of names", whole=True)]
 SignalNames = Annotated[list[Name], _expecting("a list of signal names", whole=True)]
 Vector = Annotated[list[Number], _expecting("a list of numbers"), AfterValidator(_size)]
-Weights = Annotated[Vector, AfterValidator(_weights)]
+Weights = Annotated[
+    Vector, AfterValidator(_weights), Field(json_schema_extra={"items": {"type": "number", "minimum": 0}})
+]
 Flag = Annotated[bool, Field(strict=True), _expecting("true or false")]
 TipOrCart = Annotated[Literal["tip", "cart"], _expecting("'tip' or 'cart'")]
 Place = Annotated[Name, WrapValidator(_place)]
