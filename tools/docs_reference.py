@@ -95,9 +95,9 @@ def _allowed(prop: dict[str, Any]) -> str:
         return "; or ".join(filter(None, (_allowed(p) for p in prop["anyOf"])))
     out = []
     if "const" in prop:
-        out.append(f"`{prop['const']!r}`")
+        out.append(f"`{prop['const']}`")
     if "enum" in prop:
-        out.append(", ".join(f"`{v!r}`" for v in prop["enum"]))
+        out.append(", ".join(f"`{v}`" for v in prop["enum"]))
     for key, sign in (("exclusiveMinimum", ">"), ("minimum", ">="), ("maximum", "<=")):
         if key in prop:
             out.append(f"{sign} {prop[key]:g}" if isinstance(prop[key], float) else f"{sign} {prop[key]}")
