@@ -20,7 +20,7 @@ import sys
 from collections.abc import Callable, Mapping
 from functools import cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeAlias, Union
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Dict, Literal, TypeAlias, Union  # noqa: UP035
 
 from pydantic import (
     AfterValidator,
@@ -340,7 +340,8 @@ class OpenPlantTable(Table):
     """A plant whose other numbers are its own keyword parameters (the plant checks them)."""
 
     model_config = ConfigDict(extra="allow")
-    __pydantic_extra__: dict[str, Number]  # type: ignore[valid-type]
+    # (typing.Dict: pydantic 2.7 takes no builtin dict for the extras' type)
+    __pydantic_extra__: Dict[str, Number]  # noqa: UP006
 
 
 RULE_DOCS = {  # what a key of each KeyRule holds (plants_registry)

@@ -5,10 +5,12 @@ docs' reference page is written from it."""
 from __future__ import annotations
 
 import json
+import re
 import sys
 from pathlib import Path
 from typing import Any
 
+import pydantic
 import pytest
 import tomllib
 
@@ -20,7 +22,15 @@ COMMITTED = ROOT / "docs" / "reference" / "blockbridge-config.schema.json"
 EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
 
 
+def locked_version(name: str) -> str:
+    lock = (ROOT / "tools" / "requirements.lock").read_text()
+    return re.search(rf"^{name}==(\S+)$", lock, re.MULTILINE).group(1)  # type: ignore[union-attr]
+
+
 def test_the_committed_schema_is_the_generated_one(capsys: pytest.CaptureFixture[str]) -> None:
+    locked = locked_version("pydantic")
+    if locked != pydantic.VERSION:  # another release writes it a little differently
+        pytest.skip(f"the committed schema is pydantic {locked}'s; this is {pydantic.VERSION}")
     assert cli.main(["config", "--schema"]) == 0
     printed = capsys.readouterr().out
     assert printed == json.dumps(config_schema.json_schema(), indent=2) + "\n"
