@@ -25,7 +25,7 @@ from typing import Any
 from . import _core
 from .errors import ConfigError
 
-# What a [plant] key holds (config.py checks a TOML value against it): "number" (a real),
+# What a [plant] key holds (config_schema.RULES has the checked type of each): "number" (a real),
 # "positive" (> 0), "non_negative" (>= 0), "count" (a whole number >= 1), "seed"
 # (0 .. 2**64 - 1), "path" (an existing file, relative to the config's folder), "names" (a
 # list of strings), "joint_values" (a table of name = number), "bounds" (a table of

@@ -125,3 +125,16 @@ def test_the_reference_page_lists_every_key_with_its_bounds() -> None:
             assert f"| `{key}` |" in page, (name, key)
     assert "| `M` | number | `0.5` | >= 1e-06, <= 1e+06 | cart mass, kg |" in page
     assert "| `horizon` | integer | (required) | >= 1, <= 10000 |" in page
+
+
+def test_every_plant_key_rule_has_a_checked_type_and_a_description() -> None:
+    from blockbridge import plants_registry
+
+    assert (
+        set(config_schema.RULES)
+        == set(config_schema.RULE_DOCS)
+        == set(plants_registry.KEY_RULES) - {"cartpole_schema"}
+    )
+    for kind in plants_registry.REGISTRY.values():
+        table = config_schema.plant_table(kind).model_json_schema()
+        assert set(kind.keys) <= set(table["properties"]), kind.name
