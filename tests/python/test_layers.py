@@ -55,7 +55,16 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "analysis": ("models", "linearization", "margins", "closed_loop", "siso_loop", "comparison", "plants.*"),
     "design": ("design", "design.*"),
     # configs and the pipelines that run them
-    "app": ("config", "plants_registry", "case_run", "case_study", "mechanism_run", "mpc.from_config"),
+    "app": (
+        "config",
+        "config_schema",
+        "config_messages",
+        "plants_registry",
+        "case_run",
+        "case_study",
+        "mechanism_run",
+        "mpc.from_config",
+    ),
     # figures, the viewer, sweeps, the CLI, FMU export, Gymnasium
     "presentation": (
         "plots",
