@@ -32,7 +32,7 @@ SOURCES := $(shell find cpp python cmake -type f -not -path '*/__pycache__/*' -n
              -not -name '*.so' 2>/dev/null) CMakeLists.txt pyproject.toml
 
 .PHONY: all venv deps install distclean build build-asan run test test-cpp test-asan test-py bench lint clean \
-        lock test-lowest wheel docs docs-check
+        lock test-lowest wheel docs docs-check stubs
 
 all: build
 
@@ -64,7 +64,7 @@ $(STAMPS)/installed: $(SOURCES) $(LOCK) $(VPY)
 	@mkdir -p $(STAMPS) && touch $@
 
 build: deps
-	@cmake -S . -B $(BUILD) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Release > /dev/null
+	@cmake -S . -B $(BUILD) $(CMAKE_GEN) -DCMAKE_BUILD_TYPE=Release -DPython_EXECUTABLE=$(abspath $(VPY)) > /dev/null
 	@cmake --build $(BUILD) --parallel $(JOBS)
 
 build-asan: deps
@@ -86,6 +86,7 @@ test-asan: build-asan
 
 test-py: install build wheel
 	BB_CARTPOLE_SIM=$(BUILD)/cpp/apps/cartpole_sim BB_ALLOC_PRELOAD=$(BUILD)/tests/cpp/libbb_alloc_preload.so \
+	  $(BENCH_ENV) \
 	  BB_WHEEL=$$(ls $(WHEELHOUSE)/blockbridge_ode-*.whl) $(VPY) -m pytest -q tests/python
 
 # A wheel for users who only run blockbridge: pip builds it from the pinned tools in
@@ -98,19 +99,22 @@ wheel: deps
 	  { cat build/wheel-raw/repair.log; exit 1; }
 	@ls $(WHEELHOUSE)/blockbridge_ode-*.whl
 
+# blockbridge_bench, the floors bench/*.py divide by: a development module make build
+# makes (bench/pybind/), never in the wheel; bench/floors.py loads it from here.
+BENCH_ENV = BB_BENCH_MODULE=$$(ls $(BUILD)/bench/blockbridge_bench*.so)
 bench: install build
 	$(BUILD)/bench/bench_engine
 	$(BUILD)/bench/bench_multibody
 	$(BUILD)/bench/bench_plants
 	$(BUILD)/bench/bench_fmu
 	$(BUILD)/bench/bench_batch_threads
-	$(VPY) bench/bench_python.py
-	$(VPY) bench/bench_transport.py
-	$(VPY) bench/bench_fmu.py
-	$(VPY) bench/bench_substeps.py
-	$(VPY) bench/bench_log_memory.py
-	$(VPY) bench/bench_sweep.py
-	$(VPY) bench/bench_vs_peers.py  # skips a peer (MuJoCo, PyBullet, numba) that is not installed, with a note
+	$(BENCH_ENV) $(VPY) bench/bench_python.py
+	$(BENCH_ENV) $(VPY) bench/bench_transport.py
+	$(BENCH_ENV) $(VPY) bench/bench_fmu.py
+	$(BENCH_ENV) $(VPY) bench/bench_substeps.py
+	$(BENCH_ENV) $(VPY) bench/bench_log_memory.py
+	$(BENCH_ENV) $(VPY) bench/bench_sweep.py
+	$(BENCH_ENV) $(VPY) bench/bench_vs_peers.py  # skips a peer (MuJoCo, PyBullet, numba) that is not installed, with a note
 
 # Moves the lock forward on purpose: the newest releases pyproject.toml's ranges allow,
 # then every test on them. Commit tools/requirements.lock once make test passes.
@@ -135,9 +139,16 @@ docs: install
 docs-check: install
 	$(MKDOCS) --site-dir build/docs-site
 
-lint:
-	$(VPY) -m ruff check python tests examples bench
+# The stub python/blockbridge/_core.pyi is generated from the installed bindings by
+# pybind11-stubgen (tools/gen_stubs.py): make stubs writes it, make lint fails when a
+# binding changed and the stub was not regenerated.
+lint: install
+	$(VPY) -m ruff check python tests examples bench tools/gen_stubs.py
+	$(VPY) tools/gen_stubs.py --check
 	cd python && $(abspath $(VPY)) -m mypy blockbridge --ignore-missing-imports --cache-dir ../build/mypy-cache
+
+stubs: install
+	$(VPY) tools/gen_stubs.py
 
 clean:
 	rm -rf build $(OUT) site

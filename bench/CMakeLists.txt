@@ -24,3 +24,19 @@ add_dependencies(bench_fmu blockbridge_fmu)
 
 add_executable(bench_batch_threads bench_batch_threads.cpp)
 target_link_libraries(bench_batch_threads PRIVATE bb_cartpole bb_blocks bb_block_api bb_warnings)
+
+# blockbridge_bench: the floors bench/*.py measure against (bare ODE steps,
+# plain ping-pongs, a native peer, a step clock), a pybind11 module for
+# development only, so the wheel's blockbridge._core carries none of them.
+# It shares _core's types at run time, so it is built against the same
+# interpreter and pybind11 (make build passes the environment's Python).
+find_package(Python COMPONENTS Interpreter Development.Module REQUIRED)
+if(NOT pybind11_DIR)
+  execute_process(COMMAND ${Python_EXECUTABLE} -m pybind11 --cmakedir
+                  OUTPUT_VARIABLE pybind11_DIR OUTPUT_STRIP_TRAILING_WHITESPACE)
+endif()
+find_package(pybind11 CONFIG REQUIRED)
+pybind11_add_module(blockbridge_bench MODULE pybind/module.cpp pybind/ode_floors.cpp pybind/transport_floors.cpp)
+target_link_libraries(blockbridge_bench PRIVATE bb_cartpole bb_transport bb_block_api bb_warnings)
+# pybind11's headers trip -Wold-style-cast/-Wshadow; keep our own flags otherwise.
+target_compile_options(blockbridge_bench PRIVATE -Wno-old-style-cast -Wno-shadow -Wno-null-dereference)

@@ -35,9 +35,9 @@ from time import perf_counter as clock
 from typing import Any
 
 import numpy as np
+from floors import floors  # blockbridge_bench: the C++ floors (bench/floors.py)
 
 import blockbridge as bb
-from blockbridge import _core
 
 sys.path.insert(0, os.path.dirname(__file__))
 from bench_vs_peers import CARTPOLE_MJCF, ONE_PHYSICS_STEP  # the same rig and MJCF
@@ -98,7 +98,7 @@ def bare_ode_floor(n: int, threads: int = 1) -> float:
     plants = [plant(i) for i in range(n)]
     steps = steps_for(n)
     start = clock()
-    _core._bench_bare_ode_lockstep(plants, steps, threads)
+    floors.bare_ode_lockstep(plants, steps, threads)
     return (clock() - start) / (n * steps)
 
 
@@ -108,7 +108,7 @@ def bare_ode_each_to_end(n: int) -> float:
     steps = steps_for(n)
     start = clock()
     for p in plants:
-        _core._bench_bare_ode_steps(p, steps)
+        floors.bare_ode_steps(p, steps)
     return (clock() - start) / (n * steps)
 
 
@@ -262,7 +262,9 @@ def main() -> None:
     for name, cells in rows.items():
         print(f"  {name:<46}" + "".join(f"{cells.get(c, ''):>11}" for c in columns))
     for note in (
-        None if mujoco is not None else "MuJoCo is not installed (pip install 'blockbridge-ode[bench]'): skipped",
+        None
+        if mujoco is not None
+        else "MuJoCo is not installed (pip install 'blockbridge-ode[bench]'): skipped",
         None if envpool is not None else "EnvPool is not installed (pip install envpool): skipped",
     ):
         if note:

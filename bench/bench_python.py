@@ -18,8 +18,9 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from floors import floors  # blockbridge_bench: the C++ floors (bench/floors.py)
+
 import blockbridge as bb
-from blockbridge import _core
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 from python_pid import PythonPID
@@ -51,7 +52,7 @@ def closed_loop(
 
 
 def bare(steps: int) -> float:
-    return _core._bench_bare_ode_steps(bb.CartPole(phi0=0.1, substeps=1), steps) / steps * 1e9
+    return floors.bare_ode_steps(bb.CartPole(phi0=0.1, substeps=1), steps) / steps * 1e9
 
 
 def main() -> None:

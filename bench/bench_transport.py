@@ -4,7 +4,7 @@ transport floors, in one run.
 Rows (each a closed loop with the ODE cart-pole, run `repeats` times,
 interleaved, medians of the runs):
 
-    bare ODE step                       _core._bench_bare_ode_steps (the floor)
+    bare ODE step                       floors.bare_ode_steps (the floor)
     in-process C++ PID / Python PID     the engine calling the block
     shm / UDP framed / UDP raw          UdpController / ShmController, the
                                         controller a Python PID served by
@@ -36,9 +36,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from floors import floors  # blockbridge_bench: the C++ floors (bench/floors.py)
 
 import blockbridge as bb
-from blockbridge import _core
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 sys.path.insert(0, str(EXAMPLES))
@@ -91,7 +91,7 @@ def closed_loop(
 ) -> tuple[np.ndarray | None, np.ndarray, float]:
     """One run: (round trips or None, per-step times, mean ns per step)."""
     sim = bb.Simulation(bb.CartPole(phi0=0.1, substeps=1))
-    clock = sim.add(_core._StepClock(steps))
+    clock = sim.add(floors.StepClock(steps))
     ctrl = make()
     sim.close_loop(ctrl)
     start = time.perf_counter()
@@ -130,9 +130,9 @@ def main() -> None:
         "raw": python_peer(["--udp-local", "0"]),
     }
     native = {
-        "shm": _core._NativePeer("shm", shm_cpp),
-        "framed": _core._NativePeer("udp", "127.0.0.1:0", True),
-        "raw": _core._NativePeer("udp", "127.0.0.1:0", False),
+        "shm": floors.NativePeer("shm", shm_cpp),
+        "framed": floors.NativePeer("udp", "127.0.0.1:0", True),
+        "raw": floors.NativePeer("udp", "127.0.0.1:0", False),
     }
     rec = {"record_round_trips": steps}
     loops: dict[str, Callable[[], bb.Block | bb.NativeBlock]] = {
@@ -153,13 +153,13 @@ def main() -> None:
     }
     try:
         for _ in range(repeats):  # interleaved, so a change in machine load hits every row alike
-            bare = _core._bench_bare_ode_steps(bb.CartPole(phi0=0.1, substeps=1), steps) / steps * 1e9
+            bare = floors.bare_ode_steps(bb.CartPole(phi0=0.1, substeps=1), steps) / steps * 1e9
             rows["bare ODE step (floor)"].add(None, None, bare)
             for name, make in loops.items():
                 rtt, step_times, mean_ns = closed_loop(make, steps)
                 rows[name].add(rtt, step_times, mean_ns)
-            rows["C floor: UDP ping-pong"].add(_core._bench_udp_pingpong(steps), None, None)
-            rows["C floor: shm ping-pong"].add(_core._bench_shm_pingpong(steps), None, None)
+            rows["C floor: UDP ping-pong"].add(floors.udp_pingpong(steps), None, None)
+            rows["C floor: shm ping-pong"].add(floors.shm_pingpong(steps), None, None)
     finally:
         for peer in native.values():
             peer.close()

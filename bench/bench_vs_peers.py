@@ -39,8 +39,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from floors import floors  # blockbridge_bench: the C++ floors (bench/floors.py)
+from scipy.integrate import solve_ivp
+
 import blockbridge as bb
-from blockbridge import _core
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 from python_pid import PythonPID
@@ -50,6 +53,8 @@ STATES = ("x", "x_dot", "phi", "phi_dot")
 EPISODE_S = 10.0
 DT = 1e-3
 STEPS = round(EPISODE_S / DT)
+# The agreement check's horizon: long enough for the state to move well away from phi0.
+CHECK_STEPS = 300
 
 CARTPOLE_MJCF = """
 <mujoco>
@@ -139,6 +144,28 @@ clock = time.thread_time
 
 # -- the loops: each returns (seconds, steps, final |phi|) for `episodes` episodes ------------
 Loop = Callable[[int], tuple[float, int, float]]
+# Each loop's state (x, x_dot, phi, phi_dot) after `steps` steps from phi0 = 0.1, untimed:
+# against the reference it shows the loop simulates the same mechanism under the same law.
+StateAfter = Callable[[int], tuple[float, float, float, float]]
+
+
+def blockbridge_state(make_block: Callable[[], Any]) -> StateAfter:
+    def state(steps: int) -> tuple[float, float, float, float]:
+        plant = bb.CartPole(phi0=0.1, substeps=ONE_PHYSICS_STEP)
+        sim = bb.Simulation(plant)
+        sim.close_loop(make_block())
+        sim.run((steps - 1) * DT, log=[])  # `steps` major steps, each one plant step
+        x, x_dot, phi, phi_dot = plant.state()
+        return x, x_dot, phi, phi_dot
+
+    return state
+
+
+def bare_ode_state(steps: int) -> tuple[float, float, float, float]:
+    plant = bb.CartPole(phi0=0.1, substeps=ONE_PHYSICS_STEP)
+    floors.bare_ode_steps(plant, steps)
+    x, x_dot, phi, phi_dot = plant.state()
+    return x, x_dot, phi, phi_dot
 
 
 def blockbridge_loop(make_block: Callable[[], Any]) -> Loop:
@@ -163,10 +190,25 @@ def bare_ode(episodes: int) -> tuple[float, int, float]:
     for _ in range(episodes):
         plant = bb.CartPole(phi0=0.1, substeps=ONE_PHYSICS_STEP)
         start = clock()
-        _core._bench_bare_ode_steps(plant, STEPS)
+        floors.bare_ode_steps(plant, STEPS)
         seconds += clock() - start
         phi = abs(plant.state()[2])
     return seconds, STEPS * episodes, phi
+
+
+def mujoco_state(mujoco: Any) -> StateAfter:
+    model = mujoco.MjModel.from_xml_string(CARTPOLE_MJCF)
+
+    def state(steps: int) -> tuple[float, float, float, float]:
+        k0, k1, k2, k3 = K
+        data = mujoco.MjData(model)
+        data.qpos[1] = 0.1
+        for _ in range(steps):
+            data.ctrl[0] = -(k0 * data.qpos[0] + k1 * data.qvel[0] + k2 * data.qpos[1] + k3 * data.qvel[1])
+            mujoco.mj_step(model, data)
+        return float(data.qpos[0]), float(data.qvel[0]), float(data.qpos[1]), float(data.qvel[1])
+
+    return state
 
 
 def mujoco_loop(mujoco: Any) -> Loop:
@@ -189,11 +231,15 @@ def mujoco_loop(mujoco: Any) -> Loop:
     return run
 
 
-def pybullet_loop(pybullet: Any) -> Loop:
+def pybullet_peer(pybullet: Any) -> tuple[Loop, StateAfter]:
     client = pybullet.connect(pybullet.DIRECT)
     with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
         f.write(CARTPOLE_URDF)
-    body = pybullet.loadURDF(f.name, useFixedBase=True, physicsClientId=client)
+    # URDF_USE_INERTIA_FROM_FILE: without it PyBullet recomputes each link's inertia
+    # from its collision shapes, and simulates another mechanism.
+    body = pybullet.loadURDF(
+        f.name, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client
+    )
     pybullet.setGravity(0, 0, -9.8, physicsClientId=client)
     pybullet.setTimeStep(DT, physicsClientId=client)
     for joint in (0, 1):  # PyBullet's default velocity motors would hold the joints
@@ -202,15 +248,19 @@ def pybullet_loop(pybullet: Any) -> Loop:
         )
         pybullet.changeDynamics(body, joint, linearDamping=0, angularDamping=0, physicsClientId=client)
 
+    k0, k1, k2, k3 = K
+    b = 0.1  # the cart's viscous friction, applied with the force
+    states, motor, step = pybullet.getJointStates, pybullet.setJointMotorControl2, pybullet.stepSimulation
+    torque = pybullet.TORQUE_CONTROL
+
+    def reset() -> None:
+        pybullet.resetJointState(body, 0, 0.0, 0.0, physicsClientId=client)
+        pybullet.resetJointState(body, 1, 0.1, 0.0, physicsClientId=client)
+
     def run(episodes: int) -> tuple[float, int, float]:
-        k0, k1, k2, k3 = K
-        b = 0.1  # the cart's viscous friction, applied with the force
-        states, motor, step = pybullet.getJointStates, pybullet.setJointMotorControl2, pybullet.stepSimulation
-        torque = pybullet.TORQUE_CONTROL
         seconds, phi = 0.0, 0.0
         for _ in range(episodes):
-            pybullet.resetJointState(body, 0, 0.0, 0.0, physicsClientId=client)
-            pybullet.resetJointState(body, 1, 0.1, 0.0, physicsClientId=client)
+            reset()
             start = clock()
             for _ in range(STEPS):
                 (x, x_dot, _, _), (phi, phi_dot, _, _) = states(body, (0, 1), physicsClientId=client)
@@ -220,7 +270,47 @@ def pybullet_loop(pybullet: Any) -> Loop:
             seconds += clock() - start
         return seconds, STEPS * episodes, abs(phi)
 
-    return run
+    def state(steps: int) -> tuple[float, float, float, float]:
+        reset()
+        for _ in range(steps):
+            (x, x_dot, _, _), (phi, phi_dot, _, _) = states(body, (0, 1), physicsClientId=client)
+            force = -(k0 * x + k1 * x_dot + k2 * phi + k3 * phi_dot) - b * x_dot
+            motor(body, 0, torque, force=force, physicsClientId=client)
+            step(physicsClientId=client)
+        (x, x_dot, _, _), (phi, phi_dot, _, _) = states(body, (0, 1), physicsClientId=client)
+        return x, x_dot, phi, phi_dot
+
+    return run, state
+
+
+def reference_state(steps: int) -> tuple[float, float, float, float]:
+    """The CTMS cart-pole's equations under the same sampled LQR, integrated by scipy.
+
+    Lagrange's equations of a cart (M, viscous friction b) and a pole (m, centre of
+    mass l from the hinge, inertia I about it) leaning towards -x for phi > 0, the
+    force held over each 1 ms step (zero-order hold), each step integrated by
+    solve_ivp to 1e-10: the mechanism every peer models, without any peer's code.
+    """
+    big_m, m, b, length, inertia, g = 0.5, 0.2, 0.1, 0.3, 0.006, 9.8
+
+    def rhs(_t: float, s: np.ndarray, force: float) -> list[float]:
+        _, x_dot, phi, phi_dot = s
+        # [[M + m, -m l cos], [-m l cos, I + m l^2]] [x'', phi''] = [F - b x' - m l sin phi'^2, m g l sin]
+        a11, a12, a22 = big_m + m, -m * length * np.cos(phi), inertia + m * length * length
+        r1 = force - b * x_dot - m * length * np.sin(phi) * phi_dot**2
+        r2 = m * g * length * np.sin(phi)
+        det = a11 * a22 - a12 * a12
+        return [x_dot, (a22 * r1 - a12 * r2) / det, phi_dot, (a11 * r2 - a12 * r1) / det]
+
+    s = np.array([0.0, 0.0, 0.1, 0.0])
+    for _ in range(steps):
+        force = -float(np.dot(K, s))
+        s = solve_ivp(rhs, (0.0, DT), s, args=(force,), rtol=1e-10, atol=1e-12).y[:, -1]
+    return float(s[0]), float(s[1]), float(s[2]), float(s[3])
+
+
+def max_abs_difference(state: tuple[float, ...], reference: tuple[float, ...]) -> float:
+    return max(abs(a - r) for a, r in zip(state, reference, strict=True))
 
 
 def compiled_episodes(episodes: int) -> tuple[int, float]:
@@ -267,28 +357,43 @@ def optional(module: str) -> Any:
 
 def main() -> None:
     episodes = int(sys.argv[1]) if len(sys.argv) > 1 else 10
-    loops: dict[str, Loop] = {"bare ODE step, C++ loop, LQR inline (floor)": bare_ode}
+    floor_name = "bare ODE step, C++ loop, LQR inline (floor)"
+    loops: dict[str, Loop] = {floor_name: bare_ode}
+    checks: dict[str, StateAfter] = {floor_name: bare_ode_state}
     notes = []
     mujoco, pybullet, numba = optional("mujoco"), optional("pybullet"), optional("numba")
     if mujoco is not None:
         loops["(a) MuJoCo inline Python loop"] = mujoco_loop(mujoco)
+        checks["(a) MuJoCo inline Python loop"] = mujoco_state(mujoco)
     else:
         notes.append("MuJoCo is not installed (pip install mujoco): (a) skipped")
     if pybullet is not None:
-        loops["(b) PyBullet Python loop"] = pybullet_loop(pybullet)
+        loops["(b) PyBullet Python loop"], checks["(b) PyBullet Python loop"] = pybullet_peer(pybullet)
     else:
         notes.append("PyBullet is not installed (pip install pybullet): (b) skipped")
-    loops["(c) blockbridge, numpy-style Python block"] = blockbridge_loop(NumpyStyleLQR)
-    loops["(d) blockbridge, fast-style Python block"] = blockbridge_loop(FastStyleLQR)
+    blocks: dict[str, Callable[[], Any]] = {
+        "(c) blockbridge, numpy-style Python block": NumpyStyleLQR,
+        "(d) blockbridge, fast-style Python block": FastStyleLQR,
+    }
     if numba is not None:
-        loops["(e) blockbridge, compiled block (numba)"] = blockbridge_loop(CompiledLQR)
+        blocks["(e) blockbridge, compiled block (numba)"] = CompiledLQR
         blockbridge_loop(CompiledLQR)(1)  # compile outside the timing
     else:
         notes.append("numba is not installed (pip install 'blockbridge-ode[jit]'): (e) skipped")
-    loops["(f) blockbridge, C++ StateFeedback block"] = blockbridge_loop(lambda: bb.blocks.StateFeedback(K))
+    blocks["(f) blockbridge, C++ StateFeedback block"] = lambda: bb.blocks.StateFeedback(K)
+    for name, make_block in blocks.items():
+        loops[name], checks[name] = blockbridge_loop(make_block), blockbridge_state(make_block)
+    # Another law (a PID on phi): timed, but not compared with the LQR's reference.
     loops["blockbridge, examples/python_pid.py (fast style)"] = blockbridge_loop(
         lambda: PythonPID(kp=100.0, ki=20.0, kd=20.0)
     )
+
+    # Every LQR loop's state after CHECK_STEPS steps against scipy's, before any timing.
+    reference = reference_state(CHECK_STEPS)
+    states = {name: check(CHECK_STEPS) for name, check in checks.items()}
+    agreement = {name: max_abs_difference(state, reference) for name, state in states.items()}
+    # Against the floor's ODE world: each peer's own integrator, step for step.
+    vs_floor = {name: max_abs_difference(state, states[floor_name]) for name, state in states.items()}
 
     ns: dict[str, list[float]] = {name: [] for name in loops}
     final: dict[str, float] = {}
@@ -297,16 +402,22 @@ def main() -> None:
             seconds, steps, final[name] = loop(episodes)
             ns[name].append(seconds / steps * 1e9)
     med = {name: statistics.median(v) for name, v in ns.items()}
-    floor = med["bare ODE step, C++ loop, LQR inline (floor)"]
+    floor = med[floor_name]
     mj = med.get("(a) MuJoCo inline Python loop")
     print(
         f"cart-pole + 4-state LQR, 1 ms, {episodes} episodes of {EPISODE_S:g} s per run, median of 5"
         + (f" (MuJoCo {mujoco.__version__})" if mujoco is not None else "")
     )
-    print(f"  {'loop':<50} {'ns/step':>8} {'/floor':>7} {'/MuJoCo':>8}  final |phi|")
+    print(
+        f"  vs ref, vs floor: max |state - other| over (x, x_dot, phi, phi_dot) after {CHECK_STEPS} steps "
+        f"({CHECK_STEPS * DT:g} s); ref: scipy's solve_ivp of the same equations and law "
+        f"(|phi| {abs(reference[2]):.1e}, |phi_dot| {abs(reference[3]):.1e}), floor: the bare ODE step's"
+    )
+    print(f"  {'loop':<50} {'ns/step':>8} {'/floor':>7} {'/MuJoCo':>8}  final |phi|   vs ref  vs floor")
     for name, value in med.items():
         vs_mj = f"{value / mj:7.2f}x" if mj else "      -"
-        print(f"  {name:<50} {value:8.0f} {value / floor:6.2f}x {vs_mj}  {final[name]:.1e}")
+        check = f"{agreement[name]:8.1e}  {vs_floor[name]:8.1e}" if name in agreement else "  (not the LQR)"
+        print(f"  {name:<50} {value:8.0f} {value / floor:6.2f}x {vs_mj}  {final[name]:11.1e} {check}")
     if numba is not None:
         runs = {n: [threaded(n, episodes) for _ in range(3)] for n in (1, 2)}
         rate = {n: statistics.median(r for r, _ in runs[n]) for n in runs}

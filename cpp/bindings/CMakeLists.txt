@@ -18,7 +18,6 @@ pybind11_add_module(_core MODULE
   bind_cartpole.cpp
   bind_rotary_pendulum.cpp
   bind_transport.cpp
-  bind_transport_bench.cpp
   compiled_block.cpp
   numpy_views.cpp
   pacing.cpp

@@ -3,6 +3,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <optional>
 
@@ -204,23 +205,24 @@ void bind_engine(py::module_& m) {
       .def("log_output", [](PyEngine& e, const bb::Block& b, const std::string& port, const std::string& name) {
         e.require_idle("add a log channel");
         e.engine.log_output(b, port, name);
-      })
+      }, py::arg("block"), py::arg("port"), py::arg("name"))
       .def("log_input", [](PyEngine& e, const bb::Block& b, const std::string& port, const std::string& name) {
         e.require_idle("add a log channel");
         e.engine.log_input(b, port, name);
-      })
+      }, py::arg("block"), py::arg("port"), py::arg("name"))
       .def("log_probe", [](PyEngine& e, const bb::Block& b, const std::string& probe, const std::string& name) {
         e.require_idle("add a log channel");
         e.engine.log_probe(b, probe, name);
-      })
+      }, py::arg("block"), py::arg("probe"), py::arg("name"))
       .def_property_readonly("has_python_blocks", [](const PyEngine& e) { return e.has_python_blocks; })
       .def(
           "run",
-          [](PyEngine& e, double duration, double realtime, bool progress, LiveLink* live) {
-            return run(e, e.engine.steps_for(duration), realtime, progress, live);
+          // An optional reference (not a nullable pointer) so the signature says `LiveLink | None`.
+          [](PyEngine& e, double duration, double realtime, bool progress,
+             std::optional<std::reference_wrapper<LiveLink>> live) {
+            return run(e, e.engine.steps_for(duration), realtime, progress, live ? &live->get() : nullptr);
           },
-          py::arg("duration"), py::arg("realtime") = 0.0, py::arg("progress") = false,
-          py::arg("live") = py::none())
+          py::arg("duration"), py::arg("realtime") = 0.0, py::arg("progress") = false, py::arg("live") = py::none())
       .def(
           "run_steps",
           [](PyEngine& e, std::int64_t steps, double realtime, bool progress) {

@@ -17,8 +17,9 @@ void bind_fmi(pybind11::module_& m);
 void bind_blocks(pybind11::module_& m);
 // UdpController, ShmController and the codec helpers (bind_transport.cpp).
 void bind_transport(pybind11::module_& m);
-// Benchmark helpers: transport floors, a native peer, a step clock.
-void bind_transport_bench(pybind11::module_& m);
-// bb._core.LiveLink: the engine side of the browser viewer (bind_live.cpp).
+// bb._core.LiveLink: the engine side of the browser viewer (bind_live.cpp). declare_live
+// registers the class before Engine is bound, so Engine.run's signature names it (and its
+// stub has the type); bind_live adds its methods, which take an Engine, afterwards.
+void declare_live(pybind11::module_& m);
 void bind_live(pybind11::module_& m);
 }  // namespace bbpy

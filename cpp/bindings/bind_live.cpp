@@ -60,10 +60,14 @@ LiveChange kick_change(std::shared_ptr<bb::Block> block, const std::string& at, 
 }
 }  // namespace
 
-void bind_live(py::module_& m) {
+void declare_live(py::module_& m) {
   py::class_<LiveLink>(m, "LiveLink",
                        "The engine side of a viewer: publishes watched signals every publish_every steps into a "
-                       "ring, applies queued or scheduled changes at step boundaries, paces, pauses, resets.")
+                       "ring, applies queued or scheduled changes at step boundaries, paces, pauses, resets.");
+}
+
+void bind_live(py::module_& m) {
+  py::reinterpret_borrow<py::class_<LiveLink>>(m.attr("LiveLink"))
       .def(py::init([](const PyEngine& e, const std::vector<std::pair<std::shared_ptr<bb::Block>, std::string>>& sources,
                        std::int64_t publish_every, std::size_t capacity) {
              std::vector<LiveSource> resolved;

@@ -10,6 +10,7 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "blockbridge's C++ core: block engine, ODE cart-pole, built-in blocks.";
   bbpy::bind_errors(m);
   bbpy::bind_port_access(m);
+  bbpy::declare_live(m);
   bbpy::bind_engine(m);
   bbpy::bind_batch(m);
   bbpy::bind_compiled_block(m);
@@ -20,6 +21,5 @@ PYBIND11_MODULE(_core, m) {
   bbpy::bind_fmi(m);
   bbpy::bind_blocks(m);
   bbpy::bind_transport(m);
-  bbpy::bind_transport_bench(m);
   bbpy::bind_live(m);
 }

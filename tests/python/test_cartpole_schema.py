@@ -3,6 +3,7 @@ every Python place that names, checks or defaults a plant number agrees with it.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import math
 import re
@@ -57,9 +58,15 @@ def test_cartpole_params_is_the_schemas_physical_part() -> None:
 
 
 def test_the_stubs_plant_options_name_every_schema_field() -> None:
-    stub = (Path(_core.__file__).parent / "_core.pyi").read_text()
-    block = stub[stub.index("class PlantOptions") : stub.index("def plant_defaults")]
-    declared = re.findall(r"^\s+(\w+): float$", block, re.M)
+    stub = ast.parse((Path(_core.__file__).parent / "_core.pyi").read_text())
+    (options,) = (n for n in stub.body if isinstance(n, ast.ClassDef) and n.name == "PlantOptions")
+    declared = [
+        n.target.id
+        for n in options.body
+        if isinstance(n, ast.AnnAssign)
+        and isinstance(n.target, ast.Name)
+        and ast.unparse(n.annotation) == "float"
+    ]
     assert declared == list(SCHEMA)
 
 

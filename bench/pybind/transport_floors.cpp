@@ -1,10 +1,12 @@
-// Benchmark helpers for bench/bench_transport.py (private, underscored):
-// the plain ping-pong floors, a C++ controller peer in a thread, and a
-// clock block that times every major step.
+// The transport floors for bench/bench_transport.py: the plain ping-pong
+// round trips, a C++ controller peer in a thread, and a clock block that
+// times every major step.
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <thread>
 
@@ -12,9 +14,9 @@
 #include "bb/errors.hpp"
 #include "bb/transport/pingpong.hpp"
 #include "bb/transport/server.hpp"
-#include "bind_engine.hpp"
+#include "bench_module.hpp"
 
-namespace bbpy {
+namespace bbbench {
 
 namespace py = pybind11;
 namespace bt = bb::transport;
@@ -102,9 +104,9 @@ class StepClock : public bb::Block {
 };
 }  // namespace
 
-void bind_transport_bench(py::module_& m) {
+void bind_transport_floors(py::module_& m) {
   m.def(
-      "_bench_udp_pingpong",
+      "udp_pingpong",
       [](std::int64_t count) {
         std::vector<double> v;
         {
@@ -115,7 +117,7 @@ void bind_transport_bench(py::module_& m) {
       },
       py::arg("count"), "Round trips (ns) of a plain UDP ping-pong between two threads over loopback.");
   m.def(
-      "_bench_shm_pingpong",
+      "shm_pingpong",
       [](std::int64_t count, double spin_us) {
         std::vector<double> v;
         {
@@ -127,16 +129,16 @@ void bind_transport_bench(py::module_& m) {
       py::arg("count"), py::arg("spin_us") = 50.0,
       "Round trips (ns) of a plain shared-memory ping-pong (seq counters, spin then futex) between two threads.");
 
-  py::class_<NativePeer>(m, "_NativePeer", "A C++ LQR serving one plant over UDP or shm from a thread.")
+  py::class_<NativePeer>(m, "NativePeer", "A C++ LQR serving one plant over UDP or shm from a thread.")
       .def(py::init<const std::string&, const std::string&, bool, double>(), py::arg("kind"), py::arg("where"),
            py::arg("framed") = true, py::arg("spin_us") = 50.0)
       .def_property_readonly("port", &NativePeer::port)
       .def("close", &NativePeer::close);
 
-  py::class_<StepClock, bb::Block, std::shared_ptr<StepClock>>(m, "_StepClock",
+  py::class_<StepClock, bb::Block, std::shared_ptr<StepClock>>(m, "StepClock",
                                                                "Times every major step (ns between hits).")
       .def(py::init<std::size_t, std::string>(), py::arg("capacity"), py::arg("name") = "step_clock")
       .def_property_readonly("step_ns", [](const StepClock& c) { return to_array(c.step_ns()); });
 }
 
-}  // namespace bbpy
+}  // namespace bbbench
