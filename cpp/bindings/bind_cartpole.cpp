@@ -20,6 +20,7 @@
 #include "bind_engine.hpp"
 #include "bind_plant.hpp"
 #include "loose_arg.hpp"
+#include "py_types.hpp"
 
 namespace bbpy {
 
@@ -41,8 +42,8 @@ std::vector<std::string> state_names() {
   return names;
 }
 
-py::dict params_dict(const bb::CartPoleParams& p) {
-  py::dict d;
+FloatDict params_dict(const bb::CartPoleParams& p) {
+  FloatDict d;
   d["M"] = p.M;
   d["m"] = p.m;
   d["b"] = p.b;
@@ -237,7 +238,7 @@ void bind_cartpole(py::module_& m) {
       "plant_defaults",
       [] {
         bb::CartPoleOptions d;
-        py::dict out;
+        Record out;
         for (std::size_t i = 0; i < kNumberCount; ++i) out[kNumbers[i].name] = kNumbers[i].get(d);
         out["substeps"] = d.substeps;
         out["seed"] = d.seed;
@@ -250,7 +251,7 @@ void bind_cartpole(py::module_& m) {
   m.def(
       "cartpole_schema",
       [] {
-        py::list out;
+        py::typing::List<Record> out;
         for (std::size_t i = 0; i < kNumberCount; ++i) {
           const bb::CartPoleField& f = kNumbers[i];
           py::dict entry;

@@ -18,6 +18,7 @@
 #include "run_claim.hpp"
 #include "run_guard.hpp"
 #include "live_link.hpp"
+#include "py_types.hpp"
 
 namespace bbpy {
 
@@ -35,10 +36,12 @@ py::array_t<double> take_log_array(PyEngine& e) {
                              {stride * static_cast<py::ssize_t>(width), stride}, data->data(), owner);
 }
 
-py::tuple sample_time_tuple(const bb::SampleTime& st) { return py::make_tuple(st.period, st.offset); }
+py::typing::Tuple<py::float_, py::float_> sample_time_tuple(const bb::SampleTime& st) {
+  return py::typing::Tuple<py::float_, py::float_>(py::make_tuple(st.period, st.offset));
+}
 
-py::dict run_result_dict(const bb::RunResult& r) {
-  py::dict d;
+Record run_result_dict(const bb::RunResult& r) {
+  Record d;
   d["kind"] = bb::to_string(r.kind);
   d["steps"] = r.steps;
   d["t_end"] = r.t_end;
@@ -46,7 +49,7 @@ py::dict run_result_dict(const bb::RunResult& r) {
   d["block"] = r.block;
   return d;
 }
-py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, LiveLink* live) {
+Record run(PyEngine& e, std::int64_t steps, double realtime, bool progress, LiveLink* live) {
   check_realtime_factor("run", realtime);
   PacingStats pacing;
   bb::RunResult r;
@@ -59,7 +62,7 @@ py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, Li
     } clear_running{e.running};
     r = run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress, live}, pacing);
   }
-  py::dict d = run_result_dict(r);
+  Record d = run_result_dict(r);
   const PacingStats& paced = live != nullptr ? live->pacing() : pacing;
   d["overruns"] = paced.overruns;
   d["worst_lateness"] = paced.worst_lateness;
@@ -93,19 +96,19 @@ void bind_engine(py::module_& m) {
       .def_property("name", &bb::Block::name, &bb::Block::set_name)
       .def_property_readonly("inputs",
                              [](const bb::Block& b) {
-                               py::list out;
+                               py::typing::List<py::typing::Tuple<py::str, py::int_, py::bool_>> out;
                                for (const auto& p : b.input_ports()) out.append(py::make_tuple(p.name, p.width, p.direct_feedthrough));
                                return out;
                              })
       .def_property_readonly("outputs",
                              [](const bb::Block& b) {
-                               py::list out;
+                               py::typing::List<py::typing::Tuple<py::str, py::int_>> out;
                                for (const auto& p : b.output_ports()) out.append(py::make_tuple(p.name, p.width));
                                return out;
                              })
       .def_property_readonly("probes",
                              [](const bb::Block& b) {
-                               py::list out;
+                               py::typing::List<py::str> out;
                                for (const auto& p : b.probes()) out.append(p.name);
                                return out;
                              })
@@ -194,7 +197,7 @@ void bind_engine(py::module_& m) {
       .def("contains", &bb::Diagram::contains, py::arg("block"))
       .def("check_connected", &bb::Diagram::check_connected)
       .def("execution_order", [](const bb::Diagram& d) {
-        py::list names;
+        py::typing::List<py::str> names;
         for (std::size_t i : d.execution_order()) names.append(d.blocks()[i]->name());
         return names;
       });
@@ -241,7 +244,7 @@ void bind_engine(py::module_& m) {
           py::arg("steps"), "ParameterError if a run of `steps` could not keep its log (as run would, but before it).")
       .def("log_channels",
            [](const PyEngine& e) {
-             py::list out;
+             py::typing::List<py::typing::Tuple<py::str, py::int_, py::int_>> out;
              for (const auto& c : e.engine.log().channels()) out.append(py::make_tuple(c.name, c.column + 1, c.width));
              return out;
            })

@@ -15,6 +15,7 @@
 #include "bb/plant/plant_shell.hpp"
 #include "bind_engine.hpp"
 #include "loose_arg.hpp"
+#include "py_types.hpp"
 
 namespace bbpy {
 
@@ -55,7 +56,9 @@ std::array<double, 3> vector3(const std::string& key, const py::handle& value) {
   return {v[0], v[1], v[2]};
 }
 
-py::tuple tuple3(const std::array<double, 3>& v) { return py::make_tuple(v[0], v[1], v[2]); }
+py::typing::Tuple<py::float_, py::float_, py::float_> tuple3(const std::array<double, 3>& v) {
+  return py::typing::Tuple<py::float_, py::float_, py::float_>(py::make_tuple(v[0], v[1], v[2]));
+}
 
 std::string format_number(double v) {
   char text[32];
@@ -67,17 +70,17 @@ std::string format3(const std::array<double, 3>& v) {
   return "(" + format_number(v[0]) + ", " + format_number(v[1]) + ", " + format_number(v[2]) + ")";
 }
 
-py::tuple values_tuple(const std::vector<double>& v) {
+FloatTuple values_tuple(const std::vector<double>& v) {
   py::tuple t(v.size());
   for (std::size_t i = 0; i < v.size(); ++i) t[i] = v[i];
-  return t;
+  return FloatTuple(t);
 }
 
 template <class Item>
-py::tuple names_tuple(const std::vector<Item>& items) {
+NameTuple names_tuple(const std::vector<Item>& items) {
   py::tuple t(items.size());
   for (std::size_t i = 0; i < items.size(); ++i) t[i] = items[i].name;
-  return t;
+  return NameTuple(t);
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "bind_engine.hpp"
 #include "bind_plant.hpp"
 #include "loose_arg.hpp"
+#include "py_types.hpp"
 
 namespace bbpy {
 
@@ -115,8 +116,8 @@ const char* const kClassDoc =
     "its signs: A[2][1] = 149.28, A[3][1] = 261.61, B = [0, 0, 49.73, 49.15] "
     "(blockbridge.plants.rotary_pendulum.linear_model).";
 
-py::dict params_dict(const bb::RotaryPendulumParams& p) {
-  py::dict d;
+FloatDict params_dict(const bb::RotaryPendulumParams& p) {
+  FloatDict d;
   for (const bb::RotaryPendulumParameter& row : schema()) d[row.name] = p.*row.field;
   return d;
 }
@@ -207,7 +208,7 @@ void bind_rotary_pendulum(py::module_& m) {
   m.def(
       "rotary_pendulum_schema",
       [] {
-        py::list rows;
+        py::typing::List<Record> rows;
         for (const bb::RotaryPendulumParameter& p : schema()) {
           py::dict row;
           row["name"] = p.name;

@@ -14,6 +14,7 @@
 #include "bb/transport/external_controller.hpp"
 #include "bb/transport/shm_channel.hpp"
 #include "bind_engine.hpp"
+#include "py_types.hpp"
 
 namespace bbpy {
 
@@ -56,8 +57,8 @@ std::string remote_text(const py::object& remote, const std::string& owner) {
                            "must be 'HOST:PORT' or (host: str, port: int), got " + py::repr(remote).cast<std::string>());
 }
 
-py::dict counters_dict(const bt::ExternalController& b) {
-  py::dict d;
+py::typing::Dict<py::str, py::int_> counters_dict(const bt::ExternalController& b) {
+  py::typing::Dict<py::str, py::int_> d;
   for (const auto& [key, value] : b.counters().items()) d[py::str(key)] = value;
   return d;
 }
@@ -91,10 +92,10 @@ py::list fields_list(const bt::wire::Field* begin, const bt::wire::Field* end) {
   return out;
 }
 
-py::tuple names_tuple(const std::vector<std::string>& names) {
+NameTuple names_tuple(const std::vector<std::string>& names) {
   py::tuple t(names.size());
   for (std::size_t i = 0; i < names.size(); ++i) t[i] = py::str(names[i]);
-  return t;
+  return NameTuple(t);
 }
 
 std::vector<std::string> names_from(const py::object& names, const std::string& owner, const char* parameter) {

@@ -229,13 +229,13 @@ class NativeBlock:
         Sets a tunable parameter (kept for later runs); ParameterError if not tunable or refused.
         """
     @property
-    def inputs(self) -> list: ...
+    def inputs(self) -> list[tuple[str, int, bool]]: ...
     @property
-    def outputs(self) -> list: ...
+    def outputs(self) -> list[tuple[str, int]]: ...
     @property
-    def probes(self) -> list: ...
+    def probes(self) -> list[str]: ...
     @property
-    def sample_time(self) -> tuple: ...
+    def sample_time(self) -> tuple[float, float]: ...
     @property
     def tunable_parameters(self) -> list[str]:
         """
@@ -316,7 +316,7 @@ class Diagram:
     def check_connected(self) -> None: ...
     def connect(self, src: NativeBlock, output: str, dst: NativeBlock, input: str) -> None: ...
     def contains(self, block: NativeBlock) -> bool: ...
-    def execution_order(self) -> list: ...
+    def execution_order(self) -> list[str]: ...
 
 class Engine:
     """
@@ -329,12 +329,12 @@ class Engine:
         """
         ParameterError if a run of `steps` could not keep its log (as run would, but before it).
         """
-    def last_result(self) -> dict: ...
+    def last_result(self) -> dict[str, typing.Any]: ...
     def log_array(self) -> numpy.typing.NDArray[numpy.float64]:
         """
         The log as rows x columns, moved out of the engine (call once per run).
         """
-    def log_channels(self) -> list: ...
+    def log_channels(self) -> list[tuple[str, int, int]]: ...
     def log_input(self, block: NativeBlock, port: str, name: str) -> None: ...
     def log_output(self, block: NativeBlock, port: str, name: str) -> None: ...
     def log_probe(self, block: NativeBlock, probe: str, name: str) -> None: ...
@@ -344,13 +344,13 @@ class Engine:
         realtime: typing.SupportsFloat | typing.SupportsIndex = 0.0,
         progress: bool = False,
         live: LiveLink | None = None,
-    ) -> dict: ...
+    ) -> dict[str, typing.Any]: ...
     def run_steps(
         self,
         steps: typing.SupportsInt | typing.SupportsIndex,
         realtime: typing.SupportsFloat | typing.SupportsIndex = 0.0,
         progress: bool = False,
-    ) -> dict: ...
+    ) -> dict[str, typing.Any]: ...
     def set_log_every(self, every: typing.SupportsInt | typing.SupportsIndex) -> None:
         """
         Log every `every`-th step (rows are steps 0, every, 2 every, ...).
@@ -533,7 +533,7 @@ class Disturbance:
     @property
     def at(self) -> str: ...
     @property
-    def direction(self) -> tuple: ...
+    def direction(self) -> tuple[float, float, float]: ...
     @property
     def duration(self) -> float: ...
     @property
@@ -542,7 +542,7 @@ class Disturbance:
         'impulse' (N s) or 'force' (N).
         """
     @property
-    def offset(self) -> tuple: ...
+    def offset(self) -> tuple[float, float, float]: ...
     @property
     def time(self) -> float: ...
     @property
@@ -556,7 +556,7 @@ class Plant(NativeBlock):
         """
         Sets the true physics state, one value per state_names, e.g. before step(). A run starts from initial_state whatever was set here.
         """
-    def state(self) -> tuple:
+    def state(self) -> tuple[float, ...]:
         """
         The true physics state in state order (state_names), no sensor model.
         """
@@ -575,17 +575,17 @@ class Plant(NativeBlock):
         Plant period, s.
         """
     @property
-    def initial_state(self) -> tuple:
+    def initial_state(self) -> tuple[float, ...]:
         """
         Where every run starts, in state order.
         """
     @property
-    def input_names(self) -> tuple:
+    def input_names(self) -> tuple[str, ...]:
         """
         The plant's inputs, in the order step() takes them.
         """
     @property
-    def state_names(self) -> tuple:
+    def state_names(self) -> tuple[str, ...]:
         """
         The state's names in state order: the plant's outputs.
         """
@@ -615,7 +615,7 @@ class CartPoleBase(Plant):
         |force| clamp, N (inf: none).
         """
     @property
-    def params(self) -> dict:
+    def params(self) -> dict[str, float]:
         """
         M, m, b, l, I, g as a dict (kg, kg, N/(m/s), m, kg m^2, m/s^2).
         """
@@ -925,7 +925,7 @@ class RotaryPendulum(UrdfPlant):
         |alpha| beyond which a run stops, rad.
         """
     @property
-    def params(self) -> dict:
+    def params(self) -> dict[str, float]:
         """
         The physical parameters as a dict, in the schema's order (Rm ohm, km N m/A, mr kg, Lr m, Dr N m s/rad, mp kg, Lp m, Dp N m s/rad, g m/s^2, voltage_limit V).
         """
@@ -1101,12 +1101,12 @@ class UdpController(ExternalController):
         actuators: typing.Any = ("force",),
     ) -> None: ...
     @property
-    def actuators(self) -> tuple:
+    def actuators(self) -> tuple[str, ...]:
         """
         The output ports, in the order their values are received.
         """
     @property
-    def counters(self) -> dict:
+    def counters(self) -> dict[str, int]:
         """
         What the link saw in the last run: requests, replies, timeouts, refused, late, duplicate, out_of_order, unmatched (raw UDP), foreign, non_finite, malformed (and its classes).
         """
@@ -1131,7 +1131,7 @@ class UdpController(ExternalController):
         The period the last run asked the controller at, s: sample_time, or the controller's own period adopted at the first reply (framed UDP, shm; 0 before).
         """
     @property
-    def sensors(self) -> tuple:
+    def sensors(self) -> tuple[str, ...]:
         """
         The input ports, in the order their values are sent.
         """
@@ -1156,12 +1156,12 @@ class ShmController(ExternalController):
         actuators: typing.Any = ("force",),
     ) -> None: ...
     @property
-    def actuators(self) -> tuple:
+    def actuators(self) -> tuple[str, ...]:
         """
         The output ports, in the order their values are received.
         """
     @property
-    def counters(self) -> dict:
+    def counters(self) -> dict[str, int]:
         """
         What the link saw in the last run: requests, replies, timeouts, refused, late, duplicate, out_of_order, unmatched (raw UDP), foreign, non_finite, malformed (and its classes).
         """
@@ -1186,7 +1186,7 @@ class ShmController(ExternalController):
         The segment name, '/name'.
         """
     @property
-    def sensors(self) -> tuple:
+    def sensors(self) -> tuple[str, ...]:
         """
         The input ports, in the order their values are sent.
         """
@@ -1225,7 +1225,7 @@ def _transport_encode_request(
 ) -> bytes: ...
 def _transport_shm_layout() -> dict: ...
 def _transport_wire_layout() -> dict: ...
-def cartpole_schema() -> list:
+def cartpole_schema() -> list[dict[str, typing.Any]]:
     """
     The cart-pole's numeric options as defined once in C++ (bb/cartpole_schema.hpp), in keyword order: each a dict of name, meaning, unit, min, min_open (the value must exceed min), max, physical (one of M, m, b, l, I, g), shell_checked (dt and the initial state: checked by the plant shell, finite and within divergence_bound), note, default and doc.
     """
@@ -1253,7 +1253,7 @@ def linearize_numerically(
     Finite-difference A (4x4) and B (4) of the ODE plant about an operating point.
     """
 
-def plant_defaults() -> dict:
+def plant_defaults() -> dict[str, typing.Any]:
     """
     The cart-pole plants' keyword defaults (bb::CartPoleOptions{}), without name: keyword -> value.
     """
@@ -1263,7 +1263,7 @@ def rotary_pendulum_linear_model(params: typing.Any = None) -> tuple[tuple, list
     The workbook's linear model at the upright, (A 4x4, B 4) for state (theta, alpha, theta_dot, alpha_dot) and input voltage; params: a dict of some of the parameters (the rest default), or None.
     """
 
-def rotary_pendulum_schema() -> list:
+def rotary_pendulum_schema() -> list[dict[str, typing.Any]]:
     """
     The rotary pendulum's parameter table (bb::rotary_pendulum_schema): one dict per parameter with name, meaning, unit, lower, upper (its valid range, inclusive) and default, in keyword order.
     """
