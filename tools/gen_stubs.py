@@ -192,7 +192,8 @@ def main(argv: list[str]) -> int:
         return 1
     if argv[1:]:
         raise SystemExit(__doc__)
-    STUB.write_text(text)
+    if STUB.read_text() != text:  # an unchanged stub keeps its time stamp (make install's input)
+        STUB.write_text(text)
     return 0
 
 
