@@ -5,10 +5,10 @@ bases must be the runtime class's): the attributes a raise sets on the
 exceptions, and Ports, a dict subclass written with the C API.
 """
 
-from typing import Any
+import typing
 
-import numpy as np
-import numpy.typing as npt
+import numpy
+import numpy.typing
 
 class BlockError(Error, RuntimeError):
     """A block's callback raised; the error names the block, the callback and the time."""
@@ -24,9 +24,9 @@ class TransportError(Error, RuntimeError):
     callback: str
     time: float
 
-class Ports(dict[str, npt.NDArray[np.float64]]):
+class Ports(dict[str, numpy.typing.NDArray[numpy.float64]]):
     """Port name -> float64 view; by attribute: width-1 ports as floats, wide ports read-only views."""
 
-    def __init__(self, mapping: dict[str, npt.NDArray[np.float64]] = ..., /) -> None: ...
-    def __getattr__(self, name: str) -> Any: ...
-    def __setattr__(self, name: str, value: Any) -> None: ...
+    def __init__(self, mapping: dict[str, numpy.typing.NDArray[numpy.float64]] = ..., /) -> None: ...
+    def __getattr__(self, name: str) -> typing.Any: ...
+    def __setattr__(self, name: str, value: typing.Any) -> None: ...

@@ -8,12 +8,9 @@ from __future__ import annotations
 import collections.abc
 import os
 import typing
-from typing import Any
 
 import numpy
-import numpy as np
 import numpy.typing
-import numpy.typing as npt
 
 class BlockError(Error, RuntimeError):
     """A block's callback raised; the error names the block, the callback and the time."""
@@ -96,12 +93,12 @@ __all__: list[str] = [
     "rotary_pendulum_schema",
 ]
 
-class Ports(dict[str, npt.NDArray[np.float64]]):
+class Ports(dict[str, numpy.typing.NDArray[numpy.float64]]):
     """Port name -> float64 view; by attribute: width-1 ports as floats, wide ports read-only views."""
 
-    def __init__(self, mapping: dict[str, npt.NDArray[np.float64]] = ..., /) -> None: ...
-    def __getattr__(self, name: str) -> Any: ...
-    def __setattr__(self, name: str, value: Any) -> None: ...
+    def __init__(self, mapping: dict[str, numpy.typing.NDArray[numpy.float64]] = ..., /) -> None: ...
+    def __getattr__(self, name: str) -> typing.Any: ...
+    def __setattr__(self, name: str, value: typing.Any) -> None: ...
 
 class LiveLink:
     """
