@@ -26,6 +26,9 @@ def _gen_stubs() -> ModuleType:
 
 @pytest.fixture(scope="module")
 def generated() -> str:
+    # The lint tools (make test's environment has them; make test-lowest's has the test group only).
+    pytest.importorskip("pybind11_stubgen", reason="the lint group's pybind11-stubgen is not installed")
+    pytest.importorskip("ruff", reason="the lint group's ruff is not installed")
     return str(_gen_stubs().generate())
 
 
