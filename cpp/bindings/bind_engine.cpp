@@ -199,7 +199,7 @@ void bind_engine(py::module_& m) {
       .def(
           "connections",
           [](const bb::Diagram& d) {
-            py::list out;
+            py::typing::List<py::typing::Tuple<py::str, py::str, py::str, py::str>> out;
             for (const bb::Connection& c : d.connections()) {
               const bb::Block& src = *d.blocks()[c.src_block];
               const bb::Block& dst = *d.blocks()[c.dst_block];
