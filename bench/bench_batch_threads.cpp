@@ -17,11 +17,11 @@
 #include <thread>
 #include <vector>
 
-#include "bb/batch.hpp"
+#include "bb/block_api/batch.hpp"
 #include "bb/blocks/state_feedback.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/denormals.hpp"
-#include "bb/engine.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/denormals.hpp"
+#include "bb/block_api/engine.hpp"
 
 namespace {
 // --fragmented: the copies are built between other allocations, every other

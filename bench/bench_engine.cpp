@@ -14,9 +14,9 @@
 #include "bb/blocks/pid.hpp"
 #include "bb/blocks/saturation.hpp"
 #include "bb/blocks/state_feedback.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/denormals.hpp"
-#include "bb/engine.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/denormals.hpp"
+#include "bb/block_api/engine.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;

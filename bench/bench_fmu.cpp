@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "bb/cartpole.hpp"
-#include "bb/denormals.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/denormals.hpp"
 #include "bb/fmi/fmu_model.hpp"
 
 namespace {

@@ -16,12 +16,12 @@
 #include <cstdlib>
 #include <vector>
 
-#include "bb/denormals.hpp"
+#include "bb/block_api/denormals.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/ode_multibody.hpp"
 #include "bb/multibody/urdf_loader.hpp"
-#include "bb/presets/rotary_pendulum.hpp"
-#include "bb/presets/rotary_pendulum_urdf.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_urdf.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;

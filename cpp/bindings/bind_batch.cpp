@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "bb/batch.hpp"
-#include "bb/batch_log_files.hpp"
-#include "bb/interrupt.hpp"
+#include "bb/block_api/batch.hpp"
+#include "bb/block_api/batch_log_files.hpp"
+#include "bb/block_api/interrupt.hpp"
 #include "bind_engine.hpp"
 #include "py_engine.hpp"
 #include "python_block.hpp"

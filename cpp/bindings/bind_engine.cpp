@@ -6,9 +6,10 @@
 #include <memory>
 #include <optional>
 
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
-#include "bb/log_sink.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/log_sink.hpp"
 #include "bind_engine.hpp"
 #include "bind_errors.hpp"
 #include "port_ref.hpp"
@@ -46,8 +47,8 @@ py::dict run_result_dict(const bb::RunResult& r) {
   return d;
 }
 py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, LiveLink* live) {
-  check_realtime_factor("run", realtime);
-  PacingStats pacing;
+  bb::check_realtime_factor("run", realtime);
+  bb::PacingStats pacing;
   bb::RunResult r;
   {
     const RunClaim claim(e.diagram);  // refuses a re-entrant or concurrent run before anything is touched
@@ -59,7 +60,7 @@ py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, Li
     r = run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress, live}, pacing);
   }
   py::dict d = run_result_dict(r);
-  const PacingStats& paced = live != nullptr ? live->pacing() : pacing;
+  const bb::PacingStats& paced = live != nullptr ? live->pacing() : pacing;
   d["overruns"] = paced.overruns;
   d["worst_lateness"] = paced.worst_lateness;
   if (paced.started) {
@@ -76,8 +77,8 @@ py::dict run(PyEngine& e, std::int64_t steps, double realtime, bool progress, Li
 }  // namespace
 
 void bind_engine(py::module_& m) {
-  m.attr("REALTIME_MIN") = kRealtimeMin;
-  m.attr("REALTIME_MAX") = kRealtimeMax;
+  m.attr("REALTIME_MIN") = bb::kRealtimeMin;
+  m.attr("REALTIME_MAX") = bb::kRealtimeMax;
   py::class_<PortRef>(m, "PortRef", "One port of one block: what connect() and log() take.")
       .def(py::init<py::object, std::string, bool>(), py::arg("block"), py::arg("port"), py::arg("is_output"))
       .def_readonly("block", &PortRef::block)

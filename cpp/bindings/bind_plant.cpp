@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "arg_convert.hpp"
-#include "bb/errors.hpp"
-#include "bb/plant/plant_shell.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 #include "bind_engine.hpp"
 #include "loose_arg.hpp"
 

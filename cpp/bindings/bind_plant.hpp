@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "bb/plant/disturbance.hpp"
-#include "bb/plant/plant_shell.hpp"
-#include "bb/plant/plant_signals.hpp"
+#include "bb/plant_shell/disturbance.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
+#include "bb/plant_shell/plant_signals.hpp"
 #include "loose_arg.hpp"
 
 namespace bbpy {

@@ -9,10 +9,10 @@
 #include <vector>
 
 #include "arg_convert.hpp"
-#include "bb/errors.hpp"
-#include "bb/presets/rotary_pendulum.hpp"
-#include "bb/presets/rotary_pendulum_model.hpp"
-#include "bb/presets/rotary_pendulum_params.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_model.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_params.hpp"
 #include "bind_engine.hpp"
 #include "bind_plant.hpp"
 #include "loose_arg.hpp"

@@ -8,7 +8,7 @@
 #include <iterator>
 #include <optional>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/transport/codec.hpp"
 #include "bb/transport/errors.hpp"
 #include "bb/transport/external_controller.hpp"

@@ -8,8 +8,8 @@
 #include <memory>
 #include <thread>
 
-#include "bb/block.hpp"
-#include "bb/errors.hpp"
+#include "bb/block_api/block.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/transport/pingpong.hpp"
 #include "bb/transport/server.hpp"
 #include "bind_engine.hpp"

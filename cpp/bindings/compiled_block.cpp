@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "non_finite.hpp"
 
 namespace bbpy {

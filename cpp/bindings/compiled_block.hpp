@@ -15,7 +15,7 @@
 #include <utility>
 #include <vector>
 
-#include "bb/block.hpp"
+#include "bb/block_api/block.hpp"
 #include "python_block.hpp"
 
 namespace bbpy {

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <exception>
 
-#include "bb/errors.hpp"
-#include "bb/interrupt.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/interrupt.hpp"
 
 namespace bbpy {
 
@@ -40,7 +40,7 @@ void LiveLink::begin_run() {
 }
 
 void LiveLink::set_realtime(double factor) {
-  check_realtime_factor("viewer", factor);
+  bb::check_realtime_factor("viewer", factor);
   factor_.store(factor);
 }
 

@@ -21,10 +21,10 @@
 #include <string>
 #include <vector>
 
-#include "bb/block.hpp"
-#include "bb/engine.hpp"
+#include "bb/block_api/block.hpp"
+#include "bb/block_api/engine.hpp"
 #include "pacing.hpp"
-#include "bb/plant/plant_shell.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 
 namespace bbpy {
 
@@ -77,7 +77,7 @@ class LiveLink : public bb::StepMonitor {
   std::vector<LiveChange> applied() const;
   std::vector<std::string> take_errors();
   // This run's pacing: late steps, wake-up lateness, the loop's wall time.
-  const PacingStats& pacing() const { return pacing_; }
+  const bb::PacingStats& pacing() const { return pacing_; }
 
  private:
   using Clock = std::chrono::steady_clock;
@@ -116,7 +116,7 @@ class LiveLink : public bb::StepMonitor {
   Clock::time_point wall_anchor_;
   double t_anchor_ = 0.0;
   double anchor_factor_ = 0.0;
-  PacingStats pacing_;
+  bb::PacingStats pacing_;
 };
 
 }  // namespace bbpy

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/non_finite_signal_error.hpp"
 
 namespace bbpy {
 

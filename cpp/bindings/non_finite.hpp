@@ -3,8 +3,8 @@
 // downstream.
 #pragma once
 
-#include "bb/block.hpp"
-#include "bb/context.hpp"
+#include "bb/block_api/block.hpp"
+#include "bb/block_api/context.hpp"
 
 namespace bbpy {
 

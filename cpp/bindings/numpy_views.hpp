@@ -6,7 +6,7 @@
 
 #include <memory>
 
-#include "bb/span.hpp"
+#include "bb/block_api/span.hpp"
 
 namespace bbpy {
 

@@ -5,8 +5,8 @@
 #include <memory>
 #include <string>
 
-#include "bb/engine.hpp"
-#include "bb/log_sink.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/log_sink.hpp"
 #include "python_block.hpp"
 #include "run_claim.hpp"
 

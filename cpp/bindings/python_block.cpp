@@ -1,6 +1,6 @@
 #include "python_block.hpp"
 
-#include "bb/errors.hpp"
+#include "bb/block_api/diagram_error.hpp"
 #include "non_finite.hpp"
 #include "numpy_views.hpp"
 

@@ -14,7 +14,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "bb/diagram.hpp"
+#include "bb/block_api/diagram.hpp"
 
 namespace bbpy {
 

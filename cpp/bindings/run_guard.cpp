@@ -1,6 +1,7 @@
 #include "run_guard.hpp"
 
-#include "bb/interrupt.hpp"
+#include "bb/block_api/interrupt.hpp"
+#include "pacing.hpp"
 
 #include <pybind11/pybind11.h>
 
@@ -27,24 +28,6 @@ class PythonSignals : public bb::StepMonitor {
     return true;
   }
   std::optional<py::error_already_set> pending;
-};
-
-// Holds each step until the wall clock reaches its end time / factor; a
-// Ctrl-C during the wait ends the run there (the step itself is complete).
-class Pacer : public bb::StepMonitor {
- public:
-  Pacer(double factor, double dt, PacingStats& stats) : factor_(factor), dt_(dt), stats_(stats) {}
-  bool after_step(std::int64_t /*step*/, double t) override {
-    const auto deadline = start_ + std::chrono::duration_cast<Clock::duration>(
-                                       std::chrono::duration<double>((t + dt_) / factor_));
-    return !stats_.pace(Clock::now(), deadline, t + dt_,
-                        [](Clock::time_point d) { return sleep_until_interruptible(d); });
-  }
-
- private:
-  double factor_, dt_;
-  PacingStats& stats_;
-  Clock::time_point start_ = Clock::now();
 };
 
 // A bar on stderr, redrawn ~5 times a second once the run has taken 1 s.
@@ -176,11 +159,15 @@ class ScopedSigint {
 }  // namespace
 
 bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_python_blocks,
-                              const RunOptions& options, PacingStats& pacing) {
+                              const RunOptions& options, bb::PacingStats& pacing) {
   Monitors monitors;
-  std::optional<Pacer> pacer;
+  std::optional<bb::Pacer> pacer;
   std::optional<ProgressBar> progress;
-  if (options.realtime_factor > 0.0) monitors.add(&pacer.emplace(options.realtime_factor, engine.dt(), pacing));
+  if (options.realtime_factor > 0.0) {
+    // Each step held until its end time / factor; a Ctrl-C during the wait
+    // ends the run there (the step itself is complete).
+    monitors.add(&pacer.emplace("run", options.realtime_factor, engine.dt(), pacing, sleep_without_gil));
+  }
   if (options.progress) monitors.add(&progress.emplace(steps));
   if (options.live != nullptr) {
     options.live->begin_run();

@@ -6,15 +6,15 @@
 // releases the GIL once around the whole run; on the main thread a
 // temporary SIGINT handler raises the engine's interrupt flag. Either way
 // a pacing wait, however slow the factor, ends within a slice
-// (kPacingSlice), terminate runs and KeyboardInterrupt reaches the caller.
+// (bb::kPacingSlice), terminate runs and KeyboardInterrupt reaches the caller.
 #pragma once
 
 #include <csignal>
 #include <cstdint>
 
-#include "bb/engine.hpp"
+#include "bb/block_api/engine.hpp"
 #include "live_link.hpp"
-#include "pacing.hpp"
+#include "bb/block_api/pacer.hpp"
 
 namespace bbpy {
 
@@ -46,6 +46,6 @@ class ChainedSigint {
 };
 
 bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_python_blocks,
-                              const RunOptions& options, PacingStats& pacing);
+                              const RunOptions& options, bb::PacingStats& pacing);
 
 }  // namespace bbpy

@@ -7,7 +7,8 @@ function(bb_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-bb_add_test(test_block_api test_sample_time.cpp test_diagram.cpp test_engine.cpp test_log.cpp test_batch.cpp)
+bb_add_test(test_block_api test_sample_time.cpp test_diagram.cpp test_engine.cpp test_log.cpp test_batch.cpp
+            test_pacer.cpp)
 target_link_libraries(test_block_api PRIVATE bb_block_api)
 
 bb_add_test(test_blocks test_blocks.cpp)

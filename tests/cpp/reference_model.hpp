@@ -10,7 +10,7 @@
 #include <array>
 #include <cmath>
 
-#include "bb/cartpole_params.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
 
 namespace bbtest {
 

@@ -9,13 +9,13 @@
 #include <thread>
 #include <vector>
 
-#include "bb/batch.hpp"
-#include "bb/batch_shares.hpp"
-#include "bb/batch_thread_choice.hpp"
-#include "bb/diagram.hpp"
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
-#include "bb/interrupt.hpp"
+#include "bb/block_api/batch.hpp"
+#include "bb/block_api/batch_shares.hpp"
+#include "bb/block_api/batch_thread_choice.hpp"
+#include "bb/block_api/diagram.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/block_error.hpp"
+#include "bb/block_api/interrupt.hpp"
 
 namespace {
 

@@ -10,8 +10,8 @@
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_feedback.hpp"
 #include "bb/blocks/sum.hpp"
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 using namespace bb::blocks;
 

@@ -6,8 +6,8 @@
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/blocks/state_feedback.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/engine.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/engine.hpp"
 
 namespace {
 struct Trajectory {

@@ -9,11 +9,10 @@
 
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_feedback.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/cartpole_models.hpp"
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
-#include "bb/physics_engine_error.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole_models.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/ode_runtime/physics_engine_error.hpp"
 
 namespace {
 

@@ -5,8 +5,8 @@
 #include <thread>
 
 #include "bb/blocks/sources.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/engine.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/engine.hpp"
 
 namespace {
 struct OpenLoop {

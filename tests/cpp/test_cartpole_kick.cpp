@@ -7,9 +7,9 @@
 #include <vector>
 
 #include "bb/blocks/pid.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace {
 constexpr std::int64_t kKickStep = 200;

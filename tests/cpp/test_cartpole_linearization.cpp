@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "bb/cartpole_linearize.hpp"
+#include "bb/presets/cartpole/cartpole_linearize.hpp"
 #include "reference_model.hpp"
 
 namespace {

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "bb/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 #include "reference_model.hpp"
 
 namespace {

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <vector>
 
-#include "bb/cartpole.hpp"
-#include "bb/cartpole_urdf.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole_urdf.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 

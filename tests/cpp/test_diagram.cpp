@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "bb/diagram.hpp"
-#include "bb/errors.hpp"
+#include "bb/block_api/diagram.hpp"
+#include "bb/block_api/diagram_error.hpp"
 #include "recording_block.hpp"
 
 using bbtest::Journal;

@@ -7,10 +7,10 @@
 
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_space.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/cartpole_models.hpp"
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole_models.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "reference_model.hpp"
 
 TEST(StateSpaceBlock, FirstOrderStepResponseIsExact) {

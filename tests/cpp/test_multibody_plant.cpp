@@ -6,7 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/multibody/urdf_error.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 

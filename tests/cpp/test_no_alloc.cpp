@@ -11,11 +11,11 @@
 #include "../../bench/alloc_counter.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/batch.hpp"
-#include "bb/batch_thread_choice.hpp"
-#include "bb/engine.hpp"
-#include "bb/plant/plant_shell.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/batch.hpp"
+#include "bb/block_api/batch_thread_choice.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 
 namespace {
 // plant -> PID -> low-pass -> plant, with sensor noise and a disturbance.

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "bb/multibody/ode_multibody.hpp"
-#include "bb/physics_engine_error.hpp"
+#include "bb/ode_runtime/physics_engine_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 
 namespace {

@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "bb/diagram.hpp"
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
-#include "bb/plant/plant_shell.hpp"
+#include "bb/block_api/diagram.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 
 namespace {
 

@@ -7,8 +7,8 @@
 
 #include "../../bench/alloc_counter.hpp"
 #include "bb/blocks/state_feedback.hpp"
-#include "bb/engine.hpp"
-#include "bb/presets/rotary_pendulum.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum.hpp"
 
 TEST(RotaryPendulumNoAllocation, ClosedLoopStepsAllocateNothing) {
   bb::Diagram d;

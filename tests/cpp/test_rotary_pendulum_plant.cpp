@@ -10,10 +10,10 @@
 #include <string>
 
 #include "bb/blocks/state_feedback.hpp"
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
-#include "bb/presets/rotary_pendulum.hpp"
-#include "bb/presets/rotary_pendulum_model.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_model.hpp"
 
 namespace {
 

@@ -11,11 +11,11 @@
 #include <string>
 #include <vector>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
-#include "bb/presets/rotary_pendulum_model.hpp"
-#include "bb/presets/rotary_pendulum_params.hpp"
-#include "bb/presets/rotary_pendulum_urdf.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_model.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_params.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_urdf.hpp"
 
 namespace {
 

@@ -1,7 +1,7 @@
 #include <gtest/gtest.h>
 
-#include "bb/errors.hpp"
-#include "bb/sample_time.hpp"
+#include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/sample_time.hpp"
 
 using bb::SampleTime;
 

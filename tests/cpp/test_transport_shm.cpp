@@ -11,7 +11,7 @@
 #include <fcntl.h>
 #include <thread>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/transport/errors.hpp"
 #include "bb/transport/server.hpp"
 #include "bb/transport/shm_channel.hpp"

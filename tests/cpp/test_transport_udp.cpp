@@ -3,7 +3,7 @@
 
 #include <thread>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/transport/codec.hpp"
 #include "bb/transport/endpoint.hpp"
 #include "bb/transport/errors.hpp"

@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <string>
 
-#include "bb/errors.hpp"
-#include "bb/interrupt.hpp"
+#include "bb/multibody/urdf_error.hpp"
+#include "bb/block_api/interrupt.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/ode_multibody.hpp"
 #include "bb/multibody/urdf_loader.hpp"

@@ -4,12 +4,12 @@
 // |x| past its limit, or the state diverged); 2 bad arguments (the message
 // names the flag; nothing was run or written); 3 the run failed (e.g. a
 // non-finite or absurd force) or its CSV could not be written; 130
-// interrupted (SIGINT, also while waiting on an external controller).
+// interrupted (SIGINT, also during a --realtime pacing wait or while waiting
+// on an external controller).
 // Whatever ran is in the CSV.
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
-#include <csignal>
 #include <cmath>
 #include <csignal>
 #include <cstdlib>
@@ -19,11 +19,13 @@
 #include <string>
 #include <vector>
 
-#include "bb/cartpole_schema.hpp"
-#include "bb/errors.hpp"
-#include "bb/interrupt.hpp"
+#include "bb/presets/cartpole/cartpole_schema.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/interrupt.hpp"
 #include "bb/transport/errors.hpp"
-#include "bb/log_sink.hpp"
+#include "bb/block_api/log_sink.hpp"
+#include "realtime_flag.hpp"
 #include "sim_config.hpp"
 #include "transport_flags.hpp"
 
@@ -33,19 +35,6 @@ constexpr int kExitStopped = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitFailed = 3;
 constexpr int kExitInterrupted = 128 + SIGINT;
-
-// Ctrl-C asks the run to stop after the current step (a transport waiting on
-// its peer notices too); the handler does nothing else. It fires once: a
-// second Ctrl-C ends the process at once.
-extern "C" void request_interrupt_on_signal(int /*signal*/) { bb::request_interrupt(); }
-
-void install_sigint_handler() {
-  struct sigaction action {};
-  action.sa_handler = request_interrupt_on_signal;
-  sigemptyset(&action.sa_mask);
-  action.sa_flags = SA_RESETHAND;  // no SA_RESTART: a blocking wait returns EINTR and looks at the flag
-  sigaction(SIGINT, &action, nullptr);
-}
 
 // Numbers CLI11 would take but the run must not: nan (and inf where a
 // limit is not meant). Text that is no number at all is left to CLI11's own
@@ -166,6 +155,7 @@ int main(int argc, char** argv) {
   app.add_option("--log-every", config.log_every, "log (and summarize) every n-th step only")
       ->check(kPositiveWhole)
       ->capture_default_str();
+  bb::app::add_realtime_flag(app, config.realtime);
   bb::app::TransportFlags transport_flags;
   bb::app::add_transport_flags(app, transport_flags);
 
@@ -215,8 +205,10 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
 
-  bb::clear_interrupt();
-  install_sigint_handler();
+  // Ctrl-C asks the run to stop after the current step (a pacing wait, or a
+  // transport waiting on its peer, notices too); a second one ends the
+  // process at once.
+  bb::route_sigint_to_interrupt();
   bb::app::SimSummary partial;
   try {
     const bb::app::SimSummary summary = sim->run(csv_path, &partial);
@@ -224,6 +216,7 @@ int main(int argc, char** argv) {
       std::cout << "stopped: " << summary.result.reason << "\n";
     }
     if (summary.transport) std::cout << bb::app::format_transport(summary) << "\n";
+    if (summary.realtime > 0.0) std::cout << bb::app::format_pacing(summary) << "\n";
     std::cout << bb::app::format_summary(summary) << std::endl;
     if (summary.result.kind == bb::StopKind::Interrupted) {
       std::cerr << "cartpole_sim: interrupted at t = " << summary.result.t_end << " s"

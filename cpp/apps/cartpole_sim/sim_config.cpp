@@ -4,13 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_feedback.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/diagram.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/diagram.hpp"
 #include "bb/transport/external_controller.hpp"
 #include "summary_sink.hpp"
 
@@ -102,7 +103,14 @@ SimSummary SimRun::run(const std::string& csv_path, SimSummary* partial) {
   engine.set_log_sink(&rows);
 
   const auto start = std::chrono::steady_clock::now();
+  const double realtime = parts_->config.realtime;
+  PacingStats pacing;
+  // A Ctrl-C during a pacing wait ends the run there, as Interrupted.
+  std::optional<Pacer> pacer;
+  if (realtime > 0.0) pacer.emplace("--realtime", realtime, engine.dt(), pacing);
   auto fill = [&](SimSummary& s) {
+    s.realtime = realtime;
+    s.pacing = pacing;
     s.final_phi = rows.summary().final_phi;
     s.max_abs_phi = rows.summary().max_abs_phi;
     s.max_abs_force = rows.summary().max_abs_force;
@@ -113,7 +121,7 @@ SimSummary SimRun::run(const std::string& csv_path, SimSummary* partial) {
   };
   SimSummary summary;
   try {
-    summary.result = engine.run(parts_->config.duration);
+    summary.result = engine.run(parts_->config.duration, pacer ? &*pacer : nullptr);
   } catch (...) {
     if (partial != nullptr) {
       partial->result = engine.last_result();
@@ -132,6 +140,14 @@ std::string format_summary(const SimSummary& s) {
                 "wall_s=%.4f stop=%s",
                 s.final_phi, s.max_abs_phi, s.max_abs_force, static_cast<long long>(s.result.steps),
                 s.wall_seconds, to_string(s.result.kind));
+  return line;
+}
+
+std::string format_pacing(const SimSummary& s) {
+  if (!(s.realtime > 0.0)) return "";
+  char line[200];
+  std::snprintf(line, sizeof line, "realtime: factor=%g achieved=%.4g overruns=%lld worst_lateness_s=%.4g", s.realtime,
+                s.pacing.achieved_factor(), static_cast<long long>(s.pacing.overruns), s.pacing.worst_lateness);
   return line;
 }
 

@@ -8,8 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "bb/cartpole_params.hpp"
-#include "bb/engine.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/pacer.hpp"
 #include "bb/transport/counters.hpp"
 #include "bb/transport/external_controller.hpp"
 
@@ -33,6 +34,9 @@ struct SimConfig {
   double duration = 10.0;
   double dt = CartPoleOptions{}.dt;
   std::int64_t log_every = 1;  // log (and summarize) every n-th step
+  // > 0: each step is held until the wall clock reaches its end time / realtime
+  // (bb::Pacer); 0: as fast as it goes.
+  double realtime = 0.0;
   CartPoleOptions plant;
 };
 
@@ -45,6 +49,9 @@ struct SimSummary {
   // With an external controller: its link and counters.
   std::optional<transport::TransportCounters> transport;
   std::string transport_peer;
+  // A paced run (config.realtime > 0): the factor asked for and what the pacer measured.
+  double realtime = 0.0;
+  PacingStats pacing;
 };
 
 // plant -> controller -> [low-pass] -> plant, built (and so every parameter
@@ -76,5 +83,8 @@ std::string format_summary(const SimSummary& summary);
 // One line, "transport: PEER: requests=... replies=... timeouts=...";
 // empty without an external controller.
 std::string format_transport(const SimSummary& summary);
+// One line, "realtime: factor=... achieved=... overruns=... worst_lateness_s=...";
+// empty for an unpaced run.
+std::string format_pacing(const SimSummary& summary);
 
 }  // namespace bb::app

@@ -6,8 +6,8 @@
 #include <cstddef>
 #include <vector>
 
-#include "bb/log.hpp"
-#include "bb/log_sink.hpp"
+#include "bb/block_api/log.hpp"
+#include "bb/block_api/log_sink.hpp"
 
 namespace bb::app {
 

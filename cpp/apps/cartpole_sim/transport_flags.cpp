@@ -1,6 +1,5 @@
 #include "transport_flags.hpp"
 
-#include "bb/errors.hpp"
 
 namespace bb::app {
 

@@ -3,6 +3,7 @@
 //
 //   urdf_sim arm.urdf --actuated shoulder --q0 shoulder=0.1 --duration 5 --csv log.csv
 //   urdf_sim arm.urdf --gain 12,3 --csv log.csv        # u = -K x, state feedback
+//   urdf_sim arm.urdf --realtime 1 --csv log.csv       # paced to the wall clock
 //
 // The actuated joints come from the URDF's <transmission> elements, or
 // --actuated a,b. Open loop (no --gain) every effort is 0; --gain K is
@@ -10,30 +11,39 @@
 // K row-major, one row per actuated joint). Exit status: 0 the run
 // completed; 1 a stop condition ended it; 2 bad arguments or a URDF that
 // cannot be simulated (the message names the flag, or the file, link or
-// joint); 3 the run failed. Whatever ran is in the CSV.
+// joint); 3 the run failed; 130 interrupted (SIGINT: the run ends after
+// its step, or during a --realtime pacing wait). Whatever ran is in the CSV.
 #include <CLI/CLI.hpp>
 
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "bb/blocks/state_feedback.hpp"
-#include "bb/engine.hpp"
-#include "bb/errors.hpp"
-#include "bb/log_sink.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/pacer.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/diagram_error.hpp"
+#include "bb/multibody/urdf_error.hpp"
+#include "bb/block_api/log_sink.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/urdf_loader.hpp"
+#include "realtime_flag.hpp"
 
 namespace {
 
 constexpr int kExitStopped = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitFailed = 3;
+constexpr int kExitInterrupted = 128 + SIGINT;
 
 // "a,b" -> {"a", "b"}.
 std::vector<std::string> split(const std::string& text, char sep) {
@@ -86,7 +96,7 @@ int main(int argc, char** argv) {
   std::string urdf, actuated, q0, qd0, csv_path;
   std::vector<double> gain;
   bool actuated_given = false;
-  double duration = 5.0, dt = 1e-3, g = 9.81;
+  double duration = 5.0, dt = 1e-3, g = 9.81, realtime = 0.0;
   int substeps = 1;
   std::int64_t log_every = 1;
   app.add_option("urdf", urdf, "the URDF file")->required();
@@ -103,6 +113,7 @@ int main(int argc, char** argv) {
   app.add_option("--g", g, "gravity along -z, m/s^2")->capture_default_str();
   app.add_option("--csv", csv_path, "write t and every logged signal per logged step to this file");
   app.add_option("--log-every", log_every, "log every n-th step only")->check(CLI::PositiveNumber)->capture_default_str();
+  bb::app::add_realtime_flag(app, realtime);
 
   std::unique_ptr<bb::Diagram> diagram;
   bb::MultibodyPlant* plant = nullptr;
@@ -171,8 +182,14 @@ int main(int argc, char** argv) {
     sink = std::make_unique<bb::CsvFileSink>(csv_path);
     engine->set_log_sink(sink.get());
   }
+  bb::PacingStats pacing;
+  std::optional<bb::Pacer> pacer;
+  if (realtime > 0.0) pacer.emplace("--realtime", realtime, dt, pacing);
+  // Ctrl-C ends the run after its step (or its pacing wait), the CSV holding
+  // every step up to there; a second one ends the process at once.
+  bb::route_sigint_to_interrupt();
   try {
-    const bb::RunResult r = engine->run(duration);
+    const bb::RunResult r = engine->run(duration, pacer ? &*pacer : nullptr);
     std::vector<double> x(plant->state_size());
     plant->get_state({x.data(), x.size()});
     std::string state;
@@ -181,6 +198,15 @@ int main(int argc, char** argv) {
     }
     std::cout << "urdf_sim: " << bb::to_string(r.kind) << " after " << r.steps << " steps (t = " << format(r.t_end)
               << " s)" << (r.reason.empty() ? "" : ": " + r.reason) << "\n  final state: " << state << std::endl;
+    if (pacer) {
+      std::cout << "  realtime: factor=" << format(realtime) << " achieved=" << format(pacing.achieved_factor())
+                << " overruns=" << pacing.overruns << " worst_lateness_s=" << format(pacing.worst_lateness) << std::endl;
+    }
+    if (r.kind == bb::StopKind::Interrupted) {
+      std::cerr << "urdf_sim: interrupted at t = " << format(r.t_end) << " s"
+                << (csv_path.empty() ? "" : "; the CSV holds the steps up to there") << "\n";
+      return kExitInterrupted;
+    }
     return r.kind == bb::StopKind::Completed ? 0 : kExitStopped;
   } catch (const std::exception& e) {
     std::cerr << "urdf_sim: run failed: " << e.what() << "\n";

@@ -1,14 +1,15 @@
-#include "bb/batch.hpp"
+#include "bb/block_api/batch.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <utility>
 
-#include "bb/batch_shares.hpp"
+#include "bb/block_api/batch_shares.hpp"
 #include "batch_team.hpp"
-#include "bb/denormals.hpp"
-#include "bb/errors.hpp"
-#include "bb/interrupt.hpp"
+#include "bb/block_api/denormals.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/interrupt.hpp"
 
 namespace bb {
 

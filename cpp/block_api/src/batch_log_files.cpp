@@ -1,4 +1,4 @@
-#include "bb/batch_log_files.hpp"
+#include "bb/block_api/batch_log_files.hpp"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -9,7 +9,7 @@
 #include <limits>
 #include <utility>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

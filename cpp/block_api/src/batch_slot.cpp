@@ -1,11 +1,12 @@
-#include "bb/batch_slot.hpp"
+#include "bb/block_api/batch_slot.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <utility>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/non_finite_signal_error.hpp"
 
 namespace bb {
 

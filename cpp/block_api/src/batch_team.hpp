@@ -10,9 +10,9 @@
 #include <thread>
 #include <vector>
 
-#include "bb/batch_thread_choice.hpp"
-#include "bb/batch.hpp"
-#include "bb/denormals.hpp"
+#include "bb/block_api/batch_thread_choice.hpp"
+#include "bb/block_api/batch.hpp"
+#include "bb/block_api/denormals.hpp"
 
 namespace bb {
 

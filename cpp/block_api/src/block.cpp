@@ -1,8 +1,9 @@
-#include "bb/block.hpp"
+#include "bb/block_api/block.hpp"
 
 #include <sstream>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/diagram_error.hpp"
 
 namespace bb {
 

@@ -1,4 +1,4 @@
-#include "bb/denormals.hpp"
+#include "bb/block_api/denormals.hpp"
 
 #if defined(__SSE__) || defined(_M_X64)
 #include <xmmintrin.h>

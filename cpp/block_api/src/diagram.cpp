@@ -1,9 +1,9 @@
-#include "bb/diagram.hpp"
+#include "bb/block_api/diagram.hpp"
 
 #include <algorithm>
 #include <sstream>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/diagram_error.hpp"
 
 namespace bb {
 

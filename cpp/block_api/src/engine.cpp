@@ -1,12 +1,13 @@
-#include "bb/engine.hpp"
+#include "bb/block_api/engine.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <sstream>
 
-#include "bb/denormals.hpp"
-#include "bb/errors.hpp"
-#include "bb/interrupt.hpp"
+#include "bb/block_api/denormals.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/block_error.hpp"
+#include "bb/block_api/interrupt.hpp"
 
 namespace bb {
 

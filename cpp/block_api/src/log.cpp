@@ -1,9 +1,10 @@
-#include "bb/log.hpp"
+#include "bb/block_api/log.hpp"
 
 #include <algorithm>
 #include <cstdio>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/diagram_error.hpp"
 
 namespace bb {
 

@@ -2,8 +2,8 @@
 #include <cstdio>
 #include <vector>
 
-#include "bb/log.hpp"
-#include "bb/log_sink.hpp"
+#include "bb/block_api/log.hpp"
+#include "bb/block_api/log_sink.hpp"
 
 namespace bb {
 

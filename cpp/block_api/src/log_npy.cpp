@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <string>
 
-#include "bb/log.hpp"
-#include "bb/log_sink.hpp"
+#include "bb/block_api/log.hpp"
+#include "bb/block_api/log_sink.hpp"
 
 namespace bb {
 

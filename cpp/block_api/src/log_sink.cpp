@@ -1,9 +1,9 @@
-#include "bb/log_sink.hpp"
+#include "bb/block_api/log_sink.hpp"
 
 #include <cerrno>
 #include <cstring>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -1,9 +1,9 @@
-#include "bb/sample_time.hpp"
+#include "bb/block_api/sample_time.hpp"
 
 #include <cmath>
 #include <sstream>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/diagram_error.hpp"
 
 namespace bb {
 

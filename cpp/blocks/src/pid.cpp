@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb::blocks {
 

@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb::blocks {
 

@@ -1,6 +1,6 @@
 #include "bb/blocks/state_space.hpp"
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb::blocks {
 

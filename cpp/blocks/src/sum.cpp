@@ -1,6 +1,6 @@
 #include "bb/blocks/sum.hpp"
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb::blocks {
 

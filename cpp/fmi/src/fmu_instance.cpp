@@ -7,7 +7,7 @@
 #include <sstream>
 #include <utility>
 
-#include "bb/ode_runtime.hpp"
+#include "bb/ode_runtime/ode_runtime.hpp"
 
 namespace bb::fmi {
 

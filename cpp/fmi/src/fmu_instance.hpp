@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "bb/fmi/fmu_model.hpp"
-#include "bb/plant/plant_shell.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 
 namespace bb::fmi {
 

@@ -4,7 +4,7 @@
 #include <map>
 #include <string>
 
-#include "bb/errors.hpp"
+#include "bb/multibody/urdf_error.hpp"
 
 namespace bb {
 

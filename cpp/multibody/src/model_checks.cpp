@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "bb/errors.hpp"
+#include "bb/multibody/urdf_error.hpp"
 
 namespace bb {
 

@@ -7,10 +7,11 @@
 #include <unordered_map>
 #include <utility>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/multibody/urdf_error.hpp"
 #include "bb/multibody/model_checks.hpp"
-#include "bb/ode_runtime.hpp"
-#include "bb/physics_engine_error.hpp"
+#include "bb/ode_runtime/ode_runtime.hpp"
+#include "bb/ode_runtime/physics_engine_error.hpp"
 
 namespace bb {
 

@@ -10,11 +10,10 @@
 #include <utility>
 #include <vector>
 
-#include "bb/errors.hpp"
 #include "bb/multibody/model_checks.hpp"
-#include "bb/physics_engine_error.hpp"
+#include "bb/ode_runtime/physics_engine_error.hpp"
 #include "body_layout.hpp"
-#include "bb/ode_runtime.hpp"
+#include "bb/ode_runtime/ode_runtime.hpp"
 #include "rigid_math.hpp"
 
 namespace bb {

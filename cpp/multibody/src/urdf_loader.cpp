@@ -19,8 +19,8 @@
 #include <utility>
 #include <vector>
 
-#include "bb/errors.hpp"
-#include "bb/interrupt.hpp"
+#include "bb/multibody/urdf_error.hpp"
+#include "bb/block_api/interrupt.hpp"
 #include "bb/multibody/model_checks.hpp"
 
 namespace bb {

@@ -1,4 +1,4 @@
-#include "bb/ode_runtime.hpp"
+#include "bb/ode_runtime/ode_runtime.hpp"
 
 #include <ode/ode.h>
 #include <ode/threading_impl.h>
@@ -11,7 +11,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "bb/physics_engine_error.hpp"
+#include "bb/ode_runtime/physics_engine_error.hpp"
 
 namespace bb {
 

@@ -1,4 +1,4 @@
-#include "bb/plant/plant_shell.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 
 #include <algorithm>
 #include <climits>
@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <sstream>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/non_finite_signal_error.hpp"
 
 namespace bb {
 

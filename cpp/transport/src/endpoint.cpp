@@ -4,7 +4,7 @@
 
 #include <cstring>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/transport/errors.hpp"
 
 namespace bb::transport {

@@ -8,7 +8,7 @@
 #include <algorithm>
 #include <ctime>
 
-#include "bb/interrupt.hpp"
+#include "bb/block_api/interrupt.hpp"
 
 namespace bb::transport {
 

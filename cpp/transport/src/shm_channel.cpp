@@ -13,7 +13,7 @@
 #include <new>
 #include <utility>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/transport/errors.hpp"
 
 namespace bb::transport {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <thread>
 
-#include "bb/interrupt.hpp"
+#include "bb/block_api/interrupt.hpp"
 #include "bb/transport/errors.hpp"
 
 namespace bb::transport::detail {

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <thread>
 
-#include "bb/interrupt.hpp"
+#include "bb/block_api/interrupt.hpp"
 
 namespace bb::transport::detail {
 

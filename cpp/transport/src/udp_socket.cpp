@@ -9,7 +9,7 @@
 #include <ctime>
 #include <utility>
 
-#include "bb/interrupt.hpp"
+#include "bb/block_api/interrupt.hpp"
 #include "bb/transport/errors.hpp"
 
 namespace bb::transport {

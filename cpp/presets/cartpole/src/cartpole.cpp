@@ -1,13 +1,13 @@
-#include "bb/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 
 #include <cstdio>
 #include <string>
 
-#include "bb/cartpole_urdf.hpp"
+#include "bb/presets/cartpole/cartpole_urdf.hpp"
 #include "bb/multibody/ode_multibody.hpp"
 #include "bb/multibody/urdf_loader.hpp"
-#include "bb/ode_runtime.hpp"
-#include "bb/physics_engine_error.hpp"
+#include "bb/ode_runtime/ode_runtime.hpp"
+#include "bb/ode_runtime/physics_engine_error.hpp"
 
 namespace bb {
 

@@ -1,4 +1,4 @@
-#include "bb/cartpole_equations.hpp"
+#include "bb/presets/cartpole/cartpole_equations.hpp"
 
 #include <cmath>
 

@@ -1,8 +1,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "bb/cartpole_models.hpp"
-#include "bb/errors.hpp"
+#include "bb/presets/cartpole/cartpole_models.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

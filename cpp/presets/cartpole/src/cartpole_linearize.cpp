@@ -1,7 +1,7 @@
-#include "bb/cartpole_linearize.hpp"
+#include "bb/presets/cartpole/cartpole_linearize.hpp"
 
-#include "bb/cartpole.hpp"
-#include "bb/errors.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -1,5 +1,5 @@
-#include "bb/cartpole_equations.hpp"
-#include "bb/cartpole_models.hpp"
+#include "bb/presets/cartpole/cartpole_equations.hpp"
+#include "bb/presets/cartpole/cartpole_models.hpp"
 
 namespace bb {
 

@@ -1,9 +1,9 @@
-#include "bb/cartpole_params.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
 
 #include <cmath>
 
-#include "bb/cartpole_schema.hpp"
-#include "bb/errors.hpp"
+#include "bb/presets/cartpole/cartpole_schema.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

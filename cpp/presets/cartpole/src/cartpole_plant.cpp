@@ -1,9 +1,9 @@
-#include "bb/cartpole_plant.hpp"
+#include "bb/presets/cartpole/cartpole_plant.hpp"
 
 #include <cmath>
 #include <sstream>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -1,9 +1,9 @@
-#include "bb/cartpole_schema.hpp"
+#include "bb/presets/cartpole/cartpole_schema.hpp"
 
 #include <cmath>
 #include <sstream>
 
-#include "bb/plant/plant_shell.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 
 namespace bb {
 

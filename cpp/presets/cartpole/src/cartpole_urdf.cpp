@@ -1,4 +1,4 @@
-#include "bb/cartpole_urdf.hpp"
+#include "bb/presets/cartpole/cartpole_urdf.hpp"
 
 #include <cstdio>
 #include <string>

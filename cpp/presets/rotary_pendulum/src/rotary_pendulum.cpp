@@ -1,10 +1,10 @@
-#include "bb/presets/rotary_pendulum.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum.hpp"
 
 #include <utility>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
-#include "bb/presets/rotary_pendulum_urdf.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_urdf.hpp"
 
 namespace bb {
 

@@ -1,4 +1,4 @@
-#include "bb/presets/rotary_pendulum_model.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_model.hpp"
 
 namespace bb {
 

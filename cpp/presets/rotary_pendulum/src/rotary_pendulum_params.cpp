@@ -1,10 +1,10 @@
-#include "bb/presets/rotary_pendulum_params.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_params.hpp"
 
 #include <limits>
 #include <sstream>
 #include <string>
 
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -1,4 +1,4 @@
-#include "bb/presets/rotary_pendulum_urdf.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_urdf.hpp"
 
 #include <charconv>
 #include <sstream>

@@ -3,7 +3,7 @@
 
 #include <string>
 
-#include "bb/block.hpp"
+#include "bb/block_api/block.hpp"
 
 namespace bb::blocks {
 

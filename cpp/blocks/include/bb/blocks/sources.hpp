@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "bb/block.hpp"
+#include "bb/block_api/block.hpp"
 
 namespace bb::blocks {
 

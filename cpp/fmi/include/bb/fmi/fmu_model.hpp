@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "bb/fmi/plant_description.hpp"
-#include "bb/plant/plant_shell.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 
 namespace bb::fmi {
 

@@ -22,7 +22,7 @@
 
 #include "bb/multibody/multibody_model.hpp"
 #include "bb/multibody/ode_multibody.hpp"
-#include "bb/plant/plant_shell.hpp"
+#include "bb/plant_shell/plant_shell.hpp"
 
 namespace bb {
 

@@ -29,8 +29,8 @@
 #include <vector>
 
 #include "bb/multibody/multibody_model.hpp"
-#include "bb/plant/disturbance.hpp"
-#include "bb/span.hpp"
+#include "bb/plant_shell/disturbance.hpp"
+#include "bb/block_api/span.hpp"
 
 namespace bb {
 

@@ -42,7 +42,7 @@
 #include <string>
 #include <vector>
 
-#include "bb/block.hpp"
+#include "bb/block_api/block.hpp"
 #include "bb/transport/codec.hpp"
 #include "bb/transport/counters.hpp"
 #include "bb/transport/endpoint.hpp"

@@ -19,6 +19,13 @@ void request_interrupt() noexcept;  // async-signal-safe
 bool interrupt_requested() noexcept;
 void clear_interrupt() noexcept;
 
+// For an executable (cartpole_sim, urdf_sim): clears the request and routes
+// SIGINT to request_interrupt, once: the handler resets itself, so a second
+// Ctrl-C ends the process at once. No SA_RESTART, so a blocking wait
+// returns EINTR and looks at the request. Not for a process whose SIGINT
+// belongs to someone else (Python: the bindings chain to its handler).
+void route_sigint_to_interrupt() noexcept;
+
 // Thrown by a block that gave up waiting because an interrupt was requested.
 class RunInterrupted : public std::runtime_error {
  public:

@@ -13,7 +13,7 @@
 
 #include <string>
 
-#include "bb/cartpole_params.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
 
 namespace bb {
 

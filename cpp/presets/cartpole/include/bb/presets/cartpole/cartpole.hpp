@@ -13,7 +13,7 @@
 #include <memory>
 #include <string>
 
-#include "bb/cartpole_plant.hpp"
+#include "bb/presets/cartpole/cartpole_plant.hpp"
 
 namespace bb {
 

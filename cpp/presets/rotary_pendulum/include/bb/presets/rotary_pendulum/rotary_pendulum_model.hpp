@@ -11,7 +11,7 @@
 
 #include <array>
 
-#include "bb/presets/rotary_pendulum_params.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_params.hpp"
 
 namespace bb {
 

@@ -3,7 +3,7 @@
 
 #include <array>
 
-#include "bb/cartpole_params.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
 
 namespace bb {
 

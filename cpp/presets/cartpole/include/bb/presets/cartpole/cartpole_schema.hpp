@@ -11,7 +11,7 @@
 #include <limits>
 #include <string>
 
-#include "bb/cartpole_params.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
 
 namespace bb {
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "bb/span.hpp"
+#include "bb/block_api/span.hpp"
 
 namespace bb {
 

@@ -1,4 +1,4 @@
-#include "bb/errors.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -13,13 +13,6 @@ std::string parameter_message(const std::string& owner, const std::string& param
      << expected;
   return os.str();
 }
-
-std::string block_message(const std::string& block, const std::string& callback, double time,
-                          const std::string& what) {
-  std::ostringstream os;
-  os << "block '" << block << "' failed in " << callback << " at t = " << time << " s: " << what;
-  return os.str();
-}
 }  // namespace
 
 ParameterError::ParameterError(const std::string& owner, const std::string& parameter, double value,
@@ -29,12 +22,6 @@ ParameterError::ParameterError(const std::string& owner, const std::string& para
 ParameterError::ParameterError(const std::string& owner, const std::string& parameter,
                                const std::string& message)
     : std::invalid_argument(owner + ": parameter '" + parameter + "': " + message) {}
-
-BlockError::BlockError(std::string block, std::string callback, double time, const std::string& what)
-    : std::runtime_error(block_message(block, callback, time, what)),
-      block_(std::move(block)),
-      callback_(std::move(callback)),
-      time_(time) {}
 
 void require_positive(const std::string& owner, const std::string& parameter, double value) {
   if (!(std::isfinite(value) && value > 0.0)) {

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "bb/log.hpp"
-#include "bb/log_sink.hpp"
+#include "bb/block_api/log.hpp"
+#include "bb/block_api/log_sink.hpp"
 
 namespace bb {
 

@@ -31,8 +31,8 @@
 #include <string>
 #include <vector>
 
-#include "bb/batch_slot.hpp"
-#include "bb/engine.hpp"
+#include "bb/block_api/batch_slot.hpp"
+#include "bb/block_api/engine.hpp"
 
 namespace bb {
 

@@ -19,10 +19,10 @@
 #include <string>
 #include <vector>
 
-#include "bb/block.hpp"
-#include "bb/plant/disturbance.hpp"
-#include "bb/plant/plant_signals.hpp"
-#include "bb/span.hpp"
+#include "bb/block_api/block.hpp"
+#include "bb/plant_shell/disturbance.hpp"
+#include "bb/plant_shell/plant_signals.hpp"
+#include "bb/block_api/span.hpp"
 
 namespace bb {
 

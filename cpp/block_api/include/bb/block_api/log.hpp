@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "bb/log_sink.hpp"
+#include "bb/block_api/log_sink.hpp"
 
 namespace bb {
 

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "bb/plant/disturbance.hpp"
-#include "bb/plant/plant_signals.hpp"
+#include "bb/plant_shell/disturbance.hpp"
+#include "bb/plant_shell/plant_signals.hpp"
 
 namespace bb {
 

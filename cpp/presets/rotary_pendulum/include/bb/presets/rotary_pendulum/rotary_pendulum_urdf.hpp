@@ -19,7 +19,7 @@
 
 #include <string>
 
-#include "bb/presets/rotary_pendulum_params.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_params.hpp"
 
 namespace bb {
 

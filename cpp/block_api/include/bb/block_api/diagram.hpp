@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "bb/block.hpp"
+#include "bb/block_api/block.hpp"
 
 namespace bb {
 

@@ -15,9 +15,9 @@
 #include <unordered_map>
 #include <vector>
 
-#include "bb/context.hpp"
-#include "bb/sample_time.hpp"
-#include "bb/span.hpp"
+#include "bb/block_api/context.hpp"
+#include "bb/block_api/sample_time.hpp"
+#include "bb/block_api/span.hpp"
 
 namespace bb {
 

@@ -17,8 +17,8 @@
 #include <string>
 #include <vector>
 
-#include "bb/diagram.hpp"
-#include "bb/log.hpp"
+#include "bb/block_api/diagram.hpp"
+#include "bb/block_api/log.hpp"
 
 namespace bb {
 

@@ -18,9 +18,9 @@
 #include <vector>
 
 #include "bb/multibody/multibody_plant.hpp"
-#include "bb/plant/disturbance.hpp"
-#include "bb/plant/plant_signals.hpp"
-#include "bb/presets/rotary_pendulum_params.hpp"
+#include "bb/plant_shell/disturbance.hpp"
+#include "bb/plant_shell/plant_signals.hpp"
+#include "bb/presets/rotary_pendulum/rotary_pendulum_params.hpp"
 
 namespace bb {
 

@@ -5,7 +5,7 @@
 #include <array>
 #include <string>
 
-#include "bb/cartpole_plant.hpp"
+#include "bb/presets/cartpole/cartpole_plant.hpp"
 
 namespace bb {
 
