@@ -108,7 +108,7 @@ def config_reference() -> str:
             keys += ", and the plant's own keyword parameters"
         default = " (default)" if name == plants_registry.DEFAULT else ""
         out.append(f"| `{name}`{default} | {kind.description} | {keys} |")
-    out += ["", "The cart-pole's numbers (the C++ schema, `bb/cartpole_schema.hpp`):", ""]
+    out += ["", "The cart-pole's numbers (the C++ schema, `bb/presets/cartpole/cartpole_schema.hpp`):", ""]
     out += ["| key | meaning | unit | range | default |", "|---|---|---|---|---|"]
     for name, f in config.PLANT_SCHEMA.items():
         low = f"({f['min']}" if f["min_open"] else f"[{f['min']}"

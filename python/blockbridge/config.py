@@ -122,7 +122,7 @@ class CaseConfig:
 
 
 # The cart-pole's numeric keywords and their ranges, from the C++ schema
-# (bb/cartpole_schema.hpp; dt belongs to [run]).
+# (bb/presets/cartpole/cartpole_schema.hpp; dt belongs to [run]).
 PLANT_SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in cartpole_schema() if f["name"] != "dt"}
 PLANT_NUMBERS = tuple(PLANT_SCHEMA)
 LOG_EVERY_MAX = 2**63 - 1  # an int64 in the engine

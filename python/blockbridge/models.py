@@ -37,7 +37,7 @@ MEASURED = ("x", "phi")
 
 
 # The physical parameters as the C++ schema defines them (name, meaning,
-# unit, range, default: bb/cartpole_schema.hpp), in keyword order.
+# unit, range, default: bb/presets/cartpole/cartpole_schema.hpp), in keyword order.
 _SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in _core.cartpole_schema() if f["physical"]}
 
 

@@ -1,4 +1,4 @@
-"""The cart-pole's parameter schema is defined once (C++, bb/cartpole_schema.hpp):
+"""The cart-pole's parameter schema is defined once (C++, bb/presets/cartpole/cartpole_schema.hpp):
 every Python place that names, checks or defaults a plant number agrees with it."""
 
 from __future__ import annotations

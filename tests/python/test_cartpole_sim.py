@@ -177,3 +177,52 @@ def test_sigint_writes_the_partial_csv_and_exits_130(cartpole_sim: Path, tmp_pat
     assert header == ["t", "x", "x_dot", "phi", "phi_dot", "force"]
     assert 0 < steps < 100_000_001 and data.shape == (steps, 6)  # every completed step, the last one whole
     np.testing.assert_allclose(data[:, 0], np.arange(steps) * 1e-3, rtol=0, atol=1e-9)
+
+
+def test_realtime_outside_the_bounds_is_a_usage_error(cartpole_sim: Path, tmp_path: Path) -> None:
+    csv = tmp_path / "log.csv"
+    for factor in ("1e-9", "2000", "0", "abc"):
+        proc = run(cartpole_sim, "--realtime", factor, "--csv", str(csv))
+        assert proc.returncode == 2, (factor, proc.stdout, proc.stderr)  # as every other bad flag
+        assert "--realtime" in proc.stderr, (factor, proc.stderr)
+        assert not csv.exists()  # refused before anything ran
+    # The bounds and the words of `blockbridge run --realtime`.
+    assert "1e-09 is not a factor between 0.001 and 1000 (simulated s per wall s)" in run(
+        cartpole_sim, "--realtime", "1e-9"
+    ).stderr
+
+
+def test_a_paced_run_takes_at_least_its_simulated_time_over_the_factor(cartpole_sim: Path) -> None:
+    proc = run(cartpole_sim, "--realtime", "10", "--duration", "1")
+    assert proc.returncode == 0, proc.stderr
+    assert "realtime: factor=10 " in proc.stdout
+    wall = float(proc.stdout.split("wall_s=")[1].split()[0])
+    assert wall >= 1.0 / 10  # each step is held until (t + dt) / factor: a lower bound only
+
+
+def test_sigint_ends_a_slow_paced_run_during_its_wait(cartpole_sim: Path, tmp_path: Path) -> None:
+    csv = tmp_path / "log.csv"
+    # 0.5 s steps at 1/1000 of real time: every step waits 500 s of wall clock.
+    proc = subprocess.Popen(
+        [str(cartpole_sim), "--realtime", "0.001", "--dt", "0.5", "--duration", "1000", "--csv", str(csv)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not csv.exists():  # the CSV is opened as the run starts
+            assert proc.poll() is None and time.monotonic() < deadline, "the run never got going"
+            time.sleep(0.01)
+        time.sleep(0.2)  # into the first step's wait
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)  # far short of the 500 s the wait would last
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, (out, err)
+    assert "interrupted at t = " in err and "stop=interrupted" in out
+    steps = int(out.split("steps=")[1].split()[0])
+    header, data = read_csv(csv)
+    assert header == ["t", "x", "x_dot", "phi", "phi_dot", "force"]
+    assert 1 <= steps < 2001 and data.shape == (steps, 6)  # the steps that completed, each whole
+    np.testing.assert_allclose(data[:, 0], np.arange(steps) * 0.5, rtol=0, atol=1e-9)

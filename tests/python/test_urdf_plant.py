@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
+import time
 from pathlib import Path
 from typing import Any
 
@@ -213,6 +215,35 @@ def test_urdf_sim_names_what_is_wrong(urdf_sim: Path) -> None:
         "chain.urdf: actuated joint 'knee' does not exist; the moving joints are 'x', 'shoulder', 'elbow'"
         in (run.stderr)
     )
+
+
+def test_urdf_sim_paces_with_the_bounds_of_run_realtime_and_stops_on_sigint(urdf_sim: Path, tmp_path: Path) -> None:
+    urdf = str(DATA / "pendulum.urdf")
+    bad = subprocess.run([str(urdf_sim), urdf, "--realtime", "1e-9"], capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2, bad.stderr
+    assert "--realtime: 1e-09 is not a factor between 0.001 and 1000 (simulated s per wall s)" in bad.stderr
+    # 0.5 s steps at 1/1000 of real time: every step waits 500 s, unless Ctrl-C ends the wait.
+    csv = tmp_path / "log.csv"
+    proc = subprocess.Popen(
+        [str(urdf_sim), urdf, "--realtime", "0.001", "--dt", "0.5", "--duration", "100", "--csv", str(csv)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while not csv.exists():  # the CSV is opened as the run starts
+            assert proc.poll() is None and time.monotonic() < deadline, "the run never got going"
+            time.sleep(0.01)
+        time.sleep(0.2)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, (out, err)
+    assert "interrupted at t = " in err
+    rows = csv.read_text().splitlines()
+    assert rows[0].startswith("t,") and len(rows) >= 2  # the header and every completed step
 
 
 def _chain(n: int, origin: str = "0 0 -0.1", mass: str = "1") -> str:
