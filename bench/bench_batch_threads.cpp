@@ -18,10 +18,10 @@
 #include <vector>
 
 #include "bb/block_api/batch.hpp"
-#include "bb/blocks/state_feedback.hpp"
-#include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/block_api/denormals.hpp"
 #include "bb/block_api/engine.hpp"
+#include "bb/blocks/state_feedback.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 
 namespace {
 // --fragmented: the copies are built between other allocations, every other

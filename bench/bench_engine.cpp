@@ -10,13 +10,13 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
+#include "bb/block_api/denormals.hpp"
+#include "bb/block_api/engine.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/blocks/saturation.hpp"
 #include "bb/blocks/state_feedback.hpp"
 #include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/block_api/denormals.hpp"
-#include "bb/block_api/engine.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;

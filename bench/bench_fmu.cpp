@@ -22,9 +22,9 @@
 #include <string>
 #include <vector>
 
-#include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/block_api/denormals.hpp"
 #include "bb/fmi/fmu_model.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;

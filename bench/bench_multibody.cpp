@@ -14,12 +14,12 @@
 #include <vector>
 
 #include "alloc_counter.hpp"
-#include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/presets/cartpole/cartpole_urdf.hpp"
 #include "bb/block_api/denormals.hpp"
 #include "bb/multibody/ode_multibody.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 #include "bb/ode_runtime/ode_runtime.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole_urdf.hpp"
 
 namespace {
 using Clock = std::chrono::steady_clock;

@@ -12,13 +12,13 @@
 #include <string>
 #include <vector>
 
-#include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/presets/cartpole/cartpole_models.hpp"
-#include "bb/presets/cartpole/cartpole_linearize.hpp"
-#include "bb/presets/cartpole/cartpole_schema.hpp"
-#include "bb/presets/cartpole/cartpole_urdf.hpp"
 #include "bb/block_api/denormals.hpp"
 #include "bb/block_api/parameter_error.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole_linearize.hpp"
+#include "bb/presets/cartpole/cartpole_models.hpp"
+#include "bb/presets/cartpole/cartpole_schema.hpp"
+#include "bb/presets/cartpole/cartpole_urdf.hpp"
 #include "arg_convert.hpp"
 #include "bind_engine.hpp"
 #include "bind_plant.hpp"

@@ -6,10 +6,10 @@
 #include <memory>
 #include <optional>
 
-#include "bb/block_api/engine.hpp"
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/engine.hpp"
 #include "bb/block_api/log_sink.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bind_engine.hpp"
 #include "bind_errors.hpp"
 #include "port_ref.hpp"

@@ -3,9 +3,9 @@
 
 #include <pybind11/pybind11.h>
 
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/block_error.hpp"
 #include "bb/block_api/non_finite_signal_error.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/multibody/urdf_error.hpp"
 
 namespace bbpy {

@@ -5,8 +5,8 @@
 
 #include <algorithm>
 
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bind_engine.hpp"
 #include "live_link.hpp"
 #include "py_engine.hpp"

@@ -8,10 +8,10 @@
 #include <vector>
 
 #include "arg_convert.hpp"
-#include "bb/block_api/parameter_error.hpp"
-#include "bb/multibody/urdf_error.hpp"
 #include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/multibody/multibody_plant.hpp"
+#include "bb/multibody/urdf_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 #include "bind_engine.hpp"
 #include "bind_plant.hpp"

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <exception>
 
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bbpy {
 

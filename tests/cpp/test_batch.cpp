@@ -12,9 +12,9 @@
 #include "bb/block_api/batch.hpp"
 #include "bb/block_api/batch_shares.hpp"
 #include "bb/block_api/batch_thread_choice.hpp"
+#include "bb/block_api/block_error.hpp"
 #include "bb/block_api/diagram.hpp"
 #include "bb/block_api/engine.hpp"
-#include "bb/block_api/block_error.hpp"
 #include "bb/block_api/interrupt.hpp"
 
 namespace {

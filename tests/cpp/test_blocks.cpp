@@ -3,6 +3,8 @@
 #include <cmath>
 #include <functional>
 
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/blocks/gain.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
@@ -10,8 +12,6 @@
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_feedback.hpp"
 #include "bb/blocks/sum.hpp"
-#include "bb/block_api/engine.hpp"
-#include "bb/block_api/parameter_error.hpp"
 
 using namespace bb::blocks;
 

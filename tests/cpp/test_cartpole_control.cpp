@@ -3,11 +3,11 @@
 
 #include <cmath>
 
+#include "bb/block_api/engine.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/blocks/state_feedback.hpp"
 #include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/block_api/engine.hpp"
 
 namespace {
 struct Trajectory {

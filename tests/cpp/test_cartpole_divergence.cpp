@@ -7,12 +7,12 @@
 #include <limits>
 #include <memory>
 
+#include "bb/block_api/engine.hpp"
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_feedback.hpp"
+#include "bb/ode_runtime/physics_engine_error.hpp"
 #include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/presets/cartpole/cartpole_models.hpp"
-#include "bb/block_api/engine.hpp"
-#include "bb/ode_runtime/physics_engine_error.hpp"
 
 namespace {
 

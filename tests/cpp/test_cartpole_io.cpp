@@ -4,9 +4,9 @@
 #include <cmath>
 #include <thread>
 
+#include "bb/block_api/engine.hpp"
 #include "bb/blocks/sources.hpp"
 #include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/block_api/engine.hpp"
 
 namespace {
 struct OpenLoop {

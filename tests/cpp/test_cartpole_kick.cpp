@@ -6,10 +6,10 @@
 #include <cstdint>
 #include <vector>
 
-#include "bb/blocks/pid.hpp"
-#include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/block_api/engine.hpp"
 #include "bb/block_api/parameter_error.hpp"
+#include "bb/blocks/pid.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 
 namespace {
 constexpr std::int64_t kKickStep = 200;

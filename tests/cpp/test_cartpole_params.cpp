@@ -12,12 +12,12 @@
 #include <sanitizer/lsan_interface.h>
 #endif
 
-#include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/block_api/engine.hpp"
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/block_error.hpp"
+#include "bb/block_api/engine.hpp"
 #include "bb/block_api/non_finite_signal_error.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/ode_runtime/physics_engine_error.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 
 namespace {
 void expect_parameter_error(const std::function<void(bb::CartPoleOptions&)>& spoil, const std::string& name) {

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <vector>
 
-#include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/presets/cartpole/cartpole_urdf.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/urdf_loader.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole_urdf.hpp"
 
 TEST(CartPoleUrdf, StatesTheParametersAsLinksAndJoints) {
   bb::CartPoleParams p;

@@ -2,11 +2,11 @@
 
 #include <atomic>
 
-#include "bb/block_api/engine.hpp"
-#include "bb/block_api/parameter_error.hpp"
-#include "bb/block_api/diagram_error.hpp"
 #include "bb/block_api/block_error.hpp"
+#include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/engine.hpp"
 #include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "recording_block.hpp"
 
 using bbtest::callbacks_of;

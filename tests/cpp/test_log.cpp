@@ -8,11 +8,11 @@
 #include <memory>
 #include <sstream>
 
-#include "bb/block_api/engine.hpp"
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/engine.hpp"
 #include "bb/block_api/interrupt.hpp"
 #include "bb/block_api/log.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 TEST(Log, RecordsRowsAndWritesCsvWithVectorColumns) {
   double scalar = 0.0;

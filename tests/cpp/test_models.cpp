@@ -5,12 +5,12 @@
 #include <memory>
 #include <vector>
 
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_space.hpp"
 #include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/presets/cartpole/cartpole_models.hpp"
-#include "bb/block_api/engine.hpp"
-#include "bb/block_api/parameter_error.hpp"
 #include "reference_model.hpp"
 
 TEST(StateSpaceBlock, FirstOrderStepResponseIsExact) {

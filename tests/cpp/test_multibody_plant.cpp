@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "bb/block_api/parameter_error.hpp"
-#include "bb/multibody/urdf_error.hpp"
 #include "bb/multibody/multibody_plant.hpp"
+#include "bb/multibody/urdf_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 
 namespace {

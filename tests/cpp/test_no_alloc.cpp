@@ -9,13 +9,13 @@
 #include <vector>
 
 #include "../../bench/alloc_counter.hpp"
-#include "bb/blocks/low_pass.hpp"
-#include "bb/blocks/pid.hpp"
-#include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/block_api/batch.hpp"
 #include "bb/block_api/batch_thread_choice.hpp"
 #include "bb/block_api/engine.hpp"
+#include "bb/blocks/low_pass.hpp"
+#include "bb/blocks/pid.hpp"
 #include "bb/plant_shell/plant_shell.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 
 namespace {
 // plant -> PID -> low-pass -> plant, with sensor noise and a disturbance.

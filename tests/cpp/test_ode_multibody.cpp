@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "bb/multibody/ode_multibody.hpp"
-#include "bb/ode_runtime/physics_engine_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
+#include "bb/ode_runtime/physics_engine_error.hpp"
 
 namespace {
 

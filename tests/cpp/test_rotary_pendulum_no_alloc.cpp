@@ -6,8 +6,8 @@
 #include <vector>
 
 #include "../../bench/alloc_counter.hpp"
-#include "bb/blocks/state_feedback.hpp"
 #include "bb/block_api/engine.hpp"
+#include "bb/blocks/state_feedback.hpp"
 #include "bb/presets/rotary_pendulum/rotary_pendulum.hpp"
 
 TEST(RotaryPendulumNoAllocation, ClosedLoopStepsAllocateNothing) {

@@ -9,9 +9,9 @@
 #include <memory>
 #include <string>
 
-#include "bb/blocks/state_feedback.hpp"
 #include "bb/block_api/engine.hpp"
 #include "bb/block_api/parameter_error.hpp"
+#include "bb/blocks/state_feedback.hpp"
 #include "bb/presets/rotary_pendulum/rotary_pendulum.hpp"
 #include "bb/presets/rotary_pendulum/rotary_pendulum_model.hpp"
 

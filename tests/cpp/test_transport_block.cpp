@@ -11,13 +11,13 @@
 #include <cstring>
 #include <set>
 
+#include "bb/block_api/block_error.hpp"
+#include "bb/block_api/engine.hpp"
+#include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/non_finite_signal_error.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/block_api/engine.hpp"
-#include "bb/block_api/parameter_error.hpp"
-#include "bb/block_api/block_error.hpp"
-#include "bb/block_api/non_finite_signal_error.hpp"
-#include "bb/block_api/interrupt.hpp"
 #include "bb/transport/deadline.hpp"
 #include "bb/transport/errors.hpp"
 #include "bb/transport/external_controller.hpp"

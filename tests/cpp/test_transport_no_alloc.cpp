@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include "../../bench/alloc_counter.hpp"
-#include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/block_api/engine.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/transport/external_controller.hpp"
 #include "transport_peers.hpp"
 

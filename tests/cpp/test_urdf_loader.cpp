@@ -9,10 +9,10 @@
 #include <cstdio>
 #include <string>
 
-#include "bb/multibody/urdf_error.hpp"
 #include "bb/block_api/interrupt.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/ode_multibody.hpp"
+#include "bb/multibody/urdf_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 
 namespace {

@@ -19,12 +19,12 @@
 #include <string>
 #include <vector>
 
-#include "bb/presets/cartpole/cartpole_schema.hpp"
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/diagram_error.hpp"
 #include "bb/block_api/interrupt.hpp"
-#include "bb/transport/errors.hpp"
 #include "bb/block_api/log_sink.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/presets/cartpole/cartpole_schema.hpp"
+#include "bb/transport/errors.hpp"
 #include "realtime_flag.hpp"
 #include "sim_config.hpp"
 #include "transport_flags.hpp"

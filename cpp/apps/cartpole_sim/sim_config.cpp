@@ -6,12 +6,12 @@
 #include <cstdio>
 #include <optional>
 
+#include "bb/block_api/diagram.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_feedback.hpp"
 #include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/block_api/diagram.hpp"
 #include "bb/transport/external_controller.hpp"
 #include "summary_sink.hpp"
 

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "bb/presets/cartpole/cartpole_params.hpp"
 #include "bb/block_api/engine.hpp"
 #include "bb/block_api/pacer.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
 #include "bb/transport/counters.hpp"
 #include "bb/transport/external_controller.hpp"
 

@@ -26,15 +26,15 @@
 #include <string>
 #include <vector>
 
-#include "bb/blocks/state_feedback.hpp"
+#include "bb/block_api/diagram_error.hpp"
 #include "bb/block_api/engine.hpp"
 #include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/log_sink.hpp"
 #include "bb/block_api/pacer.hpp"
 #include "bb/block_api/parameter_error.hpp"
-#include "bb/block_api/diagram_error.hpp"
-#include "bb/multibody/urdf_error.hpp"
-#include "bb/block_api/log_sink.hpp"
+#include "bb/blocks/state_feedback.hpp"
 #include "bb/multibody/multibody_plant.hpp"
+#include "bb/multibody/urdf_error.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 #include "realtime_flag.hpp"
 

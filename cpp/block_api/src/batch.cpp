@@ -7,9 +7,9 @@
 #include "bb/block_api/batch_shares.hpp"
 #include "batch_team.hpp"
 #include "bb/block_api/denormals.hpp"
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/diagram_error.hpp"
 #include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -10,8 +10,8 @@
 #include <thread>
 #include <vector>
 
-#include "bb/block_api/batch_thread_choice.hpp"
 #include "bb/block_api/batch.hpp"
+#include "bb/block_api/batch_thread_choice.hpp"
 #include "bb/block_api/denormals.hpp"
 
 namespace bb {

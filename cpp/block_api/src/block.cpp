@@ -2,8 +2,8 @@
 
 #include <sstream>
 
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <sstream>
 
-#include "bb/block_api/denormals.hpp"
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/block_error.hpp"
+#include "bb/block_api/denormals.hpp"
 #include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/diagram_error.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -5,10 +5,10 @@
 #include <stdexcept>
 #include <utility>
 
-#include "bb/presets/cartpole/cartpole.hpp"
-#include "bb/presets/cartpole/cartpole_schema.hpp"
 #include "bb/multibody/multibody_plant.hpp"
 #include "bb/multibody/urdf_loader.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
+#include "bb/presets/cartpole/cartpole_schema.hpp"
 #include "bb/presets/rotary_pendulum/rotary_pendulum.hpp"
 #include "bb/presets/rotary_pendulum/rotary_pendulum_params.hpp"
 

@@ -8,8 +8,8 @@
 #include <utility>
 
 #include "bb/block_api/parameter_error.hpp"
-#include "bb/multibody/urdf_error.hpp"
 #include "bb/multibody/model_checks.hpp"
+#include "bb/multibody/urdf_error.hpp"
 #include "bb/ode_runtime/ode_runtime.hpp"
 #include "bb/ode_runtime/physics_engine_error.hpp"
 

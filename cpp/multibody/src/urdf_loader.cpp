@@ -19,9 +19,9 @@
 #include <utility>
 #include <vector>
 
-#include "bb/multibody/urdf_error.hpp"
 #include "bb/block_api/interrupt.hpp"
 #include "bb/multibody/model_checks.hpp"
+#include "bb/multibody/urdf_error.hpp"
 
 namespace bb {
 

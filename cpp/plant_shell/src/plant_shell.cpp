@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <sstream>
 
-#include "bb/block_api/parameter_error.hpp"
 #include "bb/block_api/diagram_error.hpp"
 #include "bb/block_api/non_finite_signal_error.hpp"
+#include "bb/block_api/parameter_error.hpp"
 
 namespace bb {
 

@@ -6,9 +6,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "bb/block_api/parameter_error.hpp"
-#include "bb/block_api/non_finite_signal_error.hpp"
 #include "bb/block_api/interrupt.hpp"
+#include "bb/block_api/non_finite_signal_error.hpp"
+#include "bb/block_api/parameter_error.hpp"
 #include "bb/transport/deadline.hpp"
 #include "bb/transport/errors.hpp"
 #include "bb/transport/shm_channel.hpp"

@@ -3,11 +3,11 @@
 #include <cstdio>
 #include <string>
 
-#include "bb/presets/cartpole/cartpole_urdf.hpp"
 #include "bb/multibody/ode_multibody.hpp"
 #include "bb/multibody/urdf_loader.hpp"
 #include "bb/ode_runtime/ode_runtime.hpp"
 #include "bb/ode_runtime/physics_engine_error.hpp"
+#include "bb/presets/cartpole/cartpole_urdf.hpp"
 
 namespace bb {
 

@@ -1,8 +1,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "bb/presets/cartpole/cartpole_models.hpp"
 #include "bb/block_api/parameter_error.hpp"
+#include "bb/presets/cartpole/cartpole_models.hpp"
 
 namespace bb {
 

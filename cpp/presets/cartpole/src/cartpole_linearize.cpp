@@ -1,7 +1,7 @@
 #include "bb/presets/cartpole/cartpole_linearize.hpp"
 
-#include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/block_api/parameter_error.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 
 namespace bb {
 

@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "bb/presets/cartpole/cartpole_schema.hpp"
 #include "bb/block_api/parameter_error.hpp"
+#include "bb/presets/cartpole/cartpole_schema.hpp"
 
 namespace bb {
 

@@ -28,9 +28,9 @@
 #include <string>
 #include <vector>
 
+#include "bb/block_api/span.hpp"
 #include "bb/multibody/multibody_model.hpp"
 #include "bb/plant_shell/disturbance.hpp"
-#include "bb/block_api/span.hpp"
 
 namespace bb {
 

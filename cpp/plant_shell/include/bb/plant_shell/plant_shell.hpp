@@ -20,9 +20,9 @@
 #include <vector>
 
 #include "bb/block_api/block.hpp"
+#include "bb/block_api/span.hpp"
 #include "bb/plant_shell/disturbance.hpp"
 #include "bb/plant_shell/plant_signals.hpp"
-#include "bb/block_api/span.hpp"
 
 namespace bb {
 

@@ -5,8 +5,8 @@
 
 #include <cstddef>
 
-#include "bb/presets/cartpole/cartpole_params.hpp"
 #include "bb/plant_shell/disturbance.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
 
 namespace bb {
 

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "bb/presets/cartpole/cartpole_params.hpp"
 #include "bb/plant_shell/plant_shell.hpp"
+#include "bb/presets/cartpole/cartpole_params.hpp"
 
 namespace bb {
 
