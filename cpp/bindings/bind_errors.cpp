@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "bb/block_api/diagram_error.hpp"
 #include "bb/transport/errors.hpp"
 #include "python_block.hpp"
 #include "run_claim.hpp"
