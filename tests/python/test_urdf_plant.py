@@ -217,9 +217,11 @@ def test_urdf_sim_names_what_is_wrong(urdf_sim: Path) -> None:
     )
 
 
-def test_urdf_sim_paces_with_the_bounds_of_run_realtime_and_stops_on_sigint(urdf_sim: Path, tmp_path: Path) -> None:
+def test_urdf_sim_paces_within_run_realtime_bounds_and_stops_on_sigint(urdf_sim: Path, tmp_path: Path) -> None:
     urdf = str(DATA / "pendulum.urdf")
-    bad = subprocess.run([str(urdf_sim), urdf, "--realtime", "1e-9"], capture_output=True, text=True, timeout=60)
+    bad = subprocess.run(
+        [str(urdf_sim), urdf, "--realtime", "1e-9"], capture_output=True, text=True, timeout=60
+    )
     assert bad.returncode == 2, bad.stderr
     assert "--realtime: 1e-09 is not a factor between 0.001 and 1000 (simulated s per wall s)" in bad.stderr
     # 0.5 s steps at 1/1000 of real time: every step waits 500 s, unless Ctrl-C ends the wait.
