@@ -217,7 +217,7 @@ def test_urdf_sim_names_what_is_wrong(urdf_sim: Path) -> None:
     )
 
 
-def test_urdf_sim_paces_within_the_realtime_bounds_and_stops_on_sigint(urdf_sim: Path, tmp_path: Path) -> None:
+def test_urdf_sim_realtime_bounds_and_sigint_during_a_paced_wait(urdf_sim: Path, tmp_path: Path) -> None:
     urdf = str(DATA / "pendulum.urdf")
     bad = subprocess.run(
         [str(urdf_sim), urdf, "--realtime", "1e-9"], capture_output=True, text=True, timeout=60
