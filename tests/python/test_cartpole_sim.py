@@ -187,9 +187,10 @@ def test_realtime_outside_the_bounds_is_a_usage_error(cartpole_sim: Path, tmp_pa
         assert "--realtime" in proc.stderr, (factor, proc.stderr)
         assert not csv.exists()  # refused before anything ran
     # The bounds and the words of `blockbridge run --realtime`.
-    assert "1e-09 is not a factor between 0.001 and 1000 (simulated s per wall s)" in run(
-        cartpole_sim, "--realtime", "1e-9"
-    ).stderr
+    assert (
+        "1e-09 is not a factor between 0.001 and 1000 (simulated s per wall s)"
+        in run(cartpole_sim, "--realtime", "1e-9").stderr
+    )
 
 
 def test_a_paced_run_takes_at_least_its_simulated_time_over_the_factor(cartpole_sim: Path) -> None:
