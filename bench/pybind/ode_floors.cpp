@@ -8,9 +8,9 @@
 #include <thread>
 #include <vector>
 
-#include "bb/cartpole.hpp"
-#include "bb/denormals.hpp"
-#include "bb/errors.hpp"
+#include "bb/block_api/denormals.hpp"
+#include "bb/block_api/parameter_error.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 #include "bench_module.hpp"
 
 namespace bbbench {

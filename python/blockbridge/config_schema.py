@@ -63,7 +63,7 @@ BLOCK_TYPES = {
     "sine": "Sine",
 }
 # The cart-pole's numeric keywords and their ranges, from the C++ schema
-# (bb/cartpole_schema.hpp; dt belongs to [run]).
+# (bb/presets/cartpole/cartpole_schema.hpp; dt belongs to [run]).
 PLANT_SCHEMA: dict[str, dict[str, Any]] = {f["name"]: f for f in cartpole_schema() if f["name"] != "dt"}
 FLOAT_MAX = sys.float_info.max  # an integer past it has no float
 

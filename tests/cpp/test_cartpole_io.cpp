@@ -4,9 +4,9 @@
 #include <cmath>
 #include <thread>
 
+#include "bb/block_api/engine.hpp"
 #include "bb/blocks/sources.hpp"
-#include "bb/cartpole.hpp"
-#include "bb/engine.hpp"
+#include "bb/presets/cartpole/cartpole.hpp"
 
 namespace {
 struct OpenLoop {

@@ -28,9 +28,9 @@
 #include <string>
 #include <vector>
 
+#include "bb/block_api/span.hpp"
 #include "bb/multibody/multibody_model.hpp"
-#include "bb/plant/disturbance.hpp"
-#include "bb/span.hpp"
+#include "bb/plant_shell/disturbance.hpp"
 
 namespace bb {
 
