@@ -367,13 +367,20 @@ def _plant_key(key: str, rule: str, required: bool) -> tuple[Any, Any]:
 
 def plant_table(kind: plants_registry.PlantType) -> type[Table]:
     """The [plant] table of a plant type (plants_registry), from its KeyRules."""
-    return _plant_table(kind.name, tuple(kind.keys.items()), kind.open_numbers, kind.description)
+    return _plant_table(
+        kind.name, tuple(kind.keys.items()), kind.open_numbers, kind.description, tuple(kind.required)
+    )
 
 
-@cache
-def _plant_table(name: str, keys: tuple[tuple[str, str], ...], open_numbers: bool, description: str) -> Any:
+@cache  # keyed by everything the table is made of: a type registered again under its name gets its own
+def _plant_table(
+    name: str,
+    keys: tuple[tuple[str, str], ...],
+    open_numbers: bool,
+    description: str,
+    required: tuple[str, ...],
+) -> Any:
     sensors = CartpoleSensors if name == plants_registry.DEFAULT else dict[str, SensorTable]
-    required = plants_registry.REQUIRED.get(name, ())
     fields = {key: _plant_key(key, rule, key in required) for key, rule in keys}
     model: type[Table] = create_model(  # type: ignore[call-overload]
         f"Plant_{name}",
