@@ -18,7 +18,7 @@ reason) and the plots.
 
 A config whose [controller] type (or [sweep] metrics) is "file.py:Class" or "module:Class"
 runs that Python code, as a program would; the command says which before it loads it.
---no-code (run, sweep, compare) refuses such a config: built-in types only, for configs
+--no-code (run, sweep, compare, view) refuses such a config: built-in types only, for configs
 from elsewhere.
 """
 
@@ -37,7 +37,7 @@ import numpy as np
 
 # Only what parsing the arguments needs: each command imports its pipeline, its designs and
 # its figures (python-control, matplotlib) itself, so `blockbridge --help` answers at once.
-from . import _core, block_reference, config, plants_registry
+from . import _core, code_policy, config, plants_registry
 
 EXIT_STOPPED = 1
 EXIT_USAGE = 2
@@ -53,10 +53,8 @@ MECHANISM_OUTPUTS = plants_registry.GENERIC_OUTPUTS
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        if getattr(args, "no_code", False):
-            with block_reference.refusing_code():  # and whatever a config names, checked up front too
-                return int(args.command(args))
-        return int(args.command(args))
+        with code_policy.enforced(args):  # under --no-code: whatever a config names, checked up front too
+            return int(args.command(args))
     except (config.ConfigError, _core.ParameterError, _core.DiagramError) as err:
         print(f"blockbridge: {err}", file=sys.stderr)
         return EXIT_USAGE
@@ -110,7 +108,7 @@ def _replay(args: argparse.Namespace) -> int:
 
     if args.config is None:
         raise config.ConfigError("--sample DIR:INDEX replays a sweep: give the sweep's CONFIG.toml too")
-    _announce_code(args, sweep.spec.code_references(sweep.load(args.config)))
+    code_policy.announce(args, sweep.spec.code_references(sweep.load(args.config)))
     out = Path(args.out)
     check_out_dir(out, RUN_OUTPUTS)
     case, row, recorded = sweep.replay(args.config, args.sample, progress=not args.no_progress)
@@ -153,7 +151,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
     spec = sweep.load(args.config)
     # Checked here, not only where a sample loads it: a Dask worker is another process.
-    _announce_code(args, sweep.spec.code_references(spec))
+    code_policy.announce(args, sweep.spec.code_references(spec))
     out = Path(args.out)
     check_out_dir(out, (sweep.results.SAMPLES, sweep.results.SUMMARY, *sweep.figures.NAMES))
     try:
@@ -200,19 +198,8 @@ def _sweep(args: argparse.Namespace) -> int:
 def _load_config(args: argparse.Namespace) -> config.CaseConfig:
     """args.config, read and validated; the Python code it names announced (or refused)."""
     cfg = config.load(args.config)
-    _announce_code(args, config.code_references(cfg))
+    code_policy.announce(args, config.code_references(cfg))
     return cfg
-
-
-def _announce_code(args: argparse.Namespace, references: list[str]) -> None:
-    """Says which Python code a config loads (a config is a program when it names some); with
-    --no-code, a ConfigError before anything is loaded or runs."""
-    if references and args.no_code:
-        raise config.ConfigError(
-            f"config {args.config!r}: {references[0]}: refused, --no-code runs built-in types only"
-        )
-    for line in references:
-        print(f"blockbridge: loading Python code: {line}", flush=True)
 
 
 def check_out_dir(out: Path, names: Sequence[str]) -> None:
@@ -476,7 +463,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="DIR:INDEX",
         help="replay sample INDEX of the sweep CONFIG wrote into DIR (bit for bit, with logs and figures)",
     )
-    _add_no_code(run)
+    code_policy.add_flag(run)
     run.set_defaults(command=_run)
 
     sweep = sub.add_parser(
@@ -521,7 +508,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.add_argument("--no-plots", action="store_true", help="no figures")
-    _add_no_code(sweep)
+    code_policy.add_flag(sweep)
     sweep.set_defaults(command=_sweep)
 
     from .view.command import add_parser as add_view_parser
@@ -553,7 +540,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     compare.add_argument("config", nargs="?")
     compare.add_argument("--out", default="out")
-    _add_no_code(compare)
+    code_policy.add_flag(compare)
     compare.set_defaults(command=_compare)
 
     from .fmi import FMI_VERSIONS
@@ -616,14 +603,6 @@ def _count(text: str) -> int:
     if not text.isdigit():
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number >= 0")
     return int(text)
-
-
-def _add_no_code(command: argparse.ArgumentParser) -> None:
-    command.add_argument(
-        "--no-code",
-        action="store_true",
-        help="built-in types only: refuse a config that names Python code (file.py:Class, module:Class)",
-    )
 
 
 def _positive(text: str) -> int:

@@ -643,6 +643,27 @@ def test_no_code_refuses_a_config_that_names_python_code_before_loading_it(
     assert not (tmp_path / "imported").exists()  # the file never ran
 
 
+@pytest.mark.parametrize(
+    ("extra", "text", "named"),
+    [
+        ([], FILE_CONTROLLER, "[controller] type = 'mycode.py:Pd' runs the file"),
+        (
+            ["--sample", "nowhere:0"],
+            "[sweep]\nmetrics = ['mycode.py:energy']\n[sweep.vary]\n'plant.m' = { grid = [0.1, 0.2] }\n",
+            "[sweep] metrics 'mycode.py:energy' runs the file",
+        ),
+    ],
+)
+def test_view_no_code_refuses_a_config_that_names_python_code_before_serving(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str], text: str, named: str
+) -> None:
+    path = code_config(tmp_path, text)
+    assert cli.main(["view", str(path), "--once", "--no-code", *extra]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"blockbridge: config {str(path)!r}: {named}"), err
+    assert not (tmp_path / "imported").exists()  # the file never ran, no page was served
+
+
 def test_no_code_runs_a_config_of_built_in_types(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     path = code_config(tmp_path, "[controller]\ntype = 'pid'\nkp = 100\nkd = 20\n")
     assert cli.main(["run", str(path), "--out", str(tmp_path / "out"), "--no-progress", "--no-code"]) == 0

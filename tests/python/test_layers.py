@@ -74,6 +74,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "sweep",
         "sweep.*",
         "cli",
+        "code_policy",
         "fmi",
         "fmi.export",
         "gym",

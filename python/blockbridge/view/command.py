@@ -15,7 +15,7 @@ import argparse
 import sys
 import threading
 
-from .. import config
+from .. import code_policy, config
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -48,6 +48,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     view.add_argument(
         "--sample", default=None, metavar="DIR:INDEX", help="show a sweep's sample (give its CONFIG)"
     )
+    code_policy.add_flag(view)
     view.set_defaults(command=main)
 
 
@@ -59,6 +60,7 @@ def main(args: argparse.Namespace) -> int:
     if not args.realtime >= 0:
         raise config.ConfigError(f"--realtime: {args.realtime} must be >= 0")
     cfg = config.load(args.config)
+    code_policy.announce(args, config.code_references(cfg))
     from .. import case_study  # the pipelines and their designs load when a view is asked for
 
     sim = case_study.build_simulation(cfg)

@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from .. import case_study, config
+from .. import case_study, code_policy, config
 from ..result import Result
 from .viewer import Viewer
 
@@ -29,6 +29,7 @@ def show_recording(args: argparse.Namespace) -> int:
             raise config.ConfigError(
                 "--sample DIR:INDEX shows a sweep's sample: give the sweep's CONFIG.toml too"
             )
+        code_policy.announce(args, sweep.spec.code_references(sweep.load(args.config)))
         case, row, _ = sweep.replay(args.config, args.sample)
         if case is None:
             raise config.ConfigError(
@@ -44,7 +45,9 @@ def show_recording(args: argparse.Namespace) -> int:
             result = Result.load(path)
         except ValueError as err:
             raise config.ConfigError(f"--log {args.log!r}: {err}") from None
-        sim = case_study.build_simulation(config.load(args.config))
+        cfg = config.load(args.config)
+        code_policy.announce(args, config.code_references(cfg))
+        sim = case_study.build_simulation(cfg)
     with Viewer(host=args.host, port=args.port) as viewer:
         viewer.show_log(sim, result)
         if args.once:
