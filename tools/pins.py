@@ -11,7 +11,6 @@ tools/make_lowest_venv.sh all ask this script rather than repeat a version.
     pins.py group NAME         one dependency group's pins (build: the build requirements)
     pins.py missing            the pinned tools not installed at their pinned version
     pins.py ranges EXTRAS      the package's runtime requirements (with those extras)
-    pins.py lowest EXTRAS      the same, each ``>=`` lower bound as an exact pin
     pins.py check-lock LOCK    fails when LOCK disagrees with a pin or lacks a requirement
 
 EXTRAS is a comma-separated list of extras (``test,jit,gym``). Only the standard
@@ -114,25 +113,6 @@ def ranges(extras: str) -> list[str]:
     return out
 
 
-def lowest(extras: str) -> list[str]:
-    """The runtime requirements at their lower bounds (``>=X`` becomes ``==X``)."""
-    # The test tools (pytest, hypothesis) run at their pins: a lower bound of theirs in an
-    # extra is what a user may install beside the package, not what the tests run with.
-    tested_with = {canonical(_split(r)[0]) for name in ("lint", "test") for r in group(name)}
-    out = []
-    for requirement in ranges(extras):
-        name, spec, marker = _split(requirement)
-        if canonical(name) in tested_with:
-            continue
-        bound = re.fullmatch(r">=\s*([0-9][0-9A-Za-z.]*)", spec)
-        if bound is None:
-            raise SystemExit(f"pins.py: {requirement!r} has no plain lower bound to test")
-        body = requirement.partition(";")[0]
-        pinned = f"{body[: body.rindex(spec)].strip()}=={bound.group(1)}"  # keeps dask[distributed]
-        out.append(f"{pinned}; {marker}" if marker else pinned)
-    return out
-
-
 def read_lock(lock: Path) -> dict[str, str]:
     """{canonical name: version} of a ``name==version`` lock file."""
     pinned = {}
@@ -175,8 +155,6 @@ def main(argv: list[str]) -> int:
         _print_lines(missing())
     elif verb == "ranges":
         _print_lines(ranges(*args))
-    elif verb == "lowest":
-        _print_lines(lowest(*args))
     elif verb == "check-lock":
         problems = check_lock(Path(args[0]), *args[1:])
         for problem in problems:

@@ -58,14 +58,12 @@ def test_a_lock_that_disagrees_with_a_pin_is_named(tmp_path: Path) -> None:
     assert "numpy: required by pyproject.toml, missing from requirements.lock" in checked.stderr
 
 
-def test_lowest_turns_each_lower_bound_into_a_pin() -> None:
-    lowest = _pins("lowest", _make_extras()).stdout.splitlines()
+def test_ranges_are_the_requirements_with_their_extras_once_each() -> None:
     ranges = _pins("ranges", _make_extras()).stdout.splitlines()
-    numpy = next(r for r in ranges if r.startswith("numpy"))
-    assert f"numpy=={numpy.split('>=')[1]}" in lowest
-    assert any(line.startswith("dask[distributed]==") for line in lowest), lowest
-    # pytest and hypothesis run at their pins, never at an extra's lower bound.
-    assert not any(line.startswith(("pytest", "hypothesis")) for line in lowest), lowest
+    assert any(line.startswith("numpy>=") for line in ranges), ranges
+    assert any(line.startswith("dask[distributed]>=") for line in ranges), ranges
+    names = [re.split(r"[\[<>=;]", line)[0].lower() for line in ranges]
+    assert len(names) == len(set(names)), ranges  # pandas and scipy are in two extras
 
 
 def test_an_unknown_extra_is_refused_by_name() -> None:
