@@ -14,7 +14,12 @@ pins() { "$vpy" "$here/pins.py" "$@"; }
 "$vpy" -m pip install -q $(pins group installer) $(pins group lowest)
 mapfile -t ranges < <(pins ranges "$extras")
 echo "resolving the lowest versions of: ${ranges[*]}"
-"$venv/bin/uv" pip install -q --python "$vpy" --resolution lowest-direct $(pins group test) "${ranges[@]}"
+# uv resolves; pip installs, as make install does (uv's installs keep the cache's file times,
+# and viser then takes its client build for stale and tries to rebuild it with Node.js).
+printf '%s\n' $(pins group test) "${ranges[@]}" > "$venv-requirements.in"
+"$venv/bin/uv" pip compile -q --python "$vpy" --resolution lowest-direct \
+  -o "$venv-requirements.txt" "$venv-requirements.in"
+"$vpy" -m pip install -q -r "$venv-requirements.txt"
 # The package builds in pip's isolated environment, from the pinned build tools, in a
 # build folder of its own (make install's may be in use).
 echo "installing blockbridge (pip) ..."
