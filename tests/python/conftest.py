@@ -41,3 +41,23 @@ def load_example(name: str) -> ModuleType:
     sys.modules[spec.name] = module
     spec.loader.exec_module(module)
     return module
+
+
+def interrupt_once_running(argv: list[str], started: Path) -> tuple[int, str, str]:
+    """Starts `argv`, sends SIGINT once `started` exists (the run has begun, e.g. its CSV is
+    open) and 0.2 s more have passed (into a step's wait); (exit code, stdout, stderr)."""
+    import subprocess
+    import time
+
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while not started.exists():
+            assert proc.poll() is None and time.monotonic() < deadline, "the run never got going"
+            time.sleep(0.01)
+        time.sleep(0.2)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)  # far short of the waits these runs are made of
+    finally:
+        proc.kill()
+    return proc.returncode, out, err

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from conftest import interrupt_once_running
+
 
 def run(exe: Path, *args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=120)
@@ -204,23 +206,9 @@ def test_a_paced_run_takes_at_least_its_simulated_time_over_the_factor(cartpole_
 def test_sigint_ends_a_slow_paced_run_during_its_wait(cartpole_sim: Path, tmp_path: Path) -> None:
     csv = tmp_path / "log.csv"
     # 0.5 s steps at 1/1000 of real time: every step waits 500 s of wall clock.
-    proc = subprocess.Popen(
-        [str(cartpole_sim), "--realtime", "0.001", "--dt", "0.5", "--duration", "1000", "--csv", str(csv)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while not csv.exists():  # the CSV is opened as the run starts
-            assert proc.poll() is None and time.monotonic() < deadline, "the run never got going"
-            time.sleep(0.01)
-        time.sleep(0.2)  # into the first step's wait
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)  # far short of the 500 s the wait would last
-    finally:
-        proc.kill()
-    assert proc.returncode == 130, (out, err)
+    argv = [str(cartpole_sim), "--realtime", "0.001", "--dt", "0.5", "--duration", "1000", "--csv", str(csv)]
+    code, out, err = interrupt_once_running(argv, csv)
+    assert code == 130, (out, err)
     assert "interrupted at t = " in err and "stop=interrupted" in out
     steps = int(out.split("steps=")[1].split()[0])
     header, data = read_csv(csv)

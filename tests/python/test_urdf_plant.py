@@ -4,9 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
-import signal
 import subprocess
-import time
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +14,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import blockbridge as bb
+from conftest import interrupt_once_running
 
 
 class _Counter(bb.Block):
@@ -226,23 +225,9 @@ def test_urdf_sim_realtime_bounds_and_sigint_during_a_paced_wait(urdf_sim: Path,
     assert "--realtime: 1e-09 is not a factor between 0.001 and 1000 (simulated s per wall s)" in bad.stderr
     # 0.5 s steps at 1/1000 of real time: every step waits 500 s, unless Ctrl-C ends the wait.
     csv = tmp_path / "log.csv"
-    proc = subprocess.Popen(
-        [str(urdf_sim), urdf, "--realtime", "0.001", "--dt", "0.5", "--duration", "100", "--csv", str(csv)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        deadline = time.monotonic() + 60
-        while not csv.exists():  # the CSV is opened as the run starts
-            assert proc.poll() is None and time.monotonic() < deadline, "the run never got going"
-            time.sleep(0.01)
-        time.sleep(0.2)
-        proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=60)
-    finally:
-        proc.kill()
-    assert proc.returncode == 130, (out, err)
+    argv = [str(urdf_sim), urdf, "--realtime", "0.001", "--dt", "0.5", "--duration", "100", "--csv", str(csv)]
+    code, out, err = interrupt_once_running(argv, csv)
+    assert code == 130, (out, err)
     assert "interrupted at t = " in err
     rows = csv.read_text().splitlines()
     assert rows[0].startswith("t,") and len(rows) >= 2  # the header and every completed step
