@@ -198,8 +198,9 @@ def _base_for(data: dict[str, Any]) -> dict[str, Any]:
     only its [run] (the case study's plant, controller, actuator and taps are the cart-pole's)."""
     base = tomllib.loads(default_text())
     plant = data.get("plant")
-    kind = plant.get("type", plants_registry.DEFAULT) if isinstance(plant, dict) else plants_registry.DEFAULT
-    return base if kind == plants_registry.DEFAULT else {"run": base["run"]}
+    name = plant.get("type", plants_registry.DEFAULT) if isinstance(plant, dict) else plants_registry.DEFAULT
+    recipe = plants_registry.REGISTRY.get(name) if isinstance(name, str) else None  # unknown: parse says so
+    return base if recipe is not None and recipe.cartpole_model else {"run": base["run"]}
 
 
 def overlay(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
@@ -228,7 +229,7 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
         if isinstance(plant_table, dict)
         else plants_registry.DEFAULT
     )
-    cartpole = kind.name == plants_registry.DEFAULT
+    cartpole = kind.cartpole_model
     plant = _check(schema.plant_table(kind), plant_table, "plant", base=config_folder(source))
     context = {"cartpole": cartpole, "states": 4 if cartpole else None}  # another plant's: checked when built
     disturbances = _check(

@@ -368,7 +368,12 @@ def _plant_key(key: str, rule: str, required: bool) -> tuple[Any, Any]:
 def plant_table(kind: plants_registry.PlantType) -> type[Table]:
     """The [plant] table of a plant type (plants_registry), from its KeyRules."""
     return _plant_table(
-        kind.name, tuple(kind.keys.items()), kind.open_numbers, kind.description, tuple(kind.required)
+        kind.name,
+        tuple(kind.keys.items()),
+        kind.open_numbers,
+        kind.description,
+        tuple(kind.required),
+        kind.cartpole_model,
     )
 
 
@@ -379,8 +384,9 @@ def _plant_table(
     open_numbers: bool,
     description: str,
     required: tuple[str, ...],
+    cartpole_model: bool,
 ) -> Any:
-    sensors = CartpoleSensors if name == plants_registry.DEFAULT else dict[str, SensorTable]
+    sensors = CartpoleSensors if cartpole_model else dict[str, SensorTable]
     fields = {key: _plant_key(key, rule, key in required) for key, rule in keys}
     model: type[Table] = create_model(  # type: ignore[call-overload]
         f"Plant_{name}",

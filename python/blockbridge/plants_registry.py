@@ -110,6 +110,10 @@ class PlantType:
             this type ("tune" for pid/cascade/lqr, "compare").
         batchable: whether a sweep's samples can run as the copies of one bb.Batch (one
             diagram of C++ blocks per copy); otherwise each runs on its own.
+        cartpole_model: whether the plant is the cart-pole of the seed paper's models: its
+            configs overlay the case study's document and may take the controllers designed on
+            its transfer functions (pid, cascade), its disturbance points (tip, cart) and its
+            4 states; another type's configs overlay only [run].
     """
 
     name: str
@@ -124,6 +128,7 @@ class PlantType:
     figures: str = "signals"
     commands: tuple[str, ...] = ()
     batchable: bool = False
+    cartpole_model: bool = False
 
     def runs(self) -> Pipeline:
         """The pipeline module, imported on first use."""
@@ -170,6 +175,7 @@ CARTPOLE = PlantType(
     figures="case_study",
     commands=("tune", "compare"),
     batchable=True,
+    cartpole_model=True,
 )
 FURUTA = PlantType(
     "furuta",
