@@ -37,7 +37,7 @@ import numpy as np
 
 # Only what parsing the arguments needs: each command imports its pipeline, its designs and
 # its figures (python-control, matplotlib) itself, so `blockbridge --help` answers at once.
-from . import _core, code_policy, config, plants_registry
+from . import _core, _pacing_range, code_policy, config, plants_registry
 
 EXIT_STOPPED = 1
 EXIT_USAGE = 2
@@ -616,11 +616,8 @@ def _factor(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"--realtime: {text!r} is not a number") from None
-    low, high = _core.REALTIME_MIN, _core.REALTIME_MAX
-    if not low <= value <= high:
-        raise argparse.ArgumentTypeError(
-            f"--realtime: {value:g} is not a factor between {low:g} and {high:g} (simulated s per wall s)"
-        )
+    if not _pacing_range.in_range(value):
+        raise argparse.ArgumentTypeError(f"--realtime: {value:g} is not {_pacing_range.EXPECTED}")
     return value
 
 

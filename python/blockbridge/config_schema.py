@@ -35,7 +35,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
-from . import plants_registry
+from . import _pacing_range, plants_registry
 from ._core import REALTIME_MAX, REALTIME_MIN, cartpole_schema
 from .settling import SETTLE_BAND_RAD
 
@@ -135,11 +135,8 @@ def _finite_seconds(value: float) -> float:
 
 
 def _realtime(factor: float) -> float:
-    if factor != 0.0 and not REALTIME_MIN <= factor <= REALTIME_MAX:
-        raise value_error(
-            f"expected a factor between {REALTIME_MIN:g} and {REALTIME_MAX:g} (simulated s per wall s), "
-            "or 0: unpaced"
-        )
+    if factor != 0.0 and not _pacing_range.in_range(factor):
+        raise value_error(f"expected {_pacing_range.EXPECTED}, or 0: unpaced")
     return factor
 
 

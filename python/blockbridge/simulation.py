@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
+from . import _core, _pacing_range
 from ._core import DiagramError, ParameterError, SimulationBusyError
 from .block import Block
 from .block_ports import input_names, output_names, probe_names
@@ -359,10 +359,9 @@ def _log_every(value: object) -> int:
 
 def _realtime(realtime: object) -> float:
     """The pacing factor: 0 (None) or within [REALTIME_MIN, REALTIME_MAX]; else a ParameterError."""
-    low, high = _core.REALTIME_MIN, _core.REALTIME_MAX
-    expected = f"a factor between {low:g} and {high:g} (simulated s per wall s), or None: unpaced"
+    expected = f"{_pacing_range.EXPECTED}, or None: unpaced"
     factor = _number("realtime", 0.0 if realtime is None else realtime, expected)
-    if factor != 0.0 and not low <= factor <= high:
+    if factor != 0.0 and not _pacing_range.in_range(factor):
         raise ParameterError(f"run: parameter 'realtime' = {factor!r} is invalid: expected {expected}")
     return factor
 
