@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -208,6 +209,67 @@ void bind_urdf_plant(py::module_& m) {
                              "Every link, in URDF order.")
       .def_property_readonly("urdf", [](const bb::MultibodyPlant& p) { return p.options().description; },
                              "The URDF text the plant was built from.")
+      .def_property_readonly(
+          "gravity",
+          [](const bb::MultibodyPlant& p) {
+            const std::array<double, 3>& g = p.options().gravity;
+            return py::make_tuple(g[0], g[1], g[2]);
+          },
+          "Gravity, m/s^2, a 3-vector in the world frame.")
+      .def_property_readonly(
+          "state_layout",
+          [](const bb::MultibodyPlant& p) {
+            // The shell's signals are in state order; each is a joint's q or qd.
+            const std::vector<bb::StateValue> given = p.options().layout;
+            const std::vector<std::string> joints = p.joint_names();
+            py::tuple out(p.state_size());
+            for (std::size_t i = 0; i < p.state_size(); ++i) {
+              const bool rate = given.empty() ? i >= joints.size() : given[i].rate;
+              const std::string& joint = given.empty() ? joints[i % joints.size()] : given[i].joint;
+              out[i] = py::make_tuple(joint, rate ? "qd" : "q");
+            }
+            return out;
+          },
+          "Each state value's (joint, 'q' or 'qd'), in state order.")
+      .def_property_readonly(
+          "actuation",
+          [](const bb::MultibodyPlant& p) {
+            const std::vector<bb::PlantInput>& inputs = p.input_signals();
+            py::tuple out(inputs.size());
+            for (std::size_t i = 0; i < inputs.size(); ++i) {
+              py::dict a;
+              a["input"] = inputs[i].name;
+              a["joint"] = p.physics().joint(p.actuated_joint(i)).name;
+              a["unit"] = inputs[i].unit;
+              a["limit"] = inputs[i].limit;
+              // No actuator list: the transmissions' joints, efforts without a motor.
+              const std::optional<std::vector<bb::ActuatorSpec>>& specs = p.options().actuators;
+              const std::optional<bb::DcMotor> motor = specs ? (*specs)[i].motor : std::nullopt;
+              if (motor) {
+                py::dict m;
+                m["km"] = motor->km;
+                m["rm"] = motor->rm;
+                a["motor"] = m;
+              } else {
+                a["motor"] = py::none();
+              }
+              out[i] = a;
+            }
+            return out;
+          },
+          "Each input's actuator, in input order: a dict of 'input' (the port), 'joint' (the joint it "
+          "drives), 'unit', 'limit' (the |input| clamp) and 'motor' (None: the input is the joint's effort; "
+          "a DC motor: {'km': N m/A, 'rm': ohm}, torque km (V - km qd) / rm).")
+      .def_property_readonly(
+          "stops",
+          [](const bb::MultibodyPlant& p) {
+            py::dict out;
+            for (const bb::StopBound& s : p.shell_options().stops) {
+              out[py::str(p.state_signals()[s.signal].name)] = py::make_tuple(s.lower, s.upper);
+            }
+            return out;
+          },
+          "The stop conditions: output name -> (lower, upper); a run stops once the true value leaves it.")
       .def("energy", &bb::MultibodyPlant::energy,
            "Kinetic + potential energy of the moving bodies, J (potential zero at the world origin).");
 }

@@ -847,6 +847,16 @@ class UrdfPlant(Plant):
         Kinetic + potential energy of the moving bodies, J (potential zero at the world origin).
         """
     @property
+    def actuation(self) -> tuple:
+        """
+        Each input's actuator, in input order: a dict of 'input' (the port), 'joint' (the joint it drives), 'unit', 'limit' (the |input| clamp) and 'motor' (None: the input is the joint's effort; a DC motor: {'km': N m/A, 'rm': ohm}, torque km (V - km qd) / rm).
+        """
+    @property
+    def gravity(self) -> tuple[float, float, float]:
+        """
+        Gravity, m/s^2, a 3-vector in the world frame.
+        """
+    @property
     def joints(self) -> tuple:
         """
         The moving joints, in URDF order.
@@ -855,6 +865,16 @@ class UrdfPlant(Plant):
     def links(self) -> tuple:
         """
         Every link, in URDF order.
+        """
+    @property
+    def state_layout(self) -> tuple:
+        """
+        Each state value's (joint, 'q' or 'qd'), in state order.
+        """
+    @property
+    def stops(self) -> dict:
+        """
+        The stop conditions: output name -> (lower, upper); a run stops once the true value leaves it.
         """
     @property
     def urdf(self) -> str:
