@@ -15,7 +15,7 @@ JOBS      ?= $(shell nproc 2>/dev/null || echo 2)
 PIP       := $(VPY) -m pip
 STAMPS    := build/stamps
 # What make test installs: the package with these extras, every version from LOCK.
-EXTRAS    := test,jit,gym,sweep,fmi,mpc,view
+EXTRAS    := test,jit,gym,sweep,fmi,mpc,view,model
 LOCK      := tools/requirements.lock
 LOWEST_VENV ?= build/lowest-venv
 # make wheel's output: the manylinux wheel, ODE and urdfdom bundled by auditwheel.

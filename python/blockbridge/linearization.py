@@ -132,6 +132,15 @@ def linearize(
         a, b = phi_minus_i / dt, gamma / dt
     else:
         a, b = _logarithm(plant, phi_minus_i, gamma, dt)
+    return state_space(a, b, states, inputs, name or f"{_label(plant)}_linearized")
+
+
+def state_space(
+    a: np.ndarray, b: np.ndarray, states: Sequence[str], inputs: Sequence[str], name: str
+) -> control.StateSpace:
+    """``control.StateSpace(A, B, I, 0)`` of a plant: every state an output, named by the
+    plant's ports (labels with "_" for "."; ``port_names`` gives the ports back)."""
+    n, m = np.shape(b)
     system = control.ss(
         a,
         b,
@@ -140,9 +149,10 @@ def linearize(
         states=[signal_label(s) for s in states],
         inputs=[signal_label(u) for u in inputs],
         outputs=[signal_label(s) for s in states],
-        name=signal_label(name or f"{_label(plant)}_linearized"),
+        name=signal_label(name),
     )
-    setattr(system, _PORTS_ATTRIBUTE, {"states": states, "inputs": inputs, "outputs": states})
+    ports = {"states": tuple(states), "inputs": tuple(inputs), "outputs": tuple(states)}
+    setattr(system, _PORTS_ATTRIBUTE, ports)
     return system
 
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, fields
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, overload
 
 import control
 import numpy as np
@@ -31,6 +31,7 @@ if TYPE_CHECKING:
     from typing_extensions import Unpack
 
     from ._core import PlantOptions
+    from .plants.rigid_body_model import RigidBodyModel
 
 STATE_NAMES = ("x", "x_dot", "phi", "phi_dot")
 MEASURED = ("x", "phi")
@@ -285,15 +286,33 @@ def linear_plant(params: ParamsLike = None, **options: Unpack[PlantOptions]) -> 
     )
 
 
+@overload
+def nonlinear_plant(
+    params: _core.UrdfPlant, *, substeps: int | None = ..., name: str = ...
+) -> RigidBodyModel: ...
+@overload
 def nonlinear_plant(
     params: ParamsLike = None, **options: Unpack[PlantOptions]
-) -> _core.CartPoleNonlinearModel:
-    """The nonlinear equations of motion as a plant block (RK4 at dt/substeps),
-    with bb.CartPole's ports, sensors, disturbances and limits.
+) -> _core.CartPoleNonlinearModel: ...
+def nonlinear_plant(
+    params: ParamsLike | _core.UrdfPlant = None, **options: Any
+) -> _core.CartPoleNonlinearModel | RigidBodyModel:
+    """The nonlinear equations of motion as a plant block (RK4 at dt/substeps).
 
-    ``options`` are bb.CartPole's keywords except the physical parameters;
-    see ``help(bb.CartPole)`` for each one's unit and default.
+    The cart-pole (``params`` None, a ``CartPoleParams`` or a cart-pole plant):
+    its equations with bb.CartPole's ports, sensors, disturbances and limits;
+    ``options`` are bb.CartPole's keywords except the physical parameters; see
+    ``help(bb.CartPole)`` for each one's unit and default.
+
+    A URDF plant (``bb.UrdfPlant``, ``bb.RotaryPendulum``): its rigid-body
+    dynamics on Pinocchio with the plant's ports, a
+    ``blockbridge.plants.rigid_body_model.RigidBodyModel``; ``options``:
+    ``substeps`` (default: the plant's) and ``name``.
     """
+    if isinstance(params, _core.UrdfPlant):
+        from .plants.rigid_body_model import RigidBodyModel
+
+        return RigidBodyModel(params, **options)
     return _core.CartPoleNonlinearModel(**_plant_keywords("nonlinear_plant", params_of(params), options))
 
 
