@@ -148,7 +148,7 @@ FRICTION_URDF = """<robot name="r"><link name="base"/>
 def test_what_the_model_cannot_take_is_a_clear_error() -> None:
     with pytest.raises(bb.ParameterError, match=r"joint 'shoulder' has dry friction .*friction=\"0.2\""):
         RigidBodyModel(bb.UrdfPlant(FRICTION_URDF))
-    with pytest.raises(bb.ParameterError, match="expected a bb.UrdfPlant"):
+    with pytest.raises(bb.ParameterError, match=r"expected a bb\.UrdfPlant"):
         RigidBodyModel(bb.CartPole())  # type: ignore[arg-type]
     kicked = double_pendulum(disturbances=[bb.impulse(0.1, 0.5, at="pole2")])
     with pytest.raises(bb.ParameterError, match="has disturbances"):
