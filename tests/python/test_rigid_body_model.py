@@ -164,3 +164,42 @@ def test_gravity_is_the_plants() -> None:
     x = np.array([0.0, 0.4, 0.1, 0.0, 0.0, 0.0])
     np.testing.assert_allclose(sideways.derivative(x, 0.0), dp.rhs(lighter)(0.0, x), atol=1e-10)
     assert math.isclose(sideways.dt, 1e-3)
+
+
+def test_the_plant_says_what_the_model_reads_of_it() -> None:
+    rotary = bb.RotaryPendulum(Rm=6.0, voltage_limit=8.0, g=9.0)
+    assert rotary.gravity == (0.0, 0.0, -9.0)
+    assert rotary.state_layout == (("theta", "q"), ("alpha", "q"), ("theta", "qd"), ("alpha", "qd"))
+    assert rotary.actuation == (
+        {"input": "voltage", "joint": "theta", "unit": "V", "limit": 8.0, "motor": {"km": 0.042, "rm": 6.0}},
+    )
+    assert rotary.stops == {"alpha": (-math.pi / 2, math.pi / 2)}
+    plant = double_pendulum(stops={"hinge1.q": (-1.0, 2.0)}, effort_limits={"slider": 30.0})
+    assert plant.actuation[0] == {
+        "input": "slider.effort",
+        "joint": "slider",
+        "unit": "N",
+        "limit": 30.0,
+        "motor": None,
+    }
+    assert plant.stops == {"hinge1.q": (-1.0, 2.0)}
+
+
+def run_pushed(model: RigidBodyModel, force: float, duration: float) -> bb.Result:
+    sim = bb.Simulation(model)
+    push = sim.add(bb.blocks.Constant([force]))
+    sim.connect(push.output("y"), model.input(model.input_names[0]))
+    return sim.run(duration)
+
+
+def test_a_joint_stops_a_run_only_at_a_bound_its_urdf_states() -> None:
+    # The slider states [-5, 5] m: ODE stops it there, the model ends the run saying why.
+    near_the_end = RigidBodyModel(double_pendulum(q0={"slider": 4.95}))
+    result = run_pushed(near_the_end, 50.0, 1.0)
+    assert result.stop == "stop condition"
+    assert "joint 'slider' reached its URDF stop (the model has none): |slider.q| = 5.0" in result.reason
+    assert "m > 5 m at t = 0.0" in result.reason
+    # The cart-pole's URDF states no bounds for its slider (urdfdom would read 0 and 0).
+    free = RigidBodyModel(bb.UrdfPlant(bb.CartPole().urdf))
+    result = run_pushed(free, 1.0, 0.5)
+    assert result.completed and result["x.q"][-1] > 0.1

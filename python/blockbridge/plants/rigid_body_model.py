@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
+from xml.etree import ElementTree
 
 import numpy as np
 
@@ -64,6 +65,24 @@ def _pinocchio() -> Any:
     except ImportError as error:
         raise ImportError(f"RigidBodyModel needs Pinocchio: {INSTALL_HINT}") from error
     return pinocchio
+
+
+def _stated_limits(urdf: str) -> dict[str, tuple[str, float, float]]:
+    """joint -> (type, lower, upper) of the revolute and prismatic joints: the bounds their
+    <limit> states, a bound not stated infinite (as bb.UrdfPlant reads them; Pinocchio, as
+    urdfdom, reads a missing bound as 0)."""
+    limits = {}
+    for joint in ElementTree.fromstring(urdf).findall("joint"):
+        kind, limit = joint.get("type", ""), joint.find("limit")
+        if kind in ("revolute", "prismatic"):
+            lower = limit.get("lower") if limit is not None else None
+            upper = limit.get("upper") if limit is not None else None
+            limits[joint.get("name", "")] = (
+                kind,
+                -math.inf if lower is None else float(lower),
+                math.inf if upper is None else float(upper),
+            )
+    return limits
 
 
 class RigidBodyModel(Block):
@@ -178,20 +197,15 @@ class RigidBodyModel(Block):
             (self.state_names.index(name), lower, upper, f"{name} limit")
             for name, (lower, upper) in plant.stops.items()
         ]
-        model = self._model
-        for j in range(1, model.njoints):
-            joint, name = model.joints[j], model.names[j]
-            short = joint.shortname()
-            if joint.nq != 1:  # a continuous joint: no limits
-                continue
-            lower = float(model.lowerPositionLimit[joint.idx_q])
-            upper = float(model.upperPositionLimit[joint.idx_q])
-            # ODE's stops: a prismatic joint's finite limits, a revolute's within +-pi.
-            prismatic = short.startswith("JointModelP")
-            if (prismatic and (math.isfinite(lower) or math.isfinite(upper))) or (
-                not prismatic and lower >= -math.pi and upper <= math.pi
-            ):
-                slot = int(self._q_slot[joint.idx_v])
+        for name, (kind, lower, upper) in _stated_limits(plant.urdf).items():
+            # The joints ODE stops (bb.UrdfPlant): a prismatic one at each bound its <limit>
+            # states, a revolute one at both when they lie within +-pi.
+            if kind == "prismatic":
+                stopped = math.isfinite(lower) or math.isfinite(upper)
+            else:
+                stopped = lower >= -math.pi and upper <= math.pi
+            if stopped:
+                slot = int(self._q_slot[self._model.joints[self._model.getJointId(name)].idx_v])
                 what = f"joint {name!r} reached its URDF stop (the model has none)"
                 stops.append((slot, lower, upper, what))
         return stops
