@@ -172,6 +172,8 @@ class RigidBodyModel(Block):
                     "URDF with friction 0"
                 )
         self._damping = np.array(model.damping, dtype=float)
+        # The state index of each entry of z = (joint values, joint rates) in Pinocchio's order.
+        self._order = np.concatenate((self._q_slot, self._v_slot))
 
     def _index_actuators(self, plant: _core.UrdfPlant) -> None:
         """tau = gain @ u - back_emf * q' over the motors, and each input's clamp."""
@@ -232,12 +234,18 @@ class RigidBodyModel(Block):
         return self._derivative(state, self._vector("u", u, len(self.input_names)))
 
     def _derivative(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        v = x[self._v_slot]
-        tau = self._gain @ u - self._resistance * v
         out = np.empty_like(x)
-        out[self._q_slot] = v
-        out[self._v_slot] = self._pin.aba(self._model, self._data, self._configuration(x), v, tau)
+        out[self._order] = self._flow(x[self._order], self._gain @ u)
         return out
+
+    def _flow(self, z: np.ndarray, pushed: np.ndarray) -> np.ndarray:
+        """dz/dt of z = (joint values, joint rates) in Pinocchio's joint order, the actuators'
+        generalized forces at zero rate `pushed` (the hot path: RK4 integrates z)."""
+        nv = self._model.nv
+        theta, v = z[:nv], z[nv:]
+        q = self._pin.integrate(self._model, self._neutral, theta)
+        ddq = self._pin.aba(self._model, self._data, q, v, pushed - self._resistance * v)
+        return np.concatenate((v, ddq))
 
     def jacobians(self, x: Vector, u: float | Vector) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) = (df/dx, df/du) at (x, u), from Pinocchio's analytic ABA derivatives."""
@@ -268,16 +276,18 @@ class RigidBodyModel(Block):
         return linearization.state_space(a, b, self.state_names, self.input_names, f"{self.name}_linearized")
 
     def _advance(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """One plant period: substeps RK4 steps with u held."""
+        """One plant period from state x: substeps RK4 steps with u held."""
         h = self.dt / self.substeps
-        f = self._derivative
+        f, pushed, z = self._flow, self._gain @ u, x[self._order]
         for _ in range(self.substeps):
-            k1 = f(x, u)
-            k2 = f(x + 0.5 * h * k1, u)
-            k3 = f(x + 0.5 * h * k2, u)
-            k4 = f(x + h * k3, u)
-            x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        return x
+            k1 = f(z, pushed)
+            k2 = f(z + 0.5 * h * k1, pushed)
+            k3 = f(z + 0.5 * h * k2, pushed)
+            k4 = f(z + h * k3, pushed)
+            z = z + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        out = np.empty_like(x)
+        out[self._order] = z
+        return out
 
     # -- the plant protocol, outside any diagram -----------------------------------------------
     def state(self) -> tuple[float, ...]:
