@@ -270,6 +270,18 @@ void bind_urdf_plant(py::module_& m) {
             return out;
           },
           "The stop conditions: output name -> (lower, upper); a run stops once the true value leaves it.")
+      .def_property_readonly(
+          "places",
+          [](const bb::MultibodyPlant& p) {
+            py::dict out;
+            for (const bb::NamedPlace& place : p.options().places) {
+              out[py::str(place.name)] =
+                  py::make_tuple(place.link, py::make_tuple(place.point[0], place.point[1], place.point[2]));
+            }
+            return out;
+          },
+          "The places the plant names for disturbances besides its links: name -> (link, (x, y, z) in the "
+          "link's frame, m).")
       .def("energy", &bb::MultibodyPlant::energy,
            "Kinetic + potential energy of the moving bodies, J (potential zero at the world origin).");
 }

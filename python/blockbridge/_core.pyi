@@ -867,6 +867,11 @@ class UrdfPlant(Plant):
         Every link, in URDF order.
         """
     @property
+    def places(self) -> dict:
+        """
+        The places the plant names for disturbances besides its links: name -> (link, (x, y, z) in the link's frame, m).
+        """
+    @property
     def state_layout(self) -> tuple:
         """
         Each state value's (joint, 'q' or 'qd'), in state order.
