@@ -10,6 +10,7 @@ import double_pendulum_reference as dp
 import furuta_reference as furuta
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 import blockbridge as bb
 from blockbridge import models, plants
@@ -150,9 +151,6 @@ def test_what_the_model_cannot_take_is_a_clear_error() -> None:
         RigidBodyModel(bb.UrdfPlant(FRICTION_URDF))
     with pytest.raises(bb.ParameterError, match=r"expected a bb\.UrdfPlant"):
         RigidBodyModel(bb.CartPole())  # type: ignore[arg-type]
-    kicked = double_pendulum(disturbances=[bb.impulse(0.1, 0.5, at="pole2")])
-    with pytest.raises(bb.ParameterError, match="has disturbances"):
-        RigidBodyModel(kicked)
     with pytest.raises(bb.ParameterError, match="u needs 1 values, got 2"):
         RigidBodyModel(double_pendulum()).step([1.0, 2.0])
 
@@ -203,3 +201,46 @@ def test_a_joint_stops_a_run_only_at_a_bound_its_urdf_states() -> None:
     free = RigidBodyModel(bb.UrdfPlant(bb.CartPole().urdf))
     result = run_pushed(free, 1.0, 0.5)
     assert result.completed and result["x.q"][-1] > 0.1
+
+
+def test_a_disturbance_pushes_the_model_as_the_equations_with_its_generalized_force() -> None:
+    # 2 N along +x at the top of the lower pole (link pole2's origin) for t in [0.1, 0.3) s.
+    push = bb.force_step(0.1, 2.0, duration=0.2, at="pole2")
+    model = RigidBodyModel(double_pendulum(q0={"hinge1": 0.2}, disturbances=[push]))
+    assert [repr(d) for d in model.disturbances] == [repr(push)]
+    result = run_pushed(model, 0.0, 0.5)
+
+    def pushed(_t: float, s: np.ndarray) -> np.ndarray:
+        # The point (x + L1 sin q1, L1 cos q1): the generalized force F (1, L1 cos q1, 0).
+        q, qd = s[:3], s[3:]
+        mass, forces = dp._terms(DP, q, qd)
+        forces = forces + 2.0 * np.array([1.0, DP.L1 * np.cos(q[1]), 0.0])
+        return np.concatenate([qd, np.linalg.solve(mass, forces)])
+
+    state = [0.0, 0.2, 0.0, 0.0, 0.0, 0.0]
+    for rhs, span in ((dp.rhs(DP), (0.0, 0.1)), (pushed, (0.1, 0.3)), (dp.rhs(DP), (0.3, 0.5))):
+        state = solve_ivp(rhs, span, state, rtol=1e-11, atol=1e-12, method="DOP853").y[:, -1]
+    got = [result[name][-1] for name in model.state_names]
+    # The log's last row is the state at t = 0.5 s.
+    assert math.isclose(result.t[-1], 0.5)
+    np.testing.assert_allclose(got, state, atol=1e-8)
+    unpushed = run_pushed(RigidBodyModel(double_pendulum(q0={"hinge1": 0.2})), 0.0, 0.5)
+    assert abs(unpushed["slider.q"][-1] - got[0]) > 1e-2  # the push moved the cart
+
+
+def test_the_rotary_pendulums_tip_is_its_place() -> None:
+    tap = bb.impulse(0.05, 0.002, at="tip", direction=(0.0, 1.0, 0.0))  # across the pendulum
+    ode = bb.RotaryPendulum(dt=1e-4, substeps=1, alpha_limit=math.inf, disturbances=[tap])
+    model = RigidBodyModel(ode)
+    ode_run, model_run = run_pushed_ode(ode, 0.2), run_pushed(model, 0.0, 0.2)
+    tapped = np.abs(model_run["alpha"]).max()
+    assert tapped > 1e-2
+    # The ODE plant, first order, within 1e-3 of the swing at 0.1 ms (1e-2 at 1 ms).
+    np.testing.assert_allclose(model_run["alpha"], ode_run["alpha"], atol=2e-3 * tapped)
+
+
+def run_pushed_ode(plant: bb.UrdfPlant, duration: float) -> bb.Result:
+    sim = bb.Simulation(plant)
+    zero = sim.add(bb.blocks.Constant([0.0]))
+    sim.connect(zero.output("y"), plant.input(plant.input_names[0]))
+    return sim.run(duration)

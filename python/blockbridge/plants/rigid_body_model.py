@@ -20,11 +20,15 @@ the plant's own gravity, state layout, actuators and stops:
 - the linear model at any (x, u) from Pinocchio's analytic ABA derivatives
   (:meth:`RigidBodyModel.linearize`), no finite differences.
 
+The plant's disturbances (``bb.impulse``, ``bb.force_step`` at a link or a
+place the plant names, as the ODE plant applies them: a force fixed in the
+world at a point of the link, over the same plant steps) act in a run, as
+external forces in ABA.
+
 What it does not model, being the smooth dynamics: dry joint friction (a
 URDF ``<dynamics friction>`` above 0 is an error), the joint stops ODE
 enforces at a joint's limits (a run through the model stops there, saying
-so), contact, sensors and disturbances (a plant with disturbances is an
-error: give them to the ODE plant). Its outputs are the true state.
+so), contact and sensors: its outputs are the true state.
 
 It follows the plant protocol (``state()``, ``set_state()``, ``step(u)``,
 ``dt``, ``state_names``, ``input_names``) and is a ``bb.Block`` with the ODE
@@ -37,6 +41,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 from xml.etree import ElementTree
 
@@ -67,6 +72,24 @@ def _pinocchio() -> Any:
     return pinocchio
 
 
+@dataclass(frozen=True)
+class _Window:
+    """A disturbance's push: plant steps [start, end), a force (N, world frame) at a point of
+    a link (its frame, the point in the link's frame, m), on the link's Pinocchio joint."""
+
+    start: float
+    end: float  # math.inf: for ever
+    frame: int
+    joint: int
+    point: np.ndarray
+    force: np.ndarray
+
+
+def _to_step(seconds: float, dt: float) -> float:
+    """The plant step holding `seconds` (the ODE plant shell's rounding); inf stays inf."""
+    return round(seconds / dt) if math.isfinite(seconds) else math.inf
+
+
 def _stated_limits(urdf: str) -> dict[str, tuple[str, float, float]]:
     """joint -> (type, lower, upper) of the revolute and prismatic joints: the bounds their
     <limit> states, a bound not stated infinite (as bb.UrdfPlant reads them; Pinocchio, as
@@ -92,7 +115,7 @@ class RigidBodyModel(Block):
     Args:
         plant: a ``bb.UrdfPlant`` or a plant built on one (``bb.RotaryPendulum``): its URDF,
             gravity, state layout, actuators (efforts or DC motors, with their limits), stops,
-            dt and initial state are the model's.
+            disturbances, dt and initial state are the model's.
         substeps: RK4 steps per plant period; default: the plant's ``substeps``.
         name: the block's name in its simulation.
     """
@@ -103,11 +126,6 @@ class RigidBodyModel(Block):
                 f"RigidBodyModel: plant = {plant!r} is invalid: expected a bb.UrdfPlant "
                 "(or a preset on one, bb.RotaryPendulum); the cart-pole's nonlinear model is "
                 "models.nonlinear_plant(params)"
-            )
-        if plant.disturbances:
-            raise ParameterError(
-                f"RigidBodyModel: plant {plant.name!r} has disturbances {list(plant.disturbances)!r}; the "
-                "model applies none: make it from a plant without them"
             )
         given = plant.substeps if substeps is None else substeps
         if isinstance(given, bool) or not isinstance(given, int) or given < 1:
@@ -128,6 +146,9 @@ class RigidBodyModel(Block):
         self._units = self._state_units()
         self._index_actuators(plant)
         self._stops = self._stop_bounds(plant)
+        self.disturbances: list[_core.Disturbance] = list(plant.disturbances)
+        self._windows = [self._window(plant, d) for d in self.disturbances]
+        self._step = 0  # plant periods into the run: what the disturbances' windows count
         self._x = np.array(self.initial_state)
         self._diverged = False
         super().__init__(
@@ -212,6 +233,27 @@ class RigidBodyModel(Block):
                 stops.append((slot, lower, upper, what))
         return stops
 
+    def _window(self, plant: _core.UrdfPlant, d: _core.Disturbance) -> _Window:
+        """When and where disturbance d pushes, as the ODE plant shell reads it: from the plant
+        step holding d.time, for one step (an impulse, value / dt) or round(duration / dt)."""
+        link, point = plant.places.get(d.at, (d.at, (0.0, 0.0, 0.0)))
+        start = _to_step(d.time, self.dt)
+        if d.kind == "impulse":
+            end, magnitude = start + 1, d.value / self.dt
+        else:
+            length = _to_step(d.duration, self.dt)
+            end, magnitude = (start + max(length, 1) if math.isfinite(length) else math.inf), d.value
+        direction = np.asarray(d.direction, dtype=float)
+        frame = self._model.getFrameId(link)
+        return _Window(
+            start=start,
+            end=end,
+            frame=frame,
+            joint=int(self._model.frames[frame].parentJoint),
+            point=np.asarray(point, dtype=float) + np.asarray(d.offset, dtype=float),
+            force=magnitude * direction / np.linalg.norm(direction),
+        )
+
     def _state_units(self) -> list[str]:
         units = [""] * len(self.state_names)
         model = self._model
@@ -238,14 +280,26 @@ class RigidBodyModel(Block):
         out[self._order] = self._flow(x[self._order], self._gain @ u)
         return out
 
-    def _flow(self, z: np.ndarray, pushed: np.ndarray) -> np.ndarray:
+    def _flow(self, z: np.ndarray, pushed: np.ndarray, loads: Sequence[_Window] = ()) -> np.ndarray:
         """dz/dt of z = (joint values, joint rates) in Pinocchio's joint order, the actuators'
-        generalized forces at zero rate `pushed` (the hot path: RK4 integrates z)."""
-        nv = self._model.nv
+        generalized forces at zero rate `pushed` and the disturbances `loads` acting (the hot
+        path: RK4 integrates z)."""
+        pin, model, data, nv = self._pin, self._model, self._data, self._model.nv
         theta, v = z[:nv], z[nv:]
-        q = self._pin.integrate(self._model, self._neutral, theta)
-        ddq = self._pin.aba(self._model, self._data, q, v, pushed - self._resistance * v)
-        return np.concatenate((v, ddq))
+        q = pin.integrate(model, self._neutral, theta)
+        tau = pushed - self._resistance * v
+        if not loads:
+            return np.concatenate((v, pin.aba(model, data, q, v, tau)))
+        pin.forwardKinematics(model, data, q)
+        fext = [pin.Force.Zero() for _ in range(model.njoints)]
+        for load in loads:
+            if load.joint == 0:
+                continue  # a link welded to the world: nothing moves
+            at = pin.updateFramePlacement(model, data, load.frame).act(load.point)
+            # The force at `at` as a spatial force about the world origin, then in the joint's frame.
+            in_world = pin.Force(load.force, np.cross(at, load.force))
+            fext[load.joint] = fext[load.joint] + data.oMi[load.joint].actInv(in_world)
+        return np.concatenate((v, pin.aba(model, data, q, v, tau, fext)))
 
     def jacobians(self, x: Vector, u: float | Vector) -> tuple[np.ndarray, np.ndarray]:
         """(A, B) = (df/dx, df/du) at (x, u), from Pinocchio's analytic ABA derivatives."""
@@ -275,15 +329,15 @@ class RigidBodyModel(Block):
         a, b = self.jacobians(x, u)
         return linearization.state_space(a, b, self.state_names, self.input_names, f"{self.name}_linearized")
 
-    def _advance(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """One plant period from state x: substeps RK4 steps with u held."""
+    def _advance(self, x: np.ndarray, u: np.ndarray, loads: Sequence[_Window] = ()) -> np.ndarray:
+        """One plant period from state x: substeps RK4 steps with u and the loads held."""
         h = self.dt / self.substeps
         f, pushed, z = self._flow, self._gain @ u, x[self._order]
         for _ in range(self.substeps):
-            k1 = f(z, pushed)
-            k2 = f(z + 0.5 * h * k1, pushed)
-            k3 = f(z + 0.5 * h * k2, pushed)
-            k4 = f(z + h * k3, pushed)
+            k1 = f(z, pushed, loads)
+            k2 = f(z + 0.5 * h * k1, pushed, loads)
+            k3 = f(z + 0.5 * h * k2, pushed, loads)
+            k4 = f(z + h * k3, pushed, loads)
             z = z + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         out = np.empty_like(x)
         out[self._order] = z
@@ -314,6 +368,7 @@ class RigidBodyModel(Block):
     # -- in a diagram --------------------------------------------------------------------------
     def initialize(self, ctx: _core.Context) -> None:
         self._diverged = False
+        self._step = 0
 
     def outputs(self, ctx: _core.Context, u: PortMap, y: PortMap) -> None:
         x = ctx.state
@@ -336,7 +391,9 @@ class RigidBodyModel(Block):
                     "input is never applied to the model"
                 )
             held[i] = min(max(value, -self._limits[i]), self._limits[i])
-        ctx.state[:] = self._advance(np.array(ctx.state), held)
+        loads = [w for w in self._windows if w.start <= self._step < w.end]
+        ctx.state[:] = self._advance(np.array(ctx.state), held, loads)
+        self._step += 1
 
     def _stop_reason(self, x: np.ndarray, t: float) -> str:
         """Why a run stops at state x (the ODE plant shell's words), or ""."""
