@@ -244,3 +244,12 @@ def run_pushed_ode(plant: bb.UrdfPlant, duration: float) -> bb.Result:
     zero = sim.add(bb.blocks.Constant([0.0]))
     sim.connect(zero.output("y"), plant.input(plant.input_names[0]))
     return sim.run(duration)
+
+
+def test_after_a_run_its_state_is_where_the_run_ended_as_the_ode_plants_is() -> None:
+    ode = double_pendulum(dt=1e-4, q0={"hinge1": 0.2})
+    model = RigidBodyModel(ode)
+    run_pushed_ode(ode, 0.1)
+    run_pushed(model, 0.0, 0.1)
+    assert model.state() != model.initial_state
+    np.testing.assert_allclose(model.state(), ode.state(), atol=1e-3)

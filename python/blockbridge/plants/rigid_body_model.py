@@ -392,7 +392,9 @@ class RigidBodyModel(Block):
                 )
             held[i] = min(max(value, -self._limits[i]), self._limits[i])
         loads = [w for w in self._windows if w.start <= self._step < w.end]
-        ctx.state[:] = self._advance(np.array(ctx.state), held, loads)
+        # The state a run ends in is the model's state(), as a C++ plant's is.
+        self._x = self._advance(np.array(ctx.state), held, loads)
+        ctx.state[:] = self._x
         self._step += 1
 
     def _stop_reason(self, x: np.ndarray, t: float) -> str:
