@@ -15,8 +15,8 @@ the plant's own gravity, state layout, actuators and stops:
   with the input held over the plant period: a fixed cost per step and a
   global error of O(h^4) (at the default 1 ms, far below any controller's
   concern), where ODE's semi-implicit Euler is first order. A fixed step keeps
-  the model in lockstep with the diagram, which scipy's adaptive solvers
-  would not (and they cost an order of magnitude more per step);
+  the model in lockstep with the diagram and its cost the same every period,
+  which scipy's adaptive solvers, choosing their own steps, would not;
 - the linear model at any (x, u) from Pinocchio's analytic ABA derivatives
   (:meth:`RigidBodyModel.linearize`), no finite differences.
 
