@@ -13,7 +13,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import blockbridge as bb
-from blockbridge import models, plants
+from blockbridge import design, models, plants
 from blockbridge.plants.rigid_body_model import RigidBodyModel
 
 DP = dp.DoublePendulumCartParams()
@@ -253,3 +253,17 @@ def test_after_a_run_its_state_is_where_the_run_ended_as_the_ode_plants_is() -> 
     run_pushed(model, 0.0, 0.1)
     assert model.state() != model.initial_state
     np.testing.assert_allclose(model.state(), ode.state(), atol=1e-3)
+
+
+def test_an_lqr_on_its_analytic_linear_model_balances_it_and_the_ode_plant_in_compare() -> None:
+    ode = bb.RotaryPendulum(alpha0=0.1)
+    upright = models.nonlinear_plant(ode).linearize(np.zeros(4), [0.0])
+    lq = design.lqr(upright, Q=np.diag([5.0, 1.0, 1.0, 1.0]), R=1.0)
+    runs = bb.compare(
+        lq.block, plants={"nonlinear": lambda: models.nonlinear_plant(ode), "ode": ode}, duration=2.0
+    )
+    assert not runs.failed
+    for label in ("nonlinear", "ode"):
+        assert runs[label].completed and abs(runs[label]["alpha"][-1]) < 1e-3, label
+    # The two agree to the ODE plant's first-order error along the way (the swing is 0.1 rad).
+    assert runs.difference("nonlinear", "ode", "alpha") < 2e-3
