@@ -267,3 +267,14 @@ def test_an_lqr_on_its_analytic_linear_model_balances_it_and_the_ode_plant_in_co
         assert runs[label].completed and abs(runs[label]["alpha"][-1]) < 1e-3, label
     # The two agree to the ODE plant's first-order error along the way (the swing is 0.1 rad).
     assert runs.difference("nonlinear", "ode", "alpha") < 2e-3
+
+
+def test_its_energy_is_the_hand_derived_and_the_ode_plants() -> None:
+    ode = double_pendulum()
+    model = RigidBodyModel(ode)
+    for state in (MOVING, np.array([0.3, 2.0, -1.0, -0.4, 1.5, 0.2])):
+        model.set_state(state)
+        ode.set_state(list(state))
+        # The reference's potential is zero at the pivot's height, the world origin here too.
+        assert math.isclose(model.energy(), dp.energy(DP, state), rel_tol=1e-10)
+        assert math.isclose(model.energy(), ode.energy(), rel_tol=1e-9)

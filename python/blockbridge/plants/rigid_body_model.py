@@ -343,6 +343,14 @@ class RigidBodyModel(Block):
         out[self._order] = z
         return out
 
+    def energy(self) -> float:
+        """Kinetic + potential energy of the moving bodies at the state now, J (potential zero
+        at the world origin), as the ODE plant's ``energy()``."""
+        pin, model, data, nv = self._pin, self._model, self._data, self._model.nv
+        z = self._x[self._order]
+        q, v = pin.integrate(model, self._neutral, z[:nv]), z[nv:]
+        return float(pin.computeKineticEnergy(model, data, q, v) + pin.computePotentialEnergy(model, data, q))
+
     # -- the plant protocol, outside any diagram -----------------------------------------------
     def state(self) -> tuple[float, ...]:
         """The state in state order (state_names)."""
