@@ -138,7 +138,12 @@ class RigidBodyModel(Block):
         self.input_names: tuple[str, ...] = tuple(plant.input_names)
         self.initial_state: tuple[float, ...] = tuple(float(v) for v in plant.initial_state)
         self.gravity: tuple[float, float, float] = tuple(plant.gravity)  # type: ignore[assignment]
-        self._model = pin.buildModelFromXML(plant.urdf)
+        try:
+            self._model = pin.buildModelFromXML(plant.urdf)
+        except (RuntimeError, ValueError) as error:
+            raise ParameterError(
+                f"RigidBodyModel: Pinocchio cannot read the URDF of plant {plant.name!r}: {error}"
+            ) from error
         self._model.gravity = pin.Motion(np.array(self.gravity), np.zeros(3))
         self._data = self._model.createData()
         self._neutral = pin.neutral(self._model)
@@ -175,7 +180,6 @@ class RigidBodyModel(Block):
             )
         self._q_slot = np.zeros(model.nv, dtype=int)
         self._v_slot = np.zeros(model.nv, dtype=int)
-        self._unit: dict[int, str] = {}
         for j in range(1, model.njoints):
             joint, name = model.joints[j], model.names[j]
             if joint.nv != 1:
