@@ -172,6 +172,7 @@ def test_the_plant_says_what_the_model_reads_of_it() -> None:
         {"input": "voltage", "joint": "theta", "unit": "V", "limit": 8.0, "motor": {"km": 0.042, "rm": 6.0}},
     )
     assert rotary.stops == {"alpha": (-math.pi / 2, math.pi / 2)}
+    assert rotary.places == {"tip": ("pendulum", (0.0, 0.0, 0.129))}  # the pendulum's far end, Lp up
     plant = double_pendulum(stops={"hinge1.q": (-1.0, 2.0)}, effort_limits={"slider": 30.0})
     assert plant.actuation[0] == {
         "input": "slider.effort",
