@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, block_reference, design, models, plants_registry
+from . import _core, block_reference, design, goal, models, plants_registry
 from .block import Block
 from .block_ports import input_names
 from .case_run import CaseRun, disturbance, extra_block, run_built, wire
@@ -46,6 +46,7 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
         disturbances=[disturbance(d) for d in config.disturbances],
         **config.plant,
     )
+    goal.goal_of(config, plant)  # a [goal] the plant cannot take is an error before the run
     sim = Simulation(plant, dt=config.dt)
     factory, note = designed or controller_factory(config, models.params_of(plant))
     controller = factory()
@@ -265,7 +266,8 @@ def model_report(config: CaseConfig) -> str:
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:
-    """Recovery after each disturbance, the rig's limits, peaks, force RMS, steps, timing, why it stopped.
+    """Recovery after each disturbance, the rig's limits, peaks, force RMS, steps, timing, why it
+    stopped, and the verdict on the goal (blockbridge.goal).
 
     "within_rig_limits": the cart stayed on the track (|x| < track_limit) and the controller
     never asked for more than the force limit, for the whole run, which completed."""
@@ -299,9 +301,11 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
     peak_x = float(np.abs(x).max()) if len(t) else 0.0
     peak_demand = float(np.abs(demanded).max()) if len(t) else 0.0
     within = result.stop == "completed" and peak_x < track and peak_demand <= limit
+    rig = _core.CartPole(dt=config.dt, **config.plant)  # its names, operating point and force limit
     return {
         "stop": result.stop,
         "reason": result.reason,
+        "goal": goal.summary_section(config, rig, result),
         "upright": result.stop == "completed" and bool(np.all(np.abs(phi) < math.pi / 2)),
         "within_rig_limits": within,
         "track_limit_m": track if math.isfinite(track) else None,

@@ -11,8 +11,10 @@ show the model, tune a controller, compare plants.
     blockbridge fmu export --plant cartpole|furuta|PATH.urdf [--fmi 2|3] --out X.fmu [--param NAME=VALUE]
     blockbridge view [CONFIG.toml] [--log FILE]       (live in the browser: 3D, scopes, sliders)
 
-Exit status: 0 done; 1 the run ended on a stop condition or an error; 2 a bad
-argument or config (the message names the key); 130 interrupted (Ctrl-C).
+Exit status: 0 done (for `run`: and the goal reached, or the run had none); 1 the
+run ended on a stop condition or an error; 2 a bad argument or config (the message
+names the key); 3 the run completed but its verdict is "goal not reached" or
+"diverged" (summary.json's goal section says why); 130 interrupted (Ctrl-C).
 A run that ends early still writes what ran: the log, the summary (with the
 reason) and the plots.
 
@@ -41,6 +43,7 @@ from . import _core, _pacing_range, code_policy, config, plants_registry
 
 EXIT_STOPPED = 1
 EXIT_USAGE = 2
+EXIT_GOAL_NOT_REACHED = 3  # completed, but the verdict (blockbridge.verdict) is not a success
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as a shell reports Ctrl-C
 
 # What `blockbridge run` writes into --out (outputs.write_outputs): each [plant] type's recipe
@@ -99,7 +102,16 @@ def _run(args: argparse.Namespace) -> int:
         return EXIT_INTERRUPTED if interrupted else EXIT_STOPPED
     written = outputs.write_outputs(case, out, animate=args.animate)
     _print_summary(case, written)
-    return 0 if case.result.completed else EXIT_STOPPED
+    if not case.result.completed:
+        return EXIT_STOPPED
+    return 0 if _goal_met(case.summary) else EXIT_GOAL_NOT_REACHED
+
+
+def _goal_met(summary: dict[str, Any]) -> bool:
+    """Whether the summary's verdict is a success: the goal reached, or no goal to judge."""
+    from . import verdict
+
+    return bool(summary["goal"]["verdict"] in (verdict.GOAL_REACHED, verdict.NO_GOAL))
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -368,6 +380,7 @@ def _print_summary(case: object, written: list[Path]) -> None:
         return
     rows = [
         ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
+        ("goal", s["goal"]["text"]),
         ("peak |phi|", f"{s['peak_abs_phi_rad']:.4f} rad"),
         ("peak |x|", _against(s["peak_abs_x_m"], s["track_limit_m"], "m", "of the track")),
         ("force RMS / peak", f"{s['rms_force_n']:.2f} / {s['peak_abs_force_n']:.2f} N"),
@@ -394,7 +407,14 @@ def _print_summary(case: object, written: list[Path]) -> None:
 def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
     from . import units
 
-    rows = [("plant", s["plant"]), ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else ""))]
+    rows = [
+        ("plant", s["plant"]),
+        ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
+        ("goal", s["goal"]["text"]),
+    ]
+    for name, i in s["goal"]["inputs"].items():
+        if i["limit"] is not None and i["peak_abs"] is not None:
+            rows.append((f"{name} vs its limit", _at_limit(i)))
     for name, v in s["signals"].items():
         unit = units.unit_of(name)
         unit = f" {unit}" if unit else ""
@@ -404,6 +424,15 @@ def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
         ("steps", f"{s['steps']} in {s['wall_seconds']:.3f} s wall ({s['real_time_factor']}x real time)")
     )
     return rows
+
+
+def _at_limit(i: dict[str, Any]) -> str:
+    """An input's peak against its limit and the time it spent there."""
+    asked = f", {i['peak_abs_asked']:.4g} asked" if i["peak_abs_asked"] is not None else ""
+    return (
+        f"peak {i['peak_abs']:.4g} of +-{i['limit']:g}{asked}; at the limit "
+        f"{100 * i['fraction_at_limit']:.0f} % of the run"
+    )
 
 
 def _mpc_rows(s: dict[str, Any]) -> list[tuple[str, str]]:

@@ -105,6 +105,17 @@ class ExtraBlock:
 
 
 @dataclass(frozen=True)
+class GoalSpec:
+    """[goal]: what the run is judged against (blockbridge.goal). None: not given (the
+    state: the controller's operating point; the tolerance: [run] settle_band; the hold: the
+    last tenth of the run)."""
+
+    state: dict[str, float] | None = None
+    tolerance: float | dict[str, float] | None = None
+    hold: float | None = None
+
+
+@dataclass(frozen=True)
 class CaseConfig:
     duration: float = 10.0
     dt: float = 1e-3
@@ -121,6 +132,7 @@ class CaseConfig:
     blocks: tuple[ExtraBlock, ...] = ()
     connections: tuple[tuple[str, str], ...] = ()  # (from "block.port", to "block.port")
     source: str = "<default>"
+    goal: GoalSpec | None = None  # [goal]; None: the controller's operating point
 
 
 PLANT_NUMBERS = tuple(PLANT_SCHEMA)
@@ -257,7 +269,17 @@ def parse(data: dict[str, Any], source: str = "<config>") -> CaseConfig:
             for c in _check(list[schema.ConnectionTable], data.get("connections", []), "connections")
         ),
         source=source,
+        goal=_goal(data.get("goal")),
     )
+
+
+def _goal(table: Any) -> GoalSpec | None:
+    """[goal], validated (its state names are checked against the plant when it is built)."""
+    if table is None:
+        return None
+    goal = _check(schema.GoalTable, table, "goal")
+    tolerance = dict(goal.tolerance) if isinstance(goal.tolerance, dict) else goal.tolerance
+    return GoalSpec(dict(goal.state) if goal.state is not None else None, tolerance, goal.hold)
 
 
 def _check(model: Any, value: Any, section: str, **context: Any) -> Any:

@@ -565,6 +565,29 @@ class ConnectionTable(Table):
     to: Port = Field(description='"block.port"')
 
 
+# -- [goal] ------------------------------------------------------------------------------------
+StateValues = Annotated[dict[str, Number], _expecting("a table of state = value")]
+Tolerance = Annotated[
+    Positive | Annotated[dict[str, Positive], Field(min_length=1)],
+    _expecting("a tolerance > 0 or a table of state = tolerance > 0", whole=True),
+]
+
+
+class GoalTable(Table):
+    """[goal]: what the run is judged against (blockbridge.goal): the summary's verdict and
+    blockbridge run's exit status."""
+
+    state: StateValues | None = Field(
+        None, description="state = target; only the states named are judged (default: the operating point)"
+    )
+    tolerance: Tolerance | None = Field(
+        None, description="the band either side of each target, in the state's unit (default: settle_band)"
+    )
+    hold: Seconds | None = Field(
+        None, description="s the state stays in its band before the run ends (default: a tenth of the run)"
+    )
+
+
 # -- the whole document -------------------------------------------------------------------------
 if TYPE_CHECKING:
     PlantTables: TypeAlias = Table
@@ -589,6 +612,7 @@ class CaseDocument(Table):
     disturbances: list[DisturbanceTable] | None = Field(None, description="as a whole")
     blocks: list[BlockTable] | None = None
     connections: list[ConnectionTable] | None = None
+    goal: GoalTable | None = Field(None, description="what the run is judged against (default: x*)")
     sweep: dict[str, Any] | None = Field(None, description="blockbridge.sweep's table (see the sweeps guide)")
 
 

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, block_reference, design, models, plants_registry
+from . import _core, block_reference, design, goal, models, plants_registry
 from .block import Block
 from .block_ports import input_names, output_names
 from .case_run import extra_block, run_built, wire
@@ -54,6 +54,7 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
     designed: the controller's factory and note when it was designed elsewhere; default:
     designed on this config's plant."""
     plant = make_plant(config)
+    goal.goal_of(config, plant)  # a [goal] the plant cannot take is an error before the run
     sim = Simulation(plant, dt=config.dt)
     make, note = designed or controller_factory(config, plant)
     controller = make()
@@ -238,7 +239,8 @@ def _rounded(m: np.ndarray) -> np.ndarray:
 
 
 def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[str, Any]:
-    """Why it stopped, each logged signal's peak |value| and final value, steps and timing."""
+    """Why it stopped, the verdict on the goal (blockbridge.goal), each logged signal's peak
+    |value| and final value, steps and timing."""
     simulated = float(result.t[-1]) if len(result.t) else 0.0
     signals = {}
     for name in result.names:
@@ -252,6 +254,7 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
         "plant": config.plant_type,
         "stop": result.stop,
         "reason": result.reason,
+        "goal": goal.summary_section(config, make_plant(config), result),
         "signals": signals,
         "disturbances": [
             {"time": d.time, "kind": d.kind, "at": d.at, "value": d.value} for d in config.disturbances

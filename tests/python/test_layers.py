@@ -52,7 +52,16 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "mpc.stats",
     ),
     # linear models, linearization, margins, loops, the plant comparison
-    "analysis": ("models", "linearization", "margins", "closed_loop", "siso_loop", "comparison", "plants.*"),
+    "analysis": (
+        "models",
+        "linearization",
+        "margins",
+        "closed_loop",
+        "siso_loop",
+        "comparison",
+        "plants.*",
+        "verdict",
+    ),
     "design": ("design", "design.*"),
     # configs and the pipelines that run them
     "app": (
@@ -60,6 +69,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "config_schema",
         "config_messages",
         "plants_registry",
+        "goal",
         "case_run",
         "case_study",
         "mechanism_run",
