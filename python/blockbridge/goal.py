@@ -44,16 +44,12 @@ Resolve = Callable[[CaseConfig, Any], Any]
 
 
 def _operating_point(config: CaseConfig, plant: Any) -> _OperatingPoint:
-    """The config's operating point: the cart-pole upright at rest with the cart at its
-    reference (x = 0); any other plant its initial state, zero inputs."""
+    """The config's operating point: the zero state, zero inputs: what the built-in controllers
+    regulate to (u = -K x; the cart-pole's zero state is upright at rest, the cart at its
+    reference x = 0)."""
     # lead: replace with mechanism_run.operating_point at merge (the pipelines pass it in as
     # `operating_point=`: this module is below mechanism_run, which imports it)
-    states, inputs = list(plant.state_names), list(plant.input_names)
-    if plants_registry.recipe(config.plant_type).cartpole_model:
-        x = dict.fromkeys(states, 0.0)
-    else:
-        x = {name: float(v) for name, v in zip(states, plant.initial_state, strict=True)}
-    return _OperatingPoint(x, dict.fromkeys(inputs, 0.0))
+    return _OperatingPoint(dict.fromkeys(plant.state_names, 0.0), dict.fromkeys(plant.input_names, 0.0))
 
 
 def default_goal(config: CaseConfig, plant: Any, operating_point: Resolve | None = None) -> Goal | None:

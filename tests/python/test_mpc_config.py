@@ -130,7 +130,8 @@ def test_the_summary_of_a_run_without_an_mpc_has_no_solve_times(
     path = tmp_path / "lqr.toml"
     path.write_text("[run]\nduration = 0.5\n[controller]\ntype = 'lqr'\n")
     code, printed, summary = _run(path, tmp_path / "o", capsys)
-    assert code == 0 and "mpc" not in summary and "MPC" not in printed
+    # (0.5 s is too short for the LQR to settle: the verdict says so, and the exit status)
+    assert code == cli.EXIT_GOAL_NOT_REACHED and "mpc" not in summary and "MPC" not in printed
     assert np.isfinite(summary["peak_abs_x_m"])
 
 
