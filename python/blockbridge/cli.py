@@ -195,6 +195,7 @@ def _sweep(args: argparse.Namespace) -> int:
         f"  success {s['succeeded']} of {s['samples']} ({100 * s['success_rate']:.1f} %, 95 % Wilson "
         f"interval {100 * low:.1f} .. {100 * high:.1f} %); stops: {s['stops']}; errors: {s['errors']}"
     )
+    print(f"  verdicts: {s['verdicts']}")
     if s.get("lost"):
         print(f"  lost {s['lost']} samples: every Dask worker that ran them died (stop 'lost' in the table)")
     for e in s["first_errors"]:

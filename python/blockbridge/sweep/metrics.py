@@ -3,7 +3,8 @@
 The cart-pole's come from the case study's own summary (case_study.summarize: settling by
 blockbridge.settling's band, the rig's limits, peaks and force RMS), so a sweep's row and
 ``blockbridge run``'s summary.json say the same thing; another plant's from
-mechanism_run.summarize (each signal's peak |value|). ``log_sha256`` digests every logged
+mechanism_run.summarize (each signal's peak |value|; a success completed and reached its goal).
+Every row has the run's ``verdict`` (blockbridge.verdict). ``log_sha256`` digests every logged
 array, so a replay can show it reproduced the sample bit for bit. User metrics are
 ``module:function`` (or ``file.py:function``) called with the finished ``CaseRun``, returning
 a number, a bool, a string or a dict of them (one column each, named ``function.key``).
@@ -22,6 +23,7 @@ import numpy as np
 from .. import block_reference
 from ..errors import BlockReferenceError, ConfigError
 from ..result import Result
+from ..verdict import GOAL_REACHED, NO_GOAL
 
 Row = dict[str, Any]
 
@@ -51,9 +53,9 @@ def log_digest(result: Result) -> str:
 def of_case(case: Any) -> Row:
     """The row of a finished (or partial) case run: stop, success and the summary's figures."""
     s = case.summary
-    row: Row = {"stop": s["stop"], "reason": s["reason"] or ""}
-    if "signals" in s:  # another plant: each logged signal's peak
-        row["success"] = s["stop"] == "completed"
+    row: Row = {"stop": s["stop"], "reason": s["reason"] or "", "verdict": s["goal"]["verdict"]}
+    if "signals" in s:  # another plant: each logged signal's peak; a success reached its goal
+        row["success"] = s["stop"] == "completed" and s["goal"]["verdict"] in (GOAL_REACHED, NO_GOAL)
         for name, v in s["signals"].items():
             row[f"peak_abs_{name}"] = _float(v["peak_abs"])
     else:

@@ -90,6 +90,10 @@ def summarize(table: pd.DataFrame, parameters: tuple[str, ...]) -> dict[str, Any
         "lost": int((table["stop"] == "lost").sum()) if n else 0,
         "first_errors": [{"sample": int(r.sample), "error": r.error} for r in errors.head(5).itertuples()],
         "stops": {str(k): int(v) for k, v in table["stop"].value_counts().items()},
+        # each sample's verdict on its goal (blockbridge.verdict; a sample that failed to run has none)
+        "verdicts": (
+            {str(k): int(v) for k, v in table["verdict"].value_counts().items()} if "verdict" in table else {}
+        ),
         "quantiles": quantiles,
         "influence": {
             "outcome": ranked_by,
