@@ -612,7 +612,9 @@ class CaseDocument(Table):
     disturbances: list[DisturbanceTable] | None = Field(None, description="as a whole")
     blocks: list[BlockTable] | None = None
     connections: list[ConnectionTable] | None = None
-    goal: GoalTable | None = Field(None, description="what the run is judged against (default: x*)")
+    goal: GoalTable | None = Field(
+        None, description="what the run is judged against (default: the controller's operating point)"
+    )
     sweep: dict[str, Any] | None = Field(None, description="blockbridge.sweep's table (see the sweeps guide)")
 
 

@@ -86,6 +86,27 @@ def test_default_run_stays_within_the_rigs_limits_and_recovers_after_each_tap(de
     assert "NOT the disturbance" not in summary["controller"]
 
 
+def test_default_run_says_it_reached_its_goal_when_its_log_says(default_run: tuple) -> None:
+    proc, out = default_run
+    assert proc.returncode == 0, proc.stderr
+    goal = json.loads((out / "summary.json").read_text())["goal"]
+    assert goal["verdict"] == "goal reached" and goal["source"] == "the controller's operating point"
+    assert "goal reached (the controller's operating point): settled in" in proc.stdout
+    data = np.load(out / "log.npz")
+    t = data["t"]
+    # upright at rest, the cart at the centre, each within the 0.01 settle band: the last sample
+    # outside any band, from the log itself
+    outside = np.zeros(t.size, dtype=bool)
+    for name in ("x", "x_dot", "phi", "phi_dot"):
+        outside |= np.abs(data[name]) > 0.01
+    settled = float(t[np.flatnonzero(outside)[-1]])
+    assert goal["settling_time_s"] == pytest.approx(settled, abs=1e-9) and 6.0 < settled < 9.0
+    assert goal["held_s"] == pytest.approx(10.0 - settled) and goal["hold_s"] == pytest.approx(1.0)
+    assert goal["inputs"]["force"]["limit"] == 15.0
+    assert goal["inputs"]["force"]["peak_abs"] == pytest.approx(np.abs(data["force"]).max())
+    assert goal["inputs"]["force"]["peak_abs_asked"] == pytest.approx(np.abs(data["controller_force"]).max())
+
+
 def test_the_papers_angle_only_loop_drifts_off_the_track(tmp_path: Path) -> None:
     config_path = Path(__file__).resolve().parents[2] / "examples" / "paper_angle_only.toml"
     proc = blockbridge("run", str(config_path), "--out", str(tmp_path), "--no-progress")
@@ -191,7 +212,8 @@ def test_a_python_controller_is_imported_only_by_reference(tmp_path: Path) -> No
 def test_realtime_paces_to_the_wall_clock(tmp_path: Path) -> None:
     cfg = tmp_path / "short.toml"
     cfg.write_text(
-        "[run]\nduration = 0.5\n[plant]\nphi0 = 0.05\n[controller]\ntype = 'pid'\nkp = 100\nkd = 20\n"
+        # (at rest upright: the goal is held from the start, so the exit status is 0)
+        "[run]\nduration = 0.5\n[plant]\nphi0 = 0.0\n[controller]\ntype = 'pid'\nkp = 100\nkd = 20\n"
     )
     start = time.perf_counter()
     assert cli.main(["run", str(cfg), "--out", str(tmp_path / "o"), "--realtime", "--no-progress"]) == 0
@@ -599,7 +621,8 @@ FILE_CONTROLLER = "[controller]\ntype = 'mycode.py:Pd'\n"
 def code_config(folder: Path, text: str) -> Path:
     (folder / "mycode.py").write_text(IMPORT_MARKER)
     path = folder / "case.toml"
-    path.write_text("[run]\nduration = 0.05\n" + text)
+    # at rest upright: the goal is held from the start (0.05 s would not settle a released pendulum)
+    path.write_text("[run]\nduration = 0.05\n[plant]\nphi0 = 0.0\n" + text)
     return path
 
 
