@@ -108,10 +108,12 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _goal_met(summary: dict[str, Any]) -> bool:
-    """Whether the summary's verdict is a success: the goal reached, or no goal to judge."""
+    """Whether the summary's verdict is a success: the goal reached, or no goal to judge (also
+    a registered pipeline's summary without a goal section)."""
     from . import verdict
 
-    return bool(summary["goal"]["verdict"] in (verdict.GOAL_REACHED, verdict.NO_GOAL))
+    judged = summary.get("goal")
+    return judged is None or judged["verdict"] in (verdict.GOAL_REACHED, verdict.NO_GOAL)
 
 
 def _replay(args: argparse.Namespace) -> int:
@@ -381,7 +383,7 @@ def _print_summary(case: object, written: list[Path]) -> None:
         return
     rows = [
         ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
-        ("goal", s["goal"]["text"]),
+        *_goal_rows(s),
         ("peak |phi|", f"{s['peak_abs_phi_rad']:.4f} rad"),
         ("peak |x|", _against(s["peak_abs_x_m"], s["track_limit_m"], "m", "of the track")),
         ("force RMS / peak", f"{s['rms_force_n']:.2f} / {s['peak_abs_force_n']:.2f} N"),
@@ -411,9 +413,9 @@ def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
     rows = [
         ("plant", s["plant"]),
         ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
-        ("goal", s["goal"]["text"]),
+        *_goal_rows(s),
     ]
-    for name, i in s["goal"]["inputs"].items():
+    for name, i in s.get("goal", {}).get("inputs", {}).items():
         if i["limit"] is not None and i["peak_abs"] is not None:
             rows.append((f"{name} vs its limit", _at_limit(i)))
     for name, v in s["signals"].items():
@@ -425,6 +427,11 @@ def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
         ("steps", f"{s['steps']} in {s['wall_seconds']:.3f} s wall ({s['real_time_factor']}x real time)")
     )
     return rows
+
+
+def _goal_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    """The verdict's row (none for a summary without a goal section)."""
+    return [("goal", s["goal"]["text"])] if "goal" in s else []
 
 
 def _at_limit(i: dict[str, Any]) -> str:

@@ -184,7 +184,7 @@ class Verdict:
             unit = _unit(name)
             return (
                 f"{head} ({self.goal_source}): settled in {self.settling_time:.3f} s, held {self.held:.3f} s "
-                f"(of {self.hold:.3g} s asked); largest final error {name_error.final_error:.3g}{unit} on "
+                f"(of {self.hold:.3g} s required); largest final error {name_error.final_error:.3g}{unit} on "
                 f"{name} (tolerance {name_error.tolerance:g}{unit})"
             )
         return f"{head} ({self.goal_source}): " + "; ".join(self.reasons)
@@ -282,7 +282,7 @@ def assess(
         why = f"{result.stop}: {result.reason}" if result.reason else result.stop
         missed.append(f"the run stopped at {end} ({why})")
     elif held is not None and held < hold:
-        missed.append(f"settled at t = {settle_all:.4g} s, held {held:.3g} s of the {hold:.3g} s asked")
+        missed.append(f"settled at t = {settle_all:.4g} s, held {held:.3g} s of the {hold:.3g} s required")
     status = DIVERGED if diverged else (GOAL_NOT_REACHED if missed or not figures else GOAL_REACHED)
     if not figures and not diverged:
         missed.append("no goal state is logged")

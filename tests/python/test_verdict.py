@@ -66,7 +66,7 @@ def test_a_decaying_state_settles_when_the_exponential_says_and_holds_to_the_end
     assert v.states["x"].final_error == pytest.approx(0.2 * math.exp(-10.0))
     held_too_short = verdict.assess(_result(t, x=x), verdict.Goal.of({"x": 0.0}, 0.01, hold=4.0), ["x"])
     assert held_too_short.status == verdict.GOAL_NOT_REACHED and not held_too_short.ok
-    assert "held 3.5 s of the 4 s asked" in held_too_short.line()
+    assert "held 3.5 s of the 4 s required" in held_too_short.line()
 
 
 def test_a_state_that_never_enters_its_band_is_not_reached_and_a_runaway_rate_is_diverged() -> None:

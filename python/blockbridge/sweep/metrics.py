@@ -53,9 +53,10 @@ def log_digest(result: Result) -> str:
 def of_case(case: Any) -> Row:
     """The row of a finished (or partial) case run: stop, success and the summary's figures."""
     s = case.summary
-    row: Row = {"stop": s["stop"], "reason": s["reason"] or "", "verdict": s["goal"]["verdict"]}
+    judged = s.get("goal", {}).get("verdict", NO_GOAL)  # (a registered pipeline's may have none)
+    row: Row = {"stop": s["stop"], "reason": s["reason"] or "", "verdict": judged}
     if "signals" in s:  # another plant: each logged signal's peak; a success reached its goal
-        row["success"] = s["stop"] == "completed" and s["goal"]["verdict"] in (GOAL_REACHED, NO_GOAL)
+        row["success"] = s["stop"] == "completed" and judged in (GOAL_REACHED, NO_GOAL)
         for name, v in s["signals"].items():
             row[f"peak_abs_{name}"] = _float(v["peak_abs"])
     else:
