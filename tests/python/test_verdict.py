@@ -247,6 +247,11 @@ def test_a_run_without_a_controller_or_a_goal_says_it_has_none_and_exits_0(
         ),
         ("[goal]\nhold = -1.0\n", "[goal] hold = -1.0: expected a value >= 0"),
         ("[goal]\nspeed = 1.0\n", "[goal]: unknown key 'speed'"),
+        (
+            "[plant]\ntype = 'furuta'\n[goal]\ntolerance = 0.1\n",
+            "config [goal]: without a controller there is no operating point to aim at; name the target: "
+            "state = { theta = ... }",
+        ),
     ],
 )
 def test_goal_errors_name_the_key(tmp_path: Path, table: str, message: str) -> None:
