@@ -14,6 +14,7 @@ import blockbridge as bb
 from blockbridge import case_study, cli, config, goal, models, verdict
 from blockbridge.errors import ConfigError
 from blockbridge.result import Result
+from blockbridge.sweep import metrics
 
 DATA = Path(__file__).resolve().parent.parent / "data" / "urdf"
 needs_urdf = pytest.mark.skipif(not hasattr(bb, "UrdfPlant"), reason="this build has no bb.UrdfPlant")
@@ -216,6 +217,8 @@ def test_a_pendulum_pinned_at_its_effort_limit_is_flagged(tmp_path: Path) -> Non
         "fraction_at_limit": pytest.approx(fraction),
     }
     assert f"swing.effort at its limit 0.01 for {100 * fraction:.0f} % of the run" in g["text"]
+    row = metrics.of_case(case)  # a sweep's sample of it: completed, but no success
+    assert row["verdict"] == verdict.DIVERGED and row["stop"] == "completed" and row["success"] is False
 
 
 @needs_urdf
