@@ -267,7 +267,9 @@ def assess(
         )
         if not math.isfinite(settle):
             final_text = "not finite" if figures[name].final_error is None else f"{final:.4g}"
-            missed.append(f"{name} ended at {final_text}{_unit(name)}, outside {target:.4g} +- {band:g}")
+            unit = "" if figures[name].final_error is None else _unit(name)
+            band_text = f"{target:.4g} +- {band:g}{_unit(name)}"
+            missed.append(f"{name} ended at {final_text}{unit}, outside {band_text}")
     for name, i in inputs.items():
         if i.fraction_at_limit is not None and i.fraction_at_limit > PINNED_FRACTION:
             diverged.append(

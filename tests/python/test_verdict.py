@@ -74,7 +74,7 @@ def test_a_state_that_never_enters_its_band_is_not_reached_and_a_runaway_rate_is
     t = np.arange(0, 1001) * 1e-3
     offset = verdict.assess(_result(t, x=np.full_like(t, 0.5)), verdict.Goal.of({"x": 0.0}, 0.1), ["x"])
     assert offset.status == verdict.GOAL_NOT_REACHED and offset.settling_time is None
-    assert offset.reasons == ("x ended at 0.5 m, outside 0 +- 0.1",)
+    assert offset.reasons == ("x ended at 0.5 m, outside 0 +- 0.1 m",)
     rate = np.where(t > 0.5, verdict.SPEED_RUNAWAY + 1.0, 0.0)
     spun = verdict.assess(
         _result(t, x=np.zeros_like(t), x_dot=rate), verdict.Goal.of({"x": 0.0}, 0.1), ["x", "x_dot"]
