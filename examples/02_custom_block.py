@@ -16,8 +16,8 @@ class Balance(bb.Block):
         super().__init__(inputs={"phi": 1, "phi_dot": 1}, outputs={"force": 1})
         self.kp, self.kd = kp, kd
 
-    def outputs(self, ctx: bb.Context, u: dict, y: dict) -> None:
-        y["force"][0] = -self.kp * u["phi"].item() - self.kd * u["phi_dot"].item()
+    def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
+        y.force = -self.kp * u.phi - self.kd * u.phi_dot
 
 
 def main() -> None:

@@ -9,7 +9,6 @@ outputs "shoulder.q" (rad) and "shoulder.qd" (rad/s).
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import blockbridge as bb
 
@@ -41,15 +40,14 @@ class HoldAngle(bb.Block):
     """PD on the shoulder plus gravity compensation: torque = m g d cos q + kp (ref - q) - kd qd."""
 
     def __init__(self, ref: float) -> None:
-        super().__init__(
-            inputs={"shoulder.q": 1, "shoulder.qd": 1}, outputs={"shoulder.effort": 1}, name="hold"
-        )
+        # its own port names are identifiers, so u.q and y.torque read them; the wiring
+        # below connects them to the plant's dotted names (shoulder.q, shoulder.effort)
+        super().__init__(inputs={"q": 1, "qd": 1}, outputs={"torque": 1}, name="hold")
         self.ref = ref
 
-    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
-        q, qd = u["shoulder.q"][0], u["shoulder.qd"][0]
-        gravity = 0.5 * 9.81 * 0.3 * math.cos(q)
-        y["shoulder.effort"][0] = gravity + 20.0 * (self.ref - q) - 2.0 * qd
+    def outputs(self, ctx: bb.Context, u: bb.Ports, y: bb.Ports) -> None:
+        gravity = 0.5 * 9.81 * 0.3 * math.cos(u.q)
+        y.torque = gravity + 20.0 * (self.ref - u.q) - 2.0 * u.qd
 
 
 def main() -> None:
@@ -58,9 +56,9 @@ def main() -> None:
     print(f"outputs {plant.state_names}, inputs {plant.input_names}")
     sim = bb.Simulation(plant, dt=1e-3)
     hold = sim.add(HoldAngle(ref=0.8))
-    sim.connect(plant.output("shoulder.q"), hold.input("shoulder.q"))
-    sim.connect(plant.output("shoulder.qd"), hold.input("shoulder.qd"))
-    sim.connect(hold.output("shoulder.effort"), plant.input("shoulder.effort"))
+    sim.connect(plant.output("shoulder.q"), hold.input("q"))
+    sim.connect(plant.output("shoulder.qd"), hold.input("qd"))
+    sim.connect(hold.output("torque"), plant.input("shoulder.effort"))
     result = sim.run(3.0, log=["plant.shoulder.q", "plant.shoulder.effort_applied"])
     q = result["plant.shoulder.q"]
     effort = result["plant.shoulder.effort_applied"]
