@@ -8,6 +8,7 @@ one call, with the same disturbances, and says how far the runs drift apart.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -38,6 +39,15 @@ DEFAULT_SIGNALS = ("phi", "x", "force")
 
 
 @dataclass(frozen=True)
+class Stop:
+    """Where a run ended before its duration: the time of its last logged row (s) and why
+    (the plant's stop reason, or the error it raised)."""
+
+    t: float
+    reason: str
+
+
+@dataclass(frozen=True)
 class Comparison:
     """The runs of one controller on each plant, keyed by label ("linear", "nonlinear", "ode"
     for the cart-pole's three).
@@ -60,11 +70,46 @@ class Comparison:
         """The plants whose run raised."""
         return list(self.errors)
 
+    @property
+    def stopped(self) -> dict[str, Stop]:
+        """The runs that ended early (a stop condition, or an error), by label: when and why."""
+        ends = {}
+        for label, result in self.results.items():
+            error = self.errors.get(label)
+            if error is None and result.completed:
+                continue
+            first = str(error).strip().splitlines()[:1] if error is not None else []
+            why = f"{type(error).__name__}: {first[0]}" if first else type(error).__name__
+            reason = why if error is not None else (result.reason or result.stop)
+            ends[label] = Stop(float(result.t[-1]) if len(result.t) else math.nan, reason)
+        return ends
+
+    def span(self, a: str, b: str) -> tuple[float, float]:
+        """The time span both runs cover (s): from the later start to the earlier end."""
+        ta, tb = self.results[a].t, self.results[b].t
+        if not (len(ta) and len(tb)):
+            return (math.nan, math.nan)
+        return (float(max(ta[0], tb[0])), float(min(ta[-1], tb[-1])))
+
     def difference(self, a: str, b: str, signal: str = "phi") -> float:
-        """max |a - b| of `signal` over the steps both runs completed."""
+        """max |a - b| of `signal` over the time span both runs cover (``span``).
+
+        Runs may differ in length (one stopped early) and in step: each run is compared at its
+        own sample times with the other read there by linear interpolation, so runs on one time
+        grid are compared sample by sample. nan when they share no time."""
         ra, rb = self.results[a], self.results[b]
-        n = min(len(ra.t), len(rb.t))
-        return float(np.max(np.abs(ra[signal][:n] - rb[signal][:n]))) if n else 0.0
+        start, end = self.span(a, b)
+        if not start <= end:
+            return math.nan
+        worst = 0.0
+        for this, other in ((ra, rb), (rb, ra)):
+            inside = (this.t >= start) & (this.t <= end)
+            mine = _columns(this, signal)[inside]
+            theirs = _columns(other, signal)
+            for column in range(mine.shape[1]):
+                read = np.interp(this.t[inside], other.t, theirs[:, column])
+                worst = max(worst, float(np.max(np.abs(mine[:, column] - read), initial=0.0)))
+        return worst
 
     def differences(self, signal: str = "phi") -> dict[tuple[str, str], float]:
         names = list(self.results)
@@ -86,6 +131,11 @@ class Comparison:
         runs = list(self.results.values())
         shared = [name for name in runs[0].names if all(name in r for r in runs[1:])] if runs else []
         return DEFAULT_SIGNALS if set(DEFAULT_SIGNALS) <= set(shared) else tuple(shared)
+
+
+def _columns(result: Result, signal: str) -> np.ndarray:
+    """`signal` of `result` as rows x channels (a scalar signal has one channel)."""
+    return np.asarray(result[signal], dtype=float).reshape(len(result.t), -1)
 
 
 def compare(

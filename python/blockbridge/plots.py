@@ -207,6 +207,7 @@ def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str])
     # The solid ODE line goes underneath, so the dashed models stay visible where the runs agree.
     layers = {"ode": 2.0, "nonlinear": 2.1, "linear": 2.2}
     axes = fig.subplots(len(signals), 1, sharex=True, squeeze=False)[:, 0]
+    stopped = comparison.stopped
     for row, (ax, signal) in enumerate(zip(axes, signals, strict=True)):
         kept = []  # what the y range is fitted to: the runs that completed, when any did
         for name, result in comparison.results.items():
@@ -216,13 +217,24 @@ def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str])
             if error is not None:
                 label += f" (failed{when}: {type(error).__name__})"
             elif not result.completed:
-                label += f" (stopped{when}: {result.stop})"
+                label += f" (stopped{when})"
             style = styles.get(name, "-")
             (line,) = ax.plot(
                 result.t, result[signal], style, lw=1.4, zorder=layers.get(name, 2.0), label=label
             )
             if error is None:
                 kept.append(result[signal])
+                if name in stopped and len(result.t):
+                    # where the run stopped, at its last value; the legend says why
+                    ax.plot(
+                        result.t[-1:],
+                        np.asarray(result[signal]).reshape(len(result.t), -1)[-1:, 0],
+                        "X",
+                        color=line.get_color(),
+                        ms=8,
+                        zorder=3.0,
+                        label=f"stopped: {stopped[name].reason}",
+                    )
             elif len(result.t):
                 # Where it failed, whatever the y range: a diverging run leaves the axes.
                 ax.axvline(result.t[-1], color=line.get_color(), ls="-.", lw=1.0)

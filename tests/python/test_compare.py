@@ -6,6 +6,7 @@ import math
 
 import matplotlib
 import matplotlib.pyplot as plt
+import numpy as np
 import pytest
 
 import blockbridge as bb
@@ -149,3 +150,42 @@ def test_a_cascade_pair_runs_on_every_plant_and_its_reference_is_logged() -> Non
     # the prediction the tuner made on the linear model is what the linear run shows
     assert abs(runs["linear"]["x"]).max() == pytest.approx(tuned.peak_x, rel=0.05)
     assert runs.difference("ode", "nonlinear") < 1e-3
+
+
+def test_runs_of_different_length_are_compared_on_their_common_time_span() -> None:
+    # One plant stops early (its track limit), the other runs on at twice the step: the
+    # difference is taken where both ran, each run read at the other's sample times.
+    kick = [bb.impulse(0.5, 1.0)]
+    runs = compare(
+        pid,
+        plants={
+            "short": lambda: bb.CartPole(phi0=0.05, track_limit=0.3, disturbances=kick),
+            "coarse": lambda: bb.CartPole(phi0=0.05, dt=2e-3, disturbances=kick),
+        },
+        duration=3.0,
+    )
+    short, coarse = runs["short"], runs["coarse"]
+    assert short.stop == "stop condition" and coarse.completed
+    end = short.t[-1]
+    assert 0.5 < end < 2.9 and len(short.t) != len(coarse.t)
+    # the reference: the coarse run interpolated onto the short run's times, and back
+    within = coarse.t <= end
+    expected = max(
+        np.max(np.abs(short["phi"] - np.interp(short.t, coarse.t, coarse["phi"]))),
+        np.max(np.abs(np.interp(coarse.t[within], short.t, short["phi"]) - coarse["phi"][within])),
+    )
+    assert runs.span("short", "coarse") == (0.0, pytest.approx(end))
+    assert runs.difference("short", "coarse") == pytest.approx(expected, rel=1e-12)
+    assert runs.difference("short", "coarse") < 0.02  # the same plant: close where both ran
+    # which run stopped, when and why
+    assert list(runs.stopped) == ["short"]
+    assert runs.stopped["short"].t == pytest.approx(end)
+    assert runs.stopped["short"].reason == short.reason and "track limit" in short.reason
+
+    fig = runs.plot()
+    for ax in fig.axes:  # a marker where it stopped, at its last value, on every axis
+        markers = [line for line in ax.lines if line.get_marker() not in ("None", None, "")]
+        assert [list(m.get_xdata()) for m in markers] == [[end]]
+    labels = [text.get_text() for text in fig.axes[0].get_legend().get_texts()]
+    assert f"stopped: {short.reason}" in labels, labels
+    plt.close(fig)
