@@ -19,6 +19,7 @@ from . import _core, _presentation, models
 from .block import Block
 from .block_ports import input_names
 from .errors import ParameterError
+from .linear_model_plant import OperatingPointLike, linear_model_plant
 from .result import Result
 from .simulation import Simulation, plant_feeds
 
@@ -140,13 +141,14 @@ def _columns(result: Result, signal: str) -> np.ndarray:
 
 def compare(
     controller: ControllerFactory,
-    params: models.ParamsLike = None,
+    params: models.ParamsLike | PlantSource = None,
     disturbances: Sequence[_core.Disturbance] = (),
     *,
+    at: OperatingPointLike | None = None,
     duration: float = 10.0,
     dt: float = 1e-3,
     lpf_hz: float | None = None,
-    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource] = PLANTS,
+    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource] | None = None,
     labels: Sequence[str] | None = None,
     **plant_options: Any,
 ) -> Comparison:
@@ -160,15 +162,23 @@ def compare(
             A factory may instead return a cascade's pair (position loop,
             angle loop): the position loop reads ``x`` and its ``phi_ref``
             feeds the angle loop's ``setpoint`` (and is logged as phi_ref).
-        params: the cart-pole parameters shared by its three plants.
+        params: the cart-pole parameters shared by its three plants; or any other
+            plant (a plant block, or a factory that makes one): then "linear" is its
+            linear model at `at` (``linear_model_plant``: the plant's port names,
+            outputs x* + dx), "nonlinear" its nonlinear model where one exists, and
+            "ode" the plant itself (it brings its own dt and disturbances).
         disturbances: applied identically to every cart-pole plant.
-        plants: what to run on: the cart-pole's "linear", "nonlinear", "ode"
-            (built from `params`, `disturbances`, `dt` and `plant_options`),
-            and/or any plants, each a plant block or a factory that makes
-            one (called with no arguments; it brings its own dt and
-            disturbances); a mapping label -> plant gives the labels.
+        at: the operating point of another plant's linear model (``plant.equilibrium(...)``);
+            default: the plant's initial state with zero inputs.
+        plants: what to run on: the named "linear", "nonlinear", "ode" (the
+            cart-pole's are built from `params`, `disturbances`, `dt` and
+            `plant_options`), and/or any plants, each a plant block or a
+            factory that makes one (called with no arguments; it brings its own
+            dt and disturbances); a mapping label -> plant gives the labels.
+            Default: the three of the cart-pole; of another plant, its linear
+            model, its nonlinear model where one exists, and the plant.
         labels: the runs' labels, one per entry of `plants` (default: the
-            mapping's keys, the cart-pole plants' names, other plants' ``name``).
+            mapping's keys, the named plants' names, other plants' ``name``).
         plant_options: more bb.CartPole options (phi0, force_limit, sensors, ...)
             for the cart-pole plants.
 
@@ -180,28 +190,29 @@ def compare(
     """
     if isinstance(controller, Block | _core.NativeBlock) or not callable(controller):
         raise TypeError("compare: pass a factory that makes the controller, e.g. lambda: MyController()")
-    entries = _entries(plants, labels)
+    cartpole = params is None or isinstance(params, models.CartPoleParams | _core.CartPoleBase)
+    makers = _cartpole_makers(params) if cartpole else _plant_makers(params, at)  # type: ignore[arg-type]
+    entries = _entries(tuple(makers) if plants is None else plants, labels, tuple(makers))
     named = [source for _, source in entries if isinstance(source, str)]
-    if not named and (disturbances or plant_options):
+    if not (cartpole and named) and (disturbances or plant_options):
         raise ParameterError(
             "compare: disturbances and plant options configure the cart-pole plants "
             f"{PLANTS}; give your own plants theirs when you make them"
         )
-    p = models.params_of(params)
-    makers: dict[str, Callable[..., _core.CartPoleBase]] = {
-        "linear": lambda **o: models.linear_plant(p, **o),
-        "nonlinear": lambda **o: models.nonlinear_plant(p, **o),
-        "ode": lambda **o: p.plant(**o),
-    }
+    if cartpole and at is not None:
+        raise ParameterError(
+            "compare: at= is another plant's operating point; the cart-pole's models are about upright"
+        )
     results: dict[str, Result] = {}
     errors: dict[str, Exception] = {}
     shown = tuple(disturbances)
     for label, source in entries:
         if isinstance(source, str):
-            plant: Any = makers[source](dt=dt, disturbances=list(disturbances), name="plant", **plant_options)
+            options = {"dt": dt, "disturbances": list(disturbances), "name": "plant", **plant_options}
+            plant: Any = makers[source](**options) if cartpole else makers[source]()
         else:
             plant = _plant_of(label, source)
-            shown = shown or tuple(getattr(plant, "disturbances", ()) or ())
+        shown = shown or tuple(getattr(plant, "disturbances", ()) or ())
         try:
             results[label] = _run(plant, controller(), lpf_hz, duration)
         except Exception as err:
@@ -215,10 +226,43 @@ def compare(
     return Comparison(results, errors, shown, sensors)
 
 
+def _cartpole_makers(params: models.ParamsLike) -> dict[str, Callable[..., AnyBlock]]:
+    """The cart-pole's three plants by name, each made with the run's options."""
+    p = models.params_of(params)
+    return {
+        "linear": lambda **o: models.linear_plant(p, **o),
+        "nonlinear": lambda **o: models.nonlinear_plant(p, **o),
+        "ode": lambda **o: p.plant(**o),
+    }
+
+
+def _plant_makers(source: PlantSource, at: OperatingPointLike | None) -> dict[str, Callable[..., AnyBlock]]:
+    """Another plant's named plants: its linear model at `at`, its nonlinear model where one
+    exists, and the plant itself (a block is used once: the ODE run takes it)."""
+    reference = _plant_of("ode", source)
+    model = nonlinear_model(reference)
+    linear = linear_model_plant(reference, at)
+    makers: dict[str, Callable[..., AnyBlock]] = {"linear": lambda: linear}
+    if model is not None:
+        makers["nonlinear"] = lambda: model
+    makers["ode"] = (lambda: reference) if isinstance(source, Block | _core.NativeBlock) else source  # type: ignore[assignment]
+    return makers
+
+
+def nonlinear_model(plant: AnyBlock) -> AnyBlock | None:
+    """The nonlinear model of a plant other than the cart-pole, as a plant with its port names,
+    where the package has one; None where it has none."""
+    # lead: return the nonlinear-model engineer's model of `plant` here at merge
+    # (models.nonlinear_plant(plant) for a URDF plant); None for a plant it does not model
+    return None
+
+
 def _entries(
-    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource], labels: Sequence[str] | None
+    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource],
+    labels: Sequence[str] | None,
+    known: Sequence[str] = PLANTS,
 ) -> list[tuple[str, str | PlantSource]]:
-    """(label, cart-pole plant name or plant source) for each plant, labels unique."""
+    """(label, named plant or plant source) for each plant, labels unique; `known`: the names."""
     if isinstance(plants, str | Block | _core.NativeBlock) or callable(plants):
         plants = [plants]  # type: ignore[list-item]
     if isinstance(plants, Mapping):
@@ -231,10 +275,10 @@ def _entries(
             raise ParameterError(f"compare: {len(labels)} labels for {len(sources)} plants")
         names = list(labels) if labels is not None else [_default_label(s, i) for i, s in enumerate(sources)]
         pairs = list(zip(names, sources, strict=True))
-    unknown = [source for _, source in pairs if isinstance(source, str) and source not in PLANTS]
+    unknown = [source for _, source in pairs if isinstance(source, str) and source not in known]
     if unknown:
         raise ValueError(
-            f"compare: unknown plants {unknown}; choose from {PLANTS}, or pass plants or factories"
+            f"compare: unknown plants {unknown}; choose from {tuple(known)}, or pass plants or factories"
         )
     seen = [label for label, _ in pairs]
     twice = sorted({label for label in seen if seen.count(label) > 1})
