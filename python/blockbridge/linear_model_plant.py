@@ -32,7 +32,6 @@ from .block import Block
 from .block_ports import input_names
 from .errors import ParameterError
 
-
 Vector = Sequence[float] | np.ndarray  # values in state (or input) order
 
 
