@@ -6,7 +6,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import control
 import numpy as np
@@ -14,6 +14,8 @@ import numpy as np
 from .. import _core, blocks, closed_loop, models, siso_loop
 from .._core import ParameterError
 from ..closed_loop import PidGains
+from ..linear_model_plant import OperatingPointLike, operating_vectors
+from ..linearization import port_names
 from ..margins import LoopMargins, loop_margins
 from ..models import ParamsLike
 from ..settling import settling_time
@@ -28,6 +30,7 @@ from .targets import (
     check_gains,
     check_positive,
     is_number,
+    is_plant,
 )
 
 # ---------------------------------------------------------------------------------------------
@@ -84,6 +87,10 @@ class PidDesign:
 
     measured: str = "phi"
     actuated: str = "force"
+    # designed on a plant at an operating point: the measured output's value there (the
+    # block's setpoint) and the input there, u*, which the PID's integral supplies
+    setpoint: float = 0.0
+    u_op: float = 0.0
 
     def disturbance(self) -> str:
         """The disturbance designed for, in words."""
@@ -94,20 +101,25 @@ class PidDesign:
     def block(self, **kwargs: Any) -> _core.PID:
         """``bb.blocks.PID`` with these gains, reading the measured output and writing the input
         designed for; kwargs (u_min, sample_time, name, input, output, ...) pass through."""
-        ports = {"input": self.measured, "output": self.actuated, **kwargs}
+        ports = {"input": self.measured, "output": self.actuated, "setpoint": self.setpoint, **kwargs}
         return blocks.PID(kp=self.kp, ki=self.ki, kd=self.kd, n=self.n, **ports)
 
 
 @dataclass(frozen=True)
 class _PidPlant:
     """What the PID tuner needs of what it designs for: the cart-pole's CTMS loop
-    (``params``) or a system's single-input loop (``siso``)."""
+    (``params``) or a system's single-input loop (``siso``): a system given, or a plant's
+    linear model at an operating point (whose measured value and input there are kept)."""
 
     params: models.CartPoleParams | None = None
     siso: SisoPlant | None = None
+    setpoint: float = 0.0
+    u_op: float = 0.0
 
     @classmethod
-    def of(cls, owner: str, target: Designable, output: str | None) -> _PidPlant:
+    def of(cls, owner: str, target: Designable, output: str | None, at: object = None) -> _PidPlant:
+        if is_plant(target):
+            return cls._at_operating_point(owner, target, output, at)
         if isinstance(target, control.StateSpace):
             try:
                 return cls(siso=SisoPlant.of(target, output))
@@ -116,6 +128,19 @@ class _PidPlant:
         if output is not None:
             raise ParameterError(f"{owner}: output= is for a system; the cart-pole's PID measures phi")
         return cls(params=cartpole_params(owner, target))
+
+    @classmethod
+    def _at_operating_point(cls, owner: str, plant: Any, output: str | None, at: object) -> _PidPlant:
+        """The plant's single-input loop, linearized at the operating point `at` (None: its
+        state now and zero input)."""
+        try:
+            x_op, u_op = operating_vectors(plant, at)  # type: ignore[arg-type]
+            system = models.linearize_plant(plant, x_op.tolist(), u_op.tolist())
+            siso = SisoPlant.of(system, output)
+        except ParameterError as err:
+            raise ParameterError(f"{owner}: {err}") from None
+        states = list(port_names(system, "states"))
+        return cls(siso=siso, setpoint=float(x_op[states.index(siso.output)]), u_op=float(u_op[0]))
 
     @property
     def ports(self) -> tuple[str, str]:
@@ -163,7 +188,7 @@ def pid_metrics(
     *,
     n: float = 100.0,
     impulse: float = 1.0,
-    at: str | None = None,
+    at: str | OperatingPointLike | None = None,
     settle_band: float = DEFAULT_SETTLE_BAND,
     horizon: float = 10.0,
     lpf_hz: float = 0.0,
@@ -178,20 +203,22 @@ def pid_metrics(
         impulse: the disturbance impulse, N*s (> 0; the response scales with it).
         at: where it strikes: on the cart-pole "cart" (the Control Tutorials',
             the default) or "tip" (of the pendulum); on a system "input" (the default).
+            On a plant: the operating point its linear model is taken at (see ``tune_pid``).
         settle_band: |phi| (|y|) band for the settling time, rad (> 0).
         horizon: simulated time, s, on a 1 ms grid.
         lpf_hz: the cutoff of a first-order low-pass between the PID and the
             plant (the case study's actuator filter), Hz; 0 = none.
-        output: a system's measured output y (default: its only output).
+        output: a system's measured output y (default: its only output), or a plant's
+            measured state.
     """
-    plant = _PidPlant.of("pid_metrics", params, output)
-    at = plant.default_at() if at is None else at
+    plant = _PidPlant.of("pid_metrics", params, output, at)
+    where = plant.default_at() if at is None or is_plant(params) else cast(str, at)
     check_gains(kp=kp, ki=ki, kd=kd)
     check_positive("pid_metrics", n=n, impulse=impulse, settle_band=settle_band, horizon=horizon)
-    plant.check_at("pid_metrics", at)
+    plant.check_at("pid_metrics", where)
     loop = control.minreal(plant.transfer(lpf_hz) * _pid_tf(kp, ki, kd, n), verbose=False)
     t = time_grid(horizon, RESPONSE_DT)
-    return _design(plant, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
+    return _design(plant, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, where, settle_band)
 
 
 def tune_pid(
@@ -200,7 +227,7 @@ def tune_pid(
     peak_phi: float = 0.05,
     settling_time: float = 5.0,
     impulse: float = 1.0,
-    at: str | None = None,
+    at: str | OperatingPointLike | None = None,
     output: str | None = None,
     n: float = 100.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
@@ -227,6 +254,14 @@ def tune_pid(
     input; ``peak_phi`` and ``settle_band`` then bound that output, and the
     impulse enters at the input (``at = "input"``, the default there).
 
+    ``params`` may also be any plant with one input (``bb.UrdfPlant``, ``bb.RotaryPendulum``,
+    a Python block plant): the PID is tuned on its linear model
+    (``models.linearize_plant``) at the operating point ``at`` (``plant.equilibrium(...)``;
+    default: the plant's state now, zero input), measuring the state ``output``, with the
+    impulse at its input. The design's block regulates to the point: its setpoint is the
+    measured state's value there, and the input there (``PidDesign.u_op``) is what its
+    integral settles to.
+
     The search is deterministic: a log grid (kp 1..3162, ki and kd 0.1..316,
     half-decade steps), then three rounds of a 3x3x3 grid around the best,
     halving the step each round.
@@ -235,8 +270,8 @@ def tune_pid(
         ValueError (bb.ParameterError): naming the goal(s) no gains met, with
             the closest gains found and what they reach.
     """
-    plant = _PidPlant.of("tune_pid", params, output)
-    at = plant.default_at() if at is None else at
+    plant = _PidPlant.of("tune_pid", params, output, at)
+    where = plant.default_at() if at is None or is_plant(params) else cast(str, at)
     check_positive(
         "tune_pid",
         peak_phi=peak_phi,
@@ -246,7 +281,7 @@ def tune_pid(
         settle_band=settle_band,
         horizon=horizon,
     )
-    plant.check_at("tune_pid", at)
+    plant.check_at("tune_pid", where)
     if not (is_number(gain_margin_db) and gain_margin_db >= 0.0):
         raise ParameterError(f"tune_pid: gain_margin_db = {gain_margin_db!r} is invalid: expected >= 0 dB")
     if not (is_number(phase_margin_deg) and 0.0 <= phase_margin_deg < 90.0):
@@ -265,7 +300,7 @@ def tune_pid(
         if key not in cache:
             gains = 10.0 ** np.array(key)
             cache[key] = _score(
-                plant, pend, t_search, gains, (n, lpf_hz, impulse, at, settle_band), margins, goals
+                plant, pend, t_search, gains, (n, lpf_hz, impulse, where, settle_band), margins, goals
             )
         return cache[key][0]
 
@@ -408,6 +443,8 @@ def _design(
         settle_band=float(settle_band),
         measured=measured,
         actuated=actuated,
+        setpoint=plant.setpoint,
+        u_op=plant.u_op,
     )
 
 

@@ -10,14 +10,16 @@ from typing import Any, TypeAlias
 import control
 import numpy as np
 
-from .. import _core, models
+from .. import _core, linearization, models
 from .._core import ParameterError
+from ..block import Block
 from ..closed_loop import DISTURBANCE_INPUTS
 from ..models import ParamsLike
 from ..settling import SETTLE_BAND_RAD
 
-# What a design is made for: a linear system, or the cart-pole's parameters (a convenience).
-Designable: TypeAlias = "ParamsLike | control.StateSpace"
+# What a design is made for: a linear system, the cart-pole's parameters (a convenience), or a
+# plant (the designs that take one linearize it at their operating point).
+Designable: TypeAlias = "ParamsLike | control.StateSpace | _core.Plant | Block"
 
 RESPONSE_DT = 1e-3  # s: the time grid of the impulse responses (the plant's base step)
 DEFAULT_SETTLE_BAND = SETTLE_BAND_RAD  # rad: the one settling band (blockbridge.settling)
@@ -39,6 +41,14 @@ def linear_system(owner: str, target: Designable, *, continuous: bool) -> contro
             f"{owner}: expected a control.StateSpace, got {type(target).__name__} (control.ss(...))"
         )
     return models.linearize(cartpole_params(owner, target))
+
+
+def is_plant(target: object) -> bool:
+    """Whether `target` is a plant other than the cart-pole (a C++ plant or a Python block
+    plant of the plant protocol), designed on at an operating point through its linear model."""
+    if target is None or isinstance(target, models.CartPoleParams | _core.CartPoleBase | control.LTI):
+        return False
+    return all(hasattr(target, attr) for attr in linearization.PROTOCOL)
 
 
 def cartpole_params(owner: str, target: Any) -> models.CartPoleParams:

@@ -1,0 +1,72 @@
+"""The PID tuner on any single-input plant, at an operating point."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import blockbridge as bb
+from blockbridge import design
+
+PENDULUM = Path(__file__).resolve().parents[1] / "data" / "urdf" / "pendulum.urdf"
+# tests/data/urdf/pendulum.urdf: a 0.5 kg bob 0.4 m from the hinge, izz = 0.004 kg m^2 at the bob
+MASS, ARM, IZZ, G = 0.5, 0.4, 0.004, 9.81
+INERTIA = IZZ + MASS * ARM**2  # about the hinge
+
+
+class Point:
+    """An operating point as design functions take one (state() and input())."""
+
+    def __init__(self, x: list[float], u: list[float]) -> None:
+        self.x, self.u = np.array(x), np.array(u)
+
+    def state(self) -> np.ndarray:
+        return self.x
+
+    def input(self) -> np.ndarray:
+        return self.u
+
+
+UPRIGHT = Point([math.pi, 0.0], [0.0])  # the bob above the hinge, no torque
+
+
+def test_tune_pid_on_a_urdf_pendulum_balances_it_upright() -> None:
+    pid = design.tune_pid(
+        bb.UrdfPlant(PENDULUM),  # made hanging: the operating point, not its state, is designed at
+        at=UPRIGHT,
+        output="swing.q",
+        impulse=0.05,
+        peak_phi=0.1,
+        settling_time=2.0,
+        horizon=3.0,
+    )
+    assert (pid.measured, pid.actuated, pid.setpoint, pid.u_op) == ("swing.q", "swing.effort", math.pi, 0.0)
+    assert pid.stable and pid.peak_phi <= 0.1 and pid.settling_time <= 2.0
+    # the linear analysis, independently: upright, q'' = (u + m g l dq) / I; with the
+    # filtered PID C = kp + ki/s + kd n s/(s + n) the closed loop's characteristic polynomial
+    # is s (s + n) (s^2 - m g l / I) + ((kp + kd n) s^2 + (kp n + ki) s + ki n) / I
+    a, n = MASS * G * ARM / INERTIA, pid.n
+    open_loop = np.polymul([1.0, n, 0.0], [1.0, 0.0, -a])
+    feedback = np.array([pid.kp + pid.kd * n, pid.kp * n + pid.ki, pid.ki * n]) / INERTIA
+    roots = np.roots(np.polyadd(open_loop, feedback))
+    assert np.all(roots.real < 0.0), roots
+    # the ODE plant, from 0.05 rad off the upright, settles there under the tuned block
+    sim = bb.Simulation(bb.UrdfPlant(PENDULUM, q0={"swing": math.pi + 0.05}))
+    sim.close_loop(pid.block())
+    run = sim.run(4.0)
+    assert run.completed
+    assert np.max(np.abs(run["swing.q"][-500:] - math.pi)) < 2e-3
+
+
+def test_tune_pid_on_a_plant_names_what_is_wrong() -> None:
+    plant = bb.UrdfPlant(PENDULUM)
+    with pytest.raises(
+        bb.ParameterError,
+        match=r"pid_metrics: output = 'swing' is not an output of the system \(\['swing.q', 'swing.qd'\]\)",
+    ):
+        design.pid_metrics(plant, 1.0, 0.0, 0.0, at=UPRIGHT, output="swing")
+    with pytest.raises(bb.ParameterError, match=r"tune_pid: at = .* is not an operating point"):
+        design.tune_pid(plant, at="tip", output="swing.q")
