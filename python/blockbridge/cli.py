@@ -263,7 +263,15 @@ def _tune(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
     if args.kind == "mpc":
         return _tune_mpc(cfg)
-    _takes(cfg, "tune")
+    goals = {k: getattr(args, k) for k in ("output", "peak_phi", "settling_time", "impulse")}
+    if "tune" not in plants_registry.recipe(cfg.plant_type).commands:
+        return _tune_any_plant(args.kind, cfg, goals)
+    given = [f"--{k.replace('_', '-')}" for k, v in goals.items() if v is not None]
+    if given:
+        raise config.ConfigError(
+            f"blockbridge tune: {', '.join(given)} are for plants other than the cart-pole; the "
+            "cart-pole's goals are the config's [controller.tune]"
+        )
     from . import case_study, design
 
     params = case_study.params(cfg)
@@ -279,6 +287,24 @@ def _tune(args: argparse.Namespace) -> int:
     lq = design.lqr(params, np.diag(c.q), c.r)
     print(f"LQR for Q = diag{tuple(c.q)}, R = {c.r:g}: K = {np.round(lq.K, 4)}, Nbar = {lq.nbar:.4f}")
     print(f"  closed-loop poles: {np.round(lq.closed_loop_poles, 3)}")
+    return 0
+
+
+def _tune_any_plant(kind: str, cfg: config.CaseConfig, goals: dict[str, Any]) -> int:
+    """`tune pid|lqr` on a plant other than the cart-pole, at the config's operating point."""
+    from . import mechanism_design
+
+    if kind == "cascade":
+        raise config.ConfigError(
+            "blockbridge tune cascade: the cascade is tuned on the cart-pole's models; this config's "
+            f"plant is {cfg.plant_type!r} (blockbridge tune pid tunes one loop on it)"
+        )
+    if kind == "lqr":
+        print("\n".join(mechanism_design.tune_lqr(cfg)))
+        return 0
+    output = goals.pop("output")
+    chosen = {k: v for k, v in goals.items() if v is not None}
+    print(mechanism_design.tune_pid(cfg, output=output, goals=chosen))
     return 0
 
 
@@ -326,6 +352,8 @@ def _compare(args: argparse.Namespace) -> int:
     from .comparison import compare
 
     cfg = _load_config(args)
+    if "compare" not in plants_registry.recipe(cfg.plant_type).commands:
+        return _compare_any_plant(cfg, Path(args.out))
     _takes(cfg, "compare")
     params = case_study.params(cfg)
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
@@ -358,6 +386,41 @@ def _compare(args: argparse.Namespace) -> int:
         print(f"  max |phi_{a} - phi_{b}| = {diff:.3e} rad")
     print(f"wrote {out / 'compare.png'}")
     return EXIT_STOPPED if result.errors else 0
+
+
+def _compare_any_plant(cfg: config.CaseConfig, out: Path) -> int:
+    """`compare` on a plant other than the cart-pole: its linear model at the operating point,
+    its nonlinear model where one exists, and the ODE plant."""
+    import matplotlib.pyplot as plt
+
+    from . import mechanism_design, plots, units
+
+    check_out_dir(out, ("compare.png",))
+    runs, note, notes = mechanism_design.compare_config(cfg)
+    figure = runs.plot()
+    figure.savefig(out / "compare.png", dpi=plots.DPI)
+    plt.close(figure)
+    print(note)
+    for line in notes:
+        print(f"  {line}")
+    _print_stops(runs)
+    states = mechanism_design.state_signals(runs)
+    for signal in states:
+        unit = units.unit_of(signal)
+        for (a, b), diff in runs.differences(signal).items():
+            print(f"  max |{signal}_{a} - {signal}_{b}| = {diff:.3e}{' ' + unit if unit else ''}")
+    print(f"wrote {out / 'compare.png'}")
+    return EXIT_STOPPED if runs.errors else 0
+
+
+def _print_stops(runs: Any) -> None:
+    """Which run failed or stopped early, when and why."""
+    for plant, stop in runs.stopped.items():
+        what = "failed" if plant in runs.errors else "stopped"
+        when = f"t = {stop.t:.4g} s" if stop.t == stop.t else "the first step"
+        kept = ", kept up to there" if plant in runs.errors else ""
+        stream = sys.stderr if plant in runs.errors else sys.stdout
+        print(f"  the {plant} run {what} at {when}{kept}: {stop.reason}", file=stream)
 
 
 def _print_summary(case: object, written: list[Path]) -> None:
@@ -531,6 +594,27 @@ def _parser() -> argparse.ArgumentParser:
     )
     tune.add_argument("kind", choices=["pid", "cascade", "lqr", "mpc"])
     tune.add_argument("config", nargs="?")
+    # the cart-pole's goals are its config's [controller.tune]; another plant's come from here
+    tune.add_argument(
+        "--output",
+        metavar="STATE",
+        help="another plant's PID: the measured state (default: the actuated joint's .q)",
+    )
+    tune.add_argument(
+        "--peak-phi",
+        type=float,
+        metavar="VALUE",
+        help="another plant's PID: peak |deviation| of the measured state",
+    )
+    tune.add_argument(
+        "--settling-time", type=float, metavar="S", help="another plant's PID: settling time goal, s"
+    )
+    tune.add_argument(
+        "--impulse",
+        type=float,
+        metavar="VALUE",
+        help="another plant's PID: the impulse at its input (input units x s)",
+    )
     tune.set_defaults(command=_tune)
 
     compare = sub.add_parser(

@@ -72,6 +72,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "case_run",
         "case_study",
         "mechanism_run",
+        "mechanism_design",
         "mpc.from_config",
     ),
     # figures, the viewer, sweeps, the CLI, FMU export, Gymnasium

@@ -1,0 +1,65 @@
+"""blockbridge tune and compare on a config of a plant other than the cart-pole."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import matplotlib.image
+import pytest
+
+from blockbridge import cli
+
+PENDULUM = Path(__file__).resolve().parents[1] / "data" / "urdf" / "pendulum.urdf"
+
+
+@pytest.fixture
+def config(tmp_path: Path) -> Path:
+    """A URDF pendulum 0.2 rad from hanging, an LQR on it."""
+    shutil.copy(PENDULUM, tmp_path / "pendulum.urdf")
+    path = tmp_path / "pendulum.toml"
+    path.write_text(
+        "[plant]\ntype = 'urdf'\nurdf = 'pendulum.urdf'\nq0 = { swing = 0.2 }\n\n"
+        "[controller]\ntype = 'lqr'\n\n[run]\nduration = 2.0\n"
+    )
+    return path
+
+
+def test_compare_on_a_urdf_config_writes_the_figure_and_prints_the_differences(
+    config: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    assert cli.main(["compare", str(config), "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert (
+        "the linear model is at the operating point swing.q = 0.2, swing.qd = 0; swing.effort = 0" in printed
+    )
+    lines = {line.split(" = ")[0].strip(): line for line in printed.splitlines() if "max |" in line}
+    assert set(lines) == {"max |swing.q_linear - swing.q_ode|", "max |swing.qd_linear - swing.qd_ode|"}
+    # 0.2 rad from the operating point the two agree to a few mrad (the linear model is first order)
+    assert float(lines["max |swing.q_linear - swing.q_ode|"].split(" = ")[1].split()[0]) < 5e-3
+    image = matplotlib.image.imread(out / "compare.png")
+    assert image.shape[0] > 300 and image.shape[1] > 600
+    assert f"wrote {out / 'compare.png'}" in printed
+
+
+def test_tune_on_a_urdf_config(config: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["tune", "lqr", str(config)]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith("LQR on the linear model at the operating point (swing.q = 0.2")
+    assert "Q = diag(1.0, 1.0), R = 1: K = [" in printed and "closed-loop poles: [" in printed
+    goals = ["--impulse", "0.05", "--peak-phi", "0.1", "--settling-time", "2"]
+    assert cli.main(["tune", "pid", str(config), *goals]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith("PID on swing.q tuned on the linear model at the operating point")
+    assert "after an impulse of 0.05 at the input 'swing.effort': kp=" in printed
+    assert "(setpoint 0.2)" in printed and "phase margin" in printed
+
+
+def test_tune_names_what_does_not_apply(config: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["tune", "pid", str(config), "--output", "swing"]) == cli.EXIT_USAGE
+    assert "--output 'swing' is not a state of the plant (['swing.q', 'swing.qd'])" in capsys.readouterr().err
+    assert cli.main(["tune", "cascade", str(config)]) == cli.EXIT_USAGE
+    assert "the cascade is tuned on the cart-pole's models" in capsys.readouterr().err
+    assert cli.main(["tune", "pid", "--output", "phi"]) == cli.EXIT_USAGE  # the default: the cart-pole
+    assert "--output are for plants other than the cart-pole" in capsys.readouterr().err
