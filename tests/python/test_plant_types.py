@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import scipy.linalg
 from python_plants import dc_motor
 
 import blockbridge as bb
@@ -114,7 +115,7 @@ def test_none_holds_a_registered_plants_inputs_at_zero(motor_type: plants_regist
     assert case.result.completed and np.all(case.result["theta"] == 0.3)  # nothing drives it
 
 
-def test_model_linearizes_a_registered_plant_and_tune_refuses_it(
+def test_model_linearizes_a_registered_plant_and_tune_designs_on_it(
     motor_type: plants_registry.PlantType, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = write(tmp_path, "[plant]\ntype = 'dc_motor'\n")
@@ -122,10 +123,17 @@ def test_model_linearizes_a_registered_plant_and_tune_refuses_it(
     printed = capsys.readouterr().out
     assert "(states ['theta', 'omega'], inputs ['voltage'])" in printed
     assert "[ 0. -4.]]" in printed and "[0.]\n [8.]]" in printed  # omega' = -4 omega + 8 V
-    assert cli.main(["tune", "pid", str(path)]) == cli.EXIT_USAGE
-    assert "blockbridge tune designs on the cart-pole's models; this config's plant is 'dc_motor'" in (
-        capsys.readouterr().err
-    )
+    # tune takes any plant: an LQR on its linear model at the operating point (here its
+    # initial state, at rest), Q = I (the config's default weights are the cart-pole's four)
+    assert cli.main(["tune", "lqr", str(path)]) == 0
+    printed = capsys.readouterr().out
+    assert "operating point (theta = 0, omega = 0; voltage = 0) for Q = diag(1.0, 1.0), R = 1" in printed
+    # the reference: the Riccati equation of omega' = -4 omega + 8 V, solved here
+    a, b = np.array([[0.0, 1.0], [0.0, -4.0]]), np.array([[0.0], [8.0]])
+    k = b.T @ scipy.linalg.solve_continuous_are(a, b, np.eye(2), np.eye(1))
+    poles = np.sort(np.linalg.eigvals(a - b @ k).real)
+    shown = printed.split("closed-loop poles: [")[1].split("]")[0].split()
+    np.testing.assert_allclose(np.sort([float(v) for v in shown]), poles, atol=2e-3)
 
 
 def test_a_cpp_plant_through_the_generic_path_takes_its_disturbances(

@@ -119,11 +119,13 @@ def test_a_registered_type_runs_through_the_config_and_the_cli(
     summary = json.loads((out / "summary.json").read_text())
     assert summary["plant"] == "registered_motor" and summary["signals"]["theta"]["peak_abs"] == 0.5
     assert sorted(p.name for p in out.iterdir()) == sorted(motor.outputs)  # its recipe's files, no others
-    # its recipe takes no cart-pole command, and says so; --animate too
-    assert cli.main(["compare", str(path), "--out", str(out)]) == cli.EXIT_USAGE
+    # compare takes any plant: its linear model beside it; --animate draws only the cart-pole
+    compared = tmp_path / "compared"
+    assert cli.main(["compare", str(path), "--out", str(compared)]) == 0
+    assert "max |theta_linear - theta_ode|" in capsys.readouterr().out
+    assert (compared / "compare.png").stat().st_size > 0
     assert cli.main(["run", str(path), "--out", str(out), "--animate"]) == cli.EXIT_USAGE
     err = capsys.readouterr().err
-    assert "compare designs on the cart-pole's models; this config's plant is 'registered_motor'" in err
     assert "--animate draws the cart-pole" in err
     # the keys its recipe requires and the rules it gives are the config's checks
     path.write_text("[plant]\ntype = 'registered_motor'\n")
