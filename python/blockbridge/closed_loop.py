@@ -55,7 +55,7 @@ class Response:
 
 
 @dataclass(frozen=True)
-class _Controller:
+class CascadeController:
     """xk' = Ak xk + Bk y, u = Cu xk + Du y (before the low-pass), force = Cf xk + Df y; y = (x, phi)."""
 
     a: np.ndarray
@@ -73,7 +73,7 @@ def closed_loop(
     force before the low-pass, the force on the cart). States: the plant's 4, then the controller's."""
     p = models.params_of(params)
     a, b, c = _plant(p)
-    k = _controller(inner, outer, lpf_hz)
+    k = cascade_controller(inner, outer, lpf_hz)
     nk = k.a.shape[0]
     a_cl = np.block([[a + b @ k.d_f @ c, b @ k.c_f], [k.b @ c, k.a]])
     b_cl = np.zeros((4 + nk, 2))
@@ -97,7 +97,7 @@ def actuator_loop(
     """The loop broken at the force into the plant, L(s) = -force(s)/v(s) for a force v injected
     there (negative feedback, the convention of margins.loop_margins)."""
     a, b, c = _plant(models.params_of(params))
-    k = _controller(inner, outer, lpf_hz)
+    k = cascade_controller(inner, outer, lpf_hz)
     nk = k.a.shape[0]
     a_ol = np.block([[a, np.zeros((4, nk))], [k.b @ c, k.a]])
     b_ol = np.vstack([b, np.zeros((nk, 1))])
@@ -140,8 +140,9 @@ def pid_state_space(g: PidGains) -> tuple[np.ndarray, np.ndarray, np.ndarray, np
     return a, b, c, d
 
 
-def _controller(inner: PidGains, outer: PidGains | None, lpf_hz: float) -> _Controller:
-    """The controller from y = (x, phi) to the force: outer PID (r from x), inner PID, low-pass."""
+def cascade_controller(inner: PidGains, outer: PidGains | None, lpf_hz: float) -> CascadeController:
+    """The controller from y = (x, phi) to the force: outer PID (r from x), inner PID, low-pass;
+    for any plant y = (the outer loop's measurement, the inner loop's) (``siso_loop``)."""
     ai, bi, ci, di = pid_state_space(inner)  # inputs (r, phi)
     if outer is None:
         ao, bo, co, do = np.zeros((0, 0)), np.zeros((0, 2)), np.zeros((1, 0)), np.zeros((1, 2))
@@ -160,7 +161,7 @@ def _controller(inner: PidGains, outer: PidGains | None, lpf_hz: float) -> _Cont
     c_u = np.hstack([di[:, :1] @ co, ci])
     d_u = di[:, :1] @ do + di[:, 1:] @ phi_pick
     if lpf_hz <= 0.0:
-        return _Controller(a, b, c_u, d_u, c_u, d_u)
+        return CascadeController(a, b, c_u, d_u, c_u, d_u)
     tau = 1.0 / (2.0 * math.pi * lpf_hz)  # f' = (u - f) / tau
     size = a.shape[0] + 1
     a_f = np.zeros((size, size))
@@ -170,4 +171,4 @@ def _controller(inner: PidGains, outer: PidGains | None, lpf_hz: float) -> _Cont
     b_f = np.vstack([b, d_u / tau])
     c_f = np.zeros((1, size))
     c_f[0, -1] = 1.0
-    return _Controller(a_f, b_f, np.hstack([c_u, [[0.0]]]), d_u, c_f, np.zeros((1, 2)))
+    return CascadeController(a_f, b_f, np.hstack([c_u, [[0.0]]]), d_u, c_f, np.zeros((1, 2)))

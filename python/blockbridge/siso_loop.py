@@ -27,7 +27,7 @@ import control
 import numpy as np
 import scipy.signal
 
-from .closed_loop import PidGains, pid_state_space
+from .closed_loop import PidGains, cascade_controller, pid_state_space
 from .errors import ParameterError
 from .linearization import port_names
 
@@ -137,3 +137,73 @@ def _cleaned(coefficients: np.ndarray) -> np.ndarray:
 
 def _tau(lpf_hz: float) -> float:
     return 1.0 / (2.0 * math.pi * lpf_hz)
+
+
+# ---------------------------------------------------------------------------------------------
+# A cascade on any single-input system: an outer PID on one output making the reference of an
+# inner PID on another, the cart-pole's position-around-angle loop (closed_loop) for any plant
+# ---------------------------------------------------------------------------------------------
+
+CASCADE_OUTPUTS = ("outer", "inner", "controller_u", "u")
+
+
+@dataclass(frozen=True)
+class CascadePlant:
+    """u -> (outer y, inner y) of a continuous system: A, B (one column), C (those two rows)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    input: str
+    outer: str
+    inner: str
+
+    @classmethod
+    def of(cls, system: control.StateSpace, outer: str, inner: str) -> CascadePlant:
+        """The system's single input to its outputs `outer` and `inner` (two different ones)."""
+        rows = [SisoPlant.of(system, name) for name in (outer, inner)]
+        if rows[0].output == rows[1].output:
+            raise ParameterError(f"the cascade's outer and inner loops measure the same output {outer!r}")
+        return cls(
+            rows[0].a,
+            rows[0].b,
+            np.vstack([r.c for r in rows]),
+            rows[0].input,
+            rows[0].output,
+            rows[1].output,
+        )
+
+
+def cascade_closed_loop(
+    plant: CascadePlant, inner: PidGains, outer: PidGains, *, lpf_hz: float = 0.0
+) -> control.StateSpace:
+    """The closed loop from a disturbance d at the plant input to (outer y, inner y, the inner
+    PID's u, the applied u); the controller is ``closed_loop``'s, block for block."""
+    k = cascade_controller(inner, outer, lpf_hz)
+    a, b, c = plant.a, plant.b, plant.c
+    nk = k.a.shape[0]
+    a_cl = np.block([[a + b @ k.d_f @ c, b @ k.c_f], [k.b @ c, k.a]])
+    b_cl = np.vstack([b, np.zeros((nk, 1))])
+    c_cl = np.vstack(
+        [np.hstack([c, np.zeros((2, nk))]), np.hstack([k.d_u @ c, k.c_u]), np.hstack([k.d_f @ c, k.c_f])]
+    )
+    return control.ss(a_cl, b_cl, c_cl, np.zeros((4, 1)), inputs=["d"], outputs=list(CASCADE_OUTPUTS))
+
+
+def cascade_actuator_loop(
+    plant: CascadePlant, inner: PidGains, outer: PidGains, *, lpf_hz: float = 0.0
+) -> control.StateSpace:
+    """The cascade broken at the plant input, L = -applied/v for a v injected there."""
+    k = cascade_controller(inner, outer, lpf_hz)
+    a, b, c = plant.a, plant.b, plant.c
+    n, nk = a.shape[0], k.a.shape[0]
+    a_ol = np.block([[a, np.zeros((n, nk))], [k.b @ c, k.a]])
+    b_ol = np.vstack([b, np.zeros((nk, 1))])
+    return control.ss(a_ol, b_ol, -np.hstack([k.d_f @ c, k.c_f]), np.zeros((1, 1)))
+
+
+def cascade_impulse_response(loop: control.StateSpace, impulse: float, t: np.ndarray) -> np.ndarray:
+    """Rows (outer y, inner y, controller u, applied u) of the response to an impulse at the input."""
+    with np.errstate(all="ignore"):  # an unstable loop may overflow; the caller reports it
+        y = np.asarray(control.impulse_response(loop, T=t, input=0).outputs).reshape(len(CASCADE_OUTPUTS), -1)
+    return y * impulse

@@ -10,6 +10,7 @@ import pytest
 
 import blockbridge as bb
 from blockbridge import design
+from blockbridge.block_ports import input_names, output_names
 
 PENDULUM = Path(__file__).resolve().parents[1] / "data" / "urdf" / "pendulum.urdf"
 # tests/data/urdf/pendulum.urdf: a 0.5 kg bob 0.4 m from the hinge, izz = 0.004 kg m^2 at the bob
@@ -70,3 +71,49 @@ def test_tune_pid_on_a_plant_names_what_is_wrong() -> None:
         design.pid_metrics(plant, 1.0, 0.0, 0.0, at=UPRIGHT, output="swing")
     with pytest.raises(bb.ParameterError, match=r"tune_pid: at = .* is not an operating point"):
         design.tune_pid(plant, at="tip", output="swing.q")
+
+
+def test_tune_cascade_on_the_furuta_pendulum_holds_the_arm_and_the_pendulum() -> None:
+    # the cart-pole's cascade on another plant of two degrees of freedom: the arm angle theta
+    # (the outer loop, as the cart's x) around the pendulum angle alpha (the inner, as phi)
+    rig = design.tune_cascade(
+        bb.RotaryPendulum(),  # upright at rest: the operating point
+        outer="theta",
+        inner="alpha",
+        impulse=0.05,
+        force_limit=10.0,
+        track_limit=1.0,
+        horizon=4.0,
+    )
+    assert (rig.outer_output, rig.inner_output, rig.actuated, rig.setpoint) == (
+        "theta",
+        "alpha",
+        "voltage",
+        0.0,
+    )
+    assert rig.stable and rig.disturbance() == "an impulse of 0.05 at the input 'voltage'"
+    assert rig.peak_force <= 0.8 * 10.0 and rig.peak_x <= 0.8 * 1.0 and rig.settling_time <= 3.0
+    # the LQR mapping: the outer PD's gains are negative (the arm must first swing the pendulum
+    # the other way), as the cart-pole's
+    assert rig.outer.kp < 0.0 and rig.outer.kd < 0.0 and rig.inner.kp > 0.0
+    outer, inner = rig.blocks(u_min=-10.0, u_max=10.0)
+    assert input_names(outer) == ["theta"] and output_names(outer) == ["phi_ref"]
+    assert input_names(inner) == ["alpha", "setpoint"] and output_names(inner) == ["voltage"]
+    runs = bb.compare(lambda: rig.blocks(u_min=-10.0, u_max=10.0), lambda: bb.RotaryPendulum(alpha0=0.05))
+    for name in ("linear", "ode"):
+        run = runs[name]
+        assert run.completed and "phi_ref" in run  # the outer loop's reference, logged
+        assert abs(run["alpha"][-1]) < 1e-3 and abs(run["theta"][-1]) < 5e-3, name  # both held
+    with pytest.raises(
+        bb.ParameterError, match=r"name the states the loops measure: outer=\.\.\., inner=\.\.\."
+    ):
+        design.tune_cascade(bb.RotaryPendulum(), impulse=0.05, force_limit=10.0, track_limit=1.0)
+    with pytest.raises(bb.ParameterError, match=r"an LQR on two positions and their rates; this plant has 2"):
+        design.tune_cascade(
+            bb.UrdfPlant(PENDULUM),
+            outer="swing.q",
+            inner="swing.qd",
+            impulse=0.05,
+            force_limit=1,
+            track_limit=1,
+        )

@@ -1,23 +1,35 @@
-"""The cart-pole's cascade: an outer position loop around the angle PID, so the cart stays on a
-finite track (``tune_cascade``)."""
+"""The cascade: an outer PID on one measured state making the reference of an inner PID on
+another; the cart-pole's position loop around its angle PID, so the cart stays on a finite
+track, and the same on any single-input plant of two degrees of freedom (``tune_cascade``)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
+import control
 import numpy as np
 
-from .. import _core, blocks, closed_loop
+from .. import _core, blocks, closed_loop, models, siso_loop
 from .._core import ParameterError
 from ..closed_loop import PidGains
+from ..linear_model_plant import OperatingPointLike, operating_vectors
+from ..linearization import port_names
 from ..margins import LoopMargins, loop_margins
 from ..models import ParamsLike
 from ..settling import settling_time
 from .pid_tuning import all_stable, peak, time_grid
 from .state_feedback import lqr
-from .targets import DEFAULT_SETTLE_BAND, RESPONSE_DT, check_at, check_positive
+from .targets import (
+    DEFAULT_SETTLE_BAND,
+    RESPONSE_DT,
+    SYSTEM_DISTURBANCE,
+    Designable,
+    check_at,
+    check_positive,
+    is_plant,
+)
 
 # ---------------------------------------------------------------------------------------------
 # Cascade: an outer position loop around the angle PID, so the cart stays on a finite track
@@ -66,22 +78,33 @@ class CascadeDesign:
     force_limit: float
     track_limit: float
 
+    # designed on a plant: the outer and inner loops' measured states, the input they drive,
+    # and the outer state's value at the operating point (the outer PID's setpoint)
+    outer_output: str = "x"
+    inner_output: str = "phi"
+    actuated: str = "force"
+    setpoint: float = 0.0
+
     def disturbance(self) -> str:
         """The disturbance designed for, in words."""
+        if self.at == SYSTEM_DISTURBANCE:
+            return f"an impulse of {self.impulse:g} at the input {self.actuated!r}"
         return f"a {self.impulse:g} N*s impulse at the {'pendulum tip' if self.at == 'tip' else 'cart'}"
 
     def blocks(
         self, *, u_min: float = -math.inf, u_max: float = math.inf, sample_time: float | None = None
     ) -> tuple[_core.PID, _core.PID]:
-        """(outer, inner) ``bb.blocks.PID``: the outer reads "x" and writes "phi_ref"; the inner
-        reads "phi" and "setpoint" (wire phi_ref to it) and writes "force" within [u_min, u_max]."""
+        """(outer, inner) ``bb.blocks.PID``: the outer reads "x" (a plant's outer state) and writes
+        "phi_ref"; the inner reads "phi" (the inner state) and "setpoint" (wire phi_ref to it)
+        and writes "force" (the plant's input) within [u_min, u_max]."""
         o, i = self.outer, self.inner
         outer = blocks.PID(
             kp=o.kp,
             ki=o.ki,
             kd=o.kd,
             n=o.n,
-            input="x",
+            setpoint=self.setpoint,
+            input=self.outer_output,
             output="phi_ref",
             name="position",
             sample_time=sample_time,
@@ -97,17 +120,19 @@ class CascadeDesign:
             u_min=u_min,
             u_max=u_max,
             sample_time=sample_time,
+            input=self.inner_output,
+            output=self.actuated,
         )
         return outer, inner
 
 
 def cascade_metrics(
-    params: ParamsLike,
+    params: Designable,
     outer: PidGains,
     inner: PidGains,
     *,
     impulse: float,
-    at: str = "tip",
+    at: str | OperatingPointLike | None = None,
     lpf_hz: float = 0.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
     horizon: float = 10.0,
@@ -115,33 +140,157 @@ def cascade_metrics(
     track_limit: float = math.inf,
     q_x: float = math.nan,
     step: float = RESPONSE_DT,
+    outer_output: str | None = None,
+    inner_output: str | None = None,
 ) -> CascadeDesign:
     """Evaluates given cascade gains on the linear loop (see :class:`CascadeDesign`): the
-    response on a grid of ``step`` s over ``horizon`` s; the limits are only recorded."""
+    response on a grid of ``step`` s over ``horizon`` s; the limits are only recorded.
+
+    On a plant (see ``tune_cascade``): ``at`` is the operating point, ``outer_output`` and
+    ``inner_output`` the states the loops measure."""
     check_positive("cascade_metrics", impulse=impulse, settle_band=settle_band, horizon=horizon)
-    check_at("cascade_metrics", at)
-    loop = closed_loop.closed_loop(params, inner, outer, lpf_hz=lpf_hz)
+    if is_plant(params):
+        target = _CascadeTarget.of("cascade_metrics", params, at, outer_output, inner_output)
+        return target.metrics(
+            outer,
+            inner,
+            impulse=impulse,
+            lpf_hz=lpf_hz,
+            settle_band=settle_band,
+            horizon=horizon,
+            limits=(force_limit, track_limit),
+            q_x=q_x,
+            step=step,
+        )
+    if outer_output is not None or inner_output is not None:
+        raise ParameterError(
+            "cascade_metrics: outer_output and inner_output name a plant's states; the cart-pole's "
+            "are x and phi"
+        )
+    where = "tip" if at is None else cast(str, at)
+    check_at("cascade_metrics", where)
+    cartpole = cast(ParamsLike, params)
+    loop = closed_loop.closed_loop(cartpole, inner, outer, lpf_hz=lpf_hz)
     poles = closed_loop.poles(loop)
     stable = all_stable(poles)
     t = time_grid(horizon, step)
-    r = closed_loop.impulse_response(loop, impulse, at, t)
+    r = closed_loop.impulse_response(loop, impulse, where, t)
     return CascadeDesign(
         outer=outer,
         inner=inner,
         q_x=float(q_x),
         closed_loop_poles=poles,
         stable=stable,
-        margins=loop_margins(closed_loop.actuator_loop(params, inner, outer, lpf_hz=lpf_hz)),
+        margins=loop_margins(closed_loop.actuator_loop(cartpole, inner, outer, lpf_hz=lpf_hz)),
         peak_phi=peak(r.phi),
         peak_x=peak(r.x),
         peak_force=peak(r.force),
         settling_time=settling_time(t, r.phi, settle_band) if stable else math.inf,
         impulse=float(impulse),
-        at=at,
+        at=where,
         settle_band=float(settle_band),
         force_limit=float(force_limit),
         track_limit=float(track_limit),
     )
+
+
+@dataclass(frozen=True)
+class _CascadeTarget:
+    """A plant's cascade: its linear model at the operating point, the outer and inner states
+    and their rates (the LQR's gains on the four states make the two PIDs)."""
+
+    plant: siso_loop.CascadePlant
+    system: control.StateSpace
+    indices: tuple[int, int, int, int]  # outer, outer rate, inner, inner rate
+    setpoint: float
+
+    @classmethod
+    def of(cls, owner: str, target: Any, at: object, outer: str | None, inner: str | None) -> _CascadeTarget:
+        if outer is None or inner is None:
+            raise ParameterError(
+                f"{owner}: on a plant, name the states the loops measure: outer=..., inner=... "
+                f"(of {list(target.state_names)})"
+            )
+        try:
+            x_op, u_op = operating_vectors(target, at)  # type: ignore[arg-type]
+            system = models.linearize_plant(target, x_op.tolist(), u_op.tolist())
+            plant = siso_loop.CascadePlant.of(system, outer, inner)
+        except ParameterError as err:
+            raise ParameterError(f"{owner}: {err}") from None
+        states = list(port_names(system, "states"))
+        if len(states) != 4:
+            raise ParameterError(
+                f"{owner}: the cascade's gains come from an LQR on two positions and their rates; "
+                f"this plant has {len(states)} states {states}"
+            )
+        o, i = states.index(plant.outer), states.index(plant.inner)
+        od, id_ = (_rate_of(owner, np.asarray(system.A), states, k) for k in (o, i))
+        if x_op[i] != 0.0:
+            raise ParameterError(
+                f"{owner}: the inner loop's reference is the outer PID's output, about 0: the inner "
+                f"state {plant.inner!r} must be 0 at the operating point (it is {x_op[i]:g})"
+            )
+        return cls(plant, system, (o, od, i, id_), float(x_op[o]))
+
+    def gains(self, q_x: float, ratio: float, n: float) -> tuple[PidGains, PidGains]:
+        """The cart-pole's mapping of the LQR's K (Q = q_x on the outer state, R = 1) to PIDs."""
+        o, od, i, id_ = self.indices
+        weights = [0.0] * 4
+        weights[o] = q_x
+        k = lqr(self.system, Q=weights, R=1.0).K
+        return PidGains(k[o] / k[i], 0.0, k[od] / k[i], n), PidGains(
+            k[i], ratio * k[i], k[id_], n, b=1.0, c=0.0
+        )
+
+    def metrics(
+        self,
+        outer: PidGains,
+        inner: PidGains,
+        *,
+        impulse: float,
+        lpf_hz: float,
+        settle_band: float,
+        horizon: float,
+        limits: tuple[float, float],
+        q_x: float,
+        step: float,
+    ) -> CascadeDesign:
+        loop = siso_loop.cascade_closed_loop(self.plant, inner, outer, lpf_hz=lpf_hz)
+        poles = closed_loop.poles(loop)
+        stable = all_stable(poles)
+        t = time_grid(horizon, step)
+        y_outer, y_inner, controller_u, _ = siso_loop.cascade_impulse_response(loop, impulse, t)
+        return CascadeDesign(
+            outer=outer,
+            inner=inner,
+            q_x=float(q_x),
+            closed_loop_poles=poles,
+            stable=stable,
+            margins=loop_margins(siso_loop.cascade_actuator_loop(self.plant, inner, outer, lpf_hz=lpf_hz)),
+            peak_phi=peak(y_inner),
+            peak_x=peak(y_outer),
+            peak_force=peak(controller_u),
+            settling_time=settling_time(t, y_inner, settle_band) if stable else math.inf,
+            impulse=float(impulse),
+            at=SYSTEM_DISTURBANCE,
+            settle_band=float(settle_band),
+            force_limit=float(limits[0]),
+            track_limit=float(limits[1]),
+            outer_output=self.plant.outer,
+            inner_output=self.plant.inner,
+            actuated=self.plant.input,
+            setpoint=self.setpoint,
+        )
+
+
+def _rate_of(owner: str, a: np.ndarray, states: list[str], k: int) -> int:
+    """The state whose value is state k's rate: row k of A is (about) that state's unit vector."""
+    rate = int(np.argmax(np.abs(a[k])))
+    if rate == k or abs(a[k, rate] - 1.0) > 0.1:
+        raise ParameterError(
+            f"{owner}: the cascade needs the rate of {states[k]!r} among the plant's states {states}"
+        )
+    return rate
 
 
 CASCADE_Q_X = tuple(float(q) for q in np.geomspace(0.1, 1e4, 21))  # the LQR position weights searched
@@ -150,10 +299,10 @@ CASCADE_KI_RATIOS = (0.05, 0.1, 0.25, 0.5)
 
 
 def tune_cascade(
-    params: ParamsLike = None,
+    params: Designable = None,
     *,
     impulse: float,
-    at: str = "tip",
+    at: str | OperatingPointLike | None = None,
     force_limit: float,
     track_limit: float,
     settling_time: float = 3.0,
@@ -164,6 +313,8 @@ def tune_cascade(
     gain_margin_db: float = 6.0,
     phase_margin_deg: float = 30.0,
     horizon: float = 10.0,
+    outer: str | None = None,
+    inner: str | None = None,
 ) -> CascadeDesign:
     """Cascade gains for a rig: the least track used after the disturbance, within its limits.
 
@@ -174,6 +325,14 @@ def tune_cascade(
     force <= headroom * force_limit, peak |x| <= headroom * track_limit and |phi| settled
     (``settle_band``) within ``settling_time`` s; the headroom leaves room for what the
     linear model leaves out. Returned: the kept design with the smallest peak |x|.
+
+    ``params`` may also be any single-input plant whose four states are two positions and
+    their rates (a URDF plant of two joints, ``bb.RotaryPendulum``): ``outer`` and ``inner``
+    name the states the loops measure (the cart-pole's x and phi), ``at`` is the operating
+    point its linear model is taken at (``plant.equilibrium(...)``; default: its state now,
+    zero input; the inner state must be 0 there), the impulse (input units times s) enters at
+    its input, ``force_limit`` bounds its input and ``track_limit`` the outer state's
+    deviation. The outer PID's setpoint is the outer state's value at the point.
 
     Raises:
         bb.ParameterError: when no candidate meets them, with the closest one's figures.
@@ -189,7 +348,14 @@ def tune_cascade(
         settle_band=settle_band,
         horizon=horizon,
     )
-    check_at("tune_cascade", at)
+    target = _CascadeTarget.of("tune_cascade", params, at, outer, inner) if is_plant(params) else None
+    if target is None:
+        if outer is not None or inner is not None:
+            raise ParameterError(
+                "tune_cascade: outer and inner name a plant's states; the cart-pole's are x and phi"
+            )
+        at = "tip" if at is None else at
+        check_at("tune_cascade", at)
     gm = 10 ** (gain_margin_db / 20)
     limits = {"force_limit": force_limit, "track_limit": track_limit}
     options: dict[str, Any] = {
@@ -199,18 +365,35 @@ def tune_cascade(
         "settle_band": settle_band,
         **limits,
     }
+
+    def evaluate(o: PidGains, i: PidGains, q_x: float, step: float = RESPONSE_DT) -> CascadeDesign:
+        if target is None:
+            return cascade_metrics(params, o, i, q_x=q_x, horizon=horizon, **options, step=step)
+        return target.metrics(
+            o,
+            i,
+            impulse=impulse,
+            lpf_hz=lpf_hz,
+            settle_band=settle_band,
+            horizon=horizon,
+            limits=(force_limit, track_limit),
+            q_x=q_x,
+            step=step,
+        )
+
     best: CascadeDesign | None = None
     closest: tuple[float, CascadeDesign] | None = None
     for q_x in CASCADE_Q_X:
-        k = lqr(params, Q=[q_x, 0.0, 0.0, 0.0], R=1.0).K
-        outer = PidGains(k[0] / k[2], 0.0, k[1] / k[2], n)
+        k = lqr(params, Q=[q_x, 0.0, 0.0, 0.0], R=1.0).K if target is None else None
         for ratio in CASCADE_KI_RATIOS:
-            inner = PidGains(k[2], ratio * k[2], k[3], n, b=1.0, c=0.0)
+            if k is not None:
+                o_gains = PidGains(k[0] / k[2], 0.0, k[1] / k[2], n)
+                i_gains = PidGains(k[2], ratio * k[2], k[3], n, b=1.0, c=0.0)
+            else:
+                o_gains, i_gains = target.gains(q_x, ratio, n)  # type: ignore[union-attr]
             # the search runs on a 2 ms grid (a response costs its length); the result is
             # evaluated again on the 1 ms grid below
-            d = cascade_metrics(
-                params, outer, inner, q_x=q_x, horizon=horizon, **options, step=2 * RESPONSE_DT
-            )
+            d = evaluate(o_gains, i_gains, q_x, 2 * RESPONSE_DT)
             m = d.margins
             if not (d.stable and m.lower <= 1 / gm and m.upper >= gm and m.phase_deg >= phase_margin_deg):
                 continue
@@ -224,7 +407,7 @@ def tune_cascade(
             if closest is None or worst < closest[0]:
                 closest = (worst, d)
     if best is not None:
-        return cascade_metrics(params, best.outer, best.inner, q_x=best.q_x, horizon=horizon, **options)
+        return evaluate(best.outer, best.inner, best.q_x)
     if closest is None:
         raise ParameterError(
             f"tune_cascade: no cascade gains with +-{gain_margin_db:g} dB of gain margin and "
