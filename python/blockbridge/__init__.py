@@ -88,6 +88,7 @@ def __getattr__(name: str) -> Any:
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
 
+
 try:
     __version__ = version(DISTRIBUTION)
 except PackageNotFoundError:  # running from a source tree

@@ -102,8 +102,19 @@ class BatchContext:
     ``bb.ContextExpiredError`` (copy what you need inside the callback).
     """
 
-    __slots__ = ("_active", "_block_name", "_dt", "_engine", "_live", "_n", "_params", "_stage", "_state",
-                 "_step", "_t")
+    __slots__ = (
+        "_active",
+        "_block_name",
+        "_dt",
+        "_engine",
+        "_live",
+        "_n",
+        "_params",
+        "_stage",
+        "_state",
+        "_step",
+        "_t",
+    )
 
     def __init__(self, engine: _core.BatchEngine, stage: int, dt: float, n: int, block: Block) -> None:
         self._engine = engine

@@ -263,7 +263,8 @@ def _tune(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
     if args.kind == "mpc":
         return _tune_mpc(cfg)
-    goals = {k: getattr(args, k) for k in ("output", "peak_phi", "settling_time", "impulse")}
+    names = ("output", "outer", "peak_phi", "settling_time", "impulse", "force_limit", "track_limit")
+    goals = {k: getattr(args, k) for k in names}
     if "tune" not in plants_registry.recipe(cfg.plant_type).commands:
         return _tune_any_plant(args.kind, cfg, goals)
     given = [f"--{k.replace('_', '-')}" for k, v in goals.items() if v is not None]
@@ -294,16 +295,20 @@ def _tune_any_plant(kind: str, cfg: config.CaseConfig, goals: dict[str, Any]) ->
     """`tune pid|lqr` on a plant other than the cart-pole, at the config's operating point."""
     from . import mechanism_design
 
-    if kind == "cascade":
-        raise config.ConfigError(
-            "blockbridge tune cascade: the cascade is tuned on the cart-pole's models; this config's "
-            f"plant is {cfg.plant_type!r} (blockbridge tune pid tunes one loop on it)"
-        )
     if kind == "lqr":
         print("\n".join(mechanism_design.tune_lqr(cfg)))
         return 0
-    output = goals.pop("output")
+    output, outer = goals.pop("output"), goals.pop("outer")
     chosen = {k: v for k, v in goals.items() if v is not None}
+    if kind == "cascade":
+        if "peak_phi" in chosen:
+            raise config.ConfigError("blockbridge tune cascade: --peak-phi is for a PID")
+        print(mechanism_design.tune_cascade(cfg, outer=outer, inner=output, goals=chosen))
+        return 0
+    wrong = [f"--{k.replace('_', '-')}" for k in chosen if k in ("force_limit", "track_limit")]
+    wrong += ["--outer"] if outer is not None else []
+    if wrong:
+        raise config.ConfigError(f"blockbridge tune pid: {', '.join(wrong)} are for a cascade")
     print(mechanism_design.tune_pid(cfg, output=output, goals=chosen))
     return 0
 
@@ -598,7 +603,8 @@ def _parser() -> argparse.ArgumentParser:
     tune.add_argument(
         "--output",
         metavar="STATE",
-        help="another plant's PID: the measured state (default: the actuated joint's .q)",
+        help="another plant's PID (a cascade's inner loop): the measured state (default: the actuated "
+        "joint's .q)",
     )
     tune.add_argument(
         "--peak-phi",
@@ -613,7 +619,17 @@ def _parser() -> argparse.ArgumentParser:
         "--impulse",
         type=float,
         metavar="VALUE",
-        help="another plant's PID: the impulse at its input (input units x s)",
+        help="another plant's PID or cascade: the impulse at its input (input units x s)",
+    )
+    tune.add_argument("--outer", metavar="STATE", help="another plant's cascade: the outer loop's state")
+    tune.add_argument(
+        "--force-limit", type=float, metavar="VALUE", help="another plant's cascade: the bound on its input"
+    )
+    tune.add_argument(
+        "--track-limit",
+        type=float,
+        metavar="VALUE",
+        help="another plant's cascade: the bound on the outer state's deviation",
     )
     tune.set_defaults(command=_tune)
 

@@ -106,6 +106,42 @@ def tune_pid(
     )
 
 
+def tune_cascade(
+    config: CaseConfig, *, outer: str | None, inner: str | None, goals: Mapping[str, float]
+) -> str:
+    """A cascade on the config's plant at its operating point, in words (``blockbridge tune
+    cascade``): the outer loop on `outer`, the inner on `inner` (default ``default_output``);
+    goals: ``design.tune_cascade``'s impulse, force_limit (the input's bound), track_limit (the
+    outer state's), settling_time."""
+    plant = mechanism_run.make_plant(config)
+    inner = default_output(plant) if inner is None else inner
+    missing = [
+        f"--{k.replace('_', '-')}" for k in ("impulse", "force_limit", "track_limit") if k not in goals
+    ]
+    if outer is None or missing:
+        needed = (["--outer STATE"] if outer is None else []) + [f"{m} VALUE" for m in missing]
+        raise ConfigError(
+            f"blockbridge tune cascade on a {config.plant_type!r} plant: give {', '.join(needed)} (the outer "
+            "loop's state, the impulse at the input, the input's and the outer state's bounds)"
+        )
+    at = _operating_point(config, plant)
+    d = design.tune_cascade(
+        plant, at=at, outer=outer, inner=inner, n=config.controller.n, lpf_hz=config.lpf_hz, **goals
+    )
+    o, i = d.outer, d.inner
+    u_unit, o_unit, i_unit = (_unit(plant, name) for name in (d.actuated, outer, inner))
+    return (
+        f"cascade tuned on the linear model at the operating point ({describe_point(at, plant)}) for "
+        f"{d.disturbance()} within +-{d.force_limit:g}{u_unit} ({d.actuated}) and "
+        f"+-{d.track_limit:g}{o_unit} ({outer}): outer loop on {outer} kp={o.kp:.4g} kd={o.kd:.4g} -> "
+        f"inner PID on {inner} kp={i.kp:.4g} "
+        f"ki={i.ki:.4g} kd={i.kd:.4g} (derivative on measurement); the linear model predicts peak "
+        f"|{inner}| {d.peak_phi:.3g}{i_unit}, peak |{outer} - {d.setpoint:.4g}| {d.peak_x:.3g}{o_unit}, "
+        f"peak |{d.actuated}| {d.peak_force:.3g}{u_unit}, settling {d.settling_time:.2f} s; "
+        f"{d.margins.describe()}"
+    )
+
+
 def tune_lqr(config: CaseConfig) -> list[str]:
     """An LQR on the config's plant at its operating point, in words (``blockbridge tune lqr``):
     Q = diag(config q) when it has one weight per state, else the identity; R = config r."""

@@ -59,7 +59,26 @@ def test_tune_on_a_urdf_config(config: Path, capsys: pytest.CaptureFixture[str])
 def test_tune_names_what_does_not_apply(config: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["tune", "pid", str(config), "--output", "swing"]) == cli.EXIT_USAGE
     assert "--output 'swing' is not a state of the plant (['swing.q', 'swing.qd'])" in capsys.readouterr().err
-    assert cli.main(["tune", "cascade", str(config)]) == cli.EXIT_USAGE
-    assert "the cascade is tuned on the cart-pole's models" in capsys.readouterr().err
+    assert cli.main(["tune", "cascade", str(config), "--impulse", "0.05"]) == cli.EXIT_USAGE
+    assert (
+        "blockbridge tune cascade on a 'urdf' plant: give --outer STATE, --force-limit VALUE, "
+        "--track-limit VALUE" in capsys.readouterr().err
+    )
+    assert cli.main(["tune", "pid", str(config), "--outer", "swing.q"]) == cli.EXIT_USAGE
+    assert "blockbridge tune pid: --outer are for a cascade" in capsys.readouterr().err
     assert cli.main(["tune", "pid", "--output", "phi"]) == cli.EXIT_USAGE  # the default: the cart-pole
     assert "--output are for plants other than the cart-pole" in capsys.readouterr().err
+
+
+def test_tune_cascade_on_a_furuta_config(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "furuta.toml"
+    path.write_text("[plant]\ntype = 'furuta'\n\n[controller]\ntype = 'lqr'\n")
+    limits = ["--impulse", "0.05", "--force-limit", "10", "--track-limit", "1"]
+    assert cli.main(["tune", "cascade", str(path), "--outer", "theta", "--output", "alpha", *limits]) == 0
+    printed = capsys.readouterr().out
+    assert printed.startswith(
+        "cascade tuned on the linear model at the operating point (theta = 0, alpha = 0, theta_dot = 0, "
+        "alpha_dot = 0; voltage = 0) for an impulse of 0.05 at the input 'voltage' within +-10 V (voltage) "
+        "and +-1 rad (theta): outer loop on theta kp=-"
+    )
+    assert "-> inner PID on alpha kp=" in printed and "phase margin" in printed
