@@ -13,14 +13,17 @@ its signals compare with the ODE plant's directly, and a controller wired to the
 ODE plant is wired to it the same way (``bb.compare``, ``Simulation.close_loop``).
 
 It follows the plant protocol (``state()``, ``set_state()``, ``step(u)``, ``dt``,
-``state_names``, ``input_names``), so it linearizes back to its (A, B). What the
-model leaves out: the plant's input limits, sensors, stop conditions and
-scheduled disturbances (link forces), and every output that is not a state.
+``state_names``, ``input_names``), so it linearizes back to its (A, B). Scheduled
+disturbances (forces and impulses at links) enter through their own input columns, which
+the caller gives (``disturbance_column`` measures one on the plant); they are applied in
+the plant steps the plant applies them in. What the model leaves out: the plant's input
+limits, sensors and stop conditions, and every output that is not a state.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import control
@@ -28,9 +31,11 @@ import numpy as np
 import scipy.linalg
 
 from . import linearization
+from ._core import Disturbance
 from .block import Block
 from .block_ports import input_names
 from .errors import ParameterError
+from .simulation import Simulation
 
 Vector = Sequence[float] | np.ndarray  # values in state (or input) order
 
@@ -77,6 +82,9 @@ class LinearModelPlant(Block):
         x0: the initial state (absolute, not a deviation); default x*.
         drift: f* = f(x*, u*), the state's rate at the operating point (state units per s);
             default zeros (an equilibrium).
+        disturbances: (a ``bb.Disturbance``, its input column: the state's rate per N of it)
+            pairs; each is applied, in a diagram, in the steps the plant applies it (an impulse
+            of J N*s as J/dt N over the step holding its time).
         name: the block's name.
     """
 
@@ -89,6 +97,7 @@ class LinearModelPlant(Block):
         u_op: Vector,
         x0: Vector | None = None,
         drift: Vector | None = None,
+        disturbances: Sequence[tuple[Disturbance, Vector]] = (),
         name: str = "plant",
     ) -> None:
         if not control.isctime(system, strict=True):
@@ -108,6 +117,10 @@ class LinearModelPlant(Block):
         # the drift is one more input, held at 1: its column of the hold is the step's increment
         self.ad, held = zoh(self.a, np.column_stack([self.b, self.drift]), float(dt))
         self.bd, self.gd = held[:, :m], held[:, m]
+        self.disturbances = tuple(d for d, _ in disturbances)
+        columns = [_vector("disturbance column", c, n) for _, c in disturbances]
+        _, self._kicks = zoh(self.a, np.column_stack(columns or [np.zeros((n, 0))]), float(dt))
+        self._windows = [_window(d, float(dt)) for d in self.disturbances]
         self.dt = float(dt)
         self.state_names, self.input_names = tuple(states), tuple(inputs)
         self._x = initial.copy()
@@ -126,7 +139,15 @@ class LinearModelPlant(Block):
 
     def update(self, ctx: Any, u: Any) -> None:
         held = np.array([u[name][0] for name in self.input_names]) - self.u_op
-        ctx.state[:] = self.ad @ ctx.state + self.bd @ held + self.gd
+        ctx.state[:] = self.ad @ ctx.state + self.bd @ held + self.gd + self._disturbance(ctx.t)
+
+    def _disturbance(self, t: float) -> np.ndarray | float:
+        """The disturbances' share of the step from t, in the plant's windows of whole steps."""
+        if not self._windows:
+            return 0.0
+        step = round(t / self.dt)
+        loads = [value if start <= step < end else 0.0 for start, end, value in self._windows]
+        return self._kicks @ np.array(loads)
 
     # -- the plant protocol, outside any diagram (absolute states and inputs)
     def state(self) -> tuple[float, ...]:
@@ -145,6 +166,7 @@ def linear_model_plant(
     at: OperatingPointLike | None = None,
     *,
     x0: Vector | None = None,
+    disturbances: Sequence[tuple[Disturbance, Vector]] = (),
     name: str = "plant",
     **linearize: Any,
 ) -> LinearModelPlant:
@@ -152,7 +174,8 @@ def linear_model_plant(
 
     at: the operating point (``plant.equilibrium(...)``); None: the plant's state now and zero
     inputs. x0: the model's initial state; default: the plant's state now, so a plant made in
-    its initial state and its model start together. linearize: ``eps``, ``du``, ``method`` of
+    its initial state and its model start together. disturbances: as ``LinearModelPlant``'s.
+    linearize: ``eps``, ``du``, ``method`` of
     ``linearization.linearize``. The plant's state is put back as it was.
     """
     x_op, u_op = operating_vectors(plant, at)
@@ -170,7 +193,56 @@ def linear_model_plant(
     # is (integral of e^(A s) ds over the step) f*
     _, hold = zoh(np.asarray(system.A, dtype=float), np.eye(len(x_op)), dt)
     drift = np.linalg.solve(hold, increment)
-    return LinearModelPlant(system, dt=dt, x_op=x_op, u_op=u_op, x0=start, drift=drift, name=name)
+    return LinearModelPlant(
+        system, dt=dt, x_op=x_op, u_op=u_op, x0=start, drift=drift, disturbances=disturbances, name=name
+    )
+
+
+def disturbance_column(make: Callable[[list[Disturbance]], Any], disturbance: Disturbance) -> np.ndarray:
+    """The input column of a disturbance's force (the state's rate per N), measured on the plant.
+
+    make(disturbances) makes the plant with those scheduled (and no sensor noise): one step of
+    it with a 1 N force at the disturbance's place and direction, less one step without, over
+    dt, with the inputs at zero, from the plant's initial state. First order in dt, and taken
+    at the initial pose (the force's lever arms move with the pose)."""
+    unit = Disturbance(
+        "force",
+        0.0,
+        1.0,
+        math.inf,
+        at=disturbance.at,
+        offset=disturbance.offset,
+        direction=disturbance.direction,
+    )
+    free = make([])
+    return (_one_step(make([unit])) - _one_step(free)) / float(free.dt)
+
+
+def _one_step(plant: Any) -> np.ndarray:
+    """The state after one plant step in a diagram (its scheduled disturbances act there only)."""
+    sim = Simulation(plant)
+    zero = sim.add(_Zero(input_names(plant)))
+    for name in input_names(plant):
+        sim.connect(zero.output(name), plant.input(name))
+    result = sim.run(float(plant.dt))
+    return np.array([float(result[str(s)][1]) for s in plant.state_names])
+
+
+class _Zero(Block):
+    """Holds every input of a plant at 0."""
+
+    def __init__(self, inputs: Sequence[str]) -> None:
+        super().__init__(outputs=dict.fromkeys(inputs, 1), name="zero")
+
+
+def _window(d: Disturbance, dt: float) -> tuple[float, float, float]:
+    """(first step, end step, N) of a disturbance, as the plant schedules it: from the step
+    nearest its time, an impulse over one step, a force over its duration's steps."""
+    start = round(d.time / dt)
+    if d.kind == "impulse":
+        return start, start + 1, d.value / dt
+    end = math.inf if math.isinf(d.duration) else start + max(round(d.duration / dt), 1)
+    return start, end, d.value
 
 
 def _vector(key: str, values: Vector, size: int) -> np.ndarray:

@@ -18,9 +18,10 @@ import numpy as np
 
 from . import design, mechanism_run, models, plants_registry, units
 from .block_ports import input_names
-from .comparison import Comparison, compare
+from .comparison import Comparison, compare, nonlinear_model
 from .config import CaseConfig, ConfigError
 from .errors import ParameterError
+from .linear_model_plant import disturbance_column, linear_model_plant
 from .linearization import port_names
 
 PID_GOALS = ("peak_phi", "settling_time", "impulse")  # what tune_pid takes from the command line
@@ -166,22 +167,33 @@ def tune_lqr(config: CaseConfig) -> list[str]:
 def compare_config(config: CaseConfig) -> tuple[Comparison, str, list[str]]:
     """The config's controller on the plant's linear model at the operating point, its
     nonlinear model where one exists, and the ODE plant: the comparison, the controller's
-    note, and notes on what the models leave out."""
+    note, and notes on what the models leave out.
+
+    The config's disturbances act on every run: on the linear model through their input
+    columns, measured on the plant (``linear_model_plant.disturbance_column``)."""
     pipeline = plants_registry.pipeline(config.plant_type)
     make, note = pipeline.design_controller(config)
     plant = mechanism_run.make_plant(config)
     at = _operating_point(config, plant)
+    kind = plants_registry.recipe(config.plant_type)
+
+    def bare(disturbances: list[Any]) -> Any:  # the plant with these disturbances, exact sensors
+        return kind.make(dict(config.plant), config.dt, {}, disturbances)
+
+    scheduled = list(getattr(plant, "disturbances", []) or [])
+    columns = [(d, disturbance_column(bare, d)) for d in scheduled]
+    linear = linear_model_plant(bare([]), at, disturbances=columns)
     notes = [f"the linear model is at the operating point {describe_point(at, plant)}"]
-    if config.disturbances:
+    if columns:
         notes.append(
-            "the linear model takes none of the config's disturbances (forces at links): only the "
-            "plant runs with them"
+            "the disturbances enter the linear model through their input columns at the initial pose"
         )
+    model = nonlinear_model(bare([]))
+    plants: dict[str, Any] = {"linear": linear, **({"nonlinear": model} if model is not None else {})}
     try:
         runs = compare(
             make,
-            lambda: mechanism_run.make_plant(config),
-            at=at,
+            plants={**plants, "ode": lambda: mechanism_run.make_plant(config)},
             duration=config.duration,
             lpf_hz=config.lpf_hz or None,
         )

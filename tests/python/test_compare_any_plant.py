@@ -10,7 +10,7 @@ import pytest
 
 import blockbridge as bb
 from blockbridge import linearization, models
-from blockbridge.linear_model_plant import LinearModelPlant, linear_model_plant
+from blockbridge.linear_model_plant import LinearModelPlant, disturbance_column, linear_model_plant
 
 PENDULUM = Path(__file__).resolve().parents[1] / "data" / "urdf" / "pendulum.urdf"
 # tests/data/urdf/pendulum.urdf: a 0.5 kg bob 0.4 m from the hinge, izz = 0.004 kg m^2 at the bob
@@ -133,3 +133,27 @@ def test_the_furuta_preset_compares_with_its_linear_model() -> None:
     # both catch the pendulum: |alpha| shrinks on each
     assert abs(linear["alpha"][-1]) < 0.02 and abs(ode["alpha"][-1]) < 0.02
     assert runs.difference("linear", "ode", "alpha") < 0.01
+
+
+def test_a_disturbance_at_a_link_acts_on_the_linear_model_through_its_measured_column() -> None:
+    def make(disturbances: list[bb.Disturbance]) -> bb.UrdfPlant:
+        return bb.UrdfPlant(PENDULUM, q0={"swing": HELD}, disturbances=disturbances)
+
+    at_bob = {"at": "bob", "offset": (0.0, -ARM, 0.0)}  # the bob, 0.4 m down its link
+    # a horizontal force F at the bob held at q* turns the hinge by F l cos(q*): q'' = that / I
+    column = disturbance_column(make, bb.force_step(0.0, 1.0, **at_bob))
+    assert column[1] == pytest.approx(ARM * math.cos(HELD) / INERTIA, rel=1e-3)
+
+    def relative(kick: float) -> float:
+        d = bb.impulse(0.3, kick, **at_bob)
+        linear = linear_model_plant(make([]), HELD_POINT, disturbances=[(d, column)])
+        runs = bb.compare(Hold, plants={"linear": linear, "ode": lambda: make([d])}, duration=1.0)
+        swing = np.max(np.abs(runs["ode"]["swing.q"] - HELD))
+        # the kick's rate J l cos(q*) / I over the swing's frequency sqrt(m g l cos(q*) / I)
+        frequency = math.sqrt(MASS * G * ARM * math.cos(HELD) / INERTIA)
+        assert swing == pytest.approx(kick * column[1] / frequency, rel=0.05)
+        return runs.difference("linear", "ode", "swing.q") / swing
+
+    small, large = relative(0.02), relative(0.04)
+    assert small < 0.02  # the kick lands in the same step on both
+    assert large / small == pytest.approx(2.0, rel=0.15)  # the rest is second order
