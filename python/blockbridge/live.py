@@ -37,7 +37,6 @@ class Simulation(Protocol):
     @property
     def dt(self) -> float: ...
 
-
 RESET_REASON = "reset from the viewer"
 
 

@@ -114,6 +114,7 @@ def dlqr(params: Designable = None, Q: Any = None, R: Any = 1.0, dt: float | Non
     return _lqr_design(sys, k, nbar, s, poles, period)
 
 
+
 def _nbar(sys: control.StateSpace, dc_gain: Any) -> float:
     """-1 / dc_gain(C_r) for the first output's row C_r; nan if there is no single input or output."""
     b, c = np.asarray(sys.B), np.asarray(sys.C)

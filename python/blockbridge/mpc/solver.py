@@ -37,7 +37,9 @@ def _osqp() -> Any:
     try:
         import osqp
     except ImportError:  # pragma: no cover - the mpc extra is installed by make install
-        raise ParameterError(f"design.mpc needs OSQP: {extra_hint('mpc')}") from None
+        raise ParameterError(
+            f"design.mpc needs OSQP: {extra_hint('mpc')}"
+        ) from None
     return osqp
 
 
