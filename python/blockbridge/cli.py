@@ -250,15 +250,6 @@ def _model(args: argparse.Namespace) -> int:
     return 0
 
 
-def _takes(cfg: config.CaseConfig, command: str) -> None:
-    """ConfigError unless the config's [plant] type takes `command` (its recipe's commands)."""
-    if command not in plants_registry.recipe(cfg.plant_type).commands:
-        raise config.ConfigError(
-            f"blockbridge {command} designs on the cart-pole's models; this config's plant is "
-            f"{cfg.plant_type!r} (blockbridge model linearizes it; design.lqr takes its linear model)"
-        )
-
-
 def _tune(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
     if args.kind == "mpc":
@@ -359,7 +350,6 @@ def _compare(args: argparse.Namespace) -> int:
     cfg = _load_config(args)
     if "compare" not in plants_registry.recipe(cfg.plant_type).commands:
         return _compare_any_plant(cfg, Path(args.out))
-    _takes(cfg, "compare")
     params = case_study.params(cfg)
     controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
     options: dict[str, Any] = {
