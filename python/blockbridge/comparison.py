@@ -8,6 +8,7 @@ one call, with the same disturbances, and says how far the runs drift apart.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -18,6 +19,7 @@ from . import _core, _presentation, models
 from .block import Block
 from .block_ports import input_names
 from .errors import ParameterError
+from .linear_model_plant import OperatingPointLike, linear_model_plant
 from .result import Result
 from .simulation import Simulation, plant_feeds
 
@@ -35,6 +37,15 @@ ControllerFactory = Callable[[], AnyBlock | tuple[AnyBlock, AnyBlock]]
 # factory that makes one when called with no arguments.
 PlantSource = AnyBlock | Callable[[], AnyBlock]
 DEFAULT_SIGNALS = ("phi", "x", "force")
+
+
+@dataclass(frozen=True)
+class Stop:
+    """Where a run ended before its duration: the time of its last logged row (s) and why
+    (the plant's stop reason, or the error it raised)."""
+
+    t: float
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -60,11 +71,46 @@ class Comparison:
         """The plants whose run raised."""
         return list(self.errors)
 
+    @property
+    def stopped(self) -> dict[str, Stop]:
+        """The runs that ended early (a stop condition, or an error), by label: when and why."""
+        ends = {}
+        for label, result in self.results.items():
+            error = self.errors.get(label)
+            if error is None and result.completed:
+                continue
+            first = str(error).strip().splitlines()[:1] if error is not None else []
+            why = f"{type(error).__name__}: {first[0]}" if first else type(error).__name__
+            reason = why if error is not None else (result.reason or result.stop)
+            ends[label] = Stop(float(result.t[-1]) if len(result.t) else math.nan, reason)
+        return ends
+
+    def span(self, a: str, b: str) -> tuple[float, float]:
+        """The time span both runs cover (s): from the later start to the earlier end."""
+        ta, tb = self.results[a].t, self.results[b].t
+        if not (len(ta) and len(tb)):
+            return (math.nan, math.nan)
+        return (float(max(ta[0], tb[0])), float(min(ta[-1], tb[-1])))
+
     def difference(self, a: str, b: str, signal: str = "phi") -> float:
-        """max |a - b| of `signal` over the steps both runs completed."""
+        """max |a - b| of `signal` over the time span both runs cover (``span``).
+
+        Runs may differ in length (one stopped early) and in step: each run is compared at its
+        own sample times with the other read there by linear interpolation, so runs on one time
+        grid are compared sample by sample. nan when they share no time."""
         ra, rb = self.results[a], self.results[b]
-        n = min(len(ra.t), len(rb.t))
-        return float(np.max(np.abs(ra[signal][:n] - rb[signal][:n]))) if n else 0.0
+        start, end = self.span(a, b)
+        if not start <= end:
+            return math.nan
+        worst = 0.0
+        for this, other in ((ra, rb), (rb, ra)):
+            inside = (this.t >= start) & (this.t <= end)
+            mine = _columns(this, signal)[inside]
+            theirs = _columns(other, signal)
+            for column in range(mine.shape[1]):
+                read = np.interp(this.t[inside], other.t, theirs[:, column])
+                worst = max(worst, float(np.max(np.abs(mine[:, column] - read), initial=0.0)))
+        return worst
 
     def differences(self, signal: str = "phi") -> dict[tuple[str, str], float]:
         names = list(self.results)
@@ -88,15 +134,21 @@ class Comparison:
         return DEFAULT_SIGNALS if set(DEFAULT_SIGNALS) <= set(shared) else tuple(shared)
 
 
+def _columns(result: Result, signal: str) -> np.ndarray:
+    """`signal` of `result` as rows x channels (a scalar signal has one channel)."""
+    return np.asarray(result[signal], dtype=float).reshape(len(result.t), -1)
+
+
 def compare(
     controller: ControllerFactory,
-    params: models.ParamsLike = None,
+    params: models.ParamsLike | PlantSource = None,
     disturbances: Sequence[_core.Disturbance] = (),
     *,
+    at: OperatingPointLike | None = None,
     duration: float = 10.0,
     dt: float = 1e-3,
     lpf_hz: float | None = None,
-    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource] = PLANTS,
+    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource] | None = None,
     labels: Sequence[str] | None = None,
     **plant_options: Any,
 ) -> Comparison:
@@ -110,15 +162,23 @@ def compare(
             A factory may instead return a cascade's pair (position loop,
             angle loop): the position loop reads ``x`` and its ``phi_ref``
             feeds the angle loop's ``setpoint`` (and is logged as phi_ref).
-        params: the cart-pole parameters shared by its three plants.
+        params: the cart-pole parameters shared by its three plants; or any other
+            plant (a plant block, or a factory that makes one): then "linear" is its
+            linear model at `at` (``linear_model_plant``: the plant's port names,
+            outputs x* + dx), "nonlinear" its nonlinear model where one exists, and
+            "ode" the plant itself (it brings its own dt and disturbances).
         disturbances: applied identically to every cart-pole plant.
-        plants: what to run on: the cart-pole's "linear", "nonlinear", "ode"
-            (built from `params`, `disturbances`, `dt` and `plant_options`),
-            and/or any plants, each a plant block or a factory that makes
-            one (called with no arguments; it brings its own dt and
-            disturbances); a mapping label -> plant gives the labels.
+        at: the operating point of another plant's linear model (``plant.equilibrium(...)``);
+            default: the plant's initial state with zero inputs.
+        plants: what to run on: the named "linear", "nonlinear", "ode" (the
+            cart-pole's are built from `params`, `disturbances`, `dt` and
+            `plant_options`), and/or any plants, each a plant block or a
+            factory that makes one (called with no arguments; it brings its own
+            dt and disturbances); a mapping label -> plant gives the labels.
+            Default: the three of the cart-pole; of another plant, its linear
+            model, its nonlinear model where one exists, and the plant.
         labels: the runs' labels, one per entry of `plants` (default: the
-            mapping's keys, the cart-pole plants' names, other plants' ``name``).
+            mapping's keys, the named plants' names, other plants' ``name``).
         plant_options: more bb.CartPole options (phi0, force_limit, sensors, ...)
             for the cart-pole plants.
 
@@ -130,28 +190,29 @@ def compare(
     """
     if isinstance(controller, Block | _core.NativeBlock) or not callable(controller):
         raise TypeError("compare: pass a factory that makes the controller, e.g. lambda: MyController()")
-    entries = _entries(plants, labels)
+    cartpole = params is None or isinstance(params, models.CartPoleParams | _core.CartPoleBase)
+    makers = _cartpole_makers(params) if cartpole else _plant_makers(params, at)  # type: ignore[arg-type]
+    entries = _entries(tuple(makers) if plants is None else plants, labels, tuple(makers))
     named = [source for _, source in entries if isinstance(source, str)]
-    if not named and (disturbances or plant_options):
+    if not (cartpole and named) and (disturbances or plant_options):
         raise ParameterError(
             "compare: disturbances and plant options configure the cart-pole plants "
             f"{PLANTS}; give your own plants theirs when you make them"
         )
-    p = models.params_of(params)
-    makers: dict[str, Callable[..., _core.CartPoleBase]] = {
-        "linear": lambda **o: models.linear_plant(p, **o),
-        "nonlinear": lambda **o: models.nonlinear_plant(p, **o),
-        "ode": lambda **o: p.plant(**o),
-    }
+    if cartpole and at is not None:
+        raise ParameterError(
+            "compare: at= is another plant's operating point; the cart-pole's models are about upright"
+        )
     results: dict[str, Result] = {}
     errors: dict[str, Exception] = {}
     shown = tuple(disturbances)
     for label, source in entries:
         if isinstance(source, str):
-            plant: Any = makers[source](dt=dt, disturbances=list(disturbances), name="plant", **plant_options)
+            options = {"dt": dt, "disturbances": list(disturbances), "name": "plant", **plant_options}
+            plant: Any = makers[source](**options) if cartpole else makers[source]()
         else:
             plant = _plant_of(label, source)
-            shown = shown or tuple(getattr(plant, "disturbances", ()) or ())
+        shown = shown or tuple(getattr(plant, "disturbances", ()) or ())
         try:
             results[label] = _run(plant, controller(), lpf_hz, duration)
         except Exception as err:
@@ -165,10 +226,49 @@ def compare(
     return Comparison(results, errors, shown, sensors)
 
 
+def _cartpole_makers(params: models.ParamsLike) -> dict[str, Callable[..., AnyBlock]]:
+    """The cart-pole's three plants by name, each made with the run's options."""
+    p = models.params_of(params)
+    return {
+        "linear": lambda **o: models.linear_plant(p, **o),
+        "nonlinear": lambda **o: models.nonlinear_plant(p, **o),
+        "ode": lambda **o: p.plant(**o),
+    }
+
+
+def _plant_makers(source: PlantSource, at: OperatingPointLike | None) -> dict[str, Callable[..., AnyBlock]]:
+    """Another plant's named plants: its linear model at `at`, its nonlinear model where one
+    exists, and the plant itself (a block is used once: the ODE run takes it)."""
+    reference = _plant_of("ode", source)
+    model = nonlinear_model(reference)
+    linear = linear_model_plant(reference, at)
+    makers: dict[str, Callable[..., AnyBlock]] = {"linear": lambda: linear}
+    if model is not None:
+        makers["nonlinear"] = lambda: model
+    makers["ode"] = (lambda: reference) if isinstance(source, Block | _core.NativeBlock) else source  # type: ignore[assignment]
+    return makers
+
+
+def nonlinear_model(plant: AnyBlock) -> AnyBlock | None:
+    """The nonlinear model of a plant other than the cart-pole, as a plant with its port names,
+    where the package has one: a URDF plant's rigid-body dynamics on Pinocchio
+    (``models.nonlinear_plant``), with the plant's disturbances. None where there is none: a
+    plant that is not a URDF plant, Pinocchio not installed (the ``model`` extra), or a URDF
+    the model does not cover (dry joint friction); the comparison then has no "nonlinear" run."""
+    if not isinstance(plant, _core.UrdfPlant):
+        return None
+    try:
+        return models.nonlinear_plant(plant)
+    except (ImportError, ParameterError):
+        return None
+
+
 def _entries(
-    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource], labels: Sequence[str] | None
+    plants: Sequence[str | PlantSource] | Mapping[str, PlantSource],
+    labels: Sequence[str] | None,
+    known: Sequence[str] = PLANTS,
 ) -> list[tuple[str, str | PlantSource]]:
-    """(label, cart-pole plant name or plant source) for each plant, labels unique."""
+    """(label, named plant or plant source) for each plant, labels unique; `known`: the names."""
     if isinstance(plants, str | Block | _core.NativeBlock) or callable(plants):
         plants = [plants]  # type: ignore[list-item]
     if isinstance(plants, Mapping):
@@ -181,10 +281,10 @@ def _entries(
             raise ParameterError(f"compare: {len(labels)} labels for {len(sources)} plants")
         names = list(labels) if labels is not None else [_default_label(s, i) for i, s in enumerate(sources)]
         pairs = list(zip(names, sources, strict=True))
-    unknown = [source for _, source in pairs if isinstance(source, str) and source not in PLANTS]
+    unknown = [source for _, source in pairs if isinstance(source, str) and source not in known]
     if unknown:
         raise ValueError(
-            f"compare: unknown plants {unknown}; choose from {PLANTS}, or pass plants or factories"
+            f"compare: unknown plants {unknown}; choose from {tuple(known)}, or pass plants or factories"
         )
     seen = [label for label, _ in pairs]
     twice = sorted({label for label in seen if seen.count(label) > 1})

@@ -55,6 +55,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "analysis": (
         "models",
         "linearization",
+        "linear_model_plant",
         "margins",
         "closed_loop",
         "siso_loop",
@@ -73,6 +74,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "case_run",
         "case_study",
         "mechanism_run",
+        "mechanism_design",
         "mpc.from_config",
     ),
     # figures, the viewer, sweeps, the CLI, FMU export, Gymnasium
