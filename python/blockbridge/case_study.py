@@ -20,6 +20,7 @@ from . import _core, block_reference, design, models, plants_registry
 from .block import Block
 from .block_ports import input_names
 from .case_run import CaseRun, disturbance, extra_block, run_built, wire
+from .comparison import PLANT_LABELS, Comparison, compare
 from .config import CaseConfig, ConfigError
 from .result import Result
 from .settling import settling_time
@@ -247,6 +248,45 @@ def shared_design(config: CaseConfig) -> Designed:
     """A sweep's nominal design: the base case's controller, designed on the parameters of the
     plant it builds, which every sample runs."""
     return controller_factory(config, models.params_of(_core.CartPole(dt=config.dt, **config.plant)))
+
+
+def comparison(config: CaseConfig, designed: Designed) -> Comparison:
+    """The config's controller (`designed`: its factory and note) on the cart-pole's linear model,
+    nonlinear model and ODE plant, with the config's disturbances, low-pass, sensors and rig
+    (``bb.compare``): what ``blockbridge compare`` draws and ``blockbridge run`` adds."""
+    options: dict[str, Any] = {
+        k: v for k, v in config.plant.items() if k not in models.CartPoleParams.__dataclass_fields__
+    }
+    if config.sensors:
+        options["sensors"] = {name: _core.Sensor(**s) for name, s in config.sensors.items()}
+    return compare(
+        designed[0],
+        params(config),
+        [disturbance(d) for d in config.disturbances],
+        duration=config.duration,
+        dt=config.dt,
+        lpf_hz=config.lpf_hz or None,
+        **options,
+    )
+
+
+# The signals whose largest differences between the plants a summary gives, by their summary key.
+COMPARED = {"phi": "phi_rad", "x": "x_m", "force": "force_n"}
+
+
+def comparison_summary(result: Comparison) -> dict[str, Any]:
+    """A comparison in summary.json: how each plant's run stopped, the errors of those that
+    failed, and max |a - b| of phi, x and force for each pair of plants over the steps both ran."""
+    return {
+        "plants": [PLANT_LABELS.get(name, name) for name in result.results],
+        "stops": {name: r.stop for name, r in result.results.items()},
+        "errors": {name: f"{type(e).__name__}: {e}" for name, e in result.errors.items()},
+        "max_abs_difference": {
+            key: {f"{a} vs {b}": diff for (a, b), diff in result.differences(signal).items()}
+            for signal, key in COMPARED.items()
+            if all(signal in r for r in result.results.values())
+        },
+    }
 
 
 def model_report(config: CaseConfig) -> str:

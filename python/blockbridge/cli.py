@@ -2,6 +2,7 @@
 show the model, tune a controller, compare plants.
 
     blockbridge run [CONFIG.toml] [--out DIR] [--animate] [--realtime [FACTOR]] [--no-code]
+                    [--format png|pdf|svg] [--dpi N] [--degrees]   (also on compare, sweep)
     blockbridge config --default
     blockbridge model [CONFIG.toml]
     blockbridge tune pid|cascade|lqr|mpc [CONFIG.toml]
@@ -75,19 +76,22 @@ def _run(args: argparse.Namespace) -> int:
     plant = plants_registry.recipe(cfg.plant_type)
     if args.animate and plant.animation is None:
         raise config.ConfigError(f"--animate draws the cart-pole; this config's plant is {cfg.plant_type!r}")
-    check_out_dir(
-        out, (*plant.outputs, plant.animation) if args.animate and plant.animation else plant.outputs
-    )
+    figures = _figure_options(args)
+    names = (*plant.outputs, plant.animation) if args.animate and plant.animation else plant.outputs
+    check_out_dir(out, figures.names(names))
+    # Designed once, here, so that the figures compare the very controller that ran (None: the
+    # pipeline designs as it builds, and there is no comparison).
+    designed = plants_registry.pipeline(cfg.plant_type).shared_design(cfg)
     try:
-        case = case_study.run(cfg, progress=not args.no_progress)
+        case = case_study.run(cfg, progress=not args.no_progress, designed=designed)
     except BaseException as err:
         # A failed or interrupted run still leaves what ran: log, summary, plots.
         partial = getattr(err, "partial_case", None)
         if partial is None:
             raise
         animate = args.animate and len(partial.result.t) > 1
-        written = outputs.write_outputs(partial, out, animate=animate)
-        _print_summary(partial, written)
+        written = outputs.write_outputs(partial, out, animate=animate, figures=figures, designed=designed)
+        _print_summary(partial, written, _written_summary(out))
         interrupted = isinstance(err, KeyboardInterrupt)
         what = "interrupted" if interrupted else f"the run failed ({_one_line(err)})"
         t_end, steps = partial.result.metadata.get("t_end", 0.0), partial.result.steps
@@ -97,8 +101,8 @@ def _run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return EXIT_INTERRUPTED if interrupted else EXIT_STOPPED
-    written = outputs.write_outputs(case, out, animate=args.animate)
-    _print_summary(case, written)
+    written = outputs.write_outputs(case, out, animate=args.animate, figures=figures, designed=designed)
+    _print_summary(case, written, _written_summary(out))
     return 0 if case.result.completed else EXIT_STOPPED
 
 
@@ -110,12 +114,13 @@ def _replay(args: argparse.Namespace) -> int:
         raise config.ConfigError("--sample DIR:INDEX replays a sweep: give the sweep's CONFIG.toml too")
     code_policy.announce(args, sweep.spec.code_references(sweep.load(args.config)))
     out = Path(args.out)
-    check_out_dir(out, RUN_OUTPUTS)
+    figures = _figure_options(args)
+    check_out_dir(out, figures.names(RUN_OUTPUTS))
     case, row, recorded = sweep.replay(args.config, args.sample, progress=not args.no_progress)
     if case is None:  # it failed before running, as in the sweep
         print(f"blockbridge: sample {row['sample']} failed before it ran: {row['error']}", file=sys.stderr)
         return EXIT_STOPPED
-    written = outputs.write_outputs(case, out)
+    written = outputs.write_outputs(case, out, figures=figures)
     keys = sweep.load(args.config).keys
     same = row["log_sha256"] == recorded
     # The summary says which sample it is, and whether it reproduced the sweep's bytes.
@@ -153,7 +158,8 @@ def _sweep(args: argparse.Namespace) -> int:
     # Checked here, not only where a sample loads it: a Dask worker is another process.
     code_policy.announce(args, sweep.spec.code_references(spec))
     out = Path(args.out)
-    check_out_dir(out, (sweep.results.SAMPLES, sweep.results.SUMMARY, *sweep.figures.NAMES))
+    figures = _figure_options(args)
+    check_out_dir(out, (sweep.results.SAMPLES, sweep.results.SUMMARY, *figures.names(sweep.figures.NAMES)))
     try:
         result = sweep.run(
             spec,
@@ -165,6 +171,7 @@ def _sweep(args: argparse.Namespace) -> int:
             threads=args.threads,
             progress=not args.no_progress,
             plots=not args.no_plots,
+            figures=figures,
         )
     except KeyboardInterrupt:
         print(f"blockbridge: interrupted; the samples that finished are in {out}", file=sys.stderr)
@@ -320,34 +327,22 @@ def _tune_mpc(cfg: config.CaseConfig) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
-    from . import case_run, case_study, models
-    from .comparison import compare
+    from . import case_study, outputs, plots
 
     cfg = _load_config(args)
     _takes(cfg, "compare")
-    params = case_study.params(cfg)
-    controller, note = case_study.controller_factory(cfg, params)  # designed once, built per plant
-    options: dict[str, Any] = {
-        k: v for k, v in cfg.plant.items() if k not in models.CartPoleParams.__dataclass_fields__
-    }
-    if cfg.sensors:
-        options["sensors"] = {name: _core.Sensor(**s) for name, s in cfg.sensors.items()}
-    result = compare(
-        controller,
-        params,
-        [case_run.disturbance(d) for d in cfg.disturbances],
-        duration=cfg.duration,
-        dt=cfg.dt,
-        lpf_hz=cfg.lpf_hz or None,
-        **options,
-    )
+    figures = _figure_options(args)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    figure = result.plot()
-    figure.savefig(out / "compare.png", dpi=100)
-    plt.close(figure)
+    check_out_dir(out, figures.names((outputs.COMPARISON_FIGURE,)))
+    designed = case_study.design_controller(cfg)  # designed once, built per plant
+    note = designed[1]
+    result = case_study.comparison(cfg, designed)
+    signals = result.default_signals()
+    figure = Figure(figsize=(11, 1.4 + 2.4 * len(signals)), layout="constrained")
+    plots.draw_comparison(figure, result, signals, degrees=figures.degrees)
+    path = outputs.save_figure(figure, out / outputs.COMPARISON_FIGURE, figures)
     print(note)
     for plant, err in result.errors.items():
         first = str(err).splitlines()[0] if str(err) else type(err).__name__
@@ -356,12 +351,18 @@ def _compare(args: argparse.Namespace) -> int:
         print(f"  the {plant} run failed at {when}: {first}", file=sys.stderr)
     for (a, b), diff in result.differences("phi").items():
         print(f"  max |phi_{a} - phi_{b}| = {diff:.3e} rad")
-    print(f"wrote {out / 'compare.png'}")
+    print(f"wrote {path}")
     return EXIT_STOPPED if result.errors else 0
 
 
-def _print_summary(case: object, written: list[Path]) -> None:
-    s = case.summary  # type: ignore[attr-defined]
+def _written_summary(out: Path) -> dict[str, Any]:
+    """The summary.json a run wrote into `out`: its summary, and what the figures added to it."""
+    summary: dict[str, Any] = json.loads((out / "summary.json").read_text())
+    return summary
+
+
+def _print_summary(case: object, written: list[Path], summary: dict[str, Any] | None = None) -> None:
+    s = case.summary if summary is None else summary  # type: ignore[attr-defined]
     print(case.controller_note)  # type: ignore[attr-defined]
     if "signals" in s:  # another plant than the cart-pole: its signals' peaks
         _print_rows(_mechanism_rows(s) + _mpc_rows(s), written)
@@ -388,7 +389,26 @@ def _print_summary(case: object, written: list[Path]) -> None:
         rows.append(
             ("real-time overruns", f"{s['realtime_overruns']} (worst {s['realtime_worst_lateness_s']:.4f} s)")
         )
-    _print_rows(rows + _mpc_rows(s), written)
+    _print_rows(rows + _mpc_rows(s) + _comparison_rows(s), written)
+
+
+def _comparison_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    """The largest differences between the controller's runs on the linear model, the nonlinear
+    model and the ODE plant (summary.json's "comparison"), a row per pair, or why there is none."""
+    from . import units
+
+    c = s.get("comparison")
+    if not c:
+        return []
+    if "error" in c:
+        return [("linear vs ODE comparison", f"not drawn: {c['error']}")]
+    pairs: dict[str, list[str]] = {}
+    for key, values in c["max_abs_difference"].items():
+        name, unit = key.rpartition("_")[0], units.metric_unit(key)
+        for pair, value in values.items():
+            pairs.setdefault(pair, []).append(f"{name} {value:.3g} {unit}")
+    rows = [(f"max difference, {pair}", ", ".join(texts)) for pair, texts in pairs.items()]
+    return rows + [(f"the {plant} run", f"failed: {error}") for plant, error in c["errors"].items()]
 
 
 def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
@@ -458,6 +478,7 @@ def _parser() -> argparse.ArgumentParser:
         help="pace to the wall clock (1x by default) and report overruns",
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_figure_flags(run)
     run.add_argument(
         "--sample",
         metavar="DIR:INDEX",
@@ -508,6 +529,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.add_argument("--no-plots", action="store_true", help="no figures")
+    _add_figure_flags(sweep)
     code_policy.add_flag(sweep)
     sweep.set_defaults(command=_sweep)
 
@@ -540,6 +562,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     compare.add_argument("config", nargs="?")
     compare.add_argument("--out", default="out")
+    _add_figure_flags(compare)
     code_policy.add_flag(compare)
     compare.set_defaults(command=_compare)
 
@@ -567,6 +590,41 @@ def _parser() -> argparse.ArgumentParser:
     )
     export.set_defaults(command=_fmu_export)
     return parser
+
+
+def _add_figure_flags(parser: argparse.ArgumentParser) -> None:
+    """--format, --dpi and --degrees: how a command that writes figures writes them."""
+    from .figure_options import FORMATS
+
+    parser.add_argument(
+        "--format",
+        choices=FORMATS,
+        default="png",
+        help="the figures' file format (and their names' suffix; default png)",
+    )
+    parser.add_argument(
+        "--dpi", type=_dpi, default=None, metavar="N", help="the figures' resolution, dots per inch"
+    )
+    parser.add_argument(
+        "--degrees", action="store_true", help="draw angles in degrees (default: rad, SI, as logged)"
+    )
+
+
+def _figure_options(args: argparse.Namespace) -> Any:
+    """The figures' outputs.FigureOptions from --format, --dpi and --degrees."""
+    from .figure_options import FigureOptions
+
+    dpi = {} if args.dpi is None else {"dpi": args.dpi}
+    return FigureOptions(format=args.format, degrees=args.degrees, **dpi)
+
+
+def _dpi(text: str) -> int:
+    from .figure_options import DPI_RANGE
+
+    low, high = DPI_RANGE
+    if not text.isdigit() or not low <= int(text) <= high:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number from {low} to {high}")
+    return int(text)
 
 
 def _fmu_export(args: argparse.Namespace) -> int:

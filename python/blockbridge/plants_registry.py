@@ -170,7 +170,7 @@ CARTPOLE = PlantType(
     False,
     _make_cartpole,
     pipeline="blockbridge.case_study",
-    outputs=("log.csv", "log.npz", "summary.json", "angle.png", "actuator.png", "cart.png"),
+    outputs=("log.csv", "log.npz", "summary.json", "angle.png", "actuator.png", "cart.png", "compare.png"),
     animation="cartpole.gif",
     figures="case_study",
     commands=("tune", "compare"),

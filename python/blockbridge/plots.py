@@ -19,14 +19,14 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from PIL import Image
 
-from . import units
+from . import figure_options, units
 from ._core import Disturbance, Sensor
 from .comparison import PLANT_LABELS, Comparison
 from .disturbances import describe
 from .result import Result
 
-DPI = 100
-TIME_LABEL = f"t [{units.TIME_UNIT}]"
+DPI = figure_options.DPI  # the figures' resolution by default (--dpi changes it)
+TIME_LABEL = units.TIME_LABEL
 # The zoom panels of actuator.png: from just before a disturbance to when the
 # low-pass has long caught up with the controller (its time constant at 20 Hz is 8 ms).
 ZOOM_BEFORE_S = 0.02
@@ -34,42 +34,49 @@ ZOOM_AFTER_S = 0.15
 # At most this many zoom panels (the first disturbances'): past a few they are too narrow to
 # read, and each costs a panel's drawing (a run with 100 disturbances took minutes to plot).
 ZOOM_PANELS_MAX = 4
-LEGEND_DISTURBANCES_MAX = 6  # named one by one in a legend; the rest are counted
+LEGEND_TIMES_MAX = 6  # the times a legend entry lists of one kind of disturbance; the rest are counted
+LEGEND_KINDS_MAX = 3  # kinds of disturbance a legend entry describes; the rest are counted
+LEGEND_WIDTH = 44  # characters per line of a legend entry: the legend stays narrower than the axes
 GIF_MAX_FPS = 50  # GIF delays are whole centiseconds; viewers slow down delays under 2 cs
 
 
-def case_study_plots(
+def case_study_figures(
     result: Result,
-    out: Path,
     *,
     lpf_hz: float = 0.0,
     disturbances: Sequence[Disturbance] = (),
     track_limit: float | None = None,
-) -> list[Path]:
-    """angle.png (Fig. 6), actuator.png (Fig. 7) and cart.png in `out`."""
-    figures = {
-        "angle.png": angle_figure(result, disturbances),
+    degrees: bool = False,
+) -> dict[str, Figure]:
+    """The case study's figures by file name: angle.png (Fig. 6), actuator.png (Fig. 7) and
+    cart.png (``blockbridge.outputs`` writes them in the format asked; degrees: the angle in deg)."""
+    return {
+        "angle.png": angle_figure(result, disturbances, degrees=degrees),
         "actuator.png": actuator_figure(result, lpf_hz=lpf_hz, disturbances=disturbances),
         "cart.png": cart_figure(result, track_limit=track_limit, disturbances=disturbances),
     }
-    paths = []
-    for name, fig in figures.items():
-        fig.savefig(out / name, dpi=DPI)
-        paths.append(out / name)
-    return paths
 
 
-def angle_figure(result: Result, disturbances: Sequence[Disturbance] = ()) -> Figure:
-    """The pendulum angle as measured, and the desired angle (the seed paper's Fig. 6)."""
+def angle_figure(
+    result: Result, disturbances: Sequence[Disturbance] = (), *, degrees: bool = False
+) -> Figure:
+    """The pendulum angle as measured, and the desired angle (the seed paper's Fig. 6), in rad
+    (degrees: in deg)."""
     fig = Figure(figsize=(10, 3.8), layout="constrained")
     ax = fig.add_subplot()
-    ax.plot(result.t, np.degrees(result["phi"]), label="pendulum angle (sensor)")
+    phi, unit = units.shown(result["phi"], units.unit_of("phi"), degrees=degrees)
+    ax.plot(result.t, phi, label="pendulum angle (sensor)")
     if "phi_ref" in result:  # a cascade's angle reference comes from its position loop
-        ax.plot(result.t, np.degrees(result["phi_ref"]), ls="--", color="tab:orange", label="desired angle")
+        reference, _ = units.shown(result["phi_ref"], units.unit_of("phi_ref"), degrees=degrees)
+        ax.plot(result.t, reference, ls="--", color="tab:orange", label="desired angle")
     else:
         ax.axhline(0.0, ls="--", color="tab:orange", label="desired angle")
     _mark_disturbances(ax, disturbances)
-    ax.set(xlabel=TIME_LABEL, ylabel="phi [deg]", title="Pendulum (sensor value) and desired (input) angle")
+    ax.set(
+        xlabel=TIME_LABEL,
+        ylabel=units.label("phi", unit),
+        title="Pendulum (sensor value) and desired (input) angle",
+    )
     _finish(ax)
     return fig
 
@@ -147,25 +154,34 @@ def cart_figure(
     return fig
 
 
-def draw_signals(fig: Figure, result: Result, signals: Sequence[str] | None = None) -> Figure:
+def draw_signals(
+    fig: Figure,
+    result: Result,
+    signals: Sequence[str] | None = None,
+    *,
+    degrees: bool = False,
+    unit_table: Mapping[str, str] | None = None,
+) -> Figure:
     """`signals` (default: all) against time on `fig`, one axis per unit.
 
     Signals with the same unit share an axis; a signal of unknown unit gets
-    an axis of its own (two unknowns need not be comparable).
+    an axis of its own (two unknowns need not be comparable). degrees: angles
+    in deg, not rad. unit_table: the plant's own signals' units (``units.urdf_units``).
     """
     names = list(result.names if signals is None else signals)
     if not names:
         raise ValueError("plot: no signals to plot (the result logged none)")
-    groups = unit_groups(names)
+    groups = unit_groups(names, unit_table)
     axes = fig.subplots(len(groups), 1, sharex=True, squeeze=False)[:, 0]
     for ax, members in zip(axes, groups, strict=True):
+        unit = units.unit_of(members[0], unit_table)
         for name in members:
-            values = result[name]
+            values, unit = units.shown(result[name], units.unit_of(name, unit_table), degrees=degrees)
             columns = [values] if values.ndim == 1 else list(values.T)
             for i, column in enumerate(columns):
                 ax.plot(result.t, column, label=name if values.ndim == 1 else f"{name}[{i}]")
-        ax.set_ylabel(units.label(", ".join(members), units.unit_of(members[0])))
-        _finish(ax, legend=len(ax.lines) > 1)  # one line: the y label names it
+        ax.set_ylabel(units.label(", ".join(members), unit))
+        _finish(ax, with_legend=len(ax.lines) > 1)  # one line: the y label names it
     axes[-1].set_xlabel(TIME_LABEL)
     span = f"{len(result.t)} steps to t = {result.t[-1]:g} s" if len(result.t) else "no steps"
     stop = result.stop + (f": {result.reason}" if result.reason else "")
@@ -173,36 +189,43 @@ def draw_signals(fig: Figure, result: Result, signals: Sequence[str] | None = No
     return fig
 
 
-def plot_result(result: Result, signals: Sequence[str] | None = None) -> Figure:
+def plot_result(result: Result, signals: Sequence[str] | None = None, *, degrees: bool = False) -> Figure:
     """`signals` (default: every logged one) of `result` against time, one axis per unit, on a new
-    pyplot figure (a notebook shows it; ``fig.savefig(path)`` writes it). ``result.plot()`` is this."""
+    pyplot figure (a notebook shows it; ``fig.savefig(path)`` writes it). ``result.plot()`` is this.
+    degrees: angles in deg (default rad, SI)."""
     import matplotlib.pyplot as plt
 
     count = len(unit_groups(result.names if signals is None else signals))
     fig = plt.figure(figsize=(9, 1.2 + 2.0 * max(count, 1)), layout="constrained")
-    return draw_signals(fig, result, signals)
+    return draw_signals(fig, result, signals, degrees=degrees)
 
 
-def plot_comparison(comparison: Comparison, signals: Sequence[str] | None = None) -> Figure:
+def plot_comparison(
+    comparison: Comparison, signals: Sequence[str] | None = None, *, degrees: bool = False
+) -> Figure:
     """Each signal (default ``comparison.default_signals()``) on every plant, overlaid, with the
-    disturbances and sensor noise, on a new pyplot figure. ``comparison.plot()`` is this."""
+    disturbances and sensor noise, on a new pyplot figure. ``comparison.plot()`` is this.
+    degrees: angles in deg (default rad, SI)."""
     import matplotlib.pyplot as plt
 
     signals = comparison.default_signals() if signals is None else signals
     fig = plt.figure(figsize=(11, 1.4 + 2.4 * len(signals)), layout="constrained")
-    return draw_comparison(fig, comparison, signals)
+    return draw_comparison(fig, comparison, signals, degrees=degrees)
 
 
-def unit_groups(names: Sequence[str]) -> list[list[str]]:
+def unit_groups(names: Sequence[str], unit_table: Mapping[str, str] | None = None) -> list[list[str]]:
     """`names` grouped by unit, in order of first appearance; each unknown-unit name alone."""
     groups: dict[str, list[str]] = {}
     for name in names:
-        groups.setdefault(units.unit_of(name) or f"?{name}", []).append(name)
+        groups.setdefault(units.unit_of(name, unit_table) or f"?{name}", []).append(name)
     return list(groups.values())
 
 
-def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str]) -> Figure:
-    """Each signal on every plant, overlaid, on `fig`; the legend says which run failed or stopped."""
+def draw_comparison(
+    fig: Figure, comparison: Comparison, signals: Sequence[str], *, degrees: bool = False
+) -> Figure:
+    """Each signal on every plant, overlaid, on `fig`; the legend says which run failed or stopped.
+    degrees: angles in deg (default rad, SI)."""
     styles = {"linear": ":", "nonlinear": "--", "ode": "-"}
     # The solid ODE line goes underneath, so the dashed models stay visible where the runs agree.
     layers = {"ode": 2.0, "nonlinear": 2.1, "linear": 2.2}
@@ -218,20 +241,19 @@ def draw_comparison(fig: Figure, comparison: Comparison, signals: Sequence[str])
             elif not result.completed:
                 label += f" (stopped{when}: {result.stop})"
             style = styles.get(name, "-")
-            (line,) = ax.plot(
-                result.t, result[signal], style, lw=1.4, zorder=layers.get(name, 2.0), label=label
-            )
+            values, _ = units.shown(result[signal], units.unit_of(signal), degrees=degrees)
+            (line,) = ax.plot(result.t, values, style, lw=1.4, zorder=layers.get(name, 2.0), label=label)
             if error is None:
-                kept.append(result[signal])
+                kept.append(values)
             elif len(result.t):
                 # Where it failed, whatever the y range: a diverging run leaves the axes.
                 ax.axvline(result.t[-1], color=line.get_color(), ls="-.", lw=1.0)
         if comparison.errors and kept:
             _fit_ylim(ax, np.concatenate(kept))
         _mark_disturbances(ax, comparison.disturbances, label=row == 0)
-        ax.set_ylabel(units.label(signal))
+        ax.set_ylabel(units.label(signal, units.shown_unit(units.unit_of(signal), degrees=degrees)))
         ax.grid(True, alpha=0.3)
-    _legend(axes[0])
+    legend(axes[0])
     axes[-1].set_xlabel(TIME_LABEL)
     disturbed = "; ".join(describe(d) for d in comparison.disturbances) or "none"
     runs = [f"the {PLANT_LABELS[name]}" if name in PLANT_LABELS else name for name in comparison.results]
@@ -277,7 +299,7 @@ def animate(result: Result, path: Path, pendulum_length: float, *, fps: int = 15
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     ax.set_aspect("equal")
-    ax.set(ylim=(-0.6 * rod, 1.3 * rod), xlabel="x [m]", ylabel="height [m]")
+    ax.set(ylim=(-0.6 * rod, 1.3 * rod), xlabel=units.label("x"), ylabel=units.label("height", "m"))
     marks = np.arange(np.floor(x.min()) - 2 * half_width, np.ceil(x.max()) + 2 * half_width, 0.25)
     ax.plot(marks, np.full_like(marks, -0.08 * rod), "|", color="0.5", ms=8)
     ax.axhline(-0.08 * rod, color="0.6", lw=1)
@@ -293,7 +315,7 @@ def animate(result: Result, path: Path, pendulum_length: float, *, fps: int = 15
         ax.set_xlim(x[k] - half_width, x[k] + half_width)
         cart.set_data([x[k]], [0.0])
         pole.set_data([x[k], tip[0]], [0.0, tip[1]])
-        label.set_text(f"t = {t[k]:.2f} s   phi = {math.degrees(phi[k]):+6.1f} deg")
+        label.set_text(f"t = {t[k]:.2f} s   phi = {phi[k]:+6.3f} rad")
         canvas.draw()
         images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3]).quantize(colors=64))
     images[0].save(
@@ -309,18 +331,32 @@ def gif_delays_ms(frames: int, fps: float) -> list[int]:
 
 
 def _mark_disturbances(ax: Axes, disturbances: Sequence[Disturbance], *, label: bool = True) -> None:
-    """A dotted line at each disturbance; the legend names the first LEGEND_DISTURBANCES_MAX
-    (in time) and counts the rest in one entry, so it stays as tall as the figure."""
+    """A dotted line at each disturbance, and one legend entry for them all (one kind of marker):
+    ``disturbance_label`` says which they were."""
     ordered = sorted(disturbances, key=lambda d: d.time)
-    rest = len(ordered) - LEGEND_DISTURBANCES_MAX
+    text = disturbance_label(ordered) if label and ordered else None
     for i, d in enumerate(ordered):
-        if not label or i > LEGEND_DISTURBANCES_MAX:
-            text = None
-        elif i < LEGEND_DISTURBANCES_MAX or rest == 1:
-            text = describe(d)
-        else:
-            text = f"{rest} more disturbances, to t = {ordered[-1].time:g} s"
-        ax.axvline(d.time, color="0.3", ls=":", lw=1.3, label=text)
+        ax.axvline(d.time, color="0.3", ls=":", lw=1.3, label=text if i == 0 else None)
+
+
+def disturbance_label(disturbances: Sequence[Disturbance]) -> str:
+    """The legend entry of a figure's disturbance markers: each kind (its size and where) with
+    the times it struck, "1 N·s impulse at the tip, t = 2, 6 s"; past LEGEND_TIMES_MAX times
+    the first ones and a count, past LEGEND_KINDS_MAX kinds a count; wrapped to LEGEND_WIDTH."""
+    kinds: dict[str, list[float]] = {}
+    for d in sorted(disturbances, key=lambda d: d.time):
+        what, _, _ = describe(d).rpartition(", t = ")  # describe ends with the time
+        kinds.setdefault(what, []).append(d.time)
+    lines = []
+    for what, times in list(kinds.items())[:LEGEND_KINDS_MAX]:
+        shown = ", ".join(f"{t:g}" for t in times[:LEGEND_TIMES_MAX])
+        if len(times) > LEGEND_TIMES_MAX:
+            shown += f" ... {times[-1]:g} ({len(times)} in all)"
+        lines.append(textwrap.fill(f"{what}, t = {shown} s", LEGEND_WIDTH))
+    if len(kinds) > LEGEND_KINDS_MAX:
+        rest = sum(len(t) for t in list(kinds.values())[LEGEND_KINDS_MAX:])
+        lines.append(f"and {rest} more disturbances")
+    return "\n".join(lines)
 
 
 def _span(t: np.ndarray, lo: float, hi: float) -> slice:
@@ -347,12 +383,22 @@ def _fit_ylim(ax: Axes, values: np.ndarray) -> None:
         ax.set_ylim(bottom - pad, top + pad)
 
 
-def _legend(ax: Axes) -> None:
-    # Outside the axes, to the right: a legend drawn inside would hide data somewhere.
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize="small")
+def legend(ax: Axes) -> None:
+    """The axes' legend, outside them to the right (drawn inside, it would hide data somewhere),
+    with one entry per label: repeated markers (a stop on every panel) are one kind, one entry."""
+    handles, labels = ax.get_legend_handles_labels()
+    unique = dict(zip(labels, handles, strict=True))  # the first of each label
+    ax.legend(
+        unique.values(),
+        unique.keys(),
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0.0,
+        fontsize="small",
+    )
 
 
-def _finish(ax: Axes, *, legend: bool = True) -> None:
+def _finish(ax: Axes, *, with_legend: bool = True) -> None:
     ax.grid(True, alpha=0.3)
-    if legend:
-        _legend(ax)
+    if with_legend:
+        legend(ax)

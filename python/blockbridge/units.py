@@ -2,17 +2,37 @@
 
 The plant's signals are SI. A signal this table does not know gets no unit
 (an empty string) rather than a guessed one: a block's ``y`` could be anything.
+An axis label names its quantity and then its unit in parentheses, ``"phi (rad)"``;
+angles are in rad unless a figure is asked for degrees (``degrees=True``, ``--degrees``).
 """
 
 from __future__ import annotations
 
+import math
+import xml.etree.ElementTree as ET
+from collections.abc import Mapping
+
+import numpy as np
+
 TIME_UNIT = "s"
+TIME_LABEL = f"time ({TIME_UNIT})"
+# What a figure's angles are drawn in when it is asked for degrees: each SI angle unit's
+# counterpart and the factor from it.
+DEGREES = {"rad": "deg", "rad/s": "deg/s"}
+DEGREES_PER_RAD = 180.0 / math.pi
+# The units of quantities that are not signals: how many samples, a share of them or of a limit.
+COUNT = "count"
+FRACTION = "fraction"
+FRACTION_OF_LIMIT = "fraction of the limit"
+HERTZ = "Hz"
+IMPULSE_OR_FORCE = "N·s impulse or N force"  # a disturbance's value: either, by its kind
 
 UNITS: dict[str, str] = {
     "x": "m",
     "x_dot": "m/s",
     "phi": "rad",
     "phi_dot": "rad/s",
+    "phi_ref": "rad",  # a cascade's angle reference, from its position loop
     "force": "N",
     "force_applied": "N",  # the plant's probe: the force after its limit
     "controller_force": "N",  # the case study's controller output, before the low-pass
@@ -25,13 +45,73 @@ UNITS: dict[str, str] = {
     "controller_voltage": "V",
 }
 
+# A summary's or a sweep's metric names its unit by its suffix (peak_abs_phi_rad, rms_force_n).
+METRIC_SUFFIXES: dict[str, str] = {
+    "_rad": "rad",
+    "_m": "m",
+    "_n": "N",
+    "_s": "s",
+    "_used": FRACTION_OF_LIMIT,
+}
 
-def unit_of(signal: str) -> str:
-    """The SI unit of a logged signal ("" when unknown); ``name[i]`` columns share their vector's."""
-    return UNITS.get(signal.split("[", 1)[0], "")
+# A URDF joint's signals by its type: position, rate and effort ('<joint>.q', '.qd', '.effort').
+_JOINT_UNITS = {
+    "revolute": ("rad", "rad/s", "N·m"),
+    "continuous": ("rad", "rad/s", "N·m"),
+    "prismatic": ("m", "m/s", "N"),
+}
+
+
+def unit_of(signal: str, table: Mapping[str, str] | None = None) -> str:
+    """The SI unit of a logged signal ("" when unknown); ``name[i]`` columns share their vector's.
+
+    table: a plant's own units (``urdf_units``), looked up before this module's."""
+    name = signal.split("[", 1)[0]
+    if table is not None and name in table:
+        return table[name]
+    return UNITS.get(name, "")
 
 
 def label(signal: str, unit: str | None = None) -> str:
-    """An axis label, ``"phi [rad]"``; just the name when the unit is unknown."""
+    """An axis label, ``"phi (rad)"``; just the name when the unit is unknown."""
     unit = unit_of(signal) if unit is None else unit
-    return f"{signal} [{unit}]" if unit else signal
+    return f"{signal} ({unit})" if unit else signal
+
+
+def metric_unit(column: str) -> str:
+    """The unit a metric's name ends in (``peak_abs_phi_rad``: rad); "" when it names none."""
+    return next((unit for suffix, unit in METRIC_SUFFIXES.items() if column.endswith(suffix)), "")
+
+
+def shown(values: np.ndarray, unit: str, *, degrees: bool = False) -> tuple[np.ndarray, str]:
+    """(values, unit) as a figure draws them: an angle (rad, rad/s) in degrees when asked, else as is."""
+    if degrees and unit in DEGREES:
+        return np.asarray(values, dtype=float) * DEGREES_PER_RAD, shown_unit(unit, degrees=True)
+    return values, unit
+
+
+def shown_unit(unit: str, *, degrees: bool = False) -> str:
+    """The unit a figure draws `unit` in (``shown``'s): deg for rad when asked for degrees."""
+    return DEGREES.get(unit, unit) if degrees else unit
+
+
+def urdf_units(urdf: str) -> dict[str, str]:
+    """Each moving joint's signals and their units from a URDF's text: '<joint>.q' in rad (a
+    revolute or continuous joint) or m (prismatic), '.qd' in rad/s or m/s, '.effort' and
+    '.effort_applied' in N·m or N. Joints of other types (fixed) have no signals."""
+    out: dict[str, str] = {}
+    for joint in ET.fromstring(urdf).iter("joint"):
+        units = _JOINT_UNITS.get(joint.get("type", ""))
+        if units is None:
+            continue
+        name = joint.get("name", "")
+        position, rate, effort = units
+        out.update(
+            {
+                f"{name}.q": position,
+                f"{name}.qd": rate,
+                f"{name}.effort": effort,
+                f"{name}.effort_applied": effort,
+            }
+        )
+    return out

@@ -69,6 +69,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "presentation": (
         "plots",
         "outputs",
+        "figure_options",
         "view",
         "view.*",
         "sweep",

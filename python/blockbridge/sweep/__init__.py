@@ -23,7 +23,9 @@ from typing import Any
 
 import pandas as pd
 
-from . import execution, figures, metrics, results
+from ..figure_options import FigureOptions, every_format
+from . import execution, metrics, results
+from . import figures as sweep_figures
 from .batch_engine import FALLBACK
 from .chunk import base_folder, nominal_design, one_line, run_sample
 from .engines import ENGINES
@@ -67,6 +69,7 @@ def run(
     threads: int = 1,
     progress: bool = False,
     plots: bool = True,
+    figures: FigureOptions | None = None,
 ) -> SweepResult:
     """Runs a sweep and (with `out`) writes samples.parquet, summary.json and the figures.
 
@@ -88,6 +91,8 @@ def run(
         threads: the threads each batch steps its copies on (engine "batch").
         progress: a progress bar with samples/s on stderr.
         plots: write the figures too.
+        figures: their format, resolution and angles' unit (default: PNG at
+            ``blockbridge.plots.DPI``, angles in rad).
     """
     if engine not in ENGINES:
         raise ValueError(f"sweep.run: engine = {engine!r}: expected one of {ENGINES}")
@@ -97,7 +102,7 @@ def run(
     metrics.user_metrics(spec.metrics, base_folder(spec))  # a bad reference: before any sample
     folder = None if out is None else Path(out)
     if folder is not None:  # before any sample: a bad folder, and no stale result left in it
-        results.prepare(folder, figures.NAMES)
+        results.prepare(folder, every_format(sweep_figures.NAMES))  # whatever format they were in
     started = time.perf_counter()
     nominal = nominal_design(spec)  # once per sweep, shipped to the workers with their tasks
     design_seconds = time.perf_counter() - started
@@ -131,11 +136,11 @@ def run(
         if folder is not None and rows.rows:
             why = None if isinstance(err, KeyboardInterrupt) else one_line(err)
             wall = time.perf_counter() - started
-            _finish(spec, rows.rows, folder, where, wall, plots, interrupted=True, error=why)
+            _finish(spec, rows.rows, folder, where, wall, plots, figures, interrupted=True, error=why)
         rows.close()  # (not reached if writing failed: then the partial file keeps the rows)
         raise
     bar.close()
-    result = _finish(spec, rows.rows, folder, where, time.perf_counter() - started, plots)
+    result = _finish(spec, rows.rows, folder, where, time.perf_counter() - started, plots, figures)
     rows.close()
     return result
 
@@ -147,6 +152,7 @@ def _finish(
     where: dict[str, Any],
     wall: float,
     plots: bool,
+    options: FigureOptions | None = None,
     *,
     interrupted: bool = False,
     error: str | None = None,
@@ -173,7 +179,9 @@ def _finish(
         written = results.write(table, spec, out, info)
         summary = results.read(out)[1]
         if plots:
-            written += figures.write_all(table, spec.keys, out)
+            written += sweep_figures.write_all(table, spec.keys, out, options or FigureOptions())
+        summary["files"] = [p.name for p in written]  # the folder's files, figures included
+        results.write_summary(out, summary)
     else:
         from . import statistics
 

@@ -1,47 +1,61 @@
-"""A sweep's figures: each metric's histogram, the success rate against each parameter, and
-the two most influential parameters in a scatter coloured by outcome.
+"""A sweep's figures: each metric's histogram, the success rate against each parameter, the
+most influential parameters in a scatter coloured by outcome, and each metric's mean against
+the most influential parameter with its confidence band.
 
 Figures are matplotlib ``Figure`` objects (no pyplot: no display needed); every axis names
-its quantity and unit; legends sit beside the axes.
+its quantity and unit (``blockbridge.units``); legends sit beside the axes; titles are wrapped
+to their figure's width, so none runs off the canvas.
 """
 
 from __future__ import annotations
 
 import math
+import textwrap
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
+from matplotlib.ticker import MaxNLocator, ScalarFormatter
 
 from .. import config as case_config
 from .. import units
+from ..figure_options import FigureOptions
+from ..outputs import save_figure
+from ..plots import legend
 from . import statistics
 from .spec import path_of
 
-DPI = 100
 HISTOGRAMS = "metrics.png"
 SUCCESS = "success_vs_parameters.png"
 SCATTER = "influence_scatter.png"
-NAMES = (HISTOGRAMS, SUCCESS, SCATTER)
+METRIC_VS_PARAMETER = "metrics_vs_parameter.png"
+NAMES = (HISTOGRAMS, SUCCESS, SCATTER, METRIC_VS_PARAMETER)
 OUTCOMES = (("success", "tab:green"), ("failed", "tab:orange"), ("error", "tab:red"))
-BINS = 10  # bins of a continuous parameter in the success plot
-# A metric's unit from its name's suffix (the summary's naming).
-_UNITS = {"_rad": "rad", "_m": "m", "_n": "N", "_s": "s", "_used": "fraction of the limit"}
+BINS = 10  # bins of a continuous parameter in the success and metric plots
+CONFIDENCE = 0.95  # the metric plot's band: the Student t interval of each bin's mean
+# Characters of a title per inch of its figure's width (at matplotlib's default sizes): wrapped
+# to that, a title stays inside the canvas.
+TITLE_CHARS_PER_INCH = {"large": 9.5, "medium": 11.0}
+SAMPLE_LABEL = units.label("sample", "index")
 
 
-def write_all(table: pd.DataFrame, parameters: tuple[str, ...], out: Path) -> list[Path]:
-    written = []
-    for name, figure in (
-        (HISTOGRAMS, histograms(table, parameters)),
-        (SUCCESS, success_vs_parameters(table, parameters)),
-        (SCATTER, influence_scatter(table, parameters)),
-    ):
-        figure.savefig(out / name, dpi=DPI)
-        written.append(out / name)
-    return written
+def write_all(
+    table: pd.DataFrame, parameters: tuple[str, ...], out: Path, options: FigureOptions | None = None
+) -> list[Path]:
+    """The sweep's figures in `out`, in ``options``' format (default PNG); the paths written."""
+    options = options or FigureOptions()
+    return [
+        save_figure(figure, out / name, options)
+        for name, figure in (
+            (HISTOGRAMS, histograms(table, parameters)),
+            (SUCCESS, success_vs_parameters(table, parameters)),
+            (SCATTER, influence_scatter(table, parameters)),
+            (METRIC_VS_PARAMETER, metrics_vs_parameter(table, parameters)),
+        )
+    ]
 
 
 def outcome(table: pd.DataFrame) -> pd.Series:
@@ -56,7 +70,7 @@ def histograms(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figure:
     cols = min(3, max(1, len(columns)))
     rows = max(1, math.ceil(len(columns) / cols))
     fig = Figure(figsize=(4.2 * cols, 3.0 * rows), layout="constrained")
-    fig.suptitle(f"metrics of {len(table)} samples (runs that failed included where they ran)")
+    _suptitle(fig, f"metrics of {len(table)} samples (runs that failed included where they ran)")
     for i, column in enumerate(columns):
         ax = fig.add_subplot(rows, cols, i + 1)
         values = table[column].astype(float).to_numpy()
@@ -64,9 +78,11 @@ def histograms(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figure:
         ax.hist(finite, bins=20, color="tab:blue", edgecolor="white")
         missing = len(values) - finite.size
         ax.set_xlabel(
-            _label(column) + (f"  ({missing} without a value)" if missing else ""), fontsize="small"
+            metric_label(column) + (f"  ({missing} without a value)" if missing else ""), fontsize="small"
         )
-        ax.set_ylabel("samples")
+        ax.set_ylabel(units.label("samples", units.COUNT))
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # a count: whole numbers
+        _plain_ticks(ax)
         ax.grid(True, alpha=0.3)
     return fig
 
@@ -75,33 +91,34 @@ def success_vs_parameters(table: pd.DataFrame, parameters: tuple[str, ...]) -> F
     cols = min(3, max(1, len(parameters)))
     rows = max(1, math.ceil(len(parameters) / cols))
     fig = Figure(figsize=(4.2 * cols, 3.2 * rows), layout="constrained")
-    fig.suptitle("success rate against each parameter (bars: 95 % Wilson interval)")
+    _suptitle(fig, "success rate against each parameter (bars: 95 % Wilson interval)")
     ok = table["success"].fillna(False).astype(bool)
     for i, key in enumerate(parameters):
         ax = fig.add_subplot(rows, cols, i + 1)
-        points, rates, lows, highs, counts = _binned_success(table[key], ok)
-        numeric = pd.api.types.is_numeric_dtype(table[key])
-        xs = [float(p) for p in points] if numeric else [float(j) for j in range(len(points))]
+        points, groups = _groups(table[key])
+        counts = [len(g) for g in groups]
+        rates = [float(ok[g].sum()) / n for g, n in zip(groups, counts, strict=True)]
+        bounds = [statistics.wilson_interval(int(ok[g].sum()), len(g)) for g in groups]
+        lows, highs = [b[0] for b in bounds], [b[1] for b in bounds]
+        xs = _positions(table[key], points)
         err = np.clip(np.array([np.subtract(rates, lows), np.subtract(highs, rates)]), 0.0, None)
         ax.errorbar(xs, rates, yerr=err, fmt="o-", capsize=3, color="tab:blue")
         for x, r, n in zip(xs, rates, counts, strict=True):
             ax.annotate(
                 f"n={n}", (x, r), textcoords="offset points", xytext=(0, 6), fontsize="x-small", ha="center"
             )
-        if numeric and table[key].nunique() <= BINS:  # a choice or a grid: a tick at each value
-            ax.set_xticks(xs, [f"{p:g}" for p in xs])
-        elif numeric:
-            ax.xaxis.set_major_locator(MaxNLocator(5))
-        else:
-            ax.set_xticks(xs, [str(p) for p in points])
+        _parameter_ticks(ax, table[key], points, xs)
         ax.set_ylim(-0.05, 1.12)
         ax.set_xlabel(parameter_label(key))
-        ax.set_ylabel("success rate")
+        ax.set_ylabel(units.label("success rate", units.FRACTION))
         ax.grid(True, alpha=0.3)
     return fig
 
 
 def influence_scatter(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figure:
+    """The two parameters that move the outcome most, one against the other, coloured by outcome;
+    with one parameter (or one numeric one), the outcome itself against it: what it does to a
+    metric (the one ranked by, or the first that varies), coloured by success."""
     numeric = tuple(p for p in parameters if pd.api.types.is_numeric_dtype(table[p]))
     ranked_by = statistics.outcome_of_influence(table, numeric)
     ranked = list(statistics.influence(table, numeric, ranked_by)) if numeric else []
@@ -112,48 +129,161 @@ def influence_scatter(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figur
         xkey, ykey = ranked[0], ranked[1]
         x, y = table[xkey].astype(float), table[ykey].astype(float)
         ax.set_ylabel(parameter_label(ykey))
-    else:  # one numeric parameter: against the sample index
-        xkey = ranked[0] if ranked else "sample"
-        ykey = "sample"
-        x, y = table[xkey].astype(float), table["sample"].astype(float)
-        ax.set_ylabel("sample")
+        title = f"the two parameters that move {ranked_by!r} most (|Spearman|)"
+    else:
+        # One parameter: against it, the metric it moves (a sample index would say nothing).
+        xkey = ranked[0] if ranked else parameters[0] if parameters else "sample"
+        metric = ranked_by if ranked_by != "success" else _first_varying_metric(table, parameters)
+        points, _ = _groups(table[xkey]) if xkey in parameters else ([], [])
+        x = (
+            table[xkey].astype(float)
+            if xkey not in parameters or pd.api.types.is_numeric_dtype(table[xkey])
+            else table[xkey].map({p: i for i, p in enumerate(points)}).astype(float)
+        )
+        if metric is None:
+            y = table["sample"].astype(float)
+            ax.set_ylabel(SAMPLE_LABEL)
+        else:
+            y = table[metric].astype(float)
+            ax.set_ylabel(metric_label(metric))
+        if xkey in parameters and not pd.api.types.is_numeric_dtype(table[xkey]):
+            ax.set_xticks(range(len(points)), [str(p) for p in points])
+        title = (
+            f"{metric or 'the samples'} against {xkey}, the only parameter varied"
+            if len(parameters) == 1
+            else f"{metric or 'the samples'} against {xkey}, the only numeric parameter varied"
+        )
     for name, colour in OUTCOMES:
         chosen = kinds == name
         ax.scatter(x[chosen], y[chosen], s=18, color=colour, label=f"{name} ({int(chosen.sum())})")
-    ax.set_xlabel(parameter_label(xkey) if xkey != "sample" else "sample")
-    ax.set_title(f"the two parameters that move {ranked_by!r} most (|Spearman|)", fontsize="medium")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize="small")
+    ax.set_xlabel(parameter_label(xkey) if xkey != "sample" else SAMPLE_LABEL)
+    _title(ax, title, 7.5)
+    _plain_ticks(ax)
+    legend(ax)
     ax.grid(True, alpha=0.3)
     return fig
 
 
-def _binned_success(
-    values: pd.Series, ok: pd.Series
-) -> tuple[list[Any], list[float], list[float], list[float], list[int]]:
-    """(bin centres or the values themselves, rates, Wilson low, high, counts)."""
+def metrics_vs_parameter(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figure:
+    """Each metric against the parameter that moves the outcome most (in a one-parameter sweep,
+    the parameter): every sample as a dot, the mean per bin (BINS equal bins of a continuous
+    parameter, else per value) as a line, and the CONFIDENCE Student t interval of that mean as a
+    band (``statistics.mean_interval``; no band over a bin of one sample)."""
+    columns = [
+        c
+        for c in statistics.metric_columns(table, parameters)
+        if c != "steps" and table[c].astype(float).nunique() > 1
+    ]
+    key = _most_influential(table, parameters)
+    cols = min(3, max(1, len(columns)))
+    rows = max(1, math.ceil(len(columns) / cols))
+    fig = Figure(figsize=(4.2 * cols, 3.2 * rows), layout="constrained")
+    percent = f"{100 * CONFIDENCE:g} %"
+    if key is None or not columns:
+        _suptitle(fig, "no metric varied over the samples: nothing to draw against a parameter")
+        return fig
+    why = "the parameter varied" if len(parameters) == 1 else "the parameter that moves the outcome most"
+    _suptitle(
+        fig,
+        f"each metric against {key} ({why}): the samples, the mean per bin and its {percent} "
+        "Student t confidence band",
+    )
+    points, groups = _groups(table[key])
+    xs = _positions(table[key], points)
+    for i, column in enumerate(columns):
+        ax = fig.add_subplot(rows, cols, i + 1)
+        values = table[column].astype(float)
+        dots = _positions(table[key], points, table[key])
+        ax.scatter(dots, values, s=8, color="0.6", alpha=0.6, label="sample", zorder=1)
+        stats = [statistics.mean_interval(values[g].to_numpy(), CONFIDENCE) for g in groups]
+        means = np.array([s[0] for s in stats])
+        lows, highs = np.array([s[1] for s in stats]), np.array([s[2] for s in stats])
+        ax.fill_between(
+            xs, lows, highs, color="tab:blue", alpha=0.25, lw=0, label=f"{percent} interval of the mean"
+        )
+        ax.plot(xs, means, "o-", color="tab:blue", ms=3.5, lw=1.5, label="mean per bin", zorder=3)
+        _parameter_ticks(ax, table[key], points, xs)
+        ax.set_xlabel(parameter_label(key), fontsize="small")
+        ax.set_ylabel(metric_label(column), fontsize="small")
+        _plain_ticks(ax)
+        ax.grid(True, alpha=0.3)
+        if i == 0:
+            ax.legend(loc="best", fontsize="x-small")
+    return fig
+
+
+def _most_influential(table: pd.DataFrame, parameters: tuple[str, ...]) -> str | None:
+    """The numeric parameter that moves the outcome most (|Spearman|), else the first parameter."""
+    numeric = tuple(p for p in parameters if pd.api.types.is_numeric_dtype(table[p]))
+    if numeric:
+        ranked_by = statistics.outcome_of_influence(table, numeric)
+        return next(iter(statistics.influence(table, numeric, ranked_by)))
+    return parameters[0] if parameters else None
+
+
+def _first_varying_metric(table: pd.DataFrame, parameters: tuple[str, ...]) -> str | None:
+    return next(
+        (
+            c
+            for c in statistics.metric_columns(table, parameters)
+            if c != "steps" and table[c].astype(float).nunique() > 1
+        ),
+        None,
+    )
+
+
+def _groups(values: pd.Series) -> tuple[list[Any], list[pd.Series]]:
+    """(bin centres or the values themselves, each one's samples as a boolean mask), empty bins
+    left out: BINS equal bins of a numeric parameter with more values than that, else its values."""
     if pd.api.types.is_numeric_dtype(values) and values.nunique() > BINS:
         edges = np.linspace(float(values.min()), float(values.max()), BINS + 1)
         index = np.clip(np.digitize(values, edges[1:-1]), 0, BINS - 1)
-        groups = [(float((edges[b] + edges[b + 1]) / 2), ok[index == b]) for b in range(BINS)]
-    else:
-        groups = [
-            (v, ok[values == v]) for v in sorted(values.dropna().unique(), key=lambda v: (str(type(v)), v))
+        pairs = [
+            (float((edges[b] + edges[b + 1]) / 2), pd.Series(index == b, index=values.index))
+            for b in range(BINS)
         ]
-    groups = [(c, g) for c, g in groups if len(g)]
-    centres: list[Any] = []
-    rates: list[float] = []
-    lows: list[float] = []
-    highs: list[float] = []
-    counts: list[int] = []
-    for centre, group in groups:
-        n, k = len(group), int(group.sum())
-        low, high = statistics.wilson_interval(k, n)
-        centres.append(centre)
-        rates.append(k / n)
-        lows.append(low)
-        highs.append(high)
-        counts.append(n)
-    return centres, rates, lows, highs, counts
+    else:
+        ordered = sorted(values.dropna().unique(), key=lambda v: (str(type(v)), v))
+        pairs = [(v, values == v) for v in ordered]
+    kept = [(c, g) for c, g in pairs if g.any()]
+    return [c for c, _ in kept], [g for _, g in kept]
+
+
+def _positions(values: pd.Series, points: list[Any], at: pd.Series | None = None) -> list[float]:
+    """Where `points` (or each sample's value, `at`) lie on the x axis: a number where the
+    parameter is numeric, else its choice's index."""
+    shown = points if at is None else list(at)
+    if pd.api.types.is_numeric_dtype(values):
+        return [float(p) for p in shown]
+    where = {p: i for i, p in enumerate(points)}
+    return [float(where.get(p, math.nan)) for p in shown]
+
+
+def _parameter_ticks(ax: Axes, values: pd.Series, points: list[Any], xs: list[float]) -> None:
+    numeric = pd.api.types.is_numeric_dtype(values)
+    if numeric and values.nunique() <= BINS:  # a choice or a grid: a tick at each value
+        ax.set_xticks(xs, [f"{p:g}" for p in xs])
+    elif numeric:
+        ax.xaxis.set_major_locator(MaxNLocator(5))
+    else:
+        ax.set_xticks(xs, [str(p) for p in points])
+
+
+def _plain_ticks(ax: Axes) -> None:
+    """Tick labels as plain numbers: matplotlib's offset ("1e-6+1e-1" in a corner) goes unread."""
+    for axis in (ax.xaxis, ax.yaxis):
+        formatter = axis.get_major_formatter()
+        if isinstance(formatter, ScalarFormatter):
+            formatter.set_useOffset(False)
+
+
+def _suptitle(fig: Figure, text: str) -> None:
+    width = fig.get_figwidth()
+    fig.suptitle(textwrap.fill(text, int(width * TITLE_CHARS_PER_INCH["large"])))
+
+
+def _title(ax: Axes, text: str, figure_width: float) -> None:
+    ax.set_title(textwrap.fill(text, int(figure_width * TITLE_CHARS_PER_INCH["medium"])), fontsize="medium")
 
 
 def parameter_label(key: str, table: pd.DataFrame | None = None) -> str:
@@ -166,16 +296,14 @@ def parameter_label(key: str, table: pd.DataFrame | None = None) -> str:
     elif path[:2] == ("plant", "sensors") and len(path) == 4:
         unit = units.unit_of(str(path[2]))
     elif path == ("actuator", "lpf_hz"):
-        unit = "Hz"
+        unit = units.HERTZ
     elif path[0] == "disturbances" and len(path) == 3:
-        unit = {"time": "s", "duration": "s"}.get(str(path[2]), "")
+        unit = {"time": units.TIME_UNIT, "duration": units.TIME_UNIT}.get(str(path[2]), "")
         if path[2] == "value":
-            unit = "N*s (impulse) or N (force)"
-    return f"{key} [{unit}]" if unit else key
+            unit = units.IMPULSE_OR_FORCE
+    return units.label(key, unit)
 
 
-def _label(column: str) -> str:
-    for suffix, unit in _UNITS.items():
-        if column.endswith(suffix):
-            return f"{column} [{unit}]"
-    return column
+def metric_label(column: str) -> str:
+    """A metric's axis label with the unit its name ends in: ``peak_abs_phi_rad (rad)``."""
+    return units.label(column, units.metric_unit(column))

@@ -88,8 +88,13 @@ def write(frame: pd.DataFrame, spec: SweepSpec, out: Path, run_info: dict[str, A
         "sweep": sweep_record(spec),
         "run": run_info,
     }
+    return [out / SAMPLES, write_summary(out, summary)]
+
+
+def write_summary(out: Path, summary: dict[str, Any]) -> Path:
+    """Writes `summary` as out/summary.json; returns its path."""
     (out / SUMMARY).write_text(json.dumps(summary, indent=2, default=_plain) + "\n")
-    return [out / SAMPLES, out / SUMMARY]
+    return out / SUMMARY
 
 
 def read(out: Path) -> tuple[pd.DataFrame, dict[str, Any]]:

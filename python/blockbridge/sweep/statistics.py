@@ -1,5 +1,6 @@
 """What a sweep's table says in summary: the success rate with its 95 % Wilson interval, the
-quantiles of every metric, how the samples stopped, and which parameters matter most."""
+quantiles of every metric, how the samples stopped, and which parameters matter most; and a
+metric's mean with its 95 % Student t interval (the band of the metric-vs-parameter figure)."""
 
 from __future__ import annotations
 
@@ -23,6 +24,26 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
     centre = (p + z * z / (2 * n)) / denominator
     half = z / denominator * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
     return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def mean_interval(values: np.ndarray, confidence: float = 0.95) -> tuple[float, float, float]:
+    """(mean, low, high): the mean of the finite `values` and its Student t confidence interval,
+    mean -+ t_{(1 + confidence) / 2, n - 1} s / sqrt(n) (s the sample standard deviation).
+    Sound for a mean of a few samples, where the normal interval is too narrow; with fewer than
+    two values there is no interval (NaN), with none no mean (NaN)."""
+    from scipy import stats
+
+    finite = np.asarray(values, dtype=float)
+    finite = finite[np.isfinite(finite)]
+    if finite.size == 0:
+        return (math.nan, math.nan, math.nan)
+    mean = float(finite.mean())
+    if finite.size < 2:
+        return (mean, math.nan, math.nan)
+    half = float(stats.t.ppf((1.0 + confidence) / 2.0, finite.size - 1)) * float(
+        finite.std(ddof=1) / math.sqrt(finite.size)
+    )
+    return (mean, mean - half, mean + half)
 
 
 def metric_columns(table: pd.DataFrame, parameters: tuple[str, ...]) -> list[str]:
