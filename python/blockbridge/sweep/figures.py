@@ -36,6 +36,7 @@ NAMES = (HISTOGRAMS, SUCCESS, SCATTER, METRIC_VS_PARAMETER)
 OUTCOMES = (("success", "tab:green"), ("failed", "tab:orange"), ("error", "tab:red"))
 BINS = 10  # bins of a continuous parameter in the success and metric plots
 CONFIDENCE = 0.95  # the metric plot's band: the Student t interval of each bin's mean
+NARROW = 1e-3  # a spread this small against the values: their ticks need many digits
 # Characters of a title per inch of its figure's width (at matplotlib's default sizes): wrapped
 # to that, a title stays inside the canvas.
 TITLE_CHARS_PER_INCH = {"large": 9.5, "medium": 11.0}
@@ -82,6 +83,8 @@ def histograms(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figure:
         )
         ax.set_ylabel(units.label("samples", units.COUNT))
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # a count: whole numbers
+        if finite.size and np.ptp(finite) < NARROW * np.abs(finite).max():
+            ax.xaxis.set_major_locator(MaxNLocator(3))  # long plain labels: fewer, so none overlap
         _plain_ticks(ax)
         ax.grid(True, alpha=0.3)
     return fig
@@ -97,8 +100,8 @@ def success_vs_parameters(table: pd.DataFrame, parameters: tuple[str, ...]) -> F
         ax = fig.add_subplot(rows, cols, i + 1)
         points, groups = _groups(table[key])
         counts = [len(g) for g in groups]
-        rates = [float(ok[g].sum()) / n for g, n in zip(groups, counts, strict=True)]
-        bounds = [statistics.wilson_interval(int(ok[g].sum()), len(g)) for g in groups]
+        rates = [float(ok.loc[g].sum()) / n for g, n in zip(groups, counts, strict=True)]
+        bounds = [statistics.wilson_interval(int(ok.loc[g].sum()), len(g)) for g in groups]
         lows, highs = [b[0] for b in bounds], [b[1] for b in bounds]
         xs = _positions(table[key], points)
         err = np.clip(np.array([np.subtract(rates, lows), np.subtract(highs, rates)]), 0.0, None)
@@ -195,7 +198,7 @@ def metrics_vs_parameter(table: pd.DataFrame, parameters: tuple[str, ...]) -> Fi
         values = table[column].astype(float)
         dots = _positions(table[key], points, table[key])
         ax.scatter(dots, values, s=8, color="0.6", alpha=0.6, label="sample", zorder=1)
-        stats = [statistics.mean_interval(values[g].to_numpy(), CONFIDENCE) for g in groups]
+        stats = [statistics.mean_interval(values.loc[g].to_numpy(), CONFIDENCE) for g in groups]
         means = np.array([s[0] for s in stats])
         lows, highs = np.array([s[1] for s in stats]), np.array([s[2] for s in stats])
         ax.fill_between(
@@ -232,9 +235,9 @@ def _first_varying_metric(table: pd.DataFrame, parameters: tuple[str, ...]) -> s
     )
 
 
-def _groups(values: pd.Series) -> tuple[list[Any], list[pd.Series]]:
-    """(bin centres or the values themselves, each one's samples as a boolean mask), empty bins
-    left out: BINS equal bins of a numeric parameter with more values than that, else its values."""
+def _groups(values: pd.Series) -> tuple[list[Any], list[pd.Index]]:
+    """(bin centres or the values themselves, each one's samples' index), empty bins left out:
+    BINS equal bins of a numeric parameter with more values than that, else its values."""
     if pd.api.types.is_numeric_dtype(values) and values.nunique() > BINS:
         edges = np.linspace(float(values.min()), float(values.max()), BINS + 1)
         index = np.clip(np.digitize(values, edges[1:-1]), 0, BINS - 1)
@@ -245,7 +248,7 @@ def _groups(values: pd.Series) -> tuple[list[Any], list[pd.Series]]:
     else:
         ordered = sorted(values.dropna().unique(), key=lambda v: (str(type(v)), v))
         pairs = [(v, values == v) for v in ordered]
-    kept = [(c, g) for c, g in pairs if g.any()]
+    kept = [(c, values.index[g.to_numpy()]) for c, g in pairs if g.any()]
     return [c for c, _ in kept], [g for _, g in kept]
 
 
