@@ -349,10 +349,10 @@ def disturbance_label(disturbances: Sequence[Disturbance]) -> str:
         kinds.setdefault(what, []).append(d.time)
     lines = []
     for what, times in list(kinds.items())[:LEGEND_KINDS_MAX]:
-        shown = ", ".join(f"{t:g}" for t in times[:LEGEND_TIMES_MAX])
+        shown = ", ".join(f"{t:g}" for t in times[:LEGEND_TIMES_MAX]) + " s"
         if len(times) > LEGEND_TIMES_MAX:
-            shown += f" ... {times[-1]:g} ({len(times)} in all)"
-        lines.append(textwrap.fill(f"{what}, t = {shown} s", LEGEND_WIDTH))
+            shown += f" and {len(times) - LEGEND_TIMES_MAX} more to {times[-1]:g} s"
+        lines.append(textwrap.fill(f"{what}, t = {shown}", LEGEND_WIDTH))
     if len(kinds) > LEGEND_KINDS_MAX:
         rest = sum(len(t) for t in list(kinds.values())[LEGEND_KINDS_MAX:])
         lines.append(f"and {rest} more disturbances")

@@ -24,6 +24,7 @@ DEGREES_PER_RAD = 180.0 / math.pi
 COUNT = "count"
 FRACTION = "fraction"
 FRACTION_OF_LIMIT = "fraction of the limit"
+INDEX = "index"  # a sample's number in a sweep
 HERTZ = "Hz"
 IMPULSE_OR_FORCE = "N·s impulse or N force"  # a disturbance's value: either, by its kind
 
@@ -60,6 +61,14 @@ _JOINT_UNITS = {
     "continuous": ("rad", "rad/s", "N·m"),
     "prismatic": ("m", "m/s", "N"),
 }
+
+
+def known() -> frozenset[str]:
+    """Every unit this module names: what an axis label's parentheses may hold (besides the
+    units of a plant's parameters, which its schema gives)."""
+    named = {*UNITS.values(), *DEGREES.values(), *METRIC_SUFFIXES.values()}
+    named |= {unit for joint in _JOINT_UNITS.values() for unit in joint}
+    return frozenset(named | {TIME_UNIT, COUNT, FRACTION, FRACTION_OF_LIMIT, INDEX, HERTZ, IMPULSE_OR_FORCE})
 
 
 def unit_of(signal: str, table: Mapping[str, str] | None = None) -> str:

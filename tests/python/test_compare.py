@@ -45,7 +45,7 @@ def test_comparison_plots_and_rejects_a_block_instance() -> None:
     c = compare(pid, disturbances=[bb.impulse(0.5, 0.2)], duration=1.0, lpf_hz=20.0, phi0=0.05)
     assert set(c.results) == {"linear", "nonlinear", "ode"} and all(r.completed for r in c.results.values())
     fig = c.plot()
-    assert [ax.get_ylabel() for ax in fig.axes] == ["phi [rad]", "x [m]", "force [N]"]
+    assert [ax.get_ylabel() for ax in fig.axes] == ["phi (rad)", "x (m)", "force (N)"]
     plants = [line for line in fig.axes[0].lines if line.get_label() in PLANT_LABELS.values()]
     assert len(plants) == 3
     plt.close(fig)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import io
 import math
-import re
 from pathlib import Path
 
 import matplotlib
@@ -14,6 +13,7 @@ import matplotlib.image
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from figure_checks import assert_axes_have_units, assert_no_repeated_legend_entries
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from PIL import Image, ImageSequence
@@ -61,12 +61,6 @@ def assert_a_real_image(image: np.ndarray) -> None:
     assert (flat.min(axis=1) < 0.5).mean() > 0.005  # plotted pixels, not all background
 
 
-def assert_axes_have_units(fig: Figure) -> None:
-    for ax in fig.axes:
-        assert re.fullmatch(r".+ \[[^\]]+\]", ax.get_ylabel()), f"y axis without a unit: {ax.get_ylabel()!r}"
-        assert ax.get_xlabel() == "t [s]" or not ax.get_xticklabels()[0].get_visible(), ax.get_xlabel()
-
-
 def assert_legends_hide_no_data(fig: Figure) -> None:
     """No drawn data point of any line falls inside a legend's box (in pixels)."""
     FigureCanvasAgg(fig).draw()
@@ -101,10 +95,18 @@ def test_angle_figure() -> None:
     (ax,) = fig.axes
     marks = [line for line in ax.lines if line.get_linestyle() == ":"]
     assert [line.get_xdata()[0] for line in marks] == [1.0, 3.0]  # the disturbances, drawn
-    assert [line.get_label() for line in marks] == [
-        "1 N·s impulse at the tip, t = 1 s",
-        "1 N·s impulse at the tip, t = 3 s",
-    ]
+    # One kind of marker, one legend entry: both times in it (each line had its own entry before).
+    assert [line.get_label() for line in marks] == ["1 N·s impulse at the tip, t = 1, 3 s", "_child3"]
+    labels = [text.get_text() for text in ax.get_legend().get_texts()]
+    assert labels == ["pendulum angle (sensor)", "desired angle", "1 N·s impulse at the tip, t = 1, 3 s"]
+    assert ax.get_ylabel() == "phi (rad)"  # SI: the angle as logged
+    np.testing.assert_array_equal(ax.lines[0].get_ydata(), kicked()["phi"])
+
+
+def test_angle_figure_in_degrees_only_when_asked() -> None:
+    (ax,) = plots.angle_figure(kicked(), HITS, degrees=True).axes
+    assert ax.get_ylabel() == "phi (deg)"
+    np.testing.assert_allclose(ax.lines[0].get_ydata(), kicked()["phi"] * 180.0 / math.pi, rtol=1e-15)
 
 
 def test_actuator_figure_shows_the_low_pass_in_a_zoom_on_each_disturbance() -> None:
@@ -150,14 +152,29 @@ def test_many_disturbances_get_a_few_zoom_panels_not_one_each() -> None:
     assert top.get_title() == "Actuator outputs (zoomed below: the first 4 of 30 disturbances)"
     assert len([line for line in top.lines if line.get_linestyle() == ":"]) == 30  # all marked above
     assert_legends_hide_no_data(fig)
-    # The legend names the first 6 and counts the rest (30 entries ran off the figure before).
+    # One entry for the 30 markers: the first 6 times and the count (7 entries before).
     for figure in (fig, plots.angle_figure(kicked(), many), plots.cart_figure(kicked(), disturbances=many)):
+        assert_no_repeated_legend_entries(figure)
         labels = [text.get_text() for text in figure.axes[0].get_legend().get_texts()]
-        marks = [label for label in labels if "impulse" in label or "more" in label]
-        assert marks == [
-            *(f"1 N·s impulse at the tip, t = {t:g} s" for t in (0.1, 0.2, 0.3, 0.4, 0.5, 0.6)),
-            "24 more disturbances, to t = 3 s",
-        ]
+        marks = [label for label in labels if "impulse" in label]
+        assert marks == ["1 N·s impulse at the tip, t = 0.1, 0.2, 0.3,\n0.4, 0.5, 0.6 s and 24 more to 3 s"]
+
+
+def test_one_legend_entry_per_kind_of_disturbance() -> None:
+    kinds = [bb.impulse(1.0, 1.0), bb.force_step(2.0, 3.0, duration=0.5, at="cart"), bb.impulse(3.0, 1.0)]
+    assert plots.disturbance_label(kinds) == (
+        "1 N·s impulse at the tip, t = 1, 3 s\n3 N force on the cart for 0.5 s, t = 2 s"
+    )
+
+
+def test_a_legend_has_one_entry_per_label() -> None:
+    fig = Figure()
+    ax = fig.add_subplot()
+    for t in (1.0, 2.0, 3.0):  # a stop marker drawn three times, each labelled
+        ax.axvline(t, ls="-.", label="run stopped")
+    ax.plot([0, 1], [0, 1], label="phi")
+    plots.legend(ax)
+    assert [text.get_text() for text in ax.get_legend().get_texts()] == ["run stopped", "phi"]
 
 
 def test_cart_figure_draws_the_track_limits() -> None:
@@ -225,8 +242,8 @@ def test_compare_figure_has_title_units_disturbance_cart_and_sensor_noise() -> N
         seed=3,
     )
     fig = c.plot()
-    assert [ax.get_ylabel() for ax in fig.axes] == ["phi [rad]", "x [m]", "force [N]"]
-    assert fig.axes[-1].get_xlabel() == "t [s]"
+    assert [ax.get_ylabel() for ax in fig.axes] == ["phi (rad)", "x (m)", "force (N)"]
+    assert fig.axes[-1].get_xlabel() == "time (s)"
     title = fig.get_suptitle()
     assert title.startswith("One controller on the linear model, the nonlinear model and the ODE plant")
     assert "0.3 N·s impulse at the tip, t = 0.5 s" in title and "phi noise std 0.002 rad" in title

@@ -100,13 +100,13 @@ def test_plot_puts_one_unit_on_each_axis() -> None:
     fig = result.plot()
     axes = fig.axes
     assert [ax.get_ylabel() for ax in axes] == [
-        "x [m]",
-        "phi [rad]",
-        "force, controller_force [N]",  # the same unit: one axis
+        "x (m)",
+        "phi (rad)",
+        "force, controller_force (N)",  # the same unit: one axis
         "sat.y",  # unknown units: an axis each, none claimed
         "gains",
     ]
-    assert axes[-1].get_xlabel() == "t [s]"
+    assert axes[-1].get_xlabel() == "time (s)"
     force_axis = axes[2]
     assert [line.get_label() for line in force_axis.lines] == ["force", "controller_force"]
     np.testing.assert_array_equal(force_axis.lines[1].get_ydata(), result["controller_force"])
@@ -116,7 +116,7 @@ def test_plot_puts_one_unit_on_each_axis() -> None:
     plt.close(fig)
 
     fig = result.plot(["phi", "force"])
-    assert [ax.get_ylabel() for ax in fig.axes] == ["phi [rad]", "force [N]"]
+    assert [ax.get_ylabel() for ax in fig.axes] == ["phi (rad)", "force [N]"]
     plt.close(fig)
     with pytest.raises(KeyError, match="no logged signal 'theta'"):
         result.plot(["theta"])
@@ -149,4 +149,4 @@ def test_units_are_si_and_unknown_signals_get_none() -> None:
     ]
     assert units.unit_of("gains[1]") == "" and units.unit_of("phi[0]") == "rad"
     assert units.unit_of("controller.force") == ""  # a block's port could be anything
-    assert units.label("phi") == "phi [rad]" and units.label("sat.y") == "sat.y"
+    assert units.label("phi") == "phi (rad)" and units.label("sat.y") == "sat.y"

@@ -332,7 +332,12 @@ def test_the_summary_and_figures(tmp_path: Path, serial_table: pd.DataFrame) -> 
     assert summary["quantiles"]["peak_abs_phi_rad"]["q50"] == float(np.median(phi))
     assert summary["quantiles"]["peak_abs_phi_rad"]["q100"] == phi.max()
     written = bbsweep.figures.write_all(serial_table, spec.keys, tmp_path)
-    assert [p.name for p in written] == ["metrics.png", "success_vs_parameters.png", "influence_scatter.png"]
+    assert [p.name for p in written] == [
+        "metrics.png",
+        "success_vs_parameters.png",
+        "influence_scatter.png",
+        "metrics_vs_parameter.png",
+    ]
     assert all(p.stat().st_size > 10_000 for p in written)
     assert (
         sampling.case_config_of(spec, bbsweep.sample(spec, 0)).plant["seed"]

@@ -40,7 +40,7 @@ NARROW = 1e-3  # a spread this small against the values: their ticks need many d
 # Characters of a title per inch of its figure's width (at matplotlib's default sizes): wrapped
 # to that, a title stays inside the canvas.
 TITLE_CHARS_PER_INCH = {"large": 9.5, "medium": 11.0}
-SAMPLE_LABEL = units.label("sample", "index")
+SAMPLE_LABEL = units.label("sample", units.INDEX)
 
 
 def write_all(
@@ -78,9 +78,9 @@ def histograms(table: pd.DataFrame, parameters: tuple[str, ...]) -> Figure:
         finite = values[np.isfinite(values)]
         ax.hist(finite, bins=20, color="tab:blue", edgecolor="white")
         missing = len(values) - finite.size
-        ax.set_xlabel(
-            metric_label(column) + (f"  ({missing} without a value)" if missing else ""), fontsize="small"
-        )
+        ax.set_xlabel(metric_label(column), fontsize="small")
+        if missing:  # in the title: the label is the quantity and its unit only
+            ax.set_title(f"{missing} of {len(values)} samples without a value", fontsize="small")
         ax.set_ylabel(units.label("samples", units.COUNT))
         ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # a count: whole numbers
         if finite.size and np.ptp(finite) < NARROW * np.abs(finite).max():
