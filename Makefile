@@ -73,7 +73,7 @@ build-asan: deps
 
 run: install
 	$(VPY) -m blockbridge.cli run --out $(OUT)
-	@echo "plots: $(OUT)/angle.png (Fig. 6), $(OUT)/actuator.png (Fig. 7), $(OUT)/cart.png; log: $(OUT)/log.csv"
+	@echo "plots: $(OUT)/angle.png (Fig. 6), $(OUT)/actuator.png (Fig. 7), $(OUT)/cart.png, $(OUT)/compare.png; log: $(OUT)/log.csv"
 
 test: install lint docs-check test-cpp test-asan test-py
 
