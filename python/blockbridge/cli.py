@@ -407,7 +407,8 @@ def _comparison_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
         name, unit = key.rpartition("_")[0], units.metric_unit(key)
         for pair, value in values.items():
             pairs.setdefault(pair, []).append(f"{name} {value:.3g} {unit}")
-    rows = [(f"max difference, {pair}", ", ".join(texts)) for pair, texts in pairs.items()]
+    # Keyed by the pair alone: no longer than the other rows' keys, so their columns stay put.
+    rows = [(pair, "max |difference| " + ", ".join(texts)) for pair, texts in pairs.items()]
     return rows + [(f"the {plant} run", f"failed: {error}") for plant, error in c["errors"].items()]
 
 

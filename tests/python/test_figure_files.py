@@ -93,7 +93,7 @@ def test_run_with_no_config_writes_the_case_study_and_its_comparison(
     assert 1e-3 < differences["linear vs ode"] < 0.1  # the kicks take the linear model visibly apart
     assert set(summary["comparison"]["stops"].values()) == {"completed"}
     printed = capsys.readouterr().out
-    assert f"max difference, linear vs ode        phi {differences['linear vs ode']:.3g} rad" in printed
+    assert f"linear vs ode            max |difference| phi {differences['linear vs ode']:.3g} rad" in printed
     # Two taps of one kind: one legend entry for their markers.
     legend = [t.get_text() for t in figs["angle.png"].axes[0].get_legend().get_texts()]
     assert legend[-1] == "0.05 N·s impulse at the tip, t = 2, 6 s"
