@@ -1,9 +1,10 @@
 """The case study end to end: a config -> a diagram -> a run -> logs, summary and plots.
 
 This module is the cart-pole's pipeline (its recipe in ``plants_registry`` names it):
-``build``, ``run_case``, ``design_controller``, ``shared_design``, ``summarize`` and
-``model_report`` of a cart-pole config. ``run`` and ``build_simulation`` take a config of
-any [plant] type and hand it to its recipe's pipeline.
+``build``, ``run_case``, ``design_controller``, ``shared_design``, ``summarize``,
+``model_report`` and ``comparison`` (its controller on the three plants) of a cart-pole
+config. ``run`` and ``build_simulation`` take a config of any [plant] type and hand it to its
+recipe's pipeline.
 """
 
 from __future__ import annotations
@@ -17,10 +18,11 @@ from typing import Any
 import numpy as np
 
 from . import _core, block_reference, design, models, plants_registry
+from . import comparison as plant_comparison
 from .block import Block
 from .block_ports import input_names
 from .case_run import CaseRun, disturbance, extra_block, run_built, wire
-from .comparison import PLANT_LABELS, Comparison, compare
+from .comparison import PLANT_LABELS, Comparison
 from .config import CaseConfig, ConfigError
 from .result import Result
 from .settling import settling_time
@@ -259,7 +261,7 @@ def comparison(config: CaseConfig, designed: Designed) -> Comparison:
     }
     if config.sensors:
         options["sensors"] = {name: _core.Sensor(**s) for name, s in config.sensors.items()}
-    return compare(
+    return plant_comparison.compare(  # looked up when called: a test may stand in for it
         designed[0],
         params(config),
         [disturbance(d) for d in config.disturbances],

@@ -116,7 +116,7 @@ def test_plot_puts_one_unit_on_each_axis() -> None:
     plt.close(fig)
 
     fig = result.plot(["phi", "force"])
-    assert [ax.get_ylabel() for ax in fig.axes] == ["phi (rad)", "force [N]"]
+    assert [ax.get_ylabel() for ax in fig.axes] == ["phi (rad)", "force (N)"]
     plt.close(fig)
     with pytest.raises(KeyError, match="no logged signal 'theta'"):
         result.plot(["theta"])
