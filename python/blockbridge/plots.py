@@ -71,7 +71,7 @@ def angle_figure(
         ax.plot(result.t, reference, ls="--", color="tab:orange", label="desired angle")
     else:
         ax.axhline(0.0, ls="--", color="tab:orange", label="desired angle")
-    _mark_disturbances(ax, disturbances)
+    _mark_disturbances(ax, _struck(disturbances, result.t))
     ax.set(
         xlabel=TIME_LABEL,
         ylabel=units.label("phi", unit),
@@ -91,8 +91,7 @@ def actuator_figure(
     zoom panels below show it where the controller moves fastest.
     """
     t = result.t
-    end = float(t[-1]) if len(t) else 0.0
-    hits = [d for d in disturbances if len(t) and t[0] <= d.time <= end]
+    hits = _struck(disturbances, t)
     zoomed = sorted(hits, key=lambda d: d.time)[:ZOOM_PANELS_MAX]
     windows = [(d.time - ZOOM_BEFORE_S, d.time + ZOOM_AFTER_S) for d in zoomed] or [(0.0, ZOOM_AFTER_S)]
     # Wrapped to its panel's width (about 90 characters across the figure), so titles never overlap.
@@ -148,7 +147,7 @@ def cart_figure(
                 color="tab:red",
                 label=f"track limit ±{track_limit:g} m" if sign > 0 else None,
             )
-    _mark_disturbances(ax, disturbances)
+    _mark_disturbances(ax, _struck(disturbances, result.t))
     ax.set(xlabel=TIME_LABEL, ylabel=units.label("x"), title="Cart position")
     _finish(ax)
     return fig
@@ -230,6 +229,8 @@ def draw_comparison(
     # The solid ODE line goes underneath, so the dashed models stay visible where the runs agree.
     layers = {"ode": 2.0, "nonlinear": 2.1, "linear": 2.2}
     axes = fig.subplots(len(signals), 1, sharex=True, squeeze=False)[:, 0]
+    times = [r.t for r in comparison.results.values() if len(r.t)]
+    span = [min(t[0] for t in times), max(t[-1] for t in times)] if times else []  # the longest run's
     for row, (ax, signal) in enumerate(zip(axes, signals, strict=True)):
         kept = []  # what the y range is fitted to: the runs that completed, when any did
         for name, result in comparison.results.items():
@@ -250,7 +251,7 @@ def draw_comparison(
                 ax.axvline(result.t[-1], color=line.get_color(), ls="-.", lw=1.0)
         if comparison.errors and kept:
             _fit_ylim(ax, np.concatenate(kept))
-        _mark_disturbances(ax, comparison.disturbances, label=row == 0)
+        _mark_disturbances(ax, _struck(comparison.disturbances, span), label=row == 0)
         ax.set_ylabel(units.label(signal, units.shown_unit(units.unit_of(signal), degrees=degrees)))
         ax.grid(True, alpha=0.3)
     legend(axes[0])
@@ -328,6 +329,12 @@ def gif_delays_ms(frames: int, fps: float) -> list[int]:
     """Per-frame GIF delays (ms, whole centiseconds) whose running sum stays within 5 ms of i / fps."""
     ends = np.round(np.arange(1, frames + 1) * 100.0 / fps).astype(int)
     return [int(v) * 10 for v in np.diff(ends, prepend=0)]
+
+
+def _struck(disturbances: Sequence[Disturbance], t: np.ndarray | Sequence[float]) -> list[Disturbance]:
+    """The disturbances within the run's time `t` (a run that stopped early met none of the later
+    ones; marking them would stretch the time axis past the run)."""
+    return [d for d in disturbances if len(t) and t[0] <= d.time <= t[-1]]
 
 
 def _mark_disturbances(ax: Axes, disturbances: Sequence[Disturbance], *, label: bool = True) -> None:
