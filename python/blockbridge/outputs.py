@@ -93,11 +93,18 @@ def _case_study_figures(
     )
     written = [save_figure(fig, out / name, options) for name, fig in figures.items()]
     if designed is not None:
-        comparison = case_study.comparison(case.config, designed)
-        figure = Figure(figsize=(11, 1.4 + 2.4 * len(comparison.default_signals())), layout="constrained")
-        plots.draw_comparison(figure, comparison, comparison.default_signals(), degrees=options.degrees)
-        written.append(save_figure(figure, out / COMPARISON_FIGURE, options))
-        summary["comparison"] = case_study.comparison_summary(comparison)
+        try:
+            comparison = case_study.comparison(case.config, designed)
+        except Exception as err:  # the run and its files stand; the summary says why there is no figure
+            first = (str(err).strip().splitlines() or [""])[0]
+            why = f"{type(err).__name__}: {first}" if first else type(err).__name__
+            summary["comparison"] = {"error": why}
+        else:
+            signals = comparison.default_signals()
+            figure = Figure(figsize=(11, 1.4 + 2.4 * len(signals)), layout="constrained")
+            plots.draw_comparison(figure, comparison, signals, degrees=options.degrees)
+            written.append(save_figure(figure, out / COMPARISON_FIGURE, options))
+            summary["comparison"] = case_study.comparison_summary(comparison)
     if animation is not None:
         length = case.config.plant.get("l", models.CartPoleParams().l)
         written.append(plots.animate(case.result, out / animation, length))

@@ -99,6 +99,26 @@ def test_run_with_no_config_writes_the_case_study_and_its_comparison(
     assert legend[-1] == "0.05 N·s impulse at the tip, t = 2, 6 s"
 
 
+def test_a_comparison_that_cannot_run_leaves_the_run_and_says_why(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from blockbridge import case_study
+
+    def broken(*args: object) -> None:
+        raise bb.DiagramError("controller input 'y' is not connected\nmore")
+
+    monkeypatch.setattr(case_study, "comparison", broken)
+    config = tmp_path / "short.toml"
+    config.write_text(SHORT)
+    out = tmp_path / "out"
+    assert cli.main(["run", str(config), "--out", str(out), "--no-progress"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["comparison"] == {"error": "DiagramError: controller input 'y' is not connected"}
+    assert summary["files"][-1] == "cart.png" and not (out / "compare.png").exists()
+    printed = capsys.readouterr().out
+    assert "linear vs ODE comparison  not drawn: DiagramError: controller input 'y'" in printed
+
+
 def test_run_with_a_urdf_config_labels_each_joint_in_its_units(tmp_path: Path, saved: Saved) -> None:
     (tmp_path / "double_pendulum.urdf").write_text((URDF_DATA / "double_pendulum.urdf").read_text())
     path = tmp_path / "dp.toml"
