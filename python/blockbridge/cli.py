@@ -365,7 +365,9 @@ def _print_summary(case: object, written: list[Path], summary: dict[str, Any] | 
     s = case.summary if summary is None else summary  # type: ignore[attr-defined]
     print(case.controller_note)  # type: ignore[attr-defined]
     if "signals" in s:  # another plant than the cart-pole: its signals' peaks
-        _print_rows(_mechanism_rows(s) + _mpc_rows(s), written)
+        from .outputs import plant_units
+
+        _print_rows(_mechanism_rows(s, plant_units(case.config)) + _mpc_rows(s), written)  # type: ignore[attr-defined]
         return
     rows = [
         ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else "")),
@@ -412,12 +414,13 @@ def _comparison_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
     return rows + [(f"the {plant} run", f"failed: {error}") for plant, error in c["errors"].items()]
 
 
-def _mechanism_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+def _mechanism_rows(s: dict[str, Any], table: dict[str, str] | None = None) -> list[tuple[str, str]]:
+    """The plant's signals' peaks and final values, in their units (`table`: the plant's own)."""
     from . import units
 
     rows = [("plant", s["plant"]), ("stop", s["stop"] + (f" ({s['reason']})" if s["reason"] else ""))]
     for name, v in s["signals"].items():
-        unit = units.unit_of(name)
+        unit = units.unit_of(name, table)
         unit = f" {unit}" if unit else ""
         if v["peak_abs"] is not None:
             rows.append((f"peak |{name}|", f"{v['peak_abs']:.4g}{unit} (final {v['final']:.4g}{unit})"))

@@ -21,6 +21,7 @@ from matplotlib.figure import Figure
 
 from . import models, plants_registry, plots, units
 from .case_run import CaseRun, disturbance
+from .config import CaseConfig
 from .figure_options import FigureOptions
 
 SIGNALS_FIGURE = "signals.png"  # the "signals" figure set's one figure
@@ -123,7 +124,7 @@ def _signals_figure(
     rad or m by their type); a plant with no figures of its own, no animation."""
     if not (case.result.names and len(case.result.t)):
         return []
-    table = _plant_units(case)
+    table = plant_units(case.config)
     rows = len(plots.unit_groups(case.result.names, table))
     fig = Figure(figsize=(10, 1.2 + 2.0 * rows), layout="constrained")
     plots.draw_signals(fig, case.result, degrees=options.degrees, unit_table=table)
@@ -132,9 +133,10 @@ def _signals_figure(
     return [save_figure(fig, out / SIGNALS_FIGURE, options)]
 
 
-def _plant_units(case: CaseRun) -> dict[str, str]:
-    """The units of the signals of the config's plant where its URDF says them (its joints' types)."""
-    path = case.config.plant.get("urdf")
+def plant_units(config: CaseConfig) -> dict[str, str]:
+    """The units of the signals of the config's plant where its URDF says them (its joints' types);
+    empty for a plant whose signals ``blockbridge.units`` knows by name."""
+    path = config.plant.get("urdf")
     if path is None:
         return {}
     text = str(path)

@@ -119,7 +119,9 @@ def test_a_comparison_that_cannot_run_leaves_the_run_and_says_why(
     assert "linear vs ODE comparison  not drawn: DiagramError: controller input 'y'" in printed
 
 
-def test_run_with_a_urdf_config_labels_each_joint_in_its_units(tmp_path: Path, saved: Saved) -> None:
+def test_run_with_a_urdf_config_labels_each_joint_in_its_units(
+    tmp_path: Path, saved: Saved, capsys: pytest.CaptureFixture[str]
+) -> None:
     (tmp_path / "double_pendulum.urdf").write_text((URDF_DATA / "double_pendulum.urdf").read_text())
     path = tmp_path / "dp.toml"
     path.write_text(
@@ -134,6 +136,8 @@ def test_run_with_a_urdf_config_labels_each_joint_in_its_units(tmp_path: Path, s
         "shoulder.qd, elbow.qd (rad/s)",
         "shoulder.effort (N·m)",
     ]
+    printed = capsys.readouterr().out  # the summary's table in the same units
+    assert "peak |shoulder.qd|  " in printed and " rad/s (final " in printed and " N·m (final " in printed
 
 
 def test_urdf_units_follow_each_joints_type() -> None:
