@@ -35,7 +35,10 @@ def test_compare_on_a_urdf_config_writes_the_figure_and_prints_the_differences(
         "the linear model is at the operating point swing.q = 0.2, swing.qd = 0; swing.effort = 0" in printed
     )
     lines = {line.split(" = ")[0].strip(): line for line in printed.splitlines() if "max |" in line}
-    assert set(lines) == {"max |swing.q_linear - swing.q_ode|", "max |swing.qd_linear - swing.qd_ode|"}
+    pairs = ("linear - swing.q{}_nonlinear", "linear - swing.q{}_ode", "nonlinear - swing.q{}_ode")
+    assert set(lines) == {f"max |swing.q{rate}_{pair.format(rate)}|" for pair in pairs for rate in ("", "d")}
+    # the Pinocchio model and the ODE plant: the same rigid body, ODE's first-order step apart
+    assert float(lines["max |swing.q_nonlinear - swing.q_ode|"].split(" = ")[1].split()[0]) < 1e-3
     # 0.2 rad from the operating point the two agree to a few mrad (the linear model is first order)
     assert float(lines["max |swing.q_linear - swing.q_ode|"].split(" = ")[1].split()[0]) < 5e-3
     image = matplotlib.image.imread(out / "compare.png")

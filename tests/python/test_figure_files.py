@@ -29,7 +29,7 @@ from blockbridge.sweep import statistics
 
 URDF_DATA = Path(__file__).resolve().parent.parent / "data" / "urdf"
 SHORT = (
-    "[run]\nduration = 0.5\n[plant]\ntrack_limit = 2.5\n"
+    "[run]\nduration = 2.0\n[plant]\ntrack_limit = 2.5\n"
     '[controller]\ntype = "pid"\nkp = 100.0\nki = 20.0\nkd = 20.0\n'
     '[[disturbances]]\nkind = "impulse"\nat = "tip"\ntime = 0.1\nvalue = 0.05\n'
     '[[disturbances]]\nkind = "impulse"\nat = "tip"\ntime = 0.3\nvalue = 0.05\n'
