@@ -85,16 +85,19 @@ void bind_blocks(py::module_& m) {
            py::arg("output") = pid.output_port, py::arg("name") = "pid");
 
   NativeClass<bl::StateFeedback>(m, "StateFeedback",
-                                 "State feedback u = nbar*r - K x.\n\n"
+                                 "State feedback u = u_op + nbar*r - K (x - x_op): about an operating point "
+                                 "(x_op, u_op); u = nbar*r - K x without one.\n\n"
                                  "Ports: one width-1 input per name in `states` (default 'x' m, 'x_dot' m/s, "
                                  "'phi' rad, 'phi_dot' rad/s, in the order of k), plus 'reference' (width 1) "
                                  "when reference_input=True; output `output` (width 1, default 'force', N). "
                                  "Direct feedthrough.\n"
                                  "Parameters: k: one gain per state; nbar: reference gain; reference: r "
-                                 "unless reference_input; sample_time: period in s (None: every base step).")
+                                 "unless reference_input; sample_time: period in s (None: every base step); x_op: "
+                                 "the operating state, one value per state (None: zeros); u_op: the input "
+                                 "there (the output's unit).")
       .def(py::init([](std::vector<double> k, double nbar, double reference, bool reference_input,
                        std::vector<std::string> states, std::optional<double> sample_time, const std::string& output,
-                       const std::string& name) {
+                       const std::string& name, std::optional<std::vector<double>> x_op, double u_op) {
              bl::StateFeedbackOptions o;
              o.k = std::move(k);
              o.nbar = nbar;
@@ -103,13 +106,15 @@ void bind_blocks(py::module_& m) {
              o.state_ports = std::move(states);
              o.sample_period = period_of(sample_time);
              o.output_port = output;
+             if (x_op) o.x_op = std::move(*x_op);
+             o.u_op = u_op;
              return std::make_shared<bl::StateFeedback>(std::move(o), name);
            }),
            // Every default is the C++ block's (bb::blocks::StateFeedbackOptions{}).
            py::arg("k"), py::arg("nbar") = feedback.nbar, py::arg("reference") = feedback.reference,
            py::arg("reference_input") = feedback.reference_input, py::arg("states") = feedback.state_ports,
            py::arg("sample_time") = py::none(), py::arg("output") = feedback.output_port,
-           py::arg("name") = "state_feedback");
+           py::arg("name") = "state_feedback", py::arg("x_op") = py::none(), py::arg("u_op") = feedback.u_op);
 
   NativeClass<bl::LowPass>(m, "LowPass",
                            "First-order low-pass 1/(tau s + 1), tau = 1/(2 pi cutoff_hz), exact (ZOH) "

@@ -208,6 +208,28 @@ TEST(StateFeedback, IsNbarRMinusKx) {
   EXPECT_DOUBLE_EQ(engine.log().column("state_feedback.force")[0], 4.0 * 0.5 - (1.0 * 3.0 - 2.0 * 7.0));
 }
 
+TEST(StateFeedback, RegulatesToItsOperatingPoint) {
+  StateFeedbackOptions o;
+  o.k = {1.0, -2.0};
+  o.state_ports = {"a", "b"};
+  o.x_op = {3.5, 7.0};
+  o.u_op = 0.25;
+  bb::Diagram d;
+  auto& a = d.emplace<Constant>(std::vector<double>{3.0}, "ca");
+  auto& b = d.emplace<Constant>(std::vector<double>{7.0}, "cb");
+  auto& sf = d.emplace<StateFeedback>(o);
+  d.connect(a, "y", sf, "a");
+  d.connect(b, "y", sf, "b");
+  bb::Engine engine(d, {0.1});
+  engine.log_output(sf, "force");
+  engine.run_steps(1);
+  // u = u_op - K (x - x_op): only the first state is off its operating value
+  EXPECT_DOUBLE_EQ(engine.log().column("state_feedback.force")[0], 0.25 - 1.0 * (3.0 - 3.5));
+  StateFeedbackOptions bad = o;
+  bad.x_op = {1.0};
+  expect_msg([&] { StateFeedback s(bad); }, "'x_op'");
+}
+
 TEST(SimpleBlocks, SaturationGainSum) {
   bb::Diagram d;
   auto& s = d.emplace<Sine>(2.0, 1.0, 0.0, 0.0, "sine");

@@ -17,6 +17,14 @@ StateFeedback::StateFeedback(StateFeedbackOptions options, std::string name)
   for (std::size_t i = 0; i < options_.k.size(); ++i) {
     require_finite(owner, "k[" + std::to_string(i) + "]", options_.k[i]);
   }
+  if (!options_.x_op.empty() && options_.x_op.size() != options_.k.size()) {
+    throw ParameterError(owner, "x_op", "needs one value per state port (" + std::to_string(options_.k.size()) +
+                                            ") or none, got " + std::to_string(options_.x_op.size()));
+  }
+  for (std::size_t i = 0; i < options_.x_op.size(); ++i) {
+    require_finite(owner, "x_op[" + std::to_string(i) + "]", options_.x_op[i]);
+  }
+  require_finite(owner, "u_op", options_.u_op);
   require_finite(owner, "nbar", options_.nbar);
   require_finite(owner, "reference", options_.reference);
   require_non_negative(owner, "sample_period", options_.sample_period);
@@ -29,7 +37,12 @@ StateFeedback::StateFeedback(StateFeedbackOptions options, std::string name)
 void StateFeedback::outputs(Context& /*ctx*/, const Inputs& u, const Outputs& y) {
   const double r = options_.reference_input ? u[in_reference_][0] : options_.reference;
   double out = options_.nbar * r;
-  for (std::size_t i = 0; i < options_.k.size(); ++i) out -= options_.k[i] * u[i][0];
+  if (options_.x_op.empty()) {  // no operating point: exactly nbar*r - K x
+    for (std::size_t i = 0; i < options_.k.size(); ++i) out -= options_.k[i] * u[i][0];
+  } else {
+    for (std::size_t i = 0; i < options_.k.size(); ++i) out -= options_.k[i] * (u[i][0] - options_.x_op[i]);
+    out += options_.u_op;
+  }
   y[0][0] = out;
 }
 

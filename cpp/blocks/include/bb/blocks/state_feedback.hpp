@@ -1,4 +1,5 @@
-// State feedback u = nbar*r - K x, one scalar input per state.
+// State feedback u = u_op + nbar*r - K (x - x_op), one scalar input per state: about an
+// operating point (x_op, u_op), the plain u = nbar*r - K x when none is given.
 #pragma once
 
 #include <string>
@@ -18,6 +19,10 @@ struct StateFeedbackOptions {
   std::vector<std::string> state_ports = {"x", "x_dot", "phi", "phi_dot"};
   std::string output_port = "force";
   double sample_period = 0.0;
+  // The operating point regulated to: x_op one value per state (empty: the zero state),
+  // u_op the input there.
+  std::vector<double> x_op;
+  double u_op = 0.0;
 };
 
 class StateFeedback : public Block {
