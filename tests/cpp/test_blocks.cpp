@@ -227,7 +227,12 @@ TEST(StateFeedback, RegulatesToItsOperatingPoint) {
   EXPECT_DOUBLE_EQ(engine.log().column("state_feedback.force")[0], 0.25 - 1.0 * (3.0 - 3.5));
   StateFeedbackOptions bad = o;
   bad.x_op = {1.0};
-  expect_msg([&] { StateFeedback s(bad); }, "'x_op'");
+  try {
+    StateFeedback s(bad);
+    ADD_FAILURE() << "expected ParameterError mentioning 'x_op'";
+  } catch (const bb::ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("'x_op'"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SimpleBlocks, SaturationGainSum) {
