@@ -59,6 +59,7 @@ from .simulation import Simulation
 if TYPE_CHECKING:  # loaded on first use (__getattr__ below); named here for type checkers
     from . import design, models
     from .comparison import Comparison, compare
+    from .operating_point import OperatingPoint, equilibrium
     from .view import Viewer
 
 # Names whose modules load on first use (PEP 562): python-control (models, design, compare)
@@ -69,6 +70,8 @@ _LAZY = {
     "models": ("blockbridge.models", None),
     "Comparison": ("blockbridge.comparison", "Comparison"),
     "compare": ("blockbridge.comparison", "compare"),
+    "OperatingPoint": ("blockbridge.operating_point", "OperatingPoint"),
+    "equilibrium": ("blockbridge.operating_point", "equilibrium"),
     "Viewer": ("blockbridge.view", "Viewer"),
 }
 
@@ -87,6 +90,21 @@ def __getattr__(name: str) -> Any:
 
 def __dir__() -> list[str]:
     return sorted(set(globals()) | set(_LAZY))
+
+
+def _equilibrium(self: Any, fixed: Any = None, free: Any = None, **options: Any) -> Any:
+    """The plant's trim point: ``blockbridge.operating_point.equilibrium(plant, fixed, free,
+    **options)``, an OperatingPoint (keys: state and input names, e.g. ``{"hinge.q": pi}``)."""
+    from .operating_point import equilibrium  # scipy.optimize: loaded on first use
+
+    return equilibrium(self, fixed, free, **options)
+
+
+# The method form on every plant: the C++ plants and the Python bb.Block plants. It is attached
+# here, in the package, so that the core (Plant, Block) never imports the analysis layer.
+for _plant_class in (Plant, Block):
+    _plant_class.equilibrium = _equilibrium  # type: ignore[attr-defined]
+del _plant_class
 
 try:
     __version__ = version(DISTRIBUTION)
@@ -114,6 +132,7 @@ __all__ = [
     "Error",
     "NativeBlock",
     "NonFiniteSignalError",
+    "OperatingPoint",
     "ParameterError",
     "Plant",
     "PortRef",
@@ -132,6 +151,7 @@ __all__ = [
     "blocks",
     "compare",
     "design",
+    "equilibrium",
     "force_step",
     "impulse",
     "linearize_numerically",

@@ -116,8 +116,8 @@ def linearize(
     dt = float(plant.dt)
     saved = [float(v) for v in plant.state()]
     n = len(saved)
-    states = _state_names(plant, n)
-    inputs = _input_names(plant)
+    states = plant_state_names(plant, n)
+    inputs = plant_input_names(plant)
     m = len(inputs)
     x_op = np.array(saved if x0 is None else _vector("x0", x0, n), dtype=float)
     u_op = np.zeros(m) if u0 is None else np.array(_vector("u0", u0, m), dtype=float)
@@ -205,23 +205,25 @@ def _increment(plant: Any, x: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.array([float(v) for v in plant.state()]) - np.array(start)
 
 
-def _state_names(plant: Any, n: int) -> tuple[str, ...]:
+def plant_state_names(plant: Any, n: int, owner: str = "linearize_plant") -> tuple[str, ...]:
+    """The names of a plant's `n` states: ``state_names``, else its outputs if as many."""
     names = _attribute(plant, "state_names")
     if names is None:
         outputs = output_names(plant)
         if len(outputs) != n:
             raise ParameterError(
-                f"linearize_plant: {_label(plant)} has no state_names and its {len(outputs)} outputs "
+                f"{owner}: {_label(plant)} has no state_names and its {len(outputs)} outputs "
                 f"cannot name its {n} states"
             )
         names = outputs
     names = tuple(str(v) for v in names)
     if len(names) != n:
-        raise ParameterError(f"linearize_plant: {_label(plant)} names {len(names)} states but has {n}")
+        raise ParameterError(f"{owner}: {_label(plant)} names {len(names)} states but has {n}")
     return names
 
 
-def _input_names(plant: Any) -> tuple[str, ...]:
+def plant_input_names(plant: Any) -> tuple[str, ...]:
+    """The names of a plant's inputs: ``input_names``, else its input ports."""
     names = _attribute(plant, "input_names")
     return tuple(str(v) for v in (input_names(plant) if names is None else names))
 
