@@ -57,10 +57,12 @@ void bind_blocks(py::module_& m) {
                        "Parameters: kp, ki (1/s), kd (s) gains; n: derivative filter coefficient, rad/s; "
                        "b, c: setpoint weights of the proportional and derivative terms; "
                        "u_min, u_max: output limits; setpoint: used unless setpoint_input; sample_time: "
-                       "period in s (None: every base step).")
+                       "period in s (None: every base step); u_offset: added to the output before the "
+                       "limits (the input at an operating point).")
       .def(py::init([](double kp, double ki, double kd, double n, double b, double c, double u_min, double u_max,
                        double setpoint, bool setpoint_input, std::optional<double> sample_time,
-                       const std::string& input, const std::string& output, const std::string& name) {
+                       const std::string& input, const std::string& output, const std::string& name,
+                       double u_offset) {
              bl::PidOptions o;
              o.kp = kp;
              o.ki = ki;
@@ -75,6 +77,7 @@ void bind_blocks(py::module_& m) {
              o.sample_period = period_of(sample_time);
              o.measurement_port = input;
              o.output_port = output;
+             o.u_offset = u_offset;
              return std::make_shared<bl::Pid>(o, name);
            }),
            // Every default is the C++ block's (bb::blocks::PidOptions{}).
@@ -82,7 +85,7 @@ void bind_blocks(py::module_& m) {
            py::arg("b") = pid.b, py::arg("c") = pid.c, py::arg("u_min") = pid.u_min, py::arg("u_max") = pid.u_max,
            py::arg("setpoint") = pid.setpoint, py::arg("setpoint_input") = pid.setpoint_input,
            py::arg("sample_time") = py::none(), py::arg("input") = pid.measurement_port,
-           py::arg("output") = pid.output_port, py::arg("name") = "pid");
+           py::arg("output") = pid.output_port, py::arg("name") = "pid", py::arg("u_offset") = pid.u_offset);
 
   NativeClass<bl::StateFeedback>(m, "StateFeedback",
                                  "State feedback u = u_op + nbar*r - K (x - x_op): about an operating point "
@@ -146,19 +149,21 @@ void bind_blocks(py::module_& m) {
                               "output per name in `outputs` (y, in order).\n"
                               "Parameters: A (n x n), B (n x m), C (p x n), D (p x m) as nested lists; x0: "
                               "initial state (None: zeros); sample_time: period in s (None: every base "
-                              "step). Discretize continuous systems first (blockbridge.models does).")
+                              "step); offset: a constant added to the update, x[k+1] = A x + B u + offset "
+                              "(None: none; an observer about an operating point). Discretize continuous systems first (blockbridge.models does).")
       .def(py::init([](std::vector<std::vector<double>> a, std::vector<std::vector<double>> b,
                        std::vector<std::vector<double>> c, std::vector<std::vector<double>> d,
                        std::vector<std::string> inputs, std::vector<std::string> outputs,
                        std::optional<std::vector<double>> x0, std::optional<double> sample_time,
-                       const std::string& name) {
+                       const std::string& name, std::optional<std::vector<double>> offset) {
              bl::StateSpaceOptions o{std::move(a), std::move(b), std::move(c), std::move(d),
                                      x0.value_or(std::vector<double>{}), std::move(inputs), std::move(outputs),
-                                     period_of(sample_time)};
+                                     period_of(sample_time), offset.value_or(std::vector<double>{})};
              return std::make_shared<bl::StateSpace>(std::move(o), name);
            }),
            py::arg("A"), py::arg("B"), py::arg("C"), py::arg("D"), py::arg("inputs"), py::arg("outputs"),
-           py::arg("x0") = py::none(), py::arg("sample_time") = py::none(), py::arg("name") = "state_space");
+           py::arg("x0") = py::none(), py::arg("sample_time") = py::none(), py::arg("name") = "state_space",
+           py::arg("offset") = py::none());
 
   NativeClass<bl::Saturation>(m, "Saturation",
                               "y = clamp(u, lower, upper), element-wise.\n\n"

@@ -16,7 +16,7 @@
 TEST(StateSpaceBlock, FirstOrderStepResponseIsExact) {
   // Discretized 2/(s+2) at 10 ms: a = exp(-0.02), b = 1 - a.
   const double a = std::exp(-0.02);
-  bb::blocks::StateSpaceOptions o{{{a}}, {{1.0 - a}}, {{1.0}}, {{0.0}}, {}, {"u"}, {"y"}, 0.0};
+  bb::blocks::StateSpaceOptions o{{{a}}, {{1.0 - a}}, {{1.0}}, {{0.0}}, {}, {"u"}, {"y"}, 0.0, {}};
   bb::Diagram d;
   auto& one = d.emplace<bb::blocks::Constant>(std::vector<double>{1.0}, "one");
   auto& ss = d.emplace<bb::blocks::StateSpace>(o);
@@ -32,7 +32,7 @@ TEST(StateSpaceBlock, FirstOrderStepResponseIsExact) {
 }
 
 TEST(StateSpaceBlock, ShapesAreCheckedByName) {
-  bb::blocks::StateSpaceOptions o{{{1.0}}, {{1.0, 2.0}}, {{1.0}}, {{0.0}}, {}, {"u"}, {"y"}, 0.0};
+  bb::blocks::StateSpaceOptions o{{{1.0}}, {{1.0, 2.0}}, {{1.0}}, {{0.0}}, {}, {"u"}, {"y"}, 0.0, {}};
   try {
     bb::blocks::StateSpace bad(o);
     FAIL();

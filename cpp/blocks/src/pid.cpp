@@ -16,6 +16,7 @@ Pid::Pid(const PidOptions& options, std::string name) : Block(std::move(name)), 
   require_finite(owner, "b", options_.b);
   require_finite(owner, "c", options_.c);
   require_finite(owner, "setpoint", options_.setpoint);
+  require_finite(owner, "u_offset", options_.u_offset);
   require_non_negative(owner, "sample_period", options_.sample_period);
   if (!(options_.u_min < options_.u_max)) {
     throw ParameterError(owner, "u_min", options_.u_min, "u_min < u_max (u_max = " +
@@ -44,6 +45,7 @@ void Pid::outputs(Context& ctx, const Inputs& u, const Outputs& y) {
   const double e_d_prev = s[kStarted] != 0.0 ? s[kPrevDerivativeError] : e_d_;
   d_ = (s[kDerivative] + options_.kd * options_.n * (e_d_ - e_d_prev)) / (1.0 + options_.n * ts);
   v_ = options_.kp * (options_.b * r - y_meas) + s[kIntegral] + d_;
+  if (options_.u_offset != 0.0) v_ += options_.u_offset;  // without one: exactly the plain PID
   y[0][0] = std::clamp(v_, options_.u_min, options_.u_max);
 }
 

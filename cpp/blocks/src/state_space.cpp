@@ -40,6 +40,12 @@ StateSpace::StateSpace(StateSpaceOptions o, std::string name)
   if (x0.size() != n_) {
     throw ParameterError(owner, "x0", "has " + std::to_string(x0.size()) + " values, expected " + std::to_string(n_));
   }
+  if (!o.offset.empty() && o.offset.size() != n_) {
+    throw ParameterError(owner, "offset", "has " + std::to_string(o.offset.size()) + " values, expected " +
+                                              std::to_string(n_) + " or none");
+  }
+  for (double v : o.offset) require_finite(owner, "offset", v);
+  offset_ = std::move(o.offset);
   for (std::size_t j = 0; j < m_; ++j) {
     bool feedthrough = false;
     for (std::size_t i = 0; i < p_; ++i) feedthrough = feedthrough || d_[i * m_ + j] != 0.0;
@@ -69,6 +75,7 @@ void StateSpace::update(Context& ctx, const Inputs& u) {
     double v = 0.0;
     for (std::size_t j = 0; j < n_; ++j) v += a_[i * n_ + j] * x[j];
     for (std::size_t j = 0; j < m_; ++j) v += b_[i * m_ + j] * u[j][0];
+    if (!offset_.empty()) v += offset_[i];
     next_[i] = v;
   }
   for (std::size_t i = 0; i < n_; ++i) x[i] = next_[i];

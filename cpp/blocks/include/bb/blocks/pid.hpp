@@ -6,7 +6,7 @@
 //   e_p  = b*r - y            the proportional term's error
 //   e_d  = c*r - y            the derivative term's error
 //   D[k] = (D[k-1] + kd*n*(e_d[k] - e_d[k-1])) / (1 + n*Ts)   backward-Euler filter of kd*n*s/(s+n)
-//   v    = kp*e_p[k] + I[k] + D[k]
+//   v    = u_offset + kp*e_p[k] + I[k] + D[k]   (u_offset: the input at an operating point)
 //   u    = clamp(v, u_min, u_max)                         the output
 //   I[k+1] = I[k] + ki*Ts*e[k], unless v is past a limit and e pushes further past it
 // On the first hit e_d[k-1] = e_d[k] (no derivative kick), D = 0, I = 0.
@@ -35,6 +35,7 @@ struct PidOptions {
   double setpoint = 0.0;        // used when setpoint_input is false
   bool setpoint_input = false;  // adds an input port "setpoint"
   double sample_period = 0.0;   // 0: every base step
+  double u_offset = 0.0;        // added to the output before the limits: the input at an operating point
   // The cart-pole loop's port names (phi in, force out), the defaults of
   // bb.blocks.PID too; name them for any other loop.
   std::string measurement_port = "phi";

@@ -19,6 +19,7 @@ struct StateSpaceOptions {
   std::vector<std::string> input_ports;         // m names
   std::vector<std::string> output_ports;        // p names
   double sample_period = 0.0;                   // 0: every base step
+  std::vector<double> offset;                   // x[k+1] = A x + B u + offset; empty: none
 };
 
 class StateSpace : public Block {
@@ -30,6 +31,7 @@ class StateSpace : public Block {
  private:
   std::size_t n_, m_, p_;
   std::vector<double> a_, b_, c_, d_;  // row-major
+  std::vector<double> offset_;         // empty: none
   std::vector<double> next_;           // scratch for update, sized once
 };
 
