@@ -55,7 +55,7 @@ def plant() -> bb.CartPole:
 
 def osqp_block(dt: float, horizon: int) -> Any:
     return design.mpc(
-        None, dt, horizon, Q, R, u_min=-FORCE, u_max=FORCE, x_min={"x": -BOUND}, x_max={"x": BOUND}
+        None, Q, R, u_min=-FORCE, u_max=FORCE, x_min={"x": -BOUND}, x_max={"x": BOUND}, dt=dt, horizon=horizon
     )
 
 

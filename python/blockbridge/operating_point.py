@@ -78,7 +78,7 @@ def velocity_states(states: Sequence[str]) -> tuple[str, ...]:
     return tuple(
         s
         for s in states
-        if any(s.endswith(suffix) and s[: -len(suffix)] + base in present for suffix, base in VELOCITY_SUFFIXES)
+        if any(s.endswith(end) and s[: -len(end)] + base in present for end, base in VELOCITY_SUFFIXES)
     )
 
 
@@ -207,7 +207,7 @@ def _named_values(
 def _free_names(
     owner: str, free: Iterable[str], states: Sequence[str], inputs: Sequence[str], label: str
 ) -> list[str]:
-    if isinstance(free, str) or isinstance(free, Mapping):
+    if isinstance(free, str | Mapping):
         raise ParameterError(f"{owner}: free = {free!r} is invalid: expected a list of state or input names")
     names = list(free)
     _check_names(owner, "free", names, states, inputs, label)

@@ -50,7 +50,7 @@ def _rig_run(controller: bb.Block, *, tap: float = TAP, x0: float = 0.0, duratio
 
 def test_unconstrained_mpc_is_the_lqr_of_the_same_weights() -> None:
     """QN defaults to the Riccati solution: with no bound the first move is -K x of dlqr."""
-    block = design.mpc(None, 0.01, 60, Q_CTMS, 1.0, solver_settings=EXACT)
+    block = design.mpc(None, Q_CTMS, 1.0, solver_settings=EXACT, dt=0.01, horizon=60)
     k = design.dlqr(None, Q_CTMS, 1.0, dt=0.01).K
     probed = _gain_by_probing(block, 4)
     np.testing.assert_allclose(probed.reshape(-1), k, rtol=0, atol=1e-6)
@@ -63,7 +63,7 @@ def test_mpc_gain_is_the_finite_horizon_riccati_gain_for_another_terminal_weight
     b = np.array([[0.0, 1.0], [1.0, 0.3]])
     sys = control.ss(a, b, np.eye(2), 0, states=["p", "v"], inputs=["f1", "f2"])
     q, r = np.diag([3.0, 0.5]), np.diag([0.2, 1.5])
-    block = design.mpc(sys, 0.05, 5, q, r, QN=np.eye(2), solver_settings=EXACT)
+    block = design.mpc(sys, q, r, QN=np.eye(2), solver_settings=EXACT, dt=0.05, horizon=5)
     assert block.input_widths == {"p": 1, "v": 1} and block.output_widths == {"f1": 1, "f2": 1}
     sysd = control.sample_system(sys, 0.05, method="zoh")
     ad, bd = np.asarray(sysd.A), np.asarray(sysd.B)
@@ -78,7 +78,15 @@ def test_mpc_keeps_the_rig_within_its_limits_where_the_lqr_of_the_same_weights_l
     assert lqr.stop == "stop condition" and np.abs(lqr["x"]).max() >= TRACK  # the end stop
     assert np.abs(lqr["asked"]).max() > 2 * FORCE  # it asked for more than the rig has
     block = design.mpc(
-        None, DT, HORIZON, Q_CTMS, R_TIGHT, u_min=-FORCE, u_max=FORCE, x_min={"x": -BOUND}, x_max={"x": BOUND}
+        None,
+        Q_CTMS,
+        R_TIGHT,
+        u_min=-FORCE,
+        u_max=FORCE,
+        x_min={"x": -BOUND},
+        x_max={"x": BOUND},
+        dt=DT,
+        horizon=HORIZON,
     )
     mpc = _rig_run(block)
     assert mpc.stop == "completed"
@@ -96,11 +104,11 @@ def test_a_start_outside_the_state_bounds_is_steered_back_by_the_slack() -> None
     (The cart first moves further out: to bring the pendulum back left it must first tilt it
     left, pushing right; the slack is what lets the QP say so.)"""
     bounds = {"u_min": -FORCE, "u_max": FORCE, "x_min": {"x": -0.25}, "x_max": {"x": 0.25}}
-    soft = design.mpc(None, DT, HORIZON, Q_CTMS, 1.0, **bounds)
+    soft = design.mpc(None, Q_CTMS, 1.0, **bounds, dt=DT, horizon=HORIZON)
     result = _rig_run(soft, tap=0.0, x0=0.3, duration=3.0)
     assert result.stop == "completed" and soft.fallbacks == 0
     assert np.abs(result["x"][result.t > 1.0]).max() < 0.25  # back inside, and kept there
-    hard = design.mpc(None, DT, HORIZON, Q_CTMS, 1.0, soft_state=False, **bounds)
+    hard = design.mpc(None, Q_CTMS, 1.0, soft_state=False, **bounds, dt=DT, horizon=HORIZON)
     hard.move([0.3, 0.0, 0.0, 0.0])
     assert hard.fallbacks == 1 and hard.solver.status != "solved"
     soft.move([0.3, 0.0, 0.0, 0.0])
@@ -122,7 +130,7 @@ def test_a_solver_failure_applies_the_saturated_lqr_and_is_counted(monkeypatch: 
         return result
 
     monkeypatch.setattr(osqp.OSQP, "solve", unfinished)
-    block = design.mpc(None, DT, 20, Q_CTMS, R_TIGHT, u_min=-FORCE, u_max=FORCE)
+    block = design.mpc(None, Q_CTMS, R_TIGHT, u_min=-FORCE, u_max=FORCE, dt=DT, horizon=20)
     result = _rig_run(block, duration=2.0)
     stats = block.statistics()
     assert block.fallbacks == stats["samples"] == len(calls) > 50
@@ -136,7 +144,9 @@ def test_a_solver_failure_applies_the_saturated_lqr_and_is_counted(monkeypatch: 
 
 
 def test_an_iteration_cap_too_low_to_converge_falls_back() -> None:
-    block = design.mpc(None, DT, 20, Q_CTMS, 1.0, u_min=-FORCE, u_max=FORCE, solver_settings={"max_iter": 1})
+    block = design.mpc(
+        None, Q_CTMS, 1.0, u_min=-FORCE, u_max=FORCE, solver_settings={"max_iter": 1}, dt=DT, horizon=20
+    )
     block.move([0.1, 0.0, 0.2, 0.0])
     assert block.fallbacks == 1 and block.solver.iterations == 1
     assert block.solver.status == "maximum iterations reached"
@@ -146,14 +156,14 @@ def test_the_whole_run_is_deterministic() -> None:
     def once() -> bytes:
         block = design.mpc(
             None,
-            DT,
-            HORIZON,
             Q_CTMS,
             R_TIGHT,
             u_min=-FORCE,
             u_max=FORCE,
             x_min=[-BOUND, -math.inf, -1, -math.inf],
             x_max=[BOUND, math.inf, 1, math.inf],
+            dt=DT,
+            horizon=HORIZON,
         )
         result = _rig_run(block, duration=2.0)
         return (
@@ -166,7 +176,7 @@ def test_the_whole_run_is_deterministic() -> None:
 
 def test_the_block_runs_the_same_twice_in_one_simulation() -> None:
     """A second run starts from a fresh solver (no warm start carried over)."""
-    block = design.mpc(None, DT, 20, Q_CTMS, R_TIGHT, u_min=-FORCE, u_max=FORCE)
+    block = design.mpc(None, Q_CTMS, R_TIGHT, u_min=-FORCE, u_max=FORCE, dt=DT, horizon=20)
     plant = bb.CartPole(track_limit=TRACK, force_limit=FORCE, disturbances=[bb.impulse(0.5, TAP, at="tip")])
     sim = bb.Simulation(plant)
     sim.close_loop(block)
@@ -202,15 +212,17 @@ def test_bad_arguments_are_named(kwargs: dict, message: str) -> None:
 
 def test_a_discrete_system_must_be_sampled_at_dt() -> None:
     sysd = control.sample_system(bb.models.linearize(), 0.01)
-    assert design.mpc(sysd, 0.01, 5).dt == 0.01
+    assert design.mpc(sysd, dt=0.01, horizon=5).dt == 0.01
     with pytest.raises(bb.ParameterError, match="differs from the discrete system's own dt"):
-        design.mpc(sysd, 0.02, 5)
+        design.mpc(sysd, dt=0.02, horizon=5)
 
 
 def test_the_mpc_controls_from_an_observers_estimate() -> None:
     """states= names the input ports: the observer's estimates from x and phi alone."""
     obs = design.observer()
-    block = design.mpc(None, DT, 20, Q_CTMS, 1.0, u_min=-FORCE, u_max=FORCE, states=design.OBSERVER_OUTPUTS)
+    block = design.mpc(
+        None, Q_CTMS, 1.0, u_min=-FORCE, u_max=FORCE, states=design.OBSERVER_OUTPUTS, dt=DT, horizon=20
+    )
     plant = bb.CartPole(phi0=0.05)
     sim = bb.Simulation(plant)
     estimator = sim.add(obs.block())
@@ -249,7 +261,9 @@ def test_a_sample_leaves_no_python_object_behind() -> None:
     import gc
     import sys
 
-    block = design.mpc(None, 0.01, 20, Q_CTMS, R_TIGHT, u_min=-FORCE, u_max=FORCE, x_max={"x": BOUND})
+    block = design.mpc(
+        None, Q_CTMS, R_TIGHT, u_min=-FORCE, u_max=FORCE, x_max={"x": BOUND}, dt=0.01, horizon=20
+    )
     plant = bb.CartPole(track_limit=TRACK, force_limit=FORCE, disturbances=[bb.impulse(0.5, TAP, at="tip")])
     sim = bb.Simulation(plant)
     sim.close_loop(block)

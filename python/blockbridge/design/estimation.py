@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import control
 import numpy as np
@@ -12,8 +12,11 @@ import numpy as np
 from .. import blocks
 from .._core import ParameterError
 from ..linearization import port_names
-from .state_feedback import lqr
-from .targets import Designable, check_positive, linear_system, symmetric_psd
+from .state_feedback import DEFAULT_Q, lqr
+from .targets import Designable, check_positive, is_cartpole, linear_system, operating_offsets, symmetric_psd
+
+if TYPE_CHECKING:
+    from ..operating_point import OperatingPoint
 
 OBSERVER_INPUTS = ("force", "x", "phi")  # the cart-pole's: its input, then the measured outputs
 OBSERVER_OUTPUTS = ("x_hat", "x_dot_hat", "phi_hat", "phi_dot_hat")  # each state's name + "_hat"
@@ -42,6 +45,10 @@ class ObserverDesign:
         A, B, C, D: the block's matrices (4x4, 4x3, 4x4, 4x3; n x n, n x (m+p), n x n, n x (m+p)).
         dt: sample time, s. inputs, outputs, name: the block's port names and name.
         method: "place" or "kalman".
+        at: the operating point designed at (None: the origin). About it the observer
+            estimates x itself, fed u and y: it runs on u - u* and y - y* (y* = C x*), which
+            adds the constant ``offset`` = (I - A_d) x* - B_d u* to the block's update.
+        x_op, offset: x* and that constant (None without ``at``).
     """
 
     L: np.ndarray
@@ -57,11 +64,18 @@ class ObserverDesign:
     outputs: tuple[str, ...]
     name: str
     method: str
+    at: OperatingPoint | None = None
+    x_op: np.ndarray | None = None
+    offset: np.ndarray | None = None
 
     def block(self, x0: Sequence[float] | None = None, **kwargs: Any) -> Any:
-        """``bb.blocks.StateSpace`` of this observer; x0: the initial estimate (default zeros)."""
+        """``bb.blocks.StateSpace`` of this observer; x0: the initial estimate (default zeros,
+        or x* when designed at an operating point)."""
+        start = self.x_op if x0 is None else x0
+        if self.offset is not None:
+            kwargs = {"offset": [float(v) for v in self.offset], **kwargs}
         options = {
-            "x0": None if x0 is None else [float(v) for v in x0],
+            "x0": None if start is None else [float(v) for v in start],
             "sample_time": self.dt,
             "name": self.name,
             **kwargs,
@@ -85,6 +99,7 @@ def observer(
     dt: float = 1e-3,
     name: str = "observer",
     outputs: Sequence[str] | None = None,
+    at: OperatingPoint | None = None,
 ) -> ObserverDesign:
     """An observer of the state from the measured outputs (see :class:`ObserverDesign`):
     on the cart-pole, of (x, x_dot, phi, phi_dot) from x and phi; on a continuous
@@ -107,9 +122,11 @@ def observer(
     covariances Qn dt and Rn / dt.
 
     Args:
-        params: a continuous ``control.StateSpace``, or CartPoleParams, a
-            bb.CartPole, or None (the cart-pole's defaults).
+        params: a continuous ``control.StateSpace``, any plant (linearized at ``at``), or
+            CartPoleParams, a bb.CartPole, or None (the cart-pole's defaults).
         dt: the observer's sample time, s (> 0).
+        at: the operating point (``plant.equilibrium(...)``): linearized there, the block
+            estimates x (not x - x*) from u and y.
         name, outputs: the block's name and its n output port names (default:
             each state's name + "_hat", "x_hat", ... so they do not collide
             with the plant's in logs).
@@ -117,7 +134,7 @@ def observer(
     check_positive("observer", dt=dt)
     if poles is not None and kalman is not None:
         raise ParameterError("observer: give poles or kalman, not both")
-    sys = linear_system("observer", params, continuous=True)
+    sys = linear_system("observer", params, continuous=True, at=at)
     states = port_names(sys, "states")
     out_names = _port_names(tuple(f"{s}_hat" for s in states) if outputs is None else outputs, len(states))
     if not isinstance(name, str) or not name:
@@ -126,13 +143,15 @@ def observer(
     sysd = control.sample_system(sys, dt, method="zoh")
     ad, bd = np.asarray(sysd.A), np.asarray(sysd.B)
     if kalman is None:
-        want = _observer_poles(params, poles, len(states))
+        want = _observer_poles(sys, poles, len(states), is_cartpole(params))
         gain = _place(a, c, want, "poles")
         gain_d = _place(ad, c, np.exp(want * dt), "poles (mapped to exp(p dt))")
         method = "place"
     else:
         gain, gain_d = _kalman(a, b, c, ad, kalman, dt)
         method = "kalman"
+    offsets = operating_offsets("observer", sys, at)
+    offset = None if offsets is None else (np.eye(len(ad)) - ad) @ offsets[0] - bd @ offsets[1]
     return ObserverDesign(
         L=gain,
         Ld=gain_d,
@@ -147,14 +166,19 @@ def observer(
         outputs=out_names,
         name=name,
         method=method,
+        at=at,
+        x_op=None if offsets is None else offsets[0],
+        offset=offset,
     )
 
 
-def _observer_poles(params: Designable, poles: Sequence[complex] | None, n: int) -> np.ndarray:
+def _observer_poles(
+    sys: control.StateSpace, poles: Sequence[complex] | None, n: int, cartpole: bool
+) -> np.ndarray:
     if poles is None:
         # sorted, a conjugate pair's two equal real parts are neighbours: 4x and 6x them keeps
         # the observer poles real and distinct
-        sigma = np.sort(lqr(params).closed_loop_poles.real)
+        sigma = np.sort(lqr(sys, DEFAULT_Q if cartpole else None).closed_loop_poles.real)
         return (sigma * np.resize([4.0, 6.0], n)).astype(complex)
     want = np.asarray(poles, dtype=complex).reshape(-1)
     if want.size != n or not np.isfinite(want).all() or not np.all(want.real < 0.0):

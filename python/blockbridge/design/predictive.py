@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import control
 import numpy as np
@@ -14,7 +14,10 @@ import numpy as np
 from .._core import ParameterError
 from ..linearization import port_names
 from .state_feedback import lqr_weights
-from .targets import Designable, check_positive, linear_system, symmetric_psd
+from .targets import Designable, check_positive, is_cartpole, linear_system, operating_offsets, symmetric_psd
+
+if TYPE_CHECKING:
+    from ..operating_point import OperatingPoint
 
 # ---------------------------------------------------------------------------------------------
 # Model predictive control (blockbridge.mpc: the QP, its OSQP solver, the block)
@@ -28,12 +31,13 @@ MPC_SLACK_WEIGHT = 1e4
 
 def mpc(
     sys: Designable,
-    dt: float,
-    horizon: int,
     Q: Any = None,  # noqa: N803
     R: Any = 1.0,  # noqa: N803
     QN: Any = None,  # noqa: N803
     *,
+    dt: float,
+    horizon: int,
+    at: OperatingPoint | None = None,
     u_min: Any = -math.inf,
     u_max: Any = math.inf,
     x_min: Any = None,
@@ -48,14 +52,16 @@ def mpc(
 
     Each sample it minimizes sum x_k' Q x_k + u_k' R u_k (k < horizon) + x_N' QN x_N over the
     horizon, subject to the model, u_min <= u <= u_max and x_min <= x <= x_max, from the
-    measured state, and applies the first move. The QP is assembled once (sparse, the states
+    measured state, and applies the first move. About an operating point (``at``) in deviation
+    variables: the QP sees x - x*, its move is added to u*, and the bounds stay on x and u.
+    The QP is assembled once (sparse, the states
     as variables), warm-started, and only the initial state's bounds change per sample.
 
     Args:
         sys: any ``control.StateSpace``: continuous (ZOH-discretized at dt here) or discrete
-            with its own dt; or the cart-pole's parameters (CartPoleParams, a bb.CartPole or
-            None), meaning ``models.linearize(params)``. Its state names name the block's
-            inputs and its input names the outputs.
+            with its own dt; any plant, linearized at ``at``; or the cart-pole's parameters
+            (CartPoleParams, a bb.CartPole or None), meaning ``models.linearize(params)`` (or
+            at ``at``). Its state names name the block's inputs and its input names the outputs.
         dt: the sample period (s), a whole multiple of the simulation's base step.
         horizon: N, the number of moves predicted (>= 1).
         Q, R: the weights, as for :func:`lqr` (Q defaults to the Control Tutorials' on the
@@ -73,6 +79,7 @@ def mpc(
         states: the input port names (default the system's state names); an observer's
             estimates, e.g. ``design.OBSERVER_OUTPUTS``, to control from them.
         name: the block's name.
+        at: the operating point (``plant.equilibrium(...)``) linearized at and regulated to.
 
     When OSQP does not solve a sample (not "solved"/"solved inaccurate" within max_iter),
     the block applies clip(-K x, u_min, u_max), K the discrete LQR gain of (Q, R) (the
@@ -87,7 +94,7 @@ def mpc(
     if not isinstance(soft_state, bool):
         raise ParameterError(f"{owner}: soft_state = {soft_state!r} is invalid: expected True or False")
     check_positive(owner, slack_weight=slack_weight)
-    system = linear_system(owner, sys, continuous=False)
+    system = linear_system(owner, sys, continuous=False, at=at)
     if control.isctime(system, strict=True):
         sysd = control.sample_system(system, float(dt), method="zoh")
     elif abs(float(system.dt) - float(dt)) > 1e-12 * max(1.0, float(dt)):
@@ -96,7 +103,7 @@ def mpc(
         )
     else:
         sysd = system
-    q, r = lqr_weights(owner, Q, R, sys)
+    q, r = lqr_weights(owner, Q, R, system, cartpole=is_cartpole(sys))
     ad, bd = np.asarray(sysd.A, dtype=float), np.asarray(sysd.B, dtype=float)
     n = bd.shape[0]
     try:
@@ -109,6 +116,8 @@ def mpc(
     state_names = port_names(system, "states")
     lo_u, hi_u = _bounds(owner, "u", u_min, u_max, port_names(system, "inputs"))
     lo_x, hi_x = _bounds(owner, "x", x_min, x_max, state_names)
+    offsets = operating_offsets(owner, system, at)
+    x_op, u_op = offsets if offsets is not None else (np.zeros(n), np.zeros(bd.shape[1]))
     qp = mpc_package.build_qp(
         ad,
         bd,
@@ -117,10 +126,10 @@ def mpc(
         qn,
         np.asarray(k),
         int(horizon),
-        lo_u,
-        hi_u,
-        lo_x,
-        hi_x,
+        lo_u - u_op,  # the QP's variables are the deviations from the operating point
+        hi_u - u_op,
+        lo_x - x_op,
+        hi_x - x_op,
         soft=soft_state,
         slack_weight=slack_weight,
     )
@@ -139,6 +148,8 @@ def mpc(
         inputs=port_names(system, "inputs"),
         settings=mpc_package.solver.settings_with(solver_settings),
         name=name,
+        x_op=None if offsets is None else x_op,
+        u_op=None if offsets is None else u_op,
     )
 
 

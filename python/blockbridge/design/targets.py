@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, TypeAlias
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any, TypeAlias
 
 import control
 import numpy as np
@@ -13,19 +14,36 @@ import numpy as np
 from .. import _core, models
 from .._core import ParameterError
 from ..closed_loop import DISTURBANCE_INPUTS
+from ..linearization import PROTOCOL, port_names
 from ..models import ParamsLike
 from ..settling import SETTLE_BAND_RAD
 
-# What a design is made for: a linear system, or the cart-pole's parameters (a convenience).
-Designable: TypeAlias = "ParamsLike | control.StateSpace"
+if TYPE_CHECKING:
+    from ..operating_point import OperatingPoint
+
+# What a design is made for: a linear system, the cart-pole's parameters (a convenience), or any
+# plant of the plant protocol (linearized at the operating point ``at``).
+Designable: TypeAlias = "ParamsLike | control.StateSpace | Any"
 
 RESPONSE_DT = 1e-3  # s: the time grid of the impulse responses (the plant's base step)
 DEFAULT_SETTLE_BAND = SETTLE_BAND_RAD  # rad: the one settling band (blockbridge.settling)
 SYSTEM_DISTURBANCE = "input"  # a system's PID disturbance: an impulse at its (single) input
 
 
-def linear_system(owner: str, target: Designable, *, continuous: bool) -> control.StateSpace:
-    """The system designed on: `target` itself, or the cart-pole's linearize(params)."""
+def is_cartpole(target: Any) -> bool:
+    """Whether `target` means the cart-pole's parameters (None, CartPoleParams, a cart-pole plant)."""
+    return target is None or isinstance(target, models.CartPoleParams | _core.CartPoleBase)
+
+
+def linear_system(
+    owner: str, target: Designable, *, continuous: bool, at: OperatingPoint | None = None
+) -> control.StateSpace:
+    """The system designed on: `target` itself (a ``control.StateSpace``, already linear about
+    its point), the cart-pole's model (``models.linearize(params)`` about upright, or
+    ``models.linearize_plant(params, x*, u*)`` at ``at``), or any other plant linearized at
+    ``at`` (``models.linearize_plant(plant, x*, u*)``; a plant needs its ``at``)."""
+    if at is not None:
+        check_operating_point(owner, at)
     if isinstance(target, control.StateSpace):
         if continuous and not control.isctime(target, strict=True):
             raise ParameterError(
@@ -38,17 +56,61 @@ def linear_system(owner: str, target: Designable, *, continuous: bool) -> contro
         raise ParameterError(
             f"{owner}: expected a control.StateSpace, got {type(target).__name__} (control.ss(...))"
         )
-    return models.linearize(cartpole_params(owner, target))
+    if is_cartpole(target):
+        params = models.params_of(target)
+        if at is None:
+            return models.linearize(params)
+        return models.linearize_plant(params, list(at.state()), list(at.input()))
+    if not all(hasattr(target, attr) for attr in PROTOCOL):
+        raise ParameterError(
+            f"{owner}: expected a control.StateSpace, a plant or the cart-pole's parameters, got "
+            f"{type(target).__name__}"
+        )
+    if at is None:
+        raise ParameterError(
+            f"{owner}: a {type(target).__name__} has no default operating point: design at one, "
+            f"e.g. design.{owner}(plant, ..., at=plant.equilibrium(fixed={{...}}))"
+        )
+    return models.linearize_plant(target, list(at.state()), list(at.input()))
 
 
 def cartpole_params(owner: str, target: Any) -> models.CartPoleParams:
-    """The cart-pole's parameters of `target`; another plant is told to pass its linear model."""
-    if isinstance(target, _core.Plant) and not isinstance(target, _core.CartPoleBase):
-        raise ParameterError(
-            f"{owner}: a {type(target).__name__} is not the cart-pole; design on its linear model: "
-            f"design.{owner}(models.linearize_plant(plant), ...)"
-        )
+    """The cart-pole's parameters of `target` (None, CartPoleParams or a cart-pole plant)."""
+    if not is_cartpole(target):
+        raise ParameterError(f"{owner}: a {type(target).__name__} is not the cart-pole")
     return models.params_of(target)
+
+
+def check_operating_point(owner: str, at: object) -> None:
+    if not (callable(getattr(at, "state", None)) and callable(getattr(at, "input", None))):
+        raise ParameterError(
+            f"{owner}: at = {at!r} is invalid: expected an OperatingPoint (plant.equilibrium(...))"
+        )
+
+
+def operating_offsets(
+    owner: str, system: control.StateSpace, at: OperatingPoint | None
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(x*, u*) of `at` in the order of the system's states and inputs (by name, else by
+    position when the counts agree); None without an operating point."""
+    if at is None:
+        return None
+    x_op = _in_order(owner, "state", port_names(system, "states"), at.x, at.state())
+    u_op = _in_order(owner, "input", port_names(system, "inputs"), at.u, at.input())
+    return x_op, u_op
+
+
+def _in_order(
+    owner: str, kind: str, names: tuple[str, ...], values: Mapping[str, float], vector: np.ndarray
+) -> np.ndarray:
+    if all(name in values for name in names):
+        return np.array([float(values[name]) for name in names])
+    if len(vector) == len(names):
+        return np.asarray(vector, dtype=float)
+    raise ParameterError(
+        f"{owner}: at names the {kind}s {list(values)}, the design's are {list(names)}: give the "
+        "operating point of the plant designed on"
+    )
 
 
 # ---------------------------------------------------------------------------------------------

@@ -30,11 +30,15 @@ class MpcController(Block):
     block applies the saturated LQR of the same weights, u = clip(-K x), and
     counts it (``fallbacks``, and ``statistics()``).
 
+    About an operating point (x_op, u_op) it works in deviation variables: the QP and the LQR
+    see x - x_op, and u_op is added to their move (the bounds stay on u).
+
     Attributes:
         qp: the assembled QP (``blockbridge.mpc.qp.MpcQp``).
         K: the LQR gain of the same weights on the same discrete model, (inputs, states).
         dt: the sample period (s).
         states, inputs: the port names.
+        x_op, u_op: the operating point regulated to (zeros: the origin).
         u_min, u_max, x_min, x_max: the bounds per input and state (+-inf: none).
         stats: this run's ``SolveStats`` (reset when a run starts).
     """
@@ -53,6 +57,8 @@ class MpcController(Block):
         inputs: Sequence[str],
         settings: Mapping[str, Any],
         name: str = "mpc",
+        x_op: Sequence[float] | None = None,
+        u_op: Sequence[float] | None = None,
     ) -> None:
         super().__init__(
             inputs=dict.fromkeys(states, 1), outputs=dict.fromkeys(inputs, 1), sample_time=dt, name=name
@@ -70,6 +76,11 @@ class MpcController(Block):
         self._u = np.zeros(len(inputs))
         self._indexed_states = tuple(enumerate(self.states))
         self._indexed_inputs = tuple(enumerate(self.inputs))
+        # the operating point, in deviation variables: the QP sees x - x_op, u_op + its move is applied
+        self.x_op = np.zeros(len(states)) if x_op is None else np.array(x_op, dtype=float)
+        self.u_op = np.zeros(len(inputs)) if u_op is None else np.array(u_op, dtype=float)
+        self._offset = x_op is not None or u_op is not None
+        self._lo_dev, self._hi_dev = self.u_min - self.u_op, self.u_max - self.u_op
 
     @property
     def fallbacks(self) -> int:
@@ -99,15 +110,19 @@ class MpcController(Block):
             y[name][0] = self._u[i]
 
     def _control(self) -> None:
+        if self._offset:
+            np.subtract(self._x, self.x_op, out=self._x)
         start, cpu_start = time.perf_counter(), time.thread_time()
         solved = self.solver.solve(self._x)
         seconds, cpu_seconds = time.perf_counter() - start, time.thread_time() - cpu_start
         if solved:
-            np.clip(self.solver.move, self.u_min, self.u_max, out=self._u)
+            np.clip(self.solver.move, self._lo_dev, self._hi_dev, out=self._u)
         else:
             np.matmul(self.K, self._x, out=self._u)
             np.negative(self._u, out=self._u)
-            np.clip(self._u, self.u_min, self.u_max, out=self._u)
+            np.clip(self._u, self._lo_dev, self._hi_dev, out=self._u)
+        if self._offset:
+            np.add(self._u, self.u_op, out=self._u)
         self.stats.record(seconds, cpu_seconds, self.solver.iterations, not solved)
 
 

@@ -15,12 +15,14 @@ CONTROLLER = "controller"  # the block's name in a config's diagram
 
 
 def mpc_factory(
-    controller: Any, designed_on: Any, *, force_limit: float = math.inf
+    controller: Any, designed_on: Any, *, force_limit: float = math.inf, at: Any = None
 ) -> tuple[Callable[[], Any], str]:
     """(make a fresh MPC block, a note on it) from a config's [controller] (``config.Controller``).
 
     designed_on: the cart-pole's parameters or another plant's linear model (``control.StateSpace``).
-    force_limit: the rig's, the default input bound (the cart-pole: [plant] force_limit)."""
+    force_limit: the rig's, the default input bound (the cart-pole: [plant] force_limit).
+    at: the operating point the block regulates to (``mechanism_run.operating_point``); None:
+    the origin of the model."""
     from .. import design
 
     options = controller.mpc
@@ -41,7 +43,14 @@ def mpc_factory(
 
     # A partial, not a closure: a sweep ships the factory to its Dask workers (pickled).
     make = functools.partial(
-        design.mpc, designed_on, controller.sample_time, options.horizon, q, controller.r, **kwargs
+        design.mpc,
+        designed_on,
+        q,
+        controller.r,
+        dt=controller.sample_time,
+        horizon=options.horizon,
+        at=at,
+        **kwargs,
     )
     try:
         block = make()  # checked now: a bad key fails before the run, named
