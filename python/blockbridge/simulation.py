@@ -59,10 +59,11 @@ class Simulation:
             self.add(plant)
 
     # -- building --------------------------------------------------------
-    def add(self, block: AnyBlock) -> Any:
-        """Adds a Python or native block; returns it (for chaining port lookups)."""
-        if not isinstance(block, Block | _core.NativeBlock):
-            raise TypeError(f"Simulation.add takes a bb.Block or a native block, got {type(block).__name__}")
+    def add(self, block: AnyBlock | Any) -> Any:
+        """Adds a Python or native block, or a design result's block (anything with a
+        ``.block()``: ``sim.add(design.lqr())``); returns the block added (for chaining port
+        lookups)."""
+        block = as_block("Simulation.add", block)
         if isinstance(block, Block) and not hasattr(block, "_inputs"):
             raise TypeError(f"{type(block).__name__} did not call super().__init__(inputs=..., outputs=...)")
         if isinstance(block, Block) and getattr(block, "_vectorized", False):
@@ -96,12 +97,15 @@ class Simulation:
 
     def close_loop(
         self,
-        controller: AnyBlock,
+        controller: AnyBlock | Any,
         *,
         force: str | None = None,
         inputs: Mapping[str, str] | None = None,
     ) -> Any:
         """The common closed loop in one call, for any plant; adds the controller if needed.
+
+        The controller is a block or a design result (anything with a ``.block()``:
+        ``close_loop(design.dlqr(dt=0.01))`` closes the loop with its block); returns the block.
 
         - every controller input is fed from the plant output of the same name;
         - every plant input is fed from the controller output named for it in
@@ -118,6 +122,7 @@ class Simulation:
         """
         if self.plant is None:
             raise DiagramError("close_loop needs a Simulation made with a plant")
+        controller = as_block("close_loop", controller)
         plant = self.plant
         wanted = plant_feeds(plant, controller, force=force, inputs=inputs)
         plant_outputs = output_names(plant)
@@ -371,6 +376,25 @@ def _number(key: str, value: object, expected: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.number):
         raise ParameterError(f"run: parameter {key!r} = {value!r} is invalid: expected {expected}")
     return float(value)
+
+
+def as_block(owner: str, item: Any) -> AnyBlock:
+    """`item` if it is a block, else a design result's block (``item.block()``); TypeError naming
+    what `item` is otherwise."""
+    if isinstance(item, Block | _core.NativeBlock):
+        return item
+    make = getattr(item, "block", None)
+    if callable(make):
+        block = make()
+        if isinstance(block, Block | _core.NativeBlock):
+            return block
+        raise TypeError(
+            f"{owner}: {type(item).__name__}.block() returned a {type(block).__name__}, not a block"
+        )
+    raise TypeError(
+        f"{owner} takes a bb.Block, a native block or a design result (anything with a .block()), "
+        f"got {type(item).__name__}"
+    )
 
 
 def plant_feeds(
