@@ -75,6 +75,10 @@ class Controller:
     sample_time: float | None = None
     args: dict[str, Any] = field(default_factory=dict)
     mpc: MpcOptions | None = None  # type = "mpc": design.mpc's keywords (q, r, sample_time above)
+    # type = "lqr" | "mpc": the operating point's fixed values (None: the plant type's default)
+    # and per state a setpoint (a number) or a signal (a table: config_schema.ReferenceSignal)
+    at: dict[str, float] | None = None
+    reference: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -330,7 +334,9 @@ def _controller(c: Any, context: dict[str, Any]) -> Controller:
         return Controller(type=kind, n=table.n, tune=goals, sample_time=sample_time)
     if isinstance(table, schema.LqrController):
         k = tuple(table.k) if table.k is not None else None
-        return Controller(type=kind, q=q, r=table.r, k=k, sample_time=sample_time)
+        return Controller(
+            type=kind, q=q, r=table.r, k=k, sample_time=sample_time, **_operating_point_keys(table)
+        )
     if isinstance(table, schema.MpcController):
         vectors = {
             key: tuple(getattr(table, key)) if getattr(table, key) is not None else None
@@ -345,9 +351,20 @@ def _controller(c: Any, context: dict[str, Any]) -> Controller:
             max_iter=table.max_iter,
             **vectors,
         )
-        return Controller(type=kind, q=q, r=table.r, sample_time=sample_time, mpc=options)
+        return Controller(
+            type=kind, q=q, r=table.r, sample_time=sample_time, mpc=options, **_operating_point_keys(table)
+        )
     args = dict(table.args) if isinstance(table, schema.PythonController) else {}
     return Controller(type=kind, args=args, sample_time=sample_time)
+
+
+def _operating_point_keys(table: schema.LqrController | schema.MpcController) -> dict[str, Any]:
+    """[controller] at and reference as Controller's: plain numbers, a signal as its table."""
+    reference = {
+        name: value if isinstance(value, float | int) else value.model_dump(exclude_none=True)
+        for name, value in (table.reference or {}).items()
+    }
+    return {"at": None if table.at is None else dict(table.at), "reference": reference}
 
 
 # -- checks --------------------------------------------------------------------

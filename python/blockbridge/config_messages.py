@@ -27,7 +27,9 @@ def config_error(err: ValidationError, where: Loc, model: Any) -> ConfigError:
     `model` (a config_schema table, or a type holding some)."""
     errors = err.errors()
     first = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])
-    return ConfigError(_sentence(first, (*where, *first["loc"]), model, len(where)))
+    # a tagged union's member ("<signal>": config_schema.Reference) is where, but no key
+    loc = tuple(i for i in first["loc"] if not (isinstance(i, str) and i.startswith("<") and i.endswith(">")))
+    return ConfigError(_sentence(first, (*where, *loc), model, len(where)))
 
 
 def _sentence(error: ErrorDetails, loc: Loc, model: Any, depth: int) -> str:

@@ -26,11 +26,13 @@ from pydantic import (
     AfterValidator,
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
     ValidationError,
     ValidationInfo,
     WrapValidator,
     create_model,
+    Tag,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
@@ -425,6 +427,73 @@ class CascadeTune(Table):
 
 _GOALS = _expecting("a table of design goals")
 
+# [controller] at: the operating point, as the fixed values handed to plant.equilibrium.
+OperatingPointValues = Annotated[dict[str, Number], _expecting("a table of state or input name = value")]
+AT_DESCRIPTION = (
+    "the operating point the controller is designed at and regulates to: state or input name = value, "
+    "the values plant.equilibrium holds (the rest is solved for; velocities are zero). Default: the "
+    "plant type's upright (the cart-pole's, the rotary pendulum's alpha = 0); a URDF plant must name one"
+)
+
+# What each reference signal takes (the source block of the same name: bb.blocks.Step, Sine, Pulse).
+SIGNAL_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {  # (required, optional)
+    "step": (("time",), ("initial", "final")),
+    "sine": (("amplitude", "frequency_hz"), ("phase", "bias")),
+    "pulse": (("amplitude", "period", "width"), ("delay",)),
+}
+
+
+class ReferenceSignal(Table):
+    """A state's reference as a signal of time, the source block of its type: a step
+    (time, initial, final), a sine (amplitude, frequency_hz, phase, bias) or a pulse train
+    (amplitude, period, width, delay), in the state's unit."""
+
+    type: Annotated[Literal["step", "sine", "pulse"], _expecting("'step', 'sine' or 'pulse'")]
+    time: Seconds | None = Field(None, description="step: when it steps, s")
+    initial: Number | None = Field(None, description="step: the value before (default 0)")
+    final: Number | None = Field(None, description="step: the value after (default 1)")
+    amplitude: Number | None = Field(None, description="sine, pulse: the amplitude")
+    frequency_hz: Positive | None = Field(None, description="sine: Hz")
+    phase: Number | None = Field(None, description="sine: rad (default 0)")
+    bias: Number | None = Field(None, description="sine: the offset (default 0)")
+    period: Positive | None = Field(None, description="pulse: s")
+    width: Positive | None = Field(None, description="pulse: how long each pulse lasts, s")
+    delay: Seconds | None = Field(None, description="pulse: the first pulse's start, s (default 0)")
+
+    @model_validator(mode="after")
+    def _keys_of_its_type(self) -> ReferenceSignal:
+        required, optional = SIGNAL_KEYS[self.type]
+        given = self.model_fields_set - {"type"}
+        missing = [k for k in required if k not in given]
+        if missing:
+            raise table_error(f": a {self.type} reference needs {', '.join(missing)}")
+        foreign = sorted(given - set(required) - set(optional))
+        if foreign:
+            raise table_error(
+                f": a {self.type} reference takes {', '.join((*required, *optional))}, not {', '.join(foreign)}"
+            )
+        return self
+
+
+def _reference_kind(value: Any) -> str:
+    """A table is a signal (and its errors are a signal's), anything else a setpoint."""
+    return "<signal>" if isinstance(value, dict | ReferenceSignal) else "<setpoint>"
+
+
+Reference = Annotated[
+    Annotated[
+        number("a number (a setpoint) or a signal table { type = 'step' | 'sine' | 'pulse', ... }"),
+        Tag("<setpoint>"),
+    ]
+    | Annotated[ReferenceSignal, Tag("<signal>")],
+    Discriminator(_reference_kind),
+]
+References = Annotated[dict[str, Reference], _expecting("a table of state name = setpoint or signal")]
+REFERENCE_DESCRIPTION = (
+    "per state its reference: a number (a setpoint) or a signal table (type = 'step', 'sine' or "
+    "'pulse'); the states not named track the operating point"
+)
+
 
 class PidController(Table):
     """[controller] type = "pid" (on the cart-pole): gains, or design goals to tune them."""
@@ -467,6 +536,8 @@ class LqrController(Table):
     r: Positive = Field(1.0, description="input weight")
     k: Vector | None = Field(None, description="the state-feedback gain (instead of q, r)")
     sample_time: SampleTime = 0.0
+    at: OperatingPointValues | None = Field(None, description=AT_DESCRIPTION)
+    reference: References | None = Field(None, description=REFERENCE_DESCRIPTION)
 
     @model_validator(mode="after")
     def _gain_or_weights(self) -> LqrController:
@@ -498,6 +569,10 @@ class MpcController(Table):
     soft_state: Flag = Field(True, description="state bounds as soft constraints")
     slack_weight: Positive | None = Field(None, description="the weight of a soft bound's slack")
     max_iter: MaxIter | None = Field(None, description="OSQP's iteration cap")
+    at: OperatingPointValues | None = Field(None, description=AT_DESCRIPTION)
+    reference: Annotated[dict[str, Number], _expecting("a table of state name = setpoint")] | None = Field(
+        None, description="per state a setpoint (a number); the states not named track the operating point"
+    )
 
 
 class NoController(Table):
@@ -527,7 +602,9 @@ CONTROLLERS: dict[str, type[Table]] = {
 }
 # [controller] tune keys per controller type (all numbers > 0, except "at": "cart" | "tip").
 TUNE_GOALS = {"pid": set(PidTune.model_fields), "cascade": set(CascadeTune.model_fields)}
-MPC_KEYS = tuple(k for k in MpcController.model_fields if k not in ("type", "q", "r", "sample_time"))
+MPC_KEYS = tuple(
+    k for k in MpcController.model_fields if k not in ("type", "q", "r", "sample_time", "at", "reference")
+)
 
 
 # -- [[disturbances]], [[blocks]], [[connections]] ----------------------------------------------
