@@ -28,11 +28,11 @@ from pydantic import (
     ConfigDict,
     Discriminator,
     Field,
+    Tag,
     ValidationError,
     ValidationInfo,
     WrapValidator,
     create_model,
-    Tag,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
@@ -469,9 +469,8 @@ class ReferenceSignal(Table):
             raise table_error(f": a {self.type} reference needs {', '.join(missing)}")
         foreign = sorted(given - set(required) - set(optional))
         if foreign:
-            raise table_error(
-                f": a {self.type} reference takes {', '.join((*required, *optional))}, not {', '.join(foreign)}"
-            )
+            takes = ", ".join((*required, *optional))
+            raise table_error(f": a {self.type} reference takes {takes}, not {', '.join(foreign)}")
         return self
 
 

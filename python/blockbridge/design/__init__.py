@@ -10,7 +10,7 @@ with a ``block()`` that builds the matching ``bb.blocks`` controller::
     sim.close_loop(pid.block())
     lqr = design.lqr()                 # the Control Tutorials' K and Nbar
     obs = design.observer()            # estimates x_dot, phi_dot from x and phi
-    mpc = design.mpc(None, R=0.1, u_min=-15, u_max=15, dt=0.02, horizon=50)  # an OSQP MPC block (blockbridge.mpc)
+    mpc = design.mpc(None, R=0.1, dt=0.02, horizon=50, u_min=-15, u_max=15)  # OSQP (blockbridge.mpc)
 
 ``tune_pid``, ``pid_metrics``, ``lqr``, ``dlqr`` and ``observer`` take a
 linear system, any ``control.StateSpace`` (e.g. ``models.linearize_plant(plant)``
