@@ -4,8 +4,10 @@ The cart-pole's case study (``case_study``) has its rig, its tuners and its
 figures; any other plant gets the same pipeline with what holds for every
 plant: the plant from the registry (``plants_registry``), the controller
 wired by ``Simulation.close_loop`` (a Python block; ``lqr`` on the plant's
-numerical linearization, ``q`` one weight per state or the identity, or a
-given ``k``; ``none``: zero input), the optional actuator low-pass on a
+numerical linearization at its operating point, ``[controller] at``, regulating to
+it, ``q`` one weight per state or the identity, or a given ``k``; ``mpc`` likewise;
+``[controller] reference`` a setpoint or a signal per state; ``none``: zero input),
+the optional actuator low-pass on a
 single-input plant, ``[[blocks]]``/``[[connections]]`` as for the cart-pole,
 and as outputs the log, a summary (why it stopped, each signal's peak,
 timing) and ``signals.png`` (every logged signal against time).
@@ -24,12 +26,14 @@ from .block import Block
 from .block_ports import input_names, output_names
 from .case_run import extra_block, run_built, wire
 from .config import CaseConfig
-from .errors import BlockReferenceError, ConfigError, Error
+from .errors import BlockReferenceError, ConfigError, Error, ParameterError
 from .linearization import port_names
+from .operating_point import OperatingPoint, equilibrium, velocity_states
 from .result import Result
 from .simulation import Simulation, plant_feeds
 
 CONTROLLER = "controller"
+REFERENCE = "reference"  # the StateFeedback input the reference signals feed (sum of K_i s_i(t))
 Designed = tuple[Callable[[], Any], str]  # a controller factory and the note on its gains
 
 
@@ -46,6 +50,72 @@ def make_plant(config: CaseConfig) -> Any:
         if isinstance(err, ConfigError):
             raise
         raise ConfigError(f"config [plant] (type = {kind.name!r}): {str(err).splitlines()[0]}") from err
+
+
+def operating_point(config: CaseConfig, plant: Any) -> OperatingPoint:
+    """The config's operating point on `plant`: ``[controller] at`` (the values
+    ``plant.equilibrium`` holds; the rest is solved for), else the plant type's default (the
+    cart-pole's upright, the rotary pendulum's); a plant type without one (a URDF plant) must
+    name it: a ConfigError saying how."""
+    fixed = config.controller.at
+    if fixed is None:
+        fixed = plants_registry.plant_type(config.plant_type).operating_point
+    if fixed is None:
+        states = [str(s) for s in plant.state_names]
+        moving = set(velocity_states(states))
+        first = next((s for s in states if s not in moving), states[0] if states else "joint.q")
+        raise ConfigError(
+            f"config [controller] type = {config.controller.type!r} on a {config.plant_type!r} plant needs "
+            "the operating point it is designed at and regulates to (the plant has no default one): "
+            f'name the values to hold in [controller], e.g.\n  at = {{ "{first}" = 3.14159 }}\n'
+            f"(the rest is solved for by plant.equilibrium; states {states}, inputs "
+            f"{list(input_names(plant))})"
+        )
+    try:
+        return equilibrium(plant, fixed=dict(fixed))
+    except ParameterError as err:
+        raise ConfigError(f"config [controller] at = {dict(fixed)}: {err}") from None
+
+
+def _targets(config: CaseConfig, op: OperatingPoint) -> tuple[dict[str, float], dict[str, dict[str, Any]]]:
+    """(each state's target: x*, or its setpoint; the states that follow a signal: their tables)."""
+    reference = config.controller.reference
+    unknown = [name for name in reference if name not in op.x]
+    if unknown:
+        raise ConfigError(
+            f"config [controller] reference names {unknown}, not states of the plant ({list(op.x)})"
+        )
+    setpoints = {k: float(v) for k, v in reference.items() if isinstance(v, int | float)}
+    signals = {k: dict(v) for k, v in reference.items() if isinstance(v, dict)}
+    targets = {**op.x, **setpoints, **dict.fromkeys(signals, 0.0)}  # a signal's value comes by the input
+    return targets, signals
+
+
+def _reference_source(name: str, table: dict[str, Any]) -> Any:
+    """The source block of a reference signal's table (config_schema.ReferenceSignal)."""
+    options = {k: v for k, v in table.items() if k != "type"}
+    kind = {"step": _core.Step, "sine": _core.Sine, "pulse": _core.Pulse}[table["type"]]
+    return kind(**options, name=f"reference_{name}")
+
+
+def _wire_references(sim: Simulation, config: CaseConfig, controller: Any) -> None:
+    """Each signal's source times its gain K_i, summed into the controller's reference input:
+    u = u* + sum K_i s_i(t) - K (x - x*), i.e. -K_i (x_i - s_i(t)) for a state with a signal."""
+    signals = {k: v for k, v in config.controller.reference.items() if isinstance(v, dict)}
+    states = list(input_names(controller))
+    terms = []
+    for name, table in signals.items():
+        source = sim.add(_reference_source(name.replace(".", "_"), table))
+        gain = sim.add(_core.Gain(controller.tunable_value(f"k{states.index(name)}"), name=f"gain_{name}"))
+        sim.connect(source.output("y"), gain.input("u"))
+        terms.append(gain.output("y"))
+    if len(terms) == 1:
+        sim.connect(terms[0], controller.input(REFERENCE))
+        return
+    total = sim.add(_core.Sum("+" * len(terms), name="reference_sum"))
+    for i, term in enumerate(terms):
+        sim.connect(term, total.input(f"in{i}"))
+    sim.connect(total.output("y"), controller.input(REFERENCE))
 
 
 def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulation, str]:
@@ -67,6 +137,8 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
     if config.connections:
         wire(sim, config.connections)
     elif controller is not None:
+        if REFERENCE in input_names(controller) and REFERENCE not in output_names(plant):
+            _wire_references(sim, config, controller)
         _close(sim, plant, controller, lpf)
     for signal in config.log or ():
         sim.log(signal)
@@ -74,17 +146,23 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
 
 
 def _close(sim: Simulation, plant: Any, controller: Any, lpf: Any) -> None:
-    if lpf is None:
+    fed = set(output_names(plant))
+    if lpf is None and all(name in fed for name in input_names(controller)):
         sim.close_loop(controller)
         return
     feeds = plant_feeds(plant, controller)
+    for name in input_names(controller):
+        if name in fed:  # the reference input is fed by its signals (_wire_references)
+            sim.connect(plant.output(name), controller.input(name))
+    if lpf is None:
+        for plant_input, output in feeds.items():
+            sim.connect(controller.output(output), plant.input(plant_input))
+        return
     if len(feeds) != 1:
         raise ConfigError(
             "config [actuator] lpf_hz: the low-pass filters a single plant input; this plant has "
             f"{list(feeds)}"
         )
-    for name in input_names(controller):
-        sim.connect(plant.output(name), controller.input(name))
     ((plant_input, output),) = feeds.items()
     sim.connect(controller.output(output), lpf.input("u"))
     sim.connect(lpf.output("y"), plant.input(plant_input))
@@ -121,7 +199,9 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
         raise ConfigError(
             f"config [controller] type = 'lqr': drives one plant input; this plant has {inputs}"
         )
-    sys = models.linearize_plant(plant)
+    op = operating_point(config, plant)
+    targets, signals = _targets(config, op)
+    sys = models.linearize_plant(plant, list(op.state()), list(op.input()))
     states = list(port_names(sys, "states"))
     missing = [s for s in states if s not in output_names(plant)]
     if missing:
@@ -151,16 +231,34 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
             ) from None
         k, nbar = [float(v) for v in lq.K], 0.0
         note = (
-            f"LQR on the plant's numerical linearization, Q=diag{tuple(float(v) for v in np.diag(q))}, "
-            f"R={c.r}: K={[round(v, 4) for v in k]} on {states}"
+            f"LQR on the plant's numerical linearization at {_point(op)}, "
+            f"Q=diag{tuple(float(v) for v in np.diag(q))}, R={c.r}: K={[round(v, 4) for v in k]} on {states}"
         )
+    x_op = [targets[s] for s in states]
+    u_op = float(op.u[inputs[0]])
+    if config.controller.reference:
+        note += f"; reference {dict(config.controller.reference)}"
 
     def make() -> Any:
         return _core.StateFeedback(
-            k, nbar=nbar, states=states, output=inputs[0], sample_time=c.sample_time, name=CONTROLLER
+            k,
+            nbar=1.0 if signals else nbar,
+            reference_input=bool(signals),
+            states=states,
+            output=inputs[0],
+            sample_time=c.sample_time,
+            name=CONTROLLER,
+            x_op=x_op,
+            u_op=u_op,
         )
 
     return make, note
+
+
+def _point(op: OperatingPoint) -> str:
+    """The operating point in words: x* and u*, rounded."""
+    values = {**op.x, **op.u}
+    return "(" + ", ".join(f"{k} = {v:.6g}" for k, v in values.items()) + ")"
 
 
 def _mpc(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
@@ -168,7 +266,9 @@ def _mpc(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
     from .mpc.from_config import mpc_factory
 
     c = config.controller
-    sys = models.linearize_plant(plant)
+    op = operating_point(config, plant)
+    targets, _ = _targets(config, op)  # the mpc's references are setpoints (config_schema)
+    sys = models.linearize_plant(plant, list(op.state()), list(op.input()))
     states = list(port_names(sys, "states"))
     missing = [s for s in states if s not in output_names(plant)]
     if missing:
@@ -180,8 +280,9 @@ def _mpc(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
                 f"config [controller] {key} = {list(given)}: expected {len(states)} values, one per state "
                 f"{states}"
             )
-    make, note = mpc_factory(c, sys)
-    return make, f"{note}, on the plant's numerical linearization (states {states})"
+    target = OperatingPoint(targets, op.u)
+    make, note = mpc_factory(c, sys, at=target)
+    return make, f"{note}, on the plant's numerical linearization at {_point(target)} (states {states})"
 
 
 def _python_controller(reference: str, args: dict[str, Any], base: Path | None) -> Block:
@@ -219,13 +320,23 @@ def shared_design(config: CaseConfig) -> None:
 
 
 def model_report(config: CaseConfig) -> str:
-    """The plant's numerical linearization about its initial state, and its open-loop poles."""
-    sys_ = models.linearize_plant(make_plant(config))
+    """The plant's numerical linearization at the config's operating point (``[controller] at``
+    or the plant type's default; about its initial state when it has neither), and its
+    open-loop poles."""
+    plant = make_plant(config)
+    named = config.controller.at is not None
+    if named or plants_registry.plant_type(config.plant_type).operating_point is not None:
+        op = operating_point(config, plant)
+        sys_ = models.linearize_plant(plant, list(op.state()), list(op.input()))
+        where = f"at the operating point {_point(op)}"
+    else:
+        sys_ = models.linearize_plant(plant)
+        where = "about the initial state (no [controller] at names an operating point)"
     a, b = (_rounded(np.asarray(m)) for m in (sys_.A, sys_.B))
     with np.printoptions(precision=4, suppress=True):
         return (
             f"plant: {config.plant_type} {dict(config.plant)}\n"
-            "numerical linearization about the initial state "
+            f"numerical linearization {where} "
             f"(states {list(sys_.state_labels)}, inputs {list(sys_.input_labels)}):\n"
             f"A =\n{a}\nB =\n{b}\n"
             f"open-loop poles: {np.sort_complex(np.linalg.eigvals(sys_.A))}"

@@ -114,6 +114,9 @@ class PlantType:
             configs overlay the case study's document and may take the controllers designed on
             its transfer functions (pid, cascade), its disturbance points (tip, cart) and its
             4 states; another type's configs overlay only [run].
+        operating_point: the default of ``[controller] at`` (the values ``plant.equilibrium``
+            holds: the type's documented upright); None: a config designing an lqr or mpc on
+            this type must name its operating point.
     """
 
     name: str
@@ -129,6 +132,7 @@ class PlantType:
     commands: tuple[str, ...] = ()
     batchable: bool = False
     cartpole_model: bool = False
+    operating_point: Mapping[str, float] | None = None
 
     def runs(self) -> Pipeline:
         """The pipeline module, imported on first use."""
@@ -176,6 +180,7 @@ CARTPOLE = PlantType(
     commands=("tune", "compare"),
     batchable=True,
     cartpole_model=True,
+    operating_point={"x": 0.0, "phi": 0.0},  # upright at the track's centre (phi = 0 upright)
 )
 FURUTA = PlantType(
     "furuta",
@@ -183,6 +188,7 @@ FURUTA = PlantType(
     {"substeps": "count", "seed": "seed"},
     True,
     _make_furuta,
+    operating_point={"theta": 0.0, "alpha": 0.0},  # upright (bb.RotaryPendulum: alpha = 0 upright)
 )
 URDF = PlantType(
     "urdf",
