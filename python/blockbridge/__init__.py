@@ -102,9 +102,8 @@ def _equilibrium(self: Any, fixed: Any = None, free: Any = None, **options: Any)
 
 # The method form on every plant: the C++ plants and the Python bb.Block plants. It is attached
 # here, in the package, so that the core (Plant, Block) never imports the analysis layer.
-for _plant_class in (Plant, Block):
-    _plant_class.equilibrium = _equilibrium  # type: ignore[attr-defined]
-del _plant_class
+Plant.equilibrium = _equilibrium  # type: ignore[method-assign]
+Block.equilibrium = _equilibrium  # type: ignore[attr-defined]
 
 try:
     __version__ = version(DISTRIBUTION)

@@ -553,6 +553,13 @@ class Plant(NativeBlock):
     """
     What every C++ plant shares (the plant shell): one output per state value after its sensor model, one input per actuator (NaN/inf is an error; clamped to its limit), a probe '<input>_applied' per input, scheduled disturbances, stop conditions, and the state outside any diagram. Not direct feedthrough.
     """
+    def equilibrium(
+        self, fixed: typing.Any = None, free: typing.Any = None, **options: typing.Any
+    ) -> typing.Any:
+        """
+        The plant's trim point: ``blockbridge.operating_point.equilibrium(plant, fixed, free,
+            **options)``, an OperatingPoint (keys: state and input names, e.g. ``{"hinge.q": pi}``).
+        """
     def set_state(self, state: typing.Sequence[float]) -> None:
         """
         Sets the true physics state, one value per state_names, e.g. before step(). A run starts from initial_state whatever was set here.
@@ -937,7 +944,7 @@ class PID(NativeBlock):
 
     Two-degree-of-freedom form: u = kp (b r - y) + ki integral(r - y) + kd n s/(s + n) (c r - y); b = c = 1 is the plain PID, c = 0 is derivative on measurement (for cascades, whose reference moves).
     Ports: input `input` (width 1, the measurement, default 'phi', rad), plus 'setpoint' (width 1) when setpoint_input=True; output `output` (width 1, default 'force', N): the cart-pole loop's, as the C++ block's defaults. Direct feedthrough.
-    Parameters: kp, ki (1/s), kd (s) gains; n: derivative filter coefficient, rad/s; b, c: setpoint weights of the proportional and derivative terms; u_min, u_max: output limits; setpoint: used unless setpoint_input; sample_time: period in s (None: every base step).
+    Parameters: kp, ki (1/s), kd (s) gains; n: derivative filter coefficient, rad/s; b, c: setpoint weights of the proportional and derivative terms; u_min, u_max: output limits; setpoint: used unless setpoint_input; sample_time: period in s (None: every base step); u_offset: added to the output before the limits (the input at an operating point).
     """
     def __init__(
         self,
@@ -955,14 +962,15 @@ class PID(NativeBlock):
         input: str = "phi",
         output: str = "force",
         name: str = "pid",
+        u_offset: typing.SupportsFloat | typing.SupportsIndex = 0.0,
     ) -> None: ...
 
 class StateFeedback(NativeBlock):
     """
-    State feedback u = nbar*r - K x.
+    State feedback u = u_op + nbar*r - K (x - x_op): about an operating point (x_op, u_op); u = nbar*r - K x without one.
 
     Ports: one width-1 input per name in `states` (default 'x' m, 'x_dot' m/s, 'phi' rad, 'phi_dot' rad/s, in the order of k), plus 'reference' (width 1) when reference_input=True; output `output` (width 1, default 'force', N). Direct feedthrough.
-    Parameters: k: one gain per state; nbar: reference gain; reference: r unless reference_input; sample_time: period in s (None: every base step).
+    Parameters: k: one gain per state; nbar: reference gain; reference: r unless reference_input; sample_time: period in s (None: every base step); x_op: the operating state, one value per state (None: zeros); u_op: the input there (the output's unit).
     """
     def __init__(
         self,
@@ -974,6 +982,8 @@ class StateFeedback(NativeBlock):
         sample_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
         output: str = "force",
         name: str = "state_feedback",
+        x_op: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None,
+        u_op: typing.SupportsFloat | typing.SupportsIndex = 0.0,
     ) -> None: ...
 
 class LowPass(NativeBlock):
@@ -999,7 +1009,7 @@ class StateSpace(NativeBlock):
     Discrete state space x[k+1] = A x + B u, y = C x + D u, scalar named ports; an input is direct feedthrough iff its column of D is nonzero.
 
     Ports: one width-1 input per name in `inputs` (u, in order) and one width-1 output per name in `outputs` (y, in order).
-    Parameters: A (n x n), B (n x m), C (p x n), D (p x m) as nested lists; x0: initial state (None: zeros); sample_time: period in s (None: every base step). Discretize continuous systems first (blockbridge.models does).
+    Parameters: A (n x n), B (n x m), C (p x n), D (p x m) as nested lists; x0: initial state (None: zeros); sample_time: period in s (None: every base step); offset: a constant added to the update, x[k+1] = A x + B u + offset (None: none; an observer about an operating point). Discretize continuous systems first (blockbridge.models does).
     """
     def __init__(
         self,
@@ -1012,6 +1022,7 @@ class StateSpace(NativeBlock):
         x0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None,
         sample_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
         name: str = "state_space",
+        offset: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None,
     ) -> None: ...
 
 class Saturation(NativeBlock):

@@ -207,6 +207,7 @@ if TYPE_CHECKING:  # what a type checker sees: the Python types (pydantic sees t
     Horizon: TypeAlias = int
     MaxIter: TypeAlias = int
     BlockType: TypeAlias = str
+    Setpoint: TypeAlias = float
 else:
     Number = number()
     Positive = number("a value > 0", gt=0)
@@ -217,6 +218,7 @@ else:
     Horizon = whole(1, MPC_HORIZON_MAX)
     MaxIter = whole(1, MPC_MAX_ITER_MAX)
     BlockType = Annotated[Literal[tuple(BLOCK_TYPES)], _expecting(f"one of {', '.join(BLOCK_TYPES)}")]
+    Setpoint = number("a number (a setpoint) or a signal table { type = 'step' | 'sine' | 'pulse', ... }")
 Seconds = Annotated[NonNegative, AfterValidator(_finite_seconds)]
 Name = Annotated[str, Field(strict=True, min_length=1)]
 Names = Annotated[list[Name], _expecting("a list of names", whole=True)]
@@ -480,11 +482,7 @@ def _reference_kind(value: Any) -> str:
 
 
 Reference = Annotated[
-    Annotated[
-        number("a number (a setpoint) or a signal table { type = 'step' | 'sine' | 'pulse', ... }"),
-        Tag("<setpoint>"),
-    ]
-    | Annotated[ReferenceSignal, Tag("<signal>")],
+    Annotated[Setpoint, Tag("<setpoint>")] | Annotated[ReferenceSignal, Tag("<signal>")],
     Discriminator(_reference_kind),
 ]
 References = Annotated[dict[str, Reference], _expecting("a table of state name = setpoint or signal")]

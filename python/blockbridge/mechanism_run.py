@@ -15,7 +15,7 @@ timing) and ``signals.png`` (every logged signal against time).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -57,17 +57,19 @@ def operating_point(config: CaseConfig, plant: Any) -> OperatingPoint:
     ``plant.equilibrium`` holds; the rest is solved for), else the plant type's default (the
     cart-pole's upright, the rotary pendulum's); a plant type without one (a URDF plant) must
     name it: a ConfigError saying how."""
-    fixed = config.controller.at
+    fixed: Mapping[str, float] | None = config.controller.at
     if fixed is None:
         fixed = plants_registry.plant_type(config.plant_type).operating_point
     if fixed is None:
         states = [str(s) for s in plant.state_names]
         moving = set(velocity_states(states))
-        first = next((s for s in states if s not in moving), states[0] if states else "joint.q")
+        # the example names the first position and its value now: the values it is to hold
+        first = next((i for i, s in enumerate(states) if s not in moving), 0)
+        value = float(plant.state()[first])
         raise ConfigError(
             f"config [controller] type = {config.controller.type!r} on a {config.plant_type!r} plant needs "
             "the operating point it is designed at and regulates to (the plant has no default one): "
-            f'name the values to hold in [controller], e.g.\n  at = {{ "{first}" = 3.14159 }}\n'
+            f'name the values to hold in [controller], e.g.\n  at = {{ "{states[first]}" = {value:.6g} }}\n'
             f"(the rest is solved for by plant.equilibrium; states {states}, inputs "
             f"{list(input_names(plant))})"
         )

@@ -52,7 +52,16 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "mpc.stats",
     ),
     # linear models, linearization, margins, loops, the plant comparison
-    "analysis": ("models", "linearization", "operating_point", "margins", "closed_loop", "siso_loop", "comparison", "plants.*"),
+    "analysis": (
+        "models",
+        "linearization",
+        "operating_point",
+        "margins",
+        "closed_loop",
+        "siso_loop",
+        "comparison",
+        "plants.*",
+    ),
     "design": ("design", "design.*"),
     # configs and the pipelines that run them
     "app": (

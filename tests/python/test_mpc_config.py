@@ -36,7 +36,7 @@ def _run(path: Path, out: Path, capsys: pytest.CaptureFixture[str]) -> tuple[int
         (MPC + "q = [1, 1, -1, 1]\n", "[controller] q = [1.0, 1.0, -1.0, 1.0]: expected weights >= 0"),
         (MPC + "soft_state = 'yes'\n", "[controller] soft_state = 'yes': expected true or false"),
         (MPC + "max_iter = 0\n", "[controller] max_iter = 0: expected a whole number from 1"),
-        (MPC + "kp = 3\n", "[controller]: unknown key 'kp' (known: horizon, max_iter, q, qn, r,"),
+        (MPC + "kp = 3\n", "[controller]: unknown key 'kp' (known: at, horizon, max_iter, q, qn, r, ref"),
         (MPC + "u_min = 5.0\nu_max = -5.0\n", "type = 'mpc': mpc: u_min > u_max for 'force' (5 > -5)"),
         (MPC + "x_min = [nan, 0, 0, 0]\n", "[controller] x_min = nan: expected a number"),
     ],

@@ -195,7 +195,7 @@ def test_the_same_config_without_at_is_a_clear_error(tmp_path: Path, acrobot: Pa
     with pytest.raises(bb.ConfigError) as err:
         mechanism_run.run_case(config.load(path))
     text = str(err.value)
-    assert "needs the operating point" in text and 'at = { "shoulder.q" = 3.14159 }' in text
+    assert "needs the operating point" in text and 'at = { "shoulder.q" = 3.04159 }' in text
     mpc = acrobot_config(tmp_path, 'type = "mpc"\nsample_time = 0.01\nhorizon = 10\n')
     with pytest.raises(bb.ConfigError, match="needs the operating point"):
         mechanism_run.run_case(config.load(mpc))

@@ -93,7 +93,7 @@ def test_lqr_on_a_registered_plant_through_blockbridge_run(
     path = write(
         tmp_path,
         "[run]\nduration = 3.0\ndt = 0.01\n[plant]\ntype = 'dc_motor'\ntheta0 = 1.0\n"
-        "[controller]\ntype = 'lqr'\nq = [10.0, 0.0]\n",
+        "[controller]\ntype = 'lqr'\nq = [10.0, 0.0]\nat = { theta = 0.0 }\n",
     )
     out = tmp_path / "out"
     assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
@@ -142,7 +142,7 @@ def test_a_cpp_plant_through_the_generic_path_takes_its_disturbances(
         {
             "run": {"duration": 3.0},
             "plant": {"type": "plain_cartpole"},
-            "controller": {"type": "lqr", "q": [100.0, 0.0, 100.0, 0.0]},
+            "controller": {"type": "lqr", "q": [100.0, 0.0, 100.0, 0.0], "at": {"x": 0.0, "phi": 0.0}},
             "disturbances": [{"kind": "impulse", "at": "tip", "time": 1.0, "value": 0.02}],
         }
     )
@@ -180,7 +180,7 @@ def test_blockbridge_run_on_a_urdf_from_the_config(
     held = write(
         tmp_path,
         "[run]\nduration = 4.0\n[plant]\ntype = 'urdf'\nurdf = 'pendulum.urdf'\nq0 = { swing = 0.3 }\n"
-        "[controller]\ntype = 'lqr'\nq = [1.0, 1.0]\n",
+        "[controller]\ntype = 'lqr'\nq = [1.0, 1.0]\nat = { 'swing.q' = 0.0 }\n",
         "held.toml",
     )
     assert cli.main(["run", str(held), "--out", str(tmp_path / "held"), "--no-progress"]) == 0

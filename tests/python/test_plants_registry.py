@@ -109,7 +109,7 @@ def test_a_registered_type_runs_through_the_config_and_the_cli(
     path = tmp_path / "motor.toml"
     path.write_text(
         "[run]\nduration = 2.0\ndt = 0.01\n[plant]\ntype = 'registered_motor'\ntheta0 = 0.5\n"
-        "[controller]\ntype = 'lqr'\nq = [10.0, 0.0]\n"
+        "[controller]\ntype = 'lqr'\nq = [10.0, 0.0]\nat = { theta = 0.0 }\n"
     )
     cfg = config.load(path)
     assert cfg.plant_type == "registered_motor" and cfg.plant == {"theta0": 0.5}

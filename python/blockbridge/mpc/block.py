@@ -79,7 +79,7 @@ class MpcController(Block):
         # the operating point, in deviation variables: the QP sees x - x_op, u_op + its move is applied
         self.x_op = np.zeros(len(states)) if x_op is None else np.array(x_op, dtype=float)
         self.u_op = np.zeros(len(inputs)) if u_op is None else np.array(u_op, dtype=float)
-        self._offset = x_op is not None or u_op is not None
+        self._deviations = x_op is not None or u_op is not None
         self._lo_dev, self._hi_dev = self.u_min - self.u_op, self.u_max - self.u_op
 
     @property
@@ -110,7 +110,7 @@ class MpcController(Block):
             y[name][0] = self._u[i]
 
     def _control(self) -> None:
-        if self._offset:
+        if self._deviations:
             np.subtract(self._x, self.x_op, out=self._x)
         start, cpu_start = time.perf_counter(), time.thread_time()
         solved = self.solver.solve(self._x)
@@ -121,7 +121,7 @@ class MpcController(Block):
             np.matmul(self.K, self._x, out=self._u)
             np.negative(self._u, out=self._u)
             np.clip(self._u, self._lo_dev, self._hi_dev, out=self._u)
-        if self._offset:
+        if self._deviations:
             np.add(self._u, self.u_op, out=self._u)
         self.stats.record(seconds, cpu_seconds, self.solver.iterations, not solved)
 
