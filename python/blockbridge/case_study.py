@@ -99,7 +99,8 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
             gains = {"kp": tuned.kp, "ki": tuned.ki, "kd": tuned.kd}
             note = (
                 f"angle PID tuned on the linear model for {_goals(goals)} after {tuned.disturbance()}"
-                f"{_differs(config, tuned.impulse, tuned.at)}: kp={tuned.kp:.4g} ki={tuned.ki:.4g} "
+                f"{_differs(config, tuned.impulse, tuned.disturbance_at)}: "
+                f"kp={tuned.kp:.4g} ki={tuned.ki:.4g} "
                 f"kd={tuned.kd:.4g}; the linear model predicts peak |phi| {tuned.peak_phi:.4f} rad, "
                 f"settling {tuned.settling_time:.2f} s, and the cart {tuned.peak_x:.3g} m away within 10 s "
                 f"(this loop does not hold the cart); {tuned.margins.describe()}"
@@ -153,16 +154,19 @@ def _goals(goals: dict[str, Any]) -> str:
 
 
 def _tuning_disturbance(config: CaseConfig) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(the design goals, the disturbance to tune for): the config's tune.impulse / tune.at, or
-    else the largest impulse the run applies (the Control Tutorials' 1 N*s on the cart if none)."""
-    goals = {k: v for k, v in config.controller.tune.items() if k not in ("impulse", "at")}
+    """(the design goals, the disturbance to tune for): the config's tune.impulse /
+    tune.disturbance, or else the largest impulse the run applies (the Control Tutorials' 1 N*s
+    on the cart if none)."""
+    keys = ("impulse", "disturbance")
+    goals = {k: v for k, v in config.controller.tune.items() if k not in keys}
     kicks = [d for d in config.disturbances if d.kind == "impulse"]
     largest = max(kicks, key=lambda d: abs(d.value), default=None)
-    applied = {"impulse": abs(largest.value), "at": largest.at} if largest else {"impulse": 1.0, "at": "cart"}
-    return goals, {
-        **applied,
-        **{k: config.controller.tune[k] for k in ("impulse", "at") if k in config.controller.tune},
-    }
+    applied = (
+        {"impulse": abs(largest.value), "disturbance": largest.at}
+        if largest
+        else {"impulse": 1.0, "disturbance": "cart"}
+    )
+    return goals, {**applied, **{k: config.controller.tune[k] for k in keys if k in config.controller.tune}}
 
 
 def _differs(config: CaseConfig, impulse_ns: float, at: str) -> str:
@@ -194,7 +198,8 @@ def _cascade(
     )
     o, i = d.outer, d.inner
     note = (
-        f"cascade tuned on the linear model for {d.disturbance()}{_differs(config, d.impulse, d.at)} "
+        f"cascade tuned on the linear model for {d.disturbance()}"
+        f"{_differs(config, d.impulse, d.disturbance_at)} "
         f"within +-{limit:g} N and +-{track:g} m: position loop kp={o.kp:.4g} rad/m kd={o.kd:.4g} rad*s/m -> "
         f"angle PID kp={i.kp:.4g} ki={i.ki:.4g} kd={i.kd:.4g} (derivative on measurement); the linear "
         f"model predicts peak |phi| {d.peak_phi:.3f} rad, peak |x| {d.peak_x:.3f} m, peak force "

@@ -68,7 +68,7 @@ class Controller:
     n: float = 100.0
     b: float = 1.0  # PID setpoint weights (bb.blocks.PID)
     c: float = 1.0
-    tune: dict[str, Any] = field(default_factory=dict)  # design goals; "at" is "cart" | "tip"
+    tune: dict[str, Any] = field(default_factory=dict)  # design goals; "disturbance": "cart" | "tip"
     q: tuple[float, ...] = schema.CASE_STUDY_Q
     r: float = 1.0
     k: tuple[float, ...] | None = None
@@ -311,6 +311,12 @@ def _controller(c: Any, context: dict[str, Any]) -> Controller:
         raise ConfigError(
             f"config [controller] type = {kind!r} is the cart-pole's (designed on its model); for another "
             "plant use 'lqr' or 'mpc' (on its numerical linearization), 'none' or a Python block"
+        )
+    tune = c.get("tune")
+    if isinstance(tune, dict) and "at" in tune:  # the key's old name: at names the operating point now
+        raise ConfigError(
+            f"config [controller.tune] at = {tune['at']!r}: the key is now disturbance (where the impulse "
+            f"acts): write disturbance = {tune['at']!r}; at names the operating point, [controller] at"
         )
     table = _check(
         schema.CONTROLLERS.get(kind, schema.PythonController), {**c, "type": kind}, "controller", **context

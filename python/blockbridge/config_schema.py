@@ -407,13 +407,13 @@ SampleTime = Annotated[NonNegative, Field(description="the controller's period, 
 
 
 class PidTune(Table):
-    """[controller.tune] for a pid: the design goals (impulse and at default to the largest
+    """[controller.tune] for a pid: the design goals (impulse and disturbance default to the largest
     impulse in [[disturbances]]: the tuner designs for the disturbance the run applies)."""
 
     peak_phi: Positive | None = Field(None, description="the largest pendulum angle allowed, rad")
     settling_time: Positive | None = Field(None, description="s")
     impulse: Positive | None = Field(None, description="the impulse designed for, N s")
-    at: TipOrCart | None = Field(None, description="where the impulse acts")
+    disturbance: TipOrCart | None = Field(None, description="where the impulse acts")
     gain_margin_db: Positive | None = Field(None, description="dB")
 
 
@@ -423,7 +423,7 @@ class CascadeTune(Table):
     settling_time: Positive | None = Field(None, description="s")
     headroom: Positive | None = Field(None, description="the force headroom")
     impulse: Positive | None = Field(None, description="the impulse designed for, N s")
-    at: TipOrCart | None = Field(None, description="where the impulse acts")
+    disturbance: TipOrCart | None = Field(None, description="where the impulse acts")
     gain_margin_db: Positive | None = Field(None, description="dB")
 
 
@@ -597,7 +597,7 @@ CONTROLLERS: dict[str, type[Table]] = {
     "mpc": MpcController,
     "none": NoController,
 }
-# [controller] tune keys per controller type (all numbers > 0, except "at": "cart" | "tip").
+# [controller] tune keys per controller type (all numbers > 0, except "disturbance": "cart" | "tip").
 TUNE_GOALS = {"pid": set(PidTune.model_fields), "cascade": set(CascadeTune.model_fields)}
 MPC_KEYS = tuple(
     k for k in MpcController.model_fields if k not in ("type", "q", "r", "sample_time", "at", "reference")

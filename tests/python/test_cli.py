@@ -100,7 +100,7 @@ def test_the_papers_angle_only_loop_drifts_off_the_track(tmp_path: Path) -> None
 
 def test_tuning_for_another_disturbance_says_so(tmp_path: Path) -> None:
     path = tmp_path / "other.toml"
-    tune = "tune = { peak_phi = 0.1, settling_time = 2.0, impulse = 1.0, at = 'cart' }"
+    tune = "tune = { peak_phi = 0.1, settling_time = 2.0, impulse = 1.0, disturbance = 'cart' }"
     path.write_text(f"[controller]\ntype = 'pid'\n{tune}\n")
     proc = blockbridge("tune", "pid", str(path))
     assert proc.returncode == 0, proc.stderr

@@ -130,7 +130,9 @@ def test_when_every_run_fails_the_first_error_is_raised() -> None:
 
 def test_a_cascade_pair_runs_on_every_plant_and_its_reference_is_logged() -> None:
     # The case study's controller is two blocks: the factory returns (position loop, angle loop).
-    tuned = design.tune_cascade(impulse=0.05, at="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0)
+    tuned = design.tune_cascade(
+        impulse=0.05, disturbance="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0
+    )
     runs = compare(
         lambda: tuned.blocks(u_min=-15.0, u_max=15.0),
         None,

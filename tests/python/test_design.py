@@ -564,8 +564,8 @@ def test_bad_observer_arguments_are_named(kwargs: dict[str, Any], match: str) ->
 
 def test_a_tip_impulse_is_designed_for_as_applied() -> None:
     # The case study kicks the pendulum tip; the tuner must predict that, not a cart impulse.
-    d = design.pid_metrics(None, 100.0, 20.0, 20.0, impulse=0.05, at="tip")
-    cart = design.pid_metrics(None, 100.0, 20.0, 20.0, impulse=0.05, at="cart")
+    d = design.pid_metrics(None, 100.0, 20.0, 20.0, impulse=0.05, disturbance="tip")
+    cart = design.pid_metrics(None, 100.0, 20.0, 20.0, impulse=0.05, disturbance="cart")
     plant = bb.CartPole(disturbances=[bb.impulse(0.0, 0.05, at="tip")])
     sim = bb.Simulation(plant)
     sim.close_loop(bb.blocks.PID(kp=100.0, ki=20.0, kd=20.0))
@@ -581,7 +581,9 @@ def test_a_tip_impulse_is_designed_for_as_applied() -> None:
 
 @pytest.fixture(scope="module")
 def rig_cascade() -> design.CascadeDesign:
-    return design.tune_cascade(impulse=0.05, at="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0)
+    return design.tune_cascade(
+        impulse=0.05, disturbance="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0
+    )
 
 
 def test_the_cascade_keeps_the_rig_within_its_limits_on_the_ode_plant(
@@ -617,4 +619,4 @@ def test_the_cascade_keeps_the_rig_within_its_limits_on_the_ode_plant(
 
 def test_a_disturbance_the_rig_cannot_take_is_named() -> None:
     with pytest.raises(bb.ParameterError, match=r"no cascade keeps a 0\.2 N\*s impulse at the pendulum tip"):
-        design.tune_cascade(impulse=0.2, at="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0)
+        design.tune_cascade(impulse=0.2, disturbance="tip", force_limit=15.0, track_limit=0.4, lpf_hz=20.0)

@@ -135,12 +135,51 @@ def test_an_lqr_at_30_degrees_outputs_the_trim_torque_there_and_holds_the_pendul
     assert np.abs(result["swing.q"] - math.radians(30.0)).max() < 1e-4  # and it stays there
 
 
-def test_without_an_operating_point_the_state_feedback_is_unchanged() -> None:
-    plain = bb.blocks.StateFeedback([1.0, 2.0], states=["a", "b"], output="u")
-    at_zero = bb.blocks.StateFeedback([1.0, 2.0], states=["a", "b"], output="u", x_op=[0.0, 0.0])
-    assert [plain.tunable_value(k) for k in ("k0", "k1")] == [at_zero.tunable_value(k) for k in ("k0", "k1")]
+@needs_urdf
+def test_a_pid_at_30_degrees_holds_the_pendulum_there_from_the_trim_torque() -> None:
+    plant = bb.UrdfPlant(str(URDF_DATA / "pendulum.urdf"), q0={"swing": math.radians(30.0)})
+    op = plant.equilibrium(fixed={"swing.q": math.radians(30.0)})
+    pid = design.pid_metrics(plant, 5.0, 1.0, 0.5, output="swing.q", at=op)
+    assert pid.stable and pid.at is op
+    sim = bb.Simulation(plant)
+    sim.close_loop(pid)
+    result = sim.run(1.0)
+    assert result["swing.effort"][0] == op.u["swing.effort"]  # y = y*: the output offset u* alone
+    assert np.abs(result["swing.q"] - math.radians(30.0)).max() < 1e-4
+
+
+def test_the_tuners_disturbance_keyword_is_disturbance_and_at_is_the_operating_point() -> None:
+    tip = design.pid_metrics(None, 100.0, 20.0, 20.0, impulse=0.05, disturbance="tip")
+    assert tip.disturbance_at == "tip" and tip.disturbance() == "a 0.05 N*s impulse at the pendulum tip"
+    with pytest.raises(bb.ParameterError, match=r"at is the operating point.*disturbance='tip'"):
+        design.pid_metrics(None, 100.0, 20.0, 20.0, at="tip")  # type: ignore[arg-type]
+    # the cart-pole's tuners design about the upright: another point is refused, named
+    hanging = bb.OperatingPoint.of(bb.models.STATE_NAMES, ("force",), [0.0, 0.0, math.pi / 2, 0.0], [0.0])
+    with pytest.raises(bb.ParameterError, match="designs about the cart-pole's upright"):
+        design.tune_pid(at=hanging)
+
+
+def test_the_old_tune_key_at_names_its_new_name(tmp_path: Path) -> None:
+    path = tmp_path / "old.toml"
+    path.write_text("[controller]\ntype = 'pid'\ntune = { impulse = 0.05, at = 'tip' }\n")
+    with pytest.raises(bb.ConfigError, match=r"\[controller.tune\] at = 'tip': the key is now disturbance"):
+        config.load(path)
+
+
+def test_an_operating_point_at_the_origin_runs_as_the_plain_state_feedback() -> None:
+    k = [float(v) for v in design.lqr().K]
+
+    def run(**point: object) -> bb.Result:
+        sim = bb.Simulation(bb.CartPole(phi0=0.1))
+        sim.close_loop(bb.blocks.StateFeedback(k, **point))  # type: ignore[arg-type]
+        return sim.run(0.5)
+
+    plain, at_origin = run(), run(x_op=[0.0] * 4, u_op=0.0)
+    np.testing.assert_array_equal(plain["force"], at_origin["force"])
+    moved = run(x_op=[0.1, 0.0, 0.0, 0.0], u_op=0.0)  # the cart held 0.1 m further on
+    assert moved["force"][0] == pytest.approx(plain["force"][0] + k[0] * 0.1, rel=1e-12)
     with pytest.raises(bb.ParameterError, match="x_op"):
-        bb.blocks.StateFeedback([1.0, 2.0], states=["a", "b"], output="u", x_op=[0.0])
+        bb.blocks.StateFeedback(k, x_op=[0.0])
 
 
 @needs_urdf

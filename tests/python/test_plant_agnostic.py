@@ -291,8 +291,8 @@ def test_design_on_a_system_names_what_is_wrong() -> None:
         match=r"tune_pid: give output=, the measured one of the system's outputs \['p', 'v'\]",
     ):
         design.tune_pid(two_out)
-    with pytest.raises(bb.ParameterError, match=r"at = 'tip' is invalid for a system"):
-        design.pid_metrics(two_out, 1.0, 0.0, 0.0, output="p", at="tip")
+    with pytest.raises(bb.ParameterError, match=r"disturbance = 'tip' is invalid for a system"):
+        design.pid_metrics(two_out, 1.0, 0.0, 0.0, output="p", disturbance="tip")
     with pytest.raises(bb.ParameterError, match=r"Q must be a finite 2x2 matrix or 2 diagonal weights"):
         design.lqr(two_out, Q=[1.0, 2.0, 3.0])
 

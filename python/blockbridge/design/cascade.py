@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,7 +17,10 @@ from ..models import ParamsLike
 from ..settling import settling_time
 from .pid_tuning import all_stable, peak, time_grid
 from .state_feedback import lqr
-from .targets import DEFAULT_SETTLE_BAND, RESPONSE_DT, check_at, check_positive
+from .targets import DEFAULT_SETTLE_BAND, RESPONSE_DT, check_at, check_positive, check_upright
+
+if TYPE_CHECKING:
+    from ..operating_point import OperatingPoint
 
 # ---------------------------------------------------------------------------------------------
 # Cascade: an outer position loop around the angle PID, so the cart stays on a finite track
@@ -46,8 +49,10 @@ class CascadeDesign:
         closed_loop_poles, stable: of the whole loop.
         margins: of the loop broken at the actuator (blockbridge.margins).
         peak_phi, peak_x, peak_force, settling_time: the response to ``impulse`` N*s at
-            ``at``, in rad, m, N (applied) and s (until |phi| < settle_band).
+            ``disturbance_at``, in rad, m, N (applied) and s (until |phi| < settle_band).
+        impulse, disturbance_at: the disturbance designed for (N*s; "cart" or "tip").
         force_limit, track_limit: the rig's, designed against (N, m).
+        at: the operating point (None: upright at x = 0); the cascade holds the cart at its x.
     """
 
     outer: PidGains
@@ -61,21 +66,26 @@ class CascadeDesign:
     peak_force: float
     settling_time: float
     impulse: float
-    at: str
+    disturbance_at: str
     settle_band: float
     force_limit: float
     track_limit: float
+    at: OperatingPoint | None = None
 
     def disturbance(self) -> str:
         """The disturbance designed for, in words."""
-        return f"a {self.impulse:g} N*s impulse at the {'pendulum tip' if self.at == 'tip' else 'cart'}"
+        where = "pendulum tip" if self.disturbance_at == "tip" else "cart"
+        return f"a {self.impulse:g} N*s impulse at the {where}"
 
     def blocks(
         self, *, u_min: float = -math.inf, u_max: float = math.inf, sample_time: float | None = None
     ) -> tuple[_core.PID, _core.PID]:
         """(outer, inner) ``bb.blocks.PID``: the outer reads "x" and writes "phi_ref"; the inner
-        reads "phi" and "setpoint" (wire phi_ref to it) and writes "force" within [u_min, u_max]."""
+        reads "phi" and "setpoint" (wire phi_ref to it) and writes "force" within [u_min, u_max];
+        designed at an operating point, the outer holds x at its x* and the inner adds u*."""
         o, i = self.outer, self.inner
+        x_star = 0.0 if self.at is None else float(self.at.x.get("x", 0.0))
+        u_star = 0.0 if self.at is None else float(self.at.u.get("force", 0.0))
         outer = blocks.PID(
             kp=o.kp,
             ki=o.ki,
@@ -85,6 +95,7 @@ class CascadeDesign:
             output="phi_ref",
             name="position",
             sample_time=sample_time,
+            setpoint=x_star,
         )
         inner = blocks.PID(
             kp=i.kp,
@@ -97,6 +108,7 @@ class CascadeDesign:
             u_min=u_min,
             u_max=u_max,
             sample_time=sample_time,
+            u_offset=u_star,
         )
         return outer, inner
 
@@ -107,7 +119,7 @@ def cascade_metrics(
     inner: PidGains,
     *,
     impulse: float,
-    at: str = "tip",
+    disturbance: str = "tip",
     lpf_hz: float = 0.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
     horizon: float = 10.0,
@@ -115,16 +127,21 @@ def cascade_metrics(
     track_limit: float = math.inf,
     q_x: float = math.nan,
     step: float = RESPONSE_DT,
+    at: OperatingPoint | None = None,
 ) -> CascadeDesign:
     """Evaluates given cascade gains on the linear loop (see :class:`CascadeDesign`): the
-    response on a grid of ``step`` s over ``horizon`` s; the limits are only recorded."""
+    response on a grid of ``step`` s over ``horizon`` s; the limits are only recorded.
+    ``disturbance``: where the impulse strikes, "tip" or "cart"; ``at``: the operating point
+    (the cart-pole's upright at some x, :func:`check_upright`)."""
     check_positive("cascade_metrics", impulse=impulse, settle_band=settle_band, horizon=horizon)
-    check_at("cascade_metrics", at)
+    disturbance_at = disturbance
+    check_at("cascade_metrics", disturbance_at)
+    check_upright("cascade_metrics", at)
     loop = closed_loop.closed_loop(params, inner, outer, lpf_hz=lpf_hz)
     poles = closed_loop.poles(loop)
     stable = all_stable(poles)
     t = time_grid(horizon, step)
-    r = closed_loop.impulse_response(loop, impulse, at, t)
+    r = closed_loop.impulse_response(loop, impulse, disturbance_at, t)
     return CascadeDesign(
         outer=outer,
         inner=inner,
@@ -137,10 +154,11 @@ def cascade_metrics(
         peak_force=peak(r.force),
         settling_time=settling_time(t, r.phi, settle_band) if stable else math.inf,
         impulse=float(impulse),
-        at=at,
+        disturbance_at=disturbance_at,
         settle_band=float(settle_band),
         force_limit=float(force_limit),
         track_limit=float(track_limit),
+        at=at,
     )
 
 
@@ -153,7 +171,7 @@ def tune_cascade(
     params: ParamsLike = None,
     *,
     impulse: float,
-    at: str = "tip",
+    disturbance: str = "tip",
     force_limit: float,
     track_limit: float,
     settling_time: float = 3.0,
@@ -164,16 +182,19 @@ def tune_cascade(
     gain_margin_db: float = 6.0,
     phase_margin_deg: float = 30.0,
     horizon: float = 10.0,
+    at: OperatingPoint | None = None,
 ) -> CascadeDesign:
     """Cascade gains for a rig: the least track used after the disturbance, within its limits.
 
     Candidates: the LQR-derived gains (see :class:`CascadeDesign`) for each q_x in
     ``CASCADE_Q_X`` and inner integral ki = ratio * kp for each ratio in
     ``CASCADE_KI_RATIOS``. Kept: stable, gain margins of at least ``gain_margin_db`` down and
-    up and ``phase_margin_deg`` (at the actuator), and after ``impulse`` N*s at ``at`` a peak
+    up and ``phase_margin_deg`` (at the actuator), and after ``impulse`` N*s at ``disturbance``
+    ("tip" or "cart") a peak
     force <= headroom * force_limit, peak |x| <= headroom * track_limit and |phi| settled
     (``settle_band``) within ``settling_time`` s; the headroom leaves room for what the
-    linear model leaves out. Returned: the kept design with the smallest peak |x|.
+    linear model leaves out. Returned: the kept design with the smallest peak |x|. ``at``:
+    the operating point, the upright with the cart at its x (the blocks hold it there).
 
     Raises:
         bb.ParameterError: when no candidate meets them, with the closest one's figures.
@@ -189,13 +210,16 @@ def tune_cascade(
         settle_band=settle_band,
         horizon=horizon,
     )
-    check_at("tune_cascade", at)
+    disturbance_at = disturbance
+    check_at("tune_cascade", disturbance_at)
+    check_upright("tune_cascade", at)
     gm = 10 ** (gain_margin_db / 20)
     limits = {"force_limit": force_limit, "track_limit": track_limit}
     options: dict[str, Any] = {
         "impulse": impulse,
-        "at": at,
+        "disturbance": disturbance_at,
         "lpf_hz": lpf_hz,
+        "at": at,
         "settle_band": settle_band,
         **limits,
     }

@@ -3,10 +3,11 @@ Design", and a PID on any single-input system; tuned to goals (``tune_pid``)."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import control
 import numpy as np
@@ -27,8 +28,15 @@ from .targets import (
     check_at,
     check_gains,
     check_positive,
+    check_upright,
+    is_cartpole,
     is_number,
+    linear_system,
+    operating_offsets,
 )
+
+if TYPE_CHECKING:
+    from ..operating_point import OperatingPoint
 
 # ---------------------------------------------------------------------------------------------
 # PID on P_pend (force -> phi), the Control Tutorials' "Inverted Pendulum: PID Controller Design"
@@ -40,11 +48,11 @@ class PidDesign:
     """A PID on phi and how the CTMS loop T = P_pend / (1 + P_pend C) behaves with it.
 
     C(s) = kp + ki/s + kd n s/(s + n), the form of ``bb.blocks.PID``; the
-    disturbance is an impulse of ``impulse`` N*s at ``at``: on the cart (the
+    disturbance is an impulse of ``impulse`` N*s at ``disturbance_at``: on the cart (the
     Control Tutorials' disturbance) or at the pendulum tip (the case study's).
-    Designed on a system (a ``control.StateSpace``), "phi" stands for its
-    measured output y and "force" for its input u: ``peak_phi`` is max |y|,
-    ``peak_force`` max |u|, ``settling_time`` that of y, ``at`` is "input"
+    Designed on a system (a ``control.StateSpace``, or a plant linearized at ``at``), "phi"
+    stands for its measured output y and "force" for its input u: ``peak_phi`` is max |y|,
+    ``peak_force`` max |u|, ``settling_time`` that of y, ``disturbance_at`` is "input"
     (the impulse, in u's units times s, enters with u) and ``peak_x`` is nan.
 
     Attributes:
@@ -64,7 +72,11 @@ class PidDesign:
             unstable or still outside the band at the end of the horizon.
         peak_force: max |controller force| (N) during the response.
         peak_x: max |x| (m) during the response (the angle-only loop lets the cart drift).
-        impulse, at, settle_band: the disturbance (N*s, "cart" or "tip") and band (rad) used.
+        impulse, disturbance_at, settle_band: the disturbance (N*s, "cart", "tip" or "input")
+            and band (rad) used.
+        at: the operating point designed at (None: the system's origin, the cart-pole's
+            upright); the block's setpoint is the measured output's value there and its
+            output offset the input there, u = u* + PID(y* - y).
     """
 
     kp: float
@@ -79,22 +91,29 @@ class PidDesign:
     peak_force: float
     peak_x: float
     impulse: float
-    at: str
+    disturbance_at: str
     settle_band: float
 
     measured: str = "phi"
     actuated: str = "force"
+    at: OperatingPoint | None = None
 
     def disturbance(self) -> str:
         """The disturbance designed for, in words."""
-        if self.at == SYSTEM_DISTURBANCE:
+        if self.disturbance_at == SYSTEM_DISTURBANCE:
             return f"an impulse of {self.impulse:g} at the input {self.actuated!r}"
-        return f"a {self.impulse:g} N*s impulse at the {'pendulum tip' if self.at == 'tip' else 'cart'}"
+        where = "pendulum tip" if self.disturbance_at == "tip" else "cart"
+        return f"a {self.impulse:g} N*s impulse at the {where}"
 
     def block(self, **kwargs: Any) -> _core.PID:
         """``bb.blocks.PID`` with these gains, reading the measured output and writing the input
-        designed for; kwargs (u_min, sample_time, name, input, output, ...) pass through."""
-        ports = {"input": self.measured, "output": self.actuated, **kwargs}
+        designed for, about the operating point when designed at one; kwargs (u_min,
+        sample_time, name, input, output, setpoint, ...) pass through."""
+        ports: dict[str, Any] = {"input": self.measured, "output": self.actuated}
+        if self.at is not None:
+            ports["setpoint"] = float(self.at.x.get(self.measured, 0.0))
+            ports["u_offset"] = float(self.at.u.get(self.actuated, 0.0))
+        ports.update(kwargs)
         return blocks.PID(kp=self.kp, ki=self.ki, kd=self.kd, n=self.n, **ports)
 
 
@@ -107,14 +126,18 @@ class _PidPlant:
     siso: SisoPlant | None = None
 
     @classmethod
-    def of(cls, owner: str, target: Designable, output: str | None) -> _PidPlant:
-        if isinstance(target, control.StateSpace):
+    def of(cls, owner: str, target: Designable, output: str | None, at: OperatingPoint | None) -> _PidPlant:
+        if not is_cartpole(target):  # a system, or a plant linearized at its operating point
+            system = linear_system(owner, target, continuous=True, at=at)
+            if at is not None:
+                operating_offsets(owner, system, at)  # names what does not match
             try:
-                return cls(siso=SisoPlant.of(target, output))
+                return cls(siso=SisoPlant.of(system, output))
             except ParameterError as err:
                 raise ParameterError(f"{owner}: {err}") from None
         if output is not None:
             raise ParameterError(f"{owner}: output= is for a system; the cart-pole's PID measures phi")
+        check_upright(owner, at)
         return cls(params=cartpole_params(owner, target))
 
     @property
@@ -125,25 +148,25 @@ class _PidPlant:
     def default_at(self) -> str:
         return "cart" if self.siso is None else SYSTEM_DISTURBANCE
 
-    def check_at(self, owner: str, at: object) -> None:
+    def check_at(self, owner: str, disturbance_at: object) -> None:
         if self.siso is None:
-            check_at(owner, at)
-        elif at != SYSTEM_DISTURBANCE:
+            check_at(owner, disturbance_at)
+        elif disturbance_at != SYSTEM_DISTURBANCE:
             raise ParameterError(
-                f"{owner}: at = {at!r} is invalid for a system: its disturbance enters at its input "
-                f"({SYSTEM_DISTURBANCE!r})"
+                f"{owner}: disturbance = {disturbance_at!r} is invalid for a system: its disturbance "
+                f"enters at its input ({SYSTEM_DISTURBANCE!r})"
             )
 
     def transfer(self, lpf_hz: float) -> control.TransferFunction:
         return _pendulum(self.params, lpf_hz) if self.siso is None else self.siso.transfer(lpf_hz)
 
     def response(
-        self, gains: PidGains, lpf_hz: float, impulse: float, at: str, t: np.ndarray
+        self, gains: PidGains, lpf_hz: float, impulse: float, disturbance_at: str, t: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y, controller u, x) of the impulse response; x is nan for a system."""
         if self.siso is None:
             r = closed_loop.impulse_response(
-                closed_loop.closed_loop(self.params, gains, lpf_hz=lpf_hz), impulse, at, t
+                closed_loop.closed_loop(self.params, gains, lpf_hz=lpf_hz), impulse, disturbance_at, t
             )
             return r.phi, r.controller_force, r.x
         y = siso_loop.impulse_response(siso_loop.closed_loop(self.siso, gains, lpf_hz=lpf_hz), impulse, t)
@@ -163,35 +186,40 @@ def pid_metrics(
     *,
     n: float = 100.0,
     impulse: float = 1.0,
-    at: str | None = None,
+    disturbance: str | None = None,
     settle_band: float = DEFAULT_SETTLE_BAND,
     horizon: float = 10.0,
     lpf_hz: float = 0.0,
     output: str | None = None,
+    at: OperatingPoint | None = None,
 ) -> PidDesign:
     """Evaluates given PID gains on the CTMS loop, or a system's loop (see :class:`PidDesign`).
 
     Args:
-        params: a ``control.StateSpace`` with one input (the PID's u), or
-            CartPoleParams, a bb.CartPole, or None (the cart-pole's defaults).
+        params: a ``control.StateSpace`` with one input (the PID's u), any plant with one
+            input (linearized at ``at``), or CartPoleParams, a bb.CartPole, or None (the
+            cart-pole's defaults).
         kp, ki, kd: the gains; n: derivative filter coefficient, rad/s.
         impulse: the disturbance impulse, N*s (> 0; the response scales with it).
-        at: where it strikes: on the cart-pole "cart" (the Control Tutorials',
+        disturbance: where it strikes: on the cart-pole "cart" (the Control Tutorials',
             the default) or "tip" (of the pendulum); on a system "input" (the default).
         settle_band: |phi| (|y|) band for the settling time, rad (> 0).
         horizon: simulated time, s, on a 1 ms grid.
         lpf_hz: the cutoff of a first-order low-pass between the PID and the
             plant (the case study's actuator filter), Hz; 0 = none.
         output: a system's measured output y (default: its only output).
+        at: the operating point (``plant.equilibrium(...)``): linearized there; the block
+            holds the measured output at its value there, from the input there.
     """
-    plant = _PidPlant.of("pid_metrics", params, output)
-    at = plant.default_at() if at is None else at
+    plant = _PidPlant.of("pid_metrics", params, output, at)
+    disturbance_at = plant.default_at() if disturbance is None else disturbance
     check_gains(kp=kp, ki=ki, kd=kd)
     check_positive("pid_metrics", n=n, impulse=impulse, settle_band=settle_band, horizon=horizon)
-    plant.check_at("pid_metrics", at)
+    plant.check_at("pid_metrics", disturbance_at)
     loop = control.minreal(plant.transfer(lpf_hz) * _pid_tf(kp, ki, kd, n), verbose=False)
     t = time_grid(horizon, RESPONSE_DT)
-    return _design(plant, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
+    found = _design(plant, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, disturbance_at, settle_band)
+    return found if at is None else dataclasses.replace(found, at=at)
 
 
 def tune_pid(
@@ -200,7 +228,7 @@ def tune_pid(
     peak_phi: float = 0.05,
     settling_time: float = 5.0,
     impulse: float = 1.0,
-    at: str | None = None,
+    disturbance: str | None = None,
     output: str | None = None,
     n: float = 100.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
@@ -208,6 +236,7 @@ def tune_pid(
     phase_margin_deg: float = 30.0,
     horizon: float = 10.0,
     lpf_hz: float = 0.0,
+    at: OperatingPoint | None = None,
 ) -> PidDesign:
     """PID gains from design goals, like Simulink's PID Tuner (defaults: the CTMS goals).
 
@@ -216,16 +245,18 @@ def tune_pid(
     loop is conditionally stable, so margin is needed both ways), has at
     least ``phase_margin_deg`` of phase margin (room for the block's sampling
     delay and derivative discretization, which the continuous loop lacks), and after
-    an ``impulse`` N*s kick at ``at`` ("cart" or "tip": design for the disturbance the
+    an ``impulse`` N*s kick at ``disturbance`` ("cart" or "tip": design for the disturbance the
     run applies) peak |phi| <= peak_phi and settling_time (band
     ``settle_band``) <= settling_time. Among those it returns the one asking
     the least peak force of the actuator. ``lpf_hz`` > 0 puts the actuator's
     first-order low-pass into the loop, so the gains allow for its lag.
 
-    ``params`` may be any ``control.StateSpace`` with one input: the PID
+    ``params`` may be any ``control.StateSpace`` with one input, or any plant with one
+    input linearized at ``at`` (an operating point, ``plant.equilibrium(...)``): the PID
     measures its output ``output`` (default: its only one) and drives its
     input; ``peak_phi`` and ``settle_band`` then bound that output, and the
-    impulse enters at the input (``at = "input"``, the default there).
+    impulse enters at the input (``disturbance = "input"``, the default there). Designed at
+    ``at``, the block holds the output at its value there, from the input there.
 
     The search is deterministic: a log grid (kp 1..3162, ki and kd 0.1..316,
     half-decade steps), then three rounds of a 3x3x3 grid around the best,
@@ -235,8 +266,8 @@ def tune_pid(
         ValueError (bb.ParameterError): naming the goal(s) no gains met, with
             the closest gains found and what they reach.
     """
-    plant = _PidPlant.of("tune_pid", params, output)
-    at = plant.default_at() if at is None else at
+    plant = _PidPlant.of("tune_pid", params, output, at)
+    disturbance_at = plant.default_at() if disturbance is None else disturbance
     check_positive(
         "tune_pid",
         peak_phi=peak_phi,
@@ -246,7 +277,7 @@ def tune_pid(
         settle_band=settle_band,
         horizon=horizon,
     )
-    plant.check_at("tune_pid", at)
+    plant.check_at("tune_pid", disturbance_at)
     if not (is_number(gain_margin_db) and gain_margin_db >= 0.0):
         raise ParameterError(f"tune_pid: gain_margin_db = {gain_margin_db!r} is invalid: expected >= 0 dB")
     if not (is_number(phase_margin_deg) and 0.0 <= phase_margin_deg < 90.0):
@@ -265,7 +296,13 @@ def tune_pid(
         if key not in cache:
             gains = 10.0 ** np.array(key)
             cache[key] = _score(
-                plant, pend, t_search, gains, (n, lpf_hz, impulse, at, settle_band), margins, goals
+                plant,
+                pend,
+                t_search,
+                gains,
+                (n, lpf_hz, impulse, disturbance_at, settle_band),
+                margins,
+                goals,
             )
         return cache[key][0]
 
@@ -281,10 +318,11 @@ def tune_pid(
         output=output,
         n=n,
         impulse=impulse,
-        at=at,
+        disturbance=disturbance_at,
         settle_band=settle_band,
         horizon=horizon,
         lpf_hz=lpf_hz,
+        at=at,
         margins=(gain_margin_db, phase_margin_deg),
     )
 
@@ -321,14 +359,14 @@ def _score(
     """Ranks gains: (0, peak force) if they meet the goals, (1, worst goal ratio) if not,
     (2, inf) without the margins; min() of the ranks is the best design.
     ``case``: (n, lpf_hz, impulse, at, settle_band)."""
-    n, lpf_hz, impulse, at, settle_band = case
+    n, lpf_hz, impulse, disturbance_at, settle_band = case
     kp, ki, kd = (float(g) for g in gains)
     loop = control.minreal(pend * _pid_tf(kp, ki, kd, n), verbose=False)
     scales, phase_margin = margins
     robust = all(all_stable(_loop_poles(scale * loop)) for scale in scales)
     if not robust or _phase_margin(loop) < phase_margin:
         return (2, math.inf), None
-    found = _design(plant, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, at, settle_band)
+    found = _design(plant, loop, t, PidGains(kp, ki, kd, n), lpf_hz, impulse, disturbance_at, settle_band)
     return _rank(found, goals), found
 
 
@@ -382,14 +420,14 @@ def _design(
     gains: PidGains,
     lpf_hz: float,
     impulse: float,
-    at: str,
+    disturbance_at: str,
     settle_band: float,
 ) -> PidDesign:
     """The angle-only loop's metrics: poles of ``loop`` (P_pend C, origin pairs cancelled), margins
     at the actuator, and the response to the impulse on the full linear plant."""
     poles = _loop_poles(loop)
     stable = all_stable(poles)
-    y, controller_u, x = plant.response(gains, lpf_hz, impulse, at, t)
+    y, controller_u, x = plant.response(gains, lpf_hz, impulse, disturbance_at, t)
     measured, actuated = plant.ports
     return PidDesign(
         kp=gains.kp,
@@ -404,7 +442,7 @@ def _design(
         peak_force=peak(controller_u),
         peak_x=peak(x) if plant.siso is None else math.nan,
         impulse=float(impulse),
-        at=at,
+        disturbance_at=disturbance_at,
         settle_band=float(settle_band),
         measured=measured,
         actuated=actuated,

@@ -81,7 +81,32 @@ def cartpole_params(owner: str, target: Any) -> models.CartPoleParams:
     return models.params_of(target)
 
 
+def check_upright(owner: str, at: OperatingPoint | None) -> None:
+    """A cart-pole design on its transfer functions (about the upright) takes an operating
+    point only there: phi* = 0 (mod 2 pi), at rest, no force; the cart's x* is free."""
+    if at is None:
+        return
+    check_operating_point(owner, at)
+    values = {**at.x, **at.u}
+    off = {
+        k: v
+        for k, v in values.items()
+        if k != "x" and abs(math.remainder(v, 2 * math.pi) if k == "phi" else v) > 1e-9
+    }
+    if off:
+        raise ParameterError(
+            f"{owner}: designs about the cart-pole's upright (phi = 0, at rest, no force), and at = "
+            f"{dict(values)} is not it ({off}); for another point design on its linear model there: "
+            f"design.{owner}(models.linearize_plant(params, x*, u*), ..., at=...)"
+        )
+
+
 def check_operating_point(owner: str, at: object) -> None:
+    if isinstance(at, str):  # the old meaning of at= on the PID and cascade tuners
+        raise ParameterError(
+            f"{owner}: at = {at!r} is invalid: at is the operating point (plant.equilibrium(...)); "
+            f"where the disturbance strikes is disturbance={at!r}"
+        )
     if not (callable(getattr(at, "state", None)) and callable(getattr(at, "input", None))):
         raise ParameterError(
             f"{owner}: at = {at!r} is invalid: expected an OperatingPoint (plant.equilibrium(...))"
@@ -133,9 +158,10 @@ def check_positive(owner: str, **values: float) -> None:
             raise ParameterError(f"{owner}: {key} = {value!r} is invalid: expected a finite value > 0")
 
 
-def check_at(owner: str, at: object) -> None:
-    if at not in DISTURBANCE_INPUTS:
-        raise ParameterError(f"{owner}: at = {at!r} is invalid: expected 'cart' or 'tip'")
+def check_at(owner: str, disturbance: object) -> None:
+    """Where a cart-pole disturbance strikes: "cart" or "tip"."""
+    if disturbance not in DISTURBANCE_INPUTS:
+        raise ParameterError(f"{owner}: disturbance = {disturbance!r} is invalid: expected 'cart' or 'tip'")
 
 
 def check_gains(**gains: float) -> None:
