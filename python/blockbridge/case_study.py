@@ -16,11 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, block_reference, design, models, plants_registry
+from . import _core, block_reference, design, mechanism_run, models, plants_registry
 from .block import Block
 from .block_ports import input_names
 from .case_run import CaseRun, disturbance, extra_block, run_built, wire
 from .config import CaseConfig, ConfigError
+from .operating_point import OperatingPoint
 from .result import Result
 from .settling import settling_time
 from .simulation import Simulation
@@ -64,9 +65,13 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
     if config.connections:
         wire(sim, config.connections)  # the config wires everything itself
     else:
+        if mechanism_run.REFERENCE in input_names(controller):
+            mechanism_run.wire_references(sim, config, controller)
         for port in input_names(controller):
             if port == "setpoint":
                 sim.connect(outer.output("phi_ref"), controller.input(port))
+            elif port == mechanism_run.REFERENCE:
+                continue  # fed by the reference signals
             else:
                 sim.connect(plant.output(port), controller.input(port))
         if lpf is not None:
@@ -120,24 +125,38 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
         return functools.partial(_core.PID, name=CONTROLLER, **options), note
     if c.type == "cascade":
         return _cascade(config, params, limit)
+    # [controller] at / reference: designed at that point and regulating to it; neither: the
+    # upright of the Control Tutorials' model, as always
+    op = None if c.at is None and not c.reference else mechanism_run.operating_point(config, params.plant())
     if c.type == "lqr":
         if c.k is not None:
             k, nbar, note = list(c.k), 0.0, f"state feedback K={list(c.k)}"
         else:
             lq = (
-                design.lqr(params, np.diag(c.q), c.r)
+                design.lqr(params, np.diag(c.q), c.r, at=op)
                 if c.sample_time is None
-                else design.dlqr(params, np.diag(c.q), c.r, dt=c.sample_time)
+                else design.dlqr(params, np.diag(c.q), c.r, dt=c.sample_time, at=op)
             )
             k, nbar = [float(v) for v in lq.K], lq.nbar
             note = f"LQR for Q=diag{tuple(c.q)}, R={c.r}: K={[round(v, 4) for v in k]}"
+        point: dict[str, Any] = {}
+        if op is not None:
+            targets, signals = mechanism_run.controller_targets(config, op)
+            point = {"x_op": [targets[s] for s in models.STATE_NAMES], "u_op": op.u["force"]}
+            if signals:
+                point |= {"reference_input": True}
+                nbar = 1.0
+            note += f" at {mechanism_run.describe_point(op)}"
         return functools.partial(
-            _core.StateFeedback, k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER
+            _core.StateFeedback, k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER, **point
         ), note
     if c.type == "mpc":
         from .mpc.from_config import mpc_factory
 
-        return mpc_factory(c, params, force_limit=limit)
+        target = None
+        if op is not None:
+            target = OperatingPoint(mechanism_run.controller_targets(config, op)[0], op.u)
+        return mpc_factory(c, params, force_limit=limit, at=target)
     if c.type == "none":
         # Zero gain on the state: the ports of a controller, a force of exactly 0.
         return functools.partial(

@@ -79,8 +79,11 @@ def operating_point(config: CaseConfig, plant: Any) -> OperatingPoint:
         raise ConfigError(f"config [controller] at = {dict(fixed)}: {err}") from None
 
 
-def _targets(config: CaseConfig, op: OperatingPoint) -> tuple[dict[str, float], dict[str, dict[str, Any]]]:
-    """(each state's target: x*, or its setpoint; the states that follow a signal: their tables)."""
+def controller_targets(
+    config: CaseConfig, op: OperatingPoint
+) -> tuple[dict[str, float], dict[str, dict[str, Any]]]:
+    """(each state's target: x*, or its [controller] reference setpoint, 0 where a signal comes
+    by the reference input; the states that follow a signal: their tables)."""
     reference = config.controller.reference
     unknown = [name for name in reference if name not in op.x]
     if unknown:
@@ -100,7 +103,7 @@ def _reference_source(name: str, table: dict[str, Any]) -> Any:
     return kind(**options, name=f"reference_{name}")
 
 
-def _wire_references(sim: Simulation, config: CaseConfig, controller: Any) -> None:
+def wire_references(sim: Simulation, config: CaseConfig, controller: Any) -> None:
     """Each signal's source times its gain K_i, summed into the controller's reference input:
     u = u* + sum K_i s_i(t) - K (x - x*), i.e. -K_i (x_i - s_i(t)) for a state with a signal."""
     signals = {k: v for k, v in config.controller.reference.items() if isinstance(v, dict)}
@@ -140,7 +143,7 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
         wire(sim, config.connections)
     elif controller is not None:
         if REFERENCE in input_names(controller) and REFERENCE not in output_names(plant):
-            _wire_references(sim, config, controller)
+            wire_references(sim, config, controller)
         _close(sim, plant, controller, lpf)
     for signal in config.log or ():
         sim.log(signal)
@@ -202,7 +205,7 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
             f"config [controller] type = 'lqr': drives one plant input; this plant has {inputs}"
         )
     op = operating_point(config, plant)
-    targets, signals = _targets(config, op)
+    targets, signals = controller_targets(config, op)
     sys = models.linearize_plant(plant, list(op.state()), list(op.input()))
     states = list(port_names(sys, "states"))
     missing = [s for s in states if s not in output_names(plant)]
@@ -233,7 +236,7 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
             ) from None
         k, nbar = [float(v) for v in lq.K], 0.0
         note = (
-            f"LQR on the plant's numerical linearization at {_point(op)}, "
+            f"LQR on the plant's numerical linearization at {describe_point(op)}, "
             f"Q=diag{tuple(float(v) for v in np.diag(q))}, R={c.r}: K={[round(v, 4) for v in k]} on {states}"
         )
     x_op = [targets[s] for s in states]
@@ -257,7 +260,7 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
     return make, note
 
 
-def _point(op: OperatingPoint) -> str:
+def describe_point(op: OperatingPoint) -> str:
     """The operating point in words: x* and u*, rounded."""
     values = {**op.x, **op.u}
     return "(" + ", ".join(f"{k} = {v:.6g}" for k, v in values.items()) + ")"
@@ -269,7 +272,7 @@ def _mpc(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
 
     c = config.controller
     op = operating_point(config, plant)
-    targets, _ = _targets(config, op)  # the mpc's references are setpoints (config_schema)
+    targets, _ = controller_targets(config, op)  # the mpc's references are setpoints (config_schema)
     sys = models.linearize_plant(plant, list(op.state()), list(op.input()))
     states = list(port_names(sys, "states"))
     missing = [s for s in states if s not in output_names(plant)]
@@ -284,7 +287,8 @@ def _mpc(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
             )
     target = OperatingPoint(targets, op.u)
     make, note = mpc_factory(c, sys, at=target)
-    return make, f"{note}, on the plant's numerical linearization at {_point(target)} (states {states})"
+    where = f"at {describe_point(target)} (states {states})"
+    return make, f"{note}, on the plant's numerical linearization {where}"
 
 
 def _python_controller(reference: str, args: dict[str, Any], base: Path | None) -> Block:
@@ -330,7 +334,7 @@ def model_report(config: CaseConfig) -> str:
     if named or plants_registry.plant_type(config.plant_type).operating_point is not None:
         op = operating_point(config, plant)
         sys_ = models.linearize_plant(plant, list(op.state()), list(op.input()))
-        where = f"at the operating point {_point(op)}"
+        where = f"at the operating point {describe_point(op)}"
     else:
         sys_ = models.linearize_plant(plant)
         where = "about the initial state (no [controller] at names an operating point)"

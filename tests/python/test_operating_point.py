@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import blockbridge as bb
-from blockbridge import cli, config, design, mechanism_run
+from blockbridge import case_study, cli, config, design, mechanism_run
 
 URDF_DATA = Path(__file__).resolve().parent.parent / "data" / "urdf"
 needs_urdf = pytest.mark.skipif(not hasattr(bb, "UrdfPlant"), reason="this build has no bb.UrdfPlant")
@@ -288,3 +288,23 @@ def test_a_step_reference_moves_the_arm_when_it_steps(tmp_path: Path) -> None:
 def test_a_reference_to_no_state_is_named(tmp_path: Path) -> None:
     with pytest.raises(bb.ConfigError, match=r"reference names \['arm'\], not states"):
         _furuta(tmp_path, "{ arm = 0.3 }")
+
+
+def _cartpole(tmp_path: Path, controller: str) -> bb.Result:
+    path = tmp_path / "cartpole.toml"
+    path.write_text(f"[run]\nduration = 5.0\n[controller]\n{controller}\n")
+    return case_study.run(config.load(path)).result
+
+
+def test_the_cartpole_config_holds_the_cart_at_its_setpoint_and_follows_a_step(tmp_path: Path) -> None:
+    held = _cartpole(tmp_path, "type = 'lqr'\nreference = { x = 0.1 }")
+    assert held.stop == "completed" and held["x"][-1] == pytest.approx(0.1, abs=1e-3)
+    stepped = _cartpole(
+        tmp_path, "type = 'lqr'\nreference = { x = { type = 'step', time = 1.0, final = 0.1 } }"
+    )
+    before = stepped.t < 1.0
+    assert stepped["x"][-1] == pytest.approx(0.1, abs=1e-3)
+    plain = _cartpole(tmp_path, "type = 'lqr'")  # until the step, the run without a reference
+    np.testing.assert_allclose(stepped["x"][before], plain["x"][before], rtol=0, atol=1e-12)
+    mpc = _cartpole(tmp_path, "type = 'mpc'\nsample_time = 0.02\nhorizon = 20\nat = { x = 0.05, phi = 0.0 }")
+    assert mpc.stop == "completed" and mpc["x"][-1] == pytest.approx(0.05, abs=1e-3)

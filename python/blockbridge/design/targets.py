@@ -58,9 +58,12 @@ def linear_system(
         )
     if is_cartpole(target):
         params = models.params_of(target)
-        if at is None:
-            return models.linearize(params)
-        return models.linearize_plant(params, list(at.state()), list(at.input()))
+        if at is None or not off_upright(at):
+            return models.linearize(params)  # the upright's model, exact, wherever the cart stands
+        # the cart-pole's dynamics do not depend on where the cart is: linearized with it at 0
+        x = [float(v) for v in at.state()]
+        x[0] = 0.0
+        return models.linearize_plant(params, x, [float(v) for v in at.input()])
     if not all(hasattr(target, attr) for attr in PROTOCOL):
         raise ParameterError(
             f"{owner}: expected a control.StateSpace, a plant or the cart-pole's parameters, got "
@@ -81,6 +84,17 @@ def cartpole_params(owner: str, target: Any) -> models.CartPoleParams:
     return models.params_of(target)
 
 
+def off_upright(at: OperatingPoint) -> dict[str, float]:
+    """What of a cart-pole operating point is not the upright at rest (phi = 0 mod 2 pi, every
+    velocity and the force 0); the cart's x may be anything."""
+    values = {**at.x, **at.u}
+    return {
+        k: v
+        for k, v in values.items()
+        if k != "x" and abs(math.remainder(v, 2 * math.pi) if k == "phi" else v) > 1e-9
+    }
+
+
 def check_upright(owner: str, at: OperatingPoint | None) -> None:
     """A cart-pole design on its transfer functions (about the upright) takes an operating
     point only there: phi* = 0 (mod 2 pi), at rest, no force; the cart's x* is free."""
@@ -88,11 +102,7 @@ def check_upright(owner: str, at: OperatingPoint | None) -> None:
         return
     check_operating_point(owner, at)
     values = {**at.x, **at.u}
-    off = {
-        k: v
-        for k, v in values.items()
-        if k != "x" and abs(math.remainder(v, 2 * math.pi) if k == "phi" else v) > 1e-9
-    }
+    off = off_upright(at)
     if off:
         raise ParameterError(
             f"{owner}: designs about the cart-pole's upright (phi = 0, at rest, no force), and at = "
