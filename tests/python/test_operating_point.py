@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from python_plants import dc_motor
 
 import blockbridge as bb
 from blockbridge import case_study, cli, config, design, mechanism_run
@@ -112,6 +113,15 @@ def test_equilibrium_names_unknown_keys_and_an_unreachable_point() -> None:
         plant.equilibrium(fixed={"swing.q": 1.0, "swing.effort": 0.0})
     text = str(err.value)
     assert "no equilibrium" in text and "could not be held: ['swing.q', 'swing.qd']" in text
+
+
+def test_a_python_block_plant_has_the_method_too() -> None:
+    # theta' = omega, omega' = (K V - omega) / tau: held at any theta by V = 0, with omega free
+    motor = dc_motor(x0=[0.3, 1.0])
+    op = motor.equilibrium(fixed={"theta": 0.5}, free=["omega", "voltage"])
+    assert op.x["theta"] == 0.5
+    assert op.x["omega"] == pytest.approx(0.0, abs=1e-9) and op.u["voltage"] == pytest.approx(0.0, abs=1e-9)
+    assert motor.state() == (0.3, 1.0)
 
 
 def test_the_cartpoles_upright_is_an_equilibrium_of_the_ode_plant() -> None:
