@@ -110,8 +110,9 @@ def wire_references(sim: Simulation, config: CaseConfig, controller: Any) -> Non
     states = list(input_names(controller))
     terms = []
     for name, table in signals.items():
-        source = sim.add(_reference_source(name.replace(".", "_"), table))
-        gain = sim.add(_core.Gain(controller.tunable_value(f"k{states.index(name)}"), name=f"gain_{name}"))
+        label = name.replace(".", "_")  # a block name has no "." (logs split block.port on it)
+        source = sim.add(_reference_source(label, table))
+        gain = sim.add(_core.Gain(controller.tunable_value(f"k{states.index(name)}"), name=f"gain_{label}"))
         sim.connect(source.output("y"), gain.input("u"))
         terms.append(gain.output("y"))
     if len(terms) == 1:
@@ -157,7 +158,7 @@ def _close(sim: Simulation, plant: Any, controller: Any, lpf: Any) -> None:
         return
     feeds = plant_feeds(plant, controller)
     for name in input_names(controller):
-        if name in fed:  # the reference input is fed by its signals (_wire_references)
+        if name in fed:  # the reference input is fed by its signals (wire_references)
             sim.connect(plant.output(name), controller.input(name))
     if lpf is None:
         for plant_input, output in feeds.items():

@@ -261,7 +261,7 @@ def test_tune_pid_on_a_system_meets_its_goals_by_an_independent_response() -> No
         [[0, 1], [4, 0]], [[0], [1]], [[1, 0]], [[0]], states=["y", "y_dot"], inputs=["u"], outputs=["y"]
     )
     found = design.tune_pid(plant, peak_phi=0.05, settling_time=3.0, impulse=1.0, settle_band=0.01)
-    assert found.measured == "y" and found.actuated == "u" and found.at == "input"
+    assert found.measured == "y" and found.actuated == "u" and found.disturbance_at == "input"
     assert found.peak_phi <= 0.05 and found.settling_time <= 3.0 and found.stable
     assert math.isnan(found.peak_x)
     # The loop's own equations, integrated here: y'' = 4 y + u; u = kp e + ki i + kd n (e - w)
@@ -361,8 +361,14 @@ def test_a_urdf_plants_dotted_ports_survive_linearization_and_design() -> None:
 
 
 @pytest.mark.skipif(not hasattr(bb, "RotaryPendulum"), reason="this build has no bb.RotaryPendulum")
-def test_design_on_another_plant_asks_for_its_linear_model() -> None:
-    with pytest.raises(
-        bb.ParameterError, match=r"lqr: a RotaryPendulum is not the cart-pole; design on its linear"
-    ):
-        design.lqr(bb.RotaryPendulum())
+def test_design_on_another_plant_asks_for_its_operating_point_then_designs_there() -> None:
+    plant = bb.RotaryPendulum()
+    with pytest.raises(bb.ParameterError, match=r"lqr: a RotaryPendulum has no default operating point"):
+        design.lqr(plant)
+    upright = plant.equilibrium(fixed={"theta": 0.0, "alpha": 0.0})
+    on_plant = design.lqr(plant, [5.0, 1.0, 1.0, 1.0], 1.0, at=upright)
+    on_model = design.lqr(
+        bb.models.linearize_plant(plant, upright.state(), upright.input()), [5.0, 1.0, 1.0, 1.0]
+    )
+    np.testing.assert_allclose(on_plant.K, on_model.K, rtol=1e-12)  # the same linear model, designed on
+    assert np.all(on_plant.closed_loop_poles.real < 0)
