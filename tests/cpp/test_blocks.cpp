@@ -190,6 +190,18 @@ TEST(Pid, IntegralActsOnTheUnweightedError) {
   EXPECT_EQ(u[0], 0.0);
 }
 
+TEST(Pid, OutputOffsetIsAddedBeforeTheLimits) {
+  // u = u_offset + kp (r - y): at y = r exactly the offset; the limits clamp the sum
+  auto o = pid_options(2.0, 0.0, 0.0);
+  o.setpoint = 0.5;
+  o.u_offset = 0.75;
+  const auto at_point = respond([](double) { return 0.5; }, std::make_shared<Pid>(o), "phi", "force", 1e-3, 3);
+  EXPECT_EQ(at_point, (std::vector<double>{0.75, 0.75, 0.75}));
+  o.u_max = 1.0;
+  const auto clamped = respond([](double) { return 0.0; }, std::make_shared<Pid>(o), "phi", "force", 1e-3, 1);
+  EXPECT_EQ(clamped[0], 1.0);  // 0.75 + 2 * 0.5 = 1.75, clamped to 1
+}
+
 TEST(StateFeedback, IsNbarRMinusKx) {
   StateFeedbackOptions o;
   o.k = {1.0, -2.0};

@@ -31,6 +31,26 @@ TEST(StateSpaceBlock, FirstOrderStepResponseIsExact) {
   EXPECT_FALSE(ss.input_ports()[0].direct_feedthrough);
 }
 
+TEST(StateSpaceBlock, AnOffsetIsAddedToEachUpdate) {
+  // x[k+1] = 0.5 x + u + 1 from x0 = 2 with u = 0: the fixed point x = 2 holds
+  bb::blocks::StateSpaceOptions o{{{0.5}}, {{1.0}}, {{1.0}}, {{0.0}}, {2.0}, {"u"}, {"y"}, 0.0, {1.0}};
+  bb::Diagram d;
+  auto& zero = d.emplace<bb::blocks::Constant>(std::vector<double>{0.0}, "zero");
+  auto& ss = d.emplace<bb::blocks::StateSpace>(o);
+  d.connect(zero, "y", ss, "u");
+  bb::Engine engine(d, {0.01});
+  engine.log_output(ss, "y");
+  engine.run_steps(5);
+  EXPECT_EQ(engine.log().column("state_space.y"), (std::vector<double>(5, 2.0)));
+  o.offset = {1.0, 2.0};
+  try {
+    bb::blocks::StateSpace bad(o);
+    FAIL();
+  } catch (const bb::ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("'offset'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(StateSpaceBlock, ShapesAreCheckedByName) {
   bb::blocks::StateSpaceOptions o{{{1.0}}, {{1.0, 2.0}}, {{1.0}}, {{0.0}}, {}, {"u"}, {"y"}, 0.0, {}};
   try {
