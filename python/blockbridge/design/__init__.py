@@ -18,10 +18,13 @@ of any plant; its state, input and output names name the blocks' ports), or,
 as a convenience for the cart-pole, ``params``: a ``models.CartPoleParams``, a
 ``bb.CartPole`` (its parameters are read) or None (the defaults), which means
 ``models.linearize(params)`` with the cart-pole's defaults (the Control
-Tutorials' Q, the cart and tip disturbances). The cascade is the cart-pole's
-own. Sign convention on the cart-pole: the plant's, i.e. the Control
-Tutorials' (phi = 0 upright, phi > 0 leaning to -x), so their numbers hold
-unchanged.
+Tutorials' Q, the cart and tip disturbances); or any other plant at its operating
+point. Every design (``mpc``, ``tune_cascade`` too) takes ``at=`` an operating point
+(``plant.equilibrium(...)``, ``blockbridge.operating_point``): it linearizes there and its
+block regulates to it, u = u* - K (x - x*). The system comes first, then the weights, and
+``dt`` (and mpc's ``horizon``) by keyword. The cascade is the cart-pole's own. Sign
+convention on the cart-pole: the plant's, i.e. the Control Tutorials' (phi = 0 upright,
+phi > 0 leaning to -x), so their numbers hold unchanged.
 
 One concept per module: ``pid_tuning`` (PID), ``cascade`` (the cart-pole's cascade),
 ``state_feedback`` (LQR), ``estimation`` (observer, Kalman), ``predictive`` (the MPC front
