@@ -264,7 +264,9 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
 def describe_point(op: OperatingPoint) -> str:
     """The operating point in words: x* and u*, rounded."""
     values = {**op.x, **op.u}
-    return "(" + ", ".join(f"{k} = {v:.6g}" for k, v in values.items()) + ")"
+    # the root finder's round-off (1e-16 where the answer is 0) is shown as the 0 it is
+    shown = {k: 0.0 if abs(v) < 1e-12 else v for k, v in values.items()}
+    return "(" + ", ".join(f"{k} = {v:.6g}" for k, v in shown.items()) + ")"
 
 
 def _mpc(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
