@@ -57,10 +57,12 @@ void bind_blocks(py::module_& m) {
                        "Parameters: kp, ki (1/s), kd (s) gains; n: derivative filter coefficient, rad/s; "
                        "b, c: setpoint weights of the proportional and derivative terms; "
                        "u_min, u_max: output limits; setpoint: used unless setpoint_input; sample_time: "
-                       "period in s (None: every base step).")
+                       "period in s (None: every base step); u_offset: added to the output before the "
+                       "limits (the input at an operating point).")
       .def(py::init([](double kp, double ki, double kd, double n, double b, double c, double u_min, double u_max,
                        double setpoint, bool setpoint_input, std::optional<double> sample_time,
-                       const std::string& input, const std::string& output, const std::string& name) {
+                       const std::string& input, const std::string& output, const std::string& name,
+                       double u_offset) {
              bl::PidOptions o;
              o.kp = kp;
              o.ki = ki;
@@ -75,6 +77,7 @@ void bind_blocks(py::module_& m) {
              o.sample_period = period_of(sample_time);
              o.measurement_port = input;
              o.output_port = output;
+             o.u_offset = u_offset;
              return std::make_shared<bl::Pid>(o, name);
            }),
            // Every default is the C++ block's (bb::blocks::PidOptions{}).
@@ -82,19 +85,22 @@ void bind_blocks(py::module_& m) {
            py::arg("b") = pid.b, py::arg("c") = pid.c, py::arg("u_min") = pid.u_min, py::arg("u_max") = pid.u_max,
            py::arg("setpoint") = pid.setpoint, py::arg("setpoint_input") = pid.setpoint_input,
            py::arg("sample_time") = py::none(), py::arg("input") = pid.measurement_port,
-           py::arg("output") = pid.output_port, py::arg("name") = "pid");
+           py::arg("output") = pid.output_port, py::arg("name") = "pid", py::arg("u_offset") = pid.u_offset);
 
   NativeClass<bl::StateFeedback>(m, "StateFeedback",
-                                 "State feedback u = nbar*r - K x.\n\n"
+                                 "State feedback u = u_op + nbar*r - K (x - x_op): about an operating point "
+                                 "(x_op, u_op); u = nbar*r - K x without one.\n\n"
                                  "Ports: one width-1 input per name in `states` (default 'x' m, 'x_dot' m/s, "
                                  "'phi' rad, 'phi_dot' rad/s, in the order of k), plus 'reference' (width 1) "
                                  "when reference_input=True; output `output` (width 1, default 'force', N). "
                                  "Direct feedthrough.\n"
                                  "Parameters: k: one gain per state; nbar: reference gain; reference: r "
-                                 "unless reference_input; sample_time: period in s (None: every base step).")
+                                 "unless reference_input; sample_time: period in s (None: every base step); x_op: "
+                                 "the operating state, one value per state (None: zeros); u_op: the input "
+                                 "there (the output's unit).")
       .def(py::init([](std::vector<double> k, double nbar, double reference, bool reference_input,
                        std::vector<std::string> states, std::optional<double> sample_time, const std::string& output,
-                       const std::string& name) {
+                       const std::string& name, std::optional<std::vector<double>> x_op, double u_op) {
              bl::StateFeedbackOptions o;
              o.k = std::move(k);
              o.nbar = nbar;
@@ -103,13 +109,15 @@ void bind_blocks(py::module_& m) {
              o.state_ports = std::move(states);
              o.sample_period = period_of(sample_time);
              o.output_port = output;
+             if (x_op) o.x_op = std::move(*x_op);
+             o.u_op = u_op;
              return std::make_shared<bl::StateFeedback>(std::move(o), name);
            }),
            // Every default is the C++ block's (bb::blocks::StateFeedbackOptions{}).
            py::arg("k"), py::arg("nbar") = feedback.nbar, py::arg("reference") = feedback.reference,
            py::arg("reference_input") = feedback.reference_input, py::arg("states") = feedback.state_ports,
            py::arg("sample_time") = py::none(), py::arg("output") = feedback.output_port,
-           py::arg("name") = "state_feedback");
+           py::arg("name") = "state_feedback", py::arg("x_op") = py::none(), py::arg("u_op") = feedback.u_op);
 
   NativeClass<bl::LowPass>(m, "LowPass",
                            "First-order low-pass 1/(tau s + 1), tau = 1/(2 pi cutoff_hz), exact (ZOH) "
@@ -141,19 +149,21 @@ void bind_blocks(py::module_& m) {
                               "output per name in `outputs` (y, in order).\n"
                               "Parameters: A (n x n), B (n x m), C (p x n), D (p x m) as nested lists; x0: "
                               "initial state (None: zeros); sample_time: period in s (None: every base "
-                              "step). Discretize continuous systems first (blockbridge.models does).")
+                              "step); offset: a constant added to the update, x[k+1] = A x + B u + offset "
+                              "(None: none; an observer about an operating point). Discretize continuous systems first (blockbridge.models does).")
       .def(py::init([](std::vector<std::vector<double>> a, std::vector<std::vector<double>> b,
                        std::vector<std::vector<double>> c, std::vector<std::vector<double>> d,
                        std::vector<std::string> inputs, std::vector<std::string> outputs,
                        std::optional<std::vector<double>> x0, std::optional<double> sample_time,
-                       const std::string& name) {
+                       const std::string& name, std::optional<std::vector<double>> offset) {
              bl::StateSpaceOptions o{std::move(a), std::move(b), std::move(c), std::move(d),
                                      x0.value_or(std::vector<double>{}), std::move(inputs), std::move(outputs),
-                                     period_of(sample_time)};
+                                     period_of(sample_time), offset.value_or(std::vector<double>{})};
              return std::make_shared<bl::StateSpace>(std::move(o), name);
            }),
            py::arg("A"), py::arg("B"), py::arg("C"), py::arg("D"), py::arg("inputs"), py::arg("outputs"),
-           py::arg("x0") = py::none(), py::arg("sample_time") = py::none(), py::arg("name") = "state_space");
+           py::arg("x0") = py::none(), py::arg("sample_time") = py::none(), py::arg("name") = "state_space",
+           py::arg("offset") = py::none());
 
   NativeClass<bl::Saturation>(m, "Saturation",
                               "y = clamp(u, lower, upper), element-wise.\n\n"

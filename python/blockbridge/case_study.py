@@ -17,13 +17,14 @@ from typing import Any
 
 import numpy as np
 
-from . import _core, block_reference, design, goal, models, plants_registry
+from . import _core, block_reference, design, goal, mechanism_run, models, plants_registry
 from . import comparison as plant_comparison
 from .block import Block
 from .block_ports import input_names
 from .case_run import CaseRun, disturbance, extra_block, run_built, wire
 from .comparison import PLANT_LABELS, Comparison
 from .config import CaseConfig, ConfigError
+from .operating_point import OperatingPoint
 from .result import Result
 from .settling import settling_time
 from .simulation import Simulation
@@ -49,7 +50,8 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
         disturbances=[disturbance(d) for d in config.disturbances],
         **config.plant,
     )
-    goal.goal_of(config, plant)  # a [goal] the plant cannot take is an error before the run
+    # a [goal] the plant cannot take is an error before the run
+    goal.goal_of(config, plant, mechanism_run.goal_point)
     sim = Simulation(plant, dt=config.dt)
     factory, note = designed or controller_factory(config, models.params_of(plant))
     controller = factory()
@@ -68,9 +70,13 @@ def build(config: CaseConfig, designed: Designed | None = None) -> tuple[Simulat
     if config.connections:
         wire(sim, config.connections)  # the config wires everything itself
     else:
+        if mechanism_run.REFERENCE in input_names(controller):
+            mechanism_run.wire_references(sim, config, controller)
         for port in input_names(controller):
             if port == "setpoint":
                 sim.connect(outer.output("phi_ref"), controller.input(port))
+            elif port == mechanism_run.REFERENCE:
+                continue  # fed by the reference signals
             else:
                 sim.connect(plant.output(port), controller.input(port))
         if lpf is not None:
@@ -103,7 +109,8 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
             gains = {"kp": tuned.kp, "ki": tuned.ki, "kd": tuned.kd}
             note = (
                 f"angle PID tuned on the linear model for {_goals(goals)} after {tuned.disturbance()}"
-                f"{_differs(config, tuned.impulse, tuned.at)}: kp={tuned.kp:.4g} ki={tuned.ki:.4g} "
+                f"{_differs(config, tuned.impulse, tuned.disturbance_at)}: "
+                f"kp={tuned.kp:.4g} ki={tuned.ki:.4g} "
                 f"kd={tuned.kd:.4g}; the linear model predicts peak |phi| {tuned.peak_phi:.4f} rad, "
                 f"settling {tuned.settling_time:.2f} s, and the cart {tuned.peak_x:.3g} m away within 10 s "
                 f"(this loop does not hold the cart); {tuned.margins.describe()}"
@@ -123,24 +130,38 @@ def controller_factory(config: CaseConfig, params: models.CartPoleParams) -> tup
         return functools.partial(_core.PID, name=CONTROLLER, **options), note
     if c.type == "cascade":
         return _cascade(config, params, limit)
+    # [controller] at / reference: designed at that point and regulating to it; neither: the
+    # upright of the Control Tutorials' model, as always
+    op = None if c.at is None and not c.reference else mechanism_run.operating_point(config, params.plant())
     if c.type == "lqr":
         if c.k is not None:
             k, nbar, note = list(c.k), 0.0, f"state feedback K={list(c.k)}"
         else:
             lq = (
-                design.lqr(params, np.diag(c.q), c.r)
+                design.lqr(params, np.diag(c.q), c.r, at=op)
                 if c.sample_time is None
-                else design.dlqr(params, np.diag(c.q), c.r, dt=c.sample_time)
+                else design.dlqr(params, np.diag(c.q), c.r, dt=c.sample_time, at=op)
             )
             k, nbar = [float(v) for v in lq.K], lq.nbar
             note = f"LQR for Q=diag{tuple(c.q)}, R={c.r}: K={[round(v, 4) for v in k]}"
+        point: dict[str, Any] = {}
+        if op is not None:
+            targets, signals = mechanism_run.controller_targets(config, op)
+            point = {"x_op": [targets[s] for s in models.STATE_NAMES], "u_op": op.u["force"]}
+            if signals:
+                point |= {"reference_input": True}
+                nbar = 1.0
+            note += f" at {mechanism_run.describe_point(op)}"
         return functools.partial(
-            _core.StateFeedback, k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER
+            _core.StateFeedback, k, nbar=nbar, sample_time=c.sample_time, name=CONTROLLER, **point
         ), note
     if c.type == "mpc":
         from .mpc.from_config import mpc_factory
 
-        return mpc_factory(c, params, force_limit=limit)
+        target = None
+        if op is not None:
+            target = OperatingPoint(mechanism_run.controller_targets(config, op)[0], op.u)
+        return mpc_factory(c, params, force_limit=limit, at=target)
     if c.type == "none":
         # Zero gain on the state: the ports of a controller, a force of exactly 0.
         return functools.partial(
@@ -157,16 +178,19 @@ def _goals(goals: dict[str, Any]) -> str:
 
 
 def _tuning_disturbance(config: CaseConfig) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(the design goals, the disturbance to tune for): the config's tune.impulse / tune.at, or
-    else the largest impulse the run applies (the Control Tutorials' 1 N*s on the cart if none)."""
-    goals = {k: v for k, v in config.controller.tune.items() if k not in ("impulse", "at")}
+    """(the design goals, the disturbance to tune for): the config's tune.impulse /
+    tune.disturbance, or else the largest impulse the run applies (the Control Tutorials' 1 N*s
+    on the cart if none)."""
+    keys = ("impulse", "disturbance")
+    goals = {k: v for k, v in config.controller.tune.items() if k not in keys}
     kicks = [d for d in config.disturbances if d.kind == "impulse"]
     largest = max(kicks, key=lambda d: abs(d.value), default=None)
-    applied = {"impulse": abs(largest.value), "at": largest.at} if largest else {"impulse": 1.0, "at": "cart"}
-    return goals, {
-        **applied,
-        **{k: config.controller.tune[k] for k in ("impulse", "at") if k in config.controller.tune},
-    }
+    applied = (
+        {"impulse": abs(largest.value), "disturbance": largest.at}
+        if largest
+        else {"impulse": 1.0, "disturbance": "cart"}
+    )
+    return goals, {**applied, **{k: config.controller.tune[k] for k in keys if k in config.controller.tune}}
 
 
 def _differs(config: CaseConfig, impulse_ns: float, at: str) -> str:
@@ -198,7 +222,8 @@ def _cascade(
     )
     o, i = d.outer, d.inner
     note = (
-        f"cascade tuned on the linear model for {d.disturbance()}{_differs(config, d.impulse, d.at)} "
+        f"cascade tuned on the linear model for {d.disturbance()}"
+        f"{_differs(config, d.impulse, d.disturbance_at)} "
         f"within +-{limit:g} N and +-{track:g} m: position loop kp={o.kp:.4g} rad/m kd={o.kd:.4g} rad*s/m -> "
         f"angle PID kp={i.kp:.4g} ki={i.ki:.4g} kd={i.kd:.4g} (derivative on measurement); the linear "
         f"model predicts peak |phi| {d.peak_phi:.3f} rad, peak |x| {d.peak_x:.3f} m, peak force "
@@ -347,7 +372,7 @@ def summarize(config: CaseConfig, result: Result, wall_seconds: float) -> dict[s
     return {
         "stop": result.stop,
         "reason": result.reason,
-        "goal": goal.summary_section(config, rig, result),
+        "goal": goal.summary_section(config, rig, result, operating_point=mechanism_run.goal_point),
         "upright": result.stop == "completed" and bool(np.all(np.abs(phi) < math.pi / 2)),
         "within_rig_limits": within,
         "track_limit_m": track if math.isfinite(track) else None,

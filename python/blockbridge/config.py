@@ -68,13 +68,17 @@ class Controller:
     n: float = 100.0
     b: float = 1.0  # PID setpoint weights (bb.blocks.PID)
     c: float = 1.0
-    tune: dict[str, Any] = field(default_factory=dict)  # design goals; "at" is "cart" | "tip"
+    tune: dict[str, Any] = field(default_factory=dict)  # design goals; "disturbance": "cart" | "tip"
     q: tuple[float, ...] = schema.CASE_STUDY_Q
     r: float = 1.0
     k: tuple[float, ...] | None = None
     sample_time: float | None = None
     args: dict[str, Any] = field(default_factory=dict)
     mpc: MpcOptions | None = None  # type = "mpc": design.mpc's keywords (q, r, sample_time above)
+    # type = "lqr" | "mpc": the operating point's fixed values (None: the plant type's default)
+    # and per state a setpoint (a number) or a signal (a table: config_schema.ReferenceSignal)
+    at: dict[str, float] | None = None
+    reference: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -330,6 +334,12 @@ def _controller(c: Any, context: dict[str, Any]) -> Controller:
             f"config [controller] type = {kind!r} is the cart-pole's (designed on its model); for another "
             "plant use 'lqr' or 'mpc' (on its numerical linearization), 'none' or a Python block"
         )
+    tune = c.get("tune")
+    if isinstance(tune, dict) and "at" in tune:  # the key's old name: at names the operating point now
+        raise ConfigError(
+            f"config [controller.tune] at = {tune['at']!r}: the key is now disturbance (where the impulse "
+            f"acts): write disturbance = {tune['at']!r}; at names the operating point, [controller] at"
+        )
     table = _check(
         schema.CONTROLLERS.get(kind, schema.PythonController), {**c, "type": kind}, "controller", **context
     )
@@ -352,7 +362,9 @@ def _controller(c: Any, context: dict[str, Any]) -> Controller:
         return Controller(type=kind, n=table.n, tune=goals, sample_time=sample_time)
     if isinstance(table, schema.LqrController):
         k = tuple(table.k) if table.k is not None else None
-        return Controller(type=kind, q=q, r=table.r, k=k, sample_time=sample_time)
+        return Controller(
+            type=kind, q=q, r=table.r, k=k, sample_time=sample_time, **_operating_point_keys(table)
+        )
     if isinstance(table, schema.MpcController):
         vectors = {
             key: tuple(getattr(table, key)) if getattr(table, key) is not None else None
@@ -367,9 +379,20 @@ def _controller(c: Any, context: dict[str, Any]) -> Controller:
             max_iter=table.max_iter,
             **vectors,
         )
-        return Controller(type=kind, q=q, r=table.r, sample_time=sample_time, mpc=options)
+        return Controller(
+            type=kind, q=q, r=table.r, sample_time=sample_time, mpc=options, **_operating_point_keys(table)
+        )
     args = dict(table.args) if isinstance(table, schema.PythonController) else {}
     return Controller(type=kind, args=args, sample_time=sample_time)
+
+
+def _operating_point_keys(table: schema.LqrController | schema.MpcController) -> dict[str, Any]:
+    """[controller] at and reference as Controller's: plain numbers, a signal as its table."""
+    reference = {
+        name: value if isinstance(value, float | int) else value.model_dump(exclude_none=True)
+        for name, value in (table.reference or {}).items()
+    }
+    return {"at": None if table.at is None else dict(table.at), "reference": reference}
 
 
 # -- checks --------------------------------------------------------------------

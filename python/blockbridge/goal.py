@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -31,35 +30,18 @@ GOAL_TABLE = "[goal]"
 ANGLE_ONLY = {"pid": ("phi", "phi_dot")}
 
 
-@dataclass(frozen=True)
-class _OperatingPoint:
-    """x* and u* by name (the shape of operating_point.OperatingPoint)."""
-
-    x: Mapping[str, float]
-    u: Mapping[str, float]
-
-
 # (config, plant) -> the config's operating point (an object with ``x``: state name -> x*)
 Resolve = Callable[[CaseConfig, Any], Any]
 
 
-def _operating_point(config: CaseConfig, plant: Any) -> _OperatingPoint:
-    """The config's operating point: the zero state, zero inputs: what the built-in controllers
-    regulate to (u = -K x; the cart-pole's zero state is upright at rest, the cart at its
-    reference x = 0)."""
-    # lead: replace with mechanism_run.operating_point at merge (the pipelines pass it in as
-    # `operating_point=`: this module is below mechanism_run, which imports it)
-    return _OperatingPoint(dict.fromkeys(plant.state_names, 0.0), dict.fromkeys(plant.input_names, 0.0))
-
-
-def default_goal(config: CaseConfig, plant: Any, operating_point: Resolve | None = None) -> Goal | None:
+def default_goal(config: CaseConfig, plant: Any, operating_point: Resolve) -> Goal | None:
     """The goal of a run without [goal] state: the controller's operating point, every state
     at x* (the cart-pole's angle PID: phi and phi_dot), within [run] settle_band; None for a
     run with no controller (type "none"), or a Python block on a plant with no operating point."""
     if config.controller.type == "none":
         return None
     try:
-        point = (operating_point or _operating_point)(config, plant)
+        point = operating_point(config, plant)
     except ConfigError:
         if config.controller.type in ("lqr", "mpc"):
             raise
@@ -70,7 +52,7 @@ def default_goal(config: CaseConfig, plant: Any, operating_point: Resolve | None
     return Goal.of(x, config.settle_band, source=OPERATING_POINT)
 
 
-def goal_of(config: CaseConfig, plant: Any, operating_point: Resolve | None = None) -> Goal | None:
+def goal_of(config: CaseConfig, plant: Any, operating_point: Resolve) -> Goal | None:
     """The goal the config's run is judged against ([goal], else ``default_goal``); a
     ConfigError for a [goal] naming a state the plant does not have."""
     spec = config.goal
@@ -113,7 +95,7 @@ def limits_of(config: CaseConfig, plant: Any) -> dict[str, float]:
 
 
 def judge(
-    config: CaseConfig, plant: Any, result: Result, operating_point: Resolve | None = None
+    config: CaseConfig, plant: Any, result: Result, operating_point: Resolve
 ) -> Verdict:
     """The verdict of the config's run `result` on `plant` (a plant like the run's, for its
     names, operating point and limits)."""
@@ -131,7 +113,7 @@ def judge(
 
 
 def summary_section(
-    config: CaseConfig, plant: Any, result: Result, operating_point: Resolve | None = None
+    config: CaseConfig, plant: Any, result: Result, operating_point: Resolve
 ) -> dict[str, Any]:
     """The summary's ``goal`` section: the verdict and its figures (JSON-ready)."""
     return _plain(judge(config, plant, result, operating_point).as_dict())

@@ -11,7 +11,6 @@ nonlinear model where the package has one.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -25,30 +24,6 @@ from .linear_model_plant import disturbance_column, linear_model_plant
 from .linearization import port_names
 
 PID_GOALS = ("peak_phi", "settling_time", "impulse")  # what tune_pid takes from the command line
-
-
-@dataclass(frozen=True)
-class _Point:
-    """An operating point: every state and input by name, in the plant's order."""
-
-    x: Mapping[str, float]
-    u: Mapping[str, float]
-
-    def state(self) -> np.ndarray:
-        return np.array(list(self.x.values()), dtype=float)
-
-    def input(self) -> np.ndarray:
-        return np.array(list(self.u.values()), dtype=float)
-
-
-def _operating_point(config: CaseConfig, plant: Any) -> _Point:
-    """The config's operating point on `plant`: here the plant's initial state, zero inputs."""
-    # lead: replace with mechanism_run.operating_point at merge
-    states = [str(s) for s in plant.state_names]
-    return _Point(
-        dict(zip(states, (float(v) for v in plant.state()), strict=True)),
-        dict.fromkeys(input_names(plant), 0.0),
-    )
 
 
 def describe_point(point: Any, plant: Any) -> str:
@@ -85,8 +60,8 @@ def tune_pid(
         raise ConfigError(
             f"blockbridge tune pid: --output {measured!r} is not a state of the plant ({states})"
         )
-    at = _operating_point(config, plant)
-    chosen = dict(goals or {})
+    at = mechanism_run.operating_point(config, plant)
+    chosen: dict[str, Any] = dict(goals or {})  # the goals tune_pid takes by keyword
     tuned = design.tune_pid(
         plant, at=at, output=measured, n=config.controller.n, lpf_hz=config.lpf_hz, **chosen
     )
@@ -125,9 +100,10 @@ def tune_cascade(
             f"blockbridge tune cascade on a {config.plant_type!r} plant: give {', '.join(needed)} (the outer "
             "loop's state, the impulse at the input, the input's and the outer state's bounds)"
         )
-    at = _operating_point(config, plant)
+    at = mechanism_run.operating_point(config, plant)
+    chosen: dict[str, Any] = dict(goals)  # the goals tune_cascade takes by keyword
     d = design.tune_cascade(
-        plant, at=at, outer=outer, inner=inner, n=config.controller.n, lpf_hz=config.lpf_hz, **goals
+        plant, at=at, outer=outer, inner=inner, n=config.controller.n, lpf_hz=config.lpf_hz, **chosen
     )
     o, i = d.outer, d.inner
     u_unit, o_unit, i_unit = (_unit(plant, name) for name in (d.actuated, outer, inner))
@@ -147,7 +123,7 @@ def tune_lqr(config: CaseConfig) -> list[str]:
     """An LQR on the config's plant at its operating point, in words (``blockbridge tune lqr``):
     Q = diag(config q) when it has one weight per state, else the identity; R = config r."""
     plant = mechanism_run.make_plant(config)
-    at = _operating_point(config, plant)
+    at = mechanism_run.operating_point(config, plant)
     system = models.linearize_plant(plant, at.state().tolist(), at.input().tolist())
     states = list(port_names(system, "states"))
     q = list(config.controller.q)
@@ -174,7 +150,7 @@ def compare_config(config: CaseConfig) -> tuple[Comparison, str, list[str]]:
     pipeline = plants_registry.pipeline(config.plant_type)
     make, note = pipeline.design_controller(config)
     plant = mechanism_run.make_plant(config)
-    at = _operating_point(config, plant)
+    at = mechanism_run.operating_point(config, plant)
     kind = plants_registry.recipe(config.plant_type)
 
     def bare(disturbances: list[Any]) -> Any:  # the plant with these disturbances, exact sensors

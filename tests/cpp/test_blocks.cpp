@@ -190,6 +190,18 @@ TEST(Pid, IntegralActsOnTheUnweightedError) {
   EXPECT_EQ(u[0], 0.0);
 }
 
+TEST(Pid, OutputOffsetIsAddedBeforeTheLimits) {
+  // u = u_offset + kp (r - y): at y = r exactly the offset; the limits clamp the sum
+  auto o = pid_options(2.0, 0.0, 0.0);
+  o.setpoint = 0.5;
+  o.u_offset = 0.75;
+  const auto at_point = respond([](double) { return 0.5; }, std::make_shared<Pid>(o), "phi", "force", 1e-3, 3);
+  EXPECT_EQ(at_point, (std::vector<double>{0.75, 0.75, 0.75}));
+  o.u_max = 1.0;
+  const auto clamped = respond([](double) { return 0.0; }, std::make_shared<Pid>(o), "phi", "force", 1e-3, 1);
+  EXPECT_EQ(clamped[0], 1.0);  // 0.75 + 2 * 0.5 = 1.75, clamped to 1
+}
+
 TEST(StateFeedback, IsNbarRMinusKx) {
   StateFeedbackOptions o;
   o.k = {1.0, -2.0};
@@ -206,6 +218,33 @@ TEST(StateFeedback, IsNbarRMinusKx) {
   engine.log_output(sf, "force");
   engine.run_steps(1);
   EXPECT_DOUBLE_EQ(engine.log().column("state_feedback.force")[0], 4.0 * 0.5 - (1.0 * 3.0 - 2.0 * 7.0));
+}
+
+TEST(StateFeedback, RegulatesToItsOperatingPoint) {
+  StateFeedbackOptions o;
+  o.k = {1.0, -2.0};
+  o.state_ports = {"a", "b"};
+  o.x_op = {3.5, 7.0};
+  o.u_op = 0.25;
+  bb::Diagram d;
+  auto& a = d.emplace<Constant>(std::vector<double>{3.0}, "ca");
+  auto& b = d.emplace<Constant>(std::vector<double>{7.0}, "cb");
+  auto& sf = d.emplace<StateFeedback>(o);
+  d.connect(a, "y", sf, "a");
+  d.connect(b, "y", sf, "b");
+  bb::Engine engine(d, {0.1});
+  engine.log_output(sf, "force");
+  engine.run_steps(1);
+  // u = u_op - K (x - x_op): only the first state is off its operating value
+  EXPECT_DOUBLE_EQ(engine.log().column("state_feedback.force")[0], 0.25 - 1.0 * (3.0 - 3.5));
+  StateFeedbackOptions bad = o;
+  bad.x_op = {1.0};
+  try {
+    StateFeedback s(bad);
+    ADD_FAILURE() << "expected ParameterError mentioning 'x_op'";
+  } catch (const bb::ParameterError& e) {
+    EXPECT_NE(std::string(e.what()).find("'x_op'"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SimpleBlocks, SaturationGainSum) {

@@ -76,8 +76,10 @@ def test_tune_pid_on_a_plant_names_what_is_wrong() -> None:
 def test_tune_cascade_on_the_furuta_pendulum_holds_the_arm_and_the_pendulum() -> None:
     # the cart-pole's cascade on another plant of two degrees of freedom: the arm angle theta
     # (the outer loop, as the cart's x) around the pendulum angle alpha (the inner, as phi)
+    furuta = bb.RotaryPendulum()
     rig = design.tune_cascade(
-        bb.RotaryPendulum(),  # upright at rest: the operating point
+        furuta,
+        at=furuta.equilibrium(fixed={"theta": 0.0, "alpha": 0.0}),  # upright at rest
         outer="theta",
         inner="alpha",
         impulse=0.05,
@@ -111,6 +113,7 @@ def test_tune_cascade_on_the_furuta_pendulum_holds_the_arm_and_the_pendulum() ->
     with pytest.raises(bb.ParameterError, match=r"an LQR on two positions and their rates; this plant has 2"):
         design.tune_cascade(
             bb.UrdfPlant(PENDULUM),
+            at=UPRIGHT,
             outer="swing.q",
             inner="swing.qd",
             impulse=0.05,

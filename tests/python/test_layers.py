@@ -56,6 +56,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "models",
         "linearization",
         "linear_model_plant",
+        "operating_point",
         "margins",
         "closed_loop",
         "siso_loop",

@@ -11,7 +11,7 @@ import pytest
 import scipy.linalg
 
 import blockbridge as bb
-from blockbridge import case_study, cli, config, goal, models, verdict
+from blockbridge import case_study, cli, config, goal, mechanism_run, models, verdict
 from blockbridge.errors import ConfigError
 from blockbridge.result import Result
 from blockbridge.sweep import metrics
@@ -269,10 +269,10 @@ def test_a_goal_table_picks_the_states_judged_and_their_tolerances(tmp_path: Pat
     path = tmp_path / "goal.toml"
     path.write_text("[goal]\nstate = { phi = 0.0, x = 0.05 }\ntolerance = { x = 0.2 }\nhold = 2.0\n")
     cfg = config.load(path)
-    g = goal.goal_of(cfg, bb.CartPole())
+    g = goal.goal_of(cfg, bb.CartPole(), mechanism_run.goal_point)
     assert g == verdict.Goal({"phi": 0.0, "x": 0.05}, {"phi": cfg.settle_band, "x": 0.2}, 2.0, "[goal]")
     path.write_text("[goal]\ntolerance = 0.05\n")  # no state: the operating point, every state
-    g = goal.goal_of(config.load(path), bb.CartPole())
+    g = goal.goal_of(config.load(path), bb.CartPole(), mechanism_run.goal_point)
     assert g.state == dict.fromkeys(("x", "x_dot", "phi", "phi_dot"), 0.0) and set(g.tolerance.values()) == {
         0.05
     }

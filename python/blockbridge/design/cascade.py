@@ -6,15 +6,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import control
 import numpy as np
 
-from .. import _core, blocks, closed_loop, models, siso_loop
+from .. import _core, blocks, closed_loop, siso_loop
 from .._core import ParameterError
 from ..closed_loop import PidGains
-from ..linear_model_plant import OperatingPointLike, operating_vectors
 from ..linearization import port_names
 from ..margins import LoopMargins, loop_margins
 from ..models import ParamsLike
@@ -27,9 +26,16 @@ from .targets import (
     SYSTEM_DISTURBANCE,
     Designable,
     check_at,
+    check_operating_point,
     check_positive,
+    check_upright,
     is_plant,
+    linear_system,
+    operating_offsets,
 )
+
+if TYPE_CHECKING:
+    from ..operating_point import OperatingPoint
 
 # ---------------------------------------------------------------------------------------------
 # Cascade: an outer position loop around the angle PID, so the cart stays on a finite track
@@ -58,8 +64,15 @@ class CascadeDesign:
         closed_loop_poles, stable: of the whole loop.
         margins: of the loop broken at the actuator (blockbridge.margins).
         peak_phi, peak_x, peak_force, settling_time: the response to ``impulse`` N*s at
-            ``at``, in rad, m, N (applied) and s (until |phi| < settle_band).
+            ``disturbance_at``, in rad, m, N (applied) and s (until |phi| < settle_band).
+        impulse, disturbance_at: the disturbance designed for (N*s; "cart", "tip", or "input"
+            on a plant).
         force_limit, track_limit: the rig's, designed against (N, m).
+        outer_output, inner_output, actuated: the states the loops measure and the input they
+            drive (the cart-pole's x, phi and force).
+        setpoint, u_op: the outer state's value and the input at the operating point: the
+            outer PID's setpoint and the inner PID's output offset (0 without one).
+        at: the operating point designed at (None: the cart-pole's upright at x = 0).
     """
 
     outer: PidGains
@@ -73,7 +86,7 @@ class CascadeDesign:
     peak_force: float
     settling_time: float
     impulse: float
-    at: str
+    disturbance_at: str
     settle_band: float
     force_limit: float
     track_limit: float
@@ -84,19 +97,23 @@ class CascadeDesign:
     inner_output: str = "phi"
     actuated: str = "force"
     setpoint: float = 0.0
+    u_op: float = 0.0
+    at: OperatingPoint | None = None
 
     def disturbance(self) -> str:
         """The disturbance designed for, in words."""
-        if self.at == SYSTEM_DISTURBANCE:
+        if self.disturbance_at == SYSTEM_DISTURBANCE:
             return f"an impulse of {self.impulse:g} at the input {self.actuated!r}"
-        return f"a {self.impulse:g} N*s impulse at the {'pendulum tip' if self.at == 'tip' else 'cart'}"
+        where = "pendulum tip" if self.disturbance_at == "tip" else "cart"
+        return f"a {self.impulse:g} N*s impulse at the {where}"
 
     def blocks(
         self, *, u_min: float = -math.inf, u_max: float = math.inf, sample_time: float | None = None
     ) -> tuple[_core.PID, _core.PID]:
         """(outer, inner) ``bb.blocks.PID``: the outer reads "x" (a plant's outer state) and writes
         "phi_ref"; the inner reads "phi" (the inner state) and "setpoint" (wire phi_ref to it)
-        and writes "force" (the plant's input) within [u_min, u_max]."""
+        and writes "force" (the plant's input) within [u_min, u_max], from u* (``u_op``) at the
+        operating point."""
         o, i = self.outer, self.inner
         outer = blocks.PID(
             kp=o.kp,
@@ -122,6 +139,7 @@ class CascadeDesign:
             sample_time=sample_time,
             input=self.inner_output,
             output=self.actuated,
+            u_offset=self.u_op,
         )
         return outer, inner
 
@@ -132,7 +150,7 @@ def cascade_metrics(
     inner: PidGains,
     *,
     impulse: float,
-    at: str | OperatingPointLike | None = None,
+    disturbance: str | None = None,
     lpf_hz: float = 0.0,
     settle_band: float = DEFAULT_SETTLE_BAND,
     horizon: float = 10.0,
@@ -142,14 +160,19 @@ def cascade_metrics(
     step: float = RESPONSE_DT,
     outer_output: str | None = None,
     inner_output: str | None = None,
+    at: OperatingPoint | None = None,
 ) -> CascadeDesign:
     """Evaluates given cascade gains on the linear loop (see :class:`CascadeDesign`): the
     response on a grid of ``step`` s over ``horizon`` s; the limits are only recorded.
 
-    On a plant (see ``tune_cascade``): ``at`` is the operating point, ``outer_output`` and
-    ``inner_output`` the states the loops measure."""
+    ``disturbance``: where the impulse strikes on the cart-pole, "tip" (the default) or
+    "cart"; ``at``: the operating point (on the cart-pole the upright, the cart at any x).
+    On a plant (see ``tune_cascade``): ``outer_output`` and ``inner_output`` the states the
+    loops measure; the impulse enters at its input."""
     check_positive("cascade_metrics", impulse=impulse, settle_band=settle_band, horizon=horizon)
+    check_operating_point("cascade_metrics", at)
     if is_plant(params):
+        _check_system_disturbance("cascade_metrics", disturbance)
         target = _CascadeTarget.of("cascade_metrics", params, at, outer_output, inner_output)
         return target.metrics(
             outer,
@@ -167,8 +190,9 @@ def cascade_metrics(
             "cascade_metrics: outer_output and inner_output name a plant's states; the cart-pole's "
             "are x and phi"
         )
-    where = "tip" if at is None else cast(str, at)
+    where = "tip" if disturbance is None else disturbance
     check_at("cascade_metrics", where)
+    check_upright("cascade_metrics", at)
     cartpole = cast(ParamsLike, params)
     loop = closed_loop.closed_loop(cartpole, inner, outer, lpf_hz=lpf_hz)
     poles = closed_loop.poles(loop)
@@ -187,11 +211,23 @@ def cascade_metrics(
         peak_force=peak(r.force),
         settling_time=settling_time(t, r.phi, settle_band) if stable else math.inf,
         impulse=float(impulse),
-        at=where,
+        disturbance_at=where,
         settle_band=float(settle_band),
         force_limit=float(force_limit),
         track_limit=float(track_limit),
+        setpoint=0.0 if at is None else float(at.x.get("x", 0.0)),
+        u_op=0.0 if at is None else float(at.u.get("force", 0.0)),
+        at=at,
     )
+
+
+def _check_system_disturbance(owner: str, disturbance: str | None) -> None:
+    """On a plant the cascade's impulse enters at its input ("input", the default)."""
+    if disturbance not in (None, SYSTEM_DISTURBANCE):
+        raise ParameterError(
+            f"{owner}: disturbance = {disturbance!r} is invalid on a plant: its impulse enters at its "
+            f"input ({SYSTEM_DISTURBANCE!r})"
+        )
 
 
 @dataclass(frozen=True)
@@ -203,17 +239,22 @@ class _CascadeTarget:
     system: control.StateSpace
     indices: tuple[int, int, int, int]  # outer, outer rate, inner, inner rate
     setpoint: float
+    u_op: float
+    at: OperatingPoint
 
     @classmethod
-    def of(cls, owner: str, target: Any, at: object, outer: str | None, inner: str | None) -> _CascadeTarget:
+    def of(
+        cls, owner: str, target: Any, at: OperatingPoint | None, outer: str | None, inner: str | None
+    ) -> _CascadeTarget:
         if outer is None or inner is None:
             raise ParameterError(
                 f"{owner}: on a plant, name the states the loops measure: outer=..., inner=... "
                 f"(of {list(target.state_names)})"
             )
+        system = linear_system(owner, target, continuous=True, at=at)  # at: required on a plant
+        assert at is not None
+        x_op, u_op = operating_offsets(owner, system, at)  # type: ignore[misc]
         try:
-            x_op, u_op = operating_vectors(target, at)  # type: ignore[arg-type]
-            system = models.linearize_plant(target, x_op.tolist(), u_op.tolist())
             plant = siso_loop.CascadePlant.of(system, outer, inner)
         except ParameterError as err:
             raise ParameterError(f"{owner}: {err}") from None
@@ -230,7 +271,7 @@ class _CascadeTarget:
                 f"{owner}: the inner loop's reference is the outer PID's output, about 0: the inner "
                 f"state {plant.inner!r} must be 0 at the operating point (it is {x_op[i]:g})"
             )
-        return cls(plant, system, (o, od, i, id_), float(x_op[o]))
+        return cls(plant, system, (o, od, i, id_), float(x_op[o]), float(u_op[0]), at)
 
     def gains(self, q_x: float, ratio: float, n: float) -> tuple[PidGains, PidGains]:
         """The cart-pole's mapping of the LQR's K (Q = q_x on the outer state, R = 1) to PIDs."""
@@ -272,7 +313,7 @@ class _CascadeTarget:
             peak_force=peak(controller_u),
             settling_time=settling_time(t, y_inner, settle_band) if stable else math.inf,
             impulse=float(impulse),
-            at=SYSTEM_DISTURBANCE,
+            disturbance_at=SYSTEM_DISTURBANCE,
             settle_band=float(settle_band),
             force_limit=float(limits[0]),
             track_limit=float(limits[1]),
@@ -280,6 +321,8 @@ class _CascadeTarget:
             inner_output=self.plant.inner,
             actuated=self.plant.input,
             setpoint=self.setpoint,
+            u_op=self.u_op,
+            at=self.at,
         )
 
 
@@ -302,7 +345,7 @@ def tune_cascade(
     params: Designable = None,
     *,
     impulse: float,
-    at: str | OperatingPointLike | None = None,
+    disturbance: str | None = None,
     force_limit: float,
     track_limit: float,
     settling_time: float = 3.0,
@@ -315,22 +358,25 @@ def tune_cascade(
     horizon: float = 10.0,
     outer: str | None = None,
     inner: str | None = None,
+    at: OperatingPoint | None = None,
 ) -> CascadeDesign:
     """Cascade gains for a rig: the least track used after the disturbance, within its limits.
 
     Candidates: the LQR-derived gains (see :class:`CascadeDesign`) for each q_x in
     ``CASCADE_Q_X`` and inner integral ki = ratio * kp for each ratio in
     ``CASCADE_KI_RATIOS``. Kept: stable, gain margins of at least ``gain_margin_db`` down and
-    up and ``phase_margin_deg`` (at the actuator), and after ``impulse`` N*s at ``at`` a peak
+    up and ``phase_margin_deg`` (at the actuator), and after ``impulse`` N*s at ``disturbance``
+    ("tip", the default, or "cart") a peak
     force <= headroom * force_limit, peak |x| <= headroom * track_limit and |phi| settled
     (``settle_band``) within ``settling_time`` s; the headroom leaves room for what the
-    linear model leaves out. Returned: the kept design with the smallest peak |x|.
+    linear model leaves out. Returned: the kept design with the smallest peak |x|. ``at``: the
+    operating point, on the cart-pole the upright with the cart at its x (the blocks hold it).
 
     ``params`` may also be any single-input plant whose four states are two positions and
     their rates (a URDF plant of two joints, ``bb.RotaryPendulum``): ``outer`` and ``inner``
     name the states the loops measure (the cart-pole's x and phi), ``at`` is the operating
-    point its linear model is taken at (``plant.equilibrium(...)``; default: its state now,
-    zero input; the inner state must be 0 there), the impulse (input units times s) enters at
+    point its linear model is taken at (``plant.equilibrium(...)``, required on a plant; the
+    inner state must be 0 there), the impulse (input units times s) enters at
     its input, ``force_limit`` bounds its input and ``track_limit`` the outer state's
     deviation. The outer PID's setpoint is the outer state's value at the point.
 
@@ -348,18 +394,23 @@ def tune_cascade(
         settle_band=settle_band,
         horizon=horizon,
     )
-    target = _CascadeTarget.of("tune_cascade", params, at, outer, inner) if is_plant(params) else None
-    if target is None:
+    check_operating_point("tune_cascade", at)
+    target = None
+    if is_plant(params):
+        _check_system_disturbance("tune_cascade", disturbance)
+        target = _CascadeTarget.of("tune_cascade", params, at, outer, inner)
+    else:
         if outer is not None or inner is not None:
             raise ParameterError(
                 "tune_cascade: outer and inner name a plant's states; the cart-pole's are x and phi"
             )
-        at = "tip" if at is None else at
-        check_at("tune_cascade", at)
+        check_at("tune_cascade", "tip" if disturbance is None else disturbance)
+        check_upright("tune_cascade", at)
     gm = 10 ** (gain_margin_db / 20)
     limits = {"force_limit": force_limit, "track_limit": track_limit}
     options: dict[str, Any] = {
         "impulse": impulse,
+        "disturbance": disturbance,
         "at": at,
         "lpf_hz": lpf_hz,
         "settle_band": settle_band,
