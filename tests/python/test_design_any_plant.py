@@ -18,20 +18,7 @@ MASS, ARM, IZZ, G = 0.5, 0.4, 0.004, 9.81
 INERTIA = IZZ + MASS * ARM**2  # about the hinge
 
 
-class Point:
-    """An operating point as design functions take one (state() and input())."""
-
-    def __init__(self, x: list[float], u: list[float]) -> None:
-        self.x, self.u = np.array(x), np.array(u)
-
-    def state(self) -> np.ndarray:
-        return self.x
-
-    def input(self) -> np.ndarray:
-        return self.u
-
-
-UPRIGHT = Point([math.pi, 0.0], [0.0])  # the bob above the hinge, no torque
+UPRIGHT = bb.OperatingPoint({"swing.q": math.pi, "swing.qd": 0.0}, {"swing.effort": 0.0})  # bob above, no torque
 
 
 def test_tune_pid_on_a_urdf_pendulum_balances_it_upright() -> None:

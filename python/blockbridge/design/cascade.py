@@ -170,7 +170,8 @@ def cascade_metrics(
     On a plant (see ``tune_cascade``): ``outer_output`` and ``inner_output`` the states the
     loops measure; the impulse enters at its input."""
     check_positive("cascade_metrics", impulse=impulse, settle_band=settle_band, horizon=horizon)
-    check_operating_point("cascade_metrics", at)
+    if at is not None:
+        check_operating_point("cascade_metrics", at)
     if is_plant(params):
         _check_system_disturbance("cascade_metrics", disturbance)
         target = _CascadeTarget.of("cascade_metrics", params, at, outer_output, inner_output)
@@ -394,7 +395,8 @@ def tune_cascade(
         settle_band=settle_band,
         horizon=horizon,
     )
-    check_operating_point("tune_cascade", at)
+    if at is not None:
+        check_operating_point("tune_cascade", at)
     target = None
     if is_plant(params):
         _check_system_disturbance("tune_cascade", disturbance)
