@@ -2,7 +2,11 @@
 
 The page (127.0.0.1 only unless ``--host``; the printed URL carries the token
 that lets a browser in) shows the mechanism, the scopes and the controls.
-When the run ends the page stays up with its last state until Ctrl-C;
+The run waits for the first page to open the URL and starts then, at t = 0
+(``--no-wait``: at once, for scripts); a Start button would be one more thing
+to find on a new page, and a run that went without a watcher would be gone
+by the time one looked. The page and the terminal say when and why the run
+ended. When the run ends the page stays up with its last state until Ctrl-C;
 Reset there runs it again. ``--once`` ends the command with the run
 (scripts, tests). ``--log FILE`` opens a recorded run
 (``log.npz``/``.npy``/``.csv`` of ``blockbridge run``, or a sweep's sample
@@ -43,6 +47,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     view.add_argument("--once", action="store_true", help="stop the server when the run ends")
     view.add_argument(
+        "--no-wait",
+        action="store_true",
+        help="start the run at once (default: when the first page opens the URL; for scripts)",
+    )
+    view.add_argument(
         "--log", default=None, metavar="FILE", help="show a recorded run's log with a time slider"
     )
     view.add_argument(
@@ -68,14 +77,22 @@ def main(args: argparse.Namespace) -> int:
     from .viewer import Viewer  # viser and the designs load when a view is asked for
 
     with Viewer(host=args.host, port=args.port) as viewer:
+        if not args.no_wait:
+            print(
+                "blockbridge view: waiting for the page: the run starts when the URL above is opened "
+                "(--no-wait starts it at once; Ctrl-C ends)",
+                flush=True,
+            )
+            try:
+                viewer.wait_for_page()
+            except KeyboardInterrupt:
+                print("blockbridge view: closed before a page opened", file=sys.stderr)
+                return 0
         rerun = threading.Event()
         viewer.on_rerun = rerun.set
         while True:
             result = sim.run(duration, realtime=args.realtime or None, view=viewer)
-            print(
-                f"blockbridge view: run ended at t = {result.metadata['t_end']:g} s ({result.stop})",
-                flush=True,
-            )
+            print(f"blockbridge view: {viewer.show_end(result, _verdict(cfg, sim, result))}", flush=True)
             if args.once:
                 return 0
             print("  the page stays up: Reset there runs it again; Ctrl-C ends", flush=True)
@@ -86,3 +103,9 @@ def main(args: argparse.Namespace) -> int:
                 print("blockbridge view: closed", file=sys.stderr)
                 return 0
             rerun.clear()
+
+
+def _verdict(cfg: config.CaseConfig, sim: object, result: object) -> str | None:
+    """The run's verdict ("goal reached", "goal not reached", "diverged"), or None: no goal to judge."""
+    # lead: return the verdict module's assessment of `result` here at merge (issue 25, item 2)
+    return None

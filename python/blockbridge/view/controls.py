@@ -23,7 +23,7 @@ Rule = Callable[[float], "str | None"]  # what is wrong with an in-range value, 
 
 
 class CheckedSlider:
-    """One slider of the page and the value in effect; made by Controls.slider."""
+    """One slider or number box of the page and the value in effect; made by Controls.slider or .number."""
 
     def __init__(
         self, controls: Controls, handle: Any, label: str, lo: float, hi: float, act: Act, rule: Rule | None
@@ -126,3 +126,21 @@ class Controls:
             hint=hint,
         )
         return CheckedSlider(self, handle, label, lo, hi, act, rule)
+
+    def number(
+        self,
+        label: str,
+        *,
+        lo: float,
+        hi: float,
+        initial: float,
+        act: Act,
+        hint: str | None = None,
+    ) -> CheckedSlider:
+        """A number box over [lo, hi] starting at `initial`, checked as a slider is."""
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ParameterError(
+                f"viewer: number box {label!r}: range [{lo}, {hi}] is not a finite, non-empty span"
+            )
+        handle = self.gui.add_number(label, float(initial), min=lo, max=hi, hint=hint)
+        return CheckedSlider(self, handle, label, lo, hi, act, None)

@@ -20,6 +20,7 @@ from . import mechanism as mech_mod
 RAIL_COLOR = (90, 90, 90)
 LIMIT_COLOR = (200, 40, 40)
 RAIL_HALF_LENGTH_UNLIMITED = 2.0  # m, a track with no limit
+LIMIT_POST = (0.02, 0.25, 0.25)  # m: the post at each track limit (x, y, z)
 
 
 class MechanismScene:
@@ -95,9 +96,26 @@ def _add_shape(scene: Any, name: str, shape: mech_mod.Shape) -> None:
         scene.add_icosphere(name, radius=shape.size[0], color=shape.color, wxyz=wxyz, position=position)
 
 
+def framed_points(mechanism: mech_mod.Mechanism, track_limit: float | None) -> np.ndarray:
+    """Points the first camera must show (n x 3, m): the track's end posts and the mechanism
+    upright at either end, or, without a track, the mechanism's reach about its root."""
+    reach = mechanism.extent()
+    if track_limit is None:
+        return np.array([[sx * reach, 0.0, sz * reach] for sx in (-1, 1) for sz in (-1, 1)])
+    half = _rail_half_length(track_limit) + LIMIT_POST[0] / 2
+    low = -LIMIT_POST[2] / 2
+    corners = [(sx, sy, z) for sx in (-1, 1) for sy in (-1, 1) for z in (low, reach)]
+    return np.array([[sx * half, sy * LIMIT_POST[1] / 2, z] for sx, sy, z in corners])
+
+
+def _rail_half_length(limit: float) -> float:
+    """The rail's half length, m: to the cart's outer edge at the limit (where the posts stand)."""
+    return limit + mech_mod.CART_BOX[0] / 2 if math.isfinite(limit) else RAIL_HALF_LENGTH_UNLIMITED
+
+
 def _draw_track(scene: Any, limit: float) -> None:
     bounded = math.isfinite(limit)
-    half = limit + mech_mod.CART_BOX[0] / 2 if bounded else RAIL_HALF_LENGTH_UNLIMITED
+    half = _rail_half_length(limit)
     below_cart = -mech_mod.CART_BOX[2] / 2 - 0.015
     scene.add_box(
         "/track/rail", color=RAIL_COLOR, dimensions=(2 * half, 0.04, 0.02), position=(0.0, 0.0, below_cart)
@@ -107,6 +125,6 @@ def _draw_track(scene: Any, limit: float) -> None:
             scene.add_box(
                 f"/track/limit_{'minus' if sign < 0 else 'plus'}",
                 color=LIMIT_COLOR,
-                dimensions=(0.02, 0.25, 0.25),
+                dimensions=LIMIT_POST,
                 position=np.array([sign * half, 0.0, 0.0]),
             )

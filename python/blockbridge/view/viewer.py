@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import collections
 import contextlib
+import math
 import os
 import re
 import socket
@@ -39,9 +40,10 @@ from ..block_ports import output_names, probe_names
 from ..errors import DiagramRenderError, ParameterError
 from ..live import tunable_values
 from ..units import unit_of
+from . import camera, layout, lqr_tuning
 from . import door as door_mod
-from . import lqr_tuning
 from . import mechanism as mech_mod
+from . import status as status_mod
 from .controls import CheckedSlider, Controls
 
 if TYPE_CHECKING:
@@ -49,10 +51,12 @@ if TYPE_CHECKING:
     from .scene import MechanismScene
 
 FRAME_PERIOD = 1.0 / 30.0  # the 3D scene's update period, s of wall time
+PAGE_POLL = 0.2  # s: how often wait_for_page looks up from its wait (Ctrl-C lands between two looks)
 SCOPE_EVERY = 3  # the scopes and the time are redrawn every 3rd frame (10 Hz): the bulk of what a frame sends
 VIEWER_NICENESS = 10  # added to the viewer's threads' nice value (Linux: per thread)
+KICK_DIRECTIONS = {"+x": 1.0, "-x": -1.0}  # a kick button group's buttons, and the sign of each
 SCOPE_COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b"]
-KICK_IMPULSE = 0.2  # N s: a visible nudge of the cart-pole, well inside what it recovers from
+KICK_SPAN = 10.0  # the kick box takes 0 .. 10x the default (the case study falls past ~2x: one may see it)
 REALTIME_MAX = 4.0  # the real-time factor slider's span: 0 (flat out), then REALTIME_MIN .. REALTIME_MAX
 REALTIME_MIN = 0.05  # below it a second of the run would take > 20 s of wall time: the run would seem stuck
 REFUSALS_KEPT = 100  # the last refusals kept in Viewer.refusals (a flood of bad values must not grow it)
@@ -75,6 +79,9 @@ class Viewer:
         window: the scopes' time span, s (the last `window` seconds).
         signals: the scopes' signals (default: the plant's outputs and the
             applied input, like Simulink's Scope on the plant).
+        kick: the kick buttons' impulse to start with, N s (the page's ``kick [N s]`` box
+            changes it); default: the largest impulse the plant's own disturbances apply
+            (the case study's tap), else the built-in case study's (``default_kick``).
         quiet: do not print the URL.
 
     ``sim.run(T, view=True)`` makes one for the run and closes it after;
@@ -90,6 +97,7 @@ class Viewer:
         publish_hz: float = 50.0,
         window: float = 10.0,
         signals: Sequence[str] | None = None,
+        kick: float | None = None,
         quiet: bool = False,
     ) -> None:
         try:
@@ -98,6 +106,9 @@ class Viewer:
             raise ImportError(f"bb.Viewer needs viser: {extra_hint('view')}") from err
         if not publish_hz > 0 or not window > 0:
             raise ParameterError(f"Viewer: publish_hz = {publish_hz!r} and window = {window!r} must be > 0")
+        if kick is not None and not (math.isfinite(kick) and kick > 0):
+            raise ParameterError(f"Viewer: kick = {kick!r} N s must be a finite number > 0")
+        self.kick = kick
         self.publish_hz = float(publish_hz)
         self.window = float(window)
         self._signals = list(signals) if signals is not None else None
@@ -114,8 +125,9 @@ class Viewer:
         for thread in threading.enumerate():  # viser's server thread(s)
             if thread.native_id not in before and thread.native_id is not None:
                 _lower_priority(thread.native_id)
-        self.server.gui.configure_theme(control_width="large")
         self.token = self._door.token
+        self._page_opened = threading.Event()
+        self.server.on_client_connect(lambda _client: self._page_opened.set())
         self.url = f"http://{_url_host(host)}:{self.server.get_port()}/?token={self.token}"
         if not quiet:
             print(f"blockbridge viewer: {self.url}", flush=True)
@@ -141,6 +153,8 @@ class Viewer:
         self.sliders: dict[str, Any] = {}  # "block.key" -> the page's slider
         self.refusals: collections.deque[str] = collections.deque(maxlen=REFUSALS_KEPT)  # refused values, why
         self.frames = 0  # page updates sent
+        self.status = ""  # the page's status line (status.py): the time, or when and why the run ended
+        self._kick_size: CheckedSlider | None = None
         # Called when Reset is pressed between runs (blockbridge view runs again).
         self.on_rerun: Callable[[], None] | None = None
 
@@ -173,6 +187,34 @@ class Viewer:
         """Steps between two published samples (publish_hz of simulated time)."""
         return max(1, round(1.0 / (self.publish_hz * dt)))
 
+    def wait_for_page(self, timeout: float | None = None) -> bool:
+        """Blocks until a page has opened ``viewer.url`` (True) or `timeout` s pass (False).
+
+        ``blockbridge view`` calls it before the run (``--no-wait`` does not): the run starts
+        when someone is watching, from t = 0. Ctrl-C raises KeyboardInterrupt as anywhere.
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while not (self._page_opened.is_set() or self.server.get_clients()):
+            left = PAGE_POLL if deadline is None else min(PAGE_POLL, deadline - time.monotonic())
+            if left <= 0:
+                return False
+            self._page_opened.wait(left)  # in slices: the main thread sees Ctrl-C between them
+        return True
+
+    def show_end(self, result: Any, verdict: str | None = None) -> str:
+        """Puts when and why `result`'s run ended (and `verdict`, if given) on the page; returns that line.
+
+        ``blockbridge view`` calls it after each run; after ``sim.run(T, view=viewer)`` call it yourself.
+        """
+        line = status_mod.ended(result, verdict)
+        self._set_status(line)
+        return line
+
+    def _set_status(self, line: str) -> None:
+        self.status = line
+        if self._status is not None:
+            self._status.content = status_mod.markdown(line)
+
     # -- a run ------------------------------------------------------------
     def attach(
         self,
@@ -186,6 +228,7 @@ class Viewer:
         `designed`: ``"block.key" -> value``, the tunables Reset goes back to (default: their values now).
         """
         with self._lock:
+            self._names = names  # the scopes _build draws are these
             if self._built_for != id(sim):
                 self._build(sim)
                 self._built_for = id(sim)
@@ -348,7 +391,7 @@ class Viewer:
         return mech_mod.load(urdf)
 
     def _build(self, sim: Simulation, *, live: bool = True) -> None:
-        from .scene import MechanismScene  # imports viser
+        from .scene import MechanismScene, framed_points  # imports viser
 
         gui = self.server.gui
         gui.reset()
@@ -356,23 +399,26 @@ class Viewer:
         track = getattr(sim.plant, "track_limit", None)
         mechanism = self._mechanism(sim)
         self._scene = MechanismScene(self.server.scene, mechanism, track_limit=track)
-        # In front of the x-z plane (the cart-pole's swing plane), a little above, at a
-        # distance that fits the mechanism.
-        reach = mechanism.extent()
-        position, look_at = (0.1 * reach, -3.0 * reach, 1.1 * reach), (0.0, 0.0, 0.3 * reach)
+        # The whole rig in the canvas the docked panels leave (layout.py)
+        points = framed_points(mechanism, track)
+        position, look_at = camera.framing(points, self.server.initial_camera.fov, layout.canvas_aspect())
         self.server.initial_camera.position = position
         self.server.initial_camera.look_at = look_at
         for client in self.server.get_clients().values():  # a page opened before the run
             client.camera.position = position
             client.camera.look_at = look_at
-        self._status = gui.add_markdown("**t = 0.000 s**")
+        layout.dock(gui)
+        self._status = gui.add_markdown(status_mod.markdown(status_mod.running(0.0)))
+        self.status = status_mod.running(0.0)
         self._notice = gui.add_markdown("")  # the last value refused, and why
         self._tunable_sliders, self._lqr_sliders, self._realtime_slider = {}, [], None
         if live:
             self._build_controls(sim)
+        self._show_diagram(sim)
         self._scopes = []
-        with gui.add_folder("Scopes"):
-            for i, name in enumerate(self._scoped_names()):
+        names = self._scoped_names()
+        with layout.scopes_tab(gui):
+            for i, name in enumerate(names):
                 signal = name.removesuffix("_applied")
                 unit = unit_of(signal) or mech_mod.joint_unit(mechanism, signal)
                 label = f"{name} [{unit}]" if unit else name
@@ -384,11 +430,11 @@ class Viewer:
                             {"label": label, "stroke": SCOPE_COLORS[i % len(SCOPE_COLORS)], "width": 2},
                         ),
                         scales={"x": {"time": False, "auto": True}, "y": {"auto": True}},
+                        legend={"show": False},  # the title names the signal
                         title=label,
-                        aspect=2.5,
+                        height=layout.scope_height(len(names)),
                     )
                 )
-        self._show_diagram(sim)
 
     def _show_diagram(self, sim: Simulation) -> None:
         """The diagram's picture (``sim.diagram()``), in a folder the user can fold away."""
@@ -453,12 +499,21 @@ class Viewer:
 
         plant = sim._engine_blocks[id(sim.plant)]
         places = _kick_places(sim.plant)
+        self._kick_size = None
         if places:
             with gui.add_folder("Disturbances"):
+                kick = self.kick if self.kick is not None else default_kick(sim.plant)
+                self._kick_size = self._controls.number(
+                    "kick [N s]",
+                    lo=0.0,
+                    hi=KICK_SPAN * kick,
+                    initial=kick,
+                    act=lambda _value: None,  # the buttons read the value in effect
+                    hint="the impulse of one kick (default: the run's own tap)",
+                )
                 for place in places:
-                    for sign, arrow in ((1.0, "+x"), (-1.0, "-x")):
-                        button = gui.add_button(f"kick {place} {arrow} ({KICK_IMPULSE} N s)")
-                        button.on_click(self._kicker(plant, place, sign * KICK_IMPULSE))
+                    group = gui.add_button_group(f"kick {place}", list(KICK_DIRECTIONS))
+                    group.on_click(self._kicker(plant, place))
         tunable = [b for b in sim.blocks if isinstance(b, _core.NativeBlock) and b.tunable_parameters]
         self.sliders = {}
         for block in tunable:
@@ -492,11 +547,13 @@ class Viewer:
         if self._notice is not None and self._notice.content:
             self._notice.content = ""
 
-    def _kicker(self, plant: _core.NativeBlock, place: str, impulse: float) -> Any:
-        def kick(_: Any) -> None:
-            link = self._link
-            if link is not None:
-                link.queue_kick(plant, place, impulse, (1.0, 0.0, 0.0))
+    def _kicker(self, plant: _core.NativeBlock, place: str) -> Any:
+        # In viser's event loop, as the click lands: the group's value is the button clicked then.
+        async def kick(event: Any) -> None:
+            link, size = self._link, self._kick_size
+            if link is not None and size is not None:
+                sign = KICK_DIRECTIONS[event.target.value]
+                link.queue_kick(plant, place, sign * size.value, (1.0, 0.0, 0.0))
 
         return kick
 
@@ -547,7 +604,10 @@ class Viewer:
             column = 1 + self._names.index(name)
             scope.data = (history[:, 0].copy(), history[:, column].copy())
         if self._status is not None and (scopes or note):
-            self._status.content = f"**t = {float(history[-1, 0]):.3f} s**{note}"
+            link = self._link
+            line = status_mod.running(float(history[-1, 0]), paused=link is not None and link.paused)
+            self.status = line
+            self._status.content = status_mod.markdown(line) + note
         self.frames += 1
 
 
@@ -581,6 +641,17 @@ def _url_host(host: str) -> str:
     if host in door_mod.WILDCARD_HOSTS:
         return socket.gethostname()
     return f"[{host}]" if ":" in host else host
+
+
+def default_kick(plant: Any) -> float:
+    """The kick buttons' impulse, N s: the largest impulse `plant`'s own disturbances apply
+    (the case study's tap), else the built-in case study's (``blockbridge config --default``)."""
+    impulses = [abs(d.value) for d in getattr(plant, "disturbances", []) if d.kind == "impulse"]
+    if not impulses:
+        from .. import config  # the built-in case study's [[disturbances]]
+
+        impulses = [abs(d.value) for d in config.load(None).disturbances if d.kind == "impulse"]
+    return max(impulses)
 
 
 def _kick_places(plant: Any) -> list[str]:
