@@ -352,14 +352,19 @@ def _screenshot_problem(path: Path) -> str | None:
     """What the page's screenshot lacks (None: the mechanism in the canvas and a trace in the first scope)."""
     from PIL import Image
 
+    from blockbridge.view import layout
+
     image = np.asarray(Image.open(path).convert("RGB")).astype(int)
     height, width, _ = image.shape
-    scene = image[height // 4 : 3 * height // 4, width // 8 : int(width * 0.65)]
+    # the canvas between the scopes (docked left) and the controls (docked right)
+    scene = image[
+        height // 4 : 3 * height // 4, layout.SCOPES_WIDTH + 10 : width - layout.CONTROLS_WIDTH - 10
+    ]
     # the mechanism: the cart's blue and the pole's orange stand out of the white/grey scene
     saturated = (scene.max(axis=2) - scene.min(axis=2)) > 60
     if not saturated.mean() > 0.002:
         return f"the 3D canvas shows no mechanism ({saturated.mean():.4f} of it saturated)"
-    panel = image[:, int(width * 0.68) :]
+    panel = image[:, : layout.SCOPES_WIDTH]  # the scopes' panel: traces only (the buttons are on the right)
     blue_trace = (
         (np.abs(panel[:, :, 0] - 0x1F) < 40) & (np.abs(panel[:, :, 1] - 0x77) < 40) & (panel[:, :, 2] > 150)
     )
@@ -408,12 +413,14 @@ def test_blockbridge_view_runs_the_case_study_and_names_a_bad_log(
 
     from blockbridge import cli
 
-    args = [sys.executable, "-m", "blockbridge.cli", "view", "--once", "--duration", "0.5", "--realtime", "0"]
+    args = [sys.executable, "-m", "blockbridge.cli", "view", "--once", "--no-wait", "--duration", "0.5"]
+    args += ["--realtime", "0"]
     args += ["--host", "localhost"]
     proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert re.search(r"blockbridge viewer: http://localhost:\d+/\?token=[\w-]{32}\n", proc.stdout)
-    assert "run ended at t = 0.5 s (completed)" in proc.stdout
+    assert "blockbridge view: completed at t = 0.500 s\n" in proc.stdout
+    assert "waiting for the page" not in proc.stdout  # --no-wait: at once
     bad = tmp_path / "notalog.csv"
     bad.write_text("a,b\n1,2\n")
     capsys.readouterr()
@@ -535,6 +542,7 @@ def test_the_viewers_threads_yield_to_the_loop() -> None:
         sim, _ = p_loop()
         runner = threading.Thread(target=lambda: sim.run(1.0, realtime=1.0, view=viewer))
         runner.start()
+
         def started_poller() -> threading.Thread | None:  # enumerate() lists a thread still starting too
             found = [t for t in threading.enumerate() if t.name == "blockbridge-viewer"]
             return next((t for t in found if t.native_id is not None), None)

@@ -98,9 +98,10 @@ def _add_shape(scene: Any, name: str, shape: mech_mod.Shape) -> None:
 
 def framed_points(mechanism: mech_mod.Mechanism, track_limit: float | None) -> np.ndarray:
     """Points the first camera must show (n x 3, m): the track's end posts and the mechanism
-    upright at either end, or, without a track, the mechanism's reach about its root."""
+    upright at either end, or, without a track or its limits, the mechanism's reach about its
+    root (an endless rail runs out of the picture)."""
     reach = mechanism.extent()
-    if track_limit is None:
+    if track_limit is None or not math.isfinite(track_limit):
         return np.array([[sx * reach, 0.0, sz * reach] for sx in (-1, 1) for sz in (-1, 1)])
     half = _rail_half_length(track_limit) + LIMIT_POST[0] / 2
     low = -LIMIT_POST[2] / 2
