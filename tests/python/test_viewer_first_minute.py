@@ -128,6 +128,8 @@ def test_blockbridge_view_waits_for_a_page_and_runs_when_one_opens(browser, caps
     try:
         assert wait_until(lambda: printed("waiting for the page"), 60), seen
         assert "the run starts when the URL above is opened" in seen
+        # the one URL printed is the one to open: viser's own banner (no token: 403) is not shown
+        assert [u for u in re.findall(r"\w+://\S+", seen) if "?token=" not in u] == [], seen
         url = re.search(r"blockbridge viewer: (http://\S+)", seen)
         assert url is not None, seen
         # A 0.5 s run flat out takes milliseconds: given a second, it has not started.

@@ -25,6 +25,11 @@ def running(t: float, *, paused: bool = False) -> str:
     return f"{'paused' if paused else 'running'}: t = {t:.3f} s"
 
 
+def recorded(t: float) -> str:
+    """The line of a recorded run's page (``blockbridge view --log``) at the time shown."""
+    return f"recorded run: t = {t:.3f} s"
+
+
 def ended(result: Any, verdict: str | None = None) -> str:
     """When and why `result` (a bb.Result) ended, and the run's verdict if it has one."""
     t_end = result.metadata.get("t_end", float(result.t[-1]) if len(result.t) else 0.0)

@@ -29,7 +29,7 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -114,10 +114,10 @@ class Viewer:
         self._signals = list(signals) if signals is not None else None
         before = {t.native_id for t in threading.enumerate()}
         self._door = door_mod.Door(host)
-        with door_mod.guarding(self._door):
+        with door_mod.guarding(self._door), _viser_quiet():
             self.server = viser.ViserServer(host=host, port=port, verbose=False)
         if not self._door.installed:
-            self.server.stop()
+            self._stop_server()
             raise RuntimeError(
                 f"bb.Viewer: viser {viser.__version__} started its server without the viewer's token check "
                 "(it no longer hands its request handling to websockets.asyncio.server.serve)"
@@ -283,7 +283,12 @@ class Viewer:
         """Stops the server: the port is free again."""
         if self._thread is not None:
             self.detach()
-        self.server.stop()
+        self._stop_server()
+
+    def _stop_server(self) -> None:
+        """Stops viser's server, without its "(viser) Server stopped" line (see _viser_quiet)."""
+        with _viser_quiet():
+            self.server.stop()
 
     def __enter__(self) -> Viewer:
         return self
@@ -408,8 +413,8 @@ class Viewer:
             client.camera.position = position
             client.camera.look_at = look_at
         layout.dock(gui)
-        self._status = gui.add_markdown(status_mod.markdown(status_mod.running(0.0)))
-        self.status = status_mod.running(0.0)
+        self._status = gui.add_markdown("")
+        self._set_status(status_mod.running(0.0) if live else status_mod.recorded(0.0))
         self._notice = gui.add_markdown("")  # the last value refused, and why
         self._tunable_sliders, self._lqr_sliders, self._realtime_slider = {}, [], None
         if live:
@@ -604,11 +609,27 @@ class Viewer:
             column = 1 + self._names.index(name)
             scope.data = (history[:, 0].copy(), history[:, column].copy())
         if self._status is not None and (scopes or note):
-            link = self._link
-            line = status_mod.running(float(history[-1, 0]), paused=link is not None and link.paused)
+            link, t = self._link, float(history[-1, 0])
+            line = status_mod.running(t, paused=link.paused) if link is not None else status_mod.recorded(t)
             self.status = line
             self._status.content = status_mod.markdown(line) + note
         self.frames += 1
+
+
+@contextlib.contextmanager
+def _viser_quiet() -> Iterator[None]:
+    """Silences viser's own terminal lines while its server starts and stops: its banner names
+    the page's URL without the token (a browser that opens it gets 403) and would stand
+    above the viewer's own line, the URL to open. viser prints them with rich's console."""
+    import rich
+
+    console = rich.get_console()
+    was = console.quiet
+    console.quiet = True
+    try:
+        yield
+    finally:
+        console.quiet = was
 
 
 def _lower_priority(native_id: int) -> None:
