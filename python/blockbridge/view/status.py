@@ -1,6 +1,7 @@
 """The run's status line: the time while it goes, then when and why it ended (the page and the terminal).
 
 running: t = 1.234 s
+recorded run: t = 1.250 s (blockbridge view --log: the time its slider shows)
 completed at t = 10.000 s
 stopped at t = 0.700 s: track limit: |x| = 0.403948 m > 0.4 m at t = 0.7 s
 stopped at t = 3.000 s: stopped from the viewer; verdict: goal reached
