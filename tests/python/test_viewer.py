@@ -316,18 +316,15 @@ def test_the_page_shows_the_mechanism_and_scopes_and_its_slider_reaches_the_bloc
         try:
             page.get_by_text("pid parameters").wait_for(timeout=60_000)
             assert wait_until(lambda: viewer.history.shape[0] > 60, 20)  # > 1 s of samples
-            # Software WebGL on a loaded machine draws late: shoot until the page shows it (15 s at most),
-            # paused (a still page is drawn once: the shot does not wait on five scopes redrawn at 10 Hz).
-            assert viewer._link is not None
-            viewer._link.paused = True
+            # Software WebGL on a loaded machine draws late, and a shot of a page redrawing five scopes
+            # at 10 Hz waits long: shoot until the page shows it (60 s at most).
             shot = tmp_path / "viewer.png"
-            deadline = time.monotonic() + 15.0
+            deadline = time.monotonic() + 60.0
             while True:
                 page.wait_for_timeout(500)
                 page.screenshot(path=str(shot), timeout=120_000)
                 if _screenshot_problem(shot) is None or time.monotonic() > deadline:
                     break
-            viewer._link.paused = False
             # the slider's number box, typed into as a user does
             box = page.locator("xpath=//*[normalize-space(text())='kp']/following::input[@type='text'][1]")
             box.fill("85")

@@ -268,9 +268,6 @@ def test_the_panels_leave_the_track_ends_in_view_and_every_scope_fits_1280x800(
         (client,) = viewer.server.get_clients().values()
         wanted = viewer.server.initial_camera.position
         assert wait_until(lambda: np.allclose(client.camera.position, wanted, atol=1e-3), 20)
-        viewer._link.paused = True  # a still page: software WebGL draws it once, and the shot is quick
-        page.wait_for_timeout(1000)  # the frame after the camera moved
-        page.screenshot(path=str(shot), timeout=120_000)
         measured["canvas"] = _largest_box(page, "canvas")
         measured["controls"] = _largest_box(
             page, ".mantine-Paper-root", has=page.get_by_role("button", name="Stop")
@@ -282,29 +279,46 @@ def test_the_panels_leave_the_track_ends_in_view_and_every_scope_fits_1280x800(
         viewer._link.request_stop()
 
     result, page, viewer = run_with_page(browser, sim, 60.0, user=user, realtime=1.0)
-    page.close()
-    viewer.close()
     assert result.reason == "stopped from the viewer"
+    half = cfg.plant["track_limit"] + mechanism.CART_BOX[0] / 2
+    posts = [
+        _project(measured["camera"], np.array([sign * half, 0.0, 0.0]), measured["canvas"])
+        for sign in (-1, 1)
+    ]
+
+    def red_pixels() -> list[int]:
+        """The red pixels around each post's centre on the page (the scene fades in: shoot until drawn)."""
+        page.screenshot(path=str(shot), timeout=120_000)
+        image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
+        counts = []
+        for u, v in ((round(x), round(y)) for x, y in posts):
+            patch = image[v - 6 : v + 7, u - 6 : u + 7]
+            counts.append(int((patch[:, :, 0] - patch[:, :, 1:].max(axis=2) > 40).sum()))  # lit or shaded
+        return counts
+
+    try:
+        # the run is over and the page says so (why: viewer.show_end, the other test)
+        assert re.fullmatch(r"ended at t = \d+\.\d{3} s", viewer.status), viewer.status
+        page.get_by_text(viewer.status).wait_for(timeout=20_000)
+        drawn = wait_until(lambda: min(red_pixels()) > 20, 60)
+        counts = red_pixels()
+    finally:
+        page.close()
+        viewer.close()
+    assert drawn, f"no red post at {posts} ({counts} red pixels)"
     viewport = {"x": 0, "y": 0, **VIEWPORT}
     # every scope whole inside the window, none scrolled away
     assert len(measured["scopes"]) == measured["n_scopes"] == 5
     for box in measured["scopes"]:
         assert box is not None and _inside((box["x"], box["y"]), viewport)
         assert _inside((box["x"] + box["width"], box["y"] + box["height"]), viewport), box
-    # the track's end posts: on the canvas, under neither panel, and drawn there (red)
-    image = np.asarray(Image.open(shot).convert("RGB")).astype(int)
-    half = cfg.plant["track_limit"] + mechanism.CART_BOX[0] / 2
+    # the track's end posts: on the canvas, under neither panel (and drawn there, red: above)
     for sign in (-1.0, 1.0):
         for z in (-0.12, 0.12):
             end = _project(measured["camera"], np.array([sign * half, 0.0, z]), measured["canvas"])
             assert _inside(end, measured["canvas"]) and _inside(end, viewport), (sign, z, end)
             assert not _inside(end, measured["controls"]), (end, measured["controls"])
             assert not _inside(end, measured["scopes_panel"]), (end, measured["scopes_panel"])
-        centre = _project(measured["camera"], np.array([sign * half, 0.0, 0.0]), measured["canvas"])
-        u, v = round(centre[0]), round(centre[1])
-        patch = image[v - 6 : v + 7, u - 6 : u + 7]
-        red = patch[:, :, 0] - patch[:, :, 1:].max(axis=2) > 40  # the post's red, lit or shaded
-        assert red.sum() > 20, f"no red post at {centre} ({red.sum()} red pixels)"
 
 
 def test_one_default_kick_keeps_the_case_study_going(browser, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]

@@ -78,12 +78,12 @@ def main(args: argparse.Namespace) -> int:
 
     with Viewer(host=args.host, port=args.port) as viewer:
         if not args.no_wait:
-            print(
-                "blockbridge view: waiting for the page: the run starts when the URL above is opened "
-                "(--no-wait starts it at once; Ctrl-C ends)",
-                flush=True,
-            )
-            try:
+            try:  # (the line too: a Ctrl-C as it is written closes as cleanly)
+                print(
+                    "blockbridge view: waiting for the page: the run starts when the URL above is opened "
+                    "(--no-wait starts it at once; Ctrl-C ends)",
+                    flush=True,
+                )
                 viewer.wait_for_page()
             except KeyboardInterrupt:
                 print("blockbridge view: closed before a page opened", file=sys.stderr)

@@ -19,6 +19,7 @@ CONTROLS_WIDTH = 340  # px: the docked control panel (a slider, its label and it
 SCOPES_WIDTH = 340  # px: the docked scopes panel
 SCOPES_CHROME = 100  # px: the scopes panel's tab bar and margins, and room to spare at the bottom
 SCOPE_CHROME = 44  # px: one scope's title, frame and the gap to the next
+SCOPE_PADDING = (8, 24, 0, 0)  # px (top, right, bottom, left): room above for the top tick's label
 # px: a plot lower than 70 px shows no shape; past 160 px a few scopes leave the panel empty below
 SCOPE_HEIGHT_RANGE = (70, 160)
 

@@ -31,6 +31,11 @@ def recorded(t: float) -> str:
     return f"recorded run: t = {t:.3f} s"
 
 
+def ended_at(t: float) -> str:
+    """The line once a run has ended, before its result says why (``ended``)."""
+    return f"ended at t = {t:.3f} s"
+
+
 def ended(result: Any, verdict: str | None = None) -> str:
     """When and why `result` (a bb.Result) ended, and the run's verdict if it has one."""
     t_end = result.metadata.get("t_end", float(result.t[-1]) if len(result.t) else 0.0)

@@ -246,7 +246,10 @@ class Viewer:
         self._thread.start()
 
     def detach(self) -> None:
-        """Stops following the run (after showing its last samples)."""
+        """Stops following the run (after showing its last samples); the page says it ended, and when.
+
+        Why it ended is the result's (``show_end``): a run's end reaches its viewer before its result.
+        """
         self._stop.set()
         if self._thread is not None:
             self._thread.join()
@@ -254,6 +257,8 @@ class Viewer:
         self._update()  # what was published after the thread's last look
         with self._lock:
             self._link = None
+            last = float(self._history[-1, 0]) if self._history.shape[0] else 0.0
+        self._set_status(status_mod.ended_at(last))
 
     def restore_designed(self) -> None:
         """Puts the tunables back to their designed values, on the blocks and the page (Reset).
@@ -438,6 +443,7 @@ class Viewer:
                         legend={"show": False},  # the title names the signal
                         title=label,
                         height=layout.scope_height(len(names)),
+                        padding=layout.SCOPE_PADDING,
                     )
                 )
 
