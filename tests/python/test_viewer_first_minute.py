@@ -92,6 +92,35 @@ def test_the_old_fixed_kick_ended_the_case_study_and_the_tap_does_not(tmp_path: 
     assert np.abs(np.asarray(runs[CASE_STUDY_TAP]["x"])).max() < cfg.plant["track_limit"]
 
 
+def test_the_kick_box_takes_a_new_size_and_refuses_one_out_of_its_range() -> None:
+    sim = bb.Simulation(bb.CartPole(phi0=0.05, dt=1e-3))
+    pid = sim.close_loop(bb.blocks.PID(kp=60.0, kd=5.0))
+    sim.log(pid.output("force"), "u")
+    with bb.Viewer(quiet=True, kick=0.04) as viewer:
+        seen: dict[str, Any] = {}
+
+        def user() -> None:  # the page's box typed into, as its callback sees it
+            assert wait_until(lambda: viewer._link is not None and viewer._kick_size is not None, 20)
+            size = viewer._kick_size
+            assert size is not None
+            seen["initial"] = size.value
+            size.handle.value = 5.0  # past 10 x 0.04
+            assert wait_until(lambda: len(viewer.refusals) == 1, 10)
+            seen["after refusal"] = size.value
+            size.handle.value = 0.1
+            assert wait_until(lambda: size.value == 0.1, 10)
+            viewer._link.request_stop()  # type: ignore[union-attr]
+
+        helper = threading.Thread(target=user)
+        helper.start()
+        sim.run(30.0, realtime=1.0, view=viewer)
+        helper.join()
+    assert seen == {"initial": 0.04, "after refusal": 0.04}
+    assert list(viewer.refusals) == ["kick [N s] = 5: outside the box's range [0, 0.4]"]
+    with pytest.raises(bb.ParameterError, match=r"Viewer: kick = -1 N s must be a finite number > 0"):
+        bb.Viewer(quiet=True, kick=-1)
+
+
 # -- the first camera ------------------------------------------------------------------
 @pytest.mark.parametrize("aspect", [0.74, 1.6])
 def test_the_first_camera_frames_every_point_with_the_margin(aspect: float) -> None:

@@ -26,9 +26,18 @@ class CheckedSlider:
     """One slider or number box of the page and the value in effect; made by Controls.slider or .number."""
 
     def __init__(
-        self, controls: Controls, handle: Any, label: str, lo: float, hi: float, act: Act, rule: Rule | None
+        self,
+        controls: Controls,
+        handle: Any,
+        label: str,
+        lo: float,
+        hi: float,
+        act: Act,
+        rule: Rule | None,
+        kind: str = "slider",
     ) -> None:
         self.handle = handle
+        self.kind = kind  # what the page shows: "slider" or "box" (the refusal names it)
         self.label = label
         self.lo, self.hi = lo, hi
         self._controls = controls
@@ -59,7 +68,7 @@ class CheckedSlider:
         if not math.isfinite(value):
             return "not a finite number"
         if not self.lo <= value <= self.hi:
-            return f"outside the slider's range [{self.lo:g}, {self.hi:g}]"
+            return f"outside the {self.kind}'s range [{self.lo:g}, {self.hi:g}]"
         return self._rule(value) if self._rule is not None else None
 
     def _changed(self) -> None:
@@ -143,4 +152,4 @@ class Controls:
                 f"viewer: number box {label!r}: range [{lo}, {hi}] is not a finite, non-empty span"
             )
         handle = self.gui.add_number(label, float(initial), min=lo, max=hi, hint=hint)
-        return CheckedSlider(self, handle, label, lo, hi, act, None)
+        return CheckedSlider(self, handle, label, lo, hi, act, None, kind="box")
