@@ -107,5 +107,7 @@ def main(args: argparse.Namespace) -> int:
 
 def _verdict(cfg: config.CaseConfig, sim: object, result: object) -> str | None:
     """The run's verdict ("goal reached", "goal not reached", "diverged"), or None: no goal to judge."""
-    # lead: return the verdict module's assessment of `result` here at merge (issue 25, item 2)
+    # lead: at merge, with blockbridge.goal and blockbridge.verdict (issue 25, item 2):
+    #   judged = goal.judge(cfg, sim.plant, result, mechanism_run.goal_point)
+    #   return None if judged.status == verdict.NO_GOAL else judged.line()
     return None
