@@ -67,25 +67,23 @@ def kick_change(step: int, value: float) -> dict[str, Any]:
 
 
 # -- the kick's size ------------------------------------------------------------------
-def test_the_default_kick_is_the_configs_tap(tmp_path: Path) -> None:
+def test_the_default_kick_is_the_configs_tap() -> None:
     text = (Path(case_study.__file__).parent / "case_study.toml").read_text()
     taps = [float(v) for v in re.findall(r'kind = "impulse".*?\nvalue = ([\d.]+)', text, re.S)]
     assert taps and max(taps) == CASE_STUDY_TAP
     assert default_kick(case_study.build_simulation(config.load(None)).plant) == CASE_STUDY_TAP
-    lighter = 'kind = "impulse"\nat = "tip"\ntime = 1.0\nvalue = 0.03\n'
-    plant = case_study.build_simulation(case_config(tmp_path, 1.0, "[[disturbances]]\n" + lighter)).plant
-    assert default_kick(plant) == 0.03  # the config's own, not the case study's
+    lighter = [bb.impulse(1.0, 0.03, at="tip"), bb.impulse(2.0, 0.02, at="cart")]
+    assert default_kick(bb.CartPole(disturbances=lighter)) == 0.03  # the run's own, not the case study's
     assert default_kick(bb.CartPole()) == CASE_STUDY_TAP  # no tap of its own: the case study's
 
 
 def test_the_old_fixed_kick_ended_the_case_study_and_the_tap_does_not(tmp_path: Path) -> None:
     """Why the buttons follow the rig: 0.2 N s (their old size) drives the cart into the end stop."""
     cfg = case_config(tmp_path, 3.0)
+    sim = case_study.build_simulation(cfg)
     runs = {
-        value: case_study.build_simulation(cfg).run(
-            3.0, replay={"tunables": {}, "changes": [kick_change(500, value)]}
-        )
-        for value in (OLD_KICK, default_kick(case_study.build_simulation(cfg).plant))
+        value: sim.run(3.0, replay={"tunables": {}, "changes": [kick_change(500, value)]})
+        for value in (OLD_KICK, default_kick(sim.plant))
     }
     assert runs[OLD_KICK].stop == "stop condition" and "track limit" in runs[OLD_KICK].reason
     assert runs[CASE_STUDY_TAP].completed
