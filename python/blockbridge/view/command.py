@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import sys
 import threading
+from typing import Any
 
 from .. import code_policy, config
 
@@ -105,9 +106,9 @@ def main(args: argparse.Namespace) -> int:
             rerun.clear()
 
 
-def _verdict(cfg: config.CaseConfig, sim: object, result: object) -> str | None:
+def _verdict(cfg: config.CaseConfig, sim: Any, result: Any) -> str | None:
     """The run's verdict ("goal reached", "goal not reached", "diverged"), or None: no goal to judge."""
-    # lead: at merge, with blockbridge.goal and blockbridge.verdict (issue 25, item 2):
-    #   judged = goal.judge(cfg, sim.plant, result, mechanism_run.goal_point)
-    #   return None if judged.status == verdict.NO_GOAL else judged.line()
-    return None
+    from .. import goal, mechanism_run, verdict
+
+    judged = goal.judge(cfg, sim.plant, result, mechanism_run.goal_point)
+    return None if judged.status == verdict.NO_GOAL else judged.line()
