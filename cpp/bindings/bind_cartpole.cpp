@@ -177,7 +177,7 @@ void bind_cartpole(py::module_& m) {
                              "|force| clamp, N (inf: none).")
       .def_property_readonly("track_limit", [](const bb::CartPolePlant& p) { return p.options().track_limit; },
                              "The run stops once |x| exceeds it, m (inf: no limit).")
-      .def_property_readonly("urdf", [](const bb::CartPolePlant& p) { return bb::cartpole_urdf(p.options().params); },
+      .def_property_readonly("urdf", [](const bb::CartPolePlant& p) { return bb::cartpole_urdf(p.options()); },
                              "The mechanism as URDF text (links cart, pole, rail; joints x, phi), as bb::CartPole "
                              "simulates it.")
       .def("set_state", &set_plant_state, py::arg("state"),

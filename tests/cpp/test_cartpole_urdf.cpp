@@ -17,7 +17,7 @@ TEST(CartPoleUrdf, StatesTheParametersAsLinksAndJoints) {
   p.b = 0.15;
   p.l = 0.35;
   p.I = 0.0071;
-  const bb::MultibodyModel m = bb::load_urdf(bb::cartpole_urdf(p));
+  const bb::MultibodyModel m = bb::load_urdf(bb::cartpole_urdf(bb::CartPoleOptions{p}));
   EXPECT_EQ(m.root, "rail");
   ASSERT_EQ(m.links.size(), 3u);
   // Link indices as CartPolePlant's places number them.
@@ -33,11 +33,20 @@ TEST(CartPoleUrdf, StatesTheParametersAsLinksAndJoints) {
   EXPECT_EQ(m.joints[0].type, bb::JointType::Prismatic);
   EXPECT_DOUBLE_EQ(m.joints[0].damping, 0.15);
   EXPECT_TRUE(std::isinf(m.joints[0].lower) && std::isinf(m.joints[0].upper));
-  EXPECT_TRUE(std::isinf(m.joints[0].effort));
+  // The drive's bound is the plant's: Drake makes no actuator of effort 0.
+  EXPECT_DOUBLE_EQ(m.joints[0].effort, bb::CartPoleOptions{p}.max_force());
   EXPECT_EQ(m.joints[1].name, "phi");
   EXPECT_EQ(m.joints[1].type, bb::JointType::Continuous);
   EXPECT_EQ(m.joints[1].axis, (std::array<double, 3>{0.0, -1.0, 0.0}));
   EXPECT_EQ(m.transmissions, (std::vector<std::string>{"x"}));
+}
+
+TEST(CartPoleUrdf, StatesTheForceLimitAsTheSlidersEffort) {
+  bb::CartPoleOptions o;
+  o.force_limit = 12.5;
+  const bb::MultibodyModel m = bb::load_urdf(bb::cartpole_urdf(o));
+  EXPECT_DOUBLE_EQ(m.joints[0].effort, 12.5);
+  EXPECT_NE(bb::cartpole_urdf(o).find("velocity=\"1000000\""), std::string::npos);  // divergence_bound, not 0
 }
 
 TEST(CartPoleUrdf, AMultibodyPlantOfItStepsExactlyAsBbCartPole) {
@@ -49,7 +58,7 @@ TEST(CartPoleUrdf, AMultibodyPlantOfItStepsExactlyAsBbCartPole) {
   mo.shell.substeps = 2;
   mo.gravity = {0.0, 0.0, -o.params.g};
   mo.q0 = {{"phi", 0.2}};
-  bb::MultibodyPlant generic(bb::load_urdf(bb::cartpole_urdf(o.params)), mo);
+  bb::MultibodyPlant generic(bb::load_urdf(bb::cartpole_urdf(o)), mo);
   ASSERT_EQ(generic.input_signals()[0].name, "x.effort");
   for (int k = 0; k < 2000; ++k) {
     const double force = 3.0 * std::sin(1e-3 * k);

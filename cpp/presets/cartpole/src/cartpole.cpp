@@ -19,7 +19,7 @@ constexpr std::size_t kPhi = 1;
 
 CartPole::CartPole(CartPoleOptions opts, std::string name)
     : CartPolePlant(std::move(opts), std::move(name)),
-      world_(std::make_unique<OdeMultibody>(load_urdf(cartpole_urdf(options().params)),
+      world_(std::make_unique<OdeMultibody>(load_urdf(cartpole_urdf(options())),
                                             std::array<double, 3>{0.0, 0.0, -options().params.g})) {
   set_state(options().initial);
 }

@@ -37,7 +37,7 @@ class CartPole : public CartPolePlant {
   void advance(const double* u, const Load* loads, std::size_t load_count) override;
 
  private:
-  std::unique_ptr<OdeMultibody> world_;  // on cartpole_urdf(options().params)
+  std::unique_ptr<OdeMultibody> world_;  // on cartpole_urdf(options())
 };
 
 }  // namespace bb

@@ -1,4 +1,4 @@
-// The cart-pole as a URDF, generated from its parameters: what bb::CartPole
+// The cart-pole as a URDF, generated from its parameters and force limit: what bb::CartPole
 // simulates, and what a user may save and load as any other mechanism.
 //
 // Links, in document order (the physics' link indices kCartLink, kPoleLink):
@@ -9,6 +9,10 @@
 // stops: the track limit is a stop condition of the plant), continuous
 // "phi" (cart -> pole about -y at the cart's centre: phi > 0 leans towards
 // -x, the Control Tutorials' convention). Gravity is the plant's (-g z).
+// The slider's <limit>: effort = the largest force the plant applies
+// (min(force_limit, max_force())), velocity = divergence_bound, so that
+// Drake, MuJoCo and PyBullet read the drive the plant has (neither is 0:
+// Drake reads effort 0 as no actuator and velocity 0 as a zero limit).
 #pragma once
 
 #include <string>
@@ -17,6 +21,6 @@
 
 namespace bb {
 
-std::string cartpole_urdf(const CartPoleParams& p);
+std::string cartpole_urdf(const CartPoleOptions& o);
 
 }  // namespace bb
