@@ -31,8 +31,8 @@ class StageFailed : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The vectorized block: `hook(phase, k, t)` with phase "initialize", "step"
-// or "terminate" (blockbridge.batch calls the block's callbacks from it).
+// The vectorized block: `hook(phase, k, t)` with phase "initialize",
+// "resume", "step" or "terminate" (blockbridge.batch calls the block's callbacks from it).
 class PythonStage : public bb::VectorizedStage {
  public:
   explicit PythonStage(py::object hook) : hook_(std::move(hook)) {}
@@ -42,6 +42,7 @@ class PythonStage : public bb::VectorizedStage {
     pending_.reset();
   }
   void initialize() override { call("initialize", 0, 0.0); }
+  void resume() override { call("resume", 0, 0.0); }
   void step(std::int64_t k, double t) override { call("step", k, t); }
   void terminate() override { call("terminate", 0, 0.0); }
   std::optional<py::error_already_set>& pending() { return pending_; }
@@ -203,13 +204,13 @@ void bind_batch(py::module_& m) {
           py::arg("stage"), py::arg("copies"), py::arg("reason"))
       .def(
           "run_steps",
-          [](PyBatch& b, std::int64_t steps) {
+          [](PyBatch& b, std::int64_t steps, bool resume) {
             bb::clear_interrupt();  // a Ctrl-C meant for an earlier run does not end this one
-            b.call([&] { b.batch.run_steps(steps); }, true);
+            b.call([&] { b.batch.run_steps(steps, resume); }, true);
           },
-          py::arg("steps"),
+          py::arg("steps"), py::arg("resume") = false,
           "Runs every copy; a vectorized block's exception is raised as itself; Ctrl-C ends every copy after "
-          "its step (KeyboardInterrupt, the results kept).")
+          "its step (KeyboardInterrupt, the results kept). resume: every copy continues its last run.")
       .def(
           "start",
           [](PyBatch& b, std::int64_t max_steps) {

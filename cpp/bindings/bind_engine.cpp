@@ -50,7 +50,7 @@ Record run_result_dict(const bb::RunResult& r) {
   d["block"] = r.block;
   return d;
 }
-Record run(PyEngine& e, std::int64_t steps, double realtime, bool progress, LiveLink* live) {
+Record run(PyEngine& e, std::int64_t steps, double realtime, bool progress, LiveLink* live, bool resume = false) {
   bb::check_realtime_factor("run", realtime);
   bb::PacingStats pacing;
   bb::RunResult r;
@@ -61,7 +61,7 @@ Record run(PyEngine& e, std::int64_t steps, double realtime, bool progress, Live
       bool& flag;
       ~ClearOnExit() { flag = false; }
     } clear_running{e.running};
-    r = run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress, live}, pacing);
+    r = run_from_python(e.engine, steps, e.has_python_blocks, RunOptions{realtime, progress, live, resume}, pacing);
   }
   Record d = run_result_dict(r);
   const bb::PacingStats& paced = live != nullptr ? live->pacing() : pacing;
@@ -236,10 +236,16 @@ void bind_engine(py::module_& m) {
           "run",
           // An optional reference (not a nullable pointer) so the signature says `LiveLink | None`.
           [](PyEngine& e, double duration, double realtime, bool progress,
-             std::optional<std::reference_wrapper<LiveLink>> live) {
-            return run(e, e.engine.steps_for(duration), realtime, progress, live ? &live->get() : nullptr);
+             std::optional<std::reference_wrapper<LiveLink>> live, bool resume) {
+            const std::int64_t steps = e.engine.steps_for(duration) - (resume ? 1 : 0);
+            return run(e, steps, realtime, progress, live ? &live->get() : nullptr, resume);
           },
-          py::arg("duration"), py::arg("realtime") = 0.0, py::arg("progress") = false, py::arg("live") = py::none())
+          py::arg("duration"), py::arg("realtime") = 0.0, py::arg("progress") = false, py::arg("live") = py::none(),
+          py::arg("resume") = false,
+          "Runs round(duration/dt) + 1 steps (t = 0 .. duration); resume: continues the last run, which must "
+          "have completed, with round(duration/dt) steps after its last.")
+      .def_property_readonly("can_resume", [](const PyEngine& e) { return e.engine.can_resume(); },
+                             "Whether the last run completed, so that the next may resume it.")
       .def(
           "run_steps",
           [](PyEngine& e, std::int64_t steps, double realtime, bool progress) {

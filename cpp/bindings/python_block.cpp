@@ -15,6 +15,7 @@ PythonBlock::PythonBlock(py::object impl, std::string name, const std::vector<Po
   set_sample_time(sample_time);
   declare_discrete_state(std::move(initial_state));
   initialize_fn_ = callback("initialize");
+  resume_fn_ = callback("resume");
   outputs_fn_ = callback("outputs");
   update_fn_ = callback("update");
   terminate_fn_ = callback("terminate");
@@ -35,7 +36,7 @@ PythonBlock::~PythonBlock() {
   expire_context();
   ctx_object_ = py::object();
   u_ = y_ = py::object();
-  initialize_fn_ = outputs_fn_ = update_fn_ = terminate_fn_ = py::object();
+  initialize_fn_ = resume_fn_ = outputs_fn_ = update_fn_ = terminate_fn_ = py::object();
   port_map_type_ = py::object();
   impl_ = py::object();
 }
@@ -59,6 +60,23 @@ void PythonBlock::call(const py::object& fn, PyObject* a, PyObject* b, PyObject*
 
 void PythonBlock::expire_context() {
   if (py_ctx_ != nullptr) py_ctx_->ctx = nullptr;
+}
+
+void PythonBlock::resume(bb::Context& ctx) {
+  // The last run's parameters as its callbacks left them, in a ctx of this run.
+  const py::object params = py_ctx_ != nullptr ? py::object(py_ctx_->params) : py::object(py::dict());
+  auto state = view_of(bb::Span<const double>(ctx.state().data(), ctx.state().size()), ctx.buffer_owner(), true);
+  expire_context();
+  ctx_object_ = py::cast(PyContext{&ctx, state, params, name()});
+  py_ctx_ = ctx_object_.cast<PyContext*>();
+  views_ready_ = false;
+  if (resume_fn_.is_none()) return;
+  try {
+    call(resume_fn_, ctx_object_.ptr(), nullptr, nullptr, 2);
+  } catch (...) {
+    expire_context();
+    throw;
+  }
 }
 
 void PythonBlock::initialize(bb::Context& ctx) {

@@ -53,6 +53,9 @@ class PythonBlock : public bb::Block {
   ~PythonBlock() override;
 
   void initialize(bb::Context& ctx) override;
+  // A new ctx over the same state and parameters, then the block's resume
+  // (its initialize is not called).
+  void resume(bb::Context& ctx) override;
   void outputs(bb::Context& ctx, const bb::Inputs& u, const bb::Outputs& y) override;
   void update(bb::Context& ctx, const bb::Inputs& u) override;
   void terminate(bb::Context& ctx) override;
@@ -69,7 +72,7 @@ class PythonBlock : public bb::Block {
 
   py::object impl_;
   py::object port_map_type_;
-  py::object initialize_fn_, outputs_fn_, update_fn_, terminate_fn_;
+  py::object initialize_fn_, resume_fn_, outputs_fn_, update_fn_, terminate_fn_;
   py::object u_, y_;        // PortMap name -> array, made at the first hit
   py::object ctx_object_;   // PyContext
   PyContext* py_ctx_ = nullptr;

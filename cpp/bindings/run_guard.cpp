@@ -190,7 +190,7 @@ bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_p
     bb::RunResult r;
     {
       ChainedSigint chain;
-      r = engine.run_steps(steps, &monitors);
+      r = engine.run_steps(steps, &monitors, options.resume);
     }
     if (signals.pending) throw *signals.pending;
     if (viewer_stop(r)) return r;
@@ -209,7 +209,7 @@ bb::RunResult run_from_python(bb::Engine& engine, std::int64_t steps, bool has_p
   {
     ScopedSigint route(flag);
     py::gil_scoped_release release;
-    r = engine.run_steps(steps, &monitors);
+    r = engine.run_steps(steps, &monitors, options.resume);
   }
   if (viewer_stop(r)) return r;
   if (r.kind == bb::StopKind::Interrupted) {

@@ -24,6 +24,7 @@ struct RunOptions {
   // A viewer's link (not owned): published to, paced and changed by it; a
   // reset or stop it asks for ends the run as StopRequested, not Interrupted.
   LiveLink* live = nullptr;
+  bool resume = false;  // continue the engine's last run (bb::Engine::run_steps)
 };
 
 // While alive, on the main thread with Python's own SIGINT handler

@@ -265,7 +265,7 @@ class _Vectorized:
     def hook(
         self, engine: _core.BatchEngine, stage: int, dt: float, n: int
     ) -> Callable[[str, int, float], None]:
-        """The function the engine calls: ("initialize" | "step" | "terminate", k, t)."""
+        """The function the engine calls: ("initialize" | "resume" | "step" | "terminate", k, t)."""
         block = self.block
         has_update = not getattr(type(block).update, "_bb_noop", False)
         views: list[Any] = []  # ctx, u, y: made at initialize, once the stage exists
@@ -291,6 +291,13 @@ class _Vectorized:
                     except BaseException:
                         ctx._expire()  # a stage that failed to initialize is not terminated
                         raise
+                    return
+                if phase == "resume":  # a new ctx over the last run's state and params; no initialize
+                    last, u, y = views
+                    last._expire()
+                    ctx = BatchContext(engine, stage, dt, n, block)
+                    ctx._state, ctx._params = last._state, last._params
+                    views[:] = [ctx, u, y]
                     return
                 ctx, u, y = views
                 ctx._t, ctx._step = t, k
@@ -385,6 +392,8 @@ class Batch:
             self.copies.append(sim)
         self.dt = self.copies[0].dt
         self._vectorized: list[_Vectorized] = []
+        # The last run's batch engine, copy engines and decimation, for run(resume=True).
+        self._last_run: tuple[_core.BatchEngine, list[_core.Engine], int] | None = None
 
     def close_loop(
         self, controller: Block, *, force: str | None = None, inputs: Mapping[str, str] | None = None
@@ -416,10 +425,14 @@ class Batch:
         log: Sequence[LogSpec] | None = None,
         log_every: int = 1,
         stream_to: str | os.PathLike[str] | None = None,
+        resume: bool = False,
     ) -> BatchResult:
         """Runs every copy ``round(duration/dt) + 1`` steps; the logs as (N, rows) arrays.
 
-        ``log`` and ``log_every`` are a single run's (``Simulation.run``). An
+        ``log``, ``log_every`` and ``resume`` are a single run's
+        (``Simulation.run``): each copy's plant ends at its log's last row,
+        and ``resume=True`` continues every copy's last run (all of which
+        completed, logged every step and streamed nothing). An
         exception raised in a vectorized block ends every copy still running
         and reaches you as itself, with a note naming the block, callback and
         time, and ``partial_result`` (a BatchResult up to the failed step).
@@ -437,15 +450,48 @@ class Batch:
 
         seconds = _number("duration", duration, "simulated seconds >= 0")
         every = _log_every(log_every)
-        batch, engines = self._engines(log, every)
-        steps = engines[0].steps_for(seconds)
+        if resume:
+            batch, engines = self._resumable(log, every, stream_to)
+            steps = engines[0].steps_for(seconds) - 1  # the rows after the last run's last
+        else:
+            self._last_run = None  # this run moves the copies on: the last one can no longer be continued
+            batch, engines = self._engines(log, every)
+            steps = engines[0].steps_for(seconds)
         files = None if stream_to is None else self._stream(Path(stream_to), engines, steps, every)
         try:
-            batch.run_steps(steps)
+            batch.run_steps(steps, resume=bool(resume))
         except BaseException as err:
             err.partial_result = self._result(batch, engines, every, files)  # type: ignore[attr-defined]
             raise
-        return self._result(batch, engines, every, files)
+        result = self._result(batch, engines, every, files)
+        self._last_run = (batch, engines, every) if files is None and every == 1 else None
+        return result
+
+    def _resumable(
+        self, log: Sequence[LogSpec] | None, every: int, stream_to: object
+    ) -> tuple[_core.BatchEngine, list[_core.Engine]]:
+        """The last run's engines, for run(resume=True); a ParameterError saying why there are none."""
+        refused = [key for key, value in (("log", log), ("stream_to", stream_to)) if value is not None]
+        if every != 1:
+            refused.append(f"log_every = {every}")
+        if refused:
+            raise ParameterError(
+                f"Batch.run(resume=True): {', '.join(refused)} cannot be given with resume (a resumed batch "
+                "logs every step of what its last run logged)"
+            )
+        if self._last_run is None:
+            raise ParameterError(
+                "Batch.run(resume=True) continues the last run of this batch, and there is none to continue "
+                "(none ran, or it streamed or decimated its log)"
+            )
+        batch, engines, _ = self._last_run
+        unfinished = [i for i, e in enumerate(engines) if not e.can_resume]
+        if unfinished:
+            raise ParameterError(
+                f"Batch.run(resume=True): copies {unfinished} did not complete their last run (a stop "
+                "condition, an error or Ctrl-C): there is no step to continue them from; run without resume"
+            )
+        return batch, engines
 
     def _stream(
         self, folder: Path, engines: list[_core.Engine], steps: int, every: int

@@ -116,6 +116,15 @@ class Block:
         """Called once per run, before step 0, in diagram order."""
 
     @_noop
+    def resume(self, ctx: _core.Context) -> None:
+        """Called instead of ``initialize`` when a run resumes the last one (``run(resume=True)``).
+
+        The block's state (``ctx.state``, ``ctx.params``, its attributes) is as
+        that run left it; renew only what ``terminate`` ended, or raise if the
+        block cannot go on.
+        """
+
+    @_noop
     def outputs(self, ctx: _core.Context, u: PortMap, y: PortMap) -> None:
         """Called at each sample hit, in dependency order: write ``y``."""
 

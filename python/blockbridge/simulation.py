@@ -55,6 +55,9 @@ class Simulation:
         self._engine_blocks: dict[int, _core.NativeBlock] = {}  # id(user block) -> engine block
         self._members: dict[int, AnyBlock] = {}
         self._extra_logs: list[tuple[LogSpec, str | None]] = []
+        # The last run's engine and how it logged, for run(resume=True); None
+        # once the diagram or its log changes (the engine is then stale).
+        self._last_run: _LastRun | None = None
         if plant is not None:
             self.add(plant)
 
@@ -81,6 +84,7 @@ class Simulation:
             block._name = self._unique_name(block.name)
         engine_block = block._engine_block() if isinstance(block, Block) else block
         self._diagram.add(engine_block)
+        self._last_run = None
         self._members[id(block)] = block
         self._engine_blocks[id(block)] = engine_block
         _owners[block] = weakref.ref(self)
@@ -93,6 +97,7 @@ class Simulation:
         if not (isinstance(dst, _core.PortRef) and not dst.is_output):
             raise DiagramError(f"connect: the destination must be an input (block.input(...)), not {dst!r}")
         self._diagram.connect(self._engine_block(src), src.port, self._engine_block(dst), dst.port)
+        self._last_run = None
 
     def close_loop(
         self,
@@ -138,6 +143,7 @@ class Simulation:
     def log(self, signal: LogSpec, name: str | None = None) -> None:
         """Logs one more output port (a PortRef, or "block.port" / a plant output name)."""
         self._extra_logs.append((signal, name))
+        self._last_run = None
 
     @property
     def blocks(self) -> list[AnyBlock]:
@@ -171,8 +177,13 @@ class Simulation:
         stream_to: str | os.PathLike[str] | None = None,
         view: bool | LiveViewer = False,
         replay: Result | Mapping[str, Any] | None = None,
+        resume: bool = False,
     ) -> Result:
         """Runs ``round(duration/dt) + 1`` major steps (t = 0 and t = duration).
+
+        The plant advances ``round(duration/dt)`` times: after the run its
+        state (``plant.state()``) is the log's last row, at t = duration (or
+        at the step a stop condition ended the run in).
 
         Args:
             duration: simulated seconds.
@@ -207,6 +218,17 @@ class Simulation:
             replay: a result of a run with a viewer (or its metadata): sets
                 its starting tunables and applies its changes at their steps,
                 reproducing its log exactly.
+            resume: continue the last run of this simulation from its last
+                row instead of starting again at t = 0: the rows are
+                t_end + dt ... t_end + duration, so that ``run(1.0)`` then
+                ``run(1.0, resume=True)`` log exactly the rows of one
+                ``run(2.0)``, bit for bit. No block is reset or initialized
+                again: each gets ``resume`` instead (its ``terminate`` ran when
+                the last run ended and runs again at the end of this one; an
+                FMU block or an external controller refuses). The last run must
+                have completed, the diagram and its log be unchanged since,
+                and ``log_every`` be the last run's; not with ``log``,
+                ``stream_to``, ``realtime``, ``view`` or ``replay``.
 
         A Python callback that raises ends the run: every initialized block's
         ``terminate`` runs, and the original exception reaches you with a note
@@ -223,7 +245,13 @@ class Simulation:
         factor = _realtime(realtime)
         every = _log_every(log_every)
         stream = None if stream_to is None else Path(stream_to)
-        engine = self._make_engine(log, every)
+        if resume:
+            given = {"log": log, "stream_to": stream_to, "realtime": realtime, "view": view or None}
+            refused = [key for key, value in {**given, "replay": replay}.items() if value is not None]
+            engine = self._resumable_engine(every, refused)
+        else:
+            self._last_run = None  # this run moves the plant on: the last one can no longer be continued
+            engine = self._make_engine(log, every)
         if stream is not None:
             engine.stream_to(str(stream))
         engine.check_log(engine.steps_for(seconds))  # a log that cannot fit is refused before anything runs
@@ -233,7 +261,7 @@ class Simulation:
             if viewer is not None or replay is not None:
                 info, live_metadata = run_live(self, engine, seconds, factor, progress, viewer, replay)
             else:
-                info = engine.run(seconds, factor, progress)
+                info = engine.run(seconds, factor, progress, resume=bool(resume))
         except BaseException as err:
             info = engine.last_result()
             if isinstance(err, SimulationBusyError) and info["kind"] != "error":
@@ -247,9 +275,37 @@ class Simulation:
                 viewer.close()
         result = self._result(engine, info, every, stream)
         result.metadata.update(live_metadata)
+        # A streamed log's file holds one run: a resumed run would truncate it.
+        self._last_run = None if stream is not None else _LastRun(engine, every)
         return result
 
     # -- internals -------------------------------------------------------
+    def _resumable_engine(self, every: int, refused: list[str]) -> _core.Engine:
+        """The last run's engine, for run(resume=True); a ParameterError saying why there is none."""
+        if refused:
+            raise ParameterError(
+                f"run(resume=True): {', '.join(refused)} cannot be given with resume (a resumed run goes on "
+                "as the last one ran, unpaced and without a viewer, logging what it logged)"
+            )
+        last = self._last_run
+        if last is None:
+            raise ParameterError(
+                "run(resume=True) continues the last run of this simulation, and there is none to continue "
+                "(none ran, it streamed its log to a file, or a block, wire or log channel was added since)"
+            )
+        if not last.engine.can_resume:
+            info = last.engine.last_result()
+            raise ParameterError(
+                f"run(resume=True): the last run did not complete (stop: {info['kind']!r} at "
+                f"t = {info['t_end']:.6g} s): there is no step to continue from; run without resume"
+            )
+        if every != last.every:
+            raise ParameterError(
+                f"run(resume=True): log_every = {every} differs from the last run's {last.every}: a resumed "
+                f"run keeps its decimation (give log_every={last.every})"
+            )
+        return last.engine
+
     def _make_engine(self, log: Sequence[LogSpec] | None, every: int) -> _core.Engine:
         """An engine over this diagram with the run's log channels and decimation (bb.Batch: one per copy)."""
         engine = _core.Engine(self._diagram, self.dt, self._flush)
@@ -349,6 +405,16 @@ class Simulation:
                 return Result.from_table(empty, engine.log_channels(), **run)
         # The signals are views of the engine's log, moved out of it: no copy.
         return Result.from_table(engine.log_array(), engine.log_channels(), **run)
+
+
+class _LastRun:
+    """A finished run's engine and its decimation: what run(resume=True) continues."""
+
+    __slots__ = ("engine", "every")
+
+    def __init__(self, engine: _core.Engine, every: int) -> None:
+        self.engine = engine
+        self.every = every
 
 
 def _log_every(value: object) -> int:

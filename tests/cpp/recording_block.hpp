@@ -54,6 +54,9 @@ class RecordingBlock : public bb::Block {
   void update(bb::Context& ctx, const bb::Inputs& u) override {
     record("update", ctx.step(), u.size() ? u[0][0] : 0.0);
   }
+  void last_step(bb::Context& ctx, const bb::Inputs& u) override {
+    record("last_step", ctx.step(), u.size() ? u[0][0] : 0.0);
+  }
   void terminate(bb::Context& ctx) override { record("terminate", ctx.step(), 0.0); }
 
  private:

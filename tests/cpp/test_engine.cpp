@@ -76,10 +76,39 @@ TEST(Engine, CallOrderFollowsTheStepContract) {
       "sink.initialize@0", "mid.initialize@0", "src.initialize@0",
       // outputs in feedthrough order, then updates
       "src.outputs@0", "mid.outputs@0", "sink.outputs@0", "src.update@0", "mid.update@0", "sink.update@0",
-      "src.outputs@1", "mid.outputs@1", "sink.outputs@1", "src.update@1", "mid.update@1", "sink.update@1",
+      // the last step: no step follows, so last_step instead of update
+      "src.outputs@1", "mid.outputs@1", "sink.outputs@1", "src.last_step@1", "mid.last_step@1", "sink.last_step@1",
       // terminate once each, reverse of initialize
       "src.terminate@1", "mid.terminate@1", "sink.terminate@1"};
   EXPECT_EQ(seen, expected);
+}
+
+TEST(Engine, AResumedRunMakesTheCallsOfOneRunOfBoth) {
+  Chain c;
+  bb::Engine engine(c.diagram, {0.1});
+  engine.run_steps(2);
+  c.journal.clear();
+  const bb::RunResult r = engine.run_steps(2, nullptr, true);
+  EXPECT_EQ(r.kind, bb::StopKind::Completed);
+  EXPECT_EQ(r.steps, 2);
+  EXPECT_DOUBLE_EQ(r.t_end, 0.3);
+  std::vector<std::string> seen;
+  for (const auto& call : c.journal) seen.push_back(call.block + "." + call.callback + "@" + std::to_string(call.step));
+  const std::vector<std::string> expected = {
+      // no initialize: the update the last run held, then steps 2 and 3
+      "src.update@1", "mid.update@1", "sink.update@1",
+      "src.outputs@2", "mid.outputs@2", "sink.outputs@2", "src.update@2", "mid.update@2", "sink.update@2",
+      "src.outputs@3", "mid.outputs@3", "sink.outputs@3", "src.last_step@3", "mid.last_step@3", "sink.last_step@3",
+      "src.terminate@3", "mid.terminate@3", "sink.terminate@3"};
+  EXPECT_EQ(seen, expected);
+}
+
+TEST(Engine, OnlyACompletedRunCanBeResumed) {
+  Chain c;
+  bb::Engine engine(c.diagram, {0.1});
+  EXPECT_THROW(engine.run_steps(1, nullptr, true), bb::ParameterError);  // none ran
+  engine.run_steps(2);
+  EXPECT_TRUE(engine.can_resume());
 }
 
 TEST(Engine, FeedthroughInputsSeeThisStepsOutputs) {

@@ -227,17 +227,17 @@ def test_the_lifecycle_calls_and_their_times(fmus: dict[str, Path]) -> None:
     log: list[str] = []
     sim = bb.Simulation(bb.CartPole(phi0=0.1))
     sim.close_loop(bb.blocks.FMU(fmus["pid2"], parameters={"kp": 5.0}, fmi_call_logger=log.append))
-    sim.run(0.002)  # steps 0, 1, 2
+    sim.run(0.002)  # rows 0, 1, 2; the FMU steps to 0.002 and no further, as the plant does
     step = ["fmi2GetReal", "fmi2SetReal", "fmi2DoStep"]
     assert calls_of(log) == [
         "fmi2Instantiate", "fmi2SetReal", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
-        "fmi2ExitInitializationMode", *step, *step, *step, "fmi2Terminate", "fmi2FreeInstance",
+        "fmi2ExitInitializationMode", *step, *step, "fmi2GetReal", "fmi2Terminate", "fmi2FreeInstance",
     ]
     assert "vr=[0], nvr=1, value=[5.0]" in log[1]  # kp (value reference 0) before initialization
     assert "startTime=0.0" in log[2]
     do_steps = [line for line in log if line.startswith("fmi2DoStep")]
     points = [float(re.search(r"currentCommunicationPoint=([^,]+)", s).group(1)) for s in do_steps]
-    assert points == pytest.approx([0.0, 0.001, 0.002], abs=1e-15)
+    assert points == pytest.approx([0.0, 0.001], abs=1e-15)  # the last doStep ends at t = T
     assert all("communicationStepSize=0.001" in s for s in do_steps)
     log.clear()
     sim.run(0.0)  # a new run: a new instance

@@ -111,10 +111,10 @@ void Batch::finish_copy(std::size_t i, std::exception_ptr failure) {
   }
 }
 
-std::vector<CopyResult> Batch::run_steps(std::int64_t steps) {
+std::vector<CopyResult> Batch::run_steps(std::int64_t steps, bool resume) {
   std::exception_ptr stage_error;
   try {
-    start(steps);
+    start(steps, resume);
     advance(steps);
   } catch (...) {
     stage_error = std::current_exception();
@@ -122,23 +122,41 @@ std::vector<CopyResult> Batch::run_steps(std::int64_t steps) {
   return finish(stage_error);
 }
 
-void Batch::start(std::int64_t max_steps) {
+void Batch::start(std::int64_t max_steps, bool resume) {
   if (max_steps < 0) throw ParameterError("Batch::start", "max_steps", static_cast<double>(max_steps), ">= 0");
   const std::size_t n = copies_.size();
+  if (resume) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!copies_[i]->can_resume()) {
+        throw ParameterError("Batch", "resume",
+                             "continues the last run of every copy, and copy " + std::to_string(i) +
+                                 "'s did not complete (none ran, or it stopped early, failed or was interrupted)");
+      }
+    }
+  }
   max_steps_ = max_steps;
-  batch_step_ = 0;
+  // A resumed batch's stages go on counting from the last run's steps.
+  if (!resume) batch_step_ = 0;
   paused_ = false;
   interrupted_ = false;
   results_.assign(n, CopyResult{});
-  step_.assign(n, 0);
   std::fill(active_.begin(), active_.end(), std::uint8_t{1});
   in_order_.clear();
   for (Stage& s : stages_) in_order_.push_back(&s);
   std::sort(in_order_.begin(), in_order_.end(), [](const Stage* a, const Stage* b) { return a->position < b->position; });
-  for_active([&](std::size_t i) { copies_[i]->begin(max_steps); });
+  step_.assign(n, 0);
+  for_active([&](std::size_t i) {
+    copies_[i]->begin(max_steps, resume);
+    step_[i] = copies_[i]->first_step();
+  });
   for (stages_initialized_ = 0; stages_initialized_ < in_order_.size(); ++stages_initialized_) {
     stage_name_ = in_order_[stages_initialized_]->slots.front()->name();
-    in_order_[stages_initialized_]->impl->initialize();
+    VectorizedStage& stage = *in_order_[stages_initialized_]->impl;
+    if (resume) {
+      stage.resume();
+    } else {
+      stage.initialize();
+    }
   }
 }
 

@@ -111,11 +111,6 @@ void Engine::reset_for_run() {
     slot.ctx.time_ = 0.0;
     slot.ctx.step_ = 0;
   }
-  stop_requested_ = false;
-  stop_reason_.clear();
-  terminate_error_ = nullptr;
-  terminate_error_block_.clear();
-  result_ = RunResult{};
 }
 
 void Engine::fail(const std::exception_ptr& error, const std::string& block, const char* callback, double time) {
@@ -168,24 +163,26 @@ std::int64_t Engine::steps_for(double duration) const {
   return static_cast<std::int64_t>(steps);
 }
 
-RunResult Engine::run(double duration, StepMonitor* monitor) { return run_steps(steps_for(duration), monitor); }
+RunResult Engine::run(double duration, StepMonitor* monitor, bool resume) {
+  return run_steps(steps_for(duration) - (resume ? 1 : 0), monitor, resume);
+}
 
 Span<const double> Engine::input_value(const Block& block, const std::string& port) const {
   return slots_[diagram_.index_of(block)].in[block.input_index(port)];
 }
 
-RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
+RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor, bool resume) {
   if (steps < 0) throw ParameterError("Engine::run_steps", "steps", static_cast<double>(steps), ">= 0");
   ScopedFlushDenormals flush(options_.flush_denormals);
-  prepare(steps);  // a log that cannot open is a LogWriteError of its own, before any block ran
+  prepare(steps, resume);  // a log that cannot open is a LogWriteError of its own, before any block ran
   std::exception_ptr failure;
   try {
     initialize_all();
-    for (std::int64_t k = 0; k < steps; ++k) {
+    for (std::int64_t k = first_step_; k <= last_step_; ++k) {
       outputs(k, 0, order_.size());
       updates(k);
       if (!end_step(k)) break;
-      if (interrupt_requested() || (monitor != nullptr && monitor->after_step(k, result_.t_end))) {
+      if (interrupt_requested() || (monitor != nullptr && monitor->after_step(k - first_step_, result_.t_end))) {
         result_.kind = StopKind::Interrupted;
         result_.reason = "interrupted";
         break;
@@ -202,25 +199,56 @@ RunResult Engine::run_steps(std::int64_t steps, StepMonitor* monitor) {
   return finish(failure);
 }
 
-void Engine::begin(std::int64_t steps) {
+void Engine::begin(std::int64_t steps, bool resume) {
   if (steps < 0) throw ParameterError("Engine::begin", "steps", static_cast<double>(steps), ">= 0");
-  prepare(steps);
+  prepare(steps, resume);
   initialize_all();
 }
 
-void Engine::prepare(std::int64_t steps) {
-  reset_for_run();
+void Engine::prepare(std::int64_t steps, bool resume) {
+  if (resume && !resumable_) {
+    throw ParameterError("run", "resume",
+                         "continues the last run, and there is none that completed (none ran, or it stopped early, "
+                         "failed or was interrupted): run without resume first");
+  }
+  resumable_ = false;
+  stop_requested_ = false;
+  stop_reason_.clear();
+  terminate_error_ = nullptr;
+  terminate_error_block_.clear();
+  result_ = RunResult{};
+  if (resume) {
+    first_step_ = last_step_ + 1;
+    // A resumed run of no steps holds the update for the next one.
+    held_update_ = steps > 0 ? last_step_ : -1;
+    failed_time_ = static_cast<double>(last_step_) * options_.dt;
+  } else {
+    reset_for_run();
+    first_step_ = 0;
+    held_update_ = -1;
+    failed_time_ = 0.0;
+  }
+  resuming_ = resume;
   initialized_ = 0;
-  failed_callback_ = "initialize";
-  failed_time_ = 0.0;
-  log_.reserve(static_cast<std::size_t>(steps));
+  failed_callback_ = resume ? "resume" : "initialize";
+  last_step_ = first_step_ + steps - 1;
+  log_.reserve(static_cast<std::size_t>(steps), resume);
 }
 
 void Engine::initialize_all() {
   const auto& blocks = diagram_.blocks();
   for (; initialized_ < blocks.size(); ++initialized_) {
     failed_block_ = initialized_;
-    blocks[initialized_]->initialize(slots_[initialized_].ctx);
+    if (resuming_) {
+      blocks[initialized_]->resume(slots_[initialized_].ctx);
+    } else {
+      blocks[initialized_]->initialize(slots_[initialized_].ctx);
+    }
+  }
+  if (held_update_ >= 0) {
+    const std::int64_t k = held_update_;
+    held_update_ = -1;
+    updates(k);  // k < last_step_: a real update, the one the last run held
   }
 }
 
@@ -240,18 +268,27 @@ void Engine::outputs(std::int64_t k, std::size_t from, std::size_t to) {
 }
 
 void Engine::updates(std::int64_t k) {
-  failed_callback_ = "update";
+  // No step follows the run's last one, nor one a block asked to stop in
+  // (its outputs()): nothing advances, so the state after the run is the
+  // last row's.
+  const bool last = k >= last_step_ || stop_requested_;
+  failed_callback_ = last ? "last_step" : "update";
   for (std::size_t b : order_) {
     BlockSlot& s = slots_[b];
     if (!s.hits.hit(k)) continue;
     failed_block_ = b;
-    s.block->update(s.ctx, Inputs(s.in.data(), s.in.size()));
+    const Inputs in(s.in.data(), s.in.size());
+    if (last) {
+      s.block->last_step(s.ctx, in);
+    } else {
+      s.block->update(s.ctx, in);
+    }
   }
 }
 
 bool Engine::end_step(std::int64_t k) {
   const double t = static_cast<double>(k) * options_.dt;
-  result_.steps = k + 1;
+  result_.steps = k - first_step_ + 1;
   result_.t_end = t;
   if (!log_.record(t)) {
     result_.kind = StopKind::Error;
@@ -280,6 +317,8 @@ RunResult Engine::finish(std::exception_ptr failure) {
     result_.reason = log_.write_error();
     throw LogWriteError(result_.reason);
   }
+  // Only a run that reached its last step leaves a held update to resume from.
+  resumable_ = result_.kind == StopKind::Completed && result_.steps == last_step_ - first_step_ + 1;
   return result_;
 }
 

@@ -51,10 +51,10 @@ void Log::check_fits(std::size_t steps) const {
   }
 }
 
-void Log::reserve(std::size_t steps) {
+void Log::reserve(std::size_t steps, bool keep_phase) {
   rows_ = 0;
   total_rows_ = 0;
-  skip_ = 0;
+  if (!keep_phase) skip_ = 0;
   write_error_.clear();
   sink_open_ = false;
   check_fits(steps);

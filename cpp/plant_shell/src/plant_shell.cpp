@@ -275,15 +275,19 @@ void PlantShell::kick(const std::string& at, double value, const std::array<doub
   kick_pending_ = true;
 }
 
+void PlantShell::last_step(Context& /*ctx*/, const Inputs& u) {
+  for (std::size_t i = 0; i < inputs_.size(); ++i) {
+    const double applied = std::clamp(u[input_ports_[i]][0], -inputs_[i].limit, inputs_[i].limit);
+    if (std::isfinite(applied)) probe(probes_[i])[0] = applied;
+  }
+}
+
 void PlantShell::update(Context& ctx, const Inputs& u) {
   // The run ends after this step; a diverged state is never integrated
   // further, so the physics never meets an overflow. The log's last row
   // still shows the inputs asked for.
   if (diverged_) {
-    for (std::size_t i = 0; i < inputs_.size(); ++i) {
-      const double applied = std::clamp(u[input_ports_[i]][0], -inputs_[i].limit, inputs_[i].limit);
-      if (std::isfinite(applied)) probe(probes_[i])[0] = applied;
-    }
+    last_step(ctx, u);
     return;
   }
   for (std::size_t i = 0; i < inputs_.size(); ++i) {

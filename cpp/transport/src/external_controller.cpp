@@ -119,6 +119,12 @@ void ExternalController::initialize(Context& /*ctx*/) {
   opened_ = true;
 }
 
+void ExternalController::resume(Context& /*ctx*/) {
+  throw ParameterError("block '" + name() + "'", "resume",
+                       "an external controller's run ends with its peer (told at terminate): it cannot be resumed; "
+                       "run without resume");
+}
+
 void ExternalController::missed(const Context& ctx, const Outputs& y, const char* why) {
   ++missed_in_a_row_;
   char what[512];

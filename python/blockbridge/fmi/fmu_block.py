@@ -226,6 +226,13 @@ class FMU(Block):
         if self._instance.do_step(t, self.interface.step_size):
             ctx.request_stop(f"FMU {str(self.interface.path)!r} asked to terminate at t = {t:.9g} s")
 
+    def resume(self, ctx: Context) -> None:
+        """Refused: the instance was freed when the last run ended."""
+        raise ParameterError(
+            f"block {self.name!r}: an FMU block's instance is freed when its run ends, so the run cannot "
+            "be resumed; run without resume"
+        )
+
     def terminate(self, ctx: Context) -> None:
         """Terminate and free the instance (also after an error)."""
         # the port views belong to this run's buffers: none is kept past it

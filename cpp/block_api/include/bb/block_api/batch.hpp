@@ -43,6 +43,8 @@ class VectorizedStage {
  public:
   virtual ~VectorizedStage() = default;
   virtual void initialize() = 0;
+  // In place of initialize() when the batch resumes its last run (its state kept).
+  virtual void resume() {}
   // The block's outputs() then update() for step k at time t (a vectorized
   // block's update sees only its own inputs and state, so it may follow its
   // outputs at once).
@@ -83,7 +85,9 @@ class Batch {
 
   // Runs `steps` steps of every copy. Returns one result per copy; rethrows
   // a stage's exception (after every copy finished and every stage terminated).
-  std::vector<CopyResult> run_steps(std::int64_t steps);
+  // resume: every copy continues its last run (Engine::run_steps), which
+  // must have completed; the stages get resume(), not initialize().
+  std::vector<CopyResult> run_steps(std::int64_t steps, bool resume = false);
 
   // The same run in pieces (run_steps is start, advance, finish), for a
   // caller that acts between steps (blockbridge.gym): start(max_steps)
@@ -94,7 +98,7 @@ class Batch {
   // returns the results. A stage's exception leaves advance() (call finish()).
   // A stage's k counts the batch's steps since start(); a restarted copy's
   // blocks see their own k from 0 again.
-  void start(std::int64_t max_steps);
+  void start(std::int64_t max_steps, bool resume = false);
   void advance(std::int64_t steps);
   void restart(std::size_t copy);
   // Runs the next step up to the first stage (its inputs gathered, the

@@ -39,6 +39,8 @@ class BatchSlot : public Block {
   void initialize(Context& ctx) override;
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
   void update(Context& ctx, const Inputs& u) override;
+  // At the run's last step too: a stop asked there is the run's reason.
+  void last_step(Context& ctx, const Inputs& u) override { update(ctx, u); }
 
  private:
   std::size_t copy_ = 0;

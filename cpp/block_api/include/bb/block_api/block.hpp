@@ -102,8 +102,19 @@ class Block {
   virtual void tune(const std::string& key, double value);
 
   virtual void initialize(Context& /*ctx*/) {}
+  // Called instead of initialize() when a run resumes the last one
+  // (Engine::run_steps resume): the block's state stays as that run left
+  // it; a block renews only what its terminate() ended (a Python block's
+  // ctx) or throws if it cannot go on.
+  virtual void resume(Context& /*ctx*/) {}
   virtual void outputs(Context& ctx, const Inputs& u, const Outputs& y) = 0;
   virtual void update(Context& /*ctx*/, const Inputs& /*u*/) {}
+  // Called instead of update() at a run's last step (t = T, or the step a
+  // stop was asked in), after every block's outputs(): no step follows, so
+  // nothing may advance; a block may set what its probes show in the last
+  // row (a plant: the input it would apply). A resumed run calls update()
+  // for that step first.
+  virtual void last_step(Context& /*ctx*/, const Inputs& /*u*/) {}
   virtual void terminate(Context& /*ctx*/) {}
 
  protected:

@@ -7,7 +7,13 @@
 //      advances its physics t_k -> t_k+1 here);
 //   3. the logged signals are recorded as row k.
 // A run of duration T has round(T/dt) + 1 major steps, t = 0 and t = T
-// included. Between hits a block's outputs hold (zero-order hold).
+// included, and round(T/dt) advances: at its last step (and at a step a stop
+// was asked in) no step follows, so the blocks get last_step() instead of
+// update() and a plant stays where the last row shows it, at t = T (as an
+// FMI doStep ends at its communication point). A resumed run (resume = true)
+// goes on from there: the held update of that step first, then rows
+// t_N + dt ... t_N + T, so two runs log exactly the rows of one run of their
+// sum, bit for bit. Between hits a block's outputs hold (zero-order hold).
 #pragma once
 
 #include <atomic>
@@ -85,30 +91,45 @@ class Engine {
   // Moves the in-memory log's storage out (rows() x row_width(), no copy).
   std::vector<double> take_log_data() { return log_.take_data(); }
 
-  // Runs round(duration/dt) + 1 major steps. `monitor`, if given, is
-  // called after every step. A callback that throws ends the run: terminate()
-  // runs, then BlockError is thrown with the original exception nested;
-  // log() and last_result() keep what was done.
-  RunResult run(double duration, StepMonitor* monitor = nullptr);
-  RunResult run_steps(std::int64_t steps, StepMonitor* monitor = nullptr);
+  // Runs round(duration/dt) + 1 major steps (resume: round(duration/dt),
+  // after the last run's). `monitor`, if given, is called after every step
+  // with the step's index in this run. A callback that throws ends the run:
+  // terminate() runs, then BlockError is thrown with the original exception
+  // nested; log() and last_result() keep what was done.
+  //
+  // resume: continue the last run (it must have completed: can_resume())
+  // instead of starting again at t = 0. No block is reset or initialized:
+  // each gets resume() (it was terminated when that run ended and is
+  // terminated again at the end of this one); the log keeps its channels and decimation phase, and
+  // holds this run's rows (a sink is opened anew: it holds them alone).
+  RunResult run(double duration, StepMonitor* monitor = nullptr, bool resume = false);
+  RunResult run_steps(std::int64_t steps, StepMonitor* monitor = nullptr, bool resume = false);
+  // Whether the last run completed, so that the next may resume it.
+  bool can_resume() const { return resumable_; }
 
   // The same run driven one step at a time from outside, for bb::Batch,
   // which steps N engines in lockstep and calls vectorized blocks between
   // them; run_steps() is exactly this sequence. begin(steps) resets and
-  // initializes every block; then for each step k: outputs(k, from, to) over
-  // positions [from, to) of execution_order() (in order, covering them all),
-  // updates(k), end_step(k) (records row k; false once the run stops there).
+  // initializes every block (resume: runs the held update of the last run's
+  // final step instead); then for each step k from first_step():
+  // outputs(k, from, to) over positions [from, to) of execution_order() (in
+  // order, covering them all), updates(k) (last_step() at the run's last
+  // step), end_step(k) (records row k; false once the run stops there).
   // A callback that throws leaves its exception to the caller, who passes
   // it to finish(), as run_steps does; finish() terminates, closes the log
   // and returns the result (throwing as run_steps does).
-  void begin(std::int64_t steps);
+  void begin(std::int64_t steps, bool resume = false);
+  // The first step of the run begin() started: 0, or the step after the
+  // resumed run's last.
+  std::int64_t first_step() const { return first_step_; }
   void outputs(std::int64_t k, std::size_t from, std::size_t to);
   void updates(std::int64_t k);
   bool end_step(std::int64_t k);
   RunResult finish(std::exception_ptr failure = nullptr);
   // What feeds an input (the connected output's buffer).
   Span<const double> input_value(const Block& block, const std::string& port) const;
-  // round(duration/dt) + 1; ParameterError unless duration is finite and >= 0.
+  // round(duration/dt) + 1 (a resumed run: one fewer); ParameterError
+  // unless duration is finite and >= 0.
   std::int64_t steps_for(double duration) const;
 
   const Log& log() const { return log_; }
@@ -134,9 +155,10 @@ class Engine {
 
   void request_stop(std::size_t block_index, const std::string& reason);
   void reset_for_run();
-  // begin() in two: reset and size the log (a log that cannot open throws
-  // here), then initialize every block.
-  void prepare(std::int64_t steps);
+  // begin() in two: reset (or, resuming, keep) and size the log (a log that
+  // cannot open throws here), then initialize every block (resuming: the
+  // held update instead).
+  void prepare(std::int64_t steps, bool resume);
   void initialize_all();
   void terminate_initialized(std::size_t initialized);
   // Records the failure in result_ and throws BlockError with `error` nested.
@@ -152,6 +174,13 @@ class Engine {
   std::shared_ptr<std::vector<double>> storage_;
   Log log_;
   RunResult result_;
+  // The run's steps are [first_step_, last_step_]; held_update_: the step
+  // whose update() a resumed run runs first (-1: none).
+  std::int64_t first_step_ = 0;
+  std::int64_t last_step_ = -1;
+  std::int64_t held_update_ = -1;
+  bool resumable_ = false;
+  bool resuming_ = false;  // this run resumes: blocks get resume(), not initialize()
   bool stop_requested_ = false;
   std::size_t stop_block_ = 0;
   std::string stop_reason_;

@@ -41,7 +41,9 @@ class Log {
   // run will record (in memory) or one chunk (with a sink, whose begin() it
   // calls); the only allocation. ParameterError past kMaxBytes in memory;
   // nothing is reserved without channels.
-  void reserve(std::size_t steps);
+  // keep_phase: the decimation goes on from the last run's (a resumed run:
+  // rows stay at steps 0, every, 2 every, ... of the runs together).
+  void reserve(std::size_t steps, bool keep_phase = false);
   // The ParameterError reserve(steps) would raise, if any, without reserving:
   // lets a caller refuse a run that cannot keep its log before it starts.
   void check_fits(std::size_t steps) const;

@@ -52,6 +52,9 @@ class PlantShell : public Block {
   void initialize(Context& ctx) override;
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
   void update(Context& ctx, const Inputs& u) override;
+  // The last row's "<input>_applied": what the next step would apply (a
+  // non-finite input leaves it as it was); the physics stays.
+  void last_step(Context& ctx, const Inputs& u) override;
 
   const std::vector<PlantSignal>& state_signals() const { return state_; }
   const std::vector<PlantInput>& input_signals() const { return inputs_; }

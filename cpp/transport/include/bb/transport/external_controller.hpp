@@ -94,6 +94,8 @@ class ExternalController : public Block {
   ~ExternalController() override;
 
   void initialize(Context& ctx) override;
+  // The peer was told the run ended (terminate): a ParameterError saying so.
+  void resume(Context& ctx) override;
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
   void terminate(Context& ctx) override;
 
