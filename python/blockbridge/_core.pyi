@@ -345,7 +345,11 @@ class Engine:
         realtime: typing.SupportsFloat | typing.SupportsIndex = 0.0,
         progress: bool = False,
         live: LiveLink | None = None,
-    ) -> dict[str, typing.Any]: ...
+        resume: bool = False,
+    ) -> dict[str, typing.Any]:
+        """
+        Runs round(duration/dt) + 1 steps (t = 0 .. duration); resume: continues the last run, which must have completed, with round(duration/dt) steps after its last.
+        """
     def run_steps(
         self,
         steps: typing.SupportsInt | typing.SupportsIndex,
@@ -363,6 +367,11 @@ class Engine:
     def stream_to(self, path: str | None) -> None:
         """
         Write the log to `path` (.csv or .npy) in chunks during the run; None: in memory.
+        """
+    @property
+    def can_resume(self) -> bool:
+        """
+        Whether the last run completed, so that the next may resume it.
         """
     @property
     def has_python_blocks(self) -> bool: ...
@@ -460,9 +469,9 @@ class BatchEngine:
         Finishes copy `copy` and begins it again at its step 0.
         """
     def results(self) -> list: ...
-    def run_steps(self, steps: typing.SupportsInt | typing.SupportsIndex) -> None:
+    def run_steps(self, steps: typing.SupportsInt | typing.SupportsIndex, resume: bool = False) -> None:
         """
-        Runs every copy; a vectorized block's exception is raised as itself; Ctrl-C ends every copy after its step (KeyboardInterrupt, the results kept).
+        Runs every copy; a vectorized block's exception is raised as itself; Ctrl-C ends every copy after its step (KeyboardInterrupt, the results kept). resume: every copy continues its last run.
         """
     def start(self, max_steps: typing.SupportsInt | typing.SupportsIndex) -> None:
         """

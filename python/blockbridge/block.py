@@ -130,7 +130,11 @@ class Block:
 
     @_noop
     def update(self, ctx: _core.Context, u: PortMap) -> None:
-        """Called at each sample hit after every block's outputs: advance state."""
+        """Called at each sample hit after every block's outputs: advance state.
+
+        Not at a run's last step (t = T, or the step a stop was asked in): no
+        step follows it (a resumed run calls it there first).
+        """
 
     @_noop
     def terminate(self, ctx: _core.Context) -> None:

@@ -260,11 +260,11 @@ def test_fmi3_lifecycle_calls(fmus: dict[str, Path]) -> None:
     sim = bb.Simulation(bb.CartPole(phi0=0.1))
     fmu = bb.blocks.FMU(fmus["pid3"], parameters={"kp": 5.0}, step_size=1e-3, fmi_call_logger=log.append)
     sim.close_loop(fmu)
-    sim.run(0.001)
+    sim.run(0.001)  # rows 0 and 1: one doStep, ending at t = T
     step = ["fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep"]
     assert calls_of(log) == [
         "fmi3InstantiateCoSimulation", "fmi3SetFloat64", "fmi3EnterInitializationMode",
-        "fmi3ExitInitializationMode", *step, *step, "fmi3Terminate", "fmi3FreeInstance",
+        "fmi3ExitInitializationMode", *step, "fmi3GetFloat64", "fmi3Terminate", "fmi3FreeInstance",
     ]
 
 

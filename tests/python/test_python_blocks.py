@@ -38,10 +38,7 @@ def test_call_order_follows_the_step_contract() -> None:
         "sink.update@0",
         "src.outputs@1",
         "mid.outputs@1",
-        "sink.outputs@1",
-        "src.update@1",
-        "mid.update@1",
-        "sink.update@1",
+        "sink.outputs@1",  # the last step: no update, nothing advances past t = T
         "src.terminate@1",
         "mid.terminate@1",
         "sink.terminate@1",
@@ -60,8 +57,7 @@ def test_multi_rate_hits_and_held_outputs() -> None:
         "update@1",
         "outputs@4",
         "update@4",
-        "outputs@7",
-        "update@7",
+        "outputs@7",  # the run's last step: no update
         "terminate@7",
     ]
     np.testing.assert_array_equal(result["mid.y"], [0, 20, 20, 20, 80, 80, 80, 140])

@@ -106,7 +106,7 @@ def test_two_runs_resumed_are_one_run_bit_for_bit():
     sim = closed_loop()
     first = sim.run(0.7)
     second = sim.run(1.3, resume=True)
-    assert first.t[-1] == 0.7 and second.t[0] == pytest.approx(0.701, abs=1e-12) and second.t[-1] == 2.0
+    assert (first.t[-1], second.t[0], second.t[-1]) == pytest.approx((0.7, 0.701, 2.0), abs=1e-12)
     assert first.t.size + second.t.size == whole.t.size
     for name in whole.names:
         joined = np.concatenate([first[name], second[name]])

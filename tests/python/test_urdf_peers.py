@@ -191,7 +191,7 @@ def test_mujoco_and_the_project_integrate_the_same_passive_motion(case, mujoco):
     # enters the motion; ODE (first order, 10 sub-steps) and MuJoCo's RK4
     # agree to integration error, a misread parameter moves it by far more.
     name, text, q0 = case
-    dt, steps = 1e-3, 400
+    dt, steps = 1e-3, 200  # 0.2 s: every start stays clear of its stops
     plant = bb.UrdfPlant(text, dt=dt, substeps=10, q0=q0, gravity=G, actuated=[])
     m = _mujoco_model(mujoco, text)
     data = mujoco.MjData(m)
