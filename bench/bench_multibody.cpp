@@ -33,6 +33,13 @@ double lqr(double x, double x_dot, double phi, double phi_dot) {
   return -(kK[0] * x + kK[1] * x_dot + kK[2] * phi + kK[3] * phi_dot);
 }
 
+// The cart-pole's options with these parameters, the rest the defaults.
+bb::CartPoleOptions options_of(const bb::CartPoleParams& p) {
+  bb::CartPoleOptions o;
+  o.params = p;
+  return o;
+}
+
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v[v.size() / 2];
@@ -126,7 +133,7 @@ int main(int argc, char** argv) {
       phi_a = bare.phi();
     }
     if (only == '\0' || only == 'b') {
-      bb::OdeMultibody world(bb::load_urdf(bb::cartpole_urdf(bb::CartPoleOptions{params})), {0.0, 0.0, -params.g});
+      bb::OdeMultibody world(bb::load_urdf(bb::cartpole_urdf(options_of(params))), {0.0, 0.0, -params.g});
       const double q0[2] = {0.0, 0.1}, qd0[2] = {0.0, 0.0};
       world.set_state({q0, 2}, {qd0, 2});
       double q[2], qd[2], effort[2] = {0.0, 0.0};
@@ -159,7 +166,7 @@ int main(int argc, char** argv) {
   std::printf("  (c) bb::CartPole::step                %7.0f ns/step   %.3fx\n", median(tc), median(tc) / a);
   std::printf("  final phi: (a) %.3g (b) %.3g (c) %.3g rad\n", phi_a, phi_b, phi_c);
 
-  bb::OdeMultibody world(bb::load_urdf(bb::cartpole_urdf(bb::CartPoleOptions{params})), {0.0, 0.0, -params.g});
+  bb::OdeMultibody world(bb::load_urdf(bb::cartpole_urdf(options_of(params))), {0.0, 0.0, -params.g});
   const double effort[2] = {0.1, 0.0};
   bb::CartPole plant;
   std::printf("heap allocations per step: (b) %.4f  (c) %.4f\n",

@@ -149,7 +149,7 @@ TEST_P(EveryPlant, AnAbsurdForceStopsTheRunAndIsNeverApplied) {
     EXPECT_EQ(loop.ctrl->terminated, 1);
     // Never applied: the state is that of exactly three steps of 1 N.
     ForcedLoop three(GetParam(), unlimited(), 1000, bad);
-    three.engine->run_steps(3);
+    three.engine->run_steps(4);  // rows 0..3: three advances
     EXPECT_EQ(loop.plant->state().x_dot, three.plant->state().x_dot);
     EXPECT_EQ(loop.plant->state().phi, three.plant->state().phi);
   }

@@ -99,10 +99,10 @@ TEST(CartPoleDisturbances, ForceStepsChangeMomentumByTheirImpulse) {
     o.disturbances.push_back(make(0.1, 0.3, 0.25));  // 0.3 N for 0.25 s
     OpenLoop a(o, 0.05);                               // plus a 0.05 N actuator force
     const double p0 = a.plant->momentum_x();
-    a.engine->run(0.5);  // 501 plant steps
+    a.engine->run(0.5);  // 500 plant steps: rows t = 0 .. 0.5, the plant ending at the last
     // Joint forces are internal and the slider pushes only across x, so
     // only the applied forces change the bodies' x momentum.
-    const double impulse = 0.3 * 0.25 + 0.05 * 501 * 1e-3;
+    const double impulse = 0.3 * 0.25 + 0.05 * 500 * 1e-3;
     EXPECT_NEAR(a.plant->momentum_x() - p0, impulse, 1e-9);
   }
 }

@@ -10,6 +10,14 @@
 #include "bb/presets/cartpole/cartpole.hpp"
 #include "bb/presets/cartpole/cartpole_urdf.hpp"
 
+namespace {
+bb::CartPoleOptions with_params(const bb::CartPoleParams& p) {
+  bb::CartPoleOptions o;
+  o.params = p;
+  return o;
+}
+}  // namespace
+
 TEST(CartPoleUrdf, StatesTheParametersAsLinksAndJoints) {
   bb::CartPoleParams p;
   p.M = 0.7;
@@ -17,7 +25,7 @@ TEST(CartPoleUrdf, StatesTheParametersAsLinksAndJoints) {
   p.b = 0.15;
   p.l = 0.35;
   p.I = 0.0071;
-  const bb::MultibodyModel m = bb::load_urdf(bb::cartpole_urdf(bb::CartPoleOptions{p}));
+  const bb::MultibodyModel m = bb::load_urdf(bb::cartpole_urdf(with_params(p)));
   EXPECT_EQ(m.root, "rail");
   ASSERT_EQ(m.links.size(), 3u);
   // Link indices as CartPolePlant's places number them.
@@ -34,7 +42,7 @@ TEST(CartPoleUrdf, StatesTheParametersAsLinksAndJoints) {
   EXPECT_DOUBLE_EQ(m.joints[0].damping, 0.15);
   EXPECT_TRUE(std::isinf(m.joints[0].lower) && std::isinf(m.joints[0].upper));
   // The drive's bound is the plant's: Drake makes no actuator of effort 0.
-  EXPECT_DOUBLE_EQ(m.joints[0].effort, bb::CartPoleOptions{p}.max_force());
+  EXPECT_DOUBLE_EQ(m.joints[0].effort, with_params(p).max_force());
   EXPECT_EQ(m.joints[1].name, "phi");
   EXPECT_EQ(m.joints[1].type, bb::JointType::Continuous);
   EXPECT_EQ(m.joints[1].axis, (std::array<double, 3>{0.0, -1.0, 0.0}));

@@ -131,7 +131,7 @@ TEST(Engine, MultiRateHitsAndZeroOrderHold) {
   engine.run_steps(8);
   EXPECT_EQ(callbacks_of(c.journal, "mid"),
             (std::vector<std::string>{"initialize@0", "outputs@1", "update@1", "outputs@4", "update@4",
-                                      "outputs@7", "update@7", "terminate@7"}));
+                                      "outputs@7", "last_step@7", "terminate@7"}));
   // mid.y = 10k + src(k) = 20k at hits 1, 4, 7; held between; 0 before the first hit.
   EXPECT_EQ(engine.log().column("mid.y"), (std::vector<double>{0, 20, 20, 20, 80, 80, 80, 140}));
   // The fast sink sees the held value at every step.

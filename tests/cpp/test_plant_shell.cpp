@@ -144,7 +144,7 @@ TEST(PlantShell, EachInputIsClampedToItsOwnLimitAndProbed) {
   ASSERT_EQ(loop.engine->run_steps(3).kind, bb::StopKind::Completed);
   EXPECT_EQ(loop.engine->log().column("push"), (std::vector<double>{2.0, 2.0, 2.0}));
   EXPECT_EQ(loop.engine->log().column("brake"), (std::vector<double>{-7.0, -7.0, -7.0}));
-  ASSERT_EQ(loop.plant->advances.size(), 3u);
+  ASSERT_EQ(loop.plant->advances.size(), 2u);  // 3 rows, 2 advances: the last row is where the plant ends
   EXPECT_EQ(loop.plant->advances[0].u, (std::vector<double>{2.0, -7.0}));
 }
 
@@ -155,9 +155,9 @@ TEST(PlantShell, ImpulsesActOverOnePlantStepAndForcesOverTheirWindow) {
                     disturbance(bb::DisturbanceKind::Force, 0.03, 1.5, "body", 0.02)};
   o.disturbances[0].direction = {0.0, 3.0, 4.0};  // normalized: (0, 0.6, 0.8)
   Loop loop(o, 0.0, 0.0);
-  ASSERT_EQ(loop.engine->run_steps(6).kind, bb::StopKind::Completed);
+  ASSERT_EQ(loop.engine->run_steps(7).kind, bb::StopKind::Completed);
   const auto& adv = loop.plant->advances;
-  ASSERT_EQ(adv.size(), 6u);
+  ASSERT_EQ(adv.size(), 6u);  // 7 rows
   const std::vector<std::size_t> counts = {0, 0, 1, 1, 1, 0};
   for (std::size_t k = 0; k < adv.size(); ++k) EXPECT_EQ(adv[k].loads.size(), counts[k]) << "step " << k;
   const bb::Load& kick = adv[2].loads[0];
@@ -174,7 +174,7 @@ TEST(PlantShell, DisturbancesOnOnePointAreSummedIntoOneLoad) {
                     disturbance(bb::DisturbanceKind::Force, 0.0, 0.25, "nose"),
                     disturbance(bb::DisturbanceKind::Force, 0.0, 2.0, "body")};
   Loop loop(o, 0.0, 0.0);
-  loop.engine->run_steps(1);
+  loop.engine->run_steps(2);  // one advance
   const auto& loads = loop.plant->advances.at(0).loads;
   ASSERT_EQ(loads.size(), 2u);
   EXPECT_EQ(loads[0].force[0], 3.0);

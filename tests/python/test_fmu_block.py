@@ -255,6 +255,15 @@ def test_fmu_logging_is_the_instances_logging_on(fmus: dict[str, Path], version:
         assert f"loggingOn={on})" in log[0] or f"loggingOn={on}," in log[0], log[0]
 
 
+def test_a_run_with_an_fmu_block_cannot_be_resumed(fmus: dict[str, Path]) -> None:
+    # Its instance was freed when the run ended: resume says so rather than call into it.
+    sim = bb.Simulation(bb.CartPole(phi0=0.1))
+    sim.close_loop(bb.blocks.FMU(fmus["pid2"], parameters={"kp": 5.0}))
+    sim.run(0.002)
+    with pytest.raises(bb.ParameterError, match=r"instance is freed when its run ends.*run without resume"):
+        sim.run(0.002, resume=True)
+
+
 def test_fmi3_lifecycle_calls(fmus: dict[str, Path]) -> None:
     log: list[str] = []
     sim = bb.Simulation(bb.CartPole(phi0=0.1))
