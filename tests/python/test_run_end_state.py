@@ -156,3 +156,22 @@ def test_a_batch_resumed_is_one_batch_run_bit_for_bit():
     # and a batch copy is its single run, resumed or not
     single = closed_loop(1).run(2.0)
     assert whole["force"][1].tobytes() == single["force"].tobytes()
+
+
+class VecStopAt(VecPI):
+    """VecPI that stops copy 1 at step 100 (its request: "enough")."""
+
+    def outputs(self, ctx, u, y):
+        super().outputs(ctx, u, y)
+        if ctx.step == 100:
+            ctx.request_stop("enough", [1])
+
+
+def test_a_copy_the_vectorized_block_stops_is_at_its_last_row():
+    b = bb.Batch(lambda i: bb.Simulation(bb.CartPole(phi0=0.05 + 0.01 * i)), n=2)
+    b.close_loop(VecStopAt())
+    result = b.run(0.5)
+    assert result.stop == ["completed", "stop condition"] and result.steps[1] == 101
+    for i, sim in enumerate(b.copies):
+        rows = result.copy(i)
+        assert sim.plant.state() == tuple(rows[name][-1] for name in STATES), i

@@ -53,9 +53,9 @@ void BatchSlot::outputs(Context& ctx, const Inputs& /*u*/, const Outputs& y) {
     }
     std::copy(row, row + out.size(), out.begin());
   }
-}
-
-void BatchSlot::update(Context& ctx, const Inputs& /*u*/) {
+  // Asked in outputs(), before any block's update: no block of the copy
+  // advances past the row the stop is asked in (the stage ran this step's
+  // call before this slot's outputs).
   if (!stop_pending_) return;
   stop_pending_ = false;
   ctx.request_stop(pending_stop_);

@@ -32,15 +32,13 @@ class BatchSlot : public Block {
   // Row `copy` of each output port's (N, width) array (bb::Batch binds it).
   void bind(std::size_t copy, std::vector<const double*> output_rows);
   std::size_t copy() const { return copy_; }
-  // A stop the stage asked for this copy: requested in the copy's next
-  // update(), so the copy's run ends after this step like any stop.
+  // A stop the stage asked for this copy: requested in the slot's next
+  // outputs() (this step's, when the stage asks during its call), so the
+  // copy's run ends at this step like any stop, its plant at the last row.
   void request_stop(std::string reason);
 
   void initialize(Context& ctx) override;
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
-  void update(Context& ctx, const Inputs& u) override;
-  // At the run's last step too: a stop asked there is the run's reason.
-  void last_step(Context& ctx, const Inputs& u) override { update(ctx, u); }
 
  private:
   std::size_t copy_ = 0;
