@@ -30,8 +30,10 @@ ARM = """
     <limit effort="5" velocity="10" lower="-1.5" upper="1.5"/>
     <dynamics damping="0.01"/>
   </joint>
-  <transmission name="shoulder_motor">
+  <transmission name="shoulder_drive">
+    <type>transmission_interface/SimpleTransmission</type>
     <joint name="shoulder"/>
+    <actuator name="shoulder_motor"/>
   </transmission>
 </robot>
 """

@@ -138,6 +138,17 @@ def test_the_driven_joints_state_an_effort_and_a_speed_other_readers_take_as_lim
             assert j.velocity > 0.0, f"{name}: joint {j.name!r} states velocity={j.velocity}"
 
 
+def test_each_transmission_is_one_drake_makes_an_actuator_of(case):
+    # Drake's parser needs a SimpleTransmission with a named <actuator> (it
+    # refuses one without); blockbridge itself reads only the <joint>.
+    name, text, _ = case
+    for t in ET.fromstring(text).findall("transmission"):
+        kind = t.get("type") or t.findtext("type", "")
+        assert kind.endswith("SimpleTransmission"), f"{name}: transmission {t.get('name')!r} type {kind!r}"
+        actuator = t.find("actuator")
+        assert actuator is not None and actuator.get("name"), f"{name}: transmission {t.get('name')!r}"
+
+
 def test_the_cartpole_slider_states_the_plants_own_force_bounds():
     # The effort is the force the plant applies at most: its clamp, else the
     # largest it takes before a run ends as "diverged" (far above any use).
