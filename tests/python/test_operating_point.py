@@ -3,6 +3,7 @@ linearize there and their blocks regulate to them, and a config names one with [
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -318,3 +319,36 @@ def test_the_cartpole_config_holds_the_cart_at_its_setpoint_and_follows_a_step(t
     np.testing.assert_allclose(stepped["x"][before], plain["x"][before], rtol=0, atol=1e-12)
     mpc = _cartpole(tmp_path, "type = 'mpc'\nsample_time = 0.02\nhorizon = 20\nat = { x = 0.05, phi = 0.0 }")
     assert mpc.stop == "completed" and mpc["x"][-1] == pytest.approx(0.05, abs=1e-3)
+
+
+# -- the issue's checks through the command: the summary says whether it worked ---------------
+
+
+@needs_urdf
+def test_blockbridge_run_at_the_upright_says_the_goal_was_reached(
+    tmp_path: Path, acrobot: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = acrobot_config(tmp_path, f'type = "lqr"\nq = [10.0, 10.0, 1.0, 1.0]\nat = {UPRIGHT}\n')
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
+    judged = json.loads((out / "summary.json").read_text())["goal"]
+    assert judged["verdict"] == "goal reached" and judged["source"] == "the controller's operating point"
+    assert judged["states"]["shoulder.q"]["target"] == pytest.approx(math.pi)
+    assert "goal reached" in capsys.readouterr().out.lower()
+
+
+@needs_urdf
+def test_blockbridge_run_regulating_to_the_wrong_point_says_so_and_exits_non_zero(
+    tmp_path: Path, acrobot: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # the LQR is designed at the hanging pose, while the run is for the upright ([goal])
+    path = acrobot_config(
+        tmp_path,
+        'type = "lqr"\nq = [10.0, 10.0, 1.0, 1.0]\nat = { "shoulder.q" = 0.0 }\n'
+        '[goal]\nstate = { "shoulder.q" = 3.141592653589793, "elbow.q" = 0.0 }\ntolerance = 0.05\n',
+    )
+    out = tmp_path / "out"
+    assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == cli.EXIT_GOAL_NOT_REACHED
+    judged = json.loads((out / "summary.json").read_text())["goal"]
+    assert judged["verdict"] in ("goal not reached", "diverged")
+    assert judged["verdict"].upper() in capsys.readouterr().out
