@@ -18,7 +18,8 @@ MASS, ARM, IZZ, G = 0.5, 0.4, 0.004, 9.81
 INERTIA = IZZ + MASS * ARM**2  # about the hinge
 
 
-UPRIGHT = bb.OperatingPoint({"swing.q": math.pi, "swing.qd": 0.0}, {"swing.effort": 0.0})  # bob above, no torque
+# the bob above the hinge, no torque
+UPRIGHT = bb.OperatingPoint({"swing.q": math.pi, "swing.qd": 0.0}, {"swing.effort": 0.0})
 
 
 def test_tune_pid_on_a_urdf_pendulum_balances_it_upright() -> None:
