@@ -58,7 +58,7 @@ def main() -> None:
     runs = {}
     lqr = design.dlqr(None, CART_Q, CART_R, dt=CART_DT).block()
     mpc = design.mpc(
-        None, CART_DT, CART_HORIZON, CART_Q, CART_R,
+        None, CART_Q, CART_R, dt=CART_DT, horizon=CART_HORIZON,
         u_min=-FORCE, u_max=FORCE, x_min={"x": -BOUND}, x_max={"x": BOUND},
     )  # fmt: skip
     runs["cart"] = {"LQR": cart_pole(lqr), "MPC": cart_pole(mpc)}
@@ -73,7 +73,7 @@ def main() -> None:
     system = models.linearize_plant(bb.RotaryPendulum())
     arm_lqr = design.dlqr(system, ARM_Q, ARM_R, dt=ARM_DT).block()
     arm_mpc = design.mpc(
-        system, ARM_DT, ARM_HORIZON, ARM_Q, ARM_R,
+        system, ARM_Q, ARM_R, dt=ARM_DT, horizon=ARM_HORIZON,
         u_min=-VOLTS, u_max=VOLTS, x_min={"theta": -ARM_BOUND}, x_max={"theta": ARM_BOUND},
     )  # fmt: skip
     runs["arm"] = {"LQR": rotary(arm_lqr), "MPC": rotary(arm_mpc)}

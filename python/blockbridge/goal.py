@@ -28,6 +28,8 @@ GOAL_TABLE = "[goal]"
 # On the cart-pole the angle PID holds the pendulum, not the cart ("this loop does not hold
 # the cart"): its operating point judges the pendulum's angle and rate only.
 ANGLE_ONLY = {"pid": ("phi", "phi_dot")}
+# The controllers whose operating point the config knows (the rest: "none", a Python block).
+BUILT_IN = ("pid", "cascade", "lqr", "mpc")
 
 
 # (config, plant) -> the config's operating point (an object with ``x``: state name -> x*)
@@ -37,15 +39,11 @@ Resolve = Callable[[CaseConfig, Any], Any]
 def default_goal(config: CaseConfig, plant: Any, operating_point: Resolve) -> Goal | None:
     """The goal of a run without [goal] state: the controller's operating point, every state
     at x* (the cart-pole's angle PID: phi and phi_dot), within [run] settle_band; None for a
-    run with no controller (type "none"), or a Python block on a plant with no operating point."""
-    if config.controller.type == "none":
+    run with no controller (type "none") or a Python block: what a Python block is for is its
+    own (its setpoints are not the config's), so [goal] names it."""
+    if config.controller.type not in BUILT_IN:
         return None
-    try:
-        point = operating_point(config, plant)
-    except ConfigError:
-        if config.controller.type in ("lqr", "mpc"):
-            raise
-        return None  # a Python block: its own setpoints, unknown here
+    point = operating_point(config, plant)
     x = dict(point.x)
     if plants_registry.recipe(config.plant_type).cartpole_model and config.controller.type in ANGLE_ONLY:
         x = {k: v for k, v in x.items() if k in ANGLE_ONLY[config.controller.type]}
@@ -72,7 +70,8 @@ def goal_of(config: CaseConfig, plant: Any, operating_point: Resolve) -> Goal | 
         base = default_goal(config, plant, operating_point)
         if base is None:
             raise ConfigError(
-                "config [goal]: without a controller there is no operating point to aim at; name the "
+                "config [goal]: without a built-in controller (pid, cascade, lqr, mpc) there is no operating "
+                "point to aim at; name the "
                 f"target: state = {{ {states[0]} = ... }}"
             )
         target, source = base.state, OPERATING_POINT
@@ -101,7 +100,11 @@ def judge(
     names, operating point and limits)."""
     goal = goal_of(config, plant, operating_point)
     none = config.controller.type == "none"
-    why = "no controller and no [goal]" if none else "no [goal] and no operating point"
+    why = (
+        "no controller and no [goal]"
+        if none
+        else "a Python controller and no [goal] (its own setpoints are not the config's: name them in [goal])"
+    )
     return assess(
         result,
         goal,

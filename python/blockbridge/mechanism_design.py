@@ -28,9 +28,14 @@ PID_GOALS = ("peak_phi", "settling_time", "impulse")  # what tune_pid takes from
 
 def describe_point(point: Any, plant: Any) -> str:
     """The operating point in words: "swing.q = 3.142, swing.qd = 0; swing.effort = 0"."""
-    states = ", ".join(f"{n} = {v:.4g}" for n, v in zip(plant.state_names, point.state(), strict=True))
-    inputs = ", ".join(f"{n} = {v:.4g}" for n, v in zip(input_names(plant), point.input(), strict=True))
+    states = ", ".join(f"{n} = {_shown(v)}" for n, v in zip(plant.state_names, point.state(), strict=True))
+    inputs = ", ".join(f"{n} = {_shown(v)}" for n, v in zip(input_names(plant), point.input(), strict=True))
     return f"{states}; {inputs}"
+
+
+def _shown(value: float) -> str:
+    """A value of the point to 4 digits; the root finder's round-off about zero (|v| < 1e-12) as 0."""
+    return "0" if abs(value) < 1e-12 else f"{value:.4g}"
 
 
 def default_output(plant: Any) -> str:

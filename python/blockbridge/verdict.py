@@ -220,35 +220,21 @@ def assess(
     logged input of that name; duration: the run's intended length, s (default: what the log
     spans), for the default hold; no_goal: why there is no goal, for a run with `goal` None."""
     inputs = _inputs(result, limits or {})
-    if goal is None:
-        return Verdict(NO_GOAL, (no_goal,) if no_goal else (), inputs=inputs)
     t = np.asarray(result.t, dtype=float)
+    # Whatever the goal, and without one: a run that left every sane range diverged.
+    diverged = _insane(result, t, states, {} if goal is None else goal.state, inputs)
+    if goal is None:
+        if diverged:
+            return Verdict(DIVERGED, tuple(diverged), inputs=inputs, diverged=tuple(diverged))
+        return Verdict(NO_GOAL, (no_goal,) if no_goal else (), inputs=inputs)
     span = float(t[-1] - t[0]) if t.size else 0.0
     length = duration if duration is not None else span
     hold = goal.hold if goal.hold is not None else HOLD_FRACTION * length
     figures: dict[str, StateFigures] = {}
-    diverged: list[str] = []
     missed: list[str] = []
     not_logged = [s for s in goal.state if s not in result]
     for name in not_logged:
         missed.append(f"{name} is not logged ([run] log)")
-    for name in states:
-        if name not in result:
-            continue
-        values = np.asarray(result[name], dtype=float)
-        if not np.all(np.isfinite(values)):
-            first = float(t[np.flatnonzero(~np.isfinite(values))[0]])
-            diverged.append(f"{name} is not finite from t = {first:g} s")
-            continue
-        if is_rate(name):
-            allowed = SPEED_RUNAWAY + abs(goal.state.get(name, 0.0))
-            peak = float(np.abs(values).max()) if values.size else 0.0
-            if peak > allowed:
-                when = float(t[np.flatnonzero(np.abs(values) > allowed)[0]])
-                diverged.append(
-                    f"{name} reached {peak:.4g}{_unit(name)} (a runaway past {allowed:g}{_unit(name)} from "
-                    f"t = {when:g} s)"
-                )
     for name, target in goal.state.items():
         if name in not_logged:
             continue
@@ -270,12 +256,6 @@ def assess(
             unit = "" if figures[name].final_error is None else _unit(name)
             band_text = f"{target:.4g} +- {band:g}{_unit(name)}"
             missed.append(f"{name} ended at {final_text}{unit}, outside {band_text}")
-    for name, i in inputs.items():
-        if i.fraction_at_limit is not None and i.fraction_at_limit > PINNED_FRACTION:
-            diverged.append(
-                f"{name} at its limit {i.limit:g}{_unit(name)} for {100 * i.fraction_at_limit:.0f} % "
-                "of the run"
-            )
     settled = [f.settling_time for f in figures.values()]
     settle_all = max(settled) if settled and all(s is not None for s in settled) else None  # type: ignore[type-var]
     held = span - settle_all if settle_all is not None else None
@@ -299,6 +279,42 @@ def assess(
         inputs,
         tuple(diverged),
     )
+
+
+def _insane(
+    result: Result,
+    t: np.ndarray,
+    states: Sequence[str],
+    targets: Mapping[str, float],
+    inputs: Mapping[str, InputFigures],
+) -> list[str]:
+    """Why the run left every sane range (empty: it did not): a state not finite, a rate past
+    SPEED_RUNAWAY beyond its target, an input at its limit for most of the run."""
+    found: list[str] = []
+    for name in states:
+        if name not in result:
+            continue
+        values = np.asarray(result[name], dtype=float)
+        if not np.all(np.isfinite(values)):
+            first = float(t[np.flatnonzero(~np.isfinite(values))[0]])
+            found.append(f"{name} is not finite from t = {first:g} s")
+            continue
+        if is_rate(name):
+            allowed = SPEED_RUNAWAY + abs(targets.get(name, 0.0))
+            peak = float(np.abs(values).max()) if values.size else 0.0
+            if peak > allowed:
+                when = float(t[np.flatnonzero(np.abs(values) > allowed)[0]])
+                found.append(
+                    f"{name} reached {peak:.4g}{_unit(name)} (a runaway past {allowed:g}{_unit(name)} from "
+                    f"t = {when:g} s)"
+                )
+    for name, i in inputs.items():
+        if i.fraction_at_limit is not None and i.fraction_at_limit > PINNED_FRACTION:
+            found.append(
+                f"{name} at its limit {i.limit:g}{_unit(name)} for {100 * i.fraction_at_limit:.0f} % "
+                "of the run"
+            )
+    return found
 
 
 def _rounded(seconds: float) -> float:

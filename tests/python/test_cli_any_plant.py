@@ -15,12 +15,12 @@ PENDULUM = Path(__file__).resolve().parents[1] / "data" / "urdf" / "pendulum.urd
 
 @pytest.fixture
 def config(tmp_path: Path) -> Path:
-    """A URDF pendulum 0.2 rad from hanging, an LQR on it."""
+    """A URDF pendulum 0.2 rad from hanging, an LQR on it at the hanging pose."""
     shutil.copy(PENDULUM, tmp_path / "pendulum.urdf")
     path = tmp_path / "pendulum.toml"
     path.write_text(
         "[plant]\ntype = 'urdf'\nurdf = 'pendulum.urdf'\nq0 = { swing = 0.2 }\n\n"
-        "[controller]\ntype = 'lqr'\n\n[run]\nduration = 2.0\n"
+        "[controller]\ntype = 'lqr'\nat = { \"swing.q\" = 0.0 }\n\n[run]\nduration = 2.0\n"
     )
     return path
 
@@ -32,7 +32,7 @@ def test_compare_on_a_urdf_config_writes_the_figure_and_prints_the_differences(
     assert cli.main(["compare", str(config), "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert (
-        "the linear model is at the operating point swing.q = 0.2, swing.qd = 0; swing.effort = 0" in printed
+        "the linear model is at the operating point swing.q = 0, swing.qd = 0; swing.effort = 0" in printed
     )
     lines = {line.split(" = ")[0].strip(): line for line in printed.splitlines() if "max |" in line}
     pairs = ("linear - swing.q{}_nonlinear", "linear - swing.q{}_ode", "nonlinear - swing.q{}_ode")
@@ -49,14 +49,14 @@ def test_compare_on_a_urdf_config_writes_the_figure_and_prints_the_differences(
 def test_tune_on_a_urdf_config(config: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["tune", "lqr", str(config)]) == 0
     printed = capsys.readouterr().out
-    assert printed.startswith("LQR on the linear model at the operating point (swing.q = 0.2")
+    assert printed.startswith("LQR on the linear model at the operating point (swing.q = 0,")
     assert "Q = diag(1.0, 1.0), R = 1: K = [" in printed and "closed-loop poles: [" in printed
     goals = ["--impulse", "0.05", "--peak-phi", "0.1", "--settling-time", "2"]
     assert cli.main(["tune", "pid", str(config), *goals]) == 0
     printed = capsys.readouterr().out
     assert printed.startswith("PID on swing.q tuned on the linear model at the operating point")
     assert "after an impulse of 0.05 at the input 'swing.effort': kp=" in printed
-    assert "(setpoint 0.2)" in printed and "phase margin" in printed
+    assert "(setpoint 0)" in printed and "phase margin" in printed
 
 
 def test_tune_names_what_does_not_apply(config: Path, capsys: pytest.CaptureFixture[str]) -> None:

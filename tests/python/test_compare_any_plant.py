@@ -67,7 +67,8 @@ def test_the_linear_model_of_a_urdf_pendulum_has_its_ports_and_the_analytic_slop
 
 def test_at_the_operating_point_the_linear_model_outputs_it_and_the_ode_plant_stays() -> None:
     runs = bb.compare(Hold, lambda: pendulum(HELD), at=HELD_POINT, duration=1.0)
-    assert list(runs.results) == ["linear", "ode"] and not runs.stopped
+    # the URDF plant's nonlinear model (Pinocchio) is the third run
+    assert list(runs.results) == ["linear", "nonlinear", "ode"] and not runs.stopped
     linear, ode = runs["linear"], runs["ode"]
     # x* itself, to the drift the model keeps from the plant: one ODE step from the trim moves
     # it by ~6e-10 rad/s (the trim torque's round-off), which the model follows
@@ -111,8 +112,10 @@ def test_compare_takes_further_model_plants_as_more_entries() -> None:
     assert list(runs.results) == ["linear", "hanging", "ode"]
     # about the hanging pose the trim torque is not a trim: that model leaves the held pose
     assert runs.difference("hanging", "ode", "swing.q") > 10 * runs.difference("linear", "ode", "swing.q")
-    with pytest.raises(ValueError, match=r"unknown plants \['nonlinear'\]; choose from \('linear', 'ode'\)"):
-        bb.compare(Hold, lambda: pendulum(HELD), plants=["nonlinear"])
+    with pytest.raises(
+        ValueError, match=r"unknown plants \['rigid'\]; choose from \('linear', 'nonlinear', 'ode'\)"
+    ):
+        bb.compare(Hold, lambda: pendulum(HELD), plants=["rigid"])
     with pytest.raises(bb.ParameterError, match="at= is another plant's operating point"):
         bb.compare(Hold, None, at=HELD_POINT)
     with pytest.raises(bb.ParameterError, match="is not an operating point"):

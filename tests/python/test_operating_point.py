@@ -329,6 +329,7 @@ def test_blockbridge_run_at_the_upright_says_the_goal_was_reached(
     tmp_path: Path, acrobot: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = acrobot_config(tmp_path, f'type = "lqr"\nq = [10.0, 10.0, 1.0, 1.0]\nat = {UPRIGHT}\n')
+    path.write_text(path.read_text().replace("duration = 3.0", "duration = 6.0"))  # settles at 2.9 s
     out = tmp_path / "out"
     assert cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
     judged = json.loads((out / "summary.json").read_text())["goal"]

@@ -123,8 +123,12 @@ def test_model_linearizes_a_registered_plant_and_tune_designs_on_it(
     printed = capsys.readouterr().out
     assert "(states ['theta', 'omega'], inputs ['voltage'])" in printed
     assert "[ 0. -4.]]" in printed and "[0.]\n [8.]]" in printed  # omega' = -4 omega + 8 V
-    # tune takes any plant: an LQR on its linear model at the operating point (here its
-    # initial state, at rest), Q = I (the config's default weights are the cart-pole's four)
+    # tune takes any plant: an LQR on its linear model at the operating point the config
+    # names (a plant type without a default needs one), Q = I (the config's default weights
+    # are the cart-pole's four)
+    assert cli.main(["tune", "lqr", str(path)]) == cli.EXIT_USAGE
+    assert 'needs the operating point' in capsys.readouterr().err
+    path = write(tmp_path, "[plant]\ntype = 'dc_motor'\n[controller]\ntype = 'lqr'\nat = { theta = 0.0 }\n")
     assert cli.main(["tune", "lqr", str(path)]) == 0
     printed = capsys.readouterr().out
     assert "operating point (theta = 0, omega = 0; voltage = 0) for Q = diag(1.0, 1.0), R = 1" in printed

@@ -205,7 +205,7 @@ def test_a_pendulum_pinned_at_its_effort_limit_is_flagged(tmp_path: Path) -> Non
     )
     case = case_study.run(config.load(path))
     g = case.summary["goal"]
-    assert g["source"] == goal.OPERATING_POINT  # no [goal]: the zero state the loop regulates to
+    assert g["source"] == ""  # a Python block without [goal]: no goal, yet its pinned input is judged
     effort = np.abs(case.result["swing.effort"])
     fraction = float(np.mean(effort >= 0.01))
     assert fraction > verdict.PINNED_FRACTION
@@ -252,8 +252,8 @@ def test_a_run_without_a_controller_or_a_goal_says_it_has_none_and_exits_0(
         ("[goal]\nspeed = 1.0\n", "[goal]: unknown key 'speed'"),
         (
             "[plant]\ntype = 'furuta'\n[goal]\ntolerance = 0.1\n",
-            "config [goal]: without a controller there is no operating point to aim at; name the target: "
-            "state = { theta = ... }",
+            "config [goal]: without a built-in controller (pid, cascade, lqr, mpc) there is no operating "
+            "point to aim at; name the target: state = { theta = ... }",
         ),
     ],
 )

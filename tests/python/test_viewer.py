@@ -420,7 +420,8 @@ def test_blockbridge_view_runs_the_case_study_and_names_a_bad_log(
     proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert re.search(r"blockbridge viewer: http://localhost:\d+/\?token=[\w-]{32}\n", proc.stdout)
-    assert "blockbridge view: completed at t = 0.500 s\n" in proc.stdout
+    # half a second of the case study: its tap not yet settled, and the line says so
+    assert "blockbridge view: completed at t = 0.500 s; verdict: GOAL NOT REACHED (" in proc.stdout
     assert "waiting for the page" not in proc.stdout  # --no-wait: at once
     bad = tmp_path / "notalog.csv"
     bad.write_text("a,b\n1,2\n")
