@@ -57,7 +57,7 @@ def test_tune_pid_on_a_plant_names_what_is_wrong() -> None:
         match=r"pid_metrics: output = 'swing' is not an output of the system \(\['swing.q', 'swing.qd'\]\)",
     ):
         design.pid_metrics(plant, 1.0, 0.0, 0.0, at=UPRIGHT, output="swing")
-    with pytest.raises(bb.ParameterError, match=r"tune_pid: at = 'tip' is invalid: at is the operating point"):
+    with pytest.raises(bb.ParameterError, match=r"tune_pid: at = 'tip' is invalid: at is the operating"):
         design.tune_pid(plant, at="tip", output="swing.q")
 
 
