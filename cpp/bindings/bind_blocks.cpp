@@ -37,6 +37,9 @@ std::string text(const char* owner, const char* key, const Str& v) { return to_s
 std::size_t port_width(const char* owner, const Int& v) {
   return static_cast<std::size_t>(to_whole(owner, "width", v.object, 1, std::numeric_limits<int>::max()));
 }
+// The docstring of every block's `parameters` property.
+constexpr const char* kParametersDoc =
+    "The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).";
 }  // namespace
 
 void bind_blocks(py::module_& m) {
@@ -85,7 +88,18 @@ void bind_blocks(py::module_& m) {
            py::arg("b") = pid.b, py::arg("c") = pid.c, py::arg("u_min") = pid.u_min, py::arg("u_max") = pid.u_max,
            py::arg("setpoint") = pid.setpoint, py::arg("setpoint_input") = pid.setpoint_input,
            py::arg("sample_time") = py::none(), py::arg("input") = pid.measurement_port,
-           py::arg("output") = pid.output_port, py::arg("name") = "pid", py::arg("u_offset") = pid.u_offset);
+           py::arg("output") = pid.output_port, py::arg("name") = "pid", py::arg("u_offset") = pid.u_offset)
+      .def_property_readonly(
+          "parameters",
+          [](const bl::Pid& b) {
+            const bl::PidOptions& o = b.options();
+            py::dict d;
+            d["kp"] = o.kp; d["ki"] = o.ki; d["kd"] = o.kd; d["n"] = o.n; d["b"] = o.b; d["c"] = o.c;
+            d["u_min"] = o.u_min; d["u_max"] = o.u_max; d["setpoint"] = o.setpoint;
+            d["setpoint_input"] = o.setpoint_input; d["u_offset"] = o.u_offset;
+            return d;
+          },
+          kParametersDoc);
 
   NativeClass<bl::StateFeedback>(m, "StateFeedback",
                                  "State feedback u = u_op + nbar*r - K (x - x_op): about an operating point "
@@ -117,7 +131,17 @@ void bind_blocks(py::module_& m) {
            py::arg("k"), py::arg("nbar") = feedback.nbar, py::arg("reference") = feedback.reference,
            py::arg("reference_input") = feedback.reference_input, py::arg("states") = feedback.state_ports,
            py::arg("sample_time") = py::none(), py::arg("output") = feedback.output_port,
-           py::arg("name") = "state_feedback", py::arg("x_op") = py::none(), py::arg("u_op") = feedback.u_op);
+           py::arg("name") = "state_feedback", py::arg("x_op") = py::none(), py::arg("u_op") = feedback.u_op)
+      .def_property_readonly(
+          "parameters",
+          [](const bl::StateFeedback& b) {
+            const bl::StateFeedbackOptions& o = b.options();
+            py::dict d;
+            d["k"] = o.k; d["nbar"] = o.nbar; d["reference"] = o.reference;
+            d["reference_input"] = o.reference_input; d["x_op"] = o.x_op; d["u_op"] = o.u_op;
+            return d;
+          },
+          kParametersDoc);
 
   NativeClass<bl::LowPass>(m, "LowPass",
                            "First-order low-pass 1/(tau s + 1), tau = 1/(2 pi cutoff_hz), exact (ZOH) "
@@ -140,7 +164,16 @@ void bind_blocks(py::module_& m) {
            // Every default is the C++ block's (bb::blocks::LowPassOptions{}).
            py::arg("cutoff_hz"), py::arg("width") = low_pass.width, py::arg("initial") = low_pass.initial,
            py::arg("sample_time") = py::none(), py::arg("input") = low_pass.input_port,
-           py::arg("output") = low_pass.output_port, py::arg("name") = "low_pass");
+           py::arg("output") = low_pass.output_port, py::arg("name") = "low_pass")
+      .def_property_readonly(
+          "parameters",
+          [](const bl::LowPass& b) {
+            const bl::LowPassOptions& o = b.options();
+            py::dict d;
+            d["cutoff_hz"] = o.cutoff_hz; d["width"] = o.width; d["initial"] = o.initial;
+            return d;
+          },
+          kParametersDoc);
 
   NativeClass<bl::StateSpace>(m, "StateSpace",
                               "Discrete state space x[k+1] = A x + B u, y = C x + D u, scalar named ports; "
@@ -163,7 +196,16 @@ void bind_blocks(py::module_& m) {
            }),
            py::arg("A"), py::arg("B"), py::arg("C"), py::arg("D"), py::arg("inputs"), py::arg("outputs"),
            py::arg("x0") = py::none(), py::arg("sample_time") = py::none(), py::arg("name") = "state_space",
-           py::arg("offset") = py::none());
+           py::arg("offset") = py::none())
+      .def_property_readonly(
+          "parameters",
+          [](const bl::StateSpace& b) {
+            py::dict d;  // row-major flat matrices
+            d["A"] = b.a(); d["B"] = b.b(); d["C"] = b.c(); d["D"] = b.d();
+            d["x0"] = b.initial_state(); d["offset"] = b.offset();
+            return d;
+          },
+          kParametersDoc);
 
   NativeClass<bl::Saturation>(m, "Saturation",
                               "y = clamp(u, lower, upper), element-wise.\n\n"
@@ -173,7 +215,15 @@ void bind_blocks(py::module_& m) {
                                                      number("Saturation", "upper", upper),
                                                      port_width("Saturation", width), text("Saturation", "name", name));
            }),
-           py::arg("lower"), py::arg("upper"), py::arg("width") = 1, py::arg("name") = "saturation");
+           py::arg("lower"), py::arg("upper"), py::arg("width") = 1, py::arg("name") = "saturation")
+      .def_property_readonly(
+          "parameters",
+          [](const bl::Saturation& b) {
+            py::dict d;
+            d["lower"] = b.lower(); d["upper"] = b.upper();
+            return d;
+          },
+          kParametersDoc);
   NativeClass<bl::Gain>(m, "Gain",
                         "y = k u, element-wise.\n\nPorts: input 'u' -> output 'y', both of width `width`. "
                         "Direct feedthrough.")
@@ -181,7 +231,15 @@ void bind_blocks(py::module_& m) {
              return std::make_shared<bl::Gain>(number("Gain", "k", k), port_width("Gain", width),
                                                text("Gain", "name", name));
            }),
-           py::arg("k"), py::arg("width") = 1, py::arg("name") = "gain");
+           py::arg("k"), py::arg("width") = 1, py::arg("name") = "gain")
+      .def_property_readonly(
+          "parameters",
+          [](const bl::Gain& b) {
+            py::dict d;
+            d["k"] = b.k();
+            return d;
+          },
+          kParametersDoc);
   NativeClass<bl::Sum>(m, "Sum",
                        "y = sum of signs[i] * in<i>, signs a string of '+' and '-' like '+-'.\n\n"
                        "Ports: inputs 'in0', 'in1', ... (one per sign) -> output 'y', all of width `width`. "
@@ -190,14 +248,30 @@ void bind_blocks(py::module_& m) {
              return std::make_shared<bl::Sum>(text("Sum", "signs", signs), port_width("Sum", width),
                                               text("Sum", "name", name));
            }),
-           py::arg("signs"), py::arg("width") = 1, py::arg("name") = "sum");
+           py::arg("signs"), py::arg("width") = 1, py::arg("name") = "sum")
+      .def_property_readonly(
+          "parameters",
+          [](const bl::Sum& b) {
+            py::dict d;
+            d["signs"] = b.signs();
+            return d;
+          },
+          kParametersDoc);
   NativeClass<bl::Constant>(m, "Constant",
                             "y = value, always.\n\nPorts: output 'y', of width len(value); no inputs.")
       .def(py::init([](Loose<AsFloats> value, Str name) {
              return std::make_shared<bl::Constant>(to_numbers("Constant", "value", value.object),
                                                    text("Constant", "name", name));
            }),
-           py::arg("value"), py::arg("name") = "constant");
+           py::arg("value"), py::arg("name") = "constant")
+      .def_property_readonly(
+          "parameters",
+          [](const bl::Constant& b) {
+            py::dict d;
+            d["value"] = b.value();
+            return d;
+          },
+          kParametersDoc);
   NativeClass<bl::Step>(m, "Step",
                         "y = initial before `time` (s), final from `time` on.\n\n"
                         "Ports: output 'y' (width 1); no inputs. Evaluated every base step.")

@@ -11,6 +11,7 @@ class Gain : public Block {
  public:
   Gain(double k, std::size_t width = 1, std::string name = "gain");
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
+  double k() const { return k_; }
 
  private:
   double k_;

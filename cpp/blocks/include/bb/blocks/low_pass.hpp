@@ -26,6 +26,7 @@ class LowPass : public Block {
   void initialize(Context& ctx) override;
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
   void update(Context& ctx, const Inputs& u) override;
+  const LowPassOptions& options() const { return options_; }
   // cutoff_hz (the output keeps its value; the pole moves).
   std::vector<std::string> tunable_parameters() const override { return {"cutoff_hz"}; }
   double tunable_value(const std::string& key) const override;

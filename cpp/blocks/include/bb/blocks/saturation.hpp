@@ -11,6 +11,8 @@ class Saturation : public Block {
  public:
   Saturation(double lower, double upper, std::size_t width = 1, std::string name = "saturation");
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
+  double lower() const { return lower_; }
+  double upper() const { return upper_; }
 
  private:
   double lower_;

@@ -13,6 +13,7 @@ class Constant : public Block {
  public:
   explicit Constant(std::vector<double> value, std::string name = "constant");
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
+  const std::vector<double>& value() const { return value_; }
 
  private:
   std::vector<double> value_;

@@ -29,6 +29,7 @@ class StateFeedback : public Block {
  public:
   explicit StateFeedback(StateFeedbackOptions options, std::string name = "state_feedback");
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
+  const StateFeedbackOptions& options() const { return options_; }
   // k0, k1, ... (one per state, in the order of k), nbar, reference: an
   // LQR re-designed mid-run lands here gain by gain.
   std::vector<std::string> tunable_parameters() const override;

@@ -27,6 +27,12 @@ class StateSpace : public Block {
   explicit StateSpace(StateSpaceOptions options, std::string name = "state_space");
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
   void update(Context& ctx, const Inputs& u) override;
+  // The matrices row-major (n x n, n x m, p x n, p x m) and the offset (empty: none), as used.
+  const std::vector<double>& a() const { return a_; }
+  const std::vector<double>& b() const { return b_; }
+  const std::vector<double>& c() const { return c_; }
+  const std::vector<double>& d() const { return d_; }
+  const std::vector<double>& offset() const { return offset_; }
 
  private:
   std::size_t n_, m_, p_;

@@ -13,6 +13,7 @@ class Sum : public Block {
  public:
   explicit Sum(const std::string& signs, std::size_t width = 1, std::string name = "sum");
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
+  const std::vector<double>& signs() const { return signs_; }  // +1 or -1 per input
 
  private:
   std::vector<double> signs_;
