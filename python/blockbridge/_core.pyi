@@ -998,6 +998,11 @@ class PID(NativeBlock):
         name: str = "pid",
         u_offset: typing.SupportsFloat | typing.SupportsIndex = 0.0,
     ) -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
 
 class StateFeedback(NativeBlock):
     """
@@ -1019,6 +1024,11 @@ class StateFeedback(NativeBlock):
         x_op: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None,
         u_op: typing.SupportsFloat | typing.SupportsIndex = 0.0,
     ) -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
 
 class LowPass(NativeBlock):
     """
@@ -1037,6 +1047,11 @@ class LowPass(NativeBlock):
         output: str = "y",
         name: str = "low_pass",
     ) -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
 
 class StateSpace(NativeBlock):
     """
@@ -1058,6 +1073,11 @@ class StateSpace(NativeBlock):
         name: str = "state_space",
         offset: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex] | None = None,
     ) -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
 
 class Saturation(NativeBlock):
     """
@@ -1066,6 +1086,11 @@ class Saturation(NativeBlock):
     Ports: input 'u' -> output 'y', both of width `width`. Direct feedthrough.
     """
     def __init__(self, lower: float, upper: float, width: int = 1, name: str = "saturation") -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
 
 class Gain(NativeBlock):
     """
@@ -1074,6 +1099,11 @@ class Gain(NativeBlock):
     Ports: input 'u' -> output 'y', both of width `width`. Direct feedthrough.
     """
     def __init__(self, k: float, width: int = 1, name: str = "gain") -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
 
 class Sum(NativeBlock):
     """
@@ -1082,6 +1112,11 @@ class Sum(NativeBlock):
     Ports: inputs 'in0', 'in1', ... (one per sign) -> output 'y', all of width `width`. Direct feedthrough.
     """
     def __init__(self, signs: str, width: int = 1, name: str = "sum") -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
 
 class Constant(NativeBlock):
     """
@@ -1090,6 +1125,11 @@ class Constant(NativeBlock):
     Ports: output 'y', of width len(value); no inputs.
     """
     def __init__(self, value: typing.Sequence[float], name: str = "constant") -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
 
 class Step(NativeBlock):
     """

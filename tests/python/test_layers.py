@@ -64,7 +64,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "plants.*",
         "verdict",
     ),
-    "design": ("design", "design.*"),
+    "design": ("design", "design.*", "codegen", "codegen.*"),
     # configs and the pipelines that run them
     "app": (
         "config",
