@@ -74,6 +74,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "goal",
         "case_run",
         "case_study",
+        "case_codegen",
         "mechanism_run",
         "mechanism_design",
         "mpc.from_config",

@@ -257,6 +257,8 @@ def source(
         for k, v in enumerate(s.values)
     )
     signals = "".join(f"    {real} {c}[{p.width}];\n" for _, p, c in wiring.internal)
+    # a signal only a block without direct feedthrough reads is not read in _output
+    unread = "".join(f"    (void){c};\n" for _, _, c in wiring.internal)
     feeding = {i for i, _, _ in wiring.internal}
     n_out = sum(p.width for p in wiring.outputs)
     update_outputs = _blocks_code(fragments, members, order, wiring, real, "output", feeding)
@@ -290,7 +292,7 @@ void {name}_reset({name}_state_t *state) {{
 
 void {name}_output(const {name}_state_t *state, const {real} *inputs, {real} *outputs) {{
     const {name}_params_t *params = state->params;
-{signals}    (void)params;
+{signals}{unread}    (void)params;
     (void)inputs;
     (void)outputs;
 {_blocks_code(fragments, members, order, wiring, real, "output")}

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 import control
@@ -14,6 +15,7 @@ import numpy as np
 from .. import _core, blocks, closed_loop, siso_loop
 from .._core import ParameterError
 from ..closed_loop import PidGains
+from ..codegen import Composition, generate
 from ..linearization import port_names
 from ..margins import LoopMargins, loop_margins
 from ..models import ParamsLike
@@ -142,6 +144,25 @@ class CascadeDesign:
             u_offset=self.u_op,
         )
         return outer, inner
+
+    def codegen(
+        self,
+        out_dir: str | Path,
+        name: str,
+        precision: str = "double",
+        *,
+        dt: float | None = None,
+        **options: Any,
+    ) -> Path:
+        """The C module of the cascade (the position loop's phi_ref
+        wired to the angle loop's setpoint), written into ``out_dir`` by
+        ``blockbridge.codegen.generate``; options pass to ``blocks``, dt is the period of
+        blocks without a sample time of their own."""
+        return generate(self._composition(**options), out_dir, name, precision, dt=dt)
+
+    def _composition(self, **options: Any) -> Composition:
+        outer, inner = self.blocks(**options)
+        return Composition([outer, inner], [(outer.output("phi_ref"), inner.input("setpoint"))])
 
 
 def cascade_metrics(

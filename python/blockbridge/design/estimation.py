@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import control
@@ -11,6 +12,7 @@ import numpy as np
 
 from .. import blocks
 from .._core import ParameterError
+from ..codegen import generate
 from ..linearization import port_names
 from .state_feedback import DEFAULT_Q, lqr
 from .targets import Designable, check_positive, is_cartpole, linear_system, operating_offsets, symmetric_psd
@@ -89,6 +91,20 @@ class ObserverDesign:
             outputs=list(self.outputs),
             **options,
         )
+
+    def codegen(
+        self,
+        out_dir: str | Path,
+        name: str,
+        precision: str = "double",
+        *,
+        dt: float | None = None,
+        **options: Any,
+    ) -> Path:
+        """The C module of this observer, written into ``out_dir`` by
+        ``blockbridge.codegen.generate``; options pass to ``block``, dt is the period of
+        blocks without a sample time of their own."""
+        return generate(self.block(**options), out_dir, name, precision, dt=dt)
 
 
 def observer(

@@ -7,6 +7,7 @@ import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import control
@@ -15,6 +16,7 @@ import numpy as np
 from .. import _core, blocks, closed_loop, models, siso_loop
 from .._core import ParameterError
 from ..closed_loop import PidGains
+from ..codegen import generate
 from ..margins import LoopMargins, loop_margins
 from ..models import ParamsLike
 from ..settling import settling_time
@@ -124,6 +126,20 @@ class PidDesign:
             ports["setpoint"], ports["u_offset"] = self.setpoint, self.u_op
         ports.update(kwargs)
         return blocks.PID(kp=self.kp, ki=self.ki, kd=self.kd, n=self.n, **ports)
+
+    def codegen(
+        self,
+        out_dir: str | Path,
+        name: str,
+        precision: str = "double",
+        *,
+        dt: float | None = None,
+        **options: Any,
+    ) -> Path:
+        """The C module of this design's PID, written into ``out_dir`` by
+        ``blockbridge.codegen.generate``; options pass to ``block``, dt is the period of
+        blocks without a sample time of their own."""
+        return generate(self.block(**options), out_dir, name, precision, dt=dt)
 
 
 @dataclass(frozen=True)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import control
@@ -11,6 +12,7 @@ import numpy as np
 
 from .. import _core, blocks, models
 from .._core import ParameterError
+from ..codegen import generate
 from ..linearization import port_names
 from .targets import (
     RESPONSE_DT,
@@ -81,6 +83,20 @@ class LqrDesign:
         return blocks.StateFeedback(
             [float(k) for k in self.K], nbar=self.nbar, reference=reference, sample_time=self.dt, **ports
         )
+
+    def codegen(
+        self,
+        out_dir: str | Path,
+        name: str,
+        precision: str = "double",
+        *,
+        dt: float | None = None,
+        **options: Any,
+    ) -> Path:
+        """The C module of this design's state feedback, written into ``out_dir`` by
+        ``blockbridge.codegen.generate``; options pass to ``block``, dt is the period of
+        blocks without a sample time of their own."""
+        return generate(self.block(**options), out_dir, name, precision, dt=dt)
 
 
 def lqr(

@@ -1,0 +1,290 @@
+"""blockbridge.codegen: the generated C, compiled with the system's compilers at -std=c99 -Wall
+-Wextra -pedantic -Werror, replays the inputs a block saw in a closed-loop Simulation (with
+disturbances) and must give the outputs the simulated C++ block gave: to 1e-12 in double."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import control
+import numpy as np
+import pytest
+import scipy.signal
+
+import blockbridge as bb
+from blockbridge import case_codegen, case_study, codegen, config, design, disturbances
+
+COMPILERS = [c for c in ("gcc", "clang") if shutil.which(c)]
+pytestmark = pytest.mark.skipif(not COMPILERS, reason="no C compiler")
+STRICT = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-ffp-contract=off"]
+DOUBLE_TOL = 1e-12
+# float: the cascade's force (|u| up to 15 N) within 1e-4 N of the double block's over 2.5 s
+# of the case study (measured: 1.8e-5 N)
+FLOAT_TOL = 1e-4
+
+# Reads the step count, then one line of inputs per step; prints the outputs of each step.
+DRIVER = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "MOD.h"
+int main(void) {
+    MOD_state_t state;
+    MOD_real_t in[BIG_NUM_INPUTS > 0 ? BIG_NUM_INPUTS : 1], out[BIG_NUM_OUTPUTS];
+    long steps, k;
+    int i;
+    if (scanf("%ld", &steps) != 1) return 2;
+    MOD_init(&state, &MOD_params);
+    for (k = 0; k < steps; ++k) {
+        for (i = 0; i < BIG_NUM_INPUTS; ++i) {
+            double v;
+            if (scanf("%lf", &v) != 1) return 3;
+            in[i] = (MOD_real_t)v;
+        }
+        MOD_step(&state, in, out);
+        for (i = 0; i < BIG_NUM_OUTPUTS; ++i) printf("%.17g ", (double)out[i]);
+        printf("\n");
+    }
+    return 0;
+}
+"""
+
+
+def replay(
+    folder: Path, name: str, inputs: np.ndarray, compiler: str = "gcc", sanitize: bool = False
+) -> np.ndarray:
+    """Compiles the module with a driver and feeds it ``inputs`` (steps x NUM_INPUTS)."""
+    driver = folder / "driver.c"
+    driver.write_text(DRIVER.replace("MOD", name).replace("BIG", name.upper()))
+    exe = folder / "driver"
+    flags = (
+        [
+            *STRICT,
+            "-O1",
+            "-fno-omit-frame-pointer",
+            "-fsanitize=address,undefined",
+            "-fno-sanitize-recover=all",
+        ]
+        if sanitize
+        else [*STRICT, "-O2"]
+    )
+    build = subprocess.run(
+        [compiler, *flags, "-I", str(folder), str(driver), str(folder / f"{name}.c"), "-o", str(exe)],
+        capture_output=True,
+        text=True,
+    )
+    assert build.returncode == 0, build.stderr
+    rows = np.atleast_2d(inputs)
+    text = f"{len(rows)}\n" + "\n".join(" ".join(repr(float(v)) for v in row) for row in rows) + "\n"
+    run = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=False)
+    assert run.returncode == 0 and not run.stderr, run.stderr
+    return np.loadtxt(run.stdout.splitlines(), ndmin=2)
+
+
+def record(sim: bb.Simulation, duration: float, signals: list[str]) -> np.ndarray:
+    result = sim.run(duration, log=signals)
+    return np.column_stack([np.asarray(result[s], float) for s in signals])
+
+
+def cartpole(dt: float = 1e-3) -> tuple[bb.Simulation, object]:
+    plant = bb.CartPole(dt=dt, phi0=0.1, disturbances=[disturbances.impulse(0.3, 0.05, at="tip")])
+    return bb.Simulation(plant, dt=dt), plant
+
+
+def manifest(folder: Path) -> dict:
+    return json.loads((folder / codegen.MANIFEST).read_text())
+
+
+@pytest.fixture(scope="module")
+def case() -> config.CaseConfig:
+    return config.load()
+
+
+def test_case_study_cascade_replays_exactly(tmp_path: Path, case: config.CaseConfig) -> None:
+    sim, _ = case_study.build(case)  # 2.5 s: from phi0 = 0.1 through the tap at 2 s
+    logged = record(sim, 2.5, ["plant.x", "plant.phi", "pid.force"])
+    folder = case_codegen.generate_config(case, tmp_path / "cascade")
+    info = manifest(folder)
+    assert [p["name"] for p in info["inputs"]] == ["x", "phi"]
+    assert [(p["name"], p["unit"]) for p in info["outputs"]] == [("force", "N")]
+    assert info["sample_time"] == case.dt and info["direct_feedthrough"] is True
+    for compiler in COMPILERS:
+        out = replay(folder, "controller", logged[:, :2], compiler)
+        assert np.max(np.abs(out[:, 0] - logged[:, 2])) <= DOUBLE_TOL
+    # the sanitizers find nothing in a shorter replay
+    out = replay(folder, "controller", logged[:300, :2], sanitize=True)
+    assert np.max(np.abs(out[:, 0] - logged[:300, 2])) <= DOUBLE_TOL
+
+
+def test_float_precision_within_stated_bound(tmp_path: Path, case: config.CaseConfig) -> None:
+    sim, _ = case_study.build(case)
+    logged = record(sim, 2.5, ["plant.x", "plant.phi", "pid.force"])
+    folder = case_codegen.generate_config(case, tmp_path / "f", precision="float")
+    assert "typedef float controller_real_t;" in (folder / "controller.h").read_text()
+    out = replay(folder, "controller", logged[:, :2])
+    diff = np.max(np.abs(out[:, 0] - logged[:, 2]))
+    print(f"float cascade: max |du| = {diff:.3g} N")
+    assert 0 < diff <= FLOAT_TOL
+
+
+def test_pid_two_dof_limits_offset_and_setpoint_input(tmp_path: Path) -> None:
+    sim, plant = cartpole()
+    ref = sim.add(bb.blocks.Step(0.5, 0.0, 0.02, name="ref"))
+    pid = sim.add(
+        bb.blocks.PID(
+            kp=-60,
+            ki=-30,
+            kd=-6,
+            n=80,
+            b=0.7,
+            c=0.3,
+            u_min=-8,
+            u_max=9,
+            u_offset=0.25,
+            setpoint_input=True,
+            sample_time=0.002,
+            name="angle",
+        )
+    )
+    sim.connect(plant.output("phi"), pid.input("phi"))
+    sim.connect(ref.output("y"), pid.input("setpoint"))
+    sim.connect(pid.output("force"), plant.input("force"))
+    logged = record(sim, 1.0, ["plant.phi", "ref.y", "angle.force"])[::2]  # its hits, every 2 ms
+    assert np.any(np.abs(logged[:, 2]) >= 8)  # the limits and anti-windup are exercised
+    folder = codegen.generate(pid, tmp_path / "pid", "angle_pid")
+    assert manifest(folder)["sample_time"] == 0.002
+    out = replay(folder, "angle_pid", logged[:, :2])
+    assert np.max(np.abs(out[:, 0] - logged[:, 2])) <= DOUBLE_TOL
+
+
+def test_lqr_state_feedback_about_an_operating_point(tmp_path: Path) -> None:
+    sim, plant = cartpole()
+    k = design.lqr().K
+    sf = sim.add(
+        bb.blocks.StateFeedback(list(k), nbar=-1.5, reference=0.05, x_op=[0.02, 0, 0.001, 0], u_op=0.1)
+    )
+    for s in ("x", "x_dot", "phi", "phi_dot"):
+        sim.connect(plant.output(s), sf.input(s))
+    sim.connect(sf.output("force"), plant.input("force"))
+    logged = record(
+        sim, 1.0, ["plant.x", "plant.x_dot", "plant.phi", "plant.phi_dot", "state_feedback.force"]
+    )
+    folder = codegen.generate(sf, tmp_path / "sf", "lqr", dt=1e-3)
+    out = replay(folder, "lqr", logged[:, :4])
+    assert np.max(np.abs(out[:, 0] - logged[:, 4])) <= DOUBLE_TOL
+
+
+def test_observer_state_space_with_offset(tmp_path: Path) -> None:
+    sim, plant = cartpole()
+    lqr = design.lqr()
+    sf = sim.add(lqr.block())
+    for s in ("x", "x_dot", "phi", "phi_dot"):
+        sim.connect(plant.output(s), sf.input(s))
+    sim.connect(sf.output("force"), plant.input("force"))
+    est = design.observer(dt=1e-3)
+    obs = sim.add(est.block(offset=[1e-4, 0.0, -2e-4, 0.0], x0=[0.0, 0.0, 0.05, 0.0]))
+    for port in est.inputs:
+        sim.connect((sf if port == "force" else plant).output(port), obs.input(port))
+    names = [f"{obs.name}.{p}" for p in est.outputs]
+    logged = record(sim, 1.0, ["state_feedback.force", "plant.x", "plant.phi", *names])
+    folder = codegen.generate(obs, tmp_path / "obs", "observer")
+    info = manifest(folder)
+    assert [p["name"] for p in info["inputs"]] == list(est.inputs) and info["direct_feedthrough"] is False
+    out = replay(folder, "observer", logged[:, :3])
+    assert np.max(np.abs(out - logged[:, 3:])) <= DOUBLE_TOL
+
+
+def test_composition_of_constant_sum_gain_pid_saturation_low_pass(tmp_path: Path) -> None:
+    sim, plant = cartpole()
+    c = bb.blocks.Constant([0.01], name="c")
+    s = bb.blocks.Sum("+-", name="s")
+    g = bb.blocks.Gain(-1.0, name="g")
+    pid = bb.blocks.PID(kp=-40, ki=-10, kd=-5, input="y", output="u", name="pid")
+    sat = bb.blocks.Saturation(-6.0, 6.0, name="sat")
+    lpf = bb.blocks.LowPass(30.0, name="lpf")
+    blocks = [lpf, sat, pid, g, s, c]  # out of order: the generator orders them as the engine
+    wires = [
+        (c.output("y"), s.input("in0")),
+        (s.output("y"), g.input("u")),
+        (g.output("y"), pid.input("y")),
+        (pid.output("u"), sat.input("u")),
+        (sat.output("y"), lpf.input("u")),
+    ]
+    for b in blocks:
+        sim.add(b)
+    for src, dst in wires:
+        sim.connect(src, dst)
+    sim.connect(plant.output("phi"), s.input("in1"))
+    sim.connect(lpf.output("y"), plant.input("force"))
+    logged = record(sim, 1.0, ["plant.phi", "lpf.y"])
+    assert np.max(np.abs(logged[:, 1])) > 5.9  # through the saturation
+    folder = codegen.generate([*blocks, *wires], tmp_path / "comp", "chain", dt=1e-3)
+    info = manifest(folder)
+    assert [p["name"] for p in info["inputs"]] == ["in1"] and [p["name"] for p in info["outputs"]] == ["y"]
+    assert info["direct_feedthrough"] is False  # the low-pass ends it
+    out = replay(folder, "chain", logged[:, :1])
+    assert np.max(np.abs(out[:, 0] - logged[:, 1])) <= DOUBLE_TOL
+
+
+def test_continuous_transfer_function_discretized_by_the_named_method(tmp_path: Path) -> None:
+    lead = control.tf([-30.0, -300.0], [1.0, 40.0], inputs="phi", outputs="force")  # a lead on phi
+    for method in ("zoh", "tustin"):
+        block = codegen.lti_block(lead, 1e-3, method, name="lead")
+        a, b, c, d, _ = scipy.signal.cont2discrete(
+            (np.asarray(control.ss(lead).A), control.ss(lead).B, control.ss(lead).C, control.ss(lead).D),
+            1e-3,
+            method={"tustin": "bilinear"}.get(method, method),
+        )
+        p = block.parameters
+        for key, expected in zip("ABCD", (a, b, c, d), strict=True):
+            assert np.allclose(p[key], np.ravel(expected), rtol=1e-12, atol=1e-15), (method, key)
+    sim, plant = cartpole()
+    sim.add(block)
+    sim.connect(plant.output("phi"), block.input("phi"))
+    sim.connect(block.output("force"), plant.input("force"))
+    logged = record(sim, 0.5, ["plant.phi", "lead.force"])
+    folder = codegen.generate(lead, tmp_path / "tf", "lead", dt=1e-3, method="tustin")
+    assert [p["name"] for p in manifest(folder)["inputs"]] == ["phi"]
+    out = replay(folder, "lead", logged[:, :1])
+    assert np.max(np.abs(out[:, 0] - logged[:, 1])) <= DOUBLE_TOL
+
+
+def test_design_results_codegen(tmp_path: Path) -> None:
+    folder = design.lqr().codegen(tmp_path / "lqr", "lqr", dt=1e-3)
+    assert [p["name"] for p in manifest(folder)["inputs"]] == ["x", "x_dot", "phi", "phi_dot"]
+    folder = codegen.generate(design.observer(dt=2e-3), tmp_path / "obs", "obs")
+    assert manifest(folder)["sample_time"] == 2e-3
+
+
+@pytest.mark.parametrize(
+    ("controller", "words"),
+    [
+        (lambda: bb.blocks.Step(1.0), "no C emitter for a Step"),
+        (lambda: control.tf([1.0], [1.0, 1.0]), "continuous and no sample time"),
+        (lambda: bb.blocks.PID(kp=1.0), "runs at every base step"),
+    ],
+)
+def test_what_cannot_be_generated_names_the_block_and_why(tmp_path: Path, controller, words: str) -> None:
+    with pytest.raises(bb.ParameterError, match=words):
+        codegen.generate(controller(), tmp_path / "x", "m")
+    assert not (tmp_path / "x" / codegen.MANIFEST).exists()
+
+
+def test_python_and_compiled_blocks_are_refused(tmp_path: Path) -> None:
+    class Nonlinear(bb.Block):
+        def __init__(self) -> None:
+            super().__init__(inputs={"phi": 1}, outputs={"force": 1}, name="nl")
+
+        def outputs(self, t, u, y) -> None:
+            y["force"] = np.sin(u["phi"])
+
+    with pytest.raises(bb.ParameterError, match="block 'nl' cannot be generated: a Python block"):
+        codegen.generate(Nonlinear(), tmp_path / "x", "m", dt=1e-3)
+
+
+@pytest.mark.parametrize("name", ["2pid", "my-pid", "int", ""])
+def test_module_name_must_be_a_c_identifier(tmp_path: Path, name: str) -> None:
+    with pytest.raises(bb.ParameterError, match="is not a C identifier"):
+        codegen.generate(bb.blocks.Gain(2.0), tmp_path, name, dt=1e-3)
