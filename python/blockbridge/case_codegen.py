@@ -4,19 +4,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import case_study, codegen
+from . import case_study, codegen, plants_registry
 from .config import CaseConfig
 
 
-def controller_composition(config: CaseConfig) -> codegen.Composition:
-    """The config's controller (designed as ``blockbridge run`` designs it) as a composition: a
-    cascade's position loop feeding the angle loop's setpoint, or the one controller block."""
-    factory, _ = case_study.design_controller(config)
+def controller_composition(config: CaseConfig) -> tuple[codegen.Composition, str]:
+    """The config's controller (designed as ``blockbridge run`` designs it, by its [plant]
+    type's pipeline) as a composition: a cascade's position loop feeding the angle loop's
+    setpoint, or the one controller block; and the note on its design."""
+    factory, note = plants_registry.pipeline(config.plant_type).design_controller(config)
     controller = factory()
     if isinstance(controller, tuple):  # a cascade, wired as case_study.build wires it
         outer, inner = controller
-        return codegen.Composition([outer, inner], [(outer.output("phi_ref"), inner.input("setpoint"))])
-    return codegen.Composition([controller])
+        wires = [(outer.output("phi_ref"), inner.input("setpoint"))]
+        return codegen.Composition([outer, inner], wires), note
+    return codegen.Composition([controller]), note
 
 
 def generate_config(
@@ -24,4 +26,8 @@ def generate_config(
 ) -> Path:
     """Writes the C module of the config's controller, at the config's base step where its
     blocks have no sample time of their own; returns the folder."""
-    return codegen.generate(controller_composition(config), out_dir, name, precision, dt=config.dt)
+    composition, note = controller_composition(config)
+    where = "the built-in case study" if config.source == "<default>" else f"config {config.source}"
+    return codegen.generate(
+        composition, out_dir, name, precision, dt=config.dt, source=f"{where}'s controller: {note}"
+    )

@@ -266,6 +266,22 @@ def _config(args: argparse.Namespace) -> int:
     return 0
 
 
+def _codegen(args: argparse.Namespace) -> int:
+    from . import case_codegen
+
+    cfg = config.load(args.config)
+    folder = case_codegen.generate_config(cfg, args.out, precision="float" if args.float else "double")
+    info = json.loads((folder / "blockbridge.json").read_text())
+    ports = (
+        ", ".join(p["name"] for p in info["inputs"]) + " -> " + ", ".join(p["name"] for p in info["outputs"])
+    )
+    print(
+        f"blockbridge codegen: wrote {folder / info['name']}.h and .c ({info['precision']}, called every "
+        f"{info['sample_time']:g} s; {ports}); the design and how to call it: {folder / 'README.md'}"
+    )
+    return 0
+
+
 def _model(args: argparse.Namespace) -> int:
     cfg = config.load(args.config)
     print(plants_registry.pipeline(cfg.plant_type).model_report(cfg))
@@ -642,6 +658,12 @@ def _parser() -> argparse.ArgumentParser:
     cfg.add_argument("--default", action="store_true", help="print the built-in case study")
     cfg.add_argument("--schema", action="store_true", help="print the config's JSON Schema (for editors)")
     cfg.set_defaults(command=_config)
+
+    gen = sub.add_parser("codegen", help="write the C99 module of the case study's (or CONFIG's) controller")
+    gen.add_argument("config", nargs="?")
+    gen.add_argument("--out", required=True, help="the folder to write (created if missing)")
+    gen.add_argument("--float", action="store_true", help="single precision (default: double)")
+    gen.set_defaults(command=_codegen)
 
     model = sub.add_parser("model", help="linear model, transfer functions and poles of the config's plant")
     model.add_argument("config", nargs="?")

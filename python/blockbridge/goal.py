@@ -94,9 +94,7 @@ def limits_of(config: CaseConfig, plant: Any) -> dict[str, float]:
     return limits
 
 
-def judge(
-    config: CaseConfig, plant: Any, result: Result, operating_point: Resolve
-) -> Verdict:
+def judge(config: CaseConfig, plant: Any, result: Result, operating_point: Resolve) -> Verdict:
     """The verdict of the config's run `result` on `plant` (a plant like the run's, for its
     names, operating point and limits)."""
     goal = goal_of(config, plant, operating_point)

@@ -37,6 +37,7 @@ class Simulation(Protocol):
     @property
     def dt(self) -> float: ...
 
+
 RESET_REASON = "reset from the viewer"
 
 

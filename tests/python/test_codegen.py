@@ -288,3 +288,37 @@ def test_python_and_compiled_blocks_are_refused(tmp_path: Path) -> None:
 def test_module_name_must_be_a_c_identifier(tmp_path: Path, name: str) -> None:
     with pytest.raises(bb.ParameterError, match="is not a C identifier"):
         codegen.generate(bb.blocks.Gain(2.0), tmp_path, name, dt=1e-3)
+
+
+def test_cli_codegen_writes_the_case_studys_cascade(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from blockbridge import cli
+
+    assert cli.main(["codegen", "--out", str(tmp_path / "d"), "--float"]) == 0
+    info = manifest(tmp_path / "d")
+    assert info["precision"] == "float" and info["source"].startswith(
+        "the built-in case study's controller: cascade"
+    )
+    assert "x, phi -> force" in capsys.readouterr().out
+    # the same module as the API writes
+    folder = case_codegen.generate_config(config.load(), tmp_path / "api", precision="float")
+    assert (folder / "controller.c").read_text() == (tmp_path / "d" / "controller.c").read_text()
+
+
+def test_cli_codegen_of_a_python_controller_is_an_error_naming_it(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from blockbridge import cli
+
+    (tmp_path / "ctrl.py").write_text(
+        "import math\nimport blockbridge as bb\n\n\nclass Swing(bb.Block):\n"
+        "    def __init__(self) -> None:\n"
+        "        super().__init__(inputs={'phi': 1}, outputs={'force': 1}, name='swing')\n\n"
+        "    def outputs(self, ctx, u, y) -> None:\n        y['force'][0] = math.sin(u['phi'][0])\n"
+    )
+    (tmp_path / "c.toml").write_text('[controller]\ntype = "ctrl.py:Swing"\n')
+    assert cli.main(["codegen", str(tmp_path / "c.toml"), "--out", str(tmp_path / "d")]) == cli.EXIT_USAGE
+    err = capsys.readouterr().err
+    assert "block 'swing' cannot be generated: a Python block (Swing)" in err
+    assert not (tmp_path / "d").exists()

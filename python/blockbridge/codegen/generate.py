@@ -28,6 +28,7 @@ def generate(
     method: str = "zoh",
     inputs: Sequence[str] | None = None,
     outputs: Sequence[str] | None = None,
+    source: str | None = None,
 ) -> Path:
     """Writes the C module of ``controller`` into ``out_dir``: ``<name>.h``, ``<name>.c``,
     ``blockbridge.json`` (the manifest), ``CMakeLists.txt`` and ``README.md``; returns the folder.
@@ -38,7 +39,9 @@ def generate(
     ``inputs``/``outputs``, default its signal names; continuous: sampled at ``dt`` by
     ``method``), or a ``design.*`` result. precision: "double" or "float", the module's real
     type. dt: the period, s, of blocks that run at every base step (no sample_time of their
-    own). ParameterError naming the block and why for what cannot be generated.
+    own). source: what the module was generated from, in words, for its manifest and README
+    (default: the blocks'). ParameterError naming the block and why for what cannot be
+    generated.
     """
     if precision not in PRECISIONS:
         raise ParameterError(f"codegen: precision {precision!r} is not one of {sorted(PRECISIONS)}")
@@ -52,14 +55,14 @@ def generate(
     if is_lti(controller):
         block = lti_block(controller, dt, method, inputs=inputs, outputs=outputs, name=name)
         what = f"python-control {type(controller).__name__} (discretized by {method!r} where continuous)"
-        return _write(Composition([block]), out_dir, name, precision, None, what)
+        return _write(Composition([block]), out_dir, name, precision, None, source or what)
     if isinstance(controller, Composition):
         comp = controller
     elif isinstance(controller, (list, tuple)):
         comp = Composition.of(controller)
     else:
         comp = Composition([controller])
-    return _write(comp, out_dir, name, precision, dt, None)
+    return _write(comp, out_dir, name, precision, dt, source)
 
 
 def _describe(comp: Composition) -> str:

@@ -54,9 +54,7 @@ def _read_model_description(path: Path) -> Any:
     try:
         import fmpy
     except ImportError as e:
-        raise ImportError(
-            f"bb.blocks.FMU needs fmpy: {extra_hint('fmi')}"
-        ) from e
+        raise ImportError(f"bb.blocks.FMU needs fmpy: {extra_hint('fmi')}") from e
     if not path.is_file():
         raise ParameterError(f"FMU {str(path)!r}: no such file")
     check_archive(path)  # before fmpy reads from it: a zip bomb is refused unread

@@ -27,9 +27,7 @@ class FMUError(Error, RuntimeError):
         log: the FMU's last logged messages, oldest first, each "[Status] category: message".
     """
 
-    def __init__(
-        self, fmu: str, call: str, status: str | None, time: float, log: Sequence[str]
-    ) -> None:
+    def __init__(self, fmu: str, call: str, status: str | None, time: float, log: Sequence[str]) -> None:
         self.fmu = fmu
         self.call = call
         self.status = status

@@ -71,9 +71,14 @@ class FmuInstance(ABC):
         self._time = start_time
         if self._fatal:
             raise FMUError(
-                self._fmu_name, self._instantiate_call, None, start_time,
-                ["[blockbridge] an earlier call returned Fatal: the standard allows no further call "
-                 "to this FMU in this process"],
+                self._fmu_name,
+                self._instantiate_call,
+                None,
+                start_time,
+                [
+                    "[blockbridge] an earlier call returned Fatal: the standard allows no further call "
+                    "to this FMU in this process"
+                ],
             )
         self.log.clear()
         self._failed = False
@@ -205,7 +210,9 @@ class Fmi2Instance(FmuInstance):
     _prefix = "fmi2"
     _instantiate_call = "fmi2Instantiate"
     _set_calls: ClassVar[dict[str, str]] = {
-        "real": "SetReal", "integer": "SetInteger", "boolean": "SetBoolean"
+        "real": "SetReal",
+        "integer": "SetInteger",
+        "boolean": "SetBoolean",
     }
 
     def __init__(
@@ -301,7 +308,9 @@ class Fmi3Instance(FmuInstance):
     _prefix = "fmi3"
     _instantiate_call = "fmi3InstantiateCoSimulation"
     _set_calls: ClassVar[dict[str, str]] = {
-        "real": "SetFloat64", "integer": "SetInt32", "boolean": "SetBoolean"
+        "real": "SetFloat64",
+        "integer": "SetInt32",
+        "boolean": "SetBoolean",
     }
 
     def __init__(
@@ -333,9 +342,7 @@ class Fmi3Instance(FmuInstance):
     def set_inputs(self, time: float) -> None:
         if self._n_in:
             try:
-                self._fmu.fmi3SetFloat64(
-                    self._instance, self._in_refs, self._n_in, self._in_ptr, self._n_in
-                )
+                self._fmu.fmi3SetFloat64(self._instance, self._in_refs, self._n_in, self._in_ptr, self._n_in)
             except self._call_error as e:
                 self._time = time
                 self._fail(e.function, e.status)

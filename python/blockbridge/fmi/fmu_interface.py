@@ -69,9 +69,7 @@ def _ports(
     return dict(pairs)
 
 
-def _check_port_variable(
-    fmu: Path, major: int, kind: str, variable: str, by_name: Mapping[str, Any]
-) -> int:
+def _check_port_variable(fmu: Path, major: int, kind: str, variable: str, by_name: Mapping[str, Any]) -> int:
     """The value reference of the FMU's Real `variable` of causality `kind`; else a DiagramError."""
     var = by_name.get(variable)
     if var is None:
@@ -181,12 +179,16 @@ def describe(
     by_name = {v.name: v for v in model.modelVariables}
     real = REAL_TYPES[major]
     in_ports = _ports(
-        inputs, [v.name for v in model.modelVariables if v.causality == "input" and v.type == real],
-        "input", path,
+        inputs,
+        [v.name for v in model.modelVariables if v.causality == "input" and v.type == real],
+        "input",
+        path,
     )
     out_ports = _ports(
-        outputs, [v.name for v in model.modelVariables if v.causality == "output" and v.type == real],
-        "output", path,
+        outputs,
+        [v.name for v in model.modelVariables if v.causality == "output" and v.type == real],
+        "output",
+        path,
     )
     in_refs = [_check_port_variable(path, major, "input", v, by_name) for v in in_ports.values()]
     out_refs = [_check_port_variable(path, major, "output", v, by_name) for v in out_ports.values()]

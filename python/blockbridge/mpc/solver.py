@@ -37,9 +37,7 @@ def _osqp() -> Any:
     try:
         import osqp
     except ImportError:  # pragma: no cover - the mpc extra is installed by make install
-        raise ParameterError(
-            f"design.mpc needs OSQP: {extra_hint('mpc')}"
-        ) from None
+        raise ParameterError(f"design.mpc needs OSQP: {extra_hint('mpc')}") from None
     return osqp
 
 
