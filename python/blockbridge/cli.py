@@ -11,6 +11,7 @@ show the model, tune a controller, compare plants.
     blockbridge run CONFIG.toml --sample DIR:INDEX   (replays a sweep's sample)
     blockbridge fmu export --plant cartpole|furuta|PATH.urdf [--fmi 2|3] --out X.fmu [--param NAME=VALUE]
     blockbridge view [CONFIG.toml] [--log FILE]       (live in the browser: 3D, scopes, sliders)
+    blockbridge codegen [CONFIG.toml] --out DIR [--float]   (the controller as a C99 module)
 
 Exit status: 0 done (for `run`: and the goal reached, or the run had none); 1 the
 run ended on a stop condition or an error; 2 a bad argument or config (the message
