@@ -52,35 +52,40 @@ int main(void) {
 """
 
 
-def replay(
-    folder: Path, name: str, inputs: np.ndarray, compiler: str = "gcc", sanitize: bool = False
-) -> np.ndarray:
-    """Compiles the module with a driver and feeds it ``inputs`` (steps x NUM_INPUTS)."""
+def _compile_and_run(folder: Path, name: str, rows: np.ndarray, compiler: str, sanitize: bool) -> np.ndarray:
     driver = folder / "driver.c"
     driver.write_text(DRIVER.replace("MOD", name).replace("BIG", name.upper()))
-    exe = folder / "driver"
-    flags = (
-        [
-            *STRICT,
-            "-O1",
-            "-fno-omit-frame-pointer",
-            "-fsanitize=address,undefined",
-            "-fno-sanitize-recover=all",
-        ]
-        if sanitize
-        else [*STRICT, "-O2"]
-    )
+    exe = folder / f"driver_{compiler}"
+    sanitizers = [
+        "-O1",
+        "-fno-omit-frame-pointer",
+        "-fsanitize=address,undefined",
+        "-fno-sanitize-recover=all",
+    ]
+    flags = [*STRICT, *(sanitizers if sanitize else ["-O2"])]
     build = subprocess.run(
         [compiler, *flags, "-I", str(folder), str(driver), str(folder / f"{name}.c"), "-o", str(exe)],
         capture_output=True,
         text=True,
     )
     assert build.returncode == 0, build.stderr
-    rows = np.atleast_2d(inputs)
     text = f"{len(rows)}\n" + "\n".join(" ".join(repr(float(v)) for v in row) for row in rows) + "\n"
     run = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=False)
     assert run.returncode == 0 and not run.stderr, run.stderr
     return np.loadtxt(run.stdout.splitlines(), ndmin=2)
+
+
+def replay(folder: Path, name: str, inputs: np.ndarray, sanitize: bool = False) -> np.ndarray:
+    """Compiles the module with a driver, with every compiler there is (gcc, clang), feeds it
+    ``inputs`` (steps x NUM_INPUTS) and returns the outputs (steps x NUM_OUTPUTS), the same from
+    every compiler."""
+    rows = np.atleast_2d(inputs)
+    outs = [
+        _compile_and_run(folder, name, rows, c, sanitize) for c in (COMPILERS[:1] if sanitize else COMPILERS)
+    ]
+    for other in outs[1:]:
+        assert np.array_equal(other, outs[0])
+    return outs[0]
 
 
 def record(sim: bb.Simulation, duration: float, signals: list[str]) -> np.ndarray:
@@ -110,9 +115,8 @@ def test_case_study_cascade_replays_exactly(tmp_path: Path, case: config.CaseCon
     assert [p["name"] for p in info["inputs"]] == ["x", "phi"]
     assert [(p["name"], p["unit"]) for p in info["outputs"]] == [("force", "N")]
     assert info["sample_time"] == case.dt and info["direct_feedthrough"] is True
-    for compiler in COMPILERS:
-        out = replay(folder, "controller", logged[:, :2], compiler)
-        assert np.max(np.abs(out[:, 0] - logged[:, 2])) <= DOUBLE_TOL
+    out = replay(folder, "controller", logged[:, :2])
+    assert np.max(np.abs(out[:, 0] - logged[:, 2])) <= DOUBLE_TOL
     # the sanitizers find nothing in a shorter replay
     out = replay(folder, "controller", logged[:300, :2], sanitize=True)
     assert np.max(np.abs(out[:, 0] - logged[:300, 2])) <= DOUBLE_TOL
@@ -249,6 +253,15 @@ def test_continuous_transfer_function_discretized_by_the_named_method(tmp_path: 
     assert [p["name"] for p in manifest(folder)["inputs"]] == ["phi"]
     out = replay(folder, "lead", logged[:, :1])
     assert np.max(np.abs(out[:, 0] - logged[:, 1])) <= DOUBLE_TOL
+
+
+def test_a_systems_own_signal_names_are_its_ports(tmp_path: Path) -> None:
+    pi = control.tf([2.0, 1.0], [1.0, -1.0], dt=0.01)  # a discrete PI, ports u[0] -> y[0]
+    folder = codegen.generate(pi, tmp_path / "pi", "pi")
+    info = manifest(folder)
+    assert [p["name"] for p in info["inputs"]] == ["u[0]"] and info["sample_time"] == 0.01
+    out = replay(folder, "pi", np.ones((4, 1)))  # y[k] = 2 u[k] + 3 sum_{j<k} u[j]
+    assert np.allclose(out[:, 0], [2.0, 5.0, 8.0, 11.0], rtol=0, atol=1e-12)
 
 
 def test_design_results_codegen(tmp_path: Path) -> None:

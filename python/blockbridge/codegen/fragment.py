@@ -3,7 +3,8 @@
 An emitter (``emitters``) turns a controller block into a ``Fragment``; ``module`` lays the
 fragments of a controller out as one C module. A fragment's code is C with four markers the
 module writer resolves: ``$P.name`` (a constant of the block), ``$S.name`` (a state variable),
-``$IN[port]`` / ``$OUT[port]`` (a pointer to the first scalar of an input or output port) and
+``$IN[port][i]`` / ``$OUT[port][i]`` (element i of an input or output port; the index always
+follows) and
 ``$R`` (the module's real type).
 """
 

@@ -106,8 +106,10 @@ def _resolve(code: str, member: str, wiring: Wiring, index: int, real: str) -> s
     def port(match: re.Match[str], table: dict[tuple[int, str], str]) -> str:
         return table[(index, match.group(1))]
 
-    code = re.sub(r"\$IN\[([^\]]+)\]", lambda m: port(m, wiring.sources), code)
-    code = re.sub(r"\$OUT\[([^\]]+)\]", lambda m: port(m, wiring.sinks), code)
+    # a port name may hold brackets itself (python-control's "u[0]"): it ends at the "][" of
+    # the element index every marker is followed by
+    code = re.sub(r"\$IN\[(.+?)\](?=\[)", lambda m: port(m, wiring.sources), code)
+    code = re.sub(r"\$OUT\[(.+?)\](?=\[)", lambda m: port(m, wiring.sinks), code)
     code = code.replace("$P.", f"params->{member}.").replace("$S.", f"state->{member}.")
     return code.replace("$R", real)
 
