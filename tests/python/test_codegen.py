@@ -107,9 +107,18 @@ def case() -> config.CaseConfig:
     return config.load()
 
 
-def test_case_study_cascade_replays_exactly(tmp_path: Path, case: config.CaseConfig) -> None:
-    sim, _ = case_study.build(case)  # 2.5 s: from phi0 = 0.1 through the tap at 2 s
-    logged = record(sim, 2.5, ["plant.x", "plant.phi", "pid.force"])
+@pytest.fixture(scope="module")
+def case_log(case: config.CaseConfig) -> np.ndarray:
+    """x, phi and the angle PID's force over 2.5 s of the case study: from its initial tilt
+    through the tap at the tip at 2 s."""
+    sim, _ = case_study.build(case)
+    return record(sim, 2.5, ["plant.x", "plant.phi", "pid.force"])
+
+
+def test_case_study_cascade_replays_exactly(
+    tmp_path: Path, case: config.CaseConfig, case_log: np.ndarray
+) -> None:
+    logged = case_log
     folder = case_codegen.generate_config(case, tmp_path / "cascade")
     info = manifest(folder)
     assert [p["name"] for p in info["inputs"]] == ["x", "phi"]
@@ -122,9 +131,10 @@ def test_case_study_cascade_replays_exactly(tmp_path: Path, case: config.CaseCon
     assert np.max(np.abs(out[:, 0] - logged[:300, 2])) <= DOUBLE_TOL
 
 
-def test_float_precision_within_stated_bound(tmp_path: Path, case: config.CaseConfig) -> None:
-    sim, _ = case_study.build(case)
-    logged = record(sim, 2.5, ["plant.x", "plant.phi", "pid.force"])
+def test_float_precision_within_stated_bound(
+    tmp_path: Path, case: config.CaseConfig, case_log: np.ndarray
+) -> None:
+    logged = case_log
     folder = case_codegen.generate_config(case, tmp_path / "f", precision="float")
     assert "typedef float controller_real_t;" in (folder / "controller.h").read_text()
     out = replay(folder, "controller", logged[:, :2])
