@@ -281,12 +281,28 @@ def test_design_results_codegen(tmp_path: Path) -> None:
     assert manifest(folder)["sample_time"] == 2e-3
 
 
+def _loop() -> list:
+    a, b = bb.blocks.Gain(1.0, name="a"), bb.blocks.Gain(2.0, name="b")
+    return [
+        a,
+        b,
+        (a.output("y"), b.input("u")),
+        (b.output("y"), a.input("u")),
+        bb.blocks.PID(sample_time=0.01),
+    ]
+
+
 @pytest.mark.parametrize(
     ("controller", "words"),
     [
         (lambda: bb.blocks.Step(1.0), "no C emitter for a Step"),
         (lambda: control.tf([1.0], [1.0, 1.0]), "continuous and no sample time"),
         (lambda: bb.blocks.PID(kp=1.0), "runs at every base step"),
+        (
+            lambda: [bb.blocks.PID(sample_time=0.01), bb.blocks.LowPass(3.0, sample_time=0.02)],
+            r"different periods \('pid' at 0.01 s, 'low_pass' at 0.02 s\)",
+        ),
+        (_loop, r"an algebraic loop .* through blocks \['a', 'b'\]"),
     ],
 )
 def test_what_cannot_be_generated_names_the_block_and_why(tmp_path: Path, controller, words: str) -> None:

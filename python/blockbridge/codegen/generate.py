@@ -133,7 +133,7 @@ def wire(comp: Composition, fragments: list[Fragment]) -> tuple[Wiring, list[int
                 if any(p.name == port.name for p in outs):
                     raise ParameterError(
                         f"codegen: two unconnected outputs are named {port.name!r} (one on {frag.name!r}): "
-                        "a module's output names are its own; rename one or connect it"
+                        "a module's output names are its own: connect one, or generate them as two modules"
                     )
                 sinks[(i, port.name)] = f"(outputs + {n_out})"
                 outs.append(port)
@@ -160,12 +160,13 @@ def wire(comp: Composition, fragments: list[Fragment]) -> tuple[Wiring, list[int
             sources[(i, port.name)] = f"(inputs + {n_in})"
             ins.append(port)
             n_in += port.width
+    order = execution_order(comp.blocks, feeds)
     if not outs:
         raise ParameterError(
             f"codegen: every output of {names} is connected: the module would output nothing"
         )
     ins = [Port(p.name, p.width, _feeds_through(p.name, fragments, driver, feeds, read)) for p in ins]
-    return Wiring(sources, sinks, internal, ins, outs), execution_order(comp.blocks, feeds)
+    return Wiring(sources, sinks, internal, ins, outs), order
 
 
 def _feeds_through(
