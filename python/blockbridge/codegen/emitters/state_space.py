@@ -12,16 +12,16 @@ def state_space(block: _core.StateSpace, dt: float | None) -> Fragment:
     y = C x + D u, the D terms that are zero skipped."""
     p = block.parameters
     inputs, outputs = ports(block)
-    n, m, _q = len(p["x0"]), len(inputs), len(outputs)
+    n, m = len(p["x0"]), len(inputs)
     u = f"const $R u[{m}] = {{{', '.join(f'$IN[{port.name}][0]' for port in inputs)}}};\n" if m else ""
-    output = u
+    output = u + ("int j;\n" if n or m else "")
     for i, port in enumerate(outputs):
         output += "{\n$R v = 0;\n"
         if n:
-            output += f"int j;\nfor (j = 0; j < {n}; ++j) v += $P.C[{i * n} + j] * $S.x[j];\n"
-        if m:
-            output += f"{{\nint j;\nfor (j = 0; j < {m}; ++j) {{\n"
-            output += f"if ($P.D[{i * m} + j] != 0) v += $P.D[{i * m} + j] * u[j];\n}}\n}}\n"
+            output += f"for (j = 0; j < {n}; ++j) v += $P.C[{i * n} + j] * $S.x[j];\n"
+        if m:  # the C++ block skips the zero entries of D
+            output += f"for (j = 0; j < {m}; ++j) {{\n"
+            output += f"if ($P.D[{i * m} + j] != 0) v += $P.D[{i * m} + j] * u[j];\n}}\n"
         output += f"$OUT[{port.name}][0] = v;\n}}\n"
     update = ""
     if n:
