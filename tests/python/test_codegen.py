@@ -361,3 +361,13 @@ def test_cli_codegen_of_a_python_controller_is_an_error_naming_it(
     err = capsys.readouterr().err
     assert "block 'swing' cannot be generated: a Python block (Swing)" in err
     assert not (tmp_path / "d").exists()
+
+
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="no cmake")
+def test_the_cmakelists_builds_the_static_library(tmp_path: Path) -> None:
+    folder = codegen.generate(bb.blocks.LowPass(5.0, width=2), tmp_path / "lp", "lp", dt=0.01)
+    build = tmp_path / "build"
+    for cmd in (["cmake", "-S", str(folder), "-B", str(build)], ["cmake", "--build", str(build)]):
+        done = subprocess.run(cmd, capture_output=True, text=True)
+        assert done.returncode == 0, done.stdout + done.stderr
+    assert (build / "liblp.a").exists()
