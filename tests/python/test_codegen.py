@@ -274,6 +274,22 @@ def test_a_systems_own_signal_names_are_its_ports(tmp_path: Path) -> None:
     assert np.allclose(out[:, 0], [2.0, 5.0, 8.0, 11.0], rtol=0, atol=1e-12)
 
 
+def test_a_cascade_design_generates_its_two_pids_wired(tmp_path: Path) -> None:
+    d = design.tune_cascade(impulse=0.05, force_limit=15.0, track_limit=0.4)
+    folder = d.codegen(tmp_path / "c", "cascade", dt=1e-3, u_min=-15.0, u_max=15.0)
+    info = manifest(folder)
+    assert [p["name"] for p in info["inputs"]] == ["x", "phi"] and [p["name"] for p in info["outputs"]] == [
+        "force"
+    ]
+    text = (folder / "cascade.c").read_text()
+    for gain in (d.outer.kp, d.outer.kd, d.inner.kp, d.inner.ki, d.inner.kd):
+        assert f"{float(gain)!r}, /* k" in text
+    assert "-15.0, /* u_min */" in text
+    # generate() takes the design result itself
+    again = codegen.generate(d, tmp_path / "again", "cascade", dt=1e-3)
+    assert (again / "cascade.h").read_text() == (folder / "cascade.h").read_text()
+
+
 def test_design_results_codegen(tmp_path: Path) -> None:
     folder = design.lqr().codegen(tmp_path / "lqr", "lqr", dt=1e-3)
     assert [p["name"] for p in manifest(folder)["inputs"]] == ["x", "x_dot", "phi", "phi_dot"]
