@@ -387,3 +387,11 @@ def test_the_cmakelists_builds_the_static_library(tmp_path: Path) -> None:
         done = subprocess.run(cmd, capture_output=True, text=True)
         assert done.returncode == 0, done.stdout + done.stderr
     assert (build / "liblp.a").exists()
+
+
+def test_a_tuned_block_is_generated_with_its_tuned_gains(tmp_path: Path) -> None:
+    pid = bb.blocks.PID(kp=1.0, ki=2.0, sample_time=0.01)
+    pid.tune("kp", 3.25)
+    assert pid.parameters["kp"] == 3.25 and pid.parameters["ki"] == 2.0
+    text = (codegen.generate(pid, tmp_path, "pid") / "pid.c").read_text()
+    assert "3.25, /* kp */" in text and "2.0, /* ki */" in text
