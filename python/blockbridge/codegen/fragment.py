@@ -10,7 +10,7 @@ follows) and
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
@@ -47,4 +47,4 @@ class Fragment:
     output_code: str
     update_code: str = ""
     params: tuple[Field, ...] = ()
-    state: tuple[Field, ...] = field(default=())
+    state: tuple[Field, ...] = ()
