@@ -64,7 +64,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "plants.*",
         "verdict",
     ),
-    "design": ("design", "design.*"),
+    "design": ("design", "design.*", "codegen", "codegen.*"),
     # configs and the pipelines that run them
     "app": (
         "config",
@@ -74,6 +74,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "goal",
         "case_run",
         "case_study",
+        "case_codegen",
         "mechanism_run",
         "mechanism_design",
         "mpc.from_config",
