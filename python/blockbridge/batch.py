@@ -334,9 +334,8 @@ class _Vectorized:
 
 def _refuse_plain_python_blocks(copy: int, sim: Simulation) -> None:
     """A plain Python block would be called once per copy per step under the GIL: refused, by name."""
-    from .compiled import CompiledBlock
-
-    plain = [b.name for b in sim.blocks if isinstance(b, Block) and not isinstance(b, CompiledBlock)]
+    # Compiled blocks (numba's, a C module's) mark themselves: they run per copy with no interpreter.
+    plain = [b.name for b in sim.blocks if isinstance(b, Block) and not getattr(b, "_bb_compiled", False)]
     if plain:
         names = ", ".join(repr(name) for name in plain)
         raise DiagramError(

@@ -5,7 +5,9 @@
 ``sensors=`` / ``actuators=`` name the values they send and receive (default
 the cart-pole's x, x_dot, phi, phi_dot and force). ``FMU`` runs an FMI 2.0/3.0
 co-simulation FMU as a block (``blockbridge.fmi.fmu_block``; needs fmpy, the
-``fmi`` extra, when one is made).
+``fmi`` extra, when one is made). ``CBlock`` runs a generated C module
+(``blockbridge.codegen.generate``) as a block, software-in-the-loop
+(``blockbridge.cblock``).
 """
 
 from ._core import (
@@ -23,11 +25,13 @@ from ._core import (
     Sum,
     UdpController,
 )
+from .cblock import CBlock
 from .fmi.fmu_block import FMU
 
 __all__ = [
     "FMU",
     "PID",
+    "CBlock",
     "Constant",
     "Gain",
     "LowPass",

@@ -35,7 +35,7 @@ from __future__ import annotations
 import collections
 import inspect
 import keyword
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -236,14 +236,29 @@ class CompiledBlock(Block):
             compiled, _ = self._compile(name, body)
             self._compiled.append(compiled)  # the C function lives as long as this block
             addresses[name] = compiled.address
-        inputs = [_core.PortSpec(n, w, n in self._feedthrough) for n, w in self._inputs.items()]
-        outputs = [_core.PortSpec(n, w) for n, w in self._outputs.items()]
-        layout = [(key, len(value)) for key, value in self._params.items()]
-        adapter = _core.CompiledBlock(
-            self, self._name, inputs, outputs, self._period, self._offset, self._state, layout,
-            addresses["initialize"], addresses["outputs"], addresses["update"], addresses["terminate"],
-            self._explain, self.stop_reason,
-        )  # fmt: skip
-        for key, value in self._params.items():
-            adapter.set_parameter(key, value)
-        return adapter
+        return native_adapter(self, addresses, self._explain, self.stop_reason)
+
+
+def native_adapter(
+    block: Block, addresses: Mapping[str, int], explain: Callable[..., None], stop_reason: str
+) -> _core.CompiledBlock:
+    """The engine-side block that calls C callbacks by address, with ``block``'s ports, sample time,
+    state and parameters: what a ``CompiledBlock`` (numba) and a ``bb.blocks.CBlock`` (a C module)
+    both run as.
+
+    ``addresses`` maps each of ``CALLBACKS`` to a function
+    ``int (*)(double* ctx, double* u, double* y, double* state, double* params)`` (0: none);
+    ``explain(callback, ctx, u, y, state, params)`` is called when one returned nonzero, to raise
+    the reason.
+    """
+    inputs = [_core.PortSpec(n, w, n in block._feedthrough) for n, w in block._inputs.items()]
+    outputs = [_core.PortSpec(n, w) for n, w in block._outputs.items()]
+    layout = [(key, len(value)) for key, value in block._params.items()]
+    adapter = _core.CompiledBlock(
+        block, block._name, inputs, outputs, block._period, block._offset, block._state, layout,
+        addresses.get("initialize", 0), addresses.get("outputs", 0), addresses.get("update", 0),
+        addresses.get("terminate", 0), explain, stop_reason,
+    )  # fmt: skip
+    for key, value in block._params.items():
+        adapter.set_parameter(key, value)
+    return adapter

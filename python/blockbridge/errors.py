@@ -7,7 +7,7 @@ keeps working (``except ValueError`` still catches a bad parameter)::
     ├── ParameterError (ValueError)    a parameter out of range: names it, its value, the expectation
     │   └── ConfigError                a config file's value: names section, key, value
     ├── DiagramError (ValueError)      a port name or width, an unconnected input, an algebraic loop
-    │   └── CompileError               numba could not compile a CompiledBlock's callback
+    │   └── CompileError               a CompiledBlock's callback or a CBlock's C module did not compile
     ├── UrdfError (ValueError)         a URDF that cannot be simulated: names file, link or joint, why
     ├── BlockError (RuntimeError)      a C++ block failed during a run (.block, .callback, .time)
     │   └── NonFiniteSignalError       a signal that must be finite was NaN or inf
@@ -45,7 +45,8 @@ class ConfigError(ParameterError):
 
 
 class CompileError(DiagramError):
-    """numba could not compile a block's callback; the message is numba's, with block and callback."""
+    """A block's code did not compile: numba's message with block and callback (``bb.CompiledBlock``),
+    or the C compiler's command and first errors (``bb.blocks.CBlock``)."""
 
 
 class DiagramRenderError(Error, RuntimeError):

@@ -35,6 +35,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "block_reference",
         "blocks",
         "compiled",
+        "cblock",
         "disturbances",
         "batch",
         "result",
