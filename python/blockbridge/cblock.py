@@ -147,6 +147,13 @@ def _first_errors(output: str) -> str:
     return "\n".join(lines[start : start + _FIRST_ERRORS])
 
 
+def _in_folder(output: str, work: Path, folder: Path, sources: Mapping[str, bytes]) -> str:
+    """The compiler's messages with the module's files named where the user has them."""
+    for file in sources:
+        output = output.replace(str(work / file), str(folder / file))
+    return output
+
+
 def build(folder: Path, manifest: Manifest) -> Path:
     """The module's shared library, compiled once per sources' hash into the cache."""
     name = manifest.name
@@ -190,7 +197,7 @@ def build(folder: Path, manifest: Manifest) -> Path:
         if done.returncode != 0 or not built.is_file():
             raise CompileError(
                 f"CBlock {name!r}: compiling {folder} failed (exit {done.returncode}): {shown}\n"
-                + _first_errors(done.stderr + done.stdout)
+                + _first_errors(_in_folder(done.stderr + done.stdout, work, folder, sources))
             )
         shutil.copyfile(work / "adapter.c", home / "adapter.c")
         os.replace(built, library)

@@ -3,8 +3,8 @@
 ``sim.diagram()`` returns a :class:`DiagramGraph`. Its ``dot`` is the DOT
 source, made from what the engine's diagram holds: every block with its
 ports (widths, and a mark on each input with direct feedthrough), its sample
-time and what it is written in (C++, Python, a numba-compiled Python block, an
-FMU), the plant drawn with a thick border, and every wire from output port to
+time and what it is written in (C++, Python, a numba-compiled Python block, a
+C module run software-in-the-loop, an FMU), the plant drawn with a thick border, and every wire from output port to
 input port. Rendering (``svg()``, ``png()``, ``save()``, a Jupyter cell) runs
 Graphviz's ``dot`` program; ``dot`` needs no Graphviz.
 
@@ -27,6 +27,7 @@ from typing import Any
 
 from . import _core
 from .block import Block
+from .cblock import CBlock
 from .compiled import CompiledBlock
 from .errors import DiagramRenderError
 
@@ -36,6 +37,7 @@ KINDS: dict[str, tuple[str, str, str]] = {
     "cpp": ("C++", "#dae8fc", "#6c8ebf"),
     "python": ("Python", "#fff2cc", "#d6b656"),
     "compiled": ("Python, compiled (numba)", "#d5e8d4", "#82b366"),
+    "c": ("C module (SIL)", "#f8cecc", "#b85450"),
     "fmu": ("FMU", "#e1d5e7", "#9673a6"),
 }
 FEEDTHROUGH_MARK = "\u25b8"  # ▸ before an input the block's outputs read in the same step
@@ -172,6 +174,8 @@ def _node(block: Any, engine_block: _core.NativeBlock, is_plant: bool) -> BlockN
 def _kind(block: Any) -> str:
     if isinstance(block, CompiledBlock):
         return "compiled"
+    if isinstance(block, CBlock):
+        return "c"
     # An FMU block exists only once its module is imported, so a module not yet loaded
     # holds none: asking sys.modules keeps the FMI code out of every diagram's import.
     fmu_module = sys.modules.get("blockbridge.fmi.fmu_block")

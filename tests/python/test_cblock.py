@@ -296,3 +296,9 @@ def test_timing_is_checked(tmp_path: Path) -> None:
         bb.ParameterError, match=r"sample time 0\.01 s is not a whole multiple of the simulation's dt"
     ):
         sim.run(0.1)
+
+
+def test_the_diagram_shows_a_c_module(tmp_path: Path) -> None:
+    sim = bb.Simulation(bb.CartPole())
+    sim.close_loop(bb.blocks.CBlock(pid_module(tmp_path / "pid")))
+    assert "pid_c: CBlock (C module (SIL))" in sim.diagram().dot
