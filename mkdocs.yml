@@ -71,6 +71,7 @@ nav:
       - The cart-pole plant and cartpole_sim: guides/cartpole.md
       - "Workflow: model, design, physics": guides/workflow.md
       - Model predictive control: guides/mpc.md
+      - C code generation and SIL: guides/codegen.md
       - Custom and compiled blocks: guides/blocks.md
       - Many plants at once (Batch): guides/batch.md
       - Gymnasium environments: guides/gym.md

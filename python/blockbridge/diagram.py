@@ -5,8 +5,9 @@ source, made from what the engine's diagram holds: every block with its
 ports (widths, and a mark on each input with direct feedthrough), its sample
 time and what it is written in (C++, Python, a numba-compiled Python block, a
 C module run software-in-the-loop, an FMU), the plant drawn with a thick
-border, and every wire from output port to input port. Rendering (``svg()``, ``png()``, ``save()``, a Jupyter cell) runs
-Graphviz's ``dot`` program; ``dot`` needs no Graphviz.
+border, and every wire from output port to input port. Rendering (``svg()``,
+``png()``, ``save()``, a Jupyter cell) runs Graphviz's ``dot`` program; ``dot``
+needs no Graphviz.
 
 The source is deterministic: blocks in the order they were added, wires in the
 order they were made, numbers written with ``%g``, so the same diagram gives
