@@ -1,0 +1,64 @@
+"""Generated modules (blockbridge.codegen) run through bb.blocks.CBlock equal their source blocks.
+
+The closed loops of the compiled-block tests: a PID on the cart-pole's angle with its limits and
+anti-windup exercised, and the tutorial LQR with a reference, both with disturbances.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import blockbridge as bb
+
+codegen = pytest.importorskip("blockbridge.codegen")
+
+PID_GAINS = {"kp": 100.0, "ki": 20.0, "kd": 20.0, "n": 80.0, "u_min": -30.0, "u_max": 30.0}
+TUTORIAL_K = (-70.7107, -37.8345, 105.5298, 20.9238)
+SIGNALS = ("x", "x_dot", "phi", "phi_dot", "force")
+
+
+@pytest.fixture(autouse=True)
+def _private_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+
+
+def pid_loop(controller: Any) -> bb.Result:
+    plant = bb.CartPole(
+        phi0=0.1, force_limit=40.0, disturbances=[bb.impulse(1.0, 0.3), bb.impulse(3.0, -0.3, at="cart")]
+    )
+    sim = bb.Simulation(plant)
+    sim.close_loop(controller)
+    return sim.run(5.0)
+
+
+def lqr_loop(controller: Any) -> bb.Result:
+    sim = bb.Simulation(bb.CartPole(phi0=0.05, disturbances=[bb.impulse(3.0, 0.2, at="cart")]))
+    sim.close_loop(controller)
+    return sim.run(6.0)
+
+
+def max_difference(got: bb.Result, want: bb.Result) -> float:
+    assert got.completed and want.completed
+    return max(float(np.abs(got[name] - want[name]).max()) for name in SIGNALS)
+
+
+def test_a_generated_pid_equals_the_pid(tmp_path: Path) -> None:
+    make = lambda: bb.blocks.PID(**PID_GAINS, sample_time=0.005)  # noqa: E731
+    want = pid_loop(make())
+    assert np.abs(want["force"]).max() == pytest.approx(30.0)  # the limits were reached
+    folder = codegen.generate(make(), tmp_path / "pid", "pid")
+    assert max_difference(pid_loop(bb.blocks.CBlock(folder)), want) <= 1e-12
+    single = codegen.generate(make(), tmp_path / "pid_f", "pid_f", precision="float")
+    assert 0.0 < max_difference(pid_loop(bb.blocks.CBlock(single)), want) < 1e-3
+
+
+def test_a_generated_state_feedback_equals_the_state_feedback(tmp_path: Path) -> None:
+    make = lambda: bb.blocks.StateFeedback(TUTORIAL_K, nbar=-70.7107, reference=0.2)  # noqa: E731
+    want = lqr_loop(make())
+    folder = codegen.generate(make(), tmp_path / "lqr", "lqr", dt=0.001)
+    assert max_difference(lqr_loop(bb.blocks.CBlock(folder)), want) <= 1e-12
+    assert want["x"][-1] == pytest.approx(0.2, abs=5e-3)
