@@ -58,6 +58,7 @@ _ADAPTER = Path(__file__).with_name("cblock_adapter.c.in")
 _FIRST_ERRORS = 12  # compiler lines a CompileError shows
 # The timing's slots after the module's state (cblock_adapter.c.in's T_* and E_* enums).
 _T_ERROR = 0
+_CTX_DT = 2  # the engine's context record: t, step, dt, ... (cpp/bindings/compiled_block.hpp)
 
 
 def cache_root() -> Path:
@@ -266,7 +267,7 @@ class CBlock(Block):
         self.manifest = manifest
         self.library = build(self._folder, manifest)
         self._lib = ctypes.CDLL(str(self.library))
-        self._check_header(label)
+        self._check_header()
         timed = any(self._timing)
         state = self._native("state_doubles")
         params: dict[str, list[float]] = {}
@@ -296,7 +297,7 @@ class CBlock(Block):
         fn.restype = ctypes.c_ulong
         return int(fn())
 
-    def _check_header(self, label: str) -> None:
+    def _check_header(self) -> None:
         """The manifest must say what the header compiled: widths, sample time, precision."""
         m = self.manifest
         sample_time = self._lib.bb_cblock_sample_time
@@ -319,7 +320,7 @@ class CBlock(Block):
     ) -> None:
         """Raises why the timed adapter refused (cblock_adapter.c.in's E_* codes)."""
         code = int(state[self._module_doubles + _T_ERROR])
-        dt = ctx[2]
+        dt = ctx[_CTX_DT]
         if code == 1:
             raise ParameterError(
                 f"CBlock {self.name!r}: the module's sample time {self.manifest.sample_time:g} s is not "

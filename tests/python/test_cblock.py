@@ -302,3 +302,19 @@ def test_the_diagram_shows_a_c_module(tmp_path: Path) -> None:
     sim = bb.Simulation(bb.CartPole())
     sim.close_loop(bb.blocks.CBlock(pid_module(tmp_path / "pid")))
     assert "pid_c: CBlock (C module (SIL))" in sim.diagram().dot
+
+
+def test_a_sweep_runs_a_cblock_named_in_its_config(tmp_path: Path) -> None:
+    from blockbridge import sweep as bbsweep
+
+    folder = pid_module(tmp_path / "pid")
+    config = tmp_path / "study.toml"
+    config.write_text(
+        "[run]\nduration = 0.6\n[plant]\nphi0 = 0.05\n[controller]\n"
+        f'type = "blockbridge.cblock:CBlock"\nargs = {{ folder = "{folder}" }}\n'
+        '[sweep]\n[sweep.vary]\n"controller.args.delay" = { grid = [0.0, 5000.0] }\n'
+    )
+    table = bbsweep.run(config, workers=0).table.set_index("controller.args.delay")
+    assert list(table["stop"]) == ["completed", "completed"] and not any(table["error"])
+    # 5 ms of compute time on a 5 ms PID: one sample late, the derivative term rings
+    assert table.loc[5000.0, "rms_force_n"] > 2 * table.loc[0.0, "rms_force_n"]
