@@ -53,7 +53,7 @@ def test_a_generated_pid_equals_the_pid(tmp_path: Path) -> None:
     folder = codegen.generate(make(), tmp_path / "pid", "pid")
     assert max_difference(pid_loop(bb.blocks.CBlock(folder)), want) <= 1e-12
     single = codegen.generate(make(), tmp_path / "pid_f", "pid_f", precision="float")
-    assert 0.0 < max_difference(pid_loop(bb.blocks.CBlock(single)), want) < 1e-3
+    assert 0.0 < max_difference(pid_loop(bb.blocks.CBlock(single)), want) < 1e-4  # the guide's bound
 
 
 def test_a_generated_state_feedback_equals_the_state_feedback(tmp_path: Path) -> None:
@@ -61,4 +61,6 @@ def test_a_generated_state_feedback_equals_the_state_feedback(tmp_path: Path) ->
     want = lqr_loop(make())
     folder = codegen.generate(make(), tmp_path / "lqr", "lqr", dt=0.001)
     assert max_difference(lqr_loop(bb.blocks.CBlock(folder)), want) <= 1e-12
+    single = codegen.generate(make(), tmp_path / "lqr_f", "lqr_f", precision="float", dt=0.001)
+    assert 0.0 < max_difference(lqr_loop(bb.blocks.CBlock(single)), want) < 1e-4
     assert want["x"][-1] == pytest.approx(0.2, abs=5e-3)
