@@ -78,7 +78,10 @@ TOOL_PACKAGES: Mapping[str, str] = {
     "arm-none-eabi-objdump": "binutils-arm-none-eabi",
 }
 # What each build needs beyond its compiler (a compile that fails for want of them says so).
-_LIBRARY_PACKAGES = {"arm-linux-gnueabihf-gcc": "libc6-dev-armhf-cross", "arm-none-eabi-gcc": "libnewlib-arm-none-eabi"}
+_LIBRARY_PACKAGES = {
+    "arm-linux-gnueabihf-gcc": "libc6-dev-armhf-cross",
+    "arm-none-eabi-gcc": "libnewlib-arm-none-eabi",
+}
 
 ARM_LINUX_FLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-static", "-Wall", "-Wextra", "-pedantic")
 CORTEX_M4_FLAGS: tuple[str, ...] = (
@@ -221,14 +224,21 @@ def read_module(folder: str | os.PathLike[str]) -> Module:
 def _ports(items: list[Any], path: Path, key: str) -> tuple[Port, ...]:
     ports = []
     for i, item in enumerate(items):
-        ok = isinstance(item, dict) and isinstance(item.get("name"), str) and isinstance(item.get("width"), int)
+        ok = (
+            isinstance(item, dict)
+            and isinstance(item.get("name"), str)
+            and isinstance(item.get("width"), int)
+        )
         if not ok or item["width"] < 1:
             raise ParameterError(
-                f"pil: {path}: {key}[{i}] = {item!r} is invalid: expected {{'name': str, 'width': int >= 1, 'unit': str}}"
+                f"pil: {path}: {key}[{i}] = {item!r} is invalid: "
+                "expected {'name': str, 'width': int >= 1, 'unit': str}"
             )
         ports.append(Port(item["name"], item["width"], str(item.get("unit", ""))))
     if not ports:
-        raise ParameterError(f"pil: {path}: {key} is empty: the transport carries at least one value each way")
+        raise ParameterError(
+            f"pil: {path}: {key} is empty: the transport carries at least one value each way"
+        )
     return tuple(ports)
 
 
@@ -304,8 +314,14 @@ def _run_build(command: list[str], what: str) -> str:
     return done.stdout
 
 
-def _built(module: Module, build_dir: str | os.PathLike[str] | None, kind: str, parts: list[str],
-           mains: Sequence[Path], build: Any) -> Path:
+def _built(
+    module: Module,
+    build_dir: str | os.PathLike[str] | None,
+    kind: str,
+    parts: list[str],
+    mains: Sequence[Path],
+    build: Any,
+) -> Path:
     """The folder of a finished build for (module, parts): made by ``build(tmp)`` in a
     temporary folder and renamed into place whole, so a half-built one is never used."""
     root = _cache_root(build_dir)
@@ -326,7 +342,9 @@ def _built(module: Module, build_dir: str | os.PathLike[str] | None, kind: str, 
     return final
 
 
-def build_arm_linux(folder: str | os.PathLike[str], *, build_dir: str | os.PathLike[str] | None = None) -> Path:
+def build_arm_linux(
+    folder: str | os.PathLike[str], *, build_dir: str | os.PathLike[str] | None = None
+) -> Path:
     """The module in ``folder`` with the transport's main, a static ARM Linux program
     (``arm-linux-gnueabihf-gcc`` with ARM_LINUX_FLAGS); returns its path. Built once per
     content into ``build_dir`` (default ``$XDG_CACHE_HOME/blockbridge/pil``)."""
@@ -336,13 +354,17 @@ def build_arm_linux(folder: str | os.PathLike[str], *, build_dir: str | os.PathL
     parts = [gcc, *ARM_LINUX_FLAGS, *_module_defines(module), *_wire_defines()]
 
     def build(tmp: Path) -> None:
-        _run_build([*parts, str(module.source), str(main), "-o", str(tmp / "pil_main"), "-lm"],
-                   f"the ARM Linux build of {module.name}")
+        _run_build(
+            [*parts, str(module.source), str(main), "-o", str(tmp / "pil_main"), "-lm"],
+            f"the ARM Linux build of {module.name}",
+        )
 
     return _built(module, build_dir, "arm-linux", parts, [main], build) / "pil_main"
 
 
-def cortex_m4_sizes(folder: str | os.PathLike[str], *, build_dir: str | os.PathLike[str] | None = None) -> TargetSizes:
+def cortex_m4_sizes(
+    folder: str | os.PathLike[str], *, build_dir: str | os.PathLike[str] | None = None
+) -> TargetSizes:
     """Builds the module in ``folder`` bare-metal for a Cortex-M4 with its FPU
     (``arm-none-eabi-gcc`` with CORTEX_M4_FLAGS, newlib-nano, a minimal main) and
     returns the sizes of the image and of the module alone, and the instruction
@@ -356,8 +378,10 @@ def cortex_m4_sizes(folder: str | os.PathLike[str], *, build_dir: str | os.PathL
     def build(tmp: Path) -> None:
         what = f"the Cortex-M4 build of {module.name}"
         _run_build([*parts, "-c", str(module.source), "-o", str(tmp / "module.o")], what)
-        _run_build([*parts, *_CORTEX_M4_LINK, str(module.source), str(main), "-o", str(tmp / "image.elf"), "-lm"],
-                   what)
+        _run_build(
+            [*parts, *_CORTEX_M4_LINK, str(module.source), str(main), "-o", str(tmp / "image.elf"), "-lm"],
+            what,
+        )
 
     out = _built(module, build_dir, "cortex-m4", [*parts, *_CORTEX_M4_LINK], [main], build)
     disassembly = _run_build([objdump, "-d", str(out / "module.o")], f"disassembling {module.name}")
@@ -455,7 +479,7 @@ class PilController:
                 sensors=self.module.sensors,
                 actuators=self.module.actuators,
             )
-            self._log = tempfile.TemporaryFile()
+            self._log = tempfile.TemporaryFile()  # noqa: SIM115 - lives as long as the emulator; closed by _stop
             command = [qemu, str(self.program), "--fd", str(sock.fileno())]
             self._proc = subprocess.Popen(
                 command,
@@ -463,7 +487,7 @@ class PilController:
                 stdin=subprocess.DEVNULL,
                 stdout=self._log,
                 stderr=subprocess.STDOUT,
-                preexec_fn=_die_with_parent,  # noqa: PLW1509 - only prctl, before exec
+                preexec_fn=_die_with_parent,  # only prctl between fork and exec
             )
         finally:
             sock.close()  # the emulator holds the port now; if it dies, the plant's requests are refused
@@ -507,8 +531,17 @@ class PilController:
     def __enter__(self) -> PilController:
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, kind: object, error: BaseException | None, tb: object) -> None:
+        gone = self.returncode
         self.close()
+        if error is not None and gone is not None:
+            # The run failed with the emulator already gone: say how it ended (its output too).
+            ended = f"killed by signal {-gone}" if gone < 0 else f"exited with status {gone}"
+            printed = self._last_output.strip()
+            error.add_note(
+                f"pil: the emulated controller ({' '.join(self.command)}) had {ended}"
+                + (f"; it printed:\n{printed}" if printed else "")
+            )
 
     def __repr__(self) -> str:
         state = "running" if self.returncode is None else f"exited {self.returncode}"

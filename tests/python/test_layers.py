@@ -43,6 +43,8 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "live",
         "settling",
         "transport",
+        "pil",
+        "pil_target",
         "plants",
         "fmi.fmu_*",
         "mpc",

@@ -1,0 +1,209 @@
+"""Processor in the loop: a module of the codegen contract, cross-compiled for ARM
+Linux and run under qemu-arm over the lockstep transport, against the same module
+compiled natively and run in-process, and against the arithmetic in Python."""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import shutil
+import signal
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import blockbridge as bb
+from blockbridge import pil
+
+FIXTURE = Path(__file__).resolve().parent / "pil_fixture"  # pi_fb: u = -(k . s) - ki z, z += T phi
+SENSORS = ("x", "x_dot", "phi", "phi_dot")
+K, KI, PERIOD = (-70.7107, -37.8345, 105.5298, 20.9238), 15.0, 0.002
+HORIZON = 1.0
+
+
+@pytest.fixture(scope="module")
+def build_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One build folder per module: each target build runs once."""
+    return tmp_path_factory.mktemp("pil-build")
+
+
+class PythonPiFb(bb.Block):
+    """The fixture's arithmetic, operation for operation, in Python."""
+
+    def __init__(self) -> None:
+        super().__init__(inputs=dict.fromkeys(SENSORS, 1), outputs={"force": 1}, sample_time=PERIOD, state=1)
+
+    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+        acc = 0.0
+        for k, name in zip(K, SENSORS, strict=True):
+            acc += k * u[name][0]
+        y["force"][0] = -acc - KI * ctx.state[0]
+
+    def update(self, ctx: bb.Context, u: Any) -> None:
+        ctx.state[0] += PERIOD * u["phi"][0]
+
+
+class NativePiFb(bb.Block):
+    """The fixture's C, compiled by the host's compiler and called through ctypes."""
+
+    def __init__(self, library: Path) -> None:
+        super().__init__(inputs=dict.fromkeys(SENSORS, 1), outputs={"force": 1}, sample_time=PERIOD)
+        self.lib = ctypes.CDLL(str(library))
+        for fn in ("pi_fb_init", "pi_fb_output", "pi_fb_update"):
+            getattr(self.lib, fn).argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p][
+                : 2 if fn != "pi_fb_output" else 3
+            ]
+        self.state = ctypes.create_string_buffer(64)
+        self.params = ctypes.addressof(ctypes.c_char.in_dll(self.lib, "pi_fb_params"))
+        self.u, self.y = (ctypes.c_double * 4)(), (ctypes.c_double * 1)()
+
+    def initialize(self, ctx: bb.Context) -> None:
+        self.lib.pi_fb_init(self.state, self.params)
+
+    def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+        for i, name in enumerate(SENSORS):
+            self.u[i] = u[name][0]
+        self.lib.pi_fb_output(self.state, self.u, self.y)
+        y["force"][0] = self.y[0]
+
+    def update(self, ctx: bb.Context, u: Any) -> None:
+        self.lib.pi_fb_update(self.state, self.u)
+
+
+def closed_loop(controller: Any) -> bb.Result:
+    """The cart-pole 1 s from 0.05 rad, kicked at the tip at 0.3 s."""
+    plant = bb.CartPole(phi0=0.05, disturbances=[bb.disturbances.impulse(0.3, 0.05)])
+    sim = bb.Simulation(plant)
+    sim.close_loop(controller)
+    return sim.run(HORIZON)
+
+
+def native_library(out: Path) -> Path:
+    library = out / "libpi_fb.so"
+    cc = shutil.which("cc") or "gcc"
+    subprocess.run(
+        [cc, "-std=c99", "-O2", "-shared", "-fPIC", str(FIXTURE / "pi_fb.c"), "-o", str(library)], check=True
+    )
+    return library
+
+
+def test_pil_under_qemu_equals_the_module_in_process(build_dir: Path, tmp_path: Path) -> None:
+    python = closed_loop(PythonPiFb())
+    native = closed_loop(NativePiFb(native_library(tmp_path)))
+    with pil.PilController(FIXTURE, build_dir=build_dir) as ctrl:
+        emulated = closed_loop(ctrl)
+        again = closed_loop(ctrl)  # a second run starts from the module's initial state
+        assert ctrl.returncode is None
+    assert ctrl.returncode is not None, "the emulator is stopped at the end of the with block"
+    assert emulated.completed and emulated.steps == native.steps
+    force = emulated["force"]
+    # a loop that does something: the kick tips the pole to ~0.27 rad, the controller brings it back
+    assert np.ptp(force) > 1.0 and np.max(np.abs(emulated["phi"])) > 0.2 and abs(emulated["phi"][-1]) < 0.05
+    assert np.max(np.abs(force - native["force"])) <= 1e-12
+    assert np.max(np.abs(force - python["force"])) <= 1e-12
+    assert np.max(np.abs(emulated["phi"] - native["phi"])) <= 1e-12
+    np.testing.assert_array_equal(again["force"], force)
+    counters = ctrl.block().counters
+    assert counters["requests"] == counters["replies"] == round(HORIZON / PERIOD) + 1
+    assert counters["timeouts"] == counters["malformed"] == 0
+
+
+def test_an_emulator_that_dies_mid_run_fails_the_run_and_keeps_its_log(build_dir: Path) -> None:
+    class KillAt(bb.Block):
+        """Kills the emulator at 0.2 s (from inside the run: no timing) and waits until it is gone."""
+
+        def __init__(self, ctrl: pil.PilController) -> None:
+            super().__init__(inputs={"x": 1}, outputs={}, sample_time=PERIOD)
+            self.ctrl = ctrl
+
+        def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
+            if ctx.step == 200:
+                os.kill(self.ctrl.pid, signal.SIGKILL)
+                while self.ctrl.returncode is None:
+                    pass
+
+    ctrl = pil.PilController(FIXTURE, build_dir=build_dir, timeout_ms=5000)
+    sim = bb.Simulation(bb.CartPole(phi0=0.05))
+    block = sim.close_loop(ctrl)
+    killer = sim.add(KillAt(ctrl))
+    sim.connect(sim.plant.output("x"), killer.input("x"))
+    with pytest.raises(bb.TransportError) as err, ctrl:  # the error passes through the controller's with
+        sim.run(HORIZON)
+    assert err.value.block == block.name  # type: ignore[attr-defined]
+    assert ctrl.returncode == -signal.SIGKILL
+    assert any(
+        "the emulated controller" in note and "killed by signal 9" in note for note in err.value.__notes__
+    )
+    partial = err.value.partial_result  # type: ignore[attr-defined]
+    assert partial.stop == "error" and 200 <= partial.steps <= 204
+    assert np.all(np.isfinite(partial["force"]))
+
+
+def test_a_missing_emulator_names_the_package_to_install(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(
+        pil.PilError, match=r"qemu-arm is not found on PATH: install the Debian package qemu-user"
+    ):
+        pil.PilController(FIXTURE, build_dir=tmp_path)
+    with pytest.raises(pil.PilError, match=r"arm-linux-gnueabihf-gcc not found .* gcc-arm-linux-gnueabihf"):
+        pil.build_arm_linux(FIXTURE, build_dir=tmp_path)
+    with pytest.raises(pil.PilError, match=r"arm-none-eabi-gcc not found .* gcc-arm-none-eabi"):
+        pil.cortex_m4_sizes(FIXTURE, build_dir=tmp_path)
+
+
+def test_a_build_that_fails_names_the_command_and_its_first_errors(tmp_path: Path) -> None:
+    broken = tmp_path / "module"
+    shutil.copytree(FIXTURE, broken)
+    source = broken / "pi_fb.c"
+    source.write_text(source.read_text().replace("state->z = 0.0;", "state->z = undeclared_name;"))
+    with pytest.raises(pil.PilError) as err:
+        pil.build_arm_linux(broken, build_dir=tmp_path / "build")
+    message = str(err.value)
+    assert "the ARM Linux build of pi_fb failed" in message and "arm-linux-gnueabihf-gcc" in message
+    assert "undeclared_name" in message, message
+    assert not list((tmp_path / "build").iterdir()), "nothing half-built is left to be used"
+
+
+def test_the_cortex_m4_build_links_and_reports_its_sizes(build_dir: Path) -> None:
+    sizes = pil.cortex_m4_sizes(FIXTURE, build_dir=build_dir)
+    assert sizes.module.text > 0 and sizes.image.text > sizes.module.text
+    assert sizes.image.flash == sizes.image.text + sizes.image.data and sizes.image.ram > 0
+    # the module keeps its parameters const: no data, no bss of its own
+    assert sizes.module.data == sizes.module.bss == 0
+    assert set(sizes.instructions) >= {
+        "pi_fb_init",
+        "pi_fb_reset",
+        "pi_fb_output",
+        "pi_fb_update",
+        "pi_fb_step",
+    }
+    assert all(n > 0 for n in sizes.instructions.values())
+
+
+@pytest.mark.parametrize(
+    ("edit", "words"),
+    [
+        (None, "blockbridge.json not found"),
+        ({"precision": "half"}, "precision 'half' is invalid: expected 'double' or 'float'"),
+        ({"sample_time": 0}, "sample_time 0.0 must be > 0 s"),
+        ({"inputs": [{"name": "x"}]}, "inputs[0] = {'name': 'x'} is invalid"),
+        ({"name": "pi-fb"}, "name 'pi-fb' is not a C identifier"),
+    ],
+)
+def test_a_bad_module_folder_is_named(tmp_path: Path, edit: dict[str, Any] | None, words: str) -> None:
+    folder = tmp_path / "module"
+    shutil.copytree(FIXTURE, folder)
+    if edit is None:
+        (folder / "blockbridge.json").unlink()
+    else:
+        doc = json.loads((folder / "blockbridge.json").read_text())
+        (folder / "blockbridge.json").write_text(json.dumps(doc | edit))
+    with pytest.raises(bb.ParameterError) as err:
+        pil.read_module(folder)
+    assert words in str(err.value) and str(folder) in str(err.value)
