@@ -536,10 +536,10 @@ class PilController:
         self.close()
         if error is not None and gone is not None:
             # The run failed with the emulator already gone: say how it ended (its output too).
-            ended = f"killed by signal {-gone}" if gone < 0 else f"exited with status {gone}"
+            ended = f"killed by signal {-gone}" if gone < 0 else f"exit status {gone}"
             printed = self._last_output.strip()
             error.add_note(
-                f"pil: the emulated controller ({' '.join(self.command)}) had {ended}"
+                f"pil: the emulated controller ({' '.join(self.command)}) was gone ({ended})"
                 + (f"; it printed:\n{printed}" if printed else "")
             )
 

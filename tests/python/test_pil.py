@@ -10,6 +10,8 @@ import os
 import shutil
 import signal
 import subprocess
+import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -112,6 +114,49 @@ def test_pil_under_qemu_equals_the_module_in_process(build_dir: Path, tmp_path: 
     assert counters["timeouts"] == counters["malformed"] == 0
 
 
+def _pid() -> Any:
+    return bb.blocks.PID(kp=100.0, ki=20.0, kd=20.0, n=100.0, u_min=-8.0, u_max=8.0, sample_time=PERIOD)
+
+
+def _feedback_then_limit() -> list[Any]:
+    feedback = bb.blocks.StateFeedback(list(K), sample_time=PERIOD)
+    limit = bb.blocks.Saturation(-6.0, 6.0)
+    return [feedback, limit, (feedback.output("force"), limit.input("u"))]
+
+
+def _in_process(source: Any) -> bb.Result:
+    """The source blocks in closed loop with the plant, as ``closed_loop`` wires the module."""
+    if not isinstance(source, list):
+        return closed_loop(source)
+    feedback, limit, (src, dst) = source
+    plant = bb.CartPole(phi0=0.05, disturbances=[bb.disturbances.impulse(0.3, 0.05)])
+    sim = bb.Simulation(plant)
+    for block in (feedback, limit):
+        sim.add(block)
+    for name in SENSORS:
+        sim.connect(plant.output(name), feedback.input(name))
+    sim.connect(src, dst)
+    sim.connect(limit.output("y"), plant.input("force"))
+    return sim.run(HORIZON)
+
+
+@pytest.mark.parametrize("make", [_pid, _feedback_then_limit], ids=["pid", "state_feedback_saturation"])
+def test_pil_of_a_generated_module_equals_its_source_blocks(
+    build_dir: Path, tmp_path: Path, make: Any
+) -> None:
+    codegen = pytest.importorskip(
+        "blockbridge.codegen", reason="the generator (issue 28's item 1) is not merged"
+    )
+    folder = codegen.generate(make(), tmp_path / "module", "module")
+    with pil.PilController(folder, build_dir=build_dir) as ctrl:
+        emulated = closed_loop(ctrl)
+    reference = _in_process(make())
+    assert emulated.completed and reference.completed
+    assert np.max(np.abs(reference["force"])) > 5.0  # the limit is reached: anti-windup / saturation act
+    assert np.max(np.abs(emulated["force"] - reference["force"])) <= 1e-12
+    assert np.max(np.abs(emulated["phi"] - reference["phi"])) <= 1e-12
+
+
 def test_an_emulator_that_dies_mid_run_fails_the_run_and_keeps_its_log(build_dir: Path) -> None:
     class KillAt(bb.Block):
         """Kills the emulator at 0.2 s (from inside the run: no timing) and waits until it is gone."""
@@ -141,6 +186,28 @@ def test_an_emulator_that_dies_mid_run_fails_the_run_and_keeps_its_log(build_dir
     partial = err.value.partial_result  # type: ignore[attr-defined]
     assert partial.stop == "error" and 200 <= partial.steps <= 204
     assert np.all(np.isfinite(partial["force"]))
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie, dead but not yet reaped, does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_the_emulator_dies_with_the_process_that_started_it(build_dir: Path) -> None:
+    code = (
+        "import os; from blockbridge import pil; "
+        f"c = pil.PilController({str(FIXTURE)!r}, build_dir={str(build_dir)!r}); "
+        "print(c.pid, flush=True); os._exit(0)"  # no close(), no finalizer: the process just ends
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    pid = int(done.stdout)
+    deadline = time.monotonic() + 10.0  # a bound on the wait, not a measurement
+    while _alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not _alive(pid), f"qemu-arm (pid {pid}) outlived the process that started it"
 
 
 def test_a_missing_emulator_names_the_package_to_install(
