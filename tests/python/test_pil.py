@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import blockbridge as bb
-from blockbridge import pil
+from blockbridge import codegen, pil
 
 FIXTURE = Path(__file__).resolve().parent / "pil_fixture"  # pi_fb: u = -(k . s) - ki z, z += T phi
 SENSORS = ("x", "x_dot", "phi", "phi_dot")
@@ -144,9 +144,6 @@ def _in_process(source: Any) -> bb.Result:
 def test_pil_of_a_generated_module_equals_its_source_blocks(
     build_dir: Path, tmp_path: Path, make: Any
 ) -> None:
-    codegen = pytest.importorskip(
-        "blockbridge.codegen", reason="the generator (issue 28's item 1) is not merged"
-    )
     folder = codegen.generate(make(), tmp_path / "module", "module")
     with pil.PilController(folder, build_dir=build_dir) as ctrl:
         emulated = closed_loop(ctrl)
