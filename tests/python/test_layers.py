@@ -44,7 +44,6 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "settling",
         "transport",
         "pil",
-        "pil_target",
         "plants",
         "fmi.fmu_*",
         "mpc",

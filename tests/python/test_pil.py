@@ -1,6 +1,7 @@
 """Processor in the loop: a module of the codegen contract, cross-compiled for ARM
 Linux and run under qemu-arm over the lockstep transport, against the same module
-compiled natively and run in-process, and against the arithmetic in Python."""
+compiled by the host's compiler and run in-process, against the arithmetic in Python,
+and (generated modules) against their source blocks."""
 
 from __future__ import annotations
 
@@ -49,31 +50,53 @@ class PythonPiFb(bb.Block):
         ctx.state[0] += PERIOD * u["phi"][0]
 
 
-class NativePiFb(bb.Block):
-    """The fixture's C, compiled by the host's compiler and called through ctypes."""
+class NativeModule(bb.Block):
+    """A module of the contract compiled by the host's compiler and called through ctypes:
+    the same C in-process."""
 
-    def __init__(self, library: Path) -> None:
-        super().__init__(inputs=dict.fromkeys(SENSORS, 1), outputs={"force": 1}, sample_time=PERIOD)
+    def __init__(self, folder: Path, out: Path) -> None:
+        module = pil.read_module(folder)
+        library = out / f"lib{module.name}.so"
+        cc = shutil.which("cc") or "gcc"
+        subprocess.run(
+            [cc, "-std=c99", "-O2", "-shared", "-fPIC", str(module.source), "-o", str(library)], check=True
+        )
+        super().__init__(
+            inputs={p.name: p.width for p in module.inputs},
+            outputs={p.name: p.width for p in module.outputs},
+            sample_time=module.sample_time,
+        )
+        self.ports = module.inputs, module.outputs
         self.lib = ctypes.CDLL(str(library))
-        for fn in ("pi_fb_init", "pi_fb_output", "pi_fb_update"):
-            getattr(self.lib, fn).argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p][
-                : 2 if fn != "pi_fb_output" else 3
-            ]
-        self.state = ctypes.create_string_buffer(64)
-        self.params = ctypes.addressof(ctypes.c_char.in_dll(self.lib, "pi_fb_params"))
-        self.u, self.y = (ctypes.c_double * 4)(), (ctypes.c_double * 1)()
+        self.c_init, self.c_output, self.c_update = (
+            getattr(self.lib, f"{module.name}_{fn}") for fn in ("init", "output", "update")
+        )
+        for fn in (self.c_init, self.c_output, self.c_update):
+            fn.argtypes = [ctypes.c_void_p] * (3 if fn is self.c_output else 2)
+        self.state = ctypes.create_string_buffer(4096)  # larger than the state struct of any module here
+        self.params = ctypes.addressof(ctypes.c_char.in_dll(self.lib, f"{module.name}_params"))
+        real = ctypes.c_double if module.precision == "double" else ctypes.c_float
+        self.u = (real * sum(p.width for p in module.inputs))()
+        self.y = (real * sum(p.width for p in module.outputs))()
 
     def initialize(self, ctx: bb.Context) -> None:
-        self.lib.pi_fb_init(self.state, self.params)
+        self.c_init(self.state, self.params)
 
     def outputs(self, ctx: bb.Context, u: Any, y: Any) -> None:
-        for i, name in enumerate(SENSORS):
-            self.u[i] = u[name][0]
-        self.lib.pi_fb_output(self.state, self.u, self.y)
-        y["force"][0] = self.y[0]
+        at = 0
+        for port in self.ports[0]:
+            for i in range(port.width):
+                self.u[at] = u[port.name][i]
+                at += 1
+        self.c_output(self.state, self.u, self.y)
+        at = 0
+        for port in self.ports[1]:
+            for i in range(port.width):
+                y[port.name][i] = self.y[at]
+                at += 1
 
     def update(self, ctx: bb.Context, u: Any) -> None:
-        self.lib.pi_fb_update(self.state, self.u)
+        self.c_update(self.state, self.u)
 
 
 def closed_loop(controller: Any) -> bb.Result:
@@ -84,18 +107,9 @@ def closed_loop(controller: Any) -> bb.Result:
     return sim.run(HORIZON)
 
 
-def native_library(out: Path) -> Path:
-    library = out / "libpi_fb.so"
-    cc = shutil.which("cc") or "gcc"
-    subprocess.run(
-        [cc, "-std=c99", "-O2", "-shared", "-fPIC", str(FIXTURE / "pi_fb.c"), "-o", str(library)], check=True
-    )
-    return library
-
-
 def test_pil_under_qemu_equals_the_module_in_process(build_dir: Path, tmp_path: Path) -> None:
     python = closed_loop(PythonPiFb())
-    native = closed_loop(NativePiFb(native_library(tmp_path)))
+    native = closed_loop(NativeModule(FIXTURE, tmp_path))
     with pil.PilController(FIXTURE, build_dir=build_dir) as ctrl:
         emulated = closed_loop(ctrl)
         again = closed_loop(ctrl)  # a second run starts from the module's initial state
@@ -152,6 +166,16 @@ def test_pil_of_a_generated_module_equals_its_source_blocks(
     assert np.max(np.abs(reference["force"])) > 5.0  # the limit is reached: anti-windup / saturation act
     assert np.max(np.abs(emulated["force"] - reference["force"])) <= 1e-12
     assert np.max(np.abs(emulated["phi"] - reference["phi"])) <= 1e-12
+
+
+def test_pil_of_a_float_module_equals_the_same_module_in_process(build_dir: Path, tmp_path: Path) -> None:
+    folder = codegen.generate(_pid(), tmp_path / "module", "pid_float", precision="float")
+    with pil.PilController(folder, build_dir=build_dir) as ctrl:
+        emulated = closed_loop(ctrl)
+    native = closed_loop(NativeModule(folder, tmp_path))
+    assert emulated.completed and np.max(np.abs(native["force"])) > 5.0
+    # single precision on the ARM's FPU and on the host's: the same IEEE 754 operations
+    np.testing.assert_array_equal(emulated["force"], native["force"])
 
 
 def test_an_emulator_that_dies_mid_run_fails_the_run_and_keeps_its_log(build_dir: Path) -> None:
