@@ -301,15 +301,22 @@ def _key(module: Module, parts: Sequence[str], mains: Sequence[Path]) -> str:
     for file in (module.source, module.header, *mains):
         h.update(file.read_bytes())
     h.update("\0".join(parts).encode())
+    h.update(str(Path(parts[0]).stat().st_mtime_ns).encode())  # the compiler: another one, another build
     return h.hexdigest()[:16]
 
 
 def _run_build(command: list[str], what: str) -> str:
     done = subprocess.run(command, capture_output=True, text=True, check=False)
     if done.returncode != 0:
-        shown = "\n".join((done.stderr + done.stdout).strip().splitlines()[:_FIRST_ERRORS])
+        printed = (done.stderr + done.stdout).strip()
+        shown = "\n".join(printed.splitlines()[:_FIRST_ERRORS])
         library = _LIBRARY_PACKAGES.get(Path(command[0]).name)
-        hint = f"\n(a missing header or library: install the Debian package {library})" if library else ""
+        missing = "No such file" in printed or "cannot find" in printed
+        hint = (
+            f"\n(a system header or library that is not found comes with the Debian package {library})"
+            if library and missing
+            else ""
+        )
         raise PilError(f"pil: {what} failed (exit {done.returncode}): {' '.join(command)}\n{shown}{hint}")
     return done.stdout
 
@@ -481,14 +488,18 @@ class PilController:
             )
             self._log = tempfile.TemporaryFile()  # noqa: SIM115 - lives as long as the emulator; closed by _stop
             command = [qemu, str(self.program), "--fd", str(sock.fileno())]
-            self._proc = subprocess.Popen(
-                command,
-                pass_fds=(sock.fileno(),),
-                stdin=subprocess.DEVNULL,
-                stdout=self._log,
-                stderr=subprocess.STDOUT,
-                preexec_fn=_die_with_parent,  # only prctl between fork and exec
-            )
+            try:
+                self._proc = subprocess.Popen(
+                    command,
+                    pass_fds=(sock.fileno(),),
+                    stdin=subprocess.DEVNULL,
+                    stdout=self._log,
+                    stderr=subprocess.STDOUT,
+                    preexec_fn=_die_with_parent,  # only prctl between fork and exec
+                )
+            except OSError as e:
+                self._log.close()
+                raise PilError(f"pil: could not start the emulator: {' '.join(command)}: {e}") from e
         finally:
             sock.close()  # the emulator holds the port now; if it dies, the plant's requests are refused
         self.command = command

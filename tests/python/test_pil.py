@@ -255,6 +255,7 @@ def test_a_build_that_fails_names_the_command_and_its_first_errors(tmp_path: Pat
     message = str(err.value)
     assert "the ARM Linux build of pi_fb failed" in message and "arm-linux-gnueabihf-gcc" in message
     assert "undeclared_name" in message, message
+    assert "Debian package" not in message  # nothing is missing: no package to suggest
     assert not list((tmp_path / "build").iterdir()), "nothing half-built is left to be used"
 
 
