@@ -76,6 +76,7 @@ nav:
       - Gymnasium environments: guides/gym.md
       - "External controllers: UDP, shared memory": guides/transports.md
       - FMI (FMUs in and out): guides/fmi.md
+      - "C code generation, SIL and PIL": guides/codegen.md
       - URDF and the other plants: guides/plants.md
       - Robustness sweeps: guides/sweeps.md
       - The browser viewer: guides/viewer.md
