@@ -44,6 +44,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "live",
         "settling",
         "transport",
+        "pil",
         "plants",
         "fmi.fmu_*",
         "mpc",
