@@ -115,6 +115,8 @@ bench: install build
 	$(BENCH_ENV) $(VPY) bench/bench_log_memory.py
 	$(BENCH_ENV) $(VPY) bench/bench_sweep.py
 	$(BENCH_ENV) $(VPY) bench/bench_pil_sizes.py
+	$(BENCH_ENV) $(VPY) bench/bench_cblock.py
+	$(BENCH_ENV) $(VPY) bench/bench_rigid_body_model.py
 	$(BENCH_ENV) $(VPY) bench/bench_vs_peers.py  # skips a peer (MuJoCo, PyBullet, numba) that is not installed, with a note
 
 # Moves the lock forward on purpose: the newest releases pyproject.toml's ranges allow,
