@@ -183,9 +183,9 @@ class Verdict:
             name, name_error = max(self.states.items(), key=lambda kv: _ratio(kv[1]))
             unit = _unit(name)
             return (
-                f"{head} ({self.goal_source}): settled in {self.settling_time:.3f} s, held {self.held:.3f} s "
-                f"(of {self.hold:.3g} s required); largest final error {name_error.final_error:.3g}{unit} on "
-                f"{name} (tolerance {name_error.tolerance:g}{unit})"
+                f"{head} ({self.goal_source}): settled at t = {self.settling_time:.3f} s, held "
+                f"{self.held:.3f} s (of {self.hold:.3g} s required); largest final error "
+                f"{name_error.final_error:.3g}{unit} on {name} (tolerance {name_error.tolerance:g}{unit})"
             )
         return f"{head} ({self.goal_source}): " + "; ".join(self.reasons)
 

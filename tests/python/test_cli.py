@@ -91,7 +91,7 @@ def test_default_run_says_it_reached_its_goal_when_its_log_says(default_run: tup
     assert proc.returncode == 0, proc.stderr
     goal = json.loads((out / "summary.json").read_text())["goal"]
     assert goal["verdict"] == "goal reached" and goal["source"] == "the controller's operating point"
-    assert "goal reached (the controller's operating point): settled in" in proc.stdout
+    assert "goal reached (the controller's operating point): settled at t =" in proc.stdout
     data = np.load(out / "log.npz")
     t = data["t"]
     # upright at rest, the cart at the centre, each within the 0.01 settle band: the last sample
