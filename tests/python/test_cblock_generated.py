@@ -64,3 +64,18 @@ def test_a_generated_state_feedback_equals_the_state_feedback(tmp_path: Path) ->
     single = codegen.generate(make(), tmp_path / "lqr_f", "lqr_f", precision="float", dt=0.001)
     assert 0.0 < max_difference(lqr_loop(bb.blocks.CBlock(single)), want) < 1e-4
     assert want["x"][-1] == pytest.approx(0.2, abs=5e-3)
+
+
+def test_the_case_studys_generated_controller_runs_the_case_study_as_designed(tmp_path: Path) -> None:
+    # blockbridge codegen's module of the case study's cascade, run by CBlock in the case
+    # study's own rig (its low-pass, track, force limit and taps), against the case study
+    from blockbridge import case_codegen, case_study, config
+
+    cfg = config.load(None)
+    want = case_study.run(cfg)
+    folder = case_codegen.generate_config(cfg, tmp_path / "controller")
+    note = "the generated cascade"
+    got = case_study.run(cfg, designed=(lambda: bb.blocks.CBlock(folder), note))
+    assert got.result.completed and want.result.completed
+    for name in ("x", "phi", "force"):
+        assert np.abs(got.result[name] - want.result[name]).max() <= 1e-12, name
