@@ -10,12 +10,14 @@ from typing import Any
 
 from .. import _core
 from ..errors import ParameterError
+from ..mpc import MpcController
 from . import files
 from .composition import Composition, execution_order
 from .emitters import fragment
 from .fragment import Fragment, Port
 from .lti import is_lti, lti_block
 from .module import PRECISIONS, Wiring, c_identifier, check_name, header, source
+from .mpc import generate_mpc
 
 
 def generate(
@@ -48,6 +50,8 @@ def generate(
     check_name(name)
     if dt is not None and not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ParameterError(f"codegen: dt={dt!r} is not a period: a finite number of seconds > 0")
+    if isinstance(controller, MpcController):  # design.mpc's result: OSQP's generated solver, wrapped
+        return generate_mpc(controller, out_dir, name, precision, source)
     if not isinstance(controller, (_core.NativeBlock, Composition, list, tuple)) and callable(
         getattr(controller, "codegen", None)
     ):  # a design.* result: through the blocks it makes
