@@ -164,3 +164,12 @@ def test_the_mpc_cmakelists_builds_the_static_library(tmp_path: Path) -> None:
         done = subprocess.run(cmd, capture_output=True, text=True)
         assert done.returncode == 0, done.stdout + done.stderr
     assert (build / "libmpc_ctl.a").exists()
+
+
+def test_an_mpc_among_other_blocks_is_an_error_saying_to_generate_it_alone(tmp_path: Path) -> None:
+    mpc, gain = track_limit_mpc(), bb.blocks.Gain(2.0, name="g")
+    with pytest.raises(
+        bb.ParameterError, match="block 'mpc' cannot be generated: an MPC is generated as a module"
+    ):
+        codegen.generate([mpc, gain, (mpc.output("force"), gain.input("u"))], tmp_path / "x", "m")
+    assert not (tmp_path / "x" / codegen.MANIFEST).exists()

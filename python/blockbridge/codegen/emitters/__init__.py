@@ -47,7 +47,14 @@ def fragment(block: Any, dt: float | None) -> Fragment:
     known = ", ".join(sorted(f"bb.blocks.{cls.__name__}" for cls in EMITTERS))
     from ...compiled import CompiledBlock  # the JIT block: its callbacks are Python, numba-compiled
 
-    if isinstance(block, CompiledBlock):
+    from ...mpc import MpcController
+
+    if isinstance(block, MpcController):
+        why = (
+            "an MPC is generated as a module of its own (OSQP's generated solver, with module-level "
+            "state): pass it alone to codegen.generate"
+        )
+    elif isinstance(block, CompiledBlock):
         why = (
             "a CompiledBlock's callbacks are Python (compiled by numba), not a block C can be generated from"
         )
