@@ -46,7 +46,6 @@ def fragment(block: Any, dt: float | None) -> Fragment:
     kind = type(block).__name__
     known = ", ".join(sorted(f"bb.blocks.{cls.__name__}" for cls in EMITTERS))
     from ...compiled import CompiledBlock  # the JIT block: its callbacks are Python, numba-compiled
-
     from ...mpc import MpcController
 
     if isinstance(block, MpcController):
