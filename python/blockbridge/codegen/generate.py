@@ -39,7 +39,8 @@ def generate(
     ``LowPass``, ``Saturation``, ``Gain``, ``Sum``, ``Constant``), a ``Composition`` or a list of
     blocks and ``(src.output(p), dst.input(q))`` pairs, a python-control LTI system (ports
     ``inputs``/``outputs``, default its signal names; continuous: sampled at ``dt`` by
-    ``method``), or a ``design.*`` result. precision: "double" or "float", the module's real
+    ``method``), a ``design.*`` result, or the MPC block (``design.mpc``'s result: OSQP's generated
+    solver behind the same header, ``codegen.mpc``). precision: "double" or "float", the module's real
     type. dt: the period, s, of blocks that run at every base step (no sample_time of their
     own). source: what the module was generated from, in words, for its manifest and README
     (default: the blocks'). ParameterError naming the block and why for what cannot be
