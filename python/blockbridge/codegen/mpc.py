@@ -33,7 +33,7 @@ from . import files
 from .fragment import Field, Port
 from .module import Wiring, c_identifier, literal
 
-# the README's line on memory and globals ({name}: the module's name)
+# the README's line on memory and globals
 STORAGE = (
     "C99, no dynamic memory; module-level state: OSQP's workspace (below). The wrapper uses "
     "`<math.h>`'s `isfinite`."
