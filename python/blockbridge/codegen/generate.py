@@ -10,12 +10,14 @@ from typing import Any
 
 from .. import _core
 from ..errors import ParameterError
+from ..mpc import MpcController
 from . import files
 from .composition import Composition, execution_order
 from .emitters import fragment
 from .fragment import Fragment, Port
 from .lti import is_lti, lti_block
 from .module import PRECISIONS, Wiring, c_identifier, check_name, header, source
+from .mpc import generate_mpc
 
 
 def generate(
@@ -37,7 +39,8 @@ def generate(
     ``LowPass``, ``Saturation``, ``Gain``, ``Sum``, ``Constant``), a ``Composition`` or a list of
     blocks and ``(src.output(p), dst.input(q))`` pairs, a python-control LTI system (ports
     ``inputs``/``outputs``, default its signal names; continuous: sampled at ``dt`` by
-    ``method``), or a ``design.*`` result. precision: "double" or "float", the module's real
+    ``method``), a ``design.*`` result, or the MPC block (``design.mpc``'s result: OSQP's generated
+    solver behind the same header, ``codegen.mpc``). precision: "double" or "float", the module's real
     type. dt: the period, s, of blocks that run at every base step (no sample_time of their
     own). source: what the module was generated from, in words, for its manifest and README
     (default: the blocks'). ParameterError naming the block and why for what cannot be
@@ -48,6 +51,8 @@ def generate(
     check_name(name)
     if dt is not None and not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ParameterError(f"codegen: dt={dt!r} is not a period: a finite number of seconds > 0")
+    if isinstance(controller, MpcController):  # design.mpc's result: OSQP's generated solver, wrapped
+        return generate_mpc(controller, out_dir, name, precision, source)
     if not isinstance(controller, (_core.NativeBlock, Composition, list, tuple)) and callable(
         getattr(controller, "codegen", None)
     ):  # a design.* result: through the blocks it makes
