@@ -7,6 +7,7 @@
 #include "bb/blocks/gain.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
+#include "bb/blocks/rate_limiter.hpp"
 #include "bb/blocks/saturation.hpp"
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_feedback.hpp"
@@ -46,6 +47,7 @@ void bind_blocks(py::module_& m) {
   const bl::PidOptions pid;
   const bl::StateFeedbackOptions feedback;
   const bl::LowPassOptions low_pass;
+  const bl::RateLimiterOptions rate_limiter;
   NativeClass<bl::Pid>(m, "PID",
                        "Discrete PID, parallel form: kp*e + ki*integral(e) + kd*n*s/(s+n) e, e = setpoint - "
                        "measurement; backward-Euler derivative filter, forward-Euler integral, clamping "
@@ -171,6 +173,44 @@ void bind_blocks(py::module_& m) {
             const bl::LowPassOptions& o = b.options();
             py::dict d;
             d["cutoff_hz"] = o.cutoff_hz; d["width"] = o.width; d["initial"] = o.initial;
+            return d;
+          },
+          kParametersDoc);
+
+  NativeClass<bl::RateLimiter>(m, "RateLimiter",
+                               "Rate limiter, sample-time based (Simulink's Rate Limiter): y[k] = y[k-1] + "
+                               "clamp(u[k] - y[k-1], -falling*Ts, rising*Ts), element-wise, Ts the block's period. "
+                               "Direct feedthrough.\n\n"
+                               "Ports: input `input` (default 'u') -> output `output` (default 'y'), both of "
+                               "width `width`, the input's units.\n"
+                               "Parameters: rising, falling: the largest rise and fall per second, both > 0 "
+                               "(falling is the fall's magnitude; Simulink writes it negative), units/s, tunable; "
+                               "initial: the output before the first hit (y[-1]); sample_time: period in s "
+                               "(None: every base step).")
+      .def(py::init([](double rising, double falling, std::size_t width, double initial,
+                       std::optional<double> sample_time, const std::string& input, const std::string& output,
+                       const std::string& name) {
+             bl::RateLimiterOptions o;
+             o.rising = rising;
+             o.falling = falling;
+             o.width = width;
+             o.initial = initial;
+             o.sample_period = period_of(sample_time);
+             o.input_port = input;
+             o.output_port = output;
+             return std::make_shared<bl::RateLimiter>(o, name);
+           }),
+           // Every default is the C++ block's (bb::blocks::RateLimiterOptions{}).
+           py::arg("rising"), py::arg("falling"), py::arg("width") = rate_limiter.width,
+           py::arg("initial") = rate_limiter.initial, py::arg("sample_time") = py::none(),
+           py::arg("input") = rate_limiter.input_port, py::arg("output") = rate_limiter.output_port,
+           py::arg("name") = "rate_limiter")
+      .def_property_readonly(
+          "parameters",
+          [](const bl::RateLimiter& b) {
+            const bl::RateLimiterOptions& o = b.options();
+            py::dict d;
+            d["rising"] = o.rising; d["falling"] = o.falling; d["width"] = o.width; d["initial"] = o.initial;
             return d;
           },
           kParametersDoc);

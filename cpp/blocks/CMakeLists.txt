@@ -1,8 +1,9 @@
-# Built-in C++ blocks: PID, state feedback, low-pass, saturation, gain, sum, sources.
+# Built-in C++ blocks: PID, state feedback, low-pass, rate limiter, saturation, gain, sum, sources.
 add_library(bb_blocks STATIC
   src/gain.cpp
   src/low_pass.cpp
   src/pid.cpp
+  src/rate_limiter.cpp
   src/saturation.cpp
   src/sources.cpp
   src/state_feedback.cpp
