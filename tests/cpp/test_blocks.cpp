@@ -8,6 +8,7 @@
 #include "bb/blocks/gain.hpp"
 #include "bb/blocks/low_pass.hpp"
 #include "bb/blocks/pid.hpp"
+#include "bb/blocks/rate_limiter.hpp"
 #include "bb/blocks/saturation.hpp"
 #include "bb/blocks/sources.hpp"
 #include "bb/blocks/state_feedback.hpp"
@@ -68,6 +69,79 @@ TEST(LowPass, DiscretizesAtItsOwnSamplePeriod) {
   const auto y = respond([](double) { return 1.0; }, std::make_shared<LowPass>(o), "u", "y", dt, 101);
   EXPECT_NEAR(y[100], 1.0 - std::exp(-1.0 * (100 * dt) / tau * 1.0), 1e-12);
   EXPECT_EQ(y[15], y[10]);  // held between hits
+}
+
+namespace {
+// The rate limiter's difference equation, computed here from its definition:
+// y[k] = y[k-1] + min(max(u[k] - y[k-1], -falling Ts), rising Ts), y[-1] = initial.
+std::vector<double> rate_limited(const std::vector<double>& u, double rising, double falling, double ts,
+                                 double initial) {
+  std::vector<double> y;
+  double prev = initial;
+  for (double uk : u) {
+    prev = prev + std::min(std::max(uk - prev, -falling * ts), rising * ts);
+    y.push_back(prev);
+  }
+  return y;
+}
+}  // namespace
+
+TEST(RateLimiter, FollowsItsDifferenceEquationEveryBaseStep) {
+  const double dt = 1e-2;
+  RateLimiterOptions o;
+  o.rising = 2.0;
+  o.falling = 5.0;
+  o.initial = 0.25;
+  // A step up, a step down and a slow sine the limiter passes unchanged.
+  auto f = [](double t) { return t < 1.0 ? 1.0 : (t < 2.0 ? -1.0 : 0.1 * std::sin(3.0 * t)); };
+  const std::int64_t steps = 300;
+  const auto y = respond(f, std::make_shared<RateLimiter>(o), "u", "y", dt, steps);
+  std::vector<double> u;
+  for (std::int64_t k = 0; k < steps; ++k) u.push_back(f(static_cast<double>(k) * dt));
+  const auto ref = rate_limited(u, 2.0, 5.0, dt, 0.25);
+  ASSERT_EQ(y.size(), ref.size());
+  for (std::size_t k = 0; k < y.size(); ++k) EXPECT_NEAR(y[k], ref[k], 1e-12) << k;
+  EXPECT_NEAR(y[0], 0.25 + 2.0 * dt, 1e-15);    // rising from the initial output at the first hit
+  EXPECT_NEAR(y[110] - y[109], -5.0 * dt, 1e-12);  // falling at its slope (1 to -1 takes 40 hits)
+  EXPECT_NEAR(y[299], u[299], 1e-12);           // the slow sine passes
+}
+
+TEST(RateLimiter, LimitsPerHitOfItsOwnSamplePeriod) {
+  const double dt = 1e-3, ts = 0.01;
+  RateLimiterOptions o;
+  o.rising = 1.0;
+  o.falling = 1.0;
+  o.sample_period = ts;
+  const auto y = respond([](double) { return 1.0; }, std::make_shared<RateLimiter>(o), "u", "y", dt, 101);
+  EXPECT_NEAR(y[0], 1.0 * ts, 1e-15);  // one hit's step, not one base step's
+  EXPECT_EQ(y[15], y[10]);             // held between hits
+  EXPECT_NEAR(y[100], 11.0 * ts, 1e-12);  // hits at k = 0, 10, ..., 100
+}
+
+TEST(RateLimiter, TunedSlopesTakeEffectAtTheNextHit) {
+  RateLimiterOptions o;
+  o.rising = 1.0;
+  o.falling = 1.0;
+  o.width = 2;
+  auto rl = std::make_shared<RateLimiter>(o);
+  bb::Diagram d;
+  auto& src = d.emplace<Constant>(std::vector<double>{10.0, -10.0}, "src");
+  d.add(rl);
+  d.connect(src, "y", *rl, "u");
+  bb::Engine engine(d, {0.1});
+  engine.log_output(*rl, "y", "y");
+  engine.run_steps(2);
+  rl->tune("rising", 3.0);
+  rl->tune("falling", 0.5);
+  EXPECT_EQ(rl->tunable_value("rising"), 3.0);
+  engine.run_steps(1, nullptr, /*resume=*/true);  // the held update of step 1 uses step 1's slopes
+  const auto y0 = engine.log().column("y", 0);
+  const auto y1 = engine.log().column("y", 1);
+  ASSERT_EQ(y0.size(), 1u);  // the resumed run's row: step 2
+  EXPECT_NEAR(y0[0], 0.2 + 0.3, 1e-12);
+  EXPECT_NEAR(y1[0], -0.2 - 0.05, 1e-12);
+  EXPECT_THROW(rl->tune("rising", 0.0), bb::ParameterError);
+  EXPECT_THROW(rl->tune("initial", 1.0), bb::ParameterError);
 }
 
 TEST(Pid, ProportionalActsOnTheError) {
@@ -297,6 +371,9 @@ TEST(BlockParameters, BadValuesNameTheParameter) {
   expect_msg([] { auto o = pid_options(1, 0, 1); o.b = INFINITY; Pid p(o); }, "'b'");
   expect_msg([] { auto o = pid_options(1, 0, 0); o.u_min = 2; o.u_max = 1; Pid p(o); }, "'u_min'");
   expect_msg([] { Saturation s(1.0, -1.0); }, "'upper'");
+  expect_msg([] { RateLimiterOptions o; o.rising = 0.0; RateLimiter r(o); }, "'rising'");
+  expect_msg([] { RateLimiterOptions o; o.falling = -1.0; RateLimiter r(o); }, "'falling'");
+  expect_msg([] { RateLimiterOptions o; o.initial = NAN; RateLimiter r(o); }, "'initial'");
   expect_msg([] { Sum s("+*"); }, "'signs'");
   expect_msg([] { StateFeedbackOptions o; o.k = {1, 2}; StateFeedback s(o); }, "'k'");
   expect_msg([] { Pulse p(1.0, 0.1, 0.2); }, "'width'");

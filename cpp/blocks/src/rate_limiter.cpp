@@ -21,13 +21,15 @@ RateLimiter::RateLimiter(const RateLimiterOptions& options, std::string name)
 }
 
 void RateLimiter::set_steps() {
-  lower_ = -(options_.falling * ts_);
-  upper_ = options_.rising * ts_;
+  next_lower_ = -(options_.falling * ts_);
+  next_upper_ = options_.rising * ts_;
 }
 
 void RateLimiter::initialize(Context& ctx) {
   ts_ = ctx.sample_period();
   set_steps();
+  lower_ = next_lower_;
+  upper_ = next_upper_;
 }
 
 double RateLimiter::tunable_value(const std::string& key) const {
@@ -46,6 +48,8 @@ void RateLimiter::tune(const std::string& key, double value) {
 }
 
 void RateLimiter::outputs(Context& ctx, const Inputs& u, const Outputs& y) {
+  lower_ = next_lower_;  // a tune takes effect here, not between this output and its update
+  upper_ = next_upper_;
   const Span<double> x = ctx.state();
   for (std::size_t i = 0; i < x.size(); ++i) y[0][i] = x[i] + std::clamp(u[0][i] - x[i], lower_, upper_);
 }

@@ -30,18 +30,22 @@ class RateLimiter : public Block {
   void outputs(Context& ctx, const Inputs& u, const Outputs& y) override;
   void update(Context& ctx, const Inputs& u) override;
   const RateLimiterOptions& options() const { return options_; }
-  // rising, falling (the output keeps its value; the next hit moves at the new slope).
+  // rising, falling: the next hit's output moves at the new slope (the held
+  // output keeps its value, and the update of a hit already output uses the
+  // steps that output did, so state and output agree).
   std::vector<std::string> tunable_parameters() const override { return {"rising", "falling"}; }
   double tunable_value(const std::string& key) const override;
   void tune(const std::string& key, double value) override;
 
  private:
-  // The largest step down (lower < 0) and up (upper > 0) in one hit, at period ts_.
+  // The largest step down (< 0) and up (> 0) in one hit, at period ts_, for the next output.
   void set_steps();
 
   RateLimiterOptions options_;
-  double lower_ = 0.0;  // -falling * Ts
-  double upper_ = 0.0;  // rising * Ts
+  double next_lower_ = 0.0;  // -falling * Ts
+  double next_upper_ = 0.0;  // rising * Ts
+  double lower_ = 0.0;       // the steps the last output used, which its update uses
+  double upper_ = 0.0;
   double ts_ = 0.0;     // the period of the current run (set at initialize)
 };
 
