@@ -70,6 +70,7 @@ __all__: list[str] = [
     "PythonBlock",
     "REALTIME_MAX",
     "REALTIME_MIN",
+    "RateLimiter",
     "RotaryPendulum",
     "Saturation",
     "Sensor",
@@ -1046,6 +1047,30 @@ class LowPass(NativeBlock):
         input: str = "u",
         output: str = "y",
         name: str = "low_pass",
+    ) -> None: ...
+    @property
+    def parameters(self) -> dict:
+        """
+        The parameters the block computes with, as it holds them now (read-only; blockbridge.codegen reads them).
+        """
+
+class RateLimiter(NativeBlock):
+    """
+    Rate limiter, sample-time based (Simulink's Rate Limiter): y[k] = y[k-1] + clamp(u[k] - y[k-1], -falling*Ts, rising*Ts), element-wise, Ts the block's period. Direct feedthrough.
+
+    Ports: input `input` (default 'u') -> output `output` (default 'y'), both of width `width`, the input's units.
+    Parameters: rising, falling: the largest rise and fall per second, both > 0 (falling is the fall's magnitude; Simulink writes it negative), units/s, tunable; initial: the output before the first hit (y[-1]); sample_time: period in s (None: every base step).
+    """
+    def __init__(
+        self,
+        rising: typing.SupportsFloat | typing.SupportsIndex,
+        falling: typing.SupportsFloat | typing.SupportsIndex,
+        width: typing.SupportsInt | typing.SupportsIndex = 1,
+        initial: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        sample_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
+        input: str = "u",
+        output: str = "y",
+        name: str = "rate_limiter",
     ) -> None: ...
     @property
     def parameters(self) -> dict:

@@ -56,6 +56,7 @@ BLOCK_TYPES = {
     "state_feedback": "StateFeedback",
     "state_space": "StateSpace",
     "low_pass": "LowPass",
+    "rate_limiter": "RateLimiter",
     "saturation": "Saturation",
     "gain": "Gain",
     "sum": "Sum",

@@ -13,6 +13,7 @@
 #include "bb/block_api/batch_thread_choice.hpp"
 #include "bb/block_api/engine.hpp"
 #include "bb/blocks/low_pass.hpp"
+#include "bb/blocks/rate_limiter.hpp"
 #include "bb/blocks/pid.hpp"
 #include "bb/plant_shell/plant_shell.hpp"
 #include "bb/presets/cartpole/cartpole.hpp"
@@ -74,9 +75,14 @@ TEST(NoAllocation, ClosedLoopStepsAllocateNothing) {
   po.kd = 20;
   auto& pid = d.emplace<bb::blocks::Pid>(po);
   auto& lpf = d.emplace<bb::blocks::LowPass>(bb::blocks::LowPassOptions{});
+  bb::blocks::RateLimiterOptions ro;
+  ro.rising = 2000.0;  // N/s: the loop stays balanced, so the run goes its full length
+  ro.falling = 2000.0;
+  auto& rate = d.emplace<bb::blocks::RateLimiter>(ro);
   d.connect(plant, "phi", pid, "phi");
   d.connect(pid, "force", lpf, "u");
-  d.connect(lpf, "y", plant, "force");
+  d.connect(lpf, "y", rate, "u");
+  d.connect(rate, "y", plant, "force");
   bb::Engine engine(d);
   engine.log_output(plant, "phi");
   engine.log_probe(plant, "force_applied");

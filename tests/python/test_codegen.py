@@ -242,6 +242,41 @@ def test_composition_of_constant_sum_gain_pid_saturation_low_pass(tmp_path: Path
     assert np.max(np.abs(out[:, 0] - logged[:, 1])) <= DOUBLE_TOL
 
 
+def test_pid_into_a_rate_limiter_hitting_both_slopes(tmp_path: Path) -> None:
+    sim, plant = cartpole()
+    ts, rising, falling = 0.002, 200.0, 150.0
+    pid = bb.blocks.PID(kp=60, ki=30, kd=6, n=80, sample_time=ts, output="u", name="pid")
+    rate = bb.blocks.RateLimiter(rising, falling, initial=0.5, sample_time=ts, input="u", output="force")
+    wires = [(pid.output("u"), rate.input("u"))]
+    for b in (pid, rate):
+        sim.add(b)
+    sim.connect(*wires[0])
+    sim.connect(plant.output("phi"), pid.input("phi"))
+    sim.connect(rate.output("force"), plant.input("force"))
+    logged = record(sim, 1.0, ["plant.phi", "rate_limiter.force"])[::2]  # its hits, every 2 ms
+    moves = np.diff(logged[:, 1])
+    assert np.isclose(moves.max(), rising * ts) and np.isclose(moves.min(), -falling * ts)  # both clamp
+    folder = codegen.generate([pid, rate, *wires], tmp_path / "rl", "slewed")
+    info = manifest(folder)
+    assert info["sample_time"] == ts and info["direct_feedthrough"] is True
+    out = replay(folder, "slewed", logged[:, :1])
+    assert np.max(np.abs(out[:, 0] - logged[:, 1])) <= DOUBLE_TOL
+
+
+def test_a_wide_rate_limiter_at_every_call_is_its_difference_equation(tmp_path: Path) -> None:
+    dt, rising, falling, initial = 0.01, 30.0, 80.0, 0.25
+    block = bb.blocks.RateLimiter(rising, falling, width=2, initial=initial)
+    folder = codegen.generate(block, tmp_path / "wide", "wide", dt=dt)
+    info = manifest(folder)
+    assert info["inputs"][0]["width"] == 2 and info["sample_time"] == dt
+    u = np.random.default_rng(3).uniform(-1.0, 1.0, (200, 2))  # jumps far past one step's reach
+    expected, y = np.empty_like(u), np.full(2, initial)
+    for k, uk in enumerate(u):  # y[k] = y[k-1] + clip(u[k] - y[k-1], -falling dt, rising dt)
+        y = y + np.clip(uk - y, -falling * dt, rising * dt)
+        expected[k] = y
+    out = replay(folder, "wide", u)
+    assert np.max(np.abs(out - expected)) <= DOUBLE_TOL
+    assert np.any(np.abs(np.diff(out, axis=0)) < 0.3)  # it also follows, unclamped, where it can
 def test_continuous_transfer_function_discretized_by_the_named_method(tmp_path: Path) -> None:
     lead = control.tf([-30.0, -300.0], [1.0, 40.0], inputs="phi", outputs="force")  # a lead on phi
     for method in ("zoh", "tustin"):

@@ -3,8 +3,8 @@ its C++ class (cpp/blocks/src/<kind>.cpp) operation for operation, so that in do
 the C module's trajectory is the simulated block's.
 
 Every constant is read back from the block (``parameters``, ``sample_time``, its ports), never
-re-derived from how it was made; constants the C++ block derives once (the low-pass pole) are
-derived here the same way, in double precision.
+re-derived from how it was made; constants the C++ block derives once (the low-pass pole, the
+rate limiter's steps) are derived here the same way, in double precision.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from .constant import constant
 from .gain import gain
 from .low_pass import low_pass
 from .pid import pid
+from .rate_limiter import rate_limiter
 from .saturation import saturation
 from .state_feedback import state_feedback
 from .state_space import state_space
@@ -30,6 +31,7 @@ EMITTERS: dict[type, Callable[[Any, float | None], Fragment]] = {
     _core.StateFeedback: state_feedback,
     _core.StateSpace: state_space,
     _core.LowPass: low_pass,
+    _core.RateLimiter: rate_limiter,
     _core.Saturation: saturation,
     _core.Gain: gain,
     _core.Sum: sum_block,
