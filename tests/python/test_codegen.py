@@ -276,7 +276,11 @@ def test_a_wide_rate_limiter_at_every_call_is_its_difference_equation(tmp_path: 
         expected[k] = y
     out = replay(folder, "wide", u)
     assert np.max(np.abs(out - expected)) <= DOUBLE_TOL
-    assert np.any(np.abs(np.diff(out, axis=0)) < 0.3)  # it also follows, unclamped, where it can
+    moves = np.diff(out, axis=0)
+    assert np.isclose(moves.max(), rising * dt) and np.isclose(moves.min(), -falling * dt)  # both clamp
+    assert np.any(np.abs(moves) < rising * dt - 1e-9)  # and it follows, unclamped, where it can
+
+
 def test_continuous_transfer_function_discretized_by_the_named_method(tmp_path: Path) -> None:
     lead = control.tf([-30.0, -300.0], [1.0, 40.0], inputs="phi", outputs="force")  # a lead on phi
     for method in ("zoh", "tustin"):

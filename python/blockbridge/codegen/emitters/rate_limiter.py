@@ -19,10 +19,7 @@ def rate_limiter(block: _core.RateLimiter, dt: float | None) -> Fragment:
     upper = float(p["rising"]) * ts
     # update_code recomputes the output (the state is y[k-1]), as RateLimiter::update does
     step = f"$S.x[i] + {clamp('d', '$P.lower', '$P.upper')};\n"
-    loop = (
-        f"int i;\nfor (i = 0; i < {width}; ++i) {{\n"
-        f"const $R d = $IN[{inputs[0].name}][i] - $S.x[i];\n"
-    )
+    loop = f"int i;\nfor (i = 0; i < {width}; ++i) {{\nconst $R d = $IN[{inputs[0].name}][i] - $S.x[i];\n"
     output = loop + f"$OUT[{outputs[0].name}][i] = " + step + "}\n"
     update = loop + "$S.x[i] = " + step + "}\n"
     params = (scalar("lower", lower), scalar("upper", upper))
