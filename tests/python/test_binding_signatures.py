@@ -73,6 +73,7 @@ def test_plant_methods_and_blocks_document_units_and_ports() -> None:
         bb.blocks.PID,
         bb.blocks.StateFeedback,
         bb.blocks.LowPass,
+        bb.blocks.RateLimiter,
         bb.blocks.Saturation,
         bb.blocks.Gain,
         bb.blocks.Sum,
