@@ -64,3 +64,31 @@ def test_a_generated_state_feedback_equals_the_state_feedback(tmp_path: Path) ->
     single = codegen.generate(make(), tmp_path / "lqr_f", "lqr_f", precision="float", dt=0.001)
     assert 0.0 < max_difference(lqr_loop(bb.blocks.CBlock(single)), want) < 1e-4
     assert want["x"][-1] == pytest.approx(0.2, abs=5e-3)
+
+
+def test_a_generated_pid_into_a_rate_limiter_equals_the_pair(tmp_path: Path) -> None:
+    rising, falling, ts = 2000.0, 1500.0, 0.005
+
+    def make() -> tuple[Any, Any]:
+        pid = bb.blocks.PID(**PID_GAINS, sample_time=ts, output="u")
+        return pid, bb.blocks.RateLimiter(rising, falling, sample_time=ts, input="u", output="force")
+
+    def wired() -> bb.Result:  # pid_loop's loop, the two blocks connected by hand
+        plant = bb.CartPole(
+            phi0=0.1, force_limit=40.0, disturbances=[bb.impulse(1.0, 0.3), bb.impulse(3.0, -0.3, at="cart")]
+        )
+        sim = bb.Simulation(plant)
+        pid, limiter = (sim.add(b) for b in make())
+        sim.connect(plant.output("phi"), pid.input("phi"))
+        sim.connect(pid.output("u"), limiter.input("u"))
+        sim.connect(limiter.output("force"), plant.input("force"))
+        return sim.run(5.0)
+
+    want = wired()
+    moves = np.diff(want["force"][:: round(ts / 0.001)])  # per hit (the plant's dt is 1 ms)
+    assert np.isclose(moves.max(), rising * ts) and np.isclose(moves.min(), -falling * ts)  # it slews
+    pid, limiter = make()
+    folder = codegen.generate(
+        [pid, limiter, (pid.output("u"), limiter.input("u"))], tmp_path / "rl", "slewed"
+    )
+    assert max_difference(pid_loop(bb.blocks.CBlock(folder)), want) <= 1e-12
