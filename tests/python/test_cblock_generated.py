@@ -88,7 +88,8 @@ def test_a_generated_pid_into_a_rate_limiter_equals_the_pair(tmp_path: Path) -> 
     moves = np.diff(want["force"][:: round(ts / 0.001)])  # per hit (the plant's dt is 1 ms)
     assert np.isclose(moves.max(), rising * ts) and np.isclose(moves.min(), -falling * ts)  # it slews
     pid, limiter = make()
-    folder = codegen.generate(
-        [pid, limiter, (pid.output("u"), limiter.input("u"))], tmp_path / "rl", "slewed"
-    )
+    chain = [pid, limiter, (pid.output("u"), limiter.input("u"))]
+    folder = codegen.generate(chain, tmp_path / "rl", "slewed")
     assert max_difference(pid_loop(bb.blocks.CBlock(folder)), want) <= 1e-12
+    single = codegen.generate(chain, tmp_path / "rl_f", "slewed_f", precision="float")
+    assert 0.0 < max_difference(pid_loop(bb.blocks.CBlock(single)), want) < 1e-4  # the guide's bound

@@ -61,6 +61,19 @@ def test_native_blocks_list_and_refuse_tunables() -> None:
     sf.tune("k2", -7.0)
     assert sf.tunable_value("k2") == -7.0
     assert bb.blocks.Gain(2.0).tunable_parameters == []
+    slew = bb.blocks.RateLimiter(5.0, 2.0)
+    assert slew.tunable_parameters == ["rising", "falling"]
+    with pytest.raises(bb.ParameterError, match="'falling'"):
+        slew.tune("falling", -2.0)
+
+
+def test_a_slider_spans_only_values_the_block_takes() -> None:
+    from blockbridge.view.viewer import _slider_range
+
+    for key in ("n", "cutoff_hz", "rising", "falling"):  # refused at 0 and below
+        low, high = _slider_range(key, 5.0)
+        assert 0.0 < low < 5.0 < high, key
+    assert _slider_range("kp", -2.0) == (-6.0, 6.0)  # a signed gain spans both signs
 
 
 def test_a_gain_change_holds_from_the_step_it_lands_and_is_recorded() -> None:

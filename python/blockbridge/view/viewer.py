@@ -689,11 +689,15 @@ def _kick_places(plant: Any) -> list[str]:
     return links[-1:] if links else []
 
 
+# Parameters their blocks refuse at 0 or below (filter coefficients, cutoffs, slew rates).
+_STRICTLY_POSITIVE = ("n", "cutoff_hz", "rising", "falling")
+
+
 def _slider_range(key: str, value: float) -> tuple[float, float]:
     """A slider's span around a parameter's value: 0 .. 3x for gains and cutoffs, +-3x for signed ones."""
     magnitude = abs(value) if value != 0.0 else 1.0
-    if key in ("n", "cutoff_hz") or (value > 0 and key in ("kp", "ki", "kd")):
-        return 0.0 if key not in ("n", "cutoff_hz") else magnitude / 100, 3.0 * magnitude
+    if key in _STRICTLY_POSITIVE or (value > 0 and key in ("kp", "ki", "kd")):
+        return 0.0 if key not in _STRICTLY_POSITIVE else magnitude / 100, 3.0 * magnitude
     return -3.0 * magnitude, 3.0 * magnitude
 
 
