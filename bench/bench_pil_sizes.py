@@ -53,6 +53,7 @@ KINDS: dict[str, Callable[[], Any]] = {
         [1.0, 2.0], [1.0, 3.0, 2.0], inputs=["phi"], outputs=["force"]
     ),
     "low-pass": lambda: bb.blocks.LowPass(20.0, sample_time=PERIOD),
+    "rate limiter": lambda: bb.blocks.RateLimiter(500.0, 300.0, sample_time=PERIOD),
     "saturation": lambda: bb.blocks.Saturation(-5.0, 5.0),
     "gain": lambda: bb.blocks.Gain(2.5),
     "sum": lambda: bb.blocks.Sum("+-"),
