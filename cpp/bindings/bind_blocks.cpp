@@ -187,18 +187,18 @@ void bind_blocks(py::module_& m) {
                                "(falling is the fall's magnitude; Simulink writes it negative), units/s, tunable; "
                                "initial: the output before the first hit (y[-1]); sample_time: period in s "
                                "(None: every base step).")
-      .def(py::init([](double rising, double falling, std::size_t width, double initial,
-                       std::optional<double> sample_time, const std::string& input, const std::string& output,
-                       const std::string& name) {
+      .def(py::init([](Num rising, Num falling, Int width, Num initial, std::optional<double> sample_time,
+                       Str input, Str output, Str name) {
+             constexpr const char* owner = "RateLimiter";
              bl::RateLimiterOptions o;
-             o.rising = rising;
-             o.falling = falling;
-             o.width = width;
-             o.initial = initial;
+             o.rising = number(owner, "rising", rising);
+             o.falling = number(owner, "falling", falling);
+             o.width = port_width(owner, width);
+             o.initial = number(owner, "initial", initial);
              o.sample_period = period_of(sample_time);
-             o.input_port = input;
-             o.output_port = output;
-             return std::make_shared<bl::RateLimiter>(o, name);
+             o.input_port = text(owner, "input", input);
+             o.output_port = text(owner, "output", output);
+             return std::make_shared<bl::RateLimiter>(o, text(owner, "name", name));
            }),
            // Every default is the C++ block's (bb::blocks::RateLimiterOptions{}).
            py::arg("rising"), py::arg("falling"), py::arg("width") = rate_limiter.width,

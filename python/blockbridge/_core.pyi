@@ -1063,10 +1063,10 @@ class RateLimiter(NativeBlock):
     """
     def __init__(
         self,
-        rising: typing.SupportsFloat | typing.SupportsIndex,
-        falling: typing.SupportsFloat | typing.SupportsIndex,
-        width: typing.SupportsInt | typing.SupportsIndex = 1,
-        initial: typing.SupportsFloat | typing.SupportsIndex = 0.0,
+        rising: float,
+        falling: float,
+        width: int = 1,
+        initial: float = 0.0,
         sample_time: typing.SupportsFloat | typing.SupportsIndex | None = None,
         input: str = "u",
         output: str = "y",

@@ -181,6 +181,8 @@ def test_simple_blocks_name_a_mistyped_argument() -> None:
         (lambda: blocks.Gain("x"), "Gain: parameter 'k': got 'x' (str); expected a number"),
         (lambda: blocks.Gain(2.0, width=0), "Gain: parameter 'width': got 0 (int); expected a whole number"),
         (lambda: blocks.Saturation(-1.0, [1]), "Saturation: parameter 'upper': got [1] (list)"),
+        (lambda: blocks.RateLimiter(1.0, "2"), "RateLimiter: parameter 'falling': got '2' (str); expected a"),
+        (lambda: blocks.RateLimiter(1.0, 1.0, width=0), "RateLimiter: parameter 'width': got 0 (int)"),
         (lambda: blocks.Sum(1), "Sum: parameter 'signs': got 1 (int); expected a str"),
         (lambda: blocks.Constant([1.0, "a"]), "Constant: parameter 'value[1]': got 'a' (str); expected a"),
         (lambda: blocks.Constant(3.0), "Constant: parameter 'value': got 3.0 (float); expected a sequence"),
