@@ -79,3 +79,30 @@ def test_the_case_studys_generated_controller_runs_the_case_study_as_designed(tm
     assert got.result.completed and want.result.completed
     for name in ("x", "phi", "force"):
         assert np.abs(got.result[name] - want.result[name]).max() <= 1e-12, name
+def test_a_generated_pid_into_a_rate_limiter_equals_the_pair(tmp_path: Path) -> None:
+    rising, falling, ts = 2000.0, 1500.0, 0.005
+
+    def make() -> tuple[Any, Any]:
+        pid = bb.blocks.PID(**PID_GAINS, sample_time=ts, output="u")
+        return pid, bb.blocks.RateLimiter(rising, falling, sample_time=ts, input="u", output="force")
+
+    def wired() -> bb.Result:  # pid_loop's loop, the two blocks connected by hand
+        plant = bb.CartPole(
+            phi0=0.1, force_limit=40.0, disturbances=[bb.impulse(1.0, 0.3), bb.impulse(3.0, -0.3, at="cart")]
+        )
+        sim = bb.Simulation(plant)
+        pid, limiter = (sim.add(b) for b in make())
+        sim.connect(plant.output("phi"), pid.input("phi"))
+        sim.connect(pid.output("u"), limiter.input("u"))
+        sim.connect(limiter.output("force"), plant.input("force"))
+        return sim.run(5.0)
+
+    want = wired()
+    moves = np.diff(want["force"][:: round(ts / 0.001)])  # per hit (the plant's dt is 1 ms)
+    assert np.isclose(moves.max(), rising * ts) and np.isclose(moves.min(), -falling * ts)  # it slews
+    pid, limiter = make()
+    chain = [pid, limiter, (pid.output("u"), limiter.input("u"))]
+    folder = codegen.generate(chain, tmp_path / "rl", "slewed")
+    assert max_difference(pid_loop(bb.blocks.CBlock(folder)), want) <= 1e-12
+    single = codegen.generate(chain, tmp_path / "rl_f", "slewed_f", precision="float")
+    assert 0.0 < max_difference(pid_loop(bb.blocks.CBlock(single)), want) < 1e-4  # the guide's bound
