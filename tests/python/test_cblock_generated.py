@@ -79,6 +79,8 @@ def test_the_case_studys_generated_controller_runs_the_case_study_as_designed(tm
     assert got.result.completed and want.result.completed
     for name in ("x", "phi", "force"):
         assert np.abs(got.result[name] - want.result[name]).max() <= 1e-12, name
+
+
 def test_a_generated_pid_into_a_rate_limiter_equals_the_pair(tmp_path: Path) -> None:
     rising, falling, ts = 2000.0, 1500.0, 0.005
 
