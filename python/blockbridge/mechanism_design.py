@@ -22,20 +22,14 @@ from .config import CaseConfig, ConfigError
 from .errors import ParameterError
 from .linear_model_plant import disturbance_column, linear_model_plant
 from .linearization import port_names
+from .operating_point import OperatingPoint
 
 PID_GOALS = ("peak_phi", "settling_time", "impulse")  # what tune_pid takes from the command line
 
 
-def describe_point(point: Any, plant: Any) -> str:
+def describe_point(point: OperatingPoint) -> str:
     """The operating point in words: "swing.q = 3.142, swing.qd = 0; swing.effort = 0"."""
-    states = ", ".join(f"{n} = {_shown(v)}" for n, v in zip(plant.state_names, point.state(), strict=True))
-    inputs = ", ".join(f"{n} = {_shown(v)}" for n, v in zip(input_names(plant), point.input(), strict=True))
-    return f"{states}; {inputs}"
-
-
-def _shown(value: float) -> str:
-    """A value of the point to 4 digits; the root finder's round-off about zero (|v| < 1e-12) as 0."""
-    return "0" if abs(value) < 1e-12 else f"{value:.4g}"
+    return f"{mechanism_run.point_values(point.x, 4)}; {mechanism_run.point_values(point.u, 4)}"
 
 
 def default_output(plant: Any) -> str:
@@ -79,7 +73,7 @@ def tune_pid(
         ", ".join(named[k].format(v) for k, v in chosen.items() if k in named) or "the tuner's default goals"
     )
     return (
-        f"PID on {measured} tuned on the linear model at the operating point ({describe_point(at, plant)}) "
+        f"PID on {measured} tuned on the linear model at the operating point ({describe_point(at)}) "
         f"for {wanted} after {tuned.disturbance()}: kp={tuned.kp:.4g} ki={tuned.ki:.4g} kd={tuned.kd:.4g} "
         f"(setpoint {tuned.setpoint:.4g}{unit}); the linear model predicts peak |{measured} - setpoint| "
         f"{tuned.peak_phi:.4g}{unit}, settling {tuned.settling_time:.2f} s, peak |{tuned.actuated}| "
@@ -113,7 +107,7 @@ def tune_cascade(
     o, i = d.outer, d.inner
     u_unit, o_unit, i_unit = (_unit(plant, name) for name in (d.actuated, outer, inner))
     return (
-        f"cascade tuned on the linear model at the operating point ({describe_point(at, plant)}) for "
+        f"cascade tuned on the linear model at the operating point ({describe_point(at)}) for "
         f"{d.disturbance()} within +-{d.force_limit:g}{u_unit} ({d.actuated}) and "
         f"+-{d.track_limit:g}{o_unit} ({outer}): outer loop on {outer} kp={o.kp:.4g} kd={o.kd:.4g} -> "
         f"inner PID on {inner} kp={i.kp:.4g} "
@@ -139,7 +133,7 @@ def tune_lqr(config: CaseConfig) -> list[str]:
     except (ValueError, np.linalg.LinAlgError) as err:
         raise ConfigError(f"blockbridge tune lqr: no LQR for this plant's linear model ({err})") from None
     return [
-        f"LQR on the linear model at the operating point ({describe_point(at, plant)}) for "
+        f"LQR on the linear model at the operating point ({describe_point(at)}) for "
         f"Q = diag{tuple(q)}, R = {config.controller.r:g}: K = {np.round(np.asarray(lq.K), 4)} on {states}",
         f"  closed-loop poles: {np.round(lq.closed_loop_poles, 3)}",
     ]
@@ -164,7 +158,7 @@ def compare_config(config: CaseConfig) -> tuple[Comparison, str, list[str]]:
     scheduled = list(getattr(plant, "disturbances", []) or [])
     columns = [(d, disturbance_column(bare, d)) for d in scheduled]
     linear = linear_model_plant(bare([]), at, disturbances=columns)
-    notes = [f"the linear model is at the operating point {describe_point(at, plant)}"]
+    notes = [f"the linear model is at the operating point {describe_point(at)}"]
     if columns:
         notes.append(
             "the disturbances enter the linear model through their input columns at the initial pose"

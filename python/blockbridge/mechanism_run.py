@@ -273,10 +273,13 @@ def _lqr(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:
 
 def describe_point(op: OperatingPoint) -> str:
     """The operating point in words: x* and u*, rounded."""
-    values = {**op.x, **op.u}
-    # the root finder's round-off (1e-16 where the answer is 0) is shown as the 0 it is
-    shown = {k: 0.0 if abs(v) < 1e-12 else v for k, v in values.items()}
-    return "(" + ", ".join(f"{k} = {v:.6g}" for k, v in shown.items()) + ")"
+    return "(" + point_values({**op.x, **op.u}, 6) + ")"
+
+
+def point_values(values: Mapping[str, float], digits: int) -> str:
+    """"name = value, ..." to `digits` significant digits; the root finder's round-off (1e-16
+    where the answer is 0) is shown as the 0 it is."""
+    return ", ".join(f"{k} = {0.0 if abs(v) < 1e-12 else v:.{digits}g}" for k, v in values.items())
 
 
 def _mpc(config: CaseConfig, plant: Any) -> tuple[Callable[[], Any], str]:

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 import control
@@ -15,11 +14,12 @@ import numpy as np
 from .. import _core, blocks, closed_loop, siso_loop
 from .._core import ParameterError
 from ..closed_loop import PidGains
-from ..codegen import Composition, generate
+from ..codegen import Composition
 from ..linearization import port_names
 from ..margins import LoopMargins, loop_margins
 from ..models import ParamsLike
 from ..settling import settling_time
+from .generated import GeneratesC
 from .pid_tuning import all_stable, peak, time_grid
 from .state_feedback import lqr
 from .targets import (
@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 
 
 @dataclass(frozen=True, eq=False)
-class CascadeDesign:
+class CascadeDesign(GeneratesC):
     """An outer PD on the cart position x making the angle reference r of the inner angle PID.
 
     outer: r = kp_o (0 - x) + kd_o n s/(s+n) (0 - x), a ``bb.blocks.PID`` on x whose output
@@ -145,22 +145,9 @@ class CascadeDesign:
         )
         return outer, inner
 
-    def codegen(
-        self,
-        out_dir: str | Path,
-        name: str,
-        precision: str = "double",
-        *,
-        dt: float | None = None,
-        **options: Any,
-    ) -> Path:
-        """The C module of the cascade (the position loop's phi_ref
-        wired to the angle loop's setpoint), written into ``out_dir`` by
-        ``blockbridge.codegen.generate``; options pass to ``blocks``, dt is the period of
-        blocks without a sample time of their own."""
-        return generate(self._composition(**options), out_dir, name, precision, dt=dt)
 
-    def _composition(self, **options: Any) -> Composition:
+    def controller(self, **options: Any) -> Composition:
+        """The two PIDs, the position loop's phi_ref wired to the angle loop's setpoint."""
         outer, inner = self.blocks(**options)
         return Composition([outer, inner], [(outer.output("phi_ref"), inner.input("setpoint"))])
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import control
@@ -12,8 +11,8 @@ import numpy as np
 
 from .. import blocks
 from .._core import ParameterError
-from ..codegen import generate
 from ..linearization import port_names
+from .generated import GeneratesC
 from .state_feedback import DEFAULT_Q, lqr
 from .targets import Designable, check_positive, is_cartpole, linear_system, operating_offsets, symmetric_psd
 
@@ -29,7 +28,7 @@ OBSERVER_OUTPUTS = ("x_hat", "x_dot_hat", "phi_hat", "phi_dot_hat")  # each stat
 
 
 @dataclass(frozen=True, eq=False)
-class ObserverDesign:
+class ObserverDesign(GeneratesC):
     """A discrete predictor observer x_hat[k+1] = A_d x_hat + B_d u + L_d (y - C x_hat), y = (x, phi).
 
     As a block (``bb.blocks.StateSpace``): state x_hat, inputs (force, x,
@@ -92,19 +91,6 @@ class ObserverDesign:
             **options,
         )
 
-    def codegen(
-        self,
-        out_dir: str | Path,
-        name: str,
-        precision: str = "double",
-        *,
-        dt: float | None = None,
-        **options: Any,
-    ) -> Path:
-        """The C module of this observer, written into ``out_dir`` by
-        ``blockbridge.codegen.generate``; options pass to ``block``, dt is the period of
-        blocks without a sample time of their own."""
-        return generate(self.block(**options), out_dir, name, precision, dt=dt)
 
 
 def observer(

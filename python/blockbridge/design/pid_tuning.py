@@ -7,7 +7,6 @@ import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import control
@@ -16,11 +15,11 @@ import numpy as np
 from .. import _core, blocks, closed_loop, models, siso_loop
 from .._core import ParameterError
 from ..closed_loop import PidGains
-from ..codegen import generate
 from ..margins import LoopMargins, loop_margins
 from ..models import ParamsLike
 from ..settling import settling_time
 from ..siso_loop import SisoPlant
+from .generated import GeneratesC
 from .targets import (
     DEFAULT_SETTLE_BAND,
     RESPONSE_DT,
@@ -46,7 +45,7 @@ if TYPE_CHECKING:
 
 
 @dataclass(frozen=True, eq=False)
-class PidDesign:
+class PidDesign(GeneratesC):
     """A PID on phi and how the CTMS loop T = P_pend / (1 + P_pend C) behaves with it.
 
     C(s) = kp + ki/s + kd n s/(s + n), the form of ``bb.blocks.PID``; the
@@ -127,19 +126,6 @@ class PidDesign:
         ports.update(kwargs)
         return blocks.PID(kp=self.kp, ki=self.ki, kd=self.kd, n=self.n, **ports)
 
-    def codegen(
-        self,
-        out_dir: str | Path,
-        name: str,
-        precision: str = "double",
-        *,
-        dt: float | None = None,
-        **options: Any,
-    ) -> Path:
-        """The C module of this design's PID, written into ``out_dir`` by
-        ``blockbridge.codegen.generate``; options pass to ``block``, dt is the period of
-        blocks without a sample time of their own."""
-        return generate(self.block(**options), out_dir, name, precision, dt=dt)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import control
@@ -12,8 +11,8 @@ import numpy as np
 
 from .. import _core, blocks, models
 from .._core import ParameterError
-from ..codegen import generate
 from ..linearization import port_names
+from .generated import GeneratesC
 from .targets import (
     RESPONSE_DT,
     Designable,
@@ -35,7 +34,7 @@ DEFAULT_Q = np.diag([5000.0, 0.0, 100.0, 0.0])  # the Control Tutorials' LQR wei
 
 
 @dataclass(frozen=True, eq=False)
-class LqrDesign:
+class LqrDesign(GeneratesC):
     """State feedback u = nbar r - K x (x = (x, x_dot, phi, phi_dot), r: a cart-position reference);
     about an operating point (``at``): u = u* + nbar r - K (x - x*).
 
@@ -84,19 +83,6 @@ class LqrDesign:
             [float(k) for k in self.K], nbar=self.nbar, reference=reference, sample_time=self.dt, **ports
         )
 
-    def codegen(
-        self,
-        out_dir: str | Path,
-        name: str,
-        precision: str = "double",
-        *,
-        dt: float | None = None,
-        **options: Any,
-    ) -> Path:
-        """The C module of this design's state feedback, written into ``out_dir`` by
-        ``blockbridge.codegen.generate``; options pass to ``block``, dt is the period of
-        blocks without a sample time of their own."""
-        return generate(self.block(**options), out_dir, name, precision, dt=dt)
 
 
 def lqr(
